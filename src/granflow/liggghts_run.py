@@ -1,0 +1,94 @@
+"""Run the LIGGGHTS binary on an input file and fail loudly on any sign of a broken run."""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+from pathlib import Path
+from typing import Callable, Sequence
+
+#: words in LIGGGHTS output that mean the run cannot be trusted
+_FAILURE_PATTERNS = (
+    re.compile(r"^ERROR", re.MULTILINE),
+    re.compile(r"Lost atoms", re.IGNORECASE),
+    re.compile(r"\bnan\b|\binf\b", re.IGNORECASE),
+)
+
+
+class LiggghtsError(RuntimeError):
+    """LIGGGHTS failed; the message says how and points at the log file."""
+
+
+def executable() -> str:
+    """Path of the LIGGGHTS binary (``$GRANFLOW_LIGGGHTS`` or ``liggghts`` on PATH)."""
+    exe = os.environ.get("GRANFLOW_LIGGGHTS") or shutil.which("liggghts")
+    if not exe:
+        raise LiggghtsError("the LIGGGHTS binary was not found: run ./setup.sh "
+                            "(apt-get install liggghts) or set GRANFLOW_LIGGGHTS")
+    return exe
+
+
+def version() -> str:
+    """Version string printed by the LIGGGHTS binary, e.g. 'LIGGGHTS-PUBLIC 3.8.0'."""
+    out = subprocess.run([executable(), "-h"], capture_output=True, text=True,
+                         cwd=os.environ.get("TMPDIR", "/tmp"), check=False).stdout
+    m = re.search(r"Version (LIGGGHTS[^,)]*)", out)
+    return m.group(1).strip() if m else "unknown"
+
+
+def command(input_file: str | Path, log_file: str | Path, ranks: int = 1,
+            variables: dict[str, str] | None = None) -> list[str]:
+    """The command line running ``input_file`` on ``ranks`` MPI ranks."""
+    cmd: list[str] = []
+    if ranks > 1:
+        launcher = os.environ.get("GRANFLOW_MPIRUN", "mpirun")
+        cmd += launcher.split() + ["-np", str(ranks)]
+        if os.geteuid() == 0 and "mpirun" in launcher:
+            cmd.append("--allow-run-as-root")
+    cmd += [executable(), "-in", str(input_file), "-log", str(log_file), "-nocite",
+            "-echo", "none"]
+    for key, value in (variables or {}).items():
+        cmd += ["-var", key, str(value)]
+    return cmd
+
+
+def check_output(text: str, log_file: str | Path) -> None:
+    """Raise :class:`LiggghtsError` if ``text`` (LIGGGHTS output) shows a failure."""
+    for pattern in _FAILURE_PATTERNS:
+        m = pattern.search(text)
+        if m:
+            line_start = text.rfind("\n", 0, m.start()) + 1
+            line_end = text.find("\n", m.end())
+            line = text[line_start: line_end if line_end >= 0 else None].strip()
+            raise LiggghtsError(f"LIGGGHTS run failed ({line!r}); see {log_file}")
+
+
+def run(input_file: str | Path, cwd: str | Path, log_file: str | Path | None = None,
+        ranks: int = 1, variables: dict[str, str] | None = None,
+        on_line: Callable[[str], None] | None = None,
+        extra_args: Sequence[str] = ()) -> str:
+    """Run LIGGGHTS in ``cwd``; return its screen output, raise on any failure.
+
+    ``on_line`` is called with every line LIGGGHTS prints (progress reporting).
+    """
+    cwd = Path(cwd)
+    log_file = Path(log_file) if log_file else cwd / "log.liggghts"
+    cmd = command(input_file, log_file, ranks, variables) + list(extra_args)
+    lines: list[str] = []
+    with subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                          text=True, bufsize=1) as proc:
+        assert proc.stdout is not None
+        for line in proc.stdout:
+            lines.append(line)
+            if on_line is not None:
+                on_line(line)
+        code = proc.wait()
+    text = "".join(lines)
+    check_output(text, log_file)
+    if code != 0:
+        tail = "".join(lines[-5:]).strip()
+        raise LiggghtsError(f"LIGGGHTS exited with code {code}; see {log_file}; last output: "
+                            f"{tail!r}")
+    return text
