@@ -80,10 +80,17 @@ def run(input_file: str | Path, cwd: str | Path, log_file: str | Path | None = N
     with subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                           text=True, bufsize=1) as proc:
         assert proc.stdout is not None
-        for line in proc.stdout:
-            lines.append(line)
-            if on_line is not None:
-                on_line(line)
+        try:
+            for line in proc.stdout:
+                lines.append(line)
+                if on_line is not None:
+                    on_line(line)
+        except BaseException as exc:  # a watchdog verdict, or a signal: stop LIGGGHTS too
+            proc.kill()
+            proc.wait()
+            if isinstance(exc, LiggghtsError):
+                raise LiggghtsError(f"{exc}; see {log_file}") from None
+            raise
         code = proc.wait()
     text = "".join(lines)
     check_output(text, log_file)
