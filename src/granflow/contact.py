@@ -206,6 +206,60 @@ def liggghts_hertz(material: Material, delta_n: float, wall: bool = False) -> Co
         gamma_t=-2 * SQRT_5_OVER_6 * eff.beta * math.sqrt(s_t * eff.m_eff))
 
 
+@dataclass(frozen=True)
+class DampedCollision:
+    """A damped Hertz collision integrated from LIGGGHTS' force law (no time step error).
+
+    Attributes
+    ----------
+    restitution : -(normal velocity after) / (before) (dimensionless)
+    contact_time : time with delta_n > 0 (s)
+    max_overlap : largest delta_n (m)
+    """
+
+    restitution: float
+    contact_time: float
+    max_overlap: float
+
+
+def damped_hertz_collision(material: Material, impact_speed: float,
+                           wall: bool = False) -> DampedCollision:
+    """Integrate m* delta'' = -k_n delta - gamma_n delta' (coefficients of :func:`liggghts_hertz`).
+
+    A reference for the LIGGGHTS measurements of :mod:`granflow.collision`: normal impact at
+    ``impact_speed`` (m/s), no tangential motion, contact over when delta_n returns to 0
+    (LIGGGHTS' default ``limitForce off``, so the force may turn slightly attractive first).
+    """
+    from scipy.integrate import solve_ivp  # local: the rest of the module needs only math
+
+    if impact_speed <= 0:
+        raise ValueError(f"impact_speed = {impact_speed!r} must be > 0 m/s")
+    eff = effective_parameters(material, wall=wall)
+    kn_star = 4.0 / 3.0 * eff.y_eff * math.sqrt(eff.r_eff)  # k_n / sqrt(delta_n)
+    gn_star = (-2 * SQRT_5_OVER_6 * eff.beta
+               * math.sqrt(2 * eff.y_eff * math.sqrt(eff.r_eff) * eff.m_eff))  # / delta^(1/4)
+
+    def rhs(_t: float, y: list[float]) -> list[float]:
+        delta, rate = max(y[0], 0.0), y[1]
+        force = kn_star * delta**1.5 + gn_star * delta**0.25 * rate
+        return [rate, -force / eff.m_eff]
+
+    def separated(_t: float, y: list[float]) -> float:
+        return y[0]
+
+    separated.terminal = True  # type: ignore[attr-defined]
+    separated.direction = -1  # type: ignore[attr-defined]
+    t_end = 10 * hertz_collision_time(material, impact_speed, wall=wall)
+    sol = solve_ivp(rhs, (0.0, t_end), [0.0, impact_speed], events=separated,
+                    rtol=1e-10, atol=[1e-16, 1e-12], dense_output=True)
+    if not sol.t_events[0].size:
+        raise RuntimeError("damped Hertz collision did not end within 10 elastic contact times")
+    t_c = float(sol.t_events[0][0])
+    v_out = float(sol.y_events[0][0][1])
+    return DampedCollision(restitution=-v_out / impact_speed, contact_time=t_c,
+                           max_overlap=float(sol.y[0].max()))
+
+
 # ---- comparison -----------------------------------------------------------------------
 
 @dataclass(frozen=True)
