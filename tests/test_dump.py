@@ -1,0 +1,81 @@
+"""Tests of granflow.dump: streaming LIGGGHTS text dumps."""
+
+import numpy as np
+import pytest
+
+from granflow import dump
+from granflow.dump import (CONTACT_COLUMNS, DumpFormatError, format_snapshot, iter_snapshots,
+                           read_snapshots)
+
+BOX = [[0.0, 0.1], [0.0, 0.05], [0.0, 0.2]]
+
+
+def _cols(n, seed=0, names=("type", "x", "y", "z", "vx", "vy", "vz", "radius")):
+    rng = np.random.default_rng(seed)
+    return {k: (rng.integers(1, 3, n) if k == "type" else rng.random(n)) for k in names}
+
+
+def test_roundtrip_columns_and_box(tmp_path):
+    cols = _cols(50)
+    p = tmp_path / "a.dump"
+    p.write_text(format_snapshot(100, cols, BOX) + format_snapshot(200, cols, BOX))
+    snaps = read_snapshots(p)
+    assert [s.timestep for s in snaps] == [100, 200]
+    s = snaps[0]
+    assert s.kind == "atoms" and s.n == 50 and s.boundary == ("pp", "pp", "fm")
+    np.testing.assert_allclose(s.box, BOX)
+    np.testing.assert_allclose(s.lengths, [0.1, 0.05, 0.2])
+    for k, v in cols.items():
+        np.testing.assert_allclose(s[k], v, rtol=1e-8)
+
+
+def test_segments_repeated_timestep_kept_once(tmp_path):
+    a, b = tmp_path / "seg0001.dump", tmp_path / "seg0002.dump"
+    a.write_text("".join(format_snapshot(t, _cols(5, t), BOX) for t in (0, 10, 20)))
+    b.write_text("".join(format_snapshot(t, _cols(5, t + 1), BOX) for t in (20, 30)))
+    snaps = read_snapshots([a, b])
+    assert [s.timestep for s in snaps] == [0, 10, 20, 30]
+    # the kept t=20 is the first one read (end of segment 1)
+    np.testing.assert_allclose(snaps[2]["x"], _cols(5, 20)["x"], rtol=1e-8)
+    assert dump.sorted_segments(tmp_path, "seg*.dump") == [a, b]
+
+
+def test_local_dump_and_contact_names(tmp_path):
+    vals = {f"c_cpl[{i + 1}]": np.arange(4.0) + i for i in range(12)}
+    p = tmp_path / "x.contacts"
+    p.write_text(format_snapshot(5, vals, BOX, local=True, boundary="pp pp ff"))
+    (s,) = read_snapshots(p, column_names=CONTACT_COLUMNS)
+    assert s.kind == "entries" and s.n == 4
+    np.testing.assert_allclose(s["fz"], np.arange(4.0) + 11)
+    (s,) = read_snapshots(p)
+    assert "c_cpl[12]" in s
+
+
+def test_blocks_across_read_buffers_and_empty_snapshot(tmp_path, monkeypatch):
+    monkeypatch.setattr(dump, "_READ_SIZE", 37)  # many buffer refills, odd boundaries
+    p = tmp_path / "a.dump"
+    p.write_text(format_snapshot(1, _cols(40, 1), BOX) + format_snapshot(2, _cols(0), BOX)
+                 + format_snapshot(3, _cols(7, 3), BOX).rstrip("\n"))  # no final newline
+    snaps = read_snapshots(p)
+    assert [s.n for s in snaps] == [40, 0, 7]
+    np.testing.assert_allclose(snaps[0]["vz"], _cols(40, 1)["vz"], rtol=1e-8)
+    np.testing.assert_allclose(snaps[2]["radius"], _cols(7, 3)["radius"], rtol=1e-8)
+
+
+def test_every_and_generator(tmp_path):
+    p = tmp_path / "a.dump"
+    p.write_text("".join(format_snapshot(t, _cols(3), BOX) for t in range(0, 100, 10)))
+    it = iter_snapshots(p, every=3)
+    assert next(it).timestep == 0
+    assert [s.timestep for s in it] == [30, 60, 90]
+
+
+def test_malformed(tmp_path):
+    p = tmp_path / "bad.dump"
+    p.write_text(format_snapshot(1, _cols(4), BOX).replace("ITEM: NUMBER OF ATOMS\n4",
+                                                           "ITEM: NUMBER OF ATOMS\n6"))
+    with pytest.raises(DumpFormatError):
+        read_snapshots(p)
+    p.write_text("hello\n")
+    with pytest.raises(DumpFormatError, match="TIMESTEP"):
+        read_snapshots(p)
