@@ -1,0 +1,167 @@
+"""h_stop bisection (paper Sec. 3.1) against a synthetic Pouliquen-law oracle, Eq. (1)."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from granflow import hstop
+from granflow.scene import G
+
+D = 0.006  # m
+SQRT_GD = math.sqrt(G * D)
+BEADS_PER_D = 500  # beads per unit of h/d on the synthetic base
+N_MIN, N_MAX = 2 * BEADS_PER_D, 40 * BEADS_PER_D
+THETA1, THETA2, L = 20.92, 33.56, 4.73  # the paper's Gamma = 0 fit
+
+
+def h_stop_oracle(theta_deg):
+    """Eq. (1) solved for h_stop/d; inf below theta_1, <= 0 above theta_2."""
+    t1, t2, t = (math.tan(math.radians(a)) for a in (THETA1, THETA2, theta_deg))
+    if t <= t1:
+        return math.inf
+    return L * math.log((t2 - t1) / (t - t1))
+
+
+def run_search(h_true, tol, dilation=1.0, bracket=None):
+    """Drive the state machine with an oracle: flowing iff the deposit height exceeds h_true."""
+    b = bracket or hstop.start(N_MAX, N_MIN)
+    while hstop.status(b, tol) == "probing":
+        n = hstop.next_probe_n(b)
+        h_deposit = n / BEADS_PER_D
+        flowing = h_deposit > h_true
+        b = hstop.update(b, n, h_deposit * (dilation if flowing else 1.0), flowing)
+    return b
+
+
+@pytest.mark.parametrize("theta", [21.0, 22.0, 24.0, 26.0, 28.0])
+@pytest.mark.parametrize("tol", [0.5, 0.1])
+def test_bisection_converges_to_oracle(theta, tol):
+    h_true = h_stop_oracle(theta)
+    assert 2 < h_true < 40
+    b = run_search(h_true, tol)
+    res = hstop.result(b)
+    assert hstop.status(b, tol) == "converged" and res.kind == "value"
+    assert res.half_width <= tol
+    assert abs(res.h_stop - h_true) <= res.half_width + 1e-12
+    # n_max, n_min, then bisections until the N interval is <= 2 tol beads-per-d wide
+    bisections = math.ceil(math.log2((N_MAX - N_MIN) / (2 * tol * BEADS_PER_D)))
+    assert 2 + bisections - 1 <= res.n_probes <= 2 + bisections + 1
+    assert [p.n for p in b.history[:2]] == [N_MAX, N_MIN]
+
+
+def test_dilated_flowing_heights_still_bracket_h_stop():
+    h_true = h_stop_oracle(24.0)
+    res = hstop.result(run_search(h_true, 0.25, dilation=1.05))
+    assert res.kind == "value" and abs(res.h_stop - h_true) <= res.half_width
+
+
+def test_h_stop_above_range_is_a_lower_bound():
+    b = run_search(h_stop_oracle(20.0), 0.25)  # theta < theta_1: never flows
+    assert hstop.status(b) == "above_range"
+    res = hstop.result(b)
+    assert res.kind == "lower_bound" and res.h_stop == pytest.approx(40.0)
+    assert res.n_probes == 1
+    with pytest.raises(hstop.BracketError, match="above the range"):
+        hstop.next_probe_n(b)
+
+
+def test_h_stop_below_range_is_an_upper_bound():
+    b = run_search(h_stop_oracle(35.0), 0.25)  # theta > theta_2: h_stop <= 0
+    assert hstop.status(b) == "below_range"
+    res = hstop.result(b)
+    assert res.kind == "upper_bound" and res.h_stop == pytest.approx(2.0)
+    assert res.n_probes == 2
+    with pytest.raises(hstop.BracketError, match="below the range"):
+        hstop.next_probe_n(b)
+
+
+def test_adjacent_n_stop_the_search():
+    b = hstop.Bracket(h_flow=10.2, n_flow=101, h_arrest=9.0, n_arrest=100)
+    assert hstop.converged(b, tol_over_d=0.01)
+    with pytest.raises(hstop.BracketError, match="adjacent"):
+        hstop.next_probe_n(b)
+
+
+def test_contradictory_probes_are_refused():
+    b = hstop.Bracket(h_flow=10.0, n_flow=5000, h_arrest=4.0, n_arrest=2000)
+    assert hstop.next_probe_n(b) == 3500
+    with pytest.raises(hstop.BracketError, match="outside"):
+        hstop.update(b, 1500, 3.0, flowing=True)
+    with pytest.raises(hstop.BracketError, match="n_arrest"):
+        hstop.Bracket(h_flow=4.0, n_flow=2000, h_arrest=10.0, n_arrest=5000,
+                      n_min=1000, n_max=9000)
+    with pytest.raises(hstop.BracketError, match="n_min"):
+        hstop.Bracket(h_flow=4.0, n_flow=2000)
+
+
+def test_start_from_candidates():
+    b = hstop.start_from_candidates([12500, 5000, 37500])
+    assert (b.n_min, b.n_max) == (5000, 37500) and hstop.next_probe_n(b) == 37500
+
+
+def test_json_round_trip(tmp_path):
+    b = run_search(h_stop_oracle(24.0), 0.5)
+    half = hstop.Bracket(n_min=N_MIN, n_max=N_MAX, h_flow=40.1, n_flow=N_MAX,
+                         history=(hstop.Probe(N_MAX, 40.1, True),))
+    for bracket in (b, half, hstop.start(N_MAX, N_MIN)):
+        assert hstop.from_json(hstop.to_json(bracket)) == bracket
+        path = tmp_path / "theta~24" / "iter_003.json"
+        hstop.save(bracket, path)
+        assert hstop.load(path) == bracket
+        assert not list(path.parent.glob("*.part"))
+    assert json.loads(hstop.to_json(b))["format"] == hstop.JSON_FORMAT
+    # a search resumed from its JSON continues where it stopped
+    partial = hstop.from_json(hstop.to_json(hstop.Bracket(**{
+        **{k: getattr(b, k) for k in ("n_min", "n_max")}, "history": b.history[:3],
+        "n_flow": N_MAX, "h_flow": 40.0, "n_arrest": N_MIN, "h_arrest": 2.0})))
+    assert hstop.result(run_search(h_stop_oracle(24.0), 0.5, bracket=partial)).kind == "value"
+
+
+# ---- probe classification -----------------------------------------------------------------
+def probe_ts(mean_vx, t_max=3.0, noise=0.0, seed=0):
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, t_max + 0.005, 0.01)
+    v = mean_vx(t) + noise * rng.standard_normal(t.size)
+    return xr.Dataset({"mean_vx": ("time", v), "surface_vx": ("time", 1.5 * v)},
+                      coords={"time": t})
+
+
+def test_flow_decaying_to_rest_is_arrested():
+    ts = probe_ts(lambda t: 0.5 * SQRT_GD * np.exp(-t / 0.2), noise=1e-5)
+    verdict = hstop.classify_probe(ts, d=D, window=0.5)
+    assert verdict.decided and not verdict.flowing and verdict.reason.startswith("arrested")
+    assert abs(verdict.mean_vx_over_sqrt_gd) < 0.01
+    early = hstop.classify_probe(ts.sel(time=slice(None, 1.0)), d=D, window=0.5)
+    assert early.flowing and not early.decided and early.reason.startswith("decelerating")
+
+
+def test_steady_flow_is_flowing():
+    ts = probe_ts(lambda t: 0.8 * SQRT_GD + 0 * t, noise=0.02 * SQRT_GD)
+    verdict = hstop.classify_probe(ts, d=D, window=0.5)
+    assert verdict.flowing and verdict.decided
+    assert verdict.mean_vx_over_sqrt_gd == pytest.approx(0.8, rel=0.01)
+
+
+def test_slow_but_growing_is_flowing():
+    ts = probe_ts(lambda t: 0.002 * SQRT_GD * t, noise=1e-6)
+    verdict = hstop.classify_probe(ts, d=D, window=0.5)
+    assert verdict.flowing and verdict.decided and "growing" in verdict.reason
+
+
+def test_probe_too_short():
+    verdict = hstop.classify_probe(probe_ts(lambda t: 0 * t, t_max=0.6), d=D, window=0.5)
+    assert not verdict.decided and verdict.reason == "too short"
+
+
+def test_n_keep_for_height():
+    rng = np.random.default_rng(1)
+    z = rng.uniform(0, 20 * D, 4000)
+    n = hstop.n_keep_for_height(np.sort(z), 10 * D)
+    assert n == int(np.sum(z <= 10 * D))
+    assert hstop.n_keep_for_height(z, 10 * D) == n  # unsorted input
+    assert hstop.n_keep_for_height(z, -1.0) == 0 and hstop.n_keep_for_height(z, 1.0) == z.size
+    kept = hstop.keep_lowest(z, n)
+    assert kept.size == n and z[kept].max() <= 10 * D < np.delete(z, kept).min()
