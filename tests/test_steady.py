@@ -1,5 +1,7 @@
 """Steady-state test (paper Sec. 2.2) on synthetic time series with known answers."""
 
+import json
+
 import numpy as np
 import pytest
 import xarray as xr
@@ -104,9 +106,16 @@ def test_too_short_series():
     assert not verdict.steady and verdict.reason == "too short" and verdict.flowing is None
 
 
-def test_non_finite_values_are_not_steady():
+def test_non_finite_values():
     ts = make_ts(lambda t: 0.2 + 0 * t, noise=0.01)
-    ts["surface_vx"][-3] = np.nan
+    ts["surface_vx"][-3] = np.nan  # one snapshot without surface beads: skipped
+    ts["vx_slab"][-5, 2] = np.nan  # one empty slab in one snapshot: skipped
+    assert steady.assess(ts, **CRITERIA).steady
+    ts["surface_vx"][-60:] = np.nan
+    verdict = steady.assess(ts, **CRITERIA)
+    assert not verdict.steady and "non-finite" in verdict.reason
+    ts = make_ts(lambda t: 0.2 + 0 * t, noise=0.01)
+    ts["vx_slab"][-60:, 1] = np.nan  # a slab empty over the whole last window
     verdict = steady.assess(ts, **CRITERIA)
     assert not verdict.steady and "non-finite" in verdict.reason
 
@@ -135,6 +144,7 @@ def test_next_action():
 def test_verdict_to_dict_is_plain():
     verdict = steady.assess(make_ts(relax(), noise=0.003), **CRITERIA)
     d = verdict.to_dict()
+    json.dumps(d)
     assert d["steady"] is True and set(d) >= {"drift", "fluctuation", "nonuniformity",
                                               "t_steady_from", "reason"}
 

@@ -32,7 +32,9 @@ arrest
     reported as steady with ``flowing = False``; ``flowing`` and ``steady`` are separate flags.
 
 Too little data (less than two windows, or fewer than ``min_samples`` samples in one of them)
-gives ``steady = False`` with reason ``"too short"``.
+gives ``steady = False`` with reason ``"too short"``. Non-finite samples (e.g. ``surface_vx``
+of a snapshot with no surface beads) are skipped; a window left with too few finite samples,
+or an x-slab with none, gives reason ``"non-finite values in the last two windows"``.
 """
 
 from __future__ import annotations
@@ -118,7 +120,7 @@ def window_stats(series: xr.DataArray, window: float, *, n_batches: int = DEFAUL
     """Statistics of a 1-d ``time`` series over its last two windows of length ``window`` (s).
 
     Returns ``None`` when the series spans less than two windows or either window holds fewer
-    than ``max(min_samples, n_batches)`` samples.
+    than ``max(min_samples, n_batches)`` finite samples (non-finite samples are skipped).
     """
     if window <= 0:
         raise ValueError(f"window = {window!r} must be > 0 s")
@@ -129,6 +131,8 @@ def window_stats(series: xr.DataArray, window: float, *, n_batches: int = DEFAUL
         return None
     values = np.asarray(series.values, dtype=float)
     last, prev = _window_masks(time, window, 2)
+    finite = np.isfinite(values)
+    last, prev = last & finite, prev & finite
     need = max(min_samples, n_batches)
     if last.sum() < need or prev.sum() < need:
         return None
@@ -154,6 +158,7 @@ def _window_means(series: xr.DataArray, window: float, min_samples: int) -> list
     n_windows = int(math.floor((time[-1] - time[0]) / window + 1e-9))
     means = []
     for mask in _window_masks(time, window, n_windows):
+        mask = mask & np.isfinite(values)
         if mask.sum() < min_samples:
             break
         means.append(float(values[mask].mean()))
@@ -250,8 +255,8 @@ def assess(ts: xr.Dataset, *, window: float = DEFAULT_WINDOW,
     surf = window_stats(ts["surface_vx"], window, **kw)
     bulk = window_stats(ts["mean_vx"], window, **kw)
     if surf is None or bulk is None:
-        return SteadyVerdict(steady=False, flowing=None, arrested=False, reason="too short",
-                             **base)
+        return SteadyVerdict(steady=False, flowing=None, arrested=False,
+                             reason=_short_reason(ts, window), **base)
 
     last = _window_masks(time, window, 1)[0]
     slabs = ts["vx_slab"].isel(time=np.flatnonzero(last)).mean("time").values.astype(float)
@@ -297,6 +302,16 @@ def assess(ts: xr.Dataset, *, window: float = DEFAULT_WINDOW,
                          t_steady_from=(_steady_from(ts["surface_vx"], window, drift_allowed,
                                                      min_samples) if steady else None),
                          **base, **numbers)
+
+
+def _short_reason(ts: xr.Dataset, window: float) -> str:
+    time = _time_values(ts)
+    if time.size >= 2 and time[-1] - time[0] >= 2 * window * (1 - 1e-9):
+        recent = time > time[-1] - 2 * window
+        for name in ("surface_vx", "mean_vx"):
+            if not np.all(np.isfinite(np.asarray(ts[name].values, dtype=float)[recent])):
+                return "non-finite values in the last two windows"
+    return "too short"
 
 
 def _steady_from(series: xr.DataArray, window: float, band: float,
