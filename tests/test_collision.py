@@ -101,3 +101,21 @@ def test_workdir_is_kept(liggghts_available, tmp_path):
     assert (tmp_path / "run" / "collision.in").exists()
     assert (tmp_path / "run" / "collision.txt").exists()
     assert res.steps_in_contact > 100
+
+
+@pytest.mark.liggghts
+@pytest.mark.parametrize("wall", [False, True], ids=["bead-bead", "bead-wall"])
+def test_restitution_at_coarse_time_step(liggghts_available, wall):
+    # dt = 1e-4 s (0.26 T_R, ~8 steps per contact at 1 m/s): the restitution depends on where
+    # in a step the beads first touch; benchmarks/restitution_vs_dt.py found e = 0.57-0.62
+    # over four phases (mean 0.595). Here: two phases, within 0.05 of the input.
+    for approach in (10.125, 10.625):
+        res = collision.measure_restitution(PAPER, 1e-4, 1.0, wall=wall,
+                                            approach_steps=approach)
+        assert res.restitution == pytest.approx(0.60, abs=0.05)
+        assert 6 <= res.steps_in_contact <= 11
+
+
+def test_input_rejects_too_short_approach():
+    with pytest.raises(ValueError, match="approach_steps"):
+        collision.render_input(PAPER, 1e-6, 1.0, approach_steps=0.5)

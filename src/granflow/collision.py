@@ -62,20 +62,25 @@ class CollisionResult:
 
 
 def render_input(material: Material, dt: float, impact_speed: float, wall: bool = False,
-                 trajectory: str = "collision.txt") -> str:
+                 trajectory: str = "collision.txt",
+                 approach_steps: float = APPROACH_STEPS) -> str:
     """The LIGGGHTS input of one collision (text of ``templates/collision.in`` filled in).
 
     ``dt`` (s) is the time step, ``impact_speed`` (m/s) the relative normal approach speed;
     ``trajectory`` names the file LIGGGHTS writes ``step overlap vn`` to, one line a step.
+    ``approach_steps`` (> 1) sets the initial gap to that many steps of free flight; its
+    fractional part is the phase of the first touch within a step.
     """
     if dt <= 0:
         raise ValueError(f"dt = {dt!r} must be > 0 s")
     if impact_speed <= 0:
         raise ValueError(f"impact_speed = {impact_speed!r} must be > 0 m/s")
+    if approach_steps <= 1:
+        raise ValueError(f"approach_steps = {approach_steps!r} must be > 1")
     d, r, v = material.d, material.radius, impact_speed
-    gap = APPROACH_STEPS * dt * v
+    gap = approach_steps * dt * v
     t_c = contact.hertz_collision_time(material, v, wall=wall)
-    steps = math.ceil(APPROACH_STEPS + CONTACT_TIMES_RUN * t_c / dt) + 2
+    steps = math.ceil(approach_steps + CONTACT_TIMES_RUN * t_c / dt) + 2
     rolling = material.rolling_friction > 0
     if rolling:
         mu_r = _g(material.rolling_friction)
@@ -117,16 +122,17 @@ def render_input(material: Material, dt: float, impact_speed: float, wall: bool 
 
 
 def measure_restitution(material: Material, dt: float, impact_speed: float,
-                        wall: bool = False, workdir: str | Path | None = None
-                        ) -> CollisionResult:
+                        wall: bool = False, workdir: str | Path | None = None,
+                        approach_steps: float = APPROACH_STEPS) -> CollisionResult:
     """Run one collision in LIGGGHTS and measure it.
 
-    Runs in a fresh temporary directory (or in ``workdir``, which is kept, when given).
+    ``approach_steps``: see :func:`render_input`. Runs in a fresh temporary directory (or in
+    ``workdir``, which is kept, when given).
     Raises :class:`CollisionError` if the contact has not ended by the end of the run or
     the beads touch more than once, :class:`granflow.liggghts_run.LiggghtsError` if
     LIGGGHTS fails.
     """
-    text = render_input(material, dt, impact_speed, wall=wall)
+    text = render_input(material, dt, impact_speed, wall=wall, approach_steps=approach_steps)
     if workdir is not None:
         return _run_in(Path(workdir), text, dt, impact_speed, wall)
     with tempfile.TemporaryDirectory(prefix="granflow-collision-") as tmp:
