@@ -802,7 +802,10 @@ def vy_envelope(vy: Any, method: str = "rms", phase_dim: str = "phase") -> Any:
     ``method="rms"`` (default): sqrt(2 <v_y²>_phase), the exact amplitude f(z) of Eq. 11
     for a sinusoid sampled at equally spaced phases (even only 4 per period, as the paper's
     T/4 output), and less noisy than a maximum. ``method="max"``: max |v_y| over phases, what
-    a superposition plot shows; it underestimates f(z) for coarse phase sampling.
+    a superposition plot shows; it underestimates f(z) for coarse phase sampling. Noise of
+    variance σ² biases both upwards where f(z) is small: rms gives sqrt(f² + 2σ²), max the
+    largest of the noisy samples (worse with more phases), which flattens the tail and
+    lowers κ; restrict the fit with ``z_window`` to where the envelope is above the noise.
 
     Parameters
     ----------
