@@ -73,8 +73,8 @@ def run(input_file: str | Path, cwd: str | Path, log_file: str | Path | None = N
 
     ``on_line`` is called with every line LIGGGHTS prints (progress reporting).
     """
-    cwd = Path(cwd)
-    log_file = Path(log_file) if log_file else cwd / "log.liggghts"
+    cwd = Path(cwd).resolve()
+    log_file = (Path(log_file) if log_file else cwd / "log.liggghts").resolve()
     cmd = command(input_file, log_file, ranks, variables) + list(extra_args)
     lines: list[str] = []
     with subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,

@@ -100,7 +100,8 @@ class FixedController:
         t_flow = state.t_now - state.t_settled
         if state.averaging_since is None:
             if t_flow >= self.transient_time - 1e-12:
-                state.verdict = {"steady": True, "reason": "fixed transient time elapsed"}
+                state.verdict = {"steady": False,
+                                 "reason": "steady state not tested (fixed transient time)"}
                 return "average"
             return "continue"
         return _averaging_action(scene, state)
@@ -185,10 +186,16 @@ class Watchdog:
         self.progress.thermo(step)
 
 
+def _physics(scene_dict: dict[str, Any]) -> dict[str, Any]:
+    """A scene's parameters without how it is run (MPI ranks change no result)."""
+    return {k: v for k, v in scene_dict.items() if k != "mpi_ranks"}
+
+
 def _prepare(scene: Scene, run_dir: Path, scene_name: str) -> dict[str, Any]:
     """Start a fresh run directory, or keep it if it holds the same scene."""
     scene_json = run_dir / "scene.json"
-    if scene_json.exists() and json.loads(scene_json.read_text()) != scene.to_dict():
+    if scene_json.exists() and _physics(json.loads(scene_json.read_text())) != \
+            _physics(scene.to_dict()):
         shutil.rmtree(run_dir)  # another scene lived here: its restarts are not ours
     run_dir.mkdir(parents=True, exist_ok=True)
     info_path = run_dir / "bed.json"

@@ -1,0 +1,19 @@
+# granflow: DEM sweeps of granular flows down rough, vibrated inclines
+# (Gaudel & Kiesgen de Richter 2019). This file is a table of contents.
+from snakemake.utils import min_version
+
+min_version("9.0")
+
+
+configfile: "config/config.yaml"
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/simulate.smk"
+include: "workflow/rules/reduce.smk"
+
+
+rule all:
+    input:
+        get_final_output(),
+    default_target: True

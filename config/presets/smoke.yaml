@@ -1,0 +1,17 @@
+# smoke: every rule once, in minutes. An 8d x 8d base, coarse dt, short runs: numbers from
+# this preset check the plumbing, not the physics.
+box: {lx_over_d: 8, ly_over_d: 8}
+timing:
+  dt: 1.0e-4
+  settle_time: 0.3
+  tilt_time: 0.1
+  segment_time: 0.245
+  max_time: 0.98
+  average_time: 0.245
+  samples_per_period: 4
+  contact_samples_per_period: 1
+profiles: {bin_width_over_d: 1.0}
+parallel: {beads_per_rank: 3000, max_ranks: 1}
+rows:
+  g28a: {N: [37500], gamma: [0]}
+  v20: {N: [62500], gamma: [4.26]}

@@ -1,0 +1,114 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: granflow sweep configuration (config/README.md documents every key)
+type: object
+additionalProperties: false
+required: [fidelity, grid, box, timing, rows]
+properties:
+  fidelity:
+    description: preset of numerical knobs, config/presets/<fidelity>.yaml
+    enum: [smoke, quick, paper]
+  seed:
+    description: random seed of the bed and the initial pack
+    type: integer
+    minimum: 1
+    default: 1
+  material:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      d: {type: number, exclusiveMinimum: 0, default: 0.006, description: bead diameter (m)}
+      density: {type: number, exclusiveMinimum: 0, default: 2500.0, description: kg/m^3}
+      youngs_modulus: {type: number, minimum: 5.0e+6, default: 5.0e+6, description: Pa}
+      poisson_ratio: {type: number, exclusiveMinimum: -1, exclusiveMaximum: 0.5, default: 0.45}
+      restitution: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.6}
+      friction_pp: {type: number, minimum: 0, default: 0.5}
+      friction_pw: {type: number, minimum: 0, default: 0.5}
+      rolling_friction: {type: number, minimum: 0, default: 0.02}
+  bed:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      coverage: {type: number, exclusiveMinimum: 0, maximum: 0.5, default: 0.45}
+  vibration:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      frequency: {type: number, exclusiveMinimum: 0, default: 40.816326530612244, description: Hz}
+  box:
+    type: object
+    additionalProperties: false
+    required: [lx_over_d, ly_over_d]
+    properties:
+      lx_over_d: {type: number, exclusiveMinimum: 0}
+      ly_over_d: {type: number, exclusiveMinimum: 0}
+  timing:
+    type: object
+    additionalProperties: false
+    required: [dt]
+    properties:
+      dt: {type: number, exclusiveMinimum: 0, description: requested time step (s)}
+      settle_time: {type: number, minimum: 0, default: 0.5}
+      tilt_time: {type: number, minimum: 0, default: 0.2}
+      segment_time: {type: number, exclusiveMinimum: 0, default: 0.49}
+      max_time: {type: number, minimum: 0, default: 6.0}
+      average_time: {type: number, minimum: 0, default: 1.0}
+      samples_per_period: {type: integer, minimum: 1, default: 4}
+      contact_samples_per_period: {type: integer, minimum: 1, default: 1}
+      thermo_every: {type: integer, minimum: 1, default: 1000}
+      max_dt_rayleigh_fraction: {type: number, exclusiveMinimum: 0, default: 0.3}
+      max_dt_collision_fraction: {type: number, exclusiveMinimum: 0, default: 0.2}
+      impact_speed: {type: number, exclusiveMinimum: 0, default: 1.0}
+      allow_unstable_dt: {type: boolean, default: false}
+  steady:
+    description: steady-state test (granflow.steady), Section 2.2 of the paper
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      window: {type: number, exclusiveMinimum: 0, default: 0.5, description: s}
+      drift_tolerance: {type: number, exclusiveMinimum: 0, default: 0.02}
+      uniformity_tolerance: {type: number, exclusiveMinimum: 0, default: 0.05}
+      v_floor_over_sqrt_gd: {type: number, exclusiveMinimum: 0, default: 0.01}
+      min_flow_time: {type: number, minimum: 0, default: 0.0, description: s}
+  profiles:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      bin_width_over_d: {type: number, exclusiveMinimum: 0, default: 0.5}
+  parallel:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      beads_per_rank: {type: integer, minimum: 1, default: 3000}
+      max_ranks: {type: integer, minimum: 1, default: 2}
+      neighbor_skin_over_d: {type: number, exclusiveMinimum: 0, default: 0.5}
+  rows:
+    description: "which grid rows run: all, or a mapping row id -> subsets of N and gamma"
+    oneOf:
+      - const: all
+      - type: object
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          properties:
+            N: {type: array, items: {type: integer, minimum: 1}, minItems: 1}
+            gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1}
+  grid:
+    type: array
+    minItems: 1
+    items:
+      type: object
+      additionalProperties: false
+      required: [id, regime, lambda_over_d, theta, N, gamma]
+      properties:
+        id: {type: string, pattern: "^[A-Za-z0-9_]+$"}
+        regime: {enum: [gravity, vibration]}
+        lambda_over_d: {type: number, exclusiveMinimum: 0}
+        theta: {type: number, minimum: 0, exclusiveMaximum: 90, description: tilt (deg)}
+        N: {type: array, items: {type: integer, minimum: 1}, minItems: 1}
+        gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1}

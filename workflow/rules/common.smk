@@ -1,0 +1,55 @@
+# Config validation, wildcard constraints and the target lists: the one place that turns the
+# config into jobs. Rules never rebuild this logic.
+from pathlib import Path
+
+from snakemake.utils import validate
+
+from granflow import config as granflow_config
+from granflow import sweep
+from granflow.scene import SceneError
+
+_resolved = granflow_config.resolve(config, Path(workflow.basedir) / "config" / "presets")
+config.clear()
+config.update(_resolved)
+validate(config, "../schemas/config.schema.yaml")
+
+POINTS = {p.name: p for p in sweep.points(config)}
+for _name, _point in POINTS.items():  # refuse a bad scene before any simulation starts
+    try:
+        sweep.scene(config, _point)
+    except SceneError as err:
+        raise ValueError(f"scene {_name}: {err}") from None
+
+SCENE = "theta~{theta}/N~{N}/gamma~{gamma}/dl~{dl}"
+
+
+wildcard_constraints:
+    theta=r"[0-9.]+",
+    N=r"[0-9]+",
+    gamma=r"[0-9.]+",
+    dl=r"[0-9.]+",
+
+
+def point(wildcards):
+    name = SCENE.format(**{k: wildcards[k] for k in ("theta", "N", "gamma", "dl")})
+    if name not in POINTS:
+        raise ValueError(f"scene {name} is not in the configured grid")
+    return POINTS[name]
+
+
+def scene_params(wildcards):
+    return sweep.scene_params(config, point(wildcards))
+
+
+def scene_threads(wildcards):
+    return sweep.ranks(config, point(wildcards))
+
+
+def scene_files(pattern, points=None):
+    """``pattern`` ('results/scenes/{scene}/...') for every point (or the given ones)."""
+    points = POINTS.values() if points is None else points
+    return [pattern.format(scene=p.name) for p in points]
+
+
+def get_final_output():
+    return scene_files("results/scenes/{scene}/profiles.nc")

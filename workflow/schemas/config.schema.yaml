@@ -1,0 +1,1 @@
+../../src/granflow/schemas/config.schema.yaml
