@@ -89,6 +89,10 @@ def write_fits_csv(rows: Iterable[dict[str, object]], path: str | os.PathLike) -
             writer = csv.DictWriter(fh, fieldnames=COLUMNS, extrasaction="raise")
             writer.writeheader()
             for row in rows:
+                unknown = set(row) - set(COLUMNS)
+                if unknown:
+                    raise ValueError(f"row has unknown column(s) {sorted(unknown)}; "
+                                     f"allowed: {', '.join(COLUMNS)}")
                 writer.writerow({k: _cell(row.get(k, "")) for k in COLUMNS})
         os.chmod(tmp, 0o644)  # mkstemp creates 0600; the table is a normal result file
         os.replace(tmp, path)
