@@ -163,16 +163,15 @@ def _curve_fit(name: str, model: Callable[..., np.ndarray], x: np.ndarray, y: np
     if n <= k:
         return failed(name, names, f"too few points: {n} finite point(s) for {k} "
                       f"parameter(s), need at least {k + 1}", n)
-    kw: dict[str, Any] = {}
-    if bounds is not None:
-        kw["bounds"] = bounds
-    if sigma is not None:
-        kw["sigma"] = sigma
+    kw: dict[str, Any] = {"sigma": sigma}
+    if bounds is None:
+        kw["maxfev"] = 2000  # Levenberg-Marquardt
+    else:
+        kw.update(bounds=bounds, max_nfev=2000)  # trust-region reflective
     try:
         with warnings.catch_warnings(), np.errstate(all="ignore"):
             warnings.simplefilter("ignore")
-            popt, pcov = curve_fit(model, x, y, p0=list(p0), maxfev=20000, **kw) \
-                if bounds is None else curve_fit(model, x, y, p0=list(p0), max_nfev=20000, **kw)
+            popt, pcov = curve_fit(model, x, y, p0=list(p0), **kw)
     except Exception as exc:  # noqa: BLE001 -- any optimiser failure is reported, not raised
         return failed(name, names, f"optimiser failed: {type(exc).__name__}: {exc}", n)
     if not np.all(np.isfinite(popt)):
@@ -256,18 +255,17 @@ def flow_rule_hstop(theta_deg: Any, theta1_deg: float, theta2_deg: float, L: flo
 def _flow_rule_p0(theta: np.ndarray, h: np.ndarray, w: np.ndarray) -> tuple[float, float, float]:
     """Grid over (θ1, θ2) with L in closed form (h is linear in L): the best starting point."""
     tmin, tmax = float(theta.min()), float(theta.max())
-    best = (math.inf, tmin - 1.0, tmax + 1.0, 1.0)
-    for th1 in np.linspace(max(0.05, tmin - 15.0), tmin - 0.02, 40):
-        for th2 in np.linspace(tmax + 0.02, min(89.5, tmax + 25.0), 40):
-            g = flow_rule_hstop(theta, th1, th2, 1.0)
-            den = np.sum(w * g * g)
-            if not np.isfinite(den) or den <= 0:
-                continue
-            L = float(np.sum(w * g * h) / den)
-            ssr = float(np.sum(w * (h - L * g) ** 2))
-            if L > 0 and ssr < best[0]:
-                best = (ssr, float(th1), float(th2), L)
-    return best[1], best[2], best[3]
+    th1 = np.linspace(max(0.05, tmin - 15.0), tmin - 0.02, 40)[:, None, None]
+    th2 = np.linspace(tmax + 0.02, min(89.5, tmax + 25.0), 40)[None, :, None]
+    t, t1, t2 = (np.tan(np.radians(a)) for a in (theta[None, None, :], th1, th2))
+    g = np.log((t2 - t1) / (t - t1))  # h_stop/d for L = 1; finite since θ1 < θ < θ2
+    L = np.sum(w * g * h, axis=-1) / np.sum(w * g * g, axis=-1)
+    ssr = np.sum(w * (h - L[..., None] * g) ** 2, axis=-1)
+    ssr = np.where(L > 0, ssr, np.inf)
+    i, j = np.unravel_index(np.argmin(ssr), ssr.shape)
+    if not np.isfinite(ssr[i, j]):
+        return tmin - 1.0, tmax + 1.0, math.nan
+    return float(th1[i, 0, 0]), float(th2[0, j, 0]), float(L[i, j])
 
 
 def fit_flow_rule(theta_deg: Any, h_stop_over_d: Any, h_err_over_d: Any = None) -> FitResult:
@@ -275,8 +273,9 @@ def fit_flow_rule(theta_deg: Any, h_stop_over_d: Any, h_err_over_d: Any = None) 
 
     The law is fitted in the form solved for the measured quantity,
     h_stop/d = L ln[(tan θ2 − tan θ1)/(tan θ − tan θ1)], by nonlinear least squares on h_stop
-    (weighted by ``h_err_over_d`` when given), with θ1 in (0°, min θ) and θ2 in (max θ, 90°)
-    so that every point lies between the divergence and the vanishing angle. Points with
+    (weighted by ``h_err_over_d`` when given), with θ1 in (0°, min θ) and θ2 in (max θ, 89°) so
+    that every point lies between the divergence and the vanishing angle; a parameter ending
+    on one of these bounds (data not shaped like Eq. 1) is a failure. Points with
     h_stop <= 0 (no deposit: the pile flows away) are dropped. The start is the best point of
     a (θ1, θ2) grid with L in closed form.
 
@@ -310,7 +309,7 @@ def fit_flow_rule(theta_deg: Any, h_stop_over_d: Any, h_err_over_d: Any = None) 
     if not math.isfinite(p0[2]) or p0[2] <= 0:
         return failed(name, names, "no flow-rule curve with L > 0 reaches the data "
                       "(h_stop must decrease with θ)", n)
-    bounds = ([0.0, float(theta.max()), 0.0], [float(theta.min()), 90.0, np.inf])
+    bounds = ([0.0, float(theta.max()), 0.0], [float(theta.min()), 89.0, np.inf])
     out = _curve_fit(name, flow_rule_hstop, theta, h, p0, names, sigma=err, bounds=bounds)
     if isinstance(out, FitResult):
         return out
