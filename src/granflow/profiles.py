@@ -19,7 +19,9 @@ Coordinates
     ``slab`` (index of the x-slab); ``component`` (``xx yy zz xz``).
 Profiles on ``z``
     ``phi`` (solid fraction), ``vx vy vz`` (m/s, mass-weighted mean velocity), ``T`` (m^2/s^2,
-    granular temperature <dvx^2+dvy^2+dvz^2> about the local mean, Eq. 8), ``sigma_xx sigma_yy
+    granular temperature <dvx^2+dvy^2+dvz^2> about the local mean, Eq. 8; the mean is
+    the bin's time-averaged velocity, so the oscillation of vy over the vibration period counts
+    as fluctuation), ``sigma_xx sigma_yy
     sigma_zz sigma_xz`` (Pa, kinetic + contact stress, compression positive; ``sigma_xz`` is
     sum f_x l_z / V, the x-force carried across planes normal to z), ``kinetic_stress`` and
     ``contact_stress`` (Pa, on ``component``), ``shear_rate`` (1/s, d vx/dz), ``density``
@@ -101,11 +103,9 @@ def slice_volumes(zc: np.ndarray, r: np.ndarray, z0: float, bin_width: float
     b0 = np.floor((zc - r - z0) / bin_width).astype(np.int64)
     b1 = np.floor((zc + r - z0) / bin_width).astype(np.int64)
     k = int((b1 - b0).max()) + 1
-    bins = b0[:, None] + np.arange(k)[None, :]
-    lo = z0 + bins * bin_width - zc[:, None]
-    vol = (_sphere_cum_volume(lo + bin_width, r[:, None])
-           - _sphere_cum_volume(lo, r[:, None]))
-    return bins, vol
+    edges = b0[:, None] + np.arange(k + 1)[None, :]
+    cum = _sphere_cum_volume(z0 + edges * bin_width - zc[:, None], r[:, None])
+    return edges[:, :-1], np.diff(cum, axis=1)
 
 
 def _segment_fractions(za: np.ndarray, zb: np.ndarray, z0: float, bin_width: float
