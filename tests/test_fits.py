@@ -359,3 +359,14 @@ def test_as_dict_round_trips_values():
     res = F.fit_pouliquen([1.0, 2.0, 3.0], [0.14, 0.27, 0.41])
     d = res.as_dict()
     assert d["params"] == res.params and d["converged"] and "covariance" not in d["extra"]
+
+
+@pytest.mark.parametrize("call", [
+    lambda: F.fit_flow_rule([22, 23, 24], [5, 4]),
+    lambda: F.fit_bagnold([1, 2], [1, 2], "x"),
+    lambda: F.fit_gamma_c([0, 0.1, 0.2], [[1, 2], [3, 4]]),
+    lambda: F.fit_vy_envelope(np.ones(5), z_over_d=np.arange(5.0)),
+    lambda: F.fit_shear_rate_temperature("abc", [1.0]),
+])
+def test_bad_input_never_raises(call):
+    assert_failed(call())

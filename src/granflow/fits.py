@@ -33,6 +33,7 @@ Fig. 10                ``xi_prefactor``, ``xi_exponent``
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -120,6 +121,21 @@ def failed(name: str, parameters: Sequence[str], message: str, n_points: int = 0
     nan = {p: math.nan for p in parameters}
     return FitResult(name=name, params=dict(nan), stds=dict(nan), converged=False,
                      message=message, n_points=int(n_points), r2=math.nan, extra=dict(extra))
+
+
+def _never_raises(name: str, parameters: Sequence[str]) -> Callable[[Callable[..., FitResult]],
+                                                                   Callable[..., FitResult]]:
+    """Turn any exception of a fit function (mismatched shapes, wrong types...) into a
+    failed FitResult, so bad data never raise."""
+    def wrap(fn: Callable[..., FitResult]) -> Callable[..., FitResult]:
+        @functools.wraps(fn)
+        def safe(*args: Any, **kwargs: Any) -> FitResult:
+            try:
+                return fn(*args, **kwargs)
+            except Exception as exc:  # noqa: BLE001
+                return failed(name, parameters, f"bad input: {type(exc).__name__}: {exc}")
+        return safe
+    return wrap
 
 
 def _values(x: Any) -> np.ndarray:
@@ -268,6 +284,7 @@ def _flow_rule_p0(theta: np.ndarray, h: np.ndarray, w: np.ndarray) -> tuple[floa
     return float(th1[i, 0, 0]), float(th2[0, j, 0]), float(L[i, j])
 
 
+@_never_raises("Eq. 1 flow rule", ["theta1_deg", "theta2_deg", "L"])
 def fit_flow_rule(theta_deg: Any, h_stop_over_d: Any, h_err_over_d: Any = None) -> FitResult:
     """Fit Pouliquen's flow rule, Eq. 1, to deposit heights.
 
@@ -321,6 +338,7 @@ def fit_flow_rule(theta_deg: Any, h_stop_over_d: Any, h_err_over_d: Any = None) 
 # --------------------------------------------------------------------------------------------
 
 
+@_never_raises("Eq. 2 packing fraction", ["c3D"])
 def fit_packing_fraction(theta_deg: Any, phi: Any, theta_c_deg: float,
                          phi_max: float = PHI_MAX, phi_err: Any = None) -> FitResult:
     """Fit c3D of Eq. 2, φ(θ) = φ_max − c3D (θ − θc), with φ_max imposed.
@@ -364,6 +382,7 @@ def bagnold_profile(z: Any, a: float, h: float) -> np.ndarray:
     return a * (h**1.5 - np.clip(h - _values(z), 0.0, None) ** 1.5)
 
 
+@_never_raises("Eq. 4 Bagnold profile", ["a_bagnold"])
 def fit_bagnold(z: Any, v: Any, h: float, v_err: Any = None) -> FitResult:
     """Fit the amplitude of the Bagnold profile, Eq. 4, with the free-surface height imposed.
 
@@ -395,6 +414,7 @@ def fit_bagnold(z: Any, v: Any, h: float, v_err: Any = None) -> FitResult:
     return _proportional(name, "a_bagnold", shape, vv, sigma=err, h=float(h))
 
 
+@_never_raises("Eq. 4 alternative: linear profile", ["b_linear", "v0_linear"])
 def fit_linear_profile(z: Any, v: Any, offset: bool = True, v_err: Any = None) -> FitResult:
     """Fit a linear velocity profile v = b z (+ v0), the thin-pile alternative to Eq. 4.
 
@@ -456,6 +476,7 @@ def h_stop_eff(h_stop_nv: Any, d_over_lambda: float) -> Any:
     return h_stop_nv * d_over_lambda
 
 
+@_never_raises("Eq. 5 Pouliquen scaling", ["beta_pouliquen"])
 def fit_pouliquen(h_over_h_stop: Any, froude: Any) -> FitResult:
     """Fit Pouliquen's scaling, Eq. 5, Fr = v/sqrt(gh) = β h/h_stop (through the origin).
 
@@ -468,6 +489,7 @@ def fit_pouliquen(h_over_h_stop: Any, froude: Any) -> FitResult:
     return _proportional("Eq. 5 Pouliquen scaling", "beta_pouliquen", x, y)
 
 
+@_never_raises("Eq. 6 surface Froude", ["c_surface"])
 def fit_froude_surface(h_over_h_stop_eff: Any, surface_froude: Any) -> FitResult:
     """Fit the surface form of Eq. 6, v_s/sqrt(gh) = c (h/h_stop^eff − 1) (Fig. 7).
 
@@ -482,6 +504,7 @@ def fit_froude_surface(h_over_h_stop_eff: Any, surface_froude: Any) -> FitResult
     return _proportional("Eq. 6 surface Froude", "c_surface", x - 1.0, y)
 
 
+@_never_raises("Eq. 6 Froude (direct)", ["beta_tilde_direct"])
 def fit_beta_tilde(h_over_h_stop_eff: Any, froude: Any) -> FitResult:
     """Direct fit of Eq. 6, Fr = v/sqrt(gh) = β̃ (h/h_stop^eff − 1), on the mean velocity.
 
@@ -494,6 +517,7 @@ def fit_beta_tilde(h_over_h_stop_eff: Any, froude: Any) -> FitResult:
     return _proportional("Eq. 6 Froude (direct)", "beta_tilde_direct", x - 1.0, y)
 
 
+@_never_raises("Eq. 6 velocity ratio <v/v_s>", ["v_over_vs"])
 def fit_velocity_ratio(v_mean: Any, v_surface: Any) -> FitResult:
     """Mean ratio <v/v_s> of depth-averaged to surface velocity (Fig. 7 inset).
 
@@ -519,6 +543,7 @@ def fit_velocity_ratio(v_mean: Any, v_surface: Any) -> FitResult:
                      extra={"spread": spread, "space": "linear", "n_free": 1})
 
 
+@_never_raises("Eq. 6 Froude (c x <v/v_s>)", ["beta_tilde"])
 def beta_tilde_from_surface(surface: FitResult, ratio: FitResult) -> FitResult:
     """β̃ = c × <v/v_s>, as the paper obtains β̃_simu (Section 3.2.2).
 
@@ -557,6 +582,7 @@ def beta_tilde_from_surface(surface: FitResult, ratio: FitResult) -> FitResult:
 # --------------------------------------------------------------------------------------------
 
 
+@_never_raises("Fig. 6 critical relative acceleration", ["h0_over_d", "Gamma_c"])
 def fit_gamma_c(gamma: Any, h_stop_over_d: Any, h_err_over_d: Any = None) -> FitResult:
     """Critical relative acceleration Γc where h_stop vanishes at fixed θ/θc (Fig. 6).
 
@@ -618,6 +644,7 @@ def exponential_profile(z_over_d: Any, vs_over_sqrt_gd: float, xi_over_d: float,
     return vs_over_sqrt_gd * -np.expm1(-z / xi_over_d) / -np.expm1(-H_over_d / xi_over_d)
 
 
+@_never_raises("Eq. 7 exponential profile", ["vs_over_sqrt_gd", "xi_over_d"])
 def fit_exponential_profile(z_over_d: Any, v_over_sqrt_gd: Any, H_over_d: float,
                             v_err: Any = None) -> FitResult:
     """Fit the exponential profile, Eq. 7, with the pile height H imposed.
@@ -675,6 +702,7 @@ def fit_exponential_profile(z_over_d: Any, v_over_sqrt_gd: Any, H_over_d: float,
 # --------------------------------------------------------------------------------------------
 
 
+@_never_raises("Eq. 9 shear rate vs temperature", ["alpha", "beta"])
 def fit_shear_rate_temperature(T_over_gd: Any, shear_rate: Any,
                                method: str = "loglog") -> FitResult:
     """Fit Eq. 9, γ̇ sqrt(d/g) = α (T/(gd))^β, over many (z, run) points (Fig. 11).
@@ -741,6 +769,7 @@ def _window(z: np.ndarray, z_window: tuple[float | None, float | None] | None) -
     return (z >= lo) & (z <= hi)
 
 
+@_never_raises("Eq. 10 temperature decay", ["T0_over_Tmax", "ell_over_d"])
 def fit_temperature_decay(z_over_d: Any, T: Any,
                           z_window: tuple[float | None, float | None] | None = None) -> FitResult:
     """Fit Eq. 10, T(z)/T_max = A exp(−z/ℓ) with ℓ = βξ, away from the boundaries (Fig. 12).
@@ -833,6 +862,7 @@ def vy_envelope(vy: Any, method: str = "rms", phase_dim: str = "phase") -> Any:
         return np.nanmax(np.abs(a), axis=0)
 
 
+@_never_raises("Eq. 12 v_y envelope", ["gamma_vy", "kappa", "delta_over_d"])
 def fit_vy_envelope(vy: Any, z_over_d: Any = None, method: str = "rms",
                     z_window: tuple[float | None, float | None] | None = None,
                     phase_dim: str = "phase", z_dim: str = "z") -> FitResult:
@@ -898,11 +928,12 @@ def fit_vy_envelope(vy: Any, z_over_d: Any = None, method: str = "rms",
 # --------------------------------------------------------------------------------------------
 
 
+@_never_raises("Fig. 10 xi/d power law in Gamma", ["xi_prefactor", "xi_exponent"])
 def fit_xi_power_law(gamma: Any, xi_over_d: Any, xi_err: Any = None) -> FitResult:
     """Fit ξ/d = a Γ^p across runs (Fig. 10; the paper finds ξ/d ∝ 1/Γ, p ≈ −1).
 
     Linear least squares of ln(ξ/d) on ln Γ; ``xi_err`` (absolute errors of ξ/d) weight the
-    points as σ_ln = err/ξ. Only Γ > 0 and ξ > 0 are used. σ_a = a σ_ln a; R² is in log space.
+    points as σ_ln = err/ξ. Only Γ > 0 and ξ > 0 are used. σ_a = a σ(ln a); R² is in log space.
 
     Parameters
     ----------
