@@ -173,7 +173,7 @@ def _at_bound(p: float, lo: float, hi: float) -> str:
 def _curve_fit(name: str, model: Callable[..., np.ndarray], x: np.ndarray, y: np.ndarray,
                p0: Sequence[float], names: Sequence[str], sigma: np.ndarray | None = None,
                bounds: tuple[Sequence[float], Sequence[float]] | None = None,
-               space: str = "linear") -> FitResult | tuple[np.ndarray, np.ndarray, float]:
+               ) -> FitResult | tuple[np.ndarray, np.ndarray, float]:
     """Run ``curve_fit`` and return (popt, pcov, r2), or a failed FitResult saying why."""
     n, k = int(y.size), len(names)
     if n <= k:
@@ -625,7 +625,7 @@ def fit_gamma_c(gamma: Any, h_stop_over_d: Any, h_err_over_d: Any = None) -> Fit
     res = _result(name, ["h0_over_d"], [h0], pcov[:1, :1], g.size, r2,
                   derived={"Gamma_c": (gc, gc * math.sqrt(max(rel2, 0.0)))},
                   slope=float(-s), slope_std=float(math.sqrt(pcov[1, 1])))
-    res.extra.update(n_free=2, covariance=np.asarray(pcov).tolist())
+    res.extra.update(n_free=2, covariance_h0_slope=np.asarray(pcov).tolist())
     return res
 
 
