@@ -33,7 +33,7 @@ from typing import Iterable, Iterator, Sequence
 import numpy as np
 
 __all__ = ["Snapshot", "DumpFormatError", "iter_snapshots", "read_snapshots",
-           "CONTACT_COLUMNS"]
+           "sorted_segments", "format_snapshot", "CONTACT_COLUMNS"]
 
 #: names given to the 12 columns of ``compute pair/gran/local pos id force`` (manual order:
 #: pos, vel, id, force). Verified with LIGGGHTS 3.8: ``f`` is the force acting on particle 1,
@@ -142,8 +142,6 @@ class _Reader:
             buf, pos = self._buf, self._pos
             have = buf.count(b"\n", pos)
             if have >= need:
-                end = pos
-                # jump near the target with one find per line only in the last stretch
                 if need == have:
                     end = buf.rfind(b"\n", pos) + 1
                 else:

@@ -48,9 +48,7 @@ Conventions
 
 from __future__ import annotations
 
-import math
-import os
-from typing import Callable, Iterable, Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 import xarray as xr
@@ -65,8 +63,6 @@ SURFACE_DEPTH_D = 2.0
 
 _COMPONENTS = ("xx", "yy", "zz", "xz")
 _PAIRS = {"xx": (0, 0), "yy": (1, 1), "zz": (2, 2), "xz": (0, 2), "xy": (0, 1), "yz": (1, 2)}
-
-Paths = "str | os.PathLike | Iterable[str | os.PathLike]"
 
 
 # ----------------------------------------------------------------------------- geometry
