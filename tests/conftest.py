@@ -1,0 +1,26 @@
+"""Shared fixtures: the repository root and the paper's material."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from granflow.scene import Bed, Box, Material, Scene, Timing, Vibration
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture
+def root() -> Path:
+    return ROOT
+
+
+def tiny_scene(**overrides) -> Scene:
+    """A scene of a few hundred beads that LIGGGHTS runs in seconds."""
+    kwargs = dict(material=Material(), box=Box(8, 8), bed=Bed(), theta_deg=24.0,
+                  n_particles=300, vibration=Vibration(gamma=0.0),
+                  timing=Timing(dt=1e-4, settle_time=0.2, tilt_time=0.1, segment_time=0.098,
+                                max_time=0.4, average_time=0.196))
+    kwargs.update(overrides)
+    return Scene(**kwargs)

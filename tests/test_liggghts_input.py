@@ -1,0 +1,80 @@
+import re
+
+import pytest
+
+from granflow import liggghts_input as li
+from granflow.scene import Material, Timing, Vibration
+
+from conftest import tiny_scene
+
+
+def _segment(scene, **kw):
+    return li.segment_input(scene, segment=1, restart_in="in.restart", restart_out="out.restart",
+                            atom_dump="a.dump", contact_dump="c.contacts",
+                            segment_steps=2 * scene.steps_per_period, **kw)
+
+
+def test_rolling_friction_only_when_mu_r_positive():
+    with_rf = _segment(tiny_scene())
+    assert "rolling_friction cdt" in with_rf and "coefficientRollingFriction" in with_rf
+    without = _segment(tiny_scene(material=Material(rolling_friction=0.0)))
+    assert "rolling_friction" not in without.replace("# no rolling friction", "")
+    assert "coefficientRollingFriction" not in without
+
+
+def test_vibration_fix_only_when_gamma_positive():
+    still = _segment(tiny_scene())
+    assert "fix move" not in still and "wiggle" not in still
+    scene = tiny_scene(vibration=Vibration(gamma=2.13))
+    vib = _segment(scene)
+    m = re.search(r"fix\s+vibrate bed move wiggle 0.0 (\S+) 0.0 (\S+)", vib)
+    assert m, vib
+    assert float(m.group(1)) == pytest.approx(scene.vibration.amplitude, rel=1e-9)
+    assert float(m.group(2)) == pytest.approx(0.0245, rel=1e-9)
+    assert "NULL" not in vib
+
+
+def test_tilted_gravity_and_periodic_box():
+    scene = tiny_scene(theta_deg=30)
+    text = _segment(scene)
+    assert "boundary        p p fm" in text
+    m = re.search(r"gravity 9.81 vector (\S+) 0.0 (\S+)", text)
+    assert float(m.group(1)) == pytest.approx(0.5)
+    assert float(m.group(2)) == pytest.approx(-(3**0.5) / 2)
+
+
+def test_dumps_only_the_reduced_columns():
+    scene = tiny_scene()
+    text = _segment(scene)
+    m = re.search(r"dump\s+atoms all custom (\d+) a.dump (.*)", text)
+    assert int(m.group(1)) == scene.sample_every
+    assert tuple(m.group(2).split()) == li.ATOM_COLUMNS
+    assert "pair/gran/local pos id force" in text
+
+
+def test_segment_must_be_whole_periods():
+    scene = tiny_scene()
+    with pytest.raises(ValueError, match="not a multiple"):
+        li.segment_input(scene, segment=1, restart_in="a", restart_out="b", atom_dump="c",
+                         contact_dump="d", segment_steps=scene.steps_per_period + 1)
+
+
+def test_settle_then_tilt_and_data_file(tmp_path):
+    scene = tiny_scene()
+    info = li.write_scene_files(scene, tmp_path)
+    settle = (tmp_path / "settle.in").read_text()
+    assert settle.index("vector 0.0 0.0 -1.0") < settle.index("v_gx")
+    assert f"run             {scene.steps(scene.timing.settle_time)}" in settle
+    data = (tmp_path / "initial.data").read_text().splitlines()
+    n_atoms = int(data[2].split()[0])
+    assert n_atoms == info["n_bed"] + scene.n_particles
+    atoms = [l.split() for l in data[data.index("Atoms") + 2:] if l.strip()]
+    assert len(atoms) == n_atoms
+    bed = [a for a in atoms if a[1] == "2"]
+    assert len(bed) == info["n_bed"] and all(int(a[0]) <= info["n_bed"] for a in bed)
+
+
+def test_delete_block_for_probes():
+    text = _segment(tiny_scene(), delete_above=0.05)
+    assert "region          cut block INF INF INF INF 0.05 INF" in text
+    assert "delete_atoms    region cut compress no" in text

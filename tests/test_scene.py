@@ -1,0 +1,76 @@
+import math
+
+import pytest
+
+from granflow import contact
+from granflow.scene import (G, Bed, Box, Material, Scene, SceneError, Timing, Vibration,
+                            n_for_height, scale_paper_n)
+
+from conftest import tiny_scene
+
+
+def test_amplitude_from_gamma():
+    vib = Vibration(gamma=2.13, frequency=1 / 0.0245)
+    assert vib.amplitude * (2 * math.pi * vib.frequency) ** 2 / G == pytest.approx(2.13)
+    assert vib.amplitude == pytest.approx(3.18e-4, rel=1e-2)  # 0.053 d for d = 6 mm
+
+
+@pytest.mark.parametrize("dt", [5e-5, 7.3e-5, 1e-4, 1e-6])
+def test_dt_divides_period_exactly(dt):
+    s = tiny_scene(timing=Timing(dt=dt))
+    n = s.vibration.period / s.dt
+    assert n == pytest.approx(round(n), abs=1e-9)
+    assert s.steps_per_period % s.timing.samples_per_period == 0
+    assert s.dt <= dt * (1 + 1e-12)
+    assert s.sample_every * s.timing.samples_per_period == s.steps_per_period
+
+
+def test_paper_period_and_sampling():
+    s = tiny_scene(timing=Timing(dt=1e-6))
+    assert s.steps_per_period == 24500  # 24.5 ms at 1e-6 s
+    assert s.sample_every == 6125  # T / 4
+
+
+def test_n_for_height_matches_fig2_caption():
+    assert n_for_height(25, Box(20, 100)) == 62500
+    assert scale_paper_n(62500, Box(10, 10)) == 3125
+    s = tiny_scene(box=Box(20, 100), n_particles=62500)
+    assert s.nominal_height_over_d() == pytest.approx(25)
+
+
+def test_unstable_dt_refused_with_override():
+    with pytest.raises(SceneError, match=r"timing.dt = 0.0002 .*Rayleigh time"):
+        tiny_scene(timing=Timing(dt=2e-4))
+    s = tiny_scene(timing=Timing(dt=2e-4, allow_unstable_dt=True))
+    assert s.dt <= 2e-4
+
+
+def test_time_scales():
+    m = Material()
+    assert contact.rayleigh_time(m) == pytest.approx(3.78e-4, rel=0.01)
+    assert contact.hertz_collision_time(m, 1.0) == pytest.approx(0.77e-3, rel=0.03)
+
+
+def test_round_trip_dict():
+    s = tiny_scene(vibration=Vibration(gamma=4.26))
+    assert Scene.from_dict(s.to_dict()) == s
+
+
+@pytest.mark.parametrize("make, message", [
+    (lambda: tiny_scene(theta_deg=95), r"theta = 95 .*0 <= theta < 90"),
+    (lambda: tiny_scene(theta_deg=-1), r"theta = -1 "),
+    (lambda: Vibration(gamma=-1), r"vibration.gamma = -1 .*Gamma >= 0"),
+    (lambda: Vibration(frequency=0), r"vibration.frequency = 0 .*f > 0"),
+    (lambda: Material(d=0), r"material.d = 0 .*d > 0"),
+    (lambda: Material(restitution=0), r"material.restitution = 0 .*0 < e <= 1"),
+    (lambda: Material(restitution=1.2), r"material.restitution = 1.2"),
+    (lambda: Bed(lambda_over_d=0), r"bed.lambda_over_d = 0 .*lambda/d > 0"),
+    (lambda: tiny_scene(n_particles=10), r"N = 10 .*N >= 64 \(one layer"),
+    (lambda: tiny_scene(box=Box(5, 8)), r"box.lx_over_d = 5 .*>= 2 lambda/d = 6"),
+    (lambda: tiny_scene(box=Box(8, 4)), r"box.ly_over_d = 4 .*narrower than 2 lambda"),
+    (lambda: Material(youngs_modulus=1e6), r"material.youngs_modulus = 1000000.0 .*5e6"),
+    (lambda: Material(poisson_ratio=0.5), r"material.poisson_ratio = 0.5"),
+])
+def test_bad_values_refused_with_key_value_range(make, message):
+    with pytest.raises(SceneError, match=message):
+        make()
