@@ -1,6 +1,6 @@
 rule simulate:
     output:
-        "results/scenes/" + SCENE + "/run/manifest.json",
+        f"results/scenes/{SCENE}/run/manifest.json",
     params:
         scene=scene_params,
         name=lambda wc: point(wc).name,
@@ -9,8 +9,8 @@ rule simulate:
     resources:
         mem_mb=1000,
     log:
-        "logs/simulate/" + SCENE + ".log",
+        f"logs/simulate/{SCENE}.log",
     benchmark:
-        "benchmarks/simulate/" + SCENE + ".tsv"
+        f"benchmarks/simulate/{SCENE}.tsv"
     script:
         "../scripts/simulate.py"
