@@ -237,6 +237,11 @@ def simulate(scene: Scene, run_dir: str | Path, *, controller: Controller,
     save.t = wall0  # type: ignore[attr-defined]
     watchdog = Watchdog(scene, scene.n_particles, progress)
 
+    requested = scene.timing.dt
+    if abs(scene.dt - requested) > 1e-12 * requested:
+        log(f"[{label}] time step lowered from the requested {requested:.6g} s to "
+            f"{scene.dt:.6g} s so that the vibration period {scene.vibration.period:.6g} s "
+            f"is exactly {scene.steps_per_period} steps")
     if state.segments:
         log(f"[{label}] resuming after segment {state.segments[-1].index} "
             f"(t = {state.t_now:.3f} s)")
@@ -315,6 +320,7 @@ def simulate(scene: Scene, run_dir: str | Path, *, controller: Controller,
         "bed_coverage": info["bed_coverage"],
         "bed_top": scene.bed_top,
         "dt": scene.dt,
+        "dt_requested": scene.timing.dt,
         "steps_per_period": scene.steps_per_period,
         "samples_per_period": scene.timing.samples_per_period,
         "segments": [s.to_dict() for s in state.segments],
