@@ -5,7 +5,9 @@ from __future__ import annotations
 import os
 import re
 import shutil
+import signal
 import subprocess
+import sys
 from pathlib import Path
 from typing import Callable, Sequence
 
@@ -65,6 +67,30 @@ def check_output(text: str, log_file: str | Path) -> None:
             raise LiggghtsError(f"LIGGGHTS run failed ({line!r}); see {log_file}")
 
 
+def _load_libc():
+    if not sys.platform.startswith("linux"):
+        return None
+    try:
+        import ctypes
+
+        return ctypes.CDLL(None, use_errno=True)
+    except OSError:
+        return None
+
+
+_LIBC = _load_libc()  # loaded once here: nothing is imported in the forked child
+
+
+def _die_with_parent() -> None:
+    """In the child before exec: ask Linux to SIGKILL it when its parent dies.
+
+    A ``simulate`` job killed with SIGKILL cannot stop LIGGGHTS itself; without this the
+    orphaned binary keeps running and writing the segment's ``.part`` files.
+    """
+    if _LIBC is not None:
+        _LIBC.prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG = 1
+
+
 def run(input_file: str | Path, cwd: str | Path, log_file: str | Path | None = None,
         ranks: int = 1, variables: dict[str, str] | None = None,
         on_line: Callable[[str], None] | None = None,
@@ -78,7 +104,9 @@ def run(input_file: str | Path, cwd: str | Path, log_file: str | Path | None = N
     cmd = command(input_file, log_file, ranks, variables) + list(extra_args)
     lines: list[str] = []
     with subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                          text=True, bufsize=1) as proc:
+                          text=True, bufsize=1,
+                          preexec_fn=_die_with_parent if _LIBC is not None else None
+                          ) as proc:
         assert proc.stdout is not None
         try:
             for line in proc.stdout:
