@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import json
 import math
+import mmap
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
@@ -22,6 +24,39 @@ from granflow.scene import G, Scene
 from granflow.simulate import Action, RunState, _averaging_action
 
 TIMESERIES = "timeseries.nc"
+
+
+class BrokenRunError(RuntimeError):
+    """A run's output cannot be trusted (NaN or inf in a dump); the message names the file."""
+
+
+_NOT_FINITE = re.compile(rb"nan|inf", re.IGNORECASE)
+
+
+def check_finite(path: str | Path, log_file: str | Path | None = None) -> None:
+    """Raise :class:`BrokenRunError` if the text dump ``path`` holds a NaN or an inf.
+
+    The dump readers would average such a value away (or into every bin); a broken
+    simulation must never become a plausible profile. A byte scan, no parsing.
+    """
+    path = Path(path)
+    if path.stat().st_size == 0:
+        return
+    with open(path, "rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
+        m = _NOT_FINITE.search(mm)
+        if m is None:
+            return
+        line_no = mm[:m.start()].count(b"\n") + 1
+        start = mm.rfind(b"\n", 0, m.start()) + 1
+        end = mm.find(b"\n", m.end())
+        line = mm[start:end if end >= 0 else len(mm)].decode(errors="replace").strip()
+    where = f"; see {log_file}" if log_file else ""
+    raise BrokenRunError(f"non-finite value in {path} line {line_no} ({line[:120]!r}): "
+                         f"the simulation blew up{where}")
+
+
+def _segment_log(run_dir: Path, atom_dump: str) -> Path:
+    return run_dir / (Path(atom_dump).stem + ".log")
 
 
 @dataclass(frozen=True)
@@ -52,6 +87,7 @@ def run_time_series(scene: Scene, run_dir: Path, state: RunState) -> xr.Dataset:
         parts.append(cached)
     new = [s for s in state.segments if s.index not in done]
     for seg in new:
+        check_finite(run_dir / seg.atom_dump, _segment_log(run_dir, seg.atom_dump))
         ts = profiles.time_series([run_dir / seg.atom_dump], z0=scene.bed_top, dt=scene.dt,
                                   bed_type=BED_TYPE, d=scene.d,
                                   density=scene.material.density)
@@ -102,7 +138,8 @@ def reduce_run(manifest_path: str | Path, out_path: str | Path, *, bin_width_ove
     """Depth profiles of a finished run, averaged over its averaging segments.
 
     A run that gave up unsteady is averaged over its last ``timing.average_time`` and
-    carries ``steady = 0`` in its attributes; it is never passed off as steady.
+    carries ``steady = 0`` in its attributes; it is never passed off as steady. A dump
+    holding NaN or inf raises :class:`BrokenRunError` and nothing is written.
     """
     manifest_path = Path(manifest_path)
     run_dir = manifest_path.parent
@@ -113,6 +150,11 @@ def reduce_run(manifest_path: str | Path, out_path: str | Path, *, bin_width_ove
     if not chosen:  # gave up: the last average_time of the run, marked unsteady
         n = max(1, math.ceil(scene.timing.average_time / scene.timing.segment_time - 1e-9))
         chosen = segments[-n:]
+    for seg in segments:  # the time series reads every segment, the profiles the chosen
+        log_file = _segment_log(run_dir, seg["atom_dump"])
+        check_finite(run_dir / seg["atom_dump"], log_file)
+        if seg in chosen:
+            check_finite(run_dir / seg["contact_dump"], log_file)
     ds = profiles.depth_profiles(
         [run_dir / s["atom_dump"] for s in chosen],
         [run_dir / s["contact_dump"] for s in chosen],
