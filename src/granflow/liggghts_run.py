@@ -46,7 +46,7 @@ def command(input_file: str | Path, log_file: str | Path, ranks: int = 1,
     cmd: list[str] = []
     if ranks > 1:
         launcher = os.environ.get("GRANFLOW_MPIRUN", "mpirun")
-        cmd += launcher.split() + ["-np", str(ranks)]
+        cmd += launcher.split() + ["-n", str(ranks)]  # -n: mpirun, mpiexec and srun
         if os.geteuid() == 0 and "mpirun" in launcher:
             cmd.append("--allow-run-as-root")
     cmd += [executable(), "-in", str(input_file), "-log", str(log_file), "-nocite",

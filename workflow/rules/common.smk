@@ -45,6 +45,29 @@ def scene_threads(wildcards):
     return sweep.ranks(config, point(wildcards))
 
 
+def on_slurm():
+    """True under snakemake-executor-plugin-slurm (submitting, or inside its job step)."""
+    return getattr(workflow.executor_plugin, "name", "").startswith("slurm")
+
+
+def scene_mpi(wildcards):
+    """The `mpi` resource of a simulate job: its MPI launcher, only for more than one rank.
+
+    Under SLURM it is `srun` (the plugin then asks for `tasks` ranks, one CPU each); a
+    one-rank job leaves it out (the plugin refuses `mpi` with tasks = 1). Locally it is
+    `mpirun`, and the rank count is the job's threads, which Snakemake caps at --cores.
+    The environment variable GRANFLOW_MPIRUN overrides the launcher in either case.
+    """
+    if scene_threads(wildcards) < 2:
+        return None  # resource left out
+    return "srun" if on_slurm() else "mpirun"
+
+
+def scene_cpus_per_task(wildcards):
+    """CPUs per SLURM task: 1 for an MPI job (one per rank), else the job's threads."""
+    return 1 if scene_mpi(wildcards) else scene_threads(wildcards)
+
+
 def scene_files(pattern, points=None):
     """``pattern`` ('results/scenes/{scene}/...') for every point (or the given ones)."""
     points = POINTS.values() if points is None else points

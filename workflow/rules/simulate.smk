@@ -8,6 +8,10 @@ rule simulate:
     threads: scene_threads
     resources:
         mem_mb=1000,
+        # MPI: under SLURM `tasks` ranks launched by `mpi` (srun); see scene_mpi
+        tasks=scene_threads,
+        mpi=scene_mpi,
+        cpus_per_task=scene_cpus_per_task,
     log:
         f"logs/simulate/{SCENE}.log",
     benchmark:

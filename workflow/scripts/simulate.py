@@ -1,5 +1,12 @@
-"""Snakemake adapter: run one scene through LIGGGHTS (granflow.simulate)."""
+"""Snakemake adapter: run one scene through LIGGGHTS (granflow.simulate).
 
+MPI: the `mpi` resource (set by common.smk only for more than one rank) names the launcher,
+`srun` under SLURM, `mpirun` locally; an explicit GRANFLOW_MPIRUN in the environment wins.
+Under SLURM the rank count is the job's `tasks` (the ranks SLURM allocated, maybe across
+nodes); locally it is the job's threads, which Snakemake caps at --cores.
+"""
+
+import os
 import sys
 from pathlib import Path
 
@@ -10,7 +17,16 @@ from granflow.simulate import simulate
 log = open(snakemake.log[0], "a", buffering=1)
 sys.stdout = sys.stderr = log
 
-scene = Scene.from_dict({**snakemake.params.scene, "mpi_ranks": snakemake.threads})
+launcher = snakemake.resources.get("mpi")
+ranks = snakemake.threads
+if launcher:
+    os.environ.setdefault("GRANFLOW_MPIRUN", launcher)
+    if os.environ.get("SLURM_JOB_ID"):
+        ranks = int(snakemake.resources.get("tasks", ranks))  # what SLURM allocated
+print(f"simulate: {ranks} MPI rank(s)"
+      + (f" with {os.environ['GRANFLOW_MPIRUN']!r}" if ranks > 1 else ""), flush=True)
+
+scene = Scene.from_dict({**snakemake.params.scene, "mpi_ranks": ranks})
 run_dir = Path(snakemake.output[0]).parent
 simulate(scene, run_dir, controller=controller_for(scene, snakemake.params.steady),
          scene_name=snakemake.params.name,
