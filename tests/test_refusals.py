@@ -1,0 +1,168 @@
+"""Issue 7, item 1: what cannot work is refused before anything runs.
+
+Each case names the key, the value and the allowed range in its message. The config cases
+go through the schema (``granflow.config.resolve``), the scene cases through the typed
+``Scene`` (``granflow.scene``), and a time step that does not divide the vibration period is
+lowered and *reported*: logged by ``simulate`` and recorded in the manifest.
+"""
+
+import copy
+import re
+from pathlib import Path
+
+import pytest
+import yaml
+
+from granflow import config as gconfig
+from granflow import simulate as gsim
+from granflow import sweep
+from granflow.scene import Bed, Box, Material, SceneError, Timing, Vibration
+
+from conftest import tiny_scene
+
+
+@pytest.fixture
+def user(root):
+    return yaml.safe_load((root / "config" / "config.yaml").read_text())
+
+
+def resolve(root, cfg):
+    return gconfig.resolve(cfg, root / "config" / "presets")
+
+
+def _set(data, path, value):
+    node = data
+    for key in path[:-1]:
+        node = node.setdefault(key, {}) if isinstance(key, str) else node[key]
+    node[path[-1]] = value
+
+
+# ---- the schema: refused before Snakemake builds a single job ---------------------------
+@pytest.mark.parametrize("path, value, message", [
+    (("grid", 0, "theta"), 90, r"'grid\[0\].theta' = 90: must be < 90"),
+    (("grid", 0, "theta"), "steep", r"'grid\[0\].theta' = 'steep': must be of type number"),
+    # a bad value inside 'rows' (a oneOf) is named only as the whole 'rows' mapping
+    (("rows",), {"g24a": {"gamma": [-0.5]}},
+     r"config key 'rows' = \{'g24a': \{'gamma': \[-0.5\]\}.* is not valid under any"),
+    (("vibration", "frequency"), -40.8, r"'vibration.frequency' = -40.8: must be > 0"),
+    (("material", "d"), -0.006, r"'material.d' = -0.006: must be > 0"),
+    (("grid", 0, "lambda_over_d"), -3, r"'grid\[0\].lambda_over_d' = -3: must be > 0"),
+    (("material", "restitution"), -0.2, r"'material.restitution' = -0.2: must be > 0"),
+    (("material", "restitution"), 1.0001, r"'material.restitution' = 1.0001: must be <= 1"),
+    (("grid", 0, "N"), [0], r"'grid\[0\].N\[0\]' = 0: must be >= 1"),
+    (("box", "lx_over_d"), 0, r"'box.lx_over_d' = 0: must be > 0"),
+    (("timing", "dt"), 0, r"'timing.dt' = 0: must be > 0"),
+    (("timing", "dtt"), 1e-5, r"unknown key\(s\) \['dtt'\] in config key 'timing'"),
+    (("grid", 0, "mu"), 0.4, r"unknown key\(s\) \['mu'\] in config key 'grid\[0\]'"),
+    (("steady", "windows"), 1, r"unknown key\(s\) \['windows'\] in config key 'steady'"),
+    (("timing", "allow_unstable_dt"), "yes",
+     r"'timing.allow_unstable_dt' = 'yes': must be of type boolean"),
+])
+def test_config_refused_with_key_value_range(root, user, path, value, message):
+    bad = copy.deepcopy(user)
+    _set(bad, path, value)
+    with pytest.raises(gconfig.ConfigError, match=message):
+        resolve(root, bad)
+
+
+# ---- the scene: physical checks that need more than one key ---------------------------
+def _config_scenes(root, user, overrides):
+    cfg = resolve(root, gconfig.deep_merge(user, overrides))
+    return [sweep.scene(cfg, p) for p in sweep.points(cfg)]
+
+
+@pytest.mark.parametrize("overrides, message", [
+    # 10d x 10d base: one layer is 100 beads; Table 2's N = 1000 scales to 50
+    ({"grid": [{"id": "x", "regime": "gravity", "lambda_over_d": 3, "theta": 24,
+                "N": [1000], "gamma": [0]}], "rows": "all"},
+     r"N = 50 is not allowed: N >= 100 \(one layer of beads on the 10d x 10d base\)"),
+    # lambda = 6d needs a base of at least 12d
+    ({"grid": [{"id": "x", "regime": "gravity", "lambda_over_d": 6, "theta": 24,
+                "N": [62500], "gamma": [0]}], "rows": "all"},
+     r"box.lx_over_d = 10 is not allowed: >= 2 lambda/d = 12 \(a base narrower than 2 lambda"),
+    ({"timing": {"dt": 2e-4}},
+     r"timing.dt = 0.0002 is not allowed: dt <= 0.3 x Rayleigh time = 0.000113 s"),
+    # below the Rayleigh limit but a collision would be resolved by fewer than 1/0.05 steps
+    ({"timing": {"dt": 5e-5, "max_dt_collision_fraction": 0.05}},
+     r"timing.dt = 5e-05 is not allowed: dt <= 0.05 x Hertz contact time at 1 m/s = "
+     r"3.8\de-05 s \(collisions unresolved above; set timing.allow_unstable_dt: true"),
+])
+def test_scene_refused_from_config(root, user, overrides, message):
+    with pytest.raises(SceneError, match=message):
+        _config_scenes(root, user, overrides)
+
+
+@pytest.mark.parametrize("make, message", [
+    (lambda: tiny_scene(theta_deg=90), r"theta = 90 is not allowed: 0 <= theta < 90 deg"),
+    (lambda: Vibration(gamma=-0.001), r"vibration.gamma = -0.001 is not allowed: Gamma >= 0"),
+    (lambda: Vibration(frequency=-1), r"vibration.frequency = -1 is not allowed: f > 0 Hz"),
+    (lambda: Material(d=-0.006), r"material.d = -0.006 is not allowed: d > 0 m"),
+    (lambda: Bed(lambda_over_d=-3), r"bed.lambda_over_d = -3 is not allowed: lambda/d > 0"),
+    (lambda: Material(restitution=-0.5), r"material.restitution = -0.5 .*0 < e <= 1"),
+    (lambda: tiny_scene(n_particles=63), r"N = 63 is not allowed: N >= 64 \(one layer"),
+    # a non-integer base: one layer counts whole bead columns (8 x 8 on 8.9d x 8.9d)
+    (lambda: tiny_scene(box=Box(8.9, 8.9), n_particles=63), r"N = 63 .*N >= 64"),
+    (lambda: tiny_scene(box=Box(5.99, 8)), r"box.lx_over_d = 5.99 .*>= 2 lambda/d = 6"),
+    (lambda: tiny_scene(timing=Timing(dt=4e-4)), r"timing.dt = 0.0004 .*Rayleigh time"),
+    (lambda: tiny_scene(timing=Timing(dt=5e-5, max_dt_collision_fraction=0.05)),
+     r"timing.dt = 5e-05 .*Hertz contact time"),
+    (lambda: Timing(dt=0), r"timing.dt = 0 is not allowed: dt > 0 s"),
+    (lambda: Timing(segment_time=0), r"timing.segment_time = 0 is not allowed: > 0 s"),
+    (lambda: tiny_scene(mpi_ranks=0), r"mpi_ranks = 0 is not allowed: >= 1"),
+])
+def test_scene_refused_with_key_value_range(make, message):
+    with pytest.raises(SceneError, match=message):
+        make()
+
+
+def test_edges_are_accepted():
+    """The closed ends of each range are allowed: theta = 0, Gamma = 0, e = 1, N = 1 layer,
+    a base of exactly 2 lambda, and an unstable dt with the explicit override."""
+    tiny_scene(theta_deg=0.0, vibration=Vibration(gamma=0.0))
+    tiny_scene(material=Material(restitution=1.0))
+    tiny_scene(n_particles=64)
+    tiny_scene(box=Box(6, 6), n_particles=36)
+    s = tiny_scene(timing=Timing(dt=4e-4, allow_unstable_dt=True))
+    assert s.dt <= 4e-4
+
+
+# ---- a time step that does not divide the period: lowered, and said so ----------------
+def _fake_liggghts(input_file, cwd, log_file=None, **_kwargs):
+    """Stands in for LIGGGHTS: writes the files an input asks for, empty."""
+    cwd = Path(cwd)
+    text = (cwd / input_file).read_text()
+    for m in re.finditer(r"^(?:write_restart\s+(\S+)|dump\s+\S+\s+\S+\s+\S+\s+\d+\s+(\S+))",
+                         text, re.MULTILINE):
+        (cwd / (m.group(1) or m.group(2))).write_text("")
+    Path(log_file).write_text("fake\n")
+    return ""
+
+
+def test_adjusted_dt_is_logged_and_recorded(tmp_path, monkeypatch):
+    monkeypatch.setattr(gsim.liggghts_run, "run", _fake_liggghts)
+    monkeypatch.setattr(gsim.liggghts_run, "version", lambda: "fake")
+    scene = tiny_scene(timing=Timing(dt=7.3e-5, settle_time=0.05, tilt_time=0.0,
+                                     segment_time=0.0245, max_time=0.049,
+                                     average_time=0.0245))
+    assert scene.steps_per_period == 336 and scene.dt < 7.3e-5
+    lines = []
+    manifest = gsim.simulate(scene, tmp_path / "run", scene_name="dt",
+                             controller=gsim.FixedController(transient_time=0.0245),
+                             log=lines.append)
+    text = "\n".join(lines)
+    assert ("time step lowered from the requested 7.3e-05 s to 7.29167e-05 s so that the "
+            "vibration period 0.0245 s is exactly 336 steps") in text
+    assert manifest["dt_requested"] == 7.3e-5
+    assert manifest["dt"] == pytest.approx(0.0245 / 336, rel=1e-12)
+
+
+def test_exact_dt_is_not_reported(tmp_path, monkeypatch):
+    monkeypatch.setattr(gsim.liggghts_run, "run", _fake_liggghts)
+    monkeypatch.setattr(gsim.liggghts_run, "version", lambda: "fake")
+    scene = tiny_scene(timing=Timing(dt=0.0245 / 400, settle_time=0.05, tilt_time=0.0,
+                                     segment_time=0.0245, max_time=0.0245,
+                                     average_time=0.0245))
+    lines = []
+    gsim.simulate(scene, tmp_path / "run", controller=gsim.FixedController(0.0245),
+                  log=lines.append)
+    assert not any("time step lowered" in line for line in lines)
