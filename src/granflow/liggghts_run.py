@@ -64,6 +64,10 @@ def check_output(text: str, log_file: str | Path) -> None:
             line_start = text.rfind("\n", 0, m.start()) + 1
             line_end = text.find("\n", m.end())
             line = text[line_start: line_end if line_end >= 0 else None].strip()
+            if re.search(r"lost atoms", line, re.IGNORECASE):
+                raise LiggghtsError(f"LIGGGHTS lost atoms ({line!r}): beads left the box, "
+                                    "usually an unstable time step or a blow-up; "
+                                    f"see {log_file}")
             raise LiggghtsError(f"LIGGGHTS run failed ({line!r}); see {log_file}")
 
 
