@@ -38,3 +38,11 @@ grid:
   - {id: v20, regime: vibration, lambda_over_d: 3, theta: 20, N: [37500, 62500, 112500], gamma: [2.13, 4.26, 6.40]}
   # not in Table 2: the Gamma = 0 control at theta = 20 deg (Section 3.3, must arrest)
   - {id: v20ctl, regime: vibration, lambda_over_d: 3, theta: 20, N: [62500], gamma: [0]}
+
+# h_stop: deposits found by lowering h at fixed theta and Gamma (Section 3.1; not in Table 2).
+# Fig. 3 needs h_stop(theta) at Gamma = 0 and 0.21; Fig. 6 needs h_stop(Gamma) at
+# theta/theta_c = 1.05 (theta = 22 deg for theta_c = 20.92 deg).
+hstop:
+  grid:
+    - {id: flowrule, lambda_over_d: 3, theta: [21, 22, 23, 24, 26, 28, 30], gamma: [0, 0.21]}
+    - {id: gammac, lambda_over_d: 3, theta: [22], gamma: [0.021, 0.043, 0.13]}

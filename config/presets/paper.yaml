@@ -13,3 +13,11 @@ timing:
 profiles: {bin_width_over_d: 0.5}
 parallel: {beads_per_rank: 5000, max_ranks: 64}
 rows: all
+hstop:
+  rows: all
+  h_max_over_d: 40
+  h_min_over_d: 1.5
+  tolerance_over_d: 0.5
+  max_probes: 12
+  probe_time: 10.0
+  window: 1.0

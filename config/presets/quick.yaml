@@ -18,3 +18,12 @@ rows:
   g28a: {}
   v20: {N: [62500], gamma: [2.13, 4.26, 6.40]}
   v20ctl: {}
+hstop:
+  rows:
+    flowrule: {theta: [22, 24, 28], gamma: [0, 0.21]}
+  h_max_over_d: 20
+  h_min_over_d: 1.5
+  tolerance_over_d: 0.5
+  max_probes: 8
+  probe_time: 2.94
+  window: 0.49

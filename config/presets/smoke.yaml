@@ -15,3 +15,11 @@ parallel: {beads_per_rank: 3000, max_ranks: 1}
 rows:
   g28a: {N: [37500], gamma: [0]}
   v20: {N: [62500], gamma: [4.26]}
+hstop:
+  rows: {flowrule: {theta: [28], gamma: [0]}}
+  h_max_over_d: 8
+  h_min_over_d: 1.5
+  tolerance_over_d: 1.0
+  max_probes: 4
+  probe_time: 0.98
+  window: 0.245

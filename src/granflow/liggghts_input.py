@@ -139,7 +139,9 @@ def segment_input(scene: Scene, *, segment: int, restart_in: str, restart_out: s
     else:
         vibration_block = "# no vibration: Gamma = 0, the bed stays still"
     if delete_above is not None:
-        delete_block = (f"region          cut block INF INF INF INF {delete_above:.10g} INF "
+        # LIGGGHTS deletes atoms of a restarted run only after a first run command
+        delete_block = (f"run             0\n"
+                        f"region          cut block INF INF INF INF {delete_above:.10g} INF "
                         f"units box\ndelete_atoms    region cut compress no")
     else:
         delete_block = "# no beads deleted"

@@ -14,14 +14,16 @@ import mmap
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
+import numpy as np
 import xarray as xr
 
-from granflow import profiles, provenance, steady
+from granflow import hstop, profiles, provenance, steady
+from granflow.dump import iter_snapshots
 from granflow.liggghts_input import BED_TYPE
 from granflow.scene import G, Scene
-from granflow.simulate import Action, RunState, _averaging_action
+from granflow.simulate import Action, RunState, _averaging_action, atomic_write_text, simulate
 
 TIMESERIES = "timeseries.nc"
 
@@ -173,4 +175,154 @@ def reduce_run(manifest_path: str | Path, out_path: str | Path, *, bin_width_ove
     ds.attrs["n_particles"] = scene.n_particles
     ds.attrs["lambda_over_d"] = scene.bed.lambda_over_d
     provenance.write_dataset(ds, out_path)
+    return ds
+
+
+# ---- h_stop probes ------------------------------------------------------------------------
+@dataclass
+class ProbeController:
+    """Run an h_stop probe until it is classified flowing or arrested (granflow.hstop).
+
+    A probe still undecided at ``probe_time`` of flow is taken as flowing (hstop's rule).
+    """
+
+    threshold: float = 0.01
+    window: float = 0.5
+    probe_time: float = 3.0
+
+    def after_segment(self, scene: Scene, run_dir: Path, state: RunState) -> Action:
+        ts = run_time_series(scene, run_dir, state)
+        t0 = state.t_settled if state.segments and state.t_settled > 0 else None
+        if t0 is not None:
+            ts = ts.sel(time=slice(t0 + 1e-12, None))
+        verdict = hstop.classify_probe(ts, d=scene.d, threshold=self.threshold,
+                                       window=self.window)
+        state.verdict = {"steady": bool(verdict.decided), "flowing": bool(verdict.flowing),
+                         "decided": bool(verdict.decided), "reason": verdict.reason,
+                         "mean_vx_over_sqrt_gd": verdict.mean_vx_over_sqrt_gd}
+        if verdict.decided:
+            return "done"
+        t_flow = state.t_now - state.t_settled
+        seg = scene.steps(scene.timing.segment_time) * scene.dt
+        if t_flow + seg > self.probe_time * (1 + 1e-9):
+            state.verdict["reason"] = (f"undecided at the probe time limit {self.probe_time:g} s,"
+                                       f" taken as flowing: {verdict.reason}")
+            return "done"
+        return "continue"
+
+
+def _last_segment(run_dir: Path) -> tuple[Path, Path]:
+    """(restart, atom dump) of the last finished segment of a run."""
+    state = RunState.load(run_dir / "state.json")
+    if not state.segments:
+        raise ValueError(f"{run_dir} has no finished segment to start a probe from")
+    last = state.segments[-1]
+    return run_dir / f"seg{last.index:04d}.restart", run_dir / last.atom_dump
+
+
+def cut_height(atom_dump: Path, n_keep: int) -> float:
+    """Height (m) below which exactly the ``n_keep`` lowest flowing beads of the last snapshot lie."""
+    snap = None
+    for snap in iter_snapshots([atom_dump]):
+        pass
+    if snap is None:
+        raise ValueError(f"{atom_dump} holds no snapshot")
+    z = np.sort(snap["z"][snap["type"] != BED_TYPE])
+    if not 0 < n_keep < z.size:
+        raise ValueError(f"cannot keep {n_keep} of the {z.size} beads of {atom_dump}")
+    return float(0.5 * (z[n_keep - 1] + z[n_keep]))
+
+
+def _probe_height_over_d(scene: Scene, run_dir: Path, window: float) -> float:
+    ts = run_time_series(scene, run_dir, RunState.load(run_dir / "state.json"))
+    t_end = float(ts["time"].values[-1])
+    h = ts["free_surface"].sel(time=slice(t_end - window, None))
+    return float(h.mean()) / scene.d
+
+
+def hstop_step(previous: str | Path | None, output: str | Path, *, scene_params: Mapping,
+               n_min: int, n_max: int, probe_root: str | Path, threshold: float,
+               window: float, probe_time: float, tolerance_over_d: float,
+               mpi_ranks: int = 1, log: Callable[[str], None] = print) -> dict[str, Any]:
+    """One iteration of the h_stop bisection: run the next probe, update the bracket.
+
+    The first probe settles and tilts a fresh pile of ``n_max`` beads; every later probe
+    starts from the last restart of the smallest flowing probe so far, with its top beads
+    deleted down to N (the paper's "reducing h back down").
+    """
+    probe_root = Path(probe_root)
+    if previous is None:
+        bracket, record = hstop.start(n_max=n_max, n_min=n_min), {"probes": []}
+    else:
+        record = json.loads(Path(previous).read_text())
+        bracket = hstop.from_json(json.dumps(record["bracket"]))
+    n = hstop.next_probe_n(bracket)
+    scene = Scene.from_dict({**scene_params, "n_particles": n, "mpi_ranks": mpi_ranks})
+    controller = ProbeController(threshold=threshold, window=window, probe_time=probe_time)
+    run_dir = probe_root / f"probe~{n}"
+    restart_from = delete_above = None
+    if bracket.n_flow is not None:
+        source = probe_root / f"probe~{bracket.n_flow}"
+        restart_from, dump = _last_segment(source)
+        delete_above = cut_height(dump, n)
+        log(f"probe N = {n}: from {source.name}, deleting beads above z = {delete_above:.4g} m")
+    else:
+        log(f"probe N = {n}: a fresh pile (the flowing start of the bracket)")
+    manifest = simulate(scene, run_dir, controller=controller, scene_name=f"hstop {run_dir}",
+                        log=log, restart_from=restart_from, delete_above=delete_above)
+    flowing = bool(manifest["verdict"]["flowing"])
+    h = _probe_height_over_d(scene, run_dir, window)
+    bracket = hstop.update(bracket, n, h, flowing)
+    probe = {"n": n, "h_over_d": h, "flowing": flowing, "reason": manifest["verdict"]["reason"],
+             "simulated_time": manifest["simulated_time"],
+             "wall_seconds": manifest["wall_seconds"], "run": str(run_dir)}
+    log(f"probe N = {n}: h = {h:.2f} d, {'flowing' if flowing else 'arrested'} "
+        f"({probe['reason']})")
+    out = {"bracket": json.loads(hstop.to_json(bracket)), "probes": record["probes"] + [probe],
+           "status": hstop.status(bracket, tolerance_over_d)}
+    atomic_write_text(output, json.dumps(out, indent=1))
+    return out
+
+
+def hstop_summary(step_json: str | Path, *, theta: float, gamma: float, lambda_over_d: float,
+                  tolerance_over_d: float) -> dict[str, Any]:
+    """The h_stop of a finished chain: value +- half width, or a bound, and its cost."""
+    record = json.loads(Path(step_json).read_text())
+    bracket = hstop.from_json(json.dumps(record["bracket"]))
+    status = hstop.status(bracket, tolerance_over_d)
+    res = hstop.result(bracket)
+    return {"theta": theta, "gamma": gamma, "lambda_over_d": lambda_over_d,
+            "status": status, "kind": res.kind, "h_stop_over_d": res.h_stop,
+            "half_width_over_d": res.half_width, "n_probes": len(record["probes"]),
+            "simulated_time": sum(p["simulated_time"] for p in record["probes"]),
+            "wall_seconds": sum(p["wall_seconds"] for p in record["probes"]),
+            "probes": record["probes"]}
+
+
+def collect_hstop(summaries: list[Mapping[str, Any]], d: float) -> xr.Dataset:
+    """The h_stop dataset: one ``case`` per (theta, Gamma, d/lambda)."""
+    def col(key: str) -> np.ndarray:
+        return np.array([s[key] for s in summaries])
+
+    h = np.array([np.nan if s["h_stop_over_d"] is None else s["h_stop_over_d"]
+                  for s in summaries], dtype=float)
+    hw = np.array([np.nan if s["half_width_over_d"] is None else s["half_width_over_d"]
+                   for s in summaries], dtype=float)
+    ds = xr.Dataset(
+        {"h_stop": ("case", h * d, {"units": "m", "long_name": "deposit height h_stop"}),
+         "h_stop_over_d": ("case", h, {"units": "1", "long_name": "h_stop / d"}),
+         "half_width_over_d": ("case", hw, {"units": "1",
+                                            "long_name": "half width of the final bracket / d"}),
+         "kind": ("case", col("kind").astype(str), {"units": "1", "long_name":
+                  "value, upper_bound (flows at the smallest h) or lower_bound (arrests at "
+                  "the largest h)"}),
+         "n_probes": ("case", col("n_probes").astype(int), {"units": "1",
+                      "long_name": "probes run"}),
+         "simulated_time": ("case", col("simulated_time").astype(float),
+                            {"units": "s", "long_name": "simulated time of all probes"}),
+         "wall_seconds": ("case", col("wall_seconds").astype(float),
+                          {"units": "s", "long_name": "wall time of all probes"})},
+        coords={"theta": ("case", col("theta").astype(float), {"units": "degree"}),
+                "gamma": ("case", col("gamma").astype(float), {"units": "1"}),
+                "lambda_over_d": ("case", col("lambda_over_d").astype(float), {"units": "1"})})
     return ds

@@ -95,3 +95,64 @@ def scene_params(config: Mapping[str, Any], point: ScenePoint) -> dict[str, Any]
     data = scene(config, point).to_dict()
     data.pop("mpi_ranks")  # how a scene is run is not what it is
     return data
+
+
+@dataclass(frozen=True)
+class HStopCase:
+    """One (theta, Gamma, d/lambda) at which h_stop is searched."""
+
+    theta: float
+    gamma: float
+    lambda_over_d: float
+
+    @property
+    def wildcards(self) -> dict[str, str]:
+        return {"theta": fmt(self.theta), "gamma": fmt(self.gamma),
+                "dl": f"{1.0 / self.lambda_over_d:.3f}"}
+
+    @property
+    def name(self) -> str:
+        w = self.wildcards
+        return f"theta~{w['theta']}/gamma~{w['gamma']}/dl~{w['dl']}"
+
+
+def hstop_cases(config: Mapping[str, Any]) -> list[HStopCase]:
+    """Every h_stop case the config selects, in grid order, without repeats."""
+    hs = config["hstop"]
+    rows = hs["rows"]
+    out: dict[str, HStopCase] = {}
+    for row in hs["grid"]:
+        if rows != "all" and row["id"] not in rows:
+            continue
+        subset = {} if rows == "all" else rows[row["id"]]
+        for theta in subset.get("theta", row["theta"]):
+            for gamma in subset.get("gamma", row["gamma"]):
+                c = HStopCase(theta=float(theta), gamma=float(gamma),
+                              lambda_over_d=float(row["lambda_over_d"]))
+                out.setdefault(c.name, c)
+    return list(out.values())
+
+
+def hstop_range(config: Mapping[str, Any]) -> tuple[int, int]:
+    """(n_min, n_max): bead counts of the smallest and the starting h/d on the base."""
+    from granflow.scene import n_for_height
+
+    hs, base = config["hstop"], box(config)
+    one_layer = int(math.floor(base.lx_over_d) * math.floor(base.ly_over_d))
+    n_min = max(one_layer, n_for_height(hs["h_min_over_d"], base))
+    n_max = n_for_height(hs["h_max_over_d"], base)
+    if n_max <= n_min:
+        raise ValueError(f"config key 'hstop.h_max_over_d' = {hs['h_max_over_d']!r} gives "
+                         f"N = {n_max}, not above the smallest N = {n_min}")
+    return n_min, n_max
+
+
+def hstop_scene(config: Mapping[str, Any], case: HStopCase, n: int,
+                mpi_ranks: int = 1) -> Scene:
+    """Scene of an h_stop probe of ``n`` beads (timing from the config, probe_time limit)."""
+    timing = dict(config["timing"])
+    timing["max_time"] = config["hstop"]["probe_time"]
+    point = ScenePoint(row="hstop", regime="hstop", theta=case.theta, n_paper=0, n=n,
+                       gamma=case.gamma, lambda_over_d=case.lambda_over_d)
+    base = scene({**config, "timing": timing}, point, mpi_ranks)
+    return base

@@ -75,4 +75,66 @@ def scene_files(pattern, points=None):
 
 
 def get_final_output():
-    return scene_files("results/scenes/{scene}/profiles.nc")
+    targets = scene_files("results/scenes/{scene}/profiles.nc")
+    if HSTOP_CASES:
+        targets.append(HSTOP_TARGET)
+    return targets
+
+
+# ---- h_stop bisection chains --------------------------------------------------------------
+HSTOP_CASES = {c.name: c for c in sweep.hstop_cases(config)}
+HSTOP_CASE = "theta~{theta}/gamma~{gamma}/dl~{dl}"
+HSTOP_TARGET = "results/hstop/hstop.nc"
+
+
+wildcard_constraints:
+    k=r"[0-9]+",
+
+
+def hstop_case(wildcards):
+    name = HSTOP_CASE.format(**{k: wildcards[k] for k in ("theta", "gamma", "dl")})
+    if name not in HSTOP_CASES:
+        raise ValueError(f"h_stop case {name} is not in the configured hstop grid")
+    return HSTOP_CASES[name]
+
+
+def hstop_range(wildcards):
+    return sweep.hstop_range(config)
+
+
+def hstop_scene_params(wildcards):
+    """Physical parameters of the case's probes (N is set per probe)."""
+    n_min, n_max = sweep.hstop_range(config)
+    data = sweep.hstop_scene(config, hstop_case(wildcards), n_max).to_dict()
+    data.pop("mpi_ranks")
+    return data
+
+
+def hstop_threads(wildcards):
+    n_min, n_max = sweep.hstop_range(config)
+    par = config["parallel"]
+    return max(1, min(par["max_ranks"], -(-n_max // par["beads_per_rank"])))
+
+
+def hstop_previous_step(wildcards):
+    k = int(wildcards.k)
+    if k == 0:
+        return []
+    return f"results/hstop/{hstop_case(wildcards).name}/step~{k - 1}.json"
+
+
+def hstop_last_step(wildcards):
+    """Unroll the chain: one checkpoint get() per step, each on the step before."""
+    import json
+
+    case = hstop_case(wildcards)
+    path = None
+    for k in range(config["hstop"]["max_probes"]):
+        path = checkpoints.hstop_step.get(**case.wildcards, k=k).output[0]
+        if json.loads(Path(path).read_text())["status"] != "probing":
+            break
+    return path
+
+
+def hstop_files(pattern):
+    return [pattern.format(case=c.name) for c in HSTOP_CASES.values()]

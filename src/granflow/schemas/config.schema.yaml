@@ -73,6 +73,44 @@ properties:
       uniformity_tolerance: {type: number, exclusiveMinimum: 0, default: 0.05}
       v_floor_over_sqrt_gd: {type: number, exclusiveMinimum: 0, default: 0.01}
       min_flow_time: {type: number, minimum: 0, default: 0.0, description: s}
+  hstop:
+    description: h_stop bisection (Section 3.1), granflow.hstop
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      grid:
+        description: cases, one entry per (lambda, list of theta, list of gamma)
+        type: array
+        default: []
+        items:
+          type: object
+          additionalProperties: false
+          required: [id, lambda_over_d, theta, gamma]
+          properties:
+            id: {type: string, pattern: "^[A-Za-z0-9_]+$"}
+            lambda_over_d: {type: number, exclusiveMinimum: 0}
+            theta: {type: array, items: {type: number, minimum: 0, exclusiveMaximum: 90}, minItems: 1}
+            gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1}
+      rows:
+        description: "which hstop.grid entries run: all, or a mapping id -> subsets of theta and gamma"
+        default: all
+        oneOf:
+          - const: all
+          - type: object
+            additionalProperties:
+              type: object
+              additionalProperties: false
+              properties:
+                theta: {type: array, items: {type: number}, minItems: 1}
+                gamma: {type: array, items: {type: number}, minItems: 1}
+      h_max_over_d: {type: number, exclusiveMinimum: 0, default: 30, description: starting (flowing) height h/d}
+      h_min_over_d: {type: number, exclusiveMinimum: 0, default: 1.5, description: smallest probed h/d}
+      tolerance_over_d: {type: number, exclusiveMinimum: 0, default: 0.5, description: bracket half width in h/d}
+      max_probes: {type: integer, minimum: 2, default: 10}
+      probe_time: {type: number, exclusiveMinimum: 0, default: 3.0, description: s of flow per probe at most}
+      window: {type: number, exclusiveMinimum: 0, default: 0.5, description: s}
+      threshold: {type: number, exclusiveMinimum: 0, default: 0.01, description: arrest below this mean v_x / sqrt(gd)}
   profiles:
     type: object
     additionalProperties: false

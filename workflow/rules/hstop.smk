@@ -1,0 +1,57 @@
+# h_stop bisection (Section 3.1): a chain of checkpoints unrolled by iteration number. Step k
+# reads the bracket of step k-1, runs one probe and writes the new bracket; hstop_summary
+# asks for one step at a time (one checkpoints.get() per step), so a dry run shows where the
+# search stands and a rerun continues it.
+
+
+checkpoint hstop_step:
+    input:
+        previous=hstop_previous_step,
+    output:
+        f"results/hstop/{HSTOP_CASE}/step~{{k}}.json",
+    params:
+        scene=hstop_scene_params,
+        range=hstop_range,
+        hstop=config["hstop"],
+        probe_root=lambda wc: f"results/hstop/{hstop_case(wc).name}",
+    threads: hstop_threads
+    resources:
+        mem_mb=1000,
+    log:
+        f"logs/hstop_step/{HSTOP_CASE}/step~{{k}}.log",
+    benchmark:
+        f"benchmarks/hstop_step/{HSTOP_CASE}/step~{{k}}.tsv"
+    script:
+        "../scripts/hstop_step.py"
+
+
+rule hstop_summary:
+    input:
+        hstop_last_step,
+    output:
+        f"results/hstop/{HSTOP_CASE}/hstop.json",
+    params:
+        case=lambda wc: hstop_case(wc).__dict__,
+        tolerance_over_d=config["hstop"]["tolerance_over_d"],
+    log:
+        f"logs/hstop_summary/{HSTOP_CASE}.log",
+    benchmark:
+        f"benchmarks/hstop_summary/{HSTOP_CASE}.tsv"
+    script:
+        "../scripts/hstop_summary.py"
+
+
+rule collect_hstop:
+    input:
+        hstop_files("results/hstop/{case}/hstop.json"),
+    output:
+        HSTOP_TARGET,
+    params:
+        d=config["material"]["d"],
+        config_subset={"hstop": config["hstop"], "material": config["material"]},
+    log:
+        "logs/collect_hstop.log",
+    benchmark:
+        "benchmarks/collect_hstop.tsv"
+    script:
+        "../scripts/collect_hstop.py"

@@ -1,0 +1,18 @@
+"""Snakemake adapter: every h_stop summary into results/hstop/hstop.nc (granflow.runs)."""
+
+import json
+import sys
+from pathlib import Path
+
+from granflow import __version__, liggghts_run
+from granflow.provenance import write_dataset
+from granflow.runs import collect_hstop
+
+log = open(snakemake.log[0], "a", buffering=1)
+sys.stdout = sys.stderr = log
+
+summaries = [json.loads(Path(p).read_text()) for p in snakemake.input]
+ds = collect_hstop(summaries, d=snakemake.params.d)
+ds.attrs.update(granflow_version=__version__, liggghts_version=liggghts_run.version(),
+                config=json.dumps(snakemake.params.config_subset, sort_keys=True))
+write_dataset(ds, snakemake.output[0])

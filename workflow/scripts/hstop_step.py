@@ -1,0 +1,17 @@
+"""Snakemake adapter: one iteration of the h_stop bisection (granflow.runs.hstop_step)."""
+
+import sys
+
+from granflow.runs import hstop_step
+
+log = open(snakemake.log[0], "a", buffering=1)
+sys.stdout = sys.stderr = log
+
+hs = snakemake.params.hstop
+n_min, n_max = snakemake.params.range
+hstop_step(snakemake.input.previous or None, snakemake.output[0],
+           scene_params=snakemake.params.scene, n_min=n_min, n_max=n_max,
+           probe_root=snakemake.params.probe_root, threshold=hs["threshold"],
+           window=hs["window"], probe_time=hs["probe_time"],
+           tolerance_over_d=hs["tolerance_over_d"], mpi_ranks=snakemake.threads,
+           log=lambda line: print(line, flush=True))

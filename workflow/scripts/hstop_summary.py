@@ -1,0 +1,16 @@
+"""Snakemake adapter: the h_stop of a finished bisection chain (granflow.runs.hstop_summary)."""
+
+import json
+import sys
+
+from granflow.runs import hstop_summary
+from granflow.simulate import atomic_write_text
+
+log = open(snakemake.log[0], "a", buffering=1)
+sys.stdout = sys.stderr = log
+
+case = snakemake.params.case
+summary = hstop_summary(snakemake.input[0], theta=case["theta"], gamma=case["gamma"],
+                        lambda_over_d=case["lambda_over_d"],
+                        tolerance_over_d=snakemake.params.tolerance_over_d)
+atomic_write_text(snakemake.output[0], json.dumps(summary, indent=1))
