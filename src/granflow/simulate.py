@@ -269,8 +269,9 @@ def simulate(scene: Scene, run_dir: str | Path, *, controller: Controller,
         action = controller.after_segment(scene, run_dir, state)
     seg_steps = scene.steps(scene.timing.segment_time)
     while action in ("continue", "average"):
-        if state.t_now - state.t_settled >= scene.timing.max_time - 1e-9 and \
-                state.averaging_since is None:
+        # the limit is on the transient: a run found steady at the limit is still averaged
+        if action == "continue" and state.averaging_since is None and \
+                state.t_now - state.t_settled >= scene.timing.max_time - 1e-9:
             action = "give_up"
             break
         if action == "average" and state.averaging_since is None:
@@ -308,8 +309,10 @@ def simulate(scene: Scene, run_dir: str | Path, *, controller: Controller,
 
     steady = action == "done" and bool(state.verdict.get("steady", False))
     if action == "give_up":
-        state.verdict = {**state.verdict, "steady": False,
-                         "reason": state.verdict.get("reason", "time limit reached")}
+        reason = str(state.verdict.get("reason") or "no verdict")
+        if not reason.startswith("not steady"):
+            reason = f"not steady at the time limit {scene.timing.max_time:g} s: {reason}"
+        state.verdict = {**state.verdict, "steady": False, "reason": reason}
     save()
     manifest = {
         "scene_name": scene_name,
