@@ -1,0 +1,138 @@
+"""Issue 7, item 2: tiny scenes at the extremes of the parameter space.
+
+Vibration Gamma = 0, 0.001, 6.4 and 20; tilt 0 and 45 deg under the production steady-state
+controller (it must stop at its time limit and say so, never loop); a pile thinner than one
+bead layer (refused); a pile at rest at the default time step (it must not gain energy); an
+unstable time step (caught at run time, the job fails naming its log). Each scene has 200
+beads on an 8d x 8d base and runs for a few seconds. ``benchmarks/extremes_report.py`` prints
+the same cases as a table.
+"""
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from granflow.liggghts_run import LiggghtsError
+from granflow.runs import SteadyController, SteadyCriteria, reduce_run, run_time_series
+from granflow.scene import G, Material, SceneError, Timing, Vibration
+from granflow.simulate import FixedController, RunState, simulate
+
+from conftest import tiny_scene
+
+#: two segments of two periods after a short settle: enough to see each regime start
+SHORT = dict(dt=1e-4, settle_time=0.1, tilt_time=0.05, segment_time=0.049, max_time=0.098,
+             average_time=0.049)
+
+
+def run(tmp_path, name, controller=None, **scene_kw):
+    scene_kw.setdefault("timing", Timing(**SHORT))
+    scene = tiny_scene(n_particles=200, **scene_kw)
+    run_dir = tmp_path / name
+    manifest = simulate(scene, run_dir, scene_name=name, log=lambda line: None,
+                        controller=controller or FixedController(transient_time=0.049))
+    ts = run_time_series(scene, run_dir, RunState.load(run_dir / "state.json"))
+    return scene, run_dir, manifest, ts
+
+
+@pytest.mark.liggghts
+def test_vibration_extremes_run_and_order(tmp_path):
+    """Gamma = 0, 0.001, 6.4, 20 at theta = 20 deg: every run finishes and reduces to finite
+    profiles; the flow speeds up and the pile dilates with Gamma, and Gamma = 0.001 (an
+    amplitude of 2.5e-5 d) behaves like no vibration."""
+    out = {}
+    for gamma in (0.0, 0.001, 6.4, 20.0):
+        scene, run_dir, manifest, ts = run(tmp_path, f"g{gamma:g}", theta_deg=20.0,
+                                           vibration=Vibration(gamma=gamma))
+        assert (run_dir / "manifest.json").exists()
+        assert manifest["scene"]["vibration"]["gamma"] == gamma
+        ds = reduce_run(run_dir / "manifest.json", run_dir / "profiles.nc",
+                        bin_width_over_d=1.0)
+        assert np.all(np.isfinite(ds["phi"].values)) and float(ds["phi"].max()) > 0.2
+        last = ts.sel(time=slice(ts.time.values[-1] - 0.049 + 1e-9, None))
+        out[gamma] = (float(last.mean_vx.mean()), float(last.free_surface.mean()))
+    vx = {g: v for g, (v, _) in out.items()}
+    h = {g: s for g, (_, s) in out.items()}
+    sqrt_gd = math.sqrt(G * 0.006)
+    assert abs(vx[0.001] - vx[0.0]) < 0.01 * sqrt_gd
+    assert abs(h[0.001] - h[0.0]) < 0.05 * 0.006
+    assert vx[20.0] > vx[6.4] > vx[0.0] + 0.02 * sqrt_gd
+    assert h[20.0] > h[0.0] + 0.5 * 0.006  # a strongly shaken pile dilates
+
+
+@pytest.mark.liggghts
+@pytest.mark.parametrize("theta", [0.0, 45.0])
+def test_steady_controller_stops_at_its_time_limit(tmp_path, theta):
+    """theta = 0: the pile is arrested (steady, not flowing) or not steady at the limit;
+    theta = 45: the flow accelerates, so the controller gives up at max_time and says
+    'not steady'. Neither runs past max_time."""
+    timing = Timing(dt=1e-4, settle_time=0.1, tilt_time=0.05, segment_time=0.049,
+                    max_time=0.245, average_time=0.049)
+    controller = SteadyController(SteadyCriteria(window=0.098))
+    scene, run_dir, manifest, ts = run(tmp_path, f"t{theta:g}", controller=controller,
+                                       theta_deg=theta, timing=timing)
+    n_limit = round(0.245 / 0.049)
+    flow_segments = [s for s in manifest["segments"] if s["phase"] == "transient"]
+    assert len(flow_segments) <= n_limit
+    assert manifest["simulated_time"] - RunState.load(run_dir / "state.json").t_settled \
+        <= 0.245 + 0.049 + 1e-9
+    if theta == 45.0:
+        assert manifest["steady"] is False
+        assert len(flow_segments) == n_limit
+        assert manifest["verdict"]["reason"].startswith("not steady at the time limit 0.245 s")
+        assert float(ts.mean_vx[-1]) > float(ts.mean_vx[0])  # still accelerating
+    else:
+        assert not manifest["verdict"].get("flowing", False)
+        if manifest["steady"]:
+            assert "arrested" in manifest["verdict"]["reason"]
+        else:
+            assert manifest["verdict"]["reason"].startswith("not steady at the time limit")
+    ds = reduce_run(run_dir / "manifest.json", run_dir / "profiles.nc", bin_width_over_d=1.0)
+    assert ds.attrs["steady"] == int(manifest["steady"])
+    assert ds.attrs["steady_reason"] == manifest["verdict"]["reason"]
+
+
+@pytest.mark.parametrize("n, box_d", [(63, 8), (1, 8), (99, 10)])
+def test_pile_thinner_than_one_layer_refused(n, box_d):
+    from granflow.scene import Box
+    layer = box_d * box_d
+    with pytest.raises(SceneError, match=rf"N = {n} is not allowed: N >= {layer} \(one layer "
+                                         rf"of beads on the {box_d}d x {box_d}d base\)"):
+        tiny_scene(n_particles=n, box=Box(box_d, box_d))
+
+
+@pytest.mark.liggghts
+def test_pile_at_rest_does_not_gain_energy(tmp_path):
+    """theta = 0, Gamma = 0, the default dt (5e-5 s): after settling, the translational
+    kinetic energy over 0.49 s (640 Hertz contact times at 1 m/s) only decays."""
+    timing = Timing(settle_time=0.2, tilt_time=0.0, segment_time=0.098, max_time=0.49,
+                    average_time=0.098)
+    assert timing.dt == Timing().dt
+    scene, run_dir, manifest, ts = run(tmp_path, "rest", theta_deg=0.0, timing=timing,
+                                       controller=FixedController(transient_time=0.392))
+    t_c = 0.77e-3
+    t = ts.time.values - ts.time.values[0]
+    ke = ts.kinetic_energy.values
+    assert t[-1] > 500 * t_c
+    rest = t > 0.15  # settled: compare the rest of the run with its start
+    early, late = ke[rest & (t < 0.3)], ke[t > t[-1] - 0.1]
+    assert late.max() <= early.max()
+    slope = np.polyfit(t[rest], np.log(ke[rest]), 1)[0]
+    assert slope < 0, f"kinetic energy grows at rest: d ln KE/dt = {slope:.3g} /s"
+    potential = scene.n_particles * scene.material.mass * G * scene.d
+    assert late.mean() < 1e-6 * potential
+
+
+@pytest.mark.liggghts
+def test_unstable_time_step_caught_at_run_time(tmp_path):
+    """dt = 4e-4 s (above the Rayleigh time) with the override: the pile explodes, LIGGGHTS
+    loses atoms, the job fails with a message naming the log, and nothing is published."""
+    timing = Timing(**{**SHORT, "dt": 4e-4}, allow_unstable_dt=True)
+    with pytest.raises(LiggghtsError, match=r"lost atoms .*unstable time step.*see "
+                                            r".*/unstable/settle\.log"):
+        run(tmp_path, "unstable", timing=timing)
+    assert not (tmp_path / "unstable" / "manifest.json").exists()
+    assert (tmp_path / "unstable" / "settle.log").exists()
+    assert not (tmp_path / "unstable" / "settled.restart").exists()
