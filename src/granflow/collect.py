@@ -16,8 +16,9 @@ Per-scene scalars (on ``scene``)
     ``h_std`` (m, its standard deviation over the window);
     ``v_s`` (m/s): surface velocity, mean of ``surface_vx`` over the averaging window (beads
     within 2d of the free surface), or the mass-weighted vx of the profile within 2d of h;
-    ``v_mean`` (m/s): depth-averaged velocity, the mass-weighted mean of the vx profile,
-    Σ ρ v_x / Σ ρ over every bin (the mean v_x of all flowing beads);
+    ``v_mean`` (m/s): depth-averaged velocity, the mass-weighted mean of the vx profile
+    over the flowing layer above the bed top, Σ ρ v_x / Σ ρ over the bins with z > 0 (beads
+    sunk between the bed spheres, z < 0, are not part of the layer of Eq. 4);
     ``phi_bulk`` (1): mean φ of the bins with 2d < z < h − 2d (away from the bed and the
     dilute surface layer); NaN when that band holds no bin (h < 4d + one bin);
     ``steady`` (1/0, ``attrs["steady"]`` of the profiles.nc), ``steady_reason`` (str),
@@ -70,7 +71,7 @@ _SCALAR_META = {
     "h_over_d": ("1", "free-surface height / d"),
     "h_std": ("m", "standard deviation of the free-surface height over the averaging window"),
     "v_s": ("m s-1", "surface velocity: mean surface_vx over the averaging window"),
-    "v_mean": ("m s-1", "depth-averaged velocity: mass-weighted mean of the vx profile"),
+    "v_mean": ("m s-1", "depth-averaged velocity: mass-weighted mean of vx over z > 0"),
     "phi_bulk": ("1", f"bulk solid fraction: mean phi over {BULK_MARGIN_D:g} d < z < "
                       f"h - {BULK_MARGIN_D:g} d"),
     "steady": ("1", "1 if the run reached a steady state (attrs['steady'] of profiles.nc)"),
@@ -157,7 +158,9 @@ def scene_scalars(ds: xr.Dataset) -> dict[str, Any]:
     rho = ds["density"].values.astype(float) if "density" in ds else phi
     vx = ds["vx"].values.astype(float) if "vx" in ds else np.full(z.shape, np.nan)
     ok = np.isfinite(rho) & np.isfinite(vx) & (rho > 0)
-    out["v_mean"] = float(np.sum(rho[ok] * vx[ok]) / np.sum(rho[ok])) if ok.any() else math.nan
+    layer = ok & (z > 0)
+    out["v_mean"] = (float(np.sum(rho[layer] * vx[layer]) / np.sum(rho[layer]))
+                     if layer.any() else math.nan)
 
     vs = math.nan
     if win is not None and "surface_vx" in win:
@@ -337,7 +340,7 @@ def collect(datasets: Sequence[xr.Dataset], names: Sequence[str] | None = None,
         "scene_provenance": json.dumps(prov, default=str, sort_keys=True),
         "bulk_margin_d": BULK_MARGIN_D,
         "definitions": ("h: mean free_surface over the averaging window; v_s: mean surface_vx "
-                        "over the window; v_mean: mass-weighted mean of vx(z); phi_bulk: mean "
+                        "over the window; v_mean: mass-weighted mean of vx(z) over z > 0; phi_bulk: mean "
                         f"phi over {BULK_MARGIN_D:g}d < z < h - {BULK_MARGIN_D:g}d; profiles "
                         "linearly interpolated onto the common z grid"),
     })

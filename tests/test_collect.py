@@ -1,0 +1,257 @@
+"""granflow.collect: the sweep dataset from profiles datasets (synthetic and real smoke runs).
+
+The synthetic builders here (profiles datasets following README's contract, built from the
+paper's laws, and an h_stop dataset) are shared with test_analysis and test_figures.
+"""
+
+from __future__ import annotations
+
+import glob
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from granflow import collect
+from granflow.fits import exponential_profile, flow_rule_hstop
+from granflow.scene import G
+
+D = 0.006
+RHO = 2500.0
+BOX = (8, 8)
+PAPER_NV = (20.92, 33.56, 4.73)     # Eq. 1 at Gamma = 0
+PAPER_V21 = (20.47, 32.0, 2.19)     # Eq. 1 at Gamma = 0.21
+C3D, PHI_MAX = 0.009, 0.595
+C_SURFACE = 0.18
+ALPHA, BETA = 1.33, 2.0 / 3.0
+XI_A = 28.5                          # xi/d = XI_A / Gamma
+GAMMA_VY = 0.115
+GAMMA_C, THETA_GC = 0.28, 22.0
+H_OVER_D = {5000: 2.0, 12500: 5.0, 37500: 15.0, 62500: 25.0, 87500: 35.0, 112500: 45.0}
+
+
+def n_sim(n_paper: int) -> int:
+    return int(round(n_paper * BOX[0] * BOX[1] / 2000))
+
+
+def synthetic_profiles(theta: float, n_paper: int, gamma: float, lambda_over_d: float = 3.0,
+                       *, kind: str = "bagnold", steady: bool = True, noise: float = 0.003,
+                       seed: int = 0, bin_width_over_d: float = 0.5) -> xr.Dataset:
+    """A profiles.nc-like Dataset whose fields follow the paper's laws.
+
+    kind "bagnold": Eq. 4 velocity with v_s from Eq. 6 (c = 0.18, h_stop_eff from the paper's
+    Gamma = 0 flow rule), phi_bulk from Eq. 2. kind "exponential": Eq. 7 with xi/d = 28.5/Gamma,
+    T from Eq. 9 (alpha = 1.33, beta = 2/3), vy_phase with the envelope of Eq. 12
+    (kappa = 1/(beta xi)).
+    """
+    rng = np.random.default_rng(seed)
+    h = H_OVER_D[n_paper]
+    w = bin_width_over_d
+    zd = np.arange(-2.0 + w / 2, h + 3.0, w)
+    z = zd * D
+    sq = math.sqrt(G * D)
+    inside = (zd > 0) & (zd <= h)
+    if kind == "bagnold":
+        hnv = float(flow_rule_hstop(theta, *PAPER_NV))
+        heff = hnv / lambda_over_d
+        vs = C_SURFACE * (h / heff - 1.0) * math.sqrt(G * h * D)
+        u = np.clip(zd, 0, h)
+        v = vs * (h**1.5 - (h - u) ** 1.5) / h**1.5
+        shear = vs * 1.5 * np.sqrt(np.clip(h - u, 0, None)) / h**1.5 / D
+        phib = PHI_MAX - C3D * (theta - PAPER_NV[0])
+        T = np.full(zd.shape, 0.01 * G * D)
+        xi = math.nan
+    else:
+        xi = XI_A / gamma
+        vs = 0.02 * gamma * sq
+        u = np.clip(zd, 0, h)
+        v = exponential_profile(u, vs / sq, xi, h) * sq
+        gd = (vs / sq) / -np.expm1(-h / xi) * np.exp(-u / xi) / xi   # dv/dz in sqrt(gd)/d
+        shear = gd * math.sqrt(G / D)
+        T = (gd / ALPHA) ** (1.0 / BETA) * G * D
+        phib = 0.59
+    v = np.where(zd > 0, v, 0.0) * (1 + noise * rng.standard_normal(zd.size))
+    shear = shear * (1 + noise * rng.standard_normal(zd.size))
+    T = T * (1 + noise * rng.standard_normal(zd.size))
+    phi = np.where(inside, phib, 0.0)
+    phi = np.where((zd > h - 1.0) & inside, 0.5 * phib, phi)
+    phi = np.where(zd <= 0, 0.3, phi) * (1 + noise * rng.standard_normal(zd.size))
+    sig_zz = RHO * G * math.cos(math.radians(theta)) * np.clip(h - zd, 0, None) * D * phib
+    phases = np.arange(4) * math.pi / 2
+    kappa = 1.0 / (BETA * xi) if math.isfinite(xi) else 0.5
+    env = GAMMA_VY * np.exp(-kappa * np.clip(zd, 0, None)) * sq * (gamma > 0)
+    vyp = env[None, :] * np.cos(phases)[:, None] * (1 + noise * rng.standard_normal(
+        (4, zd.size)))
+    dt = 1e-4
+    steps = np.arange(0, 4000, 50)
+    t = steps * dt
+    fs = h * D * (1 + 0.001 * rng.standard_normal(t.size))
+    ds = xr.Dataset(
+        {
+            "phi": ("z", phi, {"units": "1", "long_name": "solid volume fraction"}),
+            "density": ("z", RHO * phi, {"units": "kg m-3", "long_name": "bulk density"}),
+            "vx": ("z", v, {"units": "m s-1", "long_name": "v_x"}),
+            "vy": ("z", np.zeros(zd.size), {"units": "m s-1", "long_name": "v_y"}),
+            "vz": ("z", np.zeros(zd.size), {"units": "m s-1", "long_name": "v_z"}),
+            "T": ("z", np.where(inside, T, np.nan), {"units": "m2 s-2", "long_name": "T"}),
+            "sigma_xx": ("z", sig_zz, {"units": "Pa", "long_name": "sigma_xx"}),
+            "sigma_yy": ("z", sig_zz, {"units": "Pa", "long_name": "sigma_yy"}),
+            "sigma_zz": ("z", sig_zz, {"units": "Pa", "long_name": "sigma_zz"}),
+            "sigma_xz": ("z", sig_zz * math.tan(math.radians(theta)),
+                         {"units": "Pa", "long_name": "sigma_xz"}),
+            "shear_rate": ("z", np.where(inside, shear, np.nan),
+                           {"units": "s-1", "long_name": "shear rate"}),
+            "vy_phase": (("phase", "z"), vyp, {"units": "m s-1", "long_name": "v_y(phase)"}),
+            "vy_amplitude": ("z", env, {"units": "m s-1", "long_name": "amplitude"}),
+            "vy_lag": ("z", np.zeros(zd.size), {"units": "rad", "long_name": "lag"}),
+            "mean_vx": ("time", np.full(t.size, float(np.mean(v[inside]))),
+                        {"units": "m s-1", "long_name": "mean vx"}),
+            "surface_vx": ("time", np.full(t.size, vs) * (1 + noise * rng.standard_normal(
+                t.size)), {"units": "m s-1", "long_name": "surface vx"}),
+            "free_surface": ("time", fs, {"units": "m", "long_name": "free surface"}),
+        },
+        coords={"z": ("z", z, {"units": "m"}), "z_over_d": ("z", zd, {"units": "1"}),
+                "phase": ("phase", phases, {"units": "rad"}),
+                "time": ("time", t, {"units": "s"}), "timestep": ("time", steps)},
+    )
+    dl = f"{1 / lambda_over_d:.3f}"
+    name = f"theta~{theta:g}/N~{n_sim(n_paper)}/gamma~{gamma:g}/dl~{dl}"
+    ds.attrs.update(d=D, density=RHO, dt=dt, first_timestep=2000, last_timestep=3950,
+                    bin_width=w * D, steady=int(steady),
+                    steady_reason="steady" if steady else "not steady at the time limit",
+                    simulated_time_s=0.4, seed=1, liggghts_version="synthetic",
+                    granflow_version="test", scene_name=name, theta_deg=theta, gamma=gamma,
+                    n_particles=n_sim(n_paper), lambda_over_d=lambda_over_d,
+                    scene=json.dumps({"box": {"lx_over_d": BOX[0], "ly_over_d": BOX[1]}}))
+    return ds
+
+
+GRAVITY = [(21.0, 112500, 0.0), (22.0, 37500, 0.0), (22.0, 112500, 0.13), (24.0, 12500, 0.0),
+           (24.0, 37500, 0.021), (24.0, 112500, 0.21), (28.0, 12500, 0.0),
+           (28.0, 37500, 0.043), (28.0, 112500, 0.21)]
+VIBRATION = [(20.0, n, g) for n in (37500, 62500, 112500) for g in (2.13, 4.26, 6.40)]
+
+
+def synthetic_sweep(unsteady: tuple[int, ...] = ()) -> xr.Dataset:
+    """A sweep of 9 gravity and 9 vibrated scenes (the indices in ``unsteady`` not steady)."""
+    dss, points = [], {}
+    for k, (th, n, g) in enumerate(GRAVITY + VIBRATION):
+        vib = th == 20.0
+        ds = synthetic_profiles(th, n, g, kind="exponential" if vib else "bagnold",
+                                steady=k not in unsteady, seed=k)
+        dss.append(ds)
+        points[ds.attrs["scene_name"]] = {"regime": "vibration" if vib else "gravity",
+                                          "row": "v20" if vib else "g", "n_paper": n}
+    return collect.collect(dss, points=points)
+
+
+def synthetic_hstop(seed: int = 0) -> xr.Dataset:
+    """h_stop cases: Eq. 1 at Gamma = 0 and 0.21, and h_stop(Gamma) at 22 deg (Gamma_c = 0.28)."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for th in (21.5, 22.0, 23.0, 24.0, 26.0, 28.0, 30.0):
+        rows.append((th, 0.0, float(flow_rule_hstop(th, *PAPER_NV)), "value"))
+    for th in (21.0, 23.0, 24.0, 26.0, 28.0, 30.0):
+        rows.append((th, 0.21, float(flow_rule_hstop(th, *PAPER_V21)), "value"))
+    h0 = float(flow_rule_hstop(THETA_GC, *PAPER_NV))
+    for g in (0.021, 0.043, 0.13):
+        rows.append((THETA_GC, g, h0 * (1 - g / GAMMA_C), "value"))
+    rows.append((THETA_GC, 0.21, 60.0, "lower_bound"))
+    rows.append((32.0, 0.0, 1.0, "upper_bound"))
+    th, g, h, kind = (np.array(c) for c in zip(*rows))
+    h = h * (1 + 0.002 * rng.standard_normal(h.size))
+    return xr.Dataset(
+        {"h_stop": ("case", h * D, {"units": "m"}),
+         "h_stop_over_d": ("case", h, {"units": "1"}),
+         "half_width_over_d": ("case", np.full(h.size, 0.25), {"units": "1"}),
+         "kind": ("case", kind.astype(str)),
+         "n_probes": ("case", np.full(h.size, 5)),
+         "simulated_time": ("case", np.full(h.size, 3.0), {"units": "s"})},
+        coords={"theta": ("case", th.astype(float), {"units": "degree"}),
+                "gamma": ("case", g.astype(float)),
+                "lambda_over_d": ("case", np.full(h.size, 3.0))},
+        attrs={"granflow_version": "test"})
+
+
+# ------------------------------------------------------------------------------- tests
+def test_scalars_follow_their_definitions():
+    ds = synthetic_profiles(28.0, 37500, 0.0, noise=0.0)
+    s = collect.scene_scalars(ds)
+    assert s["h_source"] == "free_surface"
+    assert s["h_over_d"] == pytest.approx(15.0, rel=1e-2)
+    assert s["v_s"] == pytest.approx(float(ds["surface_vx"][0]), rel=1e-9)
+    up = ds["z"].values > 0
+    rho, vx = ds["density"].values[up], ds["vx"].values[up]
+    assert s["v_mean"] == pytest.approx(np.sum(rho * vx) / np.sum(rho))
+    assert s["phi_bulk"] == pytest.approx(PHI_MAX - C3D * (28 - 20.92), rel=1e-9)
+    assert s["steady"] == 1 and s["n_window_samples"] == 40
+
+
+def test_h_from_phi_without_time_series():
+    ds = synthetic_profiles(24.0, 37500, 0.0, noise=0.0).drop_dims("time")
+    s = collect.scene_scalars(ds)
+    assert s["h_source"] == "phi"
+    assert s["h_over_d"] == pytest.approx(15.0, abs=1.0)
+    assert math.isfinite(s["v_s"])
+
+
+def test_collect_stacks_scenes_on_a_common_grid_with_units():
+    a = synthetic_profiles(24.0, 12500, 0.0, noise=0.0)
+    b = synthetic_profiles(20.0, 62500, 2.13, kind="exponential", steady=False, noise=0.0)
+    sw = collect.collect([a, b], points={a.attrs["scene_name"]: {"regime": "gravity",
+                                                                  "row": "g24a",
+                                                                  "n_paper": 12500}})
+    assert sw.sizes["scene"] == 2 and sw.sizes["phase"] == 4
+    assert list(sw["regime"].values) == ["gravity", "vibration"]
+    assert list(sw["row"].values) == ["g24a", ""]
+    assert list(sw["n_paper"].values) == [12500, 62500]   # second from the base area
+    assert list(sw["steady"].values) == [1, 0]
+    assert "not steady" in str(sw["steady_reason"].values[1])
+    for v in sw.data_vars:
+        assert "units" in sw[v].attrs, v
+    for c in ("theta", "N", "gamma", "lambda_over_d", "z", "z_over_d"):
+        assert "units" in sw[c].attrs, c
+    # exact on shared bin centres, NaN above the thinner pile's bins
+    za = a["z"].values
+    got = sw["vx"].isel(scene=0).sel(z=za, method="nearest").values
+    np.testing.assert_allclose(got, a["vx"].values, rtol=1e-9, atol=1e-12)
+    assert np.isnan(sw["vx"].isel(scene=0).values[-1])
+    assert np.isfinite(sw["vx"].isel(scene=1).values[-1])
+    assert "time" not in sw.dims
+    assert json.loads(sw.attrs["scene_provenance"])[b.attrs["scene_name"]]["steady"] == 0
+
+
+def test_refuses_empty_and_mixed_d():
+    with pytest.raises(ValueError, match="no profiles"):
+        collect.collect([])
+    a = synthetic_profiles(24.0, 12500, 0.0)
+    b = synthetic_profiles(28.0, 12500, 0.0)
+    b.attrs["d"] = 0.003
+    with pytest.raises(ValueError, match="different bead diameters"):
+        collect.collect([a, b])
+
+
+def test_write_and_read_back(tmp_path):
+    sw = synthetic_sweep(unsteady=(1,))
+    path = collect.write_sweep(sw, tmp_path / "sweep.nc")
+    back = collect.open_sweep(path)
+    assert back.sizes["scene"] == 18
+    assert str(back["steady_reason"].values[1]).startswith("not steady")
+    xr.testing.assert_allclose(back["h_over_d"], sw["h_over_d"])
+
+
+REAL = sorted(glob.glob(str(Path(__file__).resolve().parents[1]
+                            / "results/scenes/*/*/*/*/profiles.nc")))
+
+
+@pytest.mark.skipif(not REAL, reason="no smoke-run profiles.nc in results/scenes")
+def test_collect_real_smoke_outputs(tmp_path):
+    sw = collect.collect_files(REAL)
+    assert sw.sizes["scene"] == len(REAL)
+    assert np.all(np.isfinite(sw["h_over_d"].values)) and np.all(sw["h_over_d"].values > 0)
+    assert np.all(np.isfinite(sw["v_s"].values))
+    assert set(np.unique(sw["steady"].values)) <= {0, 1}
+    collect.write_sweep(sw, tmp_path / "sweep.nc")
