@@ -221,7 +221,7 @@ def test_contact_across_periodic_boundary_same_as_interior(tmp_path):
                                   time_series=False))
     assert_allclose(res[1], res[0])
     assert_allclose(res[2], res[0])
-    np.testing.assert_allclose((res[0].sigma_xz * L * L * D / 8).sum(), f[0] * off[2])
+    np.testing.assert_allclose((res[0].sigma_xz * L * L * D / 8).sum(), -f[0] * off[2])
     np.testing.assert_allclose((res[0].contact_stress.sel(component="xx") * L * L * D / 8
                                 ).sum(), f[0] * off[0])
 

@@ -22,8 +22,10 @@ Profiles on ``z``
     granular temperature <dvx^2+dvy^2+dvz^2> about the local mean, Eq. 8; the mean is
     the bin's time-averaged velocity, so the oscillation of vy over the vibration period counts
     as fluctuation), ``sigma_xx sigma_yy
-    sigma_zz sigma_xz`` (Pa, kinetic + contact stress, compression positive; ``sigma_xz`` is
-    sum f_x l_z / V, the x-force carried across planes normal to z), ``kinetic_stress`` and
+    sigma_zz`` (Pa, kinetic + contact stress, compression positive), ``sigma_xz`` (Pa,
+    -(sum m dvx dvz + sum f_x l_z) / V: the down-slope force per area carried across planes
+    normal to z, positive as the paper plots it, so a steady flow has sigma_xz/sigma_zz =
+    tan theta), ``kinetic_stress`` and
     ``contact_stress`` (Pa, on ``component``), ``shear_rate`` (1/s, d vx/dz), ``density``
     (kg/m^3, bulk density rho*phi).
 Phase-resolved (with ``steps_per_period``)
@@ -388,10 +390,15 @@ class _Reduction:
                                 _attrs("Pa", "kinetic stress sum m dv dv / V"))
         ds["contact_stress"] = (("component", "z"), np.array([con[c] for c in comp]),
                                 _attrs("Pa", "contact stress sum f l / V"))
-        for c in comp:
+        for c in ("xx", "yy", "zz"):
             ds[f"sigma_{c}"] = ("z", kin0[c] + con[c],
                                 _attrs("Pa", f"stress sigma_{c}, kinetic + contact, "
                                        "compression positive"))
+        # shear: the sign the paper plots, positive when the beads above drag those below
+        # down the slope (+x), so that a steady chute flow has sigma_xz / sigma_zz = tan theta
+        ds["sigma_xz"] = ("z", -(kin0["xz"] + con["xz"]),
+                          _attrs("Pa", "shear stress sigma_xz = -(sum m dvx dvz + sum f_x l_z)"
+                                 " / V, positive down-slope; kinetic + contact"))
         ds["shear_rate"] = ds["vx"].differentiate("z")
         ds["shear_rate"].attrs = _attrs("s-1", "shear rate d vx / dz (Eq. 3)")
         if self.P:
