@@ -88,3 +88,16 @@ def test_scene_names_say_their_parameters(root, user):
     names = [p.name for p in sweep.points(cfg)]
     assert "theta~24/N~625/gamma~0/dl~0.333" in names
     assert len(names) == len(set(names))
+
+
+def test_row_box_override_scales_n_with_its_area(root, user):
+    user["boxes"] = {"v20": {"ly_over_d": 40}}
+    cfg = resolve(root, user)
+    v20 = [p for p in sweep.points(cfg) if p.row == "v20"]
+    other = [p for p in sweep.points(cfg) if p.row == "g24a"]
+    assert v20 and all(p.n == round(p.n_paper * 400 / 2000) for p in v20)
+    assert sweep.scene(cfg, v20[0]).box.ly_over_d == 40
+    assert sweep.scene(cfg, other[0]).box.ly_over_d == 10
+    user["boxes"] = {"nope": {"ly_over_d": 40}}
+    with pytest.raises(gconfig.ConfigError, match="'boxes.nope': no grid row"):
+        resolve(root, user)

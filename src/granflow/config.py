@@ -105,6 +105,10 @@ def _check_rows(config: Mapping[str, Any]) -> None:
     grid = {row["id"]: row for row in config["grid"]}
     if len(grid) != len(config["grid"]):
         raise ConfigError("config key 'grid': row ids must be unique")
+    for row_id in config.get("boxes", {}):
+        if row_id not in grid:
+            raise ConfigError(f"config key 'boxes.{row_id}': no grid row with that id; "
+                              f"allowed: {sorted(grid)}")
     if rows == "all":
         return
     for row_id, subset in rows.items():

@@ -46,18 +46,19 @@ class ScenePoint:
         return f"theta~{w['theta']}/N~{w['N']}/gamma~{w['gamma']}/dl~{w['dl']}"
 
 
-def box(config: Mapping[str, Any]) -> Box:
-    return Box(**config["box"])
+def box(config: Mapping[str, Any], row: str | None = None) -> Box:
+    """The base of ``row``: the config's ``box``, with the row's ``boxes`` entry laid over."""
+    return Box(**{**config["box"], **config.get("boxes", {}).get(row, {})})
 
 
 def points(config: Mapping[str, Any]) -> list[ScenePoint]:
     """Every scene point of the rows the config selects, in grid order, without repeats."""
     rows = config["rows"]
-    base = box(config)
     out: dict[str, ScenePoint] = {}
     for row in config["grid"]:
         if rows != "all" and row["id"] not in rows:
             continue
+        base = box(config, row["id"])
         subset = {} if rows == "all" else rows[row["id"]]
         for n_paper in subset.get("N", row["N"]):
             for gamma in subset.get("gamma", row["gamma"]):
@@ -78,7 +79,7 @@ def scene(config: Mapping[str, Any], point: ScenePoint, mpi_ranks: int = 1) -> S
     """The Scene of ``point`` under ``config`` (raises SceneError on a bad value)."""
     return Scene(
         material=Material(**config["material"]),
-        box=box(config),
+        box=box(config, point.row),
         bed=Bed(lambda_over_d=point.lambda_over_d, coverage=config["bed"]["coverage"]),
         theta_deg=point.theta,
         n_particles=point.n,

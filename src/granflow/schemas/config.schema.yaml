@@ -44,6 +44,16 @@ properties:
     properties:
       lx_over_d: {type: number, exclusiveMinimum: 0}
       ly_over_d: {type: number, exclusiveMinimum: 0}
+  boxes:
+    description: per-row base overriding box (e.g. a long ly for the transverse waves of Fig. 13)
+    type: object
+    default: {}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      properties:
+        lx_over_d: {type: number, exclusiveMinimum: 0}
+        ly_over_d: {type: number, exclusiveMinimum: 0}
   timing:
     type: object
     additionalProperties: false
