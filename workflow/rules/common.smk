@@ -1,5 +1,6 @@
 # Config validation, wildcard constraints and the target lists: the one place that turns the
 # config into jobs. Rules never rebuild this logic.
+import os
 from pathlib import Path
 
 from snakemake.utils import validate
@@ -46,8 +47,10 @@ def scene_threads(wildcards):
 
 
 def on_slurm():
-    """True under snakemake-executor-plugin-slurm (submitting, or inside its job step)."""
-    return getattr(workflow.executor_plugin, "name", "").startswith("slurm")
+    """True under snakemake-executor-plugin-slurm: submitting, or inside a SLURM job (its
+    job step runs an MPI job through a nested local Snakemake)."""
+    plugin = getattr(workflow.executor_plugin, "name", None) or ""
+    return plugin.startswith("slurm") or "SLURM_JOB_ID" in os.environ
 
 
 def scene_mpi(wildcards):

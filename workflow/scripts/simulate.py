@@ -23,6 +23,12 @@ if launcher:
     os.environ.setdefault("GRANFLOW_MPIRUN", launcher)
     if os.environ.get("SLURM_JOB_ID"):
         ranks = int(snakemake.resources.get("tasks", ranks))  # what SLURM allocated
+if ranks == 1:
+    # In a SLURM job step (the plugin runs a one-rank job under `srun -n1`) OpenMPI would
+    # join the step's PMIx/PMI rank 0: the first LIGGGHTS run does, the next one dies in
+    # MPI_Init. A one-rank LIGGGHTS is an MPI singleton: hide the step from it.
+    for var in [v for v in os.environ if v.startswith(("PMIX_", "PMI_", "SLURM_"))]:
+        del os.environ[var]
 print(f"simulate: {ranks} MPI rank(s)"
       + (f" with {os.environ['GRANFLOW_MPIRUN']!r}" if ranks > 1 else ""), flush=True)
 
