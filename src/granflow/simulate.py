@@ -135,8 +135,9 @@ class Progress:
         self.wall0 = time.monotonic()
 
     def thermo(self, step: int) -> None:
-        if self.step0 is None:
+        if self.step0 is None:  # rates count from the first thermo line, after start-up
             self.step0 = step
+            self.wall0 = time.monotonic()
             return
         self.last_step = step
         now = time.monotonic()
