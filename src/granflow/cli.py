@@ -60,6 +60,36 @@ def _cmd_reduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _parse_override(text: str) -> dict:
+    """``a.b=v`` -> {"a": {"b": v}}, the value read as YAML (numbers, lists, booleans)."""
+    import yaml
+
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise ValueError(f"--config-override {text!r}: expected key=value, e.g. timing.dt=5.0e-5")
+    out: dict = {}
+    node = out
+    parts = key.split(".")
+    for part in parts[:-1]:
+        node = node.setdefault(part, {})
+    node[parts[-1]] = yaml.safe_load(value)
+    return out
+
+
+def _cmd_estimate(args: argparse.Namespace) -> int:
+    from granflow import config as gconfig
+    from granflow import cost
+
+    overrides: dict = {}
+    for text in args.config_override or []:
+        overrides = gconfig.deep_merge(overrides, _parse_override(text))
+    cfg = gconfig.load(args.config, overrides=overrides)
+    throughput = args.throughput or cost.THROUGHPUT_1RANK
+    estimates = [cost.estimate(cfg, bound, throughput) for bound in cost.BOUNDS]
+    print(cost.format_estimate(cfg, estimates, cores=args.cores))
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="granflow", description=__doc__)
     ap.add_argument("--version", action="version", version=f"granflow {__version__}")
@@ -84,6 +114,17 @@ def parser() -> argparse.ArgumentParser:
     rd.add_argument("--density", type=float, default=2500.0, help="kg/m^3 (default 2500)")
     rd.add_argument("--dt", type=float, default=1.0, help="time step (s) for the time axis")
     rd.set_defaults(func=_cmd_reduce)
+
+    es = sub.add_parser("estimate", help="predicted core-hours per rule of a config")
+    es.add_argument("config", help="config file, e.g. config/config.yaml")
+    es.add_argument("--config-override", action="append", metavar="KEY=VALUE",
+                    help="override one key, e.g. fidelity=smoke or timing.dt=5.0e-5 "
+                         "(repeatable)")
+    es.add_argument("--throughput", type=float,
+                    help="flowing particle-steps per second on one rank "
+                         "(default: granflow.cost.THROUGHPUT_1RANK)")
+    es.add_argument("--cores", type=int, default=2, help="cores for the wall-time line")
+    es.set_defaults(func=_cmd_estimate)
     return ap
 
 
