@@ -1,14 +1,15 @@
-# quick: the laptop default. A 10d x 10d base (N scaled by area, so h/d matches Table 2),
-# dt = 5e-5 s (0.13 Rayleigh time, 1/15 of the Hertz contact time at 1 m/s), and a subset
-# of Table 2 chosen to finish within the time budget on 2 cores.
+# quick: the laptop default, sized to finish within an hour on 2 cores.
+# A 10d x 10d base (N scaled by area, so h/d matches Table 2); dt = 1e-4 s requested
+# (0.26 Rayleigh time, 1/8 of the Hertz contact time at 1 m/s; measured restitution 0.595
+# instead of 0.600, see benchmarks/restitution_vs_dt.py); a subset of Table 2.
 box: {lx_over_d: 10, ly_over_d: 10}
 timing:
-  dt: 5.0e-5
+  dt: 1.0e-4
   settle_time: 0.5
   tilt_time: 0.2
   segment_time: 0.49
-  max_time: 6.0
-  average_time: 1.0
+  max_time: 5.0
+  average_time: 0.98
   samples_per_period: 4
   contact_samples_per_period: 1
 profiles: {bin_width_over_d: 0.5}
@@ -21,9 +22,10 @@ rows:
 hstop:
   rows:
     flowrule: {theta: [22, 24, 28], gamma: [0, 0.21]}
+    gammac: {theta: [22], gamma: [0.13]}
   h_max_over_d: 20
   h_min_over_d: 1.5
   tolerance_over_d: 0.5
   max_probes: 8
-  probe_time: 2.94
+  probe_time: 2.45
   window: 0.49
