@@ -11,6 +11,7 @@ configfile: "config/config.yaml"
 include: "workflow/rules/common.smk"
 include: "workflow/rules/simulate.smk"
 include: "workflow/rules/reduce.smk"
+include: "workflow/rules/analysis.smk"
 include: "workflow/rules/hstop.smk"
 
 

@@ -81,6 +81,7 @@ def get_final_output():
     targets = scene_files("results/scenes/{scene}/profiles.nc")
     if HSTOP_CASES:
         targets.append(HSTOP_TARGET)
+    targets += ANALYSIS_TARGETS  # fits.csv, fits.nc, figures: defined in analysis.smk
     return targets
 
 

@@ -1,0 +1,104 @@
+# Analysis: collect every scene into the sweep dataset, fit the paper's laws, draw Figs. 3-13.
+# granflow.collect, granflow.analysis and granflow.figures do the work; scripts are adapters.
+
+GRAVITY_FIGURES = ["fig03", "fig04", "fig05", "fig06", "fig07"]
+VIBRATION_FIGURES = ["fig08", "fig09", "fig10", "fig11", "fig12", "fig13"]
+ANALYSIS_TARGETS = (
+    ["results/tables/fits.csv", "results/fits/fits.nc"]
+    + expand("results/figures/{fig}.{ext}", fig=GRAVITY_FIGURES + VIBRATION_FIGURES,
+             ext=["png", "pdf"])
+)
+
+
+def hstop_input(wildcards):
+    """HSTOP_TARGET (results/hstop/hstop.nc) when common.smk defines it and the config has
+    h_stop cases; nothing otherwise (the h_stop fits then report failure)."""
+    target = globals().get("HSTOP_TARGET")
+    cases = globals().get("HSTOP_CASES", True)
+    return [target] if target and cases else []
+
+
+def sweep_points():
+    """The config's grid points as plain data (row, regime, Table 2 N) for collect_sweep."""
+    return {name: {"row": p.row, "regime": p.regime, "theta": p.theta,
+                   "n_paper": p.n_paper, "n": p.n, "gamma": p.gamma,
+                   "lambda_over_d": p.lambda_over_d}
+            for name, p in POINTS.items()}
+
+
+rule collect_sweep:
+    input:
+        profiles=scene_files("results/scenes/{scene}/profiles.nc"),
+    output:
+        "results/sweep/sweep.nc",
+    params:
+        points=sweep_points(),
+    resources:
+        mem_mb=2000,
+    log:
+        "logs/collect_sweep.log",
+    benchmark:
+        "benchmarks/collect_sweep/collect_sweep.tsv"
+    script:
+        "../scripts/collect_sweep.py"
+
+
+rule fit_laws:
+    input:
+        sweep="results/sweep/sweep.nc",
+        hstop=hstop_input,
+    output:
+        csv="results/tables/fits.csv",
+        nc="results/fits/fits.nc",
+    params:
+        include_unsteady=config.get("analysis", {}).get("include_unsteady", False),
+    resources:
+        mem_mb=1000,
+    log:
+        "logs/fit_laws.log",
+    benchmark:
+        "benchmarks/fit_laws/fit_laws.tsv"
+    script:
+        "../scripts/fit_laws.py"
+
+
+rule plot_gravity_figure:
+    input:
+        sweep="results/sweep/sweep.nc",
+        fits="results/fits/fits.nc",
+        hstop=hstop_input,
+    output:
+        png=report("results/figures/{fig}.png", category="Gravity-driven regime",
+                   subcategory="{fig}", labels={"figure": "{fig}"}),
+        pdf="results/figures/{fig}.pdf",
+    wildcard_constraints:
+        fig="fig0[3-7]",
+    resources:
+        mem_mb=1000,
+    log:
+        "logs/plot_figure/{fig}.log",
+    benchmark:
+        "benchmarks/plot_figure/{fig}.tsv"
+    script:
+        "../scripts/plot_figure.py"
+
+
+rule plot_vibration_figure:
+    input:
+        sweep="results/sweep/sweep.nc",
+        fits="results/fits/fits.nc",
+        hstop=hstop_input,
+    output:
+        png=report("results/figures/{fig}.png", category="Vibration-driven regime",
+                   subcategory="{fig}", labels={"figure": "{fig}"}),
+        pdf="results/figures/{fig}.pdf",
+    wildcard_constraints:
+        fig="fig0[89]|fig1[0-3]",
+    resources:
+        mem_mb=1000,
+    log:
+        "logs/plot_figure/{fig}.log",
+    benchmark:
+        "benchmarks/plot_figure/{fig}.tsv"
+    script:
+        "../scripts/plot_figure.py"

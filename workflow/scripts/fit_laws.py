@@ -1,0 +1,31 @@
+"""Snakemake adapter: sweep.nc (+ hstop.nc) -> fits.csv and fits.nc (granflow.analysis)."""
+
+import json
+import sys
+
+import xarray as xr
+
+from granflow import analysis, collect
+
+log = open(snakemake.log[0], "w", buffering=1)
+sys.stdout = sys.stderr = log
+
+sweep = collect.open_sweep(snakemake.input.sweep)
+hstop_files = [f for f in snakemake.input if str(f).endswith("hstop.nc")]
+hstop = None
+if hstop_files:
+    with xr.open_dataset(hstop_files[0]) as ds:
+        hstop = ds.load()
+else:
+    print("no h_stop dataset yet: Eq. 1, Eq. 2, Eqs. 5-6 and Gamma_c are reported as failed")
+pairs = analysis.analyse(sweep, hstop, include_unsteady=bool(snakemake.params.include_unsteady))
+analysis.write_fits(pairs, snakemake.output.csv, snakemake.output.nc,
+                    attrs={"sweep": str(snakemake.input.sweep),
+                           "hstop": hstop_files[0] if hstop_files else "",
+                           "include_unsteady": int(bool(snakemake.params.include_unsteady)),
+                           "scene_provenance": sweep.attrs.get("scene_provenance", "{}"),
+                           "hstop_provenance": json.dumps(dict(hstop.attrs) if hstop is not None
+                                                          else {}, default=str)})
+for cond, fit in pairs:
+    state = "ok" if fit.converged else f"FAILED: {fit.message}"
+    print(f"{fit.name} [{cond}]: {state}")

@@ -1,0 +1,23 @@
+"""Snakemake adapter: one of the paper's figures (granflow.figures) as PNG and PDF."""
+
+import sys
+from pathlib import Path
+
+import xarray as xr
+
+from granflow import analysis, collect, figures
+
+log = open(snakemake.log[0], "w", buffering=1)
+sys.stdout = sys.stderr = log
+
+name = snakemake.wildcards.fig
+sweep = collect.open_sweep(snakemake.input.sweep)
+pairs = analysis.load_fits(snakemake.input.fits)
+hstop_files = [f for f in snakemake.input if str(f).endswith("hstop.nc")]
+hstop = None
+if hstop_files:
+    with xr.open_dataset(hstop_files[0]) as ds:
+        hstop = ds.load()
+outdir = Path(snakemake.output.png).parent
+paths = figures.make_all(sweep, hstop, pairs, outdir, names=[name])
+print("wrote", ", ".join(map(str, paths)))
