@@ -28,10 +28,11 @@ def test_default_config_resolves_with_defaults(root, user):
 
 
 def test_preset_knob_overridden_by_user(root, user):
+    preset = yaml.safe_load((root / "config" / "presets" / "quick.yaml").read_text())
     user["timing"] = {"dt": 2e-5}
     cfg = resolve(root, user)
     assert cfg["timing"]["dt"] == 2e-5
-    assert cfg["timing"]["max_time"] == 6.0  # the rest of the preset stays
+    assert cfg["timing"]["max_time"] == preset["timing"]["max_time"]  # the rest stays
 
 
 def _set(data, path, value):

@@ -41,9 +41,9 @@ def _set(data, path, value):
 @pytest.mark.parametrize("path, value, message", [
     (("grid", 0, "theta"), 90, r"'grid\[0\].theta' = 90: must be < 90"),
     (("grid", 0, "theta"), "steep", r"'grid\[0\].theta' = 'steep': must be of type number"),
-    # a bad value inside 'rows' (a oneOf) is named only as the whole 'rows' mapping
+    # a bad value inside 'rows' (a oneOf) is named by its own key
     (("rows",), {"g24a": {"gamma": [-0.5]}},
-     r"config key 'rows' = \{'g24a': \{'gamma': \[-0.5\]\}.* is not valid under any"),
+     r"config key 'rows.g24a.gamma\[0\]' = -0.5: must be >= 0"),
     (("vibration", "frequency"), -40.8, r"'vibration.frequency' = -40.8: must be > 0"),
     (("material", "d"), -0.006, r"'material.d' = -0.006: must be > 0"),
     (("grid", 0, "lambda_over_d"), -3, r"'grid\[0\].lambda_over_d' = -3: must be > 0"),

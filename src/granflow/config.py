@@ -55,6 +55,9 @@ def _key(path: Iterator[Any]) -> str:
 
 
 def _describe(error: jsonschema.ValidationError) -> str:
+    if error.validator in ("oneOf", "anyOf") and error.context:
+        # name the deepest failing key of the alternative that came closest
+        return _describe(max(error.context, key=lambda e: len(e.absolute_path)))
     key = _key(iter(error.absolute_path))
     v, value = error.validator, error.instance
     limits = {"minimum": ">=", "exclusiveMinimum": ">", "maximum": "<=",
