@@ -1,0 +1,145 @@
+"""granflow.analysis: the paper's parameters recovered from synthetic data built from its laws;
+failed fits never show a number; fits.csv / fits.nc round trip."""
+
+from __future__ import annotations
+
+import csv
+import math
+
+import numpy as np
+import pytest
+from test_collect import (ALPHA, BETA, C3D, C_SURFACE, GAMMA_C, PAPER_NV, PAPER_V21, XI_A,
+                          synthetic_hstop, synthetic_sweep)
+
+from granflow import analysis
+
+
+@pytest.fixture(scope="module")
+def pairs():
+    return analysis.analyse(synthetic_sweep(unsteady=(0, 9)), synthetic_hstop())
+
+
+def one(pairs, key, **match):
+    got = analysis.select(pairs, key, **match)
+    assert len(got) == 1, (key, match, [c for c, _ in got])
+    return got[0]
+
+
+def test_flow_rule_and_theta_c(pairs):
+    cond, f = one(pairs, "eq1", gamma=0.0)
+    assert cond == "gamma=0, lambda_over_d=3" and f.converged
+    for p, v in zip(("theta1_deg", "theta2_deg", "L"), PAPER_NV):
+        assert f.value(p) == pytest.approx(v, rel=0.02)
+    _, f21 = one(pairs, "eq1", gamma=0.21)
+    assert f21.value("theta1_deg") == pytest.approx(PAPER_V21[0], abs=0.2)
+    assert f21.extra["n_bounds_excluded"] == 1      # the lower bound at 22 deg
+
+
+def test_gravity_regime_laws(pairs):
+    _, f2 = one(pairs, "eq2")
+    assert f2.value("c3D") == pytest.approx(C3D, rel=0.05)
+    assert f2.extra["n_excluded_unsteady"] == 1
+    _, fs = one(pairs, "eq6_surface")
+    assert fs.value("c_surface") == pytest.approx(C_SURFACE, rel=0.03)
+    assert fs.extra["excluded_unsteady"] == ["theta~21/N~3600/gamma~0/dl~0.333"]
+    _, fr = one(pairs, "eq6_ratio")
+    assert fr.value("v_over_vs") == pytest.approx(0.6, abs=0.05)   # Bagnold: 3/5
+    _, fb = one(pairs, "eq6_beta")
+    assert fb.value("beta_tilde") == pytest.approx(fs.value("c_surface")
+                                                   * fr.value("v_over_vs"))
+    cond, fg = one(pairs, "gamma_c")
+    assert cond == "theta/theta_c=1.05"
+    assert fg.value("Gamma_c") == pytest.approx(GAMMA_C, rel=0.05)
+    assert fg.extra["theta_deg"] == 22.0
+
+
+def test_bagnold_beats_linear_and_both_r2_reported(pairs):
+    rows = analysis.select(pairs, "eq4_r2")
+    steady = [(c, f) for c, f in rows if f.converged]
+    assert len(steady) == 8
+    for cond, f in steady:
+        assert f.value("r2_bagnold") > f.value("r2_linear"), cond
+        assert f.extra["better"] == "bagnold"
+
+
+def test_vibration_regime_laws(pairs):
+    _, f9 = one(pairs, "eq9")
+    assert f9.value("alpha") == pytest.approx(ALPHA, rel=0.03)
+    assert f9.value("beta") == pytest.approx(BETA, rel=0.02)
+    _, fx = one(pairs, "xi_power")
+    assert fx.value("xi_exponent") == pytest.approx(-1.0, abs=0.03)
+    assert fx.value("xi_prefactor") == pytest.approx(XI_A, rel=0.05)
+    assert fx.extra["n_paper_left_out"] == [37500]
+    _, fd = one(pairs, "delta_power")
+    assert fd.value("xi_exponent") == pytest.approx(-1.0, abs=0.03)
+    cond, f12 = one(pairs, "eq12", scene="theta~20/N~2000/gamma~2.13/dl~0.333")
+    assert cond == "theta=20, N=62500, gamma=2.13, lambda_over_d=3"
+    assert f12.value("kappa") == pytest.approx(BETA**-1 * 2.13 / XI_A, rel=0.03)
+    for cond, f7 in analysis.select(pairs, "eq7"):
+        if f7.converged:
+            g = float(cond.split("gamma=")[1].split(",")[0])
+            assert f7.value("xi_over_d") == pytest.approx(XI_A / g, rel=0.05)
+    for _, f10 in analysis.select(pairs, "eq10"):
+        if f10.converged:
+            assert f10.value("ell_over_d") > 0
+
+
+def test_unsteady_scene_excluded_and_never_numbered(pairs):
+    name = "theta~20/N~1200/gamma~2.13/dl~0.333"        # index 9: not steady
+    for key in ("eq7", "eq10", "eq12"):
+        cond, f = one(pairs, key, scene=name)
+        assert not f.converged and "not steady" in f.message and "unsteady" in cond
+        assert all(math.isnan(v) for v in f.params.values())
+    _, f9 = one(pairs, "eq9")
+    assert f9.extra["n_excluded_unsteady"] == 1
+
+
+def test_include_unsteady_flags_instead():
+    pairs = analysis.analyse(synthetic_sweep(unsteady=(9,)), synthetic_hstop(),
+                             include_unsteady=True)
+    cond, f = one(pairs, "eq7", scene="theta~20/N~1200/gamma~2.13/dl~0.333")
+    assert f.converged and cond.endswith("unsteady")
+    assert one(pairs, "eq9")[1].extra["n_unsteady_included"] == 1
+
+
+def test_without_hstop_dependent_fits_fail_without_paper_fallback(tmp_path):
+    pairs = analysis.analyse(synthetic_sweep(), None)
+    for key in ("eq1", "eq2", "eq5", "eq6_surface", "gamma_c"):
+        for _, f in analysis.select(pairs, key):
+            assert not f.converged, key
+            assert all(math.isnan(v) for v in f.params.values())
+    assert one(pairs, "eq9")[1].converged          # the rest still fits
+    csv_path, nc_path = tmp_path / "fits.csv", tmp_path / "fits.nc"
+    analysis.write_fits(pairs, str(csv_path), str(nc_path))
+    rows = list(csv.DictReader(open(csv_path)))
+    for r in rows:
+        if r["status"] != "ok":
+            assert r["value"] == "" and r["std"] == "" and r["rel_deviation"] == ""
+    c3d = [r for r in rows if r["parameter"] == "c3D"][0]
+    assert c3d["status"].startswith("failed: θc unavailable")
+    assert c3d["paper_value"] == "0.009"
+
+
+def test_empty_sweep_gives_failed_fits_only():
+    pairs = analysis.analyse(None, None)
+    assert pairs and not any(f.converged for _, f in pairs)
+
+
+def test_fits_nc_round_trip(pairs, tmp_path):
+    analysis.write_fits(pairs, str(tmp_path / "f.csv"), str(tmp_path / "f.nc"))
+    back = analysis.load_fits(str(tmp_path / "f.nc"))
+    assert len(back) == len(pairs)
+    for (c1, f1), (c2, f2) in zip(pairs, back):
+        assert c1 == c2 and f1.converged == f2.converged and f1.extra["key"] == f2.extra["key"]
+        for p, v in f1.params.items():
+            if f1.converged and np.isfinite(v):
+                assert f2.params[p] == pytest.approx(v)
+            else:
+                assert math.isnan(f2.params[p])
+    import xarray as xr
+    with xr.open_dataset(tmp_path / "f.nc") as ds:
+        for v in ds.data_vars:
+            assert "units" in ds[v].attrs
+        kappa = [k for k in range(ds.sizes["row"]) if str(ds["parameter"].values[k]) == "kappa"
+                 and "N=62500, gamma=2.13" in str(ds["condition"].values[k])]
+        assert float(ds["paper_value"].values[kappa[0]]) == 0.112

@@ -1,0 +1,77 @@
+"""granflow.figures: every figure renders to PNG for full, sparse and empty inputs; failed
+fits say so, unsteady runs are labelled, missing data is announced."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import matplotlib.text
+import pytest
+from test_collect import synthetic_hstop, synthetic_profiles, synthetic_sweep
+
+from granflow import analysis, collect, figures
+
+
+def texts_of(monkeypatch) -> dict[str, list[str]]:
+    """Capture every text drawn on each figure before it is saved (at a test resolution)."""
+    monkeypatch.setitem(figures.RC, "savefig.dpi", 60)
+    seen: dict[str, list[str]] = {}
+    real = figures._save
+
+    def spy(fig, outdir, name, formats=("png", "pdf")):
+        seen[name] = [t.get_text() for t in fig.findobj(matplotlib.text.Text)]
+        return real(fig, outdir, name, formats)
+
+    monkeypatch.setattr(figures, "_save", spy)
+    return seen
+
+
+def test_full_inputs_render_every_figure(tmp_path, monkeypatch):
+    seen = texts_of(monkeypatch)
+    sweep = synthetic_sweep(unsteady=(0, 9))
+    hstop = synthetic_hstop()
+    paths = figures.make_all(sweep, hstop, analysis.analyse(sweep, hstop), tmp_path,
+                             formats=("png",))
+    assert sorted(p.name for p in paths) == [f"fig{n:02d}.png" for n in range(3, 14)]
+    for p in paths:
+        assert p.stat().st_size > 2000 and p.read_bytes()[:4] == b"\x89PNG"
+    joined = {k: " ".join(v) for k, v in seen.items()}
+    assert "not steady" in joined["fig05"] and "not steady" in joined["fig09"]
+    for name in ("fig03", "fig06", "fig07"):
+        assert "not available" in joined[name], name          # Gaudel et al. 2016
+    assert "Eq. 1, Γ = 0: θ1 = 20.9" in joined["fig03"]
+    assert "fit failed" not in joined["fig11"]
+
+
+def test_sparse_and_failed_fits_are_announced(tmp_path, monkeypatch):
+    seen = texts_of(monkeypatch)
+    a = synthetic_profiles(28.0, 37500, 0.0, steady=False)
+    b = synthetic_profiles(20.0, 62500, 4.26, kind="exponential")
+    sweep = collect.collect([a, b])
+    pairs = analysis.analyse(sweep, None)
+    # an Eq. 9 fit that failed: its number must not appear
+    pairs = [(c, dataclasses.replace(f, converged=False, message="forced failure",
+                                     params={k: float("nan") for k in f.params}))
+             if f.extra.get("key") == "eq9" else (c, f) for c, f in pairs]
+    figures.make_all(sweep, None, pairs, tmp_path, names=["fig03", "fig05", "fig11"],
+                     formats=("png",))
+    joined = {k: " ".join(v) for k, v in seen.items()}
+    assert figures.NO_DATA in joined["fig03"]                 # no h_stop dataset
+    assert "Eq. 9: fit failed (forced failure)" in joined["fig11"]
+    assert "α =" not in joined["fig11"]
+    assert "not steady" in joined["fig05"]
+
+
+def test_empty_inputs_render_every_figure(tmp_path, monkeypatch):
+    seen = texts_of(monkeypatch)
+    paths = figures.make_all(None, None, analysis.analyse(None, None), tmp_path,
+                             formats=("png",))
+    assert len(paths) == 11
+    for name, texts in seen.items():
+        assert any(figures.NO_DATA in t or "no data" in t or "unavailable" in t
+                   for t in texts), name
+
+
+def test_unknown_figure_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="unknown figure 'fig99'"):
+        figures.make_all(None, None, [], tmp_path, names=["fig99"])
