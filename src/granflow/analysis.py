@@ -179,12 +179,22 @@ def _meta(sweep: xr.Dataset, i: int) -> dict[str, Any]:
             "n_paper": int(s["n_paper"]), "gamma": float(s["gamma"]),
             "lambda_over_d": float(s["lambda_over_d"]), "steady": bool(int(s["steady"])),
             "steady_reason": str(s["steady_reason"].values) if "steady_reason" in s else "",
-            "h_over_d": float(s["h_over_d"])}
+            "h_over_d": float(s["h_over_d"]), "n_sim": int(s["N"]),
+            "duplicate": _duplicated(sweep, i)}
+
+
+def _duplicated(sweep: xr.Dataset, i: int) -> bool:
+    """Another scene has the same (theta, Table 2 N, Gamma, lambda/d) as scene i."""
+    key = lambda j: tuple(round(float(sweep[c].values[j]), 9)  # noqa: E731
+                          for c in ("theta", "n_paper", "gamma", "lambda_over_d"))
+    return sum(key(j) == key(i) for j in range(sweep.sizes["scene"])) > 1
 
 
 def _scene_cond(m: dict[str, Any]) -> str:
-    return scene_condition(m["theta"], m["n_paper"], m["gamma"], m["lambda_over_d"],
+    """Scene condition; the simulated N is added when another scene shares the Table 2 N."""
+    cond = scene_condition(m["theta"], m["n_paper"], m["gamma"], m["lambda_over_d"],
                            unsteady=not m["steady"])
+    return cond + (f", n_sim={m['n_sim']}" if m["duplicate"] else "")
 
 
 def _split_steady(sweep: xr.Dataset, idx: Sequence[int], include_unsteady: bool

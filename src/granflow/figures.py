@@ -151,7 +151,7 @@ def _figure(nrows: int = 1, ncols: int = 1, height: float = 2.6, **kw: Any):
 
 def _legend_below(ax: plt.Axes, ncol: int = 1) -> None:
     """Legend under the axes (outside the data), the figure grows downwards."""
-    _legend(ax, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=ncol)
+    _legend(ax, loc="upper center", bbox_to_anchor=(0.5, -0.3), ncol=ncol)
 
 
 def _legend(ax: plt.Axes, **kw: Any) -> None:
@@ -199,6 +199,17 @@ def _zprof(sweep: xr.Dataset, i: int, y: np.ndarray, above: bool = True
     if above:
         keep &= (z > 0) & (z <= h + 0.5)
     return z[keep], y[keep]
+
+
+def _shear(sweep: xr.Dataset, i: int) -> np.ndarray:
+    """σ_xz of scene i oriented so that the stress resisting the flow is positive (the sign of
+    granflow's σ_xz = Σ f_x l_z / V depends on the branch-vector convention; the paper plots
+    a positive σ, and σ_zx/σ_zz ≈ tan θ)."""
+    s = sweep["sigma_xz"].values[i].astype(float)
+    z = sweep["z_over_d"].values
+    h = float(sweep["h_over_d"].values[i])
+    inner = s[(z > 0) & (z <= h) & np.isfinite(s)]
+    return -s if inner.size and np.median(inner) < 0 else s
 
 
 def _ratio(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -306,8 +317,7 @@ def _stress_panels(axs, sweep, idx, keys, tan_lines: Sequence[float]) -> None:
         st = _style(sweep, i, k)
         za, ra = _zprof(sweep, i, _ratio(sweep["sigma_zz"].values[i],
                                          sweep["sigma_xx"].values[i]))
-        zb, rb = _zprof(sweep, i, _ratio(sweep["sigma_xz"].values[i],
-                                         sweep["sigma_zz"].values[i]))
+        zb, rb = _zprof(sweep, i, _ratio(_shear(sweep, i), sweep["sigma_zz"].values[i]))
         ax_a.plot(ra, za, label=_label(sweep, i, keys), **st)
         ax_b.plot(rb, zb, **st)
     ax_a.axvline(1.0, ls="--", color="k", lw=0.7)
@@ -476,12 +486,12 @@ def _shear_panels(ax_s, ax_f, sweep, idx, guide_power: float) -> None:
     xs, ys = [], []
     for k, i in enumerate(idx):
         st = _style(sweep, i, k)
-        z, s = _zprof(sweep, i, sweep["sigma_xz"].values[i] / ss)
+        z, s = _zprof(sweep, i, _shear(sweep, i) / ss)
         ax_s.plot(s, z, ms=2.5, **st)
         zz = sweep["z_over_d"].values
         h = float(sweep["h_over_d"].values[i])
         sr = sweep["shear_rate"].values[i] / gs
-        sg = sweep["sigma_xz"].values[i] / ss
+        sg = _shear(sweep, i) / ss
         keep = (zz > 0) & (zz <= h) & np.isfinite(sr) & np.isfinite(sg) & (sr > 0) & (sg > 0)
         ax_f.plot(sr[keep], sg[keep], linestyle="none", marker=st["marker"], ms=2.5,
                   color=st["color"], markerfacecolor=st["markerfacecolor"])
