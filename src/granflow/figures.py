@@ -202,14 +202,9 @@ def _zprof(sweep: xr.Dataset, i: int, y: np.ndarray, above: bool = True
 
 
 def _shear(sweep: xr.Dataset, i: int) -> np.ndarray:
-    """σ_xz of scene i oriented so that the stress resisting the flow is positive (the sign of
-    granflow's σ_xz = Σ f_x l_z / V depends on the branch-vector convention; the paper plots
-    a positive σ, and σ_zx/σ_zz ≈ tan θ)."""
-    s = sweep["sigma_xz"].values[i].astype(float)
-    z = sweep["z_over_d"].values
-    h = float(sweep["h_over_d"].values[i])
-    inner = s[(z > 0) & (z <= h) & np.isfinite(s)]
-    return -s if inner.size and np.median(inner) < 0 else s
+    """σ_xz of scene i: positive down-slope by the dataset contract (σ_zx/σ_zz = tan θ when
+    steady), so it is plotted as it is."""
+    return sweep["sigma_xz"].values[i].astype(float)
 
 
 def _ratio(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -51,7 +51,7 @@ rule fit_laws:
         csv="results/tables/fits.csv",
         nc="results/fits/fits.nc",
     params:
-        include_unsteady=config.get("analysis", {}).get("include_unsteady", False),
+        include_unsteady=config["analysis"]["include_unsteady"],
     resources:
         mem_mb=1000,
     log:

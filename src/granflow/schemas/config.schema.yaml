@@ -121,6 +121,13 @@ properties:
       probe_time: {type: number, exclusiveMinimum: 0, default: 3.0, description: s of flow per probe at most}
       window: {type: number, exclusiveMinimum: 0, default: 0.5, description: s}
       threshold: {type: number, exclusiveMinimum: 0, default: 0.01, description: arrest below this mean v_x / sqrt(gd)}
+  analysis:
+    description: fits and figures (granflow.analysis)
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      include_unsteady: {type: boolean, default: false, description: fit scenes that never reached steady state too (flagged)}
   profiles:
     type: object
     additionalProperties: false
