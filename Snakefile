@@ -13,6 +13,7 @@ include: "workflow/rules/simulate.smk"
 include: "workflow/rules/reduce.smk"
 include: "workflow/rules/analysis.smk"
 include: "workflow/rules/hstop.smk"
+include: "workflow/rules/convergence.smk"
 
 
 rule all:

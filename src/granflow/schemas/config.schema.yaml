@@ -142,6 +142,59 @@ properties:
       beads_per_rank: {type: integer, minimum: 1, default: 3000}
       max_ranks: {type: integer, minimum: 1, default: 2}
       neighbor_skin_over_d: {type: number, exclusiveMinimum: 0, default: 0.5}
+  convergence:
+    description: the convergence study (snakemake convergence), granflow.convergence; one knob at a time on a small base
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      base_over_d: {type: number, exclusiveMinimum: 0, default: 8, description: side of the square base of the dt runs (d)}
+      bases_over_d: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 1, default: [6, 8, 12], description: bases of the base-area runs (d)}
+      h_over_d: {type: number, exclusiveMinimum: 0, default: 12, description: pile height of the flow runs (d)}
+      lambda_over_d: {type: number, exclusiveMinimum: 0, default: 3}
+      gravity:
+        type: object
+        additionalProperties: false
+        default: {theta: 24, gamma: 0}
+        properties: {theta: {type: number, minimum: 0, exclusiveMaximum: 90}, gamma: {type: number, minimum: 0}}
+      vibration:
+        type: object
+        additionalProperties: false
+        default: {theta: 20, gamma: 4.26}
+        properties: {theta: {type: number, minimum: 0, exclusiveMaximum: 90}, gamma: {type: number, minimum: 0}}
+      timing:
+        type: object
+        additionalProperties: false
+        default: {settle_time: 0.3, tilt_time: 0.1, segment_time: 0.245, transient_time: 0.98, average_time: 0.98}
+        properties:
+          settle_time: {type: number, minimum: 0}
+          tilt_time: {type: number, minimum: 0}
+          segment_time: {type: number, exclusiveMinimum: 0}
+          transient_time: {type: number, minimum: 0, description: flow before averaging (s), the same for every variant}
+          average_time: {type: number, exclusiveMinimum: 0}
+      dt: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 1, default: [2.0e-4, 1.0e-4, 5.0e-5, 2.0e-5], description: time steps of the full flow runs (s)}
+      dt_default: {type: number, exclusiveMinimum: 0, default: 1.0e-4, description: dt of the base-area, window and bin variants (s)}
+      short_dt: {type: array, items: {type: number, exclusiveMinimum: 0}, default: [1.0e-6, 1.0e-5, 1.0e-4], description: time steps of the short runs from the default gravity run's restart (s)}
+      short_time: {type: number, exclusiveMinimum: 0, default: 0.098, description: segment of a short run (s); one transient and one averaged}
+      hstop_dt: {type: array, items: {type: number, exclusiveMinimum: 0}, default: [1.0e-4, 5.0e-5, 2.0e-5], description: time steps of the h_stop bisections (s)}
+      hstop:
+        type: object
+        additionalProperties: false
+        default: {theta: 28, gamma: 0, h_max_over_d: 8, h_min_over_d: 1.5, tolerance_over_d: 1.0, max_probes: 4, probe_time: 0.98, window: 0.245}
+        properties:
+          theta: {type: number, minimum: 0, exclusiveMaximum: 90}
+          gamma: {type: number, minimum: 0}
+          h_max_over_d: {type: number, exclusiveMinimum: 0}
+          h_min_over_d: {type: number, exclusiveMinimum: 0}
+          tolerance_over_d: {type: number, exclusiveMinimum: 0}
+          max_probes: {type: integer, minimum: 2}
+          probe_time: {type: number, exclusiveMinimum: 0}
+          window: {type: number, exclusiveMinimum: 0}
+      average_times: {type: array, items: {type: number, exclusiveMinimum: 0}, default: [0.245, 0.49, 0.98], description: averaging windows taken from the default run (s)}
+      bin_width_over_d: {type: number, exclusiveMinimum: 0, default: 0.5, description: bin width of every run but the bin variants (d)}
+      bins_over_d: {type: array, items: {type: number, exclusiveMinimum: 0}, default: [0.25, 0.5, 1.0], description: bin widths applied to the default run (d)}
+      restitution_dt: {type: array, items: {type: number, exclusiveMinimum: 0}, default: [1.0e-6, 1.0e-5, 2.0e-5, 5.0e-5, 1.0e-4, 2.0e-4], description: time steps of the collision runs (s)}
+      impact_speed: {type: number, exclusiveMinimum: 0, default: 0.5, description: relative normal speed of the collision runs (m/s)}
   rows:
     description: "which grid rows run: all, or a mapping row id -> subsets of N and gamma"
     oneOf:

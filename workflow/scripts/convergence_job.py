@@ -1,0 +1,32 @@
+"""Adapter: one job of the convergence study (granflow.convergence) -> rows.json."""
+
+import sys
+from pathlib import Path
+
+from granflow import convergence
+from granflow.runs import _last_segment
+
+log_file = open(snakemake.log[0], "w", buffering=1)  # noqa: F821
+sys.stderr = log_file
+
+
+def log(msg: str) -> None:
+    print(msg, file=log_file, flush=True)
+
+
+config = snakemake.config  # noqa: F821
+job = convergence.Job(**snakemake.params.job)  # noqa: F821
+out = Path(snakemake.output[0])  # noqa: F821
+if job.kind in convergence.KINDS:
+    rows = convergence.run_scene_job(config, job, out.parent, log=log)
+elif job.kind == "short":
+    default_dir = Path(snakemake.input.default).parent  # noqa: F821
+    restart, _ = _last_segment(default_dir / "run")
+    log(f"short run from {restart}")
+    rows = convergence.run_scene_job(config, job, out.parent, restart_from=restart, log=log)
+elif job.kind == "hstop":
+    rows = convergence.run_hstop_job(config, job, out.parent, log=log)
+else:
+    rows = convergence.run_restitution_job(config, job, log=log)
+out.write_text(convergence.job_json(rows))
+log(f"{len(rows)} rows written to {out}")
