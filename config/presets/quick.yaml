@@ -29,3 +29,6 @@ hstop:
   max_probes: 8
   probe_time: 2.45
   window: 0.49
+steady:
+  window: 0.49
+  drift_tolerance: 0.05   # 5 % between two 0.49 s windows: the paper states no number
