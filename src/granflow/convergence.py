@@ -18,8 +18,9 @@ not the steady states of the sweep):
 * ``restitution``: :func:`granflow.collision.measure_restitution` at each dt (bead/bead).
 
 Observables: v_s and xi of Eq. 7 (:func:`granflow.fits.fit_exponential_profile` on the
-averaged v_x profile, H = mean free surface), the bulk packing fraction (mean phi between
-2d above the bed top and 2d below the free surface), h_stop, the resolved restitution, and
+averaged v_x profile, H = mean free surface of the last quarter of the run), the bulk
+packing fraction (mean phi between 2d above the bed top and 2d below the free surface, H/4
+on a pile thinner than 8d), h_stop, the resolved restitution, and
 the cost (wall seconds of the run, and particle-steps). The reference of each knob is its
 most expensive variant (for bins, whose cost is the same, the finest bin).
 """
@@ -141,7 +142,8 @@ def observables(ds, d: float) -> dict[str, float]:
         h = float(np.nanmean(ds["free_surface"].values[-max(1, ds["free_surface"].size // 4):]))
     else:  # highest bin with beads
         h = float(z[np.nonzero(phi > 0.05)[0][-1]]) if np.any(phi > 0.05) else math.nan
-    bulk = (z > 2 * d) & (z < h - 2 * d)
+    margin = min(2 * d, h / 4)  # 2d off the bed and the surface (less on a thin pile)
+    bulk = (z > margin) & (z < h - margin)
     phi_bulk = float(np.nanmean(phi[bulk])) if bulk.any() else math.nan
     inside = (z > 0) & (z <= h) & np.isfinite(vx)
     fit = fits.fit_exponential_profile(z[inside] / d, vx[inside] / math.sqrt(G * d), h / d)

@@ -1,0 +1,102 @@
+"""The cost model (granflow.cost) on a synthetic config: particle-step arithmetic, totals."""
+
+import math
+
+import pytest
+
+from granflow import config as gconfig
+from granflow import cost, sweep
+from granflow.cli import main
+
+
+@pytest.fixture
+def cfg(root):
+    user = {
+        "fidelity": "smoke",
+        "box": {"lx_over_d": 8, "ly_over_d": 8},
+        "timing": {"dt": 1.0e-4, "settle_time": 0.3, "tilt_time": 0.1, "segment_time": 0.245,
+                   "max_time": 0.98, "average_time": 0.49},
+        "steady": {"window": 0.245},
+        "parallel": {"beads_per_rank": 3000, "max_ranks": 1},
+        "grid": [{"id": "a", "regime": "gravity", "lambda_over_d": 3, "theta": 24,
+                  "N": [12500, 25000], "gamma": [0]}],
+        "rows": "all",
+        "hstop": {"grid": [{"id": "h", "lambda_over_d": 3, "theta": [28], "gamma": [0]}],
+                  "rows": "all", "h_max_over_d": 8, "h_min_over_d": 1.5,
+                  "tolerance_over_d": 1.0, "max_probes": 6, "probe_time": 0.98,
+                  "window": 0.245},
+    }
+    return gconfig.resolve(user, root / "config" / "presets")
+
+
+def test_simulate_particle_steps_are_n_times_settle_tilt_and_flow_steps(cfg):
+    est = cost.estimate(cfg, "upper", throughput=1.0e6)
+    points = sweep.points(cfg)
+    assert [p.n for p in points] == [400, 800]
+    sc = sweep.scene(cfg, points[0])
+    period = sc.steps_per_period  # 248 steps at dt ~ 1e-4
+    assert period == 248
+    settle = sc.steps(0.3) + sc.steps(0.1)  # 13 + 5 periods
+    assert settle == 18 * period
+    seg = sc.steps(0.245)  # 10 periods
+    flow = (4 + 2) * seg  # upper: max_time 0.98 s = 4 segments, average 0.49 s = 2
+    expected = (400 + 800) * (settle + flow)
+    assert est.rules["simulate"].particle_steps == pytest.approx(expected)
+    lower = cost.estimate(cfg, "lower", throughput=1.0e6)
+    flow_lower = (2 + 2) * seg  # two steady windows of 0.245 s, then the average
+    assert lower.rules["simulate"].particle_steps == pytest.approx(1200 * (settle + flow_lower))
+
+
+def test_wall_and_core_seconds_add_up_per_rule_and_in_total(cfg):
+    est = cost.estimate(cfg, "upper", throughput=1.0e6)
+    sim = est.rules["simulate"]
+    n_seg = 6
+    expected_wall = (sim.particle_steps / 1.0e6 + 2 * (1 + n_seg) * cost.LIGGGHTS_START_S
+                     + 2 * cost.JOB_OVERHEAD_S)
+    assert sim.jobs == 2
+    assert sim.wall_seconds == pytest.approx(expected_wall)
+    assert sim.core_seconds == pytest.approx(expected_wall)  # one rank each
+    total = sum(r.core_seconds for r in est.rules.values())
+    assert est.core_seconds == pytest.approx(total)
+    rows = {r["rule"]: r for r in est.as_rows()}
+    assert rows["total"]["core_hours"] == pytest.approx(total / 3600)
+    assert rows["total"]["jobs"] == sum(r.jobs for r in est.rules.values())
+    assert est.wall_seconds(2) >= est.core_seconds / 2
+
+
+def test_hstop_probes_follow_the_bisection(cfg):
+    n_min, n_max = sweep.hstop_range(cfg)
+    probes = cost.hstop_probes(cfg)
+    # width 6.5 d, tolerance 1 d: 2 + ceil(log2(6.5 / 2)) = 4 probes
+    assert probes == [n_max, n_min, (n_min + n_max) // 2, (n_min + n_max) // 2]
+    est = cost.estimate(cfg, "upper", throughput=1.0e6)
+    hs = est.rules["hstop_step"]
+    assert hs.jobs == 4
+    sc = sweep.hstop_scene(cfg, sweep.hstop_cases(cfg)[0], n_max)
+    settle = sc.steps(0.3) + sc.steps(0.1)
+    probe = 4 * sc.steps(0.245)
+    assert hs.particle_steps == pytest.approx(n_max * settle + sum(probes) * probe)
+    assert est.rules["hstop_summary"].jobs == 1 and est.rules["collect_hstop"].jobs == 1
+
+
+def test_two_ranks_cost_more_core_seconds_but_less_wall(cfg):
+    one = cost.run_wall(1e8, 1, 0, 1e6)
+    two = cost.run_wall(1e8, 2, 0, 1e6)
+    assert two < one < 2 * two
+    assert cost.speedup(2) == pytest.approx(cost.SPEEDUP_2RANKS)
+    assert math.isclose(cost.speedup(1), 1.0)
+
+
+def test_bad_bound_is_refused(cfg):
+    with pytest.raises(ValueError, match="bound"):
+        cost.estimate(cfg, "median")
+
+
+def test_estimate_command_prints_every_rule(root, capsys):
+    code = main(["estimate", str(root / "config" / "config.yaml"),
+                 "--config-override", "fidelity=smoke", "--config-override",
+                 "timing.max_time=0.49"])
+    out = capsys.readouterr().out
+    assert code == 0
+    for word in ("simulate", "reduce_profiles", "hstop_step", "total", "fidelity smoke"):
+        assert word in out
