@@ -1,0 +1,36 @@
+import json
+
+import numpy as np
+import xarray as xr
+
+from granflow import report
+
+
+def test_fits_page_shows_values_and_failures(tmp_path):
+    csv = tmp_path / "fits.csv"
+    csv.write_text("parameter,condition,value,std,n_points,paper_value,rel_deviation,status\n"
+                   "theta1_deg,gamma=0,21.3,0.4,5,20.92,0.018,ok\n"
+                   "kappa,theta=20,,,0,0.112,,failed: too few points\n")
+    page = report.fits_page(csv)
+    assert "21.3" in page and "1.8 %" in page and "20.92" in page
+    assert "class='failed'" in page and "failed: too few points" in page
+    assert "1 of 2 fits converged" in page
+
+
+def test_provenance_and_cost_pages(tmp_path):
+    ds = xr.Dataset({"phi": ("z", np.zeros(3))})
+    ds.attrs.update(scene_name="theta~24/N~625/gamma~0/dl~0.333", steady=0,
+                    steady_reason="not steady at the time limit", simulated_time_s=5.7,
+                    scene=json.dumps({"timing": {"dt": 1e-4}}), bed_coverage=0.424, seed=1,
+                    liggghts_version="LIGGGHTS-PUBLIC 3.8.0", granflow_version="0.1.0",
+                    mpi_ranks=1)
+    nc = tmp_path / "profiles.nc"
+    ds.to_netcdf(nc)
+    page = report.provenance_page([nc])
+    assert "theta~24/N~625" in page and "class='unsteady'" in page and "3.8.0" in page
+    bench = tmp_path / "benchmarks" / "simulate" / "theta~24" / "x.tsv"
+    bench.parent.mkdir(parents=True)
+    bench.write_text("s\th:m:s\tmax_rss\tcpu_time\n12.5\t0:00:12\t100\t11.0\n")
+    page = report.cost_page([bench], None)
+    assert "<td class='text'>simulate</td>" in page and "12.5" in page
+    assert "convergence study has not been run" in page

@@ -1,0 +1,40 @@
+# The reproduction report (issue 9): `snakemake --cores 2 report` writes the tables, then
+# Snakemake's own --report collects them with every figure into one self-contained HTML file.
+
+
+report: "../report/workflow.rst"
+
+
+rule report_tables:
+    input:
+        fits="results/tables/fits.csv",
+        profiles=scene_files("results/scenes/{scene}/profiles.nc"),
+        figures=ANALYSIS_TARGETS,
+    output:
+        fits=report("results/report/fits.html", caption="../report/fits.rst",
+                    category="Tables", labels={"table": "fits"}),
+        runs=report("results/report/runs.html", caption="../report/runs.rst",
+                    category="Tables", labels={"table": "runs"}),
+        cost=report("results/report/cost.html", caption="../report/cost.rst",
+                    category="Tables", labels={"table": "cost"}),
+    params:
+        convergence="results/convergence/convergence.csv",
+    log:
+        "logs/report_tables.log",
+    benchmark:
+        "benchmarks/report_tables/report_tables.tsv"
+    script:
+        "../scripts/report_tables.py"
+
+
+rule report:
+    input:
+        rules.report_tables.output,
+    output:
+        "results/report/report.html",
+    params:
+        config=lambda wc: config,
+    log:
+        "logs/report.log",
+    script:
+        "../scripts/report.py"
