@@ -132,3 +132,47 @@ def cost_page(benchmark_files: Sequence[str | Path], convergence_csv: str | Path
         body += ("<p>The convergence study has not been run in this results tree: "
                  "<code>snakemake --cores 2 convergence</code>.</p>")
     return _page("granflow cost", body)
+
+
+#: the figures and fits the README shows
+HEADLINE_FIGURES = ("fig03", "fig05", "fig09", "fig13")
+HEADLINE_PARAMETERS = ("theta1_deg", "theta2_deg", "L", "c3D", "beta_tilde", "Gamma_c",
+                       "alpha", "beta", "kappa", "xi_exponent")
+
+
+def headline(results: str | Path, docs: str | Path, *, commit: str, fidelity: str,
+             width_px: int = 480) -> str:
+    """Small PNGs of the headline figures into ``docs`` and a Markdown table of the fits.
+
+    Returns the Markdown (also written to ``docs/headline.md``), stamped with the commit and
+    the preset that made the results.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib import image
+
+    results, docs = Path(results), Path(docs)
+    docs.mkdir(parents=True, exist_ok=True)
+    lines = [f"Made by commit `{commit}` with `fidelity: {fidelity}` "
+             f"(`snakemake --cores 2`; the full set is in `results/figures/`).", ""]
+    for fig in HEADLINE_FIGURES:
+        src = results / "figures" / f"{fig}.png"
+        if not src.exists():
+            continue
+        h, w = image.imread(src).shape[:2]
+        scale = width_px / w
+        image.thumbnail(str(src), str(docs / f"{fig}.png"), scale=scale)
+        lines.append(f"![{fig}](docs/{fig}.png)")
+    with open(results / "tables" / "fits.csv", newline="") as fh:
+        records = [r for r in csv.DictReader(fh) if r["parameter"] in HEADLINE_PARAMETERS]
+    lines += ["", "| parameter | condition | granflow | paper | deviation | status |",
+              "|---|---|---|---|---|---|"]
+    for r in records:
+        value = (f"{_num(r['value'])} ± {_num(r['std'], 2)}" if r["status"] == "ok" else "")
+        dev = (_num(float(r["rel_deviation"]) * 100, 3) + " %") if r["rel_deviation"] else ""
+        lines.append(f"| {r['parameter']} | {r['condition']} | {value} | "
+                     f"{_num(r['paper_value'])} | {dev} | {r['status']} |")
+    text = "\n".join(lines) + "\n"
+    (docs / "headline.md").write_text(text)
+    return text
