@@ -246,3 +246,11 @@ def format_estimate(config: Mapping[str, Any], estimates: list[Estimate], cores:
                  "probe_time; lower: steady (or arrested) after two steady windows, probes "
                  "decided after two windows.")
     return "\n".join(lines)
+
+
+def banner(config: Mapping[str, Any], cores: int = 2) -> str:
+    """The estimate printed at the workflow's start (``onstart:``); never raises."""
+    try:
+        return format_estimate(config, [estimate(config, b) for b in BOUNDS], cores=cores)
+    except Exception as err:  # the estimate must never stop a run
+        return f"granflow estimate: not available ({type(err).__name__}: {err})"
