@@ -106,6 +106,9 @@ free_port() { python3 -c 'import socket; s=socket.socket(); s.bind(("", 0)); pri
 ctld_port="$(free_port)"; slurmd_port="$(free_port)"
 read -r cpus mem < <(slurmd -C | sed -n 's/.*CPUs=\([0-9]*\).*RealMemory=\([0-9]*\).*/\1 \2/p')
 mem=$(( mem * 9 / 10 ))   # a little under the real memory, or slurmd drains the node
+# twice the cores (SlurmdParameters=config_overrides): most jobs of the sweep (figures,
+# fits) are a Python start-up each, so the test runs 4 of them at once on 2 cores
+cpus=$(( cpus * 2 ))
 # The plugin's job step drops SLURM_* variables (SLURM_CONF too) before its inner srun, so
 # the config must be where every SLURM command looks: /etc/slurm/slurm.conf. One already
 # there is set aside and put back on exit.
@@ -139,6 +142,7 @@ JobCompLoc=$work/log/jobcomp.txt
 SelectType=select/cons_tres
 SelectTypeParameters=CR_Core
 MpiDefault=pmix
+SlurmdParameters=config_overrides
 ReturnToService=2
 MinJobAge=300
 SchedulerType=sched/backfill
@@ -164,7 +168,7 @@ cp "${GRANFLOW_SLURM_CONFIG:-$here/slurm_config.yaml}" "$work/wf/config/config.y
 say "snakemake --profile profiles/slurm"
 set +e
 ( cd "$work/wf" && timeout -k 10 "${GRANFLOW_SLURM_TIMEOUT:-300}" "$snakemake" -s "$root/Snakefile" --profile "$root/profiles/slurm" \
-    --jobs 2 --latency-wait 5 --retries 0 \
+    --jobs 4 --latency-wait 5 --retries 0 \
     --slurm-status-command squeue --slurm-no-account \
     --slurm-init-seconds-before-status-checks 5 \
     --default-resources slurm_partition=main runtime=10 mem_mb_per_cpu=500 \
@@ -189,8 +193,11 @@ n_sim=$(grep -c '^rule simulate:' "$work/snakemake.log" || true)
 n_red=$(grep -c '^rule reduce_profiles:' "$work/snakemake.log" || true)
 n_sub=$(grep -c 'has been submitted with SLURM jobid' "$work/snakemake.log" || true)
 [ "$n_nc" -ge 2 ] || fail "expected 2 profiles.nc, found $n_nc"
-[ "$n_sub" -eq $(( n_sim + n_red )) ] && [ "$n_sub" -ge 4 ] \
-  || fail "$n_sub SLURM submissions for $n_sim simulate + $n_red reduce_profiles jobs"
+n_jobs=$(grep -cE '^(rule|localrule) [a-z_]+:' "$work/snakemake.log" || true)
+n_local=$(grep -cE '^localrule [a-z_]+:' "$work/snakemake.log" || true)
+n_all=$(grep -cE '^rule all:' "$work/snakemake.log" || true)   # no action: run in place
+[ "$n_sim" -ge 2 ] && [ "$n_red" -ge 2 ] && [ "$n_sub" -eq $(( n_jobs - n_local - n_all )) ] \
+  || fail "$n_sub SLURM submissions for $n_jobs jobs ($n_sim simulate, $n_red reduce_profiles)"
 jobcomp="$work/log/jobcomp.txt"
 [ -f "$jobcomp" ] || fail "no SLURM job-completion log"
 n_done=$(grep -c 'JobState=COMPLETED' "$jobcomp" || true)
