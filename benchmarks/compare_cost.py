@@ -2,9 +2,12 @@
 
 Reads ``benchmarks/<rule>/**.tsv`` and ``benchmarks/<rule>.tsv`` (columns ``s``: wall seconds,
 ``cpu_time``: CPU seconds of the job's process tree), keeps the files of the jobs the config
-asks for (``--all``: every file), and prints per rule and in total the measured wall and CPU
-seconds, the predicted wall and core seconds under both flow-time bounds, and the ratios
-measured / predicted.
+asks for (``--all``: every file), and prints per rule and in total the measured wall seconds
+and core-seconds (wall x the job's ranks), the predicted core seconds under both flow-time
+bounds, and the ratios measured / predicted. Snakemake samples ``cpu_time`` from the live
+process tree, so the LIGGGHTS processes of the finished segments are mostly missing from it:
+it is shown, not compared. ``--per-job`` also reads each scene's ``manifest.json`` to split
+the error into particle-steps (the flow-time model) and throughput (the machine).
 
     .venv/bin/python benchmarks/compare_cost.py [config/config.yaml] [--config-override k=v]
         [--benchmarks benchmarks] [--per-job] [--all]
@@ -70,7 +73,20 @@ def measured(bench: Path, config, keep_all: bool) -> dict[str, dict[str, float]]
         m["jobs"] += 1
         m["s"] += s
         m["cpu"] += cpu
+        m["core"] = m.get("core", 0.0) + s * ranks_of(config, rule, rel)
     return out
+
+
+def ranks_of(config, rule: str, rel: str) -> int:
+    """MPI ranks of the job whose benchmark file is ``rel``."""
+    par = config["parallel"]
+    if rule == "simulate":
+        points = {f"simulate/{p.name}.tsv": p for p in sweep.points(config)}
+        return sweep.ranks(config, points[rel]) if rel in points else 1
+    if rule == "hstop_step" and sweep.hstop_cases(config):
+        n_max = sweep.hstop_range(config)[1]
+        return max(1, min(par["max_ranks"], -(-n_max // par["beads_per_rank"])))
+    return 1
 
 
 def main() -> None:
@@ -92,48 +108,64 @@ def main() -> None:
     rules = list(dict.fromkeys(list(est["upper"].rules) + sorted(meas)))
     print(f"fidelity {cfg.get('fidelity')}, throughput {args.throughput:.3g} particle-steps/s "
           f"per rank; measured from {args.benchmarks}")
-    print("| rule | jobs meas/pred | wall s meas | cpu s meas | core s pred upper | "
-          "core s pred lower | cpu/upper | cpu/lower | wall/pred-wall upper |")
+    print("| rule | jobs meas/pred | wall s meas | core s meas | (cpu_time) | core s pred "
+          "upper | lower | meas/upper | meas/lower |")
     print("|---|---|---|---|---|---|---|---|---|")
-    tot = {"s": 0.0, "cpu": 0.0, "upper": 0.0, "lower": 0.0, "wall_upper": 0.0}
+    tot = {"s": 0.0, "core": 0.0, "cpu": 0.0, "upper": 0.0, "lower": 0.0}
     for rule in rules:
-        m = meas.get(rule, {"jobs": 0, "s": math.nan, "cpu": math.nan})
+        m = meas.get(rule, {"jobs": 0, "s": math.nan, "cpu": math.nan, "core": math.nan})
         up = est["upper"].rules.get(rule)
         lo = est["lower"].rules.get(rule)
         pu = up.core_seconds if up else math.nan
         pl = lo.core_seconds if lo else math.nan
-        pw = up.wall_seconds if up else math.nan
         jobs_p = up.jobs if up else "-"
-        print(f"| {rule} | {m['jobs']}/{jobs_p} | {m['s']:.0f} | {m['cpu']:.0f} | {pu:.0f} | "
-              f"{pl:.0f} | {m['cpu'] / pu:.2f} | {m['cpu'] / pl:.2f} | {m['s'] / pw:.2f} |")
-        for key, val in (("s", m["s"]), ("cpu", m["cpu"]), ("upper", pu), ("lower", pl),
-                         ("wall_upper", pw)):
-            if math.isfinite(val):
+        core = m.get("core", math.nan)
+        print(f"| {rule} | {m['jobs']}/{jobs_p} | {m['s']:.0f} | {core:.0f} | {m['cpu']:.0f} | "
+              f"{pu:.0f} | {pl:.0f} | {core / pu:.2f} | {core / pl:.2f} |")
+        if m["jobs"] and math.isfinite(pu):  # only rules measured and modelled
+            for key, val in (("s", m["s"]), ("core", core), ("cpu", m["cpu"]), ("upper", pu),
+                             ("lower", pl)):
                 tot[key] += val
-    print(f"| total | | {tot['s']:.0f} | {tot['cpu']:.0f} | {tot['upper']:.0f} | "
-          f"{tot['lower']:.0f} | {tot['cpu'] / tot['upper']:.2f} | "
-          f"{tot['cpu'] / tot['lower']:.2f} | {tot['s'] / tot['wall_upper']:.2f} |")
-    print("cpu/upper below 1: runs ended before the upper bound (steady or arrested early); "
-          "a model within +-30 % has the measurement between the bounds or within 0.7-1.3 "
-          "of one.")
+    print(f"| total (measured rules) | | {tot['s']:.0f} | {tot['core']:.0f} | {tot['cpu']:.0f} | "
+          f"{tot['upper']:.0f} | {tot['lower']:.0f} | {tot['core'] / tot['upper']:.2f} | "
+          f"{tot['core'] / tot['lower']:.2f} |")
+    print("predictions are for every job of the config; after a partial run compare per job "
+          "(--per-job). The model is within +-30 % when meas/upper (flowing scenes run to "
+          "the limit) or meas/lower (early-steady or arrested) is within 0.7-1.3.")
     if args.per_job:
         bench = Path(args.benchmarks)
-        print("\n| scene | ranks | wall s meas | cpu s meas | wall s pred upper | lower |")
-        print("|---|---|---|---|---|---|")
+        print("\n| scene | ranks | wall s meas | pred upper | lower | particle-steps meas | "
+              "pred upper | lower | achieved throughput per rank |")
+        print("|---|---|---|---|---|---|---|---|---|")
+        total_ps = total_wall = 0.0
         for p in sweep.points(cfg):
             path = bench / "simulate" / f"{p.name}.tsv"
             if not path.exists():
                 continue
-            s, cpu = read_tsv(path)
+            s, _ = read_tsv(path)
             r = sweep.ranks(cfg, p)
-            walls = []
+            walls, steps = [], []
             for b in cost.BOUNDS:
                 sc = sweep.scene(cfg, p, mpi_ranks=r)
                 settle, flow, n_seg = cost.simulate_steps(sc, cfg, b)
-                walls.append(cost.run_wall(sc.n_particles * (settle + flow), r, 1 + n_seg,
-                                           args.throughput))
-            print(f"| {p.name} | {r} | {s:.0f} | {cpu:.0f} | {walls[0]:.0f} | {walls[1]:.0f} |")
+                steps.append(sc.n_particles * (settle + flow))
+                walls.append(cost.run_wall(steps[-1], r, 1 + n_seg, args.throughput))
+            manifest = ROOT / "results" / "scenes" / p.name / "run" / "manifest.json"
+            ps = rate = math.nan
+            if manifest.exists():
+                import json
 
+                data = json.loads(manifest.read_text())
+                ps = float(data["particle_steps"])
+                rate = ps / max(float(data["wall_seconds"]), 1e-9) / cost.speedup(r)
+                total_ps += ps / cost.speedup(r)
+                total_wall += float(data["wall_seconds"])
+            print(f"| {p.name} | {r} | {s:.0f} | {walls[0]:.0f} | {walls[1]:.0f} | {ps:.3g} | "
+                  f"{steps[0]:.3g} | {steps[1]:.3g} | {rate:.3g} |")
+        if total_wall > 0:
+            print(f"achieved over these runs (overheads included): {total_ps / total_wall:.3g} "
+                  f"particle-steps/s per rank; the model assumes {args.throughput:.3g} "
+                  "(rerun with --throughput to see the effect)")
 
 if __name__ == "__main__":
     main()

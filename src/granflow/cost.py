@@ -41,13 +41,15 @@ from granflow.scene import Scene
 
 #: flowing particle-steps per second on one rank, default scene (quick preset: 10d x 10d,
 #: theta = 24 deg, N = 1875, dt ~ 1e-4 s, production dumps, skin 0.5d), measured with
-#: benchmarks/throughput.py on this 2-core VM, 2025 session of issue 6 (see README "Speed and
-#: accuracy"); timings on this VM vary by +-30 % with the other load.
+#: benchmarks/throughput.py on this 2-core VM on 2026-12-12 (README "Speed and accuracy": 1.0 to
+#: 1.3e6 with other load on the machine); the first jobs of the default run, two at a time,
+#: achieved 0.4-1.2e6 (overheads included): timings on this VM vary by +-30 % with the load.
 THROUGHPUT_1RANK = 1.1e6
 #: wall-time speedup of 2 MPI ranks (processors 2 1 1) over 1 rank, same measurement
 SPEEDUP_2RANKS = 1.5
-#: seconds of wall time per LIGGGHTS start (mpirun, reading the restart, writing one)
-LIGGGHTS_START_S = 0.5
+#: seconds of wall time per LIGGGHTS start and segment (start-up, restart in and out, the
+#: steady test reading the segment's dump); 0-2.4 s in the first jobs of the default run
+LIGGGHTS_START_S = 1.0
 #: seconds of wall time per Snakemake job (Python start, imports, the script's own I/O)
 JOB_OVERHEAD_S = 1.0
 #: dump rows (atoms and contacts) reduced per second by reduce_profiles
