@@ -38,3 +38,15 @@ rule report:
         "logs/report.log",
     script:
         "../scripts/report.py"
+
+
+# cheap aggregation and plotting jobs run where Snakemake runs, never as cluster jobs
+localrules:
+    hstop_summary,
+    collect_hstop,
+    collect_sweep,
+    fit_laws,
+    plot_gravity_figure,
+    plot_vibration_figure,
+    report_tables,
+    report,
