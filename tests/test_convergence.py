@@ -122,3 +122,18 @@ def test_dry_run_of_the_convergence_target(root, tmp_path):
     assert out.returncode == 0, out.stderr[-2000:]
     text = out.stdout + out.stderr
     assert "convergence_job" in text and "convergence_table" in text
+
+
+def test_every_default_job_builds_its_scene(root):
+    cfg = gconfig.load(root / "config" / "config.yaml")
+    for job in convergence.jobs(cfg):
+        if job.kind in ("gravity", "vibration", "short"):
+            sc = convergence.job_scene(cfg, job)
+            assert sc.dt == pytest.approx(job.dt, rel=0.05)
+            assert sc.box.lx_over_d == job.base_over_d
+            if job.kind == "short":
+                assert sc.timing.segment_time == cfg["convergence"]["short_time"]
+    short = [j for j in convergence.jobs(cfg) if j.kind == "short"]
+    default = convergence.job_scene(cfg, convergence.default_job(cfg, "gravity"))
+    # a short run restarts from the default run: same beads on the same base
+    assert all(convergence.job_scene(cfg, j).n_particles == default.n_particles for j in short)
