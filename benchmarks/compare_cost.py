@@ -89,6 +89,14 @@ def ranks_of(config, rule: str, rel: str) -> int:
     return 1
 
 
+def _line(rule: str, n: int, m: float, u: float, lo: float, tot: dict) -> None:
+    ratio = (lambda a, b: f"{a / b:.2f}" if b > 0 else "nan")
+    print(f"| {rule} | {n} | {m:.0f} | {u:.0f} | {lo:.0f} | {ratio(m, u)} | {ratio(m, lo)} |")
+    tot["m"] += m
+    tot["u"] += u
+    tot["l"] += lo
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("config", nargs="?", default=str(ROOT / "config" / "config.yaml"))
@@ -132,6 +140,43 @@ def main() -> None:
     print("predictions are for every job of the config; after a partial run compare per job "
           "(--per-job). The model is within +-30 % when meas/upper (flowing scenes run to "
           "the limit) or meas/lower (early-steady or arrested) is within 0.7-1.3.")
+    # like for like: the jobs that ran (scenes), the h_stop chains that finished (a summary
+    # exists: all their probes against the modelled chain, whatever its number of probes)
+    bench = Path(args.benchmarks)
+    print("\nfinished jobs only (like for like):")
+    print("| rule | jobs | core s meas | pred upper | lower | meas/upper | meas/lower |")
+    print("|---|---|---|---|---|---|---|")
+    tot = {"m": 0.0, "u": 0.0, "l": 0.0}
+    for rule in ("simulate", "reduce_profiles"):
+        m = u = lo = 0.0
+        n = 0
+        for p in sweep.points(cfg):
+            path = bench / rule / f"{p.name}.tsv"
+            if path.exists():
+                n += 1
+                m += read_tsv(path)[0] * (sweep.ranks(cfg, p) if rule == "simulate" else 1)
+                u += est["upper"].rules[rule].per_job[p.name]
+                lo += est["lower"].rules[rule].per_job[p.name]
+        _line(rule, n, m, u, lo, tot)
+    m = u = lo = 0.0
+    n = 0
+    if sweep.hstop_cases(cfg):
+        r = ranks_of(cfg, "hstop_step", "")
+        for c in sweep.hstop_cases(cfg):
+            if not (bench / "hstop_summary" / f"{c.name}.tsv").exists():
+                continue
+            n += 1
+            m += sum(read_tsv(f)[0] * r for f in (bench / "hstop_step" / c.name).glob("*.tsv"))
+            for b, acc in (("upper", "u"), ("lower", "l")):
+                chain = sum(v for k, v in est[b].rules["hstop_step"].per_job.items()
+                            if k.startswith(c.name + "/"))
+                if acc == "u":
+                    u += chain
+                else:
+                    lo += chain
+    _line("hstop_step (finished chains)", n, m, u, lo, tot)
+    print(f"| total | | {tot['m']:.0f} | {tot['u']:.0f} | {tot['l']:.0f} | "
+          f"{tot['m'] / max(tot['u'], 1e-9):.2f} | {tot['m'] / max(tot['l'], 1e-9):.2f} |")
     if args.per_job:
         bench = Path(args.benchmarks)
         print("\n| scene | ranks | wall s meas | pred upper | lower | particle-steps meas | "

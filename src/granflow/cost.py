@@ -19,7 +19,8 @@ here, named:
   ``n_max``, ``n_min``, then ``k = ceil(log2((h_max - h_min) / (2 tol)))`` midpoints, at most
   ``max_probes`` in all. The first probe also settles and tilts ``n_max`` beads; every probe
   runs at most ``probe_time`` (``upper``) or two ``hstop.window`` (``lower``: decided at the
-  first chance). The probes' N: n_max, n_min, and the midpoints at about (n_min + n_max) / 2,
+  first chance). A chain whose h_stop lies outside [h_min, h_max] ends after one or two
+  probes: neither bound covers that, both overestimate it. The probes' N: n_max, n_min, and the midpoints at about (n_min + n_max) / 2,
   so the mean N is about half of n_max.
 * **reduce_profiles**: atom and contact rows read from the averaging segments, at a measured
   row rate; **hstop_summary**, **collect_hstop** and any other rule: a fixed job overhead.
@@ -52,9 +53,10 @@ SPEEDUP_2RANKS = 1.5
 LIGGGHTS_START_S = 1.0
 #: seconds of wall time per Snakemake job (Python start, imports, the script's own I/O)
 JOB_OVERHEAD_S = 1.0
-#: dump rows (atoms and contacts) reduced per second by reduce_profiles
-#: (benchmarks/reduce_profiles/*.tsv of the smoke runs: 1-2 s for 1e5-2e5 rows incl. start)
-REDUCE_ROWS_PER_S = 2.0e5
+#: dump rows (atoms and contacts) of the averaging segments reduced per second by
+#: reduce_profiles, its NaN scan of every segment included (default run, 2026-12-12:
+#: 1.9 s at N = 250 to 9.5 s at N = 1875, i.e. ~4.7 ms per bead for 0.98 s averaged)
+REDUCE_ROWS_PER_S = 6.0e4
 #: contacts per flowing bead in a contact dump (dense pile, both directions not repeated)
 CONTACTS_PER_BEAD = 3.0
 
@@ -71,8 +73,11 @@ class RuleCost:
     core_seconds: float = 0.0
     wall_seconds: float = 0.0  # sum over jobs, as if run one after the other
     longest_job_s: float = 0.0
+    #: core-seconds of each job, by its name (a scene, an h_stop case and step, or "")
+    per_job: dict[str, float] = field(default_factory=dict)
 
-    def add(self, particle_steps: float, wall: float, ranks: int = 1) -> None:
+    def add(self, particle_steps: float, wall: float, ranks: int = 1, name: str = "") -> None:
+        self.per_job[name or str(self.jobs)] = wall * ranks
         self.jobs += 1
         self.particle_steps += particle_steps
         self.wall_seconds += wall
@@ -191,10 +196,10 @@ def estimate(config: Mapping[str, Any], bound: str = "upper",
         settle, flow, n_seg = simulate_steps(scene, config, bound)
         ps = float(scene.n_particles) * (settle + flow)
         wall = run_wall(ps, ranks, 1 + n_seg, throughput)
-        est.rule("simulate").add(ps, wall, ranks)
+        est.rule("simulate").add(ps, wall, ranks, point.name)
         _, average = flow_segments(scene, config, bound)
         rwall = JOB_OVERHEAD_S + reduce_rows(scene, average) / REDUCE_ROWS_PER_S
-        est.rule("reduce_profiles").add(0.0, rwall)
+        est.rule("reduce_profiles").add(0.0, rwall, 1, point.name)
         est.critical_path_s = max(est.critical_path_s, wall + rwall)
     cases = sweep.hstop_cases(config)
     if cases:
@@ -215,9 +220,9 @@ def estimate(config: Mapping[str, Any], bound: str = "upper",
                         scene.steps(scene.timing.tilt_time)
                 ps = float(n) * steps
                 wall = run_wall(ps, ranks, n_seg + (1 if i == 0 else 0), throughput)
-                est.rule("hstop_step").add(ps, wall, ranks)
+                est.rule("hstop_step").add(ps, wall, ranks, f"{case.name}/step~{i}")
                 chain += wall
-            est.rule("hstop_summary").add(0.0, JOB_OVERHEAD_S)
+            est.rule("hstop_summary").add(0.0, JOB_OVERHEAD_S, 1, case.name)
             est.critical_path_s = max(est.critical_path_s, chain + JOB_OVERHEAD_S)
         est.rule("collect_hstop").add(0.0, JOB_OVERHEAD_S)
     return est
