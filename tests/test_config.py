@@ -22,7 +22,7 @@ def resolve(root, user):
 def test_default_config_resolves_with_defaults(root, user):
     cfg = resolve(root, user)
     assert cfg["fidelity"] == "quick"
-    assert cfg["steady"]["window"] == 0.5  # filled from the schema
+    assert cfg["steady"]["uniformity_tolerance"] == 0.05  # filled from the schema
     pts = sweep.points(cfg)
     assert pts and all(sweep.scene(cfg, p) for p in pts)
 

@@ -78,3 +78,18 @@ def test_delete_block_for_probes():
     text = _segment(tiny_scene(), delete_above=0.05)
     assert "region          cut block INF INF INF INF 0.05 INF" in text
     assert "delete_atoms    region cut compress no" in text
+
+
+def test_launch_through_a_steeper_angle_only_when_asked():
+    plain = li.settle_input(tiny_scene(theta_deg=22), "d", "r")
+    assert plain.count("run ") == 2 and "hold theta" not in plain
+    scene = tiny_scene(theta_deg=22, timing=Timing(dt=1e-4, launch_theta=30, launch_time=0.5))
+    text = li.settle_input(scene, "d", "r")
+    i_up, i_hold, i_down = (text.index("from 0.0 to 30"), text.index("hold theta = 30"),
+                            text.index("from 30 to 22"))
+    assert i_up < i_hold < i_down
+    assert scene.preparation_steps() == (scene.steps(scene.timing.settle_time)
+                                         + 2 * scene.steps(scene.timing.tilt_time)
+                                         + scene.steps(0.5))
+    steeper = tiny_scene(theta_deg=35, timing=Timing(dt=1e-4, launch_theta=30))
+    assert not steeper.launched

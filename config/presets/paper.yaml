@@ -10,6 +10,8 @@ timing:
   average_time: 2.0
   samples_per_period: 4
   contact_samples_per_period: 1
+  launch_theta: 30.0   # gravity scenes and h_stop probes flow at 30 deg first, then tilt down
+  launch_time: 0.5
 profiles: {bin_width_over_d: 0.5}
 parallel: {beads_per_rank: 5000, max_ranks: 64}
 rows: all

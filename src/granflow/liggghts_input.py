@@ -106,16 +106,38 @@ def processors(scene: Scene) -> str:
     return f"{scene.mpi_ranks} 1 1" if scene.mpi_ranks > 1 else "1 1 1"
 
 
+def _tilt_block(scene: Scene) -> str:
+    """Ramp gravity from 0 to theta, through a hold at ``timing.launch_theta`` if steeper.
+
+    A pile settled at rest and tilted to an angle below its starting angle may never start
+    to flow; the launch makes it flow at a steeper angle first, so that the scene (an h_stop
+    probe above all) starts from a flowing state, as the paper's definition of h_stop needs.
+    """
+    g = f"{G:g}"
+    ramp, hold = _template("ramp.in"), _template("hold.in")
+    tilt = scene.steps(scene.timing.tilt_time)
+    theta, launch = scene.theta_deg, scene.timing.launch_theta
+    if launch <= theta:
+        return ramp.substitute(k=1, start="0.0", end=f"{theta:.10g}", steps=tilt,
+                               steps_or_one=max(tilt, 1), g=g)
+    rad = math.radians(launch)
+    return "\n".join([
+        ramp.substitute(k=1, start="0.0", end=f"{launch:.10g}", steps=tilt,
+                        steps_or_one=max(tilt, 1), g=g),
+        hold.substitute(theta=f"{launch:.10g}", steps=scene.steps(scene.timing.launch_time),
+                        g=g, gx=f"{math.sin(rad):.12g}", gz=f"{-math.cos(rad):.12g}"),
+        ramp.substitute(k=2, start=f"{launch:.10g}", end=f"{theta:.10g}", steps=tilt,
+                        steps_or_one=max(tilt, 1), g=g)])
+
+
 def settle_input(scene: Scene, data_file: str, restart_out: str, scene_name: str = "") -> str:
-    """Input of the settle-and-tilt stage."""
-    tilt_steps = scene.steps(scene.timing.tilt_time)
+    """Input of the settle-and-tilt stage (with the flowing launch when the scene has one)."""
     return _template("settle.in").substitute(
         scene_name=scene_name, granflow_version=__version__,
         processors=processors(scene), data_file=data_file,
         contact_model=_contact_model(scene), g=f"{G:g}",
         settle_steps=scene.steps(scene.timing.settle_time),
-        theta_deg=f"{scene.theta_deg:.10g}", tilt_steps=tilt_steps,
-        tilt_steps_or_one=max(tilt_steps, 1), restart_out=restart_out,
+        tilt_block=_tilt_block(scene), restart_out=restart_out,
     )
 
 

@@ -159,10 +159,17 @@ class Timing:
     max_dt_collision_fraction: float = 0.2
     impact_speed: float = 1.0
     allow_unstable_dt: bool = False
+    #: tilt first to this steeper angle (deg) and hold it for launch_time, so that the pile
+    #: flows before it is brought down to theta; 0 (or <= theta) means no launch
+    launch_theta: float = 0.0
+    launch_time: float = 0.5
 
     def __post_init__(self) -> None:
         _require(self.dt > 0, "timing.dt", self.dt, "dt > 0 s")
-        for key in ("settle_time", "tilt_time", "segment_time", "max_time", "average_time"):
+        _require(0.0 <= self.launch_theta < 90.0, "timing.launch_theta", self.launch_theta,
+                 "0 <= launch_theta < 90 deg")
+        for key in ("settle_time", "tilt_time", "segment_time", "max_time", "average_time",
+                    "launch_time"):
             value = getattr(self, key)
             _require(value >= 0, f"timing.{key}", value, ">= 0 s")
         _require(self.segment_time > 0, "timing.segment_time", self.segment_time, "> 0 s")
@@ -270,6 +277,19 @@ class Scene:
     def contact_sample_every(self) -> int:
         return self.steps_per_period // min(self.timing.contact_samples_per_period,
                                             self.steps_per_period)
+
+    @property
+    def launched(self) -> bool:
+        """Whether the scene passes through a flowing launch at a steeper angle."""
+        return self.timing.launch_theta > self.theta_deg
+
+    def preparation_steps(self) -> int:
+        """Steps of the settle-and-tilt stage (settle, tilt, and the launch if any)."""
+        t = self.timing
+        steps = self.steps(t.settle_time) + self.steps(t.tilt_time)
+        if self.launched:
+            steps += self.steps(t.launch_time) + self.steps(t.tilt_time)
+        return steps
 
     def steps(self, seconds: float) -> int:
         """Whole vibration periods' worth of steps covering ``seconds`` (at least 0)."""

@@ -252,7 +252,7 @@ def simulate(scene: Scene, run_dir: str | Path, *, controller: Controller,
             os.replace(run_dir / "settled.restart.part", run_dir / "settled.restart")
             state.t_settled = 0.0
         else:
-            target = scene.steps(scene.timing.settle_time) + scene.steps(scene.timing.tilt_time)
+            target = scene.preparation_steps()
             progress.start("settle and tilt", 0.0, target * scene.dt)
             settle = (run_dir / "settle.in").read_text().replace(
                 "settled.restart", "settled.restart.part")

@@ -76,7 +76,14 @@ def ranks(config: Mapping[str, Any], point: ScenePoint) -> int:
 
 
 def scene(config: Mapping[str, Any], point: ScenePoint, mpi_ranks: int = 1) -> Scene:
-    """The Scene of ``point`` under ``config`` (raises SceneError on a bad value)."""
+    """The Scene of ``point`` under ``config`` (raises SceneError on a bad value).
+
+    The flowing launch (``timing.launch_theta``) applies to the gravity regime and the h_stop
+    probes only: a vibration-regime pile starts from rest, as its arrest at Gamma = 0 must.
+    """
+    timing = dict(config["timing"])
+    if point.regime == "vibration":
+        timing["launch_theta"] = 0.0
     return Scene(
         material=Material(**config["material"]),
         box=box(config, point.row),
@@ -84,7 +91,7 @@ def scene(config: Mapping[str, Any], point: ScenePoint, mpi_ranks: int = 1) -> S
         theta_deg=point.theta,
         n_particles=point.n,
         vibration=Vibration(gamma=point.gamma, frequency=config["vibration"]["frequency"]),
-        timing=Timing(**config["timing"]),
+        timing=Timing(**timing),
         seed=int(config["seed"]),
         mpi_ranks=mpi_ranks,
         neighbor_skin_over_d=config["parallel"]["neighbor_skin_over_d"],

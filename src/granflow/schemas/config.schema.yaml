@@ -72,6 +72,8 @@ properties:
       max_dt_collision_fraction: {type: number, exclusiveMinimum: 0, default: 0.2}
       impact_speed: {type: number, exclusiveMinimum: 0, default: 1.0}
       allow_unstable_dt: {type: boolean, default: false}
+      launch_theta: {type: number, minimum: 0, exclusiveMaximum: 90, default: 0.0, description: "deg; gravity scenes and h_stop probes first flow at this steeper angle (0: off)"}
+      launch_time: {type: number, minimum: 0, default: 0.5, description: s held at launch_theta}
   steady:
     description: steady-state test (granflow.steady), Section 2.2 of the paper
     type: object
