@@ -237,7 +237,9 @@ def _probe_height_over_d(scene: Scene, run_dir: Path, window: float) -> float:
     ts = run_time_series(scene, run_dir, RunState.load(run_dir / "state.json"))
     t_end = float(ts["time"].values[-1])
     h = ts["free_surface"].sel(time=slice(t_end - window, None))
-    return float(h.mean()) / scene.d
+    # a free surface at (or, by the half-bin of the profile, just below) the bed top means
+    # that no bead lies above the bed: a deposit of height 0
+    return max(float(h.mean()) / scene.d, 0.0)
 
 
 def hstop_step(previous: str | Path | None, output: str | Path, *, scene_params: Mapping,
