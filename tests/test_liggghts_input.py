@@ -93,3 +93,12 @@ def test_launch_through_a_steeper_angle_only_when_asked():
                                          + scene.steps(0.5))
     steeper = tiny_scene(theta_deg=35, timing=Timing(dt=1e-4, launch_theta=30))
     assert not steeper.launched
+
+
+@pytest.mark.parametrize("box, ranks, grid", [
+    ((10, 10), 1, "1 1 1"), ((10, 10), 2, "2 1 1"), ((20, 100), 30, "3 10 1"),
+    ((20, 100), 4, "1 4 1"), ((100, 20), 4, "4 1 1")])
+def test_processor_grid_splits_x_and_y_never_z(box, ranks, grid):
+    from granflow.scene import Box
+    scene = tiny_scene(box=Box(*box), n_particles=4000, mpi_ranks=ranks)
+    assert li.processors(scene) == grid

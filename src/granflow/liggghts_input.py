@@ -102,8 +102,15 @@ def _contact_model(scene: Scene) -> str:
 
 
 def processors(scene: Scene) -> str:
-    """Processor grid: split along x (and y), never along z for a pile on a bed."""
-    return f"{scene.mpi_ranks} 1 1" if scene.mpi_ranks > 1 else "1 1 1"
+    """Processor grid "px py 1": split along x and y, never along z for a pile on a bed.
+
+    Of the factor pairs px * py = ranks, the one whose cells are closest to square (ties: more
+    cuts along x, the flow direction) keeps the ghost layers of each rank thinnest.
+    """
+    n = scene.mpi_ranks
+    pairs = [(px, n // px) for px in range(1, n + 1) if n % px == 0]
+    px, py = min(pairs, key=lambda p: (abs(scene.lx / p[0] - scene.ly / p[1]), -p[0]))
+    return f"{px} {py} 1"
 
 
 def _tilt_block(scene: Scene) -> str:
