@@ -15,7 +15,8 @@ def cfg(root):
         "fidelity": "smoke",
         "box": {"lx_over_d": 8, "ly_over_d": 8},
         "timing": {"dt": 1.0e-4, "settle_time": 0.3, "tilt_time": 0.1, "segment_time": 0.245,
-                   "max_time": 0.98, "average_time": 0.49},
+                   "max_time": 0.98, "average_time": 0.49, "launch_theta": 30.0,
+                   "launch_time": 0.2},
         "steady": {"window": 0.245},
         "parallel": {"beads_per_rank": 3000, "max_ranks": 1},
         "grid": [{"id": "a", "regime": "gravity", "lambda_over_d": 3, "theta": 24,
@@ -36,8 +37,9 @@ def test_simulate_particle_steps_are_n_times_settle_tilt_and_flow_steps(cfg):
     sc = sweep.scene(cfg, points[0])
     period = sc.steps_per_period  # 248 steps at dt ~ 1e-4
     assert period == 248
-    settle = sc.steps(0.3) + sc.steps(0.1)  # 13 + 5 periods
-    assert settle == 18 * period
+    # settle 13 periods, tilt up 5, launch hold at 30 deg 9, tilt down 5
+    settle = sc.steps(0.3) + sc.steps(0.1) + sc.steps(0.2) + sc.steps(0.1)
+    assert settle == sc.preparation_steps() == 32 * period
     seg = sc.steps(0.245)  # 10 periods
     flow = (4 + 2) * seg  # upper: max_time 0.98 s = 4 segments, average 0.49 s = 2
     expected = (400 + 800) * (settle + flow)
@@ -73,7 +75,7 @@ def test_hstop_probes_follow_the_bisection(cfg):
     hs = est.rules["hstop_step"]
     assert hs.jobs == 4
     sc = sweep.hstop_scene(cfg, sweep.hstop_cases(cfg)[0], n_max)
-    settle = sc.steps(0.3) + sc.steps(0.1)
+    settle = sc.preparation_steps()
     probe = 4 * sc.steps(0.245)
     assert hs.particle_steps == pytest.approx(n_max * settle + sum(probes) * probe)
     assert est.rules["hstop_summary"].jobs == 1 and est.rules["collect_hstop"].jobs == 1

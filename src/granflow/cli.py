@@ -90,6 +90,17 @@ def _cmd_estimate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_headline(args: argparse.Namespace) -> int:
+    import subprocess
+
+    from granflow import report
+
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                            text=True).stdout.strip() or "unknown"
+    print(report.headline(args.results, args.docs, commit=commit, fidelity=args.fidelity))
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="granflow", description=__doc__)
     ap.add_argument("--version", action="version", version=f"granflow {__version__}")
@@ -114,6 +125,12 @@ def parser() -> argparse.ArgumentParser:
     rd.add_argument("--density", type=float, default=2500.0, help="kg/m^3 (default 2500)")
     rd.add_argument("--dt", type=float, default=1.0, help="time step (s) for the time axis")
     rd.set_defaults(func=_cmd_reduce)
+
+    hl = sub.add_parser("headline", help="README thumbnails and fit table from a finished run")
+    hl.add_argument("--results", default="results")
+    hl.add_argument("--docs", default="docs")
+    hl.add_argument("--fidelity", default="quick", help="the preset that made the results")
+    hl.set_defaults(func=_cmd_headline)
 
     es = sub.add_parser("estimate", help="predicted core-hours per rule of a config")
     es.add_argument("config", help="config file, e.g. config/config.yaml")

@@ -160,7 +160,7 @@ def flow_segments(scene: Scene, config: Mapping[str, Any], bound: str) -> tuple[
 
 def simulate_steps(scene: Scene, config: Mapping[str, Any], bound: str) -> tuple[int, int, int]:
     """(steps of settle + tilt, steps of flow, segments) of one production run."""
-    settle = scene.steps(scene.timing.settle_time) + scene.steps(scene.timing.tilt_time)
+    settle = scene.preparation_steps()
     transient, average = flow_segments(scene, config, bound)
     seg_steps = scene.steps(scene.timing.segment_time)
     return settle, (transient + average) * seg_steps, transient + average
@@ -218,8 +218,7 @@ def estimate(config: Mapping[str, Any], bound: str = "upper",
                 n_seg = segments_for(probe_time, scene)
                 steps = n_seg * scene.steps(scene.timing.segment_time)
                 if i == 0:  # the fresh pile of the first probe is settled and tilted
-                    steps += scene.steps(scene.timing.settle_time) + \
-                        scene.steps(scene.timing.tilt_time)
+                    steps += scene.preparation_steps()
                 ps = float(n) * steps
                 wall = run_wall(ps, ranks, n_seg + (1 if i == 0 else 0), throughput)
                 est.rule("hstop_step").add(ps, wall, ranks, f"{case.name}/step~{i}")

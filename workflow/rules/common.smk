@@ -6,6 +6,7 @@ from pathlib import Path
 from snakemake.utils import validate
 
 from granflow import config as granflow_config
+from granflow import cost as granflow_cost
 from granflow import sweep
 from granflow.scene import SceneError
 
@@ -22,6 +23,10 @@ for _name, _point in POINTS.items():  # refuse a bad scene before any simulation
         raise ValueError(f"scene {_name}: {err}") from None
 
 SCENE = "theta~{theta}/N~{N}/gamma~{gamma}/dl~{dl}"
+
+
+onstart:
+    print(granflow_cost.banner(config, cores=workflow.cores))
 
 
 wildcard_constraints:
