@@ -23,7 +23,7 @@ rows:
   v20ctl: {}
 hstop:
   rows:
-    flowrule: {theta: [22, 24, 28], gamma: [0, 0.21]}
+    flowrule: {theta: [22, 23, 24, 26, 28], gamma: [0, 0.21]}
     gammac: {theta: [22], gamma: [0.13]}
   h_max_over_d: 20
   h_min_over_d: 1.5

@@ -12,7 +12,8 @@ checkpoint hstop_step:
     params:
         scene=hstop_scene_params,
         range=hstop_range,
-        hstop=config["hstop"],
+        probe={k: config["hstop"][k] for k in ("threshold", "window", "probe_time",
+                                               "tolerance_over_d")},
         probe_root=lambda wc: f"results/hstop/{hstop_case(wc).name}",
     threads: hstop_threads
     resources:

@@ -7,7 +7,7 @@ from granflow.runs import hstop_step
 log = open(snakemake.log[0], "a", buffering=1)
 sys.stdout = sys.stderr = log
 
-hs = snakemake.params.hstop
+hs = snakemake.params.probe
 n_min, n_max = snakemake.params.range
 hstop_step(snakemake.input.previous or None, snakemake.output[0],
            scene_params=snakemake.params.scene, n_min=n_min, n_max=n_max,
