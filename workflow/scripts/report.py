@@ -11,6 +11,7 @@ out = Path(snakemake.output[0])
 config_file = out.with_name("config.yaml")
 config_file.write_text(yaml.safe_dump(dict(snakemake.params.config)))
 cmd = [sys.executable, "-m", "snakemake", "--nolock", "--configfile", str(config_file),
-       "--report", str(out.with_name(out.name + ".part.html"))]
+       "--report", str(out.with_name(out.name + ".part.html")),
+       "all", "report_tables"]  # the figures of `all` and the tables
 subprocess.run(cmd, check=True, stdout=log, stderr=log)
 out.with_name(out.name + ".part.html").replace(out)
