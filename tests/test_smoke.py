@@ -14,10 +14,12 @@ FIGURES = [f"fig{n:02d}" for n in range(3, 14)]
 
 def test_smoke_preset_runs_every_rule_and_the_report(root, tmp_path):
     shutil.copytree(root / "config", tmp_path / "config")
-    base = [sys.executable, "-m", "snakemake", "-s", str(root / "Snakefile"), "-d",
-            str(tmp_path), "--cores", "2", "--config", "fidelity=smoke"]
+    def smk(*targets):
+        return [sys.executable, "-m", "snakemake", "-s", str(root / "Snakefile"), "-d",
+                str(tmp_path), "--cores", "2", *targets, "--config", "fidelity=smoke"]
+
     t0 = time.monotonic()
-    out = subprocess.run(base, capture_output=True, text=True, timeout=900)
+    out = subprocess.run(smk(), capture_output=True, text=True, timeout=900)
     elapsed = time.monotonic() - t0
     assert out.returncode == 0, out.stderr[-4000:]
     print(f"smoke preset: every rule in {elapsed:.0f} s")
@@ -29,7 +31,7 @@ def test_smoke_preset_runs_every_rule_and_the_report(root, tmp_path):
     assert fits.startswith("parameter,condition,value,std,n_points,paper_value,rel_deviation")
     assert (tmp_path / "results" / "hstop" / "hstop.nc").exists()
 
-    rep = subprocess.run(base + ["report"], capture_output=True, text=True, timeout=600)
+    rep = subprocess.run(smk("report"), capture_output=True, text=True, timeout=600)
     assert rep.returncode == 0, rep.stderr[-4000:]
     html = (tmp_path / "results" / "report" / "report.html").read_text(errors="replace")
     assert len(html) > 10_000

@@ -108,7 +108,7 @@ def run(input_file: str | Path, cwd: str | Path, log_file: str | Path | None = N
     cmd = command(input_file, log_file, ranks, variables) + list(extra_args)
     lines: list[str] = []
     with subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                          text=True, bufsize=1,
+                          text=True, errors="replace", bufsize=1,
                           preexec_fn=_die_with_parent if _LIBC is not None else None
                           ) as proc:
         assert proc.stdout is not None

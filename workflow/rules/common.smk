@@ -25,8 +25,16 @@ for _name, _point in POINTS.items():  # refuse a bad scene before any simulation
 SCENE = "theta~{theta}/N~{N}/gamma~{gamma}/dl~{dl}"
 
 
+def total_cores():
+    """--cores of a local run; a cluster executor may have none (then the estimate's 2)."""
+    try:
+        return int(workflow.cores)
+    except Exception:
+        return 2
+
+
 onstart:
-    print(granflow_cost.banner(config, cores=workflow.cores))
+    print(granflow_cost.banner(config, cores=total_cores()))
 
 
 wildcard_constraints:

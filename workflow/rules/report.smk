@@ -34,6 +34,7 @@ rule report:
         "results/report/report.html",
     params:
         config=lambda wc: config,
+        snakefile=workflow.main_snakefile,
     log:
         "logs/report.log",
     script:
