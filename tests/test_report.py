@@ -34,3 +34,19 @@ def test_provenance_and_cost_pages(tmp_path):
     page = report.cost_page([bench], None)
     assert "<td class='text'>simulate</td>" in page and "12.5" in page
     assert "convergence study has not been run" in page
+
+
+def test_one_page_embeds_figures_and_the_table(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig = tmp_path / "fig03.png"
+    plt.figure(figsize=(1, 1)).savefig(fig)
+    csv = tmp_path / "fits.csv"
+    csv.write_text("parameter,condition,value,std,n_points,paper_value,rel_deviation,status\n"
+                   "kappa,theta=20,0.083,0.002,51,0.112,-0.26,ok\n")
+    page = report.one_page([fig], csv, "title")
+    assert "data:image/png;base64," in page and "fig03" in page
+    assert "0.083" in page and "0.112" in page and "-26 %" in page

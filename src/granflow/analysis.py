@@ -661,3 +661,12 @@ def paper_value(parameter: str, condition: str) -> float:
     """The paper's value for a fitted parameter under ``condition`` (NaN when none)."""
     pv = lookup(parameter, condition)
     return pv.value if pv is not None else math.nan
+
+
+def open_hstop(paths) -> xr.Dataset | None:
+    """The h_stop dataset among a rule's input ``paths`` (loaded), or None without one."""
+    files = [str(p) for p in paths if str(p).endswith("hstop.nc")]
+    if not files:
+        return None
+    with xr.open_dataset(files[0]) as ds:
+        return ds.load()

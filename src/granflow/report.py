@@ -176,3 +176,19 @@ def headline(results: str | Path, docs: str | Path, *, commit: str, fidelity: st
     text = "\n".join(lines) + "\n"
     (docs / "headline.md").write_text(text)
     return text
+
+
+def one_page(figures: Sequence[str | Path], fits_csv: str | Path, title: str) -> str:
+    """Every figure (embedded PNG) and the fit table on one self-contained page."""
+    import base64
+
+    parts = [f"<h2>{html.escape(title)}</h2>"]
+    for path in figures:
+        data = base64.b64encode(Path(path).read_bytes()).decode()
+        name = Path(path).stem
+        parts.append(f"<figure style='display:inline-block;margin:4px'><img alt='{name}' "
+                     f"src='data:image/png;base64,{data}' style='width:340px'>"
+                     f"<figcaption>{name}</figcaption></figure>")
+    body = fits_page(fits_csv)
+    table = body[body.index("<table>"): body.rindex("</p>") + 4]
+    return _page(title, "".join(parts) + "<br>" + table)

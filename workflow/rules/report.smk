@@ -17,6 +17,8 @@ rule report_tables:
                     category="Tables", labels={"table": "runs"}),
         cost=report("results/report/cost.html", caption="../report/cost.rst",
                     category="Tables", labels={"table": "cost"}),
+        page=report("results/report/index.html", caption="../report/workflow.rst",
+                    category="Tables", labels={"table": "one page: figures and fits"}),
     params:
         convergence="results/convergence/convergence.csv",
     log:

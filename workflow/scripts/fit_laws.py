@@ -3,20 +3,15 @@
 import json
 import sys
 
-import xarray as xr
-
 from granflow import analysis, collect
 
 log = open(snakemake.log[0], "w", buffering=1)
 sys.stdout = sys.stderr = log
 
 sweep = collect.open_sweep(snakemake.input.sweep)
-hstop_files = [f for f in snakemake.input if str(f).endswith("hstop.nc")]
-hstop = None
-if hstop_files:
-    with xr.open_dataset(hstop_files[0]) as ds:
-        hstop = ds.load()
-else:
+hstop = analysis.open_hstop(snakemake.input)
+hstop_files = [str(f) for f in snakemake.input if str(f).endswith("hstop.nc")]
+if hstop is None:
     print("no h_stop dataset yet: Eq. 1, Eq. 2, Eqs. 5-6 and Gamma_c are reported as failed")
 pairs = analysis.analyse(sweep, hstop, include_unsteady=bool(snakemake.params.include_unsteady))
 analysis.write_fits(pairs, snakemake.output.csv, snakemake.output.nc,

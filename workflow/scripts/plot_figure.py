@@ -3,8 +3,6 @@
 import sys
 from pathlib import Path
 
-import xarray as xr
-
 from granflow import analysis, collect, figures
 
 log = open(snakemake.log[0], "w", buffering=1)
@@ -13,11 +11,7 @@ sys.stdout = sys.stderr = log
 name = snakemake.wildcards.fig
 sweep = collect.open_sweep(snakemake.input.sweep)
 pairs = analysis.load_fits(snakemake.input.fits)
-hstop_files = [f for f in snakemake.input if str(f).endswith("hstop.nc")]
-hstop = None
-if hstop_files:
-    with xr.open_dataset(hstop_files[0]) as ds:
-        hstop = ds.load()
+hstop = analysis.open_hstop(snakemake.input)
 outdir = Path(snakemake.output.png).parent
 paths = figures.make_all(sweep, hstop, pairs, outdir, names=[name])
 print("wrote", ", ".join(map(str, paths)))
