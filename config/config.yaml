@@ -41,8 +41,9 @@ grid:
 
 # h_stop: deposits found by lowering h at fixed theta and Gamma (Section 3.1; not in Table 2).
 # Fig. 3 needs h_stop(theta) at Gamma = 0 and 0.21; Fig. 6 needs h_stop(Gamma) at
-# theta/theta_c = 1.05 (theta = 22 deg for theta_c = 20.92 deg).
+# theta/theta_c = 1.05 (22 deg for the paper's theta_c = 20.92 deg, 23 deg for a fitted
+# theta_c near 21.9 deg as at the quick fidelity).
 hstop:
   grid:
     - {id: flowrule, lambda_over_d: 3, theta: [21, 22, 23, 24, 26, 28, 30], gamma: [0, 0.21]}
-    - {id: gammac, lambda_over_d: 3, theta: [22], gamma: [0.021, 0.043, 0.13]}
+    - {id: gammac, lambda_over_d: 3, theta: [22, 23], gamma: [0.021, 0.043, 0.13]}

@@ -24,7 +24,7 @@ rows:
 hstop:
   rows:
     flowrule: {theta: [22, 23, 24, 26, 28], gamma: [0, 0.21]}
-    gammac: {theta: [22], gamma: [0.13]}
+    gammac: {theta: [22, 23], gamma: [0.021, 0.13]}
   h_max_over_d: 20
   h_min_over_d: 1.5
   tolerance_over_d: 0.5
