@@ -23,7 +23,8 @@ from granflow import hstop, profiles, provenance, steady
 from granflow.dump import iter_snapshots
 from granflow.liggghts_input import BED_TYPE
 from granflow.scene import G, Scene
-from granflow.simulate import Action, RunState, _averaging_action, atomic_write_text, simulate
+from granflow.simulate import (Action, RunState, atomic_write_text, averaging_action,
+                               simulate)
 
 TIMESERIES = "timeseries.nc"
 
@@ -113,7 +114,7 @@ class SteadyController:
 
     def after_segment(self, scene: Scene, run_dir: Path, state: RunState) -> Action:
         if state.averaging_since is not None:
-            return _averaging_action(scene, state)
+            return averaging_action(scene, state)
         ts = run_time_series(scene, run_dir, state)
         ts = ts.sel(time=slice(state.t_settled + 1e-12, None))  # the flow after tilting
         t_flow = state.t_now - state.t_settled

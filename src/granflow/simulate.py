@@ -104,10 +104,11 @@ class FixedController:
                                  "reason": "steady state not tested (fixed transient time)"}
                 return "average"
             return "continue"
-        return _averaging_action(scene, state)
+        return averaging_action(scene, state)
 
 
-def _averaging_action(scene: Scene, state: RunState) -> Action:
+def averaging_action(scene: Scene, state: RunState) -> Action:
+    """'done' once the averaging segments cover ``timing.average_time``, else 'continue'."""
     assert state.averaging_since is not None
     averaged = sum(s.steps for s in state.segments if s.phase == "average") * scene.dt
     return "done" if averaged >= scene.timing.average_time - 1e-9 else "continue"
@@ -227,15 +228,16 @@ def simulate(scene: Scene, run_dir: str | Path, *, controller: Controller,
     state = RunState.load(state_path)
     label = scene_name or run_dir.name
     progress = Progress(label, log, scene, every=progress_every)
-    n_total = info["n_bed"] + scene.n_particles
-    wall0 = time.monotonic()
+    last_save = time.monotonic()
 
     def save() -> None:
-        state.wall_seconds += time.monotonic() - save.t  # type: ignore[attr-defined]
-        save.t = time.monotonic()  # type: ignore[attr-defined]
+        """Add the wall time since the last save to the state, and write it atomically."""
+        nonlocal last_save
+        now = time.monotonic()
+        state.wall_seconds += now - last_save
+        last_save = now
         atomic_write_text(state_path, state.to_json())
 
-    save.t = wall0  # type: ignore[attr-defined]
     watchdog = Watchdog(scene, scene.n_particles, progress)
 
     requested = scene.timing.dt
