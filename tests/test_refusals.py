@@ -138,9 +138,16 @@ def _fake_liggghts(input_file, cwd, log_file=None, **_kwargs):
     return ""
 
 
+def _no_verification(monkeypatch):
+    """The fake LIGGGHTS writes empty outputs: skip their verification (granflow.verify)."""
+    monkeypatch.setattr(gsim, "_verify_segment", lambda *args, **kwargs: None)
+    monkeypatch.setattr(gsim.verify, "check_restart_readable", lambda *args, **kwargs: 0)
+
+
 def test_adjusted_dt_is_logged_and_recorded(tmp_path, monkeypatch):
     monkeypatch.setattr(gsim.liggghts_run, "run", _fake_liggghts)
     monkeypatch.setattr(gsim.liggghts_run, "version", lambda: "fake")
+    _no_verification(monkeypatch)
     scene = tiny_scene(timing=Timing(dt=7.3e-5, settle_time=0.05, tilt_time=0.0,
                                      segment_time=0.0245, max_time=0.049,
                                      average_time=0.0245))
@@ -159,6 +166,7 @@ def test_adjusted_dt_is_logged_and_recorded(tmp_path, monkeypatch):
 def test_exact_dt_is_not_reported(tmp_path, monkeypatch):
     monkeypatch.setattr(gsim.liggghts_run, "run", _fake_liggghts)
     monkeypatch.setattr(gsim.liggghts_run, "version", lambda: "fake")
+    _no_verification(monkeypatch)
     scene = tiny_scene(timing=Timing(dt=0.0245 / 400, settle_time=0.05, tilt_time=0.0,
                                      segment_time=0.0245, max_time=0.0245,
                                      average_time=0.0245))

@@ -112,6 +112,10 @@ class SteadyController:
 
     criteria: SteadyCriteria = field(default_factory=SteadyCriteria)
 
+    def forget(self, run_dir: Path) -> None:
+        """Drop the cached time series (its decisions are replayed segment by segment)."""
+        (Path(run_dir) / TIMESERIES).unlink(missing_ok=True)
+
     def after_segment(self, scene: Scene, run_dir: Path, state: RunState) -> Action:
         if state.averaging_since is not None:
             return averaging_action(scene, state)
@@ -184,12 +188,17 @@ def reduce_run(manifest_path: str | Path, out_path: str | Path, *, bin_width_ove
 class ProbeController:
     """Run an h_stop probe until it is classified flowing or arrested (granflow.hstop).
 
-    A probe still undecided at ``probe_time`` of flow is taken as flowing (hstop's rule).
+    ``probe_time`` (s of flow) is the cap: a probe still undecided there ends with
+    ``verdict["decided"] = False`` and moves neither end of the bracket (hstop's rule).
     """
 
     threshold: float = 0.01
     window: float = 0.5
     probe_time: float = 3.0
+
+    def forget(self, run_dir: Path) -> None:
+        """Drop the cached time series (its decisions are replayed segment by segment)."""
+        (Path(run_dir) / TIMESERIES).unlink(missing_ok=True)
 
     def after_segment(self, scene: Scene, run_dir: Path, state: RunState) -> Action:
         ts = run_time_series(scene, run_dir, state)
@@ -206,8 +215,9 @@ class ProbeController:
         t_flow = state.t_now - state.t_settled
         seg = scene.steps(scene.timing.segment_time) * scene.dt
         if t_flow + seg > self.probe_time * (1 + 1e-9):
-            state.verdict["reason"] = (f"undecided at the probe time limit {self.probe_time:g} s,"
-                                       f" taken as flowing: {verdict.reason}")
+            state.verdict["reason"] = (f"undecided at the probe time limit {self.probe_time:g} s"
+                                       f" ({verdict.reason}): moves no end of the bracket")
+            state.verdict["flowing"] = False
             return "done"
         return "continue"
 
@@ -255,6 +265,7 @@ def hstop_step(previous: str | Path | None, output: str | Path, *, scene_params:
     """
     probe_root = Path(probe_root)
     if previous is None:
+        n_min = lowest_probe_n(scene_params, n_min, n_max, probe_root)
         bracket, record = hstop.start(n_max=n_max, n_min=n_min), {"probes": []}
     else:
         record = json.loads(Path(previous).read_text())
@@ -273,18 +284,44 @@ def hstop_step(previous: str | Path | None, output: str | Path, *, scene_params:
         log(f"probe N = {n}: a fresh pile (the flowing start of the bracket)")
     manifest = simulate(scene, run_dir, controller=controller, scene_name=f"hstop {run_dir}",
                         log=log, restart_from=restart_from, delete_above=delete_above)
-    flowing = bool(manifest["verdict"]["flowing"])
+    decided = bool(manifest["verdict"].get("decided", True))
+    flowing = bool(manifest["verdict"]["flowing"]) and decided
     h = _probe_height_over_d(scene, run_dir, window)
-    bracket = hstop.update(bracket, n, h, flowing)
-    probe = {"n": n, "h_over_d": h, "flowing": flowing, "reason": manifest["verdict"]["reason"],
+    bracket = hstop.update(bracket, n, h, flowing, decided=decided)
+    probe = {"n": n, "h_over_d": h, "flowing": flowing, "decided": decided,
+             "reason": manifest["verdict"]["reason"],
              "simulated_time": manifest["simulated_time"],
              "wall_seconds": manifest["wall_seconds"], "run": str(run_dir)}
-    log(f"probe N = {n}: h = {h:.2f} d, {'flowing' if flowing else 'arrested'} "
-        f"({probe['reason']})")
+    word = ("flowing" if flowing else "arrested") if decided else "undecided"
+    log(f"probe N = {n}: h = {h:.2f} d, {word} ({probe['reason']})")
     out = {"bracket": json.loads(hstop.to_json(bracket)), "probes": record["probes"] + [probe],
            "status": hstop.status(bracket, tolerance_over_d)}
     atomic_write_text(output, json.dumps(out, indent=1))
     return out
+
+
+def lowest_probe_n(scene_params: Mapping, n_min: int, n_max: int,
+                   probe_root: str | Path) -> int:
+    """Bead count of the lowest h_stop probe on the case's bed (:func:`hstop.min_probe_n`).
+
+    ``n_min`` (the config's ``hstop.h_min_over_d`` on the base) is taken as the height wanted
+    above the layer that fills the bed gaps. The bed is the one the case builds: its achieved
+    coverage from ``bed.json`` of the starting probe when it exists, else from the same
+    sphere count :func:`granflow.bed.bed_count` gives.
+    """
+    from granflow.bed import bed_count
+    from granflow.scene import BEADS_PER_D3
+
+    scene = Scene.from_dict({**scene_params, "n_particles": n_max, "mpi_ranks": 1})
+    info = Path(probe_root) / f"probe~{n_max}" / "bed.json"
+    coverage = math.nan
+    if info.exists():
+        coverage = float(json.loads(info.read_text()).get("bed_coverage", math.nan))
+    if not math.isfinite(coverage):
+        n_bed = bed_count(scene.lx, scene.ly, scene.bed_diameter, scene.bed.coverage)
+        coverage = n_bed * math.pi * scene.bed_diameter ** 2 / 4 / (scene.lx * scene.ly)
+    per_d = BEADS_PER_D3 * scene.box.area_d2()
+    return hstop.min_probe_n(n_min / per_d, scene.bed.lambda_over_d, coverage, per_d)
 
 
 def hstop_summary(step_json: str | Path, *, theta: float, gamma: float, lambda_over_d: float,
@@ -297,6 +334,7 @@ def hstop_summary(step_json: str | Path, *, theta: float, gamma: float, lambda_o
     return {"theta": theta, "gamma": gamma, "lambda_over_d": lambda_over_d,
             "status": status, "kind": res.kind, "h_stop_over_d": res.h_stop,
             "half_width_over_d": res.half_width, "n_probes": len(record["probes"]),
+            "n_undecided": res.n_undecided,
             "simulated_time": sum(p["simulated_time"] for p in record["probes"]),
             "wall_seconds": sum(p["wall_seconds"] for p in record["probes"]),
             "probes": record["probes"]}

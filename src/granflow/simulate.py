@@ -10,22 +10,42 @@ finished data. ``manifest.json`` is written last: its presence means the run is 
 Which segments to run is decided after each one by a ``Controller``: keep going while the
 flow is transient, then average over ``timing.average_time``, or give up at
 ``timing.max_time`` and say so (``steady = false``).
+
+Hardening (issue 16):
+
+* a segment counts as finished only when its outputs are verified complete
+  (:mod:`granflow.verify`: every dump snapshot whole and all of them there, the restart read
+  back by LIGGGHTS); a failed verification discards the segment and runs it again, once in
+  the same job, then the job fails naming the file and a rerun redoes it. A resumed run
+  verifies the segments ``state.json`` calls finished and redoes those that are not;
+* ``state.json`` records the controller's settings; a run resumed under other settings
+  re-decides every segment with the current ones (the segments themselves do not depend on
+  the controller), and drops the segments the new decision no longer needs;
+* one writer per run directory: :func:`run_lock` holds an ``flock`` on ``<run_dir>.lock``,
+  which the kernel releases when its holder dies.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import errno
+import fcntl
 import json
 import math
 import os
 import shutil
+import signal
+import threading
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Literal, Protocol
+from typing import Any, Callable, Iterator, Literal, Protocol
 
-from granflow import __version__, liggghts_input, liggghts_run
+from granflow import __version__, liggghts_input, liggghts_run, verify
 from granflow.liggghts_run import LiggghtsError
 from granflow.scene import G, Scene
+from granflow.verify import IncompleteOutputError
 
 Action = Literal["continue", "average", "done", "give_up"]
 
@@ -61,6 +81,8 @@ class RunState:
     averaging_since: int | None = None
     verdict: dict[str, Any] = field(default_factory=dict)
     wall_seconds: float = 0.0
+    #: the settings of the controller that decided the segments (None: not recorded)
+    controller: dict[str, Any] | None = None
 
     @property
     def t_now(self) -> float:
@@ -81,9 +103,102 @@ class RunState:
 
 
 class Controller(Protocol):
-    """Decides after each segment what the run does next."""
+    """Decides after each segment what the run does next.
+
+    A controller may have a ``forget(run_dir)`` method: called before its decisions are
+    replayed under other settings, it drops what it cached about the run.
+    """
 
     def after_segment(self, scene: Scene, run_dir: Path, state: RunState) -> Action: ...
+
+
+def controller_settings(controller: Controller) -> dict[str, Any]:
+    """What decides a run's outcome besides its scene: the controller's type and fields."""
+    fields = dataclasses.asdict(controller) if dataclasses.is_dataclass(controller) else {}
+    return json.loads(json.dumps({"type": type(controller).__name__, **fields},
+                                 sort_keys=True, default=str))
+
+
+class RunLockedError(RuntimeError):
+    """Another process is writing the run directory."""
+
+
+@contextmanager
+def run_lock(run_dir: str | Path) -> Iterator[Path]:
+    """Hold the one-writer lock of ``run_dir`` (``<run_dir>.lock``, an ``flock``).
+
+    The kernel drops the lock when its holder dies, so a killed job never leaves a stale
+    lock; a second writer is refused at once, naming the holder's pid.
+    """
+    run_dir = Path(run_dir)
+    run_dir.parent.mkdir(parents=True, exist_ok=True)
+    path = run_dir.with_name(run_dir.name + ".lock")
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as err:
+            if err.errno not in (errno.EAGAIN, errno.EACCES):
+                raise
+            holder = os.pread(fd, 64, 0).decode(errors="replace").strip() or "unknown"
+            raise RunLockedError(f"run directory {run_dir} is being written by another "
+                                 f"process (pid {holder}, lock {path}); wait for it to end "
+                                 "or kill it, then run again") from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        yield path
+    finally:
+        os.close(fd)  # closing the descriptor releases the flock
+
+
+def _alive(pid: int, start: str | None) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return start is None or fh.read().rsplit(")", 1)[1].split()[19] == start
+    except (OSError, IndexError):
+        return False
+
+
+def _start_time(pid: int) -> str | None:
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[19]
+    except (OSError, IndexError):
+        return None
+
+
+def job_pid(name: str = "snakemake") -> int:
+    """The pid of the job this process runs for: the nearest ancestor whose command line
+    holds ``name`` (Snakemake runs a script through a shell), else the parent."""
+    pid = os.getppid()
+    while pid > 1:
+        try:
+            with open(f"/proc/{pid}/cmdline", "rb") as fh:
+                if name.encode() in fh.read():
+                    return pid
+            with open(f"/proc/{pid}/stat") as fh:
+                pid = int(fh.read().rsplit(")", 1)[1].split()[1])
+        except (OSError, ValueError, IndexError):
+            break
+    return os.getppid()
+
+
+def die_with(pid: int, every: float = 0.5) -> threading.Thread:
+    """Kill this process (and so its LIGGGHTS, which dies with its parent) once ``pid`` ends.
+
+    A SIGKILL of the Snakemake process alone would otherwise leave the job writing its run
+    directory while a rerun starts a second writer. A daemon thread polls ``/proc``.
+    """
+    start = _start_time(pid)
+
+    def watch() -> None:
+        while _alive(pid, start):
+            time.sleep(every)
+        os.kill(os.getpid(), signal.SIGKILL)
+
+    thread = threading.Thread(target=watch, name=f"die-with-{pid}", daemon=True)
+    thread.start()
+    return thread
 
 
 @dataclass
@@ -220,13 +335,89 @@ def simulate(scene: Scene, run_dir: str | Path, *, controller: Controller,
     delete_above : float, optional
         With ``restart_from``: delete the beads whose centres lie above this height (m)
         before the first segment.
+
+    Raises
+    ------
+    RunLockedError
+        Another process is writing ``run_dir``.
+    IncompleteOutputError
+        A segment's outputs failed their verification twice (e.g. the disk is full); the
+        segment is not recorded and a rerun redoes it.
     """
     run_dir = Path(run_dir)
+    with run_lock(run_dir):
+        return _simulate(scene, run_dir, controller=controller, scene_name=scene_name,
+                         log=log, restart_from=restart_from, delete_above=delete_above,
+                         progress_every=progress_every)
+
+
+def _segment_files(run_dir: Path, index: int) -> list[Path]:
+    return [run_dir / f"seg{index:04d}.{ext}" for ext in ("dump", "contacts", "restart", "in",
+                                                          "log")]
+
+
+def _verify_segment(scene: Scene, run_dir: Path, atom_dump: Path, contact_dump: Path,
+                    restart: Path | None, steps: int) -> None:
+    """Raise :class:`IncompleteOutputError` unless a segment's outputs are all complete."""
+    atoms = verify.check_dump(atom_dump, steps, scene.sample_every)
+    verify.check_dump(contact_dump, steps, scene.contact_sample_every)
+    if restart is not None:
+        verify.check_restart_readable(restart, atoms.last_rows)
+
+
+def _first_unverified(scene: Scene, run_dir: Path, state: RunState) -> int | None:
+    """Index in ``state.segments`` of the first segment whose outputs fail verification."""
+    for i, seg in enumerate(state.segments):
+        last = i == len(state.segments) - 1
+        try:
+            _verify_segment(scene, run_dir, run_dir / seg.atom_dump, run_dir / seg.contact_dump,
+                            run_dir / f"seg{seg.index:04d}.restart" if last else None,
+                            seg.steps)
+        except (IncompleteOutputError, OSError):
+            return i
+    return None
+
+
+def _simulate(scene: Scene, run_dir: Path, *, controller: Controller, scene_name: str,
+              log: Callable[[str], None], restart_from: str | Path | None,
+              delete_above: float | None, progress_every: float) -> dict[str, Any]:
     manifest_path = run_dir / "manifest.json"
     info = _prepare(scene, run_dir, scene_name)
     state_path = run_dir / "state.json"
     state = RunState.load(state_path)
     label = scene_name or run_dir.name
+    redecide = False
+    if state.segments:
+        bad = _first_unverified(scene, run_dir, state)
+        if bad is not None:
+            seg = state.segments[bad]
+            prev = run_dir / (f"seg{seg.index - 1:04d}.restart" if bad else "settled.restart")
+            if prev.exists():
+                log(f"[{label}] segment {seg.index} is recorded as finished but its outputs "
+                    f"are incomplete: redoing it and the segments after it")
+                for later in state.segments[bad:]:
+                    for path in _segment_files(run_dir, later.index):
+                        path.unlink(missing_ok=True)
+                state.segments = state.segments[:bad]
+                redecide = True
+            else:
+                log(f"[{label}] segment {seg.index} is recorded as finished but its outputs "
+                    f"are incomplete and the restart before it is gone: starting afresh")
+                shutil.rmtree(run_dir)
+                info = _prepare(scene, run_dir, scene_name)
+                state = RunState()
+    settings = controller_settings(controller)
+    reuse: list[Segment] = []
+    if state.segments and (redecide or state.controller != settings):
+        if not redecide:
+            log(f"[{label}] the run's segments were decided under other settings "
+                f"({state.controller} -> {settings}): deciding them again")
+        reuse, state.segments = state.segments, []
+        state.averaging_since, state.verdict = None, {}
+        forget = getattr(controller, "forget", None)
+        if forget is not None:
+            forget(run_dir)
+    state.controller = settings
     progress = Progress(label, log, scene, every=progress_every)
     last_save = time.monotonic()
 
@@ -245,12 +436,13 @@ def simulate(scene: Scene, run_dir: str | Path, *, controller: Controller,
         log(f"[{label}] time step lowered from the requested {requested:.6g} s to "
             f"{scene.dt:.6g} s so that the vibration period {scene.vibration.period:.6g} s "
             f"is exactly {scene.steps_per_period} steps")
-    if state.segments:
-        log(f"[{label}] resuming after segment {state.segments[-1].index} "
-            f"(t = {state.t_now:.3f} s)")
+    if state.segments or reuse:
+        last = (state.segments or reuse)[-1]
+        log(f"[{label}] resuming after segment {last.index} (t = {last.t_end:.3f} s)")
     if not state.settled:
         if restart_from is not None:
             shutil.copyfile(restart_from, run_dir / "settled.restart.part")
+            verify.check_restart_header(run_dir / "settled.restart.part")
             os.replace(run_dir / "settled.restart.part", run_dir / "settled.restart")
             state.t_settled = 0.0
         else:
@@ -261,6 +453,11 @@ def simulate(scene: Scene, run_dir: str | Path, *, controller: Controller,
             (run_dir / "settle.run.in").write_text(settle)
             liggghts_run.run("settle.run.in", run_dir, run_dir / "settle.log",
                              ranks=scene.mpi_ranks, on_line=watchdog)
+            try:
+                verify.check_restart_readable(run_dir / "settled.restart.part")
+            except IncompleteOutputError:
+                (run_dir / "settled.restart.part").unlink(missing_ok=True)
+                raise
             os.replace(run_dir / "settled.restart.part", run_dir / "settled.restart")
             state.t_settled = target * scene.dt
         state.settled = True
@@ -280,6 +477,14 @@ def simulate(scene: Scene, run_dir: str | Path, *, controller: Controller,
         if action == "average" and state.averaging_since is None:
             state.averaging_since = len(state.segments) + 1
         k = len(state.segments) + 1
+        phase = "average" if state.averaging_since is not None else "transient"
+        if reuse:  # a segment run before, decided again under the current settings
+            seg = reuse.pop(0)
+            seg.phase = phase
+            state.segments.append(seg)
+            save()
+            action = controller.after_segment(scene, run_dir, state)
+            continue
         restart_in = "settled.restart" if k == 1 else f"seg{k - 1:04d}.restart"
         names = {"atom_dump": f"seg{k:04d}.dump", "contact_dump": f"seg{k:04d}.contacts",
                  "restart_out": f"seg{k:04d}.restart"}
@@ -291,11 +496,22 @@ def simulate(scene: Scene, run_dir: str | Path, *, controller: Controller,
             delete_above=delete_above if (k == 1 and restart_from is not None) else None,
             scene_name=scene_name)
         (run_dir / f"seg{k:04d}.in").write_text(text)
-        phase = "average" if state.averaging_since is not None else "transient"
-        progress.start(f"segment {k} ({phase})", state.t_now,
-                       state.t_settled + scene.timing.max_time + scene.timing.average_time)
-        liggghts_run.run(f"seg{k:04d}.in", run_dir, run_dir / f"seg{k:04d}.log",
-                         ranks=scene.mpi_ranks, on_line=watchdog)
+        parts = {key: run_dir / (name + ".part") for key, name in names.items()}
+        for attempt in (1, 2):
+            progress.start(f"segment {k} ({phase})", state.t_now,
+                           state.t_settled + scene.timing.max_time + scene.timing.average_time)
+            liggghts_run.run(f"seg{k:04d}.in", run_dir, run_dir / f"seg{k:04d}.log",
+                             ranks=scene.mpi_ranks, on_line=watchdog)
+            try:
+                _verify_segment(scene, run_dir, parts["atom_dump"], parts["contact_dump"],
+                                parts["restart_out"], seg_steps)
+                break
+            except IncompleteOutputError as err:
+                for path in parts.values():
+                    path.unlink(missing_ok=True)
+                if attempt == 2:
+                    raise
+                log(f"[{label}] segment {k}: {err}")
         for key in ("atom_dump", "contact_dump", "restart_out"):
             os.replace(run_dir / (names[key] + ".part"), run_dir / names[key])
         state.segments.append(Segment(index=k, steps=seg_steps,
@@ -310,6 +526,11 @@ def simulate(scene: Scene, run_dir: str | Path, *, controller: Controller,
             f"{state.wall_seconds:.1f} s wall in total")
         action = controller.after_segment(scene, run_dir, state)
 
+    for seg in reuse:  # run before, not needed under the current settings
+        log(f"[{label}] segment {seg.index} is not needed under the current settings: "
+            "deleted")
+        for path in _segment_files(run_dir, seg.index):
+            path.unlink(missing_ok=True)
     steady = action == "done" and bool(state.verdict.get("steady", False))
     if action == "give_up":
         reason = str(state.verdict.get("reason") or "no verdict")

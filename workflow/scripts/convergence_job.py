@@ -5,6 +5,9 @@ from pathlib import Path
 
 from granflow import convergence
 from granflow.runs import _last_segment
+from granflow.simulate import die_with, job_pid
+
+die_with(job_pid())  # a job whose Snakemake is killed stops writing its run directory
 
 log_file = open(snakemake.log[0], "w", buffering=1)  # noqa: F821
 sys.stderr = log_file

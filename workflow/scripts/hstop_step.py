@@ -3,6 +3,9 @@
 import sys
 
 from granflow.runs import hstop_step
+from granflow.simulate import die_with, job_pid
+
+die_with(job_pid())  # a job whose Snakemake is killed stops writing its run directory
 
 log = open(snakemake.log[0], "a", buffering=1)
 sys.stdout = sys.stderr = log

@@ -12,7 +12,9 @@ from pathlib import Path
 
 from granflow.runs import controller_for
 from granflow.scene import Scene
-from granflow.simulate import simulate
+from granflow.simulate import die_with, job_pid, simulate
+
+die_with(job_pid())  # a job whose Snakemake is killed stops writing its run directory
 
 log = open(snakemake.log[0], "a", buffering=1)
 sys.stdout = sys.stderr = log
