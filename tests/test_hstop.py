@@ -165,3 +165,87 @@ def test_n_keep_for_height():
     assert hstop.n_keep_for_height(z, -1.0) == 0 and hstop.n_keep_for_height(z, 1.0) == z.size
     kept = hstop.keep_lowest(z, n)
     assert kept.size == n and z[kept].max() <= 10 * D < np.delete(z, kept).min()
+
+
+# ---- undecided probes and the lowest probe (issue 12, section 4) ---------------------------
+def run_search_undecided(h_true, tol, undecided_band):
+    """Oracle search where probes within ``undecided_band`` (h/d) of h_true stay undecided."""
+    b = hstop.start(N_MAX, N_MIN)
+    while hstop.status(b, tol) == "probing":
+        n = hstop.next_probe_n(b)
+        h = n / BEADS_PER_D
+        decided = abs(h - h_true) > undecided_band
+        b = hstop.update(b, n, h, h > h_true, decided=decided)
+    return b
+
+
+def test_undecided_probe_moves_no_end_of_the_bracket():
+    b = hstop.Bracket(h_flow=10.0, n_flow=5000, h_arrest=4.0, n_arrest=2000, n_min=1000,
+                      n_max=20000)
+    after = hstop.update(b, 3500, 7.0, flowing=True, decided=False)
+    assert (after.n_flow, after.h_flow, after.n_arrest, after.h_arrest) == (5000, 10.0, 2000, 4.0)
+    assert after.undecided == (3500,) and not after.history[-1].flowing
+    # the next probe bisects the wider of the two gaps around the undecided count
+    assert hstop.next_probe_n(after) in ((2000 + 3500) // 2, (3500 + 5000) // 2)
+    with pytest.raises(hstop.BracketError, match="repeats"):
+        hstop.update(after, 3500, 7.0, flowing=False)
+    assert hstop.from_json(hstop.to_json(after)) == after
+
+
+def test_search_with_undecided_band_still_brackets_h_stop():
+    h_true = h_stop_oracle(24.0)
+    b = run_search_undecided(h_true, 0.25, undecided_band=0.6)
+    res = hstop.result(b)
+    assert hstop.status(b, 0.25) in ("converged", "stalled")
+    assert res.kind == "value" and res.n_undecided >= 1
+    # the bracket never closes across the undecided band: h_stop lies inside it
+    assert b.h_arrest <= h_true <= b.h_flow
+    assert res.half_width >= 0.6 - 1.0 / BEADS_PER_D
+    assert all(not (p.decided and abs(p.h - h_true) <= 0.6) for p in b.history)
+
+
+def test_undecided_everywhere_below_the_start_is_only_an_upper_bound():
+    # the old rule (undecided = flowing) would report h_stop below the range here
+    b = hstop.start(N_MAX, N_MIN)
+    b = hstop.update(b, N_MAX, 40.0, True)
+    while hstop.status(b) == "probing":
+        n = hstop.next_probe_n(b)
+        b = hstop.update(b, n, n / BEADS_PER_D, False, decided=False)
+    assert hstop.status(b) == "stalled"
+    res = hstop.result(b)
+    assert res.kind == "upper_bound" and res.h_stop == pytest.approx(40.0)
+    assert res.n_undecided == len(b.history) - 1 >= 2
+
+
+def test_undecided_start_ends_the_chain():
+    b = hstop.update(hstop.start(N_MAX, N_MIN), N_MAX, 40.0, True, decided=False)
+    assert hstop.status(b) == "undecided" and hstop.result(b).kind == "undecided"
+    with pytest.raises(hstop.BracketError, match="undecided"):
+        hstop.next_probe_n(b)
+
+
+def test_old_json_without_decided_reads_as_decided():
+    text = hstop.to_json(hstop.update(hstop.start(N_MAX, N_MIN), N_MAX, 40.0, True))
+    data = json.loads(text)
+    for p in data["history"]:
+        p.pop("decided")
+    b = hstop.from_json(json.dumps(data))
+    assert b.history[0].decided and b.n_flow == N_MAX
+
+
+def test_gap_fill_height_known_answer():
+    # no bed: nothing to fill; a bed of touching-free spheres of diameter 3d at coverage 0.45
+    # leaves 3d (1 - 0.3) = 2.1d of free height below its top
+    assert hstop.gap_fill_height_over_d(3.0, 0.0) == pytest.approx(3.0)
+    assert hstop.gap_fill_height_over_d(3.0, 0.45) == pytest.approx(2.1)
+    # the quick preset's 10d x 10d bed: 6 spheres of 3d, coverage 6 pi 9/4 / 100 = 0.424
+    cov = 6 * math.pi * 9 / 4 / 100
+    fill = hstop.gap_fill_height_over_d(3.0, cov)
+    assert fill == pytest.approx(3.0 * (1 - 2 * cov / 3))
+    assert 2.1 < fill < 2.2  # above the old lowest probe, 1.5d nominal
+    per_d = 1.25 * 100  # beads per unit h/d on 10d x 10d
+    n = hstop.min_probe_n(1.5, 3.0, cov, per_d)
+    assert n == math.ceil(per_d * (fill + 1.5))
+    assert n / per_d > fill + 1.5 - 1e-9
+    with pytest.raises(ValueError, match="coverage"):
+        hstop.gap_fill_height_over_d(3.0, 1.2)

@@ -26,7 +26,21 @@ Probe classification (:func:`classify_probe`): with ``m1``, ``m2`` the means of 
   move);
 * undecided (``decided = False``, ``flowing = True``) while it is above ``v_c`` but still
   decelerating by more than that allowance, or while the series is shorter than two windows;
-* flowing otherwise. At its time limit an undecided probe is taken as flowing.
+* flowing otherwise.
+
+A probe runs until it is decided, up to its time limit (``hstop.probe_time``); one still
+undecided there is recorded as undecided (``Probe.decided = False``) and moves neither end of
+the bracket: the search bisects the widest remaining gap between the known ends and the
+undecided bead counts, and ends ``"stalled"`` when no gap is left (``result`` then gives the
+bracket it has, with the undecided probes counted). An undecided starting probe (``n_max``)
+ends the chain as ``"undecided"``.
+
+Lowest probe: :func:`gap_fill_height_over_d` is the height of bulk-packed beads that would
+fill the free volume between the bed spheres (diameter lambda, area coverage c, resting on
+z = 0, top at z = lambda); :func:`min_probe_n` puts the smallest probe ``h_min_over_d`` above
+that, so its beads do not all sink into the bed gaps. Every probe's h is measured the same
+way: the free surface (half-bulk solid fraction, :func:`granflow.profiles.free_surface_height`)
+above the bed top, averaged over the last ``window`` of the probe.
 """
 
 from __future__ import annotations
@@ -51,7 +65,8 @@ DEFAULT_THRESHOLD = 0.01
 DEFAULT_TOL_OVER_D = 0.5
 JSON_FORMAT = "granflow.hstop.bracket/1"
 
-Status = Literal["probing", "converged", "below_range", "above_range"]
+Status = Literal["probing", "converged", "below_range", "above_range", "stalled",
+                 "undecided"]
 
 
 class BracketError(ValueError):
@@ -135,11 +150,16 @@ def classify_probe(ts: xr.Dataset, *, d: float, threshold: float = DEFAULT_THRES
 # ---- bracket state ------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Probe:
-    """One finished probe: bead count, measured free-surface height h/d, outcome."""
+    """One finished probe: bead count, measured free-surface height h/d, outcome.
+
+    ``decided = False``: still undecided at the probe's time limit; ``flowing`` is then
+    meaningless and the probe moves neither end of the bracket.
+    """
 
     n: int
     h: float
     flowing: bool
+    decided: bool = True
 
 
 @dataclass(frozen=True)
@@ -187,6 +207,15 @@ class Bracket:
         """Both a flowing and an arrested probe are known."""
         return self.n_flow is not None and self.n_arrest is not None
 
+    @property
+    def undecided(self) -> tuple[int, ...]:
+        """Bead counts of the probes still undecided at their time limit (sorted)."""
+        return tuple(sorted({p.n for p in self.history if not p.decided}))
+
+    def probed(self, n: int) -> bool:
+        """Whether a probe at ``n`` beads has been run."""
+        return any(p.n == n for p in self.history)
+
 
 def start(n_max: int, n_min: int) -> Bracket:
     """Empty bracket over ``[n_min, n_max]``; ``n_max`` is the starting (flowing) N."""
@@ -202,7 +231,9 @@ def start_from_candidates(candidates: list[int] | tuple[int, ...]) -> Bracket:
 
 
 def status(bracket: Bracket, tol_over_d: float = DEFAULT_TOL_OVER_D) -> Status:
-    """``'above_range'``, ``'below_range'``, ``'converged'``, or ``'probing'``."""
+    """``'above_range'``, ``'below_range'``, ``'converged'``, ``'undecided'`` (the starting
+    probe ``n_max`` was undecided), ``'stalled'`` (no bead count left to probe between the
+    bracket's ends and the undecided probes), or ``'probing'``."""
     if bracket.n_flow is None and bracket.n_arrest is not None and \
             bracket.n_arrest == bracket.n_max:
         return "above_range"
@@ -211,7 +242,29 @@ def status(bracket: Bracket, tol_over_d: float = DEFAULT_TOL_OVER_D) -> Status:
         return "below_range"
     if converged(bracket, tol_over_d):
         return "converged"
+    if bracket.n_max in bracket.undecided:
+        return "undecided"
+    if _next(bracket) is None:
+        return "stalled"
     return "probing"
+
+
+def _next(bracket: Bracket) -> int | None:
+    """The next bead count to probe, or None when nothing is left (see next_probe_n)."""
+    if bracket.n_flow is None and bracket.n_arrest is None:
+        return None if bracket.probed(bracket.n_max) else bracket.n_max
+    if bracket.n_flow is None:
+        return None  # n_max arrested, or arrested below an undecided n_max
+    if bracket.n_arrest is None and not bracket.probed(bracket.n_min):
+        return bracket.n_min
+    lo = bracket.n_arrest if bracket.n_arrest is not None else bracket.n_min
+    hi = bracket.n_flow
+    points = [lo] + [n for n in bracket.undecided if lo < n < hi] + [hi]
+    gaps = [(b - a, a, b) for a, b in zip(points[:-1], points[1:]) if b - a > 1]
+    if not gaps:
+        return None
+    _, a, b = max(gaps)
+    return (a + b) // 2
 
 
 def converged(bracket: Bracket, tol_over_d: float = DEFAULT_TOL_OVER_D) -> bool:
@@ -225,12 +278,17 @@ def converged(bracket: Bracket, tol_over_d: float = DEFAULT_TOL_OVER_D) -> bool:
 
 
 def next_probe_n(bracket: Bracket) -> int:
-    """Bead count of the next probe: ``n_max``, then ``n_min``, then the bisection midpoint.
+    """Bead count of the next probe: ``n_max``, then ``n_min``, then the bisection midpoint
+    (with undecided probes in the bracket: the midpoint of the widest gap between the
+    bracket's ends and the undecided bead counts).
 
     Raises :class:`BracketError` when the search is over (out of range, or adjacent N);
     check :func:`status` first.
     """
     if bracket.n_flow is None and bracket.n_arrest is None:
+        if bracket.probed(bracket.n_max):
+            raise BracketError(f"the starting probe n_max = {bracket.n_max} was undecided: "
+                               "no flowing state to bisect from")
         return bracket.n_max
     if bracket.n_flow is None:
         if bracket.n_arrest == bracket.n_max:
@@ -239,15 +297,29 @@ def next_probe_n(bracket: Bracket) -> int:
     if bracket.n_arrest is None:
         if bracket.n_flow == bracket.n_min:
             raise BracketError(f"n_min = {bracket.n_min} flows: h_stop is below the range")
-        return bracket.n_min
+        n = _next(bracket)
+        if n is None:
+            raise BracketError(f"no bead count left between n_min = {bracket.n_min} and "
+                               f"n_flow = {bracket.n_flow} besides the undecided probes "
+                               f"{list(bracket.undecided)}")
+        return n
     if bracket.n_flow - bracket.n_arrest <= 1:
         raise BracketError(f"n_arrest = {bracket.n_arrest} and n_flow = {bracket.n_flow} are "
                            "adjacent: nothing left to bisect")
-    return (bracket.n_flow + bracket.n_arrest) // 2
+    n = _next(bracket)
+    if n is None:
+        raise BracketError(f"no bead count left between n_arrest = {bracket.n_arrest}, "
+                           f"n_flow = {bracket.n_flow} and the undecided probes "
+                           f"{list(bracket.undecided)}")
+    return n
 
 
-def update(bracket: Bracket, n: int, h_measured: float, flowing: bool) -> Bracket:
+def update(bracket: Bracket, n: int, h_measured: float, flowing: bool,
+           decided: bool = True) -> Bracket:
     """The bracket after a probe at ``n`` beads, measured height ``h_measured`` (units of d).
+
+    An undecided probe (``decided=False``) is added to the history only: it moves neither
+    ``n_flow`` nor ``n_arrest``.
 
     Raises :class:`BracketError` for a probe outside the open interval (n_arrest, n_flow)
     (inside [n_min, n_max]) — a repeated or contradictory probe.
@@ -261,7 +333,12 @@ def update(bracket: Bracket, n: int, h_measured: float, flowing: bool) -> Bracke
     if not low < n < high:
         raise BracketError(f"probe at N = {n} outside the open interval ({low}, {high}) still "
                            "to be searched")
-    history = bracket.history + (Probe(n=n, h=h_measured, flowing=bool(flowing)),)
+    if n in bracket.undecided:
+        raise BracketError(f"probe at N = {n} repeats an undecided probe")
+    history = bracket.history + (Probe(n=n, h=h_measured, flowing=bool(flowing) and decided,
+                                       decided=bool(decided)),)
+    if not decided:
+        return dataclasses.replace(bracket, history=history)
     if flowing:
         return dataclasses.replace(bracket, n_flow=n, h_flow=h_measured, history=history)
     return dataclasses.replace(bracket, n_arrest=n, h_arrest=h_measured, history=history)
@@ -273,26 +350,37 @@ class HStopResult:
     """h_stop/d from a bracket. ``kind``: ``'value'`` (h_stop +- half_width), ``'upper_bound'``
     (h_stop < h_stop field), ``'lower_bound'`` (h_stop >= field), or ``'pending'``."""
 
-    kind: Literal["value", "upper_bound", "lower_bound", "pending"]
+    kind: Literal["value", "upper_bound", "lower_bound", "pending", "undecided"]
     h_stop: float
     half_width: float
     n_probes: int
+    #: probes still undecided at their time limit (they moved no end of the bracket)
+    n_undecided: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
 
 
 def result(bracket: Bracket) -> HStopResult:
-    """h_stop/d as midpoint +- half width, or the bound an out-of-range search gives."""
-    n_probes = len(bracket.history)
+    """h_stop/d as midpoint +- half width, or the bound an out-of-range search gives.
+
+    ``"undecided"``: the starting probe was undecided (no h_stop). A search whose smaller
+    probes were all undecided gives the bound it has, ``h_stop < h_flow`` (``"upper_bound"``);
+    the undecided probes are counted in ``n_undecided``.
+    """
+    n_probes, n_und = len(bracket.history), len(bracket.undecided)
     if bracket.complete:
         return HStopResult("value", (bracket.h_flow + bracket.h_arrest) / 2,
-                           abs(bracket.h_flow - bracket.h_arrest) / 2, n_probes)
+                           abs(bracket.h_flow - bracket.h_arrest) / 2, n_probes, n_und)
     if bracket.n_arrest is not None and bracket.n_arrest == bracket.n_max:
-        return HStopResult("lower_bound", bracket.h_arrest, math.nan, n_probes)
+        return HStopResult("lower_bound", bracket.h_arrest, math.nan, n_probes, n_und)
     if bracket.n_flow is not None and bracket.n_flow == bracket.n_min:
-        return HStopResult("upper_bound", bracket.h_flow, math.nan, n_probes)
-    return HStopResult("pending", math.nan, math.nan, n_probes)
+        return HStopResult("upper_bound", bracket.h_flow, math.nan, n_probes, n_und)
+    if bracket.n_max in bracket.undecided:
+        return HStopResult("undecided", math.nan, math.nan, n_probes, n_und)
+    if bracket.n_flow is not None and _next(bracket) is None:
+        return HStopResult("upper_bound", bracket.h_flow, math.nan, n_probes, n_und)
+    return HStopResult("pending", math.nan, math.nan, n_probes, n_und)
 
 
 # ---- JSON ---------------------------------------------------------------------------------
@@ -309,7 +397,8 @@ def from_json(text: str) -> Bracket:
     fmt = data.pop("format", None)
     if fmt != JSON_FORMAT:
         raise BracketError(f"format = {fmt!r}; expected {JSON_FORMAT!r}")
-    history = tuple(Probe(n=int(p["n"]), h=float(p["h"]), flowing=bool(p["flowing"]))
+    history = tuple(Probe(n=int(p["n"]), h=float(p["h"]), flowing=bool(p["flowing"]),
+                          decided=bool(p.get("decided", True)))
                     for p in data.pop("history", []))
     return Bracket(history=history, **data)
 
@@ -330,6 +419,56 @@ def save(bracket: Bracket, path: str | os.PathLike) -> None:
 
 def load(path: str | os.PathLike) -> Bracket:
     return from_json(Path(path).read_text())
+
+
+# ---- the lowest probe ---------------------------------------------------------------------
+def gap_fill_height_over_d(lambda_over_d: float, coverage: float) -> float:
+    """Height (in d) of bulk-packed beads holding the free volume between the bed spheres.
+
+    The bed: spheres of diameter lambda resting on z = 0 (top at z = lambda) covering the
+    area fraction ``coverage`` (projected discs). The free volume below the bed top per unit
+    area is lambda - coverage * (2/3) lambda (a sphere fills 2/3 of its circumscribed
+    cylinder); filled at the bulk packing of the pile, it holds as many beads as a layer of
+    that height above the bed top.
+
+    Parameters
+    ----------
+    lambda_over_d : float
+        Bed-sphere diameter lambda/d.
+    coverage : float
+        Achieved area coverage of the bed (``RoughBed.coverage``, ``bed.json``).
+
+    Returns
+    -------
+    float
+        lambda/d (1 - 2 coverage / 3).
+    """
+    if not lambda_over_d > 0:
+        raise ValueError(f"lambda_over_d = {lambda_over_d!r} must be > 0")
+    if not 0 <= coverage < 1:
+        raise ValueError(f"coverage = {coverage!r} must be in [0, 1)")
+    return float(lambda_over_d * (1.0 - 2.0 * coverage / 3.0))
+
+
+def min_probe_n(h_min_over_d: float, lambda_over_d: float, coverage: float,
+                beads_per_height_d: float) -> int:
+    """Bead count of the lowest probe: the gap-filling beads plus ``h_min_over_d`` above them.
+
+    Parameters
+    ----------
+    h_min_over_d : float
+        Smallest probed height above the filled bed, h/d.
+    lambda_over_d, coverage : float
+        The bed (see :func:`gap_fill_height_over_d`).
+    beads_per_height_d : float
+        Beads per unit of h/d on the base (``BEADS_PER_D3`` x base area in d^2).
+
+    Returns
+    -------
+    int
+    """
+    fill = gap_fill_height_over_d(lambda_over_d, coverage)
+    return int(math.ceil(beads_per_height_d * (fill + h_min_over_d)))
 
 
 # ---- thinning a flowing state -------------------------------------------------------------

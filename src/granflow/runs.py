@@ -355,10 +355,15 @@ def collect_hstop(summaries: list[Mapping[str, Any]], d: float) -> xr.Dataset:
          "half_width_over_d": ("case", hw, {"units": "1",
                                             "long_name": "half width of the final bracket / d"}),
          "kind": ("case", col("kind").astype(str), {"units": "1", "long_name":
-                  "value, upper_bound (flows at the smallest h) or lower_bound (arrests at "
-                  "the largest h)"}),
+                  "value, upper_bound (flows at the smallest h, or every smaller probe "
+                  "undecided), lower_bound (arrests at the largest h) or undecided (the "
+                  "starting probe undecided)"}),
          "n_probes": ("case", col("n_probes").astype(int), {"units": "1",
                       "long_name": "probes run"}),
+         "n_undecided": ("case", np.array([int(s.get("n_undecided", 0)) for s in summaries],
+                                          dtype=int),
+                         {"units": "1", "long_name": "probes still undecided at probe_time "
+                          "(they moved no end of the bracket)"}),
          "simulated_time": ("case", col("simulated_time").astype(float),
                             {"units": "s", "long_name": "simulated time of all probes"}),
          "wall_seconds": ("case", col("wall_seconds").astype(float),
