@@ -182,12 +182,34 @@ def test_scalars_follow_their_definitions():
     s = collect.scene_scalars(ds)
     assert s["h_source"] == "free_surface"
     assert s["h_over_d"] == pytest.approx(15.0, rel=1e-2)
-    assert s["v_s"] == pytest.approx(float(ds["surface_vx"][0]), rel=1e-9)
-    up = ds["z"].values > 0
+    # v_s is the profile's v_x at the free surface (the synthetic profile reaches its v_s
+    # there), no longer the mean of the top 2d (kept as v_s_top2d)
+    h = s["h"]
+    assert s["v_s"] == pytest.approx(float(ds["vx"].max()), rel=1e-2)
+    assert s["v_s_top2d"] == pytest.approx(float(ds["surface_vx"][0]), rel=1e-9)
+    up = (ds["z"].values > 0) & (ds["z"].values <= h)
     rho, vx = ds["density"].values[up], ds["vx"].values[up]
     assert s["v_mean"] == pytest.approx(np.sum(rho * vx) / np.sum(rho))
     assert s["phi_bulk"] == pytest.approx(PHI_MAX - C3D * (28 - 20.92), rel=1e-9)
     assert s["steady"] == 1 and s["n_window_samples"] == 40
+
+
+@pytest.mark.parametrize("h_over_d", [5.0, 6.3, 8.0, 15.0, 25.0, 45.0])
+@pytest.mark.parametrize("bin_over_d", [0.5, 0.25])
+def test_bagnold_profile_gives_three_fifths(h_over_d, bin_over_d):
+    """Eq. 4 with a soft free surface (phi falls linearly to 0 over h +- d/2, so h is the
+    half-density height): v/v_s = 3/5 within 2 % for any h >= 5d (the old v_s, the mean of
+    the top 2d, made v/v_s = 1 for h <= 2d and ~0.7 at 5d)."""
+    zd = np.arange(-2.0 + bin_over_d / 2, h_over_d + 3.0, bin_over_d)
+    h = h_over_d
+    phi = 0.58 * np.clip((h + 0.5 - zd) / 1.0, 0.0, 1.0)
+    phi = np.where(zd <= 0, 0.3, phi)
+    vx = 1.7 * (h ** 1.5 - np.clip(h - np.clip(zd, 0, None), 0, None) ** 1.5)
+    vx = np.where(phi > 0, vx, np.nan)
+    out = collect.surface_and_mean_velocity(zd * D, RHO * phi, vx, h * D)
+    # linear interpolation across the kink of the profile at h: within a percent
+    assert out["v_s"] == pytest.approx(1.7 * h ** 1.5, rel=1e-2)
+    assert out["v_mean"] / out["v_s"] == pytest.approx(0.6, rel=0.02)
 
 
 def test_h_from_phi_without_time_series():

@@ -295,3 +295,34 @@ def test_all_variables_documented(tmp_path):
         assert "units" in v.attrs and "long_name" in v.attrs, name
     with pytest.raises(ValueError, match="steps_per_period"):
         depth_profiles(p, z0=0.0, bin_width=D, density=RHO, dt=1e-5, steps_per_period=10)
+
+
+@pytest.mark.parametrize("f,sigma", [(0.2, 0.03), (0.0, 0.05), (0.3, 0.0)])
+def test_incoherent_and_total_temperature_known_answer(tmp_path, f, sigma):
+    """v_y = f cos(omega t) + Gaussian noise sigma on each component, dumps every T/4:
+    the incoherent T (about the phase-resolved mean) is 3 sigma^2 from the noise alone, the
+    total T (about the time mean) adds the coherent oscillation's variance f^2/2."""
+    rng = np.random.default_rng(11)
+    P, S = 400, 4
+    x, y, z, box = lattice(10, 10, 6)
+    snaps = []
+    for t in range(0, 40 * P, P // S):
+        noise = rng.normal(0.0, sigma, (3, len(z)))
+        snaps.append((t, atoms(x, y, z, vx=0.5 + noise[0],
+                               vy=f * np.cos(2 * np.pi * t / P) + noise[1],
+                               vz=noise[2]), box))
+    p = write(tmp_path / "a.dump", snaps)
+    ds = depth_profiles(p, z0=0.0, bin_width=D, density=RHO, dt=1e-5, steps_per_period=P,
+                        samples_per_period=S, time_series=False).sel(z=slice(0, 6 * D))
+    n = 100 * len(snaps)
+    # five standard errors of the sample variances (noise alone; noise times the coherent
+    # oscillation for the total); the phase means' own noise biases the difference by
+    # 3 sigma^2 (S - 1)/n, negligible at n = 16000 samples per bin
+    tol_inc = 5 * np.sqrt(6 * sigma ** 4 / n) + 1e-12
+    tol_tot = 5 * np.sqrt((6 * sigma ** 4 + 2 * f ** 2 * sigma ** 2) / n) + 1e-12
+    bias = 3 * sigma ** 2 * (S - 1) / n
+    np.testing.assert_allclose(ds.T_incoherent, 3 * sigma ** 2, atol=tol_inc)
+    np.testing.assert_allclose(ds.T, 3 * sigma ** 2 + f ** 2 / 2, atol=tol_tot)
+    np.testing.assert_allclose(ds.T - ds.T_incoherent, f ** 2 / 2,
+                               atol=5 * f * sigma * np.sqrt(2 / n) + 2 * bias + 1e-12)
+    assert ds.T_incoherent.attrs["units"] == "m2 s-2"

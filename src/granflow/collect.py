@@ -14,11 +14,15 @@ Per-scene scalars (on ``scene``)
     series over the averaging window (``h_source`` = "free_surface"), or, without that series,
     the top of the bins whose φ exceeds half the median φ of the filled bins ("phi");
     ``h_std`` (m, its standard deviation over the window);
-    ``v_s`` (m/s): surface velocity, mean of ``surface_vx`` over the averaging window (beads
-    within 2d of the free surface), or the mass-weighted vx of the profile within 2d of h;
-    ``v_mean`` (m/s): depth-averaged velocity, the mass-weighted mean of the vx profile
-    over the flowing layer above the bed top, Σ ρ v_x / Σ ρ over the bins with z > 0 (beads
-    sunk between the bed spheres, z < 0, are not part of the layer of Eq. 4);
+    ``v_s`` (m/s): the velocity at the free surface, v_x(z = h) of the profile (linear
+    interpolation between the bin centres with mass; Eq. 7's v_s = v(H), Fig. 7's v_s);
+    ``v_mean`` (m/s): depth-averaged velocity over the same layer, the mass-weighted mean of
+    the vx profile over the bins with 0 < z <= h, Σ ρ v_x / Σ ρ (beads sunk between the bed
+    spheres, z < 0, are not part of the layer of Eq. 4). A Bagnold profile (Eq. 4) gives
+    v_mean / v_s = 3/5;
+    ``v_s_top2d`` (m/s): the former surface velocity, mean of ``surface_vx`` over the
+    averaging window (beads within 2d below the free surface; equal to the whole-pile mean
+    for h <= 2d), kept for comparison and for the steady test;
     ``phi_bulk`` (1): mean φ of the bins with 2d < z < h − 2d (away from the bed and the
     dilute surface layer); NaN when that band holds no bin (h < 4d + one bin);
     ``steady`` (1/0, ``attrs["steady"]`` of the profiles.nc), ``steady_reason`` (str),
@@ -59,8 +63,8 @@ __all__ = ["PROFILE_VARS", "BULK_MARGIN_D", "scene_scalars", "collect", "collect
            "write_sweep", "open_sweep"]
 
 #: profile variables stacked on (scene, z)
-PROFILE_VARS = ("phi", "density", "vx", "vy", "vz", "T", "sigma_xx", "sigma_yy", "sigma_zz",
-                "sigma_xz", "shear_rate", "vy_amplitude", "vy_lag")
+PROFILE_VARS = ("phi", "density", "vx", "vy", "vz", "T", "T_incoherent", "sigma_xx",
+                "sigma_yy", "sigma_zz", "sigma_xz", "shear_rate", "vy_amplitude", "vy_lag")
 #: bulk phi is averaged over BULK_MARGIN_D * d < z < h - BULK_MARGIN_D * d
 BULK_MARGIN_D = 2.0
 #: surface layer depth for v_s when there is no surface_vx series (as profiles.SURFACE_DEPTH_D)
@@ -70,8 +74,10 @@ _SCALAR_META = {
     "h": ("m", "free-surface height above the bed top (mean over the averaging window)"),
     "h_over_d": ("1", "free-surface height / d"),
     "h_std": ("m", "standard deviation of the free-surface height over the averaging window"),
-    "v_s": ("m s-1", "surface velocity: mean surface_vx over the averaging window"),
-    "v_mean": ("m s-1", "depth-averaged velocity: mass-weighted mean of vx over z > 0"),
+    "v_s": ("m s-1", "surface velocity: vx(z = h) of the profile"),
+    "v_mean": ("m s-1", "depth-averaged velocity: mass-weighted mean of vx over 0 < z <= h"),
+    "v_s_top2d": ("m s-1", "mean surface_vx over the averaging window (beads within 2d below "
+                           "the free surface)"),
     "phi_bulk": ("1", f"bulk solid fraction: mean phi over {BULK_MARGIN_D:g} d < z < "
                       f"h - {BULK_MARGIN_D:g} d"),
     "steady": ("1", "1 if the run reached a steady state (attrs['steady'] of profiles.nc)"),
@@ -158,9 +164,7 @@ def scene_scalars(ds: xr.Dataset) -> dict[str, Any]:
     rho = ds["density"].values.astype(float) if "density" in ds else phi
     vx = ds["vx"].values.astype(float) if "vx" in ds else np.full(z.shape, np.nan)
     ok = np.isfinite(rho) & np.isfinite(vx) & (rho > 0)
-    layer = ok & (z > 0)
-    out["v_mean"] = (float(np.sum(rho[layer] * vx[layer]) / np.sum(rho[layer]))
-                     if layer.any() else math.nan)
+    out.update(surface_and_mean_velocity(z, rho, vx, h))
 
     vs = math.nan
     if win is not None and "surface_vx" in win:
@@ -170,7 +174,7 @@ def scene_scalars(ds: xr.Dataset) -> dict[str, Any]:
     if not math.isfinite(vs) and math.isfinite(h):
         top = ok & (z > h - SURFACE_DEPTH_D * d) & (z <= h)
         vs = float(np.sum(rho[top] * vx[top]) / np.sum(rho[top])) if top.any() else math.nan
-    out["v_s"] = vs
+    out["v_s_top2d"] = vs
 
     band = np.isfinite(phi) & (z > BULK_MARGIN_D * d) & (z < h - BULK_MARGIN_D * d)
     out["phi_bulk"] = float(phi[band].mean()) if band.any() else math.nan
@@ -178,6 +182,37 @@ def scene_scalars(ds: xr.Dataset) -> dict[str, Any]:
     out["steady_reason"] = str(_attr(ds, "steady_reason", ""))
     out["simulated_time"] = float(_attr(ds, "simulated_time_s", math.nan))
     return out
+
+
+def surface_and_mean_velocity(z: np.ndarray, rho: np.ndarray, vx: np.ndarray,
+                              h: float) -> dict[str, float]:
+    """Surface velocity v_s = v_x(h) and the depth average over the same layer 0 < z <= h.
+
+    Parameters
+    ----------
+    z : numpy.ndarray
+        Bin centres above the bed top (m).
+    rho, vx : numpy.ndarray
+        Bulk density (any positive weight) and mean v_x of each bin.
+    h : float
+        Free-surface height above the bed top (m).
+
+    Returns
+    -------
+    dict
+        ``v_s``: vx linearly interpolated at z = h between the bins with mass (the nearest
+        such bin's value beyond their range); ``v_mean``: sum rho vx / sum rho over the bins
+        with mass and 0 < z <= h. NaN without such bins or without a finite h.
+    """
+    ok = np.isfinite(rho) & np.isfinite(vx) & (rho > 0)
+    if not math.isfinite(h) or not ok.any():
+        return {"v_s": math.nan, "v_mean": math.nan}
+    layer = ok & (z > 0) & (z <= h)
+    v_mean = (float(np.sum(rho[layer] * vx[layer]) / np.sum(rho[layer])) if layer.any()
+              else math.nan)
+    order = np.argsort(z[ok])
+    v_s = float(np.interp(h, z[ok][order], vx[ok][order]))
+    return {"v_s": v_s, "v_mean": v_mean}
 
 
 def _paper_n(ds: xr.Dataset, n: int) -> int:
@@ -339,8 +374,11 @@ def collect(datasets: Sequence[xr.Dataset], names: Sequence[str] | None = None,
         "sources": json.dumps(list(sources) if sources is not None else []),
         "scene_provenance": json.dumps(prov, default=str, sort_keys=True),
         "bulk_margin_d": BULK_MARGIN_D,
-        "definitions": ("h: mean free_surface over the averaging window; v_s: mean surface_vx "
-                        "over the window; v_mean: mass-weighted mean of vx(z) over z > 0; phi_bulk: mean "
+        "definitions": ("h: mean free_surface over the averaging window; v_s: vx(z = h) of "
+                        "the profile; v_mean: mass-weighted mean of vx(z) over 0 < z <= h; "
+                        "v_s_top2d: mean surface_vx over the window; T: Eq. 8 about the time-"
+                        "mean velocity; T_incoherent: about the phase-resolved mean; "
+                        "phi_bulk: mean "
                         f"phi over {BULK_MARGIN_D:g}d < z < h - {BULK_MARGIN_D:g}d; profiles "
                         "linearly interpolated onto the common z grid"),
     })

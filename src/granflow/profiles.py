@@ -30,7 +30,12 @@ Profiles on ``z``
     (kg/m^3, bulk density rho*phi).
 Phase-resolved (with ``steps_per_period``)
     ``vy_phase`` (m/s, on ``phase, z``), ``vy_amplitude`` and ``vy_lag`` (m/s and rad, first
-    Fourier harmonic over the phases: vy ~ vy_amplitude cos(phase - vy_lag)).
+    Fourier harmonic over the phases: vy ~ vy_amplitude cos(phase - vy_lag)),
+    ``T_incoherent`` (m^2/s^2, Eq. 8 about the phase-resolved mean velocity: the fluctuations
+    about the mean velocity of the bin at the same vibration phase, so the coherent
+    oscillation of the velocity over the period does not count; ``T`` minus
+    ``T_incoherent`` is the mass-weighted variance of the phase means over the period,
+    f^2/2 for v_y = f cos(omega t)).
 Time series (with ``time_series=True``, see :func:`time_series`)
     ``mean_vx`` (m/s), ``surface_vx`` (m/s), ``kinetic_energy`` (J), ``free_surface`` (m
     above z0), ``vx_slab`` (m/s, on ``time, slab``).
@@ -282,7 +287,10 @@ class _Reduction:
                 j = int(((snap.timestep % self.P) * self.S) // self.P)
                 self.phase_counts[j] += 1
                 sums[f"mass_ph{j}"] = mf
+                sums[f"px_ph{j}"] = sums["px"]
                 sums[f"py_ph{j}"] = sums["py"]
+                sums[f"pz_ph{j}"] = sums["pz"]
+                sums[f"ktr_ph{j}"] = sums["kxx"] + sums["kyy"] + sums["kzz"]
             self.acc.add(bins, **sums)
             self.n_samples += 1
             self.area_sum += area
@@ -381,8 +389,8 @@ class _Reduction:
         ds["density"] = ("z", M / vbin, _attrs("kg m-3", "bulk density"))
         for a in "xyz":
             ds[f"v{a}"] = ("z", V[a], _attrs("m s-1", f"mass-weighted mean velocity v_{a}"))
-        ds["T"] = ("z", T, _attrs("m2 s-2", "granular temperature <dvx^2+dvy^2+dvz^2> "
-                                  "(Eq. 8)"))
+        ds["T"] = ("z", T, _attrs("m2 s-2", "total granular temperature <dvx^2+dvy^2+dvz^2> "
+                                  "about the time-mean velocity (Eq. 8)"))
         comp = list(_COMPONENTS)
         ds = ds.assign_coords(component=("component", comp,
                                          _attrs("1", "stress tensor component")))
@@ -413,6 +421,20 @@ class _Reduction:
                                                           "velocity v_y"))
             ds["n_phase_samples"] = ("phase", self.phase_counts.copy(),
                                      _attrs("1", "snapshots averaged at each phase"))
+            # Eq. 8 about the phase-resolved mean: sum_j (K_j - |P_j|^2 / M_j) / sum_j M_j
+            inc = np.zeros(n)
+            mtot = np.zeros(n)
+            for j in range(S):
+                mj = acc.get(f"mass_ph{j}", lo, n)
+                pj2 = sum(acc.get(f"p{a}_ph{j}", lo, n) ** 2 for a in "xyz")
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    inc += np.where(mj > 0, acc.get(f"ktr_ph{j}", lo, n) - pj2 / mj, 0.0)
+                mtot += mj
+            with np.errstate(invalid="ignore", divide="ignore"):
+                t_inc = np.where(mtot > 0, inc / mtot, np.nan)
+            ds["T_incoherent"] = ("z", t_inc, _attrs(
+                "m2 s-2", "incoherent granular temperature: Eq. 8 about the phase-resolved "
+                "mean velocity (the coherent oscillation over the vibration period removed)"))
             c = (vyp * np.exp(-1j * ph)[:, None]).sum(axis=0) * 2.0 / S
             ds["vy_amplitude"] = ("z", np.abs(c), _attrs(
                 "m s-1", "amplitude of the first harmonic of vy over the phase (Eq. 11)"))
