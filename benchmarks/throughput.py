@@ -39,36 +39,50 @@ class Variant:
     skin_over_d: float = 0.5
     neigh_modify: str = "delay 0 exclude type 2 2"
     processors: str | None = None  # None: granflow's choice (ranks 1 1)
+    extra: str = ""  # input lines added after the contact model (e.g. a fix)
 
 
-#: the first is granflow's configuration; ratios are against it
+FREEZE = "fix             frz bed freeze"
+
+#: the first is the reference the ratios are taken against
 VARIANTS = (
-    Variant("granflow: skin 0.5d, every 1 check yes, exclude 2 2, 1 rank"),
-    Variant("skin 0.1d", skin_over_d=0.1),
-    Variant("skin 0.3d", skin_over_d=0.3),
-    Variant("skin 0.8d", skin_over_d=0.8),
-    Variant("every 5 check yes", neigh_modify="delay 0 every 5 check yes exclude type 2 2"),
-    Variant("every 10 check yes", neigh_modify="delay 0 every 10 check yes exclude type 2 2"),
-    Variant("every 10 check no", neigh_modify="delay 0 every 10 check no exclude type 2 2"),
-    Variant("no exclude (bed-bed pairs kept)", neigh_modify="delay 0"),
-    Variant("untuned: skin 0.1d, no exclude, 1 rank", skin_over_d=0.1, neigh_modify="delay 0"),
-    Variant("2 ranks, processors 2 1 1 (x)", ranks=2, processors="2 1 1"),
-    Variant("2 ranks, processors 1 2 1 (y)", ranks=2, processors="1 2 1"),
+    Variant("before: sphere bed integrated as mass 27 m, skin 0.5d, 1 rank", extra=""),
+    Variant("bed frozen (fix freeze): cutoff 2d + skin", extra=FREEZE),
+    Variant("bed frozen, skin 0.75d", skin_over_d=0.75, extra=FREEZE),
+    Variant("bed frozen, skin 0.35d", skin_over_d=0.35, extra=FREEZE),
+    Variant("bed frozen, binsize 0.625d", extra=FREEZE,
+            neigh_modify="delay 0 exclude type 2 2\nneigh_modify    binsize BIN0.625"),
+    Variant("bed frozen, binsize 0.833d", extra=FREEZE,
+            neigh_modify="delay 0 exclude type 2 2\nneigh_modify    binsize BIN0.8333"),
+    Variant("bed frozen, 2 ranks", ranks=2, extra=FREEZE),
+    Variant("skin 0.1d", skin_over_d=0.1, extra=""),
+    Variant("every 10 check no", neigh_modify="delay 0 every 10 check no exclude type 2 2",
+            extra=""),
+    Variant("no exclude (bed-bed pairs kept)", neigh_modify="delay 0", extra=""),
+    Variant("2 ranks, processors 1 2 1 (y)", ranks=2, processors="1 2 1", extra=""),
 )
 
+#: the scenes of the benchmark: the quick preset's fast gravity flow and a vibration scene
+SCENES = {
+    "g28": ScenePoint(row="g28a", regime="gravity", theta=28.0, n_paper=37500, n=1875,
+                      gamma=0.0, lambda_over_d=3.0),
+    "v20": ScenePoint(row="v20", regime="vibration", theta=20.0, n_paper=62500, n=3125,
+                      gamma=4.26, lambda_over_d=3.0),
+    "g24": ScenePoint(row="g24a", regime="gravity", theta=24.0, n_paper=37500, n=1875,
+                      gamma=0.0, lambda_over_d=3.0),
+}
 
-def default_scene(mpi_ranks: int = 1):
+
+def bench_scene(key: str, mpi_ranks: int = 1):
     cfg = gconfig.load(ROOT / "config" / "config.yaml")
-    point = ScenePoint(row="g24a", regime="gravity", theta=24.0, n_paper=37500,
-                       n=1875, gamma=0.0, lambda_over_d=3.0)
-    return scene(cfg, point, mpi_ranks=mpi_ranks)
+    return scene(cfg, SCENES[key], mpi_ranks=mpi_ranks)
 
 
-def flowing_restart(workdir: Path) -> tuple[Path, int]:
-    """A restart of the default scene 0.49 s into the flow (made once); (path, n_bed)."""
-    sc = default_scene(mpi_ranks=2)
+def flowing_restart(sc, workdir: Path) -> tuple[Path, int]:
+    """A restart of ``sc`` two segments into the flow (made once); (path, n_bed)."""
     run_dir = workdir / "restart"
-    manifest = simulate(sc, run_dir, controller=FixedController(transient_time=0.0),
+    manifest = simulate(dataclasses.replace(sc, mpi_ranks=2), run_dir,
+                        controller=FixedController(transient_time=0.49),
                         scene_name="throughput", progress_every=60.0)
     last = manifest["segments"][-1]["index"]
     return run_dir / f"seg{last:04d}.restart", int(manifest["n_bed"])
@@ -81,20 +95,32 @@ def variant_input(sc, v: Variant, restart: Path, steps: int, out: Path) -> str:
         atom_dump=str(out / "atoms.dump"), contact_dump=str(out / "contacts.dump"),
         segment_steps=steps, scene_name="throughput")
     text = re.sub(r"^neigh_modify .*$", f"neigh_modify    {v.neigh_modify}", text, flags=re.M)
+    text = re.sub(r"BIN([0-9.]+)", lambda m: f"{float(m.group(1)) * sc.d:.6g}", text)
+    text = re.sub(r"^fix +frz bed freeze\n", "", text, flags=re.M)
+    if v.extra:
+        text = text.replace("\nfix             gravity ", f"\n{v.extra}\nfix             gravity ", 1)
     if v.processors:
         text = re.sub(r"^processors .*$", f"processors      {v.processors}", text, flags=re.M)
     return text
 
 
-def measure(sc, v: Variant, restart: Path, steps: int, out: Path) -> tuple[float, float]:
-    """(LIGGGHTS loop seconds, wall seconds of the whole call) of one variant run."""
+TIMING = re.compile(r"^(Pair|Neigh|Comm|Outpt|Other|Modify)\s+time \(%\) = ([0-9.eE+-]+)", re.M)
+
+
+def measure(sc, v: Variant, restart: Path, steps: int, out: Path) -> dict[str, float]:
+    """Loop seconds, wall seconds, neighbour share and builds of one variant run."""
     out.mkdir(parents=True, exist_ok=True)
     (out / "in.liggghts").write_text(variant_input(sc, v, restart, steps, out))
     t0 = time.monotonic()
     text = liggghts_run.run("in.liggghts", out, out / "log.liggghts", ranks=v.ranks)
     wall = time.monotonic() - t0
-    m = LOOP.findall(text) or LOOP.findall((out / "log.liggghts").read_text())
-    return float(m[-1][0]), wall
+    log = (out / "log.liggghts").read_text()
+    m = LOOP.findall(text) or LOOP.findall(log)
+    loop = float(m[-1][0])
+    parts = dict((k, float(x)) for k, x in TIMING.findall(log))
+    builds = re.findall(r"Neighbor list builds = (\d+)", log)
+    return {"loop": loop, "wall": wall, "neigh": parts.get("Neigh", float("nan")) / loop,
+            "builds": float(builds[-1]) if builds else float("nan")}
 
 
 def main() -> None:
@@ -102,35 +128,47 @@ def main() -> None:
     ap.add_argument("--periods", type=int, default=3, help="vibration periods per run")
     ap.add_argument("--repeats", type=int, default=3, help="interleaved repeats per variant")
     ap.add_argument("--workdir", default="/tmp/granflow-throughput")
-    ap.add_argument("--only", type=int, nargs="*", help="variant indices to run (0 = granflow)")
+    ap.add_argument("--scenes", nargs="*", default=["g28", "v20"], choices=sorted(SCENES))
+    ap.add_argument("--only", type=int, nargs="*", help="variant indices to run (0 = before)")
     args = ap.parse_args()
     workdir = Path(args.workdir)
-    sc = default_scene()
-    t0 = time.monotonic()
-    restart, n_bed = flowing_restart(workdir)
-    print(f"flowing restart {restart} ({time.monotonic() - t0:.0f} s); N = {sc.n_particles} "
-          f"beads + {n_bed} bed spheres, dt = {sc.dt:.4g} s, theta = {sc.theta_deg:g} deg")
-    steps = args.periods * sc.steps_per_period
     chosen = [VARIANTS[i] for i in (args.only if args.only else range(len(VARIANTS)))]
-    loops: dict[str, list[float]] = {v.name: [] for v in chosen}
-    walls: dict[str, list[float]] = {v.name: [] for v in chosen}
-    for rep in range(args.repeats):
-        for i, v in enumerate(chosen):
-            loop, wall = measure(sc, v, restart, steps, workdir / f"v{i}")
-            loops[v.name].append(loop)
-            walls[v.name].append(wall)
-    ref = statistics.median(loops[chosen[0].name])
-    print(f"\n{steps} steps per run, {args.repeats} interleaved repeats, median loop time; "
-          f"date {time.strftime('%Y-%m-%d %H:%M')}")
-    print(f"| variant | ranks | loop s | wall s | flowing particle-steps/s | vs granflow |")
-    print("|---|---|---|---|---|---|")
-    for v in chosen:
-        loop = statistics.median(loops[v.name])
-        wall = statistics.median(walls[v.name])
-        rate = sc.n_particles * steps / loop
-        spread = (max(loops[v.name]) - min(loops[v.name])) / loop
-        print(f"| {v.name} | {v.ranks} | {loop:.2f} (±{100 * spread / 2:.0f} %) | {wall:.2f} "
-              f"| {rate:.3g} | {ref / loop:.2f} |")
+    prepared = {}
+    for key in args.scenes:
+        sc = bench_scene(key)
+        t0 = time.monotonic()
+        restart, n_bed = flowing_restart(sc, workdir / key)
+        prepared[key] = (sc, restart)
+        print(f"{key}: flowing restart {restart} ({time.monotonic() - t0:.0f} s); "
+              f"N = {sc.n_particles} beads + {n_bed} bed spheres, dt = {sc.dt:.4g} s, "
+              f"theta = {sc.theta_deg:g} deg, Gamma = {sc.vibration.gamma:g}")
+    runs: dict[tuple[str, str], list[dict[str, float]]] = {}
+    for rep in range(args.repeats):  # interleaved: a drift of the load hits every variant
+        for key, (sc, restart) in prepared.items():
+            steps = args.periods * sc.steps_per_period
+            for i, v in enumerate(chosen):
+                r = measure(sc, v, restart, steps, workdir / key / f"v{i}")
+                runs.setdefault((key, v.name), []).append(r)
+    print(f"\n{args.periods} vibration periods per run, {args.repeats} interleaved repeats, "
+          f"median loop time; date {time.strftime('%Y-%m-%d %H:%M')}")
+    for key, (sc, _) in prepared.items():
+        steps = args.periods * sc.steps_per_period
+        ref = statistics.median(r["loop"] for r in runs[(key, chosen[0].name)])
+        print(f"\n{key}: theta = {sc.theta_deg:g} deg, N = {sc.n_particles}, "
+              f"Gamma = {sc.vibration.gamma:g}, {steps} steps")
+        print("| variant | ranks | loop s | Neigh share | builds | flowing particle-steps/s "
+              "per core | vs before (per core) |")
+        print("|---|---|---|---|---|---|---|")
+        for v in chosen:
+            rs = runs[(key, v.name)]
+            loop = statistics.median(r["loop"] for r in rs)
+            spread = (max(r["loop"] for r in rs) - min(r["loop"] for r in rs)) / loop
+            neigh = statistics.median(r["neigh"] for r in rs)
+            builds = statistics.median(r["builds"] for r in rs)
+            rate = sc.n_particles * steps / loop / v.ranks
+            print(f"| {v.name} | {v.ranks} | {loop:.2f} (±{100 * spread / 2:.0f} %) | "
+                  f"{100 * neigh:.0f} % | {builds:.0f} | {rate:.3g} | "
+                  f"{ref / loop / v.ranks:.2f} |")
 
 
 if __name__ == "__main__":

@@ -119,3 +119,16 @@ def test_restitution_at_coarse_time_step(liggghts_available, wall):
 def test_input_rejects_too_short_approach():
     with pytest.raises(ValueError, match="approach_steps"):
         collision.render_input(PAPER, 1e-6, 1.0, approach_steps=0.5)
+
+
+@pytest.mark.liggghts
+def test_bead_on_frozen_bed_sphere_has_the_input_restitution(liggghts_available):
+    # the scenes freeze the bed (fix freeze): the contact's effective mass is the bead's, as
+    # for an immovable sphere, so the damped Hertz law gives back e = 0.6 exactly (up to dt)
+    res = collision.measure_restitution(PAPER, 1e-6, 1.0, bed_diameter=3 * PAPER.d)
+    assert res.restitution == pytest.approx(0.60, abs=0.005)
+    # R* = R r / (R + r) = 3/8 d instead of the wall's d/2: a softer contact, a longer one
+    wall = collision.measure_restitution(PAPER, 1e-6, 1.0, wall=True)
+    assert res.contact_time > wall.contact_time
+    assert res.contact_time / wall.contact_time == pytest.approx((0.375 / 0.5) ** -0.2,
+                                                                 rel=0.01)

@@ -102,3 +102,30 @@ def test_processor_grid_splits_x_and_y_never_z(box, ranks, grid):
     from granflow.scene import Box
     scene = tiny_scene(box=Box(*box), n_particles=4000, mpi_ranks=ranks)
     assert li.processors(scene) == grid
+
+
+def test_floor_moves_with_the_bed_only_when_vibrated_and_asked():
+    still = _segment(tiny_scene())
+    assert "primitive type 2 zplane 0.0" in still and "mesh/surface" not in still
+    scene = tiny_scene(vibration=Vibration(gamma=2.13))
+    moving = _segment(scene)
+    assert "mesh/surface file floor.stl type 2" in moving and "zplane" not in moving
+    m = re.search(r"move/mesh mesh floormesh wiggle amplitude 0.0 (\S+) 0.0 period (\S+)", moving)
+    w = re.search(r"fix\s+vibrate bed move wiggle 0.0 (\S+) 0.0 (\S+)", moving)
+    assert m and w and m.groups() == w.groups()  # same amplitude, period (and phase 0)
+    old = _segment(tiny_scene(vibration=Vibration(gamma=2.13, floor="still")))
+    assert "zplane 0.0" in old and "move/mesh" not in old and "move wiggle" in old
+
+
+def test_torsion_torque_is_a_knob_off_by_default():
+    assert "torsionTorque" not in _segment(tiny_scene())
+    on = _segment(tiny_scene(material=Material(torsion_torque=True)))
+    assert on.count("torsionTorque on") == 2  # the pair style and the floor
+    none = _segment(tiny_scene(material=Material(rolling_friction=0.0, torsion_torque=True)))
+    assert "torsionTorque" not in none  # no rolling model, no torsion keyword
+
+
+def test_bed_is_frozen_so_neighbour_lists_skip_bed_pairs():
+    text = _segment(tiny_scene())
+    assert re.search(r"^fix\s+frz bed freeze$", text, flags=re.M)
+    assert re.search(r"^neighbor\s+\S+ bin$", text, flags=re.M)  # never 'multi' (no pairs)

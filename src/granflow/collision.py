@@ -5,7 +5,9 @@ model hertz tangential history``, plus ``rolling_friction cdt`` when mu_r > 0):
 
 * two equal beads approaching head-on along x, each at half the impact speed;
 * one bead falling normally onto a flat wall (``fix wall/gran ... primitive zplane 0``) whose
-  atom type carries the beads' material.
+  atom type carries the beads' material;
+* one bead falling onto a bed sphere of diameter lambda held fixed as in the scenes
+  (``fix freeze``, so that the effective mass of the contact is the bead's own).
 
 The input is rendered from ``templates/collision.in``; LIGGGHTS writes the overlap and the
 relative normal velocity every step, from which :func:`measure_restitution` takes
@@ -49,7 +51,7 @@ class CollisionResult:
     max_overlap : largest overlap reached (m)
     impact_speed : relative normal approach speed asked for (m/s)
     dt : time step (s)
-    wall : True for bead/wall, False for bead/bead
+    wall : True for bead/wall and bead/bed sphere, False for bead/bead
     """
 
     restitution: float
@@ -63,13 +65,15 @@ class CollisionResult:
 
 def render_input(material: Material, dt: float, impact_speed: float, wall: bool = False,
                  trajectory: str = "collision.txt",
-                 approach_steps: float = APPROACH_STEPS) -> str:
+                 approach_steps: float = APPROACH_STEPS,
+                 bed_diameter: float | None = None) -> str:
     """The LIGGGHTS input of one collision (text of ``templates/collision.in`` filled in).
 
     ``dt`` (s) is the time step, ``impact_speed`` (m/s) the relative normal approach speed;
     ``trajectory`` names the file LIGGGHTS writes ``step overlap vn`` to, one line a step.
     ``approach_steps`` (> 1) sets the initial gap to that many steps of free flight; its
-    fractional part is the phase of the first touch within a step.
+    fractional part is the phase of the first touch within a step. ``bed_diameter`` (m), when
+    given, replaces the wall by a frozen bed sphere of that diameter (type 2) under the bead.
     """
     if dt <= 0:
         raise ValueError(f"dt = {dt!r} must be > 0 s")
@@ -90,7 +94,25 @@ def render_input(material: Material, dt: float, impact_speed: float, wall: bool 
     else:
         rolling_property = "# no rolling friction (mu_r = 0)"
         rolling_model = ""
-    if wall:
+    if bed_diameter is not None:
+        if bed_diameter <= 0:
+            raise ValueError(f"bed_diameter = {bed_diameter!r} must be > 0 m")
+        big = bed_diameter / 2
+        z0 = r + big + gap
+        geometry = dict(
+            geometry="bead/bed sphere",
+            xlo=_g(-2 * big), xhi=_g(2 * big), ylo=_g(-2 * big), yhi=_g(2 * big),
+            zlo=_g(-2 * big), zhi=_g(z0 + 2 * d),
+            wall_fix="# no wall: the target is a frozen bed sphere (atom 2)",
+            create_atoms=(f"create_atoms    1 single 0.0 0.0 {_g(z0)} units box\n"
+                          "create_atoms    2 single 0.0 0.0 0.0 units box"),
+            set_velocities=(f"set             atom 2 diameter {_g(bed_diameter)}\n"
+                            "group           bedsphere id 2\n"
+                            "fix             frz bedsphere freeze\n"
+                            f"velocity        all set 0.0 0.0 0.0 units box\n"
+                            f"set             atom 1 vz {_g(-v)}"),
+            overlap_expr=f"{_g(r + big)}-(z[1]-z[2])", vn_expr="vz[1]-vz[2]")
+    elif wall:
         z0 = r + gap
         geometry = dict(
             geometry="bead/wall",
@@ -123,7 +145,8 @@ def render_input(material: Material, dt: float, impact_speed: float, wall: bool 
 
 def measure_restitution(material: Material, dt: float, impact_speed: float,
                         wall: bool = False, workdir: str | Path | None = None,
-                        approach_steps: float = APPROACH_STEPS) -> CollisionResult:
+                        approach_steps: float = APPROACH_STEPS,
+                        bed_diameter: float | None = None) -> CollisionResult:
     """Run one collision in LIGGGHTS and measure it.
 
     ``approach_steps``: see :func:`render_input`. Runs in a fresh temporary directory (or in
@@ -132,11 +155,13 @@ def measure_restitution(material: Material, dt: float, impact_speed: float,
     the beads touch more than once, :class:`granflow.liggghts_run.LiggghtsError` if
     LIGGGHTS fails.
     """
-    text = render_input(material, dt, impact_speed, wall=wall, approach_steps=approach_steps)
+    text = render_input(material, dt, impact_speed, wall=wall, approach_steps=approach_steps,
+                        bed_diameter=bed_diameter)
+    against_fixed = wall or bed_diameter is not None
     if workdir is not None:
-        return _run_in(Path(workdir), text, dt, impact_speed, wall)
+        return _run_in(Path(workdir), text, dt, impact_speed, against_fixed)
     with tempfile.TemporaryDirectory(prefix="granflow-collision-") as tmp:
-        return _run_in(Path(tmp), text, dt, impact_speed, wall)
+        return _run_in(Path(tmp), text, dt, impact_speed, against_fixed)
 
 
 def analyse(trajectory: np.ndarray, dt: float, impact_speed: float, wall: bool

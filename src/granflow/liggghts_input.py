@@ -22,7 +22,7 @@ from string import Template
 
 import numpy as np
 
-from granflow import __version__
+from granflow import __version__, floor
 from granflow.bed import InitialPack, RoughBed, loose_lattice, random_sequential_adsorption
 from granflow.scene import G, Scene
 
@@ -83,10 +83,10 @@ def data_file_text(scene: Scene, state: InitialState) -> str:
 def _contact_model(scene: Scene) -> str:
     m = scene.material
     rolling = m.rolling_friction > 0
-    # torsionTorque on: the paper's rolling torque uses the full relative rotation omega_r
-    # (Appendix A); with 'off', beads resting in bed gaps keep spinning about z.
+    # torsionTorque (material.torsion_torque) is LIGGGHTS' default 'off' unless asked for:
+    # the paper's Appendix A describes the rolling torque only (README, contact model).
     rolling_model = " rolling_friction cdt" if rolling else ""
-    rolling_keywords = " torsionTorque on" if rolling else ""
+    rolling_keywords = " torsionTorque on" if rolling and m.torsion_torque else ""
     rolling_property = (
         f"fix             m5 all property/global coefficientRollingFriction peratomtypepair 2 "
         f"{m.rolling_friction:g} {m.rolling_friction:g} {m.rolling_friction:g} "
@@ -97,8 +97,16 @@ def _contact_model(scene: Scene) -> str:
         mu_pp=f"{m.friction_pp:g}", mu_pw=f"{m.friction_pw:g}",
         rolling_property=rolling_property, rolling_model=rolling_model,
         rolling_keywords=rolling_keywords,
+        floor_wall=floor.wall_lines(uses_floor_mesh(scene),
+                                    f"model hertz tangential history{rolling_model}",
+                                    rolling_keywords),
         dt=f"{scene.dt:.12g}", thermo_every=scene.timing.thermo_every,
     )
+
+
+def uses_floor_mesh(scene: Scene) -> bool:
+    """True when the scene's floor is the moving mesh plane (see :mod:`granflow.floor`)."""
+    return floor.uses_mesh(scene.vibration.floor, scene.vibration.active)
 
 
 def processors(scene: Scene) -> str:
@@ -165,6 +173,8 @@ def segment_input(scene: Scene, *, segment: int, restart_in: str, restart_out: s
         # wiggle 0 A 0: a NULL component would be integrated under force
         vibration_block = (f"fix             vibrate bed move wiggle 0.0 {vib.amplitude:.10g} "
                            f"0.0 {vib.period:.12g}")
+        if uses_floor_mesh(scene):  # the floor moves with the bed: same A, T and phase
+            vibration_block += "\n" + floor.move_line(vib.amplitude, vib.period)
     else:
         vibration_block = "# no vibration: Gamma = 0, the bed stays still"
     if delete_above is not None:
@@ -196,6 +206,8 @@ def write_scene_files(scene: Scene, directory: str | Path, scene_name: str = "")
     directory.mkdir(parents=True, exist_ok=True)
     state = initial_state(scene)
     (directory / "scene.json").write_text(scene.to_json() + "\n")
+    if uses_floor_mesh(scene):
+        (directory / floor.STL_NAME).write_text(floor.stl_text(scene.lx, scene.ly, scene.d))
     (directory / "initial.data").write_text(data_file_text(scene, state))
     (directory / "settle.in").write_text(
         settle_input(scene, "initial.data", "settled.restart", scene_name))

@@ -46,6 +46,9 @@ class Material:
     friction_pp: float = 0.5
     friction_pw: float = 0.5
     rolling_friction: float = 0.02
+    #: torsionTorque of LIGGGHTS' rolling_friction cdt (its default off; Appendix A of the
+    #: paper describes only the rolling torque)
+    torsion_torque: bool = False
 
     def __post_init__(self) -> None:
         _require(self.d > 0, "material.d", self.d, "d > 0 m")
@@ -118,10 +121,15 @@ class Vibration:
 
     gamma: float = 0.0
     frequency: float = 1 / 0.0245
+    #: "moving": the flat floor under the bed spheres vibrates with them (Section 2.1);
+    #: "still": only the bed spheres move (see granflow.floor)
+    floor: str = "moving"
 
     def __post_init__(self) -> None:
         _require(self.gamma >= 0, "vibration.gamma", self.gamma, "Gamma >= 0")
         _require(self.frequency > 0, "vibration.frequency", self.frequency, "f > 0 Hz")
+        _require(self.floor in ("moving", "still"), "vibration.floor", self.floor,
+                 "'moving' or 'still'")
 
     @property
     def active(self) -> bool:

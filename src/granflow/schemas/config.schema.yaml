@@ -25,6 +25,7 @@ properties:
       friction_pp: {type: number, minimum: 0, default: 0.5}
       friction_pw: {type: number, minimum: 0, default: 0.5}
       rolling_friction: {type: number, minimum: 0, default: 0.02}
+      torsion_torque: {type: boolean, default: false, description: "rolling_friction cdt's torsionTorque (LIGGGHTS default off; the paper's Appendix A has no torsional torque)"}
   bed:
     type: object
     additionalProperties: false
@@ -37,6 +38,7 @@ properties:
     default: {}
     properties:
       frequency: {type: number, exclusiveMinimum: 0, default: 40.816326530612244, description: Hz}
+      floor: {type: string, enum: [moving, still], default: moving, description: "the flat floor under the bed spheres moves with them (the paper's vibrated xy-plane) or stands still"}
   box:
     type: object
     additionalProperties: false
