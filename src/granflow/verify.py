@@ -19,6 +19,7 @@ from __future__ import annotations
 import mmap
 import re
 import struct
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -207,16 +208,14 @@ def check_restart_readable(path: str | Path, n_atoms: int | None = None) -> int:
 
     path = Path(path).resolve()
     check_restart_header(path)
-    check_in = path.with_name(path.name + ".check.in")
-    check_in.write_text(_READBACK.format(restart=path.name))
-    try:
-        text = liggghts_run.run(check_in.name, path.parent, path.with_name(
-            path.name + ".check.log"))
-    except liggghts_run.LiggghtsError as err:
-        _fail(path, f"LIGGGHTS cannot read it back ({err})")
-    finally:
-        check_in.unlink(missing_ok=True)
-        path.with_name(path.name + ".check.log").unlink(missing_ok=True)
+    # the check's input and log live elsewhere: the run's own disk may be the full one
+    with tempfile.TemporaryDirectory(prefix="granflow-restart-check-") as tmp:
+        check_in = Path(tmp) / "check.in"
+        check_in.write_text(_READBACK.format(restart=path))
+        try:
+            text = liggghts_run.run(check_in, path.parent, Path(tmp) / "check.log")
+        except liggghts_run.LiggghtsError as err:
+            _fail(path, f"LIGGGHTS cannot read it back ({str(err).split('; see')[0]})")
     m = re.search(r"^\s*(\d+) atoms\s*$", text, re.MULTILINE)
     if m is None:
         _fail(path, "LIGGGHTS read it back without reporting its atoms")

@@ -1,0 +1,362 @@
+"""Issue 16, data loss and corruption: a full disk, a changed setting or an orphaned job
+never corrupts a run.
+
+The rules, each stated once and tested on several members of its class:
+
+* **finished means verified** (granflow.verify): a segment whose dump lacks a snapshot, has a
+  cut one, or whose restart LIGGGHTS cannot read back is not finished; it is run again.
+* **decisions follow the current settings**: a run resumed under other controller settings
+  decides its segments again and ends as a fresh run under those settings would.
+* **one writer per run directory**, and a job dies with the Snakemake that started it.
+
+The LIGGGHTS cases use a scene of 200 beads whose segments take a fraction of a second and
+compare the rerun with an uninterrupted run byte for byte.
+"""
+
+from __future__ import annotations
+
+import filecmp
+import json
+import os
+import shutil
+import signal
+import struct
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from granflow import verify
+from granflow.dump import format_snapshot
+from granflow.runs import SteadyController, SteadyCriteria
+from granflow.scene import Timing
+from granflow.simulate import FixedController, RunLockedError, run_lock, simulate
+
+from conftest import tiny_scene
+
+BOX = [[0, 0.048], [0, 0.048], [-0.006, 0.072]]
+
+
+# ---- the verification rule on synthetic dumps ----------------------------------------------
+def _dump(steps=(0, 10, 20), n=4, local=False) -> bytes:
+    rng = np.random.default_rng(1)
+    cols = ("x1", "y1", "id1") if local else ("type", "x", "y", "z")
+    return "".join(format_snapshot(t, {c: rng.random(n) for c in cols}, BOX, local=local)
+                   for t in steps).encode()
+
+
+def test_a_whole_dump_passes(tmp_path):
+    for local in (False, True):
+        path = tmp_path / "seg.dump"
+        path.write_bytes(_dump(local=local))
+        got = verify.check_text_dump(path, steps=20, every=10)
+        assert got.timesteps == (0, 10, 20) and got.last_rows == 4
+
+
+def _cut_cases():
+    whole = _dump()
+    lines = whole.split(b"\n")
+    first_data = b"\n".join(lines[:10]) + b"\n"  # header and one data line of snapshot 1
+    return {
+        "empty": b"",
+        "cut mid-number": whole[:-3],
+        "cut mid-header": whole[:len(whole) - len(_dump(steps=(20,))) + 30],
+        "cut at a line end inside a block": first_data,
+        "a snapshot missing": _dump(steps=(0, 10)),
+        "a snapshot skipped": _dump(steps=(0, 20, 30)),
+        "a data line short of a column": whole.replace(lines[9] + b"\n",
+                                                       b" ".join(lines[9].split()[:-1]) + b"\n"),
+        "a line of garbage": whole.replace(lines[9], b"ITEM: TIMESTEP"),
+    }
+
+
+@pytest.mark.parametrize("case", sorted(_cut_cases()))
+def test_an_incomplete_dump_is_refused_naming_the_file(tmp_path, case):
+    path = tmp_path / "seg0002.dump"
+    path.write_bytes(_cut_cases()[case])
+    with pytest.raises(verify.IncompleteOutputError, match="seg0002.dump: "):
+        verify.check_text_dump(path, steps=20, every=10)
+
+
+def _bin_snapshot(step: int, n: int, size_one: int = 3, chunks: int = 2) -> bytes:
+    head = struct.pack("<qqi6i6d", step, n, 0, 0, 0, 0, 0, 2, 3, 0, 1, 0, 1, 0, 1)
+    per = [n * size_one // chunks] * chunks
+    per[-1] += n * size_one - sum(per)
+    body = b"".join(struct.pack("<i", m) + np.zeros(m).tobytes() for m in per)
+    return head + struct.pack("<ii", size_one, chunks) + body
+
+
+def test_binary_dump_whole_and_cut(tmp_path):
+    path = tmp_path / "seg0001.bin"
+    whole = b"".join(_bin_snapshot(t, 5) for t in (0, 10, 20))
+    path.write_bytes(whole)
+    assert verify.check_dump(path, 20, 10).timesteps == (0, 10, 20)
+    for data in (whole[:-8], whole[:len(whole) - 20], whole[:-len(_bin_snapshot(20, 5))], b""):
+        path.write_bytes(data)
+        with pytest.raises(verify.IncompleteOutputError, match="seg0001.bin"):
+            verify.check_dump(path, 20, 10)
+
+
+@pytest.mark.parametrize("data, message", [
+    (b"", "empty restart file"),
+    (b"\x01\x00\x00\x00" + b"x" * 60, "does not start like a LIGGGHTS restart"),
+    (b"\x00\x00", "does not start like a LIGGGHTS restart"),
+])
+def test_a_restart_that_is_not_one_is_refused(tmp_path, data, message):
+    path = tmp_path / "seg0001.restart"
+    path.write_bytes(data)
+    with pytest.raises(verify.IncompleteOutputError, match=message):
+        verify.check_restart_header(path)
+
+
+# ---- one writer per run directory ----------------------------------------------------------
+def test_second_writer_refused_naming_the_holder(tmp_path):
+    with run_lock(tmp_path / "run"):
+        with pytest.raises(RunLockedError, match=rf"being written by another process "
+                                                 rf"\(pid {os.getpid()}"):
+            with run_lock(tmp_path / "run"):
+                pass
+    with run_lock(tmp_path / "run"):  # released with its holder's exit from the block
+        pass
+
+
+def test_lock_dies_with_its_holder(tmp_path):
+    code = ("import sys, time; from granflow.simulate import run_lock\n"
+            "with run_lock(sys.argv[1]):\n print('held', flush=True); time.sleep(60)\n")
+    proc = subprocess.Popen([sys.executable, "-c", code, str(tmp_path / "run")],
+                            stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "held"
+        with pytest.raises(RunLockedError, match=rf"pid {proc.pid}"):
+            with run_lock(tmp_path / "run"):
+                pass
+    finally:
+        proc.kill()
+        proc.wait()
+    with run_lock(tmp_path / "run"):  # no stale lock after a SIGKILL
+        pass
+
+
+# ---- LIGGGHTS runs -------------------------------------------------------------------------
+def _scene():
+    return tiny_scene(n_particles=200, timing=Timing(
+        dt=1e-4, settle_time=0.1, tilt_time=0.05, segment_time=0.049, max_time=0.098,
+        average_time=0.049))
+
+
+def _controller():
+    return FixedController(transient_time=0.098)
+
+
+def _same_run(a: Path, b: Path) -> None:
+    """Two finished runs hold the same segments, byte for byte."""
+    ma, mb = (json.loads((d / "manifest.json").read_text()) for d in (a, b))
+    assert ma["segments"] == mb["segments"] and ma["verdict"] == mb["verdict"]
+    for seg in ma["segments"]:
+        for key in ("atom_dump", "contact_dump"):
+            assert filecmp.cmp(a / seg[key], b / seg[key], shallow=False), seg[key]
+    last = f"seg{ma['segments'][-1]['index']:04d}.restart"
+    assert filecmp.cmp(a / last, b / last, shallow=False)
+    assert not list(b.glob("*.part"))
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    ref = tmp_path_factory.mktemp("ref") / "run"
+    simulate(_scene(), ref, controller=_controller(), scene_name="ref", log=lambda _: None)
+    return ref
+
+
+@pytest.fixture
+def tmpfs(tmp_path):
+    """A 3 MiB tmpfs (root only); the test is skipped, saying why, where none can be mounted."""
+    mnt = tmp_path / "tmpfs"
+    mnt.mkdir()
+    res = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=3m", "tmpfs", str(mnt)],
+                         capture_output=True, text=True)
+    if res.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs to fill ({res.stderr.strip() or 'not root'}): the "
+                    "full-disk case is untested here")
+    try:
+        yield mnt
+    finally:
+        subprocess.run(["umount", "-l", str(mnt)], check=False)
+
+
+def _fill(mnt: Path, leave: int) -> Path:
+    """Fill the file system of ``mnt`` but ``leave`` bytes."""
+    st = os.statvfs(mnt)
+    free = st.f_bavail * st.f_frsize
+    filler = mnt / "filler"
+    with open(filler, "wb") as fh:
+        fh.write(b"\0" * max(free - leave, 0))
+    return filler
+
+
+class FillAfter:
+    """A FixedController that fills the disk after segment ``k`` finishes."""
+
+    def __init__(self, mnt: Path, k: int):
+        self.inner, self.mnt, self.k, self.filler = _controller(), mnt, k, None
+        self.transient_time = self.inner.transient_time
+
+    def after_segment(self, scene, run_dir, state):
+        if len(state.segments) == self.k and self.filler is None:
+            self.filler = _fill(self.mnt, leave=24_000)  # the segment input fits, a dump not
+        return self.inner.after_segment(scene, run_dir, state)
+
+
+@pytest.mark.liggghts
+def test_full_disk_for_a_moment_redoes_the_segment(tmpfs, reference):
+    """Full during segment 2's first attempt, freed before its second: the job finishes."""
+    run = tmpfs / "run"
+    ctl = FillAfter(tmpfs, 1)
+    lines: list[str] = []
+
+    def log(line):
+        lines.append(line)
+        if "segment 2: " in line and ctl.filler is not None:
+            ctl.filler.unlink()  # the disk frees up before the segment is run again
+
+    simulate(_scene(), run, controller=ctl, scene_name="disk", log=log)
+    text = "\n".join(lines)
+    assert "seg0002.dump.part: " in text and "is run again" in text
+    _same_run(reference, run)
+
+
+@pytest.mark.liggghts
+def test_full_disk_fails_the_job_and_the_rerun_completes(tmpfs, reference):
+    """Full through both attempts: the job fails naming the file, nothing is recorded as
+    finished that is not, and the rerun (disk freed) ends bit-identical."""
+    run = tmpfs / "run"
+    ctl = FillAfter(tmpfs, 1)
+    with pytest.raises(verify.IncompleteOutputError, match=r"seg0002\.\w+\.part: "):
+        simulate(_scene(), run, controller=ctl, scene_name="disk", log=lambda _: None)
+    state = json.loads((run / "state.json").read_text())
+    assert [s["index"] for s in state["segments"]] == [1]
+    assert not list(run.glob("*.part")) and not (run / "seg0002.dump").exists()
+    ctl.filler.unlink()
+    lines: list[str] = []
+    simulate(_scene(), run, controller=_controller(), scene_name="disk", log=lines.append)
+    assert any("resuming after segment 1 " in line for line in lines)
+    _same_run(reference, run)
+
+
+@pytest.mark.liggghts
+@pytest.mark.parametrize("damage", ["cut dump", "empty restart", "cut contacts"])
+def test_a_recorded_segment_that_is_incomplete_is_redone(tmp_path, reference, damage):
+    """What an older granflow recorded as finished on a full disk is verified on resume."""
+    run = tmp_path / "run"
+    shutil.copytree(reference, run)
+    (run / "manifest.json").unlink()
+    if damage == "cut dump":
+        data = (run / "seg0002.dump").read_bytes()
+        (run / "seg0002.dump").write_bytes(data[:len(data) // 2])
+        redo = 2
+    elif damage == "empty restart":
+        (run / "seg0003.restart").write_bytes(b"")
+        redo = 3
+    else:
+        data = (run / "seg0003.contacts").read_bytes()
+        (run / "seg0003.contacts").write_bytes(data[:-1])
+        redo = 3
+    lines: list[str] = []
+    simulate(_scene(), run, controller=_controller(), scene_name="old", log=lines.append)
+    assert any(f"segment {redo} is recorded as finished but its outputs are incomplete" in line
+               for line in lines)
+    _same_run(reference, run)
+
+
+@pytest.mark.liggghts
+def test_resumed_run_decides_again_under_new_steady_settings(tmp_path):
+    """A run finished as steady under loose tolerances, resumed under a window longer than
+    the run allows, must end unsteady like a fresh run under the new settings (issue 16.3);
+    and back again: a fresh run under the loose settings is matched too."""
+    scene = tiny_scene(n_particles=200, timing=Timing(
+        dt=1e-4, settle_time=0.1, tilt_time=0.05, segment_time=0.049, max_time=0.147,
+        average_time=0.049, samples_per_period=16))
+    loose = SteadyController(SteadyCriteria(window=0.049, drift_tolerance=1e3,
+                                            uniformity_tolerance=1e3,
+                                            v_floor_over_sqrt_gd=1e3))
+    tight = SteadyController(SteadyCriteria(window=0.147, drift_tolerance=1e-9,
+                                            uniformity_tolerance=1e-9,
+                                            v_floor_over_sqrt_gd=1e-9))
+    quiet = lambda _: None  # noqa: E731
+    edited, fresh_tight = tmp_path / "edited", tmp_path / "fresh_tight"
+    first = simulate(scene, edited, controller=loose, scene_name="x", log=quiet)
+    assert first["steady"]
+    (edited / "manifest.json").unlink()  # what Snakemake does when the params change
+    lines: list[str] = []
+    again = simulate(scene, edited, controller=tight, scene_name="x", log=lines.append)
+    assert any("deciding them again" in line for line in lines)
+    ref = simulate(scene, fresh_tight, controller=tight, scene_name="x", log=quiet)
+    assert not again["steady"] and again["verdict"] == ref["verdict"]
+    assert again["segments"] == ref["segments"]
+    assert again["average_segments"] == ref["average_segments"]
+    # and back to the loose settings: fewer segments needed, the extra ones are deleted
+    (edited / "manifest.json").unlink()
+    back = simulate(scene, edited, controller=loose, scene_name="x", log=quiet)
+    assert back["steady"] and back["segments"] == first["segments"]
+    extra = {s["index"] for s in again["segments"]} - {s["index"] for s in back["segments"]}
+    assert all(not (edited / f"seg{k:04d}.dump").exists() for k in extra)
+
+
+DRIVER = textwrap.dedent("""\
+    import json, sys
+    from granflow.scene import Scene
+    from granflow.simulate import FixedController, die_with, job_pid, simulate
+    die_with(job_pid(), every=0.1)
+    scene = Scene.from_dict(json.loads(open(sys.argv[1]).read()))
+    simulate(scene, sys.argv[2], controller=FixedController(transient_time=0.098),
+             scene_name="orphan", log=lambda line: print(line, flush=True))
+    """)
+#: stands in for Snakemake: runs the job through a shell, as Snakemake runs a script
+JOB = "import subprocess, sys; subprocess.run(['bash', '-c', 'set -e; ' + sys.argv[1] + '; true'])"
+
+
+def _python_in(run_dir: Path) -> list[int]:
+    out = []
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            cmd = Path(f"/proc/{pid}/cmdline").read_bytes()
+        except OSError:
+            continue
+        if b"driver.py" in cmd and str(run_dir).encode() in cmd:
+            out.append(int(pid))
+    return out
+
+
+@pytest.mark.liggghts
+def test_orphaned_job_dies_with_its_workflow_and_the_rerun_completes(tmp_path, reference):
+    run = tmp_path / "run"
+    (tmp_path / "driver.py").write_text(DRIVER)
+    (tmp_path / "scene.json").write_text(json.dumps(_scene().to_dict()))
+    job = f"{sys.executable} {tmp_path / 'driver.py'} {tmp_path / 'scene.json'} {run}"
+    fake = subprocess.Popen([sys.executable, "-c", JOB, job, "snakemake"],
+                            stdout=open(tmp_path / "job.log", "w"), stderr=subprocess.STDOUT,
+                            start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60
+        while not (run / "state.json").exists() or \
+                not json.loads((run / "state.json").read_text())["segments"]:
+            assert time.monotonic() < deadline and fake.poll() is None
+            time.sleep(0.01)
+        fake.send_signal(signal.SIGKILL)  # the Snakemake process alone
+        fake.wait()
+        deadline = time.monotonic() + 5
+        while _python_in(run) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        left = _python_in(run)
+    finally:
+        try:
+            os.killpg(fake.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    assert not left, f"the job outlived its Snakemake: pids {left}"
+    assert not (run / "manifest.json").exists()
+    simulate(_scene(), run, controller=_controller(), scene_name="orphan", log=lambda _: None)
+    _same_run(reference, run)
