@@ -370,3 +370,71 @@ def test_as_dict_round_trips_values():
 ])
 def test_bad_input_never_raises(call):
     assert_failed(call())
+
+
+# ---- issue 12: Eq. 12 clear of its noise floor, Eq. 7 with slip ----------------------------
+Z_ENV = np.arange(0.25, 25.0, 0.5)
+PHASES4 = np.arange(4) * np.pi / 2
+
+
+@pytest.mark.parametrize("floor", [0.005, 0.01, 0.03])
+@pytest.mark.parametrize("kind", ["quadrature", "noise", "added"])
+def test_eq12_envelope_clear_of_noise_floor(kind, floor):
+    """0.3 exp(-0.1 z/d) plus a floor returns kappa = 0.1 within 5 %: the floor as noise in
+    the phase means (in quadrature, the rms envelope of a noisy wave), as random noise of
+    that rms on the four phase samples, or added to the amplitude (floor <= 0.01)."""
+    if kind == "added" and floor > 0.01:
+        pytest.skip("an added floor of 0.03 is 10 % of the signal at the bed: not noise")
+    sig = 0.3 * np.exp(-0.1 * Z_ENV)
+    if kind == "quadrature":
+        amp = np.sqrt(sig ** 2 + floor ** 2)
+        vy = amp[None, :] * np.cos(PHASES4)[:, None]
+    elif kind == "added":
+        vy = (sig + floor)[None, :] * np.cos(PHASES4)[:, None]
+    else:
+        rng = np.random.default_rng(4)
+        vy = sig[None, :] * np.cos(PHASES4)[:, None] + rng.normal(
+            0, floor / np.sqrt(2), (4, Z_ENV.size))
+    fit = F.fit_vy_envelope_clear(vy, z_over_d=Z_ENV)
+    assert fit.converged, fit.message
+    assert fit.value("kappa") == pytest.approx(0.1, rel=0.05)
+    assert fit.value("gamma_vy") == pytest.approx(0.3, rel=0.1)
+    assert fit.extra["vy_floor"] > 0
+    lo, hi = fit.extra["z_window"]
+    assert lo == Z_ENV[0] and hi < Z_ENV[-1] or floor <= 0.005
+
+
+def test_eq12_floor_biases_the_plain_fit():
+    # the plain fit on the whole envelope with a floor: the bias the clear fit removes
+    sig = 0.3 * np.exp(-0.1 * Z_ENV)
+    vy = np.sqrt(sig ** 2 + 0.03 ** 2)[None, :] * np.cos(PHASES4)[:, None]
+    plain = F.fit_vy_envelope(vy, z_over_d=Z_ENV)
+    assert plain.value("kappa") < 0.095
+    assert F.fit_vy_envelope_clear(vy, z_over_d=Z_ENV).value("kappa") == pytest.approx(
+        0.1, rel=1e-3)
+
+
+def test_eq12_without_floor_uses_every_point():
+    vy = (0.3 * np.exp(-0.1 * Z_ENV))[None, :] * np.cos(PHASES4)[:, None]
+    fit = F.fit_vy_envelope_clear(vy, z_over_d=Z_ENV)
+    assert fit.value("kappa") == pytest.approx(0.1, rel=1e-4)
+    assert fit.n_points >= Z_ENV.size - 1
+
+
+def test_eq7_with_slip_recovers_slip_and_xi():
+    H = 25.0
+    z = np.arange(0.25, H, 0.5)
+    v = F.exponential_profile_slip(z, 0.05, 0.4, 5.0, H)
+    noisy = v + np.random.default_rng(2).normal(0, 0.002, z.size)
+    fit = F.fit_exponential_profile_slip(z, noisy, H)
+    assert_recovers(fit, {"v0_slip_over_sqrt_gd": 0.05, "vs_slip_over_sqrt_gd": 0.4,
+                          "xi_slip_over_d": 5.0})
+    assert fit.value("xi_slip_over_d") == pytest.approx(5.0, rel=0.05)
+    # without slip the slip fit returns v0 = 0 and the no-slip xi
+    v0 = F.exponential_profile(z, 0.4, 5.0, H)
+    f0 = F.fit_exponential_profile_slip(z, v0, H)
+    assert abs(f0.value("v0_slip_over_sqrt_gd")) < 1e-6
+    assert f0.value("xi_slip_over_d") == pytest.approx(
+        F.fit_exponential_profile(z, v0, H).value("xi_over_d"), rel=1e-4)
+    # a slipping profile fitted without slip gives a different xi
+    assert F.fit_exponential_profile(z, v, H).value("xi_over_d") != pytest.approx(5.0, rel=0.02)

@@ -22,10 +22,12 @@ Eq. 4 Bagnold          ``a_bagnold``; linear profile ``b_linear`` (+ ``v0_linear
 Eq. 5 Pouliquen        ``beta_pouliquen``
 Eq. 6                  ``c_surface``, ``v_over_vs``, ``beta_tilde``, ``beta_tilde_direct``
 Fig. 6                 ``h0_over_d``, ``Gamma_c``
-Eq. 7 exponential      ``vs_over_sqrt_gd``, ``xi_over_d``
+Eq. 7 exponential      ``vs_over_sqrt_gd``, ``xi_over_d``; with a slip velocity at the bed
+                       ``v0_slip_over_sqrt_gd``, ``vs_slip_over_sqrt_gd``, ``xi_slip_over_d``
 Eq. 9                  ``alpha``, ``beta``
 Eq. 10                 ``T0_over_Tmax``, ``ell_over_d`` (= beta xi / d)
-Eq. 12                 ``gamma_vy``, ``kappa``, ``delta_over_d`` (= 1/kappa)
+Eq. 12                 ``gamma_vy``, ``kappa``, ``delta_over_d`` (= 1/kappa); noise floor
+                       ``vy_floor`` (:func:`fit_vy_noise_floor`)
 Fig. 10                ``xi_prefactor``, ``xi_exponent``
 =====================  ==========================================================
 """
@@ -697,6 +699,60 @@ def fit_exponential_profile(z_over_d: Any, v_over_sqrt_gd: Any, H_over_d: float,
     return _result(name, names, *out[:2], z.size, out[2], H_over_d=float(H_over_d))
 
 
+def exponential_profile_slip(z_over_d: Any, v0_over_sqrt_gd: float, vs_over_sqrt_gd: float,
+                             xi_over_d: float, H_over_d: float) -> np.ndarray:
+    """Eq. 7 with a slip velocity v0 at the bed: v = v0 + (v_s − v0) (1 − e^{−z/ξ})/(1 − e^{−H/ξ}).
+
+    v0 = 0 is the paper's Eq. 7; v(H) = v_s either way.
+    """
+    z = _values(z_over_d)
+    return v0_over_sqrt_gd + (vs_over_sqrt_gd - v0_over_sqrt_gd) * (
+        -np.expm1(-z / xi_over_d) / -np.expm1(-H_over_d / xi_over_d))
+
+
+@_never_raises("Eq. 7 exponential profile with slip",
+               ["v0_slip_over_sqrt_gd", "vs_slip_over_sqrt_gd", "xi_slip_over_d"])
+def fit_exponential_profile_slip(z_over_d: Any, v_over_sqrt_gd: Any, H_over_d: float,
+                                 v_err: Any = None) -> FitResult:
+    """Fit Eq. 7 with a slip velocity at the bed (:func:`exponential_profile_slip`).
+
+    The paper's Eq. 7 forces v(0) = 0; beads rolling over the tops of the bed spheres need
+    not. Same bounds and start as :func:`fit_exponential_profile` (the no-slip ξ), v0 free.
+
+    Returns
+    -------
+    FitResult
+        ``v0_slip_over_sqrt_gd``, ``vs_slip_over_sqrt_gd``, ``xi_slip_over_d``.
+    """
+    name = "Eq. 7 exponential profile with slip"
+    names = ["v0_slip_over_sqrt_gd", "vs_slip_over_sqrt_gd", "xi_slip_over_d"]
+    if not (np.isfinite(H_over_d) and H_over_d > 0):
+        return failed(name, names, f"pile height H/d = {H_over_d!r} must be > 0")
+    z, v, err = _drop_bad_sigma(_finite(z_over_d, v_over_sqrt_gd, v_err))
+    if z.size <= 3:
+        return failed(name, names, f"too few points: {z.size} finite point(s) for 3 "
+                      "parameters, need at least 4", z.size)
+    lo, hi = 1e-3, 100.0 * H_over_d
+    w = np.ones_like(v) if err is None else 1.0 / err**2
+    best = (math.inf, 0.0, 1.0, H_over_d / 3)
+    for xi in np.geomspace(lo * 10, hi / 10, 80):
+        g = -np.expm1(-z / xi) / -np.expm1(-H_over_d / xi)
+        A = np.stack([1.0 - g, g], axis=1) * np.sqrt(w)[:, None]
+        coef, *_ = np.linalg.lstsq(A, v * np.sqrt(w), rcond=None)
+        ssr = float(np.sum((A @ coef - v * np.sqrt(w)) ** 2))
+        if ssr < best[0]:
+            best = (ssr, float(coef[0]), float(coef[1]), float(xi))
+
+    def model(z, v0, vs, xi):
+        return exponential_profile_slip(z, v0, vs, xi, H_over_d)
+
+    out = _curve_fit(name, model, z, v, best[1:], names, sigma=err,
+                     bounds=([-np.inf, -np.inf, lo], [np.inf, np.inf, hi]))
+    if isinstance(out, FitResult):
+        return out
+    return _result(name, names, *out[:2], z.size, out[2], H_over_d=float(H_over_d))
+
+
 # --------------------------------------------------------------------------------------------
 # Eq. 9: shear rate against granular temperature
 # --------------------------------------------------------------------------------------------
@@ -921,6 +977,138 @@ def fit_vy_envelope(vy: Any, z_over_d: Any = None, method: str = "rms",
     return _result(name, ["gamma_vy", "kappa"], [g, k], pcov, z.size, r2,
                    derived={"delta_over_d": (1.0 / k, math.sqrt(pcov[1, 1]) / k**2)},
                    method=method, z_window=z_window)
+
+
+#: Eq. 12 is fitted only where the envelope exceeds this many times its noise floor
+VY_CLEAR_FACTOR = 3.0
+
+
+@_never_raises("Eq. 12 v_y envelope noise floor", ["gamma_vy_floor_fit", "kappa_floor_fit",
+                                                     "vy_floor"])
+def fit_vy_noise_floor(z_over_d: Any, envelope: Any) -> FitResult:
+    """Noise floor of a v_y envelope: env(z) = sqrt(γ² e^{−2κz} + floor²).
+
+    The phase means of v_y carry noise of their own, so the envelope of a decaying wave
+    levels off at a floor high in the pile; this three-parameter fit (linear space, all
+    points) measures that floor. A floor at zero (no noise resolved) is a converged fit with
+    ``vy_floor = 0``.
+
+    Returns
+    -------
+    FitResult
+        ``gamma_vy_floor_fit``, ``kappa_floor_fit``, ``vy_floor`` (same unit as envelope).
+    """
+    name, names = "Eq. 12 v_y envelope noise floor", ["gamma_vy_floor_fit",
+                                                       "kappa_floor_fit", "vy_floor"]
+    z, e = _finite(z_over_d, envelope)
+    pos = e > 0
+    if pos.sum() < 4 or np.ptp(z[pos]) == 0:
+        return failed(name, names, f"too few points: {int(pos.sum())} positive envelope "
+                      "value(s), need at least 4", int(pos.sum()))
+    m, c = np.polyfit(z[pos], np.log(e[pos]), 1)
+    floor0 = float(np.min(e[pos]))
+
+    def model(x, g, k, f):
+        return np.sqrt((g * np.exp(-k * x)) ** 2 + f ** 2)
+
+    kw = dict(p0=[math.exp(c), max(-m, 1e-3), 0.5 * floor0],
+              bounds=([0.0, 0.0, 0.0], [np.inf, np.inf, np.inf]))
+    try:
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            popt, pcov = curve_fit(model, z, e, max_nfev=4000, **kw)
+    except Exception as exc:  # noqa: BLE001
+        return failed(name, names, f"optimiser failed: {type(exc).__name__}: {exc}", z.size)
+    popt = np.abs(popt)
+    stds = np.sqrt(np.abs(np.diag(pcov))) if np.all(np.isfinite(pcov)) else np.full(3, np.nan)
+    with np.errstate(all="ignore"):
+        r2 = _r2(e, model(z, *popt))
+    return FitResult(name=name, params=dict(zip(names, map(float, popt))),
+                     stds=dict(zip(names, map(float, stds))), converged=True, n_points=z.size,
+                     r2=r2, extra={"space": "linear", "n_free": 3})
+
+
+def clear_of_floor(z_over_d: Any, envelope: Any, floor: float,
+                   factor: float = VY_CLEAR_FACTOR) -> np.ndarray:
+    """Mask of the points from the bottom up to the first one whose envelope falls below
+    ``factor`` × ``floor`` (the envelope "stands clear of its noise floor" there)."""
+    z, e = _values(z_over_d).ravel(), _values(envelope).ravel()
+    order = np.argsort(z)
+    keep = np.zeros(z.shape, bool)
+    for i in order:
+        if not (np.isfinite(e[i]) and e[i] > factor * floor):
+            break
+        keep[i] = True
+    return keep
+
+
+@_never_raises("Eq. 12 v_y envelope", ["gamma_vy", "kappa", "delta_over_d"])
+def fit_vy_envelope_clear(vy: Any, z_over_d: Any = None, method: str = "rms",
+                          factor: float = VY_CLEAR_FACTOR) -> FitResult:
+    """Eq. 12 only where the envelope stands clear of its noise floor.
+
+    The envelope (:func:`vy_envelope`) levels off at the noise of the phase means,
+    env = sqrt(f(z)² + floor²); the floor comes from :func:`fit_vy_noise_floor` on the whole
+    envelope. Eq. 12, γ exp(−κ z/d), is then fitted (linear space, as
+    :func:`fit_vy_envelope`) to sqrt(env² − floor²) on the points from the bed up to the
+    first one below ``factor`` × floor. Without a resolved floor every point is used.
+    ``extra``: ``vy_floor``, ``z_window`` (the z/d range fitted), ``clear_factor``,
+    ``n_below_floor``.
+
+    Parameters
+    ----------
+    vy : xarray.DataArray or array_like
+        v_y/sqrt(gd) with dims (phase, z); numpy arrays have phases along axis 0.
+    z_over_d : array_like, optional
+        Heights z/d (default: the DataArray's ``z`` coordinate).
+    method : {"rms", "max"}
+    factor : float
+        How far above the floor the envelope must stand.
+
+    Returns
+    -------
+    FitResult
+        ``gamma_vy``, ``kappa`` and ``delta_over_d``.
+    """
+    name, names = f"Eq. 12 v_y envelope ({method})", ["gamma_vy", "kappa", "delta_over_d"]
+    if method not in ("rms", "max"):
+        return failed(name, names, f"method = {method!r} is not one of 'rms', 'max'")
+    if z_over_d is None:
+        if not hasattr(vy, "coords") or "z" not in vy.coords:
+            return failed(name, names, "z_over_d not given and vy has no 'z' coordinate")
+        z_over_d = vy["z"]
+    env = np.ravel(_values(vy_envelope(vy, method=method)))
+    z = np.ravel(_values(z_over_d))
+    if z.shape != env.shape:
+        return failed(name, names, f"z has {z.size} values but the envelope {env.size}")
+    z, env = _finite(z, env)
+    nf = fit_vy_noise_floor(z, env)
+    floor = nf.value("vy_floor") if nf.converged else 0.0
+    keep = clear_of_floor(z, env, floor, factor) if floor > 0 else np.ones(z.shape, bool)
+    info = {"vy_floor": float(floor), "clear_factor": float(factor),
+            "n_below_floor": int(z.size - keep.sum()), "method": method}
+    if keep.sum() < 3:
+        return failed(name, names, f"the envelope stands clear of {factor:g} x its noise "
+                      f"floor ({floor:.3g}) at {int(keep.sum())} point(s), need at least 3",
+                      int(keep.sum()), **info)
+    zk = z[keep]
+    ek = np.sqrt(np.clip(env[keep] ** 2 - floor ** 2, 0.0, None))
+    info["z_window"] = [float(zk.min()), float(zk.max())]
+    pos = ek > 0
+    if pos.sum() >= 2 and np.ptp(zk[pos]) > 0:
+        m, c = np.polyfit(zk[pos], np.log(ek[pos]), 1)
+        p0 = [math.exp(c), max(-m, 1e-3)]
+    else:
+        p0 = [float(np.max(ek)), 0.1]
+    out = _curve_fit(name, lambda x, g, k: g * np.exp(-k * x), zk, ek, p0, ["gamma_vy", "kappa"])
+    if isinstance(out, FitResult):
+        return failed(name, names, out.message, out.n_points, **info)
+    (g, k), pcov, r2 = out
+    if not k > 0:
+        return failed(name, names, f"envelope does not decay with z (kappa = {k:.4g})",
+                      zk.size, **info)
+    return _result(name, ["gamma_vy", "kappa"], [g, k], pcov, zk.size, r2,
+                   derived={"delta_over_d": (1.0 / k, math.sqrt(pcov[1, 1]) / k**2)}, **info)
 
 
 # --------------------------------------------------------------------------------------------
