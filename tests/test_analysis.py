@@ -8,8 +8,8 @@ import math
 
 import numpy as np
 import pytest
-from test_collect import (ALPHA, BETA, C3D, C_SURFACE, GAMMA_C, PAPER_NV, PAPER_V21, XI_A,
-                          synthetic_hstop, synthetic_sweep)
+from test_collect import (ALPHA, BETA, C3D, C_SURFACE, GAMMA_C, INCOHERENT_FRACTION,
+                          PAPER_NV, PAPER_V21, XI_A, synthetic_hstop, synthetic_sweep)
 
 from granflow import analysis
 
@@ -39,14 +39,21 @@ def test_gravity_regime_laws(pairs):
     _, f2 = one(pairs, "eq2")
     assert f2.value("c3D") == pytest.approx(C3D, rel=0.05)
     assert f2.extra["n_excluded_unsteady"] == 1
-    _, fs = one(pairs, "eq6_surface")
+    # the synthetic scenes follow Eq. 6 as written, on h / (h_stop_NV d/lambda)
+    cond, fs = one(pairs, "eq6_surface", hstop_eff="nv_x_d_over_lambda")
+    assert cond == "regime=gravity, hstop_eff=nv_x_d_over_lambda"
     assert fs.value("c_surface") == pytest.approx(C_SURFACE, rel=0.03)
     assert fs.extra["excluded_unsteady"] == ["theta~21/N~3600/gamma~0/dl~0.333"]
+    # h = 5d at 24 deg lies below h_stop_NV(24) = 7.1d: left out of Eqs. 5-6
+    assert fs.extra["excluded_h_below_h_stop"] == ["theta~24/N~400/gamma~0/dl~0.333"]
     _, fr = one(pairs, "eq6_ratio")
     assert fr.value("v_over_vs") == pytest.approx(0.6, abs=0.05)   # Bagnold: 3/5
-    _, fb = one(pairs, "eq6_beta")
+    _, fb = one(pairs, "eq6_beta", hstop_eff="nv_x_d_over_lambda")
     assert fb.value("beta_tilde") == pytest.approx(fs.value("c_surface")
                                                    * fr.value("v_over_vs"))
+    # the same flows on h / h_stop_NV: a c three times larger, roughly (the -1 offset)
+    _, fs_nv = one(pairs, "eq6_surface", hstop_eff="nv")
+    assert 2.0 < fs_nv.value("c_surface") / fs.value("c_surface") < 4.5
     cond, fg = one(pairs, "gamma_c")
     assert cond == "theta/theta_c=1.05"
     assert fg.value("Gamma_c") == pytest.approx(GAMMA_C, rel=0.05)
@@ -63,14 +70,19 @@ def test_bagnold_beats_linear_and_both_r2_reported(pairs):
 
 
 def test_vibration_regime_laws(pairs):
-    _, f9 = one(pairs, "eq9")
+    cond, f9 = one(pairs, "eq9", temperature="total")
+    assert cond == "theta=20, T=total"
     assert f9.value("alpha") == pytest.approx(ALPHA, rel=0.03)
     assert f9.value("beta") == pytest.approx(BETA, rel=0.02)
+    # T_incoherent = 0.8 T: same beta, alpha / 0.8^beta
+    _, f9i = one(pairs, "eq9", temperature="incoherent")
+    assert f9i.value("beta") == pytest.approx(BETA, rel=0.02)
+    assert f9i.value("alpha") == pytest.approx(ALPHA / INCOHERENT_FRACTION ** BETA, rel=0.03)
     _, fx = one(pairs, "xi_power")
     assert fx.value("xi_exponent") == pytest.approx(-1.0, abs=0.03)
     assert fx.value("xi_prefactor") == pytest.approx(XI_A, rel=0.05)
     assert fx.extra["n_paper_left_out"] == [37500]
-    _, fd = one(pairs, "delta_power")
+    _, fd = one(pairs, "delta_power", temperature="total")
     assert fd.value("xi_exponent") == pytest.approx(-1.0, abs=0.03)
     cond, f12 = one(pairs, "eq12", scene="theta~20/N~2000/gamma~2.13/dl~0.333")
     assert cond == "theta=20, N=62500, gamma=2.13, lambda_over_d=3"
@@ -82,15 +94,22 @@ def test_vibration_regime_laws(pairs):
     for _, f10 in analysis.select(pairs, "eq10"):
         if f10.converged:
             assert f10.value("ell_over_d") > 0
+    # Eq. 7 with slip: the synthetic profiles have none, so the same xi
+    for cond, f7s in analysis.select(pairs, "eq7_slip"):
+        if f7s.converged:
+            g = float(cond.split("gamma=")[1].split(",")[0])
+            assert f7s.value("xi_slip_over_d") == pytest.approx(XI_A / g, rel=0.1)
+    _, fxs = one(pairs, "xi_power_slip")
+    assert fxs.value("xi_exponent") == pytest.approx(-1.0, abs=0.1)
 
 
 def test_unsteady_scene_excluded_and_never_numbered(pairs):
     name = "theta~20/N~1200/gamma~2.13/dl~0.333"        # index 9: not steady
-    for key in ("eq7", "eq10", "eq12"):
-        cond, f = one(pairs, key, scene=name)
+    for key, match in (("eq7", {}), ("eq10", {"temperature": "total"}), ("eq12", {})):
+        cond, f = one(pairs, key, scene=name, **match)
         assert not f.converged and "not steady" in f.message and "unsteady" in cond
         assert all(math.isnan(v) for v in f.params.values())
-    _, f9 = one(pairs, "eq9")
+    _, f9 = one(pairs, "eq9", temperature="total")
     assert f9.extra["n_excluded_unsteady"] == 1
 
 
@@ -99,7 +118,7 @@ def test_include_unsteady_flags_instead():
                              include_unsteady=True)
     cond, f = one(pairs, "eq7", scene="theta~20/N~1200/gamma~2.13/dl~0.333")
     assert f.converged and cond.endswith("unsteady")
-    assert one(pairs, "eq9")[1].extra["n_unsteady_included"] == 1
+    assert one(pairs, "eq9", temperature="total")[1].extra["n_unsteady_included"] == 1
 
 
 def test_without_hstop_dependent_fits_fail_without_paper_fallback(tmp_path):
@@ -108,7 +127,7 @@ def test_without_hstop_dependent_fits_fail_without_paper_fallback(tmp_path):
         for _, f in analysis.select(pairs, key):
             assert not f.converged, key
             assert all(math.isnan(v) for v in f.params.values())
-    assert one(pairs, "eq9")[1].converged          # the rest still fits
+    assert one(pairs, "eq9", temperature="total")[1].converged  # the rest still fits
     csv_path, nc_path = tmp_path / "fits.csv", tmp_path / "fits.nc"
     analysis.write_fits(pairs, str(csv_path), str(nc_path))
     rows = list(csv.DictReader(open(csv_path)))
@@ -143,3 +162,48 @@ def test_fits_nc_round_trip(pairs, tmp_path):
         kappa = [k for k in range(ds.sizes["row"]) if str(ds["parameter"].values[k]) == "kappa"
                  and "N=62500, gamma=2.13" in str(ds["condition"].values[k])]
         assert float(ds["paper_value"].values[kappa[0]]) == 0.112
+
+
+def test_eq9_bins_that_do_not_line_up_are_an_error():
+    sweep = synthetic_sweep()
+    i = [k for k in range(sweep.sizes["scene"]) if str(sweep["regime"].values[k]) == "vibration"
+         and float(sweep["gamma"].values[k]) > 0][0]
+    z, T, s = analysis.bulk_pairs(sweep, i)
+    h = float(sweep["h_over_d"].values[i])
+    assert z.min() >= 1.0 and z.max() <= h - 2.0 and z.size == T.size == s.size
+    zz = sweep["z_over_d"].values
+    j = int(np.flatnonzero((zz > 3) & (zz < 4))[0])
+    sr = sweep["shear_rate"].values.copy()
+    sr[i, j] = np.nan
+    sweep["shear_rate"] = (sweep["shear_rate"].dims, sr)
+    with pytest.raises(analysis.BinMismatchError, match="do not line up"):
+        analysis.bulk_pairs(sweep, i)
+    pairs = analysis.analyse(sweep, synthetic_hstop())
+    _, f9 = one(pairs, "eq9", temperature="total")
+    assert not f9.converged and "do not line up" in f9.message
+    assert str(sweep["scene"].values[i]) in f9.message
+
+
+def test_froude_fits_leave_out_stopped_and_thin_piles():
+    sweep = synthetic_sweep()
+    g = [k for k in range(sweep.sizes["scene"]) if str(sweep["regime"].values[k]) == "gravity"]
+    k = g[-1]                       # 28 deg, thick: make it a stopped pile
+    vx = sweep["vx"].values.copy()
+    vx[k] *= 1e-4
+    sweep["vx"] = (sweep["vx"].dims, vx)
+    vm = sweep["v_mean"].values.copy()
+    vm[k] *= 1e-4
+    sweep["v_mean"] = ("scene", vm)
+    pairs = analysis.analyse(sweep, synthetic_hstop())
+    _, fs = one(pairs, "eq6_surface", hstop_eff="nv_x_d_over_lambda")
+    assert fs.extra["excluded_not_flowing"] == [str(sweep["scene"].values[k])]
+    assert fs.value("c_surface") == pytest.approx(C_SURFACE, rel=0.03)
+
+
+def test_beta_tilde_paper_value_beside_the_named_definition_only(pairs, tmp_path):
+    analysis.write_fits(pairs, str(tmp_path / "f.csv"), str(tmp_path / "f.nc"))
+    rows = list(csv.DictReader(open(tmp_path / "f.csv")))
+    bt = {r["condition"]: r for r in rows if r["parameter"] == "beta_tilde"}
+    assert bt["regime=gravity, hstop_eff=nv"]["paper_value"] == "0.108"
+    assert bt["regime=gravity, hstop_eff=nv_x_d_over_lambda"]["paper_value"] == ""
+    assert bt["regime=gravity, hstop_eff=nv_x_d_over_lambda"]["value"] != ""

@@ -30,6 +30,7 @@ ALPHA, BETA = 1.33, 2.0 / 3.0
 XI_A = 28.5                          # xi/d = XI_A / Gamma
 GAMMA_VY = 0.115
 GAMMA_C, THETA_GC = 0.28, 22.0
+INCOHERENT_FRACTION = 0.8
 H_OVER_D = {5000: 2.0, 12500: 5.0, 37500: 15.0, 62500: 25.0, 87500: 35.0, 112500: 45.0}
 
 
@@ -97,6 +98,9 @@ def synthetic_profiles(theta: float, n_paper: int, gamma: float, lambda_over_d: 
             "vy": ("z", np.zeros(zd.size), {"units": "m s-1", "long_name": "v_y"}),
             "vz": ("z", np.zeros(zd.size), {"units": "m s-1", "long_name": "v_z"}),
             "T": ("z", np.where(inside, T, np.nan), {"units": "m2 s-2", "long_name": "T"}),
+            # the incoherent part: a fixed fraction INCOHERENT_FRACTION of the total
+            "T_incoherent": ("z", np.where(inside, INCOHERENT_FRACTION * T, np.nan),
+                             {"units": "m2 s-2", "long_name": "T about the phase mean"}),
             "sigma_xx": ("z", sig_zz, {"units": "Pa", "long_name": "sigma_xx"}),
             "sigma_yy": ("z", sig_zz, {"units": "Pa", "long_name": "sigma_yy"}),
             "sigma_zz": ("z", sig_zz, {"units": "Pa", "long_name": "sigma_zz"}),

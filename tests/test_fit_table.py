@@ -33,8 +33,8 @@ def test_paper_values_as_stated_in_the_paper():
         ("theta1_deg", "gamma=0"): 20.92, ("theta2_deg", "gamma=0"): 33.56,
         ("L", "gamma=0"): 4.73, ("theta1_deg", "gamma=0.21"): 20.47,
         ("theta2_deg", "gamma=0.21"): 32.0, ("L", "gamma=0.21"): 2.19,
-        ("c3D", ""): 0.009, ("phi_max", ""): 0.595, ("c_surface", ""): 0.18,
-        ("v_over_vs", ""): 0.6, ("beta_tilde", ""): 0.108, ("beta_pouliquen", ""): 0.136,
+        ("c3D", ""): 0.009, ("phi_max", ""): 0.595, ("c_surface", "hstop_eff=nv"): 0.18,
+        ("v_over_vs", ""): 0.6, ("beta_tilde", "hstop_eff=nv"): 0.108, ("beta_pouliquen", ""): 0.136,
         ("Gamma_c", "theta/theta_c=1.05"): 0.28, ("phi_bulk", "theta=20"): 0.59,
         ("alpha", "theta=20"): 1.33, ("beta", "theta=20"): 2 / 3,
         ("kappa", "theta=20, N=62500, gamma=2.13"): 0.112,
@@ -58,7 +58,10 @@ def test_lookup_matches_conditions():
     assert P.lookup("kappa", "theta=20,N=62500,gamma=2.13").value == 0.112
     assert P.lookup("kappa", "theta=20, N=62500, gamma=3.2") is None
     assert P.lookup("beta_tilde", "experiment").value == 0.1  # most specific wins
-    assert P.lookup("beta_tilde_direct", "").value == 0.108  # alias
+    # the paper's 0.108 stands beside the fit on h/h_stop_NV only (issue 12: it agrees with
+    # Pouliquen's 0.136 only there); the fit with the d/lambda factor has no paper value
+    assert P.lookup("beta_tilde_direct", "regime=gravity, hstop_eff=nv").value == 0.108
+    assert P.lookup("beta_tilde", "regime=gravity, hstop_eff=nv_x_d_over_lambda") is None
     assert P.lookup("a_bagnold", "gamma=0") is None
 
 

@@ -30,9 +30,27 @@ Choices
   scenes are left out and counted); h_stop^eff = h_stop_NV × d/λ with the scene's λ.
 * Γc: the h_stop cases (kind "value", d/λ = 1/3) at the tested angle nearest to 1.05 θc,
   if that angle is within ±0.025 of θ/θc = 1.05 (else failed, naming the nearest angle).
-* Profile fits use the bins 0 < z <= h (Eqs. 4, 7, 9, 12); Eq. 10 uses
-  1 d <= z <= h − 2 d (away from the bed and the free surface, "except close to the
-  boundaries"). Eq. 9 uses only the points with γ̇ > 0 and T > 0 (the fit counts the rest).
+* z is measured from the bottom of the flowing stack, the top of the bed spheres (the
+  paper's "z measured from the bottom of the stack"). Eqs. 4 and 7 use the bins
+  0 < z <= h with H = h (the measured free surface); Eq. 7 is fitted as the paper writes it
+  (v(0) = 0) and also with a slip velocity at the bed (``eq7_slip``, ``xi_power_slip``).
+  Eqs. 9 and 10 use the bulk bins 1 d <= z <= h − 2 d (away from the bed and the free
+  surface, "except close to the boundaries"); Eq. 9 joins T and γ̇ by z, and a scene whose
+  T and γ̇ bins do not line up there fails the fit, naming the scene (never dropped
+  silently); it uses only the points with γ̇ > 0 and T > 0 (the fit counts the rest).
+  Eq. 12 uses 0 < z <= h where the envelope stands clear of its noise floor
+  (:func:`granflow.fits.fit_vy_envelope_clear`).
+* Granular temperature: Eqs. 9 and 10 (and δ/(βd)) are fitted with both definitions,
+  ``T`` (total, about the time-mean velocity) and ``T_incoherent`` (about the
+  phase-resolved mean); conditions carry ``T=total`` / ``T=incoherent``, extras
+  ``temperature``.
+* Eqs. 5-6 (Fig. 7) take only steady, flowing (v/sqrt(gd) >= FLOWING_V_OVER_SQRT_GD) scenes
+  with h above h_stop_NV(θ); excluded scenes are counted in the extras. β̃, c and the
+  direct fit are reported for both h_stop^eff = h_stop_NV × d/λ (as Eq. 6 is written,
+  ``hstop_eff=nv_x_d_over_lambda``) and h_stop^eff = h_stop_NV (``hstop_eff=nv``); the
+  paper's 0.108 (= 0.18 × 0.6) is set beside the latter, the only reading under which it
+  agrees with Pouliquen's β = 0.136 as the paper states (on h/h_stop_NV × λ/d the same
+  flows would give β̃ ≈ 0.136 d/λ ≈ 0.045).
 * ξ/d against Γ (Fig. 10) follows the paper and leaves out N = 37500 when other N exist;
   δ/(βd) uses β of the Eq. 9 fit (failed when that fit failed).
 """
@@ -55,11 +73,19 @@ from granflow.scaling import shear_rate_scale, temperature_scale, velocity_scale
 from granflow.scene import G
 from granflow.sweep import fmt
 
-__all__ = ["KEYS", "PARAMS", "analyse", "flow_rule_fits", "theta_c_fit", "froude_table",
+__all__ = ["KEYS", "PARAMS", "analyse", "bulk_pairs", "BinMismatchError", "TEMPERATURES",
+           "HSTOP_EFF", "flow_rule_fits", "theta_c_fit", "froude_table",
            "scene_condition", "select", "fits_dataset", "write_fits", "load_fits",
            "THETA_C_RATIO", "PAPER_LAMBDA_OVER_D"]
 
 THETA_C_RATIO = 1.05
+#: a gravity scene enters Eqs. 5-6 only if its mean v / sqrt(gd) reaches this (the h_stop
+#: probes' arrest threshold)
+FLOWING_V_OVER_SQRT_GD = 0.01
+#: the two h_stop^eff of Eq. 6: (condition token, factor applied to h_stop_NV)
+HSTOP_EFF = (("nv_x_d_over_lambda", "d/lambda"), ("nv", "1"))
+#: the two granular temperatures: (condition token, sweep variable)
+TEMPERATURES = (("total", "T"), ("incoherent", "T_incoherent"))
 THETA_C_RATIO_TOL = 0.025
 PAPER_LAMBDA_OVER_D = 3.0
 EQ10_BED_MARGIN_D = 1.0
@@ -82,7 +108,9 @@ KEYS = {
     "eq6_direct": "Eq. 6 fitted directly on v/sqrt(gh)",
     "gamma_c": "Gamma_c at theta/theta_c = 1.05 (Fig. 6)",
     "eq7": "Eq. 7 exponential profile per vibrated scene",
+    "eq7_slip": "Eq. 7 with a slip velocity at the bed per vibrated scene",
     "xi_power": "xi/d power law in Gamma (Fig. 10)",
+    "xi_power_slip": "xi/d (Eq. 7 with slip) power law in Gamma",
     "delta_power": "delta/(beta d) power law in Gamma (Fig. 10)",
     "eq9": "Eq. 9 shear rate against temperature over the vibrated scenes",
     "eq10": "Eq. 10 temperature decay per vibrated scene",
@@ -96,7 +124,10 @@ PARAMS = {
     "eq4_r2": ["r2_bagnold", "r2_linear"], "eq5": ["beta_pouliquen"],
     "eq6_surface": ["c_surface"], "eq6_ratio": ["v_over_vs"], "eq6_beta": ["beta_tilde"],
     "eq6_direct": ["beta_tilde_direct"], "gamma_c": ["h0_over_d", "Gamma_c"],
-    "eq7": ["vs_over_sqrt_gd", "xi_over_d"], "xi_power": ["xi_prefactor", "xi_exponent"],
+    "eq7": ["vs_over_sqrt_gd", "xi_over_d"],
+    "eq7_slip": ["v0_slip_over_sqrt_gd", "vs_slip_over_sqrt_gd", "xi_slip_over_d"],
+    "xi_power": ["xi_prefactor", "xi_exponent"],
+    "xi_power_slip": ["xi_prefactor", "xi_exponent"],
     "delta_power": ["xi_prefactor", "xi_exponent"], "eq9": ["alpha", "beta"],
     "eq10": ["T0_over_Tmax", "ell_over_d"], "eq12": ["gamma_vy", "kappa", "delta_over_d"],
 }
@@ -107,7 +138,10 @@ _NAMES = {"eq1": "Eq. 1 flow rule", "eq2": "Eq. 2 packing fraction",
           "eq6_surface": "Eq. 6 surface Froude", "eq6_ratio": "Eq. 6 velocity ratio <v/v_s>",
           "eq6_beta": "Eq. 6 Froude (c x <v/v_s>)", "eq6_direct": "Eq. 6 Froude (direct)",
           "gamma_c": "Fig. 6 critical relative acceleration",
-          "eq7": "Eq. 7 exponential profile", "xi_power": "Fig. 10 xi/d power law in Gamma",
+          "eq7": "Eq. 7 exponential profile",
+          "eq7_slip": "Eq. 7 exponential profile with slip",
+          "xi_power": "Fig. 10 xi/d power law in Gamma",
+          "xi_power_slip": "Fig. 10 xi/d (Eq. 7 with slip) power law in Gamma",
           "delta_power": "Fig. 10 delta/(beta d) power law in Gamma",
           "eq9": "Eq. 9 shear rate vs temperature (loglog)",
           "eq10": "Eq. 10 temperature decay", "eq12": "Eq. 12 v_y envelope (rms)"}
@@ -318,15 +352,31 @@ def froude_table(sweep: xr.Dataset, nv: FitResult) -> xr.Dataset:
                     coords={c: sub[c] for c in ("scene", "theta", "n_paper", "gamma",
                                                 "lambda_over_d")})
     ds["steady"] = sub["steady"]
+    d = float(sweep.attrs["d"])
+    ds["flowing"] = ("scene", (sub["v_mean"].values / math.sqrt(G * d)
+                               >= FLOWING_V_OVER_SQRT_GD).astype(int),
+                     {"units": "1", "long_name": f"v / sqrt(gd) >= {FLOWING_V_OVER_SQRT_GD:g}"})
+    ds["above_h_stop"] = ("scene", (sub["h_over_d"].values > hnv).astype(int),
+                          {"units": "1", "long_name": "h > h_stop_NV(theta)"})
     return ds
+
+
+_EFF_KEYS = ("eq6_surface", "eq6_beta", "eq6_direct")
+
+
+def _froude_failed(msg: str) -> list[Pair]:
+    cond = "regime=gravity"
+    out = [(cond, _fail("eq5", msg)), (cond, _fail("eq6_ratio", msg))]
+    for tok, _ in HSTOP_EFF:
+        out += [(f"{cond}, hstop_eff={tok}", _fail(k, msg, hstop_eff=tok)) for k in _EFF_KEYS]
+    return out
 
 
 def _froude_fits(sweep: xr.Dataset, nv: FitResult, include_unsteady: bool) -> list[Pair]:
     cond = "regime=gravity"
-    keys = ("eq5", "eq6_surface", "eq6_ratio", "eq6_beta", "eq6_direct")
     if not nv.converged:
-        msg = f"h_stop_NV unavailable: the Γ = 0 flow-rule fit failed ({nv.message})"
-        return [(cond, _fail(k, msg)) for k in keys]
+        return _froude_failed(f"h_stop_NV unavailable: the Γ = 0 flow-rule fit failed "
+                              f"({nv.message})")
     ft = froude_table(sweep, nv)
     idx = list(range(ft.sizes["scene"]))
     unsteady = [i for i in idx if not bool(int(ft["steady"].values[i]))]
@@ -339,15 +389,28 @@ def _froude_fits(sweep: xr.Dataset, nv: FitResult, include_unsteady: bool) -> li
     below = [i for i in use if not np.isfinite(ft["h_stop_nv_over_d"].values[i])]
     use = [i for i in use if i not in below]
     info["n_excluded_theta_below_theta1"] = len(below)
+    still = [i for i in use if not int(ft["flowing"].values[i])]
+    use = [i for i in use if i not in still]
+    info["n_excluded_not_flowing"] = len(still)
+    info["excluded_not_flowing"] = [str(ft["scene"].values[i]) for i in still]
+    thin = [i for i in use if not int(ft["above_h_stop"].values[i])]
+    use = [i for i in use if i not in thin]
+    info["n_excluded_h_below_h_stop"] = len(thin)
+    info["excluded_h_below_h_stop"] = [str(ft["scene"].values[i]) for i in thin]
     f = ft.isel(scene=use)
-    res = {
-        "eq5": fits.fit_pouliquen(f["h_over_h_stop_nv"], f["froude"]),
-        "eq6_surface": fits.fit_froude_surface(f["h_over_h_stop_eff"], f["surface_froude"]),
-        "eq6_ratio": fits.fit_velocity_ratio(f["froude"], f["surface_froude"]),
-        "eq6_direct": fits.fit_beta_tilde(f["h_over_h_stop_eff"], f["froude"]),
-    }
-    res["eq6_beta"] = fits.beta_tilde_from_surface(res["eq6_surface"], res["eq6_ratio"])
-    return [(cond, _with_exclusions(res[k], k, info)) for k in keys]
+    ratio = fits.fit_velocity_ratio(f["froude"], f["surface_froude"])
+    out = [(cond, _with_exclusions(fits.fit_pouliquen(f["h_over_h_stop_nv"], f["froude"]),
+                                   "eq5", info)),
+           (cond, _with_exclusions(ratio, "eq6_ratio", info))]
+    for tok, _ in HSTOP_EFF:
+        x = f["h_over_h_stop_eff"] if tok == "nv_x_d_over_lambda" else f["h_over_h_stop_nv"]
+        surf = fits.fit_froude_surface(x, f["surface_froude"])
+        res = {"eq6_surface": surf,
+               "eq6_beta": fits.beta_tilde_from_surface(surf, ratio),
+               "eq6_direct": fits.fit_beta_tilde(x, f["froude"])}
+        out += [(f"{cond}, hstop_eff={tok}", _with_exclusions(res[k], k, info, hstop_eff=tok))
+                for k in _EFF_KEYS]
+    return out
 
 
 # -------------------------------------------------------------------------------- Fig. 6
@@ -409,8 +472,8 @@ def analyse(sweep: xr.Dataset | None, hstop: xr.Dataset | None = None, *,
 
     if sweep is None:
         msg = "no scene in the sweep"
-        for k in ("eq2", "eq5", "eq6_surface", "eq6_ratio", "eq6_beta", "eq6_direct"):
-            pairs.append(("regime=gravity", _fail(k, msg)))
+        pairs.append(("regime=gravity", _fail("eq2", msg)))
+        pairs += _froude_failed(msg)
         pairs.append(_gamma_c_fit(hstop, nv))
         for k in ("phi_bulk", "xi_power", "eq9"):
             pairs.append(("regime=vibration", _fail(k, msg)))
@@ -490,39 +553,68 @@ def analyse(sweep: xr.Dataset | None, hstop: xr.Dataset | None = None, *,
             c = _scene_cond(m)
             if not m["steady"] and not include_unsteady:
                 why = f"excluded: scene not steady ({m['steady_reason']})"
-                for k in ("eq7", "eq10", "eq12"):
+                for k in ("eq7", "eq7_slip"):
                     pairs.append((c, _fail(k, why, scene=m["scene"])))
+                for tname, _ in TEMPERATURES:
+                    pairs.append((f"{c}, T={tname}", _fail("eq10", why, scene=m["scene"],
+                                                           temperature=tname)))
+                pairs.append((c, _fail("eq12", why, scene=m["scene"])))
                 continue
             H = m["h_over_d"]
             z, v = _profile(sweep, i, "vx")
             f7 = fits.fit_exponential_profile(z, v / vscale, H)
-            zt, T = _profile(sweep, i, "T", zmin=EQ10_BED_MARGIN_D,
-                             zmax=H - EQ10_SURFACE_MARGIN_D, strict_min=False)
-            f10 = fits.fit_temperature_decay(zt, T)
-            f10 = dataclasses.replace(f10, extra={**f10.extra, "z_window": [
-                EQ10_BED_MARGIN_D, H - EQ10_SURFACE_MARGIN_D]})
+            f7s = fits.fit_exponential_profile_slip(z, v / vscale, H)
+            rng = {"z_window": [float(z.min()) if z.size else math.nan, H]}
+            f7 = dataclasses.replace(f7, extra={**f7.extra, **rng})
+            f7s = dataclasses.replace(f7s, extra={**f7s.extra, **rng})
+            f10s = {}
+            for tname, var in TEMPERATURES:
+                if var not in sweep:
+                    f10s[tname] = _fail("eq10", f"no {var} in the sweep dataset (made before "
+                                        "granflow had it: rerun collect_sweep)")
+                    continue
+                zt, T = _profile(sweep, i, var, zmin=EQ10_BED_MARGIN_D,
+                                 zmax=H - EQ10_SURFACE_MARGIN_D, strict_min=False)
+                f10 = fits.fit_temperature_decay(zt, T)
+                f10s[tname] = dataclasses.replace(f10, extra={**f10.extra, "z_window": [
+                    EQ10_BED_MARGIN_D, H - EQ10_SURFACE_MARGIN_D]})
             vyp = sweep["vy_phase"].isel(scene=i) / vscale
             vyp = vyp.dropna("phase", how="all")
             zz = sweep["z_over_d"].values
             keep = (zz > 0) & (zz <= H)
-            f12 = fits.fit_vy_envelope(vyp.values[:, keep] if vyp.sizes["phase"] else
-                                       np.empty((0, keep.sum())), zz[keep])
-            per[i] = {"eq7": f7, "eq10": f10, "eq12": f12}
-            for k, f in per[i].items():
-                pairs.append((c, _tag(f, k, scene=m["scene"], H_over_d=H)))
+            f12 = fits.fit_vy_envelope_clear(vyp.values[:, keep] if vyp.sizes["phase"] else
+                                             np.empty((0, keep.sum())), zz[keep])
+            per[i] = {"eq7": f7, "eq7_slip": f7s, "eq12": f12}
+            for k in ("eq7", "eq7_slip"):
+                pairs.append((c, _tag(per[i][k], k, scene=m["scene"], H_over_d=H)))
+            for tname, f10 in f10s.items():
+                pairs.append((f"{c}, T={tname}", _tag(f10, "eq10", scene=m["scene"],
+                                                      H_over_d=H, temperature=tname)))
+            pairs.append((c, _tag(f12, "eq12", scene=m["scene"], H_over_d=H)))
 
-        # Eq. 9 over the group
-        Ts, Ss = [], []
-        for i in use:
-            z, T = _profile(sweep, i, "T")
-            z2, s = _profile(sweep, i, "shear_rate")
-            if z.size == z2.size:
-                Ts.append(T / tscale)
-                Ss.append(s / sscale)
-        f9 = fits.fit_shear_rate_temperature(np.concatenate(Ts) if Ts else [],
-                                             np.concatenate(Ss) if Ss else [])
-        f9 = _with_exclusions(f9, "eq9", info)
-        pairs.append((cond, f9))
+        # Eq. 9 over the group, bulk bins, T and shear rate joined by z; both temperatures
+        f9s = {}
+        for tname, var in TEMPERATURES:
+            c9 = f"{cond}, T={tname}"
+            if var not in sweep:
+                f9 = _fail("eq9", f"no {var} in the sweep dataset (made before granflow had "
+                           "it: rerun collect_sweep)", temperature=tname)
+            else:
+                try:
+                    Ts, Ss = [], []
+                    for i in use:
+                        _, T, s = bulk_pairs(sweep, i, var)
+                        Ts.append(T / tscale)
+                        Ss.append(s / sscale)
+                    f9 = fits.fit_shear_rate_temperature(np.concatenate(Ts) if Ts else [],
+                                                         np.concatenate(Ss) if Ss else [])
+                except BinMismatchError as err:
+                    f9 = _fail("eq9", str(err))
+                f9 = _with_exclusions(f9, "eq9", info, temperature=tname,
+                                      z_window=[EQ10_BED_MARGIN_D,
+                                                f"h - {EQ10_SURFACE_MARGIN_D:g}"])
+            f9s[tname] = f9
+            pairs.append((c9, f9))
 
         # Fig. 10: xi/d and delta/(beta d) against Gamma
         ok = [i for i in use if i in per]
@@ -530,26 +622,61 @@ def analyse(sweep: xr.Dataset | None, hstop: xr.Dataset | None = None, *,
         kept = [i for i in ok if int(sweep["n_paper"].values[i]) not in XI_EXCLUDED_N_PAPER] \
             if ns - set(XI_EXCLUDED_N_PAPER) else ok
         left = sorted({int(sweep["n_paper"].values[i]) for i in ok if i not in kept})
-        conv = [i for i in kept if per[i]["eq7"].converged]
-        g = sweep["gamma"].values[conv]
-        fxi = fits.fit_xi_power_law(g, [per[i]["eq7"].value("xi_over_d") for i in conv],
-                                    [per[i]["eq7"].std("xi_over_d") for i in conv])
-        pairs.append((cond, _with_exclusions(fxi, "xi_power", info, n_paper_left_out=left,
-                                             n_eq7_failed=len(kept) - len(conv))))
-        cond_d = f"theta={fmt(th)}, quantity=delta_over_beta_d"
-        if not f9.converged:
-            fdl = _fail("delta_power", f"β unavailable: the Eq. 9 fit failed ({f9.message})")
-        else:
-            beta = f9.value("beta")
-            conv12 = [i for i in kept if per[i]["eq12"].converged]
-            dl = [per[i]["eq12"].value("delta_over_d") / beta for i in conv12]
-            dle = [per[i]["eq12"].std("delta_over_d") / beta for i in conv12]
-            fdl = fits.fit_xi_power_law(sweep["gamma"].values[conv12], dl, dle)
-            fdl = dataclasses.replace(fdl, name=_NAMES["delta_power"])
-            fdl = _with_exclusions(fdl, "delta_power", info, beta=beta,
-                                   n_paper_left_out=left)
-        pairs.append((cond_d, _tag(fdl, "delta_power")))
+        for key, k7, pname, c_xi in (("xi_power", "eq7", "xi_over_d", cond),
+                                     ("xi_power_slip", "eq7_slip", "xi_slip_over_d",
+                                      f"{cond}, eq7=slip")):
+            conv = [i for i in kept if per[i][k7].converged]
+            g = sweep["gamma"].values[conv]
+            fxi = fits.fit_xi_power_law(g, [per[i][k7].value(pname) for i in conv],
+                                        [per[i][k7].std(pname) for i in conv])
+            if key == "xi_power_slip":
+                fxi = dataclasses.replace(fxi, name=_NAMES[key])
+            pairs.append((c_xi, _with_exclusions(fxi, key, info, n_paper_left_out=left,
+                                                 n_eq7_failed=len(kept) - len(conv))))
+        for tname, f9 in f9s.items():
+            cond_d = f"theta={fmt(th)}, quantity=delta_over_beta_d, T={tname}"
+            if not f9.converged:
+                fdl = _fail("delta_power", f"β unavailable: the Eq. 9 fit failed "
+                            f"({f9.message})")
+            else:
+                beta = f9.value("beta")
+                conv12 = [i for i in kept if per[i]["eq12"].converged]
+                dl = [per[i]["eq12"].value("delta_over_d") / beta for i in conv12]
+                dle = [per[i]["eq12"].std("delta_over_d") / beta for i in conv12]
+                fdl = fits.fit_xi_power_law(sweep["gamma"].values[conv12], dl, dle)
+                fdl = dataclasses.replace(fdl, name=_NAMES["delta_power"])
+                fdl = _with_exclusions(fdl, "delta_power", info, beta=beta,
+                                       n_paper_left_out=left)
+            pairs.append((cond_d, _tag(fdl, "delta_power", temperature=tname)))
     return pairs
+
+
+class BinMismatchError(ValueError):
+    """T and the shear rate of a scene do not share their bins (names the scene and z)."""
+
+
+def bulk_pairs(sweep: xr.Dataset, i: int, temperature: str = "T"
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(z/d, T, γ̇) of scene i on its bulk bins, joined by z (Eq. 9's points).
+
+    The bulk is 1 d <= z <= h − 2 d (as Eq. 10). Every bin there must carry both a finite T
+    and a finite γ̇; a bin with only one of them raises :class:`BinMismatchError` naming
+    the scene and the heights, never dropped silently.
+    """
+    z = sweep["z_over_d"].values.astype(float)
+    h = float(sweep["h_over_d"].values[i])
+    T = sweep[temperature].values[i].astype(float)
+    s = sweep["shear_rate"].values[i].astype(float)
+    band = (z >= EQ10_BED_MARGIN_D) & (z <= h - EQ10_SURFACE_MARGIN_D)
+    ft, fs = np.isfinite(T) & band, np.isfinite(s) & band
+    if np.any(ft != fs):
+        bad = z[ft != fs]
+        raise BinMismatchError(
+            f"scene {sweep['scene'].values[i]}: {temperature} and shear_rate do not line up "
+            f"in the bulk ({EQ10_BED_MARGIN_D:g} <= z/d <= h/d - {EQ10_SURFACE_MARGIN_D:g}): "
+            f"only one of them at z/d = {', '.join(f'{v:.3g}' for v in bad[:6])}")
+    keep = ft & fs
+    return z[keep], T[keep], s[keep]
 
 
 # -------------------------------------------------------------------------------- output
