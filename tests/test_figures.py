@@ -41,6 +41,9 @@ def test_full_inputs_render_every_figure(tmp_path, monkeypatch):
         assert "not available" in joined[name], name          # Gaudel et al. 2016
     assert "Eq. 1, Γ = 0: θ1 = 20.9" in joined["fig03"]
     assert "fit failed" not in joined["fig11"]
+    # both temperatures in Figs. 11 (fits) and both beta_tilde in Fig. 7
+    assert "Eq. 9, T:" in joined["fig11"] and "Eq. 9, T_inc (+):" in joined["fig11"]
+    assert "on h/h_stop_NV d/λ" in joined["fig07"] and "on h/h_stop_NV " in joined["fig07"]
 
 
 def test_sparse_and_failed_fits_are_announced(tmp_path, monkeypatch):

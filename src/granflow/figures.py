@@ -573,12 +573,17 @@ def fig06(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
 
 # ------------------------------------------------------------------------------ Fig. 7
 def fig07(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
-    """v_s/√(gh) against h/h_stop^eff with the Eq. 6 fit; inset v/v_s."""
+    """v_s/√(gh) against h/h_stop^eff with the Eq. 6 fit; inset v/v_s.
+
+    The axis is h/h_stop_NV, the reading of h_stop^eff under which the paper's 0.108 holds
+    (``hstop_eff=nv``, docs/observables.md); the legend also gives β̃ with the d/λ factor.
+    Scenes left out of the fits (stopped, or h below h_stop_NV) are grey crosses.
+    """
     from granflow.analysis import froude_table, theta_c_fit
 
     fig, axes = _figure(height=2.8)
     ax = axes[0, 0]
-    ax.set_xlabel(r"$h/h_{stop}^{eff}$")
+    ax.set_xlabel(r"$h/h_{stop}^{eff}$, $h_{stop}^{eff} = h_{stop,NV}$")
     ax.set_ylabel(r"$v_s/\sqrt{gh}$")
     ins = ax.inset_axes([0.1, 0.55, 0.35, 0.38])
     ins.set_xlabel(r"$h/h_{stop}^{eff}$", fontsize=5, labelpad=1)
@@ -594,24 +599,34 @@ def fig07(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
         _nodata(ins, "no data")
     else:
         ft = froude_table(sweep, nv)
-        x = ft["h_over_h_stop_eff"].values
+        x = ft["h_over_h_stop_nv"].values
         ys, r = ft["surface_froude"].values, ft["v_over_vs"].values
         st = ft["steady"].values.astype(bool)
+        out = ~(ft["flowing"].values.astype(bool) & ft["above_h_stop"].values.astype(bool))
+        if out.any():
+            ax.plot(x[out], ys[out], "x", color="0.6", ms=3,
+                    label="left out: stopped or h ≤ h_stop")
+            ins.plot(x[out], r[out], "x", color="0.6", ms=2)
         thetas = sorted(set(ft["theta"].values.astype(float)))
         for k, th in enumerate(thetas):
             for s in (True, False):
-                m = np.isclose(ft["theta"].values, th) & (st == s)
+                m = np.isclose(ft["theta"].values, th) & (st == s) & ~out
                 if m.any():
                     lab = f"θ = {th:g}°" + ("" if s else " (not steady)")
                     ax.plot(x[m], ys[m], label=lab, **_point_style(s, f"C{k}", MARKERS[k]))
                     ins.plot(x[m], r[m], ms=2.5, **_point_style(s, f"C{k}", MARKERS[k]))
-        fs = _one(fits, "eq6_surface")
+        fs = _one(fits, "eq6_surface", hstop_eff="nv")
         if fs is not None and fs.converged and np.isfinite(x).any():
             xx = np.linspace(1, max(np.nanmax(x), 1.5), 20)
             ax.plot(xx, fs.value("c_surface") * (xx - 1), "--", color="k", lw=0.8,
-                    label=f"Eq. 6: {fs.value('c_surface'):.3f} (h/h_stop^eff − 1)")
+                    label=f"Eq. 6: {fs.value('c_surface'):.3f} (h/h_stop_NV − 1)")
         else:
             _failed_note(ax, "Eq. 6", fs, y=0.5)
+        for tok, lab in (("nv", "h_stop_NV"), ("nv_x_d_over_lambda", "h_stop_NV d/λ")):
+            fb = _one(fits, "eq6_beta", hstop_eff=tok)
+            if fb is not None and fb.converged:
+                ax.plot([], [], " ", label=f"β̃ = {fb.value('beta_tilde'):.3f} ± "
+                        f"{fb.std('beta_tilde'):.3f} on h/{lab}")
         fr = _one(fits, "eq6_ratio")
         if fr is not None and fr.converged:
             ins.axhline(fr.value("v_over_vs"), ls="--", color="k", lw=0.6)
@@ -629,7 +644,7 @@ def fig10(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
     ax.set_xlabel(r"$\Gamma$")
     ax.set_ylabel(r"$\xi/d$, $\delta/\beta d$")
     vib = [i for i in _idx(sweep, "vibration") if float(sweep["gamma"].values[i]) > 0]
-    f9 = _one(fits, "eq9")
+    f9 = _one(fits, "eq9", temperature="total")
     beta = f9.value("beta") if f9 is not None and f9.converged else math.nan
     ns = sorted({int(sweep["n_paper"].values[i]) for i in vib})
     gs, vals = [], []
@@ -660,7 +675,7 @@ def fig10(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
         a0 = float(np.exp(np.mean(np.log(np.array(vals) * np.array(gs)))))
         ax.plot(g, a0 / g, "--", color="k", lw=0.7, label=r"$\propto 1/\Gamma$ (guide)")
         for key, col in (("xi_power", "tab:blue"), ("delta_power", "tab:red")):
-            fp = _one(fits, key)
+            fp = _one(fits, key, **({"temperature": "total"} if key == "delta_power" else {}))
             if fp is not None and fp.converged:
                 ax.plot(g, fp.value("xi_prefactor") * g ** fp.value("xi_exponent"), "-",
                         color=col, lw=0.7, label=f"fit: exponent {fp.value('xi_exponent'):.2f}"
@@ -678,8 +693,8 @@ def fig10(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
 
 # ------------------------------------------------------------------------------ Fig. 11
 def fig11(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
-    """γ̇√(d/g) against T/(gd) over the vibrated scenes, with the Eq. 9 fit and the paper's
-    1.33 (T/gd)^{2/3}."""
+    """γ̇√(d/g) against T/(gd) on the bulk bins of the vibrated scenes, with the Eq. 9 fits
+    for the total T (markers) and the incoherent T (+), and the paper's 1.33 (T/gd)^{2/3}."""
     fig, axes = _figure(height=2.8)
     ax = axes[0, 0]
     ax.set_xlabel(r"$T/gd$")
@@ -692,26 +707,37 @@ def fig11(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
         z = sweep["z_over_d"].values
         for k, i in enumerate(vib):
             h = float(sweep["h_over_d"].values[i])
-            T = sweep["T"].values[i] / ts
             s = sweep["shear_rate"].values[i] / gs
-            keep = (z > 0) & (z <= h) & np.isfinite(T) & np.isfinite(s) & (T > 0) & (s > 0)
+            # the bulk bins Eq. 9 is fitted on
+            band = (z >= 1.0) & (z <= h - 2.0)
             st = _style(sweep, i, k)
+            T = sweep["T"].values[i] / ts
+            keep = band & np.isfinite(T) & np.isfinite(s) & (T > 0) & (s > 0)
             ax.plot(T[keep], s[keep], linestyle="none", marker=st["marker"], ms=2.5,
                     color=st["color"], markerfacecolor=st["markerfacecolor"],
                     label=_label(sweep, i, ("N", "gamma")))
             xs += list(T[keep])
+            if "T_incoherent" in sweep:
+                Ti = sweep["T_incoherent"].values[i] / ts
+                ki = band & np.isfinite(Ti) & np.isfinite(s) & (Ti > 0) & (s > 0)
+                ax.plot(Ti[ki], s[ki], linestyle="none", marker="+", ms=2.5,
+                        color=st["color"])
+                xs += list(Ti[ki])
     if xs:
         _log(ax)
         x = np.geomspace(min(xs), max(xs), 30)
         ax.plot(x, 1.33 * x ** (2 / 3), ":", color="0.4", lw=0.8,
                 label=r"paper: $1.33\,(T/gd)^{2/3}$")
-        f9 = _one(fits, "eq9")
-        if f9 is not None and f9.converged:
-            ax.plot(x, f9.value("alpha") * x ** f9.value("beta"), "--", color="k", lw=0.9,
-                    label=f"Eq. 9: α = {f9.value('alpha'):.2f} ± {f9.std('alpha'):.2f}, "
-                    f"β = {f9.value('beta'):.3f} ± {f9.std('beta'):.3f}")
-        else:
-            _failed_note(ax, "Eq. 9", f9, y=0.6)
+        for tname, ls, y in (("total", "--", 0.6), ("incoherent", "-.", 0.52)):
+            f9 = _one(fits, "eq9", temperature=tname)
+            tag = "T" if tname == "total" else "T_inc (+)"
+            if f9 is not None and f9.converged:
+                ax.plot(x, f9.value("alpha") * x ** f9.value("beta"), ls, color="k", lw=0.9,
+                        label=f"Eq. 9, {tag}: α = {f9.value('alpha'):.2f} ± "
+                        f"{f9.std('alpha'):.2f}, β = {f9.value('beta'):.3f} ± "
+                        f"{f9.std('beta'):.3f}")
+            else:
+                _failed_note(ax, "Eq. 9" if tname == "total" else "Eq. 9 (T_inc)", f9, y=y)
         _legend(ax, loc="upper left")
     else:
         _nodata(ax)
@@ -720,7 +746,8 @@ def fig11(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
 
 # ------------------------------------------------------------------------------ Fig. 12
 def fig12(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
-    """T/T_max against z/d for the vibrated scenes with the Eq. 10 fits."""
+    """T/T_max against z/d for the vibrated scenes with the Eq. 10 fits: the total T
+    (markers, lines) and the incoherent T (+, dotted)."""
     fig, axes = _figure(height=2.8)
     ax = axes[0, 0]
     ax.set_xlabel(r"$T/T_{max}$")
@@ -737,7 +764,19 @@ def fig12(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
         ax.plot(T, z, linestyle="none", marker=st["marker"], ms=2.5, color=st["color"],
                 markerfacecolor=st["markerfacecolor"], label=_label(sweep, i, ("N", "gamma")))
         drawn = True
-        f10 = _one(fits, "eq10", scene=str(sweep["scene"].values[i]))
+        if "T_incoherent" in sweep:
+            zi, Ti = _zprof(sweep, i, sweep["T_incoherent"].values[i])
+            if (Ti > 0).any():
+                ax.plot(Ti / np.nanmax(Ti), zi, linestyle="none", marker="+", ms=2.5,
+                        color=st["color"])
+                fi = _one(fits, "eq10", scene=str(sweep["scene"].values[i]),
+                          temperature="incoherent")
+                if fi is not None and fi.converged:
+                    lo, hi = fi.extra.get("z_window", [0, float(sweep["h_over_d"].values[i])])
+                    zz = np.linspace(float(lo), float(hi), 50)
+                    ax.plot(fi.value("T0_over_Tmax") * np.exp(-zz / fi.value("ell_over_d")),
+                            zz, ":", color=st["color"])
+        f10 = _one(fits, "eq10", scene=str(sweep["scene"].values[i]), temperature="total")
         if f10 is not None and f10.converged:
             lo, hi = f10.extra.get("z_window", [0, float(sweep["h_over_d"].values[i])])
             zz = np.linspace(float(lo), float(hi), 50)
