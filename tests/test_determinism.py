@@ -51,10 +51,10 @@ def test_same_seed_same_run_bit_for_bit(tmp_path):
         out[name] = reduce_run(run_dir / "manifest.json", run_dir / "profiles.nc",
                                bin_width_over_d=1.0)
         assert manifest["mpi_ranks"] == 1
-    for dump in ("seg0001.dump", "seg0001.contacts", "seg0002.dump", "seg0002.contacts"):
+    for dump in ("seg0001.bin", "seg0001.contacts", "seg0002.bin", "seg0002.contacts"):
         assert filecmp.cmp(tmp_path / "a" / dump, tmp_path / "b" / dump, shallow=False), dump
     xr.testing.assert_identical(out["a"].drop_attrs(), out["b"].drop_attrs())
-    assert not filecmp.cmp(tmp_path / "a/seg0002.dump", tmp_path / "c/seg0002.dump",
+    assert not filecmp.cmp(tmp_path / "a/seg0002.bin", tmp_path / "c/seg0002.bin",
                            shallow=False)
     assert out["a"].attrs["bed_coverage"] != out["c"].attrs["bed_coverage"] or \
         not np.allclose(out["a"]["phi"], out["c"]["phi"])

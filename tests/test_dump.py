@@ -79,3 +79,39 @@ def test_malformed(tmp_path):
     p.write_text("hello\n")
     with pytest.raises(DumpFormatError, match="TIMESTEP"):
         read_snapshots(p)
+
+
+def _binary_columns(n, seed=0):
+    rng = np.random.default_rng(seed)
+    from granflow.dump import ATOM_COLUMNS
+    return {k: rng.random(n) for k in ATOM_COLUMNS}
+
+
+def test_binary_dump_round_trip_over_ranks(tmp_path):
+    from granflow.dump import binary_snapshot
+    box = [[0, 0.06], [0, 0.06], [-0.006, 0.3]]
+    cols = _binary_columns(50)
+    one, two = tmp_path / "one.bin", tmp_path / "two.bin"
+    one.write_bytes(b"".join(binary_snapshot(t, cols, box) for t in (0, 62, 124)))
+    two.write_bytes(b"".join(binary_snapshot(t, cols, box, nchunk=2) for t in (0, 62, 124)))
+    a, b = read_snapshots(one), read_snapshots(two)
+    assert [s.timestep for s in a] == [0, 62, 124] == [s.timestep for s in b]
+    assert a[0].boundary == ("pp", "pp", "fm") and a[0].box.tolist() == box
+    for name, col in cols.items():
+        assert np.array_equal(a[2][name], col) and np.array_equal(b[1][name], col)
+    assert len(read_snapshots(one, every=2)) == 2
+
+
+def test_binary_dump_cut_or_unnamed_is_an_error(tmp_path):
+    from granflow.dump import binary_snapshot
+    box = [[0, 1], [0, 1], [0, 1]]
+    data = binary_snapshot(0, _binary_columns(20), box)
+    cut = tmp_path / "cut.bin"
+    cut.write_bytes(data + data[:-9])
+    with pytest.raises(DumpFormatError, match="cut.bin: snapshot at timestep 0 is cut"):
+        read_snapshots(cut)
+    odd = tmp_path / "odd.bin"
+    odd.write_bytes(binary_snapshot(0, {"x": np.zeros(3), "y": np.ones(3)}, box))
+    with pytest.raises(DumpFormatError, match="2 columns; give column_names"):
+        read_snapshots(odd)
+    assert read_snapshots(odd, column_names=("x", "y"))[0]["y"].tolist() == [1, 1, 1]

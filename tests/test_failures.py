@@ -13,6 +13,7 @@ import sys
 import textwrap
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -71,7 +72,7 @@ def test_simulate_fails_pointing_at_its_log(tmp_path, monkeypatch, kind):
     assert str((run_dir / "settle.log").resolve()) in str(err.value)
     assert not (run_dir / "manifest.json").exists()
     assert not (run_dir / "settled.restart").exists()
-    assert not list(run_dir.glob("seg*.dump"))
+    assert not list(run_dir.glob("seg*.bin")) and not list(run_dir.glob("seg*.dump"))
 
 
 def test_watchdog_stops_a_running_binary(tmp_path, monkeypatch):
@@ -104,21 +105,29 @@ def finished_run(tmp_path_factory):
 
 
 @pytest.mark.liggghts
-@pytest.mark.parametrize("dump, value", [("seg0002.dump", "nan"), ("seg0001.dump", "-inf"),
+@pytest.mark.parametrize("dump, value", [("seg0002.bin", "nan"), ("seg0001.bin", "-inf"),
                                          ("seg0002.contacts", "nan")])
 def test_reducer_refuses_nan_in_a_dump(finished_run, tmp_path, dump, value):
     run_dir = tmp_path / "run"
     shutil.copytree(finished_run, run_dir)
     (run_dir / "timeseries.nc").unlink(missing_ok=True)
     path = run_dir / dump
-    lines = path.read_text().splitlines()
-    row = lines[12].split()
-    row[4] = value
-    lines[12] = " ".join(row)
-    path.write_text("\n".join(lines) + "\n")
+    if dump.endswith(".bin"):  # binary atom dump: 100-byte header, a chunk length, values
+        data = bytearray(path.read_bytes())
+        offset = 104 + 8 * (3 * 8 + 4)  # atom row 4, column 4 (vx) of the first snapshot
+        data[offset:offset + 8] = np.array([float(value)], "<f8").tobytes()
+        path.write_bytes(bytes(data))
+        where = f": vx = {value} of atom row 4 "
+    else:
+        lines = path.read_text().splitlines()
+        row = lines[12].split()
+        row[4] = value
+        lines[12] = " ".join(row)
+        path.write_text("\n".join(lines) + "\n")
+        where = " line 13 "
     out = run_dir / "profiles.nc"
     log = dump.split(".")[0] + ".log"
-    with pytest.raises(BrokenRunError, match=rf"non-finite value in .*{dump} line 13 .*"
+    with pytest.raises(BrokenRunError, match=rf"non-finite value in .*{dump}(?:{where}).*"
                                              rf"the simulation blew up; see .*{log}"):
         reduce_run(run_dir / "manifest.json", out, bin_width_over_d=1.0)
     assert not out.exists() and not out.with_name("profiles.nc.part").exists()

@@ -224,7 +224,7 @@ def test_full_disk_for_a_moment_redoes_the_segment(tmpfs, reference):
 
     simulate(_scene(), run, controller=ctl, scene_name="disk", log=log)
     text = "\n".join(lines)
-    assert "seg0002.dump.part: " in text and "is run again" in text
+    assert "seg0002.part.bin: " in text and "is run again" in text
     _same_run(reference, run)
 
 
@@ -234,11 +234,11 @@ def test_full_disk_fails_the_job_and_the_rerun_completes(tmpfs, reference):
     finished that is not, and the rerun (disk freed) ends bit-identical."""
     run = tmpfs / "run"
     ctl = FillAfter(tmpfs, 1)
-    with pytest.raises(verify.IncompleteOutputError, match=r"seg0002\.\w+\.part: "):
+    with pytest.raises(verify.IncompleteOutputError, match=r"seg0002\.(part\.bin|\w+\.part): "):
         simulate(_scene(), run, controller=ctl, scene_name="disk", log=lambda _: None)
     state = json.loads((run / "state.json").read_text())
     assert [s["index"] for s in state["segments"]] == [1]
-    assert not list(run.glob("*.part")) and not (run / "seg0002.dump").exists()
+    assert not list(run.glob("*.part*")) and not (run / "seg0002.bin").exists()
     ctl.filler.unlink()
     lines: list[str] = []
     simulate(_scene(), run, controller=_controller(), scene_name="disk", log=lines.append)
@@ -254,8 +254,8 @@ def test_a_recorded_segment_that_is_incomplete_is_redone(tmp_path, reference, da
     shutil.copytree(reference, run)
     (run / "manifest.json").unlink()
     if damage == "cut dump":
-        data = (run / "seg0002.dump").read_bytes()
-        (run / "seg0002.dump").write_bytes(data[:len(data) // 2])
+        data = (run / "seg0002.bin").read_bytes()
+        (run / "seg0002.bin").write_bytes(data[:len(data) // 2])
         redo = 2
     elif damage == "empty restart":
         (run / "seg0003.restart").write_bytes(b"")
@@ -302,7 +302,7 @@ def test_resumed_run_decides_again_under_new_steady_settings(tmp_path):
     back = simulate(scene, edited, controller=loose, scene_name="x", log=quiet)
     assert back["steady"] and back["segments"] == first["segments"]
     extra = {s["index"] for s in again["segments"]} - {s["index"] for s in back["segments"]}
-    assert all(not (edited / f"seg{k:04d}.dump").exists() for k in extra)
+    assert all(not (edited / f"seg{k:04d}.bin").exists() for k in extra)
 
 
 DRIVER = textwrap.dedent("""\

@@ -1,4 +1,4 @@
-"""Stream LIGGGHTS text dumps (``dump custom`` and ``dump local``) snapshot by snapshot.
+"""Stream LIGGGHTS dumps (``dump custom`` text or binary, ``dump local`` text) snapshot by snapshot.
 
 A dump file is a sequence of snapshots, each a short header followed by one block of numbers::
 
@@ -19,6 +19,16 @@ memory held is bounded by one snapshot plus a read buffer. A run split into segm
 (``seg0001.dump``, ``seg0002.dump`` ...) is read as one stream: a snapshot whose timestep is not
 larger than the last one yielded (the first snapshot of a restarted segment repeats the last of
 the previous segment) is dropped.
+
+A file whose name ends in ``.bin`` is LIGGGHTS' binary ``dump custom`` (what the scenes write:
+8 bytes a value, no text to parse), each snapshot::
+
+    int64 timestep, int64 n, int32 triclinic, int32 boundary[6], float64 box[6]
+    (float64 tilt[3] if triclinic), int32 size_one, int32 nchunk,
+    nchunk x (int32 m, float64 values[m])          (the m sum to n * size_one)
+
+It carries no column names: they are ``column_names`` if given, else :data:`ATOM_COLUMNS`
+(the columns the scenes dump) when ``size_one`` matches, else an error.
 """
 
 from __future__ import annotations
@@ -33,7 +43,12 @@ from typing import Iterable, Iterator, Sequence
 import numpy as np
 
 __all__ = ["Snapshot", "DumpFormatError", "iter_snapshots", "read_snapshots",
-           "sorted_segments", "format_snapshot", "CONTACT_COLUMNS"]
+           "sorted_segments", "format_snapshot", "binary_snapshot", "CONTACT_COLUMNS",
+           "ATOM_COLUMNS"]
+
+#: columns of the scenes' atom dumps, in order: exactly what the reducers read
+ATOM_COLUMNS = ("type", "x", "y", "z", "vx", "vy", "vz", "radius")
+_BOUNDARY = {0: "p", 1: "f", 2: "s", 3: "m"}
 
 #: names given to the 12 columns of ``compute pair/gran/local pos id force`` (manual order:
 #: pos, vel, id, force). Verified with LIGGGHTS 3.8: ``f`` is the force acting on particle 1,
@@ -211,6 +226,71 @@ def _read_one(r: _Reader, path: str, column_names: Sequence[str] | None,
                     source=path)
 
 
+def is_binary(path: str | os.PathLike) -> bool:
+    """True for a LIGGGHTS binary dump (the name ends in ``.bin``)."""
+    return str(path).endswith(".bin")
+
+
+_BIN_HEAD = np.dtype([("timestep", "<i8"), ("n", "<i8"), ("triclinic", "<i4"),
+                      ("boundary", "<i4", (6,)), ("box", "<f8", (6,))])
+
+
+def _iter_binary(path: str, column_names: Sequence[str] | None, every: int,
+                 count0: int) -> Iterator[Snapshot | None]:
+    """Snapshots of a binary dump (None for those skipped by ``every``), memory-mapped."""
+    size = os.path.getsize(path)
+    if size == 0:
+        return
+    raw = np.memmap(path, dtype=np.uint8, mode="r")
+    pos, count = 0, count0
+    while pos < size:
+        if pos + _BIN_HEAD.itemsize + 8 > size:
+            raise DumpFormatError(f"{path}: cut inside a snapshot header at byte {pos}")
+        head = raw[pos:pos + _BIN_HEAD.itemsize].view(_BIN_HEAD)[0]
+        pos += _BIN_HEAD.itemsize + (24 if head["triclinic"] else 0)
+        size_one, nchunk = raw[pos:pos + 8].view("<i4")
+        pos += 8
+        n = int(head["n"])
+        if n < 0 or size_one <= 0 or nchunk < 0:
+            raise DumpFormatError(f"{path}: malformed snapshot header before byte {pos}")
+        names = list(column_names) if column_names is not None else (
+            list(ATOM_COLUMNS) if size_one == len(ATOM_COLUMNS) else None)
+        if names is None or len(names) != size_one:
+            raise DumpFormatError(
+                f"{path}: binary snapshots of {size_one} columns; give column_names "
+                f"(granflow's atom dumps have the {len(ATOM_COLUMNS)} {ATOM_COLUMNS})")
+        skip = (count % every) != 0
+        count += 1
+        chunks = []
+        for _ in range(int(nchunk)):
+            if pos + 4 > size:
+                raise DumpFormatError(f"{path}: cut inside timestep {int(head['timestep'])}")
+            m = int(raw[pos:pos + 4].view("<i4")[0])
+            pos += 4
+            if m < 0 or pos + 8 * m > size:
+                raise DumpFormatError(f"{path}: snapshot at timestep "
+                                      f"{int(head['timestep'])} is cut (file of {size} bytes)")
+            if not skip:
+                chunks.append(raw[pos:pos + 8 * m].view("<f8"))
+            pos += 8 * m
+        if skip:
+            yield None
+            continue
+        data = np.concatenate(chunks) if chunks else np.empty(0)
+        if data.size != n * size_one:
+            raise DumpFormatError(f"{path}: snapshot at timestep {int(head['timestep'])} "
+                                  f"holds {data.size} values, the header says {n} x {size_one}")
+        data = data.reshape(n, size_one)
+        b = head["boundary"]
+        boundary = tuple(_BOUNDARY.get(int(b[2 * k]), "?") + _BOUNDARY.get(int(b[2 * k + 1]), "?")
+                         for k in range(3))
+        yield Snapshot(timestep=int(head["timestep"]), box=np.array(head["box"]).reshape(3, 2),
+                       boundary=boundary,
+                       columns={name: np.ascontiguousarray(data[:, j])
+                                for j, name in enumerate(names)},
+                       kind="atoms", source=path)
+
+
 def iter_snapshots(files: str | os.PathLike | Iterable[str | os.PathLike], *,
                    column_names: Sequence[str] | None = None,
                    every: int = 1) -> Iterator[Snapshot]:
@@ -219,8 +299,8 @@ def iter_snapshots(files: str | os.PathLike | Iterable[str | os.PathLike], *,
     Parameters
     ----------
     files : path or iterable of paths
-        Dump files (``dump custom`` or ``dump local`` text format), read in the given order
-        as one stream (segments of one run).
+        Dump files (``dump custom`` or ``dump local`` text format, or binary ``dump custom``
+        named ``*.bin``), read in the given order as one stream (segments of one run).
     column_names : sequence of str, optional
         Names to give the columns instead of those in the ``ITEM: ATOMS``/``ITEM: ENTRIES``
         header, e.g. :data:`CONTACT_COLUMNS` for a ``pair/gran/local pos id force`` dump.
@@ -239,6 +319,19 @@ def iter_snapshots(files: str | os.PathLike | Iterable[str | os.PathLike], *,
     count = 0
     for path in files:
         path = str(path)
+        if is_binary(path):
+            for snap in _iter_binary(path, column_names, every, count):
+                count += 1
+                if snap is None:
+                    continue
+                if last is not None and snap.timestep <= last:
+                    if snap.timestep < last:
+                        warnings.warn(f"{path}: timestep {snap.timestep} after {last}; "
+                                      "snapshot dropped", stacklevel=2)
+                    continue
+                last = snap.timestep
+                yield snap
+            continue
         with open(path, "rb") as fh:
             r = _Reader(fh)
             while True:
@@ -305,3 +398,23 @@ def format_snapshot(timestep: int, columns: dict[str, np.ndarray], box, *,
     if n:
         np.savetxt(buf, data, fmt=fmt)
     return head + buf.getvalue()
+
+
+def binary_snapshot(timestep: int, columns: dict[str, np.ndarray], box, *,
+                    boundary: Sequence[int] = (0, 0, 0, 0, 1, 3), nchunk: int = 1) -> bytes:
+    """One snapshot in LIGGGHTS' binary ``dump custom`` format (for tests and benchmarks).
+
+    ``boundary`` holds LIGGGHTS' codes (0 p, 1 f, 2 s, 3 m) of xlo xhi ylo yhi zlo zhi;
+    ``nchunk`` splits the rows into that many records, as an MPI run writes one per rank.
+    """
+    names = list(columns)
+    data = np.column_stack([np.asarray(columns[k], "<f8") for k in names])
+    n, size_one = data.shape
+    head = np.zeros(1, _BIN_HEAD)
+    head["timestep"], head["n"] = timestep, n
+    head["boundary"] = np.asarray(boundary)
+    head["box"] = np.asarray(box, float).reshape(6)
+    parts = [head.tobytes(), np.array([size_one, nchunk], "<i4").tobytes()]
+    for rows in np.array_split(data, nchunk):
+        parts += [np.array([rows.size], "<i4").tobytes(), rows.astype("<f8").tobytes()]
+    return b"".join(parts)

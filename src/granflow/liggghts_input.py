@@ -22,12 +22,12 @@ from string import Template
 
 import numpy as np
 
-from granflow import __version__, floor
+from granflow import __version__, dump, floor
 from granflow.bed import InitialPack, RoughBed, loose_lattice, random_sequential_adsorption
 from granflow.scene import G, Scene
 
-#: columns of the atom dump: exactly what the reducers read
-ATOM_COLUMNS = ("type", "x", "y", "z", "vx", "vy", "vz", "radius")
+#: columns of the atom dump: exactly what the reducers read (one home: granflow.dump)
+ATOM_COLUMNS = dump.ATOM_COLUMNS
 #: columns of compute pair/gran/local (pos id force): x1 y1 z1 x2 y2 z2 id1 id2 periodic fx fy fz
 CONTACT_COLUMNS = 12
 FLOW_TYPE = 1
@@ -193,6 +193,9 @@ def segment_input(scene: Scene, *, segment: int, restart_in: str, restart_out: s
         delete_block=delete_block, vibration_block=vibration_block,
         sample_every=scene.sample_every, contact_every=scene.contact_sample_every,
         atom_dump=atom_dump, contact_dump=contact_dump, segment_steps=segment_steps,
+        atom_dump_format=("# binary dump (.bin): full double precision, no text to format"
+                          if dump.is_binary(atom_dump) else
+                          'dump_modify     atoms format "%d %.9g %.9g %.9g %.9g %.9g %.9g %.6g"'),
         restart_out=restart_out,
     )
 

@@ -20,7 +20,7 @@ import numpy as np
 import xarray as xr
 
 from granflow import hstop, profiles, provenance, steady
-from granflow.dump import iter_snapshots
+from granflow.dump import is_binary, iter_snapshots
 from granflow.liggghts_input import BED_TYPE
 from granflow.scene import G, Scene
 from granflow.simulate import (Action, RunState, atomic_write_text, averaging_action,
@@ -37,13 +37,25 @@ _NOT_FINITE = re.compile(rb"nan|inf", re.IGNORECASE)
 
 
 def check_finite(path: str | Path, log_file: str | Path | None = None) -> None:
-    """Raise :class:`BrokenRunError` if the text dump ``path`` holds a NaN or an inf.
+    """Raise :class:`BrokenRunError` if the dump ``path`` holds a NaN or an inf.
 
     The dump readers would average such a value away (or into every bin); a broken
-    simulation must never become a plausible profile. A byte scan, no parsing.
+    simulation must never become a plausible profile. A byte scan of a text dump, a check of
+    every value of a binary one.
     """
     path = Path(path)
     if path.stat().st_size == 0:
+        return
+    where = f"; see {log_file}" if log_file else ""
+    if is_binary(path):
+        for snap in iter_snapshots([path]):
+            for name, col in snap.columns.items():
+                bad = np.flatnonzero(~np.isfinite(col))
+                if bad.size:
+                    raise BrokenRunError(
+                        f"non-finite value in {path}: {name} = {float(col[bad[0]])!r} of atom row "
+                        f"{bad[0] + 1} at timestep {snap.timestep}: the simulation blew "
+                        f"up{where}")
         return
     with open(path, "rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
         m = _NOT_FINITE.search(mm)
@@ -53,7 +65,6 @@ def check_finite(path: str | Path, log_file: str | Path | None = None) -> None:
         start = mm.rfind(b"\n", 0, m.start()) + 1
         end = mm.find(b"\n", m.end())
         line = mm[start:end if end >= 0 else len(mm)].decode(errors="replace").strip()
-    where = f"; see {log_file}" if log_file else ""
     raise BrokenRunError(f"non-finite value in {path} line {line_no} ({line[:120]!r}): "
                          f"the simulation blew up{where}")
 

@@ -352,8 +352,15 @@ def simulate(scene: Scene, run_dir: str | Path, *, controller: Controller,
 
 
 def _segment_files(run_dir: Path, index: int) -> list[Path]:
-    return [run_dir / f"seg{index:04d}.{ext}" for ext in ("dump", "contacts", "restart", "in",
+    return [run_dir / f"seg{index:04d}.{ext}" for ext in ("bin", "contacts", "restart", "in",
                                                           "log")]
+
+
+def _in_progress(name: str) -> str:
+    """The in-progress name of a segment output: ``.part`` before the suffix LIGGGHTS reads
+    its format from (``seg0001.part.bin`` stays binary), else appended."""
+    stem, dot, ext = name.rpartition(".")
+    return f"{stem}.part.bin" if dot and ext == "bin" else name + ".part"
 
 
 def _verify_segment(scene: Scene, run_dir: Path, atom_dump: Path, contact_dump: Path,
@@ -486,17 +493,16 @@ def _simulate(scene: Scene, run_dir: Path, *, controller: Controller, scene_name
             action = controller.after_segment(scene, run_dir, state)
             continue
         restart_in = "settled.restart" if k == 1 else f"seg{k - 1:04d}.restart"
-        names = {"atom_dump": f"seg{k:04d}.dump", "contact_dump": f"seg{k:04d}.contacts",
+        names = {"atom_dump": f"seg{k:04d}.bin", "contact_dump": f"seg{k:04d}.contacts",
                  "restart_out": f"seg{k:04d}.restart"}
+        parts = {key: run_dir / _in_progress(name) for key, name in names.items()}
         text = liggghts_input.segment_input(
             scene, segment=k, restart_in=restart_in,
-            restart_out=names["restart_out"] + ".part",
-            atom_dump=names["atom_dump"] + ".part",
-            contact_dump=names["contact_dump"] + ".part", segment_steps=seg_steps,
+            restart_out=parts["restart_out"].name, atom_dump=parts["atom_dump"].name,
+            contact_dump=parts["contact_dump"].name, segment_steps=seg_steps,
             delete_above=delete_above if (k == 1 and restart_from is not None) else None,
             scene_name=scene_name)
         (run_dir / f"seg{k:04d}.in").write_text(text)
-        parts = {key: run_dir / (name + ".part") for key, name in names.items()}
         for attempt in (1, 2):
             progress.start(f"segment {k} ({phase})", state.t_now,
                            state.t_settled + scene.timing.max_time + scene.timing.average_time)
@@ -509,11 +515,13 @@ def _simulate(scene: Scene, run_dir: Path, *, controller: Controller, scene_name
             except IncompleteOutputError as err:
                 for path in parts.values():
                     path.unlink(missing_ok=True)
+                why = (f"{err} (a full disk or a killed writer?): segment {k} is not "
+                       "counted as finished")
                 if attempt == 2:
-                    raise
-                log(f"[{label}] segment {k}: {err}")
+                    raise IncompleteOutputError(f"{why}; a rerun runs it again") from None
+                log(f"[{label}] segment {k}: {why}; it is run again")
         for key in ("atom_dump", "contact_dump", "restart_out"):
-            os.replace(run_dir / (names[key] + ".part"), run_dir / names[key])
+            os.replace(parts[key], run_dir / names[key])
         state.segments.append(Segment(index=k, steps=seg_steps,
                                       t_end=state.t_now + seg_steps * scene.dt,
                                       atom_dump=names["atom_dump"],

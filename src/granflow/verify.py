@@ -16,12 +16,14 @@ A failed check raises :class:`IncompleteOutputError` naming the file and what is
 
 from __future__ import annotations
 
+import math
 import mmap
 import re
 import struct
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 
@@ -34,8 +36,7 @@ class IncompleteOutputError(RuntimeError):
 
 
 def _fail(path: Path, what: str) -> None:
-    raise IncompleteOutputError(f"{path}: {what} (a full disk or a killed writer?); the "
-                                "segment is not counted as finished and is run again")
+    raise IncompleteOutputError(f"{path}: {what}")
 
 
 @dataclass(frozen=True)
@@ -82,12 +83,14 @@ def check_text_dump(path: str | Path, steps: int | None = None,
     with open(path, "rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
         raw = np.frombuffer(mm, dtype=np.uint8)
         try:
+            blank = (raw == 32) | (raw == 9) | (raw == 10) | (raw == 13)
+            if blank.all():
+                _fail(path, "no snapshot (the file is blank)")
             if raw[-1] != 10:
                 _fail(path, "the last line is cut (no final newline)")
             ends = np.flatnonzero(raw == 10)
             starts = np.concatenate(([0], ends[:-1] + 1))
             # numbers per line: starts of non-blank runs between line starts and ends
-            blank = (raw == 32) | (raw == 9) | (raw == 10) | (raw == 13)
             prev_blank = np.empty_like(blank)
             prev_blank[0] = True
             prev_blank[1:] = blank[:-1]
@@ -169,7 +172,7 @@ def check_binary_dump(path: str | Path, steps: int | None = None,
 def check_dump(path: str | Path, steps: int | None = None,
                every: int | None = None) -> DumpCheck:
     """:func:`check_binary_dump` for a ``.bin`` file, else :func:`check_text_dump`."""
-    if str(path).endswith(".bin") or str(path).endswith(".bin.part"):
+    if str(path).endswith(".bin"):
         return check_binary_dump(path, steps, every)
     return check_text_dump(path, steps, every)
 
@@ -223,3 +226,79 @@ def check_restart_readable(path: str | Path, n_atoms: int | None = None) -> int:
     if n_atoms is not None and got != n_atoms:
         _fail(path, f"holds {got} atoms, expected {n_atoms}")
     return got
+
+
+# ---- the inputs of ``granflow reduce`` -------------------------------------------------------
+#: columns an atom dump must have for the depth profiles
+ATOM_COLUMNS = ("x", "y", "z", "vx", "vy", "vz", "radius")
+#: most z bins a reduction may allocate (a stray bead at z = 1e9 m must not ask for TiB)
+MAX_BINS = 100_000
+
+
+def check_reduce_inputs(dumps: Sequence[str | Path], contacts: Sequence[str | Path] = (), *,
+                        z0: float, width: float | None, bed_type: int | None = None,
+                        max_bins: int = MAX_BINS) -> dict[str, float]:
+    """Check the files of a reduction before any output is opened; return what was found.
+
+    Every file must be a whole dump (:func:`check_dump`), every number finite, every atom
+    snapshot non-empty with the columns of :data:`ATOM_COLUMNS` (and ``type`` when
+    ``bed_type`` is given), every radius > 0, and the z range over ``width`` (default: half
+    the median flowing diameter) at most ``max_bins`` bins. The messages name the file.
+
+    Returns
+    -------
+    dict
+        ``d`` (median flowing bead diameter of the first snapshot), ``z_min``, ``z_max``.
+    """
+    from granflow.dump import CONTACT_COLUMNS, iter_snapshots
+
+    if not dumps:
+        raise ValueError("no atom dump given")
+    z_min, z_max, d = math.inf, -math.inf, None
+    for path in dumps:
+        check_dump(path)
+        for snap in iter_snapshots([path]):
+            need = ATOM_COLUMNS + (("type",) if bed_type is not None else ())
+            missing = [c for c in need if c not in snap]
+            if missing:
+                raise ValueError(f"{path}: snapshot at timestep {snap.timestep} has no "
+                                 f"column(s) {missing}; an atom dump needs {list(need)}")
+            if snap.n <= 0:
+                raise ValueError(f"{path}: snapshot at timestep {snap.timestep} holds "
+                                 f"{snap.n} atoms; at least one is needed")
+            for name, col in snap.columns.items():
+                bad = np.flatnonzero(~np.isfinite(col))
+                if bad.size:
+                    raise ValueError(f"{path}: snapshot at timestep {snap.timestep}, atom "
+                                     f"row {bad[0] + 1}: {name} = {col[bad[0]]!r}; every "
+                                     "value must be finite")
+            r = snap["radius"]
+            if (r <= 0).any():
+                i = int(np.flatnonzero(r <= 0)[0])
+                raise ValueError(f"{path}: snapshot at timestep {snap.timestep}, atom row "
+                                 f"{i + 1}: radius = {r[i]!r}; a radius must be > 0 m")
+            if d is None:
+                flow = r if bed_type is None else r[snap["type"] != bed_type]
+                if flow.size == 0:
+                    raise ValueError(f"{path}: the first snapshot holds only bed atoms "
+                                     f"(type {bed_type})")
+                d = 2 * float(np.median(flow))
+            z = snap["z"]
+            z_min, z_max = min(z_min, float(z.min())), max(z_max, float(z.max()))
+    assert d is not None
+    w = width if width is not None else d / 2
+    span = max(z_max, z0) - min(z_min, z0) + d
+    if span / w > max_bins:
+        raise ValueError(f"z spans {min(z_min, z0):.6g} .. {max(z_max, z0):.6g} m: "
+                         f"{span / w:.3g} bins of {w:.3g} m, more than the {max_bins} "
+                         "allowed (a stray bead or a tiny --width?)")
+    for path in contacts:
+        check_dump(path)
+        for snap in iter_snapshots([path], column_names=CONTACT_COLUMNS):
+            for name, col in snap.columns.items():
+                bad = np.flatnonzero(~np.isfinite(col))
+                if bad.size:
+                    raise ValueError(f"{path}: snapshot at timestep {snap.timestep}, entry "
+                                     f"{bad[0] + 1}: {name} = {col[bad[0]]!r}; every value "
+                                     "must be finite")
+    return {"d": d, "z_min": z_min, "z_max": z_max}
