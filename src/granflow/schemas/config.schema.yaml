@@ -76,6 +76,13 @@ properties:
       allow_unstable_dt: {type: boolean, default: false}
       launch_theta: {type: number, minimum: 0, exclusiveMaximum: 90, default: 0.0, description: "deg; gravity scenes and h_stop probes first flow at this steeper angle (0: off)"}
       launch_time: {type: number, minimum: 0, default: 0.5, description: s held at launch_theta}
+  limits:
+    description: what a config may ask of the disk (granflow.config.check_consistency)
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      max_dump_gb: {type: number, exclusiveMinimum: 0, default: 50, description: "largest predicted atom dump of one scene (GB); a config predicting more is refused"}
   steady:
     description: steady-state test (granflow.steady), Section 2.2 of the paper
     type: object
@@ -103,7 +110,7 @@ properties:
           required: [id, lambda_over_d, theta, gamma]
           properties:
             id: {type: string, pattern: "^[A-Za-z0-9_]+$"}
-            lambda_over_d: {type: number, exclusiveMinimum: 0}
+            lambda_over_d: {type: number, minimum: 1, description: "bed sphere diameter / d: bed spheres are not smaller than a bead"}
             theta: {type: array, items: {type: number, minimum: 0, exclusiveMaximum: 90}, minItems: 1}
             gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1}
       rows:
@@ -119,10 +126,10 @@ properties:
                 theta: {type: array, items: {type: number}, minItems: 1}
                 gamma: {type: array, items: {type: number}, minItems: 1}
       h_max_over_d: {type: number, exclusiveMinimum: 0, default: 30, description: starting (flowing) height h/d}
-      h_min_over_d: {type: number, exclusiveMinimum: 0, default: 1.5, description: smallest probed h/d}
+      h_min_over_d: {type: number, exclusiveMinimum: 0, default: 1.5, description: smallest probed h/d above the layer that fills the bed gaps}
       tolerance_over_d: {type: number, exclusiveMinimum: 0, default: 0.5, description: bracket half width in h/d}
       max_probes: {type: integer, minimum: 2, default: 10}
-      probe_time: {type: number, exclusiveMinimum: 0, default: 3.0, description: s of flow per probe at most}
+      probe_time: {type: number, exclusiveMinimum: 0, default: 3.0, description: "s of flow per probe at most (a probe undecided there is reported undecided)"}
       window: {type: number, exclusiveMinimum: 0, default: 0.5, description: s}
       threshold: {type: number, exclusiveMinimum: 0, default: 0.01, description: arrest below this mean v_x / sqrt(gd)}
   analysis:
@@ -155,7 +162,7 @@ properties:
       base_over_d: {type: number, exclusiveMinimum: 0, default: 8, description: side of the square base of the dt runs (d)}
       bases_over_d: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 1, default: [6, 8, 12], description: bases of the base-area runs (d)}
       h_over_d: {type: number, exclusiveMinimum: 0, default: 12, description: pile height of the flow runs (d)}
-      lambda_over_d: {type: number, exclusiveMinimum: 0, default: 3}
+      lambda_over_d: {type: number, minimum: 1, default: 3, description: "bed spheres are not smaller than a bead"}
       gravity:
         type: object
         additionalProperties: false
@@ -220,7 +227,7 @@ properties:
       properties:
         id: {type: string, pattern: "^[A-Za-z0-9_]+$"}
         regime: {enum: [gravity, vibration]}
-        lambda_over_d: {type: number, exclusiveMinimum: 0}
+        lambda_over_d: {type: number, minimum: 1, description: "bed sphere diameter / d: bed spheres are not smaller than a bead"}
         theta: {type: number, minimum: 0, exclusiveMaximum: 90, description: tilt (deg)}
         N: {type: array, items: {type: integer, minimum: 1}, minItems: 1}
         gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1}
