@@ -249,3 +249,23 @@ def test_gap_fill_height_known_answer():
     assert n / per_d > fill + 1.5 - 1e-9
     with pytest.raises(ValueError, match="coverage"):
         hstop.gap_fill_height_over_d(3.0, 1.2)
+
+
+def test_probe_controller_reports_undecided_at_the_cap(monkeypatch, tmp_path):
+    """A probe still decelerating at probe_time is 'done' but undecided, not flowing."""
+    from types import SimpleNamespace
+
+    from granflow import runs
+
+    ts = probe_ts(lambda t: 0.5 * SQRT_GD * np.exp(-t / 0.8), t_max=1.2, noise=1e-6)
+    monkeypatch.setattr(runs, "run_time_series", lambda scene, run_dir, state: ts)
+    scene = SimpleNamespace(d=D, dt=1e-3, timing=SimpleNamespace(segment_time=0.5),
+                            steps=lambda t: int(round(t / 1e-3)))
+    ctl = runs.ProbeController(threshold=0.01, window=0.5, probe_time=3.0)
+    early = SimpleNamespace(segments=[1], t_settled=0.0, t_now=1.2, verdict=None)
+    assert ctl.after_segment(scene, tmp_path, early) == "continue"
+    assert not early.verdict["decided"]
+    capped = SimpleNamespace(segments=[1], t_settled=0.0, t_now=2.8, verdict=None)
+    assert ctl.after_segment(scene, tmp_path, capped) == "done"
+    assert not capped.verdict["decided"] and not capped.verdict["flowing"]
+    assert "undecided at the probe time limit" in capped.verdict["reason"]
