@@ -277,6 +277,11 @@ def hstop_step(previous: str | Path | None, output: str | Path, *, scene_params:
     probe_root = Path(probe_root)
     if previous is None:
         n_min = lowest_probe_n(scene_params, n_min, n_max, probe_root)
+        if n_min >= n_max:
+            raise hstop.BracketError(
+                f"the lowest probe ({n_min} beads: hstop.h_min_over_d above the layer that "
+                f"fills the bed gaps) is not below the starting probe ({n_max} beads, "
+                "hstop.h_max_over_d): raise h_max_over_d")
         bracket, record = hstop.start(n_max=n_max, n_min=n_min), {"probes": []}
     else:
         record = json.loads(Path(previous).read_text())
