@@ -50,7 +50,7 @@ def _set(data, path, value):
     (("material", "d"), 0, r"'material.d' = 0: must be > 0"),
     (("material", "restitution"), 1.5, r"'material.restitution' = 1.5: must be <= 1"),
     (("material", "restitution"), 0, r"'material.restitution' = 0: must be > 0"),
-    (("grid", 0, "lambda_over_d"), 0, r"'grid\[0\].lambda_over_d' = 0: must be > 0"),
+    (("grid", 0, "lambda_over_d"), 0, r"'grid\[0\].lambda_over_d' = 0: must be >= 1"),
     (("material", "youngs_modulus"), 1e5, r"'material.youngs_modulus' = 100000.0: must be >= 5"),
     (("fidelity",), "fast", r"'fidelity' = 'fast'"),
     (("material", "colour"), "red", r"unknown key\(s\) \['colour'\] in config key 'material'"),

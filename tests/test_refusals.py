@@ -46,7 +46,7 @@ def _set(data, path, value):
      r"config key 'rows.g24a.gamma\[0\]' = -0.5: must be >= 0"),
     (("vibration", "frequency"), -40.8, r"'vibration.frequency' = -40.8: must be > 0"),
     (("material", "d"), -0.006, r"'material.d' = -0.006: must be > 0"),
-    (("grid", 0, "lambda_over_d"), -3, r"'grid\[0\].lambda_over_d' = -3: must be > 0"),
+    (("grid", 0, "lambda_over_d"), -3, r"'grid\[0\].lambda_over_d' = -3: must be >= 1"),
     (("material", "restitution"), -0.2, r"'material.restitution' = -0.2: must be > 0"),
     (("material", "restitution"), 1.0001, r"'material.restitution' = 1.0001: must be <= 1"),
     (("grid", 0, "N"), [0], r"'grid\[0\].N\[0\]' = 0: must be >= 1"),

@@ -12,6 +12,8 @@ timing:
   contact_samples_per_period: 1
   launch_theta: 30.0   # gravity scenes and h_stop probes flow at 30 deg first, then tilt down
   launch_time: 0.5
+# two steady windows fit in max_time (0.98 s), or no smoke scene could be called steady
+steady: {window: 0.245}
 profiles: {bin_width_over_d: 1.0}
 parallel: {beads_per_rank: 3000, max_ranks: 1}
 rows:

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import sys
 from pathlib import Path
-from typing import Sequence
+from typing import Callable, Sequence
 
 from granflow import __version__
 
@@ -39,15 +41,29 @@ def _cmd_scene(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_reduce(args: argparse.Namespace) -> int:
-    from granflow import profiles, provenance
-    from granflow.dump import iter_snapshots
+def _same_file(a: str | Path, b: str | Path) -> bool:
+    try:
+        return Path(a).resolve() == Path(b).resolve() or os.path.samefile(a, b)
+    except OSError:
+        return False
 
-    first = next(iter_snapshots(args.dumps))
-    r = first["radius"]
-    flow = r if args.bed_type is None else r[first["type"] != args.bed_type]
-    d = 2 * float(sorted(flow)[len(flow) // 2])
+
+def _cmd_reduce(args: argparse.Namespace) -> int:
+    from granflow import profiles, provenance, verify
+
+    out = Path(args.output)
+    for path in [*args.dumps, *(args.contacts or [])]:
+        if _same_file(path, out):
+            raise ValueError(f"-o {out} is also an input: the output must be a new file")
+        if not Path(path).is_file():
+            raise ValueError(f"{path}: no such file")
+    if out.is_dir():
+        raise ValueError(f"-o {out} is a directory: give the netCDF file to write")
     z0 = args.z0 if args.z0 is not None else 0.0
+    # every input read and checked before the output is opened
+    found = verify.check_reduce_inputs(args.dumps, args.contacts or [], z0=z0,
+                                       width=args.width, bed_type=args.bed_type)
+    d = found["d"]
     width = args.width if args.width is not None else d / 2
     ds = profiles.depth_profiles(args.dumps, args.contacts or None, z0=z0, bin_width=width,
                                  density=args.density, dt=args.dt, d=d,
@@ -101,9 +117,39 @@ def _cmd_headline(args: argparse.Namespace) -> int:
     return 0
 
 
+def _number(low: float | None = None, *, strict: bool = True,
+            integer: bool = False) -> Callable[[str], float]:
+    """An argparse type: a finite number (an integer), above ``low`` when given."""
+    what = "an integer" if integer else "a finite number"
+    if low is not None:
+        what += f" {'>' if strict else '>='} {low:g}"
+
+    def parse(text: str) -> float:
+        try:
+            value = int(text) if integer else float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r}: must be {what}") from None
+        if not math.isfinite(value) or (low is not None and (
+                value <= low if strict else value < low)):
+            raise argparse.ArgumentTypeError(f"{text!r}: must be {what}")
+        return value
+
+    parse.__name__ = what  # argparse names the type in its messages
+    return parse
+
+
+class _Parser(argparse.ArgumentParser):
+    """Usage errors in one line, pointing at ``-h``."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(2, f"{self.prog}: {message} (see {self.prog} -h)\n")
+
+
 def parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="granflow", description=__doc__)
+    ap = _Parser(prog="granflow", description=__doc__)
     ap.add_argument("--version", action="version", version=f"granflow {__version__}")
+    ap.add_argument("--debug", action="store_true",
+                    help="show the Python traceback of an error")
     sub = ap.add_subparsers(dest="command", required=True)
 
     sc = sub.add_parser("scene", help="write the LIGGGHTS input and bed of one scene")
@@ -117,13 +163,18 @@ def parser() -> argparse.ArgumentParser:
     rd.add_argument("dumps", nargs="+", help="dump custom files (type x y z vx vy vz radius)")
     rd.add_argument("-o", "--output", required=True, help="profiles.nc to write")
     rd.add_argument("--contacts", nargs="*", help="dump local files of pair/gran/local")
-    rd.add_argument("--z0", type=float, help="bed top (m), z is measured from it (default 0)")
-    rd.add_argument("--width", type=float, help="bin width (m), default d/2")
-    rd.add_argument("--bed-type", type=int, help="atom type of the bed, excluded")
-    rd.add_argument("--n-bed", type=int, default=0, help="contact ids <= this are bed atoms")
-    rd.add_argument("--bed-diameter", type=float, help="bed sphere diameter (m)")
-    rd.add_argument("--density", type=float, default=2500.0, help="kg/m^3 (default 2500)")
-    rd.add_argument("--dt", type=float, default=1.0, help="time step (s) for the time axis")
+    rd.add_argument("--z0", type=_number(), help="bed top (m), z is measured from it "
+                                                 "(default 0)")
+    rd.add_argument("--width", type=_number(0), help="bin width (m), default d/2")
+    rd.add_argument("--bed-type", type=_number(1, strict=False, integer=True),
+                    help="atom type of the bed, excluded")
+    rd.add_argument("--n-bed", type=_number(0, strict=False, integer=True), default=0,
+                    help="contact ids <= this are bed atoms")
+    rd.add_argument("--bed-diameter", type=_number(0), help="bed sphere diameter (m)")
+    rd.add_argument("--density", type=_number(0), default=2500.0,
+                    help="kg/m^3 (default 2500)")
+    rd.add_argument("--dt", type=_number(0), default=1.0,
+                    help="time step (s) for the time axis")
     rd.set_defaults(func=_cmd_reduce)
 
     hl = sub.add_parser("headline", help="README thumbnails and fit table from a finished run")
@@ -137,20 +188,28 @@ def parser() -> argparse.ArgumentParser:
     es.add_argument("--config-override", action="append", metavar="KEY=VALUE",
                     help="override one key, e.g. fidelity=smoke or timing.dt=5.0e-5 "
                          "(repeatable)")
-    es.add_argument("--throughput", type=float,
+    es.add_argument("--throughput", type=_number(0),
                     help="flowing particle-steps per second on one rank "
                          "(default: granflow.cost.THROUGHPUT_1RANK)")
-    es.add_argument("--cores", type=int, default=2, help="cores for the wall-time line")
+    es.add_argument("--cores", type=_number(1, strict=False, integer=True), default=2,
+                    help="cores for the wall-time line")
     es.set_defaults(func=_cmd_estimate)
     return ap
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run one command; an error is one line naming the file or key (``--debug``: traceback)."""
     args = parser().parse_args(argv)
     try:
         return int(args.func(args))
-    except (ValueError, OSError) as err:
-        print(f"granflow {args.command}: {err}", file=sys.stderr)
+    except Exception as err:  # noqa: BLE001 - no traceback for the user without --debug
+        if args.debug:
+            raise
+        known = (ValueError, OSError, RuntimeError, KeyError)
+        text = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        hint = "" if isinstance(err, known) else \
+            f" ({type(err).__name__}; run with --debug for the traceback)"
+        print(f"granflow {args.command}: {text}{hint}", file=sys.stderr)
         return 2
 
 

@@ -5,11 +5,28 @@ preset named by ``fidelity`` (``config/presets/<fidelity>.yaml``): any single kn
 preset can be overridden. The merged config is validated against the JSON schema
 ``granflow/schemas/config.schema.yaml``, which also fills defaults and refuses unknown keys.
 Errors name the key, the value and the allowed range.
+
+What is refused, one rule per class (issue 16; config/README.md lists them):
+
+* **YAML**: a syntax error, a top level that is not a mapping, or a key given twice in one
+  mapping (the second would silently replace the first) -- named with the file and line.
+* **finiteness** (:func:`check_finite`): every number anywhere in the config must be finite;
+  a NaN or an infinity is refused with its key before any other check can blame another key.
+* **types and ranges**: the JSON schema (each key's own range).
+* **cross-key consistency** (:func:`check_consistency`): a segment covers at least one
+  vibration period and ``MIN_SEGMENT_STEPS`` steps; ``max_time`` and ``hstop.probe_time`` hold
+  two steady windows; the requested ``dt`` is not lowered by more than ``MAX_DT_LOWERING`` to
+  fit ``samples_per_period``; ``h_max_over_d > h_min_over_d``; a scene's predicted atom dump
+  is at most ``limits.max_dump_gb``.
+* **rows**: ``rows`` and ``hstop.rows`` name existing grid ids and values of their grid row.
+* **collisions** (:func:`granflow.sweep.points`, :func:`granflow.sweep.hstop_cases`): two
+  distinct scenes (or h_stop cases) whose names, and so directories, are the same.
 """
 
 from __future__ import annotations
 
 import copy
+import math
 from importlib import resources
 from pathlib import Path
 from typing import Any, Iterator, Mapping
@@ -20,6 +37,49 @@ import yaml
 
 class ConfigError(ValueError):
     """The configuration is invalid; the message names key, value and what is allowed."""
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """A safe YAML loader refusing a key given twice in one mapping."""
+
+
+def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bool = False):
+    seen: dict[Any, Any] = {}
+    for key_node, _value in node.value:
+        key = loader.construct_object(key_node, deep=True)
+        if key in seen:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"key {key!r} is given twice (first at line "
+                            f"{seen[key].start_mark.line + 1}); the second would replace "
+                            "the first", key_node.start_mark)
+        seen[key] = key_node
+    return loader.construct_mapping(node, deep=deep)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
+                                 _construct_mapping)
+
+
+def read_yaml(path: str | Path) -> dict[str, Any]:
+    """A YAML config file as a mapping; :class:`ConfigError` naming the file otherwise."""
+    path = Path(path)
+    try:
+        data = yaml.load(path.read_text(), Loader=_UniqueKeyLoader)  # noqa: S506 (safe)
+    except yaml.YAMLError as err:
+        where = ""
+        mark = getattr(err, "problem_mark", None)
+        if mark is not None:
+            where = f" line {mark.line + 1}"
+        problem = getattr(err, "problem", None) or str(err)
+        raise ConfigError(f"{path}{where}: {problem}") from None
+    except OSError as err:
+        raise ConfigError(f"{path}: cannot read it ({err.strerror or err})") from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: the top level must be a mapping of keys, "
+                          f"not a {type(data).__name__}")
+    return data
 
 
 def schema() -> dict[str, Any]:
@@ -44,7 +104,7 @@ def load_preset(fidelity: str, presets_dir: str | Path) -> dict[str, Any]:
         names = sorted(p.stem for p in Path(presets_dir).glob("*.yaml"))
         raise ConfigError(f"config key 'fidelity' = {fidelity!r}: no preset {path}; "
                           f"allowed: {names}")
-    return yaml.safe_load(path.read_text()) or {}
+    return read_yaml(path)
 
 
 def _key(path: Iterator[Any]) -> str:
@@ -91,8 +151,34 @@ def _validator_with_defaults() -> type:
     return jsonschema.validators.extend(base, {"properties": set_defaults})
 
 
+def _walk(node: Any, path: tuple) -> Iterator[tuple[tuple, Any]]:
+    if isinstance(node, Mapping):
+        for key, value in node.items():
+            yield from _walk(value, path + (key,))
+    elif isinstance(node, (list, tuple)):
+        for i, value in enumerate(node):
+            yield from _walk(value, path + (i,))
+    else:
+        yield path, node
+
+
+def check_finite(config: Mapping[str, Any]) -> None:
+    """The finiteness rule: refuse every NaN or infinity in ``config``, naming its key.
+
+    One rule for every numeric key, present and future: a non-finite number cannot be a
+    time, a size, a tolerance or a material constant, and passed on it fails far from its
+    cause (or not at all).
+    """
+    bad = [(_key(iter(path)), value) for path, value in _walk(config, ())
+           if isinstance(value, float) and not math.isfinite(value)]
+    if bad:
+        raise ConfigError("invalid configuration:\n  " + "\n  ".join(
+            f"config key '{key}' = {value!r}: must be a finite number" for key, value in bad))
+
+
 def validate(config: Mapping[str, Any]) -> dict[str, Any]:
     """Validate a merged config, fill its defaults, and return it; raise :class:`ConfigError`."""
+    check_finite(config)
     data = copy.deepcopy(dict(config))
     validator = _validator_with_defaults()(schema())
     errors = sorted(validator.iter_errors(data), key=lambda e: list(e.absolute_path))
@@ -100,7 +186,77 @@ def validate(config: Mapping[str, Any]) -> dict[str, Any]:
         raise ConfigError("invalid configuration:\n  " +
                           "\n  ".join(_describe(e) for e in errors))
     _check_rows(data)
+    check_finite(data)  # the defaults too
+    check_consistency(data)
+    from granflow import sweep  # the names of the scenes: collisions are refused there
+
+    sweep.points(data)
+    sweep.hstop_cases(data)
     return data
+
+
+#: a segment covers at least this many time steps
+MIN_SEGMENT_STEPS = 10
+#: samples_per_period may lower the requested dt by at most this factor
+MAX_DT_LOWERING = 2.0
+#: bytes per bead per snapshot of the text atom dump (8 columns of %.9g)
+DUMP_BYTES_PER_ATOM = 90
+
+
+def check_consistency(config: Mapping[str, Any]) -> None:
+    """Cross-key checks: what each key allows depends on others (see the module docstring)."""
+    t, st, hs = config["timing"], config["steady"], config["hstop"]
+    period = 1.0 / config["vibration"]["frequency"]
+    k = t["samples_per_period"]
+    steps_per_period = k * max(1, math.ceil(period / (k * t["dt"]) - 1e-9))
+    dt = period / steps_per_period
+    errors = []
+    if t["segment_time"] < period * (1 - 1e-9):
+        errors.append(f"config key 'timing.segment_time' = {t['segment_time']!r}: must be at "
+                      f"least one vibration period 1/vibration.frequency = {period:.6g} s "
+                      "(a segment is a whole number of periods)")
+    elif math.ceil(t["segment_time"] / period - 1e-9) * steps_per_period < MIN_SEGMENT_STEPS:
+        errors.append(f"config key 'timing.segment_time' = {t['segment_time']!r}: must cover "
+                      f"at least {MIN_SEGMENT_STEPS} time steps of {dt:.6g} s")
+    if dt < t["dt"] / MAX_DT_LOWERING:
+        errors.append(f"config key 'timing.samples_per_period' = {k!r}: lowers timing.dt from "
+                      f"{t['dt']:.6g} s to {dt:.6g} s (a sample every step of a period of "
+                      f"{period:.6g} s); allowed: at most {period / t['dt']:.6g} samples, "
+                      "i.e. samples no closer than the requested dt")
+    if t["max_time"] < 2 * st["window"] * (1 - 1e-9):
+        errors.append(f"config key 'timing.max_time' = {t['max_time']!r}: must be at least "
+                      f"two steady windows, 2 x steady.window = {2 * st['window']:g} s, or no "
+                      "run can ever be called steady")
+    if hs["probe_time"] < 2 * hs["window"] * (1 - 1e-9) and hs["grid"]:
+        errors.append(f"config key 'hstop.probe_time' = {hs['probe_time']!r}: must be at "
+                      f"least two windows, 2 x hstop.window = {2 * hs['window']:g} s")
+    if hs["h_max_over_d"] <= hs["h_min_over_d"] and hs["grid"]:
+        errors.append(f"config key 'hstop.h_max_over_d' = {hs['h_max_over_d']!r}: must be "
+                      f"> hstop.h_min_over_d = {hs['h_min_over_d']!r}")
+    if errors:
+        raise ConfigError("invalid configuration:\n  " + "\n  ".join(errors))
+    _check_dump_volume(config, period, k)
+
+
+def _check_dump_volume(config: Mapping[str, Any], period: float, k: int) -> None:
+    """Refuse a scene whose atom dumps are predicted above ``limits.max_dump_gb``."""
+    from granflow import sweep
+
+    t = config["timing"]
+    seconds = t["max_time"] + t["average_time"]
+    snapshots = math.ceil(seconds / period) * k
+    for point in sweep.points(config):
+        base = sweep.box(config, point.row)
+        lam = point.lambda_over_d
+        n_bed = base.area_d2() / lam**2 * 4 / math.pi * config["bed"]["coverage"]
+        gb = (point.n + n_bed) * snapshots * DUMP_BYTES_PER_ATOM / 1e9
+        if gb > config["limits"]["max_dump_gb"]:
+            raise ConfigError(
+                f"scene {point.name}: its atom dumps would hold about {gb:.3g} GB "
+                f"({point.n} beads x {snapshots} snapshots over timing.max_time + "
+                f"average_time = {seconds:g} s at {k} per period), above "
+                f"limits.max_dump_gb = {config['limits']['max_dump_gb']:g}; lower "
+                "timing.samples_per_period or the times, or raise limits.max_dump_gb")
 
 
 def _check_rows(config: Mapping[str, Any]) -> None:
@@ -112,6 +268,7 @@ def _check_rows(config: Mapping[str, Any]) -> None:
         if row_id not in grid:
             raise ConfigError(f"config key 'boxes.{row_id}': no grid row with that id; "
                               f"allowed: {sorted(grid)}")
+    _check_hstop_rows(config["hstop"])
     if rows == "all":
         return
     for row_id, subset in rows.items():
@@ -123,6 +280,25 @@ def _check_rows(config: Mapping[str, Any]) -> None:
             if extra:
                 raise ConfigError(f"config key 'rows.{row_id}.{key}' = {extra!r}: not in "
                                   f"grid row {row_id}, whose {key} are {grid[row_id][key]}")
+
+
+def _check_hstop_rows(hs: Mapping[str, Any]) -> None:
+    """``hstop.rows`` as ``rows``: existing ids, values of their grid row."""
+    grid = {row["id"]: row for row in hs["grid"]}
+    if len(grid) != len(hs["grid"]):
+        raise ConfigError("config key 'hstop.grid': row ids must be unique")
+    if hs["rows"] == "all":
+        return
+    for row_id, subset in hs["rows"].items():
+        if row_id not in grid:
+            raise ConfigError(f"config key 'hstop.rows.{row_id}': no hstop.grid row with that "
+                              f"id; allowed: {sorted(grid)}")
+        for key in ("theta", "gamma"):
+            extra = [v for v in subset.get(key, []) if v not in grid[row_id][key]]
+            if extra:
+                raise ConfigError(f"config key 'hstop.rows.{row_id}.{key}' = {extra!r}: not "
+                                  f"in hstop.grid row {row_id}, whose {key} are "
+                                  f"{grid[row_id][key]}")
 
 
 def resolve(user_config: Mapping[str, Any], presets_dir: str | Path) -> dict[str, Any]:
@@ -139,7 +315,7 @@ def load(config_file: str | Path, presets_dir: str | Path | None = None,
          overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """Read a config file (and optional overrides) and resolve it against its presets."""
     config_file = Path(config_file)
-    user = yaml.safe_load(config_file.read_text()) or {}
+    user = read_yaml(config_file)
     if overrides:
         user = deep_merge(user, overrides)
     presets = Path(presets_dir) if presets_dir else config_file.parent / "presets"

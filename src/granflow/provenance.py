@@ -33,7 +33,17 @@ def attrs(manifest: Mapping[str, Any], config_subset: Mapping[str, Any] | None =
 def write_dataset(ds: xr.Dataset, path: str | Path) -> None:
     """Write ``ds`` to netCDF under a temporary name, then rename it into place."""
     path = Path(path)
+    if path.is_dir():
+        raise IsADirectoryError(f"cannot write {path}: it is a directory")
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".part")
-    ds.to_netcdf(tmp)
-    os.replace(tmp, path)
+    try:
+        ds.to_netcdf(tmp)
+        os.replace(tmp, path)
+    except Exception as err:
+        st = os.statvfs(path.parent)  # before the .part is deleted and frees its space
+        free = st.f_bavail * st.f_frsize
+        tmp.unlink(missing_ok=True)  # no half-written file is left behind
+        cause = f"the disk is full ({free} bytes free)" if free < 1 << 20 else \
+            (str(err).strip() or type(err).__name__)
+        raise OSError(f"cannot write {path}: {cause}") from err

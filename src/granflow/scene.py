@@ -214,7 +214,10 @@ class Scene:
                  f">= 2 lambda/d = {2 * lam:g} (a base narrower than 2 lambda)")
         _require(self.box.ly_over_d >= 2 * lam, "box.ly_over_d", self.box.ly_over_d,
                  f">= 2 lambda/d = {2 * lam:g} (a base narrower than 2 lambda)")
-        n_layer = self.one_layer()
+        _require(self.box.lx_over_d >= 1 and self.box.ly_over_d >= 1, "box",
+                 (self.box.lx_over_d, self.box.ly_over_d),
+                 "a base at least one bead wide along x and y")
+        n_layer = max(1, self.one_layer())
         _require(self.n_particles >= n_layer, "N", self.n_particles,
                  f"N >= {n_layer} (one layer of beads on the {self.box.lx_over_d:g}d x "
                  f"{self.box.ly_over_d:g}d base)")

@@ -14,9 +14,17 @@ from typing import Any, Mapping
 from granflow.scene import (Bed, Box, Material, Scene, Timing, Vibration, scale_paper_n)
 
 
+#: the text of a scene name's theta and gamma: what :func:`fmt` gives for any value >= 0
+#: (common.smk's wildcard constraints use it; tests check every accepted value matches)
+NUMBER_RE = r"[0-9]+(?:\.[0-9]+)?(?:e[+-][0-9]+)?"
+
+
 def fmt(value: float) -> str:
-    """Shortest exact-looking text of a parameter value: 24 -> '24', 0.021 -> '0.021'."""
-    return f"{value:.6g}"
+    """Shortest exact-looking text of a parameter value: 24 -> '24', 0.021 -> '0.021'.
+
+    ``-0.0`` is written ``0``; tiny or huge values keep their exponent (``1e-05``).
+    """
+    return f"{value + 0.0:.6g}"
 
 
 @dataclass(frozen=True)
@@ -62,11 +70,47 @@ def points(config: Mapping[str, Any]) -> list[ScenePoint]:
         subset = {} if rows == "all" else rows[row["id"]]
         for n_paper in subset.get("N", row["N"]):
             for gamma in subset.get("gamma", row["gamma"]):
-                p = ScenePoint(row=row["id"], regime=row["regime"], theta=float(row["theta"]),
-                               n_paper=int(n_paper), n=scale_paper_n(int(n_paper), base),
-                               gamma=float(gamma), lambda_over_d=float(row["lambda_over_d"]))
-                out.setdefault(p.name, p)
-    return list(out.values())
+                p = ScenePoint(row=row["id"], regime=row["regime"],
+                               theta=float(row["theta"]) + 0.0, n_paper=int(n_paper),
+                               n=scale_paper_n(int(n_paper), base), gamma=float(gamma) + 0.0,
+                               lambda_over_d=float(row["lambda_over_d"]))
+                _refuse_collision(out, p.name, p, _identity(config, p), "grid")
+    return [p for p, _ in out.values()]
+
+
+def _identity(config: Mapping[str, Any], p: "ScenePoint") -> tuple:
+    """What makes a scene point the scene it is (its row and paper N do not)."""
+    b = box(config, p.row)
+    return (p.regime, p.theta, p.n, p.gamma, p.lambda_over_d, b.lx_over_d, b.ly_over_d)
+
+
+def _refuse_collision(out: dict, name: str, item: Any, identity: tuple, where: str) -> None:
+    """Keep ``item`` under ``name`` once; refuse another, different item of the same name.
+
+    Two distinct scenes with one name would share one directory: one would silently be
+    dropped (or overwrite the other).
+    """
+    from granflow.config import ConfigError
+
+    if name not in out:
+        out[name] = (item, identity)
+    elif out[name][1] != identity:
+        first = out[name][0]
+        raise ConfigError(
+            f"config keys '{where}' rows {getattr(first, 'row', '?')!r} and "
+            f"{getattr(item, 'row', '?')!r} give distinct scenes with the same name {name} "
+            f"(so the same directory): {_describe_identity(out[name][1])} vs "
+            f"{_describe_identity(identity)}; make them differ in the name "
+            "(theta, N, gamma to 6 digits, d/lambda to 3) or drop one")
+
+
+def _describe_identity(identity: tuple) -> str:
+    if len(identity) == 7:
+        regime, theta, n, gamma, lam, lx, ly = identity
+        return (f"{regime} theta={theta!r} N={n} gamma={gamma!r} lambda/d={lam!r} "
+                f"base {lx!r}d x {ly!r}d")
+    theta, gamma, lam = identity
+    return f"theta={theta!r} gamma={gamma!r} lambda/d={lam!r}"
 
 
 def ranks(config: Mapping[str, Any], point: ScenePoint) -> int:
@@ -113,6 +157,7 @@ class HStopCase:
     theta: float
     gamma: float
     lambda_over_d: float
+    row: str = ""
 
     @property
     def wildcards(self) -> dict[str, str]:
@@ -136,10 +181,11 @@ def hstop_cases(config: Mapping[str, Any]) -> list[HStopCase]:
         subset = {} if rows == "all" else rows[row["id"]]
         for theta in subset.get("theta", row["theta"]):
             for gamma in subset.get("gamma", row["gamma"]):
-                c = HStopCase(theta=float(theta), gamma=float(gamma),
-                              lambda_over_d=float(row["lambda_over_d"]))
-                out.setdefault(c.name, c)
-    return list(out.values())
+                c = HStopCase(theta=float(theta) + 0.0, gamma=float(gamma) + 0.0,
+                              lambda_over_d=float(row["lambda_over_d"]), row=row["id"])
+                _refuse_collision(out, c.name, c, (c.theta, c.gamma, c.lambda_over_d),
+                                  "hstop.grid")
+    return [c for c, _ in out.values()]
 
 
 def hstop_range(config: Mapping[str, Any]) -> tuple[int, int]:

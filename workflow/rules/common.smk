@@ -10,6 +10,8 @@ from granflow import cost as granflow_cost
 from granflow import sweep
 from granflow.scene import SceneError
 
+for _configfile in workflow.configfiles:  # YAML syntax, a top-level mapping, no key twice
+    granflow_config.read_yaml(_configfile)
 _resolved = granflow_config.resolve(config, Path(workflow.basedir) / "config" / "presets")
 config.clear()
 config.update(_resolved)
@@ -37,11 +39,11 @@ onstart:
     print(granflow_cost.banner(config, cores=total_cores()))
 
 
-wildcard_constraints:
-    theta=r"[0-9.]+",
+wildcard_constraints:  # what sweep.fmt writes for every accepted value (tests check it)
+    theta=sweep.NUMBER_RE,
     N=r"[0-9]+",
-    gamma=r"[0-9.]+",
-    dl=r"[0-9.]+",
+    gamma=sweep.NUMBER_RE,
+    dl=r"[0-9]+\.[0-9][0-9][0-9]",
 
 
 def point(wildcards):
