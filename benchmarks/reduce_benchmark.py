@@ -6,7 +6,12 @@ phase-resolved vy and time series in one pass) in the same run, and prints the t
 their ratio and the peak resident memory (``resource.getrusage``). The generated file is
 deleted afterwards unless ``--keep``. Nothing here is committed but this script.
 
-    .venv/bin/python benchmarks/reduce_benchmark.py --size-gb 1.0 --workdir /tmp
+``--binary`` writes the same snapshots also in LIGGGHTS' binary ``dump custom`` format (what the
+scenes write since the binary dumps) and reduces that file too, in the same run; the cost of
+the reduction per simulated second follows from the snapshots per second of the scenes (4 per
+vibration period of 24.5 ms = 163 per simulated second).
+
+    .venv/bin/python benchmarks/reduce_benchmark.py --size-gb 1.0 --workdir /tmp --binary
 """
 
 from __future__ import annotations
@@ -23,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from granflow.dump import format_snapshot
+from granflow.dump import ATOM_COLUMNS, binary_snapshot, format_snapshot, iter_snapshots
 from granflow.profiles import depth_profiles
 
 D, LAM, RHO = 0.006, 0.018, 2500.0
@@ -72,6 +77,8 @@ def main(argv=None) -> int:
     ap.add_argument("--n-flow", type=int, default=62500)
     ap.add_argument("--workdir", type=Path, default=Path(tempfile.gettempdir()))
     ap.add_argument("--keep", action="store_true")
+    ap.add_argument("--binary", action="store_true",
+                    help="also reduce the same snapshots from a binary dump")
     args = ap.parse_args(argv)
 
     made = args.file is None
@@ -90,6 +97,17 @@ def main(argv=None) -> int:
         ds = depth_profiles(path, z0=LAM, bin_width=D / 4, density=RHO, dt=1e-5, bed_type=2,
                             steps_per_period=4000, samples_per_period=4)
         t_red = time.perf_counter() - t0
+        if args.binary:
+            bpath = path.with_suffix(".bin")
+            with open(bpath, "wb") as fh:
+                for s in iter_snapshots(path):
+                    fh.write(binary_snapshot(s.timestep, {k: s[k] for k in ATOM_COLUMNS}, s.box))
+            t0 = time.perf_counter()
+            depth_profiles(bpath, z0=LAM, bin_width=D / 4, density=RHO, dt=1e-5, bed_type=2,
+                           steps_per_period=4000, samples_per_period=4)
+            t_bin = time.perf_counter() - t0
+            bsize = bpath.stat().st_size
+            bpath.unlink()
     finally:
         if made and not args.keep:
             path.unlink()
@@ -101,6 +119,14 @@ def main(argv=None) -> int:
            "reduce_Mlines_per_s": round(lines / 1e6 / t_red, 3),
            "peak_rss_MB_before_reduce": round(mem0, 1), "peak_rss_MB": round(_peak_mb(), 1),
            "python": sys.version.split()[0], "cpus": os.cpu_count()}
+    if args.binary:
+        per_snap = t_bin / ds.attrs["n_samples"]
+        res.update({"binary_file_gb": round(bsize / 1e9, 3), "binary_reduce_s": round(t_bin, 2),
+                    "binary_reduce_GB_per_s": round(bsize / 1e9 / t_bin, 4),
+                    "text_over_binary_time": round(t_red / t_bin, 2),
+                    "binary_s_per_snapshot_per_1e5_beads": round(per_snap * 1e5 / args.n_flow, 4),
+                    "binary_reduce_s_per_simulated_s_per_1e5_beads":
+                        round(per_snap * 4 / 0.0245 * 1e5 / args.n_flow, 2)})
     print(json.dumps(res, indent=2))
     return 0
 

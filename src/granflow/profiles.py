@@ -58,6 +58,7 @@ from __future__ import annotations
 from typing import Callable, Sequence
 
 import numpy as np
+from scipy import sparse
 import xarray as xr
 
 from granflow.dump import CONTACT_COLUMNS, Snapshot, iter_snapshots
@@ -76,7 +77,7 @@ _PAIRS = {"xx": (0, 0), "yy": (1, 1), "zz": (2, 2), "xz": (0, 2), "xy": (0, 1), 
 def _sphere_cum_volume(u: np.ndarray, r: np.ndarray) -> np.ndarray:
     """Volume of a sphere of radius r below the plane at height u from its centre."""
     u = np.clip(u, -r, r)
-    return np.pi * (r * r * (u + r) - (u ** 3 + r ** 3) / 3.0)
+    return np.pi * (r * r * (u + r) - (u * u * u + r * r * r) / 3.0)
 
 
 def slice_volumes(zc: np.ndarray, r: np.ndarray, z0: float, bin_width: float
@@ -169,6 +170,25 @@ class _Bins:
         for name, w in weights.items():
             s = self.sums.setdefault(name, np.zeros(self.n))
             s += np.bincount(idx, weights=np.broadcast_to(w, shape).ravel(), minlength=self.n)
+
+    def add_beads(self, bins: np.ndarray, frac: np.ndarray, **per_bead: np.ndarray) -> None:
+        """Add per-bead quantities spread over bins: ``sums[name][b] += sum_i frac[i, k]
+        q[i]`` over the slices ``(i, k)`` in bin ``b`` (one sparse product for all names)."""
+        if bins.size == 0:
+            for name in per_bead:
+                self.sums.setdefault(name, np.zeros(self.n))
+            return
+        self._ensure(int(bins.min()), int(bins.max()))
+        n_beads, k = bins.shape
+        spread = sparse.csr_matrix(
+            (frac.ravel(), ((bins - self.lo).ravel(), np.repeat(np.arange(n_beads), k))),
+            shape=(self.n, n_beads))
+        names = list(per_bead)
+        q = np.column_stack([np.broadcast_to(per_bead[name], (n_beads,)) for name in names])
+        binned = spread @ q
+        for j, name in enumerate(names):
+            self.sums.setdefault(name, np.zeros(self.n))
+            self.sums[name] += binned[:, j]
 
     def get(self, name: str, lo: int, n: int) -> np.ndarray:
         out = np.zeros(n)
@@ -276,22 +296,22 @@ class _Reduction:
         self.last = snap.timestep
         if self.want_profiles:
             bins, vol = slice_volumes(z, r, self.z0, self.w)
-            frac = vol / ((4.0 / 3.0) * np.pi * r ** 3)[:, None]
-            mf = m[:, None] * frac
-            sums = {"vol": vol, "mass": mf}
+            v_sphere = (4.0 / 3.0) * np.pi * r ** 3
+            frac = vol / v_sphere[:, None]
+            sums = {"vol": v_sphere, "mass": m}  # per bead; spread over bins by frac
             for a, name in enumerate("xyz"):
-                sums["p" + name] = mf * v[:, a, None]
+                sums["p" + name] = m * v[:, a]
             for name, (a, b) in _PAIRS.items():
-                sums["k" + name] = mf * (v[:, a] * v[:, b])[:, None]
+                sums["k" + name] = m * (v[:, a] * v[:, b])
             if self.P:
                 j = int(((snap.timestep % self.P) * self.S) // self.P)
                 self.phase_counts[j] += 1
-                sums[f"mass_ph{j}"] = mf
+                sums[f"mass_ph{j}"] = m
                 sums[f"px_ph{j}"] = sums["px"]
                 sums[f"py_ph{j}"] = sums["py"]
                 sums[f"pz_ph{j}"] = sums["pz"]
                 sums[f"ktr_ph{j}"] = sums["kxx"] + sums["kyy"] + sums["kzz"]
-            self.acc.add(bins, **sums)
+            self.acc.add_beads(bins, frac, **sums)
             self.n_samples += 1
             self.area_sum += area
         if self.want_series:
