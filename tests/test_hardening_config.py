@@ -1,0 +1,249 @@
+"""Issue 16: what the config lets through, by class, each rule stated once and tested on
+several keys (and, where the class is open-ended, on every key there is).
+
+* **finiteness**: every number anywhere in the config is finite, or it is refused naming its
+  own key (not a key it breaks later).
+* **ranges and cross-key consistency**: each knob has a range that keeps the run finite,
+  checked against the others (segment vs period and steps, max_time vs two steady windows,
+  dt lowering, bed spheres vs bead, dump volume, base and N).
+* **names and regexes agree**: every accepted theta or gamma gives a name the wildcard
+  constraints match.
+* **rows**: ``rows`` and ``hstop.rows`` name grid ids and grid values only.
+* **collisions**: distinct scenes with one name (one directory) are refused naming both rows.
+* **YAML**: a duplicated key, a syntax error or a non-mapping top level is refused naming the
+  file.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import re
+
+import pytest
+import yaml
+
+from granflow import config as gconfig
+from granflow import sweep
+from granflow.scene import SceneError
+
+
+@pytest.fixture
+def user(root):
+    return yaml.safe_load((root / "config" / "config.yaml").read_text())
+
+
+def resolve(root, cfg):
+    return gconfig.resolve(cfg, root / "config" / "presets")
+
+
+def _set(data, path, value):
+    node = data
+    for key in path[:-1]:
+        if isinstance(key, int):
+            node = node[key]
+        else:
+            node = node.setdefault(key, {})
+    node[path[-1]] = value
+
+
+def _numeric_leaves(node, path=()):
+    if isinstance(node, dict):
+        for k, v in node.items():
+            yield from _numeric_leaves(v, path + (k,))
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            yield from _numeric_leaves(v, path + (i,))
+    elif isinstance(node, (int, float)) and not isinstance(node, bool):
+        yield path
+
+
+def _key(path):
+    return gconfig._key(iter(path))
+
+
+# ---- finiteness ----------------------------------------------------------------------------
+@pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf])
+@pytest.mark.parametrize("path", [
+    ("material", "friction_pp"), ("material", "d"), ("material", "youngs_modulus"),
+    ("timing", "settle_time"), ("timing", "segment_time"), ("timing", "launch_time"),
+    ("timing", "average_time"), ("timing", "max_time"), ("steady", "window"),
+    ("steady", "drift_tolerance"), ("profiles", "bin_width_over_d"),
+    ("parallel", "neighbor_skin_over_d"), ("hstop", "probe_time"), ("hstop", "h_max_over_d"),
+    ("box", "lx_over_d"), ("vibration", "frequency"), ("grid", 0, "theta"),
+    ("grid", 0, "gamma", 0), ("hstop", "grid", 0, "theta", 1),
+])
+def test_non_finite_refused_naming_its_own_key(root, user, path, value):
+    bad = copy.deepcopy(user)
+    _set(bad, path, value)
+    with pytest.raises(gconfig.ConfigError) as exc:
+        resolve(root, bad)
+    msg = str(exc.value)
+    assert f"config key '{_key(path)}' = {value!r}: must be a finite number" in msg
+    # the message blames that key only (issue: material.d = inf blamed timing.dt)
+    assert msg.count("config key") == 1
+
+
+def test_every_numeric_key_has_the_finiteness_rule(root, user):
+    """The class test: every number the resolved default config holds (defaults included)
+    refuses NaN naming itself; a key added later is covered without a new check."""
+    full = resolve(root, user)
+    paths = list(_numeric_leaves(full))
+    assert len(paths) > 80
+    for path in paths:
+        bad = copy.deepcopy(full)
+        _set(bad, path, math.nan)
+        with pytest.raises(gconfig.ConfigError, match=re.escape(f"'{_key(path)}' = nan")):
+            gconfig.validate(bad)
+
+
+# ---- ranges and cross-key checks -----------------------------------------------------------
+@pytest.mark.parametrize("overrides, message", [
+    # segments that round to `run 0`: the loop never ended
+    ({"timing": {"segment_time": 1.0e-12}},
+     r"'timing.segment_time' = 1e-12: must be at least one vibration period "
+     r"1/vibration.frequency = 0.0245 s"),
+    ({"vibration": {"frequency": 1.0e-9}},
+     r"'timing.segment_time' = 0.49: must be at least one vibration period "
+     r"1/vibration.frequency = 1e\+09 s"),
+    ({"timing": {"segment_time": 0.0245, "dt": 5e-3, "allow_unstable_dt": True}},
+     r"'timing.segment_time' = 0.0245: must cover at least 10 time steps"),
+    # bed generation hung on bed spheres far smaller than a bead
+    ({"grid": [{"id": "x", "regime": "gravity", "lambda_over_d": 0.01, "theta": 24,
+                "N": [62500], "gamma": [0]}], "rows": "all"},
+     r"'grid\[0\].lambda_over_d' = 0.01: must be >= 1"),
+    ({"hstop": {"grid": [{"id": "h", "lambda_over_d": 1.0e-6, "theta": [24], "gamma": [0]}],
+                "rows": "all"}},
+     r"'hstop.grid\[0\].lambda_over_d' = 1e-06: must be >= 1"),
+    ({"convergence": {"lambda_over_d": 0.5}}, r"'convergence.lambda_over_d' = 0.5: must be >= 1"),
+    # dt lowered 4000x and a dump every step
+    ({"timing": {"samples_per_period": 1000000}},
+     r"'timing.samples_per_period' = 1000000: lowers timing.dt from 0.0001 s to 2.45e-08 s"),
+    # two steady windows must fit in max_time (the old smoke preset: 0.98 s < 2 x 0.5 s)
+    ({"timing": {"max_time": 0.98}, "steady": {"window": 0.5}},
+     r"'timing.max_time' = 0.98: must be at least two steady windows, 2 x steady.window = 1 s"),
+    ({"steady": {"window": 3.5}}, r"'timing.max_time' = 5.0: must be at least two steady"),
+    ({"hstop": {"probe_time": 0.5, "window": 0.5}},
+     r"'hstop.probe_time' = 0.5: must be at least two windows"),
+    ({"hstop": {"h_max_over_d": 1.0, "h_min_over_d": 1.5}},
+     r"'hstop.h_max_over_d' = 1.0: must be > hstop.h_min_over_d = 1.5"),
+    # a predicted dump volume above the limit is refused with the number
+    ({"limits": {"max_dump_gb": 0.001}},
+     r"atom dumps would hold about [0-9.]+ GB .* above limits.max_dump_gb = 0.001"),
+    ({"timing": {"samples_per_period": 400}, "box": {"lx_over_d": 200, "ly_over_d": 200}},
+     r"atom dumps would hold about [0-9.e+]+ GB"),
+])
+def test_ranges_and_cross_key_checks(root, user, overrides, message):
+    with pytest.raises(gconfig.ConfigError, match=message):
+        resolve(root, gconfig.deep_merge(user, overrides))
+
+
+def test_presets_and_test_configs_satisfy_the_cross_key_checks(root, user):
+    for fidelity in ("smoke", "quick", "paper"):
+        cfg = resolve(root, {**user, "fidelity": fidelity})
+        assert cfg["timing"]["max_time"] >= 2 * cfg["steady"]["window"]
+    for path in ("tests/data/tiny_config.yaml", "tests/slurm/slurm_config.yaml"):
+        cfg = gconfig.load(root / path, presets_dir=root / "config" / "presets")
+        assert cfg["timing"]["max_time"] >= 2 * cfg["steady"]["window"]
+
+
+@pytest.mark.parametrize("overrides, message", [
+    # a base narrower than a bead, or one that holds N = 0 beads: refused before LIGGGHTS
+    ({"box": {"lx_over_d": 0.5, "ly_over_d": 0.5}},
+     r"box.lx_over_d = 0.5 is not allowed: >= 2 lambda/d"),
+    ({"grid": [{"id": "x", "regime": "gravity", "lambda_over_d": 1, "theta": 24, "N": [1],
+                "gamma": [0]}], "rows": "all"},
+     r"N = 0 is not allowed: N >= 100"),
+])
+def test_scene_refused_before_it_reaches_liggghts(root, user, overrides, message):
+    cfg = resolve(root, gconfig.deep_merge(user, overrides))
+    with pytest.raises(SceneError, match=message):
+        for p in sweep.points(cfg):
+            sweep.scene(cfg, p)
+
+
+# ---- names and regexes agree ---------------------------------------------------------------
+@pytest.mark.parametrize("theta, gamma", [
+    (24, 1.0e-5), (-0.0, 0), (0, 1.0e-300), (89.99999, 4.26), (24.5, 1.0e5), (1.0e-5, 0.021),
+])
+def test_every_accepted_value_gives_a_name_the_wildcards_match(root, user, theta, gamma):
+    grid = [{"id": "x", "regime": "vibration", "lambda_over_d": 3, "theta": theta,
+             "N": [62500], "gamma": [gamma]}]
+    cfg = resolve(root, {**user, "grid": grid, "rows": "all"})
+    smk = (root / "workflow" / "rules" / "common.smk").read_text()
+    assert "theta=sweep.NUMBER_RE" in smk and "gamma=sweep.NUMBER_RE" in smk
+    for p in sweep.points(cfg):
+        for key in ("theta", "gamma"):
+            assert re.fullmatch(sweep.NUMBER_RE, p.wildcards[key]), p.wildcards
+        assert re.fullmatch(r"[0-9]+\.[0-9][0-9][0-9]", p.wildcards["dl"])
+    hs = {"grid": [{"id": "h", "lambda_over_d": 3, "theta": [theta], "gamma": [gamma]}],
+          "rows": "all"}
+    cfg = resolve(root, {**user, "hstop": hs})
+    for c in sweep.hstop_cases(cfg):
+        assert all(re.fullmatch(sweep.NUMBER_RE, c.wildcards[k]) for k in ("theta", "gamma"))
+    assert "-" not in sweep.fmt(-0.0)
+
+
+# ---- rows ----------------------------------------------------------------------------------
+@pytest.mark.parametrize("rows, message", [
+    ({"flowrul": {}}, r"'hstop.rows.flowrul': no hstop.grid row with that id; allowed: "
+                      r"\['flowrule', 'gammac'\]"),
+    ({"flowrule": {"theta": [2.8]}}, r"'hstop.rows.flowrule.theta' = \[2.8\]: not in "
+                                     r"hstop.grid row flowrule"),
+    ({"gammac": {"gamma": [0.5]}}, r"'hstop.rows.gammac.gamma' = \[0.5\]: not in"),
+])
+def test_hstop_rows_refused_as_the_grid_rows_are(root, user, rows, message):
+    with pytest.raises(gconfig.ConfigError, match=message):
+        resolve(root, gconfig.deep_merge(user, {"hstop": {"rows": rows}}))
+    with pytest.raises(gconfig.ConfigError, match=r"'rows.nope': no grid row"):
+        resolve(root, {**user, "rows": {"nope": {}}})
+
+
+# ---- collisions ----------------------------------------------------------------------------
+def _row(id_, **kw):
+    return {"id": id_, "regime": "gravity", "lambda_over_d": 3, "theta": 24, "N": [62500],
+            "gamma": [0], **kw}
+
+
+@pytest.mark.parametrize("grid, boxes", [
+    ([_row("a"), _row("b", regime="vibration")], {}),                    # another regime
+    ([_row("a"), _row("b", N=[31250])], {"b": {"ly_over_d": 20}}),        # same N on a base
+    ([_row("a"), _row("b", theta=24.0000001)], {}),                      # 6 digits
+    ([_row("a"), _row("b", lambda_over_d=3.0004)], {}),                  # dl to 3 digits
+])
+def test_distinct_scenes_with_one_name_refused_naming_both_rows(root, user, grid, boxes):
+    with pytest.raises(gconfig.ConfigError,
+                       match=r"rows 'a' and 'b' give distinct scenes with the same name "
+                             r"theta~24/N~\d+/gamma~0/dl~0.333"):
+        resolve(root, {**user, "grid": grid, "rows": "all", "boxes": boxes})
+
+
+def test_the_same_scene_twice_is_one_scene(root, user):
+    cfg = resolve(root, {**user, "grid": [_row("a"), _row("b")], "rows": "all"})
+    assert len(sweep.points(cfg)) == 1
+
+
+def test_hstop_cases_with_one_name_refused(root, user):
+    hs = {"grid": [{"id": "a", "lambda_over_d": 3, "theta": [24], "gamma": [0]},
+                   {"id": "b", "lambda_over_d": 3.0004, "theta": [24], "gamma": [0]}],
+          "rows": "all"}
+    with pytest.raises(gconfig.ConfigError, match=r"'hstop.grid' rows 'a' and 'b' give "
+                                                  r"distinct scenes with the same name"):
+        resolve(root, {**user, "hstop": hs})
+
+
+# ---- YAML ----------------------------------------------------------------------------------
+@pytest.mark.parametrize("text, message", [
+    ("fidelity: smoke\ntiming: {dt: 1.0e-4}\nseed: 2\ntiming: {max_time: 9}\n",
+     r"line 4: key 'timing' is given twice \(first at line 2\)"),
+    ("material:\n  d: 0.006\n  d: 0.004\n", r"line 3: key 'd' is given twice"),
+    ("fidelity: smoke\ntiming: {dt: 1.0e-4\n", r"cfg.yaml line \d+: "),
+    ("- fidelity: smoke\n", r"the top level must be a mapping of keys, not a list"),
+    ("just text\n", r"the top level must be a mapping of keys, not a str"),
+])
+def test_yaml_refused_naming_the_file(tmp_path, root, text, message):
+    path = tmp_path / "cfg.yaml"
+    path.write_text(text)
+    with pytest.raises(gconfig.ConfigError, match=re.escape(str(path)) + ".*" + message
+                       if not message.startswith("cfg") else message):
+        gconfig.load(path, presets_dir=root / "config" / "presets")
