@@ -206,7 +206,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.debug:
             raise
         known = (ValueError, OSError, RuntimeError, KeyError)
-        text = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        lines = [line.strip() for line in str(err).splitlines() if line.strip()]
+        text = " ".join(lines[:1]) + "".join(f"; {line}" for line in lines[1:]) \
+            if lines else type(err).__name__
+        text = text.replace(":; ", ": ")
         hint = "" if isinstance(err, known) else \
             f" ({type(err).__name__}; run with --debug for the traceback)"
         print(f"granflow {args.command}: {text}{hint}", file=sys.stderr)

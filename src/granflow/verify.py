@@ -270,13 +270,13 @@ def check_reduce_inputs(dumps: Sequence[str | Path], contacts: Sequence[str | Pa
                 bad = np.flatnonzero(~np.isfinite(col))
                 if bad.size:
                     raise ValueError(f"{path}: snapshot at timestep {snap.timestep}, atom "
-                                     f"row {bad[0] + 1}: {name} = {col[bad[0]]!r}; every "
+                                     f"row {bad[0] + 1}: {name} = {float(col[bad[0]])!r}; every "
                                      "value must be finite")
             r = snap["radius"]
             if (r <= 0).any():
                 i = int(np.flatnonzero(r <= 0)[0])
                 raise ValueError(f"{path}: snapshot at timestep {snap.timestep}, atom row "
-                                 f"{i + 1}: radius = {r[i]!r}; a radius must be > 0 m")
+                                 f"{i + 1}: radius = {float(r[i])!r}; a radius must be > 0 m")
             if d is None:
                 flow = r if bed_type is None else r[snap["type"] != bed_type]
                 if flow.size == 0:
@@ -299,6 +299,6 @@ def check_reduce_inputs(dumps: Sequence[str | Path], contacts: Sequence[str | Pa
                 bad = np.flatnonzero(~np.isfinite(col))
                 if bad.size:
                     raise ValueError(f"{path}: snapshot at timestep {snap.timestep}, entry "
-                                     f"{bad[0] + 1}: {name} = {col[bad[0]]!r}; every value "
+                                     f"{bad[0] + 1}: {name} = {float(col[bad[0]])!r}; every value "
                                      "must be finite")
     return {"d": d, "z_min": z_min, "z_max": z_max}
