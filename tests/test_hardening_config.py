@@ -132,6 +132,17 @@ def test_every_numeric_key_has_the_finiteness_rule(root, user):
      r"atom dumps would hold about [0-9.]+ GB .* above limits.max_dump_gb = 0.001"),
     ({"timing": {"samples_per_period": 400}, "box": {"lx_over_d": 200, "ly_over_d": 200}},
      r"atom dumps would hold about [0-9.e+]+ GB"),
+    ({"limits": {"max_dump_gb": 0.5}, "hstop": {"h_max_over_d": 300}},
+     r"h_stop probe of flowrule: its atom dumps would hold about [0-9.]+ GB"),
+    # a time step that makes a scene last for ever
+    ({"timing": {"dt": 1.0e-9}},
+     r"'timing.dt' = 1e-09: a scene would take about 7.4e\+09 time steps .* above "
+     r"limits.max_steps = 1e\+08"),
+    # the convergence study's segments follow the same rule
+    ({"convergence": {"short_time": 1.0e-6}},
+     r"'convergence.short_time' = 1e-06: must be at least one vibration period"),
+    ({"convergence": {"timing": {"segment_time": 0.001}}},
+     r"'convergence.timing.segment_time' = 0.001: must be at least one vibration period"),
 ])
 def test_ranges_and_cross_key_checks(root, user, overrides, message):
     with pytest.raises(gconfig.ConfigError, match=message):

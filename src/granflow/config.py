@@ -199,8 +199,8 @@ def validate(config: Mapping[str, Any]) -> dict[str, Any]:
 MIN_SEGMENT_STEPS = 10
 #: samples_per_period may lower the requested dt by at most this factor
 MAX_DT_LOWERING = 2.0
-#: bytes per bead per snapshot of the text atom dump (8 columns of %.9g)
-DUMP_BYTES_PER_ATOM = 90
+#: bytes per bead per snapshot of the atom dump (binary: 8 columns of doubles)
+DUMP_BYTES_PER_ATOM = 64
 
 
 def check_consistency(config: Mapping[str, Any]) -> None:
@@ -211,6 +211,13 @@ def check_consistency(config: Mapping[str, Any]) -> None:
     steps_per_period = k * max(1, math.ceil(period / (k * t["dt"]) - 1e-9))
     dt = period / steps_per_period
     errors = []
+    conv = config.get("convergence", {})
+    for key, value in [("convergence.timing.segment_time",
+                        conv.get("timing", {}).get("segment_time")),
+                       ("convergence.short_time", conv.get("short_time"))]:
+        if value is not None and value < period * (1 - 1e-9):
+            errors.append(f"config key '{key}' = {value!r}: must be at least one vibration "
+                          f"period 1/vibration.frequency = {period:.6g} s")
     if t["segment_time"] < period * (1 - 1e-9):
         errors.append(f"config key 'timing.segment_time' = {t['segment_time']!r}: must be at "
                       f"least one vibration period 1/vibration.frequency = {period:.6g} s "
@@ -242,20 +249,38 @@ def _check_dump_volume(config: Mapping[str, Any], period: float, k: int) -> None
     """Refuse a scene whose atom dumps are predicted above ``limits.max_dump_gb``."""
     from granflow import sweep
 
-    t = config["timing"]
+    from granflow.scene import n_for_height
+
+    t, lim = config["timing"], config["limits"]
     seconds = t["max_time"] + t["average_time"]
     snapshots = math.ceil(seconds / period) * k
-    for point in sweep.points(config):
-        base = sweep.box(config, point.row)
-        lam = point.lambda_over_d
+    steps_per_period = k * max(1, math.ceil(period / (k * t["dt"]) - 1e-9))
+    prep = t["settle_time"] + 2 * t["tilt_time"] + t["launch_time"]
+    steps = math.ceil((seconds + prep) / period) * steps_per_period
+    if steps > lim["max_steps"]:
+        raise ConfigError(
+            f"config key 'timing.dt' = {t['dt']!r}: a scene would take about {steps:.3g} time "
+            f"steps ({seconds + prep:g} s of settle, tilt, launch, max_time and average_time "
+            f"at {period / steps_per_period:.3g} s), above limits.max_steps = "
+            f"{lim['max_steps']:g}; raise timing.dt, shorten the times or raise "
+            "limits.max_steps")
+    cases = [(f"scene {p.name}", p.n, sweep.box(config, p.row), p.lambda_over_d, snapshots,
+              "timing.max_time + average_time", seconds) for p in sweep.points(config)]
+    hs = config["hstop"]
+    if hs["grid"]:  # every h_stop probe starts from at most h_max_over_d
+        base = sweep.box(config)
+        n_max = n_for_height(hs["h_max_over_d"], base)
+        probe = math.ceil(hs["probe_time"] / period) * k
+        cases += [(f"h_stop probe of {row['id']}", n_max, base, row["lambda_over_d"], probe,
+                   "hstop.probe_time", hs["probe_time"]) for row in hs["grid"]]
+    for what, n, base, lam, snaps, times, secs in cases:
         n_bed = base.area_d2() / lam**2 * 4 / math.pi * config["bed"]["coverage"]
-        gb = (point.n + n_bed) * snapshots * DUMP_BYTES_PER_ATOM / 1e9
-        if gb > config["limits"]["max_dump_gb"]:
+        gb = (n + n_bed) * snaps * DUMP_BYTES_PER_ATOM / 1e9
+        if gb > lim["max_dump_gb"]:
             raise ConfigError(
-                f"scene {point.name}: its atom dumps would hold about {gb:.3g} GB "
-                f"({point.n} beads x {snapshots} snapshots over timing.max_time + "
-                f"average_time = {seconds:g} s at {k} per period), above "
-                f"limits.max_dump_gb = {config['limits']['max_dump_gb']:g}; lower "
+                f"{what}: its atom dumps would hold about {gb:.3g} GB ({n} beads x {snaps} "
+                f"snapshots over {times} = {secs:g} s at {k} per period), above "
+                f"limits.max_dump_gb = {lim['max_dump_gb']:g}; lower "
                 "timing.samples_per_period or the times, or raise limits.max_dump_gb")
 
 

@@ -82,7 +82,8 @@ properties:
     additionalProperties: false
     default: {}
     properties:
-      max_dump_gb: {type: number, exclusiveMinimum: 0, default: 50, description: "largest predicted atom dump of one scene (GB); a config predicting more is refused"}
+      max_dump_gb: {type: number, exclusiveMinimum: 0, default: 100, description: "largest predicted atom dump of one scene (GB); a config predicting more is refused"}
+      max_steps: {type: number, exclusiveMinimum: 0, default: 1.0e+8, description: "most time steps of one scene (settle to the end of averaging); a config predicting more is refused"}
   steady:
     description: steady-state test (granflow.steady), Section 2.2 of the paper
     type: object
