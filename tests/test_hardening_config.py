@@ -258,3 +258,31 @@ def test_yaml_refused_naming_the_file(tmp_path, root, text, message):
     with pytest.raises(gconfig.ConfigError, match=re.escape(str(path)) + ".*" + message
                        if not message.startswith("cfg") else message):
         gconfig.load(path, presets_dir=root / "config" / "presets")
+
+
+# ---- the same rules in the workflow (Snakemake dry runs on the tiny config) ----------------
+@pytest.mark.parametrize("edit, ok, text", [
+    # an accepted tiny Gamma plans its jobs (it was a MissingInputException)
+    ("grid:\n  - {id: t, regime: vibration, lambda_over_d: 3, theta: 20, N: [12500], "
+     "gamma: [1.0e-5]}\n", True, "gamma~1e-05"),
+    ("timing: {dt: 1.0e-4, max_time: 0.196}\n", False, "key 'timing' is given twice"),
+    ("seed: .nan\n", False, "config key 'seed' = nan: must be a finite number"),
+])
+def test_workflow_applies_the_rules(root, tmp_path, edit, ok, text):
+    import shutil
+    import subprocess
+    import sys
+
+    (tmp_path / "config").mkdir()
+    base = (root / "tests" / "data" / "tiny_config.yaml").read_text()
+    if edit.startswith("grid:"):
+        base = base.split("grid:")[0] + edit + "rows: all\nhstop: {rows: all}\n"
+    else:
+        base += edit
+    (tmp_path / "config" / "config.yaml").write_text(base)
+    shutil.copytree(root / "config" / "presets", tmp_path / "config" / "presets")
+    out = subprocess.run([sys.executable, "-m", "snakemake", "-s", str(root / "Snakefile"),
+                          "-d", str(tmp_path), "-n", "--cores", "1"],
+                         capture_output=True, text=True, timeout=300)
+    assert (out.returncode == 0) == ok, out.stderr[-2000:]
+    assert text in out.stdout + out.stderr
