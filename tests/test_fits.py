@@ -377,14 +377,14 @@ Z_ENV = np.arange(0.25, 25.0, 0.5)
 PHASES4 = np.arange(4) * np.pi / 2
 
 
-@pytest.mark.parametrize("floor", [0.005, 0.01, 0.03])
-@pytest.mark.parametrize("kind", ["quadrature", "noise", "added"])
+@pytest.mark.parametrize("kind,floor", [(k, f) for k in ("quadrature", "noise")
+                                         for f in (0.005, 0.01, 0.03)]
+                         + [("added", 0.005), ("added", 0.01)])
 def test_eq12_envelope_clear_of_noise_floor(kind, floor):
     """0.3 exp(-0.1 z/d) plus a floor returns kappa = 0.1 within 5 %: the floor as noise in
     the phase means (in quadrature, the rms envelope of a noisy wave), as random noise of
-    that rms on the four phase samples, or added to the amplitude (floor <= 0.01)."""
-    if kind == "added" and floor > 0.01:
-        pytest.skip("an added floor of 0.03 is 10 % of the signal at the bed: not noise")
+    that rms on the four phase samples, or added to the amplitude (floor <= 0.01: an added
+    0.03 is 10 % of the signal at the bed, not a noise floor)."""
     sig = 0.3 * np.exp(-0.1 * Z_ENV)
     if kind == "quadrature":
         amp = np.sqrt(sig ** 2 + floor ** 2)
