@@ -13,7 +13,8 @@ sweep : xarray.Dataset
 hstop : xarray.Dataset or None
     ``results/hstop/hstop.nc``: dim ``case``; coords ``theta`` (deg), ``gamma``,
     ``lambda_over_d``; variables ``h_stop`` (m), ``h_stop_over_d``, ``half_width_over_d``,
-    ``kind`` ("value", "upper_bound", "lower_bound"), ``n_probes``, ``simulated_time`` (s).
+    ``kind`` ("value", "upper_bound", "lower_bound", "undecided"), ``n_probes``,
+    ``simulated_time`` (s).
     Only ``kind == "value"`` enters the fits (bounds are counted in ``extra``).
 
 Choices
@@ -102,7 +103,8 @@ KEYS = {
     "eq4_linear": "linear profile per gravity scene (thin-pile alternative to Eq. 4)",
     "eq4_r2": "R^2 of the Bagnold and the linear fit per gravity scene",
     "eq5": "Eq. 5 Pouliquen scaling",
-    "eq6_surface": "Eq. 6 surface Froude number v_s/sqrt(gh) (Fig. 7)",
+    "eq6_surface": "Eq. 6 surface Froude number v_s/sqrt(gh) (Fig. 7; extra hstop_eff: "
+                   "nv_x_d_over_lambda or nv)",
     "eq6_ratio": "<v/v_s> (Fig. 7 inset)",
     "eq6_beta": "beta_tilde = c_surface x <v/v_s>",
     "eq6_direct": "Eq. 6 fitted directly on v/sqrt(gh)",
@@ -112,8 +114,9 @@ KEYS = {
     "xi_power": "xi/d power law in Gamma (Fig. 10)",
     "xi_power_slip": "xi/d (Eq. 7 with slip) power law in Gamma",
     "delta_power": "delta/(beta d) power law in Gamma (Fig. 10)",
-    "eq9": "Eq. 9 shear rate against temperature over the vibrated scenes",
-    "eq10": "Eq. 10 temperature decay per vibrated scene",
+    "eq9": "Eq. 9 shear rate against temperature over the vibrated scenes (extra "
+           "temperature: total or incoherent)",
+    "eq10": "Eq. 10 temperature decay per vibrated scene (total and incoherent T)",
     "eq12": "Eq. 12 v_y envelope per vibrated scene",
 }
 
