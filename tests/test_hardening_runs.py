@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import xarray as xr
 
 from granflow import verify
 from granflow.dump import format_snapshot
@@ -156,9 +157,14 @@ def _same_run(a: Path, b: Path) -> None:
     """Two finished runs hold the same segments, byte for byte."""
     ma, mb = (json.loads((d / "manifest.json").read_text()) for d in (a, b))
     assert ma["segments"] == mb["segments"] and ma["verdict"] == mb["verdict"]
-    for seg in ma["segments"]:
-        for key in ("atom_dump", "contact_dump"):
+    for seg in ma["segments"]:  # the dumps the run kept (simulate.prune_dumps), byte for byte
+        keys = {"all": ("atom_dump", "contact_dump"), "atoms": ("atom_dump",), "none": ()}
+        for key in keys[seg.get("kept", "all")]:
             assert filecmp.cmp(a / seg[key], b / seg[key], shallow=False), seg[key]
+        series = f"seg{seg['index']:04d}.ts.nc"
+        if (a / series).exists() or (b / series).exists():
+            with xr.open_dataset(a / series) as sa, xr.open_dataset(b / series) as sb:
+                xr.testing.assert_equal(sa, sb)
     last = f"seg{ma['segments'][-1]['index']:04d}.restart"
     assert filecmp.cmp(a / last, b / last, shallow=False)
     assert not list(b.glob("*.part"))
@@ -314,8 +320,20 @@ DRIVER = textwrap.dedent("""\
     simulate(scene, sys.argv[2], controller=FixedController(transient_time=0.098),
              scene_name="orphan", log=lambda line: print(line, flush=True))
     """)
-#: stands in for Snakemake: runs the job through a shell, as Snakemake runs a script
-JOB = "import subprocess, sys; subprocess.run(['bash', '-c', 'set -e; ' + sys.argv[1] + '; true'])"
+
+
+def test_job_pid_finds_the_program_not_a_mention():
+    from granflow.simulate import _runs
+
+    assert _runs(b"/venv/bin/python\0/venv/bin/snakemake\0--cores\0002", "snakemake")
+    assert _runs(b"python3\0-m\0snakemake\0-n", "snakemake")
+    assert _runs(b"snakemake\0all", "snakemake")
+    assert not _runs(b"/bin/bash\0-c\0set -euo pipefail; python .snakemake/scripts/t.py",
+                     "snakemake")
+#: stands in for Snakemake (a program named snakemake): runs the job through a shell whose
+#: command line mentions .snakemake/, as Snakemake runs a script
+JOB = ("import subprocess, sys\n"
+       "subprocess.run(['bash', '-c', 'set -e; cd .; ' + sys.argv[1] + ' .snakemake/x; true'])\n")
 
 
 def _python_in(run_dir: Path) -> list[int]:
@@ -336,7 +354,9 @@ def test_orphaned_job_dies_with_its_workflow_and_the_rerun_completes(tmp_path, r
     (tmp_path / "driver.py").write_text(DRIVER)
     (tmp_path / "scene.json").write_text(json.dumps(_scene().to_dict()))
     job = f"{sys.executable} {tmp_path / 'driver.py'} {tmp_path / 'scene.json'} {run}"
-    fake = subprocess.Popen([sys.executable, "-c", JOB, job, "snakemake"],
+    (tmp_path / "bin").mkdir()
+    (tmp_path / "bin" / "snakemake").write_text(JOB)
+    fake = subprocess.Popen([sys.executable, str(tmp_path / "bin" / "snakemake"), job],
                             stdout=open(tmp_path / "job.log", "w"), stderr=subprocess.STDOUT,
                             start_new_session=True)
     try:

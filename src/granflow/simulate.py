@@ -167,14 +167,23 @@ def _start_time(pid: int) -> str | None:
         return None
 
 
+def _runs(cmdline: bytes, name: str) -> bool:
+    """Whether a command line runs the program ``name``: ``name ...``, ``python .../name
+    ...`` or ``python -m name ...`` (not merely mentions it, as the shell running
+    ``.snakemake/scripts/tmp.simulate.py`` does)."""
+    args = [a.decode(errors="replace") for a in cmdline.split(b"\0") if a]
+    heads = [os.path.basename(a) for a in args[:2]]
+    return name in heads or any(a == "-m" and b == name for a, b in zip(args, args[1:]))
+
+
 def job_pid(name: str = "snakemake") -> int:
-    """The pid of the job this process runs for: the nearest ancestor whose command line
-    holds ``name`` (Snakemake runs a script through a shell), else the parent."""
+    """The pid of the job this process runs for: the nearest ancestor running the program
+    ``name`` (Snakemake runs a script through a shell), else the parent."""
     pid = os.getppid()
     while pid > 1:
         try:
             with open(f"/proc/{pid}/cmdline", "rb") as fh:
-                if name.encode() in fh.read():
+                if _runs(fh.read(), name):
                     return pid
             with open(f"/proc/{pid}/stat") as fh:
                 pid = int(fh.read().rsplit(")", 1)[1].split()[1])
