@@ -322,6 +322,23 @@ DRIVER = textwrap.dedent("""\
     """)
 
 
+def test_a_killed_unreaped_job_counts_as_ended():
+    """A SIGKILLed Snakemake whose parent has not reaped it is a zombie: it has ended."""
+    from granflow.simulate import _alive, _start_time
+
+    proc = subprocess.Popen(["sleep", "30"])
+    start = _start_time(proc.pid)
+    assert _alive(proc.pid, start)
+    os.kill(proc.pid, signal.SIGKILL)
+    deadline = time.monotonic() + 5
+    while Path(f"/proc/{proc.pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z":
+        assert time.monotonic() < deadline
+        time.sleep(0.01)
+    assert not _alive(proc.pid, start)
+    proc.wait()
+    assert not _alive(proc.pid, start)
+
+
 def test_job_pid_finds_the_program_not_a_mention():
     from granflow.simulate import _runs
 

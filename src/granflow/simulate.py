@@ -152,11 +152,16 @@ def run_lock(run_dir: str | Path) -> Iterator[Path]:
 
 
 def _alive(pid: int, start: str | None) -> bool:
+    """Whether ``pid`` is the process that started at ``start`` and has not ended (a
+    zombie, killed but not yet reaped, has ended)."""
     try:
         with open(f"/proc/{pid}/stat") as fh:
-            return start is None or fh.read().rsplit(")", 1)[1].split()[19] == start
-    except (OSError, IndexError):
+            fields = fh.read().rsplit(")", 1)[1].split()
+    except OSError:
         return False
+    if len(fields) < 20 or fields[0] in ("Z", "X"):
+        return False
+    return start is None or fields[19] == start
 
 
 def _start_time(pid: int) -> str | None:
