@@ -574,7 +574,7 @@ def analyse(sweep: xr.Dataset | None, hstop: xr.Dataset | None = None, *,
             for tname, var in TEMPERATURES:
                 if var not in sweep:
                     f10s[tname] = _fail("eq10", f"no {var} in the sweep dataset (made before "
-                                        "granflow had it: rerun collect_sweep)")
+                                        "granflow had it: re-reduce the scenes)")
                     continue
                 zt, T = _profile(sweep, i, var, zmin=EQ10_BED_MARGIN_D,
                                  zmax=H - EQ10_SURFACE_MARGIN_D, strict_min=False)
@@ -601,7 +601,7 @@ def analyse(sweep: xr.Dataset | None, hstop: xr.Dataset | None = None, *,
             c9 = f"{cond}, T={tname}"
             if var not in sweep:
                 f9 = _fail("eq9", f"no {var} in the sweep dataset (made before granflow had "
-                           "it: rerun collect_sweep)", temperature=tname)
+                           "it: re-reduce the scenes)", temperature=tname)
             else:
                 try:
                     Ts, Ss = [], []
