@@ -47,7 +47,7 @@ def test_same_seed_same_run_bit_for_bit(tmp_path):
     for name, seed in (("a", 1), ("b", 1), ("c", 2)):
         run_dir = tmp_path / name
         manifest = simulate(scene(seed), run_dir, controller=FixedController(0.049),
-                            log=lambda line: None)
+                            log=lambda line: None, keep_dumps=True)
         out[name] = reduce_run(run_dir / "manifest.json", run_dir / "profiles.nc",
                                bin_width_over_d=1.0)
         assert manifest["mpi_ranks"] == 1

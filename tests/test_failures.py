@@ -105,7 +105,7 @@ def finished_run(tmp_path_factory):
 
 
 @pytest.mark.liggghts
-@pytest.mark.parametrize("dump, value", [("seg0002.bin", "nan"), ("seg0001.bin", "-inf"),
+@pytest.mark.parametrize("dump, value", [("seg0002.bin", "nan"), ("seg0002.bin", "-inf"),
                                          ("seg0002.contacts", "nan")])
 def test_reducer_refuses_nan_in_a_dump(finished_run, tmp_path, dump, value):
     run_dir = tmp_path / "run"

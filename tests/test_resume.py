@@ -125,7 +125,7 @@ def test_killed_job_resumes_from_its_last_segment(tmp_path):
     for seg in state["segments"]:  # what state.json calls finished is under its final name
         assert (run_dir / seg["atom_dump"]).stat().st_size > 0
     # a half-written segment exists only under a .part name
-    assert not (run_dir / f"seg{k + 1:04d}.dump").exists()
+    assert not (run_dir / f"seg{k + 1:04d}.bin").exists()
     kept = first_segment(run_dir)
     settled = (run_dir / "settled.restart").stat().st_mtime_ns
 
@@ -133,7 +133,12 @@ def test_killed_job_resumes_from_its_last_segment(tmp_path):
     text = log.read_text()
     assert f"resuming after segment {k} " in text
     assert (run_dir / "settled.restart").stat().st_mtime_ns == settled  # not from zero
-    assert first_segment(run_dir) == kept
+    after = first_segment(run_dir)  # untouched, less the dumps pruned at the end
+    assert all(after[name] == kept[name] for name in after)
+    seg1 = json.loads((run_dir / "manifest.json").read_text())["segments"][0]
+    pruned = {"all": set(), "atoms": {"seg0001.contacts"},
+              "none": {"seg0001.bin", "seg0001.contacts"}}[seg1["kept"]]
+    assert set(kept) - set(after) == pruned
     assert not list(run_dir.glob("*.part"))
     ref = json.loads((ref_dir / "manifest.json").read_text())
     got = json.loads((run_dir / "manifest.json").read_text())

@@ -1,7 +1,8 @@
 """Glue between a run directory and the science modules.
 
 * :class:`SteadyController` decides, after every segment, from the run's time series
-  (``profiles.time_series`` of that segment, appended to ``timeseries.nc``) and the steady
+  (``profiles.time_series`` of each segment, kept beside it as ``segNNNN.ts.nc``, so that it
+  outlives the segment's pruned dumps and dies with a segment that is redone) and the steady
   test of ``steady.assess``, whether to keep going, to average, or to give up.
 * :func:`reduce_run` turns a finished run (its ``manifest.json``) into ``profiles.nc``.
 """
@@ -26,7 +27,6 @@ from granflow.scene import G, Scene
 from granflow.simulate import (Action, RunState, atomic_write_text, averaging_action,
                                simulate)
 
-TIMESERIES = "timeseries.nc"
 
 
 class BrokenRunError(RuntimeError):
@@ -90,31 +90,25 @@ class SteadyCriteria:
 
 
 def run_time_series(scene: Scene, run_dir: Path, state: RunState) -> xr.Dataset:
-    """Time series of every finished segment, cached in ``timeseries.nc`` segment by segment."""
-    path = run_dir / TIMESERIES
+    """Time series of the run's finished segments, each computed once from its atom dump and
+    kept as ``segNNNN.ts.nc`` beside it (:func:`granflow.simulate.prune_dumps` keeps it)."""
     parts: list[xr.Dataset] = []
-    done: set[int] = set()
-    if path.exists():
-        with xr.open_dataset(path) as cached:
-            cached = cached.load()
-        done = set(json.loads(cached.attrs.get("segments", "[]")))
-        parts.append(cached)
-    new = [s for s in state.segments if s.index not in done]
-    for seg in new:
+    for seg in state.segments:
+        path = run_dir / f"seg{seg.index:04d}.ts.nc"
+        if path.exists():
+            with xr.open_dataset(path) as cached:
+                parts.append(cached.load())
+            continue
         check_finite(run_dir / seg.atom_dump, _segment_log(run_dir, seg.atom_dump))
         ts = profiles.time_series([run_dir / seg.atom_dump], z0=scene.bed_top, dt=scene.dt,
                                   bed_type=BED_TYPE, d=scene.d,
                                   density=scene.material.density)
+        provenance.write_dataset(ts, path)
         parts.append(ts)
-        done.add(seg.index)
     if not parts:
         raise ValueError(f"no finished segment in {run_dir}")
     ts = xr.concat(parts, dim="time", combine_attrs="override") if len(parts) > 1 else parts[0]
-    ts = ts.drop_duplicates("time")
-    if new:
-        ts.attrs["segments"] = json.dumps(sorted(done))
-        provenance.write_dataset(ts, path)
-    return ts
+    return ts.drop_duplicates("time")
 
 
 @dataclass
@@ -122,10 +116,6 @@ class SteadyController:
     """Continue while transient; average once steady; give up at ``timing.max_time``."""
 
     criteria: SteadyCriteria = field(default_factory=SteadyCriteria)
-
-    def forget(self, run_dir: Path) -> None:
-        """Drop the cached time series (its decisions are replayed segment by segment)."""
-        (Path(run_dir) / TIMESERIES).unlink(missing_ok=True)
 
     def after_segment(self, scene: Scene, run_dir: Path, state: RunState) -> Action:
         if state.averaging_since is not None:
@@ -164,15 +154,11 @@ def reduce_run(manifest_path: str | Path, out_path: str | Path, *, bin_width_ove
     manifest = json.loads(manifest_path.read_text())
     scene = Scene.from_dict(manifest["scene"])
     segments = manifest["segments"]
-    chosen = [s for s in segments if s["index"] in manifest["average_segments"]]
-    if not chosen:  # gave up: the last average_time of the run, marked unsteady
-        n = max(1, math.ceil(scene.timing.average_time / scene.timing.segment_time - 1e-9))
-        chosen = segments[-n:]
-    for seg in segments:  # the time series reads every segment, the profiles the chosen
+    chosen = [s for s in segments if s["index"] in manifest["reduced_segments"]]
+    for seg in chosen:  # the time series of every segment was checked when it was made
         log_file = _segment_log(run_dir, seg["atom_dump"])
         check_finite(run_dir / seg["atom_dump"], log_file)
-        if seg in chosen:
-            check_finite(run_dir / seg["contact_dump"], log_file)
+        check_finite(run_dir / seg["contact_dump"], log_file)
     ds = profiles.depth_profiles(
         [run_dir / s["atom_dump"] for s in chosen],
         [run_dir / s["contact_dump"] for s in chosen],
@@ -206,10 +192,6 @@ class ProbeController:
     threshold: float = 0.01
     window: float = 0.5
     probe_time: float = 3.0
-
-    def forget(self, run_dir: Path) -> None:
-        """Drop the cached time series (its decisions are replayed segment by segment)."""
-        (Path(run_dir) / TIMESERIES).unlink(missing_ok=True)
 
     def after_segment(self, scene: Scene, run_dir: Path, state: RunState) -> Action:
         ts = run_time_series(scene, run_dir, state)

@@ -66,6 +66,9 @@ class Segment:
     atom_dump: str
     contact_dump: str
     phase: str  # "transient" or "average"
+    #: which of the segment's dumps are still on disk: "all", "atoms" or "none" (its time
+    #: series, seg*.ts.nc, is always kept)
+    kept: str = "all"
 
     def to_dict(self) -> dict[str, Any]:
         return dict(self.__dict__)
@@ -103,11 +106,8 @@ class RunState:
 
 
 class Controller(Protocol):
-    """Decides after each segment what the run does next.
-
-    A controller may have a ``forget(run_dir)`` method: called before its decisions are
-    replayed under other settings, it drops what it cached about the run.
-    """
+    """Decides after each segment what the run does next (from the segments in ``state``
+    only: a run decided again replays its segments one by one)."""
 
     def after_segment(self, scene: Scene, run_dir: Path, state: RunState) -> Action: ...
 
@@ -339,11 +339,14 @@ def _prepare(scene: Scene, run_dir: Path, scene_name: str) -> dict[str, Any]:
 def simulate(scene: Scene, run_dir: str | Path, *, controller: Controller,
              scene_name: str = "", log: Callable[[str], None] = print,
              restart_from: str | Path | None = None, delete_above: float | None = None,
-             progress_every: float = 30.0) -> dict[str, Any]:
+             progress_every: float = 30.0, keep_dumps: bool = False) -> dict[str, Any]:
     """Run ``scene`` in ``run_dir`` until ``controller`` says done; return the manifest.
 
     Parameters
     ----------
+    keep_dumps : bool, default False
+        Keep every segment's dumps; by default :func:`prune_dumps` deletes, once the run is
+        done, those no reducer reads again.
     restart_from : path, optional
         Start from this restart instead of settling a fresh pile (h_stop probes).
     delete_above : float, optional
@@ -359,15 +362,21 @@ def simulate(scene: Scene, run_dir: str | Path, *, controller: Controller,
         segment is not recorded and a rerun redoes it.
     """
     run_dir = Path(run_dir)
+    kwargs = dict(controller=controller, scene_name=scene_name, log=log,
+                  restart_from=restart_from, delete_above=delete_above,
+                  progress_every=progress_every, keep_dumps=keep_dumps)
     with run_lock(run_dir):
-        return _simulate(scene, run_dir, controller=controller, scene_name=scene_name,
-                         log=log, restart_from=restart_from, delete_above=delete_above,
-                         progress_every=progress_every)
+        try:
+            return _simulate(scene, run_dir, **kwargs)
+        except PrunedDumpsNeeded as err:
+            log(f"[{scene_name or run_dir.name}] {err}: starting the run afresh")
+            shutil.rmtree(run_dir)
+            return _simulate(scene, run_dir, **kwargs)
 
 
 def _segment_files(run_dir: Path, index: int) -> list[Path]:
-    return [run_dir / f"seg{index:04d}.{ext}" for ext in ("bin", "contacts", "restart", "in",
-                                                          "log")]
+    return [run_dir / f"seg{index:04d}.{ext}"
+            for ext in ("bin", "contacts", "ts.nc", "restart", "in", "log")]
 
 
 def _in_progress(name: str) -> str:
@@ -391,17 +400,69 @@ def _first_unverified(scene: Scene, run_dir: Path, state: RunState) -> int | Non
     for i, seg in enumerate(state.segments):
         last = i == len(state.segments) - 1
         try:
-            _verify_segment(scene, run_dir, run_dir / seg.atom_dump, run_dir / seg.contact_dump,
-                            run_dir / f"seg{seg.index:04d}.restart" if last else None,
-                            seg.steps)
+            if seg.kept == "all":
+                _verify_segment(scene, run_dir, run_dir / seg.atom_dump,
+                                run_dir / seg.contact_dump,
+                                run_dir / f"seg{seg.index:04d}.restart" if last else None,
+                                seg.steps)
+            else:  # pruned dumps: its time series stands for it
+                if seg.kept == "atoms":
+                    verify.check_dump(run_dir / seg.atom_dump, seg.steps, scene.sample_every)
+                elif not (run_dir / f"seg{seg.index:04d}.ts.nc").exists():
+                    raise IncompleteOutputError(f"segment {seg.index}: dumps pruned and no "
+                                                "time series")
+                if last:
+                    verify.check_restart_readable(run_dir / f"seg{seg.index:04d}.restart")
         except (IncompleteOutputError, OSError):
             return i
     return None
 
 
+def reduced_segments(scene: Scene, state: RunState) -> list[Segment]:
+    """The segments whose dumps the depth profiles average: the averaging segments, or, for
+    a run that gave up unsteady, those of its last ``timing.average_time``."""
+    chosen = [s for s in state.segments if s.phase == "average"]
+    if not chosen and state.segments:
+        n = max(1, math.ceil(scene.timing.average_time / scene.timing.segment_time - 1e-9))
+        chosen = state.segments[-n:]
+    return chosen
+
+
+class PrunedDumpsNeeded(RuntimeError):
+    """Segments decided again under new settings need dumps that were pruned."""
+
+
+def prune_dumps(run_dir: Path, scene: Scene, state: RunState) -> int:
+    """Delete the dumps no reducer reads again; return the bytes freed.
+
+    Kept: the dumps of :func:`reduced_segments`, the atom dump of the last segment (an
+    h_stop probe thins the next probe from its last snapshot) and the atom dump of a segment
+    without its time series (``seg*.ts.nc``, written by the steady and probe controllers).
+    The time series stays, so the steady state can be decided again if the settings change;
+    a re-decision that would average a pruned segment starts the run afresh.
+    """
+    keep = {s.index for s in reduced_segments(scene, state)}
+    freed = 0
+    for i, seg in enumerate(state.segments):
+        if seg.index in keep:
+            continue
+        last = i == len(state.segments) - 1
+        has_series = (run_dir / f"seg{seg.index:04d}.ts.nc").exists()
+        targets = [seg.contact_dump] if last or not has_series else [seg.atom_dump,
+                                                                      seg.contact_dump]
+        for name in targets:
+            path = run_dir / name
+            if path.exists():
+                freed += path.stat().st_size
+                path.unlink()
+        seg.kept = "atoms" if len(targets) == 1 else "none"
+    return freed
+
+
 def _simulate(scene: Scene, run_dir: Path, *, controller: Controller, scene_name: str,
               log: Callable[[str], None], restart_from: str | Path | None,
-              delete_above: float | None, progress_every: float) -> dict[str, Any]:
+              delete_above: float | None, progress_every: float,
+              keep_dumps: bool) -> dict[str, Any]:
     manifest_path = run_dir / "manifest.json"
     info = _prepare(scene, run_dir, scene_name)
     state_path = run_dir / "state.json"
@@ -435,9 +496,6 @@ def _simulate(scene: Scene, run_dir: Path, *, controller: Controller, scene_name
                 f"({state.controller} -> {settings}): deciding them again")
         reuse, state.segments = state.segments, []
         state.averaging_since, state.verdict = None, {}
-        forget = getattr(controller, "forget", None)
-        if forget is not None:
-            forget(run_dir)
     state.controller = settings
     progress = Progress(label, log, scene, every=progress_every)
     last_save = time.monotonic()
@@ -553,6 +611,14 @@ def _simulate(scene: Scene, run_dir: Path, *, controller: Controller, scene_name
             "deleted")
         for path in _segment_files(run_dir, seg.index):
             path.unlink(missing_ok=True)
+    if any(s.kept != "all" for s in reduced_segments(scene, state)):
+        raise PrunedDumpsNeeded(f"{run_dir}: the segments to average under the current "
+                                "settings had their dumps pruned")
+    if not keep_dumps:
+        freed = prune_dumps(run_dir, scene, state)
+        if freed:
+            log(f"[{label}] {freed / 1e6:.1f} MB of dumps no reducer reads deleted (their "
+                "time series kept)")
     steady = action == "done" and bool(state.verdict.get("steady", False))
     if action == "give_up":
         reason = str(state.verdict.get("reason") or "no verdict")
@@ -574,6 +640,7 @@ def _simulate(scene: Scene, run_dir: Path, *, controller: Controller, scene_name
         "samples_per_period": scene.timing.samples_per_period,
         "segments": [s.to_dict() for s in state.segments],
         "average_segments": [s.index for s in state.segments if s.phase == "average"],
+        "reduced_segments": [s.index for s in reduced_segments(scene, state)],
         "simulated_time": state.t_now,
         "wall_seconds": state.wall_seconds,
         "liggghts_version": liggghts_run.version(),
