@@ -50,7 +50,14 @@ def _dump(steps=(0, 10, 20), n=4, local=False) -> bytes:
                    for t in steps).encode()
 
 
-def test_a_whole_dump_passes(tmp_path):
+@pytest.fixture(params=[None, 7, 64], ids=["one chunk", "7-byte chunks", "64-byte chunks"])
+def chunks(request, monkeypatch):
+    """Scan text dumps in one chunk, or in tiny ones (lines longer than a chunk included)."""
+    if request.param is not None:
+        monkeypatch.setattr(verify, "_CHUNK", request.param)
+
+
+def test_a_whole_dump_passes(tmp_path, chunks):
     for local in (False, True):
         path = tmp_path / "seg.dump"
         path.write_bytes(_dump(local=local))
@@ -76,7 +83,7 @@ def _cut_cases():
 
 
 @pytest.mark.parametrize("case", sorted(_cut_cases()))
-def test_an_incomplete_dump_is_refused_naming_the_file(tmp_path, case):
+def test_an_incomplete_dump_is_refused_naming_the_file(tmp_path, case, chunks):
     path = tmp_path / "seg0002.dump"
     path.write_bytes(_cut_cases()[case])
     with pytest.raises(verify.IncompleteOutputError, match="seg0002.dump: "):

@@ -59,6 +59,35 @@ def _expected(path: Path, found: list[int], steps: int | None, every: int | None
                     f"{want} every {every} steps over a run of {steps} steps")
 
 
+#: bytes of a text dump scanned at a time (the scan holds ~20 bytes per line besides)
+_CHUNK = 1 << 24
+
+
+def _line_tokens(mm: mmap.mmap, size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(start, end, numbers) of every line of a newline-terminated file, chunk by chunk."""
+    parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+    pos = 0
+    while pos < size:
+        stop = size
+        if pos + _CHUNK < size:  # end the chunk on a line end
+            nl = mm.rfind(b"\n", pos, pos + _CHUNK)
+            stop = (nl if nl >= pos else mm.find(b"\n", pos + _CHUNK)) + 1
+        raw = np.frombuffer(mm, dtype=np.uint8, count=stop - pos, offset=pos)
+        blank = (raw == 32) | (raw == 9) | (raw == 10) | (raw == 13)
+        ends = np.flatnonzero(raw == 10)
+        starts = np.concatenate(([0], ends[:-1] + 1))
+        prev_blank = np.empty_like(blank)
+        prev_blank[0] = True
+        prev_blank[1:] = blank[:-1]
+        # numbers per line: starts of non-blank runs between line starts
+        token_start = np.flatnonzero(~blank & prev_blank)
+        tokens = np.diff(np.searchsorted(token_start, np.concatenate((starts, [stop - pos]))))
+        parts.append((starts + pos, ends + pos, tokens.astype(np.int32)))
+        del raw, blank, prev_blank  # the map cannot close while a view of it lives
+        pos = stop
+    return tuple(np.concatenate([p[j] for p in parts]) for j in range(3))  # type: ignore
+
+
 def check_text_dump(path: str | Path, steps: int | None = None,
                     every: int | None = None) -> DumpCheck:
     """Check a LIGGGHTS text dump (``dump custom`` or ``dump local``) and return what it holds.
@@ -81,52 +110,41 @@ def check_text_dump(path: str | Path, steps: int | None = None,
     if size == 0:
         _fail(path, "empty file")
     with open(path, "rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
-        raw = np.frombuffer(mm, dtype=np.uint8)
-        try:
-            blank = (raw == 32) | (raw == 9) | (raw == 10) | (raw == 13)
-            if blank.all():
+        if mm[size - 1] != 10:
+            if not mm[:].strip():
                 _fail(path, "no snapshot (the file is blank)")
-            if raw[-1] != 10:
-                _fail(path, "the last line is cut (no final newline)")
-            ends = np.flatnonzero(raw == 10)
-            starts = np.concatenate(([0], ends[:-1] + 1))
-            # numbers per line: starts of non-blank runs between line starts and ends
-            prev_blank = np.empty_like(blank)
-            prev_blank[0] = True
-            prev_blank[1:] = blank[:-1]
-            token_start = np.flatnonzero(~blank & prev_blank)
-            tokens = np.diff(np.searchsorted(token_start, np.concatenate((starts, [size]))))
-            line = lambda i: bytes(mm[starts[i]:ends[i]]).strip()  # noqa: E731
-            found: list[int] = []
-            n = 0
-            i, n_lines = 0, len(starts)
-            while i < n_lines:
-                if tokens[i] == 0:
-                    i += 1
-                    continue
-                if i + 9 > n_lines or line(i) != b"ITEM: TIMESTEP":
-                    _fail(path, f"line {i + 1}: a cut or malformed snapshot header")
-                try:
-                    found.append(int(line(i + 1)))
-                    n = int(line(i + 3))
-                except ValueError:
-                    _fail(path, f"line {i + 2}: a malformed snapshot header")
-                head = line(i + 8)
-                if not head.startswith(b"ITEM:") or n < 0:
-                    _fail(path, f"line {i + 9}: a malformed snapshot header")
-                ncol = len(head.split()) - 2
-                lo, hi = i + 9, i + 9 + n
-                if hi > n_lines:
-                    _fail(path, f"snapshot at timestep {found[-1]} has {n_lines - lo} of "
-                                f"its {n} data lines")
-                bad = np.flatnonzero(tokens[lo:hi] != ncol)
-                if bad.size:
-                    _fail(path, f"line {lo + bad[0] + 1}: {tokens[lo + bad[0]]} numbers, "
-                                f"the header names {ncol} columns")
-                i = hi
-        finally:
-            del raw
-            raw = None  # release the buffer before the map closes
+            _fail(path, "the last line is cut (no final newline)")
+        starts, ends, tokens = _line_tokens(mm, size)
+        if not tokens.any():
+            _fail(path, "no snapshot (the file is blank)")
+        line = lambda i: bytes(mm[starts[i]:ends[i]]).strip()  # noqa: E731
+        found: list[int] = []
+        n = 0
+        i, n_lines = 0, len(starts)
+        while i < n_lines:
+            if tokens[i] == 0:
+                i += 1
+                continue
+            if i + 9 > n_lines or line(i) != b"ITEM: TIMESTEP":
+                _fail(path, f"line {i + 1}: a cut or malformed snapshot header")
+            try:
+                found.append(int(line(i + 1)))
+                n = int(line(i + 3))
+            except ValueError:
+                _fail(path, f"line {i + 2}: a malformed snapshot header")
+            head = line(i + 8)
+            if not head.startswith(b"ITEM:") or n < 0:
+                _fail(path, f"line {i + 9}: a malformed snapshot header")
+            ncol = len(head.split()) - 2
+            lo, hi = i + 9, i + 9 + n
+            if hi > n_lines:
+                _fail(path, f"snapshot at timestep {found[-1]} has {n_lines - lo} of "
+                            f"its {n} data lines")
+            bad = np.flatnonzero(tokens[lo:hi] != ncol)
+            if bad.size:
+                _fail(path, f"line {lo + bad[0] + 1}: {tokens[lo + bad[0]]} numbers, "
+                            f"the header names {ncol} columns")
+            i = hi
     if not found:
         _fail(path, "no snapshot")
     _expected(path, found, steps, every)
@@ -142,9 +160,14 @@ def check_binary_dump(path: str | Path, steps: int | None = None,
     ``nchunk`` records of ``int m`` and ``m`` doubles, summing to ``n * size_one``.
     """
     path = Path(path)
-    data = path.read_bytes()
-    if not data:
+    if path.stat().st_size == 0:
         _fail(path, "empty file")
+    with open(path, "rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as data:
+        return _walk_binary(path, data, steps, every)
+
+
+def _walk_binary(path: Path, data: mmap.mmap, steps: int | None,
+                 every: int | None) -> DumpCheck:
     pos, found, n = 0, [], 0
     head = struct.Struct("<qqi6i6d")
     try:
