@@ -237,19 +237,29 @@ _BIN_HEAD = np.dtype([("timestep", "<i8"), ("n", "<i8"), ("triclinic", "<i4"),
 
 def _iter_binary(path: str, column_names: Sequence[str] | None, every: int,
                  count0: int) -> Iterator[Snapshot | None]:
-    """Snapshots of a binary dump (None for those skipped by ``every``), memory-mapped."""
+    """Snapshots of a binary dump (None for those skipped by ``every``), one in memory."""
     size = os.path.getsize(path)
-    if size == 0:
-        return
-    raw = np.memmap(path, dtype=np.uint8, mode="r")
+    with open(path, "rb") as fh:
+        yield from _read_binary(fh, path, size, column_names, every, count0)
+
+
+def _read_binary(fh, path: str, size: int, column_names: Sequence[str] | None, every: int,
+                 count0: int) -> Iterator[Snapshot | None]:
     pos, count = 0, count0
+
+    def take(nbytes: int, what: str) -> bytes:
+        nonlocal pos
+        data = fh.read(nbytes)
+        if len(data) != nbytes:
+            raise DumpFormatError(f"{path}: cut inside {what} at byte {pos}")
+        pos += nbytes
+        return data
+
     while pos < size:
-        if pos + _BIN_HEAD.itemsize + 8 > size:
-            raise DumpFormatError(f"{path}: cut inside a snapshot header at byte {pos}")
-        head = raw[pos:pos + _BIN_HEAD.itemsize].view(_BIN_HEAD)[0]
-        pos += _BIN_HEAD.itemsize + (24 if head["triclinic"] else 0)
-        size_one, nchunk = raw[pos:pos + 8].view("<i4")
-        pos += 8
+        head = np.frombuffer(take(_BIN_HEAD.itemsize, "a snapshot header"), _BIN_HEAD)[0]
+        if head["triclinic"]:
+            take(24, "a snapshot header")
+        size_one, nchunk = np.frombuffer(take(8, "a snapshot header"), "<i4")
         n = int(head["n"])
         if n < 0 or size_one <= 0 or nchunk < 0:
             raise DumpFormatError(f"{path}: malformed snapshot header before byte {pos}")
@@ -265,14 +275,15 @@ def _iter_binary(path: str, column_names: Sequence[str] | None, every: int,
         for _ in range(int(nchunk)):
             if pos + 4 > size:
                 raise DumpFormatError(f"{path}: cut inside timestep {int(head['timestep'])}")
-            m = int(raw[pos:pos + 4].view("<i4")[0])
-            pos += 4
+            m = int(np.frombuffer(take(4, "a record length"), "<i4")[0])
             if m < 0 or pos + 8 * m > size:
                 raise DumpFormatError(f"{path}: snapshot at timestep "
                                       f"{int(head['timestep'])} is cut (file of {size} bytes)")
-            if not skip:
-                chunks.append(raw[pos:pos + 8 * m].view("<f8"))
-            pos += 8 * m
+            if skip:
+                fh.seek(8 * m, os.SEEK_CUR)
+                pos += 8 * m
+            else:
+                chunks.append(np.frombuffer(take(8 * m, "a record"), "<f8"))
         if skip:
             yield None
             continue

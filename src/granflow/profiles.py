@@ -242,6 +242,14 @@ def free_surface_height(z: np.ndarray, r: np.ndarray, z0: float, bin_width: floa
     if len(z) == 0:
         return float("nan")
     bins, vol = slice_volumes(z, r, z0, bin_width)
+    return _free_surface_from_slices(bins, vol, bin_width, area)
+
+
+def _free_surface_from_slices(bins: np.ndarray, vol: np.ndarray, bin_width: float,
+                              area: float) -> float:
+    """:func:`free_surface_height` from slice volumes already binned at ``bin_width``."""
+    if bins.size == 0:
+        return float("nan")
     lo = int(bins.min())
     phi = np.bincount((bins - lo).ravel(), weights=vol.ravel()) / (area * bin_width)
     zc = (np.arange(len(phi)) + lo + 0.5) * bin_width
@@ -294,6 +302,7 @@ class _Reduction:
         area = Lx * Ly
         self.first = snap.timestep if self.first is None else self.first
         self.last = snap.timestep
+        bins = vol = None
         if self.want_profiles:
             bins, vol = slice_volumes(z, r, self.z0, self.w)
             v_sphere = (4.0 / 3.0) * np.pi * r ** 3
@@ -322,7 +331,13 @@ class _Reduction:
             s["mean_vx"].append(float(v[:, 0].mean()) if n else np.nan)
             s["kinetic_energy"].append(float(0.5 * np.sum(m * np.sum(v * v, axis=1))))
             d = self.d if self.d is not None else 1.0
-            h = free_surface_height(z, r, self.z0, 0.5 * d, area)
+            ratio = 0.5 * d / self.w
+            if bins is not None and abs(ratio - round(ratio)) < 1e-9 and round(ratio) >= 1:
+                # the profile's slices regrouped into bins of d/2: the same volumes, exactly
+                h = _free_surface_from_slices(np.floor_divide(bins, round(ratio)), vol,
+                                              0.5 * d, area)
+            else:
+                h = free_surface_height(z, r, self.z0, 0.5 * d, area)
             s["free_surface"].append(h)
             top = z - self.z0 >= h - SURFACE_DEPTH_D * d
             s["surface_vx"].append(float(v[top, 0].mean()) if top.any() else np.nan)
