@@ -138,6 +138,13 @@ def test_every_numeric_key_has_the_finiteness_rule(root, user):
     ({"timing": {"dt": 1.0e-9}},
      r"'timing.dt' = 1e-09: a scene would take about 7.4e\+09 time steps .* above "
      r"limits.max_steps = 1e\+08"),
+    # bins finer than d/100 (a reduction asked for 134 GiB) and a skin that swamps the lists
+    ({"profiles": {"bin_width_over_d": 1.0e-9}},
+     r"'profiles.bin_width_over_d' = 1e-09: must be >= 0.01"),
+    ({"convergence": {"bins_over_d": [0.5, 1.0e-6]}},
+     r"'convergence.bins_over_d\[1\]' = 1e-06: must be >= 0.01"),
+    ({"parallel": {"neighbor_skin_over_d": 1.0e6}},
+     r"'parallel.neighbor_skin_over_d' = 1000000.0: must be <= 5"),
     # the convergence study's segments follow the same rule
     ({"convergence": {"short_time": 1.0e-6}},
      r"'convergence.short_time' = 1e-06: must be at least one vibration period"),

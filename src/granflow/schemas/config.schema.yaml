@@ -145,7 +145,7 @@ properties:
     additionalProperties: false
     default: {}
     properties:
-      bin_width_over_d: {type: number, exclusiveMinimum: 0, default: 0.5}
+      bin_width_over_d: {type: number, minimum: 0.01, default: 0.5, description: "depth bin width (d); at least d/100 (finer bins hold no bead and cost memory)"}
   parallel:
     type: object
     additionalProperties: false
@@ -153,7 +153,7 @@ properties:
     properties:
       beads_per_rank: {type: integer, minimum: 1, default: 3000}
       max_ranks: {type: integer, minimum: 1, default: 2}
-      neighbor_skin_over_d: {type: number, exclusiveMinimum: 0, default: 0.5}
+      neighbor_skin_over_d: {type: number, exclusiveMinimum: 0, maximum: 5, default: 0.5, description: "LIGGGHTS neighbor skin (d); at most 5 d (neighbor lists grow with its cube)"}
   convergence:
     description: the convergence study (snakemake convergence), granflow.convergence; one knob at a time on a small base
     type: object
@@ -203,8 +203,8 @@ properties:
           probe_time: {type: number, exclusiveMinimum: 0}
           window: {type: number, exclusiveMinimum: 0}
       average_times: {type: array, items: {type: number, exclusiveMinimum: 0}, default: [0.245, 0.49, 0.98], description: averaging windows taken from the default run (s)}
-      bin_width_over_d: {type: number, exclusiveMinimum: 0, default: 0.5, description: bin width of every run but the bin variants (d)}
-      bins_over_d: {type: array, items: {type: number, exclusiveMinimum: 0}, default: [0.25, 0.5, 1.0], description: bin widths applied to the default run (d)}
+      bin_width_over_d: {type: number, minimum: 0.01, default: 0.5, description: bin width of every run but the bin variants (d)}
+      bins_over_d: {type: array, items: {type: number, minimum: 0.01}, default: [0.25, 0.5, 1.0], description: bin widths applied to the default run (d)}
       restitution_dt: {type: array, items: {type: number, exclusiveMinimum: 0}, default: [1.0e-6, 1.0e-5, 2.0e-5, 5.0e-5, 1.0e-4, 2.0e-4], description: time steps of the collision runs (s)}
       impact_speed: {type: number, exclusiveMinimum: 0, default: 0.5, description: relative normal speed of the collision runs (m/s)}
   rows:
