@@ -170,3 +170,36 @@ def test_keep_going_finishes_the_rest_of_the_sweep(root, tmp_path):
     log = (work / "logs/simulate/theta~20/N~400/gamma~4.26/dl~0.333.log").read_text()
     assert "LIGGGHTS lost atoms" in log and f"see {bad / 'run' / 'settle.log'}" in log
     assert "logs/simulate/theta~20/N~400/gamma~4.26/dl~0.333.log" in text
+
+
+def _progress_rates(tmp_path, monkeypatch, body: str) -> list[float]:
+    monkeypatch.setenv("GRANFLOW_LIGGGHTS", str(fake_liggghts(tmp_path, body)))
+    scene = tiny_scene(timing=TINY)
+    lines: list[str] = []
+    progress = Progress("x", lines.append, scene, every=0.0)
+    progress.start("segment 1", 0.0, 10.0)
+    liggghts_run.run("in", tmp_path, tmp_path / "x.log",
+                     on_line=Watchdog(scene, scene.n_particles, progress))
+    import re
+    return [float(re.search(r"([0-9,]+) steps/s", s).group(1).replace(",", ""))
+            for s in lines]
+
+
+def test_progress_rates_use_liggghts_clock_when_lines_come_in_a_burst(tmp_path, monkeypatch):
+    # 11 thermo lines written at once (as a block-buffered pipe delivers them); LIGGGHTS'
+    # cpu column says 1000 steps took 0.5 s of loop time, and a second run command restarts
+    # the clock: every printed rate must be 2000 steps/s (the arrival times would say ~1e8)
+    rows = [THERMO.format(step=1000 * k, v2=0.0, zmin=0.01) + f" {0.5 * k}" for k in range(6)]
+    rows += [THERMO.format(step=5000 + 1000 * k, v2=0.0, zmin=0.01) + f" {0.5 * k}"
+             for k in range(6)]
+    body = "".join(f"echo '{r}'\n" for r in rows)
+    rates = _progress_rates(tmp_path, monkeypatch, body)
+    assert len(rates) == 11 and all(r == pytest.approx(2000, rel=1e-6) for r in rates)
+
+
+def test_progress_rates_from_arrival_times_without_the_clock(tmp_path, monkeypatch):
+    # no cpu column: a line every 0.2 s, 1000 steps apart, is 5000 steps/s within 20 %
+    body = "".join(f"echo '{THERMO.format(step=1000 * k, v2=0.0, zmin=0.01)}'\nsleep 0.2\n"
+                   for k in range(6))
+    rates = _progress_rates(tmp_path, monkeypatch, body)
+    assert len(rates) == 5 and all(r == pytest.approx(5000, rel=0.2) for r in rates)

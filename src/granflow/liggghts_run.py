@@ -49,8 +49,11 @@ def command(input_file: str | Path, log_file: str | Path, ranks: int = 1,
         cmd += launcher.split() + ["-n", str(ranks)]  # -n: mpirun, mpiexec and srun
         if os.geteuid() == 0 and "mpirun" in launcher:
             cmd.append("--allow-run-as-root")
-    cmd += [executable(), "-in", str(input_file), "-log", str(log_file), "-nocite",
-            "-echo", "none"]
+    # LIGGGHTS' screen output is block-buffered on a pipe (thermo_modify flush flushes only
+    # the log file): stdbuf makes each line arrive when it is printed
+    stdbuf = shutil.which("stdbuf")
+    cmd += ([stdbuf, "-oL"] if stdbuf else []) + [
+        executable(), "-in", str(input_file), "-log", str(log_file), "-nocite", "-echo", "none"]
     for key, value in (variables or {}).items():
         cmd += ["-var", key, str(value)]
     return cmd

@@ -245,7 +245,12 @@ def averaging_action(scene: Scene, state: RunState) -> Action:
 
 @dataclass
 class Progress:
-    """Prints the run's progress at most every ``every`` seconds of wall time."""
+    """Prints the run's progress at most every ``every`` seconds of wall time.
+
+    Rates come from LIGGGHTS' own clock when the thermo line carries it (``cpu``: loop
+    seconds of the current ``run`` command, reset by each one), so that output arriving in
+    bursts through a pipe cannot distort them; else from the arrival times of the lines.
+    """
 
     label: str
     log: Callable[[str], None]
@@ -258,16 +263,25 @@ class Progress:
     t_offset: float = 0.0
     stage: str = ""
     last_step: int = 0
+    #: LIGGGHTS loop seconds of the stage's finished run commands, and the last cpu value
+    loop_base: float = 0.0
+    last_cpu: float = 0.0
 
     def start(self, stage: str, t_offset: float, target_time: float) -> None:
         self.stage, self.t_offset, self.target_time = stage, t_offset, target_time
         self.step0 = None
         self.wall0 = time.monotonic()
+        self.loop_base = self.last_cpu = 0.0
 
-    def thermo(self, step: int) -> None:
+    def thermo(self, step: int, cpu: float | None = None) -> None:
+        if cpu is not None:
+            if cpu < self.last_cpu:  # a new run command restarts LIGGGHTS' loop clock
+                self.loop_base += self.last_cpu
+            self.last_cpu = cpu
         if self.step0 is None:  # rates count from the first thermo line, after start-up
             self.step0 = step
             self.wall0 = time.monotonic()
+            self.loop0 = self.loop_base + (cpu or 0.0)
             return
         self.last_step = step
         now = time.monotonic()
@@ -275,7 +289,11 @@ class Progress:
             return
         self.last_print = now
         done = step - self.step0
-        rate = done / max(now - self.wall0, 1e-9)
+        if cpu is not None:
+            elapsed = self.loop_base + cpu - self.loop0
+        else:
+            elapsed = now - self.wall0
+        rate = done / max(elapsed, 1e-9)
         t_sim = self.t_offset + done * self.scene.dt
         left = max(self.target_time - t_sim, 0.0) / self.scene.dt / max(rate, 1e-9)
         self.log(f"[{self.label}] {self.stage}: t = {t_sim:.3f} s of at most "
@@ -296,12 +314,13 @@ class Watchdog:
         self.progress = progress
 
     def __call__(self, line: str) -> None:
-        parts = line.split()
-        if len(parts) != 6:
+        parts = line.split()  # step atoms ke v2max zmax zmin [cpu]
+        if len(parts) not in (6, 7):
             return
         try:
             step, atoms = int(parts[0]), int(parts[1])
-            _ke, v2max, zmax, zmin = (float(p) for p in parts[2:])
+            _ke, v2max, zmax, zmin = (float(p) for p in parts[2:6])
+            cpu = float(parts[6]) if len(parts) == 7 else None
         except ValueError:
             return
         if not all(math.isfinite(v) for v in (v2max, zmax, zmin)):
@@ -314,7 +333,7 @@ class Watchdog:
         if zmin < self.z_low:
             raise LiggghtsError(f"beads escaped through the floor at step {step}: "
                                 f"z_min = {zmin:.3g} m")
-        self.progress.thermo(step)
+        self.progress.thermo(step, cpu)
 
 
 def _physics(scene_dict: dict[str, Any]) -> dict[str, Any]:
