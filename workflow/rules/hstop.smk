@@ -16,6 +16,9 @@ checkpoint hstop_step:
                                                "tolerance_over_d")},
         probe_root=lambda wc: f"results/hstop/{hstop_case(wc).name}",
     threads: hstop_threads
+    # the chains are the run's long poles (one probe after another): start them first and
+    # let the scenes fill the cores around them, so that no core idles at the tail
+    priority: 50
     resources:
         mem_mb=1000,
     log:
