@@ -14,6 +14,7 @@ include: "workflow/rules/reduce.smk"
 include: "workflow/rules/analysis.smk"
 include: "workflow/rules/hstop.smk"
 include: "workflow/rules/convergence.smk"
+include: "workflow/rules/ablation.smk"
 include: "workflow/rules/report.smk"
 
 

@@ -871,3 +871,44 @@ def make_all(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Pairs,
         with plt.rc_context(RC):
             paths += FIGURES[name][1](sweep, hstop, fits, outdir, formats)
     return paths
+
+
+# ---------------------------------------------------------------------------------- ablation
+def ablation_figure(rows: Sequence[dict[str, Any]], path: str | os.PathLike) -> Path:
+    """One panel per law of the ablation table: each variant's value with its standard
+    error, the paper's value as a dashed line; a failed fit is marked, never drawn as a bar.
+
+    ``rows`` are those of :func:`granflow.ablation.variant_rows` (fits.csv rows with a
+    ``variant`` column); ``path`` is the PNG written.
+    """
+    laws: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for row in rows:
+        cond = row["condition"]
+        for short in ("N=", "lambda_over_d="):  # the panel title: the law, not the scene
+            cond = ", ".join(p for p in cond.split(", ") if not p.startswith(short))
+        laws.setdefault((row["parameter"], cond), []).append(row)
+    variants = list(dict.fromkeys(r["variant"] for r in rows))
+    n = max(len(laws), 1)
+    ncols = 3
+    nrows = math.ceil(n / ncols)
+    fig, axes = _figure(nrows, ncols, height=1.9 * nrows)
+    for ax in axes.ravel()[n:]:
+        ax.set_visible(False)
+    if not laws:
+        _nodata(axes[0, 0], "no ablation rows")
+    for ax, ((param, cond), group) in zip(axes.ravel(), laws.items()):
+        by = {r["variant"]: r for r in group}
+        for k, vid in enumerate(variants):
+            r = by.get(vid)
+            if r is None or r["value"] == "":
+                ax.text(k, 0.0, "failed" if r is not None else "n/a", rotation=90, fontsize=5,
+                        ha="center", va="bottom", transform=ax.get_xaxis_transform())
+                continue
+            ax.errorbar([k], [float(r["value"])], yerr=[float(r["std"] or 0.0)], fmt="o",
+                        ms=3, color=f"C{k}", capsize=2)
+        paper = next((float(r["paper_value"]) for r in group if r["paper_value"] != ""), None)
+        if paper is not None:
+            ax.axhline(paper, ls="--", lw=0.8, color="k", label="paper")
+        ax.set_xticks(range(len(variants)), variants, rotation=60, fontsize=5, ha="right")
+        ax.set_title(f"{param}\n{cond}", fontsize=5.5)
+    return _save(fig, Path(path).parent, Path(path).stem, formats=("png",))[0]

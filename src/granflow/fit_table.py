@@ -14,7 +14,7 @@ import math
 import os
 import tempfile
 from pathlib import Path
-from typing import Iterable
+from typing import Iterable, Sequence
 
 from granflow.fits import FitResult
 from granflow.paper_values import PAPER_VALUES, PaperValue, lookup
@@ -73,8 +73,14 @@ def _cell(x: object) -> str:
 
 
 def write_fits_csv(rows: Iterable[dict[str, object]], path: str | os.PathLike) -> Path:
+    """:func:`write_rows_csv` with the fit table's :data:`COLUMNS`."""
+    return write_rows_csv(rows, path, COLUMNS)
+
+
+def write_rows_csv(rows: Iterable[dict[str, object]], path: str | os.PathLike,
+                   columns: Sequence[str]) -> Path:
     """Write the rows to ``path`` atomically (temporary file in the same directory, then
-    ``os.replace``), so a reader never sees a half-written table.
+    ``os.replace``), so a reader never sees a half-written table; ``columns`` in order.
 
     Returns
     -------
@@ -86,14 +92,14 @@ def write_fits_csv(rows: Iterable[dict[str, object]], path: str | os.PathLike) -
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "w", newline="", encoding="utf-8") as fh:
-            writer = csv.DictWriter(fh, fieldnames=COLUMNS, extrasaction="raise")
+            writer = csv.DictWriter(fh, fieldnames=list(columns), extrasaction="raise")
             writer.writeheader()
             for row in rows:
-                unknown = set(row) - set(COLUMNS)
+                unknown = set(row) - set(columns)
                 if unknown:
                     raise ValueError(f"row has unknown column(s) {sorted(unknown)}; "
-                                     f"allowed: {', '.join(COLUMNS)}")
-                writer.writerow({k: _cell(row.get(k, "")) for k in COLUMNS})
+                                     f"allowed: {', '.join(columns)}")
+                writer.writerow({k: _cell(row.get(k, "")) for k in columns})
         os.chmod(tmp, 0o644)  # mkstemp creates 0600; the table is a normal result file
         os.replace(tmp, path)
     except BaseException:

@@ -1,10 +1,12 @@
 # Config validation, wildcard constraints and the target lists: the one place that turns the
 # config into jobs. Rules never rebuild this logic.
 import os
+import re
 from pathlib import Path
 
 from snakemake.utils import validate
 
+from granflow import ablation as granflow_ablation
 from granflow import config as granflow_config
 from granflow import cost as granflow_cost
 from granflow import sweep
@@ -157,3 +159,44 @@ def hstop_last_step(wildcards):
 
 def hstop_files(pattern):
     return [pattern.format(case=c.name) for c in HSTOP_CASES.values()]
+
+
+# ---- ablation (workflow/rules/ablation.smk) --------------------------------------------------
+ABL_DIR = "results/ablation"
+ABL_VARIANTS = {v.id: v for v in granflow_ablation.variants(config)}
+ABL_POINTS = {
+    v.id: {p.name: p for p in granflow_ablation.scene_points(config, v)}
+    for v in ABL_VARIANTS.values()
+}
+ABL_CASES = {
+    v.id: {c.name: c for c in granflow_ablation.hstop_cases(config, v)}
+    for v in ABL_VARIANTS.values()
+}
+ABL_OUTPUTS = [f"{ABL_DIR}/ablation.csv", f"{ABL_DIR}/ablation.png"]
+
+
+wildcard_constraints:
+    variant="|".join(re.escape(v) for v in ABL_VARIANTS if v != "default"),
+
+
+def ablation_files(vid):
+    """Profiles and h_stop summaries of one variant (the default sweep's for "default")."""
+    root = "results" if vid == "default" else f"{ABL_DIR}/{vid}"
+    return {
+        "profiles": [f"{root}/scenes/{name}/profiles.nc" for name in ABL_POINTS[vid]],
+        "hstop": [f"{root}/hstop/{name}/hstop.json" for name in ABL_CASES[vid]],
+    }
+
+
+def ablation_point(wildcards):
+    name = SCENE.format(**{k: wildcards[k] for k in ("theta", "N", "gamma", "dl")})
+    return ABL_POINTS[wildcards.variant][name]
+
+
+def ablation_case(wildcards):
+    name = HSTOP_CASE.format(**{k: wildcards[k] for k in ("theta", "gamma", "dl")})
+    return ABL_CASES[wildcards.variant][name]
+
+
+def ablation_config(wildcards):
+    return granflow_ablation.variant_config(config, ABL_VARIANTS[wildcards.variant])

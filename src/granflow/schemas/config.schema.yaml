@@ -207,6 +207,41 @@ properties:
       bins_over_d: {type: array, items: {type: number, minimum: 0.01}, default: [0.25, 0.5, 1.0], description: bin widths applied to the default run (d)}
       restitution_dt: {type: array, items: {type: number, exclusiveMinimum: 0}, default: [1.0e-6, 1.0e-5, 2.0e-5, 5.0e-5, 1.0e-4, 2.0e-4], description: time steps of the collision runs (s)}
       impact_speed: {type: number, exclusiveMinimum: 0, default: 0.5, description: relative normal speed of the collision runs (m/s)}
+  ablation:
+    description: "the ablation (snakemake ablation), granflow.ablation: which set-up knob moves which law; each variant re-runs the ablation rows (and, with parts [flowrule], the Gamma = 0 h_stop chains) with its knobs changed"
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      rows:
+        description: "the grid rows (and N, gamma subsets) every variant runs, as config key rows"
+        type: object
+        default: {v20: {N: [62500], gamma: [2.13, 4.26, 6.40]}}
+      flowrule:
+        type: object
+        additionalProperties: false
+        default: {row: flowrule, theta: [22, 23, 24, 26, 28]}
+        properties:
+          row: {type: string, description: the hstop.grid row of the chains}
+          theta: {type: array, items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90}}
+      variants:
+        type: array
+        default:
+          - {id: floor_still, floor: still}
+          - {id: torsion_on, torsion_torque: true, parts: [vibration, flowrule]}
+          - {id: floor_still_torsion_on, floor: still, torsion_torque: true}
+          - {id: dt_5e-5, dt: 5.0e-5}
+        items:
+          type: object
+          additionalProperties: false
+          required: [id]
+          properties:
+            id: {type: string, pattern: "^[A-Za-z0-9_.-]+$"}
+            floor: {type: string, enum: [moving, still]}
+            torsion_torque: {type: boolean}
+            dt: {type: number, exclusiveMinimum: 0}
+            coverage: {type: number, exclusiveMinimum: 0, maximum: 0.5}
+            parts: {type: array, items: {type: string, enum: [vibration, flowrule]}, minItems: 1}
   rows:
     description: "which grid rows run: all, or a mapping row id -> subsets of N and gamma"
     oneOf:

@@ -1,0 +1,75 @@
+"""The ablation design (granflow.ablation): variants, their configs, and the table rows."""
+
+import math
+
+import pytest
+
+from granflow import ablation, config as gconfig, figures
+from granflow.analysis import select  # noqa: F401  (the table reuses analysis' rows)
+
+from conftest import ROOT
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return gconfig.load(ROOT / "config" / "config.yaml")
+
+
+def test_default_variant_is_the_sweep_and_others_change_only_their_knobs(cfg):
+    vs = {v.id: v for v in ablation.variants(cfg)}
+    assert vs["default"].is_baseline and vs["default"].parts == ablation.PARTS
+    still = ablation.variant_config(cfg, vs["floor_still"])
+    assert still["vibration"]["floor"] == "still" and cfg["vibration"]["floor"] == "moving"
+    assert still["material"] == cfg["material"] and still["timing"] == cfg["timing"]
+    assert ablation.hstop_cases(cfg, vs["floor_still"]) == []  # floor acts only when vibrated
+    torsion = ablation.variant_config(cfg, vs["torsion_on"])
+    assert torsion["material"]["torsion_torque"] is True
+    cases = ablation.hstop_cases(cfg, vs["torsion_on"])
+    assert {c.gamma for c in cases} == {0.0} and [c.theta for c in cases] == [22, 23, 24, 26, 28]
+    points = ablation.scene_points(cfg, vs["dt_5e-5"])
+    assert [p.gamma for p in points] == [2.13, 4.26, 6.4] and {p.theta for p in points} == {20}
+    scene = ablation.sweep.scene(ablation.variant_config(cfg, vs["dt_5e-5"]), points[0])
+    assert scene.dt <= 5e-5 and scene.dt > 4.9e-5
+
+
+def test_a_variant_without_a_knob_or_with_a_bad_part_is_refused(cfg):
+    bad = {**cfg, "ablation": {**cfg["ablation"], "variants": [{"id": "x"}]}}
+    with pytest.raises(ValueError, match="'ablation.variants' 'x': no knob set"):
+        ablation.variants(bad)
+    bad["ablation"]["variants"] = [{"id": "y", "dt": 1e-4, "parts": ["gravity"]}]
+    with pytest.raises(ValueError, match="parts \\['gravity'\\]"):
+        ablation.variants(bad)
+
+
+def test_laws_pick_the_rows_of_fits_csv():
+    rows = [{"parameter": "xi_exponent", "condition": "theta=20"},
+            {"parameter": "xi_exponent", "condition": "theta=20, eq7=slip"},
+            {"parameter": "kappa", "condition": "theta=20, N=62500, gamma=2.13, lambda_over_d=3"},
+            {"parameter": "kappa", "condition": "theta=20, N=62500, gamma=4.26, lambda_over_d=3"},
+            {"parameter": "L", "condition": "gamma=0, lambda_over_d=3"},
+            {"parameter": "L", "condition": "gamma=0.21, lambda_over_d=3"},
+            {"parameter": "beta", "condition": "theta=20, T=incoherent"}]
+    import re
+    picked = [(r["parameter"], r["condition"]) for r in rows for p, pat in ablation.LAWS
+              if r["parameter"] == p and re.fullmatch(pat, r["condition"])]
+    assert picked == [("xi_exponent", "theta=20"), ("xi_exponent", "theta=20, eq7=slip"),
+                      ("kappa", "theta=20, N=62500, gamma=2.13, lambda_over_d=3"),
+                      ("L", "gamma=0, lambda_over_d=3"), ("beta", "theta=20, T=incoherent")]
+
+
+def test_table_and_figure_write_failed_fits_without_numbers(tmp_path):
+    knobs = {"floor": "moving", "torsion_torque": False, "dt": 1e-4, "coverage": 0.45}
+    base = {"condition": "theta=20", "n_points": 3, "status": "ok"}
+    rows = [{"variant": "default", **knobs, **base, "parameter": "xi_exponent", "value": -0.5,
+             "std": 0.05, "paper_value": -1.0, "rel_deviation": -0.5},
+            {"variant": "floor_still", **knobs, **base, "parameter": "xi_exponent",
+             "value": "", "std": "", "paper_value": -1.0, "rel_deviation": "",
+             "status": "failed: too few points"}]
+    path = ablation.write_csv(rows, tmp_path / "ablation.csv")
+    text = path.read_text().splitlines()
+    assert text[0].split(",")[:6] == ["variant", "floor", "torsion_torque", "dt", "coverage",
+                                      "parameter"]
+    assert text[2].startswith("floor_still,") and ",,," in text[2] and "failed" in text[2]
+    png = figures.ablation_figure(rows, tmp_path / "ablation.png")
+    assert png.exists() and png.stat().st_size > 1000
+    assert not math.isnan(float(text[1].split(",")[7]))

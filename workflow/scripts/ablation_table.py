@@ -1,0 +1,20 @@
+"""Snakemake adapter: every variant's scenes and h_stop chains -> ablation.csv and its plot
+(granflow.ablation, granflow.figures)."""
+
+import json
+import sys
+from pathlib import Path
+
+from granflow import ablation, figures
+
+log = open(snakemake.log[0], "w", buffering=1)
+sys.stdout = sys.stderr = log
+
+rows = []
+for vid, files in snakemake.params.files.items():
+    summaries = [json.loads(Path(p).read_text()) for p in files["hstop"]]
+    rows += ablation.variant_rows(vid, snakemake.params.knobs[vid], snakemake.params.points[vid],
+                                  files["profiles"], summaries, snakemake.params.d)
+ablation.write_csv(rows, snakemake.output.csv)
+figures.ablation_figure(rows, snakemake.output.png)
+print(f"{len(rows)} rows for {len(snakemake.params.files)} variants")
