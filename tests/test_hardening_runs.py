@@ -260,6 +260,20 @@ def test_full_disk_fails_the_job_and_the_rerun_completes(tmpfs, reference):
 
 
 @pytest.mark.liggghts
+def test_full_disk_while_settling_fails_and_the_rerun_completes(tmpfs, reference):
+    """The settled restart is verified too: cut by a full disk, it is not kept."""
+    run = tmpfs / "run"
+    filler = _fill(tmpfs, leave=48_000)  # the scene's inputs fit, its settled restart not
+    with pytest.raises(verify.IncompleteOutputError, match=r"settled.restart.part: "):
+        simulate(_scene(), run, controller=_controller(), scene_name="settle",
+                 log=lambda _: None)
+    assert not (run / "settled.restart").exists() and not list(run.glob("*.part*"))
+    filler.unlink()
+    simulate(_scene(), run, controller=_controller(), scene_name="settle", log=lambda _: None)
+    _same_run(reference, run)
+
+
+@pytest.mark.liggghts
 @pytest.mark.parametrize("damage", ["cut dump", "empty restart", "cut contacts"])
 def test_a_recorded_segment_that_is_incomplete_is_redone(tmp_path, reference, damage):
     """What an older granflow recorded as finished on a full disk is verified on resume."""
