@@ -19,6 +19,10 @@ import numpy as np
 import pytest
 
 from granflow.runs import reduce_run
+from granflow.scene import Timing
+from granflow.simulate import simulate
+
+from conftest import tiny_scene
 
 DRIVER = textwrap.dedent("""\
     import json, sys
@@ -156,3 +160,34 @@ def test_killed_job_resumes_from_its_last_segment(tmp_path):
           f"{t_killed:.1f} s, resumed in {t_resumed:.1f} s; time lost {lost:.1f} s; "
           f"bulk phi {phi:.4f} vs {phi_ref:.4f}; max |d phi| "
           f"{float(abs(ds['phi'] - ds_ref['phi']).max()):.2g}")
+
+
+@pytest.mark.liggghts
+def test_finished_probe_keeps_only_what_is_read_again(tmp_path):
+    """A decided probe (production controller) keeps every segment's time series, the
+    restarts and the last snapshot of its last segment; the other dumps are deleted."""
+    from granflow import dump
+    from granflow.runs import ProbeController, run_time_series
+    from granflow.simulate import RunState
+
+    run_dir = tmp_path / "probe"
+    lines: list[str] = []
+    scene = tiny_scene(n_particles=200, timing=Timing(
+        dt=1e-4, settle_time=0.1, tilt_time=0.05, segment_time=0.049, max_time=0.3,
+        average_time=0.049))
+    manifest = simulate(scene, run_dir, controller=ProbeController(window=0.098,
+                                                                  probe_time=0.3),
+                        log=lines.append, reduced=False)
+    segs = manifest["segments"]
+    assert len(segs) >= 2 and all(s["phase"] == "transient" for s in segs)
+    for s in segs:
+        assert (run_dir / f"seg{s['index']:04d}.ts.nc").exists()
+    assert [s["kept"] for s in segs[:-1]] == ["none"] * (len(segs) - 1)
+    assert not any((run_dir / s["atom_dump"]).exists() for s in segs[:-1])
+    last = segs[-1]
+    assert last["kept"] == "last" and not (run_dir / last["contact_dump"]).exists()
+    assert len(dump.read_snapshots(run_dir / last["atom_dump"])) == 1
+    assert any("MB of dumps no reducer reads deleted" in line for line in lines)
+    # the steady state can still be decided from the kept time series
+    ts = run_time_series(scene, run_dir, RunState.load(run_dir / "state.json"))
+    assert ts.sizes["time"] >= len(segs)

@@ -281,7 +281,8 @@ def hstop_step(previous: str | Path | None, output: str | Path, *, scene_params:
     else:
         log(f"probe N = {n}: a fresh pile (the flowing start of the bracket)")
     manifest = simulate(scene, run_dir, controller=controller, scene_name=f"hstop {run_dir}",
-                        log=log, restart_from=restart_from, delete_above=delete_above)
+                        log=log, restart_from=restart_from, delete_above=delete_above,
+                        reduced=False)
     decided = bool(manifest["verdict"].get("decided", True))
     flowing = bool(manifest["verdict"]["flowing"]) and decided
     h = _probe_height_over_d(scene, run_dir, window)

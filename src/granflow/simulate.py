@@ -42,7 +42,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterator, Literal, Protocol
 
-from granflow import __version__, liggghts_input, liggghts_run, verify
+from granflow import __version__, dump, liggghts_input, liggghts_run, verify
 from granflow.liggghts_run import LiggghtsError
 from granflow.scene import G, Scene
 from granflow.verify import IncompleteOutputError
@@ -66,8 +66,8 @@ class Segment:
     atom_dump: str
     contact_dump: str
     phase: str  # "transient" or "average"
-    #: which of the segment's dumps are still on disk: "all", "atoms" or "none" (its time
-    #: series, seg*.ts.nc, is always kept)
+    #: which of the segment's dumps are still on disk: "all", "atoms", "last" (the atom
+    #: dump's last snapshot only) or "none"; its time series, seg*.ts.nc, is always kept
     kept: str = "all"
 
     def to_dict(self) -> dict[str, Any]:
@@ -358,7 +358,8 @@ def _prepare(scene: Scene, run_dir: Path, scene_name: str) -> dict[str, Any]:
 def simulate(scene: Scene, run_dir: str | Path, *, controller: Controller,
              scene_name: str = "", log: Callable[[str], None] = print,
              restart_from: str | Path | None = None, delete_above: float | None = None,
-             progress_every: float = 30.0, keep_dumps: bool = False) -> dict[str, Any]:
+             progress_every: float = 30.0, keep_dumps: bool = False,
+             reduced: bool = True) -> dict[str, Any]:
     """Run ``scene`` in ``run_dir`` until ``controller`` says done; return the manifest.
 
     Parameters
@@ -366,6 +367,9 @@ def simulate(scene: Scene, run_dir: str | Path, *, controller: Controller,
     keep_dumps : bool, default False
         Keep every segment's dumps; by default :func:`prune_dumps` deletes, once the run is
         done, those no reducer reads again.
+    reduced : bool, default True
+        The run will be reduced to depth profiles (:func:`reduced_segments` keep their
+        dumps); an h_stop probe is not (only its time series and last snapshot are read).
     restart_from : path, optional
         Start from this restart instead of settling a fresh pile (h_stop probes).
     delete_above : float, optional
@@ -383,7 +387,7 @@ def simulate(scene: Scene, run_dir: str | Path, *, controller: Controller,
     run_dir = Path(run_dir)
     kwargs = dict(controller=controller, scene_name=scene_name, log=log,
                   restart_from=restart_from, delete_above=delete_above,
-                  progress_every=progress_every, keep_dumps=keep_dumps)
+                  progress_every=progress_every, keep_dumps=keep_dumps, reduced=reduced)
     with run_lock(run_dir):
         try:
             return _simulate(scene, run_dir, **kwargs)
@@ -427,6 +431,9 @@ def _first_unverified(scene: Scene, run_dir: Path, state: RunState) -> int | Non
             else:  # pruned dumps: its time series stands for it
                 if seg.kept == "atoms":
                     verify.check_dump(run_dir / seg.atom_dump, seg.steps, scene.sample_every)
+                elif seg.kept == "last":
+                    if len(verify.check_dump(run_dir / seg.atom_dump).timesteps) != 1:
+                        raise IncompleteOutputError(f"{seg.atom_dump}: not one snapshot")
                 elif not (run_dir / f"seg{seg.index:04d}.ts.nc").exists():
                     raise IncompleteOutputError(f"segment {seg.index}: dumps pruned and no "
                                                 "time series")
@@ -451,16 +458,16 @@ class PrunedDumpsNeeded(RuntimeError):
     """Segments decided again under new settings need dumps that were pruned."""
 
 
-def prune_dumps(run_dir: Path, scene: Scene, state: RunState) -> int:
+def prune_dumps(run_dir: Path, scene: Scene, state: RunState, reduced: bool = True) -> int:
     """Delete the dumps no reducer reads again; return the bytes freed.
 
-    Kept: the dumps of :func:`reduced_segments`, the atom dump of the last segment (an
-    h_stop probe thins the next probe from its last snapshot) and the atom dump of a segment
-    without its time series (``seg*.ts.nc``, written by the steady and probe controllers).
+    Kept: the dumps of :func:`reduced_segments`, the last snapshot of the last segment (an
+    h_stop probe thins the next probe from it) and the atom dump of a segment without its
+    time series (``seg*.ts.nc``, written by the steady and probe controllers).
     The time series stays, so the steady state can be decided again if the settings change;
     a re-decision that would average a pruned segment starts the run afresh.
     """
-    keep = {s.index for s in reduced_segments(scene, state)}
+    keep = {s.index for s in reduced_segments(scene, state)} if reduced else set()
     freed = 0
     for i, seg in enumerate(state.segments):
         if seg.index in keep:
@@ -475,13 +482,31 @@ def prune_dumps(run_dir: Path, scene: Scene, state: RunState) -> int:
                 freed += path.stat().st_size
                 path.unlink()
         seg.kept = "atoms" if len(targets) == 1 else "none"
+        if last and has_series and dump.is_binary(seg.atom_dump):
+            freed += _keep_last_snapshot(run_dir / seg.atom_dump)
+            seg.kept = "last"
     return freed
+
+
+def _keep_last_snapshot(path: Path) -> int:
+    """Rewrite a binary atom dump with its last snapshot only (atomically); bytes freed."""
+    size = path.stat().st_size
+    snap = None
+    for snap in dump.iter_snapshots([path]):
+        pass
+    if snap is None:
+        return 0
+    part = path.with_name(_in_progress(path.name))
+    part.write_bytes(dump.binary_snapshot(snap.timestep, {k: snap[k] for k in snap.columns},
+                                          snap.box))
+    os.replace(part, path)
+    return size - path.stat().st_size
 
 
 def _simulate(scene: Scene, run_dir: Path, *, controller: Controller, scene_name: str,
               log: Callable[[str], None], restart_from: str | Path | None,
               delete_above: float | None, progress_every: float,
-              keep_dumps: bool) -> dict[str, Any]:
+              keep_dumps: bool, reduced: bool) -> dict[str, Any]:
     manifest_path = run_dir / "manifest.json"
     info = _prepare(scene, run_dir, scene_name)
     state_path = run_dir / "state.json"
@@ -630,11 +655,11 @@ def _simulate(scene: Scene, run_dir: Path, *, controller: Controller, scene_name
             "deleted")
         for path in _segment_files(run_dir, seg.index):
             path.unlink(missing_ok=True)
-    if any(s.kept != "all" for s in reduced_segments(scene, state)):
+    if reduced and any(s.kept != "all" for s in reduced_segments(scene, state)):
         raise PrunedDumpsNeeded(f"{run_dir}: the segments to average under the current "
                                 "settings had their dumps pruned")
     if not keep_dumps:
-        freed = prune_dumps(run_dir, scene, state)
+        freed = prune_dumps(run_dir, scene, state, reduced=reduced)
         if freed:
             log(f"[{label}] {freed / 1e6:.1f} MB of dumps no reducer reads deleted (their "
                 "time series kept)")
