@@ -8,6 +8,8 @@ decomposition (beads lost at a boundary, a domain missing its ghosts) is far out
 """
 
 import numpy as np
+import shutil
+
 import pytest
 
 from granflow import liggghts_run
@@ -54,4 +56,8 @@ def test_launcher_uses_n_for_the_rank_count(monkeypatch):
     assert liggghts_run.command("a.in", "a.log", ranks=2)[:3] == ["srun", "-n", "2"]
     monkeypatch.setenv("GRANFLOW_MPIRUN", "mpirun")
     assert liggghts_run.command("a.in", "a.log", ranks=2)[:3] == ["mpirun", "-n", "2"]
-    assert liggghts_run.command("a.in", "a.log", ranks=1)[0] == "liggghts"
+    one = liggghts_run.command("a.in", "a.log", ranks=1)
+    # line-buffered through stdbuf where it exists (progress lines arrive when printed)
+    assert one[one.index("liggghts") - 2:one.index("liggghts")] in ([], [shutil.which("stdbuf"),
+                                                                        "-oL"])
+    assert one[0] in ("liggghts", shutil.which("stdbuf"))
