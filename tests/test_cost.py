@@ -102,3 +102,23 @@ def test_estimate_command_prints_every_rule(root, capsys):
     assert code == 0
     for word in ("simulate", "reduce_profiles", "hstop_step", "total", "fidelity smoke"):
         assert word in out
+
+
+def test_disk_model_counts_kept_dumps_and_restarts():
+    """One scene: the dumps of its averaging segments and two restarts are what is left;
+    its largest footprint is every segment's dumps before the pruning."""
+    from conftest import ROOT
+    cfg = gconfig.load(ROOT / "config" / "config.yaml")
+    est = cost.estimate(cfg, "upper", throughput=1.0e6)
+    point = sweep.points(cfg)[0]
+    sc = sweep.scene(cfg, point)
+    transient, average = cost.flow_segments(sc, cfg, "upper")
+    per_seg = cost.dump_bytes(sc, 1)
+    steps = sc.steps(sc.timing.segment_time)
+    assert per_seg == pytest.approx(sc.n_particles * (
+        steps // sc.sample_every * cost.ATOM_BYTES
+        + steps // sc.contact_sample_every * cost.CONTACT_BYTES))
+    kept = est.disk.per_job[point.name]
+    assert kept > average * per_seg and kept < (average + 1) * per_seg
+    assert est.disk.peak_run >= (transient + average) * per_seg
+    assert est.disk.kept == pytest.approx(sum(est.disk.per_job.values()))

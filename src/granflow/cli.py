@@ -103,6 +103,8 @@ def _cmd_estimate(args: argparse.Namespace) -> int:
     throughput = args.throughput or cost.THROUGHPUT_1RANK
     estimates = [cost.estimate(cfg, bound, throughput) for bound in cost.BOUNDS]
     print(cost.format_estimate(cfg, estimates, cores=args.cores))
+    if args.per_job:
+        print(cost.format_per_job(estimates[0]))
     return 0
 
 
@@ -193,6 +195,8 @@ def parser() -> argparse.ArgumentParser:
                          "(default: granflow.cost.THROUGHPUT_1RANK)")
     es.add_argument("--cores", type=_number(1, strict=False, integer=True), default=2,
                     help="cores for the wall-time line")
+    es.add_argument("--per-job", action="store_true",
+                    help="also list every scene and h_stop probe (upper bound)")
     es.set_defaults(func=_cmd_estimate)
     return ap
 

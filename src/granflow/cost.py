@@ -25,6 +25,13 @@ here, named:
 * **reduce_profiles**: atom and contact rows read from the averaging segments, at a measured
   row rate; **hstop_summary**, **collect_hstop** and any other rule: a fixed job overhead.
 
+Disk (:class:`Disk`): the bytes a run leaves and the most it holds at once. A scene writes
+a binary atom dump (``ATOM_BYTES`` per bead and snapshot) and a text contact dump
+(``CONTACT_BYTES`` per bead and contact snapshot) for every segment; when it is done
+(:func:`granflow.simulate.prune_dumps`) only its averaging segments keep their dumps, beside
+two restarts (``RESTART_BYTES`` per atom). An h_stop probe keeps its restarts and one
+snapshot. ``peak`` is one run's dumps before the pruning (the upper bound of its segments).
+
 Core-seconds of a job on r MPI ranks = r x wall seconds, with the wall seconds =
 particle-steps / (throughput_1 x speedup(r)); ``speedup(2)`` is measured, more ranks are
 extrapolated at the same parallel efficiency. Each LIGGGHTS start (settle, every segment) adds
@@ -62,7 +69,37 @@ REDUCE_ROWS_PER_S = 6.0e4
 #: contacts per flowing bead in a contact dump (dense pile, both directions not repeated)
 CONTACTS_PER_BEAD = 3.0
 
+#: bytes on disk per bead and snapshot of the binary atom dump (8 doubles), per bead and
+#: snapshot of the text contact dump (~3 contacts of 12 columns), and per atom of a restart,
+#: measured on the vibration scene (N = 3125, 2026-12-15: 16.2 MB of atoms and 16.4 MB of
+#: contacts per 0.49 s segment, 1.19 MB a restart)
+ATOM_BYTES = 64.0
+CONTACT_BYTES = 262.0
+RESTART_BYTES = 380.0
+
 BOUNDS = ("upper", "lower")
+
+
+@dataclass
+class Disk:
+    """Bytes of the runs: what stays after each run (``kept``) and its largest single run."""
+
+    kept: float = 0.0
+    peak_run: float = 0.0
+    per_job: dict[str, float] = field(default_factory=dict)
+
+    def add(self, name: str, kept: float, peak: float) -> None:
+        self.per_job[name] = kept
+        self.kept += kept
+        self.peak_run = max(self.peak_run, peak)
+
+
+def dump_bytes(scene: Scene, segments: int) -> float:
+    """Atom and contact dumps of ``segments`` segments of ``scene``."""
+    steps = segments * scene.steps(scene.timing.segment_time)
+    atoms = (steps // scene.sample_every) * scene.n_particles * ATOM_BYTES
+    contacts = (steps // scene.contact_sample_every) * scene.n_particles * CONTACT_BYTES
+    return float(atoms + contacts)
 
 
 @dataclass
@@ -97,6 +134,7 @@ class Estimate:
     #: or the longest simulate + its reduce)
     critical_path_s: float = 0.0
     throughput: float = THROUGHPUT_1RANK
+    disk: Disk = field(default_factory=Disk)
 
     def rule(self, name: str) -> RuleCost:
         return self.rules.setdefault(name, RuleCost(name))
@@ -203,6 +241,10 @@ def estimate(config: Mapping[str, Any], bound: str = "upper",
         rwall = JOB_OVERHEAD_S + reduce_rows(scene, average) / REDUCE_ROWS_PER_S
         est.rule("reduce_profiles").add(0.0, rwall, 1, point.name)
         est.critical_path_s = max(est.critical_path_s, wall + rwall)
+        transient, _ = flow_segments(scene, config, bound)
+        restarts = 2 * (scene.n_particles + _bed_spheres(scene)) * RESTART_BYTES
+        est.disk.add(point.name, dump_bytes(scene, average) + restarts,
+                     dump_bytes(scene, transient + average) + restarts)
     cases = sweep.hstop_cases(config)
     if cases:
         hs = config["hstop"]
@@ -223,10 +265,19 @@ def estimate(config: Mapping[str, Any], bound: str = "upper",
                 wall = run_wall(ps, ranks, n_seg + (1 if i == 0 else 0), throughput)
                 est.rule("hstop_step").add(ps, wall, ranks, f"{case.name}/step~{i}")
                 chain += wall
+                atoms = n + _bed_spheres(scene)
+                est.disk.add(f"{case.name}/step~{i}",
+                             2 * atoms * RESTART_BYTES + n * ATOM_BYTES,
+                             dump_bytes(scene, n_seg) + 2 * atoms * RESTART_BYTES)
             est.rule("hstop_summary").add(0.0, JOB_OVERHEAD_S, 1, case.name)
             est.critical_path_s = max(est.critical_path_s, chain + JOB_OVERHEAD_S)
         est.rule("collect_hstop").add(0.0, JOB_OVERHEAD_S)
     return est
+
+
+def _bed_spheres(scene: Scene) -> int:
+    """Bed spheres of the scene's base at its coverage (for the restart size)."""
+    return round(scene.bed.coverage * scene.lx * scene.ly / (math.pi * scene.bed_diameter ** 2 / 4))
 
 
 def format_estimate(config: Mapping[str, Any], estimates: list[Estimate], cores: int = 2) -> str:
@@ -250,9 +301,25 @@ def format_estimate(config: Mapping[str, Any], estimates: list[Estimate], cores:
                                            for e in estimates) + " |")
     lines.append(f"| wall on {cores} cores (h) | " + " | ".join(
         f"{e.wall_seconds(cores) / 3600:.2f}" for e in estimates) + " |")
+    lines.append("| disk left (GB) | " + " | ".join(f"{e.disk.kept / 1e9:.2f}"
+                                                 for e in estimates) + " |")
+    lines.append("| largest run before pruning (GB) | " + " | ".join(
+        f"{e.disk.peak_run / 1e9:.2f}" for e in estimates) + " |")
     lines.append("upper: every run to timing.max_time + average_time, every probe to "
                  "probe_time; lower: steady (or arrested) after two steady windows, probes "
                  "decided after two windows.")
+    return "\n".join(lines)
+
+
+def format_per_job(estimate: Estimate) -> str:
+    """Core-hours and disk left of every scene and h_stop probe of one estimate."""
+    lines = [f"per job ({estimate.bound} bound): | job | core-h | disk left (MB) |",
+             "|---|---|---|"]
+    for rule in ("simulate", "hstop_step"):
+        r = estimate.rules.get(rule)
+        for name, core_s in (r.per_job.items() if r else ()):
+            lines.append(f"| {name} | {core_s / 3600:.4f} | "
+                         f"{estimate.disk.per_job.get(name, 0.0) / 1e6:.1f} |")
     return "\n".join(lines)
 
 
