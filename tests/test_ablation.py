@@ -70,6 +70,10 @@ def test_table_and_figure_write_failed_fits_without_numbers(tmp_path):
     assert text[0].split(",")[:6] == ["variant", "floor", "torsion_torque", "dt", "coverage",
                                       "parameter"]
     assert text[2].startswith("floor_still,") and ",,," in text[2] and "failed" in text[2]
+    md = ablation.markdown(rows).splitlines()
+    assert md[0] == "| law | condition | default | floor_still | paper |"
+    assert md[2] == "| xi_exponent | theta=20 | -0.5 ± 0.05 | failed | -1 |"
+    assert "floor_still xi_exponent [theta=20]: failed: too few points" in md[-1]
     png = figures.ablation_figure(rows, tmp_path / "ablation.png")
     assert png.exists() and png.stat().st_size > 1000
     assert not math.isnan(float(text[1].split(",")[7]))

@@ -192,3 +192,37 @@ def write_csv(rows: Sequence[Mapping[str, Any]], path: str | Path) -> Path:
     from granflow.fit_table import write_rows_csv
 
     return write_rows_csv(rows, path, COLUMNS)
+
+
+def markdown(rows: Sequence[Mapping[str, Any]]) -> str:
+    """The ablation table as Markdown: one row per law, one column per variant
+    (value ± std, or the failure), the paper's value last."""
+    variants = list(dict.fromkeys(r["variant"] for r in rows))
+    laws = list(dict.fromkeys((r["parameter"], r["condition"]) for r in rows))
+    cell = {(r["variant"], r["parameter"], r["condition"]): r for r in rows}
+    knobs = {r["variant"]: ", ".join(f"{k}={r[k]}" for k in KNOBS) for r in rows}
+    lines = ["| law | condition | " + " | ".join(variants) + " | paper |",
+             "|---|---|" + "---|" * (len(variants) + 1)]
+    for param, cond in laws:
+        cells = []
+        for vid in variants:
+            r = cell.get((vid, param, cond))
+            if r is None:
+                cells.append("–")
+            elif r["value"] == "":
+                cells.append("failed")
+            else:
+                std = f" ± {float(r['std']):.2g}" if r["std"] != "" else ""
+                cells.append(f"{float(r['value']):.3g}{std}")
+        paper = next((r["paper_value"] for r in rows if (r["parameter"], r["condition"]) ==
+                      (param, cond) and r["paper_value"] != ""), "")
+        lines.append(f"| {param} | {cond} | " + " | ".join(cells) +
+                     f" | {float(paper):.3g} |" if paper != "" else
+                     f"| {param} | {cond} | " + " | ".join(cells) + " |  |")
+    lines += ["", "Variants: " + "; ".join(f"`{v}` ({knobs[v]})" for v in variants) + "."]
+    failed = [(r["variant"], r["parameter"], r["condition"], r["status"]) for r in rows
+              if r["value"] == ""]
+    if failed:
+        lines += ["", "Failed fits: " + "; ".join(f"{v} {p} [{c}]: {s}"
+                                                  for v, p, c, s in failed) + "."]
+    return "\n".join(lines) + "\n"

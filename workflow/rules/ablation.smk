@@ -50,6 +50,7 @@ rule ablation_table:
     output:
         csv=ABL_OUTPUTS[0],
         png=ABL_OUTPUTS[1],
+        md=f"{ABL_DIR}/ablation.md",
     params:
         files={vid: ablation_files(vid) for vid in ABL_VARIANTS},
         variants={vid: v.__dict__ for vid, v in ABL_VARIANTS.items()},

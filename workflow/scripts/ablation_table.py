@@ -17,4 +17,5 @@ for vid, files in snakemake.params.files.items():
                                   files["profiles"], summaries, snakemake.params.d)
 ablation.write_csv(rows, snakemake.output.csv)
 figures.ablation_figure(rows, snakemake.output.png)
+Path(snakemake.output.md).write_text(ablation.markdown(rows))
 print(f"{len(rows)} rows for {len(snakemake.params.files)} variants")
