@@ -26,10 +26,10 @@ hstop:
     flowrule: {theta: [22, 23, 24, 26, 28], gamma: [0, 0.21]}
     gammac: {theta: [22, 23], gamma: [0.021, 0.13]}
   h_max_over_d: 20
-  h_min_over_d: 1.5
+  h_min_over_d: 0.5   # above the layer that fills the bed gaps: the lowest probe is h ~ 1.4d
   tolerance_over_d: 0.5
   max_probes: 8
-  probe_time: 2.45
+  probe_time: 4.9     # a 20d pile launched at 30 deg still relaxes at 22 deg after 2.45 s
   window: 0.49
 steady:
   window: 0.49
