@@ -226,6 +226,17 @@ def _read_one(r: _Reader, path: str, column_names: Sequence[str] | None,
                     source=path)
 
 
+def _iter_text(path: str, column_names: Sequence[str] | None, every: int,
+               count0: int) -> Iterator[Snapshot | None]:
+    """Snapshots of a text dump (None for those skipped by ``every``), one in memory."""
+    with open(path, "rb") as fh:
+        r, count = _Reader(fh), count0
+        while (snap := _read_one(r, path, column_names, skip=(count % every) != 0)) \
+                is not False:
+            count += 1
+            yield snap
+
+
 def is_binary(path: str | os.PathLike) -> bool:
     """True for a LIGGGHTS binary dump (the name ends in ``.bin``)."""
     return str(path).endswith(".bin")
@@ -330,35 +341,18 @@ def iter_snapshots(files: str | os.PathLike | Iterable[str | os.PathLike], *,
     count = 0
     for path in files:
         path = str(path)
-        if is_binary(path):
-            for snap in _iter_binary(path, column_names, every, count):
-                count += 1
-                if snap is None:
-                    continue
-                if last is not None and snap.timestep <= last:
-                    if snap.timestep < last:
-                        warnings.warn(f"{path}: timestep {snap.timestep} after {last}; "
-                                      "snapshot dropped", stacklevel=2)
-                    continue
-                last = snap.timestep
-                yield snap
-            continue
-        with open(path, "rb") as fh:
-            r = _Reader(fh)
-            while True:
-                snap = _read_one(r, path, column_names, skip=(count % every) != 0)
-                if snap is False:
-                    break
-                count += 1
-                if snap is None:
-                    continue
-                if last is not None and snap.timestep <= last:
-                    if snap.timestep < last:
-                        warnings.warn(f"{path}: timestep {snap.timestep} after {last}; "
-                                      "snapshot dropped", stacklevel=2)
-                    continue
-                last = snap.timestep
-                yield snap
+        reader = _iter_binary if is_binary(path) else _iter_text
+        for snap in reader(path, column_names, every, count):
+            count += 1
+            if snap is None:
+                continue
+            if last is not None and snap.timestep <= last:
+                if snap.timestep < last:
+                    warnings.warn(f"{path}: timestep {snap.timestep} after {last}; "
+                                  "snapshot dropped", stacklevel=2)
+                continue
+            last = snap.timestep
+            yield snap
 
 
 def read_snapshots(files, **kwargs) -> list[Snapshot]:
