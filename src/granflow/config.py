@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import copy
 import math
+import re
 from importlib import resources
 from pathlib import Path
 from typing import Any, Iterator, Mapping
@@ -176,8 +177,83 @@ def check_finite(config: Mapping[str, Any]) -> None:
             f"config key '{key}' = {value!r}: must be a finite number" for key, value in bad))
 
 
+#: a number as YAML 1.2 reads it (PyYAML, a YAML 1.1 reader, leaves ``5.0e6`` a string)
+_NUMBER = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?")
+
+
+def _wants(node: Mapping[str, Any]) -> tuple[set[str], list[Any]]:
+    """The JSON types a schema node accepts, and its constants (``const``/``enum``)."""
+    types: set[str] = set()
+    consts: list[Any] = []
+    kind = node.get("type")
+    types.update([kind] if isinstance(kind, str) else (kind or []))
+    if "const" in node:
+        consts.append(node["const"])
+    consts.extend(node.get("enum", []))
+    for branch in [*node.get("oneOf", []), *node.get("anyOf", [])]:
+        t, c = _wants(branch)
+        types |= t
+        consts += c
+    return types, consts
+
+
+def _sub(node: Mapping[str, Any], key: Any) -> Mapping[str, Any]:
+    """The schema node of mapping key ``key`` (or list items, key None) under ``node``."""
+    for branch in [node, *node.get("oneOf", []), *node.get("anyOf", [])]:
+        if key is None and isinstance(branch.get("items"), Mapping):
+            return branch["items"]
+        if key is not None:
+            if key in branch.get("properties", {}):
+                return branch["properties"][key]
+            if isinstance(branch.get("additionalProperties"), Mapping):
+                return branch["additionalProperties"]
+    return {}
+
+
+def coerce(value: Any, node: Mapping[str, Any] | None = None) -> Any:
+    """``value`` with strings read as YAML would where the schema wants no string.
+
+    Snakemake passes nested ``--config`` values (``--config 'timing={dt: 5.0e-5}'``) as
+    strings, read by YAML's base loader; and PyYAML, a YAML 1.1 reader, leaves an exponent
+    without a sign (``5.0e6``) a string even in a config file. Where the schema node of a
+    key accepts no string (or only other constants), such a string is read as YAML reads
+    it, and a YAML 1.2 number (``5.0e6``) as that number; everything else is left for the
+    schema to judge (and name).
+    """
+    node = schema() if node is None else node
+    if isinstance(value, str):
+        types, consts = _wants(node)
+        if value in consts or ("string" in types and not consts):
+            return value
+        if "string" in types and consts and not {"object", "array"} & types:
+            return value  # an enum of strings: the schema names the allowed values
+        try:
+            parsed = yaml.safe_load(value)
+        except yaml.YAMLError:
+            return value
+        if isinstance(parsed, bool) and value.strip().lower() not in ("true", "false"):
+            return value  # YAML 1.1's yes/no/on/off: a boolean is written true or false
+        if isinstance(parsed, str) and _NUMBER.fullmatch(parsed.strip()):
+            number = float(parsed)
+            parsed = int(number) if "integer" in types and number.is_integer() else number
+        if isinstance(parsed, (Mapping, list)):
+            return coerce(parsed, node)
+        return parsed if parsed is not None or "null" in types else value
+    if isinstance(value, Mapping):
+        return {k: coerce(v, _sub(node, k)) for k, v in value.items()}
+    if isinstance(value, list):
+        item = _sub(node, None)
+        return [coerce(v, item) for v in value]
+    return value
+
+
 def validate(config: Mapping[str, Any]) -> dict[str, Any]:
-    """Validate a merged config, fill its defaults, and return it; raise :class:`ConfigError`."""
+    """Validate a merged config, fill its defaults, and return it; raise :class:`ConfigError`.
+
+    Strings where the schema wants a number, a boolean, a list or a mapping are first read
+    as YAML would read them (:func:`coerce`).
+    """
+    config = coerce(dict(config))
     check_finite(config)
     data = copy.deepcopy(dict(config))
     validator = _validator_with_defaults()(schema())
@@ -326,22 +402,95 @@ def _check_hstop_rows(hs: Mapping[str, Any]) -> None:
                                   f"{grid[row_id][key]}")
 
 
+#: the project's own directory (a source checkout: src/granflow/ -> the root)
+PROJECT_ROOT = Path(__file__).resolve().parents[2]
+
+
+def project_presets() -> Path:
+    """The project's ``config/presets`` -- where the workflow looks, whatever the config file."""
+    for root in (PROJECT_ROOT, Path.cwd()):
+        if (root / "config" / "presets").is_dir():
+            return root / "config" / "presets"
+    return PROJECT_ROOT / "config" / "presets"
+
+
+def _default_design(presets_dir: Path) -> dict[str, Any]:
+    """``grid`` and ``hstop.grid`` of the project's default config (beside ``presets_dir``)."""
+    path = Path(presets_dir).parent / "config.yaml"
+    if not path.is_file():
+        return {}
+    default = coerce(read_yaml(path))
+    return {"grid": default.get("grid"),
+            "hstop_grid": (default.get("hstop") or {}).get("grid")}
+
+
+def own_design(user_config: Mapping[str, Any], presets_dir: str | Path) -> dict[str, Any]:
+    """The preset's row selections where they apply, for a user's own ``grid``.
+
+    A preset's ``rows`` (and ``hstop.rows``) select rows of the default design, the
+    ``grid`` (and ``hstop.grid``) of ``config/config.yaml``. With a grid of one's own
+    (any other list of rows), every row of it runs unless ``rows`` is set in the user's
+    config; and the default h_stop cases, which belong to the default grid, run only when
+    asked for: a ``hstop.grid`` of one's own, or ``hstop.rows`` set by the user. Returns
+    the keys to lay over the preset (empty for the default design).
+    """
+    default = _default_design(Path(presets_dir))
+    user = coerce(dict(user_config))
+    out: dict[str, Any] = {}
+    if not default or "grid" not in user or user["grid"] == default["grid"]:
+        return out
+    hs = user.get("hstop") or {}
+    out["rows"] = "all"  # the user's own rows (if any) replace it, not merge into it
+    out["hstop"] = {"rows": "all"}
+    if "rows" not in hs and hs.get("grid", default["hstop_grid"]) == default["hstop_grid"]:
+        out["hstop"]["grid"] = []
+    return out
+
+
 def resolve(user_config: Mapping[str, Any], presets_dir: str | Path) -> dict[str, Any]:
-    """Merge the preset named by ``fidelity`` under ``user_config`` and validate."""
+    """Merge the preset named by ``fidelity`` under ``user_config`` and validate.
+
+    With a ``grid`` of one's own the preset's row selections do not apply
+    (:func:`own_design`).
+    """
+    user_config = coerce(dict(user_config))  # nested --config strings before the merge
     fidelity = user_config.get("fidelity", "quick")
     if not isinstance(fidelity, str):
         raise ConfigError(f"config key 'fidelity' = {fidelity!r}: must be a preset name")
-    merged = deep_merge(load_preset(fidelity, presets_dir), user_config)
+    preset = deep_merge(load_preset(fidelity, presets_dir), own_design(user_config, presets_dir))
+    merged = deep_merge(preset, user_config)
+    for key, value in own_design(user_config, presets_dir).get("hstop", {}).items():
+        if key == "grid":  # the default h_stop grid inherited from config/config.yaml
+            merged["hstop"]["grid"] = value
     merged["fidelity"] = fidelity
     return validate(merged)
 
 
 def load(config_file: str | Path, presets_dir: str | Path | None = None,
          overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """Read a config file (and optional overrides) and resolve it against its presets."""
+    """Read a config file (and optional overrides) and resolve it as the workflow does.
+
+    As ``snakemake --configfile FILE`` does, FILE is laid over the project's
+    ``config/config.yaml`` (unless it is that file) and the presets are the project's
+    ``config/presets`` (:func:`project_presets`), wherever FILE lives; ``presets_dir``
+    overrides that (and then FILE stands alone).
+    """
     config_file = Path(config_file)
     user = read_yaml(config_file)
+    if presets_dir is None:
+        presets = project_presets()
+        base = presets.parent / "config.yaml"
+        if base.is_file() and not _same(base, config_file):
+            user = deep_merge(read_yaml(base), user)
+    else:
+        presets = Path(presets_dir)
     if overrides:
         user = deep_merge(user, overrides)
-    presets = Path(presets_dir) if presets_dir else config_file.parent / "presets"
     return resolve(user, presets)
+
+
+def _same(a: Path, b: Path) -> bool:
+    try:
+        return a.resolve() == b.resolve()
+    except OSError:
+        return False
