@@ -1,14 +1,19 @@
-"""LIGGGHTS throughput of the default scene: flowing particle-steps per second, tuned or not.
+"""LIGGGHTS throughput of two scenes: flowing particle-steps per second, before and now.
 
-The default scene is the quick preset's g24a top point: a 10d x 10d base, theta = 24 deg,
-N = 1875 beads (h ~ 15d), dt ~ 5e-5 s, with the production dumps (atoms every T/4, contacts
-every T). A flowing restart is made once with granflow.simulate (settle 0.5 s, tilt 0.2 s,
-one 0.49 s segment of flow); every variant then runs the same few vibration periods from it.
-Variants are run interleaved (round-robin, ``--repeats`` times) so that a drift of the
-machine's load hits them all alike; the table gives the median LIGGGHTS loop time and the
-ratio of each to granflow's configuration (the first row).
+Two scenes of the quick preset (``--scenes``): ``g28``, the fast gravity flow (theta = 28 deg,
+N = 1875 on a 10d x 10d base, h ~ 15d), where neighbour lists dominated, and ``v20``, the
+vibration scene (theta = 20 deg, N = 3125, Gamma = 4.26); dt ~ 1e-4 s and the production dumps
+(atoms every T/4, contacts every T). A flowing restart of each is made once with
+granflow.simulate; every variant then runs the same few vibration periods from it. The first
+variant is the set-up before the throughput issue (bed spheres integrated with their own mass
+in the contact's effective mass and in the neighbour cutoff, torsion torque on, a still
+primitive floor, text atom dumps), the second the current one (bed frozen, torsion off, the
+floor mesh moving at Gamma > 0, binary dumps). Variants run interleaved (round-robin,
+``--repeats`` times) so that a drift of the machine's load hits them all alike; the table
+gives the median LIGGGHTS loop time, the neighbour share of the loop, the builds and the
+flowing particle-steps per second per core, and the ratio to the first variant.
 
-    .venv/bin/python benchmarks/throughput.py [--periods 3] [--repeats 3] [--workdir DIR]
+    .venv/bin/python benchmarks/throughput.py [--periods 4] [--repeats 3] [--workdir DIR]
 
 Particle-steps count the flowing beads only (the bed's few spheres are not integrated).
 """
@@ -24,7 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from granflow import config as gconfig
-from granflow import liggghts_input, liggghts_run
+from granflow import floor, liggghts_input, liggghts_run
 from granflow.simulate import FixedController, simulate
 from granflow.sweep import ScenePoint, scene
 
@@ -40,26 +45,24 @@ class Variant:
     neigh_modify: str = "delay 0 exclude type 2 2"
     processors: str | None = None  # None: granflow's choice (ranks 1 1)
     extra: str = ""  # input lines added after the contact model (e.g. a fix)
+    #: the settings before the throughput issue: torsion torque on, a still primitive floor,
+    #: text atom dumps (and no fix freeze: extra = "")
+    before: bool = False
 
 
 FREEZE = "fix             frz bed freeze"
 
 #: the first is the reference the ratios are taken against
 VARIANTS = (
-    Variant("before: sphere bed integrated as mass 27 m, skin 0.5d, 1 rank", extra=""),
-    Variant("bed frozen (fix freeze): cutoff 2d + skin", extra=FREEZE),
-    Variant("bed frozen, skin 0.75d", skin_over_d=0.75, extra=FREEZE),
-    Variant("bed frozen, skin 0.35d", skin_over_d=0.35, extra=FREEZE),
-    Variant("bed frozen, binsize 0.625d", extra=FREEZE,
+    Variant("before: bed not frozen, torsion on, still floor, text dumps, skin 0.5d",
+            extra="", before=True),
+    Variant("now: bed frozen, torsion off, moving floor, binary dumps, skin 0.5d", extra=FREEZE),
+    Variant("now, skin 0.75d", skin_over_d=0.75, extra=FREEZE),
+    Variant("now, skin 0.35d", skin_over_d=0.35, extra=FREEZE),
+    Variant("now, binsize 0.625d", extra=FREEZE,
             neigh_modify="delay 0 exclude type 2 2\nneigh_modify    binsize BIN0.625"),
-    Variant("bed frozen, binsize 0.833d", extra=FREEZE,
-            neigh_modify="delay 0 exclude type 2 2\nneigh_modify    binsize BIN0.8333"),
-    Variant("bed frozen, 2 ranks", ranks=2, extra=FREEZE),
-    Variant("skin 0.1d", skin_over_d=0.1, extra=""),
-    Variant("every 10 check no", neigh_modify="delay 0 every 10 check no exclude type 2 2",
-            extra=""),
-    Variant("no exclude (bed-bed pairs kept)", neigh_modify="delay 0", extra=""),
-    Variant("2 ranks, processors 1 2 1 (y)", ranks=2, processors="1 2 1", extra=""),
+    Variant("now, 2 ranks", ranks=2, extra=FREEZE),
+    Variant("before, 2 ranks", ranks=2, extra="", before=True),
 )
 
 #: the scenes of the benchmark: the quick preset's fast gravity flow and a vibration scene
@@ -89,10 +92,15 @@ def flowing_restart(sc, workdir: Path) -> tuple[Path, int]:
 
 
 def variant_input(sc, v: Variant, restart: Path, steps: int, out: Path) -> str:
+    sc = dataclasses.replace(sc, mpi_ranks=v.ranks, neighbor_skin_over_d=v.skin_over_d)
+    if v.before:
+        sc = dataclasses.replace(
+            sc, material=dataclasses.replace(sc.material, torsion_torque=True),
+            vibration=dataclasses.replace(sc.vibration, floor="still"))
     text = liggghts_input.segment_input(
-        dataclasses.replace(sc, mpi_ranks=v.ranks, neighbor_skin_over_d=v.skin_over_d),
-        segment=1, restart_in=str(restart), restart_out=str(out / "end.restart"),
-        atom_dump=str(out / "atoms.dump"), contact_dump=str(out / "contacts.dump"),
+        sc, segment=1, restart_in=str(restart), restart_out=str(out / "end.restart"),
+        atom_dump=str(out / ("atoms.dump" if v.before else "atoms.bin")),
+        contact_dump=str(out / "contacts.dump"),
         segment_steps=steps, scene_name="throughput")
     text = re.sub(r"^neigh_modify .*$", f"neigh_modify    {v.neigh_modify}", text, flags=re.M)
     text = re.sub(r"BIN([0-9.]+)", lambda m: f"{float(m.group(1)) * sc.d:.6g}", text)
@@ -110,6 +118,7 @@ TIMING = re.compile(r"^(Pair|Neigh|Comm|Outpt|Other|Modify)\s+time \(%\) = ([0-9
 def measure(sc, v: Variant, restart: Path, steps: int, out: Path) -> dict[str, float]:
     """Loop seconds, wall seconds, neighbour share and builds of one variant run."""
     out.mkdir(parents=True, exist_ok=True)
+    (out / floor.STL_NAME).write_text(floor.stl_text(sc.lx, sc.ly, sc.d))  # if it is used
     (out / "in.liggghts").write_text(variant_input(sc, v, restart, steps, out))
     t0 = time.monotonic()
     text = liggghts_run.run("in.liggghts", out, out / "log.liggghts", ranks=v.ranks)
