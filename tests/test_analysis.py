@@ -157,8 +157,12 @@ def test_fits_nc_round_trip(pairs, tmp_path):
                 assert math.isnan(f2.params[p])
     import xarray as xr
     with xr.open_dataset(tmp_path / "f.nc") as ds:
-        for v in ds.data_vars:
-            assert "units" in ds[v].attrs
+        for v in ("rel_deviation", "r2", "n_points", "fit_n_points"):
+            assert ds[v].attrs["units"] == "1"
+        units = dict(zip(ds["parameter"].values.astype(str), ds["units"].values.astype(str)))
+        assert units["theta1_deg"] == "degree" and units["kappa"] == "1"  # degrees are not 1
+        for v in ("value", "std", "paper_value"):  # per-row units: no one units attribute
+            assert "units" not in ds[v].attrs and "units per row" in ds[v].attrs["comment"]
         kappa = [k for k in range(ds.sizes["row"]) if str(ds["parameter"].values[k]) == "kappa"
                  and "N=62500, gamma=2.13" in str(ds["condition"].values[k])]
         assert float(ds["paper_value"].values[kappa[0]]) == 0.112

@@ -136,3 +136,10 @@ def test_readme_recipe_runs_one_tiny_scene(root, user_dir):
 
     with xr.open_dataset(user_dir / target) as ds:
         assert float(ds["phi"].max()) > 0.3 and ds.attrs["theta_deg"] == 25
+        # the real dataset follows the conventions and carries its config subset
+        assert ds.attrs["Conventions"] == "CF-1.10" and "10.1016/j.powtec.2019.01.080" in \
+            ds.attrs["references"] and ds.attrs["source"].startswith("LIGGGHTS")
+        assert "snakemake rule reduce_profiles" in ds.attrs["history"]
+        assert ds["z"].attrs["positive"] == "up" and ds["z"].attrs["axis"] == "Z"
+        sub = yaml.safe_load(ds.attrs["config"])
+        assert sub["grid_row"]["id"] == "mine" and sub["timing"]["max_time"] == 0.196

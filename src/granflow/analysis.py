@@ -750,11 +750,54 @@ def fits_dataset(pairs: Sequence[Pair], attrs: dict[str, Any] | None = None) -> 
             "message": "reason of a failure", "fit_n_points": "data points used",
             "r2": "coefficient of determination in the fit's space",
             "extra": "law-specific information, JSON"}
+    numeric = {"value", "std", "paper_value", "rel_deviation", "r2"}
     for k, ln in meta.items():
-        ds[k].attrs.update(long_name=ln, units="1")
+        ds[k].attrs.update(long_name=ln)
+        if k in ("rel_deviation", "r2", "n_points", "fit_n_points"):
+            ds[k].attrs["units"] = "1"
+    units = [parameter_units(str(p)) for p in ds["parameter"].values]
+    ds["units"] = ("row", np.array([u for u, _ in units], dtype=str),
+                   {"long_name": "UDUNITS units of value, std and paper_value on this row"})
+    ds["unit_meaning"] = ("row", np.array([m for _, m in units], dtype=str),
+                          {"long_name": "what a dimensionless value is measured in"})
+    for k in numeric - {"rel_deviation", "r2"}:
+        ds[k].attrs["comment"] = "units per row: variable units (degree, or 1 as unit_meaning says)"
+    extra = dict(attrs or {})
+    versions = set()
+    try:  # the LIGGGHTS version(s) of the scenes behind the fits
+        for prov in json.loads(extra.get("scene_provenance", "{}") or "{}").values():
+            versions.add(str(prov.get("liggghts_version", "")))
+    except (ValueError, AttributeError):
+        pass
     ds.attrs.update({"title": "granflow fits of the paper's laws",
-                     "granflow_version": __version__, **(attrs or {})})
+                     "granflow_version": __version__,
+                     "liggghts_version": "; ".join(sorted(versions - {""})), **extra})
     return ds
+
+
+def parameter_units(name: str) -> tuple[str, str]:
+    """UDUNITS units of a fitted parameter, from its name, and what a "1" means.
+
+    ``*_deg`` are angles in degrees; ``*_over_d`` lengths in bead diameters;
+    ``*_over_sqrt_gd`` velocities in sqrt(g d); ``*_over_Tmax`` temperatures relative to
+    the largest; the rest (exponents, slopes, Gamma_c, L, c3D, beta_tilde, kappa) pure
+    numbers.
+    """
+    special = {"kappa": "inverse length in 1/d (Eq. 12, exp(-kappa z/d))",
+               "gamma_vy": "velocity in units of sqrt(g d) (Eq. 12)",
+               "L": "length in bead diameters d (Eq. 1)",
+               "Gamma_c": "relative acceleration a omega^2 / g"}
+    if name in special:
+        return "1", special[name]
+    if name.endswith("_deg"):
+        return "degree", "angle"
+    for tail, meaning in (("_over_sqrt_gd", "velocity in units of sqrt(g d)"),
+                          ("_over_Tmax", "temperature relative to its largest value"),
+                          ("_over_beta_d", "length in units of beta d"),
+                          ("_over_d", "length in bead diameters d")):
+        if name.endswith(tail):
+            return "1", meaning
+    return "1", "dimensionless number"
 
 
 def write_fits(pairs: Sequence[Pair], csv_path: str, nc_path: str,

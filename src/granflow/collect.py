@@ -334,7 +334,8 @@ def collect(datasets: Sequence[xr.Dataset], names: Sequence[str] | None = None,
                 j = phases.index(round(float(p), 6))
                 vyp[i, j] = _interp(zgrid, z, arr[k])
 
-    coords: dict[str, Any] = {"scene": ("scene", names), "z": ("z", zgrid),
+    coords: dict[str, Any] = {"scene": ("scene", names), "scene_name": ("scene", names),
+                              "z": ("z", zgrid),
                               "z_over_d": ("z", zgrid / d), "phase": ("phase", phases)}
     for key in ("theta", "N", "n_paper", "gamma", "lambda_over_d", "regime", "row"):
         coords[key] = ("scene", [m[key] for m in metas])
@@ -367,6 +368,10 @@ def collect(datasets: Sequence[xr.Dataset], names: Sequence[str] | None = None,
     out.attrs.update({
         "title": "granflow sweep: per-scene scalars and depth profiles",
         "granflow_version": __version__,
+        "liggghts_version": "; ".join(sorted({str(_attr(ds, "liggghts_version", ""))
+                                              for ds in datasets} - {""})),
+        "index_hint": ("xr.open_dataset(path).set_index(scene=" + repr(list(INDEX_COORDS))
+                       + ") makes sel(theta=24) work (granflow.collect.index_scenes)"),
         "d": d,
         "density": float(_attr(datasets[0], "density", math.nan)),
         "n_scenes": n_s,
@@ -417,7 +422,25 @@ def write_sweep(ds: xr.Dataset, path: str | Path) -> Path:
     return Path(path)
 
 
-def open_sweep(path: str | Path) -> xr.Dataset:
-    """Read a sweep dataset into memory."""
+#: the numeric coordinates that index the scenes of a sweep (:func:`index_scenes`)
+INDEX_COORDS = ("theta", "N", "gamma", "lambda_over_d")
+
+
+def index_scenes(ds: xr.Dataset) -> xr.Dataset:
+    """``ds`` with dimension ``scene`` indexed by theta, N, gamma and lambda_over_d.
+
+    netCDF stores no multi-index, so a sweep read back indexes its scenes by name; this
+    makes ``sel(theta=24)``, ``sel(theta=20, gamma=4.26)`` work on the numbers. The names
+    stay as coordinate ``scene_name``.
+    """
+    if "scene_name" not in ds.variables:
+        ds = ds.assign_coords(scene_name=("scene", ds["scene"].values.astype(str)))
+    return ds.drop_vars("scene").set_index(scene=list(INDEX_COORDS))
+
+
+def open_sweep(path: str | Path, index: bool = False) -> xr.Dataset:
+    """Read a sweep dataset into memory; ``index=True``: scenes indexed by the numbers
+    (:func:`index_scenes`)."""
     with xr.open_dataset(path) as ds:
-        return ds.load()
+        ds = ds.load()
+    return index_scenes(ds) if index else ds

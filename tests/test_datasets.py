@@ -1,0 +1,115 @@
+"""Every dataset kind the pipeline writes follows the conventions (issue 15): CF global
+attributes, z positive up, the config subset of a scene, units per fitted parameter, a sweep
+indexable by its numbers. Checked by hand against CF-1.10 sections 2.6 and 4.3 (no CF checker
+package is installed)."""
+
+from __future__ import annotations
+
+import json
+import sys
+import types
+
+import numpy as np
+import pytest
+import xarray as xr
+from test_collect import synthetic_hstop, synthetic_profiles, synthetic_sweep
+
+from granflow import analysis, collect, provenance
+from granflow import config as gconfig
+from granflow import sweep as gsweep
+
+DOI = "10.1016/j.powtec.2019.01.080"
+
+
+def check_cf(ds: xr.Dataset, title_word: str) -> None:
+    a = ds.attrs
+    assert a["Conventions"] == "CF-1.10"
+    assert title_word in a["title"]
+    assert DOI in a["references"]
+    assert "written by" in a["history"] and a["history"][:2] == "20"  # an ISO UTC time first
+    assert "granflow" in a["source"] and "git " in a["source"]
+    assert a["granflow_git_dirty"] in (0, 1)
+    commit = a["granflow_git_commit"]
+    assert commit == "unknown" or (len(commit) == 40 and int(commit, 16) >= 0)
+    assert ("dirty" in a["source"]) == bool(a["granflow_git_dirty"])
+    if "z" in ds.variables:
+        assert ds["z"].attrs["positive"] == "up" and ds["z"].attrs["axis"] == "Z"
+        assert ds["z"].attrs["units"] == "m"
+
+
+def test_profiles_nc_carries_cf_and_its_config_subset(tmp_path, monkeypatch, root):
+    cfg = gconfig.load(root / "config" / "config.yaml")
+    point = gsweep.points(cfg)[0]
+    # inside a Snakemake script job the config is the job's: its subset is recorded
+    monkeypatch.setattr(sys.modules["__main__"], "snakemake",
+                        types.SimpleNamespace(config=cfg, rule="reduce_profiles"), raising=False)
+    ds = synthetic_profiles(24.0, 12500, 0.0)
+    ds.attrs.update(provenance.attrs({"scene_name": point.name, "liggghts_version":
+                                      "LIGGGHTS-PUBLIC 3.8.0"}))
+    provenance.write_dataset(ds, tmp_path / "profiles.nc")
+    with xr.open_dataset(tmp_path / "profiles.nc") as back:
+        check_cf(back, "profiles")
+        assert back.attrs["source"].startswith("LIGGGHTS-PUBLIC 3.8.0; granflow")
+        assert "snakemake rule reduce_profiles" in back.attrs["history"]
+        sub = json.loads(back.attrs["config"])
+        assert sub["grid_row"]["id"] == point.row and sub["material"]["d"] == 0.006
+        assert sub["timing"] == cfg["timing"] and sub["fidelity"] == "quick"
+    assert "Conventions" not in ds.attrs  # the caller's dataset is not changed
+
+
+def test_history_appends_a_line_per_write(tmp_path):
+    ds = xr.Dataset({"a": ("x", np.arange(3.0))}, attrs={"history": "made by hand"})
+    provenance.write_dataset(ds, tmp_path / "a.nc")
+    with xr.open_dataset(tmp_path / "a.nc") as back:
+        lines = back.attrs["history"].splitlines()
+    assert lines[0] == "made by hand" and "a.nc written by" in lines[1]
+    assert "LIGGGHTS (version not recorded)" in back.attrs["source"]
+
+
+def test_sweep_nc_cf_and_indexable_by_numbers(tmp_path):
+    path = collect.write_sweep(synthetic_sweep(), tmp_path / "sweep.nc")
+    with xr.open_dataset(path) as ds:
+        check_cf(ds, "sweep")
+        raw = ds.load()
+    # the README's two lines
+    ds = xr.open_dataset(path).set_index(scene=["theta", "N", "gamma", "lambda_over_d"])
+    at24 = ds.sel(theta=24)
+    assert set(at24["gamma"].values) == {0.0, 0.021, 0.21}
+    one = ds.sel(theta=20, gamma=4.26)
+    h = float(raw["h"].values[list(raw["scene"].values).index(str(one["scene_name"].values[0]))])
+    assert float(one["h"].values[0]) == h
+    ds.close()
+    same = collect.open_sweep(path, index=True).sel(theta=24, N=400)
+    assert same.sizes["scene"] == 1 and str(same["scene_name"].values[0]).startswith("theta~24")
+
+
+def test_fits_nc_units_per_parameter(tmp_path):
+    sweep, hstop = synthetic_sweep(), synthetic_hstop()
+    prov = json.dumps({"s": {"liggghts_version": "LIGGGHTS-PUBLIC 3.8.0"}})
+    analysis.write_fits(analysis.analyse(sweep, hstop), str(tmp_path / "fits.csv"),
+                        str(tmp_path / "fits.nc"), attrs={"scene_provenance": prov})
+    with xr.open_dataset(tmp_path / "fits.nc") as ds:
+        check_cf(ds, "fits")
+        assert ds.attrs["source"].startswith("LIGGGHTS-PUBLIC 3.8.0;")
+        units = {str(p): str(u) for p, u in zip(ds["parameter"].values, ds["units"].values)}
+        meaning = {str(p): str(m) for p, m in zip(ds["parameter"].values,
+                                                   ds["unit_meaning"].values)}
+    assert units["theta1_deg"] == units["theta2_deg"] == "degree"
+    assert units["L"] == units["Gamma_c"] == units["kappa"] == "1"
+    assert "bead diameters" in meaning["L"] and "1/d" in meaning["kappa"]
+
+
+@pytest.mark.parametrize("name, word", [("hstop.nc", "h_stop"), ("convergence.nc",
+                                                                  "convergence")])
+def test_other_datasets_carry_cf(tmp_path, name, word):
+    ds = synthetic_hstop() if name == "hstop.nc" else xr.Dataset({"err": ("k", [0.1, 0.2])})
+    provenance.write_dataset(ds, tmp_path / name)
+    with xr.open_dataset(tmp_path / name) as back:
+        check_cf(back, word)
+
+
+def test_parameter_units_known_answers():
+    assert analysis.parameter_units("theta_c_deg") == ("degree", "angle")
+    assert analysis.parameter_units("xi_over_d")[0] == "1"
+    assert "sqrt(g d)" in analysis.parameter_units("vs_over_sqrt_gd")[1]
+    assert analysis.parameter_units("alpha") == ("1", "dimensionless number")
