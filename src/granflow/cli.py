@@ -108,6 +108,52 @@ def _cmd_estimate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _scene_arg(args: argparse.Namespace) -> str:
+    from granflow import snapshots
+
+    if args.scene:
+        return args.scene.strip("/")
+    found = snapshots.scenes_with_runs(args.results)
+    if not found:
+        raise ValueError(f"no finished scene under {args.results}/scenes; give SCENE")
+    return found[0]
+
+
+def _cmd_fig02(args: argparse.Namespace) -> int:
+    from granflow import snapshots
+
+    scene = _scene_arg(args)
+    snap = snapshots.last_snapshot(snapshots.run_dir(args.results, scene))
+    out = snapshots.fig02(snap, args.output, title=scene)
+    print(f"wrote {', '.join(map(str, out))}: scene {scene}, timestep {snap.timestep}, "
+          f"{snap.n} spheres")
+    return 0
+
+
+def _cmd_vtk(args: argparse.Namespace) -> int:
+    from granflow import snapshots
+
+    scene = _scene_arg(args)
+    out_dir = Path(args.output or Path(args.results) / "scenes" / scene / "vtk")
+    files = snapshots.vtk_series(snapshots.run_dir(args.results, scene), out_dir,
+                                 every=args.every, last_only=not args.all)
+    print(f"wrote {len(files)} legacy VTK file(s) in {out_dir} (last {files[-1].name}); "
+          "ParaView: Glyph filter, Sphere, scale by radius x 2")
+    return 0
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from granflow import snapshots
+
+    scene = _scene_arg(args)
+    nc = Path(args.results) / "scenes" / scene / "profiles.nc"
+    if not nc.is_file():
+        raise ValueError(f"{nc}: no such file (the scene is not reduced yet)")
+    out = snapshots.plot_profiles(nc, args.output or nc.with_suffix(".png"))
+    print(f"wrote {out[0]}: phi, v_x, T, sigma against z/d of {scene}")
+    return 0
+
+
 def _cmd_headline(args: argparse.Namespace) -> int:
     import subprocess
 
@@ -184,6 +230,31 @@ def parser() -> argparse.ArgumentParser:
     hl.add_argument("--docs", default="docs")
     hl.add_argument("--fidelity", default="quick", help="the preset that made the results")
     hl.set_defaults(func=_cmd_headline)
+
+    for name, help_text in (("fig02", "Fig. 2: 3D and bottom view of a scene's last kept "
+                                      "snapshot (results/figures/fig02.png)"),
+                            ("vtk", "legacy VTK point data of a scene's kept snapshot(s) "
+                                    "for ParaView/OVITO"),
+                            ("plot", "phi, v, T, sigma against z/d of a scene's profiles.nc")):
+        sp = sub.add_parser(name, help=help_text)
+        sp.add_argument("scene", nargs="?", help="scene name, e.g. theta~20/N~3125/gamma~4.26/"
+                                                 "dl~0.333 (default: the first finished one, "
+                                                 "vibrated first)")
+        sp.add_argument("--results", default="results", help="results directory")
+        sp.set_defaults(func={"fig02": _cmd_fig02, "vtk": _cmd_vtk, "plot": _cmd_plot}[name])
+        if name == "fig02":
+            sp.add_argument("-o", "--output", default="results/figures/fig02.png",
+                            help="PNG to write (a PDF beside it)")
+        elif name == "vtk":
+            sp.add_argument("-o", "--output", help="directory (default "
+                                                   "results/scenes/SCENE/vtk)")
+            sp.add_argument("--all", action="store_true",
+                            help="every kept snapshot, not only the last")
+            sp.add_argument("--every", type=_number(1, strict=False, integer=True), default=1,
+                            help="with --all: every n-th snapshot")
+        else:
+            sp.add_argument("-o", "--output", help="PNG to write (default "
+                                                   "results/scenes/SCENE/profiles.png)")
 
     es = sub.add_parser("estimate", help="predicted core-hours per rule of a config")
     es.add_argument("config", help="config file, e.g. config/config.yaml")
