@@ -78,3 +78,28 @@ def test_empty_inputs_render_every_figure(tmp_path, monkeypatch):
 def test_unknown_figure_is_refused(tmp_path):
     with pytest.raises(ValueError, match="unknown figure 'fig99'"):
         figures.make_all(None, None, [], tmp_path, names=["fig99"])
+
+
+def test_fig10_gamma_axis_and_fig03_layout_readable(tmp_path, monkeypatch):
+    """Print fixes (issue 15): fig10's short log Gamma axis has tick labels; fig03's note
+    sits in the title line, its legend has one column per Gamma."""
+    figs = {}
+    real = figures._save
+
+    def keep(fig, outdir, name, formats=("png", "pdf")):
+        fig.canvas.draw()
+        figs[name] = {
+            "x": [t.get_text() for t in fig.axes[0].get_xticklabels(minor=True)
+                  + fig.axes[0].get_xticklabels() if t.get_text()],
+            "title": fig.axes[0].get_title(loc="left"),
+            "ncol": fig.axes[0].get_legend()._ncols if fig.axes[0].get_legend() else 0}
+        return real(fig, outdir, name, formats)
+
+    monkeypatch.setattr(figures, "_save", keep)
+    monkeypatch.setitem(figures.RC, "savefig.dpi", 60)
+    sweep, hstop = synthetic_sweep(), synthetic_hstop()
+    figures.make_all(sweep, hstop, analysis.analyse(sweep, hstop), tmp_path,
+                     names=["fig03", "fig10"], formats=("png",))
+    assert {"2", "3", "5"} <= set(figs["fig10"]["x"]), figs["fig10"]["x"]
+    assert figures.NO_EXPERIMENT in figs["fig03"]["title"]
+    assert figs["fig03"]["ncol"] == 2

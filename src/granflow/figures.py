@@ -113,7 +113,9 @@ def _note(ax: plt.Axes, text: str, y: float = 0.02, x: float = 0.02, ha: str = "
 
 
 def _failed_note(ax: plt.Axes, label: str, fit: FitResult | None, y: float = 0.92,
-                 x: float = 0.02, ha: str = "left") -> None:
+                 x: float = 0.02, ha: str = "left", wrap_at: int | None = None) -> None:
+    """A fit that failed, in red (``wrap_at``: break lines at that many characters, for a
+    note that must stay clear of an inset)."""
     why = "no fit" if fit is None else (fit.message or "no reason given")
     if why.startswith("excluded: scene not steady"):
         ax.text(x, y, f"{label}: not fitted (not steady)", transform=ax.transAxes, ha=ha,
@@ -121,20 +123,39 @@ def _failed_note(ax: plt.Axes, label: str, fit: FitResult | None, y: float = 0.9
         return
     if len(why) > 48:
         why = why[:45] + "..."
-    ax.text(x, y, f"{label}: fit failed ({why})", transform=ax.transAxes, ha=ha, va="top",
-            fontsize=5, color="firebrick")
+    text = f"{label}: fit failed ({why})"
+    if wrap_at:
+        import textwrap
+
+        text = "\n".join(textwrap.wrap(text, wrap_at))
+    ax.text(x, y, text, transform=ax.transAxes, ha=ha, va="top", fontsize=5,
+            color="firebrick")
+
+
+def _short_log_labels(axis: Any) -> Any:
+    """Minor tick labels of a log axis, plain numbers at 2, 3 and 5 (x 10^k), shown only
+    when the axis spans less than two decades (then it has at most one labelled major tick;
+    Fig. 10's Gamma axis from 2.1 to 6.4 had none)."""
+    from matplotlib.ticker import FuncFormatter
+
+    def fmt(v: float, pos: Any = None) -> str:
+        lo, hi = sorted(axis.get_view_interval())
+        if lo <= 0 or hi / lo >= 100 or v <= 0:
+            return ""
+        lead = round(v / 10 ** math.floor(math.log10(v) + 1e-9), 6)
+        return f"{v:g}" if lead in (2.0, 3.0, 5.0) else ""
+
+    return FuncFormatter(fmt)
 
 
 def _log(ax: plt.Axes, x: bool = True, y: bool = True) -> None:
-    """Logarithmic axes without crowded minor tick labels."""
-    from matplotlib.ticker import NullFormatter
-
+    """Logarithmic axes: minor tick labels only where the axis is short (no crowding)."""
     if x:
         ax.set_xscale("log")
-        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.xaxis.set_minor_formatter(_short_log_labels(ax.xaxis))
     if y:
         ax.set_yscale("log")
-        ax.yaxis.set_minor_formatter(NullFormatter())
+        ax.yaxis.set_minor_formatter(_short_log_labels(ax.yaxis))
 
 
 def _panel_tag(ax: plt.Axes, tag: str) -> None:
@@ -268,7 +289,6 @@ def fig03(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
         wanted = [g for g in (0.0, 0.21) if np.any(np.isclose(gam, g))]
         others = sorted({round(g, 6) for g in gam} - {0.0, 0.21})
         groups = wanted if wanted else others[:2]
-        y = 0.97
         for k, g in enumerate(groups):
             sel = np.isclose(gam, g) & np.isclose(lam, 3.0)
             if not sel.any():
@@ -281,19 +301,28 @@ def fig03(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
                 t1, t2, L = (fit.value(p) for p in ("theta1_deg", "theta2_deg", "L"))
                 tt = np.linspace(t1 + 0.05, max(theta[sel].max(), t1 + 0.1) + 1.0, 200)
                 ax.plot(np.tan(np.radians(tt)), fitlaws.flow_rule_hstop(tt, t1, t2, L), "--",
-                        color=c, lw=0.9, label=f"Eq. 1, Γ = {g:g}: θ1 = {t1:.2f}°, "
+                        color=c, lw=0.9, label=f"Eq. 1, Γ = {g:g}: θ1 = {t1:.2f}°,\n"
                         f"θ2 = {t2:.2f}°, L = {L:.2f}")
                 v = kinds[sel] == "value"
                 ins.plot(theta[sel][v] / t1, h[sel][v], m, color=c, ms=2.5)
             else:
-                _failed_note(ax, f"Eq. 1, Γ = {g:g}", fit, y=y)
-                y -= 0.07
+                # in the legend (its own column), clear of the data and the inset
+                why = "no fit" if fit is None else (fit.message or "no reason given")
+                why = why if len(why) <= 48 else why[:45] + "..."
+                import textwrap
+
+                ax.plot([], [], " ", label="\n".join(textwrap.wrap(
+                    f"Eq. 1, Γ = {g:g}: fit failed ({why})", 34)))
         if not ins.lines:
             _nodata(ins, "θ1 unavailable:\nEq. 1 fit failed")
         ax.set_ylim(bottom=0)
-        _legend_below(ax)
-    _note(ins, NO_EXPERIMENT.replace(" not", "\nnot"), y=1.02, va="bottom")
-    ax.set_title("d/λ = 1/3", fontsize=6, loc="left")
+        # one column per Gamma (points, bounds, Eq. 1): the legend as wide as the axes
+        _legend(ax, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=len(groups))
+        if ax.get_legend() is not None:
+            for t in ax.get_legend().get_texts():
+                if "fit failed" in t.get_text():
+                    t.set_color("firebrick")
+    ax.set_title(NO_EXPERIMENT + "; d/λ = 1/3", fontsize=5.5, loc="left", color="0.3")
     return _save(fig, outdir, "fig03", formats)
 
 
