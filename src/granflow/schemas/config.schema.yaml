@@ -231,6 +231,8 @@ properties:
           - {id: torsion_on, torsion_torque: true, parts: [vibration, flowrule]}
           - {id: floor_still_torsion_on, floor: still, torsion_torque: true}
           - {id: dt_5e-5, dt: 5.0e-5}
+          - {id: coverage_0.35, coverage: 0.35, parts: [flowrule]}
+          - {id: coverage_0.5, coverage: 0.5, parts: [flowrule]}
         items:
           type: object
           additionalProperties: false
