@@ -161,8 +161,26 @@ def _cmd_headline(args: argparse.Namespace) -> int:
 
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
                             text=True).stdout.strip() or "unknown"
-    print(report.headline(args.results, args.docs, commit=commit, fidelity=args.fidelity))
+    text = report.headline(args.results, args.docs, commit=commit, fidelity=args.fidelity)
+    print(text)
+    if args.readme:
+        set_headline(args.readme, text)
+        print(f"updated the headline of {args.readme}")
     return 0
+
+
+HEADLINE_BEGIN, HEADLINE_END = "<!-- headline:begin -->", "<!-- headline:end -->"
+
+
+def set_headline(readme: str | Path, text: str) -> None:
+    """Replace what stands between the headline markers of ``readme`` with ``text``."""
+    readme = Path(readme)
+    body = readme.read_text()
+    if HEADLINE_BEGIN not in body or HEADLINE_END not in body:
+        raise ValueError(f"{readme}: no {HEADLINE_BEGIN} ... {HEADLINE_END} markers")
+    before, rest = body.split(HEADLINE_BEGIN, 1)
+    after = rest.split(HEADLINE_END, 1)[1]
+    readme.write_text(f"{before}{HEADLINE_BEGIN}\n{text.strip()}\n{HEADLINE_END}{after}")
 
 
 def _number(low: float | None = None, *, strict: bool = True,
@@ -229,6 +247,8 @@ def parser() -> argparse.ArgumentParser:
     hl.add_argument("--results", default="results")
     hl.add_argument("--docs", default="docs")
     hl.add_argument("--fidelity", default="quick", help="the preset that made the results")
+    hl.add_argument("--readme", help="also replace the headline between the markers of this "
+                                     "file (README.md)")
     hl.set_defaults(func=_cmd_headline)
 
     for name, help_text in (("fig02", "Fig. 2: 3D and bottom view of a scene's last kept "
