@@ -103,3 +103,31 @@ def test_fig10_gamma_axis_and_fig03_layout_readable(tmp_path, monkeypatch):
     assert {"2", "3", "5"} <= set(figs["fig10"]["x"]), figs["fig10"]["x"]
     assert figures.NO_EXPERIMENT in figs["fig03"]["title"]
     assert figs["fig03"]["ncol"] == 2
+
+
+def test_every_figure_has_a_caption_and_the_report_renders_it(root, tmp_path):
+    """Each figure's caption says what the paper's figure shows and what this run's shows;
+    workflow/report/figure.rst is made from them and renders per figure."""
+    import types
+
+    import jinja2
+
+    from granflow import report
+
+    names = [f"fig{n:02d}" for n in range(2, 14)]
+    for name in names:
+        text = figures.caption(name)
+        assert text.startswith("Paper: ") and " This run: " in text, name
+    rst = (root / "workflow" / "report" / "figure.rst").read_text()
+    assert rst == figures.caption_rst()  # regenerate: figures.caption_rst()
+    env = jinja2.Environment()
+    for name in names[1:]:
+        out = env.from_string(rst).render(
+            snakemake=types.SimpleNamespace(wildcards={"fig": name}))
+        assert out.strip() == f"**{name}.** {figures.caption(name)}"
+    png = tmp_path / "fig10.png"
+    png.write_bytes(b"\x89PNG fake")
+    fits = tmp_path / "fits.csv"
+    fits.write_text("parameter,condition,value,std,n_points,paper_value,rel_deviation,status\n")
+    page = report.one_page([png], fits, "t")
+    assert "δ/(beta d)" in page or "delta/(beta d) (Eq. 12, red)" in page

@@ -941,3 +941,75 @@ def ablation_figure(rows: Sequence[dict[str, Any]], path: str | os.PathLike) -> 
         ax.set_xticks(range(len(variants)), variants, rotation=60, fontsize=5, ha="right")
         ax.set_title(f"{param}\n{cond}", fontsize=5.5)
     return _save(fig, Path(path).parent, Path(path).stem, formats=("png",))[0]
+
+
+#: each figure's caption: what the paper's figure shows, and what this run's figure shows
+#: (the report's captions, workflow/report/figure.rst, are made from it: caption_rst)
+CAPTIONS: dict[str, tuple[str, str]] = {
+    "fig02": ("Typical snapshots, filled and empty box, 3D and bottom views, on the 20d x 100d "
+              "base; rough bed dark (diameter lambda), flowing beads light; d/lambda = 1/3, "
+              "H/d ~ 25 (N = 62500).",
+              "The last kept atom snapshot of one scene of this run on the preset's base "
+              "(granflow fig02 SCENE): (a) filled box, (b) the bed alone, (c) seen from below."),
+    "fig03": ("h_stop/d against tan(theta) at Gamma = 0 and 0.21 with the Eq. 1 fits (dashed); "
+              "inset h_stop/d against theta/theta_1 with the experiments of Gaudel et al. "
+              "(2016).",
+              "The h_stop chains of this run (open markers: bounds, the bisection did not "
+              "close) and their Eq. 1 fits; the experimental points are not available."),
+    "fig04": ("Gravity regime, N = 112500: sigma_zz/sigma_xx and sigma_xz/sigma_zz against "
+              "z/d for several theta; phi(z) at 28 deg for several N; phi against theta with "
+              "the Eq. 2 fit.",
+              "The same profiles of this run's steady gravity scenes (N on the preset's base, "
+              "the paper's N in the labels) and its Eq. 2 fit."),
+    "fig05": ("Gravity regime: velocity profiles with Bagnold fits (Eq. 4, a linear fit for "
+              "N = 12500), sigma_xz profiles and the flow curves sigma against the shear rate.",
+              "This run's gravity scenes with their Eq. 4 fits; unsteady scenes drawn open "
+              "and labelled."),
+    "fig06": ("h_stop/d against Gamma/Gamma_c at theta/theta_c = 1.05, DEM (Gamma_c = 0.28) "
+              "and experiments (Gamma_c = 1.48).",
+              "This run's h_stop chains at the theta nearest 1.05 theta_c and the fitted "
+              "Gamma_c; no experimental points."),
+    "fig07": ("Froude number v_s/sqrt(gh) against h/h_stop^eff with the Eq. 6 fit; inset "
+              "v/v_s.",
+              "This run's steady flowing scenes against both h_stop^eff definitions, with "
+              "both beta_tilde fits."),
+    "fig08": ("Vibration regime, theta = 20 deg: stress ratios and phi profiles for several "
+              "N and Gamma; bulk phi against Gamma.",
+              "The same profiles of this run's vibrated scenes."),
+    "fig09": ("Vibration regime, theta = 20 deg: sigma_xz profiles, flow curves (guide "
+              "sigma ~ shear rate^1/2) and velocity profiles with Eq. 7 exponential fits.",
+              "This run's vibrated scenes with their Eq. 7 fits."),
+    "fig10": ("xi/d (Eq. 7, blue) and delta/(beta d) (Eq. 12, red) against Gamma at 20 deg, "
+              "with the 1/Gamma guide.",
+              "This run's fits of xi/d and delta/(beta d) with the fitted power laws and "
+              "the 1/Gamma guide."),
+    "fig11": ("Local shear rate sqrt(d/g) against T/(gd) at 20 deg; the power law "
+              "1.33 (T/gd)^(2/3) (Eq. 9).",
+              "This run's bulk bins with the Eq. 9 fits on both temperatures (total and "
+              "about the phase-resolved mean)."),
+    "fig12": ("T/T_max against z/d at 20 deg for several N and Gamma with the Eq. 10 fits.",
+              "This run's vibrated scenes with their Eq. 10 fits (a scene not steady is not "
+              "fitted)."),
+    "fig13": ("v_y/sqrt(gd) against z/d at 20 deg, N = 62500, Gamma = 2.13: (a) at four "
+              "times of one period, (b) superposed, with the exponential envelope of Eq. 12.",
+              "The phase-resolved v_y of this run's scene nearest to that one, with its "
+              "Eq. 12 envelope."),
+}
+
+
+def caption(name: str) -> str:
+    """One line: "Paper: ... This run: ..." for figure ``name`` ('' if unknown)."""
+    if name not in CAPTIONS:
+        return ""
+    paper, run = CAPTIONS[name]
+    return f"Paper: {paper} This run: {run}"
+
+
+def caption_rst() -> str:
+    """The report's figure caption (reStructuredText with Jinja on the ``fig`` wildcard)."""
+    lines = ["{% set fig = snakemake.wildcards.fig %}"]
+    for k, name in enumerate(n for n in CAPTIONS if n != "fig02"):
+        lines.append(("{% if" if k == 0 else "{% elif") + f" fig == '{name}' %}}")
+        lines.append(f"**{name}.** " + caption(name))
+    lines += ["{% else %}", "Figure {{ fig }}.", "{% endif %}"]
+    return "\n".join(lines) + "\n"

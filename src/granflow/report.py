@@ -178,6 +178,12 @@ def headline(results: str | Path, docs: str | Path, *, commit: str, fidelity: st
     return text
 
 
+def _caption(name: str) -> str:
+    from granflow import figures
+
+    return figures.caption(name)
+
+
 def one_page(figures: Sequence[str | Path], fits_csv: str | Path, title: str) -> str:
     """Every figure (embedded PNG) and the fit table on one self-contained page."""
     import base64
@@ -186,9 +192,12 @@ def one_page(figures: Sequence[str | Path], fits_csv: str | Path, title: str) ->
     for path in figures:
         data = base64.b64encode(Path(path).read_bytes()).decode()
         name = Path(path).stem
-        parts.append(f"<figure style='display:inline-block;margin:4px'><img alt='{name}' "
+        parts.append("<figure style='display:inline-block;margin:4px;width:340px;"
+                     "vertical-align:top;font-size:11px'>"
+                     f"<img alt='{name}' "
                      f"src='data:image/png;base64,{data}' style='width:340px'>"
-                     f"<figcaption>{name}</figcaption></figure>")
+                     f"<figcaption><b>{name}</b> {html.escape(_caption(name))}"
+                     "</figcaption></figure>")
     body = fits_page(fits_csv)
     table = body[body.index("<table>"): body.rindex("</p>") + 4]
     return _page(title, "".join(parts) + "<br>" + table)

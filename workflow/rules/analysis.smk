@@ -69,7 +69,8 @@ rule plot_gravity_figure:
         hstop=hstop_input,
     output:
         png=report("results/figures/{fig}.png", category="Gravity-driven regime",
-                   subcategory="{fig}", labels={"figure": "{fig}"}),
+                   subcategory="{fig}", labels={"figure": "{fig}"},
+                   caption="../report/figure.rst"),
         pdf="results/figures/{fig}.pdf",
     wildcard_constraints:
         fig="fig0[3-7]",
@@ -90,7 +91,8 @@ rule plot_vibration_figure:
         hstop=hstop_input,
     output:
         png=report("results/figures/{fig}.png", category="Vibration-driven regime",
-                   subcategory="{fig}", labels={"figure": "{fig}"}),
+                   subcategory="{fig}", labels={"figure": "{fig}"},
+                   caption="../report/figure.rst"),
         pdf="results/figures/{fig}.pdf",
     wildcard_constraints:
         fig="fig0[89]|fig1[0-3]",
