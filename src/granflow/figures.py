@@ -181,6 +181,19 @@ def _legend(ax: plt.Axes, **kw: Any) -> None:
         ax.legend(fontsize=5.5, handlelength=1.6, **kw)
 
 
+def _legend_under_figure(fig: plt.Figure, ax: plt.Axes, ncol: int = 3,
+                         title: str | None = None) -> None:
+    """``ax``'s legend under the whole figure (a legend inside a profile panel covers the
+    profiles; under a 2 x 2 grid's top panel it would cover the panel below)."""
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        leg = fig.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, 0.0),
+                         ncol=ncol, fontsize=5.5, handlelength=1.6, frameon=False,
+                         title=title, title_fontsize=5.5)
+        if title:
+            leg.get_title().set_color("0.3")
+
+
 def _save(fig: plt.Figure, outdir: str | os.PathLike, name: str,
           formats: Sequence[str] = ("png", "pdf")) -> list[Path]:
     outdir = Path(outdir)
@@ -363,8 +376,8 @@ def fig04(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
         sel += _largest_n(sweep, [i for i in nv if float(sweep["theta"].values[i]) == th])[:1]
     _stress_panels((a, b), sweep, sel, ("theta", "N"),
                    sorted({float(sweep["theta"].values[i]) for i in sel}))
-    if sel and any(int(sweep["n_paper"].values[i]) != 112500 for i in sel):
-        _note(a, "paper: N = 112500; largest N run shown", y=0.98, va="top")
+    note_a = ("(a), (b): the paper shows N = 112500; the largest N run at each θ is shown"
+              if sel and any(int(sweep["n_paper"].values[i]) != 112500 for i in sel) else None)
     # (c)
     c.set_xlabel(r"$\phi$")
     c.set_ylabel(r"$z/d$")
@@ -406,8 +419,12 @@ def fig04(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
         _failed_note(dd, "Eq. 2", f2)
     for ax, t in zip((a, b, c, dd), "abcd"):
         _panel_tag(ax, t)
-        _legend(ax, loc="best")
+        if ax is not a:
+            _legend(ax, loc="best")
     fig.tight_layout(pad=0.4)
+    _legend_under_figure(fig, a, ncol=2, title=note_a)
+    if note_a and not a.get_legend_handles_labels()[0]:
+        _note(a, note_a, y=0.98, va="top")
     return _save(fig, outdir, "fig04", formats)
 
 
@@ -448,9 +465,9 @@ def fig08(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
         _failed_note(dd, "<φ>", fb, y=0.15)
     for ax, t in zip((a, b, c, dd), "abcd"):
         _panel_tag(ax, t)
-    _legend(a, loc="best")
-    _legend(dd, loc="lower right")
+    _legend(dd, loc="center right")
     fig.tight_layout(pad=0.4)
+    _legend_under_figure(fig, a, ncol=3)
     return _save(fig, outdir, "fig08", formats)
 
 
@@ -817,7 +834,7 @@ def fig12(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
             y -= 0.06
     if drawn:
         _log(ax, y=False)
-        _legend(ax, loc="lower left")
+        _legend_below(ax, ncol=3)
     else:
         _nodata(ax)
     return _save(fig, outdir, "fig12", formats)
@@ -873,7 +890,8 @@ def fig13(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
     fig.suptitle(title, fontsize=7, y=1.0)
     for ax, t in zip((a, b), "ab"):
         _panel_tag(ax, t)
-        _legend(ax, loc="upper right")
+        # under the panel: the profiles reach the top corners
+        _legend(ax, loc="upper center", bbox_to_anchor=(0.5, -0.3), ncol=2)
     fig.tight_layout(pad=0.4)
     return _save(fig, outdir, "fig13", formats)
 
