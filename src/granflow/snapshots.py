@@ -228,6 +228,7 @@ def plot_profiles(profiles: str | os.PathLike, path: str | os.PathLike, *,
                     transform=ax.transAxes, fontsize=6)
         ax.set_xlabel(label, fontsize=7)
         ax.tick_params(labelsize=6)
+        ax.xaxis.get_offset_text().set_fontsize(6)
     axes[0].set_ylabel("z/d", fontsize=7)
     a = ds.attrs
     fig.suptitle(f"{a.get('scene_name', Path(profiles).parent.name)}: "
