@@ -23,6 +23,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
@@ -120,6 +121,8 @@ def fig02(snap: dump.Snapshot, path: str | os.PathLike, *, bed_type: int = BED_T
         ax3.set_ylabel("y (m)", fontsize=6, labelpad=-6)
         ax3.set_zlabel("z (m)", fontsize=6, labelpad=-6)
         ax3.tick_params(labelsize=4, pad=-2)
+        for axis in (ax3.xaxis, ax3.yaxis, ax3.zaxis):  # few ticks: the corners stay clear
+            axis.set_major_locator(matplotlib.ticker.MaxNLocator(3))
         ax3.set_title(tag, fontsize=7)
     ax2 = fig.add_subplot(1, 3, 3)
     # seen from below: the sphere reaching lowest last, on top (bed spheres on a tie)
