@@ -16,6 +16,7 @@ include: "workflow/rules/hstop.smk"
 include: "workflow/rules/convergence.smk"
 include: "workflow/rules/ablation.smk"
 include: "workflow/rules/report.smk"
+include: "workflow/rules/snapshots.smk"
 
 
 rule all:

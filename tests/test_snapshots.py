@@ -128,3 +128,25 @@ def test_cli_fig02_vtk_plot(results, tmp_path, capsys):
     assert main(["plot", SCENE, "--results", str(results)]) == 0
     png = results / "scenes" / SCENE / "profiles.png"
     assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_fig02_scene_nearest_the_papers():
+    pts = [("a", 37500, 2.13), ("b", 62500, 0.0), ("c", 62500, 4.26), ("d", 62500, 2.13)]
+    assert snapshots.fig02_scene(pts) == "d"
+    assert snapshots.fig02_scene([("b", 62500, 0.0), ("e", 12500, 0.0)]) == "b"
+    assert snapshots.fig02_scene([]) == ""
+
+
+def test_fig02_rule_plans_from_the_chosen_scene(root, tmp_path):
+    import shutil
+    import subprocess
+    import sys
+
+    shutil.copytree(root / "config", tmp_path / "config")
+    out = subprocess.run([sys.executable, "-m", "snakemake", "-s", str(root / "Snakefile"),
+                          "-d", str(tmp_path), "-n", "--cores", "1", "fig02"],
+                         capture_output=True, text=True, timeout=600)
+    text = out.stdout + out.stderr
+    assert out.returncode == 0, text[-2000:]
+    assert "rule fig02" in text and "results/figures/fig02.png" in text
+    assert "theta~20/N~3125/gamma~2.13/dl~0.333/run/manifest.json" in text

@@ -55,6 +55,23 @@ def scenes_with_runs(results: str | os.PathLike) -> list[str]:
     return sorted(names, key=lambda n: "gamma~0/" in n)
 
 
+def fig02_scene(points: Sequence[tuple[str, int, float]]) -> str:
+    """The scene Fig. 2 is drawn from: (name, Table 2 N, Gamma) nearest the paper's figure.
+
+    The paper's snapshot is N = 62500 (H/d ~ 25); among the scenes of that N (else the
+    nearest N) the smallest Gamma > 0 (else Gamma = 0). '' without scenes.
+    """
+    if not points:
+        return ""
+    import math
+
+    def key(p: tuple[str, int, float]) -> tuple[float, int, float, str]:
+        name, n, gamma = p
+        return (abs(math.log(max(n, 1) / 62500)), 0 if gamma > 0 else 1, gamma, name)
+
+    return min(points, key=key)[0]
+
+
 def kept_dumps(run: str | os.PathLike) -> list[Path]:
     """The atom dumps a finished run kept, in segment order (``kept`` in its manifest)."""
     run = Path(run)

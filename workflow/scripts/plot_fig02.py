@@ -1,0 +1,15 @@
+"""Snakemake adapter: Fig. 2 from a scene's last kept atom snapshot (granflow.snapshots)."""
+
+import sys
+from pathlib import Path
+
+from granflow import snapshots
+
+log = open(snakemake.log[0], "w", buffering=1)
+sys.stdout = sys.stderr = log
+
+run = Path(snakemake.input.manifest).parent
+scene = str(run.parent.relative_to(Path("results") / "scenes"))
+snap = snapshots.last_snapshot(run)
+paths = snapshots.fig02(snap, snakemake.output.png, title=scene)
+print("wrote", ", ".join(map(str, paths)), "from", scene, "timestep", snap.timestep)
