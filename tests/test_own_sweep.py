@@ -143,3 +143,12 @@ def test_readme_recipe_runs_one_tiny_scene(root, user_dir):
         assert ds["z"].attrs["positive"] == "up" and ds["z"].attrs["axis"] == "Z"
         sub = yaml.safe_load(ds.attrs["config"])
         assert sub["grid_row"]["id"] == "mine" and sub["timing"]["max_time"] == 0.196
+
+
+def test_own_hstop_grid_with_the_default_grid(root):
+    """The preset's hstop.rows select the default hstop.grid only, as rows the grid."""
+    own = {"hstop": {"grid": [{"id": "h", "lambda_over_d": 3, "theta": [25], "gamma": [0]}]}}
+    cfg = gconfig.load(root / "config" / "config.yaml", overrides=own)
+    assert [(c.theta, c.row) for c in sweep.hstop_cases(cfg)] == [(25.0, "h")]
+    preset = yaml.safe_load((root / "config" / "presets" / "quick.yaml").read_text())
+    assert cfg["rows"] == preset["rows"]  # the default grid keeps the preset's selection

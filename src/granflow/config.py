@@ -437,13 +437,19 @@ def own_design(user_config: Mapping[str, Any], presets_dir: str | Path) -> dict[
     default = _default_design(Path(presets_dir))
     user = coerce(dict(user_config))
     out: dict[str, Any] = {}
-    if not default or "grid" not in user or user["grid"] == default["grid"]:
+    if not default:
         return out
     hs = user.get("hstop") or {}
-    out["rows"] = "all"  # the user's own rows (if any) replace it, not merge into it
-    out["hstop"] = {"rows": "all"}
-    if "rows" not in hs and hs.get("grid", default["hstop_grid"]) == default["hstop_grid"]:
-        out["hstop"]["grid"] = []
+    own_grid = "grid" in user and user["grid"] != default["grid"]
+    own_hstop = "grid" in hs and hs["grid"] != default["hstop_grid"]
+    if own_grid:
+        out["rows"] = "all"  # the user's own rows (if any) replace it, not merge into it
+    if own_hstop:
+        out["hstop"] = {"rows": "all"}
+    elif own_grid:
+        out["hstop"] = {"rows": "all"}
+        if "rows" not in hs:  # the default h_stop cases belong to the default grid
+            out["hstop"]["grid"] = []
     return out
 
 
