@@ -113,3 +113,18 @@ def test_parameter_units_known_answers():
     assert analysis.parameter_units("xi_over_d")[0] == "1"
     assert "sqrt(g d)" in analysis.parameter_units("vs_over_sqrt_gd")[1]
     assert analysis.parameter_units("alpha") == ("1", "dimensionless number")
+
+
+def test_title_follows_the_file_kind_not_a_merged_input(tmp_path):
+    """profiles.nc merges the segments' time series: their title must not stay."""
+    ts = xr.Dataset({"other_series": ("t_other", [0.1, 0.2])})
+    provenance.write_dataset(ts, tmp_path / "seg0001.ts.nc")
+    with xr.open_dataset(tmp_path / "seg0001.ts.nc") as back:
+        assert back.attrs["title"] == "granflow scene: time series of one run segment"
+        merged = synthetic_profiles(24.0, 12500, 0.0).merge(back.load(),
+                                                            combine_attrs="drop_conflicts")
+    provenance.write_dataset(merged, tmp_path / "profiles.nc")
+    with xr.open_dataset(tmp_path / "profiles.nc") as out:
+        assert out.attrs["title"] == provenance.TITLES["profiles.nc"]
+        assert out.attrs["history"].splitlines()[-1].split(": ", 1)[1].startswith(
+            "profiles.nc written by")

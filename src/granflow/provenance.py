@@ -80,6 +80,16 @@ def _command() -> str:
         if sys.argv and sys.argv[0] else "python"
 
 
+def _title(ds: xr.Dataset, name: str) -> str:
+    """The title of a dataset written as ``name``: the pipeline's own file kinds by name (a
+    dataset merged from others must not keep theirs), else the dataset's own."""
+    if name in TITLES:
+        return TITLES[name]
+    if name.startswith("seg") and name.endswith(".ts.nc"):
+        return "granflow scene: time series of one run segment"
+    return str(ds.attrs.get("title") or "granflow dataset")
+
+
 def cf_attrs(ds: xr.Dataset, path: str | Path) -> None:
     """Lay the CF global attributes and the ``z`` axis attributes on ``ds`` (in place).
 
@@ -100,7 +110,7 @@ def cf_attrs(ds: xr.Dataset, path: str | Path) -> None:
     old = str(ds.attrs.get("history", ""))
     ds.attrs.update({
         "Conventions": CONVENTIONS,
-        "title": str(ds.attrs.get("title") or TITLES.get(Path(path).name, "granflow dataset")),
+        "title": _title(ds, Path(path).name),
         "source": f"{lig}; granflow {__version__} (git {commit}{' dirty' if dirty else ''})",
         "history": f"{old}\n{line}" if old else line,
         "references": REFERENCES,
