@@ -45,5 +45,5 @@ grid:
 # theta_c near 21.9 deg as at the quick fidelity).
 hstop:
   grid:
-    - {id: flowrule, lambda_over_d: 3, theta: [21, 22, 23, 24, 26, 28, 30], gamma: [0, 0.21]}
+    - {id: flowrule, lambda_over_d: 3, theta: [21, 22, 23, 24, 25, 26, 28, 30], gamma: [0, 0.21]}
     - {id: gammac, lambda_over_d: 3, theta: [22, 23], gamma: [0.021, 0.043, 0.13]}

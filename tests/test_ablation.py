@@ -25,7 +25,7 @@ def test_default_variant_is_the_sweep_and_others_change_only_their_knobs(cfg):
     torsion = ablation.variant_config(cfg, vs["torsion_on"])
     assert torsion["material"]["torsion_torque"] is True
     cases = ablation.hstop_cases(cfg, vs["torsion_on"])
-    assert {c.gamma for c in cases} == {0.0} and [c.theta for c in cases] == [22, 23, 24, 26, 28]
+    assert {c.gamma for c in cases} == {0.0} and [c.theta for c in cases] == [21, 22, 23, 24, 25, 26, 28]
     points = ablation.scene_points(cfg, vs["dt_5e-5"])
     assert [p.gamma for p in points] == [2.13, 4.26, 6.4] and {p.theta for p in points} == {20}
     scene = ablation.sweep.scene(ablation.variant_config(cfg, vs["dt_5e-5"]), points[0])

@@ -23,7 +23,9 @@ rows:
   v20ctl: {}
 hstop:
   rows:
-    flowrule: {theta: [22, 23, 24, 26, 28], gamma: [0, 0.21]}
+    # 21 and 25 deg: Eq. 1 has three parameters; at 26 and 28 deg even the lowest probe
+    # (h ~ 1.6d) flows on the quick bed, so those two are upper bounds only
+    flowrule: {theta: [21, 22, 23, 24, 25, 26, 28], gamma: [0, 0.21]}
     gammac: {theta: [22, 23], gamma: [0.021, 0.13]}
   h_max_over_d: 20
   h_min_over_d: 0.5   # above the layer that fills the bed gaps: the lowest probe is h ~ 1.4d

@@ -220,7 +220,7 @@ properties:
       flowrule:
         type: object
         additionalProperties: false
-        default: {row: flowrule, theta: [22, 23, 24, 26, 28]}
+        default: {row: flowrule, theta: [21, 22, 23, 24, 25, 26, 28]}
         properties:
           row: {type: string, description: the hstop.grid row of the chains}
           theta: {type: array, items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90}}
