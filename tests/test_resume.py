@@ -131,12 +131,12 @@ def test_killed_job_resumes_from_its_last_segment(tmp_path):
     # a half-written segment exists only under a .part name
     assert not (run_dir / f"seg{k + 1:04d}.bin").exists()
     kept = first_segment(run_dir)
-    settled = (run_dir / "settled.restart").stat().st_mtime_ns
+    settled = (run_dir / "settle.log").stat().st_mtime_ns
 
     t_resumed = run_to_end(tmp_path, run_dir, log)
     text = log.read_text()
     assert f"resuming after segment {k} " in text
-    assert (run_dir / "settled.restart").stat().st_mtime_ns == settled  # not from zero
+    assert (run_dir / "settle.log").stat().st_mtime_ns == settled  # not settled again
     after = first_segment(run_dir)  # untouched, less the dumps pruned at the end
     assert all(after[name] == kept[name] for name in after)
     seg1 = json.loads((run_dir / "manifest.json").read_text())["segments"][0]

@@ -462,8 +462,9 @@ def prune_dumps(run_dir: Path, scene: Scene, state: RunState, reduced: bool = Tr
     """Delete the dumps no reducer reads again; return the bytes freed.
 
     Kept: the dumps of :func:`reduced_segments`, the last snapshot of the last segment (an
-    h_stop probe thins the next probe from it) and the atom dump of a segment without its
-    time series (``seg*.ts.nc``, written by the steady and probe controllers).
+    h_stop probe thins the next probe from it), the atom dump of a segment without its
+    time series (``seg*.ts.nc``, written by the steady and probe controllers) and the last
+    restart (earlier ones and ``settled.restart`` go).
     The time series stays, so the steady state can be decided again if the settings change;
     a re-decision that would average a pruned segment starts the run afresh.
     """
@@ -485,6 +486,12 @@ def prune_dumps(run_dir: Path, scene: Scene, state: RunState, reduced: bool = Tr
         if last and has_series and dump.is_binary(seg.atom_dump):
             freed += _keep_last_snapshot(run_dir / seg.atom_dump)
             seg.kept = "last"
+    if state.segments:  # a finished run continues (or is thinned) from its last restart only
+        last_restart = f"seg{state.segments[-1].index:04d}.restart"
+        for path in [run_dir / "settled.restart", *run_dir.glob("seg*.restart")]:
+            if path.name != last_restart and path.exists():
+                freed += path.stat().st_size
+                path.unlink()
     return freed
 
 
