@@ -1,31 +1,6 @@
 # Analysis: collect every scene into the sweep dataset, fit the paper's laws, draw Figs. 3-13.
 # granflow.collect, granflow.analysis and granflow.figures do the work; scripts are adapters.
 
-GRAVITY_FIGURES = ["fig03", "fig04", "fig05", "fig06", "fig07"]
-VIBRATION_FIGURES = ["fig08", "fig09", "fig10", "fig11", "fig12", "fig13"]
-ANALYSIS_TARGETS = (
-    ["results/tables/fits.csv", "results/fits/fits.nc"]
-    + expand("results/figures/{fig}.{ext}", fig=GRAVITY_FIGURES + VIBRATION_FIGURES,
-             ext=["png", "pdf"])
-)
-
-
-def hstop_input(wildcards):
-    """HSTOP_TARGET (results/hstop/hstop.nc) when common.smk defines it and the config has
-    h_stop cases; nothing otherwise (the h_stop fits then report failure)."""
-    target = globals().get("HSTOP_TARGET")
-    cases = globals().get("HSTOP_CASES", True)
-    return [target] if target and cases else []
-
-
-def sweep_points():
-    """The config's grid points as plain data (row, regime, Table 2 N) for collect_sweep."""
-    return {name: {"row": p.row, "regime": p.regime, "theta": p.theta,
-                   "n_paper": p.n_paper, "n": p.n, "gamma": p.gamma,
-                   "lambda_over_d": p.lambda_over_d}
-            for name, p in POINTS.items()}
-
-
 rule collect_sweep:
     input:
         profiles=scene_files("results/scenes/{scene}/profiles.nc"),

@@ -8,6 +8,7 @@ from snakemake.utils import validate
 
 from granflow import ablation as granflow_ablation
 from granflow import config as granflow_config
+from granflow import convergence as granflow_convergence
 from granflow import cost as granflow_cost
 from granflow import sweep
 from granflow.scene import SceneError
@@ -200,3 +201,44 @@ def ablation_case(wildcards):
 
 def ablation_config(wildcards):
     return granflow_ablation.variant_config(config, ABL_VARIANTS[wildcards.variant])
+
+
+# ---- analysis targets (workflow/rules/analysis.smk) ------------------------------------------
+GRAVITY_FIGURES = ["fig03", "fig04", "fig05", "fig06", "fig07"]
+VIBRATION_FIGURES = ["fig08", "fig09", "fig10", "fig11", "fig12", "fig13"]
+ANALYSIS_TARGETS = (
+    ["results/tables/fits.csv", "results/fits/fits.nc"]
+    + expand("results/figures/{fig}.{ext}", fig=GRAVITY_FIGURES + VIBRATION_FIGURES,
+             ext=["png", "pdf"])
+)
+
+
+def hstop_input(wildcards):
+    """HSTOP_TARGET (results/hstop/hstop.nc) when common.smk defines it and the config has
+    h_stop cases; nothing otherwise (the h_stop fits then report failure)."""
+    target = globals().get("HSTOP_TARGET")
+    cases = globals().get("HSTOP_CASES", True)
+    return [target] if target and cases else []
+
+
+def sweep_points():
+    """The config's grid points as plain data (row, regime, Table 2 N) for collect_sweep."""
+    return {name: {"row": p.row, "regime": p.regime, "theta": p.theta,
+                   "n_paper": p.n_paper, "n": p.n, "gamma": p.gamma,
+                   "lambda_over_d": p.lambda_over_d}
+            for name, p in POINTS.items()}
+
+
+# ---- convergence study (workflow/rules/convergence.smk) --------------------------------------
+CONV_JOBS = {j.name: j for j in granflow_convergence.jobs(config)}
+CONV_DIR = "results/convergence"
+CONV_OUTPUTS = [f"{CONV_DIR}/convergence.csv", f"{CONV_DIR}/convergence.nc",
+                f"{CONV_DIR}/error_vs_cost.png"]
+
+
+def convergence_job_input(wildcards):
+    """A short run starts from the default gravity run's last restart."""
+    if CONV_JOBS[wildcards.cjob].kind == "short":
+        default = granflow_convergence.default_job(config, "gravity").name
+        return {"default": f"{CONV_DIR}/jobs/{default}/rows.json"}
+    return {}

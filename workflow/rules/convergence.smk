@@ -3,26 +3,8 @@
 #     snakemake --cores 2 convergence
 # Each job simulates in its own directory under results/convergence/jobs/<job>/ with
 # granflow.simulate (and granflow.runs for reduction and h_stop probes), one rank each.
-import re
-
-from granflow import convergence as granflow_convergence
-
-CONV_JOBS = {j.name: j for j in granflow_convergence.jobs(config)}
-CONV_DIR = "results/convergence"
-CONV_OUTPUTS = [f"{CONV_DIR}/convergence.csv", f"{CONV_DIR}/convergence.nc",
-                f"{CONV_DIR}/error_vs_cost.png"]
-
-
 wildcard_constraints:
     cjob="|".join(re.escape(name) for name in CONV_JOBS),
-
-
-def convergence_job_input(wildcards):
-    """A short run starts from the default gravity run's last restart."""
-    if CONV_JOBS[wildcards.cjob].kind == "short":
-        default = granflow_convergence.default_job(config, "gravity").name
-        return {"default": f"{CONV_DIR}/jobs/{default}/rows.json"}
-    return {}
 
 
 rule convergence_job:
