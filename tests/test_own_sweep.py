@@ -53,7 +53,9 @@ def test_default_design_keeps_the_preset_rows(root):
     cfg = gconfig.load(root / "config" / "config.yaml")
     preset = yaml.safe_load((root / "config" / "presets" / "quick.yaml").read_text())
     assert cfg["rows"] == preset["rows"] and cfg["hstop"]["rows"] == preset["hstop"]["rows"]
-    assert len(sweep.hstop_cases(cfg)) == 14
+    chosen = preset["hstop"]["rows"]
+    assert len(sweep.hstop_cases(cfg)) == sum(len(r["theta"]) * len(r["gamma"])
+                                              for r in chosen.values())
 
 
 def test_hstop_asked_for_explicitly(root, tmp_path):
@@ -65,7 +67,8 @@ def test_hstop_asked_for_explicitly(root, tmp_path):
     cases = sweep.hstop_cases(gconfig.load(path, overrides=own))
     assert [(c.theta, c.gamma) for c in cases] == [(25.0, 0.0), (27.0, 0.0)]
     every = sweep.hstop_cases(gconfig.load(path, overrides={"hstop": {"rows": "all"}}))
-    assert len(every) == 7 * 2 + 2 * 3  # the default hstop.grid, every case
+    default = yaml.safe_load((root / "config" / "config.yaml").read_text())["hstop"]["grid"]
+    assert len(every) == sum(len(r["theta"]) * len(r["gamma"]) for r in default)  # every case
     rows = {"rows": {"mine": {"gamma": [0.1]}}}  # an explicit rows of the user's grid
     assert [p.gamma for p in sweep.points(gconfig.load(path, overrides=rows))] == [0.1]
 
