@@ -36,8 +36,8 @@ def test_a_variant_without_a_knob_or_with_a_bad_part_is_refused(cfg):
     bad = {**cfg, "ablation": {**cfg["ablation"], "variants": [{"id": "x"}]}}
     with pytest.raises(ValueError, match="'ablation.variants' 'x': no knob set"):
         ablation.variants(bad)
-    bad["ablation"]["variants"] = [{"id": "y", "dt": 1e-4, "parts": ["gravity"]}]
-    with pytest.raises(ValueError, match="parts \\['gravity'\\]"):
+    bad["ablation"]["variants"] = [{"id": "y", "dt": 1e-4, "parts": ["wobble"]}]
+    with pytest.raises(ValueError, match="parts \\[.wobble.\\]"):
         ablation.variants(bad)
 
 

@@ -10,9 +10,10 @@ against the default sweep:
 * ``dt``: ``timing.dt`` (s);
 * ``coverage``: ``bed.coverage``.
 
-A variant runs the ablation's rows (the vibration regime by default: theta = 20 deg, the
-Table 2 N of the preset, Gamma = 2.13, 4.26, 6.40) and, when it lists ``flowrule``, the h_stop
-chains of Eq. 1 at Gamma = 0. Every run uses the production code (``granflow.sweep``,
+A variant runs the ablation's rows (``vibration``, its default part: theta = 20 deg, the
+Table 2 N of the preset, Gamma = 2.13, 4.26, 6.40), when it lists ``flowrule`` the h_stop
+chains of Eq. 1 at Gamma = 0, and when it lists ``gravity`` the gravity rows of
+``ablation.gravity_rows`` (for Eqs. 2, 5 and 6, which also need its flow rule). Every run uses the production code (``granflow.sweep``,
 ``granflow.simulate`` with the steady-state controller, ``granflow.runs``), so a variant differs
 from the default sweep in its knobs only. The default variant (no knob) is the default sweep
 itself: its runs are read from ``results/scenes`` and ``results/hstop``, not repeated.
@@ -40,7 +41,7 @@ KNOBS: dict[str, tuple[str, str]] = {
     "dt": ("timing", "dt"),
     "coverage": ("bed", "coverage"),
 }
-PARTS = ("vibration", "flowrule")
+PARTS = ("vibration", "flowrule", "gravity")
 BASELINE = "default"
 
 #: (parameter, regular expression its whole fits.csv condition matches) of the table's laws
@@ -55,6 +56,10 @@ LAWS: tuple[tuple[str, str], ...] = (
     ("theta1_deg", r"gamma=0, .*"),                                 # Eq. 1 at Gamma = 0
     ("theta2_deg", r"gamma=0, .*"),
     ("L", r"gamma=0, .*"),
+    ("c3D", r"regime=gravity, .*"),                                 # Eq. 2
+    ("beta_pouliquen", r"regime=gravity"),                          # Eq. 5
+    ("v_over_vs", r"regime=gravity"),                               # Fig. 7 inset
+    ("beta_tilde", r"regime=gravity, hstop_eff=.*"),                # Eq. 6
 )
 
 
@@ -98,7 +103,11 @@ def variant_config(config: Mapping[str, Any], variant: Variant) -> dict[str, Any
         section, key = KNOBS[knob]
         cfg[section] = {**cfg[section], key: value}
     abl = config["ablation"]
-    cfg["rows"] = copy.deepcopy(abl["rows"]) if "vibration" in variant.parts else {}
+    cfg["rows"] = {}
+    if "vibration" in variant.parts:
+        cfg["rows"].update(copy.deepcopy(abl["rows"]))
+    if "gravity" in variant.parts:
+        cfg["rows"].update(copy.deepcopy(abl["gravity_rows"]))
     flow = abl["flowrule"] if "flowrule" in variant.parts else {"theta": []}
     cfg["hstop"] = {**cfg["hstop"],
                     "rows": {flow["row"]: {"theta": list(flow["theta"]), "gamma": [0.0]}}

@@ -175,6 +175,11 @@ def headline(results: str | Path, docs: str | Path, *, commit: str, fidelity: st
                      f"{_num(r['paper_value'])} | {dev} | {r['status']} |")
     text = "\n".join(lines) + "\n"
     (docs / "headline.md").write_text(text)
+    ablation = results / "ablation" / "ablation.md"
+    if ablation.exists():  # the ablation table of docs/ablation.md, as the workflow wrote it
+        (docs / "ablation-table.md").write_text(
+            f"Made by commit `{commit}` with `fidelity: {fidelity}` "
+            f"(`snakemake --cores 2 ablation`, `{ablation}`).\n\n" + ablation.read_text())
     return text
 
 

@@ -217,6 +217,10 @@ properties:
         description: "the grid rows (and N, gamma subsets) every variant runs, as config key rows"
         type: object
         default: {v20: {N: [62500], gamma: [2.13, 4.26, 6.40]}}
+      gravity_rows:
+        description: "the grid rows a variant with parts [gravity] runs (Eqs. 2, 5, 6)"
+        type: object
+        default: {g24a: {}, g28a: {}}
       flowrule:
         type: object
         additionalProperties: false
@@ -228,7 +232,7 @@ properties:
         type: array
         default:
           - {id: floor_still, floor: still}
-          - {id: torsion_on, torsion_torque: true, parts: [vibration, flowrule]}
+          - {id: torsion_on, torsion_torque: true, parts: [vibration, flowrule, gravity]}
           - {id: floor_still_torsion_on, floor: still, torsion_torque: true}
           - {id: dt_5e-5, dt: 5.0e-5}
           - {id: coverage_0.35, coverage: 0.35, parts: [flowrule]}
@@ -243,7 +247,7 @@ properties:
             torsion_torque: {type: boolean}
             dt: {type: number, exclusiveMinimum: 0}
             coverage: {type: number, exclusiveMinimum: 0, maximum: 0.5}
-            parts: {type: array, items: {type: string, enum: [vibration, flowrule]}, minItems: 1}
+            parts: {type: array, items: {type: string, enum: [vibration, flowrule, gravity]}, minItems: 1}
   rows:
     description: "which grid rows run: all, or a mapping row id -> subsets of N and gamma"
     oneOf:
