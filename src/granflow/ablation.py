@@ -203,9 +203,19 @@ def write_csv(rows: Sequence[Mapping[str, Any]], path: str | Path) -> Path:
     return write_rows_csv(rows, path, COLUMNS)
 
 
+#: a fit's status that says the variant has no data for the law (it does not run that part)
+_NOT_RUN = ("no h_stop data", "no scene in the sweep")
+
+
+def not_run(row: Mapping[str, Any]) -> bool:
+    """True when a failed row only says that its variant does not run the law's part."""
+    return row["value"] == "" and any(s in str(row["status"]) for s in _NOT_RUN)
+
+
 def markdown(rows: Sequence[Mapping[str, Any]]) -> str:
     """The ablation table as Markdown: one row per law, one column per variant
-    (value ± std, or the failure), the paper's value last."""
+    (value ± std, "failed", or "–" where the variant does not run the law's part), the
+    paper's value last; the failures' reasons below."""
     variants = list(dict.fromkeys(r["variant"] for r in rows))
     laws = list(dict.fromkeys((r["parameter"], r["condition"]) for r in rows))
     cell = {(r["variant"], r["parameter"], r["condition"]): r for r in rows}
@@ -216,7 +226,7 @@ def markdown(rows: Sequence[Mapping[str, Any]]) -> str:
         cells = []
         for vid in variants:
             r = cell.get((vid, param, cond))
-            if r is None:
+            if r is None or not_run(r):
                 cells.append("–")
             elif r["value"] == "":
                 cells.append("failed")
@@ -230,7 +240,7 @@ def markdown(rows: Sequence[Mapping[str, Any]]) -> str:
                      f"| {param} | {cond} | " + " | ".join(cells) + " |  |")
     lines += ["", "Variants: " + "; ".join(f"`{v}` ({knobs[v]})" for v in variants) + "."]
     failed = [(r["variant"], r["parameter"], r["condition"], r["status"]) for r in rows
-              if r["value"] == ""]
+              if r["value"] == "" and not not_run(r)]
     if failed:
         lines += ["", "Failed fits: " + "; ".join(f"{v} {p} [{c}]: {s}"
                                                   for v, p, c, s in failed) + "."]
