@@ -918,6 +918,25 @@ def vy_envelope(vy: Any, method: str = "rms", phase_dim: str = "phase") -> Any:
         return np.nanmax(np.abs(a), axis=0)
 
 
+def _envelope_points(vy: Any, z_over_d: Any, method: str, phase_dim: str = "phase",
+                     z_dim: str = "z") -> tuple[np.ndarray, np.ndarray] | str:
+    """(z/d, envelope of :func:`vy_envelope`) flattened, or why they cannot be had."""
+    if method not in ("rms", "max"):
+        return f"method = {method!r} is not one of 'rms', 'max'"
+    if z_over_d is None:
+        if not hasattr(vy, "coords") or z_dim not in vy.coords:
+            return f"z_over_d not given and vy has no {z_dim!r} coordinate"
+        z_over_d = vy[z_dim]
+    try:
+        env = np.ravel(_values(vy_envelope(vy, method=method, phase_dim=phase_dim)))
+    except Exception as exc:  # noqa: BLE001 -- wrong dims are reported, not raised
+        return f"cannot take the envelope: {type(exc).__name__}: {exc}"
+    z = np.ravel(_values(z_over_d))
+    if z.shape != env.shape:
+        return f"z has {z.size} values but the envelope {env.size}"
+    return z, env
+
+
 @_never_raises("Eq. 12 v_y envelope", ["gamma_vy", "kappa", "delta_over_d"])
 def fit_vy_envelope(vy: Any, z_over_d: Any = None, method: str = "rms",
                     z_window: tuple[float | None, float | None] | None = None,
@@ -946,20 +965,10 @@ def fit_vy_envelope(vy: Any, z_over_d: Any = None, method: str = "rms",
         ``gamma_vy``, ``kappa`` and ``delta_over_d``.
     """
     name, names = f"Eq. 12 v_y envelope ({method})", ["gamma_vy", "kappa", "delta_over_d"]
-    if method not in ("rms", "max"):
-        return failed(name, names, f"method = {method!r} is not one of 'rms', 'max'")
-    if z_over_d is None:
-        if not hasattr(vy, "coords") or z_dim not in vy.coords:
-            return failed(name, names, f"z_over_d not given and vy has no {z_dim!r} coordinate")
-        z_over_d = vy[z_dim]
-    try:
-        env = _values(vy_envelope(vy, method=method, phase_dim=phase_dim))
-    except Exception as exc:  # noqa: BLE001 -- wrong dims are reported, not raised
-        return failed(name, names, f"cannot take the envelope: {type(exc).__name__}: {exc}")
-    z = np.ravel(_values(z_over_d))
-    if z.shape != np.ravel(env).shape:
-        return failed(name, names, f"z has {z.size} values but the envelope {env.size}")
-    z, e = _finite(z, env)
+    points = _envelope_points(vy, z_over_d, method, phase_dim, z_dim)
+    if isinstance(points, str):
+        return failed(name, names, points)
+    z, e = _finite(*points)
     keep = _window(z, z_window)
     z, e = z[keep], e[keep]
     pos = e > 0
@@ -1071,17 +1080,10 @@ def fit_vy_envelope_clear(vy: Any, z_over_d: Any = None, method: str = "rms",
         ``gamma_vy``, ``kappa`` and ``delta_over_d``.
     """
     name, names = f"Eq. 12 v_y envelope ({method})", ["gamma_vy", "kappa", "delta_over_d"]
-    if method not in ("rms", "max"):
-        return failed(name, names, f"method = {method!r} is not one of 'rms', 'max'")
-    if z_over_d is None:
-        if not hasattr(vy, "coords") or "z" not in vy.coords:
-            return failed(name, names, "z_over_d not given and vy has no 'z' coordinate")
-        z_over_d = vy["z"]
-    env = np.ravel(_values(vy_envelope(vy, method=method)))
-    z = np.ravel(_values(z_over_d))
-    if z.shape != env.shape:
-        return failed(name, names, f"z has {z.size} values but the envelope {env.size}")
-    z, env = _finite(z, env)
+    points = _envelope_points(vy, z_over_d, method)
+    if isinstance(points, str):
+        return failed(name, names, points)
+    z, env = _finite(*points)
     nf = fit_vy_noise_floor(z, env)
     floor = nf.value("vy_floor") if nf.converged else 0.0
     keep = clear_of_floor(z, env, floor, factor) if floor > 0 else np.ones(z.shape, bool)
