@@ -105,7 +105,7 @@ def test_estimate_command_prints_every_rule(root, capsys):
 
 
 def test_disk_model_counts_kept_dumps_and_restarts():
-    """One scene: the dumps of its averaging segments and two restarts are what is left;
+    """One scene: the dumps of its averaging segments and its last restart are what is left;
     its largest footprint is every segment's dumps before the pruning."""
     from conftest import ROOT
     cfg = gconfig.load(ROOT / "config" / "config.yaml")

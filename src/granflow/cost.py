@@ -29,8 +29,9 @@ Disk (:class:`Disk`): the bytes a run leaves and the most it holds at once. A sc
 a binary atom dump (``ATOM_BYTES`` per bead and snapshot) and a text contact dump
 (``CONTACT_BYTES`` per bead and contact snapshot) for every segment; when it is done
 (:func:`granflow.simulate.prune_dumps`) only its averaging segments keep their dumps, beside
-two restarts (``RESTART_BYTES`` per atom). An h_stop probe keeps its restarts and one
-snapshot. ``peak`` is one run's dumps before the pruning (the upper bound of its segments).
+its last restart (``RESTART_BYTES`` per atom). An h_stop probe keeps its last restart and
+one snapshot. ``peak`` is one run's dumps and two restarts before the pruning (the upper
+bound of its segments).
 
 Core-seconds of a job on r MPI ranks = r x wall seconds, with the wall seconds =
 particle-steps / (throughput_1 x speedup(r)); ``speedup(2)`` is measured, more ranks are
@@ -242,9 +243,9 @@ def estimate(config: Mapping[str, Any], bound: str = "upper",
         est.rule("reduce_profiles").add(0.0, rwall, 1, point.name)
         est.critical_path_s = max(est.critical_path_s, wall + rwall)
         transient, _ = flow_segments(scene, config, bound)
-        restarts = 2 * (scene.n_particles + _bed_spheres(scene)) * RESTART_BYTES
-        est.disk.add(point.name, dump_bytes(scene, average) + restarts,
-                     dump_bytes(scene, transient + average) + restarts)
+        restart = (scene.n_particles + _bed_spheres(scene)) * RESTART_BYTES
+        est.disk.add(point.name, dump_bytes(scene, average) + restart,
+                     dump_bytes(scene, transient + average) + 2 * restart)
     cases = sweep.hstop_cases(config)
     if cases:
         hs = config["hstop"]
@@ -266,8 +267,7 @@ def estimate(config: Mapping[str, Any], bound: str = "upper",
                 est.rule("hstop_step").add(ps, wall, ranks, f"{case.name}/step~{i}")
                 chain += wall
                 atoms = n + _bed_spheres(scene)
-                est.disk.add(f"{case.name}/step~{i}",
-                             2 * atoms * RESTART_BYTES + n * ATOM_BYTES,
+                est.disk.add(f"{case.name}/step~{i}", atoms * RESTART_BYTES + n * ATOM_BYTES,
                              dump_bytes(scene, n_seg) + 2 * atoms * RESTART_BYTES)
             est.rule("hstop_summary").add(0.0, JOB_OVERHEAD_S, 1, case.name)
             est.critical_path_s = max(est.critical_path_s, chain + JOB_OVERHEAD_S)
