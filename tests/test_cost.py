@@ -122,3 +122,21 @@ def test_disk_model_counts_kept_dumps_and_restarts():
     assert kept > average * per_seg and kept < (average + 1) * per_seg
     assert est.disk.peak_run >= (transient + average) * per_seg
     assert est.disk.kept == pytest.approx(sum(est.disk.per_job.values()))
+
+
+def test_estimate_of_what_is_left(tmp_path):
+    """Finished scenes and h_stop cases in the results folder are not counted again."""
+    from conftest import ROOT
+    cfg = gconfig.load(ROOT / "config" / "config.yaml")
+    full = cost.estimate(cfg, "upper", results=tmp_path)
+    point, case = sweep.points(cfg)[0], sweep.hstop_cases(cfg)[0]
+    (tmp_path / "scenes" / point.name).mkdir(parents=True)
+    (tmp_path / "scenes" / point.name / "profiles.nc").write_text("")
+    (tmp_path / "hstop" / case.name).mkdir(parents=True)
+    (tmp_path / "hstop" / case.name / "hstop.json").write_text("{}")
+    left = cost.estimate(cfg, "upper", results=tmp_path)
+    assert left.rules["simulate"].jobs == full.rules["simulate"].jobs - 1
+    assert left.rules["hstop_summary"].jobs == full.rules["hstop_summary"].jobs - 1
+    assert point.name not in left.rules["simulate"].per_job
+    text = cost.banner(cfg, results=tmp_path)
+    assert f"left to run: {len(sweep.points(cfg)) - 1} of {len(sweep.points(cfg))} scenes" in text

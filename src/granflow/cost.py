@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Mapping
 
 from granflow import sweep
@@ -226,12 +227,21 @@ def hstop_probes(config: Mapping[str, Any]) -> list[int]:
 
 
 def estimate(config: Mapping[str, Any], bound: str = "upper",
-             throughput: float = THROUGHPUT_1RANK) -> Estimate:
-    """Predicted cost of every job of a validated config (``granflow.config.resolve``)."""
+             throughput: float = THROUGHPUT_1RANK,
+             results: str | Path | None = None) -> Estimate:
+    """Predicted cost of every job of a validated config (``granflow.config.resolve``).
+
+    With ``results`` (the workflow's results folder), only what is left to run: a scene
+    whose ``scenes/<scene>/profiles.nc`` and an h_stop case whose ``hstop/<case>/hstop.json``
+    exist are left out.
+    """
     if bound not in BOUNDS:
         raise ValueError(f"bound = {bound!r}: allowed {BOUNDS}")
     est = Estimate(bound=bound, throughput=throughput)
+    root = Path(results) if results is not None else None
     for point in sweep.points(config):
+        if root is not None and (root / "scenes" / point.name / "profiles.nc").exists():
+            continue
         ranks = sweep.ranks(config, point)
         scene = sweep.scene(config, point, mpi_ranks=ranks)
         settle, flow, n_seg = simulate_steps(scene, config, bound)
@@ -246,7 +256,8 @@ def estimate(config: Mapping[str, Any], bound: str = "upper",
         restart = (scene.n_particles + _bed_spheres(scene)) * RESTART_BYTES
         est.disk.add(point.name, dump_bytes(scene, average) + restart,
                      dump_bytes(scene, transient + average) + 2 * restart)
-    cases = sweep.hstop_cases(config)
+    cases = [c for c in sweep.hstop_cases(config)
+             if root is None or not (root / "hstop" / c.name / "hstop.json").exists()]
     if cases:
         hs = config["hstop"]
         n_min, n_max = sweep.hstop_range(config)
@@ -323,9 +334,22 @@ def format_per_job(estimate: Estimate) -> str:
     return "\n".join(lines)
 
 
-def banner(config: Mapping[str, Any], cores: int = 2) -> str:
-    """The estimate printed at the workflow's start (``onstart:``); never raises."""
+def banner(config: Mapping[str, Any], cores: int = 2,
+           results: str | Path | None = None) -> str:
+    """The estimate printed at the workflow's start (and by a dry run); never raises.
+
+    With ``results``, of what is left to run (:func:`estimate`).
+    """
     try:
-        return format_estimate(config, [estimate(config, b) for b in BOUNDS], cores=cores)
+        estimates = [estimate(config, b, results=results) for b in BOUNDS]
+        text = format_estimate(config, estimates, cores=cores)
+        if results is not None:
+            n_scenes = len(sweep.points(config))
+            n_cases = len(sweep.hstop_cases(config))
+            left = estimates[0]
+            text += (f"\nleft to run: {left.rules.get('simulate', RuleCost('')).jobs} of "
+                     f"{n_scenes} scenes, {left.rules.get('hstop_summary', RuleCost('')).jobs} "
+                     f"of {n_cases} h_stop cases (finished ones in {results} are not counted)")
+        return text
     except Exception as err:  # the estimate must never stop a run
         return f"granflow estimate: not available ({type(err).__name__}: {err})"

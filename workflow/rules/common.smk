@@ -38,8 +38,20 @@ def total_cores():
         return 2
 
 
+def dry_run():
+    """True for `snakemake -n` (the executor, which knows, is set only after parsing)."""
+    import sys
+
+    return any(a in ("--dry-run", "--dryrun") or re.fullmatch(r"-[a-zA-Z]*n[a-zA-Z]*", a)
+               for a in sys.argv[1:])
+
+
+if dry_run():  # the cost of what is left, also before a dry run's job list
+    print(granflow_cost.banner(config, cores=total_cores(), results="results"))
+
+
 onstart:
-    print(granflow_cost.banner(config, cores=total_cores()))
+    print(granflow_cost.banner(config, cores=total_cores(), results="results"))
 
 
 wildcard_constraints:  # what sweep.fmt writes for every accepted value (tests check it)
