@@ -9,7 +9,8 @@ rule report_tables:
     input:
         fits="results/tables/fits.csv",
         profiles=scene_files("results/scenes/{scene}/profiles.nc"),
-        figures=ANALYSIS_TARGETS,
+        figures=ANALYSIS_TARGETS
+        + (["results/figures/fig02.png"] if FIG02_SCENE else []),
     output:
         fits=report("results/report/fits.html", caption="../report/fits.rst",
                     category="Tables", labels={"table": "fits"}),

@@ -12,7 +12,8 @@ rule fig02:
     input:
         manifest=f"results/scenes/{FIG02_SCENE}/run/manifest.json" if FIG02_SCENE else [],
     output:
-        png="results/figures/fig02.png",
+        png=report("results/figures/fig02.png", category="Snapshot",
+                   caption="../report/fig02.rst"),
         pdf="results/figures/fig02.pdf",
     log:
         "logs/plot_figure/fig02.log",

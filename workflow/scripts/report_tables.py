@@ -15,4 +15,4 @@ benchmarks = sorted(glob.glob("benchmarks/**/*.tsv", recursive=True))
 Path(snakemake.output.cost).write_text(report.cost_page(benchmarks, snakemake.params.convergence))
 figures = [f for f in snakemake.input.figures if str(f).endswith(".png")]
 Path(snakemake.output.page).write_text(report.one_page(
-    figures, snakemake.input.fits, "granflow: Figs. 3-13 and the fitted laws beside the paper"))
+    figures, snakemake.input.fits, "granflow: Figs. 2-13 and the fitted laws beside the paper"))
