@@ -160,9 +160,14 @@ def fig02(snap: dump.Snapshot, path: str | os.PathLike, *, bed_type: int = BED_T
                  f"timestep {snap.timestep}: {n_bed} bed spheres (dark), "
                  f"{int((~bed).sum())} flowing beads (light)", fontsize=7)
     fig.subplots_adjust(left=0.0, right=0.98, bottom=0.14, top=0.82, wspace=0.3)
-    out = []
+    return _save(fig, path, formats, dpi)
+
+
+def _save(fig, path: str | os.PathLike, formats: Sequence[str], dpi: int) -> list[Path]:
+    """Write ``fig`` as ``path`` with each suffix of ``formats``, then close it."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    out = []
     for ext in formats:
         target = path.with_suffix("." + ext)
         fig.savefig(target, dpi=dpi)
@@ -256,12 +261,4 @@ def plot_profiles(profiles: str | os.PathLike, path: str | os.PathLike, *,
                  f"N = {a.get('n_particles', '?')}"
                  f"{'' if int(a.get('steady', 1)) else ' (not steady)'}", fontsize=7)
     fig.tight_layout()
-    out = []
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    for ext in formats:
-        target = path.with_suffix("." + ext)
-        fig.savefig(target, dpi=dpi)
-        out.append(target)
-    plt.close(fig)
-    return out
+    return _save(fig, path, formats, dpi)

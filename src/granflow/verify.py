@@ -258,6 +258,16 @@ ATOM_COLUMNS = ("x", "y", "z", "vx", "vy", "vz", "radius")
 MAX_BINS = 100_000
 
 
+def _require_finite(path, snap, row_name: str) -> None:
+    """Raise ValueError naming the file, timestep, row and column of a non-finite value."""
+    for name, col in snap.columns.items():
+        bad = np.flatnonzero(~np.isfinite(col))
+        if bad.size:
+            raise ValueError(f"{path}: snapshot at timestep {snap.timestep}, {row_name} "
+                             f"{bad[0] + 1}: {name} = {float(col[bad[0]])!r}; every value "
+                             "must be finite")
+
+
 def check_reduce_inputs(dumps: Sequence[str | Path], contacts: Sequence[str | Path] = (), *,
                         z0: float, width: float | None, bed_type: int | None = None,
                         max_bins: int = MAX_BINS) -> dict[str, float]:
@@ -289,12 +299,7 @@ def check_reduce_inputs(dumps: Sequence[str | Path], contacts: Sequence[str | Pa
             if snap.n <= 0:
                 raise ValueError(f"{path}: snapshot at timestep {snap.timestep} holds "
                                  f"{snap.n} atoms; at least one is needed")
-            for name, col in snap.columns.items():
-                bad = np.flatnonzero(~np.isfinite(col))
-                if bad.size:
-                    raise ValueError(f"{path}: snapshot at timestep {snap.timestep}, atom "
-                                     f"row {bad[0] + 1}: {name} = {float(col[bad[0]])!r}; every "
-                                     "value must be finite")
+            _require_finite(path, snap, "atom row")
             r = snap["radius"]
             if (r <= 0).any():
                 i = int(np.flatnonzero(r <= 0)[0])
@@ -318,10 +323,5 @@ def check_reduce_inputs(dumps: Sequence[str | Path], contacts: Sequence[str | Pa
     for path in contacts:
         check_dump(path)
         for snap in iter_snapshots([path], column_names=CONTACT_COLUMNS):
-            for name, col in snap.columns.items():
-                bad = np.flatnonzero(~np.isfinite(col))
-                if bad.size:
-                    raise ValueError(f"{path}: snapshot at timestep {snap.timestep}, entry "
-                                     f"{bad[0] + 1}: {name} = {float(col[bad[0]])!r}; every value "
-                                     "must be finite")
+            _require_finite(path, snap, "entry")
     return {"d": d, "z_min": z_min, "z_max": z_max}
