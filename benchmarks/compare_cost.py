@@ -1,4 +1,4 @@
-"""Predicted cost (granflow.cost) against the Snakemake benchmark files of a finished run.
+"""Predicted cost (granflow.model.cost) against the Snakemake benchmark files of a finished run.
 
 Reads ``benchmarks/<rule>/**.tsv`` and ``benchmarks/<rule>.tsv`` (columns ``s``: wall seconds,
 ``cpu_time``: CPU seconds of the job's process tree), keeps the files of the jobs the config
@@ -21,9 +21,9 @@ import math
 from collections import defaultdict
 from pathlib import Path
 
-from granflow import config as gconfig
-from granflow import cost, sweep
 from granflow.cli import _parse_override
+from granflow.model import config as gconfig
+from granflow.model import cost, sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 

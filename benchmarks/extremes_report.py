@@ -26,10 +26,11 @@ from pathlib import Path
 
 import numpy as np
 
-from granflow.liggghts_run import LiggghtsError
-from granflow.runs import SteadyController, SteadyCriteria, reduce_run, run_time_series
-from granflow.scene import G, Bed, Box, Material, Scene, SceneError, Timing, Vibration
-from granflow.simulate import FixedController, RunState, simulate
+from granflow.engine.liggghts_run import LiggghtsError
+from granflow.model.material import Material, SceneError
+from granflow.model.scene import Bed, Box, G, Scene, Timing, Vibration
+from granflow.run.runs import SteadyController, SteadyCriteria, reduce_run, run_time_series
+from granflow.run.simulate import FixedController, RunState, simulate
 
 D = 0.006
 SHORT = dict(dt=1e-4, settle_time=0.1, tilt_time=0.05, segment_time=0.049, max_time=0.098,
@@ -82,8 +83,8 @@ def print_table(rows: list[dict]) -> None:
 
 DRIVER = textwrap.dedent("""\
     import json, sys
-    from granflow.scene import Scene
-    from granflow.simulate import FixedController, simulate
+    from granflow.model.scene import Scene
+    from granflow.run.simulate import FixedController, simulate
     scene = Scene.from_dict(json.loads(open(sys.argv[1]).read()))
     simulate(scene, sys.argv[2], controller=FixedController(transient_time=0.098),
              log=lambda line: print(line, flush=True))

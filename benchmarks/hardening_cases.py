@@ -11,13 +11,20 @@ LIGGGHTS and are tests (tests/test_hardening_runs.py). Before and after::
 
 Takes about a minute (one Python process per CLI case).
 """
-import copy, math, os, re, subprocess, sys, tempfile, json
+import math
+import re
+import subprocess
+import sys
+import tempfile
 from pathlib import Path
+
 ROOT = Path(sys.argv[1]).resolve()
 sys.path.insert(0, str(ROOT / "src"))
 import yaml
-from granflow import config as gconfig, sweep
-from granflow.scene import SceneError
+
+from granflow.model import config as gconfig
+from granflow.model import sweep
+from granflow.model.material import SceneError
 
 user = yaml.safe_load((ROOT / "config/config.yaml").read_text())
 presets = ROOT / "config/presets"
@@ -116,8 +123,10 @@ def cli_case(args, want, files=None, forbid_out=None):
     return run
 
 sys.path.insert(0, str(ROOT / "src"))
-from granflow.dump import format_snapshot
 import numpy as np
+
+from granflow.engine.dump import format_snapshot
+
 BOX = [[0, 0.048], [0, 0.048], [-0.006, 0.072]]
 rng = np.random.default_rng(1)
 def atoms(n=20, drop=None, **ch):

@@ -5,7 +5,7 @@ lowers "the height h, i.e. the system size N" and ties N to H by Fig. 2's captio
 <-> H/d = 25 on 20d x 100d: 1.25 beads per d^3), so its h is N's nominal height, which also
 counts the beads that fill the gaps of the bed. This script reads the finished h_stop chains
 of a results tree, takes each bracket (smallest flowing and largest arrested probe around
-h_stop) in both heights, and fits Eq. 1 (granflow.fits.fit_flow_rule) to each.
+h_stop) in both heights, and fits Eq. 1 (granflow.analysis.fits.fit_flow_rule) to each.
 
     .venv/bin/python benchmarks/hstop_height_definition.py [--results results] [--gamma 0]
 """
@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from granflow import fits
-from granflow.scene import BEADS_PER_D3
+from granflow.analysis import fits
+from granflow.model.scene import BEADS_PER_D3
 
 
 def bracket(summary: dict, base_d2: float) -> dict[str, tuple[float, float]] | None:

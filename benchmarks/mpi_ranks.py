@@ -19,9 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
-from granflow.runs import reduce_run
-from granflow.scene import Bed, Box, Material, Scene, Timing, Vibration
-from granflow.simulate import FixedController, simulate
+from granflow.model.material import Material
+from granflow.model.scene import Bed, Box, Scene, Timing, Vibration
+from granflow.run.runs import reduce_run
+from granflow.run.simulate import FixedController, simulate
 
 
 def bulk(ds) -> dict[str, float]:

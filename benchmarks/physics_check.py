@@ -15,9 +15,10 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from granflow.runs import run_time_series
-from granflow.scene import G, Bed, Box, Material, Scene, Timing, Vibration, n_for_height
-from granflow.simulate import FixedController, RunState, simulate
+from granflow.model.material import Material
+from granflow.model.scene import Bed, Box, G, Scene, Timing, Vibration, n_for_height
+from granflow.run.runs import run_time_series
+from granflow.run.simulate import FixedController, RunState, simulate
 
 
 def run(theta: float, dt: float, out: Path) -> tuple[float, list[tuple[float, float]], float]:

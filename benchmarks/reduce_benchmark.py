@@ -1,7 +1,7 @@
 """Benchmark of the dump reduction: throughput relative to ``wc -l`` and peak memory.
 
 Generates (or takes, with ``--file``) a LIGGGHTS ``dump custom`` text file of at least
-``--size-gb`` GB, runs ``wc -l`` on it and :func:`granflow.profiles.depth_profiles` (profiles,
+``--size-gb`` GB, runs ``wc -l`` on it and :func:`granflow.reduce.profiles.depth_profiles` (profiles,
 phase-resolved vy and time series in one pass) in the same run, and prints the throughputs,
 their ratio and the peak resident memory (``resource.getrusage``). The generated file is
 deleted afterwards unless ``--keep``. Nothing here is committed but this script.
@@ -28,8 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
-from granflow.dump import ATOM_COLUMNS, binary_snapshot, format_snapshot, iter_snapshots
-from granflow.profiles import depth_profiles
+from granflow.engine.dump import ATOM_COLUMNS, binary_snapshot, format_snapshot, iter_snapshots
+from granflow.reduce.profiles import depth_profiles
 
 D, LAM, RHO = 0.006, 0.018, 2500.0
 

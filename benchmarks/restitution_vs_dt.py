@@ -16,8 +16,9 @@ import time
 
 import numpy as np
 
-from granflow import collision, contact
-from granflow.scene import Material
+from granflow.engine import collision
+from granflow.model import contact
+from granflow.model.material import Material
 
 DTS = (1e-6, 2e-6, 5e-6, 1e-5, 2e-5, 5e-5, 1e-4, 2e-4)
 

@@ -4,7 +4,7 @@ Two scenes of the quick preset (``--scenes``): ``g28``, the fast gravity flow (t
 N = 1875 on a 10d x 10d base, h ~ 15d), where neighbour lists dominated, and ``v20``, the
 vibration scene (theta = 20 deg, N = 3125, Gamma = 4.26); dt ~ 1e-4 s and the production dumps
 (atoms every T/4, contacts every T). A flowing restart of each is made once with
-granflow.simulate; every variant then runs the same few vibration periods from it. The first
+granflow.run.simulate; every variant then runs the same few vibration periods from it. The first
 variant is the set-up before the throughput issue (bed spheres integrated with their own mass
 in the contact's effective mass and in the neighbour cutoff, torsion torque on, a still
 primitive floor, text atom dumps), the second the current one (bed frozen, torsion off, the
@@ -28,10 +28,11 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from granflow import config as gconfig
-from granflow import floor, liggghts_input, liggghts_run
-from granflow.simulate import FixedController, simulate
-from granflow.sweep import ScenePoint, scene
+from granflow.engine import liggghts_input, liggghts_run
+from granflow.model import config as gconfig
+from granflow.model import floor
+from granflow.model.sweep import ScenePoint, scene
+from granflow.run.simulate import FixedController, simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 LOOP = re.compile(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from granflow.scene import Bed, Box, Material, Scene, Timing, Vibration
+from granflow.model.material import Material
+from granflow.model.scene import Bed, Box, Scene, Timing, Vibration
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -1,13 +1,14 @@
-"""The ablation design (granflow.ablation): variants, their configs, and the table rows."""
+"""The ablation design (granflow.studies.ablation): variants, their configs, and the table rows."""
 
 import math
 
 import pytest
-
-from granflow import ablation, config as gconfig, figures
-from granflow.analysis import select  # noqa: F401  (the table reuses analysis' rows)
-
 from conftest import ROOT
+
+from granflow.analysis.sweep_fits import select  # noqa: F401  (the table reuses analysis' rows)
+from granflow.model import config as gconfig
+from granflow.present import figures
+from granflow.studies import ablation
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""granflow.analysis: the paper's parameters recovered from synthetic data built from its laws;
+"""granflow.analysis.sweep_fits: the paper's parameters recovered from synthetic data built from its laws;
 failed fits never show a number; fits.csv / fits.nc round trip."""
 
 from __future__ import annotations
@@ -8,10 +8,21 @@ import math
 
 import numpy as np
 import pytest
-from test_collect import (ALPHA, BETA, C3D, C_SURFACE, GAMMA_C, INCOHERENT_FRACTION,
-                          PAPER_NV, PAPER_V21, XI_A, synthetic_hstop, synthetic_sweep)
+from test_collect import (
+    ALPHA,
+    BETA,
+    C3D,
+    C_SURFACE,
+    GAMMA_C,
+    INCOHERENT_FRACTION,
+    PAPER_NV,
+    PAPER_V21,
+    XI_A,
+    synthetic_hstop,
+    synthetic_sweep,
+)
 
-from granflow import analysis
+from granflow.analysis import sweep_fits as analysis
 
 
 @pytest.fixture(scope="module")

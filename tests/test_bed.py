@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from granflow.bed import BedError, RoughBed, loose_lattice, random_sequential_adsorption
+from granflow.model.bed import BedError, RoughBed, loose_lattice, random_sequential_adsorption
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3])

@@ -1,10 +1,9 @@
 import pytest
 import xarray as xr
+from conftest import tiny_scene
 
 from granflow import cli
-from granflow.simulate import FixedController, simulate
-
-from conftest import tiny_scene
+from granflow.run.simulate import FixedController, simulate
 
 
 def test_scene_command_writes_inputs(root, tmp_path, capsys):

@@ -1,4 +1,4 @@
-"""granflow.collect: the sweep dataset from profiles datasets (synthetic and real smoke runs).
+"""granflow.reduce.collect: the sweep dataset from profiles datasets (synthetic and real smoke runs).
 
 The synthetic builders here (profiles datasets following README's contract, built from the
 paper's laws, and an h_stop dataset) are shared with test_analysis and test_figures.
@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from granflow import collect
-from granflow.fits import exponential_profile, flow_rule_hstop
-from granflow.scene import G
+from granflow.analysis.fits import exponential_profile, flow_rule_hstop
+from granflow.model.scene import G
+from granflow.reduce import collect
 
 D = 0.006
 RHO = 2500.0

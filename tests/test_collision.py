@@ -7,8 +7,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from granflow import collision, contact, liggghts_run
-from granflow.scene import Material
+from granflow.engine import collision, liggghts_run
+from granflow.model import contact
+from granflow.model.material import Material
 
 PAPER = Material()
 

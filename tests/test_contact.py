@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from granflow import contact
-from granflow.scene import Material
+from granflow.model import contact
+from granflow.model.material import Material
 
 PAPER = Material()  # d = 6 mm, rho = 2500, E = 5e6, nu = 0.45, e = 0.6, mu = 0.5, mu_r = 0.02
 #: overlaps (m) at which both descriptions are evaluated: 1e-3 d to 5e-2 d

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from granflow import config as gconfig
-from granflow import convergence
+from granflow.model import config as gconfig
+from granflow.studies import convergence
 
 
 def row(kind, knob, value, dt, **kw):

@@ -1,12 +1,12 @@
-"""The cost model (granflow.cost) on a synthetic config: particle-step arithmetic, totals."""
+"""The cost model (granflow.model.cost) on a synthetic config: particle-step arithmetic, totals."""
 
 import math
 
 import pytest
 
-from granflow import config as gconfig
-from granflow import cost, sweep
 from granflow.cli import main
+from granflow.model import config as gconfig
+from granflow.model import cost, sweep
 
 
 @pytest.fixture

@@ -14,9 +14,11 @@ import pytest
 import xarray as xr
 from test_collect import synthetic_hstop, synthetic_profiles, synthetic_sweep
 
-from granflow import analysis, collect, provenance
-from granflow import config as gconfig
-from granflow import sweep as gsweep
+from granflow.analysis import sweep_fits as analysis
+from granflow.core import provenance
+from granflow.model import config as gconfig
+from granflow.model import sweep as gsweep
+from granflow.reduce import collect
 
 DOI = "10.1016/j.powtec.2019.01.080"
 
@@ -40,12 +42,13 @@ def check_cf(ds: xr.Dataset, title_word: str) -> None:
 def test_profiles_nc_carries_cf_and_its_config_subset(tmp_path, monkeypatch, root):
     cfg = gconfig.load(root / "config" / "config.yaml")
     point = gsweep.points(cfg)[0]
-    # inside a Snakemake script job the config is the job's: its subset is recorded
+    # the reduce rule passes the scene's config subset (params: config_subset)
     monkeypatch.setattr(sys.modules["__main__"], "snakemake",
                         types.SimpleNamespace(config=cfg, rule="reduce_profiles"), raising=False)
     ds = synthetic_profiles(24.0, 12500, 0.0)
     ds.attrs.update(provenance.attrs({"scene_name": point.name, "liggghts_version":
-                                      "LIGGGHTS-PUBLIC 3.8.0"}))
+                                      "LIGGGHTS-PUBLIC 3.8.0"},
+                                     gsweep.scene_config_subset(cfg, point.name)))
     provenance.write_dataset(ds, tmp_path / "profiles.nc")
     with xr.open_dataset(tmp_path / "profiles.nc") as back:
         check_cf(back, "profiles")

@@ -6,13 +6,12 @@ import filecmp
 import numpy as np
 import pytest
 import xarray as xr
-
-from granflow import liggghts_input
-from granflow.runs import reduce_run
-from granflow.scene import Timing, Vibration
-from granflow.simulate import FixedController, simulate
-
 from conftest import tiny_scene
+
+from granflow.engine import liggghts_input
+from granflow.model.scene import Timing, Vibration
+from granflow.run.runs import reduce_run
+from granflow.run.simulate import FixedController, simulate
 
 TIMING = Timing(dt=1e-4, settle_time=0.1, tilt_time=0.05, segment_time=0.049, max_time=0.049,
                 average_time=0.049)

@@ -1,11 +1,16 @@
-"""Tests of granflow.dump: streaming LIGGGHTS text dumps."""
+"""Tests of granflow.engine.dump: streaming LIGGGHTS text dumps."""
 
 import numpy as np
 import pytest
 
-from granflow import dump
-from granflow.dump import (CONTACT_COLUMNS, DumpFormatError, format_snapshot, iter_snapshots,
-                           read_snapshots)
+from granflow.engine import dump
+from granflow.engine.dump import (
+    CONTACT_COLUMNS,
+    DumpFormatError,
+    format_snapshot,
+    iter_snapshots,
+    read_snapshots,
+)
 
 BOX = [[0.0, 0.1], [0.0, 0.05], [0.0, 0.2]]
 
@@ -83,12 +88,12 @@ def test_malformed(tmp_path):
 
 def _binary_columns(n, seed=0):
     rng = np.random.default_rng(seed)
-    from granflow.dump import ATOM_COLUMNS
+    from granflow.engine.dump import ATOM_COLUMNS
     return {k: rng.random(n) for k in ATOM_COLUMNS}
 
 
 def test_binary_dump_round_trip_over_ranks(tmp_path):
-    from granflow.dump import binary_snapshot
+    from granflow.engine.dump import binary_snapshot
     box = [[0, 0.06], [0, 0.06], [-0.006, 0.3]]
     cols = _binary_columns(50)
     one, two = tmp_path / "one.bin", tmp_path / "two.bin"
@@ -103,7 +108,7 @@ def test_binary_dump_round_trip_over_ranks(tmp_path):
 
 
 def test_binary_dump_cut_or_unnamed_is_an_error(tmp_path):
-    from granflow.dump import binary_snapshot
+    from granflow.engine.dump import binary_snapshot
     box = [[0, 1], [0, 1], [0, 1]]
     data = binary_snapshot(0, _binary_columns(20), box)
     cut = tmp_path / "cut.bin"

@@ -8,19 +8,17 @@ beads on an 8d x 8d base and runs for a few seconds. ``benchmarks/extremes_repor
 the same cases as a table.
 """
 
-import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
-
-from granflow.liggghts_run import LiggghtsError
-from granflow.runs import SteadyController, SteadyCriteria, reduce_run, run_time_series
-from granflow.scene import G, Material, SceneError, Timing, Vibration
-from granflow.simulate import FixedController, RunState, simulate
-
 from conftest import tiny_scene
+
+from granflow.engine.liggghts_run import LiggghtsError
+from granflow.model.material import SceneError
+from granflow.model.scene import G, Timing, Vibration
+from granflow.run.runs import SteadyController, SteadyCriteria, reduce_run, run_time_series
+from granflow.run.simulate import FixedController, RunState, simulate
 
 #: two segments of two periods after a short settle: enough to see each regime start
 SHORT = dict(dt=1e-4, settle_time=0.1, tilt_time=0.05, segment_time=0.049, max_time=0.098,
@@ -96,7 +94,7 @@ def test_steady_controller_stops_at_its_time_limit(tmp_path, theta):
 
 @pytest.mark.parametrize("n, box_d", [(63, 8), (1, 8), (99, 10)])
 def test_pile_thinner_than_one_layer_refused(n, box_d):
-    from granflow.scene import Box
+    from granflow.model.scene import Box
     layer = box_d * box_d
     with pytest.raises(SceneError, match=rf"N = {n} is not allowed: N >= {layer} \(one layer "
                                          rf"of beads on the {box_d}d x {box_d}d base\)"):

@@ -15,15 +15,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
-
-from granflow import liggghts_run
-from granflow.liggghts_run import LiggghtsError
-from granflow.runs import BrokenRunError, reduce_run
-from granflow.scene import Timing
-from granflow.simulate import FixedController, Progress, Watchdog, simulate
-
 from conftest import tiny_scene
+
+from granflow.engine import liggghts_run
+from granflow.engine.liggghts_run import LiggghtsError
+from granflow.model.scene import Timing
+from granflow.run.runs import BrokenRunError, reduce_run
+from granflow.run.simulate import FixedController, Progress, Watchdog, simulate
 
 TINY = Timing(dt=1e-4, settle_time=0.1, tilt_time=0.05, segment_time=0.049, max_time=0.098,
               average_time=0.049)

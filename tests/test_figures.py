@@ -1,4 +1,4 @@
-"""granflow.figures: every figure renders to PNG for full, sparse and empty inputs; failed
+"""granflow.present.figures: every figure renders to PNG for full, sparse and empty inputs; failed
 fits say so, unsteady runs are labelled, missing data is announced."""
 
 from __future__ import annotations
@@ -9,7 +9,9 @@ import matplotlib.text
 import pytest
 from test_collect import synthetic_hstop, synthetic_profiles, synthetic_sweep
 
-from granflow import analysis, collect, figures
+from granflow.analysis import sweep_fits as analysis
+from granflow.present import figures
+from granflow.reduce import collect
 
 
 def texts_of(monkeypatch) -> dict[str, list[str]]:
@@ -112,7 +114,7 @@ def test_every_figure_has_a_caption_and_the_report_renders_it(root, tmp_path):
 
     import jinja2
 
-    from granflow import report
+    from granflow.present import report
 
     names = [f"fig{n:02d}" for n in range(2, 14)]
     for name in names:

@@ -9,9 +9,15 @@ import os
 import numpy as np
 import pytest
 
-from granflow import fits as F
-from granflow import paper_values as P
-from granflow.fit_table import COLUMNS, fit_rows, table_rows, write_fits_csv, write_fits_table
+from granflow.analysis import fits as F
+from granflow.analysis.fit_table import (
+    COLUMNS,
+    fit_rows,
+    table_rows,
+    write_fits_csv,
+    write_fits_table,
+)
+from granflow.core import paper_values as P
 
 
 def ok_fit(params: dict[str, float], stds: dict[str, float] | None = None, n: int = 10,

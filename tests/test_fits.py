@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from granflow import fits as F
+from granflow.analysis import fits as F
 
 SEED = 20190
 

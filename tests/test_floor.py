@@ -5,8 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from granflow import floor, floor_bead, liggghts_run
-from granflow.scene import Material, Vibration
+from granflow.engine import floor_bead, liggghts_run
+from granflow.model import floor
+from granflow.model.material import Material
+from granflow.model.scene import Vibration
 
 D = 0.006
 

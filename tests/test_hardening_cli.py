@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from granflow import cli
-from granflow.dump import CONTACT_COLUMNS, format_snapshot
+from granflow.engine.dump import CONTACT_COLUMNS, format_snapshot
 
 BOX = [[0, 0.048], [0, 0.048], [-0.006, 0.072]]
 

@@ -23,9 +23,9 @@ import re
 import pytest
 import yaml
 
-from granflow import config as gconfig
-from granflow import sweep
-from granflow.scene import SceneError
+from granflow.model import config as gconfig
+from granflow.model import sweep
+from granflow.model.material import SceneError
 
 
 @pytest.fixture

@@ -3,7 +3,7 @@ never corrupts a run.
 
 The rules, each stated once and tested on several members of its class:
 
-* **finished means verified** (granflow.verify): a segment whose dump lacks a snapshot, has a
+* **finished means verified** (granflow.engine.verify): a segment whose dump lacks a snapshot, has a
   cut one, or whose restart LIGGGHTS cannot read back is not finished; it is run again.
 * **decisions follow the current settings**: a run resumed under other controller settings
   decides its segments again and ends as a fresh run under those settings would.
@@ -30,14 +30,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
-
-from granflow import verify
-from granflow.dump import format_snapshot
-from granflow.runs import SteadyController, SteadyCriteria
-from granflow.scene import Timing
-from granflow.simulate import FixedController, RunLockedError, run_lock, simulate
-
 from conftest import tiny_scene
+
+from granflow.engine import verify
+from granflow.engine.dump import format_snapshot
+from granflow.model.scene import Timing
+from granflow.run.runs import SteadyController, SteadyCriteria
+from granflow.run.simulate import FixedController, RunLockedError, run_lock, simulate
 
 BOX = [[0, 0.048], [0, 0.048], [-0.006, 0.072]]
 
@@ -133,7 +132,7 @@ def test_second_writer_refused_naming_the_holder(tmp_path):
 
 
 def test_lock_dies_with_its_holder(tmp_path):
-    code = ("import sys, time; from granflow.simulate import run_lock\n"
+    code = ("import sys, time; from granflow.run.simulate import run_lock\n"
             "with run_lock(sys.argv[1]):\n print('held', flush=True); time.sleep(60)\n")
     proc = subprocess.Popen([sys.executable, "-c", code, str(tmp_path / "run")],
                             stdout=subprocess.PIPE, text=True)
@@ -334,8 +333,8 @@ def test_resumed_run_decides_again_under_new_steady_settings(tmp_path):
 
 DRIVER = textwrap.dedent("""\
     import json, sys
-    from granflow.scene import Scene
-    from granflow.simulate import FixedController, die_with, job_pid, simulate
+    from granflow.model.scene import Scene
+    from granflow.run.simulate import FixedController, die_with, job_pid, simulate
     die_with(job_pid(), every=0.1)
     scene = Scene.from_dict(json.loads(open(sys.argv[1]).read()))
     simulate(scene, sys.argv[2], controller=FixedController(transient_time=0.098),
@@ -345,7 +344,7 @@ DRIVER = textwrap.dedent("""\
 
 def test_a_killed_unreaped_job_counts_as_ended():
     """A SIGKILLed Snakemake whose parent has not reaped it is a zombie: it has ended."""
-    from granflow.simulate import _alive, _start_time
+    from granflow.run.simulate import _alive, _start_time
 
     proc = subprocess.Popen(["sleep", "30"])
     start = _start_time(proc.pid)
@@ -361,7 +360,7 @@ def test_a_killed_unreaped_job_counts_as_ended():
 
 
 def test_job_pid_finds_the_program_not_a_mention():
-    from granflow.simulate import _runs
+    from granflow.run.simulate import _runs
 
     assert _runs(b"/venv/bin/python\0/venv/bin/snakemake\0--cores\0002", "snakemake")
     assert _runs(b"python3\0-m\0snakemake\0-n", "snakemake")

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from granflow import hstop
-from granflow.scene import G
+from granflow.model.scene import G
+from granflow.run import hstop
 
 D = 0.006  # m
 SQRT_GD = math.sqrt(G * D)
@@ -255,7 +255,7 @@ def test_probe_controller_reports_undecided_at_the_cap(monkeypatch, tmp_path):
     """A probe still decelerating at probe_time is 'done' but undecided, not flowing."""
     from types import SimpleNamespace
 
-    from granflow import runs
+    from granflow.run import runs
 
     ts = probe_ts(lambda t: 0.5 * SQRT_GD * np.exp(-t / 0.8), t_max=1.2, noise=1e-6)
     monkeypatch.setattr(runs, "run_time_series", lambda scene, run_dir, state: ts)

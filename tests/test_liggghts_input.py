@@ -1,11 +1,11 @@
 import re
 
 import pytest
-
-from granflow import liggghts_input as li
-from granflow.scene import Material, Timing, Vibration
-
 from conftest import tiny_scene
+
+from granflow.engine import liggghts_input as li
+from granflow.model.material import Material
+from granflow.model.scene import Timing, Vibration
 
 
 def _segment(scene, **kw):
@@ -99,7 +99,7 @@ def test_launch_through_a_steeper_angle_only_when_asked():
     ((10, 10), 1, "1 1 1"), ((10, 10), 2, "2 1 1"), ((20, 100), 30, "3 10 1"),
     ((20, 100), 4, "1 4 1"), ((100, 20), 4, "4 1 1")])
 def test_processor_grid_splits_x_and_y_never_z(box, ranks, grid):
-    from granflow.scene import Box
+    from granflow.model.scene import Box
     scene = tiny_scene(box=Box(*box), n_particles=4000, mpi_ranks=ranks)
     assert li.processors(scene) == grid
 

@@ -7,17 +7,16 @@ and the 1-vs-2-rank difference; the bounds below are a few times that scatter, a
 decomposition (beads lost at a boundary, a domain missing its ghosts) is far outside them.
 """
 
-import numpy as np
 import shutil
 
+import numpy as np
 import pytest
-
-from granflow import liggghts_run
-from granflow.runs import reduce_run
-from granflow.scene import Timing
-from granflow.simulate import FixedController, simulate
-
 from conftest import tiny_scene
+
+from granflow.engine import liggghts_run
+from granflow.model.scene import Timing
+from granflow.run.runs import reduce_run
+from granflow.run.simulate import FixedController, simulate
 
 TIMING = Timing(dt=1e-4, settle_time=0.15, tilt_time=0.1, segment_time=0.098,
                 max_time=0.8, average_time=0.196)

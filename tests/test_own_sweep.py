@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from granflow import config as gconfig
-from granflow import sweep
+from granflow.model import config as gconfig
+from granflow.model import sweep
 
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
 

@@ -1,13 +1,12 @@
-"""Known-answer tests of granflow.profiles on synthetic dumps."""
+"""Known-answer tests of granflow.reduce.profiles on synthetic dumps."""
 
 import numpy as np
 import pytest
 import xarray as xr
 from xarray.testing import assert_allclose
 
-from granflow.dump import CONTACT_COLUMNS, format_snapshot
-from granflow.profiles import (depth_profiles, free_surface_height, slice_volumes,
-                               time_series)
+from granflow.engine.dump import CONTACT_COLUMNS, format_snapshot
+from granflow.reduce.profiles import depth_profiles, free_surface_height, slice_volumes, time_series
 
 D = 0.006
 RHO = 2500.0

@@ -1,8 +1,8 @@
 """Issue 7, item 1: what cannot work is refused before anything runs.
 
 Each case names the key, the value and the allowed range in its message. The config cases
-go through the schema (``granflow.config.resolve``), the scene cases through the typed
-``Scene`` (``granflow.scene``), and a time step that does not divide the vibration period is
+go through the schema (``granflow.model.config.resolve``), the scene cases through the typed
+``Scene`` (``granflow.model.scene``), and a time step that does not divide the vibration period is
 lowered and *reported*: logged by ``simulate`` and recorded in the manifest.
 """
 
@@ -12,13 +12,13 @@ from pathlib import Path
 
 import pytest
 import yaml
-
-from granflow import config as gconfig
-from granflow import simulate as gsim
-from granflow import sweep
-from granflow.scene import Bed, Box, Material, SceneError, Timing, Vibration
-
 from conftest import tiny_scene
+
+from granflow.model import config as gconfig
+from granflow.model import sweep
+from granflow.model.material import Material, SceneError
+from granflow.model.scene import Bed, Box, Timing, Vibration
+from granflow.run import simulate as gsim
 
 
 @pytest.fixture
@@ -139,7 +139,7 @@ def _fake_liggghts(input_file, cwd, log_file=None, **_kwargs):
 
 
 def _no_verification(monkeypatch):
-    """The fake LIGGGHTS writes empty outputs: skip their verification (granflow.verify)."""
+    """The fake LIGGGHTS writes empty outputs: skip their verification (granflow.engine.verify)."""
     monkeypatch.setattr(gsim, "_verify_segment", lambda *args, **kwargs: None)
     monkeypatch.setattr(gsim.verify, "check_restart_readable", lambda *args, **kwargs: 0)
 

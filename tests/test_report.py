@@ -3,7 +3,7 @@ import json
 import numpy as np
 import xarray as xr
 
-from granflow import report
+from granflow.present import report
 
 
 def test_fits_page_shows_values_and_failures(tmp_path):

@@ -15,19 +15,17 @@ import textwrap
 import time
 from pathlib import Path
 
-import numpy as np
 import pytest
-
-from granflow.runs import reduce_run
-from granflow.scene import Timing
-from granflow.simulate import simulate
-
 from conftest import tiny_scene
+
+from granflow.model.scene import Timing
+from granflow.run.runs import reduce_run
+from granflow.run.simulate import simulate
 
 DRIVER = textwrap.dedent("""\
     import json, sys
-    from granflow.scene import Scene
-    from granflow.simulate import FixedController, simulate
+    from granflow.model.scene import Scene
+    from granflow.run.simulate import FixedController, simulate
     scene = Scene.from_dict(json.loads(open(sys.argv[1]).read()))
     simulate(scene, sys.argv[2], controller=FixedController(transient_time=0.098),
              scene_name="resume", log=lambda line: print(line, flush=True))
@@ -37,7 +35,8 @@ DRIVER = textwrap.dedent("""\
 def scene_dict():
     sys.path.insert(0, str(Path(__file__).parent))
     from conftest import tiny_scene
-    from granflow.scene import Timing
+
+    from granflow.model.scene import Timing
 
     return tiny_scene(n_particles=200, timing=Timing(
         dt=1e-4, settle_time=0.1, tilt_time=0.05, segment_time=0.049, max_time=0.098,
@@ -166,9 +165,9 @@ def test_killed_job_resumes_from_its_last_segment(tmp_path):
 def test_finished_probe_keeps_only_what_is_read_again(tmp_path):
     """A decided probe (production controller) keeps every segment's time series, the
     restarts and the last snapshot of its last segment; the other dumps are deleted."""
-    from granflow import dump
-    from granflow.runs import ProbeController, run_time_series
-    from granflow.simulate import RunState
+    from granflow.engine import dump
+    from granflow.run.runs import ProbeController, run_time_series
+    from granflow.run.simulate import RunState
 
     run_dir = tmp_path / "probe"
     lines: list[str] = []

@@ -1,12 +1,12 @@
-"""Tests of granflow.scaling: the dimensionless views."""
+"""Tests of granflow.reduce.scaling: the dimensionless views."""
 
 import math
 
 import numpy as np
 import xarray as xr
 
-from granflow import scaling
-from granflow.scene import G
+from granflow.model.scene import G
+from granflow.reduce import scaling
 
 
 def _ds(d=0.006, rho=2500.0):
@@ -55,8 +55,8 @@ def test_dimensionless_dataset():
 
 
 def test_dimensionless_of_depth_profiles(tmp_path):
-    from granflow.dump import format_snapshot
-    from granflow.profiles import depth_profiles
+    from granflow.engine.dump import format_snapshot
+    from granflow.reduce.profiles import depth_profiles
 
     d = 0.006
     z = (np.arange(5) + 0.5) * d

@@ -1,12 +1,20 @@
 import math
 
 import pytest
-
-from granflow import contact
-from granflow.scene import (G, Bed, Box, Material, Scene, SceneError, Timing, Vibration,
-                            n_for_height, scale_paper_n)
-
 from conftest import tiny_scene
+
+from granflow.model import contact
+from granflow.model.material import Material, SceneError
+from granflow.model.scene import (
+    Bed,
+    Box,
+    G,
+    Scene,
+    Timing,
+    Vibration,
+    n_for_height,
+    scale_paper_n,
+)
 
 
 def test_amplitude_from_gamma():

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 from test_collect import synthetic_profiles
 
-from granflow import dump, snapshots
 from granflow.cli import main
+from granflow.engine import dump
+from granflow.present import snapshots
 
 SCENE = "theta~20/N~9/gamma~4.26/dl~0.333"
 BOX = [0.0, 0.03, 0.0, 0.03, -0.006, 0.05]
@@ -113,7 +114,7 @@ def test_vtk_uses_dumped_ids(tmp_path):
 
 
 def test_cli_fig02_vtk_plot(results, tmp_path, capsys):
-    from granflow import provenance
+    from granflow.core import provenance
 
     assert main(["fig02", "--results", str(results), "-o", str(tmp_path / "f" / "fig02.png")]) == 0
     assert (tmp_path / "f" / "fig02.png").is_file() and (tmp_path / "f" / "fig02.pdf").is_file()

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from granflow import steady
+from granflow.run import steady
 
 DT = 0.01  # s between samples
 N_SLAB = 10

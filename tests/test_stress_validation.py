@@ -9,9 +9,10 @@ import math
 import numpy as np
 import pytest
 
-from granflow.runs import reduce_run
-from granflow.scene import G, Bed, Box, Material, Scene, Timing, Vibration
-from granflow.simulate import FixedController, simulate
+from granflow.model.material import Material
+from granflow.model.scene import Bed, Box, G, Scene, Timing, Vibration
+from granflow.run.runs import reduce_run
+from granflow.run.simulate import FixedController, simulate
 
 pytestmark = pytest.mark.liggghts
 

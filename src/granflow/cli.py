@@ -10,12 +10,15 @@ from pathlib import Path
 from typing import Callable, Sequence
 
 from granflow import __version__
+from granflow.core import provenance
+from granflow.engine import liggghts_input, verify
+from granflow.model import config as gconfig
+from granflow.model import cost, sweep
+from granflow.present import report, snapshots
+from granflow.reduce import profiles
 
 
 def _cmd_scene(args: argparse.Namespace) -> int:
-    from granflow import config as gconfig
-    from granflow import liggghts_input, sweep
-
     cfg = gconfig.load(args.config)
     points = {p.name: p for p in sweep.points(cfg)}
     if args.list or not args.scene:
@@ -49,8 +52,6 @@ def _same_file(a: str | Path, b: str | Path) -> bool:
 
 
 def _cmd_reduce(args: argparse.Namespace) -> int:
-    from granflow import profiles, provenance, verify
-
     out = Path(args.output)
     for path in [*args.dumps, *(args.contacts or [])]:
         if _same_file(path, out):
@@ -93,9 +94,6 @@ def _parse_override(text: str) -> dict:
 
 
 def _cmd_estimate(args: argparse.Namespace) -> int:
-    from granflow import config as gconfig
-    from granflow import cost
-
     overrides: dict = {}
     for text in args.config_override or []:
         overrides = gconfig.deep_merge(overrides, _parse_override(text))
@@ -109,8 +107,6 @@ def _cmd_estimate(args: argparse.Namespace) -> int:
 
 
 def _scene_arg(args: argparse.Namespace) -> str:
-    from granflow import snapshots
-
     if args.scene:
         return args.scene.strip("/")
     found = snapshots.scenes_with_runs(args.results)
@@ -120,8 +116,6 @@ def _scene_arg(args: argparse.Namespace) -> str:
 
 
 def _cmd_fig02(args: argparse.Namespace) -> int:
-    from granflow import snapshots
-
     scene = _scene_arg(args)
     snap = snapshots.last_snapshot(snapshots.run_dir(args.results, scene))
     out = snapshots.fig02(snap, args.output, title=scene)
@@ -131,8 +125,6 @@ def _cmd_fig02(args: argparse.Namespace) -> int:
 
 
 def _cmd_vtk(args: argparse.Namespace) -> int:
-    from granflow import snapshots
-
     scene = _scene_arg(args)
     out_dir = Path(args.output or Path(args.results) / "scenes" / scene / "vtk")
     files = snapshots.vtk_series(snapshots.run_dir(args.results, scene), out_dir,
@@ -143,8 +135,6 @@ def _cmd_vtk(args: argparse.Namespace) -> int:
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
-    from granflow import snapshots
-
     scene = _scene_arg(args)
     nc = Path(args.results) / "scenes" / scene / "profiles.nc"
     if not nc.is_file():
@@ -157,7 +147,6 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 def _cmd_headline(args: argparse.Namespace) -> int:
     import subprocess
 
-    from granflow import report
 
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
                             text=True).stdout.strip() or "unknown"
@@ -283,7 +272,7 @@ def parser() -> argparse.ArgumentParser:
                          "(repeatable)")
     es.add_argument("--throughput", type=_number(0),
                     help="flowing particle-steps per second on one rank "
-                         "(default: granflow.cost.THROUGHPUT_1RANK)")
+                         "(default: granflow.model.cost.THROUGHPUT_1RANK)")
     es.add_argument("--cores", type=_number(1, strict=False, integer=True), default=2,
                     help="cores for the wall-time line")
     es.add_argument("--per-job", action="store_true",

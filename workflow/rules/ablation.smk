@@ -1,4 +1,4 @@
-# Ablation (granflow.ablation): which set-up knob (moving floor, torsion torque, dt, bed
+# Ablation (granflow.studies.ablation): which set-up knob (moving floor, torsion torque, dt, bed
 # coverage) moves which of the paper's laws. Not part of `all`:
 #     snakemake --cores 2 ablation
 # The variant "default" is the default sweep: its scenes and h_stop chains are the main

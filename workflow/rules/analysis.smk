@@ -1,5 +1,5 @@
 # Analysis: collect every scene into the sweep dataset, fit the paper's laws, draw Figs. 3-13.
-# granflow.collect, granflow.analysis and granflow.figures do the work; scripts are adapters.
+# granflow.reduce.collect, granflow.analysis.sweep_fits and granflow.present.figures do the work; scripts are adapters.
 
 rule collect_sweep:
     input:

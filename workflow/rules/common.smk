@@ -6,12 +6,12 @@ from pathlib import Path
 
 from snakemake.utils import validate
 
-from granflow import ablation as granflow_ablation
-from granflow import config as granflow_config
-from granflow import convergence as granflow_convergence
-from granflow import cost as granflow_cost
-from granflow import sweep
-from granflow.scene import SceneError
+from granflow.studies import ablation as granflow_ablation
+from granflow.model import config as granflow_config
+from granflow.studies import convergence as granflow_convergence
+from granflow.model import cost as granflow_cost
+from granflow.model import sweep
+from granflow.model.material import SceneError
 
 for _configfile in workflow.configfiles:  # YAML syntax, a top-level mapping, no key twice
     granflow_config.read_yaml(_configfile)
@@ -70,6 +70,10 @@ def point(wildcards):
 
 def scene_params(wildcards):
     return sweep.scene_params(config, point(wildcards))
+
+
+def scene_config_subset(wildcards):
+    return sweep.scene_config_subset(config, point(wildcards).name)
 
 
 def scene_threads(wildcards):

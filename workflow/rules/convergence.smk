@@ -1,8 +1,8 @@
-# Convergence study (granflow.convergence): one numerical knob at a time on a small base, the
+# Convergence study (granflow.studies.convergence): one numerical knob at a time on a small base, the
 # observables' error against the most expensive variant, and the cost. Not part of `all`:
 #     snakemake --cores 2 convergence
 # Each job simulates in its own directory under results/convergence/jobs/<job>/ with
-# granflow.simulate (and granflow.runs for reduction and h_stop probes), one rank each.
+# granflow.run.simulate (and granflow.run.runs for reduction and h_stop probes), one rank each.
 wildcard_constraints:
     cjob="|".join(re.escape(name) for name in CONV_JOBS),
 

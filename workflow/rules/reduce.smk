@@ -5,6 +5,7 @@ rule reduce_profiles:
         f"results/scenes/{SCENE}/profiles.nc",
     params:
         bin_width_over_d=config["profiles"]["bin_width_over_d"],
+        config_subset=scene_config_subset,
     resources:
         mem_mb=1000,
     log:

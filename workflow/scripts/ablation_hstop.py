@@ -1,12 +1,12 @@
 """Snakemake adapter: one whole h_stop chain of an ablation variant -> hstop.json
-(granflow.ablation.run_hstop_chain)."""
+(granflow.studies.ablation.run_hstop_chain)."""
 
 import json
 import sys
 from pathlib import Path
 
-from granflow.ablation import run_hstop_chain
-from granflow.simulate import atomic_write_text, die_with, job_pid
+from granflow.run.simulate import atomic_write_text, die_with, job_pid
+from granflow.studies.ablation import run_hstop_chain
 
 die_with(job_pid())
 

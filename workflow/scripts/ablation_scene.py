@@ -1,12 +1,12 @@
-"""Snakemake adapter: one scene of an ablation variant -> its profiles.nc (granflow.simulate,
-granflow.runs), in a run directory beside the output."""
+"""Snakemake adapter: one scene of an ablation variant -> its profiles.nc (granflow.run.simulate,
+granflow.run.runs), in a run directory beside the output."""
 
 import sys
 from pathlib import Path
 
-from granflow.runs import controller_for, reduce_run
-from granflow.scene import Scene
-from granflow.simulate import die_with, job_pid, simulate
+from granflow.model.scene import Scene
+from granflow.run.runs import controller_for, reduce_run
+from granflow.run.simulate import die_with, job_pid, simulate
 
 die_with(job_pid())
 

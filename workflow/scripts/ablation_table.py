@@ -1,11 +1,12 @@
 """Snakemake adapter: every variant's scenes and h_stop chains -> ablation.csv and its plot
-(granflow.ablation, granflow.figures)."""
+(granflow.studies.ablation, granflow.present.figures)."""
 
 import json
 import sys
 from pathlib import Path
 
-from granflow import ablation, figures
+from granflow.present import figures
+from granflow.studies import ablation
 
 log = open(snakemake.log[0], "w", buffering=1)
 sys.stdout = sys.stderr = log

@@ -1,12 +1,13 @@
-"""Snakemake adapter: every h_stop summary into results/hstop/hstop.nc (granflow.runs)."""
+"""Snakemake adapter: every h_stop summary into results/hstop/hstop.nc (granflow.run.runs)."""
 
 import json
 import sys
 from pathlib import Path
 
-from granflow import __version__, liggghts_run
-from granflow.provenance import write_dataset
-from granflow.runs import collect_hstop
+from granflow import __version__
+from granflow.core.provenance import write_dataset
+from granflow.engine import liggghts_run
+from granflow.run.runs import collect_hstop
 
 log = open(snakemake.log[0], "a", buffering=1)
 sys.stdout = sys.stderr = log

@@ -1,8 +1,8 @@
-"""Snakemake adapter: every scene's profiles.nc -> results/sweep/sweep.nc (granflow.collect)."""
+"""Snakemake adapter: every scene's profiles.nc -> results/sweep/sweep.nc (granflow.reduce.collect)."""
 
 import sys
 
-from granflow import collect
+from granflow.reduce import collect
 
 log = open(snakemake.log[0], "w", buffering=1)
 sys.stdout = sys.stderr = log

@@ -1,11 +1,11 @@
-"""Adapter: one job of the convergence study (granflow.convergence) -> rows.json."""
+"""Adapter: one job of the convergence study (granflow.studies.convergence) -> rows.json."""
 
 import sys
 from pathlib import Path
 
-from granflow import convergence
-from granflow.runs import _last_segment
-from granflow.simulate import die_with, job_pid
+from granflow.run.runs import _last_segment
+from granflow.run.simulate import die_with, job_pid
+from granflow.studies import convergence
 
 die_with(job_pid())  # a job whose Snakemake is killed stops writing its run directory
 

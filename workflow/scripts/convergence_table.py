@@ -2,7 +2,8 @@
 
 import sys
 
-from granflow import __version__, convergence
+from granflow import __version__
+from granflow.studies import convergence
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: F821
 rows = convergence.load_rows(list(snakemake.input))  # noqa: F821

@@ -1,9 +1,10 @@
-"""Snakemake adapter: sweep.nc (+ hstop.nc) -> fits.csv and fits.nc (granflow.analysis)."""
+"""Snakemake adapter: sweep.nc (+ hstop.nc) -> fits.csv and fits.nc (granflow.analysis.sweep_fits)."""
 
 import json
 import sys
 
-from granflow import analysis, collect
+from granflow.analysis import sweep_fits as analysis
+from granflow.reduce import collect
 
 log = open(snakemake.log[0], "w", buffering=1)
 sys.stdout = sys.stderr = log

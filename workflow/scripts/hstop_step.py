@@ -1,9 +1,9 @@
-"""Snakemake adapter: one iteration of the h_stop bisection (granflow.runs.hstop_step)."""
+"""Snakemake adapter: one iteration of the h_stop bisection (granflow.run.runs.hstop_step)."""
 
 import sys
 
-from granflow.runs import hstop_step
-from granflow.simulate import die_with, job_pid
+from granflow.run.runs import hstop_step
+from granflow.run.simulate import die_with, job_pid
 
 die_with(job_pid())  # a job whose Snakemake is killed stops writing its run directory
 

@@ -1,10 +1,10 @@
-"""Snakemake adapter: the h_stop of a finished bisection chain (granflow.runs.hstop_summary)."""
+"""Snakemake adapter: the h_stop of a finished bisection chain (granflow.run.runs.hstop_summary)."""
 
 import json
 import sys
 
-from granflow.runs import hstop_summary
-from granflow.simulate import atomic_write_text
+from granflow.run.runs import hstop_summary
+from granflow.run.simulate import atomic_write_text
 
 log = open(snakemake.log[0], "a", buffering=1)
 sys.stdout = sys.stderr = log

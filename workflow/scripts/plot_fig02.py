@@ -1,9 +1,9 @@
-"""Snakemake adapter: Fig. 2 from a scene's last kept atom snapshot (granflow.snapshots)."""
+"""Snakemake adapter: Fig. 2 from a scene's last kept atom snapshot (granflow.present.snapshots)."""
 
 import sys
 from pathlib import Path
 
-from granflow import snapshots
+from granflow.present import snapshots
 
 log = open(snakemake.log[0], "w", buffering=1)
 sys.stdout = sys.stderr = log

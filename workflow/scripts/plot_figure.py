@@ -1,9 +1,11 @@
-"""Snakemake adapter: one of the paper's figures (granflow.figures) as PNG and PDF."""
+"""Snakemake adapter: one of the paper's figures (granflow.present.figures) as PNG and PDF."""
 
 import sys
 from pathlib import Path
 
-from granflow import analysis, collect, figures
+from granflow.analysis import sweep_fits as analysis
+from granflow.present import figures
+from granflow.reduce import collect
 
 log = open(snakemake.log[0], "w", buffering=1)
 sys.stdout = sys.stderr = log

@@ -1,10 +1,10 @@
-"""Snakemake adapter: the report's HTML tables (granflow.report)."""
+"""Snakemake adapter: the report's HTML tables (granflow.present.report)."""
 
 import glob
 import sys
 from pathlib import Path
 
-from granflow import report
+from granflow.present import report
 
 log = open(snakemake.log[0], "a", buffering=1)
 sys.stdout = sys.stderr = log

@@ -1,4 +1,4 @@
-"""Snakemake adapter: run one scene through LIGGGHTS (granflow.simulate).
+"""Snakemake adapter: run one scene through LIGGGHTS (granflow.run.simulate).
 
 MPI: the `mpi` resource (set by common.smk only for more than one rank) names the launcher,
 `srun` under SLURM, `mpirun` locally; an explicit GRANFLOW_MPIRUN in the environment wins.
@@ -10,9 +10,9 @@ import os
 import sys
 from pathlib import Path
 
-from granflow.runs import controller_for
-from granflow.scene import Scene
-from granflow.simulate import die_with, job_pid, simulate
+from granflow.model.scene import Scene
+from granflow.run.runs import controller_for
+from granflow.run.simulate import die_with, job_pid, simulate
 
 die_with(job_pid())  # a job whose Snakemake is killed stops writing its run directory
 

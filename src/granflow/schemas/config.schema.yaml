@@ -77,7 +77,7 @@ properties:
       launch_theta: {type: number, minimum: 0, exclusiveMaximum: 90, default: 0.0, description: "deg; gravity scenes and h_stop probes first flow at this steeper angle (0: off)"}
       launch_time: {type: number, minimum: 0, default: 0.5, description: s held at launch_theta}
   limits:
-    description: what a config may ask of the disk (granflow.config.check_consistency)
+    description: what a config may ask of the disk (granflow.model.config.check_consistency)
     type: object
     additionalProperties: false
     default: {}
@@ -85,7 +85,7 @@ properties:
       max_dump_gb: {type: number, exclusiveMinimum: 0, default: 100, description: "largest predicted atom dump of one scene (GB); a config predicting more is refused"}
       max_steps: {type: number, exclusiveMinimum: 0, default: 1.0e+8, description: "most time steps of one scene (settle to the end of averaging); a config predicting more is refused"}
   steady:
-    description: steady-state test (granflow.steady), Section 2.2 of the paper
+    description: steady-state test (granflow.run.steady), Section 2.2 of the paper
     type: object
     additionalProperties: false
     default: {}
@@ -96,7 +96,7 @@ properties:
       v_floor_over_sqrt_gd: {type: number, exclusiveMinimum: 0, default: 0.01}
       min_flow_time: {type: number, minimum: 0, default: 0.0, description: s}
   hstop:
-    description: h_stop bisection (Section 3.1), granflow.hstop
+    description: h_stop bisection (Section 3.1), granflow.run.hstop
     type: object
     additionalProperties: false
     default: {}
@@ -134,7 +134,7 @@ properties:
       window: {type: number, exclusiveMinimum: 0, default: 0.5, description: s}
       threshold: {type: number, exclusiveMinimum: 0, default: 0.01, description: arrest below this mean v_x / sqrt(gd)}
   analysis:
-    description: fits and figures (granflow.analysis)
+    description: fits and figures (granflow.analysis.sweep_fits)
     type: object
     additionalProperties: false
     default: {}
@@ -155,7 +155,7 @@ properties:
       max_ranks: {type: integer, minimum: 1, default: 2}
       neighbor_skin_over_d: {type: number, exclusiveMinimum: 0, maximum: 5, default: 0.5, description: "LIGGGHTS neighbor skin (d); at most 5 d (neighbor lists grow with its cube)"}
   convergence:
-    description: the convergence study (snakemake convergence), granflow.convergence; one knob at a time on a small base
+    description: the convergence study (snakemake convergence), granflow.studies.convergence; one knob at a time on a small base
     type: object
     additionalProperties: false
     default: {}
@@ -208,7 +208,7 @@ properties:
       restitution_dt: {type: array, items: {type: number, exclusiveMinimum: 0}, default: [1.0e-6, 1.0e-5, 2.0e-5, 5.0e-5, 1.0e-4, 2.0e-4], description: time steps of the collision runs (s)}
       impact_speed: {type: number, exclusiveMinimum: 0, default: 0.5, description: relative normal speed of the collision runs (m/s)}
   ablation:
-    description: "the ablation (snakemake ablation), granflow.ablation: which set-up knob moves which law; each variant re-runs the ablation rows (and, with parts [flowrule], the Gamma = 0 h_stop chains) with its knobs changed"
+    description: "the ablation (snakemake ablation), granflow.studies.ablation: which set-up knob moves which law; each variant re-runs the ablation rows (and, with parts [flowrule], the Gamma = 0 h_stop chains) with its knobs changed"
     type: object
     additionalProperties: false
     default: {}

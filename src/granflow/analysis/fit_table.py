@@ -1,0 +1,115 @@
+"""The fits table: one row per fitted parameter, set beside the paper's value (``fits.csv``).
+
+Columns: ``parameter, condition, value, std, n_points, paper_value, rel_deviation, status``.
+``status`` is ``"ok"`` or ``"failed: <message>"``; a failed fit leaves ``value``, ``std`` and
+``rel_deviation`` empty (the paper value is never put in the value column). ``paper_value``
+(from :mod:`granflow.core.paper_values`) is empty where the paper gives none, and
+``rel_deviation = (value - paper_value) / paper_value``.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Iterable, Sequence
+
+from granflow.analysis.fits import FitResult
+from granflow.core.paper_values import PAPER_VALUES, PaperValue, lookup
+
+COLUMNS = ("parameter", "condition", "value", "std", "n_points", "paper_value",
+           "rel_deviation", "status")
+
+
+def _num(x: float | None) -> float | str:
+    """A finite float, or "" for missing / NaN / inf."""
+    return float(x) if x is not None and math.isfinite(x) else ""
+
+
+def fit_rows(fit: FitResult, condition: str,
+             paper: tuple[PaperValue, ...] = PAPER_VALUES) -> list[dict[str, object]]:
+    """Table rows (dicts keyed by :data:`COLUMNS`) for every parameter of one fit.
+
+    Parameters
+    ----------
+    fit : FitResult
+        A converged or failed fit.
+    condition : str
+        Run conditions, e.g. ``"gamma=0"`` or ``"theta=20, N=62500, gamma=2.13"``; used to
+        find the paper value (:func:`granflow.core.paper_values.lookup`).
+    paper : tuple of PaperValue
+        The paper values to compare with.
+
+    Returns
+    -------
+    list of dict
+    """
+    rows = []
+    status = "ok" if fit.converged else f"failed: {fit.message or 'no reason given'}"
+    for name, value in fit.params.items():
+        pv = lookup(name, condition, paper)
+        ref = pv.value if pv is not None else None
+        val = _num(value) if fit.converged else ""
+        std = _num(fit.stds.get(name)) if fit.converged else ""
+        rel = (val - ref) / ref if (val != "" and ref not in (None, 0.0)) else ""
+        rows.append({"parameter": name, "condition": condition, "value": val, "std": std,
+                     "n_points": int(fit.n_points), "paper_value": _num(ref),
+                     "rel_deviation": rel, "status": status})
+    return rows
+
+
+def table_rows(fits: Iterable[tuple[str, FitResult]],
+               paper: tuple[PaperValue, ...] = PAPER_VALUES) -> list[dict[str, object]]:
+    """Rows for many ``(condition, FitResult)`` pairs, in the given order."""
+    return [row for condition, fit in fits for row in fit_rows(fit, condition, paper)]
+
+
+def _cell(x: object) -> str:
+    if isinstance(x, float):
+        return repr(x)  # shortest string that round-trips
+    return str(x)
+
+
+def write_fits_csv(rows: Iterable[dict[str, object]], path: str | os.PathLike) -> Path:
+    """:func:`write_rows_csv` with the fit table's :data:`COLUMNS`."""
+    return write_rows_csv(rows, path, COLUMNS)
+
+
+def write_rows_csv(rows: Iterable[dict[str, object]], path: str | os.PathLike,
+                   columns: Sequence[str]) -> Path:
+    """Write the rows to ``path`` atomically (temporary file in the same directory, then
+    ``os.replace``), so a reader never sees a half-written table; ``columns`` in order.
+
+    Returns
+    -------
+    pathlib.Path
+        The written path.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", newline="", encoding="utf-8") as fh:
+            writer = csv.DictWriter(fh, fieldnames=list(columns), extrasaction="raise")
+            writer.writeheader()
+            for row in rows:
+                unknown = set(row) - set(columns)
+                if unknown:
+                    raise ValueError(f"row has unknown column(s) {sorted(unknown)}; "
+                                     f"allowed: {', '.join(columns)}")
+                writer.writerow({k: _cell(row.get(k, "")) for k in columns})
+        os.chmod(tmp, 0o644)  # mkstemp creates 0600; the table is a normal result file
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def write_fits_table(fits: Iterable[tuple[str, FitResult]], path: str | os.PathLike,
+                     paper: tuple[PaperValue, ...] = PAPER_VALUES) -> Path:
+    """:func:`table_rows` then :func:`write_fits_csv`."""
+    return write_fits_csv(table_rows(fits, paper), path)

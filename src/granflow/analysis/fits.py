@@ -1,0 +1,1159 @@
+"""Fits of the paper's laws (Sections 3.1-3.3) with uncertainties from the covariance.
+
+Every ``fit_*`` function takes numpy arrays or xarray DataArrays (their ``.values`` are used),
+drops non-finite points, and returns a :class:`FitResult`. Parameter standard deviations are
+``sqrt(diag(pcov))`` with the covariance scaled by the reduced chi-square, as
+``scipy.optimize.curve_fit`` does by default (``absolute_sigma=False``); errors given as
+``sigma`` therefore act as relative weights.
+
+A fit never raises for bad data and never invents numbers: too few points, an exception in the
+optimiser, a non-finite covariance, a parameter on its bound, or data the law cannot reach all
+give ``converged=False``, NaN values and a ``message`` saying why.
+
+Parameter names are unique across laws so that ``granflow.analysis.fit_table`` can match them with
+``granflow.core.paper_values``:
+
+=====================  ==========================================================
+law                    parameters
+=====================  ==========================================================
+Eq. 1 flow rule        ``theta1_deg``, ``theta2_deg``, ``L``
+Eq. 2 packing          ``c3D`` (per degree)
+Eq. 4 Bagnold          ``a_bagnold``; linear profile ``b_linear`` (+ ``v0_linear``)
+Eq. 5 Pouliquen        ``beta_pouliquen``
+Eq. 6                  ``c_surface``, ``v_over_vs``, ``beta_tilde``, ``beta_tilde_direct``
+Fig. 6                 ``h0_over_d``, ``Gamma_c``
+Eq. 7 exponential      ``vs_over_sqrt_gd``, ``xi_over_d``; with a slip velocity at the bed
+                       ``v0_slip_over_sqrt_gd``, ``vs_slip_over_sqrt_gd``, ``xi_slip_over_d``
+Eq. 9                  ``alpha``, ``beta``
+Eq. 10                 ``T0_over_Tmax``, ``ell_over_d`` (= beta xi / d)
+Eq. 12                 ``gamma_vy``, ``kappa``, ``delta_over_d`` (= 1/kappa); noise floor
+                       ``vy_floor`` (:func:`fit_vy_noise_floor`)
+Fig. 10                ``xi_prefactor``, ``xi_exponent``
+=====================  ==========================================================
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import warnings
+from dataclasses import dataclass, field
+from typing import Any, Callable, Sequence
+
+import numpy as np
+from scipy.optimize import curve_fit
+
+#: phi_max imposed in Eq. 2 (Section 3.2.1)
+PHI_MAX = 0.595
+
+_BOUND_RTOL = 1e-4  # a parameter this close (relative to the bound interval) is "at the bound"
+
+
+# --------------------------------------------------------------------------------------------
+# result type and shared machinery
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """Outcome of one fit.
+
+    Attributes
+    ----------
+    name : str
+        Which law was fitted, with the paper's equation, e.g. ``"Eq. 1 flow rule"``.
+    params : dict of str to float
+        Fitted values (NaN when the fit failed).
+    stds : dict of str to float
+        One-sigma uncertainties from the (scaled) covariance, same keys as ``params``.
+    converged : bool
+        False when the fit failed; then every value is NaN and ``message`` says why.
+    message : str
+        Empty on success, otherwise the reason for the failure.
+    n_points : int
+        Number of finite data points actually used.
+    r2 : float
+        Coefficient of determination 1 - SS_res/SS_tot of the unweighted data, in the space
+        where the fit is done (``extra["space"]``, "linear" or "log").
+    extra : dict
+        Law-specific information (imposed constants, method, covariance, dropped points ...).
+    """
+
+    name: str
+    params: dict[str, float]
+    stds: dict[str, float]
+    converged: bool
+    message: str = ""
+    n_points: int = 0
+    r2: float = math.nan
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n_params(self) -> int:
+        """Number of free parameters of the law (derived parameters excluded)."""
+        return int(self.extra.get("n_free", len(self.params)))
+
+    @property
+    def r2_adjusted(self) -> float:
+        """R^2 corrected for the number of free parameters, 1 - (1 - R^2)(n - 1)/(n - k)."""
+        n, k = self.n_points, self.n_params
+        if not self.converged or n - k <= 0 or not np.isfinite(self.r2):
+            return math.nan
+        return 1.0 - (1.0 - self.r2) * (n - 1) / (n - k)
+
+    def value(self, parameter: str) -> float:
+        """Fitted value of ``parameter``."""
+        return self.params[parameter]
+
+    def std(self, parameter: str) -> float:
+        """One-sigma uncertainty of ``parameter``."""
+        return self.stds[parameter]
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain-dict form (JSON-friendly apart from NaN)."""
+        d = dataclasses.asdict(self)
+        d["extra"] = {k: v for k, v in self.extra.items() if k != "covariance"}
+        return d
+
+
+def failed(name: str, parameters: Sequence[str], message: str, n_points: int = 0,
+           **extra: Any) -> FitResult:
+    """A non-converged :class:`FitResult` with NaN values for ``parameters``."""
+    nan = {p: math.nan for p in parameters}
+    return FitResult(name=name, params=dict(nan), stds=dict(nan), converged=False,
+                     message=message, n_points=int(n_points), r2=math.nan, extra=dict(extra))
+
+
+def _never_raises(name: str, parameters: Sequence[str]) -> Callable[[Callable[..., FitResult]],
+                                                                   Callable[..., FitResult]]:
+    """Turn any exception of a fit function (mismatched shapes, wrong types...) into a
+    failed FitResult, so bad data never raise."""
+    def wrap(fn: Callable[..., FitResult]) -> Callable[..., FitResult]:
+        @functools.wraps(fn)
+        def safe(*args: Any, **kwargs: Any) -> FitResult:
+            try:
+                return fn(*args, **kwargs)
+            except Exception as exc:  # noqa: BLE001
+                return failed(name, parameters, f"bad input: {type(exc).__name__}: {exc}")
+        return safe
+    return wrap
+
+
+def _values(x: Any) -> np.ndarray:
+    """Float numpy view of an array-like or DataArray (``.values``)."""
+    return np.asarray(getattr(x, "values", x), dtype=float)
+
+
+def _finite(*arrays: Any) -> tuple[np.ndarray, ...]:
+    """Flatten, broadcast and keep the points where every array (None skipped) is finite."""
+    present = [np.ravel(_values(a)) for a in arrays if a is not None]
+    present = list(np.broadcast_arrays(*present))
+    mask = np.ones(present[0].shape, dtype=bool)
+    for a in present:
+        mask &= np.isfinite(a)
+    out = iter([a[mask] for a in present])
+    return tuple(next(out) if a is not None else None for a in arrays)
+
+
+def _r2(y: np.ndarray, yfit: np.ndarray) -> float:
+    ss_res = float(np.sum((y - yfit) ** 2))
+    ss_tot = float(np.sum((y - np.mean(y)) ** 2))
+    return 1.0 - ss_res / ss_tot if ss_tot > 0 else math.nan
+
+
+def _at_bound(p: float, lo: float, hi: float) -> str:
+    width = hi - lo if np.isfinite(hi - lo) else max(1.0, abs(lo if np.isfinite(lo) else hi))
+    tol = _BOUND_RTOL * width
+    if np.isfinite(lo) and p - lo <= tol:
+        return "lower"
+    if np.isfinite(hi) and hi - p <= tol:
+        return "upper"
+    return ""
+
+
+def _curve_fit(name: str, model: Callable[..., np.ndarray], x: np.ndarray, y: np.ndarray,
+               p0: Sequence[float], names: Sequence[str], sigma: np.ndarray | None = None,
+               bounds: tuple[Sequence[float], Sequence[float]] | None = None,
+               ) -> FitResult | tuple[np.ndarray, np.ndarray, float]:
+    """Run ``curve_fit`` and return (popt, pcov, r2), or a failed FitResult saying why."""
+    n, k = int(y.size), len(names)
+    if n <= k:
+        return failed(name, names, f"too few points: {n} finite point(s) for {k} "
+                      f"parameter(s), need at least {k + 1}", n)
+    kw: dict[str, Any] = {"sigma": sigma}
+    if bounds is None:
+        kw["maxfev"] = 2000  # Levenberg-Marquardt
+    else:
+        kw.update(bounds=bounds, max_nfev=2000)  # trust-region reflective
+    try:
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            popt, pcov = curve_fit(model, x, y, p0=list(p0), **kw)
+    except Exception as exc:  # noqa: BLE001 -- any optimiser failure is reported, not raised
+        return failed(name, names, f"optimiser failed: {type(exc).__name__}: {exc}", n)
+    if not np.all(np.isfinite(popt)):
+        return failed(name, names, "optimiser returned non-finite parameters", n)
+    if not np.all(np.isfinite(pcov)) or np.any(np.diag(pcov) < 0):
+        return failed(name, names, "covariance not finite (parameters not determined "
+                      "by the data)", n)
+    if bounds is not None:
+        lo, hi = (np.broadcast_to(np.asarray(b, float), (k,)) for b in bounds)
+        for pname, p, l, h in zip(names, popt, lo, hi):
+            side = _at_bound(float(p), float(l), float(h))
+            if side:
+                return failed(name, names, f"{pname} = {p:.6g} at its {side} bound "
+                              f"[{l:.6g}, {h:.6g}]: the data do not constrain the law", n)
+    with np.errstate(all="ignore"):
+        r2 = _r2(y, model(x, *popt))
+    return popt, pcov, r2
+
+
+def _result(name: str, names: Sequence[str], popt: np.ndarray, pcov: np.ndarray, n: int,
+            r2: float, derived: dict[str, tuple[float, float]] | None = None,
+            **extra: Any) -> FitResult:
+    """Successful FitResult from popt/pcov, plus ``derived`` {name: (value, std)}."""
+    params = {p: float(v) for p, v in zip(names, popt)}
+    stds = {p: float(s) for p, s in zip(names, np.sqrt(np.diag(pcov)))}
+    for p, (v, s) in (derived or {}).items():
+        params[p], stds[p] = float(v), float(s)
+    extra.setdefault("space", "linear")
+    extra["n_free"] = len(names)
+    extra["covariance"] = np.asarray(pcov).tolist()
+    return FitResult(name=name, params=params, stds=stds, converged=True, message="",
+                     n_points=int(n), r2=float(r2), extra=extra)
+
+
+def _drop_bad_sigma(arrays: tuple[np.ndarray | None, ...]) -> tuple[np.ndarray | None, ...]:
+    """Drop points whose error (last array) is not > 0."""
+    sigma = arrays[-1]
+    if sigma is None:
+        return arrays
+    keep = sigma > 0
+    return tuple(a[keep] if a is not None else None for a in arrays)
+
+
+def _proportional(name: str, pname: str, x: np.ndarray, y: np.ndarray,
+                  sigma: np.ndarray | None = None, **extra: Any) -> FitResult:
+    """Fit y = p x (one parameter, through the origin)."""
+    if y.size and np.all(x == 0):
+        return failed(name, [pname], "all abscissae are zero", y.size)
+    p0 = [float(np.sum(x * y) / np.sum(x * x))] if y.size and np.sum(x * x) > 0 else [1.0]
+    out = _curve_fit(name, lambda x, p: p * x, x, y, p0, [pname], sigma=sigma)
+    if isinstance(out, FitResult):
+        return out
+    return _result(name, [pname], *out[:2], y.size, out[2], **extra)
+
+
+# --------------------------------------------------------------------------------------------
+# Eq. 1: flow rule h_stop(theta)
+# --------------------------------------------------------------------------------------------
+
+
+def flow_rule_tan(h_over_d: Any, theta1_deg: float, theta2_deg: float, L: float) -> np.ndarray:
+    """tan(theta) on the flow line at deposit height h/d, Eq. 1.
+
+    tan θ = tan θ1 + (tan θ2 − tan θ1) exp(−h_stop/(L d)).
+    """
+    t1, t2 = math.tan(math.radians(theta1_deg)), math.tan(math.radians(theta2_deg))
+    return t1 + (t2 - t1) * np.exp(-_values(h_over_d) / L)
+
+
+def flow_rule_hstop(theta_deg: Any, theta1_deg: float, theta2_deg: float, L: float) -> np.ndarray:
+    """Deposit height h_stop/d at angle theta (degrees), Eq. 1 solved for h_stop.
+
+    h_stop/d = L ln[(tan θ2 − tan θ1)/(tan θ − tan θ1)]; NaN for θ <= θ1 (h_stop diverges).
+    """
+    t = np.tan(np.radians(_values(theta_deg)))
+    t1, t2 = np.tan(np.radians(theta1_deg)), np.tan(np.radians(theta2_deg))
+    with np.errstate(all="ignore"):
+        return np.where(t > t1, L * np.log((t2 - t1) / (t - t1)), np.nan)
+
+
+def _flow_rule_p0(theta: np.ndarray, h: np.ndarray, w: np.ndarray) -> tuple[float, float, float]:
+    """Grid over (θ1, θ2) with L in closed form (h is linear in L): the best starting point."""
+    tmin, tmax = float(theta.min()), float(theta.max())
+    th1 = np.linspace(max(0.05, tmin - 15.0), tmin - 0.02, 40)[:, None, None]
+    th2 = np.linspace(tmax + 0.02, min(89.5, tmax + 25.0), 40)[None, :, None]
+    t, t1, t2 = (np.tan(np.radians(a)) for a in (theta[None, None, :], th1, th2))
+    g = np.log((t2 - t1) / (t - t1))  # h_stop/d for L = 1; finite since θ1 < θ < θ2
+    L = np.sum(w * g * h, axis=-1) / np.sum(w * g * g, axis=-1)
+    ssr = np.sum(w * (h - L[..., None] * g) ** 2, axis=-1)
+    ssr = np.where(L > 0, ssr, np.inf)
+    i, j = np.unravel_index(np.argmin(ssr), ssr.shape)
+    if not np.isfinite(ssr[i, j]):
+        return tmin - 1.0, tmax + 1.0, math.nan
+    return float(th1[i, 0, 0]), float(th2[0, j, 0]), float(L[i, j])
+
+
+@_never_raises("Eq. 1 flow rule", ["theta1_deg", "theta2_deg", "L"])
+def fit_flow_rule(theta_deg: Any, h_stop_over_d: Any, h_err_over_d: Any = None) -> FitResult:
+    """Fit Pouliquen's flow rule, Eq. 1, to deposit heights.
+
+    The law is fitted in the form solved for the measured quantity,
+    h_stop/d = L ln[(tan θ2 − tan θ1)/(tan θ − tan θ1)], by nonlinear least squares on h_stop
+    (weighted by ``h_err_over_d`` when given), with θ1 in (0°, min θ) and θ2 in (max θ, 89°) so
+    that every point lies between the divergence and the vanishing angle; a parameter ending
+    on one of these bounds (data not shaped like Eq. 1) is a failure. Points with
+    h_stop <= 0 (no deposit: the pile flows away) are dropped. The start is the best point of
+    a (θ1, θ2) grid with L in closed form.
+
+    Parameters
+    ----------
+    theta_deg : array_like
+        Tilt angles θ_i (degrees).
+    h_stop_over_d : array_like
+        Deposit heights h_stop_i/d.
+    h_err_over_d : array_like, optional
+        Uncertainties of h_stop_i/d (relative weights).
+
+    Returns
+    -------
+    FitResult
+        ``theta1_deg``, ``theta2_deg`` (degrees) and ``L`` (in units of d).
+    """
+    name, names = "Eq. 1 flow rule", ["theta1_deg", "theta2_deg", "L"]
+    theta, h, err = _finite(theta_deg, h_stop_over_d, h_err_over_d)
+    keep = h > 0
+    theta, h, err = theta[keep], h[keep], (err[keep] if err is not None else None)
+    theta, h, err = _drop_bad_sigma((theta, h, err))
+    n = h.size
+    if n <= len(names):
+        return failed(name, names, f"too few points: {n} finite point(s) with h_stop > 0 "
+                      f"for 3 parameters, need at least 4", n)
+    if np.ptp(theta) == 0:
+        return failed(name, names, "all points at the same angle", n)
+    w = np.ones_like(h) if err is None else 1.0 / err**2
+    p0 = _flow_rule_p0(theta, h, w)
+    if not math.isfinite(p0[2]) or p0[2] <= 0:
+        return failed(name, names, "no flow-rule curve with L > 0 reaches the data "
+                      "(h_stop must decrease with θ)", n)
+    bounds = ([0.0, float(theta.max()), 0.0], [float(theta.min()), 89.0, np.inf])
+    out = _curve_fit(name, flow_rule_hstop, theta, h, p0, names, sigma=err, bounds=bounds)
+    if isinstance(out, FitResult):
+        return out
+    return _result(name, names, *out[:2], n, out[2], weighted=err is not None)
+
+
+# --------------------------------------------------------------------------------------------
+# Eq. 2: packing fraction against tilt
+# --------------------------------------------------------------------------------------------
+
+
+@_never_raises("Eq. 2 packing fraction", ["c3D"])
+def fit_packing_fraction(theta_deg: Any, phi: Any, theta_c_deg: float,
+                         phi_max: float = PHI_MAX, phi_err: Any = None) -> FitResult:
+    """Fit c3D of Eq. 2, φ(θ) = φ_max − c3D (θ − θc), with φ_max imposed.
+
+    Linear least squares of (φ_max − φ) against (θ − θc) through the origin.
+
+    Parameters
+    ----------
+    theta_deg : array_like
+        Tilt angles (degrees).
+    phi : array_like
+        Bulk packing fractions.
+    theta_c_deg : float
+        Critical angle θc (degrees), θ1 of the vibration-free flow rule.
+    phi_max : float
+        Imposed maximum packing fraction (paper: 0.595).
+    phi_err : array_like, optional
+        Uncertainties of φ (relative weights).
+
+    Returns
+    -------
+    FitResult
+        ``c3D`` in units of 1/degree.
+    """
+    name = "Eq. 2 packing fraction"
+    theta, p, err = _drop_bad_sigma(_finite(theta_deg, phi, phi_err))
+    return _proportional(name, "c3D", theta - theta_c_deg, phi_max - p, sigma=err,
+                         phi_max=phi_max, theta_c_deg=theta_c_deg)
+
+
+# --------------------------------------------------------------------------------------------
+# Eq. 4: Bagnold and linear velocity profiles
+# --------------------------------------------------------------------------------------------
+
+
+def bagnold_profile(z: Any, a: float, h: float) -> np.ndarray:
+    """Bagnold velocity profile, Eq. 4: v(z) = a [h^{3/2} − (h − z)^{3/2}].
+
+    Above the free surface (z > h) the profile is continued flat, v = a h^{3/2}.
+    """
+    return a * (h**1.5 - np.clip(h - _values(z), 0.0, None) ** 1.5)
+
+
+@_never_raises("Eq. 4 Bagnold profile", ["a_bagnold"])
+def fit_bagnold(z: Any, v: Any, h: float, v_err: Any = None) -> FitResult:
+    """Fit the amplitude of the Bagnold profile, Eq. 4, with the free-surface height imposed.
+
+    v(z) = a [h^{3/2} − (h − z)^{3/2}] is linear in a; ``h`` is the measured free-surface
+    height (not fitted). Use any consistent units, e.g. z/d and v/sqrt(gd); then a has units
+    of v/z^{3/2}.
+
+    Parameters
+    ----------
+    z : array_like
+        Heights above the bed.
+    v : array_like
+        Mean flow velocity at z.
+    h : float
+        Free-surface height, same unit as z.
+    v_err : array_like, optional
+        Uncertainties of v (relative weights).
+
+    Returns
+    -------
+    FitResult
+        ``a_bagnold``.
+    """
+    name = "Eq. 4 Bagnold profile"
+    if not (np.isfinite(h) and h > 0):
+        return failed(name, ["a_bagnold"], f"free-surface height h = {h!r} must be > 0")
+    zz, vv, err = _drop_bad_sigma(_finite(z, v, v_err))
+    shape = bagnold_profile(zz, 1.0, h)
+    return _proportional(name, "a_bagnold", shape, vv, sigma=err, h=float(h))
+
+
+@_never_raises("Eq. 4 alternative: linear profile", ["b_linear", "v0_linear"])
+def fit_linear_profile(z: Any, v: Any, offset: bool = True, v_err: Any = None) -> FitResult:
+    """Fit a linear velocity profile v = b z (+ v0), the thin-pile alternative to Eq. 4.
+
+    With ``offset=True`` (default) a slip velocity v0 at z = 0 is fitted as well, because DEM
+    profiles above a rough bed of fixed beads need not vanish exactly at the chosen z origin;
+    compare with :func:`better_profile`, which accounts for the extra parameter.
+
+    Parameters
+    ----------
+    z, v : array_like
+        Heights and velocities.
+    offset : bool
+        Fit v0 too (two parameters) or force v(0) = 0.
+    v_err : array_like, optional
+        Uncertainties of v (relative weights).
+
+    Returns
+    -------
+    FitResult
+        ``b_linear`` (and ``v0_linear``).
+    """
+    name = "Eq. 4 alternative: linear profile"
+    zz, vv, err = _drop_bad_sigma(_finite(z, v, v_err))
+    if not offset:
+        return _proportional(name, "b_linear", zz, vv, sigma=err, offset=False)
+    names = ["b_linear", "v0_linear"]
+    if zz.size and np.ptp(zz) == 0:
+        return failed(name, names, "all points at the same height", zz.size)
+    out = _curve_fit(name, lambda z, b, v0: b * z + v0, zz, vv, [1.0, 0.0], names, sigma=err)
+    if isinstance(out, FitResult):
+        return out
+    return _result(name, names, *out[:2], zz.size, out[2], offset=True)
+
+
+def better_profile(bagnold: FitResult, linear: FitResult) -> str:
+    """Which of a Bagnold (Eq. 4) and a linear fit describes the profile better.
+
+    Compares adjusted R^2 (so a two-parameter linear fit is not favoured for its extra
+    parameter). Returns ``"bagnold"``, ``"linear"``, or ``"none"`` if both fits failed; a
+    failed fit loses against a converged one.
+    """
+    rb, rl = bagnold.r2_adjusted, linear.r2_adjusted
+    if not np.isfinite(rb) and not np.isfinite(rl):
+        return "none"
+    if not np.isfinite(rl):
+        return "bagnold"
+    if not np.isfinite(rb):
+        return "linear"
+    return "bagnold" if rb >= rl else "linear"
+
+
+# --------------------------------------------------------------------------------------------
+# Eqs. 5 and 6: Froude-number scalings
+# --------------------------------------------------------------------------------------------
+
+
+def h_stop_eff(h_stop_nv: Any, d_over_lambda: float) -> Any:
+    """Effective stopping height of Eq. 6, h_stop^eff = h_stop_NV × d/λ."""
+    return h_stop_nv * d_over_lambda
+
+
+@_never_raises("Eq. 5 Pouliquen scaling", ["beta_pouliquen"])
+def fit_pouliquen(h_over_h_stop: Any, froude: Any) -> FitResult:
+    """Fit Pouliquen's scaling, Eq. 5, Fr = v/sqrt(gh) = β h/h_stop (through the origin).
+
+    Returns
+    -------
+    FitResult
+        ``beta_pouliquen``.
+    """
+    x, y = _finite(h_over_h_stop, froude)
+    return _proportional("Eq. 5 Pouliquen scaling", "beta_pouliquen", x, y)
+
+
+@_never_raises("Eq. 6 surface Froude", ["c_surface"])
+def fit_froude_surface(h_over_h_stop_eff: Any, surface_froude: Any) -> FitResult:
+    """Fit the surface form of Eq. 6, v_s/sqrt(gh) = c (h/h_stop^eff − 1) (Fig. 7).
+
+    One-parameter least squares through (h/h_stop^eff, Fr_s) = (1, 0).
+
+    Returns
+    -------
+    FitResult
+        ``c_surface``.
+    """
+    x, y = _finite(h_over_h_stop_eff, surface_froude)
+    return _proportional("Eq. 6 surface Froude", "c_surface", x - 1.0, y)
+
+
+@_never_raises("Eq. 6 Froude (direct)", ["beta_tilde_direct"])
+def fit_beta_tilde(h_over_h_stop_eff: Any, froude: Any) -> FitResult:
+    """Direct fit of Eq. 6, Fr = v/sqrt(gh) = β̃ (h/h_stop^eff − 1), on the mean velocity.
+
+    Returns
+    -------
+    FitResult
+        ``beta_tilde_direct``.
+    """
+    x, y = _finite(h_over_h_stop_eff, froude)
+    return _proportional("Eq. 6 Froude (direct)", "beta_tilde_direct", x - 1.0, y)
+
+
+@_never_raises("Eq. 6 velocity ratio <v/v_s>", ["v_over_vs"])
+def fit_velocity_ratio(v_mean: Any, v_surface: Any) -> FitResult:
+    """Mean ratio <v/v_s> of depth-averaged to surface velocity (Fig. 7 inset).
+
+    The value is the arithmetic mean of the per-run ratios; its std is the standard error of
+    that mean (sample std / sqrt(n)); the sample std itself is in ``extra["spread"]``.
+
+    Returns
+    -------
+    FitResult
+        ``v_over_vs``.
+    """
+    name = "Eq. 6 velocity ratio <v/v_s>"
+    v, vs = _finite(v_mean, v_surface)
+    keep = vs != 0
+    r = v[keep] / vs[keep]
+    n = r.size
+    if n < 2:
+        return failed(name, ["v_over_vs"], f"too few points: {n} finite ratio(s), need at "
+                      "least 2 for an uncertainty", n)
+    spread = float(np.std(r, ddof=1))
+    return FitResult(name=name, params={"v_over_vs": float(np.mean(r))},
+                     stds={"v_over_vs": spread / math.sqrt(n)}, converged=True, n_points=n,
+                     extra={"spread": spread, "space": "linear", "n_free": 1})
+
+
+@_never_raises("Eq. 6 Froude (c x <v/v_s>)", ["beta_tilde"])
+def beta_tilde_from_surface(surface: FitResult, ratio: FitResult) -> FitResult:
+    """β̃ = c × <v/v_s>, as the paper obtains β̃_simu (Section 3.2.2).
+
+    The std propagates both (independent) uncertainties:
+    σ² = (<v/v_s> σ_c)² + (c σ_ratio)².
+
+    Parameters
+    ----------
+    surface : FitResult
+        From :func:`fit_froude_surface`.
+    ratio : FitResult
+        From :func:`fit_velocity_ratio`.
+
+    Returns
+    -------
+    FitResult
+        ``beta_tilde``.
+    """
+    name = "Eq. 6 Froude (c x <v/v_s>)"
+    n = min(surface.n_points, ratio.n_points)
+    if not surface.converged or not ratio.converged:
+        why = "; ".join(f"{f.name}: {f.message}" for f in (surface, ratio) if not f.converged)
+        return failed(name, ["beta_tilde"], f"input fit failed ({why})", n)
+    c, sc = surface.value("c_surface"), surface.std("c_surface")
+    r, sr = ratio.value("v_over_vs"), ratio.std("v_over_vs")
+    return FitResult(name=name, params={"beta_tilde": c * r},
+                     stds={"beta_tilde": math.hypot(r * sc, c * sr)}, converged=True,
+                     n_points=n, r2=surface.r2,
+                     extra={"c_surface": c, "v_over_vs": r, "space": "linear", "n_free": 1,
+                            "n_points_surface": surface.n_points,
+                            "n_points_ratio": ratio.n_points})
+
+
+# --------------------------------------------------------------------------------------------
+# Fig. 6: critical relative acceleration Gamma_c
+# --------------------------------------------------------------------------------------------
+
+
+@_never_raises("Fig. 6 critical relative acceleration", ["h0_over_d", "Gamma_c"])
+def fit_gamma_c(gamma: Any, h_stop_over_d: Any, h_err_over_d: Any = None) -> FitResult:
+    """Critical relative acceleration Γc where h_stop vanishes at fixed θ/θc (Fig. 6).
+
+    Fits h_stop = h0 (1 − Γ/Γc) as the straight line h_stop = h0 − s Γ (weighted by
+    ``h_err_over_d`` when given) and reports Γc = h0/s with the delta-method std
+    σ²(Γc) = Γc² [σ²(h0)/h0² + σ²(s)/s² − 2 cov(h0, s)/(h0 s)]. Points with h_stop <= 0 (the
+    deposit has already vanished) are dropped, since the straight line holds only up to Γc.
+    Select the points at θ/θc = 1.05 before calling.
+
+    Parameters
+    ----------
+    gamma : array_like
+        Relative accelerations Γ_i.
+    h_stop_over_d : array_like
+        Deposit heights h_stop_i/d at the same θ.
+    h_err_over_d : array_like, optional
+        Their uncertainties (relative weights).
+
+    Returns
+    -------
+    FitResult
+        ``h0_over_d`` (h_stop/d at Γ = 0) and ``Gamma_c``; the slope in ``extra["slope"]``.
+    """
+    name, names = "Fig. 6 critical relative acceleration", ["h0_over_d", "Gamma_c"]
+    g, h, err = _finite(gamma, h_stop_over_d, h_err_over_d)
+    keep = h > 0
+    g, h, err = _drop_bad_sigma((g[keep], h[keep], err[keep] if err is not None else None))
+    if g.size and np.ptp(g) == 0:
+        return failed(name, names, "all points at the same Γ", g.size)
+    out = _curve_fit(name, lambda x, h0, s: h0 - s * x, g, h, [float(np.mean(h)) if h.size
+                     else 1.0, 0.0], ["h0_over_d", "slope"], sigma=err)
+    if isinstance(out, FitResult):
+        return failed(name, names, out.message, out.n_points)
+    (h0, s), pcov, r2 = out
+    if not (h0 > 0 and s > 0):
+        return failed(name, names, f"h_stop does not decrease towards zero with Γ (h0 = "
+                      f"{h0:.4g}, slope = {-s:.4g}): Γc is unreachable", g.size)
+    gc = h0 / s
+    rel2 = pcov[0, 0] / h0**2 + pcov[1, 1] / s**2 - 2 * pcov[0, 1] / (h0 * s)
+    res = _result(name, ["h0_over_d"], [h0], pcov[:1, :1], g.size, r2,
+                  derived={"Gamma_c": (gc, gc * math.sqrt(max(rel2, 0.0)))},
+                  slope=float(-s), slope_std=float(math.sqrt(pcov[1, 1])))
+    res.extra.update(n_free=2, covariance_h0_slope=np.asarray(pcov).tolist())
+    return res
+
+
+# --------------------------------------------------------------------------------------------
+# Eq. 7: exponential velocity profile
+# --------------------------------------------------------------------------------------------
+
+
+def exponential_profile(z_over_d: Any, vs_over_sqrt_gd: float, xi_over_d: float,
+                        H_over_d: float) -> np.ndarray:
+    """Exponential velocity profile of Eq. 7 (Staron et al.), in units of sqrt(gd).
+
+    v(z)/sqrt(gd) = (v_s/sqrt(gd)) / (1 − exp(−H/ξ)) [1 − exp(−z/ξ)], so v(H) = v_s.
+    """
+    z = _values(z_over_d)
+    return vs_over_sqrt_gd * -np.expm1(-z / xi_over_d) / -np.expm1(-H_over_d / xi_over_d)
+
+
+@_never_raises("Eq. 7 exponential profile", ["vs_over_sqrt_gd", "xi_over_d"])
+def fit_exponential_profile(z_over_d: Any, v_over_sqrt_gd: Any, H_over_d: float,
+                            v_err: Any = None) -> FitResult:
+    """Fit the exponential profile, Eq. 7, with the pile height H imposed.
+
+    Nonlinear least squares in z/d and v/sqrt(gd), with ξ/d in (1e-3, 100 H/d): a fit that
+    runs to the upper bound means the profile is linear (not exponential), one at the lower
+    bound a step; both are reported as failures. The start is the best ξ of a logarithmic
+    grid with v_s in closed form.
+
+    Parameters
+    ----------
+    z_over_d : array_like
+        Heights above the bed, z/d.
+    v_over_sqrt_gd : array_like
+        Velocities v/sqrt(gd).
+    H_over_d : float
+        Pile height H/d (v_s = v(H)).
+    v_err : array_like, optional
+        Velocity uncertainties (relative weights).
+
+    Returns
+    -------
+    FitResult
+        ``vs_over_sqrt_gd`` and ``xi_over_d``.
+    """
+    name, names = "Eq. 7 exponential profile", ["vs_over_sqrt_gd", "xi_over_d"]
+    if not (np.isfinite(H_over_d) and H_over_d > 0):
+        return failed(name, names, f"pile height H/d = {H_over_d!r} must be > 0")
+    z, v, err = _drop_bad_sigma(_finite(z_over_d, v_over_sqrt_gd, v_err))
+    if z.size <= 2:
+        return failed(name, names, f"too few points: {z.size} finite point(s) for 2 "
+                      "parameters, need at least 3", z.size)
+    lo, hi = 1e-3, 100.0 * H_over_d
+    w = np.ones_like(v) if err is None else 1.0 / err**2
+    best = (math.inf, 1.0, H_over_d / 3)
+    for xi in np.geomspace(lo * 10, hi / 10, 80):
+        g = exponential_profile(z, 1.0, xi, H_over_d)
+        vs = float(np.sum(w * g * v) / np.sum(w * g * g))
+        ssr = float(np.sum(w * (v - vs * g) ** 2))
+        if ssr < best[0]:
+            best = (ssr, vs, float(xi))
+
+    def model(z, vs, xi):
+        return exponential_profile(z, vs, xi, H_over_d)
+
+    out = _curve_fit(name, model, z, v, best[1:], names, sigma=err,
+                     bounds=([-np.inf, lo], [np.inf, hi]))
+    if isinstance(out, FitResult):
+        return out
+    return _result(name, names, *out[:2], z.size, out[2], H_over_d=float(H_over_d))
+
+
+def exponential_profile_slip(z_over_d: Any, v0_over_sqrt_gd: float, vs_over_sqrt_gd: float,
+                             xi_over_d: float, H_over_d: float) -> np.ndarray:
+    """Eq. 7 with a slip velocity v0 at the bed: v = v0 + (v_s − v0) (1 − e^{−z/ξ})/(1 − e^{−H/ξ}).
+
+    v0 = 0 is the paper's Eq. 7; v(H) = v_s either way.
+    """
+    z = _values(z_over_d)
+    return v0_over_sqrt_gd + (vs_over_sqrt_gd - v0_over_sqrt_gd) * (
+        -np.expm1(-z / xi_over_d) / -np.expm1(-H_over_d / xi_over_d))
+
+
+@_never_raises("Eq. 7 exponential profile with slip",
+               ["v0_slip_over_sqrt_gd", "vs_slip_over_sqrt_gd", "xi_slip_over_d"])
+def fit_exponential_profile_slip(z_over_d: Any, v_over_sqrt_gd: Any, H_over_d: float,
+                                 v_err: Any = None) -> FitResult:
+    """Fit Eq. 7 with a slip velocity at the bed (:func:`exponential_profile_slip`).
+
+    The paper's Eq. 7 forces v(0) = 0; beads rolling over the tops of the bed spheres need
+    not. Same bounds and start as :func:`fit_exponential_profile` (the no-slip ξ), v0 free.
+
+    Returns
+    -------
+    FitResult
+        ``v0_slip_over_sqrt_gd``, ``vs_slip_over_sqrt_gd``, ``xi_slip_over_d``.
+    """
+    name = "Eq. 7 exponential profile with slip"
+    names = ["v0_slip_over_sqrt_gd", "vs_slip_over_sqrt_gd", "xi_slip_over_d"]
+    if not (np.isfinite(H_over_d) and H_over_d > 0):
+        return failed(name, names, f"pile height H/d = {H_over_d!r} must be > 0")
+    z, v, err = _drop_bad_sigma(_finite(z_over_d, v_over_sqrt_gd, v_err))
+    if z.size <= 3:
+        return failed(name, names, f"too few points: {z.size} finite point(s) for 3 "
+                      "parameters, need at least 4", z.size)
+    lo, hi = 1e-3, 100.0 * H_over_d
+    w = np.ones_like(v) if err is None else 1.0 / err**2
+    best = (math.inf, 0.0, 1.0, H_over_d / 3)
+    for xi in np.geomspace(lo * 10, hi / 10, 80):
+        g = -np.expm1(-z / xi) / -np.expm1(-H_over_d / xi)
+        A = np.stack([1.0 - g, g], axis=1) * np.sqrt(w)[:, None]
+        coef, *_ = np.linalg.lstsq(A, v * np.sqrt(w), rcond=None)
+        ssr = float(np.sum((A @ coef - v * np.sqrt(w)) ** 2))
+        if ssr < best[0]:
+            best = (ssr, float(coef[0]), float(coef[1]), float(xi))
+
+    def model(z, v0, vs, xi):
+        return exponential_profile_slip(z, v0, vs, xi, H_over_d)
+
+    out = _curve_fit(name, model, z, v, best[1:], names, sigma=err,
+                     bounds=([-np.inf, -np.inf, lo], [np.inf, np.inf, hi]))
+    if isinstance(out, FitResult):
+        return out
+    return _result(name, names, *out[:2], z.size, out[2], H_over_d=float(H_over_d))
+
+
+# --------------------------------------------------------------------------------------------
+# Eq. 9: shear rate against granular temperature
+# --------------------------------------------------------------------------------------------
+
+
+@_never_raises("Eq. 9 shear rate vs temperature", ["alpha", "beta"])
+def fit_shear_rate_temperature(T_over_gd: Any, shear_rate: Any,
+                               method: str = "loglog") -> FitResult:
+    """Fit Eq. 9, γ̇ sqrt(d/g) = α (T/(gd))^β, over many (z, run) points (Fig. 11).
+
+    Only points with both values > 0 are used (``extra["n_dropped"]`` counts the others).
+    ``method="loglog"`` (default) is linear least squares of ln γ̇ on ln T, which weighs the
+    several decades of Fig. 11 evenly; α = exp(intercept) with σ_α = α σ_intercept, and R² is
+    in log space. ``method="nonlinear"`` fits the power law to the raw values, started from
+    the log-log solution (dominated by the largest shear rates).
+
+    Parameters
+    ----------
+    T_over_gd : array_like
+        Granular temperatures T/(gd).
+    shear_rate : array_like
+        Shear rates γ̇ sqrt(d/g).
+    method : {"loglog", "nonlinear"}
+
+    Returns
+    -------
+    FitResult
+        ``alpha`` and ``beta``.
+    """
+    name, names = f"Eq. 9 shear rate vs temperature ({method})", ["alpha", "beta"]
+    if method not in ("loglog", "nonlinear"):
+        return failed(name, names, f"method = {method!r} is not one of 'loglog', 'nonlinear'")
+    t, s = _finite(T_over_gd, shear_rate)
+    keep = (t > 0) & (s > 0)
+    n_dropped = int(t.size - keep.sum())
+    t, s = t[keep], s[keep]
+    if t.size and np.ptp(t) == 0:
+        return failed(name, names, "all points at the same temperature", t.size)
+    out = _curve_fit(name, lambda x, c, b: c + b * x, np.log(t), np.log(s), [0.0, 1.0],
+                     ["ln_alpha", "beta"])
+    if isinstance(out, FitResult):
+        return failed(name, names, out.message, out.n_points, n_dropped=n_dropped)
+    (lna, beta), pcov, r2 = out
+    if method == "loglog":
+        alpha = math.exp(lna)
+        res = _result(name, [], [], np.zeros((0, 0)), t.size, r2,
+                      derived={"alpha": (alpha, alpha * math.sqrt(pcov[0, 0])),
+                               "beta": (beta, math.sqrt(pcov[1, 1]))},
+                      space="log", method=method, n_dropped=n_dropped)
+        res.extra.update(n_free=2, covariance_ln_alpha_beta=np.asarray(pcov).tolist())
+        return res
+    out = _curve_fit(name, lambda x, a, b: a * x**b, t, s, [math.exp(lna), beta], names,
+                     bounds=([0.0, -np.inf], [np.inf, np.inf]))
+    if isinstance(out, FitResult):
+        return failed(name, names, out.message, out.n_points, n_dropped=n_dropped)
+    return _result(name, names, *out[:2], t.size, out[2], method=method, n_dropped=n_dropped)
+
+
+# --------------------------------------------------------------------------------------------
+# Eq. 10: temperature decay length
+# --------------------------------------------------------------------------------------------
+
+
+def _window(z: np.ndarray, z_window: tuple[float | None, float | None] | None) -> np.ndarray:
+    if z_window is None:
+        return np.ones(z.shape, dtype=bool)
+    lo, hi = z_window
+    lo = -np.inf if lo is None else lo
+    hi = np.inf if hi is None else hi
+    return (z >= lo) & (z <= hi)
+
+
+@_never_raises("Eq. 10 temperature decay", ["T0_over_Tmax", "ell_over_d"])
+def fit_temperature_decay(z_over_d: Any, T: Any,
+                          z_window: tuple[float | None, float | None] | None = None) -> FitResult:
+    """Fit Eq. 10, T(z)/T_max = A exp(−z/ℓ) with ℓ = βξ, away from the boundaries (Fig. 12).
+
+    T is normalised by its largest finite value over the whole profile; the fit is linear
+    least squares of ln(T/T_max) = ln A − z/ℓ (in log space, since T decays over decades),
+    restricted to ``z_window`` = (z_min, z_max) in z/d (either end may be None) and to T > 0.
+    With z in units of d, ℓ is ℓ/d; ξ/d = ℓ/(βd) for the β of Eq. 9.
+
+    Parameters
+    ----------
+    z_over_d : array_like
+        Heights z/d.
+    T : array_like
+        Granular temperature (any unit; it is normalised).
+    z_window : (float or None, float or None), optional
+        Range of z/d to fit, excluding the bed and free-surface layers.
+
+    Returns
+    -------
+    FitResult
+        ``T0_over_Tmax`` (the prefactor A) and ``ell_over_d``.
+    """
+    name, names = "Eq. 10 temperature decay", ["T0_over_Tmax", "ell_over_d"]
+    z, t = _finite(z_over_d, T)
+    if not t.size or not np.any(t > 0):
+        return failed(name, names, "no finite positive temperature", 0)
+    t = t / t.max()
+    keep = _window(z, z_window) & (t > 0)
+    z, t = z[keep], t[keep]
+    if z.size and np.ptp(z) == 0:
+        return failed(name, names, "all points at the same height", z.size)
+    out = _curve_fit(name, lambda x, c, m: c + m * x, z, np.log(t), [0.0, -0.1],
+                     ["ln_A", "slope"])
+    if isinstance(out, FitResult):
+        return failed(name, names, out.message, out.n_points, z_window=z_window)
+    (lna, m), pcov, r2 = out
+    if not m < 0:
+        return failed(name, names, f"temperature does not decay with z in the window "
+                      f"(slope of ln T = {m:.4g})", z.size, z_window=z_window)
+    A, ell = math.exp(lna), -1.0 / m
+    res = _result(name, [], [], np.zeros((0, 0)), z.size, r2,
+                  derived={"T0_over_Tmax": (A, A * math.sqrt(pcov[0, 0])),
+                           "ell_over_d": (ell, ell**2 * math.sqrt(pcov[1, 1]))},
+                  space="log", z_window=z_window)
+    res.extra.update(n_free=2, covariance_ln_A_slope=np.asarray(pcov).tolist())
+    return res
+
+
+# --------------------------------------------------------------------------------------------
+# Eq. 12: envelope of the transverse velocity
+# --------------------------------------------------------------------------------------------
+
+
+def vy_envelope(vy: Any, method: str = "rms", phase_dim: str = "phase") -> Any:
+    """Amplitude envelope of a phase-resolved transverse velocity v_y(phase, z) (Fig. 13b).
+
+    ``method="rms"`` (default): sqrt(2 <v_y²>_phase), the exact amplitude f(z) of Eq. 11
+    for a sinusoid sampled at equally spaced phases (even only 4 per period, as the paper's
+    T/4 output), and less noisy than a maximum. ``method="max"``: max |v_y| over phases, what
+    a superposition plot shows; it underestimates f(z) for coarse phase sampling. Noise of
+    variance σ² biases both upwards where f(z) is small: rms gives sqrt(f² + 2σ²), max the
+    largest of the noisy samples (worse with more phases), which flattens the tail and
+    lowers κ; restrict the fit with ``z_window`` to where the envelope is above the noise.
+
+    Parameters
+    ----------
+    vy : xarray.DataArray or array_like
+        DataArray with a ``phase_dim`` dimension, or numpy array with phases along axis 0.
+    method : {"rms", "max"}
+    phase_dim : str
+        Name of the phase dimension of a DataArray.
+
+    Returns
+    -------
+    xarray.DataArray or numpy.ndarray
+        Envelope without the phase dimension (same type as the input).
+    """
+    if method not in ("rms", "max"):
+        raise ValueError(f"method = {method!r} is not one of 'rms', 'max'")
+    if hasattr(vy, "dims"):
+        if method == "rms":
+            return np.sqrt(2.0 * (vy**2).mean(phase_dim, skipna=True))
+        return abs(vy).max(phase_dim, skipna=True)
+    a = _values(vy)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        if method == "rms":
+            return np.sqrt(2.0 * np.nanmean(a**2, axis=0))
+        return np.nanmax(np.abs(a), axis=0)
+
+
+def _envelope_points(vy: Any, z_over_d: Any, method: str, phase_dim: str = "phase",
+                     z_dim: str = "z") -> tuple[np.ndarray, np.ndarray] | str:
+    """(z/d, envelope of :func:`vy_envelope`) flattened, or why they cannot be had."""
+    if method not in ("rms", "max"):
+        return f"method = {method!r} is not one of 'rms', 'max'"
+    if z_over_d is None:
+        if not hasattr(vy, "coords") or z_dim not in vy.coords:
+            return f"z_over_d not given and vy has no {z_dim!r} coordinate"
+        z_over_d = vy[z_dim]
+    try:
+        env = np.ravel(_values(vy_envelope(vy, method=method, phase_dim=phase_dim)))
+    except Exception as exc:  # noqa: BLE001 -- wrong dims are reported, not raised
+        return f"cannot take the envelope: {type(exc).__name__}: {exc}"
+    z = np.ravel(_values(z_over_d))
+    if z.shape != env.shape:
+        return f"z has {z.size} values but the envelope {env.size}"
+    return z, env
+
+
+@_never_raises("Eq. 12 v_y envelope", ["gamma_vy", "kappa", "delta_over_d"])
+def fit_vy_envelope(vy: Any, z_over_d: Any = None, method: str = "rms",
+                    z_window: tuple[float | None, float | None] | None = None,
+                    phase_dim: str = "phase", z_dim: str = "z") -> FitResult:
+    """Fit the exponential envelope of Eq. 12, v_y(z)/sqrt(gd) = γ exp(−κ z/d).
+
+    The envelope is taken with :func:`vy_envelope` (``method``), then γ and κ are fitted by
+    nonlinear least squares on the envelope itself (linear space: the noise floor high in the
+    pile does not dominate, as it would in log space), started from a log-linear fit.
+    δ/d = 1/κ is the penetration depth, σ(δ/d) = σ_κ/κ².
+
+    Parameters
+    ----------
+    vy : xarray.DataArray or array_like
+        v_y/sqrt(gd) with dims (phase, z); numpy arrays have phases along axis 0.
+    z_over_d : array_like, optional
+        Heights z/d; defaults to the ``z_dim`` coordinate of a DataArray (required for numpy).
+    method : {"rms", "max"}
+        Envelope definition, see :func:`vy_envelope`.
+    z_window : (float or None, float or None), optional
+        Range of z/d fitted.
+
+    Returns
+    -------
+    FitResult
+        ``gamma_vy``, ``kappa`` and ``delta_over_d``.
+    """
+    name, names = f"Eq. 12 v_y envelope ({method})", ["gamma_vy", "kappa", "delta_over_d"]
+    points = _envelope_points(vy, z_over_d, method, phase_dim, z_dim)
+    if isinstance(points, str):
+        return failed(name, names, points)
+    z, e = _finite(*points)
+    keep = _window(z, z_window)
+    z, e = z[keep], e[keep]
+    pos = e > 0
+    if pos.sum() >= 2 and np.ptp(z[pos]) > 0:
+        m, c = np.polyfit(z[pos], np.log(e[pos]), 1)
+        p0 = [math.exp(c), max(-m, 1e-3)]
+    else:
+        p0 = [float(np.max(e)) if e.size else 1.0, 0.1]
+    out = _curve_fit(name, lambda x, g, k: g * np.exp(-k * x), z, e, p0, ["gamma_vy", "kappa"])
+    if isinstance(out, FitResult):
+        return failed(name, names, out.message, out.n_points)
+    (g, k), pcov, r2 = out
+    if not k > 0:
+        return failed(name, names, f"envelope does not decay with z (kappa = {k:.4g})", z.size)
+    return _result(name, ["gamma_vy", "kappa"], [g, k], pcov, z.size, r2,
+                   derived={"delta_over_d": (1.0 / k, math.sqrt(pcov[1, 1]) / k**2)},
+                   method=method, z_window=z_window)
+
+
+#: Eq. 12 is fitted only where the envelope exceeds this many times its noise floor
+VY_CLEAR_FACTOR = 3.0
+
+
+@_never_raises("Eq. 12 v_y envelope noise floor", ["gamma_vy_floor_fit", "kappa_floor_fit",
+                                                     "vy_floor"])
+def fit_vy_noise_floor(z_over_d: Any, envelope: Any) -> FitResult:
+    """Noise floor of a v_y envelope: env(z) = sqrt(γ² e^{−2κz} + floor²).
+
+    The phase means of v_y carry noise of their own, so the envelope of a decaying wave
+    levels off at a floor high in the pile; this three-parameter fit (linear space, all
+    points) measures that floor. A floor at zero (no noise resolved) is a converged fit with
+    ``vy_floor = 0``.
+
+    Returns
+    -------
+    FitResult
+        ``gamma_vy_floor_fit``, ``kappa_floor_fit``, ``vy_floor`` (same unit as envelope).
+    """
+    name, names = "Eq. 12 v_y envelope noise floor", ["gamma_vy_floor_fit",
+                                                       "kappa_floor_fit", "vy_floor"]
+    z, e = _finite(z_over_d, envelope)
+    pos = e > 0
+    if pos.sum() < 4 or np.ptp(z[pos]) == 0:
+        return failed(name, names, f"too few points: {int(pos.sum())} positive envelope "
+                      "value(s), need at least 4", int(pos.sum()))
+    m, c = np.polyfit(z[pos], np.log(e[pos]), 1)
+    floor0 = float(np.min(e[pos]))
+
+    def model(x, g, k, f):
+        return np.sqrt((g * np.exp(-k * x)) ** 2 + f ** 2)
+
+    kw = dict(p0=[math.exp(c), max(-m, 1e-3), 0.5 * floor0],
+              bounds=([0.0, 0.0, 0.0], [np.inf, np.inf, np.inf]))
+    try:
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            popt, pcov = curve_fit(model, z, e, max_nfev=4000, **kw)
+    except Exception as exc:  # noqa: BLE001
+        return failed(name, names, f"optimiser failed: {type(exc).__name__}: {exc}", z.size)
+    popt = np.abs(popt)
+    stds = np.sqrt(np.abs(np.diag(pcov))) if np.all(np.isfinite(pcov)) else np.full(3, np.nan)
+    with np.errstate(all="ignore"):
+        r2 = _r2(e, model(z, *popt))
+    return FitResult(name=name, params=dict(zip(names, map(float, popt))),
+                     stds=dict(zip(names, map(float, stds))), converged=True, n_points=z.size,
+                     r2=r2, extra={"space": "linear", "n_free": 3})
+
+
+def clear_of_floor(z_over_d: Any, envelope: Any, floor: float,
+                   factor: float = VY_CLEAR_FACTOR) -> np.ndarray:
+    """Mask of the points from the bottom up to the first one whose envelope falls below
+    ``factor`` × ``floor`` (the envelope "stands clear of its noise floor" there)."""
+    z, e = _values(z_over_d).ravel(), _values(envelope).ravel()
+    order = np.argsort(z)
+    keep = np.zeros(z.shape, bool)
+    for i in order:
+        if not (np.isfinite(e[i]) and e[i] > factor * floor):
+            break
+        keep[i] = True
+    return keep
+
+
+@_never_raises("Eq. 12 v_y envelope", ["gamma_vy", "kappa", "delta_over_d"])
+def fit_vy_envelope_clear(vy: Any, z_over_d: Any = None, method: str = "rms",
+                          factor: float = VY_CLEAR_FACTOR) -> FitResult:
+    """Eq. 12 only where the envelope stands clear of its noise floor.
+
+    The envelope (:func:`vy_envelope`) levels off at the noise of the phase means,
+    env = sqrt(f(z)² + floor²); the floor comes from :func:`fit_vy_noise_floor` on the whole
+    envelope. Eq. 12, γ exp(−κ z/d), is then fitted (linear space, as
+    :func:`fit_vy_envelope`) to sqrt(env² − floor²) on the points from the bed up to the
+    first one below ``factor`` × floor. Without a resolved floor every point is used.
+    ``extra``: ``vy_floor``, ``z_window`` (the z/d range fitted), ``clear_factor``,
+    ``n_below_floor``.
+
+    Parameters
+    ----------
+    vy : xarray.DataArray or array_like
+        v_y/sqrt(gd) with dims (phase, z); numpy arrays have phases along axis 0.
+    z_over_d : array_like, optional
+        Heights z/d (default: the DataArray's ``z`` coordinate).
+    method : {"rms", "max"}
+    factor : float
+        How far above the floor the envelope must stand.
+
+    Returns
+    -------
+    FitResult
+        ``gamma_vy``, ``kappa`` and ``delta_over_d``.
+    """
+    name, names = f"Eq. 12 v_y envelope ({method})", ["gamma_vy", "kappa", "delta_over_d"]
+    points = _envelope_points(vy, z_over_d, method)
+    if isinstance(points, str):
+        return failed(name, names, points)
+    z, env = _finite(*points)
+    nf = fit_vy_noise_floor(z, env)
+    floor = nf.value("vy_floor") if nf.converged else 0.0
+    keep = clear_of_floor(z, env, floor, factor) if floor > 0 else np.ones(z.shape, bool)
+    info = {"vy_floor": float(floor), "clear_factor": float(factor),
+            "n_below_floor": int(z.size - keep.sum()), "method": method}
+    if keep.sum() < 3:
+        return failed(name, names, f"the envelope stands clear of {factor:g} x its noise "
+                      f"floor ({floor:.3g}) at {int(keep.sum())} point(s), need at least 3",
+                      int(keep.sum()), **info)
+    zk = z[keep]
+    ek = np.sqrt(np.clip(env[keep] ** 2 - floor ** 2, 0.0, None))
+    info["z_window"] = [float(zk.min()), float(zk.max())]
+    pos = ek > 0
+    if pos.sum() >= 2 and np.ptp(zk[pos]) > 0:
+        m, c = np.polyfit(zk[pos], np.log(ek[pos]), 1)
+        p0 = [math.exp(c), max(-m, 1e-3)]
+    else:
+        p0 = [float(np.max(ek)), 0.1]
+    out = _curve_fit(name, lambda x, g, k: g * np.exp(-k * x), zk, ek, p0, ["gamma_vy", "kappa"])
+    if isinstance(out, FitResult):
+        return failed(name, names, out.message, out.n_points, **info)
+    (g, k), pcov, r2 = out
+    if not k > 0:
+        return failed(name, names, f"envelope does not decay with z (kappa = {k:.4g})",
+                      zk.size, **info)
+    return _result(name, ["gamma_vy", "kappa"], [g, k], pcov, zk.size, r2,
+                   derived={"delta_over_d": (1.0 / k, math.sqrt(pcov[1, 1]) / k**2)}, **info)
+
+
+# --------------------------------------------------------------------------------------------
+# Fig. 10: xi/d against Gamma
+# --------------------------------------------------------------------------------------------
+
+
+@_never_raises("Fig. 10 xi/d power law in Gamma", ["xi_prefactor", "xi_exponent"])
+def fit_xi_power_law(gamma: Any, xi_over_d: Any, xi_err: Any = None) -> FitResult:
+    """Fit ξ/d = a Γ^p across runs (Fig. 10; the paper finds ξ/d ∝ 1/Γ, p ≈ −1).
+
+    Linear least squares of ln(ξ/d) on ln Γ; ``xi_err`` (absolute errors of ξ/d) weight the
+    points as σ_ln = err/ξ. Only Γ > 0 and ξ > 0 are used. σ_a = a σ(ln a); R² is in log space.
+
+    Parameters
+    ----------
+    gamma : array_like
+        Relative accelerations Γ.
+    xi_over_d : array_like
+        ξ/d (or δ/(βd)) from the profile fits.
+    xi_err : array_like, optional
+        Their uncertainties.
+
+    Returns
+    -------
+    FitResult
+        ``xi_prefactor`` (a) and ``xi_exponent`` (p).
+    """
+    name, names = "Fig. 10 xi/d power law in Gamma", ["xi_prefactor", "xi_exponent"]
+    g, xi, err = _finite(gamma, xi_over_d, xi_err)
+    keep = (g > 0) & (xi > 0)
+    g, xi, err = _drop_bad_sigma((g[keep], xi[keep], err[keep] if err is not None else None))
+    if g.size and np.ptp(g) == 0:
+        return failed(name, names, "all points at the same Γ", g.size)
+    sig = None if err is None else err / xi
+    out = _curve_fit(name, lambda x, c, p: c + p * x, np.log(g), np.log(xi), [0.0, -1.0],
+                     ["ln_a", "xi_exponent"], sigma=sig)
+    if isinstance(out, FitResult):
+        return failed(name, names, out.message, out.n_points)
+    (lna, p), pcov, r2 = out
+    a = math.exp(lna)
+    res = _result(name, [], [], np.zeros((0, 0)), g.size, r2,
+                  derived={"xi_prefactor": (a, a * math.sqrt(pcov[0, 0])),
+                           "xi_exponent": (p, math.sqrt(pcov[1, 1]))}, space="log")
+    res.extra.update(n_free=2, covariance_ln_a_p=np.asarray(pcov).tolist())
+    return res

@@ -1,0 +1,846 @@
+"""The paper's fits on the sweep dataset and the h_stop dataset (Sections 3.1-3.3).
+
+:func:`analyse` returns ``(condition, FitResult)`` pairs in the order of the paper, ready for
+:func:`granflow.analysis.fit_table.write_fits_table`; :func:`write_fits` writes them to ``fits.csv``
+and ``fits.nc``, :func:`load_fits` reads ``fits.nc`` back. Every FitResult carries
+``extra["key"]`` (which fit it is, see :data:`KEYS`) and, for per-scene fits,
+``extra["scene"]``, so figures can pick the curve they draw.
+
+Inputs
+------
+sweep : xarray.Dataset
+    From :func:`granflow.reduce.collect.collect` (dims ``scene``, ``z``, ``phase``).
+hstop : xarray.Dataset or None
+    ``results/hstop/hstop.nc``: dim ``case``; coords ``theta`` (deg), ``gamma``,
+    ``lambda_over_d``; variables ``h_stop`` (m), ``h_stop_over_d``, ``half_width_over_d``,
+    ``kind`` ("value", "upper_bound", "lower_bound", "undecided"), ``n_probes``,
+    ``simulated_time`` (s).
+    Only ``kind == "value"`` enters the fits (bounds are counted in ``extra``).
+
+Choices
+-------
+* **Unsteady scenes never enter a fit** (default ``include_unsteady=False``): a per-scene
+  fit of an unsteady scene is reported as failed, "excluded: scene not steady (<reason>)";
+  multi-scene fits list the scenes they left out in ``extra["excluded_unsteady"]`` and count
+  them in ``extra["n_excluded_unsteady"]`` (also in the message when the fit fails for lack
+  of points). With ``include_unsteady=True`` they are fitted, their conditions carry the
+  flag ``unsteady`` and multi-scene fits count them in ``extra["n_unsteady_included"]``.
+* θc is θ1 of the Γ = 0 flow-rule fit at d/λ = 1/3 (the paper's definition), only when that
+  fit converged; Eq. 2, Eqs. 5-6 and Γc fail otherwise (the paper's θc is never used).
+* h_stop_NV(θ) is that same Γ = 0 fit evaluated at the scene's θ (NaN for θ <= θ1: such
+  scenes are left out and counted); h_stop^eff = h_stop_NV × d/λ with the scene's λ.
+* Γc: the h_stop cases (kind "value", d/λ = 1/3) at the tested angle nearest to 1.05 θc,
+  if that angle is within ±0.025 of θ/θc = 1.05 (else failed, naming the nearest angle).
+* z is measured from the bottom of the flowing stack, the top of the bed spheres (the
+  paper's "z measured from the bottom of the stack"). Eqs. 4 and 7 use the bins
+  0 < z <= h with H = h (the measured free surface); Eq. 7 is fitted as the paper writes it
+  (v(0) = 0) and also with a slip velocity at the bed (``eq7_slip``, ``xi_power_slip``).
+  Eqs. 9 and 10 use the bulk bins 1 d <= z <= h − 2 d (away from the bed and the free
+  surface, "except close to the boundaries"); Eq. 9 joins T and γ̇ by z, and a scene whose
+  T and γ̇ bins do not line up there fails the fit, naming the scene (never dropped
+  silently); it uses only the points with γ̇ > 0 and T > 0 (the fit counts the rest).
+  Eq. 12 uses 0 < z <= h where the envelope stands clear of its noise floor
+  (:func:`granflow.analysis.fits.fit_vy_envelope_clear`).
+* Granular temperature: Eqs. 9 and 10 (and δ/(βd)) are fitted with both definitions,
+  ``T`` (total, about the time-mean velocity) and ``T_incoherent`` (about the
+  phase-resolved mean); conditions carry ``T=total`` / ``T=incoherent``, extras
+  ``temperature``.
+* Eqs. 5-6 (Fig. 7) take only steady, flowing (v/sqrt(gd) >= FLOWING_V_OVER_SQRT_GD) scenes
+  with h above h_stop_NV(θ); excluded scenes are counted in the extras. β̃, c and the
+  direct fit are reported for both h_stop^eff = h_stop_NV × d/λ (as Eq. 6 is written,
+  ``hstop_eff=nv_x_d_over_lambda``) and h_stop^eff = h_stop_NV (``hstop_eff=nv``); the
+  paper's 0.108 (= 0.18 × 0.6) is set beside the latter, the only reading under which it
+  agrees with Pouliquen's β = 0.136 as the paper states (on h/h_stop_NV × λ/d the same
+  flows would give β̃ ≈ 0.136 d/λ ≈ 0.045).
+* ξ/d against Γ (Fig. 10) follows the paper and leaves out N = 37500 when other N exist;
+  δ/(βd) uses β of the Eq. 9 fit (failed when that fit failed).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+import xarray as xr
+
+from granflow import __version__
+from granflow.analysis import fits
+from granflow.analysis.fit_table import table_rows, write_fits_table
+from granflow.analysis.fits import FitResult, failed
+from granflow.core.paper_values import lookup
+from granflow.core.provenance import write_dataset
+from granflow.model.scene import G
+from granflow.model.sweep import fmt
+from granflow.reduce.scaling import shear_rate_scale, temperature_scale, velocity_scale
+
+__all__ = ["KEYS", "PARAMS", "analyse", "bulk_pairs", "BinMismatchError", "TEMPERATURES",
+           "HSTOP_EFF", "flow_rule_fits", "theta_c_fit", "froude_table",
+           "scene_condition", "select", "fits_dataset", "write_fits", "load_fits",
+           "THETA_C_RATIO", "PAPER_LAMBDA_OVER_D"]
+
+THETA_C_RATIO = 1.05
+#: a gravity scene enters Eqs. 5-6 only if its mean v / sqrt(gd) reaches this (the h_stop
+#: probes' arrest threshold)
+FLOWING_V_OVER_SQRT_GD = 0.01
+#: the two h_stop^eff of Eq. 6: (condition token, factor applied to h_stop_NV)
+HSTOP_EFF = (("nv_x_d_over_lambda", "d/lambda"), ("nv", "1"))
+#: the two granular temperatures: (condition token, sweep variable)
+TEMPERATURES = (("total", "T"), ("incoherent", "T_incoherent"))
+THETA_C_RATIO_TOL = 0.025
+PAPER_LAMBDA_OVER_D = 3.0
+EQ10_BED_MARGIN_D = 1.0
+EQ10_SURFACE_MARGIN_D = 2.0
+#: Fig. 10: the paper leaves out its thinnest pile (confinement effects)
+XI_EXCLUDED_N_PAPER = (37500,)
+
+#: extra["key"] -> what the fit is
+KEYS = {
+    "eq1": "Eq. 1 flow rule per (Gamma, lambda/d), from h_stop",
+    "eq2": "Eq. 2 packing fraction against theta (gravity scenes)",
+    "phi_bulk": "mean bulk phi of the vibration-driven scenes (Fig. 8d)",
+    "eq4_bagnold": "Eq. 4 Bagnold profile per gravity scene",
+    "eq4_linear": "linear profile per gravity scene (thin-pile alternative to Eq. 4)",
+    "eq4_r2": "R^2 of the Bagnold and the linear fit per gravity scene",
+    "eq5": "Eq. 5 Pouliquen scaling",
+    "eq6_surface": "Eq. 6 surface Froude number v_s/sqrt(gh) (Fig. 7; extra hstop_eff: "
+                   "nv_x_d_over_lambda or nv)",
+    "eq6_ratio": "<v/v_s> (Fig. 7 inset)",
+    "eq6_beta": "beta_tilde = c_surface x <v/v_s>",
+    "eq6_direct": "Eq. 6 fitted directly on v/sqrt(gh)",
+    "gamma_c": "Gamma_c at theta/theta_c = 1.05 (Fig. 6)",
+    "eq7": "Eq. 7 exponential profile per vibrated scene",
+    "eq7_slip": "Eq. 7 with a slip velocity at the bed per vibrated scene",
+    "xi_power": "xi/d power law in Gamma (Fig. 10)",
+    "xi_power_slip": "xi/d (Eq. 7 with slip) power law in Gamma",
+    "delta_power": "delta/(beta d) power law in Gamma (Fig. 10)",
+    "eq9": "Eq. 9 shear rate against temperature over the vibrated scenes (extra "
+           "temperature: total or incoherent)",
+    "eq10": "Eq. 10 temperature decay per vibrated scene (total and incoherent T)",
+    "eq12": "Eq. 12 v_y envelope per vibrated scene",
+}
+
+#: parameters of each law (for failed results made here)
+PARAMS = {
+    "eq1": ["theta1_deg", "theta2_deg", "L"], "eq2": ["c3D"], "phi_bulk": ["phi_bulk"],
+    "eq4_bagnold": ["a_bagnold"], "eq4_linear": ["b_linear", "v0_linear"],
+    "eq4_r2": ["r2_bagnold", "r2_linear"], "eq5": ["beta_pouliquen"],
+    "eq6_surface": ["c_surface"], "eq6_ratio": ["v_over_vs"], "eq6_beta": ["beta_tilde"],
+    "eq6_direct": ["beta_tilde_direct"], "gamma_c": ["h0_over_d", "Gamma_c"],
+    "eq7": ["vs_over_sqrt_gd", "xi_over_d"],
+    "eq7_slip": ["v0_slip_over_sqrt_gd", "vs_slip_over_sqrt_gd", "xi_slip_over_d"],
+    "xi_power": ["xi_prefactor", "xi_exponent"],
+    "xi_power_slip": ["xi_prefactor", "xi_exponent"],
+    "delta_power": ["xi_prefactor", "xi_exponent"], "eq9": ["alpha", "beta"],
+    "eq10": ["T0_over_Tmax", "ell_over_d"], "eq12": ["gamma_vy", "kappa", "delta_over_d"],
+}
+_NAMES = {"eq1": "Eq. 1 flow rule", "eq2": "Eq. 2 packing fraction",
+          "phi_bulk": "Fig. 8d bulk packing fraction", "eq4_bagnold": "Eq. 4 Bagnold profile",
+          "eq4_linear": "Eq. 4 alternative: linear profile",
+          "eq4_r2": "Eq. 4 Bagnold vs linear (R^2)", "eq5": "Eq. 5 Pouliquen scaling",
+          "eq6_surface": "Eq. 6 surface Froude", "eq6_ratio": "Eq. 6 velocity ratio <v/v_s>",
+          "eq6_beta": "Eq. 6 Froude (c x <v/v_s>)", "eq6_direct": "Eq. 6 Froude (direct)",
+          "gamma_c": "Fig. 6 critical relative acceleration",
+          "eq7": "Eq. 7 exponential profile",
+          "eq7_slip": "Eq. 7 exponential profile with slip",
+          "xi_power": "Fig. 10 xi/d power law in Gamma",
+          "xi_power_slip": "Fig. 10 xi/d (Eq. 7 with slip) power law in Gamma",
+          "delta_power": "Fig. 10 delta/(beta d) power law in Gamma",
+          "eq9": "Eq. 9 shear rate vs temperature (loglog)",
+          "eq10": "Eq. 10 temperature decay", "eq12": "Eq. 12 v_y envelope (rms)"}
+
+Pair = tuple[str, FitResult]
+
+
+# -------------------------------------------------------------------------------- helpers
+def _tag(fit: FitResult, key: str, **extra: Any) -> FitResult:
+    """Copy of ``fit`` with ``extra["key"]`` and more extras set."""
+    return dataclasses.replace(fit, extra={**fit.extra, "key": key, **extra})
+
+
+def _fail(key: str, message: str, n_points: int = 0, **extra: Any) -> FitResult:
+    return failed(_NAMES[key], PARAMS[key], message, n_points, key=key, **extra)
+
+
+def scene_condition(theta: float, n_paper: int | None = None, gamma: float | None = None,
+                    lambda_over_d: float | None = None, unsteady: bool = False) -> str:
+    """``"theta=20, N=62500, gamma=2.13, lambda_over_d=3"`` (N is Table 2's N)."""
+    items = [f"theta={fmt(theta)}"]
+    if n_paper is not None:
+        items.append(f"N={int(n_paper)}")
+    if gamma is not None:
+        items.append(f"gamma={fmt(gamma)}")
+    if lambda_over_d is not None:
+        items.append(f"lambda_over_d={fmt(lambda_over_d)}")
+    if unsteady:
+        items.append("unsteady")
+    return ", ".join(items)
+
+
+def select(pairs: Iterable[Pair], key: str, **match: Any) -> list[Pair]:
+    """The pairs whose ``extra["key"]`` is ``key`` and whose extras equal ``match``."""
+    out = []
+    for cond, fit in pairs:
+        if fit.extra.get("key") != key:
+            continue
+        if all(_same(fit.extra.get(k), v) for k, v in match.items()):
+            out.append((cond, fit))
+    return out
+
+
+def _same(a: Any, b: Any) -> bool:
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)):
+        return math.isclose(float(a), float(b), rel_tol=1e-9, abs_tol=1e-12)
+    return a == b
+
+
+def _scenes(sweep: xr.Dataset, regime: str | None = None, vibrated: bool | None = None,
+            lambda_over_d: float | None = None) -> list[int]:
+    idx = []
+    for i in range(sweep.sizes.get("scene", 0)):
+        s = sweep.isel(scene=i)
+        if regime is not None and str(s["regime"].values) != regime:
+            continue
+        if vibrated is not None and (float(s["gamma"]) > 0) != vibrated:
+            continue
+        if lambda_over_d is not None and not math.isclose(float(s["lambda_over_d"]),
+                                                          lambda_over_d):
+            continue
+        idx.append(i)
+    return idx
+
+
+def _meta(sweep: xr.Dataset, i: int) -> dict[str, Any]:
+    s = sweep.isel(scene=i)
+    return {"scene": str(s["scene"].values), "theta": float(s["theta"]),
+            "n_paper": int(s["n_paper"]), "gamma": float(s["gamma"]),
+            "lambda_over_d": float(s["lambda_over_d"]), "steady": bool(int(s["steady"])),
+            "steady_reason": str(s["steady_reason"].values) if "steady_reason" in s else "",
+            "h_over_d": float(s["h_over_d"]), "n_sim": int(s["N"]),
+            "duplicate": _duplicated(sweep, i)}
+
+
+def _duplicated(sweep: xr.Dataset, i: int) -> bool:
+    """Another scene has the same (theta, Table 2 N, Gamma, lambda/d) as scene i."""
+    key = lambda j: tuple(round(float(sweep[c].values[j]), 9)  # noqa: E731
+                          for c in ("theta", "n_paper", "gamma", "lambda_over_d"))
+    return sum(key(j) == key(i) for j in range(sweep.sizes["scene"])) > 1
+
+
+def _scene_cond(m: dict[str, Any]) -> str:
+    """Scene condition; the simulated N is added when another scene shares the Table 2 N."""
+    cond = scene_condition(m["theta"], m["n_paper"], m["gamma"], m["lambda_over_d"],
+                           unsteady=not m["steady"])
+    return cond + (f", n_sim={m['n_sim']}" if m["duplicate"] else "")
+
+
+def _split_steady(sweep: xr.Dataset, idx: Sequence[int], include_unsteady: bool
+                  ) -> tuple[list[int], dict[str, Any]]:
+    """Scenes entering a multi-scene fit, and the extras that say which were left out."""
+    unsteady = [i for i in idx if not bool(int(sweep["steady"].values[i]))]
+    names = [str(sweep["scene"].values[i]) for i in unsteady]
+    if include_unsteady:
+        return list(idx), {"n_unsteady_included": len(unsteady), "unsteady_included": names}
+    return ([i for i in idx if i not in unsteady],
+            {"n_excluded_unsteady": len(unsteady), "excluded_unsteady": names})
+
+
+def _with_exclusions(fit: FitResult, key: str, info: dict[str, Any], **extra: Any) -> FitResult:
+    """Tag a multi-scene fit; a failure also says how many unsteady scenes were left out."""
+    fit = _tag(fit, key, **info, **extra)
+    n = info.get("n_excluded_unsteady", 0)
+    if not fit.converged and n:
+        fit = dataclasses.replace(fit, message=f"{fit.message} ({n} unsteady scene(s) "
+                                  "excluded)")
+    return fit
+
+
+def _profile(sweep: xr.Dataset, i: int, var: str, zmin: float = 0.0,
+             zmax: float | None = None, strict_min: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """(z/d, values) of scene i between zmin < z/d <= zmax (zmax default h/d)."""
+    z = sweep["z_over_d"].values.astype(float)
+    y = sweep[var].values[i].astype(float)
+    h = float(sweep["h_over_d"].values[i])
+    top = h if zmax is None else zmax
+    keep = (z > zmin if strict_min else z >= zmin) & (z <= top) & np.isfinite(y)
+    return z[keep], y[keep]
+
+
+# -------------------------------------------------------------------------------- Eq. 1
+def _hstop_groups(hstop: xr.Dataset) -> list[tuple[float, float, np.ndarray]]:
+    gam = hstop["gamma"].values.astype(float)
+    lam = hstop["lambda_over_d"].values.astype(float)
+    keys = sorted({(round(g, 9), round(l, 9)) for g, l in zip(gam, lam)})
+    return [(g, l, np.where(np.isclose(gam, g) & np.isclose(lam, l))[0]) for g, l in keys]
+
+
+def _kinds(hstop: xr.Dataset) -> np.ndarray:
+    return np.asarray([str(k) for k in hstop["kind"].values])
+
+
+def flow_rule_fits(hstop: xr.Dataset | None) -> list[Pair]:
+    """Eq. 1 for every (Γ, λ/d) of the h_stop dataset (kind "value" only).
+
+    Condition ``"gamma=<Γ>, lambda_over_d=<λ/d>"``; ``extra`` holds ``gamma``,
+    ``lambda_over_d``, ``n_bounds_excluded``.
+    """
+    if hstop is None or "case" not in hstop.dims or hstop.sizes["case"] == 0:
+        cond = f"gamma=0, lambda_over_d={fmt(PAPER_LAMBDA_OVER_D)}"
+        return [(cond, _fail("eq1", "no h_stop data (results/hstop/hstop.nc missing or "
+                             "empty)", gamma=0.0, lambda_over_d=PAPER_LAMBDA_OVER_D,
+                             n_bounds_excluded=0))]
+    kinds = _kinds(hstop)
+    out = []
+    for g, lam, idx in _hstop_groups(hstop):
+        val = idx[kinds[idx] == "value"]
+        theta = hstop["theta"].values[val].astype(float)
+        h = hstop["h_stop_over_d"].values[val].astype(float)
+        err = hstop["half_width_over_d"].values[val].astype(float)
+        if not (err.size and np.all(np.isfinite(err) & (err > 0))):
+            err = None  # unweighted unless every point has a positive half width
+        fit = fits.fit_flow_rule(theta, h, err)
+        out.append((f"gamma={fmt(g)}, lambda_over_d={fmt(lam)}",
+                    _tag(fit, "eq1", gamma=g, lambda_over_d=lam,
+                         n_bounds_excluded=int(idx.size - val.size))))
+    return out
+
+
+def theta_c_fit(eq1: Sequence[Pair]) -> FitResult:
+    """The Γ = 0 flow-rule fit at d/λ = 1/3 (or the only Γ = 0 one); a failed result if
+    there is none. Its θ1 is θc when it converged."""
+    nv = [f for _, f in eq1 if _same(f.extra.get("gamma"), 0.0)]
+    pick = [f for f in nv if _same(f.extra.get("lambda_over_d"), PAPER_LAMBDA_OVER_D)]
+    pick = pick or nv
+    if not pick:
+        return _fail("eq1", "no Γ = 0 h_stop data", gamma=0.0,
+                     lambda_over_d=PAPER_LAMBDA_OVER_D)
+    return pick[0]
+
+
+def _theta_c_why(nv: FitResult) -> str:
+    return f"θc unavailable: the Γ = 0 flow-rule fit failed ({nv.message})"
+
+
+# -------------------------------------------------------------------------------- Eqs. 5-6
+def froude_table(sweep: xr.Dataset, nv: FitResult) -> xr.Dataset:
+    """Per gravity scene: h_stop_NV/d, h_stop^eff/d, h/h_stop^eff, Fr = v/sqrt(gh),
+    Fr_s = v_s/sqrt(gh), v/v_s (NaN everywhere when the Γ = 0 fit failed).
+
+    h_stop_NV(θ) is Eq. 1 with the Γ = 0 parameters at the scene's θ (NaN for θ <= θ1),
+    h_stop^eff = h_stop_NV × d/λ.
+    """
+    idx = _scenes(sweep, regime="gravity")
+    sub = sweep.isel(scene=idx)
+    theta = sub["theta"].values.astype(float)
+    if nv.converged:
+        hnv = fits.flow_rule_hstop(theta, nv.value("theta1_deg"), nv.value("theta2_deg"),
+                                   nv.value("L"))
+    else:
+        hnv = np.full(theta.shape, np.nan)
+    heff = hnv / sub["lambda_over_d"].values.astype(float)
+    h = sub["h"].values.astype(float)
+    gh = np.sqrt(G * h)
+    with np.errstate(all="ignore"):
+        data = {
+            "h_stop_nv_over_d": (hnv, "h_stop_NV(theta)/d from the Gamma = 0 flow rule"),
+            "h_stop_eff_over_d": (heff, "h_stop_eff/d = h_stop_NV/d x d/lambda"),
+            "h_over_h_stop_eff": (sub["h_over_d"].values / heff, "h / h_stop_eff"),
+            "h_over_h_stop_nv": (sub["h_over_d"].values / hnv, "h / h_stop_NV"),
+            "froude": (sub["v_mean"].values / gh, "Fr = v / sqrt(g h)"),
+            "surface_froude": (sub["v_s"].values / gh, "v_s / sqrt(g h)"),
+            "v_over_vs": (sub["v_mean"].values / sub["v_s"].values, "v / v_s"),
+        }
+    ds = xr.Dataset({k: ("scene", np.asarray(v, float), {"units": "1", "long_name": ln})
+                     for k, (v, ln) in data.items()},
+                    coords={c: sub[c] for c in ("scene", "theta", "n_paper", "gamma",
+                                                "lambda_over_d")})
+    ds["steady"] = sub["steady"]
+    d = float(sweep.attrs["d"])
+    ds["flowing"] = ("scene", (sub["v_mean"].values / math.sqrt(G * d)
+                               >= FLOWING_V_OVER_SQRT_GD).astype(int),
+                     {"units": "1", "long_name": f"v / sqrt(gd) >= {FLOWING_V_OVER_SQRT_GD:g}"})
+    ds["above_h_stop"] = ("scene", (sub["h_over_d"].values > hnv).astype(int),
+                          {"units": "1", "long_name": "h > h_stop_NV(theta)"})
+    return ds
+
+
+_EFF_KEYS = ("eq6_surface", "eq6_beta", "eq6_direct")
+
+
+def _froude_failed(msg: str) -> list[Pair]:
+    cond = "regime=gravity"
+    out = [(cond, _fail("eq5", msg)), (cond, _fail("eq6_ratio", msg))]
+    for tok, _ in HSTOP_EFF:
+        out += [(f"{cond}, hstop_eff={tok}", _fail(k, msg, hstop_eff=tok)) for k in _EFF_KEYS]
+    return out
+
+
+def _froude_fits(sweep: xr.Dataset, nv: FitResult, include_unsteady: bool) -> list[Pair]:
+    cond = "regime=gravity"
+    if not nv.converged:
+        return _froude_failed(f"h_stop_NV unavailable: the Γ = 0 flow-rule fit failed "
+                              f"({nv.message})")
+    ft = froude_table(sweep, nv)
+    idx = list(range(ft.sizes["scene"]))
+    unsteady = [i for i in idx if not bool(int(ft["steady"].values[i]))]
+    names = [str(ft["scene"].values[i]) for i in unsteady]
+    if include_unsteady:
+        use, info = idx, {"n_unsteady_included": len(unsteady), "unsteady_included": names}
+    else:
+        use = [i for i in idx if i not in unsteady]
+        info = {"n_excluded_unsteady": len(unsteady), "excluded_unsteady": names}
+    below = [i for i in use if not np.isfinite(ft["h_stop_nv_over_d"].values[i])]
+    use = [i for i in use if i not in below]
+    info["n_excluded_theta_below_theta1"] = len(below)
+    still = [i for i in use if not int(ft["flowing"].values[i])]
+    use = [i for i in use if i not in still]
+    info["n_excluded_not_flowing"] = len(still)
+    info["excluded_not_flowing"] = [str(ft["scene"].values[i]) for i in still]
+    thin = [i for i in use if not int(ft["above_h_stop"].values[i])]
+    use = [i for i in use if i not in thin]
+    info["n_excluded_h_below_h_stop"] = len(thin)
+    info["excluded_h_below_h_stop"] = [str(ft["scene"].values[i]) for i in thin]
+    f = ft.isel(scene=use)
+    ratio = fits.fit_velocity_ratio(f["froude"], f["surface_froude"])
+    out = [(cond, _with_exclusions(fits.fit_pouliquen(f["h_over_h_stop_nv"], f["froude"]),
+                                   "eq5", info)),
+           (cond, _with_exclusions(ratio, "eq6_ratio", info))]
+    for tok, _ in HSTOP_EFF:
+        x = f["h_over_h_stop_eff"] if tok == "nv_x_d_over_lambda" else f["h_over_h_stop_nv"]
+        surf = fits.fit_froude_surface(x, f["surface_froude"])
+        res = {"eq6_surface": surf,
+               "eq6_beta": fits.beta_tilde_from_surface(surf, ratio),
+               "eq6_direct": fits.fit_beta_tilde(x, f["froude"])}
+        out += [(f"{cond}, hstop_eff={tok}", _with_exclusions(res[k], k, info, hstop_eff=tok))
+                for k in _EFF_KEYS]
+    return out
+
+
+# -------------------------------------------------------------------------------- Fig. 6
+def _gamma_c_fit(hstop: xr.Dataset | None, nv: FitResult) -> Pair:
+    cond = f"theta/theta_c={fmt(THETA_C_RATIO)}"
+    if not nv.converged:
+        return cond, _fail("gamma_c", _theta_c_why(nv))
+    if hstop is None or "case" not in hstop.dims:
+        return cond, _fail("gamma_c", "no h_stop data")
+    theta_c = nv.value("theta1_deg")
+    lam = hstop["lambda_over_d"].values.astype(float)
+    kinds = _kinds(hstop)
+    ok = np.isclose(lam, float(nv.extra.get("lambda_over_d", PAPER_LAMBDA_OVER_D)))
+    theta = hstop["theta"].values.astype(float)
+    angles = np.unique(theta[ok])
+    if not angles.size:
+        return cond, _fail("gamma_c", "no h_stop case at d/λ of the θc fit")
+    best = float(angles[np.argmin(np.abs(angles / theta_c - THETA_C_RATIO))])
+    ratio = best / theta_c
+    extra = {"theta_deg": best, "theta_over_theta_c": ratio, "theta_c_deg": theta_c}
+    if abs(ratio - THETA_C_RATIO) > THETA_C_RATIO_TOL:
+        return cond, _fail("gamma_c", f"no h_stop angle near θ/θc = {THETA_C_RATIO:g}: "
+                           f"nearest θ = {best:g}° gives θ/θc = {ratio:.3f} (θc = "
+                           f"{theta_c:.2f}°)", **extra)
+    sel = ok & np.isclose(theta, best)
+    val = sel & (kinds == "value")
+    err = hstop["half_width_over_d"].values[val].astype(float)
+    if not (err.size and np.all(np.isfinite(err) & (err > 0))):
+        err = None
+    fit = fits.fit_gamma_c(hstop["gamma"].values[val], hstop["h_stop_over_d"].values[val], err)
+    return cond, _tag(fit, "gamma_c", n_bounds_excluded=int(sel.sum() - val.sum()), **extra)
+
+
+# -------------------------------------------------------------------------------- main
+def analyse(sweep: xr.Dataset | None, hstop: xr.Dataset | None = None, *,
+            include_unsteady: bool = False) -> list[Pair]:
+    """Every fit of the paper, in the paper's order, as ``(condition, FitResult)`` pairs.
+
+    Parameters
+    ----------
+    sweep : xarray.Dataset or None
+        The sweep dataset (:mod:`granflow.reduce.collect`); None or no scene gives failed fits.
+    hstop : xarray.Dataset, optional
+        The h_stop dataset (module docstring).
+    include_unsteady : bool
+        Fit unsteady scenes too (flagged) instead of excluding them.
+
+    Returns
+    -------
+    list of (str, FitResult)
+    """
+    if sweep is None or sweep.sizes.get("scene", 0) == 0:
+        sweep = None
+    pairs: list[Pair] = []
+    eq1 = flow_rule_fits(hstop)
+    pairs += eq1
+    nv = theta_c_fit(eq1)
+    theta_c = nv.value("theta1_deg") if nv.converged else math.nan
+
+    if sweep is None:
+        msg = "no scene in the sweep"
+        pairs.append(("regime=gravity", _fail("eq2", msg)))
+        pairs += _froude_failed(msg)
+        pairs.append(_gamma_c_fit(hstop, nv))
+        for k in ("phi_bulk", "xi_power", "eq9"):
+            pairs.append(("regime=vibration", _fail(k, msg)))
+        return pairs
+
+    d = float(sweep.attrs["d"])
+    vscale = velocity_scale(d)
+
+    # Eq. 2 over the gravity scenes at d/λ = 1/3
+    lam_c = float(nv.extra.get("lambda_over_d", PAPER_LAMBDA_OVER_D))
+    idx, info = _split_steady(sweep, _scenes(sweep, regime="gravity", lambda_over_d=lam_c),
+                              include_unsteady)
+    cond2 = f"regime=gravity, lambda_over_d={fmt(lam_c)}"
+    if not nv.converged:
+        pairs.append((cond2, _fail("eq2", _theta_c_why(nv), **info)))
+    else:
+        fit = fits.fit_packing_fraction(sweep["theta"].values[idx],
+                                        sweep["phi_bulk"].values[idx], theta_c)
+        pairs.append((cond2, _with_exclusions(fit, "eq2", info, theta_c_deg=theta_c)))
+
+    # Eq. 4 per gravity scene
+    for i in _scenes(sweep, regime="gravity"):
+        m = _meta(sweep, i)
+        cond = _scene_cond(m)
+        if not m["steady"] and not include_unsteady:
+            why = f"excluded: scene not steady ({m['steady_reason']})"
+            for k in ("eq4_bagnold", "eq4_linear", "eq4_r2"):
+                pairs.append((cond, _fail(k, why, scene=m["scene"])))
+            continue
+        z, v = _profile(sweep, i, "vx")
+        v = v / vscale
+        bag = fits.fit_bagnold(z, v, m["h_over_d"])
+        lin = fits.fit_linear_profile(z, v)
+        better = fits.better_profile(bag, lin)
+        r2 = FitResult(name=_NAMES["eq4_r2"],
+                       params={"r2_bagnold": bag.r2 if bag.converged else math.nan,
+                               "r2_linear": lin.r2 if lin.converged else math.nan},
+                       stds={"r2_bagnold": math.nan, "r2_linear": math.nan},
+                       converged=bag.converged or lin.converged,
+                       message="" if (bag.converged or lin.converged) else
+                       f"both profile fits failed ({bag.message}; {lin.message})",
+                       n_points=max(bag.n_points, lin.n_points),
+                       extra={"better": better, "r2_adjusted_bagnold": bag.r2_adjusted,
+                              "r2_adjusted_linear": lin.r2_adjusted})
+        for k, f in (("eq4_bagnold", bag), ("eq4_linear", lin), ("eq4_r2", r2)):
+            pairs.append((cond, _tag(f, k, scene=m["scene"], better=better)))
+
+    # Eqs. 5 and 6, Fig. 6
+    pairs += _froude_fits(sweep, nv, include_unsteady)
+    pairs.append(_gamma_c_fit(hstop, nv))
+
+    # vibration-driven regime
+    vib_all = _scenes(sweep, regime="vibration", vibrated=True)
+    thetas = sorted({float(sweep["theta"].values[i]) for i in vib_all}) or [20.0]
+    tscale, sscale = temperature_scale(d), shear_rate_scale(d)
+    for th in thetas:
+        group = [i for i in vib_all if math.isclose(float(sweep["theta"].values[i]), th)]
+        use, info = _split_steady(sweep, group, include_unsteady)
+        cond = f"theta={fmt(th)}"
+        # Fig. 8d: bulk phi
+        phis = sweep["phi_bulk"].values[use].astype(float)
+        phis = phis[np.isfinite(phis)]
+        if phis.size >= 2:
+            fit = FitResult(name=_NAMES["phi_bulk"], params={"phi_bulk": float(phis.mean())},
+                            stds={"phi_bulk": float(phis.std(ddof=1) / math.sqrt(phis.size))},
+                            converged=True, n_points=int(phis.size),
+                            extra={"space": "linear", "n_free": 1})
+        else:
+            fit = failed(_NAMES["phi_bulk"], ["phi_bulk"], f"too few points: {phis.size} "
+                         "scene(s) with a bulk phi, need at least 2", phis.size)
+        pairs.append((cond, _with_exclusions(fit, "phi_bulk", info)))
+
+        # per scene: Eqs. 7, 10, 12
+        per: dict[int, dict[str, FitResult]] = {}
+        for i in group:
+            m = _meta(sweep, i)
+            c = _scene_cond(m)
+            if not m["steady"] and not include_unsteady:
+                why = f"excluded: scene not steady ({m['steady_reason']})"
+                for k in ("eq7", "eq7_slip"):
+                    pairs.append((c, _fail(k, why, scene=m["scene"])))
+                for tname, _ in TEMPERATURES:
+                    pairs.append((f"{c}, T={tname}", _fail("eq10", why, scene=m["scene"],
+                                                           temperature=tname)))
+                pairs.append((c, _fail("eq12", why, scene=m["scene"])))
+                continue
+            H = m["h_over_d"]
+            z, v = _profile(sweep, i, "vx")
+            f7 = fits.fit_exponential_profile(z, v / vscale, H)
+            f7s = fits.fit_exponential_profile_slip(z, v / vscale, H)
+            rng = {"z_window": [float(z.min()) if z.size else math.nan, H]}
+            f7 = dataclasses.replace(f7, extra={**f7.extra, **rng})
+            f7s = dataclasses.replace(f7s, extra={**f7s.extra, **rng})
+            f10s = {}
+            for tname, var in TEMPERATURES:
+                if var not in sweep:
+                    f10s[tname] = _fail("eq10", f"no {var} in the sweep dataset (made before "
+                                        "granflow had it: re-reduce the scenes)")
+                    continue
+                zt, T = _profile(sweep, i, var, zmin=EQ10_BED_MARGIN_D,
+                                 zmax=H - EQ10_SURFACE_MARGIN_D, strict_min=False)
+                f10 = fits.fit_temperature_decay(zt, T)
+                f10s[tname] = dataclasses.replace(f10, extra={**f10.extra, "z_window": [
+                    EQ10_BED_MARGIN_D, H - EQ10_SURFACE_MARGIN_D]})
+            vyp = sweep["vy_phase"].isel(scene=i) / vscale
+            vyp = vyp.dropna("phase", how="all")
+            zz = sweep["z_over_d"].values
+            keep = (zz > 0) & (zz <= H)
+            f12 = fits.fit_vy_envelope_clear(vyp.values[:, keep] if vyp.sizes["phase"] else
+                                             np.empty((0, keep.sum())), zz[keep])
+            per[i] = {"eq7": f7, "eq7_slip": f7s, "eq12": f12}
+            for k in ("eq7", "eq7_slip"):
+                pairs.append((c, _tag(per[i][k], k, scene=m["scene"], H_over_d=H)))
+            for tname, f10 in f10s.items():
+                pairs.append((f"{c}, T={tname}", _tag(f10, "eq10", scene=m["scene"],
+                                                      H_over_d=H, temperature=tname)))
+            pairs.append((c, _tag(f12, "eq12", scene=m["scene"], H_over_d=H)))
+
+        # Eq. 9 over the group, bulk bins, T and shear rate joined by z; both temperatures
+        f9s = {}
+        for tname, var in TEMPERATURES:
+            c9 = f"{cond}, T={tname}"
+            if var not in sweep:
+                f9 = _fail("eq9", f"no {var} in the sweep dataset (made before granflow had "
+                           "it: re-reduce the scenes)", temperature=tname)
+            else:
+                try:
+                    Ts, Ss = [], []
+                    for i in use:
+                        _, T, s = bulk_pairs(sweep, i, var)
+                        Ts.append(T / tscale)
+                        Ss.append(s / sscale)
+                    f9 = fits.fit_shear_rate_temperature(np.concatenate(Ts) if Ts else [],
+                                                         np.concatenate(Ss) if Ss else [])
+                except BinMismatchError as err:
+                    f9 = _fail("eq9", str(err))
+                f9 = _with_exclusions(f9, "eq9", info, temperature=tname,
+                                      z_window=[EQ10_BED_MARGIN_D,
+                                                f"h - {EQ10_SURFACE_MARGIN_D:g}"])
+            f9s[tname] = f9
+            pairs.append((c9, f9))
+
+        # Fig. 10: xi/d and delta/(beta d) against Gamma
+        ok = [i for i in use if i in per]
+        ns = {int(sweep["n_paper"].values[i]) for i in ok}
+        kept = [i for i in ok if int(sweep["n_paper"].values[i]) not in XI_EXCLUDED_N_PAPER] \
+            if ns - set(XI_EXCLUDED_N_PAPER) else ok
+        left = sorted({int(sweep["n_paper"].values[i]) for i in ok if i not in kept})
+        for key, k7, pname, c_xi in (("xi_power", "eq7", "xi_over_d", cond),
+                                     ("xi_power_slip", "eq7_slip", "xi_slip_over_d",
+                                      f"{cond}, eq7=slip")):
+            conv = [i for i in kept if per[i][k7].converged]
+            g = sweep["gamma"].values[conv]
+            fxi = fits.fit_xi_power_law(g, [per[i][k7].value(pname) for i in conv],
+                                        [per[i][k7].std(pname) for i in conv])
+            if key == "xi_power_slip":
+                fxi = dataclasses.replace(fxi, name=_NAMES[key])
+            pairs.append((c_xi, _with_exclusions(fxi, key, info, n_paper_left_out=left,
+                                                 n_eq7_failed=len(kept) - len(conv))))
+        for tname, f9 in f9s.items():
+            cond_d = f"theta={fmt(th)}, quantity=delta_over_beta_d, T={tname}"
+            if not f9.converged:
+                fdl = _fail("delta_power", f"β unavailable: the Eq. 9 fit failed "
+                            f"({f9.message})")
+            else:
+                beta = f9.value("beta")
+                conv12 = [i for i in kept if per[i]["eq12"].converged]
+                dl = [per[i]["eq12"].value("delta_over_d") / beta for i in conv12]
+                dle = [per[i]["eq12"].std("delta_over_d") / beta for i in conv12]
+                fdl = fits.fit_xi_power_law(sweep["gamma"].values[conv12], dl, dle)
+                fdl = dataclasses.replace(fdl, name=_NAMES["delta_power"])
+                fdl = _with_exclusions(fdl, "delta_power", info, beta=beta,
+                                       n_paper_left_out=left)
+            pairs.append((cond_d, _tag(fdl, "delta_power", temperature=tname)))
+    return pairs
+
+
+class BinMismatchError(ValueError):
+    """T and the shear rate of a scene do not share their bins (names the scene and z)."""
+
+
+def bulk_pairs(sweep: xr.Dataset, i: int, temperature: str = "T"
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(z/d, T, γ̇) of scene i on its bulk bins, joined by z (Eq. 9's points).
+
+    The bulk is 1 d <= z <= h − 2 d (as Eq. 10). Every bin there must carry both a finite T
+    and a finite γ̇; a bin with only one of them raises :class:`BinMismatchError` naming
+    the scene and the heights, never dropped silently.
+    """
+    z = sweep["z_over_d"].values.astype(float)
+    h = float(sweep["h_over_d"].values[i])
+    T = sweep[temperature].values[i].astype(float)
+    s = sweep["shear_rate"].values[i].astype(float)
+    band = (z >= EQ10_BED_MARGIN_D) & (z <= h - EQ10_SURFACE_MARGIN_D)
+    ft, fs = np.isfinite(T) & band, np.isfinite(s) & band
+    if np.any(ft != fs):
+        bad = z[ft != fs]
+        raise BinMismatchError(
+            f"scene {sweep['scene'].values[i]}: {temperature} and shear_rate do not line up "
+            f"in the bulk ({EQ10_BED_MARGIN_D:g} <= z/d <= h/d - {EQ10_SURFACE_MARGIN_D:g}): "
+            f"only one of them at z/d = {', '.join(f'{v:.3g}' for v in bad[:6])}")
+    keep = ft & fs
+    return z[keep], T[keep], s[keep]
+
+
+# -------------------------------------------------------------------------------- output
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items() if k != "covariance"}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, (np.floating, float)):
+        return float(x) if math.isfinite(x) else None
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    return x
+
+
+def fits_dataset(pairs: Sequence[Pair], attrs: dict[str, Any] | None = None) -> xr.Dataset:
+    """The fits as a netCDF-ready Dataset.
+
+    Dimension ``row`` (one per fitted parameter, the rows of fits.csv) with ``parameter``,
+    ``condition``, ``value``, ``std`` (NaN when the fit failed), ``n_points``,
+    ``paper_value``, ``rel_deviation``, ``status``, ``fit`` (index on ``fit``); dimension
+    ``fit`` (one per FitResult) with ``fit_name``, ``fit_key``, ``fit_condition``,
+    ``converged``, ``message``, ``fit_n_points``, ``r2``, ``extra`` (JSON, without the
+    covariance).
+    """
+    rows = table_rows(pairs)
+    fit_of_row = [k for k, (_, f) in enumerate(pairs) for _ in f.params]
+
+    def col(name: str) -> np.ndarray:
+        return np.array([np.nan if r[name] == "" else float(r[name]) for r in rows], float)
+
+    ds = xr.Dataset(
+        {
+            "parameter": ("row", np.array([r["parameter"] for r in rows], dtype=str)),
+            "condition": ("row", np.array([r["condition"] for r in rows], dtype=str)),
+            "value": ("row", col("value")),
+            "std": ("row", col("std")),
+            "n_points": ("row", np.array([int(r["n_points"]) for r in rows], dtype=np.int64)),
+            "paper_value": ("row", col("paper_value")),
+            "rel_deviation": ("row", col("rel_deviation")),
+            "status": ("row", np.array([r["status"] for r in rows], dtype=str)),
+            "fit": ("row", np.array(fit_of_row, dtype=np.int64)),
+            "fit_name": ("fit_index", np.array([f.name for _, f in pairs], dtype=str)),
+            "fit_key": ("fit_index", np.array([str(f.extra.get("key", "")) for _, f in pairs],
+                                              dtype=str)),
+            "fit_condition": ("fit_index", np.array([c for c, _ in pairs], dtype=str)),
+            "converged": ("fit_index", np.array([int(f.converged) for _, f in pairs],
+                                                dtype=np.int8)),
+            "message": ("fit_index", np.array([f.message for _, f in pairs], dtype=str)),
+            "fit_n_points": ("fit_index", np.array([f.n_points for _, f in pairs],
+                                                   dtype=np.int64)),
+            "r2": ("fit_index", np.array([f.r2 if f.converged else np.nan
+                                          for _, f in pairs], float)),
+            "extra": ("fit_index", np.array([json.dumps(_jsonable(f.extra), sort_keys=True)
+                                             for _, f in pairs], dtype=str)),
+        })
+    meta = {"parameter": "fitted parameter (granflow.analysis.fits name)",
+            "condition": "conditions of the fit (paper_values.lookup syntax)",
+            "value": "fitted value (NaN when the fit failed)",
+            "std": "one-sigma uncertainty from the covariance",
+            "n_points": "data points used", "paper_value": "value the paper reports",
+            "rel_deviation": "(value - paper_value) / paper_value",
+            "status": "ok or failed: <reason>", "fit": "index of the fit (fit_index)",
+            "fit_name": "law fitted", "fit_key": "analysis key (granflow.analysis.sweep_fits.KEYS)",
+            "fit_condition": "conditions of the fit", "converged": "1 if converged",
+            "message": "reason of a failure", "fit_n_points": "data points used",
+            "r2": "coefficient of determination in the fit's space",
+            "extra": "law-specific information, JSON"}
+    numeric = {"value", "std", "paper_value", "rel_deviation", "r2"}
+    for k, ln in meta.items():
+        ds[k].attrs.update(long_name=ln)
+        if k in ("rel_deviation", "r2", "n_points", "fit_n_points"):
+            ds[k].attrs["units"] = "1"
+    units = [parameter_units(str(p)) for p in ds["parameter"].values]
+    ds["units"] = ("row", np.array([u for u, _ in units], dtype=str),
+                   {"long_name": "UDUNITS units of value, std and paper_value on this row"})
+    ds["unit_meaning"] = ("row", np.array([m for _, m in units], dtype=str),
+                          {"long_name": "what a dimensionless value is measured in"})
+    for k in numeric - {"rel_deviation", "r2"}:
+        ds[k].attrs["comment"] = "units per row: variable units (degree, or 1 as unit_meaning says)"
+    extra = dict(attrs or {})
+    versions = set()
+    try:  # the LIGGGHTS version(s) of the scenes behind the fits
+        for prov in json.loads(extra.get("scene_provenance", "{}") or "{}").values():
+            versions.add(str(prov.get("liggghts_version", "")))
+    except (ValueError, AttributeError):
+        pass
+    ds.attrs.update({"title": "granflow fits of the paper's laws",
+                     "granflow_version": __version__,
+                     "liggghts_version": "; ".join(sorted(versions - {""})), **extra})
+    return ds
+
+
+def parameter_units(name: str) -> tuple[str, str]:
+    """UDUNITS units of a fitted parameter, from its name, and what a "1" means.
+
+    ``*_deg`` are angles in degrees; ``*_over_d`` lengths in bead diameters;
+    ``*_over_sqrt_gd`` velocities in sqrt(g d); ``*_over_Tmax`` temperatures relative to
+    the largest; the rest (exponents, slopes, Gamma_c, L, c3D, beta_tilde, kappa) pure
+    numbers.
+    """
+    special = {"kappa": "inverse length in 1/d (Eq. 12, exp(-kappa z/d))",
+               "gamma_vy": "velocity in units of sqrt(g d) (Eq. 12)",
+               "L": "length in bead diameters d (Eq. 1)",
+               "Gamma_c": "relative acceleration a omega^2 / g"}
+    if name in special:
+        return "1", special[name]
+    if name.endswith("_deg"):
+        return "degree", "angle"
+    for tail, meaning in (("_over_sqrt_gd", "velocity in units of sqrt(g d)"),
+                          ("_over_Tmax", "temperature relative to its largest value"),
+                          ("_over_beta_d", "length in units of beta d"),
+                          ("_over_d", "length in bead diameters d")):
+        if name.endswith(tail):
+            return "1", meaning
+    return "1", "dimensionless number"
+
+
+def write_fits(pairs: Sequence[Pair], csv_path: str, nc_path: str,
+               attrs: dict[str, Any] | None = None) -> None:
+    """``fits.csv`` (via :func:`granflow.analysis.fit_table.write_fits_table`) and ``fits.nc``."""
+
+    write_fits_table(pairs, csv_path)
+    write_dataset(fits_dataset(pairs, attrs), nc_path)
+
+
+def load_fits(path: str) -> list[Pair]:
+    """Read ``fits.nc`` back into ``(condition, FitResult)`` pairs (covariances dropped)."""
+    with xr.open_dataset(path) as ds:
+        ds = ds.load()
+    out: list[Pair] = []
+    fit_idx = ds["fit"].values
+    for k in range(ds.sizes["fit_index"]):
+        rows = np.where(fit_idx == k)[0]
+        params = {str(ds["parameter"].values[r]): float(ds["value"].values[r]) for r in rows}
+        stds = {str(ds["parameter"].values[r]): float(ds["std"].values[r]) for r in rows}
+        extra = json.loads(str(ds["extra"].values[k]))
+        extra = {key: (math.nan if v is None else v) for key, v in extra.items()}
+        out.append((str(ds["fit_condition"].values[k]),
+                    FitResult(name=str(ds["fit_name"].values[k]), params=params, stds=stds,
+                              converged=bool(ds["converged"].values[k]),
+                              message=str(ds["message"].values[k]),
+                              n_points=int(ds["fit_n_points"].values[k]),
+                              r2=float(ds["r2"].values[k]), extra=extra)))
+    return out
+
+
+def paper_value(parameter: str, condition: str) -> float:
+    """The paper's value for a fitted parameter under ``condition`` (NaN when none)."""
+    pv = lookup(parameter, condition)
+    return pv.value if pv is not None else math.nan
+
+
+def open_hstop(paths) -> xr.Dataset | None:
+    """The h_stop dataset among a rule's input ``paths`` (loaded), or None without one."""
+    files = [str(p) for p in paths if str(p).endswith("hstop.nc")]
+    if not files:
+        return None
+    with xr.open_dataset(files[0]) as ds:
+        return ds.load()

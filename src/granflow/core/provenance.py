@@ -1,0 +1,148 @@
+"""Provenance attributes and atomic writing of the datasets granflow produces."""
+
+from __future__ import annotations
+
+import functools
+import json
+import os
+import shlex
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any, Mapping
+
+import xarray as xr
+
+from granflow import __version__
+
+
+def attrs(manifest: Mapping[str, Any], config_subset: Mapping[str, Any] | None = None
+          ) -> dict[str, Any]:
+    """netCDF-safe provenance attributes of a dataset made from the run in ``manifest``."""
+    return {
+        "granflow_version": __version__,
+        "liggghts_version": str(manifest.get("liggghts_version", "unknown")),
+        "seed": int(manifest.get("seed", 0)),
+        "scene_name": str(manifest.get("scene_name", "")),
+        "scene": json.dumps(manifest.get("scene", {}), sort_keys=True),
+        "config": json.dumps(dict(config_subset or {}), sort_keys=True, default=str),
+        "steady": int(bool(manifest.get("steady", False))),
+        "steady_reason": str(manifest.get("verdict", {}).get("reason", "")),
+        "simulated_time_s": float(manifest.get("simulated_time", 0.0)),
+        "mpi_ranks": int(manifest.get("mpi_ranks", 1)),
+        "bed_coverage": float(manifest.get("bed_coverage", float("nan"))),
+    }
+
+
+#: the CF version the global attributes follow (CF-1.10, section 2.6)
+CONVENTIONS = "CF-1.10"
+#: the paper every dataset reproduces
+REFERENCES = ("Gaudel, N. and Kiesgen de Richter, S. (2019), Effect of vibrations on granular "
+              "material flows down an inclined plane using DEM simulations, Powder Technology "
+              "346, 256-264, doi:10.1016/j.powtec.2019.01.080")
+#: titles of the datasets the pipeline writes, by file name
+TITLES = {
+    "profiles.nc": "granflow scene: time-averaged depth profiles of one DEM run",
+    "sweep.nc": "granflow sweep: per-scene scalars and depth profiles",
+    "fits.nc": "granflow fits of the paper's laws",
+    "hstop.nc": "granflow h_stop: deposit heights from the bisection chains",
+    "convergence.nc": "granflow convergence: observables against numerical knobs",
+}
+_ROOT = Path(__file__).resolve().parents[3]
+
+
+@functools.lru_cache(maxsize=1)
+def git_state() -> tuple[str, bool]:
+    """The project's git commit and whether its tracked files differ from it (dirty).
+
+    ``("unknown", False)`` outside a git checkout.
+    """
+    def git(*args: str) -> str:
+        return subprocess.run(["git", "-C", str(_ROOT), *args], capture_output=True,
+                              text=True, timeout=20).stdout.strip()
+    try:
+        commit = git("rev-parse", "HEAD")
+        dirty = bool(git("status", "--porcelain", "--untracked-files=no"))
+    except (OSError, subprocess.SubprocessError):
+        return "unknown", False
+    return (commit or "unknown"), (dirty if commit else False)
+
+
+def _command() -> str:
+    """What is writing: the Snakemake rule (inside a script: directive) or the command line."""
+    smk = getattr(sys.modules.get("__main__"), "snakemake", None)
+    rule = getattr(smk, "rule", None)
+    if rule:
+        return f"snakemake rule {rule} (workflow/scripts)"
+    return " ".join(shlex.quote(a) for a in [Path(sys.argv[0]).name, *sys.argv[1:]]) \
+        if sys.argv and sys.argv[0] else "python"
+
+
+def _title(ds: xr.Dataset, name: str) -> str:
+    """The title of a dataset written as ``name``: the pipeline's own file kinds by name (a
+    dataset merged from others must not keep theirs), else the dataset's own."""
+    if name in TITLES:
+        return TITLES[name]
+    if name.startswith("seg") and name.endswith(".ts.nc"):
+        return "granflow scene: time series of one run segment"
+    return str(ds.attrs.get("title") or "granflow dataset")
+
+
+def cf_attrs(ds: xr.Dataset, path: str | Path) -> None:
+    """Lay the CF global attributes and the ``z`` axis attributes on ``ds`` (in place).
+
+    Global attributes (CF-1.10 section 2.6.2): ``Conventions``, ``title`` (kept if set),
+    ``institution``-free ``source`` (LIGGGHTS version, granflow version, git commit and a
+    dirty flag), ``history`` (one line per write: UTC time and command, appended to any
+    history the dataset already holds), ``references`` (the paper's DOI); plus
+    ``granflow_version``, ``granflow_git_commit`` and ``granflow_git_dirty`` (0/1) as
+    separate attributes. A vertical coordinate ``z`` gets ``positive = "up"`` and
+    ``axis = "Z"`` (section 4.3).
+    """
+    commit, dirty = git_state()
+    lig = str(ds.attrs.get("liggghts_version", "")) or "LIGGGHTS (version not recorded)"
+    stamp = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+    line = f"{stamp}: {Path(path).name} written by {_command()}"
+    old = str(ds.attrs.get("history", ""))
+    ds.attrs.update({
+        "Conventions": CONVENTIONS,
+        "title": _title(ds, Path(path).name),
+        "source": f"{lig}; granflow {__version__} (git {commit}{' dirty' if dirty else ''})",
+        "history": f"{old}\n{line}" if old else line,
+        "references": REFERENCES,
+        "granflow_version": str(ds.attrs.get("granflow_version") or __version__),
+        "granflow_git_commit": commit,
+        "granflow_git_dirty": int(dirty),
+    })
+    if "z" in ds.variables:
+        ds["z"].attrs.update(positive="up", axis="Z")
+        ds["z"].attrs.setdefault("standard_name", "height")
+
+
+def write_dataset(ds: xr.Dataset, path: str | Path) -> None:
+    """Write ``ds`` to netCDF under a temporary name, then rename it into place.
+
+    The CF global attributes are laid on a copy first (:func:`cf_attrs`).
+    """
+    path = Path(path)
+    ds = ds.copy()
+    try:
+        cf_attrs(ds, path)
+    except Exception as err:  # noqa: BLE001 - provenance never costs a run its dataset
+        ds.attrs["Conventions"] = CONVENTIONS
+        ds.attrs["history"] = f"CF attributes incomplete: {type(err).__name__}: {err}"
+    if path.is_dir():
+        raise IsADirectoryError(f"cannot write {path}: it is a directory")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".part")
+    try:
+        ds.to_netcdf(tmp)
+        os.replace(tmp, path)
+    except Exception as err:
+        st = os.statvfs(path.parent)  # before the .part is deleted and frees its space
+        free = st.f_bavail * st.f_frsize
+        tmp.unlink(missing_ok=True)  # no half-written file is left behind
+        cause = f"the disk is full ({free} bytes free)" if free < 1 << 20 else \
+            (str(err).strip() or type(err).__name__)
+        raise OSError(f"cannot write {path}: {cause}") from err

@@ -1,0 +1,355 @@
+"""Predicted cost of a config: core-seconds per rule and in total, from particle-steps.
+
+The model counts flowing particle-steps (the bed's spheres are not integrated and a 10d x 10d
+base holds only a few of them) and divides by a measured throughput. Everything it assumes is
+here, named:
+
+* **simulate** (one job per scene): settle + tilt (whole vibration periods, as
+  :meth:`granflow.model.scene.Scene.steps` rounds them) and the flow. The flow time is bounded:
+
+  - ``upper`` (the default): every run goes to ``timing.max_time`` and is then averaged for
+    ``timing.average_time`` (a run found steady at the limit is still averaged, so this is
+    the longest a run can take);
+  - ``lower``: every run is steady (or arrested) as early as the steady test can say so,
+    after two ``steady.window`` (rounded up to whole segments), then averaged.
+
+  Arrested scenes (v20ctl, thin piles) and early-steady ones stop well before the upper
+  bound; a real sweep lies between the two.
+* **hstop_step** (one job per probe): the bisection of :mod:`granflow.run.hstop` probes
+  ``n_max``, ``n_min``, then ``k = ceil(log2((h_max - h_min) / (2 tol)))`` midpoints, at most
+  ``max_probes`` in all. The first probe also settles and tilts ``n_max`` beads; every probe
+  runs at most ``probe_time`` (``upper``) or two ``hstop.window`` (``lower``: decided at the
+  first chance). A chain whose h_stop lies outside [h_min, h_max] ends after one or two
+  probes: neither bound covers that, both overestimate it. The probes' N: n_max, n_min, and the midpoints at about (n_min + n_max) / 2,
+  so the mean N is about half of n_max.
+* **reduce_profiles**: atom and contact rows read from the averaging segments, at a measured
+  row rate; **hstop_summary**, **collect_hstop** and any other rule: a fixed job overhead.
+
+Disk (:class:`Disk`): the bytes a run leaves and the most it holds at once. A scene writes
+a binary atom dump (``ATOM_BYTES`` per bead and snapshot) and a text contact dump
+(``CONTACT_BYTES`` per bead and contact snapshot) for every segment; when it is done
+(:func:`granflow.run.simulate.prune_dumps`) only its averaging segments keep their dumps, beside
+its last restart (``RESTART_BYTES`` per atom). An h_stop probe keeps its last restart and
+one snapshot. ``peak`` is one run's dumps and two restarts before the pruning (the upper
+bound of its segments).
+
+Core-seconds of a job on r MPI ranks = r x wall seconds, with the wall seconds =
+particle-steps / (throughput_1 x speedup(r)); ``speedup(2)`` is measured, more ranks are
+extrapolated at the same parallel efficiency. Each LIGGGHTS start (settle, every segment) adds
+``LIGGGHTS_START_S`` and each Snakemake job ``JOB_OVERHEAD_S`` of wall time.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+from granflow.model import sweep
+from granflow.model.scene import Scene
+
+#: flowing particle-steps per second on one rank, default scene (quick preset: 10d x 10d,
+#: theta = 24 deg, N = 1875, dt ~ 1e-4 s, production dumps, skin 0.5d), measured with
+#: benchmarks/throughput.py on this 2-core VM on 2026-12-12 (README "Speed and accuracy": 1.0 to
+#: 1.3e6 with other load on the machine); the first jobs of the default run, two at a time,
+#: achieved 0.4-1.2e6 (overheads included): timings on this VM vary by +-30 % with the load.
+THROUGHPUT_1RANK = 1.1e6
+#: wall-time speedup of 2 MPI ranks (processors 2 1 1) over 1 rank: 1.4-1.7 on an idle machine
+#: (shared/notes/liggghts-facts.md), ~1.8 for the N = 3125 scenes of the default run
+#: (2026-12-12); none at N = 1875 while other jobs loaded the machine
+SPEEDUP_2RANKS = 1.7
+#: seconds of wall time per LIGGGHTS start and segment (start-up, restart in and out, the
+#: steady test reading the segment's dump); 0-2.4 s in the first jobs of the default run
+LIGGGHTS_START_S = 1.0
+#: seconds of wall time per Snakemake job (Python start, imports, the script's own I/O)
+JOB_OVERHEAD_S = 1.0
+#: dump rows (atoms and contacts) of the averaging segments reduced per second by
+#: reduce_profiles, its NaN scan of every segment included (default run, 2026-12-12:
+#: 1.9 s at N = 250 to 9.5 s at N = 1875, i.e. ~4.7 ms per bead for 0.98 s averaged)
+REDUCE_ROWS_PER_S = 6.0e4
+#: contacts per flowing bead in a contact dump (dense pile, both directions not repeated)
+CONTACTS_PER_BEAD = 3.0
+
+#: bytes on disk per bead and snapshot of the binary atom dump (8 doubles), per bead and
+#: snapshot of the text contact dump (~3 contacts of 12 columns), and per atom of a restart,
+#: measured on the vibration scene (N = 3125, 2026-12-15: 16.2 MB of atoms and 16.4 MB of
+#: contacts per 0.49 s segment, 1.19 MB a restart)
+ATOM_BYTES = 64.0
+CONTACT_BYTES = 262.0
+RESTART_BYTES = 380.0
+
+BOUNDS = ("upper", "lower")
+
+
+@dataclass
+class Disk:
+    """Bytes of the runs: what stays after each run (``kept``) and its largest single run."""
+
+    kept: float = 0.0
+    peak_run: float = 0.0
+    per_job: dict[str, float] = field(default_factory=dict)
+
+    def add(self, name: str, kept: float, peak: float) -> None:
+        self.per_job[name] = kept
+        self.kept += kept
+        self.peak_run = max(self.peak_run, peak)
+
+
+def dump_bytes(scene: Scene, segments: int) -> float:
+    """Atom and contact dumps of ``segments`` segments of ``scene``."""
+    steps = segments * scene.steps(scene.timing.segment_time)
+    atoms = (steps // scene.sample_every) * scene.n_particles * ATOM_BYTES
+    contacts = (steps // scene.contact_sample_every) * scene.n_particles * CONTACT_BYTES
+    return float(atoms + contacts)
+
+
+@dataclass
+class RuleCost:
+    """Predicted cost of the jobs of one rule."""
+
+    rule: str
+    jobs: int = 0
+    particle_steps: float = 0.0
+    core_seconds: float = 0.0
+    wall_seconds: float = 0.0  # sum over jobs, as if run one after the other
+    longest_job_s: float = 0.0
+    #: core-seconds of each job, by its name (a scene, an h_stop case and step, or "")
+    per_job: dict[str, float] = field(default_factory=dict)
+
+    def add(self, particle_steps: float, wall: float, ranks: int = 1, name: str = "") -> None:
+        self.per_job[name or str(self.jobs)] = wall * ranks
+        self.jobs += 1
+        self.particle_steps += particle_steps
+        self.wall_seconds += wall
+        self.core_seconds += wall * ranks
+        self.longest_job_s = max(self.longest_job_s, wall)
+
+
+@dataclass
+class Estimate:
+    """Per-rule costs of one config under one flow-time bound."""
+
+    bound: str
+    rules: dict[str, RuleCost] = field(default_factory=dict)
+    #: the longest chain of jobs that must run one after the other (an h_stop chain,
+    #: or the longest simulate + its reduce)
+    critical_path_s: float = 0.0
+    throughput: float = THROUGHPUT_1RANK
+    disk: Disk = field(default_factory=Disk)
+
+    def rule(self, name: str) -> RuleCost:
+        return self.rules.setdefault(name, RuleCost(name))
+
+    @property
+    def core_seconds(self) -> float:
+        return sum(r.core_seconds for r in self.rules.values())
+
+    @property
+    def particle_steps(self) -> float:
+        return sum(r.particle_steps for r in self.rules.values())
+
+    def wall_seconds(self, cores: int) -> float:
+        """Wall time on ``cores`` cores: perfect packing, but never below the critical path."""
+        return max(self.core_seconds / max(cores, 1), self.critical_path_s)
+
+    def as_rows(self) -> list[dict[str, Any]]:
+        rows = [{"rule": r.rule, "jobs": r.jobs, "particle_steps": r.particle_steps,
+                 "core_seconds": r.core_seconds, "core_hours": r.core_seconds / 3600}
+                for r in self.rules.values()]
+        rows.append({"rule": "total", "jobs": sum(r.jobs for r in self.rules.values()),
+                     "particle_steps": self.particle_steps, "core_seconds": self.core_seconds,
+                     "core_hours": self.core_seconds / 3600})
+        return rows
+
+
+def speedup(ranks: int) -> float:
+    """Wall-time speedup of ``ranks`` MPI ranks over one (measured for 2, extrapolated)."""
+    if ranks <= 1:
+        return 1.0
+    efficiency = SPEEDUP_2RANKS / 2
+    return ranks * efficiency
+
+
+def run_wall(particle_steps: float, ranks: int, liggghts_starts: int,
+             throughput: float = THROUGHPUT_1RANK) -> float:
+    """Wall seconds of a LIGGGHTS job: its particle-steps plus start-up overheads."""
+    return (particle_steps / (throughput * speedup(ranks)) + liggghts_starts * LIGGGHTS_START_S
+            + JOB_OVERHEAD_S)
+
+
+def segments_for(seconds: float, scene: Scene) -> int:
+    """Segments of ``timing.segment_time`` (whole periods) covering ``seconds`` of flow."""
+    seg = scene.steps(scene.timing.segment_time) * scene.dt
+    return max(1, math.ceil(seconds / seg - 1e-9)) if seconds > 0 else 0
+
+
+def flow_segments(scene: Scene, config: Mapping[str, Any], bound: str) -> tuple[int, int]:
+    """(transient segments, averaging segments) of a production run under ``bound``."""
+    average = segments_for(scene.timing.average_time, scene)
+    if bound == "upper":
+        transient = segments_for(scene.timing.max_time, scene)
+    elif bound == "lower":
+        window = float(config.get("steady", {}).get("window", 0.5))
+        transient = min(segments_for(2 * window, scene), segments_for(scene.timing.max_time,
+                                                                      scene))
+    else:
+        raise ValueError(f"bound = {bound!r}: allowed {BOUNDS}")
+    return transient, average
+
+
+def simulate_steps(scene: Scene, config: Mapping[str, Any], bound: str) -> tuple[int, int, int]:
+    """(steps of settle + tilt, steps of flow, segments) of one production run."""
+    settle = scene.preparation_steps()
+    transient, average = flow_segments(scene, config, bound)
+    seg_steps = scene.steps(scene.timing.segment_time)
+    return settle, (transient + average) * seg_steps, transient + average
+
+
+def reduce_rows(scene: Scene, average_segments: int) -> float:
+    """Dump rows reduce_profiles reads: atoms at every sample, contacts at every contact sample."""
+    seg_steps = scene.steps(scene.timing.segment_time)
+    steps = average_segments * seg_steps
+    atoms = (steps // scene.sample_every) * scene.n_particles
+    contacts = (steps // scene.contact_sample_every) * scene.n_particles * CONTACTS_PER_BEAD
+    return float(atoms + contacts)
+
+
+def hstop_probes(config: Mapping[str, Any]) -> list[int]:
+    """Expected probe N of one h_stop chain: n_max, n_min, then midpoints (module docstring)."""
+    hs = config["hstop"]
+    n_min, n_max = sweep.hstop_range(config)
+    width = hs["h_max_over_d"] - hs["h_min_over_d"]
+    k = max(0, math.ceil(math.log2(width / (2 * hs["tolerance_over_d"]))))
+    n_probes = min(hs["max_probes"], 2 + k)
+    mid = (n_min + n_max) // 2
+    return ([n_max, n_min] + [mid] * (n_probes - 2))[:n_probes]
+
+
+def estimate(config: Mapping[str, Any], bound: str = "upper",
+             throughput: float = THROUGHPUT_1RANK,
+             results: str | Path | None = None) -> Estimate:
+    """Predicted cost of every job of a validated config (``granflow.model.config.resolve``).
+
+    With ``results`` (the workflow's results folder), only what is left to run: a scene
+    whose ``scenes/<scene>/profiles.nc`` and an h_stop case whose ``hstop/<case>/hstop.json``
+    exist are left out.
+    """
+    if bound not in BOUNDS:
+        raise ValueError(f"bound = {bound!r}: allowed {BOUNDS}")
+    est = Estimate(bound=bound, throughput=throughput)
+    root = Path(results) if results is not None else None
+    for point in sweep.points(config):
+        if root is not None and (root / "scenes" / point.name / "profiles.nc").exists():
+            continue
+        ranks = sweep.ranks(config, point)
+        scene = sweep.scene(config, point, mpi_ranks=ranks)
+        settle, flow, n_seg = simulate_steps(scene, config, bound)
+        ps = float(scene.n_particles) * (settle + flow)
+        wall = run_wall(ps, ranks, 1 + n_seg, throughput)
+        est.rule("simulate").add(ps, wall, ranks, point.name)
+        _, average = flow_segments(scene, config, bound)
+        rwall = JOB_OVERHEAD_S + reduce_rows(scene, average) / REDUCE_ROWS_PER_S
+        est.rule("reduce_profiles").add(0.0, rwall, 1, point.name)
+        est.critical_path_s = max(est.critical_path_s, wall + rwall)
+        transient, _ = flow_segments(scene, config, bound)
+        restart = (scene.n_particles + _bed_spheres(scene)) * RESTART_BYTES
+        est.disk.add(point.name, dump_bytes(scene, average) + restart,
+                     dump_bytes(scene, transient + average) + 2 * restart)
+    cases = [c for c in sweep.hstop_cases(config)
+             if root is None or not (root / "hstop" / c.name / "hstop.json").exists()]
+    if cases:
+        hs = config["hstop"]
+        n_min, n_max = sweep.hstop_range(config)
+        par = config["parallel"]
+        ranks = max(1, min(par["max_ranks"], -(-n_max // par["beads_per_rank"])))
+        for case in cases:
+            chain = 0.0
+            for i, n in enumerate(hstop_probes(config)):
+                scene = sweep.hstop_scene(config, case, n, mpi_ranks=ranks)
+                probe_time = hs["probe_time"] if bound == "upper" else min(
+                    2 * hs["window"], hs["probe_time"])
+                n_seg = segments_for(probe_time, scene)
+                steps = n_seg * scene.steps(scene.timing.segment_time)
+                if i == 0:  # the fresh pile of the first probe is settled and tilted
+                    steps += scene.preparation_steps()
+                ps = float(n) * steps
+                wall = run_wall(ps, ranks, n_seg + (1 if i == 0 else 0), throughput)
+                est.rule("hstop_step").add(ps, wall, ranks, f"{case.name}/step~{i}")
+                chain += wall
+                atoms = n + _bed_spheres(scene)
+                est.disk.add(f"{case.name}/step~{i}", atoms * RESTART_BYTES + n * ATOM_BYTES,
+                             dump_bytes(scene, n_seg) + 2 * atoms * RESTART_BYTES)
+            est.rule("hstop_summary").add(0.0, JOB_OVERHEAD_S, 1, case.name)
+            est.critical_path_s = max(est.critical_path_s, chain + JOB_OVERHEAD_S)
+        est.rule("collect_hstop").add(0.0, JOB_OVERHEAD_S)
+    return est
+
+
+def _bed_spheres(scene: Scene) -> int:
+    """Bed spheres of the scene's base at its coverage (for the restart size)."""
+    return round(scene.bed.coverage * scene.lx * scene.ly / (math.pi * scene.bed_diameter ** 2 / 4))
+
+
+def format_estimate(config: Mapping[str, Any], estimates: list[Estimate], cores: int = 2) -> str:
+    """A table of core-hours per rule for each bound, and the wall time on ``cores`` cores."""
+    names: list[str] = []
+    for e in estimates:
+        names += [n for n in e.rules if n not in names]
+    head = " | ".join(f"{e.bound}: core-h (jobs)" for e in estimates)
+    lines = [f"granflow estimate: fidelity {config.get('fidelity')}, "
+             f"{len(sweep.points(config))} scenes, {len(sweep.hstop_cases(config))} h_stop "
+             f"cases; throughput {estimates[0].throughput:.3g} flowing particle-steps/s per "
+             f"rank, 2-rank speedup {SPEEDUP_2RANKS:g}",
+             f"| rule | {head} |", "|---|" + "---|" * len(estimates)]
+    for n in names:
+        cells = []
+        for e in estimates:
+            r = e.rules.get(n, RuleCost(n))
+            cells.append(f"{r.core_seconds / 3600:.3f} ({r.jobs})")
+        lines.append(f"| {n} | " + " | ".join(cells) + " |")
+    lines.append("| total | " + " | ".join(f"{e.core_seconds / 3600:.3f}"
+                                           for e in estimates) + " |")
+    lines.append(f"| wall on {cores} cores (h) | " + " | ".join(
+        f"{e.wall_seconds(cores) / 3600:.2f}" for e in estimates) + " |")
+    lines.append("| disk left (GB) | " + " | ".join(f"{e.disk.kept / 1e9:.2f}"
+                                                 for e in estimates) + " |")
+    lines.append("| largest run before pruning (GB) | " + " | ".join(
+        f"{e.disk.peak_run / 1e9:.2f}" for e in estimates) + " |")
+    lines.append("upper: every run to timing.max_time + average_time, every probe to "
+                 "probe_time; lower: steady (or arrested) after two steady windows, probes "
+                 "decided after two windows.")
+    return "\n".join(lines)
+
+
+def format_per_job(estimate: Estimate) -> str:
+    """Core-hours and disk left of every scene and h_stop probe of one estimate."""
+    lines = [f"per job ({estimate.bound} bound): | job | core-h | disk left (MB) |",
+             "|---|---|---|"]
+    for rule in ("simulate", "hstop_step"):
+        r = estimate.rules.get(rule)
+        for name, core_s in (r.per_job.items() if r else ()):
+            lines.append(f"| {name} | {core_s / 3600:.4f} | "
+                         f"{estimate.disk.per_job.get(name, 0.0) / 1e6:.1f} |")
+    return "\n".join(lines)
+
+
+def banner(config: Mapping[str, Any], cores: int = 2,
+           results: str | Path | None = None) -> str:
+    """The estimate printed at the workflow's start (and by a dry run); never raises.
+
+    With ``results``, of what is left to run (:func:`estimate`).
+    """
+    try:
+        estimates = [estimate(config, b, results=results) for b in BOUNDS]
+        text = format_estimate(config, estimates, cores=cores)
+        if results is not None:
+            n_scenes = len(sweep.points(config))
+            n_cases = len(sweep.hstop_cases(config))
+            left = estimates[0]
+            text += (f"\nleft to run: {left.rules.get('simulate', RuleCost('')).jobs} of "
+                     f"{n_scenes} scenes, {left.rules.get('hstop_summary', RuleCost('')).jobs} "
+                     f"of {n_cases} h_stop cases (finished ones in {results} are not counted)")
+        return text
+    except Exception as err:  # the estimate must never stop a run
+        return f"granflow estimate: not available ({type(err).__name__}: {err})"

@@ -1,0 +1,241 @@
+"""The parameter grid of a validated config: scene points, their names and their Scenes.
+
+A scene's name is its directory: ``theta~24/N~625/gamma~0/dl~0.333``, where N is the
+number of flowing beads actually simulated (the Table 2 N scaled from the paper's 20d x 100d
+base to the preset's base at the same h/d).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+from granflow.core.errors import ConfigError
+from granflow.model.scene import (
+    Bed,
+    Box,
+    Material,
+    Scene,
+    Timing,
+    Vibration,
+    n_for_height,
+    scale_paper_n,
+)
+
+#: the text of a scene name's theta and gamma: what :func:`fmt` gives for any value >= 0
+#: (common.smk's wildcard constraints use it; tests check every accepted value matches)
+NUMBER_RE = r"[0-9]+(?:\.[0-9]+)?(?:e[+-][0-9]+)?"
+
+
+def fmt(value: float) -> str:
+    """Shortest exact-looking text of a parameter value: 24 -> '24', 0.021 -> '0.021'.
+
+    ``-0.0`` is written ``0``; tiny or huge values keep their exponent (``1e-05``).
+    """
+    return f"{value + 0.0:.6g}"
+
+
+@dataclass(frozen=True)
+class ScenePoint:
+    """One (theta, N, Gamma, d/lambda) point of the grid."""
+
+    row: str
+    regime: str
+    theta: float
+    n_paper: int
+    n: int
+    gamma: float
+    lambda_over_d: float
+
+    @property
+    def dl(self) -> str:
+        return f"{1.0 / self.lambda_over_d:.3f}"
+
+    @property
+    def wildcards(self) -> dict[str, str]:
+        return {"theta": fmt(self.theta), "N": str(self.n), "gamma": fmt(self.gamma),
+                "dl": self.dl}
+
+    @property
+    def name(self) -> str:
+        w = self.wildcards
+        return f"theta~{w['theta']}/N~{w['N']}/gamma~{w['gamma']}/dl~{w['dl']}"
+
+
+def box(config: Mapping[str, Any], row: str | None = None) -> Box:
+    """The base of ``row``: the config's ``box``, with the row's ``boxes`` entry laid over."""
+    return Box(**{**config["box"], **config.get("boxes", {}).get(row, {})})
+
+
+def points(config: Mapping[str, Any]) -> list[ScenePoint]:
+    """Every scene point of the rows the config selects, in grid order, without repeats."""
+    rows = config["rows"]
+    out: dict[str, ScenePoint] = {}
+    for row in config["grid"]:
+        if rows != "all" and row["id"] not in rows:
+            continue
+        base = box(config, row["id"])
+        subset = {} if rows == "all" else rows[row["id"]]
+        for n_paper in subset.get("N", row["N"]):
+            for gamma in subset.get("gamma", row["gamma"]):
+                p = ScenePoint(row=row["id"], regime=row["regime"],
+                               theta=float(row["theta"]) + 0.0, n_paper=int(n_paper),
+                               n=scale_paper_n(int(n_paper), base), gamma=float(gamma) + 0.0,
+                               lambda_over_d=float(row["lambda_over_d"]))
+                _refuse_collision(out, p.name, p, _identity(config, p), "grid")
+    return [p for p, _ in out.values()]
+
+
+def _identity(config: Mapping[str, Any], p: "ScenePoint") -> tuple:
+    """What makes a scene point the scene it is (its row and paper N do not)."""
+    b = box(config, p.row)
+    return (p.regime, p.theta, p.n, p.gamma, p.lambda_over_d, b.lx_over_d, b.ly_over_d)
+
+
+def _refuse_collision(out: dict, name: str, item: Any, identity: tuple, where: str) -> None:
+    """Keep ``item`` under ``name`` once; refuse another, different item of the same name.
+
+    Two distinct scenes with one name would share one directory: one would silently be
+    dropped (or overwrite the other).
+    """
+
+    if name not in out:
+        out[name] = (item, identity)
+    elif out[name][1] != identity:
+        first = out[name][0]
+        raise ConfigError(
+            f"config keys '{where}' rows {getattr(first, 'row', '?')!r} and "
+            f"{getattr(item, 'row', '?')!r} give distinct scenes with the same name {name} "
+            f"(so the same directory): {_describe_identity(out[name][1])} vs "
+            f"{_describe_identity(identity)}; make them differ in the name "
+            "(theta, N, gamma to 6 digits, d/lambda to 3) or drop one")
+
+
+def _describe_identity(identity: tuple) -> str:
+    if len(identity) == 7:
+        regime, theta, n, gamma, lam, lx, ly = identity
+        return (f"{regime} theta={theta!r} N={n} gamma={gamma!r} lambda/d={lam!r} "
+                f"base {lx!r}d x {ly!r}d")
+    theta, gamma, lam = identity
+    return f"theta={theta!r} gamma={gamma!r} lambda/d={lam!r}"
+
+
+def ranks(config: Mapping[str, Any], point: ScenePoint) -> int:
+    """MPI ranks for a scene: one per ``beads_per_rank`` beads, at most ``max_ranks``."""
+    par = config["parallel"]
+    return max(1, min(par["max_ranks"], math.ceil(point.n / par["beads_per_rank"])))
+
+
+def scene(config: Mapping[str, Any], point: ScenePoint, mpi_ranks: int = 1) -> Scene:
+    """The Scene of ``point`` under ``config`` (raises SceneError on a bad value).
+
+    The flowing launch (``timing.launch_theta``) applies to the gravity regime and the h_stop
+    probes only: a vibration-regime pile starts from rest, as its arrest at Gamma = 0 must.
+    """
+    timing = dict(config["timing"])
+    if point.regime == "vibration":
+        timing["launch_theta"] = 0.0
+    return Scene(
+        material=Material(**config["material"]),
+        box=box(config, point.row),
+        bed=Bed(lambda_over_d=point.lambda_over_d, coverage=config["bed"]["coverage"]),
+        theta_deg=point.theta,
+        n_particles=point.n,
+        vibration=Vibration(gamma=point.gamma, frequency=config["vibration"]["frequency"],
+                            floor=config["vibration"].get("floor", "moving")),
+        timing=Timing(**timing),
+        seed=int(config["seed"]),
+        mpi_ranks=mpi_ranks,
+        neighbor_skin_over_d=config["parallel"]["neighbor_skin_over_d"],
+    )
+
+
+def scene_params(config: Mapping[str, Any], point: ScenePoint) -> dict[str, Any]:
+    """The physical parameters of ``point`` as plain data (what a simulate rule depends on)."""
+    data = scene(config, point).to_dict()
+    data.pop("mpi_ranks")  # how a scene is run is not what it is
+    return data
+
+
+@dataclass(frozen=True)
+class HStopCase:
+    """One (theta, Gamma, d/lambda) at which h_stop is searched."""
+
+    theta: float
+    gamma: float
+    lambda_over_d: float
+    row: str = ""
+
+    @property
+    def wildcards(self) -> dict[str, str]:
+        return {"theta": fmt(self.theta), "gamma": fmt(self.gamma),
+                "dl": f"{1.0 / self.lambda_over_d:.3f}"}
+
+    @property
+    def name(self) -> str:
+        w = self.wildcards
+        return f"theta~{w['theta']}/gamma~{w['gamma']}/dl~{w['dl']}"
+
+
+def hstop_cases(config: Mapping[str, Any]) -> list[HStopCase]:
+    """Every h_stop case the config selects, in grid order, without repeats."""
+    hs = config["hstop"]
+    rows = hs["rows"]
+    out: dict[str, HStopCase] = {}
+    for row in hs["grid"]:
+        if rows != "all" and row["id"] not in rows:
+            continue
+        subset = {} if rows == "all" else rows[row["id"]]
+        for theta in subset.get("theta", row["theta"]):
+            for gamma in subset.get("gamma", row["gamma"]):
+                c = HStopCase(theta=float(theta) + 0.0, gamma=float(gamma) + 0.0,
+                              lambda_over_d=float(row["lambda_over_d"]), row=row["id"])
+                _refuse_collision(out, c.name, c, (c.theta, c.gamma, c.lambda_over_d),
+                                  "hstop.grid")
+    return [c for c, _ in out.values()]
+
+
+def hstop_range(config: Mapping[str, Any]) -> tuple[int, int]:
+    """(n_min, n_max): bead counts of the smallest and the starting h/d on the base."""
+    hs, base = config["hstop"], box(config)
+    one_layer = int(math.floor(base.lx_over_d) * math.floor(base.ly_over_d))
+    n_min = max(one_layer, n_for_height(hs["h_min_over_d"], base))
+    n_max = n_for_height(hs["h_max_over_d"], base)
+    if n_max <= n_min:
+        raise ValueError(f"config key 'hstop.h_max_over_d' = {hs['h_max_over_d']!r} gives "
+                         f"N = {n_max}, not above the smallest N = {n_min}")
+    return n_min, n_max
+
+
+def hstop_scene(config: Mapping[str, Any], case: HStopCase, n: int,
+                mpi_ranks: int = 1) -> Scene:
+    """Scene of an h_stop probe of ``n`` beads (timing from the config, probe_time limit)."""
+    timing = dict(config["timing"])
+    timing["max_time"] = config["hstop"]["probe_time"]
+    point = ScenePoint(row="hstop", regime="hstop", theta=case.theta, n_paper=0, n=n,
+                       gamma=case.gamma, lambda_over_d=case.lambda_over_d)
+    base = scene({**config, "timing": timing}, point, mpi_ranks)
+    return base
+
+
+#: the config keys that shape one scene's run and its reduction (besides its grid row)
+SCENE_CONFIG_KEYS = ("fidelity", "seed", "material", "bed", "vibration", "box", "timing",
+                     "steady", "profiles", "parallel", "limits")
+
+
+def scene_config_subset(config: Mapping[str, Any], scene_name: str) -> dict[str, Any]:
+    """The part of a resolved config that made scene ``scene_name``.
+
+    :data:`SCENE_CONFIG_KEYS`, the scene's grid row (``grid_row``) and its base
+    (``boxes[row]`` when the row has its own). Empty when the scene is not in the config.
+    """
+    by_name = {p.name: p for p in points(config)}
+    if scene_name not in by_name:
+        return {}
+    row = by_name[scene_name].row
+    out = {k: config[k] for k in SCENE_CONFIG_KEYS if k in config}
+    out["grid_row"] = next((r for r in config.get("grid", []) if r.get("id") == row), {})
+    if row in config.get("boxes", {}):
+        out["boxes"] = {row: config["boxes"][row]}
+    return out

@@ -1,0 +1,208 @@
+"""HTML tables for the reproduction report: fits beside the paper, run provenance, cost.
+
+Each function returns a self-contained HTML page (inline style, no external resource), which
+Snakemake's report embeds next to the figures. Every number comes from the results: the
+paper's values are those of :mod:`granflow.core.paper_values`, carried in ``fits.csv``.
+"""
+
+from __future__ import annotations
+
+import csv
+import html
+import json
+import math
+from pathlib import Path
+from typing import Iterable, Sequence
+
+import xarray as xr
+
+from granflow.present import figures
+
+_STYLE = """
+body { font-family: sans-serif; font-size: 13px; margin: 1em; }
+table { border-collapse: collapse; }
+th, td { border: 1px solid #bbb; padding: 3px 6px; text-align: right; }
+th { background: #eee; }
+td.text { text-align: left; }
+tr.failed td { color: #999; }
+tr.unsteady td { background: #fff3e0; }
+caption { text-align: left; font-weight: bold; padding-bottom: 4px; }
+"""
+
+
+def _page(title: str, body: str) -> str:
+    return (f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}"
+            f"</title><style>{_STYLE}</style></head><body>{body}</body></html>\n")
+
+
+def _num(value: str | float | None, digits: int = 4) -> str:
+    if value is None or value == "":
+        return ""
+    x = float(value)
+    if not math.isfinite(x):
+        return ""
+    return f"{x:.{digits}g}"
+
+
+def _table(caption: str, header: Sequence[str], rows: Iterable[tuple[str, Sequence[str]]],
+           text_columns: Sequence[int] = ()) -> str:
+    head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
+    body = []
+    for css, cells in rows:
+        tds = "".join(
+            f"<td class='text'>{html.escape(c)}</td>" if i in text_columns
+            else f"<td>{html.escape(c)}</td>" for i, c in enumerate(cells))
+        body.append(f"<tr class='{css}'>{tds}</tr>")
+    return (f"<table><caption>{html.escape(caption)}</caption><tr>{head}</tr>"
+            f"{''.join(body)}</table>")
+
+
+def fits_page(fits_csv: str | Path) -> str:
+    """The fit table: granflow's value +- std beside the paper's, the deviation, the status."""
+    with open(fits_csv, newline="") as fh:
+        records = list(csv.DictReader(fh))
+    rows = []
+    for r in records:
+        ok = r["status"] == "ok"
+        dev = _num(float(r["rel_deviation"]) * 100, 3) + " %" if r["rel_deviation"] else ""
+        rows.append(("" if ok else "failed",
+                     (r["parameter"], r["condition"], _num(r["value"]), _num(r["std"], 2),
+                      r["n_points"], _num(r["paper_value"]), dev, r["status"])))
+    n_ok = sum(r["status"] == "ok" for r in records)
+    table = _table(f"Fitted laws: {n_ok} of {len(records)} fits converged",
+                   ("parameter", "condition", "granflow", "std", "points", "paper",
+                    "deviation", "status"), rows, text_columns=(0, 1, 7))
+    note = ("<p>A failed fit shows no value: its status says why. The paper's values are "
+            "typed once, with their source, in <code>granflow/core/paper_values.py</code>.</p>")
+    return _page("granflow fits", table + note)
+
+
+def provenance_page(profile_files: Sequence[str | Path]) -> str:
+    """One row per run: what it is, whether it reached steady state, and what made it."""
+    rows = []
+    for path in profile_files:
+        with xr.open_dataset(path) as ds:
+            a = dict(ds.attrs)
+        scene = json.loads(a.get("scene", "{}"))
+        steady = bool(a.get("steady", 0))
+        rows.append(("" if steady else "unsteady",
+                     (str(a.get("scene_name", path)), "yes" if steady else "no",
+                      str(a.get("steady_reason", "")), _num(a.get("simulated_time_s")),
+                      _num(scene.get("timing", {}).get("dt")), _num(a.get("bed_coverage"), 3),
+                      str(a.get("seed", "")), str(a.get("liggghts_version", "")),
+                      str(a.get("granflow_version", "")), str(a.get("mpi_ranks", "")))))
+    table = _table("Runs and their provenance",
+                   ("scene", "steady", "reason", "simulated s", "dt requested (s)",
+                    "bed coverage", "seed", "LIGGGHTS", "granflow", "ranks"), rows,
+                   text_columns=(0, 2, 7, 8))
+    return _page("granflow runs", table)
+
+
+def cost_page(benchmark_files: Sequence[str | Path], convergence_csv: str | Path | None
+              ) -> str:
+    """Wall and CPU seconds per rule from Snakemake's benchmark files; the convergence table."""
+    per_rule: dict[str, list[float]] = {}
+    for path in benchmark_files:
+        parts = Path(path).parts  # benchmarks/<rule>/<scene...>.tsv
+        rule = parts[parts.index("benchmarks") + 1] if "benchmarks" in parts[:-2] \
+            else Path(path).stem
+        with open(path, newline="") as fh:
+            rec = next(csv.DictReader(fh, delimiter="\t"), None)
+        if rec is None:
+            continue
+        cpu = float(rec.get("cpu_time") or "nan")
+        per_rule.setdefault(rule, [0.0, 0.0, 0])  # type: ignore[list-item]
+        per_rule[rule][0] += float(rec["s"])
+        per_rule[rule][1] += cpu if math.isfinite(cpu) else 0.0
+        per_rule[rule][2] += 1  # type: ignore[operator]
+    rows = [("", (rule, str(int(v[2])), _num(v[0]), _num(v[1])))
+            for rule, v in sorted(per_rule.items())]
+    total = [sum(v[0] for v in per_rule.values()), sum(v[1] for v in per_rule.values())]
+    rows.append(("", ("total", str(sum(int(v[2]) for v in per_rule.values())),
+                      _num(total[0]), _num(total[1]))))
+    body = _table("Cost per rule (Snakemake benchmark files)",
+                  ("rule", "jobs", "wall s (sum over jobs)", "CPU s"), rows, text_columns=(0,))
+    if convergence_csv and Path(convergence_csv).exists():
+        with open(convergence_csv, newline="") as fh:
+            records = list(csv.DictReader(fh))
+        if records:
+            header = list(records[0])
+            body += "<br>" + _table("Convergence study (error against the reference, cost)",
+                                    header, [("", [str(r[h]) for h in header]) for r in records],
+                                    text_columns=(0, 1))
+    else:
+        body += ("<p>The convergence study has not been run in this results tree: "
+                 "<code>snakemake --cores 2 convergence</code>.</p>")
+    return _page("granflow cost", body)
+
+
+#: the figures and fits the README shows
+HEADLINE_FIGURES = ("fig03", "fig05", "fig09", "fig13")
+HEADLINE_PARAMETERS = ("theta1_deg", "theta2_deg", "L", "c3D", "beta_tilde", "Gamma_c",
+                       "alpha", "beta", "kappa", "xi_exponent")
+
+
+def headline(results: str | Path, docs: str | Path, *, commit: str, fidelity: str,
+             width_px: int = 480) -> str:
+    """Small PNGs of the headline figures into ``docs`` and a Markdown table of the fits.
+
+    Returns the Markdown (also written to ``docs/headline.md``), stamped with the commit and
+    the preset that made the results.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib import image
+
+    results, docs = Path(results), Path(docs)
+    docs.mkdir(parents=True, exist_ok=True)
+    lines = [f"Made by commit `{commit}` with `fidelity: {fidelity}` "
+             f"(`snakemake --cores 2`; the full set is in `results/figures/`).", ""]
+    for fig in HEADLINE_FIGURES:
+        src = results / "figures" / f"{fig}.png"
+        if not src.exists():
+            continue
+        h, w = image.imread(src).shape[:2]
+        scale = width_px / w
+        image.thumbnail(str(src), str(docs / f"{fig}.png"), scale=scale)
+        lines.append(f"![{fig}](docs/{fig}.png)")
+    with open(results / "tables" / "fits.csv", newline="") as fh:
+        records = [r for r in csv.DictReader(fh) if r["parameter"] in HEADLINE_PARAMETERS]
+    lines += ["", "| parameter | condition | granflow | paper | deviation | status |",
+              "|---|---|---|---|---|---|"]
+    for r in records:
+        value = (f"{_num(r['value'])} ± {_num(r['std'], 2)}" if r["status"] == "ok" else "")
+        dev = (_num(float(r["rel_deviation"]) * 100, 3) + " %") if r["rel_deviation"] else ""
+        lines.append(f"| {r['parameter']} | {r['condition']} | {value} | "
+                     f"{_num(r['paper_value'])} | {dev} | {r['status']} |")
+    text = "\n".join(lines) + "\n"
+    (docs / "headline.md").write_text(text)
+    ablation = results / "ablation" / "ablation.md"
+    if ablation.exists():  # the ablation table of docs/ablation.md, as the workflow wrote it
+        (docs / "ablation-table.md").write_text(
+            f"Made by commit `{commit}` with `fidelity: {fidelity}` "
+            f"(`snakemake --cores 2 ablation`, `{ablation}`).\n\n" + ablation.read_text())
+    return text
+
+
+def _caption(name: str) -> str:
+    return figures.caption(name)
+
+
+def one_page(figures: Sequence[str | Path], fits_csv: str | Path, title: str) -> str:
+    """Every figure (embedded PNG) and the fit table on one self-contained page."""
+    import base64
+
+    parts = [f"<h2>{html.escape(title)}</h2>"]
+    for path in figures:
+        data = base64.b64encode(Path(path).read_bytes()).decode()
+        name = Path(path).stem
+        parts.append("<figure style='display:inline-block;margin:4px;width:340px;"
+                     "vertical-align:top;font-size:11px'>"
+                     f"<img alt='{name}' "
+                     f"src='data:image/png;base64,{data}' style='width:340px'>"
+                     f"<figcaption><b>{name}</b> {html.escape(_caption(name))}"
+                     "</figcaption></figure>")
+    body = fits_page(fits_csv)
+    table = body[body.index("<table>"): body.rindex("</p>") + 4]
+    return _page(title, "".join(parts) + "<br>" + table)
