@@ -7,18 +7,18 @@
 rule ablation_scene:
     output:
         f"{ABL_DIR}/{{variant}}/scenes/{SCENE}/profiles.nc",
+    log:
+        f"logs/ablation_scene/{{variant}}/{SCENE}.log",
+    benchmark:
+        f"benchmarks/ablation_scene/{{variant}}/{SCENE}.tsv"
+    threads: lambda wc: sweep.ranks(config, ablation_point(wc))
+    resources:
+        mem_mb=1000,
     params:
         scene=lambda wc: sweep.scene_params(ablation_config(wc), ablation_point(wc)),
         name=lambda wc: f"ablation {wc.variant} {ablation_point(wc).name}",
         steady=config["steady"],
         bin_width_over_d=config["profiles"]["bin_width_over_d"],
-    threads: lambda wc: sweep.ranks(config, ablation_point(wc))
-    resources:
-        mem_mb=1000,
-    log:
-        f"logs/ablation_scene/{{variant}}/{SCENE}.log",
-    benchmark:
-        f"benchmarks/ablation_scene/{{variant}}/{SCENE}.tsv"
     script:
         "../scripts/ablation_scene.py"
 
@@ -26,20 +26,22 @@ rule ablation_scene:
 rule ablation_hstop:
     output:
         f"{ABL_DIR}/{{variant}}/hstop/{HSTOP_CASE}/hstop.json",
+    log:
+        f"logs/ablation_hstop/{{variant}}/{HSTOP_CASE}.log",
+    benchmark:
+        f"benchmarks/ablation_hstop/{{variant}}/{HSTOP_CASE}.tsv"
+    threads: hstop_threads
+    resources:
+        mem_mb=1000,
     params:
         chain=lambda wc: granflow_ablation.hstop_chain_params(
             config, ABL_VARIANTS[wc.variant], ablation_case(wc)
         ),
         case=lambda wc: ablation_case(wc).__dict__,
-        hstop={k: config["hstop"][k] for k in ("threshold", "window", "probe_time",
-                                               "tolerance_over_d", "max_probes")},
-    threads: hstop_threads
-    resources:
-        mem_mb=1000,
-    log:
-        f"logs/ablation_hstop/{{variant}}/{HSTOP_CASE}.log",
-    benchmark:
-        f"benchmarks/ablation_hstop/{{variant}}/{HSTOP_CASE}.tsv"
+        hstop={
+            k: config["hstop"][k]
+            for k in ("threshold", "window", "probe_time", "tolerance_over_d", "max_probes")
+        },
     script:
         "../scripts/ablation_hstop.py"
 
@@ -51,16 +53,16 @@ rule ablation_table:
         csv=ABL_OUTPUTS[0],
         png=ABL_OUTPUTS[1],
         md=f"{ABL_DIR}/ablation.md",
+    log:
+        "logs/ablation_table.log",
+    benchmark:
+        "benchmarks/ablation_table.tsv"
     params:
         files={vid: ablation_files(vid) for vid in ABL_VARIANTS},
         variants={vid: v.__dict__ for vid, v in ABL_VARIANTS.items()},
         knobs={vid: granflow_ablation.knob_columns(config, v) for vid, v in ABL_VARIANTS.items()},
         points={vid: {n: p.__dict__ for n, p in pts.items()} for vid, pts in ABL_POINTS.items()},
         d=config["material"]["d"],
-    log:
-        "logs/ablation_table.log",
-    benchmark:
-        "benchmarks/ablation_table.tsv"
     script:
         "../scripts/ablation_table.py"
 

@@ -1,19 +1,20 @@
 # Analysis: collect every scene into the sweep dataset, fit the paper's laws, draw Figs. 3-13.
 # granflow.reduce.collect, granflow.analysis.sweep_fits and granflow.present.figures do the work; scripts are adapters.
 
+
 rule collect_sweep:
     input:
         profiles=scene_files("results/scenes/{scene}/profiles.nc"),
     output:
         "results/sweep/sweep.nc",
-    params:
-        points=sweep_points(),
-    resources:
-        mem_mb=2000,
     log:
         "logs/collect_sweep.log",
     benchmark:
         "benchmarks/collect_sweep/collect_sweep.tsv"
+    resources:
+        mem_mb=2000,
+    params:
+        points=sweep_points(),
     script:
         "../scripts/collect_sweep.py"
 
@@ -25,14 +26,14 @@ rule fit_laws:
     output:
         csv="results/tables/fits.csv",
         nc="results/fits/fits.nc",
-    params:
-        include_unsteady=config["analysis"]["include_unsteady"],
-    resources:
-        mem_mb=1000,
     log:
         "logs/fit_laws.log",
     benchmark:
         "benchmarks/fit_laws/fit_laws.tsv"
+    resources:
+        mem_mb=1000,
+    params:
+        include_unsteady=config["analysis"]["include_unsteady"],
     script:
         "../scripts/fit_laws.py"
 
@@ -43,18 +44,22 @@ rule plot_gravity_figure:
         fits="results/fits/fits.nc",
         hstop=hstop_input,
     output:
-        png=report("results/figures/{fig}.png", category="Gravity-driven regime",
-                   subcategory="{fig}", labels={"figure": "{fig}"},
-                   caption="../report/figure.rst"),
+        png=report(
+            "results/figures/{fig}.png",
+            category="Gravity-driven regime",
+            subcategory="{fig}",
+            labels={"figure": "{fig}"},
+            caption="../report/figure.rst",
+        ),
         pdf="results/figures/{fig}.pdf",
-    wildcard_constraints:
-        fig="fig0[3-7]",
-    resources:
-        mem_mb=1000,
     log:
         "logs/plot_figure/{fig}.log",
     benchmark:
         "benchmarks/plot_figure/{fig}.tsv"
+    wildcard_constraints:
+        fig="fig0[3-7]",
+    resources:
+        mem_mb=1000,
     script:
         "../scripts/plot_figure.py"
 
@@ -65,17 +70,21 @@ rule plot_vibration_figure:
         fits="results/fits/fits.nc",
         hstop=hstop_input,
     output:
-        png=report("results/figures/{fig}.png", category="Vibration-driven regime",
-                   subcategory="{fig}", labels={"figure": "{fig}"},
-                   caption="../report/figure.rst"),
+        png=report(
+            "results/figures/{fig}.png",
+            category="Vibration-driven regime",
+            subcategory="{fig}",
+            labels={"figure": "{fig}"},
+            caption="../report/figure.rst",
+        ),
         pdf="results/figures/{fig}.pdf",
-    wildcard_constraints:
-        fig="fig0[89]|fig1[0-3]",
-    resources:
-        mem_mb=1000,
     log:
         "logs/plot_figure/{fig}.log",
     benchmark:
         "benchmarks/plot_figure/{fig}.tsv"
+    wildcard_constraints:
+        fig="fig0[89]|fig1[0-3]",
+    resources:
+        mem_mb=1000,
     script:
         "../scripts/plot_figure.py"

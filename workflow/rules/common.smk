@@ -13,7 +13,8 @@ from granflow.model import cost as granflow_cost
 from granflow.model import sweep
 from granflow.model.material import SceneError
 
-for _configfile in workflow.configfiles:  # YAML syntax, a top-level mapping, no key twice
+# YAML syntax, a top-level mapping, no key twice
+for _configfile in workflow.configfiles:
     granflow_config.read_yaml(_configfile)
 _resolved = granflow_config.resolve(config, Path(workflow.basedir) / "config" / "presets")
 config.clear()
@@ -42,8 +43,10 @@ def dry_run():
     """True for `snakemake -n` (the executor, which knows, is set only after parsing)."""
     import sys
 
-    return any(a in ("--dry-run", "--dryrun") or re.fullmatch(r"-[a-zA-Z]*n[a-zA-Z]*", a)
-               for a in sys.argv[1:])
+    return any(
+        a in ("--dry-run", "--dryrun") or re.fullmatch(r"-[a-zA-Z]*n[a-zA-Z]*", a)
+        for a in sys.argv[1:]
+    )
 
 
 if dry_run():  # the cost of what is left, also before a dry run's job list
@@ -222,10 +225,8 @@ def ablation_config(wildcards):
 # ---- analysis targets (workflow/rules/analysis.smk) ------------------------------------------
 GRAVITY_FIGURES = ["fig03", "fig04", "fig05", "fig06", "fig07"]
 VIBRATION_FIGURES = ["fig08", "fig09", "fig10", "fig11", "fig12", "fig13"]
-ANALYSIS_TARGETS = (
-    ["results/tables/fits.csv", "results/fits/fits.nc"]
-    + expand("results/figures/{fig}.{ext}", fig=GRAVITY_FIGURES + VIBRATION_FIGURES,
-             ext=["png", "pdf"])
+ANALYSIS_TARGETS = ["results/tables/fits.csv", "results/fits/fits.nc"] + expand(
+    "results/figures/{fig}.{ext}", fig=GRAVITY_FIGURES + VIBRATION_FIGURES, ext=["png", "pdf"]
 )
 
 
@@ -239,17 +240,28 @@ def hstop_input(wildcards):
 
 def sweep_points():
     """The config's grid points as plain data (row, regime, Table 2 N) for collect_sweep."""
-    return {name: {"row": p.row, "regime": p.regime, "theta": p.theta,
-                   "n_paper": p.n_paper, "n": p.n, "gamma": p.gamma,
-                   "lambda_over_d": p.lambda_over_d}
-            for name, p in POINTS.items()}
+    return {
+        name: {
+            "row": p.row,
+            "regime": p.regime,
+            "theta": p.theta,
+            "n_paper": p.n_paper,
+            "n": p.n,
+            "gamma": p.gamma,
+            "lambda_over_d": p.lambda_over_d,
+        }
+        for name, p in POINTS.items()
+    }
 
 
 # ---- convergence study (workflow/rules/convergence.smk) --------------------------------------
 CONV_JOBS = {j.name: j for j in granflow_convergence.jobs(config)}
 CONV_DIR = "results/convergence"
-CONV_OUTPUTS = [f"{CONV_DIR}/convergence.csv", f"{CONV_DIR}/convergence.nc",
-                f"{CONV_DIR}/error_vs_cost.png"]
+CONV_OUTPUTS = [
+    f"{CONV_DIR}/convergence.csv",
+    f"{CONV_DIR}/convergence.nc",
+    f"{CONV_DIR}/error_vs_cost.png",
+]
 
 
 def convergence_job_input(wildcards):

@@ -12,17 +12,17 @@ rule convergence_job:
         unpack(convergence_job_input),
     output:
         f"{CONV_DIR}/jobs/{{cjob}}/rows.json",
-    params:
-        job=lambda wc: CONV_JOBS[wc.cjob].__dict__,
-        convergence=config["convergence"],
-        material=config["material"],
-    threads: 1
-    resources:
-        mem_mb=1000,
     log:
         "logs/convergence_job/{cjob}.log",
     benchmark:
         "benchmarks/convergence_job/{cjob}.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+    params:
+        job=lambda wc: CONV_JOBS[wc.cjob].__dict__,
+        convergence=config["convergence"],
+        material=config["material"],
     script:
         "../scripts/convergence_job.py"
 
@@ -32,12 +32,12 @@ rule convergence_table:
         [f"{CONV_DIR}/jobs/{name}/rows.json" for name in CONV_JOBS],
     output:
         CONV_OUTPUTS,
-    params:
-        convergence=config["convergence"],
     log:
         "logs/convergence_table.log",
     benchmark:
         "benchmarks/convergence_table.tsv"
+    params:
+        convergence=config["convergence"],
     script:
         "../scripts/convergence_table.py"
 

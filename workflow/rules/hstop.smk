@@ -9,22 +9,24 @@ checkpoint hstop_step:
         previous=hstop_previous_step,
     output:
         f"results/hstop/{HSTOP_CASE}/step~{{k}}.json",
-    params:
-        scene=hstop_scene_params,
-        range=hstop_range,
-        probe={k: config["hstop"][k] for k in ("threshold", "window", "probe_time",
-                                               "tolerance_over_d")},
-        probe_root=lambda wc: f"results/hstop/{hstop_case(wc).name}",
-    threads: hstop_threads
-    # the chains are the run's long poles (one probe after another): start them first and
-    # let the scenes fill the cores around them, so that no core idles at the tail
-    priority: 50
-    resources:
-        mem_mb=1000,
     log:
         f"logs/hstop_step/{HSTOP_CASE}/step~{{k}}.log",
     benchmark:
         f"benchmarks/hstop_step/{HSTOP_CASE}/step~{{k}}.tsv"
+    # the chains are the run's long poles (one probe after another): start them first and
+    # let the scenes fill the cores around them, so that no core idles at the tail
+    priority: 50
+    threads: hstop_threads
+    resources:
+        mem_mb=1000,
+    params:
+        scene=hstop_scene_params,
+        range=hstop_range,
+        probe={
+            k: config["hstop"][k]
+            for k in ("threshold", "window", "probe_time", "tolerance_over_d")
+        },
+        probe_root=lambda wc: f"results/hstop/{hstop_case(wc).name}",
     script:
         "../scripts/hstop_step.py"
 
@@ -34,13 +36,13 @@ rule hstop_summary:
         hstop_last_step,
     output:
         f"results/hstop/{HSTOP_CASE}/hstop.json",
-    params:
-        case=lambda wc: hstop_case(wc).__dict__,
-        tolerance_over_d=config["hstop"]["tolerance_over_d"],
     log:
         f"logs/hstop_summary/{HSTOP_CASE}.log",
     benchmark:
         f"benchmarks/hstop_summary/{HSTOP_CASE}.tsv"
+    params:
+        case=lambda wc: hstop_case(wc).__dict__,
+        tolerance_over_d=config["hstop"]["tolerance_over_d"],
     script:
         "../scripts/hstop_summary.py"
 
@@ -50,12 +52,12 @@ rule collect_hstop:
         hstop_files("results/hstop/{case}/hstop.json"),
     output:
         HSTOP_TARGET,
-    params:
-        d=config["material"]["d"],
-        config_subset={"hstop": config["hstop"], "material": config["material"]},
     log:
         "logs/collect_hstop.log",
     benchmark:
         "benchmarks/collect_hstop.tsv"
+    params:
+        d=config["material"]["d"],
+        config_subset={"hstop": config["hstop"], "material": config["material"]},
     script:
         "../scripts/collect_hstop.py"

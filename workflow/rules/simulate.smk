@@ -1,10 +1,10 @@
 rule simulate:
     output:
         f"results/scenes/{SCENE}/run/manifest.json",
-    params:
-        scene=scene_params,
-        name=lambda wc: point(wc).name,
-        steady=config["steady"],
+    log:
+        f"logs/simulate/{SCENE}.log",
+    benchmark:
+        f"benchmarks/simulate/{SCENE}.tsv"
     threads: scene_threads
     resources:
         mem_mb=1000,
@@ -12,9 +12,9 @@ rule simulate:
         tasks=scene_threads,
         mpi=scene_mpi,
         cpus_per_task=scene_cpus_per_task,
-    log:
-        f"logs/simulate/{SCENE}.log",
-    benchmark:
-        f"benchmarks/simulate/{SCENE}.tsv"
+    params:
+        scene=scene_params,
+        name=lambda wc: point(wc).name,
+        steady=config["steady"],
     script:
         "../scripts/simulate.py"

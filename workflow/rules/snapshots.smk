@@ -5,15 +5,15 @@
 from granflow.present import snapshots as granflow_snapshots
 
 FIG02_SCENE = granflow_snapshots.fig02_scene(
-    [(p.name, p.n_paper, p.gamma) for p in POINTS.values()])
+    [(p.name, p.n_paper, p.gamma) for p in POINTS.values()]
+)
 
 
 rule fig02:
     input:
         manifest=f"results/scenes/{FIG02_SCENE}/run/manifest.json" if FIG02_SCENE else [],
     output:
-        png=report("results/figures/fig02.png", category="Snapshot",
-                   caption="../report/fig02.rst"),
+        png=report("results/figures/fig02.png", category="Snapshot", caption="../report/fig02.rst"),
         pdf="results/figures/fig02.pdf",
     log:
         "logs/plot_figure/fig02.log",
