@@ -3,7 +3,7 @@
 ``good``: refused with a message naming the key (or file, or option); ``ok``: refused, but
 the message does not name it or takes more than one line; ``bad``: accepted, or a Python
 traceback. The run-level cases (full disk, stale verdict, orphaned job, second writer) need
-LIGGGHTS and are tests (tests/test_hardening_runs.py). Before and after::
+LIGGGHTS and are tests (tests/test_run_integrity.py). Before and after::
 
     git archive 40c62e5 src config workflow | tar -x -C /tmp/granflow-before
     .venv/bin/python benchmarks/hardening_cases.py /tmp/granflow-before   # before issue 16

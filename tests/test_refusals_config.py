@@ -1,5 +1,8 @@
-"""Issue 16: what the config lets through, by class, each rule stated once and tested on
-several keys (and, where the class is open-ended, on every key there is).
+"""What the config lets through, by class, each rule stated once and tested on several keys
+(and, where the class is open-ended, on every key there is). Every refusal names the key, the
+value and the allowed range, before Snakemake builds a single job.
+
+* **the schema**: types, ranges of single keys and unknown keys.
 
 * **finiteness**: every number anywhere in the config is finite, or it is refused naming its
   own key (not a key it breaks later).
@@ -25,7 +28,6 @@ import yaml
 
 from granflow.model import config as gconfig
 from granflow.model import sweep
-from granflow.model.material import SceneError
 
 
 @pytest.fixture
@@ -62,6 +64,34 @@ def _key(path):
     return gconfig._key(iter(path))
 
 
+# ---- the schema: refused before Snakemake builds a single job ---------------------------
+@pytest.mark.parametrize("path, value, message", [
+    (("grid", 0, "theta"), 90, r"'grid\[0\].theta' = 90: must be < 90"),
+    (("grid", 0, "theta"), "steep", r"'grid\[0\].theta' = 'steep': must be of type number"),
+    # a bad value inside 'rows' (a oneOf) is named by its own key
+    (("rows",), {"g24a": {"gamma": [-0.5]}},
+     r"config key 'rows.g24a.gamma\[0\]' = -0.5: must be >= 0"),
+    (("vibration", "frequency"), -40.8, r"'vibration.frequency' = -40.8: must be > 0"),
+    (("material", "d"), -0.006, r"'material.d' = -0.006: must be > 0"),
+    (("grid", 0, "lambda_over_d"), -3, r"'grid\[0\].lambda_over_d' = -3: must be >= 1"),
+    (("material", "restitution"), -0.2, r"'material.restitution' = -0.2: must be > 0"),
+    (("material", "restitution"), 1.0001, r"'material.restitution' = 1.0001: must be <= 1"),
+    (("grid", 0, "N"), [0], r"'grid\[0\].N\[0\]' = 0: must be >= 1"),
+    (("box", "lx_over_d"), 0, r"'box.lx_over_d' = 0: must be > 0"),
+    (("timing", "dt"), 0, r"'timing.dt' = 0: must be > 0"),
+    (("timing", "dtt"), 1e-5, r"unknown key\(s\) \['dtt'\] in config key 'timing'"),
+    (("grid", 0, "mu"), 0.4, r"unknown key\(s\) \['mu'\] in config key 'grid\[0\]'"),
+    (("steady", "windows"), 1, r"unknown key\(s\) \['windows'\] in config key 'steady'"),
+    (("timing", "allow_unstable_dt"), "yes",
+     r"'timing.allow_unstable_dt' = 'yes': must be of type boolean"),
+])
+def test_config_refused_with_key_value_range(root, user, path, value, message):
+    bad = copy.deepcopy(user)
+    _set(bad, path, value)
+    with pytest.raises(gconfig.ConfigError, match=message):
+        resolve(root, bad)
+
+
 # ---- finiteness ----------------------------------------------------------------------------
 @pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf])
 @pytest.mark.parametrize("path", [
@@ -80,7 +110,7 @@ def test_non_finite_refused_naming_its_own_key(root, user, path, value):
         resolve(root, bad)
     msg = str(exc.value)
     assert f"config key '{_key(path)}' = {value!r}: must be a finite number" in msg
-    # the message blames that key only (issue: material.d = inf blamed timing.dt)
+    # the message blames that key only (material.d = inf once blamed timing.dt)
     assert msg.count("config key") == 1
 
 
@@ -163,21 +193,6 @@ def test_presets_and_test_configs_satisfy_the_cross_key_checks(root, user):
     for path in ("tests/data/tiny_config.yaml", "tests/slurm/slurm_config.yaml"):
         cfg = gconfig.load(root / path, presets_dir=root / "config" / "presets")
         assert cfg["timing"]["max_time"] >= 2 * cfg["steady"]["window"]
-
-
-@pytest.mark.parametrize("overrides, message", [
-    # a base narrower than a bead, or one that holds N = 0 beads: refused before LIGGGHTS
-    ({"box": {"lx_over_d": 0.5, "ly_over_d": 0.5}},
-     r"box.lx_over_d = 0.5 is not allowed: >= 2 lambda/d"),
-    ({"grid": [{"id": "x", "regime": "gravity", "lambda_over_d": 1, "theta": 24, "N": [1],
-                "gamma": [0]}], "rows": "all"},
-     r"N = 0 is not allowed: N >= 100"),
-])
-def test_scene_refused_before_it_reaches_liggghts(root, user, overrides, message):
-    cfg = resolve(root, gconfig.deep_merge(user, overrides))
-    with pytest.raises(SceneError, match=message):
-        for p in sweep.points(cfg):
-            sweep.scene(cfg, p)
 
 
 # ---- names and regexes agree ---------------------------------------------------------------

@@ -1,12 +1,14 @@
-"""Issue 7, item 1: what cannot work is refused before anything runs.
+"""A scene that cannot run is refused before LIGGGHTS starts; a time step is lowered, and said so.
 
-Each case names the key, the value and the allowed range in its message. The config cases
-go through the schema (``granflow.model.config.resolve``), the scene cases through the typed
-``Scene`` (``granflow.model.scene``), and a time step that does not divide the vibration period is
-lowered and *reported*: logged by ``simulate`` and recorded in the manifest.
+Each refusal names the key, the value and the allowed range in its message. The cases go
+through the typed ``Scene`` (``granflow.model.scene``), built directly or from a config by
+``granflow.model.sweep.scene`` (the checks that need more than one key: N against the base,
+the base against lambda, dt against the Rayleigh and Hertz times). A time step that does not
+divide the vibration period is lowered and *reported*: logged by ``simulate`` and recorded in
+the manifest. The config schema's own refusals are in test_refusals_config.py, the command
+line's in test_refusals_cli.py.
 """
 
-import copy
 import re
 from pathlib import Path
 
@@ -30,41 +32,6 @@ def resolve(root, cfg):
     return gconfig.resolve(cfg, root / "config" / "presets")
 
 
-def _set(data, path, value):
-    node = data
-    for key in path[:-1]:
-        node = node.setdefault(key, {}) if isinstance(key, str) else node[key]
-    node[path[-1]] = value
-
-
-# ---- the schema: refused before Snakemake builds a single job ---------------------------
-@pytest.mark.parametrize("path, value, message", [
-    (("grid", 0, "theta"), 90, r"'grid\[0\].theta' = 90: must be < 90"),
-    (("grid", 0, "theta"), "steep", r"'grid\[0\].theta' = 'steep': must be of type number"),
-    # a bad value inside 'rows' (a oneOf) is named by its own key
-    (("rows",), {"g24a": {"gamma": [-0.5]}},
-     r"config key 'rows.g24a.gamma\[0\]' = -0.5: must be >= 0"),
-    (("vibration", "frequency"), -40.8, r"'vibration.frequency' = -40.8: must be > 0"),
-    (("material", "d"), -0.006, r"'material.d' = -0.006: must be > 0"),
-    (("grid", 0, "lambda_over_d"), -3, r"'grid\[0\].lambda_over_d' = -3: must be >= 1"),
-    (("material", "restitution"), -0.2, r"'material.restitution' = -0.2: must be > 0"),
-    (("material", "restitution"), 1.0001, r"'material.restitution' = 1.0001: must be <= 1"),
-    (("grid", 0, "N"), [0], r"'grid\[0\].N\[0\]' = 0: must be >= 1"),
-    (("box", "lx_over_d"), 0, r"'box.lx_over_d' = 0: must be > 0"),
-    (("timing", "dt"), 0, r"'timing.dt' = 0: must be > 0"),
-    (("timing", "dtt"), 1e-5, r"unknown key\(s\) \['dtt'\] in config key 'timing'"),
-    (("grid", 0, "mu"), 0.4, r"unknown key\(s\) \['mu'\] in config key 'grid\[0\]'"),
-    (("steady", "windows"), 1, r"unknown key\(s\) \['windows'\] in config key 'steady'"),
-    (("timing", "allow_unstable_dt"), "yes",
-     r"'timing.allow_unstable_dt' = 'yes': must be of type boolean"),
-])
-def test_config_refused_with_key_value_range(root, user, path, value, message):
-    bad = copy.deepcopy(user)
-    _set(bad, path, value)
-    with pytest.raises(gconfig.ConfigError, match=message):
-        resolve(root, bad)
-
-
 # ---- the scene: physical checks that need more than one key ---------------------------
 def _config_scenes(root, user, overrides):
     cfg = resolve(root, gconfig.deep_merge(user, overrides))
@@ -86,6 +53,12 @@ def _config_scenes(root, user, overrides):
     ({"timing": {"dt": 5e-5, "max_dt_collision_fraction": 0.05}},
      r"timing.dt = 5e-05 is not allowed: dt <= 0.05 x Hertz contact time at 1 m/s = "
      r"3.8\de-05 s \(collisions unresolved above; set timing.allow_unstable_dt: true"),
+    # a base narrower than a bead, or one that holds N = 0 beads: refused before LIGGGHTS
+    ({"box": {"lx_over_d": 0.5, "ly_over_d": 0.5}},
+     r"box.lx_over_d = 0.5 is not allowed: >= 2 lambda/d"),
+    ({"grid": [{"id": "x", "regime": "gravity", "lambda_over_d": 1, "theta": 24, "N": [1],
+                "gamma": [0]}], "rows": "all"},
+     r"N = 0 is not allowed: N >= 100"),
 ])
 def test_scene_refused_from_config(root, user, overrides, message):
     with pytest.raises(SceneError, match=message):

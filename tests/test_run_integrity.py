@@ -1,5 +1,4 @@
-"""Issue 16, data loss and corruption: a full disk, a changed setting or an orphaned job
-never corrupts a run.
+"""Run integrity: a full disk, a changed setting or an orphaned job never corrupts a run.
 
 The rules, each stated once and tested on several members of its class:
 
@@ -300,7 +299,7 @@ def test_a_recorded_segment_that_is_incomplete_is_redone(tmp_path, reference, da
 @pytest.mark.liggghts
 def test_resumed_run_decides_again_under_new_steady_settings(tmp_path):
     """A run finished as steady under loose tolerances, resumed under a window longer than
-    the run allows, must end unsteady like a fresh run under the new settings (issue 16.3);
+    the run allows, must end unsteady like a fresh run under the new settings;
     and back again: a fresh run under the loose settings is matched too."""
     scene = tiny_scene(n_particles=200, timing=Timing(
         dt=1e-4, settle_time=0.1, tilt_time=0.05, segment_time=0.049, max_time=0.147,

@@ -1,4 +1,4 @@
-"""Issue 16: ``granflow reduce`` and the other commands refuse bad input in one line.
+"""``granflow reduce`` and the other commands refuse bad input in one line.
 
 The rule: a bad file, option or config gives exit code 2 and one line on stderr naming the
 file (or option, or key), the value and what is allowed; no Python traceback (``--debug``
