@@ -72,7 +72,12 @@ def test_scene_refused_from_config(root, user, overrides, message):
     (lambda: Material(d=-0.006), r"material.d = -0.006 is not allowed: d > 0 m"),
     (lambda: Bed(lambda_over_d=-3), r"bed.lambda_over_d = -3 is not allowed: lambda/d > 0"),
     (lambda: Material(restitution=-0.5), r"material.restitution = -0.5 .*0 < e <= 1"),
-    (lambda: tiny_scene(n_particles=63), r"N = 63 is not allowed: N >= 64 \(one layer"),
+    # a pile thinner than one layer of beads on the base (8 x 8 = 64, 10 x 10 = 100)
+    (lambda: tiny_scene(n_particles=63),
+     r"N = 63 is not allowed: N >= 64 \(one layer of beads on the 8d x 8d base\)"),
+    (lambda: tiny_scene(n_particles=1), r"N = 1 is not allowed: N >= 64 \(one layer"),
+    (lambda: tiny_scene(n_particles=99, box=Box(10, 10)),
+     r"N = 99 is not allowed: N >= 100 \(one layer of beads on the 10d x 10d base\)"),
     # a non-integer base: one layer counts whole bead columns (8 x 8 on 8.9d x 8.9d)
     (lambda: tiny_scene(box=Box(8.9, 8.9), n_particles=63), r"N = 63 .*N >= 64"),
     (lambda: tiny_scene(box=Box(5.99, 8)), r"box.lx_over_d = 5.99 .*>= 2 lambda/d = 6"),
