@@ -1,10 +1,11 @@
-"""Issue 7, item 2: tiny scenes at the extremes of the parameter space.
+"""Tiny scenes at the extremes of the parameter space.
 
 Vibration Gamma = 0, 0.001, 6.4 and 20; tilt 0 and 45 deg under the production steady-state
-controller (it must stop at its time limit and say so, never loop); a pile thinner than one
-bead layer (refused); a pile at rest at the default time step (it must not gain energy); an
-unstable time step (caught at run time, the job fails naming its log). Each scene has 200
-beads on an 8d x 8d base and runs for a few seconds. ``benchmarks/extremes_report.py`` prints
+controller (the flat pile is arrested at the first decision, the steep flow stops at the time
+limit and says so, neither loops); a pile at rest at the default time step (it must not gain
+energy); an unstable time step (caught at run time, the job fails naming its log). Each scene
+has 200 beads on an 8d x 8d base and runs for a few seconds; a pile thinner than one layer is
+refused before it runs (test_refusals_scene.py). ``benchmarks/extremes_report.py`` prints
 the same cases as a table.
 """
 
@@ -15,7 +16,6 @@ import pytest
 from conftest import tiny_scene
 
 from granflow.engine.liggghts_run import LiggghtsError
-from granflow.model.material import SceneError
 from granflow.model.scene import G, Timing, Vibration
 from granflow.run.runs import SteadyController, SteadyCriteria, reduce_run, run_time_series
 from granflow.run.simulate import FixedController, RunState, simulate
@@ -60,45 +60,50 @@ def test_vibration_extremes_run_and_order(tmp_path):
     assert h[20.0] > h[0.0] + 0.5 * 0.006  # a strongly shaken pile dilates
 
 
-@pytest.mark.liggghts
-@pytest.mark.parametrize("theta", [0.0, 45.0])
-def test_steady_controller_stops_at_its_time_limit(tmp_path, theta):
-    """theta = 0: the pile is arrested (steady, not flowing) or not steady at the limit;
-    theta = 45: the flow accelerates, so the controller gives up at max_time and says
-    'not steady'. Neither runs past max_time."""
-    timing = Timing(dt=1e-4, settle_time=0.1, tilt_time=0.05, segment_time=0.049,
-                    max_time=0.245, average_time=0.049)
+#: the production controller with a 0.098 s window (2 segments of 0.049 s)
+LIMIT = dict(dt=1e-4, settle_time=0.1, tilt_time=0.05, segment_time=0.049, average_time=0.049)
+
+
+def run_to_limit(tmp_path, theta, max_time):
     controller = SteadyController(SteadyCriteria(window=0.098))
     scene, run_dir, manifest, ts = run(tmp_path, f"t{theta:g}", controller=controller,
-                                       theta_deg=theta, timing=timing)
-    n_limit = round(0.245 / 0.049)
+                                       theta_deg=theta, timing=Timing(**LIMIT,
+                                                                      max_time=max_time))
     flow_segments = [s for s in manifest["segments"] if s["phase"] == "transient"]
-    assert len(flow_segments) <= n_limit
+    # never past max_time: the transient segments plus one averaging segment at most
     assert manifest["simulated_time"] - RunState.load(run_dir / "state.json").t_settled \
-        <= 0.245 + 0.049 + 1e-9
-    if theta == 45.0:
-        assert manifest["steady"] is False
-        assert len(flow_segments) == n_limit
-        assert manifest["verdict"]["reason"].startswith("not steady at the time limit 0.245 s")
-        assert float(ts.mean_vx[-1]) > float(ts.mean_vx[0])  # still accelerating
-    else:
-        assert not manifest["verdict"].get("flowing", False)
-        if manifest["steady"]:
-            assert "arrested" in manifest["verdict"]["reason"]
-        else:
-            assert manifest["verdict"]["reason"].startswith("not steady at the time limit")
+        <= max_time + 0.049 + 1e-9
     ds = reduce_run(run_dir / "manifest.json", run_dir / "profiles.nc", bin_width_over_d=1.0)
     assert ds.attrs["steady"] == int(manifest["steady"])
     assert ds.attrs["steady_reason"] == manifest["verdict"]["reason"]
+    return manifest, ts, flow_segments
 
 
-@pytest.mark.parametrize("n, box_d", [(63, 8), (1, 8), (99, 10)])
-def test_pile_thinner_than_one_layer_refused(n, box_d):
-    from granflow.model.scene import Box
-    layer = box_d * box_d
-    with pytest.raises(SceneError, match=rf"N = {n} is not allowed: N >= {layer} \(one layer "
-                                         rf"of beads on the {box_d}d x {box_d}d base\)"):
-        tiny_scene(n_particles=n, box=Box(box_d, box_d))
+@pytest.mark.liggghts
+def test_flat_pile_is_arrested_at_the_first_decision(tmp_path):
+    """theta = 0: nothing drives the pile along x, so it is at rest. The controller calls it
+    steady and arrested (not flowing) at the first segment whose samples span two windows
+    (2 x 0.098 s; the samples start one interval after settling, so after 5 segments of
+    0.049 s), well before its 0.343 s (7 segments) limit, with |v_x| below
+    v_floor = 0.01 sqrt(g d) = 0.01 x 0.242611 m/s = 0.00242611 m/s."""
+    manifest, ts, flow_segments = run_to_limit(tmp_path, 0.0, max_time=0.343)
+    assert manifest["steady"] is True and manifest["verdict"]["flowing"] is False
+    assert manifest["verdict"]["reason"] == ("steady, arrested: |v_x| < v_floor = 0.00242611 "
+                                             "m/s and not growing")
+    assert len(flow_segments) == 5
+    assert [s["phase"] for s in manifest["segments"]] == ["transient"] * 5 + ["average"]
+    assert float(abs(ts.mean_vx[-20:]).max()) < 0.00242611
+
+
+@pytest.mark.liggghts
+def test_steep_flow_gives_up_at_the_time_limit(tmp_path):
+    """theta = 45 deg, far above the angle of repose: the flow accelerates, so the controller
+    runs to max_time (0.245 s, 5 segments), says 'not steady' and does not loop."""
+    manifest, ts, flow_segments = run_to_limit(tmp_path, 45.0, max_time=0.245)
+    assert manifest["steady"] is False
+    assert len(flow_segments) == 5 and len(manifest["segments"]) == 5
+    assert manifest["verdict"]["reason"].startswith("not steady at the time limit 0.245 s")
+    assert float(ts.mean_vx[-1]) > float(ts.mean_vx[0])  # still accelerating
 
 
 @pytest.mark.liggghts
