@@ -52,7 +52,7 @@ def test_paper_values_as_stated_in_the_paper():
         assert got[key] == pytest.approx(value), key
     assert len(got) == len(P.PAPER_VALUES), "a (parameter, condition) typed twice"
     assert all(pv.source for pv in P.PAPER_VALUES)
-    assert P.theta_c_deg() == 20.92
+    assert P.PHI_MAX == 0.595 and (P.EQ9_ALPHA, P.EQ9_BETA) == (1.33, 2.0 / 3.0)
 
 
 def test_lookup_matches_conditions():

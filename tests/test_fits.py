@@ -37,6 +37,25 @@ def assert_failed(res: F.FitResult, *words: str) -> None:
 
 
 # ------------------------------------------------------------------ synthetic data per law
+# The laws are typed here from the paper's equations (not taken from the module under test).
+
+
+def eq1_hstop(theta_deg, theta1_deg, theta2_deg, L):
+    """Eq. 1 solved for h_stop/d: L ln[(tan θ2 − tan θ1)/(tan θ − tan θ1)]."""
+    t, t1, t2 = (np.tan(np.radians(a)) for a in (np.asarray(theta_deg, float), theta1_deg,
+                                                 theta2_deg))
+    return L * np.log((t2 - t1) / (t - t1))
+
+
+def eq4_bagnold(z, a, h):
+    """Eq. 4: a [h^{3/2} − (h − z)^{3/2}]."""
+    return a * (h**1.5 - (h - z) ** 1.5)
+
+
+def eq7_profile(z, vs, xi, H, v0=0.0):
+    """Eq. 7 (with a slip v0 at the bed): v0 + (vs − v0)(1 − e^{−z/ξ})/(1 − e^{−H/ξ})."""
+    return v0 + (vs - v0) * (1 - np.exp(-z / xi)) / (1 - np.exp(-H / xi))
+
 
 THETA = np.array([21.3, 21.6, 22.0, 22.5, 23.0, 24.0, 25.0, 26.0, 28.0, 30.0, 32.0, 33.0])
 FLOW_TRUE = {"theta1_deg": 20.92, "theta2_deg": 33.56, "L": 4.73}
@@ -44,13 +63,13 @@ FLOW_TRUE = {"theta1_deg": 20.92, "theta2_deg": 33.56, "L": 4.73}
 
 def flow_data(noise: float = 0.2, repeat: int = 1, k: int = 0):
     th = np.repeat(THETA, repeat)
-    h = F.flow_rule_hstop(th, **FLOW_TRUE)
+    h = eq1_hstop(th, **FLOW_TRUE)
     return th, h + rng(k).normal(0, noise, th.size), np.full(th.size, noise)
 
 
 def exp_data(noise: float = 0.01, n: int = 40, k: int = 1):
     z = np.linspace(0.5, 25.0, n)
-    v = F.exponential_profile(z, 1.2, 5.0, 25.0)
+    v = eq7_profile(z, 1.2, 5.0, 25.0)
     return z, v + rng(k).normal(0, noise, n)
 
 
@@ -84,7 +103,10 @@ def test_flow_rule_recovers_paper_parameters():
 
 def test_flow_rule_model_forms_agree():
     h = F.flow_rule_hstop(THETA, **FLOW_TRUE)
-    np.testing.assert_allclose(F.flow_rule_tan(h, **FLOW_TRUE), np.tan(np.radians(THETA)))
+    # Eq. 1 as the paper writes it: tan θ = tan θ1 + (tan θ2 − tan θ1) exp(−h_stop/(L d))
+    t1, t2 = np.tan(np.radians(FLOW_TRUE["theta1_deg"])), np.tan(np.radians(FLOW_TRUE["theta2_deg"]))
+    np.testing.assert_allclose(t1 + (t2 - t1) * np.exp(-h / FLOW_TRUE["L"]),
+                               np.tan(np.radians(THETA)))
     assert np.isnan(F.flow_rule_hstop(20.0, **FLOW_TRUE))
 
 
@@ -104,7 +126,7 @@ def test_packing_fraction_c3d():
 
 def test_bagnold_and_linear_profiles():
     z = np.linspace(0.5, 30, 40)
-    v = F.bagnold_profile(z, 0.05, 30.0) + rng(6).normal(0, 0.05, z.size)
+    v = eq4_bagnold(z, 0.05, 30.0) + rng(6).normal(0, 0.05, z.size)
     bag = F.fit_bagnold(z, v, h=30.0)
     lin = F.fit_linear_profile(z, v)
     assert_recovers(bag, {"a_bagnold": 0.05})
@@ -113,8 +135,6 @@ def test_bagnold_and_linear_profiles():
     lin2 = F.fit_linear_profile(z, v_lin)
     assert_recovers(lin2, {"b_linear": 0.1, "v0_linear": 0.2})
     assert F.better_profile(F.fit_bagnold(z, v_lin, h=30.0), lin2) == "linear"
-    assert_recovers(F.fit_linear_profile(z, 0.1 * z + rng(8).normal(0, 0.05, z.size),
-                                         offset=False), {"b_linear": 0.1})
     assert F.better_profile(F.failed("x", ["a"], "no"), lin2) == "linear"
     assert F.better_profile(F.failed("x", ["a"], "no"), F.failed("y", ["b"], "no")) == "none"
 
@@ -142,7 +162,6 @@ def test_froude_scalings_eq5_eq6():
     assert_recovers(direct, {"beta_tilde_direct": 0.108})
     pq = F.fit_pouliquen(x, 0.136 * x + r.normal(0, 0.01, x.size))
     assert_recovers(pq, {"beta_pouliquen": 0.136})
-    assert F.h_stop_eff(np.array([9.0]), 1 / 3) == pytest.approx([3.0])
 
 
 def test_beta_tilde_from_failed_input_fails():
@@ -166,14 +185,15 @@ def test_exponential_profile_eq7():
     res = F.fit_exponential_profile(z, v, H_over_d=25.0)
     assert_recovers(res, {"vs_over_sqrt_gd": 1.2, "xi_over_d": 5.0})
     assert F.exponential_profile(25.0, 1.2, 5.0, 25.0) == pytest.approx(1.2)
+    np.testing.assert_allclose(F.exponential_profile(z, 1.2, 5.0, 25.0),
+                               eq7_profile(z, 1.2, 5.0, 25.0))
 
 
-@pytest.mark.parametrize("method", ["loglog", "nonlinear"])
-def test_shear_rate_temperature_eq9(method):
+def test_shear_rate_temperature_eq9():
     T, s = eq9_data()
-    res = F.fit_shear_rate_temperature(T, s, method=method)
+    res = F.fit_shear_rate_temperature(T, s)
     assert_recovers(res, {"alpha": 1.33, "beta": 2 / 3})
-    assert res.extra["space"] == ("log" if method == "loglog" else "linear")
+    assert res.extra["space"] == "log" and res.name == "Eq. 9 shear rate vs temperature (loglog)"
 
 
 def test_eq9_drops_non_positive_points():
@@ -326,8 +346,6 @@ UNREACHABLE = {
     "xi": (lambda: F.fit_xi_power_law([1, 2, 3], [-1, -2, -3]), "too few"),
     "linear": (lambda: F.fit_linear_profile(np.full(5, 2.0), np.arange(5.0)), "same height"),
     "bagnold_h": (lambda: F.fit_bagnold(z_lin, z_lin, h=-1.0), "must be > 0"),
-    "eq9_method": (lambda: F.fit_shear_rate_temperature(*eq9_data(), method="cubic"),
-                   "not one of"),
 }
 
 
@@ -342,7 +360,7 @@ def test_flow_rule_parameter_at_bound_is_failure(shape):
     # deposits that saturate instead of diverging, fall on a straight line, or do not depend
     # on theta: the best "fit" sits on a bound (theta1 -> 0, theta2 -> max theta or 90 deg)
     th = np.linspace(22, 32, 10)
-    h = {"saturating": np.where(th < 24, 30.0, F.flow_rule_hstop(th, **FLOW_TRUE)),
+    h = {"saturating": np.where(th < 24, 30.0, eq1_hstop(th, **FLOW_TRUE)),
          "straight": 20 - (th - 22) * 1.9, "flat": np.full(th.size, 5.0)}[shape]
     assert_failed(F.fit_flow_rule(th, h), "bound")
 
@@ -424,14 +442,14 @@ def test_eq12_without_floor_uses_every_point():
 def test_eq7_with_slip_recovers_slip_and_xi():
     H = 25.0
     z = np.arange(0.25, H, 0.5)
-    v = F.exponential_profile_slip(z, 0.05, 0.4, 5.0, H)
+    v = eq7_profile(z, 0.4, 5.0, H, v0=0.05)
     noisy = v + np.random.default_rng(2).normal(0, 0.002, z.size)
     fit = F.fit_exponential_profile_slip(z, noisy, H)
     assert_recovers(fit, {"v0_slip_over_sqrt_gd": 0.05, "vs_slip_over_sqrt_gd": 0.4,
                           "xi_slip_over_d": 5.0})
     assert fit.value("xi_slip_over_d") == pytest.approx(5.0, rel=0.05)
     # without slip the slip fit returns v0 = 0 and the no-slip xi
-    v0 = F.exponential_profile(z, 0.4, 5.0, H)
+    v0 = eq7_profile(z, 0.4, 5.0, H)
     f0 = F.fit_exponential_profile_slip(z, v0, H)
     assert abs(f0.value("v0_slip_over_sqrt_gd")) < 1e-6
     assert f0.value("xi_slip_over_d") == pytest.approx(

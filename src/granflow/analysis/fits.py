@@ -44,8 +44,14 @@ from typing import Any, Callable, Sequence
 import numpy as np
 from scipy.optimize import curve_fit
 
-#: phi_max imposed in Eq. 2 (Section 3.2.1)
-PHI_MAX = 0.595
+from granflow.analysis.laws import (  # noqa: F401  (the laws' equations, fitted here)
+    LAWS,
+    bagnold_profile,
+    exponential_profile,
+    exponential_profile_slip,
+    flow_rule_hstop,
+)
+from granflow.core.paper_values import PHI_MAX
 
 _BOUND_RTOL = 1e-4  # a parameter this close (relative to the bound interval) is "at the bound"
 
@@ -125,19 +131,44 @@ def failed(name: str, parameters: Sequence[str], message: str, n_points: int = 0
                      message=message, n_points=int(n_points), r2=math.nan, extra=dict(extra))
 
 
+class FitFailure(Exception):
+    """Why a fit failed, raised inside a fit function and turned into a failed
+    :class:`FitResult` by the law's decorator (:func:`_fit_of`)."""
+
+    def __init__(self, message: str, n_points: int = 0, name: str | None = None,
+                 **extra: Any) -> None:
+        super().__init__(message)
+        self.message, self.n_points, self.name, self.extra = message, int(n_points), name, extra
+
+
 def _never_raises(name: str, parameters: Sequence[str]) -> Callable[[Callable[..., FitResult]],
                                                                    Callable[..., FitResult]]:
-    """Turn any exception of a fit function (mismatched shapes, wrong types...) into a
-    failed FitResult, so bad data never raise."""
+    """Turn a :class:`FitFailure` into a failed FitResult named ``name`` with NaN
+    ``parameters``, and any other exception of a fit function (mismatched shapes, wrong
+    types...) too ("bad input: ..."), so bad data never raise."""
     def wrap(fn: Callable[..., FitResult]) -> Callable[..., FitResult]:
         @functools.wraps(fn)
         def safe(*args: Any, **kwargs: Any) -> FitResult:
             try:
                 return fn(*args, **kwargs)
+            except FitFailure as why:
+                return failed(why.name or name, parameters, why.message, why.n_points,
+                              **why.extra)
             except Exception as exc:  # noqa: BLE001
                 return failed(name, parameters, f"bad input: {type(exc).__name__}: {exc}")
         return safe
     return wrap
+
+
+def _fit_of(key: str) -> Callable[[Callable[..., FitResult]], Callable[..., FitResult]]:
+    """:func:`_never_raises` with the name and parameters of the registered law ``key``."""
+    law = LAWS[key]
+    return _never_raises(law.name, law.params)
+
+
+def _law(key: str) -> tuple[str, list[str]]:
+    """(name, parameters) of the registered law ``key``."""
+    return LAWS[key].name, LAWS[key].params
 
 
 def _values(x: Any) -> np.ndarray:
@@ -172,15 +203,23 @@ def _at_bound(p: float, lo: float, hi: float) -> str:
     return ""
 
 
-def _curve_fit(name: str, model: Callable[..., np.ndarray], x: np.ndarray, y: np.ndarray,
+def _curve_fit(model: Callable[..., np.ndarray], x: np.ndarray, y: np.ndarray,
                p0: Sequence[float], names: Sequence[str], sigma: np.ndarray | None = None,
                bounds: tuple[Sequence[float], Sequence[float]] | None = None,
-               ) -> FitResult | tuple[np.ndarray, np.ndarray, float]:
-    """Run ``curve_fit`` and return (popt, pcov, r2), or a failed FitResult saying why."""
+               name: str | None = None, **extra: Any) -> tuple[np.ndarray, np.ndarray, float]:
+    """Run ``curve_fit`` on the parameters ``names`` and return (popt, pcov, r2).
+
+    Raises :class:`FitFailure` saying why it failed (carrying ``name``, when given, and
+    ``extra`` for the failed result).
+    """
     n, k = int(y.size), len(names)
+
+    def fail(message: str) -> FitFailure:
+        return FitFailure(message, n, name, **extra)
+
     if n <= k:
-        return failed(name, names, f"too few points: {n} finite point(s) for {k} "
-                      f"parameter(s), need at least {k + 1}", n)
+        raise fail(f"too few points: {n} finite point(s) for {k} parameter(s), need at "
+                   f"least {k + 1}")
     kw: dict[str, Any] = {"sigma": sigma}
     if bounds is None:
         kw["maxfev"] = 2000  # Levenberg-Marquardt
@@ -191,19 +230,18 @@ def _curve_fit(name: str, model: Callable[..., np.ndarray], x: np.ndarray, y: np
             warnings.simplefilter("ignore")
             popt, pcov = curve_fit(model, x, y, p0=list(p0), **kw)
     except Exception as exc:  # noqa: BLE001 -- any optimiser failure is reported, not raised
-        return failed(name, names, f"optimiser failed: {type(exc).__name__}: {exc}", n)
+        raise fail(f"optimiser failed: {type(exc).__name__}: {exc}") from None
     if not np.all(np.isfinite(popt)):
-        return failed(name, names, "optimiser returned non-finite parameters", n)
+        raise fail("optimiser returned non-finite parameters")
     if not np.all(np.isfinite(pcov)) or np.any(np.diag(pcov) < 0):
-        return failed(name, names, "covariance not finite (parameters not determined "
-                      "by the data)", n)
+        raise fail("covariance not finite (parameters not determined by the data)")
     if bounds is not None:
         lo, hi = (np.broadcast_to(np.asarray(b, float), (k,)) for b in bounds)
         for pname, p, l, h in zip(names, popt, lo, hi):
             side = _at_bound(float(p), float(l), float(h))
             if side:
-                return failed(name, names, f"{pname} = {p:.6g} at its {side} bound "
-                              f"[{l:.6g}, {h:.6g}]: the data do not constrain the law", n)
+                raise fail(f"{pname} = {p:.6g} at its {side} bound [{l:.6g}, {h:.6g}]: the "
+                           "data do not constrain the law")
     with np.errstate(all="ignore"):
         r2 = _r2(y, model(x, *popt))
     return popt, pcov, r2
@@ -239,35 +277,13 @@ def _proportional(name: str, pname: str, x: np.ndarray, y: np.ndarray,
     if y.size and np.all(x == 0):
         return failed(name, [pname], "all abscissae are zero", y.size)
     p0 = [float(np.sum(x * y) / np.sum(x * x))] if y.size and np.sum(x * x) > 0 else [1.0]
-    out = _curve_fit(name, lambda x, p: p * x, x, y, p0, [pname], sigma=sigma)
-    if isinstance(out, FitResult):
-        return out
-    return _result(name, [pname], *out[:2], y.size, out[2], **extra)
+    popt, pcov, r2 = _curve_fit(lambda x, p: p * x, x, y, p0, [pname], sigma=sigma)
+    return _result(name, [pname], popt, pcov, y.size, r2, **extra)
 
 
 # --------------------------------------------------------------------------------------------
 # Eq. 1: flow rule h_stop(theta)
 # --------------------------------------------------------------------------------------------
-
-
-def flow_rule_tan(h_over_d: Any, theta1_deg: float, theta2_deg: float, L: float) -> np.ndarray:
-    """tan(theta) on the flow line at deposit height h/d, Eq. 1.
-
-    tan θ = tan θ1 + (tan θ2 − tan θ1) exp(−h_stop/(L d)).
-    """
-    t1, t2 = math.tan(math.radians(theta1_deg)), math.tan(math.radians(theta2_deg))
-    return t1 + (t2 - t1) * np.exp(-_values(h_over_d) / L)
-
-
-def flow_rule_hstop(theta_deg: Any, theta1_deg: float, theta2_deg: float, L: float) -> np.ndarray:
-    """Deposit height h_stop/d at angle theta (degrees), Eq. 1 solved for h_stop.
-
-    h_stop/d = L ln[(tan θ2 − tan θ1)/(tan θ − tan θ1)]; NaN for θ <= θ1 (h_stop diverges).
-    """
-    t = np.tan(np.radians(_values(theta_deg)))
-    t1, t2 = np.tan(np.radians(theta1_deg)), np.tan(np.radians(theta2_deg))
-    with np.errstate(all="ignore"):
-        return np.where(t > t1, L * np.log((t2 - t1) / (t - t1)), np.nan)
 
 
 def _flow_rule_p0(theta: np.ndarray, h: np.ndarray, w: np.ndarray) -> tuple[float, float, float]:
@@ -286,7 +302,7 @@ def _flow_rule_p0(theta: np.ndarray, h: np.ndarray, w: np.ndarray) -> tuple[floa
     return float(th1[i, 0, 0]), float(th2[0, j, 0]), float(L[i, j])
 
 
-@_never_raises("Eq. 1 flow rule", ["theta1_deg", "theta2_deg", "L"])
+@_fit_of("eq1")
 def fit_flow_rule(theta_deg: Any, h_stop_over_d: Any, h_err_over_d: Any = None) -> FitResult:
     """Fit Pouliquen's flow rule, Eq. 1, to deposit heights.
 
@@ -312,7 +328,7 @@ def fit_flow_rule(theta_deg: Any, h_stop_over_d: Any, h_err_over_d: Any = None) 
     FitResult
         ``theta1_deg``, ``theta2_deg`` (degrees) and ``L`` (in units of d).
     """
-    name, names = "Eq. 1 flow rule", ["theta1_deg", "theta2_deg", "L"]
+    name, names = _law("eq1")
     theta, h, err = _finite(theta_deg, h_stop_over_d, h_err_over_d)
     keep = h > 0
     theta, h, err = theta[keep], h[keep], (err[keep] if err is not None else None)
@@ -329,10 +345,8 @@ def fit_flow_rule(theta_deg: Any, h_stop_over_d: Any, h_err_over_d: Any = None) 
         return failed(name, names, "no flow-rule curve with L > 0 reaches the data "
                       "(h_stop must decrease with θ)", n)
     bounds = ([0.0, float(theta.max()), 0.0], [float(theta.min()), 89.0, np.inf])
-    out = _curve_fit(name, flow_rule_hstop, theta, h, p0, names, sigma=err, bounds=bounds)
-    if isinstance(out, FitResult):
-        return out
-    return _result(name, names, *out[:2], n, out[2], weighted=err is not None)
+    popt, pcov, r2 = _curve_fit(flow_rule_hstop, theta, h, p0, names, sigma=err, bounds=bounds)
+    return _result(name, names, popt, pcov, n, r2, weighted=err is not None)
 
 
 # --------------------------------------------------------------------------------------------
@@ -340,12 +354,12 @@ def fit_flow_rule(theta_deg: Any, h_stop_over_d: Any, h_err_over_d: Any = None) 
 # --------------------------------------------------------------------------------------------
 
 
-@_never_raises("Eq. 2 packing fraction", ["c3D"])
-def fit_packing_fraction(theta_deg: Any, phi: Any, theta_c_deg: float,
-                         phi_max: float = PHI_MAX, phi_err: Any = None) -> FitResult:
+@_fit_of("eq2")
+def fit_packing_fraction(theta_deg: Any, phi: Any, theta_c_deg: float) -> FitResult:
     """Fit c3D of Eq. 2, φ(θ) = φ_max − c3D (θ − θc), with φ_max imposed.
 
-    Linear least squares of (φ_max − φ) against (θ − θc) through the origin.
+    Linear least squares of (φ_max − φ) against (θ − θc) through the origin, with the
+    paper's φ_max = 0.595 (:data:`granflow.core.paper_values.PHI_MAX`).
 
     Parameters
     ----------
@@ -355,20 +369,16 @@ def fit_packing_fraction(theta_deg: Any, phi: Any, theta_c_deg: float,
         Bulk packing fractions.
     theta_c_deg : float
         Critical angle θc (degrees), θ1 of the vibration-free flow rule.
-    phi_max : float
-        Imposed maximum packing fraction (paper: 0.595).
-    phi_err : array_like, optional
-        Uncertainties of φ (relative weights).
 
     Returns
     -------
     FitResult
         ``c3D`` in units of 1/degree.
     """
-    name = "Eq. 2 packing fraction"
-    theta, p, err = _drop_bad_sigma(_finite(theta_deg, phi, phi_err))
-    return _proportional(name, "c3D", theta - theta_c_deg, phi_max - p, sigma=err,
-                         phi_max=phi_max, theta_c_deg=theta_c_deg)
+    name, (pname,) = _law("eq2")
+    theta, p = _finite(theta_deg, phi)
+    return _proportional(name, pname, theta - theta_c_deg, PHI_MAX - p, phi_max=PHI_MAX,
+                         theta_c_deg=theta_c_deg)
 
 
 # --------------------------------------------------------------------------------------------
@@ -376,16 +386,8 @@ def fit_packing_fraction(theta_deg: Any, phi: Any, theta_c_deg: float,
 # --------------------------------------------------------------------------------------------
 
 
-def bagnold_profile(z: Any, a: float, h: float) -> np.ndarray:
-    """Bagnold velocity profile, Eq. 4: v(z) = a [h^{3/2} − (h − z)^{3/2}].
-
-    Above the free surface (z > h) the profile is continued flat, v = a h^{3/2}.
-    """
-    return a * (h**1.5 - np.clip(h - _values(z), 0.0, None) ** 1.5)
-
-
-@_never_raises("Eq. 4 Bagnold profile", ["a_bagnold"])
-def fit_bagnold(z: Any, v: Any, h: float, v_err: Any = None) -> FitResult:
+@_fit_of("eq4_bagnold")
+def fit_bagnold(z: Any, v: Any, h: float) -> FitResult:
     """Fit the amplitude of the Bagnold profile, Eq. 4, with the free-surface height imposed.
 
     v(z) = a [h^{3/2} − (h − z)^{3/2}] is linear in a; ``h`` is the measured free-surface
@@ -400,55 +402,43 @@ def fit_bagnold(z: Any, v: Any, h: float, v_err: Any = None) -> FitResult:
         Mean flow velocity at z.
     h : float
         Free-surface height, same unit as z.
-    v_err : array_like, optional
-        Uncertainties of v (relative weights).
 
     Returns
     -------
     FitResult
         ``a_bagnold``.
     """
-    name = "Eq. 4 Bagnold profile"
+    name, (pname,) = _law("eq4_bagnold")
     if not (np.isfinite(h) and h > 0):
-        return failed(name, ["a_bagnold"], f"free-surface height h = {h!r} must be > 0")
-    zz, vv, err = _drop_bad_sigma(_finite(z, v, v_err))
-    shape = bagnold_profile(zz, 1.0, h)
-    return _proportional(name, "a_bagnold", shape, vv, sigma=err, h=float(h))
+        raise FitFailure(f"free-surface height h = {h!r} must be > 0")
+    zz, vv = _finite(z, v)
+    return _proportional(name, pname, bagnold_profile(zz, 1.0, h), vv, h=float(h))
 
 
-@_never_raises("Eq. 4 alternative: linear profile", ["b_linear", "v0_linear"])
-def fit_linear_profile(z: Any, v: Any, offset: bool = True, v_err: Any = None) -> FitResult:
-    """Fit a linear velocity profile v = b z (+ v0), the thin-pile alternative to Eq. 4.
+@_fit_of("eq4_linear")
+def fit_linear_profile(z: Any, v: Any) -> FitResult:
+    """Fit a linear velocity profile v = b z + v0, the thin-pile alternative to Eq. 4.
 
-    With ``offset=True`` (default) a slip velocity v0 at z = 0 is fitted as well, because DEM
-    profiles above a rough bed of fixed beads need not vanish exactly at the chosen z origin;
-    compare with :func:`better_profile`, which accounts for the extra parameter.
+    A slip velocity v0 at z = 0 is fitted as well, because DEM profiles above a rough bed of
+    fixed beads need not vanish exactly at the chosen z origin; compare with
+    :func:`better_profile`, which accounts for the extra parameter.
 
     Parameters
     ----------
     z, v : array_like
         Heights and velocities.
-    offset : bool
-        Fit v0 too (two parameters) or force v(0) = 0.
-    v_err : array_like, optional
-        Uncertainties of v (relative weights).
 
     Returns
     -------
     FitResult
-        ``b_linear`` (and ``v0_linear``).
+        ``b_linear`` and ``v0_linear``.
     """
-    name = "Eq. 4 alternative: linear profile"
-    zz, vv, err = _drop_bad_sigma(_finite(z, v, v_err))
-    if not offset:
-        return _proportional(name, "b_linear", zz, vv, sigma=err, offset=False)
-    names = ["b_linear", "v0_linear"]
+    name, names = _law("eq4_linear")
+    zz, vv = _finite(z, v)
     if zz.size and np.ptp(zz) == 0:
-        return failed(name, names, "all points at the same height", zz.size)
-    out = _curve_fit(name, lambda z, b, v0: b * z + v0, zz, vv, [1.0, 0.0], names, sigma=err)
-    if isinstance(out, FitResult):
-        return out
-    return _result(name, names, *out[:2], zz.size, out[2], offset=True)
+        raise FitFailure("all points at the same height", zz.size)
+    popt, pcov, r2 = _curve_fit(lambda z, b, v0: b * z + v0, zz, vv, [1.0, 0.0], names)
+    return _result(name, names, popt, pcov, zz.size, r2, offset=True)
 
 
 def better_profile(bagnold: FitResult, linear: FitResult) -> str:
@@ -473,12 +463,7 @@ def better_profile(bagnold: FitResult, linear: FitResult) -> str:
 # --------------------------------------------------------------------------------------------
 
 
-def h_stop_eff(h_stop_nv: Any, d_over_lambda: float) -> Any:
-    """Effective stopping height of Eq. 6, h_stop^eff = h_stop_NV × d/λ."""
-    return h_stop_nv * d_over_lambda
-
-
-@_never_raises("Eq. 5 Pouliquen scaling", ["beta_pouliquen"])
+@_fit_of("eq5")
 def fit_pouliquen(h_over_h_stop: Any, froude: Any) -> FitResult:
     """Fit Pouliquen's scaling, Eq. 5, Fr = v/sqrt(gh) = β h/h_stop (through the origin).
 
@@ -488,10 +473,10 @@ def fit_pouliquen(h_over_h_stop: Any, froude: Any) -> FitResult:
         ``beta_pouliquen``.
     """
     x, y = _finite(h_over_h_stop, froude)
-    return _proportional("Eq. 5 Pouliquen scaling", "beta_pouliquen", x, y)
+    return _proportional(LAWS["eq5"].name, "beta_pouliquen", x, y)
 
 
-@_never_raises("Eq. 6 surface Froude", ["c_surface"])
+@_fit_of("eq6_surface")
 def fit_froude_surface(h_over_h_stop_eff: Any, surface_froude: Any) -> FitResult:
     """Fit the surface form of Eq. 6, v_s/sqrt(gh) = c (h/h_stop^eff − 1) (Fig. 7).
 
@@ -503,10 +488,10 @@ def fit_froude_surface(h_over_h_stop_eff: Any, surface_froude: Any) -> FitResult
         ``c_surface``.
     """
     x, y = _finite(h_over_h_stop_eff, surface_froude)
-    return _proportional("Eq. 6 surface Froude", "c_surface", x - 1.0, y)
+    return _proportional(LAWS["eq6_surface"].name, "c_surface", x - 1.0, y)
 
 
-@_never_raises("Eq. 6 Froude (direct)", ["beta_tilde_direct"])
+@_fit_of("eq6_direct")
 def fit_beta_tilde(h_over_h_stop_eff: Any, froude: Any) -> FitResult:
     """Direct fit of Eq. 6, Fr = v/sqrt(gh) = β̃ (h/h_stop^eff − 1), on the mean velocity.
 
@@ -516,10 +501,10 @@ def fit_beta_tilde(h_over_h_stop_eff: Any, froude: Any) -> FitResult:
         ``beta_tilde_direct``.
     """
     x, y = _finite(h_over_h_stop_eff, froude)
-    return _proportional("Eq. 6 Froude (direct)", "beta_tilde_direct", x - 1.0, y)
+    return _proportional(LAWS["eq6_direct"].name, "beta_tilde_direct", x - 1.0, y)
 
 
-@_never_raises("Eq. 6 velocity ratio <v/v_s>", ["v_over_vs"])
+@_fit_of("eq6_ratio")
 def fit_velocity_ratio(v_mean: Any, v_surface: Any) -> FitResult:
     """Mean ratio <v/v_s> of depth-averaged to surface velocity (Fig. 7 inset).
 
@@ -531,7 +516,7 @@ def fit_velocity_ratio(v_mean: Any, v_surface: Any) -> FitResult:
     FitResult
         ``v_over_vs``.
     """
-    name = "Eq. 6 velocity ratio <v/v_s>"
+    name = LAWS["eq6_ratio"].name
     v, vs = _finite(v_mean, v_surface)
     keep = vs != 0
     r = v[keep] / vs[keep]
@@ -545,7 +530,7 @@ def fit_velocity_ratio(v_mean: Any, v_surface: Any) -> FitResult:
                      extra={"spread": spread, "space": "linear", "n_free": 1})
 
 
-@_never_raises("Eq. 6 Froude (c x <v/v_s>)", ["beta_tilde"])
+@_fit_of("eq6_beta")
 def beta_tilde_from_surface(surface: FitResult, ratio: FitResult) -> FitResult:
     """β̃ = c × <v/v_s>, as the paper obtains β̃_simu (Section 3.2.2).
 
@@ -564,7 +549,7 @@ def beta_tilde_from_surface(surface: FitResult, ratio: FitResult) -> FitResult:
     FitResult
         ``beta_tilde``.
     """
-    name = "Eq. 6 Froude (c x <v/v_s>)"
+    name = LAWS["eq6_beta"].name
     n = min(surface.n_points, ratio.n_points)
     if not surface.converged or not ratio.converged:
         why = "; ".join(f"{f.name}: {f.message}" for f in (surface, ratio) if not f.converged)
@@ -584,7 +569,7 @@ def beta_tilde_from_surface(surface: FitResult, ratio: FitResult) -> FitResult:
 # --------------------------------------------------------------------------------------------
 
 
-@_never_raises("Fig. 6 critical relative acceleration", ["h0_over_d", "Gamma_c"])
+@_fit_of("gamma_c")
 def fit_gamma_c(gamma: Any, h_stop_over_d: Any, h_err_over_d: Any = None) -> FitResult:
     """Critical relative acceleration Γc where h_stop vanishes at fixed θ/θc (Fig. 6).
 
@@ -608,17 +593,15 @@ def fit_gamma_c(gamma: Any, h_stop_over_d: Any, h_err_over_d: Any = None) -> Fit
     FitResult
         ``h0_over_d`` (h_stop/d at Γ = 0) and ``Gamma_c``; the slope in ``extra["slope"]``.
     """
-    name, names = "Fig. 6 critical relative acceleration", ["h0_over_d", "Gamma_c"]
+    name, names = _law("gamma_c")
     g, h, err = _finite(gamma, h_stop_over_d, h_err_over_d)
     keep = h > 0
     g, h, err = _drop_bad_sigma((g[keep], h[keep], err[keep] if err is not None else None))
     if g.size and np.ptp(g) == 0:
         return failed(name, names, "all points at the same Γ", g.size)
-    out = _curve_fit(name, lambda x, h0, s: h0 - s * x, g, h, [float(np.mean(h)) if h.size
-                     else 1.0, 0.0], ["h0_over_d", "slope"], sigma=err)
-    if isinstance(out, FitResult):
-        return failed(name, names, out.message, out.n_points)
-    (h0, s), pcov, r2 = out
+    (h0, s), pcov, r2 = _curve_fit(lambda x, h0, s: h0 - s * x, g, h,
+                                   [float(np.mean(h)) if h.size else 1.0, 0.0],
+                                   ["h0_over_d", "slope"], sigma=err)
     if not (h0 > 0 and s > 0):
         return failed(name, names, f"h_stop does not decrease towards zero with Γ (h0 = "
                       f"{h0:.4g}, slope = {-s:.4g}): Γc is unreachable", g.size)
@@ -636,19 +619,8 @@ def fit_gamma_c(gamma: Any, h_stop_over_d: Any, h_err_over_d: Any = None) -> Fit
 # --------------------------------------------------------------------------------------------
 
 
-def exponential_profile(z_over_d: Any, vs_over_sqrt_gd: float, xi_over_d: float,
-                        H_over_d: float) -> np.ndarray:
-    """Exponential velocity profile of Eq. 7 (Staron et al.), in units of sqrt(gd).
-
-    v(z)/sqrt(gd) = (v_s/sqrt(gd)) / (1 − exp(−H/ξ)) [1 − exp(−z/ξ)], so v(H) = v_s.
-    """
-    z = _values(z_over_d)
-    return vs_over_sqrt_gd * -np.expm1(-z / xi_over_d) / -np.expm1(-H_over_d / xi_over_d)
-
-
-@_never_raises("Eq. 7 exponential profile", ["vs_over_sqrt_gd", "xi_over_d"])
-def fit_exponential_profile(z_over_d: Any, v_over_sqrt_gd: Any, H_over_d: float,
-                            v_err: Any = None) -> FitResult:
+@_fit_of("eq7")
+def fit_exponential_profile(z_over_d: Any, v_over_sqrt_gd: Any, H_over_d: float) -> FitResult:
     """Fit the exponential profile, Eq. 7, with the pile height H imposed.
 
     Nonlinear least squares in z/d and v/sqrt(gd), with ξ/d in (1e-3, 100 H/d): a fit that
@@ -664,23 +636,21 @@ def fit_exponential_profile(z_over_d: Any, v_over_sqrt_gd: Any, H_over_d: float,
         Velocities v/sqrt(gd).
     H_over_d : float
         Pile height H/d (v_s = v(H)).
-    v_err : array_like, optional
-        Velocity uncertainties (relative weights).
 
     Returns
     -------
     FitResult
         ``vs_over_sqrt_gd`` and ``xi_over_d``.
     """
-    name, names = "Eq. 7 exponential profile", ["vs_over_sqrt_gd", "xi_over_d"]
+    name, names = _law("eq7")
     if not (np.isfinite(H_over_d) and H_over_d > 0):
         return failed(name, names, f"pile height H/d = {H_over_d!r} must be > 0")
-    z, v, err = _drop_bad_sigma(_finite(z_over_d, v_over_sqrt_gd, v_err))
+    z, v = _finite(z_over_d, v_over_sqrt_gd)
     if z.size <= 2:
         return failed(name, names, f"too few points: {z.size} finite point(s) for 2 "
                       "parameters, need at least 3", z.size)
     lo, hi = 1e-3, 100.0 * H_over_d
-    w = np.ones_like(v) if err is None else 1.0 / err**2
+    w = np.ones_like(v)
     best = (math.inf, 1.0, H_over_d / 3)
     for xi in np.geomspace(lo * 10, hi / 10, 80):
         g = exponential_profile(z, 1.0, xi, H_over_d)
@@ -692,28 +662,13 @@ def fit_exponential_profile(z_over_d: Any, v_over_sqrt_gd: Any, H_over_d: float,
     def model(z, vs, xi):
         return exponential_profile(z, vs, xi, H_over_d)
 
-    out = _curve_fit(name, model, z, v, best[1:], names, sigma=err,
-                     bounds=([-np.inf, lo], [np.inf, hi]))
-    if isinstance(out, FitResult):
-        return out
-    return _result(name, names, *out[:2], z.size, out[2], H_over_d=float(H_over_d))
+    popt, pcov, r2 = _curve_fit(model, z, v, best[1:], names, bounds=([-np.inf, lo], [np.inf, hi]))
+    return _result(name, names, popt, pcov, z.size, r2, H_over_d=float(H_over_d))
 
 
-def exponential_profile_slip(z_over_d: Any, v0_over_sqrt_gd: float, vs_over_sqrt_gd: float,
-                             xi_over_d: float, H_over_d: float) -> np.ndarray:
-    """Eq. 7 with a slip velocity v0 at the bed: v = v0 + (v_s − v0) (1 − e^{−z/ξ})/(1 − e^{−H/ξ}).
-
-    v0 = 0 is the paper's Eq. 7; v(H) = v_s either way.
-    """
-    z = _values(z_over_d)
-    return v0_over_sqrt_gd + (vs_over_sqrt_gd - v0_over_sqrt_gd) * (
-        -np.expm1(-z / xi_over_d) / -np.expm1(-H_over_d / xi_over_d))
-
-
-@_never_raises("Eq. 7 exponential profile with slip",
-               ["v0_slip_over_sqrt_gd", "vs_slip_over_sqrt_gd", "xi_slip_over_d"])
-def fit_exponential_profile_slip(z_over_d: Any, v_over_sqrt_gd: Any, H_over_d: float,
-                                 v_err: Any = None) -> FitResult:
+@_fit_of("eq7_slip")
+def fit_exponential_profile_slip(z_over_d: Any, v_over_sqrt_gd: Any, H_over_d: float
+                                 ) -> FitResult:
     """Fit Eq. 7 with a slip velocity at the bed (:func:`exponential_profile_slip`).
 
     The paper's Eq. 7 forces v(0) = 0; beads rolling over the tops of the bed spheres need
@@ -724,16 +679,15 @@ def fit_exponential_profile_slip(z_over_d: Any, v_over_sqrt_gd: Any, H_over_d: f
     FitResult
         ``v0_slip_over_sqrt_gd``, ``vs_slip_over_sqrt_gd``, ``xi_slip_over_d``.
     """
-    name = "Eq. 7 exponential profile with slip"
-    names = ["v0_slip_over_sqrt_gd", "vs_slip_over_sqrt_gd", "xi_slip_over_d"]
+    name, names = _law("eq7_slip")
     if not (np.isfinite(H_over_d) and H_over_d > 0):
         return failed(name, names, f"pile height H/d = {H_over_d!r} must be > 0")
-    z, v, err = _drop_bad_sigma(_finite(z_over_d, v_over_sqrt_gd, v_err))
+    z, v = _finite(z_over_d, v_over_sqrt_gd)
     if z.size <= 3:
         return failed(name, names, f"too few points: {z.size} finite point(s) for 3 "
                       "parameters, need at least 4", z.size)
     lo, hi = 1e-3, 100.0 * H_over_d
-    w = np.ones_like(v) if err is None else 1.0 / err**2
+    w = np.ones_like(v)
     best = (math.inf, 0.0, 1.0, H_over_d / 3)
     for xi in np.geomspace(lo * 10, hi / 10, 80):
         g = -np.expm1(-z / xi) / -np.expm1(-H_over_d / xi)
@@ -746,11 +700,9 @@ def fit_exponential_profile_slip(z_over_d: Any, v_over_sqrt_gd: Any, H_over_d: f
     def model(z, v0, vs, xi):
         return exponential_profile_slip(z, v0, vs, xi, H_over_d)
 
-    out = _curve_fit(name, model, z, v, best[1:], names, sigma=err,
-                     bounds=([-np.inf, -np.inf, lo], [np.inf, np.inf, hi]))
-    if isinstance(out, FitResult):
-        return out
-    return _result(name, names, *out[:2], z.size, out[2], H_over_d=float(H_over_d))
+    popt, pcov, r2 = _curve_fit(model, z, v, best[1:], names,
+                                bounds=([-np.inf, -np.inf, lo], [np.inf, np.inf, hi]))
+    return _result(name, names, popt, pcov, z.size, r2, H_over_d=float(H_over_d))
 
 
 # --------------------------------------------------------------------------------------------
@@ -758,16 +710,13 @@ def fit_exponential_profile_slip(z_over_d: Any, v_over_sqrt_gd: Any, H_over_d: f
 # --------------------------------------------------------------------------------------------
 
 
-@_never_raises("Eq. 9 shear rate vs temperature", ["alpha", "beta"])
-def fit_shear_rate_temperature(T_over_gd: Any, shear_rate: Any,
-                               method: str = "loglog") -> FitResult:
+@_fit_of("eq9")
+def fit_shear_rate_temperature(T_over_gd: Any, shear_rate: Any) -> FitResult:
     """Fit Eq. 9, γ̇ sqrt(d/g) = α (T/(gd))^β, over many (z, run) points (Fig. 11).
 
     Only points with both values > 0 are used (``extra["n_dropped"]`` counts the others).
-    ``method="loglog"`` (default) is linear least squares of ln γ̇ on ln T, which weighs the
-    several decades of Fig. 11 evenly; α = exp(intercept) with σ_α = α σ_intercept, and R² is
-    in log space. ``method="nonlinear"`` fits the power law to the raw values, started from
-    the log-log solution (dominated by the largest shear rates).
+    Linear least squares of ln γ̇ on ln T, which weighs the several decades of Fig. 11
+    evenly; α = exp(intercept) with σ_α = α σ_intercept, and R² is in log space.
 
     Parameters
     ----------
@@ -775,40 +724,28 @@ def fit_shear_rate_temperature(T_over_gd: Any, shear_rate: Any,
         Granular temperatures T/(gd).
     shear_rate : array_like
         Shear rates γ̇ sqrt(d/g).
-    method : {"loglog", "nonlinear"}
 
     Returns
     -------
     FitResult
         ``alpha`` and ``beta``.
     """
-    name, names = f"Eq. 9 shear rate vs temperature ({method})", ["alpha", "beta"]
-    if method not in ("loglog", "nonlinear"):
-        return failed(name, names, f"method = {method!r} is not one of 'loglog', 'nonlinear'")
+    name, _ = _law("eq9")
     t, s = _finite(T_over_gd, shear_rate)
     keep = (t > 0) & (s > 0)
     n_dropped = int(t.size - keep.sum())
     t, s = t[keep], s[keep]
     if t.size and np.ptp(t) == 0:
-        return failed(name, names, "all points at the same temperature", t.size)
-    out = _curve_fit(name, lambda x, c, b: c + b * x, np.log(t), np.log(s), [0.0, 1.0],
-                     ["ln_alpha", "beta"])
-    if isinstance(out, FitResult):
-        return failed(name, names, out.message, out.n_points, n_dropped=n_dropped)
-    (lna, beta), pcov, r2 = out
-    if method == "loglog":
-        alpha = math.exp(lna)
-        res = _result(name, [], [], np.zeros((0, 0)), t.size, r2,
-                      derived={"alpha": (alpha, alpha * math.sqrt(pcov[0, 0])),
-                               "beta": (beta, math.sqrt(pcov[1, 1]))},
-                      space="log", method=method, n_dropped=n_dropped)
-        res.extra.update(n_free=2, covariance_ln_alpha_beta=np.asarray(pcov).tolist())
-        return res
-    out = _curve_fit(name, lambda x, a, b: a * x**b, t, s, [math.exp(lna), beta], names,
-                     bounds=([0.0, -np.inf], [np.inf, np.inf]))
-    if isinstance(out, FitResult):
-        return failed(name, names, out.message, out.n_points, n_dropped=n_dropped)
-    return _result(name, names, *out[:2], t.size, out[2], method=method, n_dropped=n_dropped)
+        raise FitFailure("all points at the same temperature", t.size)
+    (lna, beta), pcov, r2 = _curve_fit(lambda x, c, b: c + b * x, np.log(t), np.log(s),
+                                       [0.0, 1.0], ["ln_alpha", "beta"], n_dropped=n_dropped)
+    alpha = math.exp(lna)
+    res = _result(name, [], [], np.zeros((0, 0)), t.size, r2,
+                  derived={"alpha": (alpha, alpha * math.sqrt(pcov[0, 0])),
+                           "beta": (beta, math.sqrt(pcov[1, 1]))},
+                  space="log", method="loglog", n_dropped=n_dropped)
+    res.extra.update(n_free=2, covariance_ln_alpha_beta=np.asarray(pcov).tolist())
+    return res
 
 
 # --------------------------------------------------------------------------------------------
@@ -825,7 +762,7 @@ def _window(z: np.ndarray, z_window: tuple[float | None, float | None] | None) -
     return (z >= lo) & (z <= hi)
 
 
-@_never_raises("Eq. 10 temperature decay", ["T0_over_Tmax", "ell_over_d"])
+@_fit_of("eq10")
 def fit_temperature_decay(z_over_d: Any, T: Any,
                           z_window: tuple[float | None, float | None] | None = None) -> FitResult:
     """Fit Eq. 10, T(z)/T_max = A exp(−z/ℓ) with ℓ = βξ, away from the boundaries (Fig. 12).
@@ -849,7 +786,7 @@ def fit_temperature_decay(z_over_d: Any, T: Any,
     FitResult
         ``T0_over_Tmax`` (the prefactor A) and ``ell_over_d``.
     """
-    name, names = "Eq. 10 temperature decay", ["T0_over_Tmax", "ell_over_d"]
+    name, names = _law("eq10")
     z, t = _finite(z_over_d, T)
     if not t.size or not np.any(t > 0):
         return failed(name, names, "no finite positive temperature", 0)
@@ -858,11 +795,8 @@ def fit_temperature_decay(z_over_d: Any, T: Any,
     z, t = z[keep], t[keep]
     if z.size and np.ptp(z) == 0:
         return failed(name, names, "all points at the same height", z.size)
-    out = _curve_fit(name, lambda x, c, m: c + m * x, z, np.log(t), [0.0, -0.1],
-                     ["ln_A", "slope"])
-    if isinstance(out, FitResult):
-        return failed(name, names, out.message, out.n_points, z_window=z_window)
-    (lna, m), pcov, r2 = out
+    (lna, m), pcov, r2 = _curve_fit(lambda x, c, m: c + m * x, z, np.log(t), [0.0, -0.1],
+                                    ["ln_A", "slope"], z_window=z_window)
     if not m < 0:
         return failed(name, names, f"temperature does not decay with z in the window "
                       f"(slope of ln T = {m:.4g})", z.size, z_window=z_window)
@@ -937,7 +871,7 @@ def _envelope_points(vy: Any, z_over_d: Any, method: str, phase_dim: str = "phas
     return z, env
 
 
-@_never_raises("Eq. 12 v_y envelope", ["gamma_vy", "kappa", "delta_over_d"])
+@_fit_of("eq12")
 def fit_vy_envelope(vy: Any, z_over_d: Any = None, method: str = "rms",
                     z_window: tuple[float | None, float | None] | None = None,
                     phase_dim: str = "phase", z_dim: str = "z") -> FitResult:
@@ -977,10 +911,8 @@ def fit_vy_envelope(vy: Any, z_over_d: Any = None, method: str = "rms",
         p0 = [math.exp(c), max(-m, 1e-3)]
     else:
         p0 = [float(np.max(e)) if e.size else 1.0, 0.1]
-    out = _curve_fit(name, lambda x, g, k: g * np.exp(-k * x), z, e, p0, ["gamma_vy", "kappa"])
-    if isinstance(out, FitResult):
-        return failed(name, names, out.message, out.n_points)
-    (g, k), pcov, r2 = out
+    (g, k), pcov, r2 = _curve_fit(lambda x, g, k: g * np.exp(-k * x), z, e, p0,
+                                  ["gamma_vy", "kappa"], name=name)
     if not k > 0:
         return failed(name, names, f"envelope does not decay with z (kappa = {k:.4g})", z.size)
     return _result(name, ["gamma_vy", "kappa"], [g, k], pcov, z.size, r2,
@@ -1051,12 +983,12 @@ def clear_of_floor(z_over_d: Any, envelope: Any, floor: float,
     return keep
 
 
-@_never_raises("Eq. 12 v_y envelope", ["gamma_vy", "kappa", "delta_over_d"])
-def fit_vy_envelope_clear(vy: Any, z_over_d: Any = None, method: str = "rms",
+@_fit_of("eq12")
+def fit_vy_envelope_clear(vy: Any, z_over_d: Any = None,
                           factor: float = VY_CLEAR_FACTOR) -> FitResult:
     """Eq. 12 only where the envelope stands clear of its noise floor.
 
-    The envelope (:func:`vy_envelope`) levels off at the noise of the phase means,
+    The rms envelope (:func:`vy_envelope`) levels off at the noise of the phase means,
     env = sqrt(f(z)² + floor²); the floor comes from :func:`fit_vy_noise_floor` on the whole
     envelope. Eq. 12, γ exp(−κ z/d), is then fitted (linear space, as
     :func:`fit_vy_envelope`) to sqrt(env² − floor²) on the points from the bed up to the
@@ -1070,7 +1002,6 @@ def fit_vy_envelope_clear(vy: Any, z_over_d: Any = None, method: str = "rms",
         v_y/sqrt(gd) with dims (phase, z); numpy arrays have phases along axis 0.
     z_over_d : array_like, optional
         Heights z/d (default: the DataArray's ``z`` coordinate).
-    method : {"rms", "max"}
     factor : float
         How far above the floor the envelope must stand.
 
@@ -1079,7 +1010,8 @@ def fit_vy_envelope_clear(vy: Any, z_over_d: Any = None, method: str = "rms",
     FitResult
         ``gamma_vy``, ``kappa`` and ``delta_over_d``.
     """
-    name, names = f"Eq. 12 v_y envelope ({method})", ["gamma_vy", "kappa", "delta_over_d"]
+    method = "rms"
+    name, names = _law("eq12")
     points = _envelope_points(vy, z_over_d, method)
     if isinstance(points, str):
         return failed(name, names, points)
@@ -1102,10 +1034,8 @@ def fit_vy_envelope_clear(vy: Any, z_over_d: Any = None, method: str = "rms",
         p0 = [math.exp(c), max(-m, 1e-3)]
     else:
         p0 = [float(np.max(ek)), 0.1]
-    out = _curve_fit(name, lambda x, g, k: g * np.exp(-k * x), zk, ek, p0, ["gamma_vy", "kappa"])
-    if isinstance(out, FitResult):
-        return failed(name, names, out.message, out.n_points, **info)
-    (g, k), pcov, r2 = out
+    (g, k), pcov, r2 = _curve_fit(lambda x, g, k: g * np.exp(-k * x), zk, ek, p0,
+                                  ["gamma_vy", "kappa"], name=name, **info)
     if not k > 0:
         return failed(name, names, f"envelope does not decay with z (kappa = {k:.4g})",
                       zk.size, **info)
@@ -1118,7 +1048,7 @@ def fit_vy_envelope_clear(vy: Any, z_over_d: Any = None, method: str = "rms",
 # --------------------------------------------------------------------------------------------
 
 
-@_never_raises("Fig. 10 xi/d power law in Gamma", ["xi_prefactor", "xi_exponent"])
+@_fit_of("xi_power")
 def fit_xi_power_law(gamma: Any, xi_over_d: Any, xi_err: Any = None) -> FitResult:
     """Fit ξ/d = a Γ^p across runs (Fig. 10; the paper finds ξ/d ∝ 1/Γ, p ≈ −1).
 
@@ -1139,18 +1069,15 @@ def fit_xi_power_law(gamma: Any, xi_over_d: Any, xi_err: Any = None) -> FitResul
     FitResult
         ``xi_prefactor`` (a) and ``xi_exponent`` (p).
     """
-    name, names = "Fig. 10 xi/d power law in Gamma", ["xi_prefactor", "xi_exponent"]
+    name, names = _law("xi_power")
     g, xi, err = _finite(gamma, xi_over_d, xi_err)
     keep = (g > 0) & (xi > 0)
     g, xi, err = _drop_bad_sigma((g[keep], xi[keep], err[keep] if err is not None else None))
     if g.size and np.ptp(g) == 0:
         return failed(name, names, "all points at the same Γ", g.size)
     sig = None if err is None else err / xi
-    out = _curve_fit(name, lambda x, c, p: c + p * x, np.log(g), np.log(xi), [0.0, -1.0],
-                     ["ln_a", "xi_exponent"], sigma=sig)
-    if isinstance(out, FitResult):
-        return failed(name, names, out.message, out.n_points)
-    (lna, p), pcov, r2 = out
+    (lna, p), pcov, r2 = _curve_fit(lambda x, c, p: c + p * x, np.log(g), np.log(xi),
+                                    [0.0, -1.0], ["ln_a", "xi_exponent"], sigma=sig)
     a = math.exp(lna)
     res = _result(name, [], [], np.zeros((0, 0)), g.size, r2,
                   derived={"xi_prefactor": (a, a * math.sqrt(pcov[0, 0])),

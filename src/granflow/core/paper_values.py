@@ -144,8 +144,29 @@ def lookup(parameter: str, condition: str = "",
     return best
 
 
-def theta_c_deg() -> float:
-    """The critical angle θc = θ1 of the vibration-free flow rule (Sec. 3.1), degrees."""
-    pv = lookup("theta1_deg", "gamma=0")
-    assert pv is not None
+def _value(parameter: str, condition: str = "") -> float:
+    pv = lookup(parameter, condition)
+    if pv is None:
+        raise KeyError(f"no paper value of {parameter!r} under {condition!r}")
     return pv.value
+
+
+#: phi_max imposed in Eq. 2 (Section 3.2.1)
+PHI_MAX = _value("phi_max")
+#: Eq. 9 as the paper states it (Fig. 11): shear rate sqrt(d/g) = ALPHA (T/gd)^BETA
+EQ9_ALPHA, EQ9_BETA = _value("alpha", "theta=20"), _value("beta", "theta=20")
+
+# The paper's choices of runs (Table 2's N, Gamma, theta, lambda/d) that the fits and the
+# figures follow; a run without the very scene falls back to the nearest one.
+#: d/lambda = 1/3 of the paper's flow rule (theta_c) and most of its runs
+LAMBDA_OVER_D = 3.0
+#: Gamma_c is read at theta/theta_c = 1.05 (Fig. 6)
+THETA_C_RATIO = 1.05
+#: Fig. 10 leaves out the thinnest pile (confinement effects)
+XI_EXCLUDED_N = (37500,)
+#: Fig. 4(a, b) shows N = 112500; Fig. 4(c) phi(z) at theta = 28 deg for Gamma = 0 and 0.21
+FIG4_N, FIG4C_THETA, FIG4C_GAMMAS = 112500, 28.0, (0.0, 0.21)
+#: Fig. 3 draws the flow rule at Gamma = 0 and 0.21
+FIG3_GAMMAS = (0.0, 0.21)
+#: Fig. 13: v_y of N = 62500 at Gamma = 2.13
+FIG13_N, FIG13_GAMMA = 62500, 2.13
