@@ -1,4 +1,4 @@
-"""Issue 8: a scene on 2 MPI ranks (processors 2 1 1, split along x) gives the same bulk
+"""A scene on 2 MPI ranks (processors 2 1 1, split along x) gives the same bulk
 profiles as on 1 rank, within the statistical tolerance of a chaotic flow (the ranks sum
 forces in another order, so the runs part ways bead by bead).
 

@@ -1,4 +1,4 @@
-"""The smoke preset runs every rule and every figure, then the report (issue 6, issue 9)."""
+"""The smoke preset runs every rule and every figure, then the report, in a fresh directory."""
 
 import shutil
 import subprocess
