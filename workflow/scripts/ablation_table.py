@@ -2,14 +2,13 @@
 (granflow.studies.ablation, granflow.present.figures)."""
 
 import json
-import sys
 from pathlib import Path
 
+from granflow.core import joblog
 from granflow.present import figures
 from granflow.studies import ablation
 
-log = open(snakemake.log[0], "w", buffering=1)
-sys.stdout = sys.stderr = log
+log = joblog.start(snakemake.log[0])
 
 rows = []
 for vid, files in snakemake.params.files.items():

@@ -1,16 +1,15 @@
 """Snakemake adapter: every h_stop summary into results/hstop/hstop.nc (granflow.run.runs)."""
 
 import json
-import sys
 from pathlib import Path
 
 from granflow import __version__
+from granflow.core import joblog
 from granflow.core.provenance import write_dataset
 from granflow.engine import liggghts_run
 from granflow.run.runs import collect_hstop
 
-log = open(snakemake.log[0], "a", buffering=1)
-sys.stdout = sys.stderr = log
+log = joblog.start(snakemake.log[0])
 
 summaries = [json.loads(Path(p).read_text()) for p in snakemake.input]
 ds = collect_hstop(summaries, d=snakemake.params.d)

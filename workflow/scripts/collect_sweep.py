@@ -1,11 +1,10 @@
 """Snakemake adapter: every scene's profiles.nc -> results/sweep/sweep.nc (granflow.reduce.collect)."""
 
-import sys
 
+from granflow.core import joblog
 from granflow.reduce import collect
 
-log = open(snakemake.log[0], "w", buffering=1)
-sys.stdout = sys.stderr = log
+log = joblog.start(snakemake.log[0])
 
 sweep = collect.collect_files(list(snakemake.input.profiles), points=snakemake.params.points)
 collect.write_sweep(sweep, snakemake.output[0])

@@ -1,23 +1,16 @@
 """Adapter: one job of the convergence study (granflow.studies.convergence) -> rows.json."""
 
-import sys
 from pathlib import Path
 
+from granflow.core import joblog
 from granflow.run.runs import _last_segment
 from granflow.run.simulate import die_with, job_pid
 from granflow.studies import convergence
 
 die_with(job_pid())  # a job whose Snakemake is killed stops writing its run directory
 
-log_file = open(snakemake.log[0], "w", buffering=1)  # noqa: F821
-sys.stderr = log_file
-
-
-def log(msg: str) -> None:
-    print(msg, file=log_file, flush=True)
-
-
-config = snakemake.config  # noqa: F821
+log = joblog.start(snakemake.log[0])  # noqa: F821
+config = snakemake.params.config  # noqa: F821 -- the sections the study reads (common.smk)
 job = convergence.Job(**snakemake.params.job)  # noqa: F821
 out = Path(snakemake.output[0])  # noqa: F821
 if job.kind in convergence.KINDS:

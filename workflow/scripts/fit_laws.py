@@ -1,13 +1,12 @@
 """Snakemake adapter: sweep.nc (+ hstop.nc) -> fits.csv and fits.nc (granflow.analysis.sweep_fits)."""
 
 import json
-import sys
 
 from granflow.analysis import sweep_fits as analysis
+from granflow.core import joblog
 from granflow.reduce import collect
 
-log = open(snakemake.log[0], "w", buffering=1)
-sys.stdout = sys.stderr = log
+log = joblog.start(snakemake.log[0])
 
 sweep = collect.open_sweep(snakemake.input.sweep)
 hstop = analysis.open_hstop(snakemake.input)

@@ -1,14 +1,13 @@
 """Snakemake adapter: one iteration of the h_stop bisection (granflow.run.runs.hstop_step)."""
 
-import sys
 
+from granflow.core import joblog
 from granflow.run.runs import hstop_step
 from granflow.run.simulate import die_with, job_pid
 
 die_with(job_pid())  # a job whose Snakemake is killed stops writing its run directory
 
-log = open(snakemake.log[0], "a", buffering=1)
-sys.stdout = sys.stderr = log
+log = joblog.start(snakemake.log[0])
 
 hs = snakemake.params.probe
 n_min, n_max = snakemake.params.range
@@ -17,4 +16,4 @@ hstop_step(snakemake.input.previous or None, snakemake.output[0],
            probe_root=snakemake.params.probe_root, threshold=hs["threshold"],
            window=hs["window"], probe_time=hs["probe_time"],
            tolerance_over_d=hs["tolerance_over_d"], mpi_ranks=snakemake.threads,
-           log=lambda line: print(line, flush=True))
+           log=log)

@@ -1,13 +1,12 @@
 """Snakemake adapter: the h_stop of a finished bisection chain (granflow.run.runs.hstop_summary)."""
 
 import json
-import sys
 
+from granflow.core import joblog
 from granflow.run.runs import hstop_summary
 from granflow.run.simulate import atomic_write_text
 
-log = open(snakemake.log[0], "a", buffering=1)
-sys.stdout = sys.stderr = log
+log = joblog.start(snakemake.log[0])
 
 case = snakemake.params.case
 summary = hstop_summary(snakemake.input[0], theta=case["theta"], gamma=case["gamma"],

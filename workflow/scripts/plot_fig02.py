@@ -1,12 +1,11 @@
 """Snakemake adapter: Fig. 2 from a scene's last kept atom snapshot (granflow.present.snapshots)."""
 
-import sys
 from pathlib import Path
 
+from granflow.core import joblog
 from granflow.present import snapshots
 
-log = open(snakemake.log[0], "w", buffering=1)
-sys.stdout = sys.stderr = log
+log = joblog.start(snakemake.log[0])
 
 run = Path(snakemake.input.manifest).parent
 scene = str(run.parent.relative_to(Path("results") / "scenes"))

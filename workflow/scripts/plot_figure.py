@@ -1,14 +1,13 @@
 """Snakemake adapter: one of the paper's figures (granflow.present.figures) as PNG and PDF."""
 
-import sys
 from pathlib import Path
 
 from granflow.analysis import sweep_fits as analysis
+from granflow.core import joblog
 from granflow.present import figures
 from granflow.reduce import collect
 
-log = open(snakemake.log[0], "w", buffering=1)
-sys.stdout = sys.stderr = log
+log = joblog.start(snakemake.log[0])
 
 name = snakemake.wildcards.fig
 sweep = collect.open_sweep(snakemake.input.sweep)

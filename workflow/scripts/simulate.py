@@ -7,17 +7,16 @@ nodes); locally it is the job's threads, which Snakemake caps at --cores.
 """
 
 import os
-import sys
 from pathlib import Path
 
+from granflow.core import joblog
 from granflow.model.scene import Scene
 from granflow.run.runs import controller_for
 from granflow.run.simulate import die_with, job_pid, simulate
 
 die_with(job_pid())  # a job whose Snakemake is killed stops writing its run directory
 
-log = open(snakemake.log[0], "a", buffering=1)
-sys.stdout = sys.stderr = log
+log = joblog.start(snakemake.log[0])
 
 launcher = snakemake.resources.get("mpi")
 ranks = snakemake.threads
@@ -38,4 +37,4 @@ scene = Scene.from_dict({**snakemake.params.scene, "mpi_ranks": ranks})
 run_dir = Path(snakemake.output[0]).parent
 simulate(scene, run_dir, controller=controller_for(scene, snakemake.params.steady),
          scene_name=snakemake.params.name,
-         log=lambda line: print(line, flush=True))
+         log=log)
