@@ -1,5 +1,8 @@
 # Snakemake profile for a SLURM cluster (snakemake-executor-plugin-slurm >= 2.8:
-# `GRANFLOW_EXTRAS=slurm bash setup.sh`). Use: snakemake --profile profiles/slurm
+# `GRANFLOW_EXTRAS=slurm bash setup.sh`). Use:
+#   snakemake --profile profiles/slurm --workflow-profile none
+# (`none`: Snakemake would also load profiles/default, the local run's, whose `cores: 2`
+# caps every job's threads; workflow/rules/common.smk refuses that.)
 #
 # Partition and account are the user's: add `slurm_partition=<p>` (and `slurm_account=<a>`)
 # to default-resources in a profile of your own, or on the command line:

@@ -5,7 +5,7 @@
 # munge key (only if there is none) and a slurm.conf for this host in a temporary folder,
 # starts munged (unless one runs already), slurmctld and slurmd, runs a tiny sweep
 # (tests/slurm/slurm_config.yaml: one 1-rank scene, one 2-rank MPI scene) with
-#   snakemake --profile profiles/slurm
+#   snakemake --profile profiles/slurm --workflow-profile none
 # and checks that every job went through SLURM: the plugin's sbatch submissions, SLURM's own
 # job-completion log (no slurmdbd here, so no sacct: jobcomp/filetxt records each job), srun
 # in the MPI job's log. The daemons it started are stopped on exit, whatever happens.
@@ -165,10 +165,10 @@ say "slurmctld and slurmd up on $host (ports $ctld_port/$slurmd_port): $(sinfo -
 
 # --- the workflow through SLURM ---------------------------------------------------------
 cp "${GRANFLOW_SLURM_CONFIG:-$here/slurm_config.yaml}" "$work/wf/config/config.yaml"
-say "snakemake --profile profiles/slurm"
+say "snakemake --profile profiles/slurm --workflow-profile none"
 set +e
 ( cd "$work/wf" && timeout -k 10 "${GRANFLOW_SLURM_TIMEOUT:-300}" "$snakemake" -s "$root/Snakefile" --profile "$root/profiles/slurm" \
-    --jobs 4 --latency-wait 5 --retries 0 \
+    --workflow-profile none --jobs 4 --latency-wait 5 --retries 0 \
     --slurm-status-command squeue --slurm-no-account \
     --slurm-init-seconds-before-status-checks 5 \
     --default-resources slurm_partition=main runtime=10 mem_mb_per_cpu=500 \

@@ -2,8 +2,10 @@
 # config into jobs. Rules never rebuild this logic.
 import os
 import re
+import sys
 from pathlib import Path
 
+from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
 from granflow.studies import ablation as granflow_ablation
@@ -53,7 +55,35 @@ if dry_run():  # the cost of what is left, also before a dry run's job list
     print(granflow_cost.banner(config, cores=total_cores(), results="results"))
 
 
+def default_profile_cores_under_slurm():
+    """The refusal when a SLURM run inherits profiles/default's `cores` ('' when it does not).
+
+    Snakemake loads profiles/default beside the Snakefile also next to `--profile
+    profiles/slurm`, and its `cores: 2` then caps every job's threads (the h_stop chains' MPI
+    ranks) at 2. A `--cores` on the command line or a `--workflow-profile` is the user's
+    choice and passes.
+    """
+    plugin = getattr(workflow.executor_plugin, "name", None) or ""
+    args = sys.argv[1:]
+    chosen = any(
+        a in ("--cores", "-c", "--workflow-profile")
+        or a.startswith(("--cores=", "--workflow-profile="))
+        or re.fullmatch(r"-c[0-9]+", a)
+        for a in args
+    )
+    default = Path(workflow.basedir) / "profiles" / "default"
+    if plugin != "slurm" or chosen or not (default.exists() or Path("profiles/default").exists()):
+        return ""
+    return (
+        f"a SLURM run with {default}'s cores: {workflow.cores} would cap every job's "
+        "threads (MPI ranks) at that: that profile is for local runs; run "
+        "`snakemake --profile profiles/slurm --workflow-profile none ...`"
+    )
+
+
 onstart:
+    if default_profile_cores_under_slurm():
+        raise WorkflowError(default_profile_cores_under_slurm())
     print(granflow_cost.banner(config, cores=total_cores(), results="results"))
 
 
@@ -262,6 +292,13 @@ CONV_OUTPUTS = [
     f"{CONV_DIR}/convergence.nc",
     f"{CONV_DIR}/error_vs_cost.png",
 ]
+
+
+def convergence_config():
+    """The config sections the convergence study reads: a scene's (sweep.SCENE_CONFIG_KEYS),
+    h_stop's and its own. Not the grid: a new grid row reruns no convergence job."""
+    keys = (*sweep.SCENE_CONFIG_KEYS, "hstop", "convergence")
+    return {k: config[k] for k in keys if k in config}
 
 
 def convergence_job_input(wildcards):
