@@ -21,8 +21,7 @@ rule convergence_job:
         mem_mb=1000,
     params:
         job=lambda wc: CONV_JOBS[wc.cjob].__dict__,
-        convergence=config["convergence"],
-        material=config["material"],
+        config=convergence_config(),
     script:
         "../scripts/convergence_job.py"
 
