@@ -301,13 +301,6 @@ def convergence_config():
     return {k: config[k] for k in keys if k in config}
 
 
-def convergence_config():
-    """The config sections the convergence study reads: a scene's (sweep.SCENE_CONFIG_KEYS),
-    h_stop's and its own. Not the grid: a new grid row reruns no convergence job."""
-    keys = (*sweep.SCENE_CONFIG_KEYS, "hstop", "convergence")
-    return {k: config[k] for k in keys if k in config}
-
-
 def convergence_job_input(wildcards):
     """A short run starts from the default gravity run's last restart."""
     if CONV_JOBS[wildcards.cjob].kind == "short":
