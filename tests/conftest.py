@@ -1,11 +1,13 @@
-"""Shared fixtures: the repository root and the paper's material."""
+"""Shared fixtures: the repository root, the default config and a tiny scene."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import pytest
+import yaml
 
+from granflow.model import config as gconfig
 from granflow.model.material import Material
 from granflow.model.scene import Bed, Box, Scene, Timing, Vibration
 
@@ -15,6 +17,17 @@ ROOT = Path(__file__).resolve().parents[1]
 @pytest.fixture
 def root() -> Path:
     return ROOT
+
+
+@pytest.fixture
+def user() -> dict:
+    """config/config.yaml as the user wrote it (before presets and defaults)."""
+    return yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+
+
+def resolve_config(cfg: dict) -> dict:
+    """A user config resolved against the shipped presets (validated, defaults filled in)."""
+    return gconfig.resolve(cfg, ROOT / "config" / "presets")
 
 
 def tiny_scene(**overrides) -> Scene:

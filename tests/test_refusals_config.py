@@ -24,19 +24,10 @@ import math
 import re
 
 import pytest
-import yaml
+from conftest import ROOT, resolve_config
 
 from granflow.model import config as gconfig
 from granflow.model import sweep
-
-
-@pytest.fixture
-def user(root):
-    return yaml.safe_load((root / "config" / "config.yaml").read_text())
-
-
-def resolve(root, cfg):
-    return gconfig.resolve(cfg, root / "config" / "presets")
 
 
 def _set(data, path, value):
@@ -85,11 +76,11 @@ def _key(path):
     (("timing", "allow_unstable_dt"), "yes",
      r"'timing.allow_unstable_dt' = 'yes': must be of type boolean"),
 ])
-def test_config_refused_with_key_value_range(root, user, path, value, message):
+def test_config_refused_with_key_value_range(user, path, value, message):
     bad = copy.deepcopy(user)
     _set(bad, path, value)
     with pytest.raises(gconfig.ConfigError, match=message):
-        resolve(root, bad)
+        resolve_config(bad)
 
 
 # ---- finiteness ----------------------------------------------------------------------------
@@ -103,21 +94,21 @@ def test_config_refused_with_key_value_range(root, user, path, value, message):
     ("box", "lx_over_d"), ("vibration", "frequency"), ("grid", 0, "theta"),
     ("grid", 0, "gamma", 0), ("hstop", "grid", 0, "theta", 1),
 ])
-def test_non_finite_refused_naming_its_own_key(root, user, path, value):
+def test_non_finite_refused_naming_its_own_key(user, path, value):
     bad = copy.deepcopy(user)
     _set(bad, path, value)
     with pytest.raises(gconfig.ConfigError) as exc:
-        resolve(root, bad)
+        resolve_config(bad)
     msg = str(exc.value)
     assert f"config key '{_key(path)}' = {value!r}: must be a finite number" in msg
     # the message blames that key only (material.d = inf once blamed timing.dt)
     assert msg.count("config key") == 1
 
 
-def test_every_numeric_key_has_the_finiteness_rule(root, user):
+def test_every_numeric_key_has_the_finiteness_rule(user):
     """The class test: every number the resolved default config holds (defaults included)
     refuses NaN naming itself; a key added later is covered without a new check."""
-    full = resolve(root, user)
+    full = resolve_config(user)
     paths = list(_numeric_leaves(full))
     assert len(paths) > 80
     for path in paths:
@@ -181,18 +172,29 @@ def test_every_numeric_key_has_the_finiteness_rule(root, user):
     ({"convergence": {"timing": {"segment_time": 0.001}}},
      r"'convergence.timing.segment_time' = 0.001: must be at least one vibration period"),
 ])
-def test_ranges_and_cross_key_checks(root, user, overrides, message):
+def test_ranges_and_cross_key_checks(user, overrides, message):
     with pytest.raises(gconfig.ConfigError, match=message):
-        resolve(root, gconfig.deep_merge(user, overrides))
+        resolve_config(gconfig.deep_merge(user, overrides))
 
 
-def test_presets_and_test_configs_satisfy_the_cross_key_checks(root, user):
-    for fidelity in ("smoke", "quick", "paper"):
-        cfg = resolve(root, {**user, "fidelity": fidelity})
-        assert cfg["timing"]["max_time"] >= 2 * cfg["steady"]["window"]
-    for path in ("tests/data/tiny_config.yaml", "tests/slurm/slurm_config.yaml"):
-        cfg = gconfig.load(root / path, presets_dir=root / "config" / "presets")
-        assert cfg["timing"]["max_time"] >= 2 * cfg["steady"]["window"]
+SHIPPED = sorted(p.stem for p in (ROOT / "config" / "presets").glob("*.yaml")) + [
+    "tests/data/tiny_config.yaml", "tests/slurm/slurm_config.yaml"]
+
+
+@pytest.mark.parametrize("shipped", SHIPPED)
+def test_shipped_configs_pass_every_check(root, user, shipped):
+    """Every preset (with the default config) and every test config is accepted, and each of
+    its scenes passes the Scene checks: the refusals refuse nothing the repository ships (the
+    old smoke preset had max_time < two steady windows). A refusal fails the test with its
+    one-line message."""
+    if shipped.endswith(".yaml"):
+        cfg = gconfig.load(root / shipped, presets_dir=root / "config" / "presets")
+    else:
+        cfg = resolve_config({**user, "fidelity": shipped})
+    points = sweep.points(cfg)
+    assert points, "a shipped config plans no scene"
+    for point in points:
+        sweep.scene(cfg, point)
 
 
 # ---- names and regexes agree ---------------------------------------------------------------
@@ -202,7 +204,7 @@ def test_presets_and_test_configs_satisfy_the_cross_key_checks(root, user):
 def test_every_accepted_value_gives_a_name_the_wildcards_match(root, user, theta, gamma):
     grid = [{"id": "x", "regime": "vibration", "lambda_over_d": 3, "theta": theta,
              "N": [62500], "gamma": [gamma]}]
-    cfg = resolve(root, {**user, "grid": grid, "rows": "all"})
+    cfg = resolve_config({**user, "grid": grid, "rows": "all"})
     smk = (root / "workflow" / "rules" / "common.smk").read_text()
     assert "theta=sweep.NUMBER_RE" in smk and "gamma=sweep.NUMBER_RE" in smk
     for p in sweep.points(cfg):
@@ -211,7 +213,7 @@ def test_every_accepted_value_gives_a_name_the_wildcards_match(root, user, theta
         assert re.fullmatch(r"[0-9]+\.[0-9][0-9][0-9]", p.wildcards["dl"])
     hs = {"grid": [{"id": "h", "lambda_over_d": 3, "theta": [theta], "gamma": [gamma]}],
           "rows": "all"}
-    cfg = resolve(root, {**user, "hstop": hs})
+    cfg = resolve_config({**user, "hstop": hs})
     for c in sweep.hstop_cases(cfg):
         assert all(re.fullmatch(sweep.NUMBER_RE, c.wildcards[k]) for k in ("theta", "gamma"))
     assert "-" not in sweep.fmt(-0.0)
@@ -225,11 +227,11 @@ def test_every_accepted_value_gives_a_name_the_wildcards_match(root, user, theta
                                      r"hstop.grid row flowrule"),
     ({"gammac": {"gamma": [0.5]}}, r"'hstop.rows.gammac.gamma' = \[0.5\]: not in"),
 ])
-def test_hstop_rows_refused_as_the_grid_rows_are(root, user, rows, message):
+def test_hstop_rows_refused_as_the_grid_rows_are(user, rows, message):
     with pytest.raises(gconfig.ConfigError, match=message):
-        resolve(root, gconfig.deep_merge(user, {"hstop": {"rows": rows}}))
+        resolve_config(gconfig.deep_merge(user, {"hstop": {"rows": rows}}))
     with pytest.raises(gconfig.ConfigError, match=r"'rows.nope': no grid row"):
-        resolve(root, {**user, "rows": {"nope": {}}})
+        resolve_config({**user, "rows": {"nope": {}}})
 
 
 # ---- collisions ----------------------------------------------------------------------------
@@ -244,25 +246,25 @@ def _row(id_, **kw):
     ([_row("a"), _row("b", theta=24.0000001)], {}),                      # 6 digits
     ([_row("a"), _row("b", lambda_over_d=3.0004)], {}),                  # dl to 3 digits
 ])
-def test_distinct_scenes_with_one_name_refused_naming_both_rows(root, user, grid, boxes):
+def test_distinct_scenes_with_one_name_refused_naming_both_rows(user, grid, boxes):
     with pytest.raises(gconfig.ConfigError,
                        match=r"rows 'a' and 'b' give distinct scenes with the same name "
                              r"theta~24/N~\d+/gamma~0/dl~0.333"):
-        resolve(root, {**user, "grid": grid, "rows": "all", "boxes": boxes})
+        resolve_config({**user, "grid": grid, "rows": "all", "boxes": boxes})
 
 
-def test_the_same_scene_twice_is_one_scene(root, user):
-    cfg = resolve(root, {**user, "grid": [_row("a"), _row("b")], "rows": "all"})
+def test_the_same_scene_twice_is_one_scene(user):
+    cfg = resolve_config({**user, "grid": [_row("a"), _row("b")], "rows": "all"})
     assert len(sweep.points(cfg)) == 1
 
 
-def test_hstop_cases_with_one_name_refused(root, user):
+def test_hstop_cases_with_one_name_refused(user):
     hs = {"grid": [{"id": "a", "lambda_over_d": 3, "theta": [24], "gamma": [0]},
                    {"id": "b", "lambda_over_d": 3.0004, "theta": [24], "gamma": [0]}],
           "rows": "all"}
     with pytest.raises(gconfig.ConfigError, match=r"'hstop.grid' rows 'a' and 'b' give "
                                                   r"distinct scenes with the same name"):
-        resolve(root, {**user, "hstop": hs})
+        resolve_config({**user, "hstop": hs})
 
 
 # ---- YAML ----------------------------------------------------------------------------------

@@ -13,8 +13,7 @@ import re
 from pathlib import Path
 
 import pytest
-import yaml
-from conftest import tiny_scene
+from conftest import resolve_config, tiny_scene
 
 from granflow.model import config as gconfig
 from granflow.model import sweep
@@ -23,18 +22,9 @@ from granflow.model.scene import Bed, Box, Timing, Vibration
 from granflow.run import simulate as gsim
 
 
-@pytest.fixture
-def user(root):
-    return yaml.safe_load((root / "config" / "config.yaml").read_text())
-
-
-def resolve(root, cfg):
-    return gconfig.resolve(cfg, root / "config" / "presets")
-
-
 # ---- the scene: physical checks that need more than one key ---------------------------
-def _config_scenes(root, user, overrides):
-    cfg = resolve(root, gconfig.deep_merge(user, overrides))
+def _config_scenes(user, overrides):
+    cfg = resolve_config(gconfig.deep_merge(user, overrides))
     return [sweep.scene(cfg, p) for p in sweep.points(cfg)]
 
 
@@ -60,9 +50,9 @@ def _config_scenes(root, user, overrides):
                 "gamma": [0]}], "rows": "all"},
      r"N = 0 is not allowed: N >= 100"),
 ])
-def test_scene_refused_from_config(root, user, overrides, message):
+def test_scene_refused_from_config(user, overrides, message):
     with pytest.raises(SceneError, match=message):
-        _config_scenes(root, user, overrides)
+        _config_scenes(user, overrides)
 
 
 @pytest.mark.parametrize("make, message", [
