@@ -46,7 +46,7 @@ def make_snapshot_text(n_flow: int, seed: int = 0) -> tuple[str, int]:
     h = n_flow / (0.58 * Lx * Ly / (np.pi / 6 * D ** 3)) * 1.0
     z = np.concatenate([np.full(nb, LAM / 2), LAM + rng.uniform(0, h, n_flow)])
     n = nb + n_flow
-    cols = {"type": np.r_[np.full(nb, 2), np.ones(n_flow)],
+    cols = {"id": np.arange(1, n + 1), "type": np.r_[np.full(nb, 2), np.ones(n_flow)],
             "x": rng.uniform(0, Lx, n), "y": rng.uniform(0, Ly, n), "z": z,
             "vx": np.r_[np.zeros(nb), 0.5 * (z[nb:] - LAM) / h + rng.normal(0, .05, n_flow)],
             "vy": np.r_[np.zeros(nb), rng.normal(0, .05, n_flow)],

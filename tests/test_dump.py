@@ -107,6 +107,29 @@ def test_binary_dump_round_trip_over_ranks(tmp_path):
     assert len(read_snapshots(one, every=2)) == 2
 
 
+def test_binary_dump_names_its_columns_with_or_without_ids(tmp_path):
+    """The scenes dump the id and the 8 reduced columns; dumps of runs made before the ids
+    (8 columns) read as before, without id."""
+    from granflow.engine.dump import ATOM_COLUMNS, ATOM_COLUMNS_NO_ID, binary_snapshot
+    from granflow.model import config, cost
+
+    assert ATOM_COLUMNS == ("id",) + ATOM_COLUMNS_NO_ID
+    assert ATOM_COLUMNS_NO_ID == ("type", "x", "y", "z", "vx", "vy", "vz", "radius")
+    # the byte model: 8 bytes a value, one value a column
+    assert cost.ATOM_BYTES == config.DUMP_BYTES_PER_ATOM == 8 * len(ATOM_COLUMNS) == 72
+    box = [[0, 1], [0, 1], [0, 1]]
+    cols = _binary_columns(5)
+    new, old = tmp_path / "new.bin", tmp_path / "old.bin"
+    new.write_bytes(binary_snapshot(0, {"id": np.arange(1.0, 6.0),
+                                        **{k: cols[k] for k in ATOM_COLUMNS_NO_ID}}, box))
+    old.write_bytes(binary_snapshot(0, {k: cols[k] for k in ATOM_COLUMNS_NO_ID}, box))
+    a, b = read_snapshots(new)[0], read_snapshots(old)[0]
+    assert tuple(a.columns) == ATOM_COLUMNS and a["id"].tolist() == [1, 2, 3, 4, 5]
+    assert tuple(b.columns) == ATOM_COLUMNS_NO_ID and "id" not in b
+    for k in ATOM_COLUMNS_NO_ID:
+        assert np.array_equal(a[k], b[k]) and np.array_equal(a[k], cols[k])
+
+
 def test_binary_dump_cut_or_unnamed_is_an_error(tmp_path):
     from granflow.engine.dump import binary_snapshot
     box = [[0, 1], [0, 1], [0, 1]]
@@ -120,3 +143,31 @@ def test_binary_dump_cut_or_unnamed_is_an_error(tmp_path):
     with pytest.raises(DumpFormatError, match="2 columns; give column_names"):
         read_snapshots(odd)
     assert read_snapshots(odd, column_names=("x", "y"))[0]["y"].tolist() == [1, 1, 1]
+
+
+def test_the_id_column_leaves_the_reduced_profiles_identical(tmp_path):
+    """The same beads dumped with ids (what the scenes write now) and without (before) give
+    the same depth profiles and time series, value for value."""
+    import xarray as xr
+
+    from granflow.engine.dump import ATOM_COLUMNS_NO_ID, binary_snapshot
+    from granflow.reduce.profiles import depth_profiles
+
+    rng = np.random.default_rng(3)
+    n, box = 400, [[0, 0.02], [0, 0.02], [0, 0.03]]
+    new, old = tmp_path / "new.bin", tmp_path / "old.bin"
+    for step in (0, 10, 20, 30):
+        cols = {"type": np.r_[np.full(40, 2.0), np.ones(n - 40)],
+                "x": rng.uniform(0, 0.02, n), "y": rng.uniform(0, 0.02, n),
+                "z": rng.uniform(0.001, 0.02, n), "vx": rng.normal(0.1, 0.02, n),
+                "vy": rng.normal(0, 0.01, n), "vz": rng.normal(0, 0.01, n),
+                "radius": np.full(n, 0.0005)}
+        ids = rng.permutation(n) + 1.0  # LIGGGHTS writes its atoms in no id order
+        with open(new, "ab") as fh:
+            fh.write(binary_snapshot(step, {"id": ids, **cols}, box))
+        with open(old, "ab") as fh:
+            fh.write(binary_snapshot(step, {k: cols[k] for k in ATOM_COLUMNS_NO_ID}, box))
+    kw = dict(z0=0.0, bin_width=0.0005, density=2500.0, dt=1e-5, bed_type=2)
+    a, b = depth_profiles([new], **kw), depth_profiles([old], **kw)
+    assert float(a["phi"].max()) > 0
+    xr.testing.assert_identical(a, b)

@@ -113,6 +113,40 @@ def test_vtk_uses_dumped_ids(tmp_path):
     assert int(lines[i + 2]) == 101 and "LIGGGHTS atom id" in lines[1]
 
 
+@pytest.mark.liggghts
+def test_a_runs_dump_carries_the_atom_ids_into_the_vtk_file(tmp_path):
+    """A tiny LIGGGHTS run: its atom dump has the ids 1..N of bed and beads (each once), the
+    same in every snapshot, and the VTK file carries them next to their positions."""
+    from conftest import tiny_scene
+
+    from granflow.model.scene import Timing
+    from granflow.run.simulate import FixedController, simulate
+
+    timing = Timing(dt=1e-4, settle_time=0.05, tilt_time=0.02, segment_time=0.049,
+                    max_time=0.049, average_time=0.049)
+    run = tmp_path / "run"
+    simulate(tiny_scene(n_particles=100, timing=timing), run,
+             controller=FixedController(0.049), log=lambda line: None, keep_dumps=True)
+    snaps = list(dump.iter_snapshots(snapshots.kept_dumps(run)))
+    assert len(snaps) >= 2 and tuple(snaps[-1].columns) == dump.ATOM_COLUMNS
+    n = snaps[-1].n
+    n_bed = int(np.sum(snaps[-1]["type"] == snapshots.BED_TYPE))
+    assert n - n_bed == 100 and n_bed > 0
+    for snap in snaps:
+        assert sorted(snap["id"].astype(int)) == list(range(1, n + 1))
+    first, last = snaps[0], snaps[-1]
+    at = {int(i): k for k, i in enumerate(first["id"])}  # a bed sphere does not move
+    bed = [int(i) for i, t in zip(last["id"], last["type"]) if t == snapshots.BED_TYPE]
+    assert all(first["x"][at[i]] == last["x"][list(last["id"].astype(int)).index(i)]
+               for i in bed[:5])
+    lines = snapshots.write_vtk(last, tmp_path / "s.vtk").read_text().splitlines()
+    assert "LIGGGHTS atom id" in lines[1]
+    i = lines.index("SCALARS id int 1")
+    assert [int(v) for v in lines[i + 2:i + 2 + n]] == last["id"].astype(int).tolist()
+    pts = np.array([[float(v) for v in line.split()] for line in lines[5:5 + n]])
+    assert np.allclose(pts[:, 2], last["z"], rtol=1e-8)
+
+
 def test_cli_fig02_vtk_plot(results, tmp_path, capsys):
     from granflow.core import provenance
 

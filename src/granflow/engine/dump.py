@@ -28,7 +28,8 @@ A file whose name ends in ``.bin`` is LIGGGHTS' binary ``dump custom`` (what the
     nchunk x (int32 m, float64 values[m])          (the m sum to n * size_one)
 
 It carries no column names: they are ``column_names`` if given, else :data:`ATOM_COLUMNS`
-(the columns the scenes dump) when ``size_one`` matches, else an error.
+(the columns the scenes dump) when ``size_one`` matches, :data:`ATOM_COLUMNS_NO_ID` for the
+dumps of runs made before the ids were dumped, else an error.
 """
 
 from __future__ import annotations
@@ -44,10 +45,13 @@ import numpy as np
 
 __all__ = ["Snapshot", "DumpFormatError", "iter_snapshots", "read_snapshots",
            "sorted_segments", "format_snapshot", "binary_snapshot", "CONTACT_COLUMNS",
-           "ATOM_COLUMNS"]
+           "ATOM_COLUMNS", "ATOM_COLUMNS_NO_ID"]
 
-#: columns of the scenes' atom dumps, in order: exactly what the reducers read
-ATOM_COLUMNS = ("type", "x", "y", "z", "vx", "vy", "vz", "radius")
+#: columns of the scenes' atom dumps, in order: the atom id (LIGGGHTS' own, stable over a
+#: run: OVITO and LPP track beads by it) and what the reducers read
+ATOM_COLUMNS = ("id", "type", "x", "y", "z", "vx", "vy", "vz", "radius")
+#: the atom dumps of runs made before the ids were dumped (read by their 8 columns)
+ATOM_COLUMNS_NO_ID = ATOM_COLUMNS[1:]
 _BOUNDARY = {0: "p", 1: "f", 2: "s", 3: "m"}
 
 #: names given to the 12 columns of ``compute pair/gran/local pos id force`` (manual order:
@@ -274,12 +278,13 @@ def _read_binary(fh, path: str, size: int, column_names: Sequence[str] | None, e
         n = int(head["n"])
         if n < 0 or size_one <= 0 or nchunk < 0:
             raise DumpFormatError(f"{path}: malformed snapshot header before byte {pos}")
-        names = list(column_names) if column_names is not None else (
-            list(ATOM_COLUMNS) if size_one == len(ATOM_COLUMNS) else None)
+        names = list(column_names) if column_names is not None else next(
+            (list(c) for c in (ATOM_COLUMNS, ATOM_COLUMNS_NO_ID) if len(c) == size_one), None)
         if names is None or len(names) != size_one:
             raise DumpFormatError(
                 f"{path}: binary snapshots of {size_one} columns; give column_names "
-                f"(granflow's atom dumps have the {len(ATOM_COLUMNS)} {ATOM_COLUMNS})")
+                f"(granflow's atom dumps have the {len(ATOM_COLUMNS)} {ATOM_COLUMNS}, "
+                f"before the ids the {len(ATOM_COLUMNS_NO_ID)} without id)")
         skip = (count % every) != 0
         count += 1
         chunks = []

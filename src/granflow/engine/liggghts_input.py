@@ -5,8 +5,8 @@ A run has two kinds of stages:
 * ``settle.in``: read the bed and the loose pack from a data file, settle with gravity normal
   to the bed, tilt gravity linearly to theta, write a restart;
 * ``segment.in``: continue from a restart for a whole number of vibration periods with the
-  bed wiggling along y (only when Gamma > 0), dump the columns the reducers need, write a
-  restart. A probe of the h_stop bisection first deletes the beads above a cut height.
+  bed wiggling along y (only when Gamma > 0), dump the atom ids and the columns the reducers
+  need, write a restart. A probe of the h_stop bisection first deletes the beads above a cut height.
 
 Model only what a scene requires: the rolling-friction model appears only when mu_r > 0 and
 the vibration fix only when Gamma > 0.
@@ -28,7 +28,7 @@ from granflow.model import floor
 from granflow.model.bed import InitialPack, RoughBed, loose_lattice, random_sequential_adsorption
 from granflow.model.scene import G, Scene
 
-#: columns of the atom dump: exactly what the reducers read (one home: granflow.engine.dump)
+#: columns of the atom dump: the atom id and what the reducers read (one home: engine.dump)
 ATOM_COLUMNS = dump.ATOM_COLUMNS
 #: columns of compute pair/gran/local (pos id force): x1 y1 z1 x2 y2 z2 id1 id2 periodic fx fy fz
 CONTACT_COLUMNS = 12
@@ -197,7 +197,7 @@ def segment_input(scene: Scene, *, segment: int, restart_in: str, restart_out: s
         atom_dump=atom_dump, contact_dump=contact_dump, segment_steps=segment_steps,
         atom_dump_format=("# binary dump (.bin): full double precision, no text to format"
                           if dump.is_binary(atom_dump) else
-                          'dump_modify     atoms format "%d %.9g %.9g %.9g %.9g %.9g %.9g %.6g"'),
+                          'dump_modify     atoms format "%d %d %.9g %.9g %.9g %.9g %.9g %.9g %.6g"'),
         restart_out=restart_out,
     )
 

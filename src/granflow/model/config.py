@@ -88,6 +88,18 @@ def schema() -> dict[str, Any]:
     return yaml.safe_load(text)
 
 
+def defaults(section: str) -> dict[str, Any]:
+    """The schema's default of every key of the config section ``section`` that has one.
+
+    The schema is the one home of the config's defaults: the code reads the validated
+    config (where :func:`validate` filled them in); this is for building a section by hand,
+    e.g. ``SteadyCriteria(**{**defaults("steady"), "window": 0.1})`` in a test.
+    """
+    props = schema()["properties"][section].get("properties", {})
+    return {key: copy.deepcopy(sub["default"]) for key, sub in props.items()
+            if "default" in sub}
+
+
 def deep_merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
     """``over`` laid on ``base``: nested mappings merge, everything else is replaced."""
     out = copy.deepcopy(dict(base))
@@ -273,8 +285,9 @@ def validate(config: Mapping[str, Any]) -> dict[str, Any]:
 MIN_SEGMENT_STEPS = 10
 #: samples_per_period may lower the requested dt by at most this factor
 MAX_DT_LOWERING = 2.0
-#: bytes per bead per snapshot of the atom dump (binary: 8 columns of doubles)
-DUMP_BYTES_PER_ATOM = 64
+#: bytes per bead per snapshot of the atom dump (binary: 9 columns of doubles, id included;
+#: granflow.model.cost.ATOM_BYTES)
+DUMP_BYTES_PER_ATOM = 72
 
 
 def check_consistency(config: Mapping[str, Any]) -> None:

@@ -71,11 +71,12 @@ REDUCE_ROWS_PER_S = 6.0e4
 #: contacts per flowing bead in a contact dump (dense pile, both directions not repeated)
 CONTACTS_PER_BEAD = 3.0
 
-#: bytes on disk per bead and snapshot of the binary atom dump (8 doubles), per bead and
-#: snapshot of the text contact dump (~3 contacts of 12 columns), and per atom of a restart,
-#: measured on the vibration scene (N = 3125, 2026-12-15: 16.2 MB of atoms and 16.4 MB of
-#: contacts per 0.49 s segment, 1.19 MB a restart)
-ATOM_BYTES = 64.0
+#: bytes on disk per bead and snapshot of the binary atom dump (9 doubles: the id and the 8
+#: reduced columns of granflow.engine.dump.ATOM_COLUMNS), per bead and snapshot of the text
+#: contact dump (~3 contacts of 12 columns), and per atom of a restart, measured on the
+#: vibration scene (N = 3125, 2026-12-15: 16.2 MB of atoms, then 8 doubles a bead, and
+#: 16.4 MB of contacts per 0.49 s segment, 1.19 MB a restart)
+ATOM_BYTES = 72.0
 CONTACT_BYTES = 262.0
 RESTART_BYTES = 380.0
 

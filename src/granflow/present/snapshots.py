@@ -180,9 +180,10 @@ def write_vtk(snap: dump.Snapshot, path: str | os.PathLike, *, title: str = "") 
     """One snapshot as legacy VTK polydata (ASCII): one vertex per sphere.
 
     Point data: ``radius`` (m), ``type`` (LIGGGHTS atom type; 2 = bed), ``velocity``
-    (m/s vectors) and ``id``: the LIGGGHTS atom id when the dump has an ``id`` column, else
-    the row in the snapshot (the scenes' dumps carry no ids, rows are not stable across
-    snapshots). ParaView: open the file, apply the *Glyph* filter with glyph type
+    (m/s vectors) and ``id``: the LIGGGHTS atom id (the scenes dump it; a bead keeps it
+    over the run, so OVITO and ParaView can follow beads across snapshots), or for a dump
+    without ids (runs made before they were dumped) the row in the snapshot, which is not
+    stable across snapshots. ParaView: open the file, apply the *Glyph* filter with glyph type
     *Sphere*, scale array ``radius``, scale factor 2 (the glyph's radius is 0.5).
     """
     n = snap.n
