@@ -27,10 +27,12 @@ from pathlib import Path
 import numpy as np
 
 from granflow.engine.liggghts_run import LiggghtsError
+from granflow.model.config import defaults
 from granflow.model.material import Material, SceneError
 from granflow.model.scene import Bed, Box, G, Scene, Timing, Vibration
-from granflow.run.runs import SteadyController, SteadyCriteria, reduce_run, run_time_series
-from granflow.run.simulate import FixedController, RunState, simulate
+from granflow.run.reduction import reduce_run
+from granflow.run.simulate import FixedController, RunState, run_time_series, simulate
+from granflow.run.steady import SteadyController, SteadyCriteria
 
 D = 0.006
 SHORT = dict(dt=1e-4, settle_time=0.1, tilt_time=0.05, segment_time=0.049, max_time=0.098,
@@ -151,7 +153,7 @@ def main() -> None:
             for g in (0.0, 0.001, 6.4, 20.0)]
     for theta in (0.0, 45.0):
         rows.append(case(out, f"theta={theta:g} (limit)", lambda t=theta: make(theta=t, **limit),
-                         SteadyController(SteadyCriteria(window=0.098))))
+                         SteadyController(SteadyCriteria(**{**defaults("steady"), "window": 0.098}))))
     rows.append(case(out, "N=63 (< 1 layer)", lambda: make(n=63), fixed))
     rows.append(case(out, "at rest, dt=5e-5", lambda: make(
         theta=0.0, dt=5e-5, settle_time=0.2, tilt_time=0.0, segment_time=0.098,

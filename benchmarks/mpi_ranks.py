@@ -21,7 +21,7 @@ import numpy as np
 
 from granflow.model.material import Material
 from granflow.model.scene import Bed, Box, Scene, Timing, Vibration
-from granflow.run.runs import reduce_run
+from granflow.run.reduction import reduce_run
 from granflow.run.simulate import FixedController, simulate
 
 

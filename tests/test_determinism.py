@@ -10,7 +10,7 @@ from conftest import tiny_scene
 
 from granflow.engine import liggghts_input
 from granflow.model.scene import Timing, Vibration
-from granflow.run.runs import reduce_run
+from granflow.run.reduction import reduce_run
 from granflow.run.simulate import FixedController, simulate
 
 TIMING = Timing(dt=1e-4, settle_time=0.1, tilt_time=0.05, segment_time=0.049, max_time=0.049,

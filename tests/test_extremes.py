@@ -16,9 +16,11 @@ import pytest
 from conftest import tiny_scene
 
 from granflow.engine.liggghts_run import LiggghtsError
+from granflow.model.config import defaults
 from granflow.model.scene import G, Timing, Vibration
-from granflow.run.runs import SteadyController, SteadyCriteria, reduce_run, run_time_series
-from granflow.run.simulate import FixedController, RunState, simulate
+from granflow.run.reduction import reduce_run
+from granflow.run.simulate import FixedController, RunState, run_time_series, simulate
+from granflow.run.steady import SteadyController, SteadyCriteria
 
 #: two segments of two periods after a short settle: enough to see each regime start
 SHORT = dict(dt=1e-4, settle_time=0.1, tilt_time=0.05, segment_time=0.049, max_time=0.098,
@@ -65,7 +67,7 @@ LIMIT = dict(dt=1e-4, settle_time=0.1, tilt_time=0.05, segment_time=0.049, avera
 
 
 def run_to_limit(tmp_path, theta, max_time):
-    controller = SteadyController(SteadyCriteria(window=0.098))
+    controller = SteadyController(SteadyCriteria(**{**defaults("steady"), "window": 0.098}))
     scene, run_dir, manifest, ts = run(tmp_path, f"t{theta:g}", controller=controller,
                                        theta_deg=theta, timing=Timing(**LIMIT,
                                                                       max_time=max_time))

@@ -19,8 +19,9 @@ from conftest import tiny_scene
 
 from granflow.engine import liggghts_run
 from granflow.engine.liggghts_run import LiggghtsError
+from granflow.engine.verify import BrokenRunError
 from granflow.model.scene import Timing
-from granflow.run.runs import BrokenRunError, reduce_run
+from granflow.run.reduction import reduce_run
 from granflow.run.simulate import FixedController, Progress, Watchdog, simulate
 
 TINY = Timing(dt=1e-4, settle_time=0.1, tilt_time=0.05, segment_time=0.049, max_time=0.098,

@@ -60,7 +60,7 @@ def test_dilated_flowing_heights_still_bracket_h_stop():
 
 def test_h_stop_above_range_is_a_lower_bound():
     b = run_search(h_stop_oracle(20.0), 0.25)  # theta < theta_1: never flows
-    assert hstop.status(b) == "above_range"
+    assert hstop.status(b, 0.5) == "above_range"
     res = hstop.result(b)
     assert res.kind == "lower_bound" and res.h_stop == pytest.approx(40.0)
     assert res.n_probes == 1
@@ -70,7 +70,7 @@ def test_h_stop_above_range_is_a_lower_bound():
 
 def test_h_stop_below_range_is_an_upper_bound():
     b = run_search(h_stop_oracle(35.0), 0.25)  # theta > theta_2: h_stop <= 0
-    assert hstop.status(b) == "below_range"
+    assert hstop.status(b, 0.5) == "below_range"
     res = hstop.result(b)
     assert res.kind == "upper_bound" and res.h_stop == pytest.approx(2.0)
     assert res.n_probes == 2
@@ -97,21 +97,12 @@ def test_contradictory_probes_are_refused():
         hstop.Bracket(h_flow=4.0, n_flow=2000)
 
 
-def test_start_from_candidates():
-    b = hstop.start_from_candidates([12500, 5000, 37500])
-    assert (b.n_min, b.n_max) == (5000, 37500) and hstop.next_probe_n(b) == 37500
-
-
-def test_json_round_trip(tmp_path):
+def test_json_round_trip():
     b = run_search(h_stop_oracle(24.0), 0.5)
     half = hstop.Bracket(n_min=N_MIN, n_max=N_MAX, h_flow=40.1, n_flow=N_MAX,
                          history=(hstop.Probe(N_MAX, 40.1, True),))
     for bracket in (b, half, hstop.start(N_MAX, N_MIN)):
         assert hstop.from_json(hstop.to_json(bracket)) == bracket
-        path = tmp_path / "theta~24" / "iter_003.json"
-        hstop.save(bracket, path)
-        assert hstop.load(path) == bracket
-        assert not list(path.parent.glob("*.part"))
     assert json.loads(hstop.to_json(b))["format"] == hstop.JSON_FORMAT
     # a search resumed from its JSON continues where it stopped
     partial = hstop.from_json(hstop.to_json(hstop.Bracket(**{
@@ -131,40 +122,51 @@ def probe_ts(mean_vx, t_max=3.0, noise=0.0, seed=0):
 
 def test_flow_decaying_to_rest_is_arrested():
     ts = probe_ts(lambda t: 0.5 * SQRT_GD * np.exp(-t / 0.2), noise=1e-5)
-    verdict = hstop.classify_probe(ts, d=D, window=0.5)
+    verdict = hstop.classify_probe(ts, d=D, threshold=0.01, window=0.5)
     assert verdict.decided and not verdict.flowing and verdict.reason.startswith("arrested")
     assert abs(verdict.mean_vx_over_sqrt_gd) < 0.01
-    early = hstop.classify_probe(ts.sel(time=slice(None, 1.0)), d=D, window=0.5)
+    early = hstop.classify_probe(ts.sel(time=slice(None, 1.0)), d=D, threshold=0.01,
+                                 window=0.5)
     assert early.flowing and not early.decided and early.reason.startswith("decelerating")
 
 
 def test_steady_flow_is_flowing():
     ts = probe_ts(lambda t: 0.8 * SQRT_GD + 0 * t, noise=0.02 * SQRT_GD)
-    verdict = hstop.classify_probe(ts, d=D, window=0.5)
+    verdict = hstop.classify_probe(ts, d=D, threshold=0.01, window=0.5)
     assert verdict.flowing and verdict.decided
     assert verdict.mean_vx_over_sqrt_gd == pytest.approx(0.8, rel=0.01)
 
 
 def test_slow_but_growing_is_flowing():
     ts = probe_ts(lambda t: 0.002 * SQRT_GD * t, noise=1e-6)
-    verdict = hstop.classify_probe(ts, d=D, window=0.5)
+    verdict = hstop.classify_probe(ts, d=D, threshold=0.01, window=0.5)
     assert verdict.flowing and verdict.decided and "growing" in verdict.reason
 
 
 def test_probe_too_short():
-    verdict = hstop.classify_probe(probe_ts(lambda t: 0 * t, t_max=0.6), d=D, window=0.5)
+    verdict = hstop.classify_probe(probe_ts(lambda t: 0 * t, t_max=0.6), d=D, threshold=0.01,
+                                   window=0.5)
     assert not verdict.decided and verdict.reason == "too short"
 
 
-def test_n_keep_for_height():
-    rng = np.random.default_rng(1)
-    z = rng.uniform(0, 20 * D, 4000)
-    n = hstop.n_keep_for_height(np.sort(z), 10 * D)
-    assert n == int(np.sum(z <= 10 * D))
-    assert hstop.n_keep_for_height(z, 10 * D) == n  # unsorted input
-    assert hstop.n_keep_for_height(z, -1.0) == 0 and hstop.n_keep_for_height(z, 1.0) == z.size
-    kept = hstop.keep_lowest(z, n)
-    assert kept.size == n and z[kept].max() <= 10 * D < np.delete(z, kept).min()
+def test_cut_height_keeps_the_n_lowest_flowing_beads(tmp_path):
+    """The height a thinned probe is cut at: midway between the n-th and the (n+1)-th lowest
+    flowing bead of the last snapshot; bed beads do not count."""
+    from granflow.engine.dump import ATOM_COLUMNS, binary_snapshot
+
+    z_flow = np.array([0.05, 0.01, 0.03, 0.02, 0.04])
+    z = np.r_[[0.0, 0.1], z_flow]
+    given = {"type": np.r_[np.full(2, hstop.BED_TYPE), np.ones(5)], "z": z,
+             "id": np.arange(1.0, 8.0), "radius": np.full(7, D / 2)}
+    cols = {name: given.get(name, np.zeros(7)) for name in ATOM_COLUMNS}
+    box = [(0.0, 1.0), (0.0, 1.0), (0.0, 1.0)]
+    path = tmp_path / "seg0001.bin"
+    path.write_bytes(binary_snapshot(0, {**cols, "z": z + 1.0}, box)
+                     + binary_snapshot(100, cols, box))
+    assert hstop.cut_height(path, 2) == pytest.approx(0.025)  # the last snapshot's z
+    assert hstop.cut_height(path, 4) == pytest.approx(0.045)
+    with pytest.raises(ValueError, match="cannot keep 5 of the 5 beads"):
+        hstop.cut_height(path, 5)
 
 
 # ---- undecided probes and the lowest probe (issue 12, section 4) ---------------------------
@@ -208,10 +210,10 @@ def test_undecided_everywhere_below_the_start_is_only_an_upper_bound():
     # the old rule (undecided = flowing) would report h_stop below the range here
     b = hstop.start(N_MAX, N_MIN)
     b = hstop.update(b, N_MAX, 40.0, True)
-    while hstop.status(b) == "probing":
+    while hstop.status(b, 0.5) == "probing":
         n = hstop.next_probe_n(b)
         b = hstop.update(b, n, n / BEADS_PER_D, False, decided=False)
-    assert hstop.status(b) == "stalled"
+    assert hstop.status(b, 0.5) == "stalled"
     res = hstop.result(b)
     assert res.kind == "upper_bound" and res.h_stop == pytest.approx(40.0)
     assert res.n_undecided == len(b.history) - 1 >= 2
@@ -219,7 +221,7 @@ def test_undecided_everywhere_below_the_start_is_only_an_upper_bound():
 
 def test_undecided_start_ends_the_chain():
     b = hstop.update(hstop.start(N_MAX, N_MIN), N_MAX, 40.0, True, decided=False)
-    assert hstop.status(b) == "undecided" and hstop.result(b).kind == "undecided"
+    assert hstop.status(b, 0.5) == "undecided" and hstop.result(b).kind == "undecided"
     with pytest.raises(hstop.BracketError, match="undecided"):
         hstop.next_probe_n(b)
 
@@ -255,13 +257,11 @@ def test_probe_controller_reports_undecided_at_the_cap(monkeypatch, tmp_path):
     """A probe still decelerating at probe_time is 'done' but undecided, not flowing."""
     from types import SimpleNamespace
 
-    from granflow.run import runs
-
     ts = probe_ts(lambda t: 0.5 * SQRT_GD * np.exp(-t / 0.8), t_max=1.2, noise=1e-6)
-    monkeypatch.setattr(runs, "run_time_series", lambda scene, run_dir, state: ts)
+    monkeypatch.setattr(hstop, "run_time_series", lambda scene, run_dir, state: ts)
     scene = SimpleNamespace(d=D, dt=1e-3, timing=SimpleNamespace(segment_time=0.5),
                             steps=lambda t: int(round(t / 1e-3)))
-    ctl = runs.ProbeController(threshold=0.01, window=0.5, probe_time=3.0)
+    ctl = hstop.ProbeController(threshold=0.01, window=0.5, probe_time=3.0)
     early = SimpleNamespace(segments=[1], t_settled=0.0, t_now=1.2, verdict=None)
     assert ctl.after_segment(scene, tmp_path, early) == "continue"
     assert not early.verdict["decided"]

@@ -15,7 +15,7 @@ from conftest import tiny_scene
 
 from granflow.engine import liggghts_run
 from granflow.model.scene import Timing
-from granflow.run.runs import reduce_run
+from granflow.run.reduction import reduce_run
 from granflow.run.simulate import FixedController, simulate
 
 TIMING = Timing(dt=1e-4, settle_time=0.15, tilt_time=0.1, segment_time=0.098,

@@ -19,7 +19,7 @@ import pytest
 from conftest import tiny_scene
 
 from granflow.model.scene import Timing
-from granflow.run.runs import reduce_run
+from granflow.run.reduction import reduce_run
 from granflow.run.simulate import simulate
 
 DRIVER = textwrap.dedent("""\
@@ -166,15 +166,15 @@ def test_finished_probe_keeps_only_what_is_read_again(tmp_path):
     """A decided probe (production controller) keeps every segment's time series, the
     restarts and the last snapshot of its last segment; the other dumps are deleted."""
     from granflow.engine import dump
-    from granflow.run.runs import ProbeController, run_time_series
-    from granflow.run.simulate import RunState
+    from granflow.run.hstop import ProbeController
+    from granflow.run.simulate import RunState, run_time_series
 
     run_dir = tmp_path / "probe"
     lines: list[str] = []
     scene = tiny_scene(n_particles=200, timing=Timing(
         dt=1e-4, settle_time=0.1, tilt_time=0.05, segment_time=0.049, max_time=0.3,
         average_time=0.049))
-    manifest = simulate(scene, run_dir, controller=ProbeController(window=0.098,
+    manifest = simulate(scene, run_dir, controller=ProbeController(threshold=0.01, window=0.098,
                                                                   probe_time=0.3),
                         log=lines.append, reduced=False)
     segs = manifest["segments"]

@@ -34,7 +34,7 @@ from conftest import tiny_scene
 from granflow.engine import verify
 from granflow.engine.dump import format_snapshot
 from granflow.model.scene import Timing
-from granflow.run.runs import SteadyController, SteadyCriteria
+from granflow.run.steady import SteadyController, SteadyCriteria
 from granflow.run.simulate import FixedController, RunLockedError, run_lock, simulate
 
 BOX = [[0, 0.048], [0, 0.048], [-0.006, 0.072]]
@@ -306,10 +306,10 @@ def test_resumed_run_decides_again_under_new_steady_settings(tmp_path):
         average_time=0.049, samples_per_period=16))
     loose = SteadyController(SteadyCriteria(window=0.049, drift_tolerance=1e3,
                                             uniformity_tolerance=1e3,
-                                            v_floor_over_sqrt_gd=1e3))
+                                            v_floor_over_sqrt_gd=1e3, min_flow_time=0.0))
     tight = SteadyController(SteadyCriteria(window=0.147, drift_tolerance=1e-9,
                                             uniformity_tolerance=1e-9,
-                                            v_floor_over_sqrt_gd=1e-9))
+                                            v_floor_over_sqrt_gd=1e-9, min_flow_time=0.0))
     quiet = lambda _: None  # noqa: E731
     edited, fresh_tight = tmp_path / "edited", tmp_path / "fresh_tight"
     first = simulate(scene, edited, controller=loose, scene_name="x", log=quiet)

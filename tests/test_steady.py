@@ -127,18 +127,28 @@ def test_missing_variable_is_named():
 
 
 def test_next_action():
+    """Average once steady (and past min_flow_time); give up when the next segment would
+    pass max_time; continue otherwise."""
+    def act(ts, max_time, min_flow_time=0.0, segment=0.49):
+        action, verdict = steady.next_action(ts, t_flow=float(ts["time"][-1]), segment=segment,
+                                             max_time=max_time, min_flow_time=min_flow_time,
+                                             **CRITERIA)
+        return action
+
     accelerating = make_ts(lambda t: 2.0 * t, t_max=3.0, noise=0.01)  # theta = 45 deg
-    assert steady.next_action(accelerating, max_time=6.0, **CRITERIA) == "continue"
-    assert steady.next_action(accelerating, max_time=3.0, **CRITERIA) == "give_up"
-    assert steady.next_action(accelerating, max_time=3.3, segment=0.49,
-                              **CRITERIA) == "give_up"
+    assert act(accelerating, max_time=6.0) == "continue"
+    assert act(accelerating, max_time=3.0) == "give_up"
+    assert act(accelerating, max_time=3.3) == "give_up"  # 3.0 + 0.49 > 3.3
+    assert act(accelerating, max_time=3.3, segment=0.25) == "continue"
     flowing = make_ts(relax(), noise=0.003)
-    assert steady.next_action(flowing, max_time=6.0, **CRITERIA) == "average"
-    assert steady.next_action(flowing, max_time=10.0, min_time=8.0, **CRITERIA) == "continue"
+    assert act(flowing, max_time=6.0) == "average"
+    assert act(flowing, max_time=10.0, min_flow_time=8.0) == "continue"
     at_rest = make_ts(lambda t: 0 * t, t_max=2.0)  # theta = 0 deg
-    assert steady.next_action(at_rest, max_time=6.0, **CRITERIA) == "average"
-    assert steady.next_action(make_ts(lambda t: 0 * t, t_max=0.5), max_time=0.5,
-                              **CRITERIA) == "give_up"
+    assert act(at_rest, max_time=6.0) == "average"
+    action, verdict = steady.next_action(make_ts(lambda t: 0 * t, t_max=0.5), t_flow=0.5,
+                                         segment=0.49, max_time=0.5, min_flow_time=0.0,
+                                         **CRITERIA)
+    assert action == "give_up" and verdict.reason == "too short"
 
 
 def test_verdict_to_dict_is_plain():
@@ -147,7 +157,3 @@ def test_verdict_to_dict_is_plain():
     json.dumps(d)
     assert d["steady"] is True and set(d) >= {"drift", "fluctuation", "nonuniformity",
                                               "t_steady_from", "reason"}
-
-
-def test_v_floor_for_paper_beads():
-    assert steady.v_floor_for(0.006) == pytest.approx(0.01 * np.sqrt(9.81 * 0.006))

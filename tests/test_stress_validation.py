@@ -11,7 +11,7 @@ import pytest
 
 from granflow.model.material import Material
 from granflow.model.scene import Bed, Box, G, Scene, Timing, Vibration
-from granflow.run.runs import reduce_run
+from granflow.run.reduction import reduce_run
 from granflow.run.simulate import FixedController, simulate
 
 pytestmark = pytest.mark.liggghts

@@ -2,7 +2,7 @@
 # observables' error against the most expensive variant, and the cost. Not part of `all`:
 #     snakemake --cores 2 convergence
 # Each job simulates in its own directory under results/convergence/jobs/<job>/ with
-# granflow.run.simulate (and granflow.run.runs for reduction and h_stop probes), one rank each.
+# granflow.run.simulate (granflow.run.reduction reduces, granflow.run.hstop probes), one rank each.
 wildcard_constraints:
     cjob="|".join(re.escape(name) for name in CONV_JOBS),
 

@@ -5,7 +5,8 @@ import json
 from pathlib import Path
 
 from granflow.core import joblog
-from granflow.run.simulate import atomic_write_text, die_with, job_pid
+from granflow.core.atomic import atomic_write_text
+from granflow.run.simulate import die_with, job_pid
 from granflow.studies.ablation import run_hstop_chain
 
 die_with(job_pid())

@@ -1,4 +1,4 @@
-"""Snakemake adapter: every h_stop summary into results/hstop/hstop.nc (granflow.run.runs)."""
+"""Snakemake adapter: every h_stop summary into results/hstop/hstop.nc (granflow.run.hstop)."""
 
 import json
 from pathlib import Path
@@ -7,7 +7,7 @@ from granflow import __version__
 from granflow.core import joblog
 from granflow.core.provenance import write_dataset
 from granflow.engine import liggghts_run
-from granflow.run.runs import collect_hstop
+from granflow.run.hstop import collect_hstop
 
 log = joblog.start(snakemake.log[0])
 

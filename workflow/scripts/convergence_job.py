@@ -3,8 +3,7 @@
 from pathlib import Path
 
 from granflow.core import joblog
-from granflow.run.runs import _last_segment
-from granflow.run.simulate import die_with, job_pid
+from granflow.run.simulate import die_with, job_pid, last_segment
 from granflow.studies import convergence
 
 die_with(job_pid())  # a job whose Snakemake is killed stops writing its run directory
@@ -17,7 +16,7 @@ if job.kind in convergence.KINDS:
     rows = convergence.run_scene_job(config, job, out.parent, log=log)
 elif job.kind == "short":
     default_dir = Path(snakemake.input.default).parent  # noqa: F821
-    restart, _ = _last_segment(default_dir / "run")
+    restart, _ = last_segment(default_dir / "run")
     log(f"short run from {restart}")
     rows = convergence.run_scene_job(config, job, out.parent, restart_from=restart, log=log)
 elif job.kind == "hstop":

@@ -1,8 +1,8 @@
-"""Snakemake adapter: one iteration of the h_stop bisection (granflow.run.runs.hstop_step)."""
+"""Snakemake adapter: one iteration of the h_stop bisection (granflow.run.hstop.hstop_step)."""
 
 
 from granflow.core import joblog
-from granflow.run.runs import hstop_step
+from granflow.run.hstop import hstop_step
 from granflow.run.simulate import die_with, job_pid
 
 die_with(job_pid())  # a job whose Snakemake is killed stops writing its run directory

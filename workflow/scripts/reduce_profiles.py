@@ -1,8 +1,8 @@
-"""Snakemake adapter: reduce one scene's dumps into profiles.nc (granflow.run.runs)."""
+"""Snakemake adapter: reduce one scene's dumps into profiles.nc (granflow.run.reduction)."""
 
 
 from granflow.core import joblog
-from granflow.run.runs import reduce_run
+from granflow.run.reduction import reduce_run
 
 log = joblog.start(snakemake.log[0])
 

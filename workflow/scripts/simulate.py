@@ -11,8 +11,8 @@ from pathlib import Path
 
 from granflow.core import joblog
 from granflow.model.scene import Scene
-from granflow.run.runs import controller_for
 from granflow.run.simulate import die_with, job_pid, simulate
+from granflow.run.steady import controller_for
 
 die_with(job_pid())  # a job whose Snakemake is killed stops writing its run directory
 
@@ -35,6 +35,6 @@ print(f"simulate: {ranks} MPI rank(s)"
 
 scene = Scene.from_dict({**snakemake.params.scene, "mpi_ranks": ranks})
 run_dir = Path(snakemake.output[0]).parent
-simulate(scene, run_dir, controller=controller_for(scene, snakemake.params.steady),
+simulate(scene, run_dir, controller=controller_for(snakemake.params.steady),
          scene_name=snakemake.params.name,
          log=log)

@@ -15,6 +15,7 @@ from typing import Any, Mapping
 import xarray as xr
 
 from granflow import __version__
+from granflow.core.atomic import replacing
 
 
 def attrs(manifest: Mapping[str, Any], config_subset: Mapping[str, Any] | None = None
@@ -121,7 +122,7 @@ def cf_attrs(ds: xr.Dataset, path: str | Path) -> None:
 
 
 def write_dataset(ds: xr.Dataset, path: str | Path) -> None:
-    """Write ``ds`` to netCDF under a temporary name, then rename it into place.
+    """Write ``ds`` to netCDF atomically (:func:`granflow.core.atomic.replacing`).
 
     The CF global attributes are laid on a copy first (:func:`cf_attrs`).
     """
@@ -132,17 +133,12 @@ def write_dataset(ds: xr.Dataset, path: str | Path) -> None:
     except Exception as err:  # noqa: BLE001 - provenance never costs a run its dataset
         ds.attrs["Conventions"] = CONVENTIONS
         ds.attrs["history"] = f"CF attributes incomplete: {type(err).__name__}: {err}"
-    if path.is_dir():
-        raise IsADirectoryError(f"cannot write {path}: it is a directory")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".part")
-    try:
-        ds.to_netcdf(tmp)
-        os.replace(tmp, path)
-    except Exception as err:
-        st = os.statvfs(path.parent)  # before the .part is deleted and frees its space
-        free = st.f_bavail * st.f_frsize
-        tmp.unlink(missing_ok=True)  # no half-written file is left behind
-        cause = f"the disk is full ({free} bytes free)" if free < 1 << 20 else \
-            (str(err).strip() or type(err).__name__)
-        raise OSError(f"cannot write {path}: {cause}") from err
+    with replacing(path) as tmp:
+        try:
+            ds.to_netcdf(tmp)
+        except Exception as err:
+            st = os.statvfs(path.parent)  # before the .part is deleted and frees its space
+            free = st.f_bavail * st.f_frsize
+            cause = f"the disk is full ({free} bytes free)" if free < 1 << 20 else \
+                (str(err).strip() or type(err).__name__)
+            raise OSError(f"cannot write {path}: {cause}") from err

@@ -12,6 +12,11 @@ prints no ``ERROR``. A segment is therefore finished only once its outputs are c
 
 A failed check raises :class:`IncompleteOutputError` naming the file and what is wrong;
 :func:`granflow.run.simulate.simulate` then discards the segment and a rerun redoes it.
+
+A complete dump may still hold a NaN or an inf (a simulation that blew up):
+:func:`check_finite` raises :class:`BrokenRunError` before a reducer reads it, and
+:func:`check_reduce_inputs` checks the files of ``granflow reduce``; both find the value by
+one test.
 """
 
 from __future__ import annotations
@@ -28,10 +33,11 @@ from typing import Sequence
 import numpy as np
 
 from granflow.engine import liggghts_run
-from granflow.engine.dump import CONTACT_COLUMNS, iter_snapshots
+from granflow.engine.dump import CONTACT_COLUMNS, is_binary, iter_snapshots
 
 __all__ = ["IncompleteOutputError", "check_text_dump", "check_binary_dump", "check_dump",
-           "DumpCheck", "check_restart_header", "check_restart_readable"]
+           "DumpCheck", "check_restart_header", "check_restart_readable", "BrokenRunError",
+           "check_finite", "check_reduce_inputs"]
 
 
 class IncompleteOutputError(RuntimeError):
@@ -260,14 +266,62 @@ ATOM_COLUMNS = ("x", "y", "z", "vx", "vy", "vz", "radius")
 MAX_BINS = 100_000
 
 
-def _require_finite(path, snap, row_name: str) -> None:
-    """Raise ValueError naming the file, timestep, row and column of a non-finite value."""
+def _first_non_finite(snap) -> tuple[str, int, float] | None:
+    """(column, row index, value) of the first NaN or inf of a snapshot, or None."""
     for name, col in snap.columns.items():
         bad = np.flatnonzero(~np.isfinite(col))
         if bad.size:
-            raise ValueError(f"{path}: snapshot at timestep {snap.timestep}, {row_name} "
-                             f"{bad[0] + 1}: {name} = {float(col[bad[0]])!r}; every value "
-                             "must be finite")
+            return name, int(bad[0]), float(col[bad[0]])
+    return None
+
+
+def _require_finite(path, snap, row_name: str) -> None:
+    """Raise ValueError naming the file, timestep, row and column of a non-finite value."""
+    bad = _first_non_finite(snap)
+    if bad is not None:
+        name, row, value = bad
+        raise ValueError(f"{path}: snapshot at timestep {snap.timestep}, {row_name} "
+                         f"{row + 1}: {name} = {value!r}; every value must be finite")
+
+
+# ---- a run's dumps -----------------------------------------------------------------------
+class BrokenRunError(RuntimeError):
+    """A run's output cannot be trusted (NaN or inf in a dump); the message names the file."""
+
+
+_NOT_FINITE = re.compile(rb"nan|inf", re.IGNORECASE)
+
+
+def check_finite(path: str | Path, log_file: str | Path | None = None) -> None:
+    """Raise :class:`BrokenRunError` if the dump ``path`` holds a NaN or an inf.
+
+    The dump readers would average such a value away (or into every bin); a broken
+    simulation must never become a plausible profile. A byte scan of a text dump, a check of
+    every value of a binary one.
+    """
+    path = Path(path)
+    if path.stat().st_size == 0:
+        return
+    where = f"; see {log_file}" if log_file else ""
+    if is_binary(path):
+        for snap in iter_snapshots([path]):
+            bad = _first_non_finite(snap)
+            if bad is not None:
+                name, row, value = bad
+                raise BrokenRunError(
+                    f"non-finite value in {path}: {name} = {value!r} of atom row "
+                    f"{row + 1} at timestep {snap.timestep}: the simulation blew up{where}")
+        return
+    with open(path, "rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
+        m = _NOT_FINITE.search(mm)
+        if m is None:
+            return
+        line_no = mm[:m.start()].count(b"\n") + 1
+        start = mm.rfind(b"\n", 0, m.start()) + 1
+        end = mm.find(b"\n", m.end())
+        line = mm[start:end if end >= 0 else len(mm)].decode(errors="replace").strip()
+    raise BrokenRunError(f"non-finite value in {path} line {line_no} ({line[:120]!r}): "
+                         f"the simulation blew up{where}")
 
 
 def check_reduce_inputs(dumps: Sequence[str | Path], contacts: Sequence[str | Path] = (), *,

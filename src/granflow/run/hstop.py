@@ -41,6 +41,10 @@ z = 0, top at z = lambda); :func:`min_probe_n` puts the smallest probe ``h_min_o
 that, so its beads do not all sink into the bed gaps. Every probe's h is measured the same
 way: the free surface (half-bulk solid fraction, :func:`granflow.reduce.profiles.free_surface_height`)
 above the bed top, averaged over the last ``window`` of the probe.
+
+The chain (:func:`hstop_step`, one probe per Snakemake checkpoint step, its record written
+to one JSON file; :func:`hstop_summary` and :func:`collect_hstop` once it is over) runs each
+probe through :func:`granflow.run.simulate.simulate` with a :class:`ProbeController`.
 """
 
 from __future__ import annotations
@@ -48,26 +52,24 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Callable, Literal, Mapping
 
 import numpy as np
 import xarray as xr
 
-from granflow.model.scene import G
-from granflow.run.steady import (
-    DEFAULT_DRIFT_TOLERANCE,
-    DEFAULT_MIN_SAMPLES,
-    DEFAULT_N_BATCHES,
-    DEFAULT_N_SIGMA,
-    window_stats,
-)
+from granflow.core.atomic import atomic_write_text
+from granflow.engine.dump import iter_snapshots
+from granflow.engine.liggghts_input import BED_TYPE
+from granflow.model.bed import bed_count
+from granflow.model.scene import BEADS_PER_D3, G, Scene
+from granflow.run.simulate import Action, RunState, last_segment, run_time_series, simulate
+from granflow.run.steady import MIN_SAMPLES, N_BATCHES, N_SIGMA, window_stats
 
-DEFAULT_THRESHOLD = 0.01
-DEFAULT_TOL_OVER_D = 0.5
+#: the drift a probe's bulk velocity may show and still count as not growing, relative to its
+#: last-window mean (a fixed parameter of the probe rule, not a config key)
+PROBE_DRIFT_TOLERANCE = 0.02
 JSON_FORMAT = "granflow.run.hstop.bracket/1"
 
 Status = Literal["probing", "converged", "below_range", "above_range", "stalled",
@@ -91,16 +93,15 @@ class ProbeVerdict:
     #: change of |mean_vx| between the last two windows, and what counts as growth
     growth_over_sqrt_gd: float = math.nan
     growth_allowed_over_sqrt_gd: float = math.nan
-    threshold: float = DEFAULT_THRESHOLD
+    threshold: float = math.nan
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
 
 
-def classify_probe(ts: xr.Dataset, *, d: float, threshold: float = DEFAULT_THRESHOLD,
-                   window: float, drift_tolerance: float = DEFAULT_DRIFT_TOLERANCE,
-                   n_sigma: float = DEFAULT_N_SIGMA, n_batches: int = DEFAULT_N_BATCHES,
-                   min_samples: int = DEFAULT_MIN_SAMPLES) -> ProbeVerdict:
+def classify_probe(ts: xr.Dataset, *, d: float, threshold: float, window: float,
+                   drift_tolerance: float = PROBE_DRIFT_TOLERANCE, n_sigma: float = N_SIGMA,
+                   n_batches: int = N_BATCHES, min_samples: int = MIN_SAMPLES) -> ProbeVerdict:
     """Classify an h_stop probe run as flowing or arrested (criterion in the module docstring).
 
     Parameters
@@ -110,7 +111,7 @@ def classify_probe(ts: xr.Dataset, *, d: float, threshold: float = DEFAULT_THRES
     d
         Bead diameter (m).
     threshold
-        Arrest threshold on ``|mean_vx| / sqrt(g d)``.
+        Arrest threshold on ``|mean_vx| / sqrt(g d)`` (``hstop.threshold``).
     window
         Length (s) of each of the two compared windows.
     drift_tolerance, n_sigma, n_batches, min_samples
@@ -227,15 +228,7 @@ def start(n_max: int, n_min: int) -> Bracket:
     return Bracket(n_min=n_min, n_max=n_max)
 
 
-def start_from_candidates(candidates: list[int] | tuple[int, ...]) -> Bracket:
-    """Empty bracket over the range spanned by a list of candidate N."""
-    values = sorted({int(n) for n in candidates})
-    if len(values) < 2:
-        raise BracketError(f"candidates = {list(candidates)!r}: need at least two distinct N")
-    return start(values[-1], values[0])
-
-
-def status(bracket: Bracket, tol_over_d: float = DEFAULT_TOL_OVER_D) -> Status:
+def status(bracket: Bracket, tol_over_d: float) -> Status:
     """``'above_range'``, ``'below_range'``, ``'converged'``, ``'undecided'`` (the starting
     probe ``n_max`` was undecided), ``'stalled'`` (no bead count left to probe between the
     bracket's ends and the undecided probes), or ``'probing'``."""
@@ -272,7 +265,7 @@ def _next(bracket: Bracket) -> int | None:
     return (a + b) // 2
 
 
-def converged(bracket: Bracket, tol_over_d: float = DEFAULT_TOL_OVER_D) -> bool:
+def converged(bracket: Bracket, tol_over_d: float) -> bool:
     """Whether h_stop is known to +- ``tol_over_d`` (or the flowing and arrested N touch)."""
     if not tol_over_d > 0:
         raise ValueError(f"tol_over_d = {tol_over_d!r} must be > 0")
@@ -408,24 +401,6 @@ def from_json(text: str) -> Bracket:
     return Bracket(history=history, **data)
 
 
-def save(bracket: Bracket, path: str | os.PathLike) -> None:
-    """Write the bracket to ``path`` atomically (temporary file, then rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".part", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as handle:
-            handle.write(to_json(bracket) + "\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def load(path: str | os.PathLike) -> Bracket:
-    return from_json(Path(path).read_text())
-
-
 # ---- the lowest probe ---------------------------------------------------------------------
 def gap_fill_height_over_d(lambda_over_d: float, coverage: float) -> float:
     """Height (in d) of bulk-packed beads holding the free volume between the bed spheres.
@@ -476,25 +451,181 @@ def min_probe_n(h_min_over_d: float, lambda_over_d: float, coverage: float,
     return int(math.ceil(beads_per_height_d * (fill + h_min_over_d)))
 
 
-# ---- thinning a flowing state -------------------------------------------------------------
-def n_keep_for_height(z_sorted: np.ndarray, h_target: float) -> int:
-    """Beads to keep so the thinned pile's free surface sits at ``h_target``.
+# ---- the chain: one probe per step --------------------------------------------------------
+@dataclass
+class ProbeController:
+    """Run an h_stop probe until it is classified flowing or arrested (:func:`classify_probe`).
 
-    Keeps every bead whose centre height is at or below ``h_target`` (same units as ``z``,
-    measured from the bed top); deleting the beads above leaves a surface whose half-density
-    point lies at about ``h_target``. ``z_sorted`` need not be sorted; it is sorted if not.
+    ``probe_time`` (s of flow) is the cap: a probe still undecided there ends with
+    ``verdict["decided"] = False`` and moves neither end of the bracket.
     """
-    z = np.asarray(z_sorted, dtype=float).ravel()
-    if z.size and np.any(np.diff(z) < 0):
-        z = np.sort(z)
-    if not np.all(np.isfinite(z)):
-        raise ValueError("bead heights contain non-finite values")
-    return int(np.searchsorted(z, h_target, side="right"))
+
+    threshold: float
+    window: float
+    probe_time: float
+
+    def after_segment(self, scene: Scene, run_dir: Path, state: RunState) -> Action:
+        ts = run_time_series(scene, run_dir, state)
+        t0 = state.t_settled if state.segments and state.t_settled > 0 else None
+        if t0 is not None:
+            ts = ts.sel(time=slice(t0 + 1e-12, None))
+        verdict = classify_probe(ts, d=scene.d, threshold=self.threshold, window=self.window)
+        state.verdict = {"steady": bool(verdict.decided), "flowing": bool(verdict.flowing),
+                         "decided": bool(verdict.decided), "reason": verdict.reason,
+                         "mean_vx_over_sqrt_gd": verdict.mean_vx_over_sqrt_gd}
+        if verdict.decided:
+            return "done"
+        t_flow = state.t_now - state.t_settled
+        seg = scene.steps(scene.timing.segment_time) * scene.dt
+        if t_flow + seg > self.probe_time * (1 + 1e-9):
+            state.verdict["reason"] = (f"undecided at the probe time limit {self.probe_time:g} s"
+                                       f" ({verdict.reason}): moves no end of the bracket")
+            state.verdict["flowing"] = False
+            return "done"
+        return "continue"
 
 
-def keep_lowest(z: np.ndarray, n: int) -> np.ndarray:
-    """Indices (ascending) of the ``n`` lowest beads: the ones kept when deleting down to N."""
-    z = np.asarray(z, dtype=float).ravel()
-    if not 0 <= n <= z.size:
-        raise ValueError(f"n = {n!r} must be in [0, {z.size}] (the beads present)")
-    return np.sort(np.argsort(z, kind="stable")[:n])
+def cut_height(atom_dump: Path, n_keep: int) -> float:
+    """Height (m) below which exactly the ``n_keep`` lowest flowing beads of the last snapshot lie."""
+    snap = None
+    for snap in iter_snapshots([atom_dump]):
+        pass
+    if snap is None:
+        raise ValueError(f"{atom_dump} holds no snapshot")
+    z = np.sort(snap["z"][snap["type"] != BED_TYPE])
+    if not 0 < n_keep < z.size:
+        raise ValueError(f"cannot keep {n_keep} of the {z.size} beads of {atom_dump}")
+    return float(0.5 * (z[n_keep - 1] + z[n_keep]))
+
+
+def _probe_height_over_d(scene: Scene, run_dir: Path, window: float) -> float:
+    ts = run_time_series(scene, run_dir, RunState.load(run_dir / "state.json"))
+    t_end = float(ts["time"].values[-1])
+    h = ts["free_surface"].sel(time=slice(t_end - window, None))
+    # a free surface at (or, by the half-bin of the profile, just below) the bed top means
+    # that no bead lies above the bed: a deposit of height 0
+    return max(float(h.mean()) / scene.d, 0.0)
+
+
+def hstop_step(previous: str | Path | None, output: str | Path, *, scene_params: Mapping,
+               n_min: int, n_max: int, probe_root: str | Path, threshold: float,
+               window: float, probe_time: float, tolerance_over_d: float,
+               mpi_ranks: int = 1, log: Callable[[str], None] = print) -> dict[str, Any]:
+    """One iteration of the h_stop bisection: run the next probe, update the bracket.
+
+    The first probe settles and tilts a fresh pile of ``n_max`` beads; every later probe
+    starts from the last restart of the smallest flowing probe so far, with its top beads
+    deleted down to N (the paper's "reducing h back down").
+    """
+    probe_root = Path(probe_root)
+    if previous is None:
+        n_min = lowest_probe_n(scene_params, n_min, n_max, probe_root)
+        if n_min >= n_max:
+            raise BracketError(
+                f"the lowest probe ({n_min} beads: hstop.h_min_over_d above the layer that "
+                f"fills the bed gaps) is not below the starting probe ({n_max} beads, "
+                "hstop.h_max_over_d): raise h_max_over_d")
+        bracket, record = start(n_max=n_max, n_min=n_min), {"probes": []}
+    else:
+        record = json.loads(Path(previous).read_text())
+        bracket = from_json(json.dumps(record["bracket"]))
+    n = next_probe_n(bracket)
+    scene = Scene.from_dict({**scene_params, "n_particles": n, "mpi_ranks": mpi_ranks})
+    controller = ProbeController(threshold=threshold, window=window, probe_time=probe_time)
+    run_dir = probe_root / f"probe~{n}"
+    restart_from = delete_above = None
+    if bracket.n_flow is not None:
+        source = probe_root / f"probe~{bracket.n_flow}"
+        restart_from, dump = last_segment(source)
+        delete_above = cut_height(dump, n)
+        log(f"probe N = {n}: from {source.name}, deleting beads above z = {delete_above:.4g} m")
+    else:
+        log(f"probe N = {n}: a fresh pile (the flowing start of the bracket)")
+    manifest = simulate(scene, run_dir, controller=controller, scene_name=f"hstop {run_dir}",
+                        log=log, restart_from=restart_from, delete_above=delete_above,
+                        reduced=False)
+    decided = bool(manifest["verdict"].get("decided", True))
+    flowing = bool(manifest["verdict"]["flowing"]) and decided
+    h = _probe_height_over_d(scene, run_dir, window)
+    bracket = update(bracket, n, h, flowing, decided=decided)
+    probe = {"n": n, "h_over_d": h, "flowing": flowing, "decided": decided,
+             "reason": manifest["verdict"]["reason"],
+             "simulated_time": manifest["simulated_time"],
+             "wall_seconds": manifest["wall_seconds"], "run": str(run_dir)}
+    word = ("flowing" if flowing else "arrested") if decided else "undecided"
+    log(f"probe N = {n}: h = {h:.2f} d, {word} ({probe['reason']})")
+    out = {"bracket": json.loads(to_json(bracket)), "probes": record["probes"] + [probe],
+           "status": status(bracket, tolerance_over_d)}
+    atomic_write_text(output, json.dumps(out, indent=1))
+    return out
+
+
+def lowest_probe_n(scene_params: Mapping, n_min: int, n_max: int,
+                   probe_root: str | Path) -> int:
+    """Bead count of the lowest h_stop probe on the case's bed (:func:`min_probe_n`).
+
+    ``n_min`` (the config's ``hstop.h_min_over_d`` on the base) is taken as the height wanted
+    above the layer that fills the bed gaps. The bed is the one the case builds: its achieved
+    coverage from ``bed.json`` of the starting probe when it exists, else from the same
+    sphere count :func:`granflow.model.bed.bed_count` gives.
+    """
+
+    scene = Scene.from_dict({**scene_params, "n_particles": n_max, "mpi_ranks": 1})
+    info = Path(probe_root) / f"probe~{n_max}" / "bed.json"
+    coverage = math.nan
+    if info.exists():
+        coverage = float(json.loads(info.read_text()).get("bed_coverage", math.nan))
+    if not math.isfinite(coverage):
+        n_bed = bed_count(scene.lx, scene.ly, scene.bed_diameter, scene.bed.coverage)
+        coverage = n_bed * math.pi * scene.bed_diameter ** 2 / 4 / (scene.lx * scene.ly)
+    per_d = BEADS_PER_D3 * scene.box.area_d2()
+    return min_probe_n(n_min / per_d, scene.bed.lambda_over_d, coverage, per_d)
+
+
+def hstop_summary(step_json: str | Path, *, theta: float, gamma: float, lambda_over_d: float,
+                  tolerance_over_d: float) -> dict[str, Any]:
+    """The h_stop of a finished chain: value +- half width, or a bound, and its cost."""
+    record = json.loads(Path(step_json).read_text())
+    bracket = from_json(json.dumps(record["bracket"]))
+    res = result(bracket)
+    return {"theta": theta, "gamma": gamma, "lambda_over_d": lambda_over_d,
+            "status": status(bracket, tolerance_over_d), "kind": res.kind, "h_stop_over_d": res.h_stop,
+            "half_width_over_d": res.half_width, "n_probes": len(record["probes"]),
+            "n_undecided": res.n_undecided,
+            "simulated_time": sum(p["simulated_time"] for p in record["probes"]),
+            "wall_seconds": sum(p["wall_seconds"] for p in record["probes"]),
+            "probes": record["probes"]}
+
+
+def collect_hstop(summaries: list[Mapping[str, Any]], d: float) -> xr.Dataset:
+    """The h_stop dataset: one ``case`` per (theta, Gamma, d/lambda)."""
+    def col(key: str) -> np.ndarray:
+        return np.array([s[key] for s in summaries])
+
+    h = np.array([np.nan if s["h_stop_over_d"] is None else s["h_stop_over_d"]
+                  for s in summaries], dtype=float)
+    hw = np.array([np.nan if s["half_width_over_d"] is None else s["half_width_over_d"]
+                   for s in summaries], dtype=float)
+    ds = xr.Dataset(
+        {"h_stop": ("case", h * d, {"units": "m", "long_name": "deposit height h_stop"}),
+         "h_stop_over_d": ("case", h, {"units": "1", "long_name": "h_stop / d"}),
+         "half_width_over_d": ("case", hw, {"units": "1",
+                                            "long_name": "half width of the final bracket / d"}),
+         "kind": ("case", col("kind").astype(str), {"units": "1", "long_name":
+                  "value, upper_bound (flows at the smallest h, or every smaller probe "
+                  "undecided), lower_bound (arrests at the largest h) or undecided (the "
+                  "starting probe undecided)"}),
+         "n_probes": ("case", col("n_probes").astype(int), {"units": "1",
+                      "long_name": "probes run"}),
+         "n_undecided": ("case", np.array([int(s.get("n_undecided", 0)) for s in summaries],
+                                          dtype=int),
+                         {"units": "1", "long_name": "probes still undecided at probe_time "
+                          "(they moved no end of the bracket)"}),
+         "simulated_time": ("case", col("simulated_time").astype(float),
+                            {"units": "s", "long_name": "simulated time of all probes"}),
+         "wall_seconds": ("case", col("wall_seconds").astype(float),
+                          {"units": "s", "long_name": "wall time of all probes"})},
+        coords={"theta": ("case", col("theta").astype(float), {"units": "degree"}),
+                "gamma": ("case", col("gamma").astype(float), {"units": "1"}),
+                "lambda_over_d": ("case", col("lambda_over_d").astype(float), {"units": "1"})})
+    return ds

@@ -42,21 +42,18 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterator, Literal, Protocol
 
+import xarray as xr
+
 from granflow import __version__
+from granflow.core import provenance
+from granflow.core.atomic import atomic_write_text, replacing
 from granflow.engine import dump, liggghts_input, liggghts_run, verify
 from granflow.engine.liggghts_run import LiggghtsError
 from granflow.engine.verify import IncompleteOutputError
 from granflow.model.scene import G, Scene
+from granflow.reduce import profiles
 
 Action = Literal["continue", "average", "done", "give_up"]
-
-
-def atomic_write_text(path: str | Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and an atomic rename."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".part")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 @dataclass
@@ -242,6 +239,54 @@ def averaging_action(scene: Scene, state: RunState) -> Action:
     assert state.averaging_since is not None
     averaged = sum(s.steps for s in state.segments if s.phase == "average") * scene.dt
     return "done" if averaged >= scene.timing.average_time - 1e-9 else "continue"
+
+
+def give_up_reason(scene: Scene, reason: str) -> str:
+    """The verdict of a run that is not steady at ``timing.max_time``, from the last
+    controller's ``reason`` (the one place that words it)."""
+    if reason.startswith("not steady"):
+        return reason
+    return f"not steady at the time limit {scene.timing.max_time:g} s: {reason}"
+
+
+# ---- what a run directory holds ----------------------------------------------------------
+def segment_log(run_dir: Path, atom_dump: str) -> Path:
+    """The LIGGGHTS log of the segment that wrote ``atom_dump``."""
+    return run_dir / (Path(atom_dump).stem + ".log")
+
+
+def last_segment(run_dir: str | Path) -> tuple[Path, Path]:
+    """(restart, atom dump) of the last finished segment of a run (an h_stop probe, or a
+    short convergence run, continues from it)."""
+    run_dir = Path(run_dir)
+    state = RunState.load(run_dir / "state.json")
+    if not state.segments:
+        raise ValueError(f"{run_dir} has no finished segment to start a probe from")
+    last = state.segments[-1]
+    return run_dir / f"seg{last.index:04d}.restart", run_dir / last.atom_dump
+
+
+def run_time_series(scene: Scene, run_dir: Path, state: RunState) -> xr.Dataset:
+    """Time series of the run's finished segments, each computed once from its atom dump and
+    kept as ``segNNNN.ts.nc`` beside it (:func:`prune_dumps` keeps it, so that it outlives
+    the segment's pruned dumps, and dies with a segment that is redone)."""
+    parts: list[xr.Dataset] = []
+    for seg in state.segments:
+        path = run_dir / f"seg{seg.index:04d}.ts.nc"
+        if path.exists():
+            with xr.open_dataset(path) as cached:
+                parts.append(cached.load())
+            continue
+        verify.check_finite(run_dir / seg.atom_dump, segment_log(run_dir, seg.atom_dump))
+        ts = profiles.time_series([run_dir / seg.atom_dump], z0=scene.bed_top, dt=scene.dt,
+                                  bed_type=liggghts_input.BED_TYPE, d=scene.d,
+                                  density=scene.material.density)
+        provenance.write_dataset(ts, path)
+        parts.append(ts)
+    if not parts:
+        raise ValueError(f"no finished segment in {run_dir}")
+    ts = xr.concat(parts, dim="time", combine_attrs="override") if len(parts) > 1 else parts[0]
+    return ts.drop_duplicates("time")
 
 
 @dataclass
@@ -504,10 +549,9 @@ def _keep_last_snapshot(path: Path) -> int:
         pass
     if snap is None:
         return 0
-    part = path.with_name(_in_progress(path.name))
-    part.write_bytes(dump.binary_snapshot(snap.timestep, {k: snap[k] for k in snap.columns},
-                                          snap.box))
-    os.replace(part, path)
+    with replacing(path, tmp=path.with_name(_in_progress(path.name))) as part:
+        part.write_bytes(dump.binary_snapshot(snap.timestep,
+                                              {k: snap[k] for k in snap.columns}, snap.box))
     return size - path.stat().st_size
 
 
@@ -673,9 +717,7 @@ def _simulate(scene: Scene, run_dir: Path, *, controller: Controller, scene_name
                 "time series kept)")
     steady = action == "done" and bool(state.verdict.get("steady", False))
     if action == "give_up":
-        reason = str(state.verdict.get("reason") or "no verdict")
-        if not reason.startswith("not steady"):
-            reason = f"not steady at the time limit {scene.timing.max_time:g} s: {reason}"
+        reason = give_up_reason(scene, str(state.verdict.get("reason") or "no verdict"))
         state.verdict = {**state.verdict, "steady": False, "reason": reason}
     save()
     manifest = {

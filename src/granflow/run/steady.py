@@ -42,32 +42,25 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any, Literal
+from pathlib import Path
+from typing import Any, Literal, Mapping
 
 import numpy as np
 import xarray as xr
 
-from granflow.model.scene import G
+from granflow.model.scene import G, Scene
+from granflow.run.simulate import Action as RunAction
+from granflow.run.simulate import RunState, averaging_action, run_time_series
 
-#: defaults of :func:`assess`; velocities in m/s, times in s
-DEFAULT_WINDOW = 0.5
-DEFAULT_DRIFT_TOLERANCE = 0.02
-DEFAULT_UNIFORMITY_TOLERANCE = 0.05
-#: ~ 0.01 sqrt(g d) for the paper's d = 6 mm beads; see :func:`v_floor_for`
-DEFAULT_V_FLOOR = 2.5e-3
-DEFAULT_N_SIGMA = 2.0
-DEFAULT_N_BATCHES = 5
-DEFAULT_MIN_SAMPLES = 10
+#: fixed parameters of the method (not config keys): allowed drift in multiples of the
+#: batch-means error, batches per window, samples required in each window
+N_SIGMA = 2.0
+N_BATCHES = 5
+MIN_SAMPLES = 10
 
 REQUIRED_VARIABLES = ("surface_vx", "mean_vx", "vx_slab")
 
 Action = Literal["continue", "average", "give_up"]
-
-
-def v_floor_for(d: float, threshold: float = 0.01) -> float:
-    """Velocity floor ``threshold * sqrt(g d)`` (m/s) for beads of diameter ``d`` (m)."""
-
-    return threshold * math.sqrt(G * d)
 
 
 # ---- window statistics -------------------------------------------------------------------
@@ -116,8 +109,8 @@ def _window_masks(time: np.ndarray, window: float, count: int) -> list[np.ndarra
             for k in range(count)]
 
 
-def window_stats(series: xr.DataArray, window: float, *, n_batches: int = DEFAULT_N_BATCHES,
-                 min_samples: int = DEFAULT_MIN_SAMPLES) -> WindowStats | None:
+def window_stats(series: xr.DataArray, window: float, *, n_batches: int = N_BATCHES,
+                 min_samples: int = MIN_SAMPLES) -> WindowStats | None:
     """Statistics of a 1-d ``time`` series over its last two windows of length ``window`` (s).
 
     Returns ``None`` when the series spans less than two windows or either window holds fewer
@@ -210,12 +203,10 @@ def _check_dataset(ts: xr.Dataset) -> None:
         raise ValueError(f"vx_slab has dims {ts['vx_slab'].dims}; expected ('time', 'slab')")
 
 
-def assess(ts: xr.Dataset, *, window: float = DEFAULT_WINDOW,
-           drift_tolerance: float = DEFAULT_DRIFT_TOLERANCE,
-           uniformity_tolerance: float = DEFAULT_UNIFORMITY_TOLERANCE,
-           v_floor: float = DEFAULT_V_FLOOR, n_sigma: float = DEFAULT_N_SIGMA,
-           n_batches: int = DEFAULT_N_BATCHES,
-           min_samples: int = DEFAULT_MIN_SAMPLES) -> SteadyVerdict:
+def assess(ts: xr.Dataset, *, window: float, drift_tolerance: float,
+           uniformity_tolerance: float, v_floor: float, n_sigma: float = N_SIGMA,
+           n_batches: int = N_BATCHES,
+           min_samples: int = MIN_SAMPLES) -> SteadyVerdict:
     """Apply the steady-state test of Section 2.2 to the end of a run's time series.
 
     Parameters
@@ -326,35 +317,87 @@ def _steady_from(series: xr.DataArray, window: float, band: float,
     return t_end - max(count, 2) * window
 
 
-def next_action(ts: xr.Dataset, t_now: float | None = None, *, max_time: float,
-                segment: float = 0.0, min_time: float = 0.0, **criteria: Any) -> Action:
-    """What a run should do next: ``'continue'``, ``'average'`` or ``'give_up'``.
+def next_action(ts: xr.Dataset, *, t_flow: float, segment: float, max_time: float,
+                min_flow_time: float, **criteria: Any) -> tuple[Action, SteadyVerdict]:
+    """What a run should do next, and the verdict it rests on.
 
     Parameters
     ----------
     ts
-        The run's time series so far (see :func:`assess`).
-    t_now
-        Simulated time reached (s); the last sample time when None.
-    max_time
-        Time limit (s): a run that is not steady by then gives up, never hangs.
+        The run's time series since it was tilted (see :func:`assess`).
+    t_flow
+        Flow time reached since the tilt (s).
     segment
-        Length (s) of the next segment; ``'give_up'`` as soon as it would pass ``max_time``.
-    min_time
-        Earliest time (s) at which a run may be declared steady.
+        Length (s) of the next segment: ``'give_up'`` as soon as it would pass ``max_time``.
+    max_time
+        Time limit (s) of the transient: a run that is not steady by then gives up, never
+        hangs (``timing.max_time``).
+    min_flow_time
+        Earliest flow time (s) at which a run may be declared steady
+        (``steady.min_flow_time``).
     **criteria
         Keyword arguments of :func:`assess`.
 
     Returns
     -------
-    str
-        ``'average'`` when steady (flowing or arrested: see ``assess(...).flowing``),
-        ``'give_up'`` when not steady and out of time, ``'continue'`` otherwise.
+    action : str
+        ``'average'`` when steady (flowing or arrested: see ``verdict.flowing``) and
+        ``t_flow >= min_flow_time``; ``'give_up'`` when not and ``t_flow + segment`` passes
+        ``max_time``; ``'continue'`` otherwise.
+    verdict : SteadyVerdict
     """
-    if t_now is None:
-        t_now = float(ts["time"].values[-1]) if ts.sizes.get("time", 0) else 0.0
-    if t_now >= min_time and assess(ts, **criteria).steady:
-        return "average"
-    if t_now + segment > max_time * (1 + 1e-9) or t_now >= max_time:
-        return "give_up"
-    return "continue"
+    verdict = assess(ts, **criteria)
+    if verdict.steady and t_flow >= min_flow_time:
+        return "average", verdict
+    if t_flow + segment > max_time * (1 + 1e-9):
+        return "give_up", verdict
+    return "continue", verdict
+
+
+# ---- the production controller ------------------------------------------------------------
+@dataclass(frozen=True)
+class SteadyCriteria:
+    """The config's ``steady`` section (its defaults live in the config schema only)."""
+
+    window: float
+    drift_tolerance: float
+    uniformity_tolerance: float
+    v_floor_over_sqrt_gd: float
+    min_flow_time: float
+
+    def assess_kwargs(self, d: float) -> dict[str, float]:
+        """Keyword arguments of :func:`assess` for beads of diameter ``d`` (m)."""
+        return {"window": self.window, "drift_tolerance": self.drift_tolerance,
+                "uniformity_tolerance": self.uniformity_tolerance,
+                "v_floor": self.v_floor_over_sqrt_gd * math.sqrt(G * d)}
+
+
+@dataclass
+class SteadyController:
+    """Continue while transient; average once steady; give up at ``timing.max_time``.
+
+    Decides from the run's time series (:func:`granflow.run.simulate.run_time_series`)
+    after the tilt with :func:`next_action`; a :class:`granflow.run.simulate.Controller`.
+    """
+
+    criteria: SteadyCriteria
+
+    def after_segment(self, scene: Scene, run_dir: Path, state: RunState) -> RunAction:
+        if state.averaging_since is not None:
+            return averaging_action(scene, state)
+        ts = run_time_series(scene, run_dir, state)
+        ts = ts.sel(time=slice(state.t_settled + 1e-12, None))  # the flow after tilting
+        c = self.criteria
+        action, verdict = next_action(
+            ts, t_flow=state.t_now - state.t_settled,
+            segment=scene.steps(scene.timing.segment_time) * scene.dt,
+            max_time=scene.timing.max_time, min_flow_time=c.min_flow_time,
+            **c.assess_kwargs(scene.d))
+        state.verdict = {"steady": bool(verdict.steady), "flowing": bool(verdict.flowing),
+                         "reason": str(verdict.reason), "t": state.t_now}
+        return action
+
+
+def controller_for(criteria: Mapping[str, Any]) -> SteadyController:
+    """The production controller with the config's ``steady`` section ``criteria``."""
+    return SteadyController(SteadyCriteria(**criteria))

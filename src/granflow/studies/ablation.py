@@ -14,7 +14,7 @@ A variant runs the ablation's rows (``vibration``, its default part: theta = 20 
 Table 2 N of the preset, Gamma = 2.13, 4.26, 6.40), when it lists ``flowrule`` the h_stop
 chains of Eq. 1 at Gamma = 0, and when it lists ``gravity`` the gravity rows of
 ``ablation.gravity_rows`` (for Eqs. 2, 5 and 6, which also need its flow rule). Every run uses the production code (``granflow.model.sweep``,
-``granflow.run.simulate`` with the steady-state controller, ``granflow.run.runs``), so a variant differs
+``granflow.run.simulate`` with the steady-state controller, ``granflow.run.hstop``), so a variant differs
 from the default sweep in its knobs only. The default variant (no knob) is the default sweep
 itself: its runs are read from ``results/scenes`` and ``results/hstop``, not repeated.
 
@@ -37,8 +37,7 @@ from granflow.analysis.fit_table import write_rows_csv
 from granflow.model import sweep
 from granflow.model.sweep import HStopCase, ScenePoint
 from granflow.reduce import collect
-from granflow.run import runs
-from granflow.run.runs import collect_hstop
+from granflow.run.hstop import collect_hstop, hstop_step, hstop_summary
 
 #: knob name -> (config section, key)
 KNOBS: dict[str, tuple[str, str]] = {
@@ -145,9 +144,9 @@ def run_hstop_chain(chain: Mapping[str, Any], case: Mapping[str, Any],
                     hstop: Mapping[str, Any], out_dir: str | Path, *, mpi_ranks: int = 1,
                     log: Callable[[str], None] = print) -> dict[str, Any]:
     """The whole h_stop bisection of ``case`` (theta, gamma, lambda_over_d), one probe after
-    another (:func:`granflow.run.runs.hstop_step`, as the workflow's checkpoint chain does);
+    another (:func:`granflow.run.hstop.hstop_step`, as the workflow's checkpoint chain does);
     ``chain`` is :func:`hstop_chain_params`, ``hstop`` the config's probe settings. Returns
-    :func:`granflow.run.runs.hstop_summary`; a killed chain resumes at its last finished step."""
+    :func:`granflow.run.hstop.hstop_summary`; a killed chain resumes at its last finished step."""
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -155,18 +154,18 @@ def run_hstop_chain(chain: Mapping[str, Any], case: Mapping[str, Any],
     for k in range(hstop["max_probes"]):
         step = out_dir / f"step~{k}.json"
         if not step.exists():
-            runs.hstop_step(previous, step, scene_params=chain["scene"], n_min=chain["n_min"],
-                            n_max=chain["n_max"], probe_root=out_dir,
-                            threshold=hstop["threshold"], window=hstop["window"],
-                            probe_time=hstop["probe_time"],
-                            tolerance_over_d=hstop["tolerance_over_d"], mpi_ranks=mpi_ranks,
-                            log=log)
+            hstop_step(previous, step, scene_params=chain["scene"], n_min=chain["n_min"],
+                       n_max=chain["n_max"], probe_root=out_dir,
+                       threshold=hstop["threshold"], window=hstop["window"],
+                       probe_time=hstop["probe_time"],
+                       tolerance_over_d=hstop["tolerance_over_d"], mpi_ranks=mpi_ranks,
+                       log=log)
         previous = step
         if json.loads(step.read_text())["status"] != "probing":
             break
-    return runs.hstop_summary(previous, theta=case["theta"], gamma=case["gamma"],
-                              lambda_over_d=case["lambda_over_d"],
-                              tolerance_over_d=hstop["tolerance_over_d"])
+    return hstop_summary(previous, theta=case["theta"], gamma=case["gamma"],
+                         lambda_over_d=case["lambda_over_d"],
+                         tolerance_over_d=hstop["tolerance_over_d"])
 
 
 def variant_rows(variant_id: str, knobs: Mapping[str, Any], points: Mapping[str, Any],

@@ -7,14 +7,14 @@ not the steady states of the sweep):
 * ``dt`` and ``base`` for a gravity-driven scene and a vibration-driven scene: one
   ``granflow.run.simulate`` run each (settle, tilt, ``transient_time`` of flow, then
   ``average_time`` averaged; :class:`granflow.run.simulate.FixedController`), reduced by
-  :func:`granflow.run.runs.reduce_run`. The ``dt`` runs share the default base, the ``base``
+  :func:`granflow.run.reduction.reduce_run`. The ``dt`` runs share the default base, the ``base``
   runs the default dt.
 * ``average_time`` and ``bin_width`` reuse the default run's dumps: the last k averaging
   segments, or other bin widths. Their cost is the default run's, scaled by its simulated
   time (windows) or equal to it (bins): no new simulation.
 * ``short_dt``: from the default gravity run's last restart, ``short_time`` of flow at each
   dt, down to the paper's ~1e-6 s (a full run at 1e-6 s is unaffordable on 2 cores).
-* ``hstop_dt``: one h_stop bisection (:func:`granflow.run.runs.hstop_step` in a loop) per dt.
+* ``hstop_dt``: one h_stop bisection (:func:`granflow.run.hstop.hstop_step` in a loop) per dt.
 * ``restitution``: :func:`granflow.engine.collision.measure_restitution` at each dt (bead/bead).
 
 Observables: v_s and xi of Eq. 7 (:func:`granflow.analysis.fits.fit_exponential_profile` on the
@@ -41,11 +41,13 @@ from granflow.analysis import fits
 from granflow.core import provenance
 from granflow.engine import collision, liggghts_run
 from granflow.engine.liggghts_input import BED_TYPE
+from granflow.engine.verify import BrokenRunError
 from granflow.model import sweep
 from granflow.model.material import Material
 from granflow.model.scene import Box, G, Scene, n_for_height
 from granflow.reduce import profiles
-from granflow.run import hstop, runs
+from granflow.run import hstop
+from granflow.run.reduction import reduce_run
 from granflow.run.simulate import FixedController, simulate
 
 #: observables of a row and how their error is measured: relative or absolute
@@ -139,7 +141,7 @@ def job_scene(config: Mapping[str, Any], job: Job) -> Scene:
 
 # ---- observables --------------------------------------------------------------------------
 def observables(ds, d: float) -> dict[str, float]:
-    """v_s, xi (Eq. 7) and the bulk phi of a profiles dataset (granflow.run.runs.reduce_run)."""
+    """v_s, xi (Eq. 7) and the bulk phi of a profiles dataset (granflow.run.reduction.reduce_run)."""
 
     z = np.asarray(ds["z"].values, dtype=float)
     phi = np.asarray(ds["phi"].values, dtype=float)
@@ -197,9 +199,9 @@ def run_scene_job(config: Mapping[str, Any], job: Job, out_dir: str | Path,
     try:
         manifest = simulate(scene, out_dir / "run", controller=FixedController(transient),
                             scene_name=job.name, log=log, restart_from=restart_from)
-        ds = runs.reduce_run(out_dir / "run" / "manifest.json", out_dir / "profiles.nc",
-                             bin_width_over_d=c["bin_width_over_d"])
-    except (liggghts_run.LiggghtsError, runs.BrokenRunError) as err:
+        ds = reduce_run(out_dir / "run" / "manifest.json", out_dir / "profiles.nc",
+                        bin_width_over_d=c["bin_width_over_d"])
+    except (liggghts_run.LiggghtsError, BrokenRunError) as err:
         log(f"[{job.name}] failed: {err}")
         return [_row(job, k, v, status="failed", note=str(err)[:200],
                      wall_seconds=time.monotonic() - t0) for k, v in knobs]
@@ -259,7 +261,7 @@ def post_rows(config: Mapping[str, Any], job: Job, scene: Scene, out_dir: Path,
 
 def run_hstop_job(config: Mapping[str, Any], job: Job, out_dir: str | Path,
                   log: Callable[[str], None] = print) -> list[dict[str, Any]]:
-    """One h_stop bisection at ``job.dt`` (granflow.run.runs.hstop_step until decided)."""
+    """One h_stop bisection at ``job.dt`` (granflow.run.hstop.hstop_step until decided)."""
 
     c = _c(config)
     cfg = study_config(config, job.dt, job.base_over_d)
@@ -276,10 +278,10 @@ def run_hstop_job(config: Mapping[str, Any], job: Job, out_dir: str | Path,
         for k in range(hs["max_probes"]):
             step = out_dir / f"step~{k}.json"
             if not step.exists():
-                runs.hstop_step(previous, step, scene_params=params, n_min=n_min, n_max=n_max,
-                                probe_root=out_dir, threshold=hs["threshold"],
-                                window=hs["window"], probe_time=hs["probe_time"],
-                                tolerance_over_d=hs["tolerance_over_d"], log=log)
+                hstop.hstop_step(previous, step, scene_params=params, n_min=n_min,
+                                 n_max=n_max, probe_root=out_dir, threshold=hs["threshold"],
+                                 window=hs["window"], probe_time=hs["probe_time"],
+                                 tolerance_over_d=hs["tolerance_over_d"], log=log)
             record, previous = json.loads(step.read_text()), step
             if record["status"] != "probing":
                 break
