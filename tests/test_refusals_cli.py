@@ -9,6 +9,8 @@ it opens its output, and never writes over an input.
 
 from __future__ import annotations
 
+import re
+import shutil
 import subprocess
 
 import numpy as np
@@ -116,7 +118,6 @@ def test_bad_dump_refused_in_one_line(tmp_path, capsys, case, message):
     assert code == 2
     assert len(err.splitlines()) == 1 and "Traceback" not in err
     assert err.startswith("granflow reduce: ")
-    import re
     assert re.search(message, err), err
     assert not out.exists() and not list(tmp_path.glob("*.part"))
 
@@ -205,9 +206,6 @@ def test_debug_shows_the_traceback(tmp_path):
 ])
 @pytest.mark.parametrize("command", ["estimate", "scene"])
 def test_config_errors_in_one_line(root, tmp_path, capsys, command, text, message):
-    import re
-    import shutil
-
     shutil.copytree(root / "config" / "presets", tmp_path / "presets")
     cfg = tmp_path / "cfg.yaml"
     cfg.write_text(text)

@@ -22,6 +22,9 @@ from __future__ import annotations
 import copy
 import math
 import re
+import shutil
+import subprocess
+import sys
 
 import pytest
 from conftest import ROOT, resolve_config
@@ -293,10 +296,6 @@ def test_yaml_refused_naming_the_file(tmp_path, root, text, message):
     ("seed: .nan\n", False, "config key 'seed' = nan: must be a finite number"),
 ])
 def test_workflow_applies_the_rules(root, tmp_path, edit, ok, text):
-    import shutil
-    import subprocess
-    import sys
-
     (tmp_path / "config").mkdir()
     base = (root / "tests" / "data" / "tiny_config.yaml").read_text()
     if edit.startswith("grid:"):
