@@ -100,7 +100,7 @@ def test_vibration_regime_laws(pairs):
     assert f12.value("kappa") == pytest.approx(BETA**-1 * 2.13 / XI_A, rel=0.03)
     for cond, f7 in analysis.select(pairs, "eq7"):
         if f7.converged:
-            g = float(cond.split("gamma=")[1].split(",")[0])
+            g = cond.items_["gamma"]            # conditions carry their numbers
             assert f7.value("xi_over_d") == pytest.approx(XI_A / g, rel=0.05)
     for _, f10 in analysis.select(pairs, "eq10"):
         if f10.converged:
@@ -108,7 +108,7 @@ def test_vibration_regime_laws(pairs):
     # Eq. 7 with slip: the synthetic profiles have none, so the same xi
     for cond, f7s in analysis.select(pairs, "eq7_slip"):
         if f7s.converged:
-            g = float(cond.split("gamma=")[1].split(",")[0])
+            g = cond.items_["gamma"]
             assert f7s.value("xi_slip_over_d") == pytest.approx(XI_A / g, rel=0.1)
     _, fxs = one(pairs, "xi_power_slip")
     assert fxs.value("xi_exponent") == pytest.approx(-1.0, abs=0.1)
@@ -157,26 +157,51 @@ def test_empty_sweep_gives_failed_fits_only():
 
 def test_fits_nc_round_trip(pairs, tmp_path):
     analysis.write_fits(pairs, str(tmp_path / "f.csv"), str(tmp_path / "f.nc"))
-    back = analysis.load_fits(str(tmp_path / "f.nc"))
-    assert len(back) == len(pairs)
+    ds = analysis.load_fits(str(tmp_path / "f.nc"))
+    back = analysis.fit_pairs(ds)
+    assert len(back) == len(pairs) == ds.sizes["fit"]
     for (c1, f1), (c2, f2) in zip(pairs, back):
-        assert c1 == c2 and f1.converged == f2.converged and f1.extra["key"] == f2.extra["key"]
+        assert c1 == c2 and c1.items_ == c2.items_
+        assert f1.converged == f2.converged and f1.extra["key"] == f2.extra["key"]
+        assert list(f1.params) == list(f2.params)
         for p, v in f1.params.items():
             if f1.converged and np.isfinite(v):
                 assert f2.params[p] == pytest.approx(v)
             else:
                 assert math.isnan(f2.params[p])
-    import xarray as xr
-    with xr.open_dataset(tmp_path / "f.nc") as ds:
-        for v in ("rel_deviation", "r2", "n_points", "fit_n_points"):
-            assert ds[v].attrs["units"] == "1"
-        units = dict(zip(ds["parameter"].values.astype(str), ds["units"].values.astype(str)))
-        assert units["theta1_deg"] == "degree" and units["kappa"] == "1"  # degrees are not 1
-        for v in ("value", "std", "paper_value"):  # per-row units: no one units attribute
-            assert "units" not in ds[v].attrs and "units per row" in ds[v].attrs["comment"]
-        kappa = [k for k in range(ds.sizes["row"]) if str(ds["parameter"].values[k]) == "kappa"
-                 and "N=62500, gamma=2.13" in str(ds["condition"].values[k])]
-        assert float(ds["paper_value"].values[kappa[0]]) == 0.112
+    for v in ("rel_deviation", "r2", "n_points"):
+        assert ds[v].attrs["units"] == "1"
+    units = dict(zip(ds["parameter"].values.astype(str), ds["units"].values.astype(str)))
+    assert units["theta1_deg"] == "degree" and units["kappa"] == "1"  # degrees are not 1
+    assert units["c3D"] == "1/degree"
+    for v in ("value", "std", "paper_value"):  # units per parameter: no one units attribute
+        assert "units" not in ds[v].attrs and "units per parameter" in ds[v].attrs["comment"]
+    # conditions are numeric coordinates: select Eq. 12 at N = 62500, Gamma = 2.13
+    k = analysis.select_fits(ds, "eq12", n_paper=62500, gamma=2.13)
+    assert k.sizes["fit"] == 1 and float(k["theta"][0]) == 20.0
+    assert float(k["paper_value"].sel(parameter="kappa")[0]) == 0.112
+    f9 = ds.where((ds["law"] == "eq9") & (ds["temperature"] == "total"), drop=True)
+    assert float(f9["value"].sel(parameter="beta")[0]) == pytest.approx(BETA, rel=0.02)
+    # fits.csv is made from the Dataset: its rows, the same as the pairs' rows
+    from granflow.analysis.fit_table import table_rows
+    assert analysis.table_rows_of(ds) == table_rows(pairs)
+
+
+def test_figures_read_the_stored_froude_table_and_theta_c():
+    sweep, hstop = synthetic_sweep(unsteady=(0, 9)), synthetic_hstop()
+    ds = analysis.analysis_dataset(sweep, hstop)
+    nv = analysis.theta_c_of(ds)
+    assert nv.converged and nv.value("theta1_deg") == pytest.approx(PAPER_NV[0], rel=0.02)
+    ft = analysis.froude_of(ds)
+    grav = [str(s) for s, r in zip(sweep["scene"].values, sweep["regime"].values)
+            if r == "gravity"]
+    assert list(ft["scene"].values.astype(str)) == grav
+    # the stored h_stop_NV is Eq. 1 with the stored theta_c fit, typed here from the paper
+    t = np.tan(np.radians(ft["theta"].values))
+    t1, t2 = (np.tan(np.radians(nv.value(p))) for p in ("theta1_deg", "theta2_deg"))
+    with np.errstate(all="ignore"):
+        want = np.where(t > t1, nv.value("L") * np.log((t2 - t1) / (t - t1)), np.nan)
+    np.testing.assert_allclose(ft["h_stop_nv_over_d"].values, want, rtol=1e-12)
 
 
 def test_eq9_bins_that_do_not_line_up_are_an_error():

@@ -32,7 +32,7 @@ def test_full_inputs_render_every_figure(tmp_path, monkeypatch):
     seen = texts_of(monkeypatch)
     sweep = synthetic_sweep(unsteady=(0, 9))
     hstop = synthetic_hstop()
-    paths = figures.make_all(sweep, hstop, analysis.analyse(sweep, hstop), tmp_path,
+    paths = figures.make_all(sweep, hstop, analysis.analysis_dataset(sweep, hstop), tmp_path,
                              formats=("png",))
     assert sorted(p.name for p in paths) == [f"fig{n:02d}.png" for n in range(3, 14)]
     for p in paths:
@@ -69,7 +69,7 @@ def test_sparse_and_failed_fits_are_announced(tmp_path, monkeypatch):
 
 def test_empty_inputs_render_every_figure(tmp_path, monkeypatch):
     seen = texts_of(monkeypatch)
-    paths = figures.make_all(None, None, analysis.analyse(None, None), tmp_path,
+    paths = figures.make_all(None, None, analysis.analysis_dataset(None, None), tmp_path,
                              formats=("png",))
     assert len(paths) == 11
     for name, texts in seen.items():
@@ -100,7 +100,7 @@ def test_fig10_gamma_axis_and_fig03_layout_readable(tmp_path, monkeypatch):
     monkeypatch.setattr(figures, "_save", keep)
     monkeypatch.setitem(figures.RC, "savefig.dpi", 60)
     sweep, hstop = synthetic_sweep(), synthetic_hstop()
-    figures.make_all(sweep, hstop, analysis.analyse(sweep, hstop), tmp_path,
+    figures.make_all(sweep, hstop, analysis.analysis_dataset(sweep, hstop), tmp_path,
                      names=["fig03", "fig10"], formats=("png",))
     assert {"2", "3", "5"} <= set(figs["fig10"]["x"]), figs["fig10"]["x"]
     assert figures.NO_EXPERIMENT in figs["fig03"]["title"]

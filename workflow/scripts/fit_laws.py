@@ -13,14 +13,14 @@ hstop = analysis.open_hstop(snakemake.input)
 hstop_files = [str(f) for f in snakemake.input if str(f).endswith("hstop.nc")]
 if hstop is None:
     print("no h_stop dataset yet: Eq. 1, Eq. 2, Eqs. 5-6 and Gamma_c are reported as failed")
-pairs = analysis.analyse(sweep, hstop, include_unsteady=bool(snakemake.params.include_unsteady))
-analysis.write_fits(pairs, snakemake.output.csv, snakemake.output.nc,
-                    attrs={"sweep": str(snakemake.input.sweep),
-                           "hstop": hstop_files[0] if hstop_files else "",
-                           "include_unsteady": int(bool(snakemake.params.include_unsteady)),
-                           "scene_provenance": sweep.attrs.get("scene_provenance", "{}"),
-                           "hstop_provenance": json.dumps(dict(hstop.attrs) if hstop is not None
-                                                          else {}, default=str)})
-for cond, fit in pairs:
-    state = "ok" if fit.converged else f"FAILED: {fit.message}"
-    print(f"{fit.name} [{cond}]: {state}")
+fits = analysis.analysis_dataset(
+    sweep, hstop, include_unsteady=bool(snakemake.params.include_unsteady),
+    attrs={"sweep": str(snakemake.input.sweep), "hstop": hstop_files[0] if hstop_files else "",
+           "include_unsteady": int(bool(snakemake.params.include_unsteady)),
+           "scene_provenance": sweep.attrs.get("scene_provenance", "{}"),
+           "hstop_provenance": json.dumps(dict(hstop.attrs) if hstop is not None else {},
+                                          default=str)})
+analysis.write_fits(fits, snakemake.output.csv, snakemake.output.nc)
+for name, cond, status in zip(fits["fit_name"].values, fits["condition"].values,
+                              fits["status"].values):
+    print(f"{name} [{cond}]: {status}")

@@ -11,8 +11,8 @@ log = joblog.start(snakemake.log[0])
 
 name = snakemake.wildcards.fig
 sweep = collect.open_sweep(snakemake.input.sweep)
-pairs = analysis.load_fits(snakemake.input.fits)
+fits = analysis.load_fits(snakemake.input.fits)
 hstop = analysis.open_hstop(snakemake.input)
 outdir = Path(snakemake.output.png).parent
-paths = figures.make_all(sweep, hstop, pairs, outdir, names=[name])
+paths = figures.make_all(sweep, hstop, fits, outdir, names=[name])
 print("wrote", ", ".join(map(str, paths)))

@@ -67,21 +67,22 @@ import numpy as np
 import xarray as xr
 
 from granflow import __version__
-from granflow.analysis import fits
-from granflow.analysis.fit_table import table_rows, write_fits_table
+from granflow.analysis import fits, laws
+from granflow.analysis.fit_table import fit_rows, write_fits_csv
 from granflow.analysis.fits import FitResult, failed
-from granflow.core.paper_values import lookup
+from granflow.core import paper_values as paper
+from granflow.core.paper_values import Condition
 from granflow.core.provenance import write_dataset
 from granflow.model.scene import G
-from granflow.model.sweep import fmt
 from granflow.reduce.scaling import shear_rate_scale, temperature_scale, velocity_scale
 
-__all__ = ["KEYS", "PARAMS", "analyse", "bulk_pairs", "BinMismatchError", "TEMPERATURES",
-           "HSTOP_EFF", "flow_rule_fits", "theta_c_fit", "froude_table",
-           "scene_condition", "select", "fits_dataset", "write_fits", "load_fits",
-           "THETA_C_RATIO", "PAPER_LAMBDA_OVER_D"]
+__all__ = ["analyse", "analysis_dataset", "bulk_pairs", "BinMismatchError", "TEMPERATURES",
+           "HSTOP_EFF", "flow_rule_fits", "theta_c_fit", "froude_table", "gravity_fits",
+           "vibration_fits", "scene_condition", "select", "select_fits", "fit_at",
+           "fits_dataset", "fit_pairs", "table_rows_of", "write_fits", "load_fits",
+           "parameter_units", "THETA_C_RATIO", "PAPER_LAMBDA_OVER_D"]
 
-THETA_C_RATIO = 1.05
+THETA_C_RATIO = paper.THETA_C_RATIO
 #: a gravity scene enters Eqs. 5-6 only if its mean v / sqrt(gd) reaches this (the h_stop
 #: probes' arrest threshold)
 FLOWING_V_OVER_SQRT_GD = 0.01
@@ -90,66 +91,13 @@ HSTOP_EFF = (("nv_x_d_over_lambda", "d/lambda"), ("nv", "1"))
 #: the two granular temperatures: (condition token, sweep variable)
 TEMPERATURES = (("total", "T"), ("incoherent", "T_incoherent"))
 THETA_C_RATIO_TOL = 0.025
-PAPER_LAMBDA_OVER_D = 3.0
+PAPER_LAMBDA_OVER_D = paper.LAMBDA_OVER_D
 EQ10_BED_MARGIN_D = 1.0
 EQ10_SURFACE_MARGIN_D = 2.0
 #: Fig. 10: the paper leaves out its thinnest pile (confinement effects)
-XI_EXCLUDED_N_PAPER = (37500,)
-
-#: extra["key"] -> what the fit is
-KEYS = {
-    "eq1": "Eq. 1 flow rule per (Gamma, lambda/d), from h_stop",
-    "eq2": "Eq. 2 packing fraction against theta (gravity scenes)",
-    "phi_bulk": "mean bulk phi of the vibration-driven scenes (Fig. 8d)",
-    "eq4_bagnold": "Eq. 4 Bagnold profile per gravity scene",
-    "eq4_linear": "linear profile per gravity scene (thin-pile alternative to Eq. 4)",
-    "eq4_r2": "R^2 of the Bagnold and the linear fit per gravity scene",
-    "eq5": "Eq. 5 Pouliquen scaling",
-    "eq6_surface": "Eq. 6 surface Froude number v_s/sqrt(gh) (Fig. 7; extra hstop_eff: "
-                   "nv_x_d_over_lambda or nv)",
-    "eq6_ratio": "<v/v_s> (Fig. 7 inset)",
-    "eq6_beta": "beta_tilde = c_surface x <v/v_s>",
-    "eq6_direct": "Eq. 6 fitted directly on v/sqrt(gh)",
-    "gamma_c": "Gamma_c at theta/theta_c = 1.05 (Fig. 6)",
-    "eq7": "Eq. 7 exponential profile per vibrated scene",
-    "eq7_slip": "Eq. 7 with a slip velocity at the bed per vibrated scene",
-    "xi_power": "xi/d power law in Gamma (Fig. 10)",
-    "xi_power_slip": "xi/d (Eq. 7 with slip) power law in Gamma",
-    "delta_power": "delta/(beta d) power law in Gamma (Fig. 10)",
-    "eq9": "Eq. 9 shear rate against temperature over the vibrated scenes (extra "
-           "temperature: total or incoherent)",
-    "eq10": "Eq. 10 temperature decay per vibrated scene (total and incoherent T)",
-    "eq12": "Eq. 12 v_y envelope per vibrated scene",
-}
-
-#: parameters of each law (for failed results made here)
-PARAMS = {
-    "eq1": ["theta1_deg", "theta2_deg", "L"], "eq2": ["c3D"], "phi_bulk": ["phi_bulk"],
-    "eq4_bagnold": ["a_bagnold"], "eq4_linear": ["b_linear", "v0_linear"],
-    "eq4_r2": ["r2_bagnold", "r2_linear"], "eq5": ["beta_pouliquen"],
-    "eq6_surface": ["c_surface"], "eq6_ratio": ["v_over_vs"], "eq6_beta": ["beta_tilde"],
-    "eq6_direct": ["beta_tilde_direct"], "gamma_c": ["h0_over_d", "Gamma_c"],
-    "eq7": ["vs_over_sqrt_gd", "xi_over_d"],
-    "eq7_slip": ["v0_slip_over_sqrt_gd", "vs_slip_over_sqrt_gd", "xi_slip_over_d"],
-    "xi_power": ["xi_prefactor", "xi_exponent"],
-    "xi_power_slip": ["xi_prefactor", "xi_exponent"],
-    "delta_power": ["xi_prefactor", "xi_exponent"], "eq9": ["alpha", "beta"],
-    "eq10": ["T0_over_Tmax", "ell_over_d"], "eq12": ["gamma_vy", "kappa", "delta_over_d"],
-}
-_NAMES = {"eq1": "Eq. 1 flow rule", "eq2": "Eq. 2 packing fraction",
-          "phi_bulk": "Fig. 8d bulk packing fraction", "eq4_bagnold": "Eq. 4 Bagnold profile",
-          "eq4_linear": "Eq. 4 alternative: linear profile",
-          "eq4_r2": "Eq. 4 Bagnold vs linear (R^2)", "eq5": "Eq. 5 Pouliquen scaling",
-          "eq6_surface": "Eq. 6 surface Froude", "eq6_ratio": "Eq. 6 velocity ratio <v/v_s>",
-          "eq6_beta": "Eq. 6 Froude (c x <v/v_s>)", "eq6_direct": "Eq. 6 Froude (direct)",
-          "gamma_c": "Fig. 6 critical relative acceleration",
-          "eq7": "Eq. 7 exponential profile",
-          "eq7_slip": "Eq. 7 exponential profile with slip",
-          "xi_power": "Fig. 10 xi/d power law in Gamma",
-          "xi_power_slip": "Fig. 10 xi/d (Eq. 7 with slip) power law in Gamma",
-          "delta_power": "Fig. 10 delta/(beta d) power law in Gamma",
-          "eq9": "Eq. 9 shear rate vs temperature (loglog)",
-          "eq10": "Eq. 10 temperature decay", "eq12": "Eq. 12 v_y envelope (rms)"}
+XI_EXCLUDED_N_PAPER = paper.XI_EXCLUDED_N
+#: the units of a parameter (the registry's)
+parameter_units = laws.parameter_units
 
 Pair = tuple[str, FitResult]
 
@@ -161,22 +109,23 @@ def _tag(fit: FitResult, key: str, **extra: Any) -> FitResult:
 
 
 def _fail(key: str, message: str, n_points: int = 0, **extra: Any) -> FitResult:
-    return failed(_NAMES[key], PARAMS[key], message, n_points, key=key, **extra)
+    lw = laws.law(key)
+    return failed(lw.name, lw.params, message, n_points, key=key, **extra)
+
+
+def _renamed(fit: FitResult, key: str) -> FitResult:
+    """``fit`` under the name of the registered law ``key`` (a fit function shared by laws)."""
+    return dataclasses.replace(fit, name=laws.law(key).name)
 
 
 def scene_condition(theta: float, n_paper: int | None = None, gamma: float | None = None,
-                    lambda_over_d: float | None = None, unsteady: bool = False) -> str:
-    """``"theta=20, N=62500, gamma=2.13, lambda_over_d=3"`` (N is Table 2's N)."""
-    items = [f"theta={fmt(theta)}"]
-    if n_paper is not None:
-        items.append(f"N={int(n_paper)}")
-    if gamma is not None:
-        items.append(f"gamma={fmt(gamma)}")
-    if lambda_over_d is not None:
-        items.append(f"lambda_over_d={fmt(lambda_over_d)}")
-    if unsteady:
-        items.append("unsteady")
-    return ", ".join(items)
+                    lambda_over_d: float | None = None, unsteady: bool = False) -> Condition:
+    """``"theta=20, N=62500, gamma=2.13, lambda_over_d=3"`` (N is Table 2's N), carrying the
+    numbers."""
+    return Condition(theta=float(theta), N=None if n_paper is None else int(n_paper),
+                     gamma=None if gamma is None else float(gamma),
+                     lambda_over_d=None if lambda_over_d is None else float(lambda_over_d),
+                     unsteady=bool(unsteady))
 
 
 def select(pairs: Iterable[Pair], key: str, **match: Any) -> list[Pair]:
@@ -229,11 +178,11 @@ def _duplicated(sweep: xr.Dataset, i: int) -> bool:
     return sum(key(j) == key(i) for j in range(sweep.sizes["scene"])) > 1
 
 
-def _scene_cond(m: dict[str, Any]) -> str:
+def _scene_cond(m: dict[str, Any]) -> Condition:
     """Scene condition; the simulated N is added when another scene shares the Table 2 N."""
     cond = scene_condition(m["theta"], m["n_paper"], m["gamma"], m["lambda_over_d"],
                            unsteady=not m["steady"])
-    return cond + (f", n_sim={m['n_sim']}" if m["duplicate"] else "")
+    return cond.with_items(n_sim=int(m["n_sim"])) if m["duplicate"] else cond
 
 
 def _split_steady(sweep: xr.Dataset, idx: Sequence[int], include_unsteady: bool
@@ -287,7 +236,7 @@ def flow_rule_fits(hstop: xr.Dataset | None) -> list[Pair]:
     ``lambda_over_d``, ``n_bounds_excluded``.
     """
     if hstop is None or "case" not in hstop.dims or hstop.sizes["case"] == 0:
-        cond = f"gamma=0, lambda_over_d={fmt(PAPER_LAMBDA_OVER_D)}"
+        cond = Condition(gamma=0.0, lambda_over_d=PAPER_LAMBDA_OVER_D)
         return [(cond, _fail("eq1", "no h_stop data (results/hstop/hstop.nc missing or "
                              "empty)", gamma=0.0, lambda_over_d=PAPER_LAMBDA_OVER_D,
                              n_bounds_excluded=0))]
@@ -301,7 +250,7 @@ def flow_rule_fits(hstop: xr.Dataset | None) -> list[Pair]:
         if not (err.size and np.all(np.isfinite(err) & (err > 0))):
             err = None  # unweighted unless every point has a positive half width
         fit = fits.fit_flow_rule(theta, h, err)
-        out.append((f"gamma={fmt(g)}, lambda_over_d={fmt(lam)}",
+        out.append((Condition(gamma=g, lambda_over_d=lam),
                     _tag(fit, "eq1", gamma=g, lambda_over_d=lam,
                          n_bounds_excluded=int(idx.size - val.size))))
     return out
@@ -370,15 +319,16 @@ _EFF_KEYS = ("eq6_surface", "eq6_beta", "eq6_direct")
 
 
 def _froude_failed(msg: str) -> list[Pair]:
-    cond = "regime=gravity"
+    cond = Condition(regime="gravity")
     out = [(cond, _fail("eq5", msg)), (cond, _fail("eq6_ratio", msg))]
     for tok, _ in HSTOP_EFF:
-        out += [(f"{cond}, hstop_eff={tok}", _fail(k, msg, hstop_eff=tok)) for k in _EFF_KEYS]
+        out += [(cond.with_items(hstop_eff=tok), _fail(k, msg, hstop_eff=tok))
+                for k in _EFF_KEYS]
     return out
 
 
 def _froude_fits(sweep: xr.Dataset, nv: FitResult, include_unsteady: bool) -> list[Pair]:
-    cond = "regime=gravity"
+    cond = Condition(regime="gravity")
     if not nv.converged:
         return _froude_failed(f"h_stop_NV unavailable: the Γ = 0 flow-rule fit failed "
                               f"({nv.message})")
@@ -413,14 +363,14 @@ def _froude_fits(sweep: xr.Dataset, nv: FitResult, include_unsteady: bool) -> li
         res = {"eq6_surface": surf,
                "eq6_beta": fits.beta_tilde_from_surface(surf, ratio),
                "eq6_direct": fits.fit_beta_tilde(x, f["froude"])}
-        out += [(f"{cond}, hstop_eff={tok}", _with_exclusions(res[k], k, info, hstop_eff=tok))
-                for k in _EFF_KEYS]
+        out += [(cond.with_items(hstop_eff=tok),
+                 _with_exclusions(res[k], k, info, hstop_eff=tok)) for k in _EFF_KEYS]
     return out
 
 
 # -------------------------------------------------------------------------------- Fig. 6
 def _gamma_c_fit(hstop: xr.Dataset | None, nv: FitResult) -> Pair:
-    cond = f"theta/theta_c={fmt(THETA_C_RATIO)}"
+    cond = Condition({"theta/theta_c": THETA_C_RATIO})
     if not nv.converged:
         return cond, _fail("gamma_c", _theta_c_why(nv))
     if hstop is None or "case" not in hstop.dims:
@@ -449,10 +399,220 @@ def _gamma_c_fit(hstop: xr.Dataset | None, nv: FitResult) -> Pair:
     return cond, _tag(fit, "gamma_c", n_bounds_excluded=int(sel.sum() - val.sum()), **extra)
 
 
+# -------------------------------------------------------------------------------- gravity
+def _packing_fit(sweep: xr.Dataset, nv: FitResult, include_unsteady: bool) -> Pair:
+    """Eq. 2 over the gravity scenes at the d/λ of the θc fit."""
+    lam_c = float(nv.extra.get("lambda_over_d", PAPER_LAMBDA_OVER_D))
+    idx, info = _split_steady(sweep, _scenes(sweep, regime="gravity", lambda_over_d=lam_c),
+                              include_unsteady)
+    cond = Condition(regime="gravity", lambda_over_d=lam_c)
+    if not nv.converged:
+        return cond, _fail("eq2", _theta_c_why(nv), **info)
+    theta_c = nv.value("theta1_deg")
+    fit = fits.fit_packing_fraction(sweep["theta"].values[idx], sweep["phi_bulk"].values[idx],
+                                    theta_c)
+    return cond, _with_exclusions(fit, "eq2", info, theta_c_deg=theta_c)
+
+
+def _excluded(key: str, cond: Condition, m: dict[str, Any], **extra: Any) -> Pair:
+    """A per-scene fit of an unsteady scene, reported as left out."""
+    return cond, _fail(key, f"excluded: scene not steady ({m['steady_reason']})",
+                       scene=m["scene"], **extra)
+
+
+def _profile_fits(sweep: xr.Dataset, i: int, include_unsteady: bool) -> list[Pair]:
+    """Eq. 4 (Bagnold), the linear profile and their R² for gravity scene i."""
+    m = _meta(sweep, i)
+    cond = _scene_cond(m)
+    if not m["steady"] and not include_unsteady:
+        return [_excluded(k, cond, m) for k in ("eq4_bagnold", "eq4_linear", "eq4_r2")]
+    z, v = _profile(sweep, i, "vx")
+    v = v / velocity_scale(float(sweep.attrs["d"]))
+    bag = fits.fit_bagnold(z, v, m["h_over_d"])
+    lin = fits.fit_linear_profile(z, v)
+    better = fits.better_profile(bag, lin)
+    r2 = FitResult(name=laws.law("eq4_r2").name,
+                   params={"r2_bagnold": bag.r2 if bag.converged else math.nan,
+                           "r2_linear": lin.r2 if lin.converged else math.nan},
+                   stds={"r2_bagnold": math.nan, "r2_linear": math.nan},
+                   converged=bag.converged or lin.converged,
+                   message="" if (bag.converged or lin.converged) else
+                   f"both profile fits failed ({bag.message}; {lin.message})",
+                   n_points=max(bag.n_points, lin.n_points),
+                   extra={"better": better, "r2_adjusted_bagnold": bag.r2_adjusted,
+                          "r2_adjusted_linear": lin.r2_adjusted})
+    return [(cond, _tag(f, k, scene=m["scene"], better=better))
+            for k, f in (("eq4_bagnold", bag), ("eq4_linear", lin), ("eq4_r2", r2))]
+
+
+def gravity_fits(sweep: xr.Dataset, hstop: xr.Dataset | None, nv: FitResult,
+                 include_unsteady: bool = False) -> list[Pair]:
+    """The gravity-driven regime: Eq. 2, Eq. 4 per scene, Eqs. 5-6 and Γc (Fig. 6)."""
+    pairs = [_packing_fit(sweep, nv, include_unsteady)]
+    for i in _scenes(sweep, regime="gravity"):
+        pairs += _profile_fits(sweep, i, include_unsteady)
+    pairs += _froude_fits(sweep, nv, include_unsteady)
+    pairs.append(_gamma_c_fit(hstop, nv))
+    return pairs
+
+
+# -------------------------------------------------------------------------------- vibration
+def _bulk_phi_fit(sweep: xr.Dataset, use: Sequence[int]) -> FitResult:
+    """Fig. 8d: the mean bulk φ of the scenes ``use`` with its standard error."""
+    name = laws.law("phi_bulk").name
+    phis = sweep["phi_bulk"].values[use].astype(float)
+    phis = phis[np.isfinite(phis)]
+    if phis.size < 2:
+        return failed(name, ["phi_bulk"], f"too few points: {phis.size} scene(s) with a bulk "
+                      "phi, need at least 2", phis.size)
+    return FitResult(name=name, params={"phi_bulk": float(phis.mean())},
+                     stds={"phi_bulk": float(phis.std(ddof=1) / math.sqrt(phis.size))},
+                     converged=True, n_points=int(phis.size),
+                     extra={"space": "linear", "n_free": 1})
+
+
+def _temperature_fit(sweep: xr.Dataset, i: int, var: str, H: float) -> FitResult:
+    """Eq. 10 of scene i on its bulk bins for the temperature ``var``."""
+    if var not in sweep:
+        return _fail("eq10", f"no {var} in the sweep dataset (made before granflow had it: "
+                     "re-reduce the scenes)")
+    zt, T = _profile(sweep, i, var, zmin=EQ10_BED_MARGIN_D, zmax=H - EQ10_SURFACE_MARGIN_D,
+                     strict_min=False)
+    f10 = fits.fit_temperature_decay(zt, T)
+    return dataclasses.replace(f10, extra={**f10.extra, "z_window": [
+        EQ10_BED_MARGIN_D, H - EQ10_SURFACE_MARGIN_D]})
+
+
+def _envelope_fit(sweep: xr.Dataset, i: int, H: float) -> FitResult:
+    """Eq. 12 of scene i: the v_y envelope over 0 < z <= h, clear of its noise floor."""
+    vyp = sweep["vy_phase"].isel(scene=i) / velocity_scale(float(sweep.attrs["d"]))
+    vyp = vyp.dropna("phase", how="all")
+    zz = sweep["z_over_d"].values
+    keep = (zz > 0) & (zz <= H)
+    return fits.fit_vy_envelope_clear(vyp.values[:, keep] if vyp.sizes["phase"] else
+                                      np.empty((0, keep.sum())), zz[keep])
+
+
+def _vibrated_scene_fits(sweep: xr.Dataset, i: int, include_unsteady: bool
+                         ) -> tuple[list[Pair], dict[str, FitResult] | None]:
+    """Eq. 7 (with and without slip), Eq. 10 (both temperatures) and Eq. 12 of scene i;
+    the fits by key (None for a scene left out)."""
+    m = _meta(sweep, i)
+    c = _scene_cond(m)
+    if not m["steady"] and not include_unsteady:
+        out = [_excluded(k, c, m) for k in ("eq7", "eq7_slip")]
+        out += [_excluded("eq10", c.with_items(T=tname), m, temperature=tname)
+                for tname, _ in TEMPERATURES]
+        return out + [_excluded("eq12", c, m)], None
+    H = m["h_over_d"]
+    z, v = _profile(sweep, i, "vx")
+    v = v / velocity_scale(float(sweep.attrs["d"]))
+    rng = {"z_window": [float(z.min()) if z.size else math.nan, H]}
+    f7 = fits.fit_exponential_profile(z, v, H)
+    f7s = fits.fit_exponential_profile_slip(z, v, H)
+    per = {"eq7": dataclasses.replace(f7, extra={**f7.extra, **rng}),
+           "eq7_slip": dataclasses.replace(f7s, extra={**f7s.extra, **rng}),
+           "eq12": _envelope_fit(sweep, i, H)}
+    out = [(c, _tag(per[k], k, scene=m["scene"], H_over_d=H)) for k in ("eq7", "eq7_slip")]
+    for tname, var in TEMPERATURES:
+        out.append((c.with_items(T=tname), _tag(_temperature_fit(sweep, i, var, H), "eq10",
+                                                scene=m["scene"], H_over_d=H,
+                                                temperature=tname)))
+    out.append((c, _tag(per["eq12"], "eq12", scene=m["scene"], H_over_d=H)))
+    return out, per
+
+
+def _eq9_fit(sweep: xr.Dataset, use: Sequence[int], var: str, tname: str,
+             info: dict[str, Any]) -> FitResult:
+    """Eq. 9 over the scenes ``use``, bulk bins, T and shear rate joined by z."""
+    if var not in sweep:
+        return _fail("eq9", f"no {var} in the sweep dataset (made before granflow had it: "
+                     "re-reduce the scenes)", temperature=tname)
+    d = float(sweep.attrs["d"])
+    tscale, sscale = temperature_scale(d), shear_rate_scale(d)
+    try:
+        Ts, Ss = [], []
+        for i in use:
+            _, T, s = bulk_pairs(sweep, i, var)
+            Ts.append(T / tscale)
+            Ss.append(s / sscale)
+        f9 = fits.fit_shear_rate_temperature(np.concatenate(Ts) if Ts else [],
+                                             np.concatenate(Ss) if Ss else [])
+    except BinMismatchError as err:
+        f9 = _fail("eq9", str(err))
+    return _with_exclusions(f9, "eq9", info, temperature=tname,
+                            z_window=[EQ10_BED_MARGIN_D, f"h - {EQ10_SURFACE_MARGIN_D:g}"])
+
+
+def _power_law_fits(sweep: xr.Dataset, th: float, use: Sequence[int],
+                    per: dict[int, dict[str, FitResult]], f9s: dict[str, FitResult],
+                    info: dict[str, Any]) -> list[Pair]:
+    """Fig. 10: ξ/d (Eq. 7, with and without slip) and δ/(βd) against Γ."""
+    cond = Condition(theta=th)
+    ok = [i for i in use if i in per]
+    ns = {int(sweep["n_paper"].values[i]) for i in ok}
+    kept = [i for i in ok if int(sweep["n_paper"].values[i]) not in XI_EXCLUDED_N_PAPER] \
+        if ns - set(XI_EXCLUDED_N_PAPER) else ok
+    left = sorted({int(sweep["n_paper"].values[i]) for i in ok if i not in kept})
+    pairs = []
+    for key, k7, pname, c_xi in (("xi_power", "eq7", "xi_over_d", cond),
+                                 ("xi_power_slip", "eq7_slip", "xi_slip_over_d",
+                                  cond.with_items(eq7="slip"))):
+        conv = [i for i in kept if per[i][k7].converged]
+        fxi = fits.fit_xi_power_law(sweep["gamma"].values[conv],
+                                    [per[i][k7].value(pname) for i in conv],
+                                    [per[i][k7].std(pname) for i in conv])
+        if key == "xi_power_slip":
+            fxi = _renamed(fxi, key)
+        pairs.append((c_xi, _with_exclusions(fxi, key, info, n_paper_left_out=left,
+                                             n_eq7_failed=len(kept) - len(conv))))
+    for tname, f9 in f9s.items():
+        cond_d = cond.with_items(quantity="delta_over_beta_d", T=tname)
+        if not f9.converged:
+            fdl = _fail("delta_power", f"β unavailable: the Eq. 9 fit failed ({f9.message})")
+        else:
+            beta = f9.value("beta")
+            conv12 = [i for i in kept if per[i]["eq12"].converged]
+            dl = [per[i]["eq12"].value("delta_over_d") / beta for i in conv12]
+            dle = [per[i]["eq12"].std("delta_over_d") / beta for i in conv12]
+            fdl = _renamed(fits.fit_xi_power_law(sweep["gamma"].values[conv12], dl, dle),
+                           "delta_power")
+            fdl = _with_exclusions(fdl, "delta_power", info, beta=beta, n_paper_left_out=left)
+        pairs.append((cond_d, _tag(fdl, "delta_power", temperature=tname)))
+    return pairs
+
+
+def vibration_fits(sweep: xr.Dataset, include_unsteady: bool = False) -> list[Pair]:
+    """The vibration-driven regime, per θ: Fig. 8d, Eqs. 7, 10, 12 per scene, Eq. 9 and
+    Fig. 10."""
+    vib_all = _scenes(sweep, regime="vibration", vibrated=True)
+    thetas = sorted({float(sweep["theta"].values[i]) for i in vib_all}) or [20.0]
+    pairs: list[Pair] = []
+    for th in thetas:
+        group = [i for i in vib_all if math.isclose(float(sweep["theta"].values[i]), th)]
+        use, info = _split_steady(sweep, group, include_unsteady)
+        pairs.append((Condition(theta=th),
+                      _with_exclusions(_bulk_phi_fit(sweep, use), "phi_bulk", info)))
+        per: dict[int, dict[str, FitResult]] = {}
+        for i in group:
+            out, fitted = _vibrated_scene_fits(sweep, i, include_unsteady)
+            pairs += out
+            if fitted is not None:
+                per[i] = fitted
+        f9s = {}
+        for tname, var in TEMPERATURES:
+            f9s[tname] = _eq9_fit(sweep, use, var, tname, info)
+            pairs.append((Condition(theta=th, T=tname), f9s[tname]))
+        pairs += _power_law_fits(sweep, th, use, per, f9s, info)
+    return pairs
+
+
 # -------------------------------------------------------------------------------- main
 def analyse(sweep: xr.Dataset | None, hstop: xr.Dataset | None = None, *,
             include_unsteady: bool = False) -> list[Pair]:
-    """Every fit of the paper, in the paper's order, as ``(condition, FitResult)`` pairs.
+    """Every fit of the paper, in the paper's order, as ``(condition, FitResult)`` pairs,
+    then those of the laws registered with their own rule (:func:`granflow.analysis.laws.
+    extra_laws`).
 
     Parameters
     ----------
@@ -465,194 +625,25 @@ def analyse(sweep: xr.Dataset | None, hstop: xr.Dataset | None = None, *,
 
     Returns
     -------
-    list of (str, FitResult)
+    list of (Condition, FitResult)
     """
     if sweep is None or sweep.sizes.get("scene", 0) == 0:
         sweep = None
-    pairs: list[Pair] = []
-    eq1 = flow_rule_fits(hstop)
-    pairs += eq1
-    nv = theta_c_fit(eq1)
-    theta_c = nv.value("theta1_deg") if nv.converged else math.nan
-
+    pairs: list[Pair] = flow_rule_fits(hstop)
+    nv = theta_c_fit(pairs)
     if sweep is None:
         msg = "no scene in the sweep"
-        pairs.append(("regime=gravity", _fail("eq2", msg)))
+        pairs.append((Condition(regime="gravity"), _fail("eq2", msg)))
         pairs += _froude_failed(msg)
         pairs.append(_gamma_c_fit(hstop, nv))
-        for k in ("phi_bulk", "xi_power", "eq9"):
-            pairs.append(("regime=vibration", _fail(k, msg)))
-        return pairs
-
-    d = float(sweep.attrs["d"])
-    vscale = velocity_scale(d)
-
-    # Eq. 2 over the gravity scenes at d/λ = 1/3
-    lam_c = float(nv.extra.get("lambda_over_d", PAPER_LAMBDA_OVER_D))
-    idx, info = _split_steady(sweep, _scenes(sweep, regime="gravity", lambda_over_d=lam_c),
-                              include_unsteady)
-    cond2 = f"regime=gravity, lambda_over_d={fmt(lam_c)}"
-    if not nv.converged:
-        pairs.append((cond2, _fail("eq2", _theta_c_why(nv), **info)))
+        pairs += [(Condition(regime="vibration"), _fail(k, msg))
+                  for k in ("phi_bulk", "xi_power", "eq9")]
     else:
-        fit = fits.fit_packing_fraction(sweep["theta"].values[idx],
-                                        sweep["phi_bulk"].values[idx], theta_c)
-        pairs.append((cond2, _with_exclusions(fit, "eq2", info, theta_c_deg=theta_c)))
-
-    # Eq. 4 per gravity scene
-    for i in _scenes(sweep, regime="gravity"):
-        m = _meta(sweep, i)
-        cond = _scene_cond(m)
-        if not m["steady"] and not include_unsteady:
-            why = f"excluded: scene not steady ({m['steady_reason']})"
-            for k in ("eq4_bagnold", "eq4_linear", "eq4_r2"):
-                pairs.append((cond, _fail(k, why, scene=m["scene"])))
-            continue
-        z, v = _profile(sweep, i, "vx")
-        v = v / vscale
-        bag = fits.fit_bagnold(z, v, m["h_over_d"])
-        lin = fits.fit_linear_profile(z, v)
-        better = fits.better_profile(bag, lin)
-        r2 = FitResult(name=_NAMES["eq4_r2"],
-                       params={"r2_bagnold": bag.r2 if bag.converged else math.nan,
-                               "r2_linear": lin.r2 if lin.converged else math.nan},
-                       stds={"r2_bagnold": math.nan, "r2_linear": math.nan},
-                       converged=bag.converged or lin.converged,
-                       message="" if (bag.converged or lin.converged) else
-                       f"both profile fits failed ({bag.message}; {lin.message})",
-                       n_points=max(bag.n_points, lin.n_points),
-                       extra={"better": better, "r2_adjusted_bagnold": bag.r2_adjusted,
-                              "r2_adjusted_linear": lin.r2_adjusted})
-        for k, f in (("eq4_bagnold", bag), ("eq4_linear", lin), ("eq4_r2", r2)):
-            pairs.append((cond, _tag(f, k, scene=m["scene"], better=better)))
-
-    # Eqs. 5 and 6, Fig. 6
-    pairs += _froude_fits(sweep, nv, include_unsteady)
-    pairs.append(_gamma_c_fit(hstop, nv))
-
-    # vibration-driven regime
-    vib_all = _scenes(sweep, regime="vibration", vibrated=True)
-    thetas = sorted({float(sweep["theta"].values[i]) for i in vib_all}) or [20.0]
-    tscale, sscale = temperature_scale(d), shear_rate_scale(d)
-    for th in thetas:
-        group = [i for i in vib_all if math.isclose(float(sweep["theta"].values[i]), th)]
-        use, info = _split_steady(sweep, group, include_unsteady)
-        cond = f"theta={fmt(th)}"
-        # Fig. 8d: bulk phi
-        phis = sweep["phi_bulk"].values[use].astype(float)
-        phis = phis[np.isfinite(phis)]
-        if phis.size >= 2:
-            fit = FitResult(name=_NAMES["phi_bulk"], params={"phi_bulk": float(phis.mean())},
-                            stds={"phi_bulk": float(phis.std(ddof=1) / math.sqrt(phis.size))},
-                            converged=True, n_points=int(phis.size),
-                            extra={"space": "linear", "n_free": 1})
-        else:
-            fit = failed(_NAMES["phi_bulk"], ["phi_bulk"], f"too few points: {phis.size} "
-                         "scene(s) with a bulk phi, need at least 2", phis.size)
-        pairs.append((cond, _with_exclusions(fit, "phi_bulk", info)))
-
-        # per scene: Eqs. 7, 10, 12
-        per: dict[int, dict[str, FitResult]] = {}
-        for i in group:
-            m = _meta(sweep, i)
-            c = _scene_cond(m)
-            if not m["steady"] and not include_unsteady:
-                why = f"excluded: scene not steady ({m['steady_reason']})"
-                for k in ("eq7", "eq7_slip"):
-                    pairs.append((c, _fail(k, why, scene=m["scene"])))
-                for tname, _ in TEMPERATURES:
-                    pairs.append((f"{c}, T={tname}", _fail("eq10", why, scene=m["scene"],
-                                                           temperature=tname)))
-                pairs.append((c, _fail("eq12", why, scene=m["scene"])))
-                continue
-            H = m["h_over_d"]
-            z, v = _profile(sweep, i, "vx")
-            f7 = fits.fit_exponential_profile(z, v / vscale, H)
-            f7s = fits.fit_exponential_profile_slip(z, v / vscale, H)
-            rng = {"z_window": [float(z.min()) if z.size else math.nan, H]}
-            f7 = dataclasses.replace(f7, extra={**f7.extra, **rng})
-            f7s = dataclasses.replace(f7s, extra={**f7s.extra, **rng})
-            f10s = {}
-            for tname, var in TEMPERATURES:
-                if var not in sweep:
-                    f10s[tname] = _fail("eq10", f"no {var} in the sweep dataset (made before "
-                                        "granflow had it: re-reduce the scenes)")
-                    continue
-                zt, T = _profile(sweep, i, var, zmin=EQ10_BED_MARGIN_D,
-                                 zmax=H - EQ10_SURFACE_MARGIN_D, strict_min=False)
-                f10 = fits.fit_temperature_decay(zt, T)
-                f10s[tname] = dataclasses.replace(f10, extra={**f10.extra, "z_window": [
-                    EQ10_BED_MARGIN_D, H - EQ10_SURFACE_MARGIN_D]})
-            vyp = sweep["vy_phase"].isel(scene=i) / vscale
-            vyp = vyp.dropna("phase", how="all")
-            zz = sweep["z_over_d"].values
-            keep = (zz > 0) & (zz <= H)
-            f12 = fits.fit_vy_envelope_clear(vyp.values[:, keep] if vyp.sizes["phase"] else
-                                             np.empty((0, keep.sum())), zz[keep])
-            per[i] = {"eq7": f7, "eq7_slip": f7s, "eq12": f12}
-            for k in ("eq7", "eq7_slip"):
-                pairs.append((c, _tag(per[i][k], k, scene=m["scene"], H_over_d=H)))
-            for tname, f10 in f10s.items():
-                pairs.append((f"{c}, T={tname}", _tag(f10, "eq10", scene=m["scene"],
-                                                      H_over_d=H, temperature=tname)))
-            pairs.append((c, _tag(f12, "eq12", scene=m["scene"], H_over_d=H)))
-
-        # Eq. 9 over the group, bulk bins, T and shear rate joined by z; both temperatures
-        f9s = {}
-        for tname, var in TEMPERATURES:
-            c9 = f"{cond}, T={tname}"
-            if var not in sweep:
-                f9 = _fail("eq9", f"no {var} in the sweep dataset (made before granflow had "
-                           "it: re-reduce the scenes)", temperature=tname)
-            else:
-                try:
-                    Ts, Ss = [], []
-                    for i in use:
-                        _, T, s = bulk_pairs(sweep, i, var)
-                        Ts.append(T / tscale)
-                        Ss.append(s / sscale)
-                    f9 = fits.fit_shear_rate_temperature(np.concatenate(Ts) if Ts else [],
-                                                         np.concatenate(Ss) if Ss else [])
-                except BinMismatchError as err:
-                    f9 = _fail("eq9", str(err))
-                f9 = _with_exclusions(f9, "eq9", info, temperature=tname,
-                                      z_window=[EQ10_BED_MARGIN_D,
-                                                f"h - {EQ10_SURFACE_MARGIN_D:g}"])
-            f9s[tname] = f9
-            pairs.append((c9, f9))
-
-        # Fig. 10: xi/d and delta/(beta d) against Gamma
-        ok = [i for i in use if i in per]
-        ns = {int(sweep["n_paper"].values[i]) for i in ok}
-        kept = [i for i in ok if int(sweep["n_paper"].values[i]) not in XI_EXCLUDED_N_PAPER] \
-            if ns - set(XI_EXCLUDED_N_PAPER) else ok
-        left = sorted({int(sweep["n_paper"].values[i]) for i in ok if i not in kept})
-        for key, k7, pname, c_xi in (("xi_power", "eq7", "xi_over_d", cond),
-                                     ("xi_power_slip", "eq7_slip", "xi_slip_over_d",
-                                      f"{cond}, eq7=slip")):
-            conv = [i for i in kept if per[i][k7].converged]
-            g = sweep["gamma"].values[conv]
-            fxi = fits.fit_xi_power_law(g, [per[i][k7].value(pname) for i in conv],
-                                        [per[i][k7].std(pname) for i in conv])
-            if key == "xi_power_slip":
-                fxi = dataclasses.replace(fxi, name=_NAMES[key])
-            pairs.append((c_xi, _with_exclusions(fxi, key, info, n_paper_left_out=left,
-                                                 n_eq7_failed=len(kept) - len(conv))))
-        for tname, f9 in f9s.items():
-            cond_d = f"theta={fmt(th)}, quantity=delta_over_beta_d, T={tname}"
-            if not f9.converged:
-                fdl = _fail("delta_power", f"β unavailable: the Eq. 9 fit failed "
-                            f"({f9.message})")
-            else:
-                beta = f9.value("beta")
-                conv12 = [i for i in kept if per[i]["eq12"].converged]
-                dl = [per[i]["eq12"].value("delta_over_d") / beta for i in conv12]
-                dle = [per[i]["eq12"].std("delta_over_d") / beta for i in conv12]
-                fdl = fits.fit_xi_power_law(sweep["gamma"].values[conv12], dl, dle)
-                fdl = dataclasses.replace(fdl, name=_NAMES["delta_power"])
-                fdl = _with_exclusions(fdl, "delta_power", info, beta=beta,
-                                       n_paper_left_out=left)
-            pairs.append((cond_d, _tag(fdl, "delta_power", temperature=tname)))
+        pairs += gravity_fits(sweep, hstop, nv, include_unsteady)
+        pairs += vibration_fits(sweep, include_unsteady)
+    for lw in laws.extra_laws():
+        pairs += [(c if isinstance(c, Condition) else Condition(paper.parse_condition(c)),
+                   _tag(f, lw.key)) for c, f in lw.analyse(sweep, hstop, list(pairs))]
     return pairs
 
 
@@ -699,71 +690,137 @@ def _jsonable(x: Any) -> Any:
     return x
 
 
-def fits_dataset(pairs: Sequence[Pair], attrs: dict[str, Any] | None = None) -> xr.Dataset:
-    """The fits as a netCDF-ready Dataset.
+#: condition items that are numeric coordinates of the fits Dataset: (item, coordinate,
+#: units, long name); NaN where a fit's condition has no such item
+NUMERIC_COORDS = (("theta", "theta", "degree", "tilt angle theta"),
+                  ("N", "n_paper", "1", "number of beads N of the paper's Table 2"),
+                  ("gamma", "gamma", "1", "relative acceleration Gamma = a omega^2 / g"),
+                  ("lambda_over_d", "lambda_over_d", "1", "bed bead diameter lambda / d"))
+#: condition items (or extras) that are text coordinates: (item, coordinate)
+TEXT_COORDS = (("regime", "regime"), ("T", "temperature"), ("hstop_eff", "hstop_eff"))
+_FROUDE = "froude_"
 
-    Dimension ``row`` (one per fitted parameter, the rows of fits.csv) with ``parameter``,
-    ``condition``, ``value``, ``std`` (NaN when the fit failed), ``n_points``,
-    ``paper_value``, ``rel_deviation``, ``status``, ``fit`` (index on ``fit``); dimension
-    ``fit`` (one per FitResult) with ``fit_name``, ``fit_key``, ``fit_condition``,
-    ``converged``, ``message``, ``fit_n_points``, ``r2``, ``extra`` (JSON, without the
-    covariance).
+
+def _items(cond: str) -> dict[str, Any]:
+    """A condition's items, keys lower-cased (a plain string is parsed)."""
+    if isinstance(cond, Condition):
+        return {k.lower(): v for k, v in cond.items_.items()}
+    return paper.parse_condition(cond)
+
+
+def fits_dataset(pairs: Sequence[Pair], attrs: dict[str, Any] | None = None,
+                 froude: xr.Dataset | None = None, theta_c_fit_index: int = -1
+                 ) -> xr.Dataset:
+    """The fits as a labelled Dataset (what ``fits.nc`` holds and ``fits.csv`` is made of).
+
+    Dimensions ``fit`` (one per FitResult, in the order of the analysis) and ``parameter``
+    (every fitted parameter; coordinates ``units`` and ``unit_meaning`` from the law
+    registry). Per (fit, parameter): ``value``, ``std`` (NaN when the fit failed or the
+    parameter is not the fit's), ``paper_value``, ``rel_deviation`` and ``order`` (the
+    parameter's place in the fit, -1 if not the fit's). Per fit: coordinates ``law`` (the
+    registry key), ``condition`` (display text), the numbers ``theta`` (degree), ``n_paper``,
+    ``gamma``, ``lambda_over_d`` (NaN where the condition has none), ``regime``,
+    ``temperature``, ``hstop_eff``, ``scene`` (text, "" where none), ``unsteady``;
+    variables ``fit_name``, ``converged``, ``status``, ``message``, ``n_points``, ``r2``,
+    ``extra`` and ``condition_items`` (JSON). Select with :func:`select_fits`.
+
+    ``froude``: the per-scene table of Eqs. 5-6 (:func:`froude_table`), stored with a
+    ``froude_`` prefix on dimension ``froude_scene`` (read back with :func:`froude_of`);
+    ``theta_c_fit_index``: which fit gives θc (attribute, -1 for none).
     """
-    rows = table_rows(pairs)
-    fit_of_row = [k for k, (_, f) in enumerate(pairs) for _ in f.params]
+    rows = [fit_rows(f, c) for c, f in pairs]
+    names: list[str] = []
+    for c, f in pairs:
+        names += [p for p in f.params if p not in names]
+    nf, npar = len(pairs), len(names)
+    col = {p: j for j, p in enumerate(names)}
+    grids = {k: np.full((nf, npar), np.nan) for k in ("value", "std", "paper_value",
+                                                      "rel_deviation")}
+    order = np.full((nf, npar), -1, dtype=np.int64)
+    for k, fit_rows_k in enumerate(rows):
+        for pos, r in enumerate(fit_rows_k):
+            j = col[str(r["parameter"])]
+            order[k, j] = pos
+            for v in grids:
+                grids[v][k, j] = np.nan if r[v] == "" else float(r[v])
+    items = [_items(c) for c, _ in pairs]
+    fitv = [f for _, f in pairs]
 
-    def col(name: str) -> np.ndarray:
-        return np.array([np.nan if r[name] == "" else float(r[name]) for r in rows], float)
+    def numeric(item: str, extra_key: str) -> np.ndarray:
+        out = []
+        for it, f in zip(items, fitv):
+            v = it.get(item.lower(), f.extra.get(extra_key))
+            out.append(float(v) if isinstance(v, (int, float)) and not isinstance(v, bool)
+                       else np.nan)
+        return np.array(out, float)
 
-    ds = xr.Dataset(
-        {
-            "parameter": ("row", np.array([r["parameter"] for r in rows], dtype=str)),
-            "condition": ("row", np.array([r["condition"] for r in rows], dtype=str)),
-            "value": ("row", col("value")),
-            "std": ("row", col("std")),
-            "n_points": ("row", np.array([int(r["n_points"]) for r in rows], dtype=np.int64)),
-            "paper_value": ("row", col("paper_value")),
-            "rel_deviation": ("row", col("rel_deviation")),
-            "status": ("row", np.array([r["status"] for r in rows], dtype=str)),
-            "fit": ("row", np.array(fit_of_row, dtype=np.int64)),
-            "fit_name": ("fit_index", np.array([f.name for _, f in pairs], dtype=str)),
-            "fit_key": ("fit_index", np.array([str(f.extra.get("key", "")) for _, f in pairs],
-                                              dtype=str)),
-            "fit_condition": ("fit_index", np.array([c for c, _ in pairs], dtype=str)),
-            "converged": ("fit_index", np.array([int(f.converged) for _, f in pairs],
-                                                dtype=np.int8)),
-            "message": ("fit_index", np.array([f.message for _, f in pairs], dtype=str)),
-            "fit_n_points": ("fit_index", np.array([f.n_points for _, f in pairs],
-                                                   dtype=np.int64)),
-            "r2": ("fit_index", np.array([f.r2 if f.converged else np.nan
-                                          for _, f in pairs], float)),
-            "extra": ("fit_index", np.array([json.dumps(_jsonable(f.extra), sort_keys=True)
-                                             for _, f in pairs], dtype=str)),
-        })
-    meta = {"parameter": "fitted parameter (granflow.analysis.fits name)",
-            "condition": "conditions of the fit (paper_values.lookup syntax)",
-            "value": "fitted value (NaN when the fit failed)",
-            "std": "one-sigma uncertainty from the covariance",
-            "n_points": "data points used", "paper_value": "value the paper reports",
-            "rel_deviation": "(value - paper_value) / paper_value",
-            "status": "ok or failed: <reason>", "fit": "index of the fit (fit_index)",
-            "fit_name": "law fitted", "fit_key": "analysis key (granflow.analysis.sweep_fits.KEYS)",
-            "fit_condition": "conditions of the fit", "converged": "1 if converged",
-            "message": "reason of a failure", "fit_n_points": "data points used",
-            "r2": "coefficient of determination in the fit's space",
-            "extra": "law-specific information, JSON"}
-    numeric = {"value", "std", "paper_value", "rel_deviation", "r2"}
-    for k, ln in meta.items():
-        ds[k].attrs.update(long_name=ln)
-        if k in ("rel_deviation", "r2", "n_points", "fit_n_points"):
-            ds[k].attrs["units"] = "1"
-    units = [parameter_units(str(p)) for p in ds["parameter"].values]
-    ds["units"] = ("row", np.array([u for u, _ in units], dtype=str),
-                   {"long_name": "UDUNITS units of value, std and paper_value on this row"})
-    ds["unit_meaning"] = ("row", np.array([m for _, m in units], dtype=str),
-                          {"long_name": "what a dimensionless value is measured in"})
-    for k in numeric - {"rel_deviation", "r2"}:
-        ds[k].attrs["comment"] = "units per row: variable units (degree, or 1 as unit_meaning says)"
+    def text(item: str, extra_key: str) -> np.ndarray:
+        return np.array([str(it.get(item.lower(), f.extra.get(extra_key, "")) or "")
+                         for it, f in zip(items, fitv)], dtype=str)
+
+    coords: dict[str, Any] = {
+        "parameter": ("parameter", np.array(names, dtype=str),
+                      {"long_name": "fitted parameter (granflow.analysis.laws.PARAMETERS)"}),
+        "units": ("parameter", np.array([parameter_units(p)[0] for p in names], dtype=str),
+                  {"long_name": "UDUNITS units of value, std and paper_value of this "
+                                "parameter"}),
+        "unit_meaning": ("parameter", np.array([parameter_units(p)[1] for p in names],
+                                               dtype=str),
+                         {"long_name": "what a dimensionless value is measured in"}),
+        "law": ("fit", np.array([str(f.extra.get("key", "")) for f in fitv], dtype=str),
+                {"long_name": "law fitted (granflow.analysis.laws key)"}),
+        "condition": ("fit", np.array([str(c) for c, _ in pairs], dtype=str),
+                      {"long_name": "conditions of the fit (display text)"}),
+        "scene": ("fit", np.array([str(f.extra.get("scene", "")) for f in fitv], dtype=str),
+                  {"long_name": "scene of a per-scene fit ('' for a fit over scenes)"}),
+        "unsteady": ("fit", np.array([int(bool(it.get("unsteady", False))) for it in items],
+                                     dtype=np.int8),
+                     {"long_name": "1 if the fit's scene was not steady", "units": "1"}),
+    }
+    for item, name, units, ln in NUMERIC_COORDS:
+        coords[name] = ("fit", numeric(item, name), {"units": units, "long_name": ln})
+    for item, name in TEXT_COORDS:
+        coords[name] = ("fit", text(item, name), {"long_name": f"condition item {item}"})
+    per = "units per parameter: the parameter's units coordinate (degree, or 1 as " \
+          "unit_meaning says)"
+    data = {
+        "value": (("fit", "parameter"), grids["value"],
+                  {"long_name": "fitted value (NaN when the fit failed)", "comment": per}),
+        "std": (("fit", "parameter"), grids["std"],
+                {"long_name": "one-sigma uncertainty from the covariance", "comment": per}),
+        "paper_value": (("fit", "parameter"), grids["paper_value"],
+                        {"long_name": "value the paper reports (granflow.core.paper_values)",
+                         "comment": per}),
+        "rel_deviation": (("fit", "parameter"), grids["rel_deviation"],
+                          {"long_name": "(value - paper_value) / paper_value", "units": "1"}),
+        "order": (("fit", "parameter"), order,
+                  {"long_name": "place of the parameter in the fit's rows of fits.csv, -1 if "
+                                "not the fit's"}),
+        "fit_name": ("fit", np.array([f.name for f in fitv], dtype=str),
+                     {"long_name": "name of the fit"}),
+        "converged": ("fit", np.array([int(f.converged) for f in fitv], dtype=np.int8),
+                      {"long_name": "1 if converged", "units": "1"}),
+        "status": ("fit", np.array(["ok" if f.converged else
+                                    f"failed: {f.message or 'no reason given'}"
+                                    for f in fitv], dtype=str),
+                   {"long_name": "ok or failed: <reason>"}),
+        "message": ("fit", np.array([f.message for f in fitv], dtype=str),
+                    {"long_name": "reason of a failure"}),
+        "n_points": ("fit", np.array([int(f.n_points) for f in fitv], dtype=np.int64),
+                     {"long_name": "data points used", "units": "1"}),
+        "r2": ("fit", np.array([f.r2 if f.converged else np.nan for f in fitv], float),
+               {"long_name": "coefficient of determination in the fit's space", "units": "1"}),
+        "extra": ("fit", np.array([json.dumps(_jsonable(f.extra), sort_keys=True)
+                                   for f in fitv], dtype=str),
+                  {"long_name": "law-specific information, JSON"}),
+        "condition_items": ("fit", np.array([json.dumps(_jsonable(
+            dict(c.items_) if isinstance(c, Condition) else _items(c))) for c, _ in pairs],
+            dtype=str), {"long_name": "items of the condition, JSON (numbers as numbers)"}),
+    }
+    ds = xr.Dataset(data, coords=coords)
+    if froude is not None:
+        ft = froude.rename({v: _FROUDE + v for v in list(froude.variables)})
+        ds = ds.merge(ft)
     extra = dict(attrs or {})
     versions = set()
     try:  # the LIGGGHTS version(s) of the scenes behind the fits
@@ -773,68 +830,134 @@ def fits_dataset(pairs: Sequence[Pair], attrs: dict[str, Any] | None = None) -> 
         pass
     ds.attrs.update({"title": "granflow fits of the paper's laws",
                      "granflow_version": __version__,
-                     "liggghts_version": "; ".join(sorted(versions - {""})), **extra})
+                     "liggghts_version": "; ".join(sorted(versions - {""})),
+                     "theta_c_fit": int(theta_c_fit_index), **extra})
     return ds
 
 
-def parameter_units(name: str) -> tuple[str, str]:
-    """UDUNITS units of a fitted parameter, from its name, and what a "1" means.
-
-    ``*_deg`` are angles in degrees; ``*_over_d`` lengths in bead diameters;
-    ``*_over_sqrt_gd`` velocities in sqrt(g d); ``*_over_Tmax`` temperatures relative to
-    the largest; the rest (exponents, slopes, Gamma_c, L, c3D, beta_tilde, kappa) pure
-    numbers.
-    """
-    special = {"kappa": "inverse length in 1/d (Eq. 12, exp(-kappa z/d))",
-               "gamma_vy": "velocity in units of sqrt(g d) (Eq. 12)",
-               "L": "length in bead diameters d (Eq. 1)",
-               "Gamma_c": "relative acceleration a omega^2 / g"}
-    if name in special:
-        return "1", special[name]
-    if name.endswith("_deg"):
-        return "degree", "angle"
-    for tail, meaning in (("_over_sqrt_gd", "velocity in units of sqrt(g d)"),
-                          ("_over_Tmax", "temperature relative to its largest value"),
-                          ("_over_beta_d", "length in units of beta d"),
-                          ("_over_d", "length in bead diameters d")):
-        if name.endswith(tail):
-            return "1", meaning
-    return "1", "dimensionless number"
+def analysis_dataset(sweep: xr.Dataset | None, hstop: xr.Dataset | None = None, *,
+                     include_unsteady: bool = False, attrs: dict[str, Any] | None = None
+                     ) -> xr.Dataset:
+    """:func:`analyse`, as the labelled Dataset of :func:`fits_dataset`, with what the
+    figures draw beside the fits: the Eqs. 5-6 table (:func:`froude_table`) and which fit
+    gives θc."""
+    pairs = analyse(sweep, hstop, include_unsteady=include_unsteady)
+    eq1 = [p for p in pairs if p[1].extra.get("key") == "eq1"]
+    nv = theta_c_fit(eq1)
+    index = next((k for k, (_, f) in enumerate(pairs) if f is nv), -1)
+    ft = None
+    if (nv.converged and sweep is not None and sweep.sizes.get("scene", 0)
+            and _scenes(sweep, regime="gravity")):
+        ft = froude_table(sweep, nv)
+    return fits_dataset(pairs, attrs, froude=ft, theta_c_fit_index=index)
 
 
-def write_fits(pairs: Sequence[Pair], csv_path: str, nc_path: str,
+def froude_of(ds: xr.Dataset) -> xr.Dataset | None:
+    """The Eqs. 5-6 table stored in a fits Dataset (names as :func:`froude_table`), or None."""
+    dim = _FROUDE + "scene"
+    if dim not in ds.dims:
+        return None
+    names = [v for v in ds.variables if dim in ds[v].dims]
+    return ds[names].rename({v: v[len(_FROUDE):] for v in names})
+
+
+def theta_c_of(ds: xr.Dataset) -> FitResult | None:
+    """The fit that gives θc, from a fits Dataset (None if the analysis had none)."""
+    k = int(ds.attrs.get("theta_c_fit", -1))
+    return fit_at(ds, k) if 0 <= k < ds.sizes["fit"] else None
+
+
+def fit_at(ds: xr.Dataset, k: int) -> FitResult:
+    """The FitResult of fit ``k`` of a fits Dataset (covariances are not stored)."""
+    order = ds["order"].values[k]
+    names = [str(ds["parameter"].values[j]) for j in np.argsort(order) if order[j] >= 0]
+    j = {str(p): i for i, p in enumerate(ds["parameter"].values)}
+    converged = bool(ds["converged"].values[k])
+    params = {p: float(ds["value"].values[k, j[p]]) if converged else math.nan for p in names}
+    stds = {p: float(ds["std"].values[k, j[p]]) if converged else math.nan for p in names}
+    extra = json.loads(str(ds["extra"].values[k]))
+    extra = {key: (math.nan if v is None else v) for key, v in extra.items()}
+    return FitResult(name=str(ds["fit_name"].values[k]), params=params, stds=stds,
+                     converged=converged, message=str(ds["message"].values[k]),
+                     n_points=int(ds["n_points"].values[k]), r2=float(ds["r2"].values[k]),
+                     extra=extra)
+
+
+def _condition_at(ds: xr.Dataset, k: int) -> Condition:
+    items = json.loads(str(ds["condition_items"].values[k]))
+    cond = Condition(items)
+    return cond if str(cond) == str(ds["condition"].values[k]) else \
+        _TextCondition(str(ds["condition"].values[k]), items)
+
+
+class _TextCondition(Condition):
+    """A condition whose display text was given (not made from its items)."""
+
+    def __new__(cls, text: str, items: dict[str, Any]) -> "_TextCondition":
+        self = str.__new__(cls, text)
+        self.items_ = dict(items)
+        return self
+
+
+def fit_pairs(ds: xr.Dataset) -> list[Pair]:
+    """The ``(condition, FitResult)`` pairs of a fits Dataset (covariances dropped)."""
+    return [(_condition_at(ds, k), fit_at(ds, k)) for k in range(ds.sizes["fit"])]
+
+
+def select_fits(ds: xr.Dataset, law: str, **match: Any) -> xr.Dataset:
+    """The fits of ``law`` whose coordinates (``scene``, ``gamma``, ``temperature`` ...; a
+    number compared as a number) or, for other keys, extras equal ``match``."""
+    mask = ds["law"].values == law
+    for key, want in match.items():
+        if key in ds.coords and ds[key].dims == ("fit",):
+            have = ds[key].values
+            if isinstance(want, (int, float)) and not isinstance(want, bool):
+                mask &= np.isclose(have.astype(float), float(want), rtol=1e-9, atol=1e-12)
+            else:
+                mask &= have.astype(str) == str(want)
+        else:
+            mask &= np.array([_same(json.loads(str(e)).get(key), want)
+                              for e in ds["extra"].values], dtype=bool)
+    return ds.isel(fit=np.flatnonzero(mask))
+
+
+def table_rows_of(ds: xr.Dataset) -> list[dict[str, object]]:
+    """The rows of ``fits.csv`` (:data:`granflow.analysis.fit_table.COLUMNS`) from a fits
+    Dataset: per fit, its parameters in order; empty cells where a value is NaN."""
+    def cell(x: float) -> float | str:
+        return float(x) if math.isfinite(x) else ""
+
+    rows = []
+    pnames = [str(p) for p in ds["parameter"].values]
+    for k in range(ds.sizes["fit"]):
+        order = ds["order"].values[k]
+        for j in [j for j in np.argsort(order, kind="stable") if order[j] >= 0]:
+            rows.append({"parameter": pnames[j], "condition": str(ds["condition"].values[k]),
+                         "value": cell(ds["value"].values[k, j]),
+                         "std": cell(ds["std"].values[k, j]),
+                         "n_points": int(ds["n_points"].values[k]),
+                         "paper_value": cell(ds["paper_value"].values[k, j]),
+                         "rel_deviation": cell(ds["rel_deviation"].values[k, j]),
+                         "status": str(ds["status"].values[k])})
+    return rows
+
+
+def write_fits(fits_or_pairs: xr.Dataset | Sequence[Pair], csv_path: str, nc_path: str,
                attrs: dict[str, Any] | None = None) -> None:
-    """``fits.csv`` (via :func:`granflow.analysis.fit_table.write_fits_table`) and ``fits.nc``."""
+    """``fits.csv`` (:func:`table_rows_of`) and ``fits.nc``, both from the fits Dataset
+    (made by :func:`fits_dataset` when given pairs)."""
+    ds = fits_or_pairs if isinstance(fits_or_pairs, xr.Dataset) else \
+        fits_dataset(fits_or_pairs, attrs)
+    if attrs and isinstance(fits_or_pairs, xr.Dataset):
+        ds = ds.assign_attrs(**attrs)
+    write_fits_csv(table_rows_of(ds), csv_path)
+    write_dataset(ds, nc_path)
 
-    write_fits_table(pairs, csv_path)
-    write_dataset(fits_dataset(pairs, attrs), nc_path)
 
-
-def load_fits(path: str) -> list[Pair]:
-    """Read ``fits.nc`` back into ``(condition, FitResult)`` pairs (covariances dropped)."""
+def load_fits(path: str) -> xr.Dataset:
+    """Read ``fits.nc`` back (loaded): the Dataset of :func:`fits_dataset`."""
     with xr.open_dataset(path) as ds:
-        ds = ds.load()
-    out: list[Pair] = []
-    fit_idx = ds["fit"].values
-    for k in range(ds.sizes["fit_index"]):
-        rows = np.where(fit_idx == k)[0]
-        params = {str(ds["parameter"].values[r]): float(ds["value"].values[r]) for r in rows}
-        stds = {str(ds["parameter"].values[r]): float(ds["std"].values[r]) for r in rows}
-        extra = json.loads(str(ds["extra"].values[k]))
-        extra = {key: (math.nan if v is None else v) for key, v in extra.items()}
-        out.append((str(ds["fit_condition"].values[k]),
-                    FitResult(name=str(ds["fit_name"].values[k]), params=params, stds=stds,
-                              converged=bool(ds["converged"].values[k]),
-                              message=str(ds["message"].values[k]),
-                              n_points=int(ds["fit_n_points"].values[k]),
-                              r2=float(ds["r2"].values[k]), extra=extra)))
-    return out
-
-
-def paper_value(parameter: str, condition: str) -> float:
-    """The paper's value for a fitted parameter under ``condition`` (NaN when none)."""
-    pv = lookup(parameter, condition)
-    return pv.value if pv is not None else math.nan
+        return ds.load()
 
 
 def open_hstop(paths) -> xr.Dataset | None:

@@ -5,9 +5,11 @@ was obtained under, the value, and where in the paper it is stated. Only values 
 states are here (no derived ones such as δ/d = 1/κ). Values the paper gives as approximate
 ("≈", "≃", "about", "guide for the eyes") say so in ``note``.
 
-Conditions are strings of ``key=value`` items separated by commas (keys are case-insensitive,
-numeric values are compared as numbers); a bare word is a flag (``experiment``). An empty
-condition applies to every run of the paper's DEM simulations. See :func:`lookup`.
+Conditions are ``key=value`` items (keys are case-insensitive, numeric values are compared
+as numbers); a bare word is a flag (``experiment``). The paper's are typed as strings,
+``"theta=20, N=62500"``; a fit's condition is a :class:`Condition`, which carries its items
+as numbers and is a string only for display. An empty condition applies to every run of the
+paper's DEM simulations. See :func:`lookup`.
 """
 
 from __future__ import annotations
@@ -15,6 +17,47 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
+from typing import Any, Mapping
+
+
+def _text(value: Any) -> str:
+    if isinstance(value, bool):
+        return ""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return f"{float(value) + 0.0:.6g}" if isinstance(value, float) else str(int(value))
+    return str(value)
+
+
+class Condition(str):
+    """The conditions of a fit: ordered items ``{key: number, text or True (a flag)}``.
+
+    It is the display string ``"theta=20, N=62500, gamma=2.13"`` (numbers written with six
+    significant digits, flags as bare words), and carries the items themselves in
+    :attr:`items_` so that nothing parses the string back.
+    """
+
+    items_: dict[str, Any]
+
+    def __new__(cls, items: Mapping[str, Any] | None = None, **more: Any) -> "Condition":
+        its = {**(items or {}), **more}
+        its = {k: (v.item() if hasattr(v, "item") else v) for k, v in its.items()
+               if v is not None and v is not False}
+        text = ", ".join(k if v is True else f"{k}={_text(v)}" for k, v in its.items())
+        self = super().__new__(cls, text)
+        self.items_ = its
+        return self
+
+    def __reduce__(self):  # pickles (multiprocessing) keep the items
+        return (Condition, (self.items_,))
+
+    def get(self, key: str, default: Any = None) -> Any:
+        """The item ``key`` (case-insensitive)."""
+        low = {k.lower(): v for k, v in self.items_.items()}
+        return low.get(key.lower(), default)
+
+    def with_items(self, **more: Any) -> "Condition":
+        """A copy with ``more`` items appended (or replaced)."""
+        return Condition({**self.items_, **more})
 
 
 @dataclass(frozen=True)
@@ -94,7 +137,14 @@ ALIASES: dict[str, str] = {"beta_tilde_direct": "beta_tilde"}
 
 
 def parse_condition(condition: str) -> dict[str, object]:
-    """``"theta=20, N=62500"`` -> ``{"theta": 20.0, "n": 62500.0}``; bare words are flags."""
+    """``"theta=20, N=62500"`` -> ``{"theta": 20.0, "n": 62500.0}``; bare words are flags.
+
+    A :class:`Condition` gives its own items (keys lower-cased, numbers as floats, text
+    lower-cased) without parsing its text.
+    """
+    if isinstance(condition, Condition):
+        return {k.lower(): (True if v is True else float(v) if isinstance(v, (int, float))
+                            else str(v).strip().lower()) for k, v in condition.items_.items()}
     items: dict[str, object] = {}
     for token in re.split(r"[,;\s]+", condition.strip()):
         if not token:

@@ -6,8 +6,16 @@ One function per figure, ``fig03`` ... ``fig13``, each with the signature
 group (gravity- or vibration-driven regime, the report categories).
 
 * ``sweep``: :mod:`granflow.reduce.collect` dataset or None; ``hstop``: the h_stop dataset or None;
-  ``fits``: the ``(condition, FitResult)`` pairs of :func:`granflow.analysis.sweep_fits.analyse` (or
-  :func:`granflow.analysis.sweep_fits.load_fits`).
+  ``fits``: the fits Dataset of :func:`granflow.analysis.sweep_fits.analysis_dataset` (or
+  :func:`granflow.analysis.sweep_fits.load_fits`); figures select from it (law, scene,
+  Γ, temperature ... coordinates) and read what the analysis stored beside the fits (the
+  Eqs. 5-6 table, the θc fit) instead of recomputing it. Plain ``(condition, FitResult)``
+  pairs are turned into that Dataset (without the stored tables).
+* Legends of the fits are the law registry's (:meth:`granflow.analysis.laws.Law.legend`);
+  a registered law that none of the paper's figures draws gets a figure of its own
+  (:func:`law_figure`, named by its ``figure``).
+* The paper's numbers (φ_max, Eq. 9's 1.33 (T/gd)^(2/3), the N, Γ and θ its panels show)
+  come from :mod:`granflow.core.paper_values`.
 * Axes as in the paper (z/d, v/√(gd), σ/(ρgd), T/(gd), γ̇√(d/g), h_stop/d against tan θ ...),
   3.5 in wide (one journal column), 7-8 pt fonts.
 * A fitted curve is drawn only where its fit converged; a failed fit writes "fit failed" and
@@ -21,6 +29,7 @@ from __future__ import annotations
 
 import math
 import os
+from fractions import Fraction
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
@@ -31,13 +40,16 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from granflow.analysis import fits as fitlaws  # noqa: E402
+from granflow.analysis import laws  # noqa: E402
 from granflow.analysis.fits import FitResult  # noqa: E402
-from granflow.analysis.sweep_fits import (
-    froude_table,
-    select,  # noqa: E402
-    theta_c_fit,
+from granflow.analysis.sweep_fits import (  # noqa: E402
+    fit_at,
+    fits_dataset,
+    froude_of,
+    select_fits,
+    theta_c_of,
 )
+from granflow.core import paper_values as paper  # noqa: E402
 from granflow.reduce.scaling import (  # noqa: E402
     shear_rate_scale,
     stress_scale,
@@ -58,6 +70,7 @@ RC = {"font.size": 7, "axes.labelsize": 8, "axes.titlesize": 8, "legend.fontsize
       }
 FORMATS = ("png", "pdf")
 Pairs = Sequence[tuple[str, FitResult]]
+Fits = xr.Dataset
 
 
 # ------------------------------------------------------------------------------ helpers
@@ -217,9 +230,21 @@ def _save(fig: plt.Figure, outdir: str | os.PathLike, name: str,
     return paths
 
 
-def _one(fits: Pairs, key: str, **match: Any) -> FitResult | None:
-    got = select(fits or [], key, **match)
-    return got[0][1] if got else None
+def _fraction(x: float) -> str:
+    """2/3 for 0.6667 (a paper exponent as the paper writes it)."""
+    f = Fraction(x).limit_denominator(12)
+    return f"{f.numerator}/{f.denominator}" if f.denominator != 1 else f"{f.numerator}"
+
+
+def _as_dataset(fits: Fits | Pairs | None) -> Fits:
+    """The fits Dataset (pairs are turned into one, without the stored tables)."""
+    return fits if isinstance(fits, xr.Dataset) else fits_dataset(list(fits or []))
+
+
+def _one(fits: Fits, key: str, **match: Any) -> FitResult | None:
+    """The first fit of law ``key`` matching ``match`` (coordinates or extras), or None."""
+    got = select_fits(fits, key, **match)
+    return fit_at(got, 0) if got.sizes["fit"] else None
 
 
 def _d(sweep: xr.Dataset) -> float:
@@ -306,23 +331,24 @@ def fig03(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
         lam = hstop["lambda_over_d"].values.astype(float)
         theta = hstop["theta"].values.astype(float)
         h = hstop["h_stop_over_d"].values.astype(float)
-        wanted = [g for g in (0.0, 0.21) if np.any(np.isclose(gam, g))]
-        others = sorted({round(g, 6) for g in gam} - {0.0, 0.21})
+        wanted = [g for g in paper.FIG3_GAMMAS if np.any(np.isclose(gam, g))]
+        others = sorted({round(g, 6) for g in gam} - set(paper.FIG3_GAMMAS))
         groups = wanted if wanted else others[:2]
         for k, g in enumerate(groups):
-            sel = np.isclose(gam, g) & np.isclose(lam, 3.0)
+            sel = np.isclose(gam, g) & np.isclose(lam, paper.LAMBDA_OVER_D)
             if not sel.any():
                 sel = np.isclose(gam, g)
             c, m = f"C{k}", "os"[k % 2]
             x = np.tan(np.radians(theta[sel]))
             _plot_hstop(ax, x, h[sel], kinds[sel], c, m, f"Γ = {g:g}")
-            fit = _one(fits, "eq1", gamma=g, lambda_over_d=3.0) or _one(fits, "eq1", gamma=g)
+            fit = _one(fits, "eq1", gamma=g, lambda_over_d=paper.LAMBDA_OVER_D) or \
+                _one(fits, "eq1", gamma=g)
             if fit is not None and fit.converged:
                 t1, t2, L = (fit.value(p) for p in ("theta1_deg", "theta2_deg", "L"))
                 tt = np.linspace(t1 + 0.05, max(theta[sel].max(), t1 + 0.1) + 1.0, 200)
-                ax.plot(np.tan(np.radians(tt)), fitlaws.flow_rule_hstop(tt, t1, t2, L), "--",
-                        color=c, lw=0.9, label=f"Eq. 1, Γ = {g:g}: θ1 = {t1:.2f}°,\n"
-                        f"θ2 = {t2:.2f}°, L = {L:.2f}")
+                ax.plot(np.tan(np.radians(tt)), laws.flow_rule_hstop(tt, t1, t2, L), "--",
+                        color=c, lw=0.9, label=laws.law("eq1").legend(
+                            fit, tag=f"Γ = {g:g}", std=False).replace(", θ2", ",\nθ2"))
                 v = kinds[sel] == "value"
                 ins.plot(theta[sel][v] / t1, h[sel][v], m, color=c, ms=2.5)
             else:
@@ -376,20 +402,21 @@ def fig04(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
     each N (lines Γ = 0, markers Γ = 0.21); (d) bulk φ against θ with the Eq. 2 fit."""
     fig, axes = _figure(2, 2, height=4.6)
     (a, b), (c, dd) = axes
-    grav = _idx(sweep, "gravity", lambda_over_d=3.0)
+    grav = _idx(sweep, "gravity", lambda_over_d=paper.LAMBDA_OVER_D)
     nv = [i for i in grav if float(sweep["gamma"].values[i]) == 0.0] or grav
     sel = []
     for th in sorted({float(sweep["theta"].values[i]) for i in nv}):
         sel += _largest_n(sweep, [i for i in nv if float(sweep["theta"].values[i]) == th])[:1]
     _stress_panels((a, b), sweep, sel, ("theta", "N"),
                    sorted({float(sweep["theta"].values[i]) for i in sel}))
-    note_a = ("(a), (b): the paper shows N = 112500; the largest N run at each θ is shown"
-              if sel and any(int(sweep["n_paper"].values[i]) != 112500 for i in sel) else None)
+    note_a = (f"(a), (b): the paper shows N = {paper.FIG4_N}; the largest N run at each θ is "
+              "shown" if sel and any(int(sweep["n_paper"].values[i]) != paper.FIG4_N
+                                     for i in sel) else None)
     # (c)
     c.set_xlabel(r"$\phi$")
     c.set_ylabel(r"$z/d$")
-    at28 = [i for i in grav if float(sweep["theta"].values[i]) == 28.0]
-    at28 = [i for i in at28 if float(sweep["gamma"].values[i]) in (0.0, 0.21)]
+    at28 = [i for i in grav if float(sweep["theta"].values[i]) == paper.FIG4C_THETA]
+    at28 = [i for i in at28 if float(sweep["gamma"].values[i]) in paper.FIG4C_GAMMAS]
     if not at28:
         _nodata(c)
     ns = sorted({int(sweep["n_paper"].values[i]) for i in at28})
@@ -420,8 +447,8 @@ def fig04(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
         tc = float(f2.extra.get("theta_c_deg", math.nan))
         th = np.linspace(min(tc, *(float(sweep["theta"].values[i]) for i in pts))
                          if pts else tc, 30.0, 50)
-        dd.plot(th, fitlaws.PHI_MAX - f2.value("c3D") * (th - tc), "-", color="k", lw=0.8,
-                label=f"Eq. 2: c3D = {f2.value('c3D'):.4f} ± {f2.std('c3D'):.4f}")
+        dd.plot(th, paper.PHI_MAX - f2.value("c3D") * (th - tc), "-", color="k", lw=0.8,
+                label=laws.law("eq2").legend(f2))
     else:
         _failed_note(dd, "Eq. 2", f2)
     for ax, t in zip((a, b, c, dd), "abcd"):
@@ -466,7 +493,8 @@ def fig08(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
         dd.plot([], [], **_point_style(True, f"C{k}", MARKERS[k]), label=f"N={n}")
     if pts and not all(_steady(sweep, i) for i in pts):
         dd.plot([], [], **_point_style(False, "0.4"), label="not steady")
-    dd.axhline(fitlaws.PHI_MAX, ls="--", color="k", lw=0.7, label=r"$\phi_{max}$ = 0.595")
+    dd.axhline(paper.PHI_MAX, ls="--", color="k", lw=0.7,
+               label=rf"$\phi_{{max}}$ = {paper.PHI_MAX:g}")
     fb = _one(fits, "phi_bulk")
     if fb is not None and not fb.converged:
         _failed_note(dd, "<φ>", fb, y=0.15)
@@ -504,7 +532,7 @@ def _velocity_panel(ax, sweep, idx, fits, key_fit: str) -> None:
                 ax.plot(lin.value("b_linear") * zz + lin.value("v0_linear"), zz, ":",
                         color=st["color"])
             elif bag is not None and bag.converged:
-                ax.plot(fitlaws.bagnold_profile(zz, bag.value("a_bagnold"), h), zz,
+                ax.plot(laws.bagnold_profile(zz, bag.value("a_bagnold"), h), zz,
                         st["linestyle"], color=st["color"])
             else:
                 _failed_note(ax, "Eq. 4" + f" ({_label(sweep, i)})", bag, y=y)
@@ -512,8 +540,8 @@ def _velocity_panel(ax, sweep, idx, fits, key_fit: str) -> None:
         else:
             f7 = _one(fits, "eq7", scene=name)
             if f7 is not None and f7.converged:
-                ax.plot(fitlaws.exponential_profile(zz, f7.value("vs_over_sqrt_gd"),
-                                                    f7.value("xi_over_d"), h), zz,
+                ax.plot(laws.exponential_profile(zz, f7.value("vs_over_sqrt_gd"),
+                                                 f7.value("xi_over_d"), h), zz,
                         st["linestyle"], color=st["color"])
             elif float(sweep["gamma"].values[i]) > 0:
                 _failed_note(ax, "Eq. 7" + f" ({_label(sweep, i, ('N', 'gamma'))})", f7, y=y)
@@ -561,7 +589,7 @@ def fig05(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
     curves; (b) σxz/(ρgd)(z) and (c) flow curves σ–γ̇ at Γ = 0 with the σ ∝ γ̇² guide."""
     fig, axes = _figure(3, 1, height=6.6)
     a, b, c = axes[:, 0]
-    grav = _idx(sweep, "gravity", lambda_over_d=3.0)
+    grav = _idx(sweep, "gravity", lambda_over_d=paper.LAMBDA_OVER_D)
     _velocity_panel(a, sweep, grav, fits, "eq4")
     _legend_below(a, ncol=2)
     if grav:
@@ -604,7 +632,7 @@ def fig06(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
         _nodata(ax)
     else:
         sel = np.isclose(hstop["theta"].values.astype(float), float(theta)) & \
-            np.isclose(hstop["lambda_over_d"].values.astype(float), 3.0)
+            np.isclose(hstop["lambda_over_d"].values.astype(float), paper.LAMBDA_OVER_D)
         kinds = _hstop_kinds(hstop)[sel]
         g = hstop["gamma"].values.astype(float)[sel]
         h = hstop["h_stop_over_d"].values.astype(float)[sel]
@@ -615,7 +643,7 @@ def fig06(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
         if ok:
             x = np.linspace(0, 1, 20)
             ax.plot(x, f.value("h0_over_d") * (1 - x), "--", color="k", lw=0.8,
-                    label=f"Γc = {gc:.3f} ± {f.std('Gamma_c'):.3f}")
+                    label=laws.law("gamma_c").legend(f, parameters=["Gamma_c"]))
         ax.set_ylim(bottom=0)
         _legend(ax, loc="upper right")
     if not ok:
@@ -641,16 +669,19 @@ def fig07(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
     ins.set_xlabel(r"$h/h_{stop}^{eff}$", fontsize=5, labelpad=1)
     ins.set_ylabel(r"$v/v_s$", fontsize=5, labelpad=1)
     ins.tick_params(labelsize=5)
-    nv = theta_c_fit([p for p in (fits or []) if p[1].extra.get("key") == "eq1"])
+    nv = theta_c_of(fits)
+    ft = froude_of(fits)
     grav = _idx(sweep, "gravity")
     if not grav:
         _nodata(ax)
         _nodata(ins, "no data")
-    elif not nv.converged:
+    elif nv is None or not nv.converged:
         _nodata(ax, "h_stop^eff unavailable:\nΓ = 0 flow-rule fit failed")
         _nodata(ins, "no data")
+    elif ft is None:
+        _nodata(ax, "no Eqs. 5-6 table stored with the fits")
+        _nodata(ins, "no data")
     else:
-        ft = froude_table(sweep, nv)
         x = ft["h_over_h_stop_nv"].values
         ys, r = ft["surface_froude"].values, ft["v_over_vs"].values
         st = ft["steady"].values.astype(bool)
@@ -671,7 +702,7 @@ def fig07(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
         if fs is not None and fs.converged and np.isfinite(x).any():
             xx = np.linspace(1, max(np.nanmax(x), 1.5), 20)
             ax.plot(xx, fs.value("c_surface") * (xx - 1), "--", color="k", lw=0.8,
-                    label=f"Eq. 6: {fs.value('c_surface'):.3f} (h/h_stop_NV − 1)")
+                    label=laws.law("eq6_surface").legend(fs))
         else:
             _failed_note(ax, "Eq. 6", fs, y=0.5)
         for tok, lab in (("nv", "h_stop_NV"), ("nv_x_d_over_lambda", "h_stop_NV d/λ")):
@@ -730,8 +761,7 @@ def fig10(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
             fp = _one(fits, key, **({"temperature": "total"} if key == "delta_power" else {}))
             if fp is not None and fp.converged:
                 ax.plot(g, fp.value("xi_prefactor") * g ** fp.value("xi_exponent"), "-",
-                        color=col, lw=0.7, label=f"fit: exponent {fp.value('xi_exponent'):.2f}"
-                        f" ± {fp.std('xi_exponent'):.2f}")
+                        color=col, lw=0.7, label=laws.law(key).legend(fp))
             else:
                 _failed_note(ax, "ξ/d power law" if key == "xi_power" else "δ/(βd) power law",
                              fp, y=0.12 if key == "xi_power" else 0.06)
@@ -778,16 +808,14 @@ def fig11(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
     if xs:
         _log(ax)
         x = np.geomspace(min(xs), max(xs), 30)
-        ax.plot(x, 1.33 * x ** (2 / 3), ":", color="0.4", lw=0.8,
-                label=r"paper: $1.33\,(T/gd)^{2/3}$")
+        ax.plot(x, paper.EQ9_ALPHA * x ** paper.EQ9_BETA, ":", color="0.4", lw=0.8,
+                label=rf"paper: ${paper.EQ9_ALPHA:g}\,(T/gd)^{{{_fraction(paper.EQ9_BETA)}}}$")
         for tname, ls, y in (("total", "--", 0.6), ("incoherent", "-.", 0.52)):
             f9 = _one(fits, "eq9", temperature=tname)
             tag = "T" if tname == "total" else "T_inc (+)"
             if f9 is not None and f9.converged:
                 ax.plot(x, f9.value("alpha") * x ** f9.value("beta"), ls, color="k", lw=0.9,
-                        label=f"Eq. 9, {tag}: α = {f9.value('alpha'):.2f} ± "
-                        f"{f9.std('alpha'):.2f}, β = {f9.value('beta'):.3f} ± "
-                        f"{f9.std('beta'):.3f}")
+                        label=laws.law("eq9").legend(f9, tag=tag))
             else:
                 _failed_note(ax, "Eq. 9" if tname == "total" else "Eq. 9 (T_inc)", f9, y=y)
         _legend(ax, loc="upper left")
@@ -861,8 +889,8 @@ def fig13(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
         _nodata(a)
         _nodata(b)
         return _save(fig, outdir, "fig13", formats)
-    i = min(vib, key=lambda j: (abs(math.log(int(sweep["n_paper"].values[j]) / 62500)),
-                                abs(float(sweep["gamma"].values[j]) - 2.13)))
+    i = min(vib, key=lambda j: (abs(math.log(int(sweep["n_paper"].values[j]) / paper.FIG13_N)),
+                                abs(float(sweep["gamma"].values[j]) - paper.FIG13_GAMMA)))
     d = _d(sweep)
     vs = velocity_scale(d)
     z = sweep["z_over_d"].values
@@ -887,8 +915,7 @@ def fig13(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
     if f12 is not None and f12.converged:
         zz = np.linspace(0, h, 100)
         env = f12.value("gamma_vy") * np.exp(-f12.value("kappa") * zz)
-        b.plot(env, zz, "-", color="k", lw=0.9,
-               label=f"±{f12.value('gamma_vy'):.3f} exp(−{f12.value('kappa'):.3f} z/d)")
+        b.plot(env, zz, "-", color="k", lw=0.9, label=laws.law("eq12").legend(f12))
         b.plot(-env, zz, "-", color="k", lw=0.9)
     else:
         _failed_note(b, "Eq. 12", f12, y=0.97)
@@ -913,16 +940,55 @@ FIGURES: dict[str, tuple[str, Callable[..., list[Path]]]] = {
 }
 
 
-def make_all(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Pairs,
+def law_figure(key: str, sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
+    """The figure of a registered law that none of the paper's figures draws: the law's
+    curve (its ``model`` over ``x_range``) for each converged fit, labelled with the
+    registry's legend and the fit's condition; a failed fit says so. Written as
+    ``outdir/<law.figure>.png``."""
+    law = laws.law(key)
+    fig, axes = _figure(height=2.6)
+    ax = axes[0, 0]
+    ax.set_title(f"{law.equation}: {law.description}", fontsize=6, loc="left")
+    got = select_fits(_as_dataset(fits), key)
+    y = 0.97
+    x = np.linspace(*law.x_range, 100)
+    for k in range(got.sizes["fit"]):
+        f, cond = fit_at(got, k), str(got["condition"].values[k])
+        if f.converged and law.model is not None:
+            ax.plot(x, law.model(x, **f.params), "-", color=f"C{k % 10}",
+                    label=f"{law.legend(f)} [{cond}]")
+        elif not f.converged:
+            _failed_note(ax, f"{law.equation} [{cond}]", f, y=y)
+            y -= 0.06
+    if not got.sizes["fit"]:
+        _nodata(ax, f"no {law.equation} fit")
+    _legend_below(ax)
+    return _save(fig, outdir, law.figure or key, formats)
+
+
+def figures_of_laws() -> dict[str, str]:
+    """{figure name: law key} of the registered laws drawn by :func:`law_figure`."""
+    return {(lw.figure or lw.key): lw.key for lw in laws.extra_laws()
+            if (lw.figure or lw.key) not in FIGURES}
+
+
+def make_all(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Fits | Pairs | None,
              outdir: str | os.PathLike, names: Sequence[str] | None = None,
              formats: Sequence[str] = FORMATS) -> list[Path]:
-    """Every figure (or those in ``names``) in ``formats``; returns the written paths."""
+    """Every figure (or those in ``names``) in ``formats``, the paper's and those of the
+    registered laws (:func:`figures_of_laws`); returns the written paths."""
+    fits = _as_dataset(fits)
+    extra = figures_of_laws()
     paths: list[Path] = []
-    for name in names or FIGURES:
-        if name not in FIGURES:
-            raise ValueError(f"unknown figure {name!r}; known: {', '.join(FIGURES)}")
+    for name in names or [*FIGURES, *extra]:
         with plt.rc_context(RC):
-            paths += FIGURES[name][1](sweep, hstop, fits, outdir, formats)
+            if name in FIGURES:
+                paths += FIGURES[name][1](sweep, hstop, fits, outdir, formats)
+            elif name in extra:
+                paths += law_figure(extra[name], sweep, hstop, fits, outdir, formats)
+            else:
+                raise ValueError(f"unknown figure {name!r}; known: "
+                                 f"{', '.join([*FIGURES, *extra])}")
     return paths
 
 
