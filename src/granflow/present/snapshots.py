@@ -104,6 +104,27 @@ def _marker_area(ax: plt.Axes, fig: plt.Figure, span: float, radius: np.ndarray
     return (2.0 * radius * width_pt / span) ** 2
 
 
+#: tick labels in mm (the data are in m): "20" where "0.02" would crowd a 3D corner
+_MM = matplotlib.ticker.FuncFormatter(lambda v, _: f"{v * 1e3:.3g}")
+
+
+def _ticks_3d(ax, xr: tuple[float, float], yr: tuple[float, float],
+              zr: tuple[float, float]) -> None:
+    """Readable ticks of a 3D panel viewed at azim = -60: labels in mm, at most three an
+    axis, none at the corner where the x axis ends and the y axis starts (x = xhi, y = ylo:
+    their labels would print over each other)."""
+    for axis, (lo, hi), label, pad, keep in (
+            (ax.xaxis, xr, "x (mm)", -7, lambda t, lo, hi: t < hi - 0.2 * (hi - lo)),
+            (ax.yaxis, yr, "y (mm)", -7, lambda t, lo, hi: t > lo + 0.2 * (hi - lo)),
+            (ax.zaxis, zr, "z (mm)", -2, lambda t, lo, hi: True)):
+        ticks = matplotlib.ticker.MaxNLocator(3).tick_values(lo, hi)
+        axis.set_ticks([t for t in ticks if lo - 1e-12 <= t <= hi + 1e-12 and keep(t, lo, hi)])
+        axis.set_major_formatter(_MM)
+        axis.set_label_text(label, fontsize=6)
+        axis.labelpad = pad
+    ax.tick_params(labelsize=5, pad=-1)
+
+
 def fig02(snap: dump.Snapshot, path: str | os.PathLike, *, bed_type: int = BED_TYPE,
           title: str = "", formats: Sequence[str] = ("png", "pdf"), dpi: int = 300
           ) -> list[Path]:
@@ -134,12 +155,7 @@ def fig02(snap: dump.Snapshot, path: str | os.PathLike, *, bed_type: int = BED_T
         ax3.set_zlim(zlo, ztop)
         ax3.set_box_aspect((xhi - xlo, yhi - ylo, ztop - zlo))
         ax3.view_init(elev=20, azim=-60)
-        ax3.set_xlabel("x (m)", fontsize=6, labelpad=-6)
-        ax3.set_ylabel("y (m)", fontsize=6, labelpad=-6)
-        ax3.set_zlabel("z (m)", fontsize=6, labelpad=-6)
-        ax3.tick_params(labelsize=4, pad=-2)
-        for axis in (ax3.xaxis, ax3.yaxis, ax3.zaxis):  # few ticks: the corners stay clear
-            axis.set_major_locator(matplotlib.ticker.MaxNLocator(3))
+        _ticks_3d(ax3, (xlo, xhi), (ylo, yhi), (zlo, ztop))
         ax3.set_title(tag, fontsize=7)
     ax2 = fig.add_subplot(1, 3, 3)
     # seen from below: the sphere reaching lowest last, on top (bed spheres on a tie)
@@ -151,15 +167,17 @@ def fig02(snap: dump.Snapshot, path: str | os.PathLike, *, bed_type: int = BED_T
     area2 = _marker_area(ax2, fig, xhi - xlo, r)
     ax2.scatter(x[below], y[below], s=area2[below], c=colors[below], edgecolors="k",
                 linewidths=0.1)
-    ax2.set_xlabel("x (m), down the slope", fontsize=6)
-    ax2.set_ylabel("y (m)", fontsize=6, labelpad=1)
+    ax2.set_xlabel("x (mm), down the slope", fontsize=6)
+    ax2.set_ylabel("y (mm)", fontsize=6, labelpad=1)
+    for axis in (ax2.xaxis, ax2.yaxis):
+        axis.set_major_formatter(_MM)
     ax2.tick_params(labelsize=5)
     ax2.set_title("(c) bottom view (from below)", fontsize=7)
     n_bed = int(bed.sum())
     fig.suptitle((title + "\n" if title else "") +
                  f"timestep {snap.timestep}: {n_bed} bed spheres (dark), "
                  f"{int((~bed).sum())} flowing beads (light)", fontsize=7)
-    fig.subplots_adjust(left=0.0, right=0.98, bottom=0.14, top=0.82, wspace=0.3)
+    fig.subplots_adjust(left=0.0, right=0.98, bottom=0.17, top=0.82, wspace=0.3)
     return _save(fig, path, formats, dpi)
 
 
