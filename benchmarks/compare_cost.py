@@ -1,6 +1,6 @@
 """Predicted cost (granflow.model.cost) against the Snakemake benchmark files of a finished run.
 
-Reads ``benchmarks/<rule>/**.tsv`` and ``benchmarks/<rule>.tsv`` (columns ``s``: wall seconds,
+Reads ``results/benchmarks/<rule>/<job>.tsv`` (the workflow's one layout; columns ``s``: wall seconds,
 ``cpu_time``: CPU seconds of the job's process tree), keeps the files of the jobs the config
 asks for (``--all``: every file), and prints per rule and in total the measured wall seconds
 and core-seconds (wall x the job's ranks), the predicted core seconds under both flow-time
@@ -10,7 +10,7 @@ it is shown, not compared. ``--per-job`` also reads each scene's ``manifest.json
 the error into particle-steps (the flow-time model) and throughput (the machine).
 
     .venv/bin/python benchmarks/compare_cost.py [config/config.yaml] [--config-override k=v]
-        [--benchmarks benchmarks] [--per-job] [--all]
+        [--benchmarks results/benchmarks] [--per-job] [--all]
 """
 
 from __future__ import annotations
@@ -63,7 +63,7 @@ def measured(bench: Path, config, keep_all: bool) -> dict[str, dict[str, float]]
     out: dict[str, dict[str, float]] = defaultdict(lambda: {"jobs": 0, "s": 0.0, "cpu": 0.0})
     for path in sorted(bench.rglob("*.tsv")):
         rel = path.relative_to(bench).as_posix()
-        rule = rel.split("/", 1)[0].removesuffix(".tsv")
+        rule = rel.split("/", 1)[0]
         if not keep_all and rule in wanted and rel not in wanted[rule]:
             continue  # a file of another config's job
         if rule.startswith("convergence"):
@@ -101,7 +101,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("config", nargs="?", default=str(ROOT / "config" / "config.yaml"))
     ap.add_argument("--config-override", action="append", metavar="KEY=VALUE")
-    ap.add_argument("--benchmarks", default=str(ROOT / "benchmarks"))
+    ap.add_argument("--benchmarks", default=str(ROOT / "results" / "benchmarks"))
     ap.add_argument("--throughput", type=float, default=cost.THROUGHPUT_1RANK)
     ap.add_argument("--all", action="store_true", help="every benchmark file, not only the "
                     "config's jobs")

@@ -1,6 +1,7 @@
 import json
 
 import numpy as np
+import pytest
 import xarray as xr
 
 from granflow.present import report
@@ -28,12 +29,34 @@ def test_provenance_and_cost_pages(tmp_path):
     ds.to_netcdf(nc)
     page = report.provenance_page([nc])
     assert "theta~24/N~625" in page and "class='unsteady'" in page and "3.8.0" in page
-    bench = tmp_path / "benchmarks" / "simulate" / "theta~24" / "x.tsv"
-    bench.parent.mkdir(parents=True)
-    bench.write_text("s\th:m:s\tmax_rss\tcpu_time\n12.5\t0:00:12\t100\t11.0\n")
-    page = report.cost_page([bench], None)
-    assert "<td class='text'>simulate</td>" in page and "12.5" in page
+
+
+def _bench(path, wall, cpu):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(f"s\th:m:s\tmax_rss\tcpu_time\n{wall}\t0:00:12\t100\t{cpu}\n")
+    return path
+
+
+def test_cost_page_sums_per_rule_in_the_one_benchmark_layout(tmp_path):
+    """results/benchmarks/<rule>/<job>.tsv: the rule is the directory under benchmarks/,
+    whether the job name holds directories (a scene) or not (a one-job rule)."""
+    bench = tmp_path / "results" / "benchmarks"
+    files = [_bench(bench / "simulate/theta~24/N~625/gamma~0/dl~0.333.tsv", 12.5, 11.0),
+             _bench(bench / "simulate/theta~28/N~625/gamma~0/dl~0.333.tsv", 7.25, 6.0),
+             _bench(bench / "fit_laws/fit_laws.tsv", 1.5, 1.25)]
+    page = report.cost_page(files, None)
+    rows = {r.split("</td>")[0].split(">")[-1]: r for r in page.split("<tr")[2:]}
+    assert set(rows) == {"fit_laws", "simulate", "total"}
+    assert "<td>2</td><td>19.75</td><td>17</td>" in rows["simulate"]
+    assert "<td>1</td><td>1.5</td><td>1.25</td>" in rows["fit_laws"]
+    assert "<td>3</td><td>21.25</td><td>18.25</td>" in rows["total"]
     assert "convergence study has not been run" in page
+
+
+def test_cost_page_refuses_a_file_outside_the_layout(tmp_path):
+    stray = _bench(tmp_path / "simulate.tsv", 1.0, 1.0)
+    with pytest.raises(ValueError, match="not a benchmark file"):
+        report.cost_page([stray], None)
 
 
 def test_one_page_embeds_figures_and_the_table(tmp_path):
@@ -47,6 +70,7 @@ def test_one_page_embeds_figures_and_the_table(tmp_path):
     csv = tmp_path / "fits.csv"
     csv.write_text("parameter,condition,value,std,n_points,paper_value,rel_deviation,status\n"
                    "kappa,theta=20,0.083,0.002,51,0.112,-0.26,ok\n")
-    page = report.one_page([fig], csv, "title")
+    page = report.one_page([fig], csv, "title", links=[("run provenance", "runs.html")])
     assert "data:image/png;base64," in page and "fig03" in page
     assert "0.083" in page and "0.112" in page and "-26 %" in page
+    assert "<a href='runs.html'>run provenance</a>" in page

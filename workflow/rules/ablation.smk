@@ -10,7 +10,7 @@ rule ablation_scene:
     log:
         f"logs/ablation_scene/{{variant}}/{SCENE}.log",
     benchmark:
-        f"benchmarks/ablation_scene/{{variant}}/{SCENE}.tsv"
+        benchmark_file("ablation_scene", f"{{variant}}/{SCENE}")
     threads: lambda wc: sweep.ranks(config, ablation_point(wc))
     resources:
         mem_mb=1000,
@@ -29,7 +29,7 @@ rule ablation_hstop:
     log:
         f"logs/ablation_hstop/{{variant}}/{HSTOP_CASE}.log",
     benchmark:
-        f"benchmarks/ablation_hstop/{{variant}}/{HSTOP_CASE}.tsv"
+        benchmark_file("ablation_hstop", f"{{variant}}/{HSTOP_CASE}")
     threads: hstop_threads
     resources:
         mem_mb=1000,
@@ -56,7 +56,7 @@ rule ablation_table:
     log:
         "logs/ablation_table.log",
     benchmark:
-        "benchmarks/ablation_table.tsv"
+        benchmark_file("ablation_table")
     params:
         files={vid: ablation_files(vid) for vid in ABL_VARIANTS},
         variants={vid: v.__dict__ for vid, v in ABL_VARIANTS.items()},

@@ -10,7 +10,8 @@ rule collect_sweep:
     log:
         "logs/collect_sweep.log",
     benchmark:
-        "benchmarks/collect_sweep/collect_sweep.tsv"
+        benchmark_file("collect_sweep")
+    localrule: True
     resources:
         mem_mb=2000,
     params:
@@ -29,7 +30,8 @@ rule fit_laws:
     log:
         "logs/fit_laws.log",
     benchmark:
-        "benchmarks/fit_laws/fit_laws.tsv"
+        benchmark_file("fit_laws")
+    localrule: True
     resources:
         mem_mb=1000,
     params:
@@ -55,9 +57,10 @@ rule plot_gravity_figure:
     log:
         "logs/plot_figure/{fig}.log",
     benchmark:
-        "benchmarks/plot_figure/{fig}.tsv"
+        benchmark_file("plot_gravity_figure", "{fig}")
     wildcard_constraints:
         fig="fig0[3-7]",
+    localrule: True
     resources:
         mem_mb=1000,
     script:
@@ -81,9 +84,10 @@ rule plot_vibration_figure:
     log:
         "logs/plot_figure/{fig}.log",
     benchmark:
-        "benchmarks/plot_figure/{fig}.tsv"
+        benchmark_file("plot_vibration_figure", "{fig}")
     wildcard_constraints:
         fig="fig0[89]|fig1[0-3]",
+    localrule: True
     resources:
         mem_mb=1000,
     script:

@@ -138,6 +138,13 @@ def scene_cpus_per_task(wildcards):
     return 1 if scene_mpi(wildcards) else scene_threads(wildcards)
 
 
+def benchmark_file(rule, job=None):
+    """The one benchmark layout: results/benchmarks/<rule>/<job>.tsv, <job> being the job's
+    wildcards (its scene, h_stop case and step, figure, ...) or, for a rule with one job, the
+    rule's name. (benchmarks/ holds the tracked measurement scripts only.)"""
+    return f"results/benchmarks/{rule}/{job or rule}.tsv"
+
+
 def scene_files(pattern, points=None):
     """``pattern`` ('results/scenes/{scene}/...') for every point (or the given ones)."""
     points = POINTS.values() if points is None else points
@@ -194,17 +201,24 @@ def hstop_previous_step(wildcards):
     return f"results/hstop/{hstop_case(wildcards).name}/step~{k - 1}.json"
 
 
-def hstop_last_step(wildcards):
-    """Unroll the chain: one checkpoint get() per step, each on the step before."""
+def hstop_chain(case):
+    """The steps of a case's bisection so far, [0, 1, ..., last]: one checkpoint get() per
+    step, each on the step before (a step still to run stops the unrolling there)."""
     import json
 
-    case = hstop_case(wildcards)
-    path = None
+    steps = []
     for k in range(config["hstop"]["max_probes"]):
+        steps.append(k)
         path = checkpoints.hstop_step.get(**case.wildcards, k=k).output[0]
         if json.loads(Path(path).read_text())["status"] != "probing":
             break
-    return path
+    return steps
+
+
+def hstop_last_step(wildcards):
+    """The last step file of the case's chain (hstop_chain)."""
+    case = hstop_case(wildcards)
+    return f"results/hstop/{case.name}/step~{hstop_chain(case)[-1]}.json"
 
 
 def hstop_files(pattern):
@@ -266,6 +280,26 @@ def hstop_input(wildcards):
     target = globals().get("HSTOP_TARGET")
     cases = globals().get("HSTOP_CASES", True)
     return [target] if target and cases else []
+
+
+def report_benchmarks(wildcards):
+    """The benchmark files of every job whose results the report shows (the jobs of `all`
+    and fig02): the inputs of its cost table."""
+    files = scene_files(benchmark_file("simulate", "{scene}"))
+    files += scene_files(benchmark_file("reduce_profiles", "{scene}"))
+    files += [benchmark_file("collect_sweep"), benchmark_file("fit_laws")]
+    files += [benchmark_file("plot_gravity_figure", fig) for fig in GRAVITY_FIGURES]
+    files += [benchmark_file("plot_vibration_figure", fig) for fig in VIBRATION_FIGURES]
+    if HSTOP_CASES:
+        for case in HSTOP_CASES.values():
+            files += [
+                benchmark_file("hstop_step", f"{case.name}/step~{k}") for k in hstop_chain(case)
+            ]
+            files.append(benchmark_file("hstop_summary", case.name))
+        files.append(benchmark_file("collect_hstop"))
+    if FIG02_SCENE:  # snapshots.smk
+        files.append(benchmark_file("fig02"))
+    return files
 
 
 def sweep_points():

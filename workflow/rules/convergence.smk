@@ -15,7 +15,7 @@ rule convergence_job:
     log:
         "logs/convergence_job/{cjob}.log",
     benchmark:
-        "benchmarks/convergence_job/{cjob}.tsv"
+        benchmark_file("convergence_job", "{cjob}")
     threads: 1
     resources:
         mem_mb=1000,
@@ -34,7 +34,7 @@ rule convergence_table:
     log:
         "logs/convergence_table.log",
     benchmark:
-        "benchmarks/convergence_table.tsv"
+        benchmark_file("convergence_table")
     params:
         convergence=config["convergence"],
     script:

@@ -12,7 +12,7 @@ checkpoint hstop_step:
     log:
         f"logs/hstop_step/{HSTOP_CASE}/step~{{k}}.log",
     benchmark:
-        f"benchmarks/hstop_step/{HSTOP_CASE}/step~{{k}}.tsv"
+        benchmark_file("hstop_step", f"{HSTOP_CASE}/step~{{k}}")
     # the chains are the run's long poles (one probe after another): start them first and
     # let the scenes fill the cores around them, so that no core idles at the tail
     priority: 50
@@ -39,7 +39,8 @@ rule hstop_summary:
     log:
         f"logs/hstop_summary/{HSTOP_CASE}.log",
     benchmark:
-        f"benchmarks/hstop_summary/{HSTOP_CASE}.tsv"
+        benchmark_file("hstop_summary", HSTOP_CASE)
+    localrule: True
     params:
         case=lambda wc: hstop_case(wc).__dict__,
         tolerance_over_d=config["hstop"]["tolerance_over_d"],
@@ -55,7 +56,8 @@ rule collect_hstop:
     log:
         "logs/collect_hstop.log",
     benchmark:
-        "benchmarks/collect_hstop.tsv"
+        benchmark_file("collect_hstop")
+    localrule: True
     params:
         d=config["material"]["d"],
         config_subset={"hstop": config["hstop"], "material": config["material"]},

@@ -6,7 +6,7 @@ rule reduce_profiles:
     log:
         f"logs/reduce_profiles/{SCENE}.log",
     benchmark:
-        f"benchmarks/reduce_profiles/{SCENE}.tsv"
+        benchmark_file("reduce_profiles", SCENE)
     resources:
         mem_mb=1000,
     params:

@@ -1,5 +1,9 @@
-# The reproduction report (issue 9): `snakemake --cores 2 report` writes the tables, then
-# Snakemake's own --report collects them with every figure into one self-contained HTML file.
+# The reproduction report (issue 9): `snakemake --cores 2 report` writes the report's pages
+# (granflow.present.report, from the inputs listed here, nothing else): the one-page index
+# results/report/index.html (every figure and the fit table, linking the other pages) and the
+# fits, runs and cost tables. Snakemake's own self-contained HTML report, which collects those
+# pages with every figure, is the user's command, not a job (a job does not start Snakemake):
+#     snakemake --report results/report/report.html all report
 
 
 report: "../report/workflow.rst"
@@ -10,6 +14,7 @@ rule report_tables:
         fits="results/tables/fits.csv",
         profiles=scene_files("results/scenes/{scene}/profiles.nc"),
         figures=ANALYSIS_TARGETS + (["results/figures/fig02.png"] if FIG02_SCENE else []),
+        benchmarks=report_benchmarks,
     output:
         fits=report(
             "results/report/fits.html",
@@ -38,9 +43,12 @@ rule report_tables:
     log:
         "logs/report_tables.log",
     benchmark:
-        "benchmarks/report_tables/report_tables.tsv"
+        benchmark_file("report_tables")
+    localrule: True
     params:
-        convergence="results/convergence/convergence.csv",
+        # the one file read but not an input: the convergence study is not part of `all`
+        # and is shown only when it has been run (as an input, the report would start it)
+        convergence=CONV_OUTPUTS[0],
     script:
         "../scripts/report_tables.py"
 
@@ -48,24 +56,4 @@ rule report_tables:
 rule report:
     input:
         rules.report_tables.output,
-    output:
-        "results/report/report.html",
-    log:
-        "logs/report.log",
-    params:
-        config=lambda wc: config,
-        snakefile=workflow.main_snakefile,
-    script:
-        "../scripts/report.py"
-
-
-# cheap aggregation and plotting jobs run where Snakemake runs, never as cluster jobs
-localrules:
-    hstop_summary,
-    collect_hstop,
-    collect_sweep,
-    fit_laws,
-    plot_gravity_figure,
-    plot_vibration_figure,
-    report_tables,
-    report,
+    localrule: True

@@ -4,7 +4,7 @@ rule simulate:
     log:
         f"logs/simulate/{SCENE}.log",
     benchmark:
-        f"benchmarks/simulate/{SCENE}.tsv"
+        benchmark_file("simulate", SCENE)
     threads: scene_threads
     resources:
         mem_mb=1000,

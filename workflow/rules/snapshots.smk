@@ -17,9 +17,8 @@ rule fig02:
         pdf="results/figures/fig02.pdf",
     log:
         "logs/plot_figure/fig02.log",
+    benchmark:
+        benchmark_file("fig02")
+    localrule: True
     script:
         "../scripts/plot_fig02.py"
-
-
-localrules:
-    fig02,

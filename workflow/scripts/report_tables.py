@@ -1,18 +1,21 @@
-"""Snakemake adapter: the report's HTML tables (granflow.present.report)."""
+"""Snakemake adapter: the report's pages (granflow.present.report), from the rule's inputs only:
+the fits, runs and cost tables and the one-page index linking them."""
 
-import glob
-import sys
 from pathlib import Path
 
+from granflow.core import joblog
 from granflow.present import report
 
-log = open(snakemake.log[0], "a", buffering=1)
-sys.stdout = sys.stderr = log
+log = joblog.start(snakemake.log[0])
 
-Path(snakemake.output.fits).write_text(report.fits_page(snakemake.input.fits))
-Path(snakemake.output.runs).write_text(report.provenance_page(snakemake.input.profiles))
-benchmarks = sorted(glob.glob("benchmarks/**/*.tsv", recursive=True))
-Path(snakemake.output.cost).write_text(report.cost_page(benchmarks, snakemake.params.convergence))
+out = snakemake.output
+Path(out.fits).write_text(report.fits_page(snakemake.input.fits))
+Path(out.runs).write_text(report.provenance_page(snakemake.input.profiles))
+Path(out.cost).write_text(report.cost_page(snakemake.input.benchmarks,
+                                           snakemake.params.convergence))
 figures = [f for f in snakemake.input.figures if str(f).endswith(".png")]
-Path(snakemake.output.page).write_text(report.one_page(
-    figures, snakemake.input.fits, "granflow: Figs. 2-13 and the fitted laws beside the paper"))
+pages = [("fits beside the paper", out.fits), ("run provenance", out.runs), ("cost", out.cost)]
+Path(out.page).write_text(report.one_page(
+    figures, snakemake.input.fits, "granflow: Figs. 2-13 and the fitted laws beside the paper",
+    links=[(label, Path(p).relative_to(Path(out.page).parent)) for label, p in pages]))
+log(f"{len(figures)} figures, {len(snakemake.input.benchmarks)} benchmark files")

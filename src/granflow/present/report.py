@@ -1,8 +1,10 @@
 """HTML tables for the reproduction report: fits beside the paper, run provenance, cost.
 
-Each function returns a self-contained HTML page (inline style, no external resource), which
-Snakemake's report embeds next to the figures. Every number comes from the results: the
-paper's values are those of :mod:`granflow.core.paper_values`, carried in ``fits.csv``.
+Each function returns a self-contained HTML page (inline style, no external resource) made
+from the files it is given, nothing else: the workflow's ``report`` target writes them, the
+one-page index (:func:`one_page`) linking the others, and Snakemake's own ``--report`` (run by
+the user, not by a job) embeds them next to the figures. Every number comes from the results:
+the paper's values are those of :mod:`granflow.core.paper_values`, carried in ``fits.csv``.
 """
 
 from __future__ import annotations
@@ -100,12 +102,24 @@ def provenance_page(profile_files: Sequence[str | Path]) -> str:
 
 def cost_page(benchmark_files: Sequence[str | Path], convergence_csv: str | Path | None
               ) -> str:
-    """Wall and CPU seconds per rule from Snakemake's benchmark files; the convergence table."""
+    """Wall and CPU seconds per rule from Snakemake's benchmark files; the convergence table.
+
+    Parameters
+    ----------
+    benchmark_files : sequence of str or Path
+        Snakemake benchmark files in the workflow's one layout,
+        ``.../benchmarks/<rule>/<job>.tsv`` (``<job>`` may hold directories): the rule is
+        the directory under ``benchmarks``.
+    convergence_csv : str or Path or None
+        The convergence study's table, shown when the file exists.
+    """
     per_rule: dict[str, list[float]] = {}
     for path in benchmark_files:
-        parts = Path(path).parts  # benchmarks/<rule>/<scene...>.tsv
-        rule = parts[parts.index("benchmarks") + 1] if "benchmarks" in parts[:-2] \
-            else Path(path).stem
+        parts = Path(path).parts
+        under = [i for i, part in enumerate(parts[:-2]) if part == "benchmarks"]
+        if not under:
+            raise ValueError(f"{path}: not a benchmark file .../benchmarks/<rule>/<job>.tsv")
+        rule = parts[under[-1] + 1]
         with open(path, newline="") as fh:
             rec = next(csv.DictReader(fh, delimiter="\t"), None)
         if rec is None:
@@ -189,11 +203,20 @@ def _caption(name: str) -> str:
     return figures.caption(name)
 
 
-def one_page(figures: Sequence[str | Path], fits_csv: str | Path, title: str) -> str:
-    """Every figure (embedded PNG) and the fit table on one self-contained page."""
+def one_page(figures: Sequence[str | Path], fits_csv: str | Path, title: str,
+             links: Sequence[tuple[str, str | Path]] = ()) -> str:
+    """Every figure (embedded PNG) and the fit table on one self-contained page.
+
+    ``links`` are (label, relative path) pairs of the report's other pages, listed under the
+    title.
+    """
     import base64
 
     parts = [f"<h2>{html.escape(title)}</h2>"]
+    if links:
+        items = " &middot; ".join(f"<a href='{html.escape(str(href), quote=True)}'>"
+                                  f"{html.escape(label)}</a>" for label, href in links)
+        parts.append(f"<p>{items}</p>")
     for path in figures:
         data = base64.b64encode(Path(path).read_bytes()).decode()
         name = Path(path).stem
