@@ -46,12 +46,15 @@ class Variant:
     neigh_modify: str = "delay 0 exclude type 2 2"
     processors: str | None = None  # None: granflow's choice (ranks 1 1)
     extra: str = ""  # input lines added after the contact model (e.g. a fix)
+    before_run: str = ""  # input lines added just before the segment's run command
     #: the settings before the throughput issue: torsion torque on, a still primitive floor,
     #: text atom dumps (and no fix freeze: extra = "")
     before: bool = False
 
 
 FREEZE = "fix             frz bed freeze"
+#: deletes the bed spheres (bound variants only: the flow then runs on the bare floor)
+NO_BED = "run             0\ndelete_atoms    group bed"
 
 #: the first is the reference the ratios are taken against
 VARIANTS = (
@@ -64,6 +67,11 @@ VARIANTS = (
             neigh_modify="delay 0 exclude type 2 2\nneigh_modify    binsize BIN0.625"),
     Variant("now, 2 ranks", ranks=2, extra=FREEZE),
     Variant("before, 2 ranks", ranks=2, extra="", before=True),
+    # bounds, not settings: with the bed spheres deleted no pair is larger than bead-bead, so
+    # these give the most any bed representation outside the pair lists (a mesh bed) could save
+    Variant("bound: no bed spheres, skin 0.5d", extra=FREEZE, before_run=NO_BED),
+    Variant("bound: no bed spheres, skin 0.75d", skin_over_d=0.75, extra=FREEZE,
+            before_run=NO_BED),
 )
 
 #: the scenes of the benchmark: the quick preset's fast gravity flow and a vibration scene
@@ -108,6 +116,9 @@ def variant_input(sc, v: Variant, restart: Path, steps: int, out: Path) -> str:
     text = re.sub(r"^fix +frz bed freeze\n", "", text, flags=re.M)
     if v.extra:
         text = text.replace("\nfix             gravity ", f"\n{v.extra}\nfix             gravity ", 1)
+    if v.before_run:
+        runs = list(re.finditer(r"^run +\S+.*$", text, flags=re.M))
+        text = text[:runs[-1].start()] + v.before_run + "\n" + text[runs[-1].start():]
     if v.processors:
         text = re.sub(r"^processors .*$", f"processors      {v.processors}", text, flags=re.M)
     return text
