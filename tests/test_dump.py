@@ -42,7 +42,6 @@ def test_segments_repeated_timestep_kept_once(tmp_path):
     assert [s.timestep for s in snaps] == [0, 10, 20, 30]
     # the kept t=20 is the first one read (end of segment 1)
     np.testing.assert_allclose(snaps[2]["x"], _cols(5, 20)["x"], rtol=1e-8)
-    assert dump.sorted_segments(tmp_path, "seg*.dump") == [a, b]
 
 
 def test_local_dump_and_contact_names(tmp_path):

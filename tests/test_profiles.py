@@ -181,15 +181,13 @@ def test_contact_with_bed_bead_counts_flowing_side_only(tmp_path):
     np.testing.assert_allclose(s, expect, atol=1e-9 * W / D ** 2)
     # the bed bead is not in phi: only the flowing bead's volume
     np.testing.assert_allclose(ds.phi.sum() * D ** 3 / 10, np.pi / 6 * D ** 3)
-    # same contact with the flowing bead as particle 1, and as an id list / callable
+    # same contact with the flowing bead as particle 1
     c2 = {"x1": [D / 2], "y1": [D / 2], "z1": [zf], "x2": [D / 2], "y2": [D / 2], "z2": [zb],
           "id1": [2], "id2": [1], "periodic": [0], "fx": [0.0], "fy": [0.0], "fz": [W]}
     pc2 = write(tmp_path / "b.contacts", [(0, c2, box)], local=True)
-    for n_bed in ([1], lambda ids: ids == 1):
-        ds2 = depth_profiles(pa, pc2, z0=0.0, bin_width=D / 10, density=RHO, dt=1e-5,
-                             bed_type=2, n_bed=n_bed, bed_diameter=lam, d=D,
-                             time_series=False)
-        assert_allclose(ds2.sigma_zz, ds.sigma_zz)
+    ds2 = depth_profiles(pa, pc2, z0=0.0, bin_width=D / 10, density=RHO, dt=1e-5,
+                         bed_type=2, n_bed=1, bed_diameter=lam, d=D, time_series=False)
+    assert_allclose(ds2.sigma_zz, ds.sigma_zz)
 
 
 def test_contact_across_periodic_boundary_same_as_interior(tmp_path):

@@ -38,13 +38,12 @@ import io
 import os
 import warnings
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Iterable, Iterator, Sequence
 
 import numpy as np
 
 __all__ = ["Snapshot", "DumpFormatError", "iter_snapshots", "read_snapshots",
-           "sorted_segments", "format_snapshot", "binary_snapshot", "CONTACT_COLUMNS",
+           "format_snapshot", "binary_snapshot", "CONTACT_COLUMNS",
            "ATOM_COLUMNS", "ATOM_COLUMNS_NO_ID"]
 
 #: columns of the scenes' atom dumps, in order: the atom id (LIGGGHTS' own, stable over a
@@ -363,11 +362,6 @@ def iter_snapshots(files: str | os.PathLike | Iterable[str | os.PathLike], *,
 def read_snapshots(files, **kwargs) -> list[Snapshot]:
     """All snapshots of :func:`iter_snapshots` as a list (for small files and tests)."""
     return list(iter_snapshots(files, **kwargs))
-
-
-def sorted_segments(directory: str | os.PathLike, pattern: str) -> list[Path]:
-    """Segment files in ``directory`` matching ``pattern`` (e.g. ``"seg*.dump"``), sorted."""
-    return sorted(Path(directory).glob(pattern))
 
 
 def format_snapshot(timestep: int, columns: dict[str, np.ndarray], box, *,

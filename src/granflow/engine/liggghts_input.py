@@ -30,8 +30,6 @@ from granflow.model.scene import G, Scene
 
 #: columns of the atom dump: the atom id and what the reducers read (one home: engine.dump)
 ATOM_COLUMNS = dump.ATOM_COLUMNS
-#: columns of compute pair/gran/local (pos id force): x1 y1 z1 x2 y2 z2 id1 id2 periodic fx fy fz
-CONTACT_COLUMNS = 12
 FLOW_TYPE = 1
 BED_TYPE = 2
 

@@ -282,3 +282,11 @@ def n_for_height(h_over_d: float, box: Box) -> int:
 def scale_paper_n(n_paper: int, box: Box) -> int:
     """Scale a Table 2 particle count (20d x 100d base) to ``box`` at the same h/d."""
     return int(round(n_paper * box.area_d2() / PAPER_BASE_AREA_D2))
+
+
+def paper_n(n: int, box: Box) -> int:
+    """Table 2's N of ``n`` beads on ``box`` (the inverse of :func:`scale_paper_n`), rounded
+    to the paper's multiples of 2500 when within 2 % of one."""
+    raw = n * PAPER_BASE_AREA_D2 / box.area_d2()
+    near = 2500 * round(raw / 2500)
+    return int(near) if near and abs(raw - near) <= 0.02 * near else int(round(raw))

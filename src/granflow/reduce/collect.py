@@ -12,7 +12,8 @@ Coordinates on ``scene``
 Per-scene scalars (on ``scene``)
     ``h`` (m) and ``h_over_d``: free-surface height, the mean of the ``free_surface`` time
     series over the averaging window (``h_source`` = "free_surface"), or, without that series,
-    the top of the bins whose φ exceeds half the median φ of the filled bins ("phi");
+    the same definition on the φ profile (:func:`granflow.reduce.profiles.surface_of_phi`:
+    where φ falls below half its median over the filled bins; "phi");
     ``h_std`` (m, its standard deviation over the window);
     ``v_s`` (m/s): the velocity at the free surface, v_x(z = h) of the profile (linear
     interpolation between the bin centres with mass; Eq. 7's v_s = v(H), Fig. 7's v_s);
@@ -58,18 +59,17 @@ import xarray as xr
 
 from granflow import __version__
 from granflow.core.provenance import write_dataset
-from granflow.model.scene import PAPER_BASE_AREA_D2
+from granflow.model.scene import Box, paper_n
+from granflow.reduce.profiles import SURFACE_DEPTH_D, surface_of_phi
 
-__all__ = ["PROFILE_VARS", "BULK_MARGIN_D", "scene_scalars", "collect", "collect_files",
-           "write_sweep", "open_sweep"]
+__all__ = ["PROFILE_VARS", "BULK_MARGIN_D", "scene_scalars", "bulk_phi", "collect",
+           "collect_files", "write_sweep", "open_sweep"]
 
 #: profile variables stacked on (scene, z)
 PROFILE_VARS = ("phi", "density", "vx", "vy", "vz", "T", "T_incoherent", "sigma_xx",
                 "sigma_yy", "sigma_zz", "sigma_xz", "shear_rate", "vy_amplitude", "vy_lag")
 #: bulk phi is averaged over BULK_MARGIN_D * d < z < h - BULK_MARGIN_D * d
 BULK_MARGIN_D = 2.0
-#: surface layer depth for v_s when there is no surface_vx series (as profiles.SURFACE_DEPTH_D)
-SURFACE_DEPTH_D = 2.0
 
 _SCALAR_META = {
     "h": ("m", "free-surface height above the bed top (mean over the averaging window)"),
@@ -120,14 +120,15 @@ def _window(ds: xr.Dataset) -> xr.Dataset | None:
     return sel if sel.sizes["time"] else None
 
 
-def _h_from_phi(z: np.ndarray, phi: np.ndarray, bin_width: float) -> float:
-    """Top of the bins whose phi exceeds half the median phi of the filled bins."""
-    ok = np.isfinite(phi)
-    filled = phi[ok & (phi > 0.05)]
-    if not filled.size:
-        return math.nan
-    dense = np.where(ok & (phi > 0.5 * np.median(filled)))[0]
-    return float(z[dense.max()] + 0.5 * bin_width) if dense.size else math.nan
+def bulk_phi(z: np.ndarray, phi: np.ndarray, h: float, margin: float) -> float:
+    """Bulk solid fraction: the mean φ of the bins with ``margin < z < h - margin``.
+
+    Away from the bed and from the dilute layer under the free surface ``h`` (m); NaN when
+    that band holds no bin with a finite φ. The sweep's ``phi_bulk`` uses
+    ``margin = BULK_MARGIN_D d``.
+    """
+    band = np.isfinite(phi) & (z > margin) & (z < h - margin)
+    return float(phi[band].mean()) if band.any() else math.nan
 
 
 def scene_scalars(ds: xr.Dataset) -> dict[str, Any]:
@@ -159,7 +160,7 @@ def scene_scalars(ds: xr.Dataset) -> dict[str, Any]:
         if fs.size:
             h, h_std, source = float(fs.mean()), float(fs.std()), "free_surface"
     if not math.isfinite(h):
-        h = _h_from_phi(z, phi, bw)
+        h = surface_of_phi(z, phi, bw)
     out.update(h=h, h_over_d=h / d, h_std=h_std, h_source=source)
 
     rho = ds["density"].values.astype(float) if "density" in ds else phi
@@ -177,8 +178,7 @@ def scene_scalars(ds: xr.Dataset) -> dict[str, Any]:
         vs = float(np.sum(rho[top] * vx[top]) / np.sum(rho[top])) if top.any() else math.nan
     out["v_s_top2d"] = vs
 
-    band = np.isfinite(phi) & (z > BULK_MARGIN_D * d) & (z < h - BULK_MARGIN_D * d)
-    out["phi_bulk"] = float(phi[band].mean()) if band.any() else math.nan
+    out["phi_bulk"] = bulk_phi(z, phi, h, BULK_MARGIN_D * d)
     out["steady"] = int(bool(int(_attr(ds, "steady", 0))))
     out["steady_reason"] = str(_attr(ds, "steady_reason", ""))
     out["simulated_time"] = float(_attr(ds, "simulated_time_s", math.nan))
@@ -217,16 +217,14 @@ def surface_and_mean_velocity(z: np.ndarray, rho: np.ndarray, vx: np.ndarray,
 
 
 def _paper_n(ds: xr.Dataset, n: int) -> int:
-    """Table 2's N from the simulated N and the base area (inverse of scale_paper_n),
-    rounded to the paper's multiples of 2500 when within 2 % of one."""
+    """Table 2's N of a scene given without its config point: from the simulated N and the
+    base in ``attrs["scene"]`` (:func:`granflow.model.scene.paper_n`); -1 without a base."""
     try:
         box = json.loads(_attr(ds, "scene", "{}")).get("box", {})
-        area = float(box["lx_over_d"]) * float(box["ly_over_d"])
+        base = Box(float(box["lx_over_d"]), float(box["ly_over_d"]))
     except (KeyError, TypeError, ValueError):
         return -1
-    raw = n * PAPER_BASE_AREA_D2 / area
-    near = 2500 * round(raw / 2500)
-    return int(near) if near and abs(raw - near) <= 0.02 * near else int(round(raw))
+    return paper_n(n, base)
 
 
 def _scene_meta(ds: xr.Dataset, name: str, meta: Mapping[str, Any] | None) -> dict[str, Any]:
@@ -238,7 +236,7 @@ def _scene_meta(ds: xr.Dataset, name: str, meta: Mapping[str, Any] | None) -> di
         "scene": name,
         "theta": theta,
         "N": n,
-        "n_paper": int(meta.get("n_paper", _paper_n(ds, n))),
+        "n_paper": int(meta["n_paper"]) if "n_paper" in meta else _paper_n(ds, n),
         "gamma": gamma,
         "lambda_over_d": float(meta.get("lambda_over_d", _attr(ds, "lambda_over_d", math.nan))),
         # without the config's row: gravity-driven above the paper's theta = 20 deg row

@@ -55,7 +55,7 @@ Conventions
 
 from __future__ import annotations
 
-from typing import Callable, Sequence
+from typing import Sequence
 
 import numpy as np
 import xarray as xr
@@ -64,13 +64,14 @@ from scipy import sparse
 from granflow.engine.dump import CONTACT_COLUMNS, Snapshot, iter_snapshots
 
 __all__ = ["depth_profiles", "time_series", "slice_volumes", "free_surface_height",
-           "SURFACE_DEPTH_D"]
+           "surface_of_phi", "SURFACE_DEPTH_D"]
 
 #: flowing beads whose centre lies within this many d below the free surface give surface_vx
 SURFACE_DEPTH_D = 2.0
 
+#: the stress components of the profiles, and the axes (x 0, y 1, z 2) of each
 _COMPONENTS = ("xx", "yy", "zz", "xz")
-_PAIRS = {"xx": (0, 0), "yy": (1, 1), "zz": (2, 2), "xz": (0, 2), "xy": (0, 1), "yz": (1, 2)}
+_PAIRS = {"xx": (0, 0), "yy": (1, 1), "zz": (2, 2), "xz": (0, 2)}
 
 
 # ----------------------------------------------------------------------------- geometry
@@ -207,12 +208,9 @@ def _flowing(snap: Snapshot, bed_type: int | None) -> np.ndarray:
     return snap["type"] != bed_type
 
 
-def _is_bed_id(ids: np.ndarray, n_bed) -> np.ndarray:
-    if callable(n_bed):
-        return np.asarray(n_bed(ids), bool)
-    if np.ndim(n_bed) == 0:
-        return ids <= float(n_bed)
-    return np.isin(ids.astype(np.int64), np.asarray(n_bed, np.int64))
+def _is_bed_id(ids: np.ndarray, n_bed: int) -> np.ndarray:
+    """Bed beads have the ids 1..n_bed (the data file lists them first)."""
+    return ids <= float(n_bed)
 
 
 def free_surface_height(z: np.ndarray, r: np.ndarray, z0: float, bin_width: float,
@@ -253,7 +251,34 @@ def _free_surface_from_slices(bins: np.ndarray, vol: np.ndarray, bin_width: floa
     lo = int(bins.min())
     phi = np.bincount((bins - lo).ravel(), weights=vol.ravel()) / (area * bin_width)
     zc = (np.arange(len(phi)) + lo + 0.5) * bin_width
+    return surface_of_phi(zc, phi, bin_width)
+
+
+def surface_of_phi(zc: np.ndarray, phi: np.ndarray, bin_width: float) -> float:
+    """The free surface of a solid-fraction profile: the one definition granflow uses.
+
+    The bulk value is the median of the non-empty bins; the surface is the highest height at
+    which the profile crosses half of it, linearly interpolated between the bin centres (the
+    top of the last bin when the profile ends above half).
+
+    Parameters
+    ----------
+    zc : numpy.ndarray
+        Bin centres (m), ascending and ``bin_width`` apart.
+    phi : numpy.ndarray
+        Solid fraction of each bin (NaN counts as empty).
+    bin_width : float
+        Bin width (m).
+
+    Returns
+    -------
+    float
+        Height of the free surface on the axis of ``zc`` (m); NaN for an empty profile.
+    """
+    phi = np.nan_to_num(np.asarray(phi, dtype=float), nan=0.0)
     full = phi[phi > 0]
+    if not full.size:
+        return float("nan")
     half = 0.5 * float(np.median(full))
     above = np.flatnonzero(phi >= half)
     i = int(above[-1])
@@ -388,7 +413,6 @@ class _Reduction:
         sums = {}
         for name, (a, b) in _PAIRS.items():
             sums["c" + name] = (fA[:, a] * lA[:, b])[:, None] * frac
-        sums["czx"] = (fA[:, 2] * lA[:, 0])[:, None] * frac
         self.acc.add(bins, **sums)
         self.n_contact_samples += 1
         self.contact_area_sum += L[0] * L[1]
@@ -511,7 +535,7 @@ class _Reduction:
 def depth_profiles(atom_files, contact_files=None, *, z0: float, bin_width: float,
                    density: float, dt: float, d: float | None = None,
                    bed_type: int | None = None,
-                   n_bed: int | Sequence[int] | Callable[[np.ndarray], np.ndarray] = 0,
+                   n_bed: int = 0,
                    bed_diameter: float | None = None,
                    steps_per_period: int | None = None,
                    samples_per_period: int | None = None,
@@ -544,9 +568,8 @@ def depth_profiles(atom_files, contact_files=None, *, z0: float, bin_width: floa
         Flowing-bead diameter (m); default twice the median radius of the first snapshot.
     bed_type : int, optional
         Atom type of the bed beads, excluded from the fields; without it every atom counts.
-    n_bed : int, sequence of int or callable, default 0
-        Which contact ids are bed beads: ids ``<= n_bed``, the listed ids, or a function of
-        the id array returning a boolean mask.
+    n_bed : int, default 0
+        Number of bed beads: the contact ids ``<= n_bed`` are bed beads.
     bed_diameter : float, optional
         Bed-bead diameter lambda (m), needed for contacts with bed beads.
     steps_per_period, samples_per_period : int, optional

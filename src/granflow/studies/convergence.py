@@ -46,6 +46,8 @@ from granflow.model import sweep
 from granflow.model.material import Material
 from granflow.model.scene import Box, G, Scene, n_for_height
 from granflow.reduce import profiles
+from granflow.reduce.collect import BULK_MARGIN_D, bulk_phi
+from granflow.reduce.profiles import surface_of_phi
 from granflow.run import hstop
 from granflow.run.reduction import reduce_run
 from granflow.run.simulate import FixedController, simulate
@@ -148,11 +150,10 @@ def observables(ds, d: float) -> dict[str, float]:
     vx = np.asarray(ds["vx"].values, dtype=float)
     if "free_surface" in ds:
         h = float(np.nanmean(ds["free_surface"].values[-max(1, ds["free_surface"].size // 4):]))
-    else:  # highest bin with beads
-        h = float(z[np.nonzero(phi > 0.05)[0][-1]]) if np.any(phi > 0.05) else math.nan
-    margin = min(2 * d, h / 4)  # 2d off the bed and the surface (less on a thin pile)
-    bulk = (z > margin) & (z < h - margin)
-    phi_bulk = float(np.nanmean(phi[bulk])) if bulk.any() else math.nan
+    else:  # the same definition on the phi profile
+        h = surface_of_phi(z, phi, float(ds.attrs.get("bin_width", z[1] - z[0])))
+    # 2d off the bed and the surface (less on a thin pile)
+    phi_bulk = bulk_phi(z, phi, h, min(BULK_MARGIN_D * d, h / 4))
     inside = (z > 0) & (z <= h) & np.isfinite(vx)
     fit = fits.fit_exponential_profile(z[inside] / d, vx[inside] / math.sqrt(G * d), h / d)
     ok = bool(fit.converged) and math.isfinite(fit.value("xi_over_d"))
