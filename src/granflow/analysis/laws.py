@@ -177,8 +177,10 @@ class Law:
         Name of its FitResults (fits.nc ``fit_name``).
     description : str
         What the fit is, one line.
-    parameters : tuple of str
-        Its parameters, names of :data:`PARAMETERS`, in the order of fits.csv.
+    parameters : tuple of str or Parameter
+        Its parameters in the order of fits.csv: names of :data:`PARAMETERS`, or new
+        :class:`Parameter` declarations (added to :data:`PARAMETERS` when the law is
+        registered; stored here by name).
     fit_range : str
         Which points enter the fit.
     figure : str
@@ -201,7 +203,7 @@ class Law:
     equation: str
     name: str
     description: str
-    parameters: tuple[str, ...]
+    parameters: tuple[str | Parameter, ...]
     fit_range: str = ""
     figure: str = ""
     formula: str = ""
@@ -210,7 +212,15 @@ class Law:
     analyse: Callable[..., list] | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
-        unknown = [p for p in self.parameters if p not in PARAMETERS]
+        new = {p.name: p for p in self.parameters if isinstance(p, Parameter)}
+        clash = [n for n, p in new.items() if n in PARAMETERS and PARAMETERS[n] != p]
+        if clash:
+            raise ValueError(f"law {self.key!r}: parameter(s) {clash} already declared "
+                             "differently in laws.PARAMETERS")
+        object.__setattr__(self, "_new_parameters", new)
+        object.__setattr__(self, "parameters", tuple(p.name if isinstance(p, Parameter)
+                                                     else p for p in self.parameters))
+        unknown = [p for p in self.parameters if p not in PARAMETERS and p not in new]
         if unknown:
             raise ValueError(f"law {self.key!r}: parameter(s) {unknown} not in "
                              f"laws.PARAMETERS; known: {', '.join(PARAMETERS)}")
@@ -251,13 +261,22 @@ def register(new: Law) -> Law:
     """Add ``new`` to the registry (its key must be new)."""
     if new.key in LAWS:
         raise ValueError(f"law {new.key!r} is already registered")
+    PARAMETERS.update(getattr(new, "_new_parameters", {}))
     LAWS[new.key] = new
     return new
 
 
 def unregister(key: str) -> None:
-    """Remove a law (a throwaway law of a test)."""
-    LAWS.pop(key, None)
+    """Remove a law (a throwaway law of a test) and the parameters it declared."""
+    if key in _PAPER_KEYS:
+        raise ValueError(f"law {key!r} is one of the paper's: it stays registered")
+    gone = LAWS.pop(key, None)
+    if gone is None:
+        return
+    used = {p for lw in LAWS.values() for p in lw.parameters}
+    for name in getattr(gone, "_new_parameters", {}):
+        if name not in used:
+            PARAMETERS.pop(name, None)
 
 
 def law(key: str) -> Law:
