@@ -1,5 +1,7 @@
 """The Snakemake workflow on the default config (dry runs) and on a tiny sweep (real runs)."""
 
+import importlib.util
+import re
 import shutil
 import subprocess
 import sys
@@ -32,6 +34,64 @@ def test_dry_run_default_config_lists_the_sweep(root, tmp_path):
     assert "simulate" in text and "reduce_profiles" in text
 
 
+def _dry_run_jobs(text: str) -> list[dict[str, str]]:
+    """The jobs of a dry run's listing: rule name and its fields (input, benchmark, ...)."""
+    jobs: list[dict[str, str]] = []
+    for line in text.splitlines():
+        if m := re.match(r"^(?:local)?(?:rule|checkpoint) (\w+):$", line):
+            jobs.append({"rule": m.group(1)})
+        elif jobs and (m := re.match(r"^    (\w+): (.*)$", line)):
+            jobs[-1][m.group(1)] = m.group(2)
+    return jobs
+
+
+def test_one_benchmark_layout_and_the_report_reads_its_files(root, tmp_path):
+    """Every job of every target (the sweep, the report, the studies) benchmarks to
+    results/benchmarks/<rule>/...; the report's cost table reads them as inputs; no job
+    writes under benchmarks/ (the tracked scripts) and none runs Snakemake's --report."""
+    shutil.copytree(root / "config", tmp_path / "config")
+    out = smk(root, tmp_path, "-n", "--cores", "2", "all", "report", "convergence", "ablation")
+    assert out.returncode == 0, out.stderr[-3000:]
+    jobs = _dry_run_jobs(out.stdout)
+    targets = {"all", "report", "convergence", "ablation"}
+    rules = {j["rule"] for j in jobs}
+    assert {"simulate", "hstop_step", "report_tables", "convergence_job", "ablation_scene",
+            "fig02"} <= rules
+    for job in jobs:
+        if job["rule"] in targets:
+            assert "benchmark" not in job and "output" not in job, job
+            continue
+        assert job["benchmark"].startswith(f"results/benchmarks/{job['rule']}/"), job
+    assert not any(j.get("output", "").endswith("report.html") for j in jobs)
+
+    # the cost table's inputs: every benchmark file of the jobs the report shows (on the tiny
+    # sweep, which has no h_stop chain: a dry run cannot unroll a chain not yet run)
+    shutil.copy(root / "tests" / "data" / "tiny_config.yaml", tmp_path / "config" / "config.yaml")
+    out = smk(root, tmp_path, "-n", "--cores", "2", "report")
+    assert out.returncode == 0, out.stderr[-3000:]
+    jobs = _dry_run_jobs(out.stdout)
+    inputs = next(j for j in jobs if j["rule"] == "report_tables")["input"].split(", ")
+    shown = [j["benchmark"] for j in jobs if j["rule"] not in ("report_tables", "report")]
+    assert len(shown) == 2 + 2 + 1 + 1 + 11 + 1  # simulate, reduce, collect, fit, figs, fig02
+    assert sorted(f for f in inputs if "/benchmarks/" in f) == sorted(shown)
+
+
+def test_lint_check_allows_only_the_conda_lint(root):
+    spec = importlib.util.spec_from_file_location("lint", root / ".ci" / "snakemake_lint.py")
+    lint = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(lint)
+    conda = ("Lints for rule simulate (line 1, /w/workflow/rules/simulate.smk):\n"
+             "    * Specify a conda environment or container for each rule.:\n"
+             "      This way, the used software for each specific step is documented, and the\n")
+    mixed = ("Lints for snakefile /w/workflow/rules/analysis.smk:\n"
+             "    * Mixed rules and functions in same snakefile.:\n"
+             "      Small one-liner functions used only once should be defined as lambdas.\n")
+    assert lint.disallowed(conda) == []
+    assert lint.disallowed(conda + mixed) == [
+        "Lints for snakefile /w/workflow/rules/analysis.smk: Mixed rules and functions in "
+        "same snakefile."]
+
+
 @pytest.mark.parametrize("edit, message", [
     ({"grid": [{"id": "x", "regime": "gravity", "lambda_over_d": 3, "theta": 95,
                 "N": [12500], "gamma": [0]}]}, "'grid[0].theta' = 95: must be < 90"),
@@ -62,6 +122,20 @@ def test_tiny_sweep_runs_and_config_edits_rerun_exactly_what_depends(root, workd
         assert float(ds["phi"].max()) > 0.3
     log = (workdir / "logs/simulate/theta~24/N~400/gamma~0/dl~0.333.log").read_text()
     assert "segment 1 done" in log
+    bench = workdir / "results/benchmarks/simulate/theta~24/N~400/gamma~0/dl~0.333.tsv"
+    assert bench.read_text().startswith("s\t")
+
+    # the report: its pages from its inputs, no nested Snakemake, nothing under benchmarks/
+    rep = smk(root, workdir, "--cores", "1", "report")
+    assert rep.returncode == 0, rep.stderr[-3000:]
+    pages = workdir / "results" / "report"
+    index = (pages / "index.html").read_text()
+    for page in ("fits.html", "runs.html", "cost.html"):
+        assert f"href='{page}'" in index and (pages / page).stat().st_size > 0
+    cost = (pages / "cost.html").read_text()
+    assert "<td class='text'>simulate</td><td>2</td>" in cost
+    assert "<td class='text'>fig02</td><td>1</td>" in cost
+    assert not (pages / "report.html").exists() and not (workdir / "benchmarks").exists()
 
     # one more angle: only its own jobs
     cfg_path = workdir / "config" / "config.yaml"
