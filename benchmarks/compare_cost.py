@@ -79,13 +79,11 @@ def measured(bench: Path, config, keep_all: bool) -> dict[str, dict[str, float]]
 
 def ranks_of(config, rule: str, rel: str) -> int:
     """MPI ranks of the job whose benchmark file is ``rel``."""
-    par = config["parallel"]
     if rule == "simulate":
         points = {f"simulate/{p.name}.tsv": p for p in sweep.points(config)}
-        return sweep.ranks(config, points[rel]) if rel in points else 1
+        return sweep.ranks(config, points[rel].n) if rel in points else 1
     if rule == "hstop_step" and sweep.hstop_cases(config):
-        n_max = sweep.hstop_range(config)[1]
-        return max(1, min(par["max_ranks"], -(-n_max // par["beads_per_rank"])))
+        return sweep.hstop_ranks(config)
     return 1
 
 
@@ -154,7 +152,7 @@ def main() -> None:
             path = bench / rule / f"{p.name}.tsv"
             if path.exists():
                 n += 1
-                m += read_tsv(path)[0] * (sweep.ranks(cfg, p) if rule == "simulate" else 1)
+                m += read_tsv(path)[0] * (sweep.ranks(cfg, p.n) if rule == "simulate" else 1)
                 u += est["upper"].rules[rule].per_job[p.name]
                 lo += est["lower"].rules[rule].per_job[p.name]
         _line(rule, n, m, u, lo, tot)
@@ -188,7 +186,7 @@ def main() -> None:
             if not path.exists():
                 continue
             s, _ = read_tsv(path)
-            r = sweep.ranks(cfg, p)
+            r = sweep.ranks(cfg, p.n)
             walls, steps = [], []
             for b in cost.BOUNDS:
                 sc = sweep.scene(cfg, p, mpi_ranks=r)

@@ -11,7 +11,7 @@ rule ablation_scene:
         f"logs/ablation_scene/{{variant}}/{SCENE}.log",
     benchmark:
         benchmark_file("ablation_scene", f"{{variant}}/{SCENE}")
-    threads: lambda wc: sweep.ranks(config, ablation_point(wc))
+    threads: lambda wc: sweep.ranks(config, ablation_point(wc).n)
     resources:
         mem_mb=1000,
     params:

@@ -110,7 +110,7 @@ def scene_config_subset(wildcards):
 
 
 def scene_threads(wildcards):
-    return sweep.ranks(config, point(wildcards))
+    return sweep.ranks(config, point(wildcards).n)
 
 
 def on_slurm():
@@ -189,9 +189,7 @@ def hstop_scene_params(wildcards):
 
 
 def hstop_threads(wildcards):
-    n_min, n_max = sweep.hstop_range(config)
-    par = config["parallel"]
-    return max(1, min(par["max_ranks"], -(-n_max // par["beads_per_rank"])))
+    return sweep.hstop_ranks(config)
 
 
 def hstop_previous_step(wildcards):

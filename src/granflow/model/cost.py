@@ -243,7 +243,7 @@ def estimate(config: Mapping[str, Any], bound: str = "upper",
     for point in sweep.points(config):
         if root is not None and (root / "scenes" / point.name / "profiles.nc").exists():
             continue
-        ranks = sweep.ranks(config, point)
+        ranks = sweep.ranks(config, point.n)
         scene = sweep.scene(config, point, mpi_ranks=ranks)
         settle, flow, n_seg = simulate_steps(scene, config, bound)
         ps = float(scene.n_particles) * (settle + flow)
@@ -261,9 +261,7 @@ def estimate(config: Mapping[str, Any], bound: str = "upper",
              if root is None or not (root / "hstop" / c.name / "hstop.json").exists()]
     if cases:
         hs = config["hstop"]
-        n_min, n_max = sweep.hstop_range(config)
-        par = config["parallel"]
-        ranks = max(1, min(par["max_ranks"], -(-n_max // par["beads_per_rank"])))
+        ranks = sweep.hstop_ranks(config)
         for case in cases:
             chain = 0.0
             for i, n in enumerate(hstop_probes(config)):

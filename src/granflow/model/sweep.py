@@ -121,10 +121,16 @@ def _describe_identity(identity: tuple) -> str:
     return f"theta={theta!r} gamma={gamma!r} lambda/d={lam!r}"
 
 
-def ranks(config: Mapping[str, Any], point: ScenePoint) -> int:
-    """MPI ranks for a scene: one per ``beads_per_rank`` beads, at most ``max_ranks``."""
+def ranks(config: Mapping[str, Any], n: int) -> int:
+    """MPI ranks of a run of ``n`` flowing beads (a scene, or the starting probe of an h_stop
+    chain): one per ``parallel.beads_per_rank`` beads begun, at most ``parallel.max_ranks``."""
     par = config["parallel"]
-    return max(1, min(par["max_ranks"], math.ceil(point.n / par["beads_per_rank"])))
+    return max(1, min(par["max_ranks"], -(-int(n) // par["beads_per_rank"])))
+
+
+def hstop_ranks(config: Mapping[str, Any]) -> int:
+    """MPI ranks of every probe of an h_stop chain: those of its starting (largest) probe."""
+    return ranks(config, hstop_range(config)[1])
 
 
 def scene(config: Mapping[str, Any], point: ScenePoint, mpi_ranks: int = 1) -> Scene:
