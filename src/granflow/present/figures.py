@@ -66,7 +66,7 @@ NO_EXPERIMENT = "experimental points of Gaudel et al. (2016) not available"
 MARKERS = "osD^vP*Xh<>p"
 RC = {"font.size": 7, "axes.labelsize": 8, "axes.titlesize": 8, "legend.fontsize": 5.5,
       "xtick.labelsize": 7, "ytick.labelsize": 7, "lines.linewidth": 1.0,
-      "lines.markersize": 3.5, "legend.frameon": False, "savefig.dpi": 200,
+      "lines.markersize": 3.5, "legend.frameon": False, "savefig.dpi": 300,
       }
 FORMATS = ("png", "pdf")
 Pairs = Sequence[tuple[str, FitResult]]
@@ -133,14 +133,14 @@ def _note(ax: plt.Axes, text: str, y: float = 0.02, x: float = 0.02, ha: str = "
 
 
 def _failed_note(ax: plt.Axes, label: str, fit: FitResult | None, y: float = 0.92,
-                 x: float = 0.02, ha: str = "left", wrap_at: int | None = None) -> None:
+                 x: float = 0.02, ha: str = "left", wrap_at: int | None = None) -> int:
     """A fit that failed, in red (``wrap_at``: break lines at that many characters, for a
-    note that must stay clear of an inset)."""
+    note that must stay clear of an inset); returns its number of lines."""
     why = "no fit" if fit is None else (fit.message or "no reason given")
     if why.startswith("excluded: scene not steady"):
         ax.text(x, y, f"{label}: not fitted (not steady)", transform=ax.transAxes, ha=ha,
                 va="top", fontsize=5, color="0.4")
-        return
+        return 1
     if len(why) > 48:
         why = why[:45] + "..."
     text = f"{label}: fit failed ({why})"
@@ -150,6 +150,7 @@ def _failed_note(ax: plt.Axes, label: str, fit: FitResult | None, y: float = 0.9
         text = "\n".join(textwrap.wrap(text, wrap_at))
     ax.text(x, y, text, transform=ax.transAxes, ha=ha, va="top", fontsize=5,
             color="firebrick")
+    return text.count("\n") + 1
 
 
 def _short_log_labels(axis: Any) -> Any:
@@ -163,7 +164,24 @@ def _short_log_labels(axis: Any) -> Any:
         if lo <= 0 or hi / lo >= 100 or v <= 0:
             return ""
         lead = round(v / 10 ** math.floor(math.log10(v) + 1e-9), 6)
-        return f"{v:g}" if lead in (2.0, 3.0, 5.0) else ""
+        # within one decade there is room for 4 and 6 as well (Fig. 10's Gamma = 2.1, 4.3, 6.4)
+        shown = (2.0, 3.0, 4.0, 5.0, 6.0) if hi / lo < 10 else (2.0, 3.0, 5.0)
+        return f"{v:g}" if lead in shown else ""
+
+    return FuncFormatter(fmt)
+
+
+def _plain_log_major(axis: Any) -> Any:
+    """Major tick labels of a log axis as plain numbers ("10" beside the minor "5") where the
+    axis spans less than two decades, else the usual 10^k."""
+    from matplotlib.ticker import FuncFormatter, LogFormatterSciNotation
+
+    sci = LogFormatterSciNotation()
+    sci.set_axis(axis)
+
+    def fmt(v: float, pos: Any = None) -> str:
+        lo, hi = sorted(axis.get_view_interval())
+        return f"{v:g}" if 0 < lo and hi / lo < 100 else sci(v, pos)
 
     return FuncFormatter(fmt)
 
@@ -173,9 +191,11 @@ def _log(ax: plt.Axes, x: bool = True, y: bool = True) -> None:
     if x:
         ax.set_xscale("log")
         ax.xaxis.set_minor_formatter(_short_log_labels(ax.xaxis))
+        ax.xaxis.set_major_formatter(_plain_log_major(ax.xaxis))
     if y:
         ax.set_yscale("log")
         ax.yaxis.set_minor_formatter(_short_log_labels(ax.yaxis))
+        ax.yaxis.set_major_formatter(_plain_log_major(ax.yaxis))
 
 
 def _panel_tag(ax: plt.Axes, tag: str) -> None:
@@ -507,6 +527,10 @@ def fig08(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
 
 
 # ------------------------------------------------------------------------------ Fig. 5 / 9
+#: characters a line of a failed-fit note in a full-width panel (5 pt): it stays in the axes
+_NOTE_CHARS = 80
+
+
 def _velocity_panel(ax, sweep, idx, fits, key_fit: str) -> None:
     d = _d(sweep) if _n_scenes(sweep) else 1.0
     vs = velocity_scale(d)
@@ -535,8 +559,8 @@ def _velocity_panel(ax, sweep, idx, fits, key_fit: str) -> None:
                 ax.plot(laws.bagnold_profile(zz, bag.value("a_bagnold"), h), zz,
                         st["linestyle"], color=st["color"])
             else:
-                _failed_note(ax, "Eq. 4" + f" ({_label(sweep, i)})", bag, y=y)
-                y -= 0.06
+                y -= 0.055 * _failed_note(ax, "Eq. 4" + f" ({_label(sweep, i)})", bag, y=y,
+                                          wrap_at=_NOTE_CHARS)
         else:
             f7 = _one(fits, "eq7", scene=name)
             if f7 is not None and f7.converged:
@@ -544,8 +568,11 @@ def _velocity_panel(ax, sweep, idx, fits, key_fit: str) -> None:
                                                  f7.value("xi_over_d"), h), zz,
                         st["linestyle"], color=st["color"])
             elif float(sweep["gamma"].values[i]) > 0:
-                _failed_note(ax, "Eq. 7" + f" ({_label(sweep, i, ('N', 'gamma'))})", f7, y=y)
-                y -= 0.06
+                y -= 0.055 * _failed_note(ax, "Eq. 7" + f" ({_label(sweep, i, ('N', 'gamma'))})",
+                                          f7, y=y, wrap_at=_NOTE_CHARS)
+    if y < 0.97:  # room above the profiles for the notes (they printed over the profiles)
+        lo, hi = ax.get_ylim()
+        ax.set_ylim(lo, lo + (hi - lo) / max(y - 0.03, 0.3))
 
 
 def _shear_panels(ax_s, ax_f, sweep, idx, guide_power: float) -> None:
@@ -591,7 +618,6 @@ def fig05(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
     a, b, c = axes[:, 0]
     grav = _idx(sweep, "gravity", lambda_over_d=paper.LAMBDA_OVER_D)
     _velocity_panel(a, sweep, grav, fits, "eq4")
-    _legend_below(a, ncol=2)
     if grav:
         a.set_title("lines: Eq. 4 Bagnold fits; dotted: linear where it fits better",
                     fontsize=5.5, loc="right", color="0.3")
@@ -600,6 +626,9 @@ def fig05(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
     for ax, t in zip((a, b, c), "abc"):
         _panel_tag(ax, t)
     fig.tight_layout(pad=0.4)
+    # under the figure, not under (a): there the scenes' legend covered (a)'s x label and
+    # tight_layout squeezed (a) until its failed-fit notes printed over each other
+    _legend_under_figure(fig, a, ncol=2)
     return _save(fig, outdir, "fig05", formats)
 
 

@@ -132,9 +132,9 @@ def fig02(snap: dump.Snapshot, path: str | os.PathLike, *, bed_type: int = BED_T
 
     As the paper's figure, the filled and the empty box: (a) the periodic cell seen
     obliquely (x down the slope), (b) the same cell with the bed spheres alone, (c) its base
-    seen from below (x, y), the sphere reaching lowest (smallest z - radius) on top. Bed spheres (``type == bed_type``) are
-    dark, flowing beads light, each drawn at its radius. Writes ``path`` with each suffix
-    of ``formats`` and returns the files.
+    seen from below (x, y), the sphere reaching lowest (smallest z - radius) on top. Bed
+    spheres (``type == bed_type``) are dark, flowing beads light, each drawn at its radius.
+    Writes ``path`` with each suffix of ``formats`` and returns the files.
     """
     x, y, z, r = (np.asarray(snap[c], float) for c in ("x", "y", "z", "radius"))
     bed = np.asarray(snap["type"]).astype(int) == bed_type
