@@ -71,6 +71,16 @@ def test_lookup_matches_conditions():
     assert P.lookup("a_bagnold", "gamma=0") is None
 
 
+def test_condition_carries_numbers_and_displays_as_text():
+    c = P.Condition(theta=20.0, N=62500, gamma=2.13, lambda_over_d=3.0, unsteady=True)
+    assert c == "theta=20, N=62500, gamma=2.13, lambda_over_d=3, unsteady"
+    assert c.items_["gamma"] == 2.13 and c.get("n") == 62500 and c.get("unsteady") is True
+    assert P.lookup("kappa", c).value == 0.112            # from the numbers, not the text
+    assert P.lookup("kappa", c.with_items(gamma=3.2)) is None
+    assert P.Condition({"theta/theta_c": 1.05}) == "theta/theta_c=1.05"
+    assert P.Condition(gamma=np.float64(0.0), N=np.int64(5)).items_ == {"gamma": 0.0, "N": 5}
+
+
 # ------------------------------------------------------------------ rows
 
 

@@ -1,10 +1,17 @@
 """The paper's fits on the sweep dataset and the h_stop dataset (Sections 3.1-3.3).
 
-:func:`analyse` returns ``(condition, FitResult)`` pairs in the order of the paper, ready for
-:func:`granflow.analysis.fit_table.write_fits_table`; :func:`write_fits` writes them to ``fits.csv``
-and ``fits.nc``, :func:`load_fits` reads ``fits.nc`` back. Every FitResult carries
-``extra["key"]`` (which fit it is, see :data:`KEYS`) and, for per-scene fits,
-``extra["scene"]``, so figures can pick the curve they draw.
+:func:`analyse` returns ``(condition, FitResult)`` pairs in the order of the paper (split by
+regime, :func:`gravity_fits` and :func:`vibration_fits`, and by law), then those of the laws
+registered with their own rule (:mod:`granflow.analysis.laws`). Conditions are
+:class:`granflow.core.paper_values.Condition`: numbers (θ, N, Γ, λ/d ...), a string only for
+display. :func:`analysis_dataset` turns them into the labelled fits Dataset
+(:func:`fits_dataset`: dims ``fit`` x ``parameter``, condition coordinates as numbers, units
+per parameter), with the Eqs. 5-6 table and the θc fit stored beside the fits for the
+figures; :func:`write_fits` writes ``fits.nc`` and, from the same Dataset, ``fits.csv``;
+:func:`load_fits` reads ``fits.nc`` back, :func:`select_fits` selects from it. Every
+FitResult carries ``extra["key"]`` (its law, a key of :data:`granflow.analysis.laws.LAWS`,
+whose names, parameters and units every fit here takes) and, for per-scene fits,
+``extra["scene"]``.
 
 Inputs
 ------
