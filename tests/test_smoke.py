@@ -33,7 +33,13 @@ def test_smoke_preset_runs_every_rule_and_the_report(root, tmp_path):
 
     rep = subprocess.run(smk("report"), capture_output=True, text=True, timeout=600)
     assert rep.returncode == 0, rep.stderr[-4000:]
+    for page in ("index.html", "fits.html", "runs.html", "cost.html"):
+        assert (tmp_path / "results" / "report" / page).exists()
+    cost = (tmp_path / "results" / "report" / "cost.html").read_text()
+    assert "<td class='text'>hstop_step</td>" in cost  # the chains' benchmark files, unrolled
+    # Snakemake's self-contained report is the user's command (no job starts Snakemake)
+    user = smk("--report", "results/report/report.html", "all", "report")
+    rep = subprocess.run(user, capture_output=True, text=True, timeout=600)
+    assert rep.returncode == 0, rep.stderr[-4000:]
     html = (tmp_path / "results" / "report" / "report.html").read_text(errors="replace")
     assert len(html) > 10_000
-    for table in ("fits.html", "runs.html", "cost.html"):
-        assert (tmp_path / "results" / "report" / table).exists()
