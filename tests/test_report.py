@@ -74,3 +74,10 @@ def test_one_page_embeds_figures_and_the_table(tmp_path):
     assert "data:image/png;base64," in page and "fig03" in page
     assert "0.083" in page and "0.112" in page and "-26 %" in page
     assert "<a href='runs.html'>run provenance</a>" in page
+    # Fig. 2 (given last, as the report rule lists it) comes first and, wide, two columns wide
+    wide = tmp_path / "fig02.png"
+    plt.figure(figsize=(3, 1)).savefig(wide)
+    page = report.one_page([fig, wide], csv, "title")
+    assert page.index("alt='fig02'") < page.index("alt='fig03'")
+    assert "alt='fig02' src='data:image/png;base64," in page
+    assert page.count("style='width:700px'") == 1 and page.count("style='width:340px'") == 1

@@ -217,13 +217,17 @@ def one_page(figures: Sequence[str | Path], fits_csv: str | Path, title: str,
         items = " &middot; ".join(f"<a href='{html.escape(str(href), quote=True)}'>"
                                   f"{html.escape(label)}</a>" for label, href in links)
         parts.append(f"<p>{items}</p>")
-    for path in figures:
-        data = base64.b64encode(Path(path).read_bytes()).decode()
+    for path in sorted(figures, key=lambda p: Path(p).stem):  # the paper's order: Fig. 2 first
+        raw = Path(path).read_bytes()
+        data = base64.b64encode(raw).decode()
         name = Path(path).stem
-        parts.append("<figure style='display:inline-block;margin:4px;width:340px;"
+        # a wide figure (Fig. 2's three panels) two columns wide: at 340 px it is unreadable
+        w, h = (int.from_bytes(raw[k:k + 4], "big") for k in (16, 20))
+        width = 700 if raw[12:16] == b"IHDR" and w > 1.8 * h else 340
+        parts.append(f"<figure style='display:inline-block;margin:4px;width:{width}px;"
                      "vertical-align:top;font-size:11px'>"
                      f"<img alt='{name}' "
-                     f"src='data:image/png;base64,{data}' style='width:340px'>"
+                     f"src='data:image/png;base64,{data}' style='width:{width}px'>"
                      f"<figcaption><b>{name}</b> {html.escape(_caption(name))}"
                      "</figcaption></figure>")
     body = fits_page(fits_csv)
