@@ -133,6 +133,12 @@ def test_legend_and_units_of_the_registry():
     assert laws.parameter_units("theta_c_deg") == ("degree", "angle")   # derived: by its name
 
 
+def test_headline_table_parameters_are_the_registry_s():
+    # the README's headline table (report.headline) shows the parameters the registry marks
+    assert set(report.HEADLINE_PARAMETERS) == set(laws.headline_parameters())
+    assert laws.law("eq9").z_margins_d == analysis.bulk_margins() == (1.0, 2.0)
+
+
 def test_registry_refusals():
     with pytest.raises(ValueError, match="already registered"):
         laws.register(laws.law("eq1"))

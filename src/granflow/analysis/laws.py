@@ -193,6 +193,11 @@ class Law:
         y = model(x, **parameters): the curve a generic figure draws.
     x_range : (float, float)
         Range of x a generic figure draws the curve on.
+    z_margins_d : (float, float), optional
+        For a law fitted on profile bins: the margins (in d) kept clear of the bed and of
+        the free surface h, the bins ``bed <= z/d <= h/d - surface``.
+    headline : tuple of str
+        Its parameters shown in the README's headline table.
     analyse : callable, optional
         ``analyse(sweep, hstop, pairs) -> list of (condition, FitResult)``: a law not among
         the paper's (whose rules live in :mod:`granflow.analysis.sweep_fits`) is fitted by
@@ -209,6 +214,8 @@ class Law:
     formula: str = ""
     model: Callable[..., Any] | None = None
     x_range: tuple[float, float] = (0.0, 1.0)
+    z_margins_d: tuple[float, float] | None = None
+    headline: tuple[str, ...] = ()
     analyse: Callable[..., list] | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
@@ -288,17 +295,21 @@ def law(key: str) -> Law:
 
 
 _PROFILE = "bins 0 < z <= h (h: the measured free surface)"
-_BULK = "bulk bins 1 d <= z <= h - 2 d"
+#: the bulk of Eqs. 9 and 10, away from the bed and the free surface ("except close to the
+#: boundaries"): 1 d <= z <= h - 2 d
+BULK_MARGINS_D = (1.0, 2.0)
+_BULK = f"bulk bins {BULK_MARGINS_D[0]:g} d <= z <= h - {BULK_MARGINS_D[1]:g} d"
 _FROUDE = ("steady gravity scenes that flow (v/sqrt(gd) >= 0.01) with h > h_stop_NV(theta)")
 
 for _law in (
     Law("eq1", "Eq. 1", "Eq. 1 flow rule", "Eq. 1 flow rule per (Gamma, lambda/d), from h_stop",
         ("theta1_deg", "theta2_deg", "L"),
         "h_stop cases of kind 'value' per (Gamma, lambda/d), h_stop > 0", "fig03",
-        model=flow_rule_hstop),
+        model=flow_rule_hstop, headline=("theta1_deg", "theta2_deg", "L")),
     Law("eq2", "Eq. 2", "Eq. 2 packing fraction",
         "Eq. 2 packing fraction against theta (gravity scenes)", ("c3D",),
-        "steady gravity scenes at the lambda/d of the theta_c fit; phi_max imposed", "fig04"),
+        "steady gravity scenes at the lambda/d of the theta_c fit; phi_max imposed", "fig04",
+        headline=("c3D",)),
     Law("phi_bulk", "Fig. 8d", "Fig. 8d bulk packing fraction",
         "mean bulk phi of the vibration-driven scenes (Fig. 8d)", ("phi_bulk",),
         "steady vibrated scenes per theta", "fig08"),
@@ -319,13 +330,13 @@ for _law in (
     Law("eq6_ratio", "Eq. 6", "Eq. 6 velocity ratio <v/v_s>", "<v/v_s> (Fig. 7 inset)",
         ("v_over_vs",), _FROUDE, "fig07"),
     Law("eq6_beta", "Eq. 6", "Eq. 6 Froude (c x <v/v_s>)", "beta_tilde = c_surface x <v/v_s>",
-        ("beta_tilde",), _FROUDE, "fig07"),
+        ("beta_tilde",), _FROUDE, "fig07", headline=("beta_tilde",)),
     Law("eq6_direct", "Eq. 6", "Eq. 6 Froude (direct)", "Eq. 6 fitted directly on v/sqrt(gh)",
         ("beta_tilde_direct",), _FROUDE),
     Law("gamma_c", "Fig. 6", "Fig. 6 critical relative acceleration",
         "Gamma_c at theta/theta_c = 1.05 (Fig. 6)", ("h0_over_d", "Gamma_c"),
         "h_stop cases (kind 'value', lambda/d of the theta_c fit) at the tested angle "
-        "nearest theta/theta_c = 1.05, within 0.025", "fig06"),
+        "nearest theta/theta_c = 1.05, within 0.025", "fig06", headline=("Gamma_c",)),
     Law("eq7", "Eq. 7", "Eq. 7 exponential profile", "Eq. 7 exponential profile per vibrated scene",
         ("vs_over_sqrt_gd", "xi_over_d"), _PROFILE, "fig09"),
     Law("eq7_slip", "Eq. 7 (slip)", "Eq. 7 exponential profile with slip",
@@ -335,7 +346,8 @@ for _law in (
         "xi/d power law in Gamma (Fig. 10)", ("xi_prefactor", "xi_exponent"),
         "converged Eq. 7 fits of the steady vibrated scenes (N = 37500 left out when other N "
         "exist)", "fig10",
-        formula="fit: exponent {xi_exponent:.2f} ± {xi_exponent_std:.2f}"),
+        formula="fit: exponent {xi_exponent:.2f} ± {xi_exponent_std:.2f}",
+        headline=("xi_exponent",)),
     Law("xi_power_slip", "Fig. 10", "Fig. 10 xi/d (Eq. 7 with slip) power law in Gamma",
         "xi/d (Eq. 7 with slip) power law in Gamma", ("xi_prefactor", "xi_exponent"),
         "converged Eq. 7 (slip) fits, as xi_power"),
@@ -346,14 +358,16 @@ for _law in (
     Law("eq9", "Eq. 9", "Eq. 9 shear rate vs temperature (loglog)",
         "Eq. 9 shear rate against temperature over the vibrated scenes (extra "
         "temperature: total or incoherent)", ("alpha", "beta"),
-        _BULK + ", T > 0 and shear rate > 0, T and shear rate joined by z", "fig11"),
+        _BULK + ", T > 0 and shear rate > 0, T and shear rate joined by z", "fig11",
+        z_margins_d=BULK_MARGINS_D, headline=("alpha", "beta")),
     Law("eq10", "Eq. 10", "Eq. 10 temperature decay",
         "Eq. 10 temperature decay per vibrated scene (total and incoherent T)",
-        ("T0_over_Tmax", "ell_over_d"), _BULK + ", T > 0", "fig12"),
+        ("T0_over_Tmax", "ell_over_d"), _BULK + ", T > 0", "fig12",
+        z_margins_d=BULK_MARGINS_D),
     Law("eq12", "Eq. 12", "Eq. 12 v_y envelope (rms)", "Eq. 12 v_y envelope per vibrated scene",
         ("gamma_vy", "kappa", "delta_over_d"),
         _PROFILE + " where the envelope stands clear of 3 x its noise floor", "fig13",
-        formula="±{gamma_vy:.3f} exp(−{kappa:.3f} z/d)"),
+        formula="±{gamma_vy:.3f} exp(−{kappa:.3f} z/d)", headline=("kappa",)),
 ):
     register(_law)
 del _law
@@ -370,6 +384,14 @@ _PAPER_KEYS = tuple(LAWS)
 def extra_laws() -> list[Law]:
     """Registered laws with their own ``analyse`` rule (not among the paper's)."""
     return [lw for k, lw in LAWS.items() if k not in _PAPER_KEYS and lw.analyse is not None]
+
+
+def headline_parameters() -> tuple[str, ...]:
+    """The parameters of the README's headline table, in the registry's order."""
+    out: list[str] = []
+    for lw in LAWS.values():
+        out += [p for p in lw.headline if p not in out]
+    return tuple(out)
 
 
 def names_of(mapping: Mapping[str, Law] | None = None) -> dict[str, str]:

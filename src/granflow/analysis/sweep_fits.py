@@ -99,8 +99,8 @@ HSTOP_EFF = (("nv_x_d_over_lambda", "d/lambda"), ("nv", "1"))
 TEMPERATURES = (("total", "T"), ("incoherent", "T_incoherent"))
 THETA_C_RATIO_TOL = 0.025
 PAPER_LAMBDA_OVER_D = paper.LAMBDA_OVER_D
-EQ10_BED_MARGIN_D = 1.0
-EQ10_SURFACE_MARGIN_D = 2.0
+#: the bulk bins of Eqs. 9 and 10 (the registry's margins from the bed and the free surface)
+EQ10_BED_MARGIN_D, EQ10_SURFACE_MARGIN_D = laws.law("eq10").z_margins_d
 #: Fig. 10: the paper leaves out its thinnest pile (confinement effects)
 XI_EXCLUDED_N_PAPER = paper.XI_EXCLUDED_N
 #: the units of a parameter (the registry's)
@@ -652,6 +652,11 @@ def analyse(sweep: xr.Dataset | None, hstop: xr.Dataset | None = None, *,
         pairs += [(c if isinstance(c, Condition) else Condition(paper.parse_condition(c)),
                    _tag(f, lw.key)) for c, f in lw.analyse(sweep, hstop, list(pairs))]
     return pairs
+
+
+def bulk_margins() -> tuple[float, float]:
+    """(bed, free-surface) margins in d of the bulk bins of Eqs. 9 and 10."""
+    return EQ10_BED_MARGIN_D, EQ10_SURFACE_MARGIN_D
 
 
 class BinMismatchError(ValueError):

@@ -820,7 +820,8 @@ def fig11(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
             h = float(sweep["h_over_d"].values[i])
             s = sweep["shear_rate"].values[i] / gs
             # the bulk bins Eq. 9 is fitted on
-            band = (z >= 1.0) & (z <= h - 2.0)
+            bed, top = laws.law("eq9").z_margins_d
+            band = (z >= bed) & (z <= h - top)
             st = _style(sweep, i, k)
             T = sweep["T"].values[i] / ts
             keep = band & np.isfinite(T) & np.isfinite(s) & (T > 0) & (s > 0)
