@@ -28,13 +28,13 @@ from __future__ import annotations
 import copy
 import math
 import re
-from importlib import resources
 from pathlib import Path
 from typing import Any, Iterator, Mapping
 
 import jsonschema
 import yaml
 
+from granflow.core import schema as core_schema
 from granflow.core.errors import ConfigError
 from granflow.model import sweep
 from granflow.model.scene import n_for_height
@@ -84,20 +84,14 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
 
 
 def schema() -> dict[str, Any]:
-    text = resources.files("granflow").joinpath("schemas", "config.schema.yaml").read_text()
-    return yaml.safe_load(text)
+    """The config schema (:func:`granflow.core.schema.schema`)."""
+    return core_schema.schema()
 
 
 def defaults(section: str) -> dict[str, Any]:
-    """The schema's default of every key of the config section ``section`` that has one.
-
-    The schema is the one home of the config's defaults: the code reads the validated
-    config (where :func:`validate` filled them in); this is for building a section by hand,
-    e.g. ``SteadyCriteria(**{**defaults("steady"), "window": 0.1})`` in a test.
-    """
-    props = schema()["properties"][section].get("properties", {})
-    return {key: copy.deepcopy(sub["default"]) for key, sub in props.items()
-            if "default" in sub}
+    """The schema's defaults of config section ``section``
+    (:func:`granflow.core.schema.defaults`)."""
+    return core_schema.defaults(section)
 
 
 def deep_merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:

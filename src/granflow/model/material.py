@@ -10,6 +10,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from granflow.core.schema import default
+
 
 class SceneError(ValueError):
     """A scene parameter outside its allowed range; the message names key, value and range."""
@@ -24,20 +26,21 @@ def require(ok: bool, key: str, value: Any, allowed: str) -> None:
 class Material:
     """Bead (and bed) material, Section 2.1 of the paper.
 
-    Parameters are SI: ``d`` (m), ``density`` (kg/m^3), ``youngs_modulus`` (Pa).
+    Parameters are SI: ``d`` (m), ``density`` (kg/m^3), ``youngs_modulus`` (Pa). The
+    defaults are the config schema's (``material``): the paper's glass beads.
     """
 
-    d: float = 0.006
-    density: float = 2500.0
-    youngs_modulus: float = 5.0e6
-    poisson_ratio: float = 0.45
-    restitution: float = 0.6
-    friction_pp: float = 0.5
-    friction_pw: float = 0.5
-    rolling_friction: float = 0.02
+    d: float = default("material", "d")
+    density: float = default("material", "density")
+    youngs_modulus: float = default("material", "youngs_modulus")
+    poisson_ratio: float = default("material", "poisson_ratio")
+    restitution: float = default("material", "restitution")
+    friction_pp: float = default("material", "friction_pp")
+    friction_pw: float = default("material", "friction_pw")
+    rolling_friction: float = default("material", "rolling_friction")
     #: torsionTorque of LIGGGHTS' rolling_friction cdt (its default off; Appendix A of the
     #: paper describes only the rolling torque)
-    torsion_torque: bool = False
+    torsion_torque: bool = default("material", "torsion_torque")
 
     def __post_init__(self) -> None:
         require(self.d > 0, "material.d", self.d, "d > 0 m")

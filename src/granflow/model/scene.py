@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
+from granflow.core.schema import default
 from granflow.model import contact
 from granflow.model.material import Material, require
 
@@ -44,10 +45,14 @@ class Box:
 
 @dataclass(frozen=True)
 class Bed:
-    """Rough bed of fixed spheres of diameter lambda resting on a flat wall at z = 0."""
+    """Rough bed of fixed spheres of diameter lambda resting on a flat wall at z = 0.
+
+    ``lambda_over_d`` is a grid row's (the 3.0 here is not a config default: the paper's
+    d/lambda = 1/3 for a hand-built bed); ``coverage`` defaults to the schema's.
+    """
 
     lambda_over_d: float = 3.0
-    coverage: float = 0.45
+    coverage: float = default("bed", "coverage")
 
     def __post_init__(self) -> None:
         require(self.lambda_over_d > 0, "bed.lambda_over_d", self.lambda_over_d,
@@ -65,11 +70,12 @@ class Bed:
 class Vibration:
     """Transverse (y) sinusoidal vibration of the bed: Gamma = A (2 pi f)^2 / g."""
 
+    #: a grid point's (0, no vibration, for a hand-built scene: not a config default)
     gamma: float = 0.0
-    frequency: float = 1 / 0.0245
+    frequency: float = default("vibration", "frequency")
     #: "moving": the flat floor under the bed spheres vibrates with them (Section 2.1);
     #: "still": only the bed spheres move (see granflow.model.floor)
-    floor: str = "moving"
+    floor: str = default("vibration", "floor")
 
     def __post_init__(self) -> None:
         require(self.gamma >= 0, "vibration.gamma", self.gamma, "Gamma >= 0")
@@ -97,26 +103,30 @@ class Vibration:
 
 @dataclass(frozen=True)
 class Timing:
-    """Requested time step and durations (s). ``dt`` is resolved in :class:`Scene`."""
+    """Requested time step and durations (s). ``dt`` is resolved in :class:`Scene`.
+
+    The defaults are the config schema's (``timing``); ``dt`` has none there (every preset
+    sets it): the 5e-5 s here serves hand-built scenes.
+    """
 
     dt: float = 5.0e-5
-    settle_time: float = 0.5
-    tilt_time: float = 0.2
-    segment_time: float = 0.49
-    max_time: float = 6.0
-    average_time: float = 1.0
-    samples_per_period: int = 4
-    contact_samples_per_period: int = 1
-    thermo_every: int = 1000
+    settle_time: float = default("timing", "settle_time")
+    tilt_time: float = default("timing", "tilt_time")
+    segment_time: float = default("timing", "segment_time")
+    max_time: float = default("timing", "max_time")
+    average_time: float = default("timing", "average_time")
+    samples_per_period: int = default("timing", "samples_per_period")
+    contact_samples_per_period: int = default("timing", "contact_samples_per_period")
+    thermo_every: int = default("timing", "thermo_every")
     #: largest allowed dt as a fraction of the Rayleigh time and of the Hertz contact time
-    max_dt_rayleigh_fraction: float = 0.3
-    max_dt_collision_fraction: float = 0.2
-    impact_speed: float = 1.0
-    allow_unstable_dt: bool = False
+    max_dt_rayleigh_fraction: float = default("timing", "max_dt_rayleigh_fraction")
+    max_dt_collision_fraction: float = default("timing", "max_dt_collision_fraction")
+    impact_speed: float = default("timing", "impact_speed")
+    allow_unstable_dt: bool = default("timing", "allow_unstable_dt")
     #: tilt first to this steeper angle (deg) and hold it for launch_time, so that the pile
     #: flows before it is brought down to theta; 0 (or <= theta) means no launch
-    launch_theta: float = 0.0
-    launch_time: float = 0.5
+    launch_theta: float = default("timing", "launch_theta")
+    launch_time: float = default("timing", "launch_time")
 
     def __post_init__(self) -> None:
         require(self.dt > 0, "timing.dt", self.dt, "dt > 0 s")
@@ -149,9 +159,9 @@ class Scene:
     n_particles: int
     vibration: Vibration
     timing: Timing
-    seed: int = 1
+    seed: int = default("", "seed")
     mpi_ranks: int = 1
-    neighbor_skin_over_d: float = 0.5
+    neighbor_skin_over_d: float = default("parallel", "neighbor_skin_over_d")
 
     def __post_init__(self) -> None:
         require(0.0 <= self.theta_deg < 90.0, "theta", self.theta_deg, "0 <= theta < 90 deg")
@@ -268,9 +278,10 @@ class Scene:
             n_particles=int(data["n_particles"]),
             vibration=Vibration(**data["vibration"]),
             timing=Timing(**data["timing"]),
-            seed=int(data.get("seed", 1)),
-            mpi_ranks=int(data.get("mpi_ranks", 1)),
-            neighbor_skin_over_d=float(data.get("neighbor_skin_over_d", 0.5)),
+            seed=int(data.get("seed", cls.seed)),
+            mpi_ranks=int(data.get("mpi_ranks", cls.mpi_ranks)),
+            neighbor_skin_over_d=float(data.get("neighbor_skin_over_d",
+                                                cls.neighbor_skin_over_d)),
         )
 
 
