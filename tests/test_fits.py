@@ -207,7 +207,8 @@ def test_temperature_decay_eq10_window():
     T = 3.0 * np.exp(-z / 6.0) * np.exp(rng(10).normal(0, 0.03, z.size))
     T[z < 2] *= 3.0  # hot bed layer: excluded by the window
     T[z > 22] *= 0.2  # surface layer
-    res = F.fit_temperature_decay(z, T, z_window=(2.0, 22.0))
+    inside = (z >= 2.0) & (z <= 22.0)   # the caller picks the bulk (as sweep_fits does)
+    res = F.fit_temperature_decay(z[inside], T[inside])
     assert_recovers(res, {"ell_over_d": 6.0})
     bad = F.fit_temperature_decay(z, T)
     assert abs(bad.params["ell_over_d"] - 6.0) > 4 * bad.stds["ell_over_d"]

@@ -10,26 +10,13 @@ A fit never raises for bad data and never invents numbers: too few points, an ex
 optimiser, a non-finite covariance, a parameter on its bound, or data the law cannot reach all
 give ``converged=False``, NaN values and a ``message`` saying why.
 
-Parameter names are unique across laws so that ``granflow.analysis.fit_table`` can match them with
-``granflow.core.paper_values``:
-
-=====================  ==========================================================
-law                    parameters
-=====================  ==========================================================
-Eq. 1 flow rule        ``theta1_deg``, ``theta2_deg``, ``L``
-Eq. 2 packing          ``c3D`` (per degree)
-Eq. 4 Bagnold          ``a_bagnold``; linear profile ``b_linear`` (+ ``v0_linear``)
-Eq. 5 Pouliquen        ``beta_pouliquen``
-Eq. 6                  ``c_surface``, ``v_over_vs``, ``beta_tilde``, ``beta_tilde_direct``
-Fig. 6                 ``h0_over_d``, ``Gamma_c``
-Eq. 7 exponential      ``vs_over_sqrt_gd``, ``xi_over_d``; with a slip velocity at the bed
-                       ``v0_slip_over_sqrt_gd``, ``vs_slip_over_sqrt_gd``, ``xi_slip_over_d``
-Eq. 9                  ``alpha``, ``beta``
-Eq. 10                 ``T0_over_Tmax``, ``ell_over_d`` (= beta xi / d)
-Eq. 12                 ``gamma_vy``, ``kappa``, ``delta_over_d`` (= 1/kappa); noise floor
-                       ``vy_floor`` (:func:`fit_vy_noise_floor`)
-Fig. 10                ``xi_prefactor``, ``xi_exponent``
-=====================  ==========================================================
+Each fit function is the fit of one law of the registry (:mod:`granflow.analysis.laws`),
+which declares its name, its parameters (names unique across laws, with units) and the paper's
+equation; a fit fails with that name and those parameters (NaN). The inner optimiser failures
+are raised as :class:`FitFailure` by one helper (:func:`_curve_fit`) and turned into the failed
+result by the law's decorator. The equations themselves (``flow_rule_hstop``,
+``bagnold_profile``, ``exponential_profile``, ``exponential_profile_slip``) live in the
+registry and are imported here.
 """
 
 from __future__ import annotations
@@ -763,13 +750,12 @@ def _window(z: np.ndarray, z_window: tuple[float | None, float | None] | None) -
 
 
 @_fit_of("eq10")
-def fit_temperature_decay(z_over_d: Any, T: Any,
-                          z_window: tuple[float | None, float | None] | None = None) -> FitResult:
+def fit_temperature_decay(z_over_d: Any, T: Any) -> FitResult:
     """Fit Eq. 10, T(z)/T_max = A exp(−z/ℓ) with ℓ = βξ, away from the boundaries (Fig. 12).
 
-    T is normalised by its largest finite value over the whole profile; the fit is linear
-    least squares of ln(T/T_max) = ln A − z/ℓ (in log space, since T decays over decades),
-    restricted to ``z_window`` = (z_min, z_max) in z/d (either end may be None) and to T > 0.
+    T is normalised by its largest finite value over the points given (the caller picks
+    them away from the bed and the free surface); the fit is linear least squares of
+    ln(T/T_max) = ln A − z/ℓ (in log space, since T decays over decades), on T > 0.
     With z in units of d, ℓ is ℓ/d; ξ/d = ℓ/(βd) for the β of Eq. 9.
 
     Parameters
@@ -778,8 +764,6 @@ def fit_temperature_decay(z_over_d: Any, T: Any,
         Heights z/d.
     T : array_like
         Granular temperature (any unit; it is normalised).
-    z_window : (float or None, float or None), optional
-        Range of z/d to fit, excluding the bed and free-surface layers.
 
     Returns
     -------
@@ -791,20 +775,20 @@ def fit_temperature_decay(z_over_d: Any, T: Any,
     if not t.size or not np.any(t > 0):
         return failed(name, names, "no finite positive temperature", 0)
     t = t / t.max()
-    keep = _window(z, z_window) & (t > 0)
+    keep = t > 0
     z, t = z[keep], t[keep]
     if z.size and np.ptp(z) == 0:
         return failed(name, names, "all points at the same height", z.size)
     (lna, m), pcov, r2 = _curve_fit(lambda x, c, m: c + m * x, z, np.log(t), [0.0, -0.1],
-                                    ["ln_A", "slope"], z_window=z_window)
+                                    ["ln_A", "slope"])
     if not m < 0:
         return failed(name, names, f"temperature does not decay with z in the window "
-                      f"(slope of ln T = {m:.4g})", z.size, z_window=z_window)
+                      f"(slope of ln T = {m:.4g})", z.size)
     A, ell = math.exp(lna), -1.0 / m
     res = _result(name, [], [], np.zeros((0, 0)), z.size, r2,
                   derived={"T0_over_Tmax": (A, A * math.sqrt(pcov[0, 0])),
                            "ell_over_d": (ell, ell**2 * math.sqrt(pcov[1, 1]))},
-                  space="log", z_window=z_window)
+                  space="log")
     res.extra.update(n_free=2, covariance_ln_A_slope=np.asarray(pcov).tolist())
     return res
 
@@ -984,15 +968,14 @@ def clear_of_floor(z_over_d: Any, envelope: Any, floor: float,
 
 
 @_fit_of("eq12")
-def fit_vy_envelope_clear(vy: Any, z_over_d: Any = None,
-                          factor: float = VY_CLEAR_FACTOR) -> FitResult:
+def fit_vy_envelope_clear(vy: Any, z_over_d: Any = None) -> FitResult:
     """Eq. 12 only where the envelope stands clear of its noise floor.
 
     The rms envelope (:func:`vy_envelope`) levels off at the noise of the phase means,
     env = sqrt(f(z)² + floor²); the floor comes from :func:`fit_vy_noise_floor` on the whole
     envelope. Eq. 12, γ exp(−κ z/d), is then fitted (linear space, as
     :func:`fit_vy_envelope`) to sqrt(env² − floor²) on the points from the bed up to the
-    first one below ``factor`` × floor. Without a resolved floor every point is used.
+    first one below :data:`VY_CLEAR_FACTOR` × floor. Without a resolved floor every point is used.
     ``extra``: ``vy_floor``, ``z_window`` (the z/d range fitted), ``clear_factor``,
     ``n_below_floor``.
 
@@ -1002,15 +985,13 @@ def fit_vy_envelope_clear(vy: Any, z_over_d: Any = None,
         v_y/sqrt(gd) with dims (phase, z); numpy arrays have phases along axis 0.
     z_over_d : array_like, optional
         Heights z/d (default: the DataArray's ``z`` coordinate).
-    factor : float
-        How far above the floor the envelope must stand.
 
     Returns
     -------
     FitResult
         ``gamma_vy``, ``kappa`` and ``delta_over_d``.
     """
-    method = "rms"
+    method, factor = "rms", VY_CLEAR_FACTOR
     name, names = _law("eq12")
     points = _envelope_points(vy, z_over_d, method)
     if isinstance(points, str):
