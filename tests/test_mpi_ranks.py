@@ -7,7 +7,6 @@ and the 1-vs-2-rank difference; the bounds below are a few times that scatter, a
 decomposition (beads lost at a boundary, a domain missing its ghosts) is far outside them.
 """
 
-import shutil
 
 import numpy as np
 import pytest
@@ -48,15 +47,24 @@ def test_two_ranks_match_one_rank(tmp_path):
     assert abs(vx2 - vx1) < 0.15 * vx1 + 0.02, out
 
 
-def test_launcher_uses_n_for_the_rank_count(monkeypatch):
-    """-n is understood by mpirun, mpiexec and srun (srun has no -np)."""
+@pytest.mark.parametrize("stdbuf", ["/usr/bin/stdbuf", None], ids=["stdbuf", "no stdbuf"])
+def test_launcher_command_line(monkeypatch, stdbuf):
+    """-n is understood by mpirun, mpiexec and srun (srun has no -np); mpirun run as root
+    needs --allow-run-as-root; LIGGGHTS is line-buffered through stdbuf where there is one
+    (progress lines arrive when printed) and run directly where there is none."""
     monkeypatch.setenv("GRANFLOW_LIGGGHTS", "liggghts")
+    monkeypatch.setattr(liggghts_run.shutil, "which",
+                        lambda name: stdbuf if name == "stdbuf" else None)
+    monkeypatch.setattr(liggghts_run.os, "geteuid", lambda: 1000)
+    run = ([stdbuf, "-oL"] if stdbuf else []) + [
+        "liggghts", "-in", "a.in", "-log", "a.log", "-nocite", "-echo", "none"]
+    assert liggghts_run.command("a.in", "a.log", ranks=1) == run
     monkeypatch.setenv("GRANFLOW_MPIRUN", "srun")
-    assert liggghts_run.command("a.in", "a.log", ranks=2)[:3] == ["srun", "-n", "2"]
+    assert liggghts_run.command("a.in", "a.log", ranks=2) == ["srun", "-n", "2"] + run
     monkeypatch.setenv("GRANFLOW_MPIRUN", "mpirun")
-    assert liggghts_run.command("a.in", "a.log", ranks=2)[:3] == ["mpirun", "-n", "2"]
-    one = liggghts_run.command("a.in", "a.log", ranks=1)
-    # line-buffered through stdbuf where it exists (progress lines arrive when printed)
-    assert one[one.index("liggghts") - 2:one.index("liggghts")] in ([], [shutil.which("stdbuf"),
-                                                                        "-oL"])
-    assert one[0] in ("liggghts", shutil.which("stdbuf"))
+    assert liggghts_run.command("a.in", "a.log", ranks=4) == ["mpirun", "-n", "4"] + run
+    monkeypatch.setattr(liggghts_run.os, "geteuid", lambda: 0)
+    assert liggghts_run.command("a.in", "a.log", ranks=2) == [
+        "mpirun", "-n", "2", "--allow-run-as-root"] + run
+    assert liggghts_run.command("a.in", "a.log", ranks=1, variables={"seed": 7}) == run + [
+        "-var", "seed", "7"]
