@@ -120,3 +120,31 @@ def test_wall_lines_name_the_stl_and_mesh():
     text = mesh_bed.wall_lines("model hertz tangential history")
     assert f"file {mesh_bed.STL_NAME} type 2" in text
     assert f"meshes {mesh_bed.MESH_ID}" in text and "wall/gran model hertz" in text
+
+
+def test_closest_points_regions():
+    tri = np.array([[[0.0, 0, 0], [1, 0, 0], [0, 1, 0]]])
+    pts = np.array([[0.2, 0.2, 0.5],   # above the face
+                    [-1, -1, 0.3],     # beyond vertex a
+                    [2, -0.5, 0],      # beyond vertex b
+                    [-0.5, 3, 0],      # beyond vertex c
+                    [0.5, -1, 1],      # beside edge ab
+                    [-2, 0.5, 0],      # beside edge ca
+                    [1, 1, 0]])        # beside edge bc
+    want = np.array([[0.2, 0.2, 0], [0, 0, 0], [1, 0, 0], [0, 1, 0], [0.5, 0, 0],
+                     [0, 0.5, 0], [0.5, 0.5, 0]])
+    np.testing.assert_allclose(mesh_bed.closest_points(pts, tri[[0] * 7]), want, atol=1e-15)
+
+
+def test_distance_to_icosphere_between_inscribed_and_circumscribed():
+    r = 0.009
+    tri = mesh_bed.sphere_triangles((0, 0, 0), r, 2)
+    rng = np.random.default_rng(3)
+    u = rng.normal(size=(200, 3))
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    dist = mesh_bed.distance_to_mesh(2 * r * u, tri)
+    assert (dist >= r - 1e-15).all()
+    assert (dist <= r + mesh_bed.facet_depth(2) * r + 1e-15).all()
+    # along a vertex direction the distance is exactly 2r - r
+    v, _ = mesh_bed.icosphere(2)
+    assert mesh_bed.distance_to_mesh(2 * r * v[:1], tri)[0] == pytest.approx(r)

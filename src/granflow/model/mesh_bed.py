@@ -172,3 +172,46 @@ def effective_radius_ratio(bead_radius: float, bed_radius: float) -> float:
     R_l)) = 1 + R_b / R_l (4/3 for lambda = 3d). Hertz: k_n ~ sqrt(R*), so the mesh contact
     is sqrt of this stiffer, and its contact time (~ R*^(-1/5)) this^(-1/5) times as long."""
     return 1.0 + bead_radius / bed_radius
+
+
+def closest_points(p: np.ndarray, tri: np.ndarray) -> np.ndarray:
+    """Closest point of each triangle to each point: ``p`` (..., 3) against ``tri``
+    (..., 3, 3), broadcast; face, edge or vertex (Ericson, Real-Time Collision Detection,
+    Sec. 5.1.5). What LIGGGHTS' ``resolveTriSphereContact`` measures a bead's overlap to."""
+    p = np.asarray(p, float)
+    a, b, c = tri[..., 0, :], tri[..., 1, :], tri[..., 2, :]
+    ab, ac = b - a, c - a
+
+    def dot(u, v):
+        return np.sum(u * v, axis=-1)
+
+    ap, bp, cp = p - a, p - b, p - c
+    d1, d2 = dot(ab, ap), dot(ac, ap)
+    d3, d4 = dot(ab, bp), dot(ac, bp)
+    d5, d6 = dot(ab, cp), dot(ac, cp)
+    va, vb, vc = d3 * d6 - d5 * d4, d5 * d2 - d1 * d6, d1 * d4 - d3 * d2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        denom = va + vb + vc
+        out = a + ab * (vb / denom)[..., None] + ac * (vc / denom)[..., None]
+        # regions in reverse priority, so that the first of Ericson's tests wins
+        t = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+        m = (va <= 0) & (d4 - d3 >= 0) & (d5 - d6 >= 0)
+        out = np.where(m[..., None], b + (c - b) * t[..., None], out)
+        m = (vb <= 0) & (d2 >= 0) & (d6 <= 0)
+        out = np.where(m[..., None], a + ac * (d2 / (d2 - d6))[..., None], out)
+        m = (d6 >= 0) & (d5 <= d6)
+        out = np.where(m[..., None], c, out)
+        m = (vc <= 0) & (d1 >= 0) & (d3 <= 0)
+        out = np.where(m[..., None], a + ab * (d1 / (d1 - d3))[..., None], out)
+        m = (d3 >= 0) & (d4 <= d3)
+        out = np.where(m[..., None], b, out)
+        m = (d1 <= 0) & (d2 <= 0)
+        out = np.where(m[..., None], a, out)
+    return out
+
+
+def distance_to_mesh(p: np.ndarray, tri: np.ndarray) -> np.ndarray:
+    """Distance (N,) of points (N, 3) to the nearest of triangles (F, 3, 3)."""
+    p = np.asarray(p, float)
+    q = closest_points(p[:, None, :], tri[None, :, :, :])
+    return np.linalg.norm(q - p[:, None, :], axis=-1).min(axis=1)
