@@ -81,7 +81,7 @@ def test_watchdog_stops_a_running_binary(tmp_path, monkeypatch):
     body, message = FAILURES["escaped"]
     monkeypatch.setenv("GRANFLOW_LIGGGHTS", str(fake_liggghts(tmp_path, body)))
     scene = tiny_scene(timing=TINY)
-    watchdog = Watchdog(scene, scene.n_particles, Progress("x", lambda s: None, scene))
+    watchdog = Watchdog(scene, Progress("x", lambda s: None, scene))
     t0 = time.monotonic()
     with pytest.raises(LiggghtsError, match=message.replace("settle", "x")):
         liggghts_run.run("in", tmp_path, tmp_path / "x.log", on_line=watchdog)
@@ -178,7 +178,7 @@ def _progress_rates(tmp_path, monkeypatch, body: str) -> list[float]:
     progress = Progress("x", lines.append, scene, every=0.0)
     progress.start("segment 1", 0.0, 10.0)
     liggghts_run.run("in", tmp_path, tmp_path / "x.log",
-                     on_line=Watchdog(scene, scene.n_particles, progress))
+                     on_line=Watchdog(scene, progress))
     import re
     return [float(re.search(r"([0-9,]+) steps/s", s).group(1).replace(",", ""))
             for s in lines]

@@ -95,9 +95,6 @@ class ProbeVerdict:
     growth_allowed_over_sqrt_gd: float = math.nan
     threshold: float = math.nan
 
-    def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
-
 
 def classify_probe(ts: xr.Dataset, *, d: float, threshold: float, window: float,
                    drift_tolerance: float = PROBE_DRIFT_TOLERANCE, n_sigma: float = N_SIGMA,
@@ -354,9 +351,6 @@ class HStopResult:
     n_probes: int
     #: probes still undecided at their time limit (they moved no end of the bracket)
     n_undecided: int = 0
-
-    def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
 
 
 def result(bracket: Bracket) -> HStopResult:

@@ -350,13 +350,12 @@ class Progress:
 class Watchdog:
     """Reads LIGGGHTS thermo lines; stops a run whose beads blow up or escape."""
 
-    def __init__(self, scene: Scene, n_flow: int, progress: Progress):
+    def __init__(self, scene: Scene, progress: Progress):
         vib = scene.vibration
         # faster than free fall over the whole run is numerical, not physical
         self.v_limit = (G * max(scene.timing.max_time, 1.0) + 10 * vib.amplitude * vib.omega
                         + 10 * math.sqrt(G * scene.d))
         self.z_low = -0.5 * scene.d
-        self.n_flow = n_flow
         self.progress = progress
 
     def __call__(self, line: str) -> None:
@@ -364,7 +363,7 @@ class Watchdog:
         if len(parts) not in (6, 7):
             return
         try:
-            step, atoms = int(parts[0]), int(parts[1])
+            step, _atoms = int(parts[0]), int(parts[1])
             _ke, v2max, zmax, zmin = (float(p) for p in parts[2:6])
             cpu = float(parts[6]) if len(parts) == 7 else None
         except ValueError:
@@ -604,7 +603,7 @@ def _simulate(scene: Scene, run_dir: Path, *, controller: Controller, scene_name
         last_save = now
         atomic_write_text(state_path, state.to_json())
 
-    watchdog = Watchdog(scene, scene.n_particles, progress)
+    watchdog = Watchdog(scene, progress)
 
     requested = scene.timing.dt
     if abs(scene.dt - requested) > 1e-12 * requested:

@@ -82,18 +82,10 @@ class WindowStats:
     def allowed_drift(self, drift_tolerance: float, n_sigma: float) -> float:
         return max(drift_tolerance * abs(self.mean_last), n_sigma * self.standard_error)
 
-    def stationary(self, drift_tolerance: float, n_sigma: float) -> bool:
-        return abs(self.drift) <= self.allowed_drift(drift_tolerance, n_sigma)
-
     def growing(self, drift_tolerance: float, n_sigma: float) -> bool:
         """Whether the magnitude grew by more than the allowed drift."""
         growth = abs(self.mean_last) - abs(self.mean_previous)
         return growth > self.allowed_drift(drift_tolerance, n_sigma)
-
-    def shrinking(self, drift_tolerance: float, n_sigma: float) -> bool:
-        """Whether the magnitude fell by more than the allowed drift."""
-        growth = abs(self.mean_last) - abs(self.mean_previous)
-        return -growth > self.allowed_drift(drift_tolerance, n_sigma)
 
 
 def _time_values(ts: xr.Dataset | xr.DataArray) -> np.ndarray:

@@ -28,6 +28,7 @@ most expensive variant (for bins, whose cost is the same, the finest bin).
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import math
 import time
@@ -133,8 +134,6 @@ def job_scene(config: Mapping[str, Any], job: Job) -> Scene:
                              lambda_over_d=float(c["lambda_over_d"]))
     scene = sweep.scene(cfg, point, mpi_ranks=1)
     if job.kind == "short":
-        import dataclasses
-
         short = c["short_time"]
         scene = dataclasses.replace(scene, timing=dataclasses.replace(
             scene.timing, segment_time=short, average_time=short, max_time=short))
