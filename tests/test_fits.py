@@ -141,6 +141,8 @@ def test_bagnold_and_linear_profiles():
 
 def test_bagnold_continues_flat_above_surface():
     assert F.bagnold_profile(12.0, 1.0, 10.0) == pytest.approx(10.0**1.5)
+    z = np.linspace(0.0, 10.0, 7)
+    np.testing.assert_allclose(F.bagnold_profile(z, 0.05, 10.0), eq4_bagnold(z, 0.05, 10.0))
 
 
 def test_froude_scalings_eq5_eq6():
