@@ -1,5 +1,5 @@
-"""Issue 7, item 5: the same config and seed give identical results on one rank; another seed
-gives another bed."""
+"""Determinism: the same config and seed give identical results on one rank; another seed
+gives another bed, another pack and another run."""
 
 import filecmp
 
@@ -55,5 +55,5 @@ def test_same_seed_same_run_bit_for_bit(tmp_path):
     xr.testing.assert_identical(out["a"].drop_attrs(), out["b"].drop_attrs())
     assert not filecmp.cmp(tmp_path / "a/seg0002.bin", tmp_path / "c/seg0002.bin",
                            shallow=False)
-    assert out["a"].attrs["bed_coverage"] != out["c"].attrs["bed_coverage"] or \
-        not np.allclose(out["a"]["phi"], out["c"]["phi"])
+    # another bed and pack: the packing fraction profile differs bin by bin
+    assert not np.allclose(out["a"]["phi"], out["c"]["phi"], equal_nan=True)

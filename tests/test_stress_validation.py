@@ -1,4 +1,4 @@
-"""Physics validation of the reducers on real tiny LIGGGHTS runs (issue 3).
+"""Physics validation of the reducers on real tiny LIGGGHTS runs.
 
 * A pile at rest: sigma_zz(z) is the weight of the beads above, rho g cos(theta) int phi dz.
 * A steady flow: sigma_xz / sigma_zz = tan(theta) in the bulk (paper Fig. 4b).
