@@ -182,10 +182,7 @@ def hstop_range(wildcards):
 
 def hstop_scene_params(wildcards):
     """Physical parameters of the case's probes (N is set per probe)."""
-    n_min, n_max = sweep.hstop_range(config)
-    data = sweep.hstop_scene(config, hstop_case(wildcards), n_max).to_dict()
-    data.pop("mpi_ranks")
-    return data
+    return sweep.hstop_scene_params(config, hstop_case(wildcards))
 
 
 def hstop_threads(wildcards):

@@ -221,8 +221,15 @@ def hstop_scene(config: Mapping[str, Any], case: HStopCase, n: int,
     timing["max_time"] = config["hstop"]["probe_time"]
     point = ScenePoint(row="hstop", regime="hstop", theta=case.theta, n_paper=0, n=n,
                        gamma=case.gamma, lambda_over_d=case.lambda_over_d)
-    base = scene({**config, "timing": timing}, point, mpi_ranks)
-    return base
+    return scene({**config, "timing": timing}, point, mpi_ranks)
+
+
+def hstop_scene_params(config: Mapping[str, Any], case: HStopCase) -> dict[str, Any]:
+    """The physical parameters of the probes of ``case`` as plain data, as those of its
+    starting probe (each probe sets its own N; how many ranks run it is not what it is)."""
+    data = hstop_scene(config, case, hstop_range(config)[1]).to_dict()
+    data.pop("mpi_ranks")
+    return data
 
 
 #: the config keys that shape one scene's run and its reduction (besides its grid row)

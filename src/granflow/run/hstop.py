@@ -554,6 +554,31 @@ def hstop_step(previous: str | Path | None, output: str | Path, *, scene_params:
     return out
 
 
+def run_chain(out_dir: str | Path, *, scene_params: Mapping, n_min: int, n_max: int,
+              settings: Mapping[str, Any], mpi_ranks: int = 1,
+              log: Callable[[str], None] = print) -> Path:
+    """The whole bisection in ``out_dir``, one :func:`hstop_step` after another (as the
+    workflow's checkpoint chain runs it) until its status is no longer ``"probing"`` or
+    ``settings["max_probes"]`` steps are done; a killed chain resumes at its last finished
+    step. ``settings`` is the config's ``hstop`` section. Returns the last step's JSON."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    previous = None
+    for k in range(settings["max_probes"]):
+        step = out_dir / f"step~{k}.json"
+        if not step.exists():
+            hstop_step(previous, step, scene_params=scene_params, n_min=n_min, n_max=n_max,
+                       probe_root=out_dir, threshold=settings["threshold"],
+                       window=settings["window"], probe_time=settings["probe_time"],
+                       tolerance_over_d=settings["tolerance_over_d"], mpi_ranks=mpi_ranks,
+                       log=log)
+        previous = step
+        if json.loads(step.read_text())["status"] != "probing":
+            break
+    assert previous is not None  # max_probes >= 2 (schema)
+    return previous
+
+
 def lowest_probe_n(scene_params: Mapping, n_min: int, n_max: int,
                    probe_root: str | Path) -> int:
     """Bead count of the lowest h_stop probe on the case's bed (:func:`min_probe_n`).

@@ -25,7 +25,6 @@ The table (:func:`table_rows`) holds, for each variant, the fits.csv rows of the
 from __future__ import annotations
 
 import copy
-import json
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,7 +36,7 @@ from granflow.analysis.fit_table import write_rows_csv
 from granflow.model import sweep
 from granflow.model.sweep import HStopCase, ScenePoint
 from granflow.reduce import collect
-from granflow.run.hstop import collect_hstop, hstop_step, hstop_summary
+from granflow.run.hstop import collect_hstop, hstop_summary, run_chain
 
 #: knob name -> (config section, key)
 KNOBS: dict[str, tuple[str, str]] = {
@@ -135,35 +134,18 @@ def hstop_chain_params(config: Mapping[str, Any], variant: Variant,
     """What one h_stop chain of the variant depends on: its probes' scene and bead range."""
     cfg = variant_config(config, variant)
     n_min, n_max = sweep.hstop_range(cfg)
-    params = sweep.hstop_scene(cfg, case, n_max).to_dict()
-    params.pop("mpi_ranks")
-    return {"scene": params, "n_min": n_min, "n_max": n_max}
+    return {"scene": sweep.hstop_scene_params(cfg, case), "n_min": n_min, "n_max": n_max}
 
 
 def run_hstop_chain(chain: Mapping[str, Any], case: Mapping[str, Any],
                     hstop: Mapping[str, Any], out_dir: str | Path, *, mpi_ranks: int = 1,
                     log: Callable[[str], None] = print) -> dict[str, Any]:
-    """The whole h_stop bisection of ``case`` (theta, gamma, lambda_over_d), one probe after
-    another (:func:`granflow.run.hstop.hstop_step`, as the workflow's checkpoint chain does);
-    ``chain`` is :func:`hstop_chain_params`, ``hstop`` the config's probe settings. Returns
-    :func:`granflow.run.hstop.hstop_summary`; a killed chain resumes at its last finished step."""
-
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    previous = None
-    for k in range(hstop["max_probes"]):
-        step = out_dir / f"step~{k}.json"
-        if not step.exists():
-            hstop_step(previous, step, scene_params=chain["scene"], n_min=chain["n_min"],
-                       n_max=chain["n_max"], probe_root=out_dir,
-                       threshold=hstop["threshold"], window=hstop["window"],
-                       probe_time=hstop["probe_time"],
-                       tolerance_over_d=hstop["tolerance_over_d"], mpi_ranks=mpi_ranks,
-                       log=log)
-        previous = step
-        if json.loads(step.read_text())["status"] != "probing":
-            break
-    return hstop_summary(previous, theta=case["theta"], gamma=case["gamma"],
+    """The whole h_stop bisection of ``case`` (theta, gamma, lambda_over_d)
+    (:func:`granflow.run.hstop.run_chain`); ``chain`` is :func:`hstop_chain_params`,
+    ``hstop`` the config's probe settings. Returns :func:`granflow.run.hstop.hstop_summary`."""
+    last = run_chain(out_dir, scene_params=chain["scene"], n_min=chain["n_min"],
+                     n_max=chain["n_max"], settings=hstop, mpi_ranks=mpi_ranks, log=log)
+    return hstop_summary(last, theta=case["theta"], gamma=case["gamma"],
                          lambda_over_d=case["lambda_over_d"],
                          tolerance_over_d=hstop["tolerance_over_d"])
 

@@ -261,7 +261,7 @@ def post_rows(config: Mapping[str, Any], job: Job, scene: Scene, out_dir: Path,
 
 def run_hstop_job(config: Mapping[str, Any], job: Job, out_dir: str | Path,
                   log: Callable[[str], None] = print) -> list[dict[str, Any]]:
-    """One h_stop bisection at ``job.dt`` (granflow.run.hstop.hstop_step until decided)."""
+    """One h_stop bisection at ``job.dt`` (:func:`granflow.run.hstop.run_chain`)."""
 
     c = _c(config)
     cfg = study_config(config, job.dt, job.base_over_d)
@@ -269,26 +269,14 @@ def run_hstop_job(config: Mapping[str, Any], job: Job, out_dir: str | Path,
     case = sweep.HStopCase(theta=float(c["hstop"]["theta"]), gamma=float(c["hstop"]["gamma"]),
                            lambda_over_d=float(c["lambda_over_d"]))
     n_min, n_max = sweep.hstop_range(cfg)
-    params = sweep.hstop_scene(cfg, case, n_max).to_dict()
-    params.pop("mpi_ranks")
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    previous, record, t0 = None, None, time.monotonic()
+    t0 = time.monotonic()
     try:
-        for k in range(hs["max_probes"]):
-            step = out_dir / f"step~{k}.json"
-            if not step.exists():
-                hstop.hstop_step(previous, step, scene_params=params, n_min=n_min,
-                                 n_max=n_max, probe_root=out_dir, threshold=hs["threshold"],
-                                 window=hs["window"], probe_time=hs["probe_time"],
-                                 tolerance_over_d=hs["tolerance_over_d"], log=log)
-            record, previous = json.loads(step.read_text()), step
-            if record["status"] != "probing":
-                break
+        last = hstop.run_chain(out_dir, scene_params=sweep.hstop_scene_params(cfg, case),
+                               n_min=n_min, n_max=n_max, settings=hs, log=log)
     except liggghts_run.LiggghtsError as err:
         return [_row(job, "hstop_dt", job.dt, status="failed", note=str(err)[:200],
                      wall_seconds=time.monotonic() - t0)]
-    assert record is not None
+    record = json.loads(last.read_text())
     res = hstop.result(hstop.from_json(json.dumps(record["bracket"])))
     probes = record["probes"]
     steps = sum(p["simulated_time"] for p in probes)
