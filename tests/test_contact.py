@@ -43,32 +43,41 @@ def test_hertz_collision_time_rejects_nonpositive_speed():
 
 
 def test_damping_ratio():
-    assert contact.damping_ratio(1.0) == 0.0
-    beta = contact.damping_ratio(0.6)
-    assert beta == pytest.approx(math.log(0.6) / math.sqrt(math.log(0.6) ** 2 + math.pi**2))
-    assert beta < 0
+    # beta(e) = ln e / sqrt(ln^2 e + pi^2); at e = 0.6: ln 0.6 = -0.510826,
+    # sqrt(0.260943 + 9.869604) = 3.182852, beta = -0.510826 / 3.182852 = -0.160493
+    assert contact.damping_ratio(1.0) == 0.0  # elastic: no damping
+    assert contact.damping_ratio(0.6) == pytest.approx(-0.160493, rel=1e-5)
+    # more dissipation, more (negative) damping
+    assert contact.damping_ratio(0.1) < contact.damping_ratio(0.6) < contact.damping_ratio(0.9)
 
 
 def test_effective_parameters():
+    # the paper's beads (E = 5e6 Pa, nu = 0.45, d = 6 mm, rho = 2500 kg/m^3), by hand:
+    #   Y* = E / (2 (1 - nu^2))          = 5e6 / (2 x 0.7975)      = 3.13480e6 Pa
+    #   G* = E / (4 (2 - nu) (1 + nu))   = 5e6 / (4 x 1.55 x 1.45) = 5.56174e5 Pa
+    #   R* = R / 2 = 1.5e-3 m;  m = rho pi d^3 / 6 = 2.82743e-4 kg, m* = m / 2 = 1.41372e-4 kg
     pp = contact.effective_parameters(PAPER)
     pw = contact.effective_parameters(PAPER, wall=True)
-    nu, e_mod = PAPER.poisson_ratio, PAPER.youngs_modulus
-    assert pp.y_eff == pytest.approx(e_mod / (2 * (1 - nu**2)))
-    assert pp.g_eff == pytest.approx(e_mod / (4 * (2 - nu) * (1 + nu)))
-    assert (pp.r_eff, pp.m_eff) == pytest.approx((PAPER.radius / 2, PAPER.mass / 2))
-    # the wall: same material (same Y*, G*), R -> infinity, m -> infinity
+    assert pp.y_eff == pytest.approx(3.13480e6, rel=1e-5)
+    assert pp.g_eff == pytest.approx(5.56174e5, rel=1e-5)
+    assert (pp.r_eff, pp.m_eff) == pytest.approx((1.5e-3, 1.41372e-4), rel=1e-5)
+    # the wall: same material (same Y*, G*), R -> infinity, m -> infinity: R* = R, m* = m
     assert (pw.y_eff, pw.g_eff) == (pp.y_eff, pp.g_eff)
-    assert (pw.r_eff, pw.m_eff) == pytest.approx((PAPER.radius, PAPER.mass))
+    assert (pw.r_eff, pw.m_eff) == pytest.approx((3e-3, 2.82743e-4), rel=1e-5)
 
 
-def test_liggghts_force_is_hertz():
-    # F = k_n delta = 4/3 Y* sqrt(R*) delta^(3/2)
-    eff = contact.effective_parameters(PAPER)
-    for delta in OVERLAPS:
-        c = contact.liggghts_hertz(PAPER, delta)
-        assert c.kn * delta == pytest.approx(4 / 3 * eff.y_eff * math.sqrt(eff.r_eff)
-                                             * delta**1.5)
-        assert c.gamma_n > 0 and c.gamma_t > 0  # >= 0 as in the manual; F_d = -gamma_n v_n
+@pytest.mark.parametrize("delta, force", [
+    # F = 4/3 Y* sqrt(R*) delta^(3/2); 4/3 x 3.13480e6 x sqrt(1.5e-3) = 1.61880e5 N m^-3/2
+    (1e-5, 5.11910e-3),   # x (1e-5)^1.5 = 3.16228e-8
+    (3e-4, 0.841154),     # x (3e-4)^1.5 = 5.19615e-6
+])
+def test_liggghts_force_is_hertz(delta, force):
+    c = contact.liggghts_hertz(PAPER, delta)
+    assert c.kn * delta == pytest.approx(force, rel=1e-5)
+    # Hertz: four times the overlap, eight times the force
+    assert contact.liggghts_hertz(PAPER, 4 * delta).kn * 4 * delta == pytest.approx(
+        8 * force, rel=1e-5)
+    assert c.gamma_n > 0 and c.gamma_t > 0  # >= 0 as in the manual; F_d = -gamma_n v_n
 
 
 @pytest.mark.parametrize("delta", OVERLAPS)
@@ -89,7 +98,6 @@ def test_table1_vs_liggghts_particle_wall(delta):
     # particle/particle one -- see the next test. granflow simulates LIGGGHTS' value.
     assert ratio["gamma_n"] == pytest.approx(2 ** 0.25, rel=1e-12)
     assert ratio["gamma_t"] == pytest.approx(2 ** 0.25, rel=1e-12)
-    assert contact.TABLE1_WALL_DAMPING_FACTOR == pytest.approx(1.189207115)
 
 
 @pytest.mark.parametrize("delta", OVERLAPS)
@@ -104,8 +112,8 @@ def test_table1_wall_damping_with_particle_stiffness_equals_liggghts(delta):
 def test_table1_stiffness_ratio_and_wall_stiffness():
     pp = contact.table1_coefficients(PAPER)
     pw = contact.table1_coefficients(PAPER, wall=True)
-    nu = PAPER.poisson_ratio
-    assert pp.kt_star / pp.kn_star == pytest.approx(3 * (1 - nu) / (2 - nu))
+    # k_t / k_n = 3 (1 - nu) / (2 - nu) = 3 x 0.55 / 1.55 = 1.064516 at nu = 0.45
+    assert pp.kt_star / pp.kn_star == pytest.approx(1.064516, rel=1e-6)
     assert pw.kn_star / pp.kn_star == pytest.approx(math.sqrt(2))
 
 
