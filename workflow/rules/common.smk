@@ -14,6 +14,7 @@ from granflow.studies import convergence as granflow_convergence
 from granflow.model import cost as granflow_cost
 from granflow.model import sweep
 from granflow.model.material import SceneError
+from granflow.present import snapshots as granflow_snapshots
 
 # YAML syntax, a top-level mapping, no key twice
 for _configfile in workflow.configfiles:
@@ -262,6 +263,10 @@ def ablation_config(wildcards):
 
 
 # ---- analysis targets (workflow/rules/analysis.smk) ------------------------------------------
+#: the scene of Fig. 2 (workflow/rules/snapshots.smk): the one nearest the paper's
+FIG02_SCENE = granflow_snapshots.fig02_scene(
+    [(p.name, p.n_paper, p.gamma) for p in POINTS.values()]
+)
 GRAVITY_FIGURES = ["fig03", "fig04", "fig05", "fig06", "fig07"]
 VIBRATION_FIGURES = ["fig08", "fig09", "fig10", "fig11", "fig12", "fig13"]
 ANALYSIS_TARGETS = ["results/tables/fits.csv", "results/fits/fits.nc"] + expand(
@@ -292,7 +297,7 @@ def report_benchmarks(wildcards):
             ]
             files.append(benchmark_file("hstop_summary", case.name))
         files.append(benchmark_file("collect_hstop"))
-    if FIG02_SCENE:  # snapshots.smk
+    if FIG02_SCENE:
         files.append(benchmark_file("fig02"))
     return files
 

@@ -1,12 +1,7 @@
 # Fig. 2 (issue 15): `snakemake --cores 1 fig02` draws the paper's snapshot figure from the
 # last kept atom dump of one scene (granflow.present.snapshots); not part of `all`. The scene is the
 # one nearest the paper's (N = 62500, the smallest Gamma > 0), as granflow.present.snapshots.fig02_scene
-# picks it; `granflow fig02 SCENE` draws any other.
-from granflow.present import snapshots as granflow_snapshots
-
-FIG02_SCENE = granflow_snapshots.fig02_scene(
-    [(p.name, p.n_paper, p.gamma) for p in POINTS.values()]
-)
+# picks it (FIG02_SCENE, common.smk); `granflow fig02 SCENE` draws any other.
 
 
 rule fig02:
