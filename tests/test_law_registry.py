@@ -6,10 +6,10 @@ from __future__ import annotations
 
 import csv
 
-import matplotlib.text
 import numpy as np
 import pytest
 from test_collect import synthetic_hstop, synthetic_sweep
+from test_figures import texts_of
 
 from granflow.analysis import fits as F
 from granflow.analysis import laws
@@ -80,15 +80,7 @@ def test_a_registered_law_reaches_dataset_csv_report_and_figure(registered, tmp_
     page = report.fits_page(csv_path)
     assert "phi_slope_per_deg" in page and "phi_at_zero_deg" in page
     # a figure of its own, with the registry's legend
-    monkeypatch.setitem(figures.RC, "savefig.dpi", 60)
-    seen: dict[str, list[str]] = {}
-    real = figures._save
-
-    def spy(fig, outdir, name, formats=("png", "pdf")):
-        seen[name] = [t.get_text() for t in fig.findobj(matplotlib.text.Text)]
-        return real(fig, outdir, name, formats)
-
-    monkeypatch.setattr(figures, "_save", spy)
+    seen = texts_of(monkeypatch)
     assert figures.figures_of_laws() == {"law_test_phi": "test_phi_line"}
     paths = figures.make_all(sweep, hstop, ds, tmp_path, names=["law_test_phi"],
                              formats=("png",))

@@ -258,13 +258,13 @@ def _drop_bad_sigma(arrays: tuple[np.ndarray | None, ...]) -> tuple[np.ndarray |
     return tuple(a[keep] if a is not None else None for a in arrays)
 
 
-def _proportional(name: str, pname: str, x: np.ndarray, y: np.ndarray,
-                  sigma: np.ndarray | None = None, **extra: Any) -> FitResult:
-    """Fit y = p x (one parameter, through the origin)."""
+def _through_origin(key: str, x: np.ndarray, y: np.ndarray, **extra: Any) -> FitResult:
+    """Fit y = p x (through the origin) for the one-parameter law ``key`` of the registry."""
+    name, (pname,) = _law(key)
     if y.size and np.all(x == 0):
         return failed(name, [pname], "all abscissae are zero", y.size)
     p0 = [float(np.sum(x * y) / np.sum(x * x))] if y.size and np.sum(x * x) > 0 else [1.0]
-    popt, pcov, r2 = _curve_fit(lambda x, p: p * x, x, y, p0, [pname], sigma=sigma)
+    popt, pcov, r2 = _curve_fit(lambda x, p: p * x, x, y, p0, [pname])
     return _result(name, [pname], popt, pcov, y.size, r2, **extra)
 
 
@@ -362,10 +362,9 @@ def fit_packing_fraction(theta_deg: Any, phi: Any, theta_c_deg: float) -> FitRes
     FitResult
         ``c3D`` in units of 1/degree.
     """
-    name, (pname,) = _law("eq2")
     theta, p = _finite(theta_deg, phi)
-    return _proportional(name, pname, theta - theta_c_deg, PHI_MAX - p, phi_max=PHI_MAX,
-                         theta_c_deg=theta_c_deg)
+    return _through_origin("eq2", theta - theta_c_deg, PHI_MAX - p, phi_max=PHI_MAX,
+                           theta_c_deg=theta_c_deg)
 
 
 # --------------------------------------------------------------------------------------------
@@ -395,11 +394,10 @@ def fit_bagnold(z: Any, v: Any, h: float) -> FitResult:
     FitResult
         ``a_bagnold``.
     """
-    name, (pname,) = _law("eq4_bagnold")
     if not (np.isfinite(h) and h > 0):
         raise FitFailure(f"free-surface height h = {h!r} must be > 0")
     zz, vv = _finite(z, v)
-    return _proportional(name, pname, bagnold_profile(zz, 1.0, h), vv, h=float(h))
+    return _through_origin("eq4_bagnold", bagnold_profile(zz, 1.0, h), vv, h=float(h))
 
 
 @_fit_of("eq4_linear")
@@ -460,7 +458,7 @@ def fit_pouliquen(h_over_h_stop: Any, froude: Any) -> FitResult:
         ``beta_pouliquen``.
     """
     x, y = _finite(h_over_h_stop, froude)
-    return _proportional(LAWS["eq5"].name, "beta_pouliquen", x, y)
+    return _through_origin("eq5", x, y)
 
 
 @_fit_of("eq6_surface")
@@ -475,7 +473,7 @@ def fit_froude_surface(h_over_h_stop_eff: Any, surface_froude: Any) -> FitResult
         ``c_surface``.
     """
     x, y = _finite(h_over_h_stop_eff, surface_froude)
-    return _proportional(LAWS["eq6_surface"].name, "c_surface", x - 1.0, y)
+    return _through_origin("eq6_surface", x - 1.0, y)
 
 
 @_fit_of("eq6_direct")
@@ -488,7 +486,7 @@ def fit_beta_tilde(h_over_h_stop_eff: Any, froude: Any) -> FitResult:
         ``beta_tilde_direct``.
     """
     x, y = _finite(h_over_h_stop_eff, froude)
-    return _proportional(LAWS["eq6_direct"].name, "beta_tilde_direct", x - 1.0, y)
+    return _through_origin("eq6_direct", x - 1.0, y)
 
 
 @_fit_of("eq6_ratio")
