@@ -266,7 +266,7 @@ def test_time_series(tmp_path):
     vx = np.where(x < 4 * D, 1.0, 3.0) * (z > 8 * D)  # top two layers move
     snaps = [(t, atoms(x, y, z, vx=vx * (1 + t / 100)), box) for t in (0, 100, 200)]
     p = write(tmp_path / "a.dump", snaps)
-    ts = time_series(p, z0=0.0, dt=1e-4, n_slabs=2)
+    ts = time_series(p, z0=0.0, dt=1e-4, n_slabs=2, density=RHO)
     np.testing.assert_allclose(ts.time, [0, 0.01, 0.02])
     np.testing.assert_allclose(ts.vx_slab.isel(time=0), [0.2, 0.6])
     np.testing.assert_allclose(ts.mean_vx, 0.4 * np.array([1, 2, 3]))

@@ -614,7 +614,7 @@ def depth_profiles(atom_files, contact_files=None, *, z0: float, bin_width: floa
 
 
 def time_series(atom_files, *, z0: float, dt: float, bed_type: int | None = None,
-                n_slabs: int = 4, d: float | None = None, density: float = 2500.0,
+                n_slabs: int = 4, d: float | None = None, density: float,
                 every: int = 1) -> xr.Dataset:
     """Time series of a chute flow, one value per snapshot, for steady-state tests.
 
@@ -639,7 +639,7 @@ def time_series(atom_files, *, z0: float, dt: float, bed_type: int | None = None
         Number of x-slabs.
     d : float, optional
         Flowing-bead diameter (m); default twice the median radius.
-    density : float, default 2500
+    density : float
         Bead density (kg/m^3), for the kinetic energy.
     every : int, default 1
         Use every ``every``-th snapshot only.

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Iterable, Mapping
 
 import xarray as xr
 
@@ -19,6 +19,19 @@ from granflow.engine.verify import check_finite
 from granflow.model.scene import Scene
 from granflow.reduce import profiles
 from granflow.run.simulate import RunState, run_time_series, segment_log
+
+
+def scene_profiles(scene: Scene, n_bed: int, atom_files: Iterable[str | Path],
+                   contact_files: Iterable[str | Path], *, bin_width_over_d: float,
+                   time_series: bool) -> xr.Dataset:
+    """:func:`granflow.reduce.profiles.depth_profiles` of dumps of ``scene`` (``n_bed`` bed
+    spheres): the reducer's arguments taken from the scene, in one place."""
+    return profiles.depth_profiles(
+        list(atom_files), list(contact_files), z0=scene.bed_top,
+        bin_width=bin_width_over_d * scene.d, density=scene.material.density, dt=scene.dt,
+        d=scene.d, bed_type=BED_TYPE, n_bed=n_bed, bed_diameter=scene.bed_diameter,
+        steps_per_period=scene.steps_per_period,
+        samples_per_period=scene.timing.samples_per_period, time_series=time_series)
 
 
 def reduce_run(manifest_path: str | Path, out_path: str | Path, *, bin_width_over_d: float,
@@ -39,14 +52,10 @@ def reduce_run(manifest_path: str | Path, out_path: str | Path, *, bin_width_ove
         log_file = segment_log(run_dir, seg["atom_dump"])
         check_finite(run_dir / seg["atom_dump"], log_file)
         check_finite(run_dir / seg["contact_dump"], log_file)
-    ds = profiles.depth_profiles(
-        [run_dir / s["atom_dump"] for s in chosen],
-        [run_dir / s["contact_dump"] for s in chosen],
-        z0=scene.bed_top, bin_width=bin_width_over_d * scene.d,
-        density=scene.material.density, dt=scene.dt, d=scene.d, bed_type=BED_TYPE,
-        n_bed=int(manifest["n_bed"]), bed_diameter=scene.bed_diameter,
-        steps_per_period=scene.steps_per_period,
-        samples_per_period=scene.timing.samples_per_period, time_series=False)
+    ds = scene_profiles(scene, int(manifest["n_bed"]),
+                        [run_dir / s["atom_dump"] for s in chosen],
+                        [run_dir / s["contact_dump"] for s in chosen],
+                        bin_width_over_d=bin_width_over_d, time_series=False)
     state = RunState.load(run_dir / "state.json")
     ts = run_time_series(scene, run_dir, state)
     ds = ds.merge(ts, combine_attrs="drop_conflicts")

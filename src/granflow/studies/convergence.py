@@ -41,16 +41,14 @@ import numpy as np
 from granflow.analysis import fits
 from granflow.core import provenance
 from granflow.engine import collision, liggghts_run
-from granflow.engine.liggghts_input import BED_TYPE
 from granflow.engine.verify import BrokenRunError
 from granflow.model import sweep
 from granflow.model.material import Material
 from granflow.model.scene import Box, G, Scene, n_for_height
-from granflow.reduce import profiles
 from granflow.reduce.collect import BULK_MARGIN_D, bulk_phi
 from granflow.reduce.profiles import surface_of_phi
 from granflow.run import hstop
-from granflow.run.reduction import reduce_run
+from granflow.run.reduction import reduce_run, scene_profiles
 from granflow.run.simulate import FixedController, simulate
 
 #: observables of a row and how their error is measured: relative or absolute
@@ -231,12 +229,10 @@ def post_rows(config: Mapping[str, Any], job: Job, scene: Scene, out_dir: Path,
 
     def reduce(segs, bin_over_d):
         t0 = time.monotonic()
-        ds = profiles.depth_profiles(
-            [run_dir / s["atom_dump"] for s in segs], [run_dir / s["contact_dump"] for s in segs],
-            z0=scene.bed_top, bin_width=bin_over_d * scene.d, density=scene.material.density,
-            dt=scene.dt, d=scene.d, bed_type=BED_TYPE, n_bed=int(manifest["n_bed"]),
-            bed_diameter=scene.bed_diameter, steps_per_period=scene.steps_per_period,
-            samples_per_period=scene.timing.samples_per_period, time_series=True)
+        ds = scene_profiles(scene, int(manifest["n_bed"]),
+                            [run_dir / s["atom_dump"] for s in segs],
+                            [run_dir / s["contact_dump"] for s in segs],
+                            bin_width_over_d=bin_over_d, time_series=True)
         return ds, time.monotonic() - t0
 
     rows = []
