@@ -649,8 +649,8 @@ def analyse(sweep: xr.Dataset | None, hstop: xr.Dataset | None = None, *,
         pairs += gravity_fits(sweep, hstop, nv, include_unsteady)
         pairs += vibration_fits(sweep, include_unsteady)
     for lw in laws.extra_laws():
-        pairs += [(c if isinstance(c, Condition) else Condition(paper.parse_condition(c)),
-                   _tag(f, lw.key)) for c, f in lw.analyse(sweep, hstop, list(pairs))]
+        pairs += [(Condition.parse(c), _tag(f, lw.key))
+                  for c, f in lw.analyse(sweep, hstop, list(pairs))]
     return pairs
 
 
@@ -896,19 +896,8 @@ def fit_at(ds: xr.Dataset, k: int) -> FitResult:
 
 
 def _condition_at(ds: xr.Dataset, k: int) -> Condition:
-    items = json.loads(str(ds["condition_items"].values[k]))
-    cond = Condition(items)
-    return cond if str(cond) == str(ds["condition"].values[k]) else \
-        _TextCondition(str(ds["condition"].values[k]), items)
-
-
-class _TextCondition(Condition):
-    """A condition whose display text was given (not made from its items)."""
-
-    def __new__(cls, text: str, items: dict[str, Any]) -> "_TextCondition":
-        self = str.__new__(cls, text)
-        self.items_ = dict(items)
-        return self
+    return Condition.shown_as(str(ds["condition"].values[k]),
+                              json.loads(str(ds["condition_items"].values[k])))
 
 
 def fit_pairs(ds: xr.Dataset) -> list[Pair]:

@@ -47,13 +47,30 @@ class Condition(str):
         self.items_ = its
         return self
 
-    def __reduce__(self):  # pickles (multiprocessing) keep the items
-        return (Condition, (self.items_,))
-
     def get(self, key: str, default: Any = None) -> Any:
         """The item ``key`` (case-insensitive)."""
         low = {k.lower(): v for k, v in self.items_.items()}
         return low.get(key.lower(), default)
+
+    @classmethod
+    def parse(cls, text: str) -> "Condition":
+        """A condition typed as text, ``"theta=20, N=62500"``: its text kept for display, its
+        items parsed (:func:`parse_condition`)."""
+        if isinstance(text, Condition):
+            return text
+        self = str.__new__(cls, text)
+        self.items_ = parse_condition(text)
+        return self
+
+    @classmethod
+    def shown_as(cls, text: str, items: Mapping[str, Any]) -> "Condition":
+        """A condition with ``items`` displayed as ``text`` (read back from a file)."""
+        self = str.__new__(cls, text)
+        self.items_ = dict(items)
+        return self
+
+    def __reduce__(self):  # pickles (multiprocessing) keep the text and the items
+        return (Condition.shown_as, (str(self), self.items_))
 
     def with_items(self, **more: Any) -> "Condition":
         """A copy with ``more`` items appended (or replaced)."""
