@@ -34,8 +34,8 @@ from conftest import tiny_scene
 from granflow.engine import verify
 from granflow.engine.dump import format_snapshot
 from granflow.model.scene import Timing
-from granflow.run.steady import SteadyController, SteadyCriteria
 from granflow.run.simulate import FixedController, RunLockedError, run_lock, simulate
+from granflow.run.steady import SteadyController, SteadyCriteria
 
 BOX = [[0, 0.048], [0, 0.048], [-0.006, 0.072]]
 
