@@ -47,6 +47,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from granflow.model import sweep
+from granflow.model.bed import bed_count
 from granflow.model.scene import Scene
 
 #: flowing particle-steps per second on one rank, default scene (quick preset: 10d x 10d,
@@ -191,7 +192,7 @@ def flow_segments(scene: Scene, config: Mapping[str, Any], bound: str) -> tuple[
     if bound == "upper":
         transient = segments_for(scene.timing.max_time, scene)
     elif bound == "lower":
-        window = float(config.get("steady", {}).get("window", 0.5))
+        window = float(config["steady"]["window"])
         transient = min(segments_for(2 * window, scene), segments_for(scene.timing.max_time,
                                                                       scene))
     else:
@@ -287,7 +288,7 @@ def estimate(config: Mapping[str, Any], bound: str = "upper",
 
 def _bed_spheres(scene: Scene) -> int:
     """Bed spheres of the scene's base at its coverage (for the restart size)."""
-    return round(scene.bed.coverage * scene.lx * scene.ly / (math.pi * scene.bed_diameter ** 2 / 4))
+    return bed_count(scene.lx, scene.ly, scene.bed_diameter, scene.bed.coverage)
 
 
 def format_estimate(config: Mapping[str, Any], estimates: list[Estimate], cores: int = 2) -> str:
