@@ -26,7 +26,7 @@ def code_spans(text: str) -> list[str]:
 
 
 def test_readme_is_short():
-    assert len(README.splitlines()) <= 170
+    assert len(README.splitlines()) <= 150
 
 
 def test_every_linked_file_exists():
