@@ -7,7 +7,7 @@ group (gravity- or vibration-driven regime, the report categories).
 
 * ``sweep``: :mod:`granflow.reduce.collect` dataset or None; ``hstop``: the h_stop dataset or None;
   ``fits``: the fits Dataset of :func:`granflow.analysis.sweep_fits.analysis_dataset` (or
-  :func:`granflow.analysis.sweep_fits.load_fits`); figures select from it (law, scene,
+  :func:`granflow.analysis.fit_store.load_fits`); figures select from it (law, scene,
   Γ, temperature ... coordinates) and read what the analysis stored beside the fits (the
   Eqs. 5-6 table, the θc fit) instead of recomputing it. Plain ``(condition, FitResult)``
   pairs are turned into that Dataset (without the stored tables).
@@ -41,14 +41,14 @@ import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
 from granflow.analysis import laws  # noqa: E402
-from granflow.analysis.fits import FitResult  # noqa: E402
-from granflow.analysis.sweep_fits import (  # noqa: E402
+from granflow.analysis.fit_store import (  # noqa: E402
     fit_at,
     fits_dataset,
     froude_of,
     select_fits,
     theta_c_of,
 )
+from granflow.analysis.fits import FitResult  # noqa: E402
 from granflow.core import paper_values as paper  # noqa: E402
 from granflow.reduce.scaling import (  # noqa: E402
     shear_rate_scale,
