@@ -149,7 +149,7 @@ def scene(config: Mapping[str, Any], point: ScenePoint, mpi_ranks: int = 1) -> S
         theta_deg=point.theta,
         n_particles=point.n,
         vibration=Vibration(gamma=point.gamma, frequency=config["vibration"]["frequency"],
-                            floor=config["vibration"].get("floor", "moving")),
+                            floor=config["vibration"]["floor"]),
         timing=Timing(**timing),
         seed=int(config["seed"]),
         mpi_ranks=mpi_ranks,
