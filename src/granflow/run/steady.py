@@ -35,6 +35,12 @@ Too little data (less than two windows, or fewer than ``min_samples`` samples in
 gives ``steady = False`` with reason ``"too short"``. Non-finite samples (e.g. ``surface_vx``
 of a snapshot with no surface beads) are skipped; a window left with too few finite samples,
 or an x-slab with none, gives reason ``"non-finite values in the last two windows"``.
+
+Decision (:func:`next_action`, what the production :class:`SteadyController` runs after every
+segment): average once steady and past ``steady.min_flow_time``; give up once the next
+segment would pass ``timing.max_time`` (:func:`granflow.run.simulate.give_up_reason` words
+the verdict); continue otherwise. The tolerances are the config's ``steady`` section
+(:class:`SteadyCriteria`; their defaults live in the config schema).
 """
 
 from __future__ import annotations
