@@ -12,10 +12,10 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
 
-__all__ = ["replacing", "atomic_write_text", "atomic_write_bytes", "part_name"]
+__all__ = ["replacing", "atomic_write_text"]
 
 
-def part_name(path: str | os.PathLike) -> Path:
+def _part_name(path: str | os.PathLike) -> Path:
     """The temporary name ``path`` is written under: ``<name>.part`` beside it."""
     path = Path(path)
     return path.with_name(path.name + ".part")
@@ -31,7 +31,7 @@ def replacing(path: str | os.PathLike, tmp: str | os.PathLike | None = None) -> 
         The file to (re)place. Its directory is created if missing; a directory at
         ``path`` is refused.
     tmp
-        The temporary name (default :func:`part_name`); it must lie in the same directory
+        The temporary name (default ``<name>.part``); it must lie in the same directory
         (a rename across file systems is not atomic).
 
     On an exception the temporary file is deleted and the exception propagates: no
@@ -41,7 +41,7 @@ def replacing(path: str | os.PathLike, tmp: str | os.PathLike | None = None) -> 
     if path.is_dir():
         raise IsADirectoryError(f"cannot write {path}: it is a directory")
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tmp) if tmp is not None else part_name(path)
+    tmp = Path(tmp) if tmp is not None else _part_name(path)
     try:
         yield tmp
         os.replace(tmp, path)
@@ -54,9 +54,3 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
     """Write ``text`` to ``path`` atomically (:func:`replacing`)."""
     with replacing(path) as tmp:
         tmp.write_text(text)
-
-
-def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically (:func:`replacing`)."""
-    with replacing(path) as tmp:
-        tmp.write_bytes(data)
