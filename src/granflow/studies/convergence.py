@@ -32,11 +32,13 @@ import dataclasses
 import json
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
 import numpy as np
+import pandas as pd
+import xarray as xr
 
 from granflow.analysis import fits
 from granflow.core import provenance
@@ -307,15 +309,13 @@ def run_restitution_job(config: Mapping[str, Any], job: Job,
 
 
 # ---- the table ----------------------------------------------------------------------------
-def table(rows: list[Mapping[str, Any]], config: Mapping[str, Any] | None = None):
+def table(rows: list[Mapping[str, Any]]):
     """One row per (kind, knob, value): observables, cost, and the error against the
     reference of its (kind, knob) group (the most expensive variant; for bins the finest).
 
     Rows of the restitution job also fill the ``restitution`` column of the flow rows of the
     same dt (the restitution actually resolved at that dt).
     """
-    import pandas as pd
-
     df = pd.DataFrame([dict(r) for r in rows])
     e_by_dt = {float(r["dt"]): r["restitution"] for r in rows
                if r["kind"] == "restitution" and r["status"] == "ok"}
@@ -348,8 +348,6 @@ def table(rows: list[Mapping[str, Any]], config: Mapping[str, Any] | None = None
 
 def to_dataset(df, attrs: Mapping[str, Any] | None = None):
     """The table as an xarray Dataset on a ``run`` dimension (for the .nc output)."""
-    import xarray as xr
-
     ds = xr.Dataset.from_dataframe(df.reset_index(drop=True).rename_axis("run"))
     units = {"dt": "s", "base_over_d": "d", "v_s": "sqrt(g d)", "xi": "d", "phi": "1",
              "h_stop": "d", "restitution": "1", "wall_seconds": "s", "particle_steps": "1",
@@ -429,4 +427,4 @@ def load_rows(paths: list[str | Path]) -> list[dict[str, Any]]:
 
 __all__ = ["Job", "jobs", "default_job", "study_config", "job_scene", "observables",
            "run_scene_job", "run_hstop_job", "run_restitution_job", "table", "to_dataset",
-           "plot", "write_outputs", "asdict"]
+           "plot", "write_outputs"]
