@@ -18,6 +18,7 @@ import pytest
 from conftest import tiny_scene
 
 from granflow.engine import liggghts_run
+from granflow.engine.dump import ATOM_COLUMNS
 from granflow.engine.liggghts_run import LiggghtsError
 from granflow.engine.verify import BrokenRunError
 from granflow.model.scene import Timing
@@ -113,7 +114,8 @@ def test_reducer_refuses_nan_in_a_dump(finished_run, tmp_path, dump, value):
     path = run_dir / dump
     if dump.endswith(".bin"):  # binary atom dump: 100-byte header, a chunk length, values
         data = bytearray(path.read_bytes())
-        offset = 104 + 8 * (3 * 8 + 4)  # atom row 4, column 4 (vx) of the first snapshot
+        ncol, vx = len(ATOM_COLUMNS), ATOM_COLUMNS.index("vx")
+        offset = 104 + 8 * (3 * ncol + vx)  # atom row 4, column vx of the first snapshot
         data[offset:offset + 8] = np.array([float(value)], "<f8").tobytes()
         path.write_bytes(bytes(data))
         where = f": vx = {value} of atom row 4 "
