@@ -35,7 +35,7 @@ class RoughBed:
     @property
     def coverage(self) -> float:
         """Achieved area coverage: projected disc area over base area."""
-        return self.n * math.pi * self.diameter**2 / 4 / (self.lx * self.ly)
+        return coverage_of(self.n, self.diameter, self.lx, self.ly)
 
     def min_periodic_distance(self) -> float:
         """Smallest centre distance between two bed spheres, periodic images included."""
@@ -48,6 +48,12 @@ class RoughBed:
         dist = np.hypot(dx, dy)
         np.fill_diagonal(dist, np.inf)
         return float(dist.min())
+
+
+def coverage_of(n: int, diameter: float, lx: float, ly: float) -> float:
+    """Area coverage of ``n`` bed spheres of ``diameter`` on an ``lx`` x ``ly`` base: their
+    projected disc area over the base area."""
+    return n * math.pi * diameter**2 / 4 / (lx * ly)
 
 
 def bed_count(lx: float, ly: float, diameter: float, coverage: float) -> int:

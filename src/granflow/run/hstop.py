@@ -62,7 +62,7 @@ import xarray as xr
 from granflow.core.atomic import atomic_write_text
 from granflow.engine.dump import iter_snapshots
 from granflow.engine.liggghts_input import BED_TYPE
-from granflow.model.bed import bed_count
+from granflow.model.bed import bed_count, coverage_of
 from granflow.model.scene import BEADS_PER_D3, G, Scene
 from granflow.run.simulate import Action, RunState, last_segment, run_time_series, simulate
 from granflow.run.steady import MIN_SAMPLES, N_BATCHES, N_SIGMA, window_stats
@@ -596,7 +596,7 @@ def lowest_probe_n(scene_params: Mapping, n_min: int, n_max: int,
         coverage = float(json.loads(info.read_text()).get("bed_coverage", math.nan))
     if not math.isfinite(coverage):
         n_bed = bed_count(scene.lx, scene.ly, scene.bed_diameter, scene.bed.coverage)
-        coverage = n_bed * math.pi * scene.bed_diameter ** 2 / 4 / (scene.lx * scene.ly)
+        coverage = coverage_of(n_bed, scene.bed_diameter, scene.lx, scene.ly)
     per_d = BEADS_PER_D3 * scene.box.area_d2()
     return min_probe_n(n_min / per_d, scene.bed.lambda_over_d, coverage, per_d)
 
