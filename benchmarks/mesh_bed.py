@@ -19,11 +19,11 @@ every pair's neighbour cutoff. Three parts (``--parts``):
     0.75d for every ``--subdivisions``, and the no-bed bound at 0.75d.
 ``flow``
     The flow over ``--flow-periods`` periods from the same restart: sphere bed and mesh bed,
-    each with ``--seeds`` (seed 0 = the restart as is, seed k > 0 = every bead displaced at
-    random by 1e-7 m, which decorrelates the chaotic flow: the run-to-run noise). Mean bead
-    v_x, contacts per bead (bead-bead, bead-bed, bead-floor, from the positions: overlap > 0;
-    for the mesh the distance to the nearest facet) and the bulk packing fraction in
-    [lambda + 2d, lambda + 10d], averaged over the second half of the run.
+    each with ``--seeds`` (seed 0 = the restart as is, seed k > 0 = every bead's velocity
+    kicked by a random 1e-4 m/s, normal per component, which decorrelates the chaotic flow:
+    the run-to-run noise). Mean bead v_x, contacts per bead (bead-bead, bead-bed, bead-floor,
+    from the positions: overlap > 0; for the mesh the distance to the nearest facet) and the
+    bulk packing fraction in [lambda + 2d, lambda + 10d], averaged over the second half.
 
     .venv/bin/python benchmarks/mesh_bed.py [--parts drop speed flow] [--subdivisions 2]
 """
@@ -50,6 +50,9 @@ from granflow.reduce.profiles import slice_volumes
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import throughput  # noqa: E402  (benchmarks/throughput.py: the g28 scene, restart, measure)
 
+#: LIGGGHTS wants random seeds that are primes > 10000
+PRIMES = (10007, 10009, 10037, 10039, 10061, 10067, 10069, 10079, 10091, 10093, 10099, 10103,
+          10111, 10133, 10139)
 MODEL = "model hertz tangential history rolling_friction cdt"
 
 
@@ -85,6 +88,16 @@ def mesh_drop(material, dt: float, speed: float, bed_diameter: float, subdivisio
     v, f = mesh_bed.icosphere(subdivisions)
     rot = Rotation.random(random_state=seed).as_matrix()
     tri = (bed_diameter / 2) * (v @ rot.T)[f]
+    # shift the mesh along z so that the bead, coming down the z axis, touches it when its
+    # centre is at z = R_lambda + R_b, as for the atom sphere (bisection on the distance)
+    lo, hi = 0.5 * bed_diameter, bed_diameter + 2 * material.radius
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        if mesh_bed.distance_to_mesh(np.array([[0.0, 0.0, mid]]), tri)[0] > material.radius:
+            hi = mid
+        else:
+            lo = mid
+    tri = tri + np.array([0.0, 0.0, bed_diameter / 2 + material.radius - 0.5 * (lo + hi)])
     with tempfile.TemporaryDirectory(prefix="granflow-meshdrop-") as tmp:
         w = Path(tmp)
         (w / mesh_bed.STL_NAME).write_text(mesh_bed.stl_text(tri))
@@ -100,34 +113,50 @@ def mesh_drop(material, dt: float, speed: float, bed_diameter: float, subdivisio
                                                                  overlap), rec[:, 6]]),
                             dt, speed, wall=True)
     vxy = math.hypot(rec[-1, 4], rec[-1, 5])
-    return {"e": res.restitution, "tc": res.contact_time, "steps": res.steps_in_contact,
+    # triangles within reach at the deepest step: an upper bound of the contacts LIGGGHTS
+    # sums (a shared edge or corner is active in one of its triangles only)
+    deepest = rec[int(np.argmax(overlap)), 1:4]
+    q = mesh_bed.closest_points(deepest[None, :], tri)
+    reach = int((np.linalg.norm(q - deepest, axis=-1) < material.radius).sum())
+    return {"e": res.restitution, "facets": reach, "tc": res.contact_time,
+            "steps": res.steps_in_contact,
             "deflection_deg": math.degrees(math.atan2(vxy, rec[-1, 6]))}
 
 
 def drop_part(sc, subdivisions: list[int], orientations: int) -> list[str]:
     m, lam = sc.material, sc.bed_diameter
     out = ["| dt (s) | v (m/s) | target | e | e spread | t_c (ms) | t_c / sphere's | "
-           "deflection (deg) |", "|---|---|---|---|---|---|---|---|"]
+           "deflection (deg) | triangles within reach at the deepest step |",
+           "|---|---|---|---|---|---|---|---|---|"]
     for dt in (sc.dt, 1e-6):
         for speed in (0.1, 1.0):
             ref = collision.measure_restitution(m, dt, speed, bed_diameter=lam)
             wall = collision.measure_restitution(m, dt, speed, wall=True)
             ideal = contact.damped_hertz_collision(m, speed, wall=True)
             out.append(f"| {dt:.3g} | {speed:g} | atom sphere (R* = R_b R_l/(R_b+R_l)) | "
-                       f"{ref.restitution:.3f} | - | {1e3 * ref.contact_time:.3f} | 1 | 0 |")
+                       f"{ref.restitution:.3f} | - | {1e3 * ref.contact_time:.3f} | 1 | 0 | - |")
             out.append(f"| {dt:.3g} | {speed:g} | flat wall (R* = R_b) | {wall.restitution:.3f}"
                        f" | - | {1e3 * wall.contact_time:.3f} | "
-                       f"{wall.contact_time / ref.contact_time:.3f} | 0 |")
+                       f"{wall.contact_time / ref.contact_time:.3f} | 0 | 1 |")
             for sub in subdivisions:
-                rs = [mesh_drop(m, dt, speed, lam, sub, seed) for seed in range(orientations)]
+                rs = []
+                for seed in range(orientations):
+                    try:
+                        rs.append(mesh_drop(m, dt, speed, lam, sub, seed))
+                    except collision.CollisionError as err:
+                        print(f"sub {sub} dt {dt:g} v {speed:g} orientation {seed}: {err}")
+                if not rs:
+                    continue
                 e = np.array([r["e"] for r in rs])
                 tc = np.array([r["tc"] for r in rs])
                 defl = np.array([r["deflection_deg"] for r in rs])
+                facets = np.array([r["facets"] for r in rs])
                 out.append(f"| {dt:.3g} | {speed:g} | mesh sphere, {20 * 4**sub} facets, "
                            f"{orientations} orientations | {e.mean():.3f} | "
-                           f"{e.min():.3f}-{e.max():.3f} | {1e3 * tc.mean():.3f} | "
+                           f"{e.min():.3f}-{e.max():.3f} ({len(rs)} ok) | {1e3 * tc.mean():.3f} | "
                            f"{tc.mean() / ref.contact_time:.3f} | {defl.mean():.1f} "
-                           f"(max {defl.max():.1f}) |")
+                           f"(max {defl.max():.1f}) | {facets.mean():.1f} ({facets.min()}-"
+                           f"{facets.max()}) |")
             print("\n".join(out[-2 - len(subdivisions):]), flush=True)
             del ideal
     ratio = mesh_bed.effective_radius_ratio(m.radius, lam / 2)
@@ -229,8 +258,10 @@ def flow_input(sc, v: throughput.Variant, restart: Path, steps: int, out: Path, 
     text = re.sub(r"^dump +contacts .*$", "# no contact dump", text, flags=re.M)
     if seed:
         runs = list(re.finditer(r"^run +\S+.*$", text, flags=re.M))
-        text = (text[:runs[-1].start()] + f"displace_atoms  flow random 1e-7 1e-7 1e-7 {seed}"
-                " units box\n" + text[runs[-1].start():])
+        kick = "".join(f"variable        p{k} atom v{k}+1e-4*normal(0.0,1.0,"
+                       f"{PRIMES[3 * seed + i]})\n" for i, k in enumerate("xyz"))
+        text = (text[:runs[-1].start()] + kick
+                + "velocity        flow set v_px v_py v_pz units box\n" + text[runs[-1].start():])
     return text
 
 
@@ -278,20 +309,22 @@ def frame_observables(sc, data: np.ndarray, centres: np.ndarray, tri_local) -> d
             "z_floor": floor / n, "z": bb + (bed + floor) / n, "phi": float(phi)}
 
 
-def flow_part(sc, restart: Path, centres, subdivisions: int, periods: int, seeds: int,
+def flow_part(sc, restart: Path, centres, subdivisions: list[int], periods: int, seeds: int,
               workdir: Path) -> list[str]:
     steps = periods * sc.steps_per_period
     every = sc.steps_per_period
     r_bed = sc.bed_diameter / 2
-    v_all, f_all = mesh_bed.icosphere(subdivisions)
-    tri_local = r_bed * v_all[f_all]  # a bed sphere about its centre, for the contact count
-    setups = [("sphere bed (current, skin 0.75d)", throughput.VARIANTS[2], None),
-              (f"mesh bed ({20 * 4**subdivisions} facets, skin 0.75d)",
-               mesh_variant("mesh", 0.75), subdivisions)]
+    setups = [("sphere bed (current, skin 0.75d)", throughput.VARIANTS[2], None)]
+    tri_local = {}
+    for sub in subdivisions:
+        v_all, f_all = mesh_bed.icosphere(sub)
+        tri_local[sub] = r_bed * v_all[f_all]  # a bed sphere about its centre: contact count
+        setups.append((f"mesh bed ({20 * 4**sub} facets, skin 0.75d)",
+                       mesh_variant("mesh", 0.75), sub))
     rows, series = [], {}
     for seed in range(seeds):  # interleaved
         for name, v, sub in setups:
-            out = workdir / f"flow-{'mesh' if sub is not None else 'sphere'}-s{seed}"
+            out = workdir / f"flow-{'sphere' if sub is None else f'mesh{sub}'}-s{seed}"
             out.mkdir(parents=True, exist_ok=True)
             if sub is not None:
                 (out / mesh_bed.STL_NAME).write_text(bed_stl(sc, centres, sub))
@@ -302,7 +335,7 @@ def flow_part(sc, restart: Path, centres, subdivisions: int, periods: int, seeds
             liggghts_run.run("in.liggghts", out, out / "log.liggghts")
             wall = time.monotonic() - t0
             frames = read_frames(out / "flow.dump")
-            obs = [frame_observables(sc, data, centres, tri_local if sub is not None else None)
+            obs = [frame_observables(sc, data, centres, tri_local.get(sub))
                    for _, data in frames]
             series[(name, seed)] = obs
             half = obs[len(obs) // 2:]
@@ -351,7 +384,7 @@ def main() -> None:
             report += ["\n## speed"] + speed_part(sc, restart, centres, args.subdivisions,
                                                   args.periods, args.repeats, workdir)
         if "flow" in args.parts:
-            report += ["\n## flow"] + flow_part(sc, restart, centres, args.subdivisions[0],
+            report += ["\n## flow"] + flow_part(sc, restart, centres, args.subdivisions,
                                                 args.flow_periods, args.seeds, workdir)
     print("\n".join(report))
 
