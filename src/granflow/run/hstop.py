@@ -479,6 +479,11 @@ class ProbeController:
         return "continue"
 
 
+def probe_dir(probe_root: str | Path, n: int) -> Path:
+    """The run directory of the chain's probe of ``n`` beads."""
+    return Path(probe_root) / f"probe~{n}"
+
+
 def cut_height(atom_dump: Path, n_keep: int) -> float:
     """Height (m) below which exactly the ``n_keep`` lowest flowing beads of the last snapshot lie."""
     snap = None
@@ -526,10 +531,10 @@ def hstop_step(previous: str | Path | None, output: str | Path, *, scene_params:
     n = next_probe_n(bracket)
     scene = Scene.from_dict({**scene_params, "n_particles": n, "mpi_ranks": mpi_ranks})
     controller = ProbeController(threshold=threshold, window=window, probe_time=probe_time)
-    run_dir = probe_root / f"probe~{n}"
+    run_dir = probe_dir(probe_root, n)
     restart_from = delete_above = None
     if bracket.n_flow is not None:
-        source = probe_root / f"probe~{bracket.n_flow}"
+        source = probe_dir(probe_root, bracket.n_flow)
         restart_from, dump = last_segment(source)
         delete_above = cut_height(dump, n)
         log(f"probe N = {n}: from {source.name}, deleting beads above z = {delete_above:.4g} m")
@@ -590,7 +595,7 @@ def lowest_probe_n(scene_params: Mapping, n_min: int, n_max: int,
     """
 
     scene = Scene.from_dict({**scene_params, "n_particles": n_max, "mpi_ranks": 1})
-    info = Path(probe_root) / f"probe~{n_max}" / "bed.json"
+    info = probe_dir(probe_root, n_max) / "bed.json"
     coverage = math.nan
     if info.exists():
         coverage = float(json.loads(info.read_text()).get("bed_coverage", math.nan))
