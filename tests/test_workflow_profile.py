@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import sys
@@ -16,10 +17,11 @@ DEFAULT = ROOT / "profiles" / "default" / "config.yaml"
 SLURM = ROOT / "profiles" / "slurm" / "config.yaml"
 
 
-def smk(workdir: Path, *args: str) -> subprocess.CompletedProcess:
+def smk(workdir: Path, *args: str, env: dict | None = None) -> subprocess.CompletedProcess:
     cmd = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile"), "-d",
            str(workdir), *args]
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=workdir)
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=workdir,
+                          env=env)
 
 
 @pytest.fixture
@@ -50,7 +52,15 @@ def test_snakemake_without_cores_uses_the_default_profile(workdir):
 
 def test_slurm_run_inheriting_the_default_cores_is_refused(workdir):
     pytest.importorskip("snakemake_executor_plugin_slurm")
-    out = smk(workdir, "--profile", str(ROOT / "profiles" / "slurm"), "--slurm-no-account")
+    # SLURM's commands that refuse: were the refusal missing, nothing reaches a real SLURM
+    fake = workdir / "fake-slurm"
+    fake.mkdir()
+    for name in ("sbatch", "squeue", "sacct", "scancel", "sinfo", "srun"):
+        (fake / name).write_text("#!/bin/sh\necho fake SLURM >&2\nexit 1\n")
+        (fake / name).chmod(0o755)
+    env = {**os.environ, "PATH": f"{fake}{os.pathsep}{os.environ.get('PATH', '')}"}
+    out = smk(workdir, "--profile", str(ROOT / "profiles" / "slurm"), "--slurm-no-account",
+              env=env)
     text = " ".join((out.stdout + out.stderr).split())
     assert out.returncode != 0
     assert "cores: 2 would cap every job's threads" in text, text[-3000:]
