@@ -125,9 +125,7 @@ def test_legend_and_units_of_the_registry():
     assert laws.parameter_units("theta_c_deg") == ("degree", "angle")   # derived: by its name
 
 
-def test_headline_table_parameters_are_the_registry_s():
-    # the README's headline table (report.headline) shows the parameters the registry marks
-    assert set(report.HEADLINE_PARAMETERS) == set(laws.headline_parameters())
+def test_bulk_margins_are_the_registry_s():
     assert laws.law("eq9").z_margins_d == analysis.bulk_margins() == (1.0, 2.0)
 
 

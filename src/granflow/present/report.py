@@ -18,6 +18,7 @@ from typing import Iterable, Sequence
 
 import xarray as xr
 
+from granflow.analysis import laws
 from granflow.present import figures
 
 _STYLE = """
@@ -150,10 +151,8 @@ def cost_page(benchmark_files: Sequence[str | Path], convergence_csv: str | Path
     return _page("granflow cost", body)
 
 
-#: the figures and fits the README shows
+#: the figures the README shows (its fits: the registry's headline parameters)
 HEADLINE_FIGURES = ("fig03", "fig05", "fig09", "fig13")
-HEADLINE_PARAMETERS = ("theta1_deg", "theta2_deg", "L", "c3D", "beta_tilde", "Gamma_c",
-                       "alpha", "beta", "kappa", "xi_exponent")
 
 
 def headline(results: str | Path, docs: str | Path, *, commit: str, fidelity: str,
@@ -181,7 +180,7 @@ def headline(results: str | Path, docs: str | Path, *, commit: str, fidelity: st
         image.thumbnail(str(src), str(docs / f"{fig}.png"), scale=scale)
         lines.append(f"![{fig}](docs/{fig}.png)")
     with open(results / "tables" / "fits.csv", newline="") as fh:
-        records = [r for r in csv.DictReader(fh) if r["parameter"] in HEADLINE_PARAMETERS]
+        records = [r for r in csv.DictReader(fh) if r["parameter"] in laws.headline_parameters()]
     lines += ["", "| parameter | condition | granflow | paper | deviation | status |",
               "|---|---|---|---|---|---|"]
     for r in records:
