@@ -207,9 +207,11 @@ def test_search_with_undecided_band_still_brackets_h_stop():
 
 
 def test_undecided_everywhere_below_the_start_is_only_an_upper_bound():
-    # the old rule (undecided = flowing) would report h_stop below the range here
-    b = hstop.start(N_MAX, N_MIN)
-    b = hstop.update(b, N_MAX, 40.0, True)
+    # the old rule (undecided = flowing) would report h_stop below the range here; a narrow
+    # range of bead counts, as every one of them gets probed before the chain stalls
+    n_max, n_min = 2 * BEADS_PER_D, 2 * BEADS_PER_D - 40
+    b = hstop.start(n_max, n_min)
+    b = hstop.update(b, n_max, 40.0, True)
     while hstop.status(b, 0.5) == "probing":
         n = hstop.next_probe_n(b)
         b = hstop.update(b, n, n / BEADS_PER_D, False, decided=False)
