@@ -68,6 +68,8 @@ __all__ = ["depth_profiles", "time_series", "slice_volumes", "free_surface_heigh
 
 #: flowing beads whose centre lies within this many d below the free surface give surface_vx
 SURFACE_DEPTH_D = 2.0
+#: equal x-slabs of vx_slab, the uniformity test of the steady state (Section 2.2)
+N_SLABS = 4
 
 #: the stress components of the profiles, and the axes (x 0, y 1, z 2) of each
 _COMPONENTS = ("xx", "yy", "zz", "xz")
@@ -539,7 +541,7 @@ def depth_profiles(atom_files, contact_files=None, *, z0: float, bin_width: floa
                    bed_diameter: float | None = None,
                    steps_per_period: int | None = None,
                    samples_per_period: int | None = None,
-                   time_series: bool = True, n_slabs: int = 4,
+                   time_series: bool = True, n_slabs: int = N_SLABS,
                    contact_columns: Sequence[str] = CONTACT_COLUMNS,
                    every: int = 1) -> xr.Dataset:
     """Time-averaged depth profiles of a chute flow from atom (and contact) dumps.
@@ -577,7 +579,7 @@ def depth_profiles(atom_files, contact_files=None, *, z0: float, bin_width: floa
         ``(timestep mod steps_per_period) // (steps_per_period / samples_per_period)``.
     time_series : bool, default True
         Also compute the time series of :func:`time_series` in the same pass and merge them.
-    n_slabs : int, default 4
+    n_slabs : int, default N_SLABS
         Number of x-slabs of ``vx_slab``.
     contact_columns : sequence of str
         Names of the contact dump columns, default :data:`granflow.engine.dump.CONTACT_COLUMNS`.
@@ -614,7 +616,7 @@ def depth_profiles(atom_files, contact_files=None, *, z0: float, bin_width: floa
 
 
 def time_series(atom_files, *, z0: float, dt: float, bed_type: int | None = None,
-                n_slabs: int = 4, d: float | None = None, density: float,
+                n_slabs: int = N_SLABS, d: float | None = None, density: float,
                 every: int = 1) -> xr.Dataset:
     """Time series of a chute flow, one value per snapshot, for steady-state tests.
 
@@ -635,7 +637,7 @@ def time_series(atom_files, *, z0: float, dt: float, bed_type: int | None = None
         Timestep (s); ``time = timestep * dt``.
     bed_type : int, optional
         Atom type of the bed beads (excluded); without it every atom counts.
-    n_slabs : int, default 4
+    n_slabs : int, default N_SLABS
         Number of x-slabs.
     d : float, optional
         Flowing-bead diameter (m); default twice the median radius.
