@@ -615,24 +615,20 @@ def _simulate(scene: Scene, run_dir: Path, *, controller: Controller, scene_name
         log(f"[{label}] resuming after segment {last.index} (t = {last.t_end:.3f} s)")
     if not state.settled:
         if restart_from is not None:
-            shutil.copyfile(restart_from, run_dir / "settled.restart.part")
-            verify.check_restart_header(run_dir / "settled.restart.part")
-            os.replace(run_dir / "settled.restart.part", run_dir / "settled.restart")
+            with replacing(run_dir / "settled.restart") as part:  # whole and verified
+                shutil.copyfile(restart_from, part)
+                verify.check_restart_header(part)
             state.t_settled = 0.0
         else:
             target = scene.preparation_steps()
             progress.start("settle and tilt", 0.0, target * scene.dt)
-            settle = (run_dir / "settle.in").read_text().replace(
-                "settled.restart", "settled.restart.part")
-            (run_dir / "settle.run.in").write_text(settle)
-            liggghts_run.run("settle.run.in", run_dir, run_dir / "settle.log",
-                             ranks=scene.mpi_ranks, on_line=watchdog)
-            try:
-                verify.check_restart_readable(run_dir / "settled.restart.part")
-            except IncompleteOutputError:
-                (run_dir / "settled.restart.part").unlink(missing_ok=True)
-                raise
-            os.replace(run_dir / "settled.restart.part", run_dir / "settled.restart")
+            with replacing(run_dir / "settled.restart") as part:  # whole and read back
+                settle = (run_dir / "settle.in").read_text().replace("settled.restart",
+                                                                     part.name)
+                (run_dir / "settle.run.in").write_text(settle)
+                liggghts_run.run("settle.run.in", run_dir, run_dir / "settle.log",
+                                 ranks=scene.mpi_ranks, on_line=watchdog)
+                verify.check_restart_readable(part)
             state.t_settled = target * scene.dt
         state.settled = True
         save()
