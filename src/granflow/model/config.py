@@ -37,6 +37,7 @@ import yaml
 from granflow.core import schema as core_schema
 from granflow.core.errors import ConfigError
 from granflow.model import sweep
+from granflow.model.cost import ATOM_BYTES
 from granflow.model.scene import n_for_height
 
 
@@ -279,9 +280,8 @@ def validate(config: Mapping[str, Any]) -> dict[str, Any]:
 MIN_SEGMENT_STEPS = 10
 #: samples_per_period may lower the requested dt by at most this factor
 MAX_DT_LOWERING = 2.0
-#: bytes per bead per snapshot of the atom dump (binary: 9 columns of doubles, id included;
-#: granflow.model.cost.ATOM_BYTES)
-DUMP_BYTES_PER_ATOM = 72
+#: bytes per bead per snapshot of the atom dump: the cost model's (one home)
+DUMP_BYTES_PER_ATOM = ATOM_BYTES
 
 
 def check_consistency(config: Mapping[str, Any]) -> None:
