@@ -97,6 +97,20 @@ def test_contradictory_probes_are_refused():
         hstop.Bracket(h_flow=4.0, n_flow=2000)
 
 
+def test_a_stored_bracket_reads_back():
+    """A step file of a finished chain (format tag as written since the first chains)."""
+    text = ('{"format": "granflow.hstop.bracket/1", "h_arrest": 2.5, "h_flow": 4.5, '
+            '"n_arrest": 1500, "n_flow": 2500, "n_min": 1000, "n_max": 20000, "history": '
+            '[{"n": 20000, "h": 40.0, "flowing": true}, {"n": 1000, "h": 2.0, '
+            '"flowing": false}, {"n": 2500, "h": 4.5, "flowing": true, "decided": true}, '
+            '{"n": 1500, "h": 2.5, "flowing": false}]}')
+    b = hstop.from_json(text)
+    assert (b.n_flow, b.n_arrest, len(b.history)) == (2500, 1500, 4)
+    res = hstop.result(b)
+    assert res.kind == "value" and res.h_stop == 3.5 and res.half_width == 1.0
+    assert json.loads(hstop.to_json(b))["format"] == "granflow.hstop.bracket/1"
+
+
 def test_json_round_trip():
     b = run_search(h_stop_oracle(24.0), 0.5)
     half = hstop.Bracket(n_min=N_MIN, n_max=N_MAX, h_flow=40.1, n_flow=N_MAX,

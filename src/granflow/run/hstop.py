@@ -70,7 +70,9 @@ from granflow.run.steady import MIN_SAMPLES, N_BATCHES, N_SIGMA, window_stats
 #: the drift a probe's bulk velocity may show and still count as not growing, relative to its
 #: last-window mean (a fixed parameter of the probe rule, not a config key)
 PROBE_DRIFT_TOLERANCE = 0.02
-JSON_FORMAT = "granflow.run.hstop.bracket/1"
+#: the format tag of a bracket's JSON (data, not a module path: the step files of finished
+#: chains carry it, so it stays what it was when the module was granflow.hstop)
+JSON_FORMAT = "granflow.hstop.bracket/1"
 
 Status = Literal["probing", "converged", "below_range", "above_range", "stalled",
                  "undecided"]
