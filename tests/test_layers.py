@@ -79,3 +79,59 @@ def test_the_checker_sees_an_upward_import(tmp_path: Path):
     tree = ast.parse("from granflow.analysis import fits\n\ndef f():\n    import granflow.run.hstop\n")
     found = [t for _n, t in _granflow_imports(tree)]
     assert found == ["analysis", "run.hstop"]
+
+
+def _module_name(path: Path) -> str:
+    return ".".join(path.relative_to(PACKAGE).with_suffix("").parts)
+
+
+def _import_graph() -> dict[str, set[str]]:
+    """{module: the granflow modules it imports}, e.g. 'model.config' -> {'model.sweep', ...}."""
+    names = {_module_name(p) for p in _modules()}
+    graph: dict[str, set[str]] = {}
+    for path in _modules():
+        tree = ast.parse(path.read_text())
+        targets = set()
+        for node, target in _granflow_imports(tree):
+            if target in names:
+                targets.add(target)
+            elif isinstance(node, ast.ImportFrom):  # from granflow.model import sweep, scene
+                targets |= {f"{target}.{a.name}" for a in node.names
+                            if f"{target}.{a.name}" in names}
+        graph[_module_name(path)] = targets
+    return graph
+
+
+def _cycle(graph: dict[str, set[str]]) -> list[str]:
+    """One import cycle of ``graph`` (a list of modules, first = last), or [] when none."""
+    state: dict[str, int] = {}  # 1: on the current path, 2: done
+    path: list[str] = []
+
+    def visit(node: str) -> list[str]:
+        state[node] = 1
+        path.append(node)
+        for nxt in sorted(graph.get(node, ())):
+            if state.get(nxt) == 1:
+                return path[path.index(nxt):] + [nxt]
+            if nxt not in state and (found := visit(nxt)):
+                return found
+        state[node] = 2
+        path.pop()
+        return []
+
+    for start in sorted(graph):
+        if start not in state and (found := visit(start)):
+            return found
+    return []
+
+
+def test_no_import_cycle_between_modules():
+    """Also inside one layer (e.g. model.config and model.sweep): the graph is acyclic."""
+    graph = _import_graph()
+    assert graph["model.config"] >= {"model.sweep"}  # the graph sees intra-layer imports
+    assert _cycle(graph) == [], " -> ".join(_cycle(graph))
+
+
+def test_the_cycle_finder_finds_a_cycle():
+    assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": set()}) == ["a", "b", "c", "a"]
+    assert _cycle({"a": {"b"}, "b": set()}) == []
