@@ -12,11 +12,11 @@ from __future__ import annotations
 import csv
 import math
 import os
-import tempfile
 from pathlib import Path
 from typing import Iterable, Sequence
 
 from granflow.analysis.fits import FitResult
+from granflow.core.atomic import replacing
 from granflow.core.paper_values import PAPER_VALUES, PaperValue, lookup
 
 COLUMNS = ("parameter", "condition", "value", "std", "n_points", "paper_value",
@@ -79,8 +79,8 @@ def write_fits_csv(rows: Iterable[dict[str, object]], path: str | os.PathLike) -
 
 def write_rows_csv(rows: Iterable[dict[str, object]], path: str | os.PathLike,
                    columns: Sequence[str]) -> Path:
-    """Write the rows to ``path`` atomically (temporary file in the same directory, then
-    ``os.replace``), so a reader never sees a half-written table; ``columns`` in order.
+    """Write the rows to ``path`` atomically (:func:`granflow.core.atomic.replacing`), so a
+    reader never sees a half-written table; ``columns`` in order.
 
     Returns
     -------
@@ -88,24 +88,15 @@ def write_rows_csv(rows: Iterable[dict[str, object]], path: str | os.PathLike,
         The written path.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", newline="", encoding="utf-8") as fh:
-            writer = csv.DictWriter(fh, fieldnames=list(columns), extrasaction="raise")
-            writer.writeheader()
-            for row in rows:
-                unknown = set(row) - set(columns)
-                if unknown:
-                    raise ValueError(f"row has unknown column(s) {sorted(unknown)}; "
-                                     f"allowed: {', '.join(columns)}")
-                writer.writerow({k: _cell(row.get(k, "")) for k in columns})
-        os.chmod(tmp, 0o644)  # mkstemp creates 0600; the table is a normal result file
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with replacing(path) as tmp, open(tmp, "w", newline="", encoding="utf-8") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(columns), extrasaction="raise")
+        writer.writeheader()
+        for row in rows:
+            unknown = set(row) - set(columns)
+            if unknown:
+                raise ValueError(f"row has unknown column(s) {sorted(unknown)}; "
+                                 f"allowed: {', '.join(columns)}")
+            writer.writerow({k: _cell(row.get(k, "")) for k in columns})
     return path
 
 

@@ -50,6 +50,7 @@ from granflow.analysis.fit_store import (  # noqa: E402
 )
 from granflow.analysis.fits import FitResult  # noqa: E402
 from granflow.core import paper_values as paper  # noqa: E402
+from granflow.core.atomic import replacing  # noqa: E402
 from granflow.reduce.scaling import (  # noqa: E402
     shear_rate_scale,
     stress_scale,
@@ -242,9 +243,8 @@ def _save(fig: plt.Figure, outdir: str | os.PathLike, name: str,
     with plt.rc_context(RC):
         for ext in formats:
             p = outdir / f"{name}.{ext}"
-            tmp = p.with_name(p.name + ".part")
-            fig.savefig(tmp, format=ext, bbox_inches="tight")
-            os.replace(tmp, p)
+            with replacing(p) as tmp:
+                fig.savefig(tmp, format=ext, bbox_inches="tight")
             paths.append(p)
     plt.close(fig)
     return paths

@@ -27,10 +27,10 @@ import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
+from granflow.core.atomic import atomic_write_text, replacing  # noqa: E402
 from granflow.engine import dump  # noqa: E402
+from granflow.engine.liggghts_input import BED_TYPE  # noqa: E402
 
-#: LIGGGHTS atom type of the bed spheres (granflow.engine.liggghts_input.BED_TYPE)
-BED_TYPE = 2
 #: colours of Fig. 2: bed spheres dark, flowing beads light
 BED_COLOR, BEAD_COLOR = "#2b2b2b", "#d9c48c"
 
@@ -188,7 +188,8 @@ def _save(fig, path: str | os.PathLike, formats: Sequence[str], dpi: int) -> lis
     out = []
     for ext in formats:
         target = path.with_suffix("." + ext)
-        fig.savefig(target, dpi=dpi)
+        with replacing(target) as tmp:
+            fig.savefig(tmp, format=ext, dpi=dpi)
         out.append(target)
     plt.close(fig)
     return out
@@ -222,10 +223,7 @@ def write_vtk(snap: dump.Snapshot, path: str | os.PathLike, *, title: str = "") 
     lines += ["SCALARS id int 1", "LOOKUP_TABLE default"] + [str(int(i)) for i in ids]
     lines += ["VECTORS velocity double"] + [f"{a:.9g} {b:.9g} {c:.9g}" for a, b, c in vel]
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".part")
-    tmp.write_text("\n".join(lines) + "\n")
-    os.replace(tmp, path)
+    atomic_write_text(path, "\n".join(lines) + "\n")
     return path
 
 
