@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Callable, Sequence
 
 from granflow import __version__
-from granflow.core import provenance
+from granflow.core import provenance, schema
 from granflow.engine import liggghts_input, verify
 from granflow.model import config as gconfig
 from granflow.model import cost, sweep
@@ -226,8 +226,8 @@ def parser() -> argparse.ArgumentParser:
     rd.add_argument("--n-bed", type=_number(0, strict=False, integer=True), default=0,
                     help="contact ids <= this are bed atoms")
     rd.add_argument("--bed-diameter", type=_number(0), help="bed sphere diameter (m)")
-    rd.add_argument("--density", type=_number(0), default=2500.0,
-                    help="kg/m^3 (default 2500)")
+    rd.add_argument("--density", type=_number(0), default=schema.default("material", "density"),
+                    help="kg/m^3 (default: the config's material.density default, %(default)g)")
     rd.add_argument("--dt", type=_number(0), default=1.0,
                     help="time step (s) for the time axis")
     rd.set_defaults(func=_cmd_reduce)
