@@ -1,6 +1,6 @@
 """A mesh bed against the sphere bed: contact law, LIGGGHTS throughput and the flow (issue 13).
 
-The bed spheres (lambda = 3d) as triangulated icospheres (granflow.model.mesh_bed, ``fix
+The bed spheres (lambda = 3d) as triangulated icospheres (granflow.studies.mesh_bed, ``fix
 mesh/surface`` + ``fix wall/gran ... mesh``) instead of frozen type-2 atoms, whose radius sets
 every pair's neighbour cutoff. Three parts (``--parts``):
 
@@ -44,8 +44,9 @@ from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from granflow.engine import collision, liggghts_run
-from granflow.model import contact, floor, mesh_bed
+from granflow.model import contact, floor
 from granflow.reduce.profiles import slice_volumes
+from granflow.studies import mesh_bed
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import throughput  # noqa: E402  (benchmarks/throughput.py: the g28 scene, restart, measure)

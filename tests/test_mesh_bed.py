@@ -1,4 +1,4 @@
-"""Known answers of the triangulated bed (granflow.model.mesh_bed)."""
+"""Known answers of the triangulated bed (granflow.studies.mesh_bed)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from granflow.model import mesh_bed
+from granflow.studies import mesh_bed
 
 
 @pytest.mark.parametrize("sub", [0, 1, 2, 3])
