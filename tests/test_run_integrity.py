@@ -333,7 +333,8 @@ def test_resumed_run_decides_again_under_new_steady_settings(tmp_path):
 DRIVER = textwrap.dedent("""\
     import json, sys
     from granflow.model.scene import Scene
-    from granflow.run.simulate import FixedController, die_with, job_pid, simulate
+    from granflow.core.joblog import die_with, job_pid
+    from granflow.run.simulate import FixedController, simulate
     die_with(job_pid(), every=0.1)
     scene = Scene.from_dict(json.loads(open(sys.argv[1]).read()))
     simulate(scene, sys.argv[2], controller=FixedController(transient_time=0.098),
@@ -343,7 +344,7 @@ DRIVER = textwrap.dedent("""\
 
 def test_a_killed_unreaped_job_counts_as_ended():
     """A SIGKILLed Snakemake whose parent has not reaped it is a zombie: it has ended."""
-    from granflow.run.simulate import _alive, _start_time
+    from granflow.core.joblog import _alive, _start_time
 
     proc = subprocess.Popen(["sleep", "30"])
     start = _start_time(proc.pid)
@@ -359,7 +360,7 @@ def test_a_killed_unreaped_job_counts_as_ended():
 
 
 def test_job_pid_finds_the_program_not_a_mention():
-    from granflow.run.simulate import _runs
+    from granflow.core.joblog import _runs
 
     assert _runs(b"/venv/bin/python\0/venv/bin/snakemake\0--cores\0002", "snakemake")
     assert _runs(b"python3\0-m\0snakemake\0-n", "snakemake")

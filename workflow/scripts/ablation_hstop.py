@@ -6,12 +6,9 @@ from pathlib import Path
 
 from granflow.core import joblog
 from granflow.core.atomic import atomic_write_text
-from granflow.run.simulate import die_with, job_pid
 from granflow.studies.ablation import run_hstop_chain
 
-die_with(job_pid())
-
-log = joblog.start(snakemake.log[0])
+log = joblog.start(snakemake.log[0], die_with_job=True)
 
 out = Path(snakemake.output[0])
 summary = run_hstop_chain(snakemake.params.chain, snakemake.params.case, snakemake.params.hstop,

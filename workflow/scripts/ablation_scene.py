@@ -6,12 +6,10 @@ from pathlib import Path
 from granflow.core import joblog
 from granflow.model.scene import Scene
 from granflow.run.reduction import reduce_run
-from granflow.run.simulate import die_with, job_pid, simulate
+from granflow.run.simulate import simulate
 from granflow.run.steady import controller_for
 
-die_with(job_pid())
-
-log = joblog.start(snakemake.log[0])
+log = joblog.start(snakemake.log[0], die_with_job=True)
 
 scene = Scene.from_dict({**snakemake.params.scene, "mpi_ranks": snakemake.threads})
 out = Path(snakemake.output[0])

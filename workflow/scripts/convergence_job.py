@@ -3,12 +3,11 @@
 from pathlib import Path
 
 from granflow.core import joblog
-from granflow.run.simulate import die_with, job_pid, last_segment
+from granflow.run.simulate import last_segment
 from granflow.studies import convergence
 
-die_with(job_pid())  # a job whose Snakemake is killed stops writing its run directory
-
-log = joblog.start(snakemake.log[0])  # noqa: F821
+# die_with_job: a job whose Snakemake is killed stops writing its run directory
+log = joblog.start(snakemake.log[0], die_with_job=True)  # noqa: F821
 config = snakemake.params.config  # noqa: F821 -- the sections the study reads (common.smk)
 job = convergence.Job(**snakemake.params.job)  # noqa: F821
 out = Path(snakemake.output[0])  # noqa: F821

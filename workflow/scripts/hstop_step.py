@@ -3,11 +3,9 @@
 
 from granflow.core import joblog
 from granflow.run.hstop import hstop_step
-from granflow.run.simulate import die_with, job_pid
 
-die_with(job_pid())  # a job whose Snakemake is killed stops writing its run directory
-
-log = joblog.start(snakemake.log[0])
+# die_with_job: a job whose Snakemake is killed stops writing its run directory
+log = joblog.start(snakemake.log[0], die_with_job=True)
 
 hs = snakemake.params.probe
 n_min, n_max = snakemake.params.range

@@ -11,12 +11,11 @@ from pathlib import Path
 
 from granflow.core import joblog
 from granflow.model.scene import Scene
-from granflow.run.simulate import die_with, job_pid, simulate
+from granflow.run.simulate import simulate
 from granflow.run.steady import controller_for
 
-die_with(job_pid())  # a job whose Snakemake is killed stops writing its run directory
-
-log = joblog.start(snakemake.log[0])
+# die_with_job: a job whose Snakemake is killed stops writing its run directory
+log = joblog.start(snakemake.log[0], die_with_job=True)
 
 launcher = snakemake.resources.get("mpi")
 ranks = snakemake.threads

@@ -34,8 +34,6 @@ import json
 import math
 import os
 import shutil
-import signal
-import threading
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -147,70 +145,6 @@ def run_lock(run_dir: str | Path) -> Iterator[Path]:
         yield path
     finally:
         os.close(fd)  # closing the descriptor releases the flock
-
-
-def _alive(pid: int, start: str | None) -> bool:
-    """Whether ``pid`` is the process that started at ``start`` and has not ended (a
-    zombie, killed but not yet reaped, has ended)."""
-    try:
-        with open(f"/proc/{pid}/stat") as fh:
-            fields = fh.read().rsplit(")", 1)[1].split()
-    except OSError:
-        return False
-    if len(fields) < 20 or fields[0] in ("Z", "X"):
-        return False
-    return start is None or fields[19] == start
-
-
-def _start_time(pid: int) -> str | None:
-    try:
-        with open(f"/proc/{pid}/stat") as fh:
-            return fh.read().rsplit(")", 1)[1].split()[19]
-    except (OSError, IndexError):
-        return None
-
-
-def _runs(cmdline: bytes, name: str) -> bool:
-    """Whether a command line runs the program ``name``: ``name ...``, ``python .../name
-    ...`` or ``python -m name ...`` (not merely mentions it, as the shell running
-    ``.snakemake/scripts/tmp.simulate.py`` does)."""
-    args = [a.decode(errors="replace") for a in cmdline.split(b"\0") if a]
-    heads = [os.path.basename(a) for a in args[:2]]
-    return name in heads or any(a == "-m" and b == name for a, b in zip(args, args[1:]))
-
-
-def job_pid(name: str = "snakemake") -> int:
-    """The pid of the job this process runs for: the nearest ancestor running the program
-    ``name`` (Snakemake runs a script through a shell), else the parent."""
-    pid = os.getppid()
-    while pid > 1:
-        try:
-            with open(f"/proc/{pid}/cmdline", "rb") as fh:
-                if _runs(fh.read(), name):
-                    return pid
-            with open(f"/proc/{pid}/stat") as fh:
-                pid = int(fh.read().rsplit(")", 1)[1].split()[1])
-        except (OSError, ValueError, IndexError):
-            break
-    return os.getppid()
-
-
-def die_with(pid: int, every: float = 0.5) -> threading.Thread:
-    """Kill this process (and so its LIGGGHTS, which dies with its parent) once ``pid`` ends.
-
-    A SIGKILL of the Snakemake process alone would otherwise leave the job writing its run
-    directory while a rerun starts a second writer. A daemon thread polls ``/proc``.
-    """
-    start = _start_time(pid)
-
-    def watch() -> None:
-        while _alive(pid, start):
-            time.sleep(every)
-        os.kill(os.getpid(), signal.SIGKILL)
-
-    thread = threading.Thread(target=watch, name=f"die-with-{pid}", daemon=True)
-    thread.start()
-    return thread
 
 
 @dataclass
