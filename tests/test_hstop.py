@@ -111,6 +111,22 @@ def test_a_stored_bracket_reads_back():
     assert json.loads(hstop.to_json(b))["format"] == "granflow.hstop.bracket/1"
 
 
+def test_read_step_gives_the_record_and_its_bracket(tmp_path):
+    """A step file as hstop_step writes it: the record comes back whole (its bracket keeps
+    the format tag), the bracket equals the one written."""
+    bracket = hstop.update(hstop.start(N_MAX, N_MIN), N_MAX, 40.0, True)
+    probes = [{"n": N_MAX, "h_over_d": 40.0, "flowing": True}]
+    path = tmp_path / "step_1.json"
+    path.write_text(json.dumps({"bracket": json.loads(hstop.to_json(bracket)),
+                                "probes": probes, "status": "pending"}))
+    record, got = hstop.read_step(path)
+    assert got == bracket and record["probes"] == probes
+    assert record["bracket"]["format"] == "granflow.hstop.bracket/1"
+    path.write_text(json.dumps({"bracket": {**record["bracket"], "format": "other/1"}}))
+    with pytest.raises(hstop.BracketError, match="other/1"):
+        hstop.read_step(path)
+
+
 def test_json_round_trip():
     b = run_search(h_stop_oracle(24.0), 0.5)
     half = hstop.Bracket(n_min=N_MIN, n_max=N_MAX, h_flow=40.1, n_flow=N_MAX,

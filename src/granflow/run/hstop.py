@@ -387,7 +387,18 @@ def to_json(bracket: Bracket) -> str:
 
 def from_json(text: str) -> Bracket:
     """Inverse of :func:`to_json`."""
-    data = json.loads(text)
+    return _from_dict(json.loads(text))
+
+
+def read_step(path: str | Path) -> tuple[dict[str, Any], Bracket]:
+    """A chain step's record (the JSON :func:`hstop_step` writes) and its bracket."""
+    record = json.loads(Path(path).read_text())
+    return record, _from_dict(record["bracket"])
+
+
+def _from_dict(data: Mapping[str, Any]) -> Bracket:
+    """The bracket of a parsed :func:`to_json` document (``data`` is not changed)."""
+    data = dict(data)
     fmt = data.pop("format", None)
     if fmt != JSON_FORMAT:
         raise BracketError(f"format = {fmt!r}; expected {JSON_FORMAT!r}")
@@ -528,8 +539,7 @@ def hstop_step(previous: str | Path | None, output: str | Path, *, scene_params:
                 "hstop.h_max_over_d): raise h_max_over_d")
         bracket, record = start(n_max=n_max, n_min=n_min), {"probes": []}
     else:
-        record = json.loads(Path(previous).read_text())
-        bracket = from_json(json.dumps(record["bracket"]))
+        record, bracket = read_step(previous)
     n = next_probe_n(bracket)
     scene = Scene.from_dict({**scene_params, "n_particles": n, "mpi_ranks": mpi_ranks})
     controller = ProbeController(threshold=threshold, window=window, probe_time=probe_time)
@@ -611,8 +621,7 @@ def lowest_probe_n(scene_params: Mapping, n_min: int, n_max: int,
 def hstop_summary(step_json: str | Path, *, theta: float, gamma: float, lambda_over_d: float,
                   tolerance_over_d: float) -> dict[str, Any]:
     """The h_stop of a finished chain: value +- half width, or a bound, and its cost."""
-    record = json.loads(Path(step_json).read_text())
-    bracket = from_json(json.dumps(record["bracket"]))
+    record, bracket = read_step(step_json)
     res = result(bracket)
     return {"theta": theta, "gamma": gamma, "lambda_over_d": lambda_over_d,
             "status": status(bracket, tolerance_over_d), "kind": res.kind, "h_stop_over_d": res.h_stop,

@@ -274,8 +274,8 @@ def run_hstop_job(config: Mapping[str, Any], job: Job, out_dir: str | Path,
     except liggghts_run.LiggghtsError as err:
         return [_row(job, "hstop_dt", job.dt, status="failed", note=str(err)[:200],
                      wall_seconds=time.monotonic() - t0)]
-    record = json.loads(last.read_text())
-    res = hstop.result(hstop.from_json(json.dumps(record["bracket"])))
+    record, bracket = hstop.read_step(last)
+    res = hstop.result(bracket)
     probes = record["probes"]
     steps = sum(p["simulated_time"] for p in probes)
     return [_row(job, "hstop_dt", job.dt, h_stop=float(res.h_stop),
