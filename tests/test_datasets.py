@@ -1,4 +1,4 @@
-"""Every dataset kind the pipeline writes follows the conventions (issue 15): CF global
+"""Every dataset kind the pipeline writes follows the conventions: CF global
 attributes, z positive up, the config subset of a scene, units per fitted parameter, a sweep
 indexable by its numbers. Checked by hand against CF-1.10 sections 2.6 and 4.3 (no CF checker
 package is installed)."""

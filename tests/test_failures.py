@@ -1,4 +1,4 @@
-"""Issue 7, item 3: a broken simulation fails its job, points at its log, and publishes nothing.
+"""A broken simulation fails its job, points at its log, and publishes nothing.
 
 LIGGGHTS' failure modes are played by small stand-in executables (``$GRANFLOW_LIGGGHTS``):
 a non-zero exit, an ``ERROR`` line, lost atoms, NaN in the thermo output, beads escaping

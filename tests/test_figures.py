@@ -83,7 +83,7 @@ def test_unknown_figure_is_refused(tmp_path):
 
 
 def test_fig10_gamma_axis_and_fig03_layout_readable(tmp_path, monkeypatch):
-    """Print fixes (issue 15): fig10's short log Gamma axis has tick labels; fig03's note
+    """Readable in print: fig10's short log Gamma axis has tick labels; fig03's note
     sits in the title line, its legend has one column per Gamma."""
     figs = {}
     real = figures._save

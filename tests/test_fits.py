@@ -393,7 +393,7 @@ def test_bad_input_never_raises(call):
     assert_failed(call())
 
 
-# ---- issue 12: Eq. 12 clear of its noise floor, Eq. 7 with slip ----------------------------
+# ---- Eq. 12 clear of its noise floor, Eq. 7 with slip --------------------------------------
 Z_ENV = np.arange(0.25, 25.0, 0.5)
 PHASES4 = np.arange(4) * np.pi / 2
 

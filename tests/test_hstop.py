@@ -199,7 +199,7 @@ def test_cut_height_keeps_the_n_lowest_flowing_beads(tmp_path):
         hstop.cut_height(path, 5)
 
 
-# ---- undecided probes and the lowest probe (issue 12, section 4) ---------------------------
+# ---- undecided probes and the lowest probe ------------------------------------------------
 def run_search_undecided(h_true, tol, undecided_band):
     """Oracle search where probes within ``undecided_band`` (h/d) of h_true stay undecided."""
     b = hstop.start(N_MAX, N_MIN)

@@ -1,4 +1,4 @@
-"""A user's own sweep, the first time (issue 15): the README's recipe, nested --config
+"""A user's own sweep, the first time: the README's recipe, nested --config
 strings and presets resolved from anywhere."""
 
 import re

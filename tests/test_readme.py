@@ -1,4 +1,4 @@
-"""The README is a guide (issue 15): short, every path and command it names exists (dry runs
+"""The README is a guide: short, every path and command it names exists (dry runs
 where they are long), its headline is the generated one."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Issue 7, item 4: a simulate job killed with SIGKILL resumes from its last finished segment.
+"""A simulate job killed with SIGKILL resumes from its last finished segment.
 
 The job runs in a subprocess (as Snakemake runs it); once ``state.json`` lists a finished
 segment it is killed with SIGKILL in the middle of the next one, then started again with the

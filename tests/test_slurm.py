@@ -1,4 +1,4 @@
-"""Issue 8: the workflow through a real one-node SLURM (tests/slurm/run_slurm_smoke.sh).
+"""The workflow through a real one-node SLURM (tests/slurm/run_slurm_smoke.sh).
 
 The script installs slurm-wlm and munge, starts munged, slurmctld and slurmd, runs a tiny
 sweep (a 1-rank and a 2-rank MPI scene) with ``snakemake --profile profiles/slurm``, checks

@@ -1,4 +1,4 @@
-"""Look at the particles (issue 15): the last kept snapshot of a run, Fig. 2, VTK export and
+"""Look at the particles: the last kept snapshot of a run, Fig. 2, VTK export and
 one scene's profile plot, on synthetic binary dumps."""
 
 from __future__ import annotations

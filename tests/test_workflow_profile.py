@@ -1,4 +1,4 @@
-"""profiles/default, the workflow profile of a local run (issue 15): `snakemake` alone runs on
+"""profiles/default, the workflow profile of a local run: `snakemake` alone runs on
 2 cores; a SLURM run that would inherit its cores is refused with the way out."""
 
 from __future__ import annotations
