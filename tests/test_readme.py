@@ -50,7 +50,7 @@ def test_every_repository_path_named_exists():
 
 
 def test_every_granflow_subcommand_named_exists():
-    names = set(re.findall(r"granflow (\w+)", " ".join(code_spans(README))))
+    names = {n for span in code_spans(README) for n in re.findall(r"granflow (\w+)", span)}
     assert {"estimate", "fig02", "vtk", "plot", "scene", "headline"} <= names
     sub = next(a for a in cli.parser()._actions if a.__class__.__name__ == "_SubParsersAction")
     assert names <= set(sub.choices), names - set(sub.choices)
