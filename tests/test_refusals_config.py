@@ -78,6 +78,24 @@ def _key(path):
     (("steady", "windows"), 1, r"unknown key\(s\) \['windows'\] in config key 'steady'"),
     (("timing", "allow_unstable_dt"), "yes",
      r"'timing.allow_unstable_dt' = 'yes': must be of type boolean"),
+    # the ends of the ranges and the other schema keys
+    (("grid", 0, "theta"), 95, r"'grid\[0\].theta' = 95: must be < 90"),
+    (("grid", 0, "theta"), -3, r"'grid\[0\].theta' = -3: must be >= 0"),
+    (("grid", 0, "gamma"), [-1], r"'grid\[0\].gamma\[0\]' = -1: must be >= 0"),
+    (("vibration", "frequency"), 0, r"'vibration.frequency' = 0: must be > 0"),
+    (("material", "d"), 0, r"'material.d' = 0: must be > 0"),
+    (("material", "restitution"), 1.5, r"'material.restitution' = 1.5: must be <= 1"),
+    (("material", "restitution"), 0, r"'material.restitution' = 0: must be > 0"),
+    (("grid", 0, "lambda_over_d"), 0, r"'grid\[0\].lambda_over_d' = 0: must be >= 1"),
+    (("material", "youngs_modulus"), 1e5, r"'material.youngs_modulus' = 100000.0: must be >= 5"),
+    (("fidelity",), "fast", r"'fidelity' = 'fast'"),
+    (("material", "colour"), "red", r"unknown key\(s\) \['colour'\] in config key 'material'"),
+    (("speed",), 3, r"unknown key\(s\) \['speed'\] in the config"),
+    (("grid", 0, "regime"), "chaos", r"'grid\[0\].regime' = 'chaos': allowed values"),
+    (("seed",), 0, r"'seed' = 0: must be >= 1"),
+    (("bed", "coverage"), 0.8, r"'bed.coverage' = 0.8: must be <= 0.5"),
+    (("rows",), {"g24a": {"N": [999]}}, r"'rows.g24a.N' = \[999\]: not in grid row g24a"),
+    (("timing", "samples_per_period"), 0, r"'timing.samples_per_period' = 0: must be >= 1"),
 ])
 def test_config_refused_with_key_value_range(user, path, value, message):
     bad = copy.deepcopy(user)
@@ -233,7 +251,7 @@ def test_every_accepted_value_gives_a_name_the_wildcards_match(root, user, theta
 def test_hstop_rows_refused_as_the_grid_rows_are(user, rows, message):
     with pytest.raises(gconfig.ConfigError, match=message):
         resolve_config(gconfig.deep_merge(user, {"hstop": {"rows": rows}}))
-    with pytest.raises(gconfig.ConfigError, match=r"'rows.nope': no grid row"):
+    with pytest.raises(gconfig.ConfigError, match=r"'rows.nope': no grid row with that id"):
         resolve_config({**user, "rows": {"nope": {}}})
 
 

@@ -49,6 +49,10 @@ def _config_scenes(user, overrides):
     ({"grid": [{"id": "x", "regime": "gravity", "lambda_over_d": 1, "theta": 24, "N": [1],
                 "gamma": [0]}], "rows": "all"},
      r"N = 0 is not allowed: N >= 100"),
+    ({"timing": {"dt": 3e-4}}, r"timing.dt = 0.0003 is not allowed: dt <= 0.3 x Rayleigh"),
+    ({"box": {"lx_over_d": 4, "ly_over_d": 10}}, r"box.lx_over_d = 4 .*narrower than 2"),
+    ({"grid": [{"id": "x", "regime": "gravity", "lambda_over_d": 3, "theta": 24,
+                "N": [100], "gamma": [0]}], "rows": "all"}, r"N = 5 .*one layer"),
 ])
 def test_scene_refused_from_config(user, overrides, message):
     with pytest.raises(SceneError, match=message):
@@ -77,6 +81,21 @@ def test_scene_refused_from_config(user, overrides, message):
     (lambda: Timing(dt=0), r"timing.dt = 0 is not allowed: dt > 0 s"),
     (lambda: Timing(segment_time=0), r"timing.segment_time = 0 is not allowed: > 0 s"),
     (lambda: tiny_scene(mpi_ranks=0), r"mpi_ranks = 0 is not allowed: >= 1"),
+    (lambda: tiny_scene(theta_deg=95), r"theta = 95 .*0 <= theta < 90"),
+    (lambda: tiny_scene(theta_deg=-1), r"theta = -1 "),
+    (lambda: Vibration(gamma=-1), r"vibration.gamma = -1 .*Gamma >= 0"),
+    (lambda: Vibration(frequency=0), r"vibration.frequency = 0 .*f > 0"),
+    (lambda: Material(d=0), r"material.d = 0 .*d > 0"),
+    (lambda: Material(restitution=0), r"material.restitution = 0 .*0 < e <= 1"),
+    (lambda: Material(restitution=1.2), r"material.restitution = 1.2"),
+    (lambda: Bed(lambda_over_d=0), r"bed.lambda_over_d = 0 .*lambda/d > 0"),
+    (lambda: tiny_scene(n_particles=10), r"N = 10 .*N >= 64 \(one layer"),
+    (lambda: tiny_scene(box=Box(5, 8)), r"box.lx_over_d = 5 .*>= 2 lambda/d = 6"),
+    (lambda: tiny_scene(box=Box(8, 4)), r"box.ly_over_d = 4 .*narrower than 2 lambda"),
+    (lambda: Material(youngs_modulus=1e6), r"material.youngs_modulus = 1000000.0 .*5e6"),
+    (lambda: Material(poisson_ratio=0.5), r"material.poisson_ratio = 0.5"),
+    # between 0.3 and 1 Rayleigh time (dt = 4e-4 above is beyond the Rayleigh time itself)
+    (lambda: tiny_scene(timing=Timing(dt=2e-4)), r"timing.dt = 0.0002 .*Rayleigh time"),
 ])
 def test_scene_refused_with_key_value_range(make, message):
     with pytest.raises(SceneError, match=message):
@@ -90,8 +109,9 @@ def test_edges_are_accepted():
     tiny_scene(material=Material(restitution=1.0))
     tiny_scene(n_particles=64)
     tiny_scene(box=Box(6, 6), n_particles=36)
-    s = tiny_scene(timing=Timing(dt=4e-4, allow_unstable_dt=True))
-    assert s.dt <= 4e-4
+    for dt in (2e-4, 4e-4):
+        s = tiny_scene(timing=Timing(dt=dt, allow_unstable_dt=True))
+        assert s.dt <= dt
 
 
 # ---- a time step that does not divide the period: lowered, and said so ----------------

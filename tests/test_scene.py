@@ -1,12 +1,14 @@
+"""The typed Scene: vibration, time step and sampling, N and height, the time scales.
+Its refusals are in test_refusals_scene.py."""
+
 import math
 
 import pytest
 from conftest import tiny_scene
 
 from granflow.model import contact
-from granflow.model.material import Material, SceneError
+from granflow.model.material import Material
 from granflow.model.scene import (
-    Bed,
     Box,
     G,
     Scene,
@@ -46,13 +48,6 @@ def test_n_for_height_matches_fig2_caption():
     assert s.nominal_height_over_d() == pytest.approx(25)
 
 
-def test_unstable_dt_refused_with_override():
-    with pytest.raises(SceneError, match=r"timing.dt = 0.0002 .*Rayleigh time"):
-        tiny_scene(timing=Timing(dt=2e-4))
-    s = tiny_scene(timing=Timing(dt=2e-4, allow_unstable_dt=True))
-    assert s.dt <= 2e-4
-
-
 def test_time_scales():
     m = Material()
     assert contact.rayleigh_time(m) == pytest.approx(3.78e-4, rel=0.01)
@@ -62,23 +57,3 @@ def test_time_scales():
 def test_round_trip_dict():
     s = tiny_scene(vibration=Vibration(gamma=4.26))
     assert Scene.from_dict(s.to_dict()) == s
-
-
-@pytest.mark.parametrize("make, message", [
-    (lambda: tiny_scene(theta_deg=95), r"theta = 95 .*0 <= theta < 90"),
-    (lambda: tiny_scene(theta_deg=-1), r"theta = -1 "),
-    (lambda: Vibration(gamma=-1), r"vibration.gamma = -1 .*Gamma >= 0"),
-    (lambda: Vibration(frequency=0), r"vibration.frequency = 0 .*f > 0"),
-    (lambda: Material(d=0), r"material.d = 0 .*d > 0"),
-    (lambda: Material(restitution=0), r"material.restitution = 0 .*0 < e <= 1"),
-    (lambda: Material(restitution=1.2), r"material.restitution = 1.2"),
-    (lambda: Bed(lambda_over_d=0), r"bed.lambda_over_d = 0 .*lambda/d > 0"),
-    (lambda: tiny_scene(n_particles=10), r"N = 10 .*N >= 64 \(one layer"),
-    (lambda: tiny_scene(box=Box(5, 8)), r"box.lx_over_d = 5 .*>= 2 lambda/d = 6"),
-    (lambda: tiny_scene(box=Box(8, 4)), r"box.ly_over_d = 4 .*narrower than 2 lambda"),
-    (lambda: Material(youngs_modulus=1e6), r"material.youngs_modulus = 1000000.0 .*5e6"),
-    (lambda: Material(poisson_ratio=0.5), r"material.poisson_ratio = 0.5"),
-])
-def test_bad_values_refused_with_key_value_range(make, message):
-    with pytest.raises(SceneError, match=message):
-        make()
