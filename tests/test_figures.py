@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 
 import matplotlib.text
+import numpy as np
 import pytest
 from test_collect import synthetic_hstop, synthetic_profiles, synthetic_sweep
 
@@ -133,3 +134,77 @@ def test_every_figure_has_a_caption_and_the_report_renders_it(root, tmp_path):
     fits.write_text("parameter,condition,value,std,n_points,paper_value,rel_deviation,status\n")
     page = report.one_page([png], fits, "t")
     assert "δ/(beta d)" in page or "delta/(beta d) (Eq. 12, red)" in page
+
+
+def test_guide_line_stays_inside_the_data_known_answer():
+    """σ ∝ γ̇² through the data's geometric mean (1e-3, 1) drawn only while inside the data's
+    y range 1e-2 .. 1e2: x from 1e-4 to 1e-2 (not over the data's 6 decades of x)."""
+    x, y = figures._guide_x([1e-6, 1.0], [1e-2, 1e2], 2.0, n=3)
+    assert x == pytest.approx([1e-4, 1e-3, 1e-2], rel=1e-9)
+    assert y == pytest.approx([1e-2, 1.0, 1e2], rel=1e-9)
+
+
+def test_touches_sees_lines_markers_and_texts():
+    import matplotlib.pyplot as plt
+    from matplotlib.transforms import Bbox
+
+    fig, ax = plt.subplots(figsize=(2, 2), dpi=100)
+    ax.set_xlim(0, 1)
+    ax.set_ylim(0, 1)
+    ax.plot([0, 1], [1, 0], "-")                              # a falling line
+    fig.canvas.draw()
+    box = lambda x0, y0, x1, y1: Bbox(ax.transData.transform([(x0, y0), (x1, y1)]))  # noqa: E731
+    assert figures._touches(ax, box(0.05, 0.8, 0.3, 0.9))      # upper left: on the line
+    assert not figures._touches(ax, box(0.7, 0.8, 0.95, 0.95))  # upper right: clear
+    ax.plot([0.8], [0.9], "o", ms=4)                           # a point there
+    assert figures._touches(ax, box(0.7, 0.8, 0.95, 0.95))
+    assert not figures._touches(ax, box(0.05, 0.02, 0.2, 0.1))
+    ax.text(0.1, 0.05, "note")
+    assert figures._touches(ax, box(0.05, 0.02, 0.2, 0.1))
+    plt.close(fig)
+
+
+def test_law_legends_clear_of_the_data_and_guides_inside_it(tmp_path, monkeypatch):
+    """Print check (issue 15): fig04(d)'s Eq. 2 legend meets neither its line nor a point;
+    fig07's and fig11's legends lie under their axes; the flow-curve guides of fig05(c) and
+    fig09(b) stay within the data's y range."""
+    seen: dict[str, dict] = {}
+    real = figures._save
+
+    def keep(fig, outdir, name, formats=("png", "pdf")):
+        fig.canvas.draw()
+        r = fig.canvas.get_renderer()
+        info = {}
+        if name == "fig04":
+            ax = fig.axes[3]
+            leg = ax.get_legend()
+            info["clear"] = leg is not None and not figures._touches(
+                ax, leg.get_window_extent(r))
+            info["labels"] = [t.get_text() for t in leg.get_texts()] if leg else []
+        elif name in ("fig07", "fig11"):
+            ax = fig.axes[0]
+            leg = ax.get_legend()
+            info["below"] = (leg is not None and leg.get_window_extent(r).y1
+                             < ax.get_window_extent(r).y0)
+        else:
+            ax = fig.axes[2 if name == "fig05" else 1]
+            guide = [ln for ln in ax.get_lines() if "(guide)" in ln.get_label()]
+            data = [ln.get_ydata() for ln in ax.get_lines() if ln not in guide]
+            ys = np.concatenate([np.asarray(d, float) for d in data if len(d)])
+            info["guide"] = (float(np.min(guide[0].get_ydata())),
+                             float(np.max(guide[0].get_ydata()))) if guide else None
+            info["data"] = (float(np.nanmin(ys)), float(np.nanmax(ys)))
+        seen[name] = info
+        return real(fig, outdir, name, formats)
+
+    monkeypatch.setattr(figures, "_save", keep)
+    monkeypatch.setitem(figures.RC, "savefig.dpi", 60)
+    sweep, hstop = synthetic_sweep(), synthetic_hstop()
+    figures.make_all(sweep, hstop, analysis.analysis_dataset(sweep, hstop), tmp_path,
+                     names=["fig04", "fig05", "fig07", "fig09", "fig11"], formats=("png",))
+    assert any(t.startswith("Eq. 2") for t in seen["fig04"]["labels"]), seen["fig04"]
+    assert seen["fig04"]["clear"]
+    assert seen["fig07"]["below"] and seen["fig11"]["below"]
+    for name in ("fig05", "fig09"):
+        (glo, ghi), (dlo, dhi) = seen[name]["guide"], seen[name]["data"]
+        assert dlo * (1 - 1e-9) <= glo < ghi <= dhi * (1 + 1e-9), (name, seen[name])

@@ -18,6 +18,9 @@ group (gravity- or vibration-driven regime, the report categories).
   come from :mod:`granflow.core.paper_values`.
 * Axes as in the paper (z/d, v/√(gd), σ/(ρgd), T/(gd), γ̇√(d/g), h_stop/d against tan θ ...),
   3.5 in wide (one journal column), 7-8 pt fonts.
+* Fit to print: a legend inside a panel goes where it touches no line, point, note or inset
+  (:func:`_legend_clear`), a long one under its axes; a guide line (σ ∝ γ̇^n) is drawn only
+  over the data's range (:func:`_guide_x`), so it does not stretch the axes.
 * A fitted curve is drawn only where its fit converged; a failed fit writes "fit failed" and
   its reason on the panel. Runs that were not steady are drawn with hollow markers and dashed
   lines and labelled "not steady". A panel without data says so instead of failing.
@@ -39,6 +42,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
+from matplotlib.path import Path as MplPath  # noqa: E402
+from matplotlib.transforms import Bbox  # noqa: E402
 
 from granflow.analysis import laws  # noqa: E402
 from granflow.analysis.fit_store import (  # noqa: E402
@@ -220,6 +225,80 @@ def _legend(ax: plt.Axes, **kw: Any) -> None:
     handles, labels = ax.get_legend_handles_labels()
     if handles:
         ax.legend(fontsize=5.5, handlelength=1.6, **kw)
+
+
+def _touches(ax: plt.Axes, box: Bbox) -> bool:
+    """Whether the display-space ``box`` meets what ``ax`` draws: a line (its segments), a
+    marker (grown by its radius), a text or an inset."""
+    for line in ax.get_lines():
+        xy = np.asarray(line.get_xydata(), float).reshape(-1, 2)
+        pts = line.get_transform().transform(xy) if len(xy) else xy
+        pts = pts[np.isfinite(pts).all(axis=1)]
+        if not len(pts):
+            continue
+        if line.get_marker() not in (None, "", " ", "none", "None"):
+            r = line.get_markersize() * ax.figure.dpi / 72.0 / 2.0
+            g = box.padded(r)
+            if np.any((pts[:, 0] >= g.x0) & (pts[:, 0] <= g.x1) & (pts[:, 1] >= g.y0)
+                      & (pts[:, 1] <= g.y1)):
+                return True
+        if line.get_linestyle() not in ("None", "none", "", " ") and len(pts) > 1:
+            if MplPath(pts).intersects_bbox(box, filled=False):
+                return True
+    renderer = ax.figure.canvas.get_renderer()
+    others = [t for t in ax.texts if t.get_visible() and t.get_text()] + list(ax.child_axes)
+    return any(o.get_window_extent(renderer).overlaps(box) for o in others)
+
+
+def _legend_clear(ax: plt.Axes, locs: Sequence[str] = ("upper right", "upper left",
+                                                       "lower left", "lower right"),
+                  grow: str = "top", tries: int = 8, **kw: Any) -> None:
+    """``ax``'s legend inside the axes where it touches no data: the first of ``locs``
+    whose box (with 1 pt to spare) meets no line, marker, text or inset (:func:`_touches`);
+    if every one does, the y axis grows by 15 % (of its decades on a log axis) at the
+    ``grow`` end ("top" or "bottom") and they are tried again. A legend wider or taller than
+    the axes fits nowhere (it covers the tick labels; make its labels shorter): it goes to
+    ``locs[0]``, the axis kept. Call it once the layout is final (after ``tight_layout``):
+    the legend's size in data units depends on it."""
+    handles, labels = ax.get_legend_handles_labels()
+    if not handles:
+        return
+    fig = ax.figure
+    for _ in range(tries):
+        fig.canvas.draw()  # final limits and transforms
+        for loc in locs:
+            leg = ax.legend(fontsize=5.5, handlelength=1.6, loc=loc, **kw)
+            box = leg.get_window_extent(fig.canvas.get_renderer()).padded(fig.dpi / 72.0)
+            if box.width > ax.bbox.width or box.height > ax.bbox.height:
+                ax.legend(fontsize=5.5, handlelength=1.6, loc=locs[0], **kw)
+                return  # growing the axis would not help
+            if not _touches(ax, box):
+                return
+        lo, hi = ax.get_ylim()
+        if ax.get_yscale() == "log":
+            f = (hi / lo) ** 0.15
+            lo, hi = (lo, hi * f) if grow == "top" else (lo / f, hi)
+        else:
+            f = 0.15 * (hi - lo)
+            lo, hi = (lo, hi + f) if grow == "top" else (lo - f, hi)
+        ax.set_ylim(lo, hi)
+    ax.legend(fontsize=5.5, handlelength=1.6, loc=locs[0], **kw)
+
+
+def _guide_x(xs: Sequence[float], ys: Sequence[float], power: float,
+             n: int = 20) -> tuple[np.ndarray, np.ndarray] | None:
+    """The guide line y0 (x/x0)^power through the data's geometric mean (x0, y0), drawn
+    only where it stays inside the data's x and y ranges (drawn over the whole x range
+    of a wide flow curve, a slope 2 spanned ~10 decades of y and squashed the data);
+    ``(x, y)`` or None when that range is empty."""
+    x, y = np.asarray(xs, float), np.asarray(ys, float)
+    x0, y0 = float(np.exp(np.mean(np.log(x)))), float(np.exp(np.mean(np.log(y))))
+    at_y = sorted(x0 * (np.array([y.min(), y.max()]) / y0) ** (1.0 / power))
+    lo, hi = max(float(x.min()), at_y[0]), min(float(x.max()), at_y[1])
+    if not lo < hi:
+        return None
+    g = np.geomspace(lo, hi, n)
+    return g, y0 * (g / x0) ** power
 
 
 def _legend_under_figure(fig: plt.Figure, ax: plt.Axes, ncol: int = 3,
@@ -467,15 +546,19 @@ def fig04(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
         tc = float(f2.extra.get("theta_c_deg", math.nan))
         th = np.linspace(min(tc, *(float(sweep["theta"].values[i]) for i in pts))
                          if pts else tc, 30.0, 50)
+        # on two lines: on one the legend was as wide as the panel
         dd.plot(th, paper.PHI_MAX - f2.value("c3D") * (th - tc), "-", color="k", lw=0.8,
-                label=laws.law("eq2").legend(f2))
+                label=laws.law("eq2").legend(f2).replace(" = ", " =\n", 1))
     else:
         _failed_note(dd, "Eq. 2", f2)
     for ax, t in zip((a, b, c, dd), "abcd"):
         _panel_tag(ax, t)
-        if ax is not a:
+        if ax in (b, c):
             _legend(ax, loc="best")
     fig.tight_layout(pad=0.4)
+    # (d): "best" put the Eq. 2 legend across its own falling line; the corners that line
+    # leaves free first, and never over a point or the line
+    _legend_clear(dd, ("upper right", "lower left", "upper left", "lower right"))
     _legend_under_figure(fig, a, ncol=2, title=note_a)
     if note_a and not a.get_legend_handles_labels()[0]:
         _note(a, note_a, y=0.98, va="top")
@@ -575,6 +658,10 @@ def _velocity_panel(ax, sweep, idx, fits, key_fit: str) -> None:
         ax.set_ylim(lo, lo + (hi - lo) / max(y - 0.03, 0.3))
 
 
+#: where the flow curves' guide legend may go, in order (the curves rise to the right)
+_GUIDE_LOCS = ("lower right", "upper left", "lower left", "upper right")
+
+
 def _shear_panels(ax_s, ax_f, sweep, idx, guide_power: float) -> None:
     ax_s.set_xlabel(r"$\sigma/\rho g d$")
     ax_s.set_ylabel(r"$z/d$")
@@ -602,11 +689,11 @@ def _shear_panels(ax_s, ax_f, sweep, idx, guide_power: float) -> None:
         ys += list(sg[keep])
     if xs:
         _log(ax_f)
-        x = np.geomspace(min(xs), max(xs), 20)
-        x0, y0 = float(np.exp(np.mean(np.log(xs)))), float(np.exp(np.mean(np.log(ys))))
-        ax_f.plot(x, y0 * (x / x0) ** guide_power, "--", color="k", lw=0.7,
-                  label=rf"$\sigma\propto\dot\gamma^{{{guide_power:g}}}$ (guide)")
-        _legend(ax_f, loc="lower right")
+        guide = _guide_x(xs, ys, guide_power)
+        if guide is not None:
+            ax_f.plot(*guide, "--", color="k", lw=0.7,
+                      label=rf"$\sigma\propto\dot\gamma^{{{guide_power:g}}}$ (guide)")
+        # its legend: _legend_clear(ax_f, ...) once the figure's layout is final
     else:
         _nodata(ax_f, "no point with σ > 0 and γ̇ > 0")
 
@@ -626,6 +713,7 @@ def fig05(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
     for ax, t in zip((a, b, c), "abc"):
         _panel_tag(ax, t)
     fig.tight_layout(pad=0.4)
+    _legend_clear(c, _GUIDE_LOCS)
     # under the figure, not under (a): there the scenes' legend covered (a)'s x label and
     # tight_layout squeezed (a) until its failed-fit notes printed over each other
     _legend_under_figure(fig, a, ncol=2)
@@ -644,6 +732,7 @@ def fig09(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
     for ax, t in zip((a, b, c), "abc"):
         _panel_tag(ax, t)
     fig.tight_layout(pad=0.4)
+    _legend_clear(b, _GUIDE_LOCS)
     return _save(fig, outdir, "fig09", formats)
 
 
@@ -742,7 +831,8 @@ def fig07(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
         fr = _one(fits, "eq6_ratio")
         if fr is not None and fr.converged:
             ins.axhline(fr.value("v_over_vs"), ls="--", color="k", lw=0.6)
-        _legend(ax, loc="lower right")
+        # under the axes: inside, its 7 lines lay over the Eq. 6 line and the points
+        _legend(ax, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2)
     ax.set_title(NO_EXPERIMENT, fontsize=5.5, loc="left", color="0.3")
     return _save(fig, outdir, "fig07", formats)
 
@@ -848,7 +938,8 @@ def fig11(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
                         label=laws.law("eq9").legend(f9, tag=tag))
             else:
                 _failed_note(ax, "Eq. 9" if tname == "total" else "Eq. 9 (T_inc)", f9, y=y)
-        _legend(ax, loc="upper left")
+        # under the axes: inside (upper left) it lay over the bins and the fitted lines
+        _legend(ax, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2)
     else:
         _nodata(ax)
     return _save(fig, outdir, "fig11", formats)
