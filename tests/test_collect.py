@@ -1,23 +1,26 @@
-"""granflow.reduce.collect: the sweep dataset from profiles datasets (synthetic and real smoke runs).
+"""granflow.reduce.collect: the sweep dataset from profiles datasets (synthetic, and of a
+tiny LIGGGHTS run made here).
 
 The synthetic builders here (profiles datasets following README's contract, built from the
-paper's laws, and an h_stop dataset) are shared with test_analysis and test_figures.
+paper's laws, and an h_stop dataset) are shared with test_analysis and test_figures. The laws
+are typed here from the paper (Gaudel & Kiesgen de Richter 2019), not taken from
+granflow.analysis, so a wrong law in the package does not make its own test data.
 """
 
 from __future__ import annotations
 
-import glob
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 import xarray as xr
+from conftest import tiny_scene
 
-from granflow.analysis.fits import exponential_profile, flow_rule_hstop
-from granflow.model.scene import G
+from granflow.model.scene import G, paper_n
 from granflow.reduce import collect
+from granflow.run.reduction import reduce_run
+from granflow.run.simulate import FixedController, simulate
 
 D = 0.006
 RHO = 2500.0
@@ -32,6 +35,21 @@ GAMMA_VY = 0.115
 GAMMA_C, THETA_GC = 0.28, 22.0
 INCOHERENT_FRACTION = 0.8
 H_OVER_D = {5000: 2.0, 12500: 5.0, 37500: 15.0, 62500: 25.0, 87500: 35.0, 112500: 45.0}
+
+
+def eq1_h_stop(theta_deg, theta1_deg: float, theta2_deg: float, L: float):
+    """Eq. 1, tan θ = tan θ1 + (tan θ2 − tan θ1) exp(−h_stop/(L d)), solved for h_stop/d:
+    L ln[(tan θ2 − tan θ1)/(tan θ − tan θ1)]."""
+    t = np.tan(np.radians(np.asarray(theta_deg, float)))
+    t1, t2 = np.tan(np.radians(theta1_deg)), np.tan(np.radians(theta2_deg))
+    return L * np.log((t2 - t1) / (t - t1))
+
+
+def eq7_velocity(z_over_d, vs_over_sqrt_gd: float, xi_over_d: float, h_over_d: float):
+    """Eq. 7 (exponential profile of the vibrated pile, in sqrt(g d)):
+    v(z) = v_s (1 − exp(−z/ξ)) / (1 − exp(−h/ξ)), so v(h) = v_s."""
+    z = np.asarray(z_over_d, float)
+    return vs_over_sqrt_gd * (1 - np.exp(-z / xi_over_d)) / (1 - np.exp(-h_over_d / xi_over_d))
 
 
 def n_sim(n_paper: int) -> int:
@@ -56,22 +74,27 @@ def synthetic_profiles(theta: float, n_paper: int, gamma: float, lambda_over_d: 
     sq = math.sqrt(G * D)
     inside = (zd > 0) & (zd <= h)
     if kind == "bagnold":
-        hnv = float(flow_rule_hstop(theta, *PAPER_NV))
+        hnv = float(eq1_h_stop(theta, *PAPER_NV))
         heff = hnv / lambda_over_d
+        # Eq. 6: v_s / sqrt(g h) = c (h / h_stop_eff − 1)
         vs = C_SURFACE * (h / heff - 1.0) * math.sqrt(G * h * D)
         u = np.clip(zd, 0, h)
+        # Eq. 4 (Bagnold): v(z) = v_s [h^{3/2} − (h − z)^{3/2}] / h^{3/2}, and its dv/dz
         v = vs * (h**1.5 - (h - u) ** 1.5) / h**1.5
         shear = vs * 1.5 * np.sqrt(np.clip(h - u, 0, None)) / h**1.5 / D
+        # Eq. 2: phi = phi_max − c3D (theta − theta1)
         phib = PHI_MAX - C3D * (theta - PAPER_NV[0])
         T = np.full(zd.shape, 0.01 * G * D)
         xi = math.nan
     else:
-        xi = XI_A / gamma
+        xi = XI_A / gamma                       # Fig. 10: xi/d ∝ 1/Gamma
         vs = 0.02 * gamma * sq
         u = np.clip(zd, 0, h)
-        v = exponential_profile(u, vs / sq, xi, h) * sq
-        gd = (vs / sq) / -np.expm1(-h / xi) * np.exp(-u / xi) / xi   # dv/dz in sqrt(gd)/d
+        v = eq7_velocity(u, vs / sq, xi, h) * sq
+        # dv/dz of Eq. 7 in sqrt(gd)/d: v_s exp(−z/ξ) / (ξ (1 − exp(−h/ξ)))
+        gd = (vs / sq) * np.exp(-u / xi) / (xi * (1 - np.exp(-h / xi)))
         shear = gd * math.sqrt(G / D)
+        # Eq. 9: dv/dz / sqrt(g/d) = alpha (T / (g d))^beta, solved for T
         T = (gd / ALPHA) ** (1.0 / BETA) * G * D
         phib = 0.59
     v = np.where(zd > 0, v, 0.0) * (1 + noise * rng.standard_normal(zd.size))
@@ -82,6 +105,7 @@ def synthetic_profiles(theta: float, n_paper: int, gamma: float, lambda_over_d: 
     phi = np.where(zd <= 0, 0.3, phi) * (1 + noise * rng.standard_normal(zd.size))
     sig_zz = RHO * G * math.cos(math.radians(theta)) * np.clip(h - zd, 0, None) * D * phib
     phases = np.arange(4) * math.pi / 2
+    # Eq. 12: the v_y envelope gamma_vy exp(−kappa z) sqrt(g d), kappa = 1/(beta xi)
     kappa = 1.0 / (BETA * xi) if math.isfinite(xi) else 0.5
     env = GAMMA_VY * np.exp(-kappa * np.clip(zd, 0, None)) * sq * (gamma > 0)
     vyp = env[None, :] * np.cos(phases)[:, None] * (1 + noise * rng.standard_normal(
@@ -157,10 +181,11 @@ def synthetic_hstop(seed: int = 0) -> xr.Dataset:
     rng = np.random.default_rng(seed)
     rows = []
     for th in (21.5, 22.0, 23.0, 24.0, 26.0, 28.0, 30.0):
-        rows.append((th, 0.0, float(flow_rule_hstop(th, *PAPER_NV)), "value"))
+        rows.append((th, 0.0, float(eq1_h_stop(th, *PAPER_NV)), "value"))
     for th in (21.0, 23.0, 24.0, 26.0, 28.0, 30.0):
-        rows.append((th, 0.21, float(flow_rule_hstop(th, *PAPER_V21)), "value"))
-    h0 = float(flow_rule_hstop(THETA_GC, *PAPER_NV))
+        rows.append((th, 0.21, float(eq1_h_stop(th, *PAPER_V21)), "value"))
+    h0 = float(eq1_h_stop(THETA_GC, *PAPER_NV))
+    # Fig. 6: h_stop falls linearly with Gamma, h_stop(Gamma) = h_stop(0) (1 − Gamma/Gamma_c)
     for g in (0.021, 0.043, 0.13):
         rows.append((THETA_GC, g, h0 * (1 - g / GAMMA_C), "value"))
     rows.append((THETA_GC, 0.21, 60.0, "lower_bound"))
@@ -269,15 +294,39 @@ def test_write_and_read_back(tmp_path):
     xr.testing.assert_allclose(back["h_over_d"], sw["h_over_d"])
 
 
-REAL = sorted(glob.glob(str(Path(__file__).resolve().parents[1]
-                            / "results/scenes/*/*/*/*/profiles.nc")))
-
-
-@pytest.mark.skipif(not REAL, reason="no smoke-run profiles.nc in results/scenes")
-def test_collect_real_smoke_outputs(tmp_path):
-    sw = collect.collect_files(REAL)
-    assert sw.sizes["scene"] == len(REAL)
-    assert np.all(np.isfinite(sw["h_over_d"].values)) and np.all(sw["h_over_d"].values > 0)
-    assert np.all(np.isfinite(sw["v_s"].values))
-    assert set(np.unique(sw["steady"].values)) <= {0, 1}
-    collect.write_sweep(sw, tmp_path / "sweep.nc")
+@pytest.mark.liggghts
+def test_collect_a_real_run(tmp_path):
+    """A tiny LIGGGHTS run (600 beads on 8d x 8d at 24 deg) reduced by reduce_run into the
+    layout of results/scenes and collected: the scene's name, coordinates and the paper's N
+    come from the files, the bulk packing is a dense pile's, the height of the free surface
+    (from the beads' positions over time) is that of the beads above the bed top packed at
+    the bulk fraction, and the profiles are the file's own."""
+    scene = tiny_scene(n_particles=600)
+    name = "theta~24/N~600/gamma~0/dl~0.333"
+    run = tmp_path / "run"
+    manifest = simulate(scene, run, scene_name=name, controller=FixedController(0.0),
+                        log=lambda line: None)
+    out = tmp_path / "scenes" / name / "profiles.nc"
+    out.parent.mkdir(parents=True)
+    bin_over_d = 0.5
+    reduce_run(run / "manifest.json", out, bin_width_over_d=bin_over_d)
+    sw = collect.collect_files([out])
+    assert list(sw["scene"].values) == [name]
+    assert float(sw["theta"][0]) == 24.0 and float(sw["gamma"][0]) == 0.0
+    assert int(sw["N"][0]) == 600 and int(sw["n_paper"][0]) == paper_n(600, scene.box)
+    assert float(sw["lambda_over_d"][0]) == 3.0 and str(sw["regime"][0].values) == "gravity"
+    assert int(sw["steady"][0]) == int(bool(manifest["steady"])) == 0
+    phi_bulk, h = float(sw["phi_bulk"][0]), float(sw["h_over_d"][0])
+    assert 0.55 < phi_bulk < 0.65
+    assert str(sw["h_source"][0].values) == "free_surface"
+    with xr.open_dataset(out) as ds:
+        zd, phi = ds["z_over_d"].values, ds["phi"].values
+        h_packed = float(np.nansum(phi[zd > 0]) * bin_over_d / phi_bulk)
+        got = sw["phi"].isel(scene=0).sel(z=ds["z"].values, method="nearest").values
+        np.testing.assert_allclose(got, phi, rtol=1e-9, equal_nan=True)
+    assert h == pytest.approx(h_packed, rel=0.05)
+    # below the paper's N <-> h/d (7.5d here): some beads fill the bed's gaps under its top
+    assert 0.6 * scene.nominal_height_over_d() < h < scene.nominal_height_over_d()
+    assert np.isfinite(float(sw["v_s"][0])) and np.isfinite(float(sw["v_mean"][0]))
+    back = collect.open_sweep(collect.write_sweep(sw, tmp_path / "sweep.nc"))
+    xr.testing.assert_allclose(back["h_over_d"], sw["h_over_d"])

@@ -8,6 +8,7 @@ import os
 
 import numpy as np
 import pytest
+from test_collect import eq1_h_stop
 
 from granflow.analysis import fits as F
 from granflow.analysis.fit_table import (
@@ -52,7 +53,9 @@ def test_paper_values_as_stated_in_the_paper():
         assert got[key] == pytest.approx(value), key
     assert len(got) == len(P.PAPER_VALUES), "a (parameter, condition) typed twice"
     assert all(pv.source for pv in P.PAPER_VALUES)
-    assert P.PHI_MAX == 0.595 and (P.EQ9_ALPHA, P.EQ9_BETA) == (1.33, 2.0 / 3.0)
+    # the names the fits and figures use read the table above (one home for each number)
+    assert P.PHI_MAX == got[("phi_max", "")]
+    assert (P.EQ9_ALPHA, P.EQ9_BETA) == (got[("alpha", "theta=20")], got[("beta", "theta=20")])
 
 
 def test_lookup_matches_conditions():
@@ -64,7 +67,7 @@ def test_lookup_matches_conditions():
     assert P.lookup("kappa", "theta=20,N=62500,gamma=2.13").value == 0.112
     assert P.lookup("kappa", "theta=20, N=62500, gamma=3.2") is None
     assert P.lookup("beta_tilde", "experiment").value == 0.1  # most specific wins
-    # the paper's 0.108 stands beside the fit on h/h_stop_NV only (issue 12: it agrees with
+    # the paper's 0.108 stands beside the fit on h/h_stop_NV only (it agrees with
     # Pouliquen's 0.136 only there); the fit with the d/lambda factor has no paper value
     assert P.lookup("beta_tilde_direct", "regime=gravity, hstop_eff=nv").value == 0.108
     assert P.lookup("beta_tilde", "regime=gravity, hstop_eff=nv_x_d_over_lambda") is None
@@ -121,7 +124,7 @@ def test_nan_std_of_converged_fit_is_empty():
 
 def test_write_csv_round_trip_and_atomic(tmp_path):
     th = np.array([21.3, 21.6, 22, 22.5, 23, 24, 25, 26, 28, 30, 32, 33])
-    h = F.flow_rule_hstop(th, 20.92, 33.56, 4.73) + np.random.default_rng(1).normal(0, .1, 12)
+    h = eq1_h_stop(th, 20.92, 33.56, 4.73) + np.random.default_rng(1).normal(0, .1, 12)
     fits = [("gamma=0", F.fit_flow_rule(th, h)),
             ("gamma=0.21", F.fit_flow_rule([22, 25], [3, 2])),
             ("theta=20, N=62500, gamma=2.13", ok_fit({"gamma_vy": 0.12, "kappa": 0.1,
