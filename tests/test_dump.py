@@ -110,12 +110,9 @@ def test_binary_dump_names_its_columns_with_or_without_ids(tmp_path):
     """The scenes dump the id and the 8 reduced columns; dumps of runs made before the ids
     (8 columns) read as before, without id."""
     from granflow.engine.dump import ATOM_COLUMNS, ATOM_COLUMNS_NO_ID, binary_snapshot
-    from granflow.model import config, cost
 
     assert ATOM_COLUMNS == ("id",) + ATOM_COLUMNS_NO_ID
     assert ATOM_COLUMNS_NO_ID == ("type", "x", "y", "z", "vx", "vy", "vz", "radius")
-    # the byte model: 8 bytes a value, one value a column
-    assert cost.ATOM_BYTES == config.DUMP_BYTES_PER_ATOM == 8 * len(ATOM_COLUMNS) == 72
     box = [[0, 1], [0, 1], [0, 1]]
     cols = _binary_columns(5)
     new, old = tmp_path / "new.bin", tmp_path / "old.bin"
@@ -127,6 +124,37 @@ def test_binary_dump_names_its_columns_with_or_without_ids(tmp_path):
     assert tuple(b.columns) == ATOM_COLUMNS_NO_ID and "id" not in b
     for k in ATOM_COLUMNS_NO_ID:
         assert np.array_equal(a[k], b[k]) and np.array_equal(a[k], cols[k])
+
+
+def test_bytes_per_bead_of_a_snapshot_are_the_cost_models():
+    """A binary snapshot of the columns the scenes dump grows by cost.ATOM_BYTES a bead (the
+    figure the cost model and the config's dump-volume check count with)."""
+    from granflow.engine.dump import binary_snapshot
+    from granflow.model import cost
+
+    box = [[0, 1], [0, 1], [0, 1]]
+    size = {n: len(binary_snapshot(0, _binary_columns(n), box)) for n in (100, 300)}
+    assert (size[300] - size[100]) / 200 == cost.ATOM_BYTES
+
+
+@pytest.mark.liggghts
+def test_a_real_atom_dump_holds_the_cost_models_bytes_per_bead(tmp_path):
+    """What LIGGGHTS writes: every atom dump of a tiny run (full and pruned segments) holds
+    cost.ATOM_BYTES per atom (bead or bed sphere) and snapshot, within its headers."""
+    from conftest import tiny_scene
+
+    from granflow.model import cost
+    from granflow.run.simulate import FixedController, simulate
+
+    run = tmp_path / "run"
+    manifest = simulate(tiny_scene(), run, controller=FixedController(0.0),
+                        log=lambda line: None)
+    dumps = [run / seg["atom_dump"] for seg in manifest["segments"]]
+    assert dumps and all(p.exists() for p in dumps)
+    for p in dumps:
+        beads = sum(s.n for s in read_snapshots(p))
+        assert beads > 300
+        assert p.stat().st_size / beads == pytest.approx(cost.ATOM_BYTES, rel=0.01), p.name
 
 
 def test_binary_dump_cut_or_unnamed_is_an_error(tmp_path):
