@@ -4,8 +4,10 @@ import math
 
 import pytest
 from conftest import ROOT
+from test_collect import synthetic_hstop, synthetic_sweep
 
-from granflow.analysis.sweep_fits import select  # noqa: F401  (the table reuses analysis' rows)
+from granflow.analysis import sweep_fits
+from granflow.analysis.fit_store import fits_dataset, select_fits
 from granflow.model import config as gconfig
 from granflow.present import figures
 from granflow.studies import ablation
@@ -42,20 +44,30 @@ def test_a_variant_without_a_knob_or_with_a_bad_part_is_refused(cfg):
         ablation.variants(bad)
 
 
-def test_laws_pick_the_rows_of_fits_csv():
-    rows = [{"parameter": "xi_exponent", "condition": "theta=20"},
-            {"parameter": "xi_exponent", "condition": "theta=20, eq7=slip"},
-            {"parameter": "kappa", "condition": "theta=20, N=62500, gamma=2.13, lambda_over_d=3"},
-            {"parameter": "kappa", "condition": "theta=20, N=62500, gamma=4.26, lambda_over_d=3"},
-            {"parameter": "L", "condition": "gamma=0, lambda_over_d=3"},
-            {"parameter": "L", "condition": "gamma=0.21, lambda_over_d=3"},
-            {"parameter": "beta", "condition": "theta=20, T=incoherent"}]
-    import re
-    picked = [(r["parameter"], r["condition"]) for r in rows for p, pat in ablation.LAWS
-              if r["parameter"] == p and re.fullmatch(pat, r["condition"])]
-    assert picked == [("xi_exponent", "theta=20"), ("xi_exponent", "theta=20, eq7=slip"),
-                      ("kappa", "theta=20, N=62500, gamma=2.13, lambda_over_d=3"),
-                      ("L", "gamma=0, lambda_over_d=3"), ("beta", "theta=20, T=incoherent")]
+def test_a_variant_keeps_the_rows_of_its_laws_at_their_coordinates(monkeypatch):
+    """variant_rows on a synthetic sweep (9 gravity, 9 vibrated scenes) and h_stop set: every
+    law of ablation.LAWS gets its fits.csv rows, tagged with the variant and its knobs, and
+    the scenes kept are those the fits' numeric coordinates select: Eq. 12's kappa and
+    gamma_vy at theta = 20 deg and Gamma = 2.13 only, Eq. 1's parameters at Gamma = 0 only
+    (not at 0.21)."""
+    sweep, hstop = synthetic_sweep(), synthetic_hstop()
+    monkeypatch.setattr(ablation.collect, "collect_files", lambda *args, **kwargs: sweep)
+    monkeypatch.setattr(ablation, "collect_hstop", lambda *args, **kwargs: hstop)
+    rows = ablation.variant_rows("v", {"dt": 1e-4}, {}, ["profiles.nc"], [{}], d=0.006)
+    assert {r["variant"] for r in rows} == {"v"} and {r["dt"] for r in rows} == {1e-4}
+    assert {r["parameter"] for r in rows} == {p for p, _ in ablation.LAWS}
+
+    def kept(parameter):
+        return sorted(r["condition"] for r in rows if r["parameter"] == parameter)
+
+    fits = fits_dataset(sweep_fits.analyse(sweep, hstop))
+    eq12 = select_fits(fits, "eq12", theta=20.0, gamma=2.13)
+    assert sorted(eq12["n_paper"].values.tolist()) == [37500, 62500, 112500]
+    assert kept("kappa") == kept("gamma_vy") == sorted(eq12["condition"].values.astype(str))
+    eq1 = select_fits(fits, "eq1", gamma=0.0)
+    assert eq1.sizes["fit"] == 1
+    assert kept("L") == kept("theta1_deg") == kept("theta2_deg") == [str(
+        eq1["condition"].values[0])]
 
 
 def test_table_and_figure_write_failed_fits_without_numbers(tmp_path):

@@ -125,8 +125,21 @@ def test_legend_and_units_of_the_registry():
     assert laws.parameter_units("theta_c_deg") == ("degree", "angle")   # derived: by its name
 
 
-def test_bulk_margins_are_the_registry_s():
-    assert laws.law("eq9").z_margins_d == analysis.bulk_margins() == (1.0, 2.0)
+def test_eq10_fits_use_the_registry_s_bulk_bins():
+    """Each vibrated scene's Eq. 10 fit (both temperatures) uses exactly the bins from the
+    registry's bed margin above the bed to its surface margin under the free surface, the
+    band Eq. 9 is declared with too."""
+    sweep = synthetic_sweep()
+    bed, top = laws.law("eq10").z_margins_d
+    assert laws.law("eq9").z_margins_d == (bed, top)
+    z, scenes = sweep["z_over_d"].values, list(sweep["scene"].values)
+    fits10 = analysis.select(analysis.analyse(sweep, None), "eq10")
+    assert len(fits10) == 2 * 9
+    for _, fit in fits10:
+        i, H = scenes.index(fit.extra["scene"]), fit.extra["H_over_d"]
+        T = sweep[dict(analysis.TEMPERATURES)[fit.extra["temperature"]]].values[i]
+        assert fit.converged and fit.extra["z_window"] == [bed, H - top]
+        assert fit.n_points == np.sum((z >= bed) & (z <= H - top) & np.isfinite(T)) > 10
 
 
 def test_registry_refusals():

@@ -657,11 +657,6 @@ def analyse(sweep: xr.Dataset | None, hstop: xr.Dataset | None = None, *,
     return pairs
 
 
-def bulk_margins() -> tuple[float, float]:
-    """(bed, free-surface) margins in d of the bulk bins of Eqs. 9 and 10."""
-    return EQ10_BED_MARGIN_D, EQ10_SURFACE_MARGIN_D
-
-
 class BinMismatchError(ValueError):
     """T and the shear rate of a scene do not share their bins (names the scene and z)."""
 
