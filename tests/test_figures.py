@@ -165,7 +165,7 @@ def test_touches_sees_lines_markers_and_texts():
 
 
 def test_law_legends_clear_of_the_data_and_guides_inside_it(tmp_path, monkeypatch):
-    """Print check (issue 15): fig04(d)'s Eq. 2 legend meets neither its line nor a point;
+    """Print check: fig04(d)'s Eq. 2 legend meets neither its line nor a point;
     fig07's and fig11's legends lie under their axes; the flow-curve guides of fig05(c) and
     fig09(b) stay within the data's y range."""
     seen: dict[str, dict] = {}
