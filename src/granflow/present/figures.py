@@ -783,7 +783,8 @@ def fig07(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
     ax = axes[0, 0]
     ax.set_xlabel(r"$h/h_{stop}^{eff}$, $h_{stop}^{eff} = h_{stop,NV}$")
     ax.set_ylabel(r"$v_s/\sqrt{gh}$")
-    ins = ax.inset_axes([0.1, 0.55, 0.35, 0.38])
+    # clear of the main y axis (its label printed over that spine)
+    ins = ax.inset_axes([0.15, 0.57, 0.33, 0.37])
     ins.set_xlabel(r"$h/h_{stop}^{eff}$", fontsize=5, labelpad=1)
     ins.set_ylabel(r"$v/v_s$", fontsize=5, labelpad=1)
     ins.tick_params(labelsize=5)
