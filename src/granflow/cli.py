@@ -5,9 +5,12 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import subprocess
 import sys
 from pathlib import Path
 from typing import Callable, Sequence
+
+import yaml
 
 from granflow import __version__
 from granflow.core import provenance, schema
@@ -79,7 +82,6 @@ def _cmd_reduce(args: argparse.Namespace) -> int:
 
 def _parse_override(text: str) -> dict:
     """``a.b=v`` -> {"a": {"b": v}}, the value read as YAML (numbers, lists, booleans)."""
-    import yaml
 
     key, sep, value = text.partition("=")
     if not sep or not key:
@@ -145,9 +147,6 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
 
 def _cmd_headline(args: argparse.Namespace) -> int:
-    import subprocess
-
-
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
                             text=True).stdout.strip() or "unknown"
     text = report.headline(args.results, args.docs, commit=commit, fidelity=args.fidelity)

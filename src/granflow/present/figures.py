@@ -32,11 +32,13 @@ from __future__ import annotations
 
 import math
 import os
+import textwrap
 from fractions import Fraction
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
 import matplotlib
+from matplotlib.ticker import FuncFormatter, LogFormatterSciNotation
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -151,8 +153,6 @@ def _failed_note(ax: plt.Axes, label: str, fit: FitResult | None, y: float = 0.9
         why = why[:45] + "..."
     text = f"{label}: fit failed ({why})"
     if wrap_at:
-        import textwrap
-
         text = "\n".join(textwrap.wrap(text, wrap_at))
     ax.text(x, y, text, transform=ax.transAxes, ha=ha, va="top", fontsize=5,
             color="firebrick")
@@ -163,7 +163,6 @@ def _short_log_labels(axis: Any) -> Any:
     """Minor tick labels of a log axis, plain numbers at 2, 3 and 5 (x 10^k), shown only
     when the axis spans less than two decades (then it has at most one labelled major tick;
     Fig. 10's Gamma axis from 2.1 to 6.4 had none)."""
-    from matplotlib.ticker import FuncFormatter
 
     def fmt(v: float, pos: Any = None) -> str:
         lo, hi = sorted(axis.get_view_interval())
@@ -180,7 +179,6 @@ def _short_log_labels(axis: Any) -> Any:
 def _plain_log_major(axis: Any) -> Any:
     """Major tick labels of a log axis as plain numbers ("10" beside the minor "5") where the
     axis spans less than two decades, else the usual 10^k."""
-    from matplotlib.ticker import FuncFormatter, LogFormatterSciNotation
 
     sci = LogFormatterSciNotation()
     sci.set_axis(axis)
@@ -454,7 +452,6 @@ def fig03(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
                 # in the legend (its own column), clear of the data and the inset
                 why = "no fit" if fit is None else (fit.message or "no reason given")
                 why = why if len(why) <= 48 else why[:45] + "..."
-                import textwrap
 
                 ax.plot([], [], " ", label="\n".join(textwrap.wrap(
                     f"Eq. 1, Γ = {g:g}: fit failed ({why})", 34)))

@@ -9,6 +9,7 @@ the paper's values are those of :mod:`granflow.core.paper_values`, carried in ``
 
 from __future__ import annotations
 
+import base64
 import csv
 import html
 import json
@@ -17,6 +18,7 @@ from pathlib import Path
 from typing import Iterable, Sequence
 
 import xarray as xr
+from matplotlib import image
 
 from granflow.analysis import laws
 from granflow.present import figures
@@ -160,13 +162,8 @@ def headline(results: str | Path, docs: str | Path, *, commit: str, fidelity: st
     """Small PNGs of the headline figures into ``docs`` and a Markdown table of the fits.
 
     Returns the Markdown (also written to ``docs/headline.md``), stamped with the commit and
-    the preset that made the results.
+    the preset that made the results (matplotlib draws with Agg: granflow.present.figures).
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    from matplotlib import image
-
     results, docs = Path(results), Path(docs)
     docs.mkdir(parents=True, exist_ok=True)
     lines = [f"Made by commit `{commit}` with `fidelity: {fidelity}` "
@@ -209,7 +206,6 @@ def one_page(figures: Sequence[str | Path], fits_csv: str | Path, title: str,
     ``links`` are (label, relative path) pairs of the report's other pages, listed under the
     title.
     """
-    import base64
 
     parts = [f"<h2>{html.escape(title)}</h2>"]
     if links:

@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 from pathlib import Path
 from typing import Sequence
@@ -63,7 +64,6 @@ def fig02_scene(points: Sequence[tuple[str, int, float]]) -> str:
     """
     if not points:
         return ""
-    import math
 
     def key(p: tuple[str, int, float]) -> tuple[float, int, float, str]:
         name, n, gamma = p
