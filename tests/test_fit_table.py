@@ -16,7 +16,6 @@ from granflow.analysis.fit_table import (
     fit_rows,
     table_rows,
     write_fits_csv,
-    write_fits_table,
 )
 from granflow.core import paper_values as P
 
@@ -132,7 +131,7 @@ def test_write_csv_round_trip_and_atomic(tmp_path):
     out = tmp_path / "sub" / "fits.csv"
     out.parent.mkdir()
     out.write_text("stale\n")
-    assert write_fits_table(fits, out) == out
+    assert write_fits_csv(table_rows(fits), out) == out
     rows = read(out)
     assert list(rows[0]) == list(COLUMNS)
     assert len(rows) == 9

@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 
 import pytest
+import xarray as xr
 from conftest import tiny_scene
 
 from granflow.model.scene import Timing
@@ -108,7 +109,7 @@ def first_segment(run_dir: Path) -> dict[str, int]:
             if p.suffix != ".restart"}
 
 
-def bulk_phi(run_dir: Path) -> tuple[float, "xr.Dataset"]:
+def bulk_phi(run_dir: Path) -> tuple[float, xr.Dataset]:
     ds = reduce_run(run_dir / "manifest.json", run_dir / "profiles.nc", bin_width_over_d=1.0)
     z = ds["z_over_d"].values
     # the pile of 200 beads is ~2 layers deep: the bins just below and above the bed top

@@ -100,7 +100,3 @@ def write_rows_csv(rows: Iterable[dict[str, object]], path: str | os.PathLike,
     return path
 
 
-def write_fits_table(fits: Iterable[tuple[str, FitResult]], path: str | os.PathLike,
-                     paper: tuple[PaperValue, ...] = PAPER_VALUES) -> Path:
-    """:func:`table_rows` then :func:`write_fits_csv`."""
-    return write_fits_csv(table_rows(fits, paper), path)

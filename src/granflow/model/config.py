@@ -280,8 +280,6 @@ def validate(config: Mapping[str, Any]) -> dict[str, Any]:
 MIN_SEGMENT_STEPS = 10
 #: samples_per_period may lower the requested dt by at most this factor
 MAX_DT_LOWERING = 2.0
-#: bytes per bead per snapshot of the atom dump: the cost model's (one home)
-DUMP_BYTES_PER_ATOM = ATOM_BYTES
 
 
 def check_consistency(config: Mapping[str, Any]) -> None:
@@ -352,7 +350,7 @@ def _check_dump_volume(config: Mapping[str, Any], period: float, k: int) -> None
                    "hstop.probe_time", hs["probe_time"]) for row in hs["grid"]]
     for what, n, base, lam, snaps, times, secs in cases:
         n_bed = base.area_d2() / lam**2 * 4 / math.pi * config["bed"]["coverage"]
-        gb = (n + n_bed) * snaps * DUMP_BYTES_PER_ATOM / 1e9
+        gb = (n + n_bed) * snaps * ATOM_BYTES / 1e9
         if gb > lim["max_dump_gb"]:
             raise ConfigError(
                 f"{what}: its atom dumps would hold about {gb:.3g} GB ({n} beads x {snaps} "
