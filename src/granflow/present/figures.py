@@ -407,6 +407,16 @@ def _plot_hstop(ax: plt.Axes, x: np.ndarray, h: np.ndarray, kinds: np.ndarray, c
                         arrowprops={"arrowstyle": "->", "color": color, "lw": 0.7})
 
 
+def _inset(ax: plt.Axes, bounds: Sequence[float], xlabel: str, ylabel: str,
+           fontsize: float) -> plt.Axes:
+    """An inset of ``ax`` at ``bounds`` (axes fraction) with small labels and ticks."""
+    ins = ax.inset_axes(list(bounds))
+    ins.set_xlabel(xlabel, fontsize=fontsize, labelpad=1)
+    ins.set_ylabel(ylabel, fontsize=fontsize, labelpad=1)
+    ins.tick_params(labelsize=5)
+    return ins
+
+
 # ------------------------------------------------------------------------------ Fig. 3
 def fig03(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
     """h_stop/d against tan θ at Γ = 0 and 0.21 with the Eq. 1 fits; inset h_stop/d
@@ -415,10 +425,7 @@ def fig03(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
     ax = axes[0, 0]
     ax.set_xlabel(r"$\tan\theta$")
     ax.set_ylabel(r"$h_{stop}/d$")
-    ins = ax.inset_axes([0.56, 0.5, 0.4, 0.45])
-    ins.set_xlabel(r"$\theta/\theta_1$", fontsize=6, labelpad=1)
-    ins.set_ylabel(r"$h_{stop}/d$", fontsize=6, labelpad=1)
-    ins.tick_params(labelsize=5)
+    ins = _inset(ax, [0.56, 0.5, 0.4, 0.45], r"$\theta/\theta_1$", r"$h_{stop}/d$", 6)
     if not _has_cases(hstop):
         _nodata(ax)
         _nodata(ins, "no data")
@@ -781,10 +788,7 @@ def fig07(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
     ax.set_xlabel(r"$h/h_{stop}^{eff}$, $h_{stop}^{eff} = h_{stop,NV}$")
     ax.set_ylabel(r"$v_s/\sqrt{gh}$")
     # clear of the main y axis (its label printed over that spine)
-    ins = ax.inset_axes([0.15, 0.57, 0.33, 0.37])
-    ins.set_xlabel(r"$h/h_{stop}^{eff}$", fontsize=5, labelpad=1)
-    ins.set_ylabel(r"$v/v_s$", fontsize=5, labelpad=1)
-    ins.tick_params(labelsize=5)
+    ins = _inset(ax, [0.15, 0.57, 0.33, 0.37], r"$h/h_{stop}^{eff}$", r"$v/v_s$", 5)
     nv = theta_c_of(fits)
     ft = froude_of(fits)
     grav = _idx(sweep, "gravity")
