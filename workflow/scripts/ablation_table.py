@@ -5,6 +5,7 @@ import json
 from pathlib import Path
 
 from granflow.core import joblog
+from granflow.core.atomic import atomic_write_text
 from granflow.present import figures
 from granflow.studies import ablation
 
@@ -17,5 +18,5 @@ for vid, files in snakemake.params.files.items():
                                   files["profiles"], summaries, snakemake.params.d)
 ablation.write_csv(rows, snakemake.output.csv)
 figures.ablation_figure(rows, snakemake.output.png)
-Path(snakemake.output.md).write_text(ablation.markdown(rows))
+atomic_write_text(snakemake.output.md, ablation.markdown(rows))
 print(f"{len(rows)} rows for {len(snakemake.params.files)} variants")

@@ -3,6 +3,7 @@
 from pathlib import Path
 
 from granflow.core import joblog
+from granflow.core.atomic import atomic_write_text
 from granflow.run.simulate import last_segment
 from granflow.studies import convergence
 
@@ -22,5 +23,5 @@ elif job.kind == "hstop":
     rows = convergence.run_hstop_job(config, job, out.parent, log=log)
 else:
     rows = convergence.run_restitution_job(config, job, log=log)
-out.write_text(convergence.job_json(rows))
+atomic_write_text(out, convergence.job_json(rows))
 log(f"{len(rows)} rows written to {out}")

@@ -4,18 +4,19 @@ the fits, runs and cost tables and the one-page index linking them."""
 from pathlib import Path
 
 from granflow.core import joblog
+from granflow.core.atomic import atomic_write_text
 from granflow.present import report
 
 log = joblog.start(snakemake.log[0])
 
 out = snakemake.output
-Path(out.fits).write_text(report.fits_page(snakemake.input.fits))
-Path(out.runs).write_text(report.provenance_page(snakemake.input.profiles))
-Path(out.cost).write_text(report.cost_page(snakemake.input.benchmarks,
-                                           snakemake.params.convergence))
+atomic_write_text(out.fits, report.fits_page(snakemake.input.fits))
+atomic_write_text(out.runs, report.provenance_page(snakemake.input.profiles))
+atomic_write_text(out.cost, report.cost_page(snakemake.input.benchmarks,
+                                            snakemake.params.convergence))
 figures = [f for f in snakemake.input.figures if str(f).endswith(".png")]
 pages = [("fits beside the paper", out.fits), ("run provenance", out.runs), ("cost", out.cost)]
-Path(out.page).write_text(report.one_page(
+atomic_write_text(out.page, report.one_page(
     figures, snakemake.input.fits, "granflow: Figs. 2-13 and the fitted laws beside the paper",
     links=[(label, Path(p).relative_to(Path(out.page).parent)) for label, p in pages]))
 log(f"{len(figures)} figures, {len(snakemake.input.benchmarks)} benchmark files")
