@@ -36,7 +36,7 @@ import yaml
 
 from granflow.core import schema as core_schema
 from granflow.core.errors import ConfigError
-from granflow.model import sweep
+from granflow.model import bed, sweep
 from granflow.model.cost import ATOM_BYTES
 from granflow.model.scene import n_for_height
 
@@ -349,7 +349,7 @@ def _check_dump_volume(config: Mapping[str, Any], period: float, k: int) -> None
         cases += [(f"h_stop probe of {row['id']}", n_max, base, row["lambda_over_d"], probe,
                    "hstop.probe_time", hs["probe_time"]) for row in hs["grid"]]
     for what, n, base, lam, snaps, times, secs in cases:
-        n_bed = base.area_d2() / lam**2 * 4 / math.pi * config["bed"]["coverage"]
+        n_bed = bed.bed_count(base.lx_over_d, base.ly_over_d, lam, config["bed"]["coverage"])
         gb = (n + n_bed) * snaps * ATOM_BYTES / 1e9
         if gb > lim["max_dump_gb"]:
             raise ConfigError(
