@@ -30,9 +30,12 @@ group (gravity- or vibration-driven regime, the report categories).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
+import re
 import textwrap
+import warnings
 from fractions import Fraction
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -56,8 +59,10 @@ from granflow.analysis.fit_store import (  # noqa: E402
     theta_c_of,
 )
 from granflow.analysis.fits import FitResult  # noqa: E402
+from granflow.analysis.sweep_fits import FLOWING_V_OVER_SQRT_GD  # noqa: E402
 from granflow.core import paper_values as paper  # noqa: E402
 from granflow.core.atomic import replacing  # noqa: E402
+from granflow.reduce.collect import BULK_MARGIN_D  # noqa: E402
 from granflow.reduce.scaling import (  # noqa: E402
     shear_rate_scale,
     stress_scale,
@@ -66,63 +71,231 @@ from granflow.reduce.scaling import (  # noqa: E402
 )
 
 __all__ = ["FIGURES", "make_all", "fig03", "fig04", "fig05", "fig06", "fig07", "fig08",
-           "fig09", "fig10", "fig11", "fig12", "fig13", "NO_DATA", "NO_EXPERIMENT"]
+           "fig09", "fig10", "fig11", "fig12", "fig13", "NO_DATA", "NO_EXPERIMENT",
+           "NOT_FED", "NEEDS", "ensemble", "hstop_points", "xi_points", "figures_fed_by",
+           "grid_datasets", "not_fed_figure"]
 
 WIDTH_IN = 3.5
 NO_DATA = "no data for this panel at this fidelity"
 NO_EXPERIMENT = "experimental points of Gaudel et al. (2016) not available"
+NOT_FED = "not drawn, this study's grid does not feed it"
 MARKERS = "osD^vP*Xh<>p"
 RC = {"font.size": 7, "axes.labelsize": 8, "axes.titlesize": 8, "legend.fontsize": 5.5,
       "xtick.labelsize": 7, "ytick.labelsize": 7, "lines.linewidth": 1.0,
       "lines.markersize": 3.5, "legend.frameon": False, "savefig.dpi": 300,
       }
 FORMATS = ("png", "pdf")
+#: how a curve of the paper's own values is drawn: a broad pale line, seen under a fit
+#: that follows it (Fig. 11's paper curve, dotted, predates it)
+PAPER_LINE = {"lw": 2.5, "alpha": 0.35, "zorder": 1}
 Pairs = Sequence[tuple[str, FitResult]]
 Fits = xr.Dataset
 
 
-# ------------------------------------------------------------------------------ helpers
-def _n_scenes(sweep: xr.Dataset | None) -> int:
-    return 0 if sweep is None else int(sweep.sizes.get("scene", 0))
+# ------------------------------------------------------------------------------ scenes
+#: the coordinates that make a physical point of the sweep: its scenes differ only by seed
+POINT_COORDS = ("theta", "N", "gamma", "lambda_over_d", "regime", "row")
+_SEED_PART = re.compile(r"/?seed~[^/]*$")
 
 
-def _idx(sweep: xr.Dataset | None, regime: str | None = None, **match: Any) -> list[int]:
-    out = []
-    for i in range(_n_scenes(sweep)):
-        if regime is not None and str(sweep["regime"].values[i]) != regime:
-            continue
-        if all(math.isclose(float(sweep[k].values[i]), float(v), rel_tol=1e-9, abs_tol=1e-12)
-               for k, v in match.items()):
-            out.append(i)
+def _point_name(scene: str) -> str:
+    """A scene's name without its last ``seed~K`` component (the name of its point)."""
+    return _SEED_PART.sub("", scene) or scene
+
+
+def ensemble(sweep: xr.Dataset | None) -> xr.Dataset | None:
+    """The sweep with one scene per physical point (:data:`POINT_COORDS`): its realizations
+    (scenes differing only by the ``seed`` coordinate) averaged.
+
+    Every numeric variable on ``scene`` is the mean over the point's seeds, and
+    ``<var>_stderr`` its standard error over them (std / sqrt(n), NaN with one seed);
+    ``steady`` is 1 only if every seed's run was steady; ``n_seeds`` counts them and
+    ``members`` lists the scenes ("; "). A point's scene is named without the
+    ``seed~K`` part. A sweep without a ``seed`` coordinate is returned as it is; so is one
+    already averaged.
+    """
+    if sweep is None or "seed" not in sweep.coords or sweep.attrs.get("granflow_ensemble"):
+        return sweep
+    keys = [k for k in POINT_COORDS if k in sweep.coords]
+    groups: dict[tuple, list[str]] = {}
+    for s in _scenes(sweep):
+        sc = sweep.sel(scene=s)
+        groups.setdefault(tuple(str(sc[k].values) for k in keys), []).append(s)
+    scene_coords = [c for c in sweep.coords if sweep[c].dims == ("scene",) and c != "scene"]
+    parts, names, cvals = [], [], {c: [] for c in scene_coords if c != "seed"}
+    for members in groups.values():
+        sub = sweep.sel(scene=members)
+        first = sweep.sel(scene=members[0])
+        num = [v for v in sub.data_vars if "scene" in sub[v].dims and sub[v].dtype.kind in "fiub"]
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore", RuntimeWarning)
+            mean = sub[num].mean("scene", skipna=True, keep_attrs=True)
+            n = sub[num].count("scene")
+            se = (sub[num].std("scene", ddof=1, skipna=True) / np.sqrt(n)).where(n >= 2)
+        g = mean.merge(se.rename({v: f"{v}_stderr" for v in num}))
+        g = g.drop_vars([c for c in g.coords if c not in g.dims])
+        for v in sub.data_vars:
+            if v not in num and "scene" in sub[v].dims:
+                g[v] = (first[v].dims, first[v].values, first[v].attrs)
+        if "steady" in sub:
+            g["steady"] = ((), int(sub["steady"].min()), sub["steady"].attrs)
+        g["n_seeds"] = ((), len(members), {"units": "1", "long_name": "realizations (seeds)"})
+        g["members"] = ((), "; ".join(members), {"long_name": "the scenes of this point"})
+        parts.append(g)
+        name = _point_name(members[0])
+        names.append(name if name not in names else members[0])
+        for c in cvals:
+            cvals[c].append(first[c].values.item())
+    out = xr.concat(parts, dim="scene", coords="minimal", compat="override",
+                    join="outer")
+    out = out.assign_coords(scene=("scene", names),
+                            **{c: ("scene", v, sweep[c].attrs) for c, v in cvals.items()})
+    out.attrs = {**sweep.attrs, "granflow_ensemble": 1}
     return out
 
 
-def _steady(sweep: xr.Dataset, i: int) -> bool:
-    return bool(int(sweep["steady"].values[i]))
+def _scenes(sweep: xr.Dataset | None) -> list[str]:
+    """The scene labels of a sweep (none for None)."""
+    if sweep is None or "scene" not in sweep.dims:
+        return []
+    return [str(s) for s in sweep["scene"].values]
 
 
-def _label(sweep: xr.Dataset, i: int, keys: Sequence[str] = ("theta", "N", "gamma")) -> str:
+def _n_scenes(sweep: xr.Dataset | None) -> int:
+    return len(_scenes(sweep))
+
+
+def _num(sweep: xr.Dataset, s: str, key: str) -> float:
+    """The number ``key`` of scene ``s``."""
+    return float(sweep[key].sel(scene=s))
+
+
+def _arr(sweep: xr.Dataset, s: str, key: str) -> np.ndarray:
+    """The profile ``key`` of scene ``s`` (float array on the sweep's z or phase x z)."""
+    return np.asarray(sweep[key].sel(scene=s).values, float)
+
+
+def _idx(sweep: xr.Dataset | None, regime: str | None = None, **match: Any) -> list[str]:
+    """The labels of the scenes of ``regime`` whose coordinates equal ``match``."""
+    out = []
+    for s in _scenes(sweep):
+        sc = sweep.sel(scene=s)
+        if regime is not None and str(sc["regime"].values) != regime:
+            continue
+        if all(math.isclose(float(sc[k]), float(v), rel_tol=1e-9, abs_tol=1e-12)
+               for k, v in match.items()):
+            out.append(s)
+    return out
+
+
+def _steady(sweep: xr.Dataset, s: str) -> bool:
+    return bool(int(sweep["steady"].sel(scene=s)))
+
+
+def _members(sweep: xr.Dataset, s: str) -> list[str]:
+    """The scenes behind label ``s`` (its seeds; ``s`` itself in a sweep of one seed)."""
+    if "members" in sweep:
+        return [m for m in str(sweep["members"].sel(scene=s).values).split("; ") if m]
+    return [s]
+
+
+def _n_seeds(sweep: xr.Dataset | None) -> int:
+    """The largest number of realizations of one point (1 without a seed axis)."""
+    if sweep is None or "n_seeds" not in sweep or not _n_scenes(sweep):
+        return 1
+    return int(sweep["n_seeds"].max())
+
+
+def _spread_note(sweep: xr.Dataset | None) -> str | None:
+    """What the bands and bars mean when there are several realizations, else None."""
+    k = _n_seeds(sweep)
+    return f"bands and bars: ± standard error over {k} seeds" if k > 1 else None
+
+
+def _label(sweep: xr.Dataset, s: str, keys: Sequence[str] = ("theta", "N", "gamma")) -> str:
     parts = []
     for k in keys:
         if k == "theta":
-            parts.append(f"θ={float(sweep['theta'].values[i]):g}°")
+            parts.append(f"θ={_num(sweep, s, 'theta'):g}°")
         elif k == "N":
-            parts.append(f"N={int(sweep['n_paper'].values[i])}")
+            parts.append(f"N={int(_num(sweep, s, 'n_paper'))}")
         elif k == "gamma":
-            parts.append(f"Γ={float(sweep['gamma'].values[i]):g}")
+            parts.append(f"Γ={_num(sweep, s, 'gamma'):g}")
         elif k == "dl":
-            parts.append(f"d/λ=1/{float(sweep['lambda_over_d'].values[i]):g}")
+            parts.append(f"d/λ=1/{_num(sweep, s, 'lambda_over_d'):g}")
     text = ", ".join(parts)
-    return text + ("" if _steady(sweep, i) else " (not steady)")
+    return text + ("" if _steady(sweep, s) else " (not steady)")
 
 
-def _style(sweep: xr.Dataset, i: int, k: int, color: Any = None) -> dict[str, Any]:
-    """Marker/line style of scene i (k-th curve); hollow and dashed if not steady."""
+def _style(sweep: xr.Dataset, s: str, k: int, color: Any = None) -> dict[str, Any]:
+    """Marker/line style of scene s (k-th curve); hollow and dashed if not steady."""
     c = color if color is not None else f"C{k % 10}"
-    st = _steady(sweep, i)
+    st = _steady(sweep, s)
     return {"color": c, "marker": MARKERS[k % len(MARKERS)],
             "markerfacecolor": c if st else "none", "markeredgecolor": c,
             "linestyle": "-" if st else "--"}
+
+
+#: colour families of the angles when a figure shows several (shade: N)
+_HUES = ("Blues", "Oranges", "Greens", "Purples", "Reds", "Greys")
+
+
+def _styles(sweep: xr.Dataset, labels: Sequence[str]
+            ) -> tuple[dict[str, dict[str, Any]], list[tuple[dict[str, Any], str]]]:
+    """A style per scene that tells every series apart: the colour by (θ, N) (one colour
+    family per θ, darker for larger N; the ten category colours by N when there is one θ),
+    the marker by Γ; hollow markers and dashed lines for a run not steady. Returns the
+    styles and the legend's entries (one per colour, one per marker, "not steady"), as
+    ``(plot keywords, label)``, for :func:`_proxies`."""
+    thetas = sorted({_num(sweep, s, "theta") for s in labels})
+    ns = sorted({int(_num(sweep, s, "n_paper")) for s in labels})
+    gammas = sorted({_num(sweep, s, "gamma") for s in labels})
+    colour: dict[tuple[float, int], Any] = {}
+    entries: list[tuple[dict[str, Any], str]] = []
+    for a, th in enumerate(thetas):
+        here = sorted({int(_num(sweep, s, "n_paper")) for s in labels
+                       if _num(sweep, s, "theta") == th})
+        for b, n in enumerate(here):
+            if len(thetas) == 1:
+                c = f"C{ns.index(n) % 10}"
+            else:
+                shade = 0.75 if len(here) == 1 else 0.45 + 0.5 * b / (len(here) - 1)
+                c = matplotlib.colormaps[_HUES[a % len(_HUES)]](shade)
+            colour[(th, n)] = c
+            text = (f"θ={th:g}°, " if len(thetas) > 1 else "") + f"N={n}"
+            entries.append(({"color": c, "linestyle": "-", "marker": "none"}, text))
+    for k, g in enumerate(gammas):
+        entries.append(({"color": "0.3", "linestyle": "none", "marker": MARKERS[k]},
+                        f"Γ={g:g}"))
+    out = {}
+    for s in labels:
+        c = colour[(_num(sweep, s, "theta"), int(_num(sweep, s, "n_paper")))]
+        st = _steady(sweep, s)
+        out[s] = {"color": c, "marker": MARKERS[gammas.index(_num(sweep, s, "gamma"))],
+                  "markerfacecolor": c if st else "none", "markeredgecolor": c,
+                  "linestyle": "-" if st else "--"}
+    if not all(_steady(sweep, s) for s in labels):
+        entries.append(({"color": "0.3", "linestyle": "--", "marker": "o",
+                         "markerfacecolor": "none"}, "not steady (hollow, dashed)"))
+    return out, entries
+
+
+def _proxies(ax: plt.Axes, entries: Sequence[tuple[dict[str, Any], str]]) -> None:
+    """Legend entries without data (empty lines with the given style)."""
+    for kw, text in entries:
+        ax.plot([], [], label=text, **kw)
+
+
+def _band(ax: plt.Axes, sweep: xr.Dataset, s: str, key: str, z: np.ndarray,
+          scale: float = 1.0, color: Any = "0.5", keep: np.ndarray | None = None) -> None:
+    """The profile ``key``'s band ± its standard error over seeds (none with one seed)."""
+    if f"{key}_stderr" not in sweep:
+        return
+    zz = sweep["z_over_d"].values
+    m, e = _arr(sweep, s, key) / scale, _arr(sweep, s, f"{key}_stderr") / scale
+    ok = np.isfinite(m) & np.isfinite(e) & (keep if keep is not None else np.isin(zz, z))
+    if ok.any():
+        ax.fill_betweenx(zz[ok], (m - e)[ok], (m + e)[ok], color=color, alpha=0.25, lw=0)
 
 
 def _point_style(steady: bool, color: str, marker: str = "o") -> dict[str, Any]:
@@ -300,10 +473,14 @@ def _guide_x(xs: Sequence[float], ys: Sequence[float], power: float,
 
 
 def _legend_under_figure(fig: plt.Figure, ax: plt.Axes, ncol: int = 3,
-                         title: str | None = None) -> None:
+                         title: str | None = None, also: Sequence[plt.Axes] = ()) -> None:
     """``ax``'s legend under the whole figure (a legend inside a profile panel covers the
-    profiles; under a 2 x 2 grid's top panel it would cover the panel below)."""
+    profiles; under a 2 x 2 grid's top panel it would cover the panel below), followed by
+    the entries of the axes ``also`` (a small panel's that fit nowhere inside it)."""
     handles, labels = ax.get_legend_handles_labels()
+    for other in also:
+        h, lab = other.get_legend_handles_labels()
+        handles, labels = handles + h, labels + lab
     if handles:
         leg = fig.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, 0.0),
                          ncol=ncol, fontsize=5.5, handlelength=1.6, frameon=False,
@@ -339,9 +516,51 @@ def _as_dataset(fits: Fits | Pairs | None) -> Fits:
 
 
 def _one(fits: Fits, key: str, **match: Any) -> FitResult | None:
-    """The first fit of law ``key`` matching ``match`` (coordinates or extras), or None."""
+    """The first fit of law ``key`` matching ``match`` (coordinates or extras), or None.
+    Where the fits carry realizations (``stderr`` of more than one seed), its ``std`` is
+    the standard error over them (what its legend then prints)."""
     got = select_fits(fits, key, **match)
-    return fit_at(got, 0) if got.sizes["fit"] else None
+    if not got.sizes["fit"]:
+        return None
+    f = fit_at(got, 0)
+    if "stderr" in got and f.converged:
+        row = got.isel(fit=0)
+        n = int(row["n_realizations"]) if "n_realizations" in row else 2
+        se = {p: float(row["stderr"].sel(parameter=p)) for p in f.params}
+        if n >= 2 and any(math.isfinite(v) for v in se.values()):
+            f = dataclasses.replace(f, stds={p: se[p] if math.isfinite(se[p]) else f.stds[p]
+                                             for p in f.params})
+    return f
+
+
+def _scene_fit(fits: Fits, key: str, sweep: xr.Dataset, s: str, **match: Any
+               ) -> FitResult | None:
+    """The fit of law ``key`` of scene ``s``: the point's (named without its seed), or else
+    that of one of its seeds' scenes."""
+    for name in dict.fromkeys([s, *_members(sweep, s)]):
+        f = _one(fits, key, scene=name, **match)
+        if f is not None:
+            return f
+    return None
+
+
+def _paper_fit(key: str, **condition: Any) -> FitResult | None:
+    """The paper's values of law ``key``'s parameters under ``condition`` as a converged
+    FitResult (for its curve and its legend), or None when the paper gives not all."""
+    cond = paper.Condition(condition)
+    params = {}
+    for p in laws.law(key).parameters:
+        pv = paper.lookup(p, cond)
+        if pv is None:
+            return None
+        params[p] = pv.value
+    return FitResult(name=f"paper {key}", params=params,
+                     stds={p: math.nan for p in params}, converged=True)
+
+
+def _paper_value(parameter: str, **condition: Any) -> float | None:
+    pv = paper.lookup(parameter, paper.Condition(condition))
+    return None if pv is None else pv.value
 
 
 def _d(sweep: xr.Dataset) -> float:
@@ -353,21 +572,26 @@ def _rho(sweep: xr.Dataset) -> float:
     return r if math.isfinite(r) else 2500.0
 
 
-def _zprof(sweep: xr.Dataset, i: int, y: np.ndarray, above: bool = True
-           ) -> tuple[np.ndarray, np.ndarray]:
-    """(z/d, y) of scene i with finite y, 0 < z <= h when ``above``."""
+def _zkeep(sweep: xr.Dataset, s: str, y: np.ndarray, above: bool = True) -> np.ndarray:
+    """The bins of scene s with finite y, 0 < z <= h + d/2 when ``above``."""
     z = sweep["z_over_d"].values
-    h = float(sweep["h_over_d"].values[i])
     keep = np.isfinite(y)
     if above:
-        keep &= (z > 0) & (z <= h + 0.5)
-    return z[keep], y[keep]
+        keep &= (z > 0) & (z <= _num(sweep, s, "h_over_d") + 0.5)
+    return keep
 
 
-def _shear(sweep: xr.Dataset, i: int) -> np.ndarray:
-    """σ_xz of scene i: positive down-slope by the dataset contract (σ_zx/σ_zz = tan θ when
+def _zprof(sweep: xr.Dataset, s: str, y: np.ndarray, above: bool = True
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """(z/d, y) of scene s with finite y, 0 < z <= h when ``above``."""
+    keep = _zkeep(sweep, s, y, above)
+    return np.asarray(sweep["z_over_d"], float)[keep], y[keep]
+
+
+def _shear(sweep: xr.Dataset, s: str) -> np.ndarray:
+    """σ_xz of scene s: positive down-slope by the dataset contract (σ_zx/σ_zz = tan θ when
     steady), so it is plotted as it is."""
-    return sweep["sigma_xz"].values[i].astype(float)
+    return _arr(sweep, s, "sigma_xz")
 
 
 def _ratio(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -376,26 +600,87 @@ def _ratio(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.where(np.isfinite(r), r, np.nan)
 
 
-def _largest_n(sweep: xr.Dataset, idx: Sequence[int]) -> list[int]:
+def _largest_n(sweep: xr.Dataset, idx: Sequence[str]) -> list[str]:
     if not idx:
         return []
-    nmax = max(int(sweep["n_paper"].values[i]) for i in idx)
-    return [i for i in idx if int(sweep["n_paper"].values[i]) == nmax]
+    nmax = max(int(_num(sweep, s, "n_paper")) for s in idx)
+    return [s for s in idx if int(_num(sweep, s, "n_paper")) == nmax]
 
 
-def _hstop_kinds(hstop: xr.Dataset) -> np.ndarray:
-    return np.asarray([str(k) for k in hstop["kind"].values])
+def _arrested(sweep: xr.Dataset, s: str) -> bool:
+    """Whether scene s does not flow: v_mean/√(gd) below the analysis's flowing threshold
+    (its flow curve lies decades left of the flowing ones)."""
+    v = _num(sweep, s, "v_mean") / velocity_scale(_d(sweep)) if "v_mean" in sweep else math.nan
+    return math.isfinite(v) and v < FLOWING_V_OVER_SQRT_GD
+
+
+def _bulk_spread(sweep: xr.Dataset, s: str) -> float:
+    """The bar of a bulk φ point: its standard error over seeds, or with one seed the
+    standard deviation of φ(z) over the bulk bins it averages (BULK_MARGIN_D d < z <
+    h − BULK_MARGIN_D d); NaN when neither is known."""
+    if "phi_bulk_stderr" in sweep:
+        se = _num(sweep, s, "phi_bulk_stderr")
+        if math.isfinite(se):
+            return se
+    z, h = sweep["z_over_d"].values, _num(sweep, s, "h_over_d")
+    phi = _arr(sweep, s, "phi")
+    bulk = (z > BULK_MARGIN_D) & (z < h - BULK_MARGIN_D) & np.isfinite(phi)
+    return float(np.std(phi[bulk], ddof=1)) if bulk.sum() >= 2 else math.nan
+
+
+def _bulk_bar_note(sweep: xr.Dataset) -> str:
+    return ("bars: s.e. over seeds" if _n_seeds(sweep) > 1 else
+            "bars: s.d. of φ(z), bulk bins")
 
 
 def _has_cases(hstop: xr.Dataset | None) -> bool:
     return hstop is not None and "case" in hstop.dims and hstop.sizes["case"] > 0
 
 
+def hstop_points(hstop: xr.Dataset | None) -> dict[str, np.ndarray]:
+    """The h_stop points a figure draws: ``theta``, ``gamma``, ``lambda_over_d``, ``h``
+    (h_stop/d), ``err`` and ``kind`` per point. The "value" cases of one (θ, Γ, λ/d) are
+    one point, the mean over their seeds (the ``seed`` coordinate of the case dimension)
+    with its standard error (NaN with one seed); every bound stays a point of its own."""
+    keys = ("theta", "gamma", "lambda_over_d", "h", "err", "kind")
+    if not _has_cases(hstop):
+        return {k: np.array([], dtype=str if k == "kind" else float) for k in keys}
+    th = hstop["theta"].values.astype(float)
+    g = hstop["gamma"].values.astype(float)
+    lam = hstop["lambda_over_d"].values.astype(float)
+    h = hstop["h_stop_over_d"].values.astype(float)
+    kind = np.asarray([str(k) for k in hstop["kind"].values])
+    if "seed" not in hstop.coords:
+        return dict(zip(keys, (th, g, lam, h, np.full(h.shape, np.nan), kind)))
+    rows: list[tuple] = []
+    val = kind == "value"
+    done: set[tuple] = set()
+    for t, gg, ll in zip(th[val], g[val], lam[val]):
+        key = (round(t, 9), round(gg, 9), round(ll, 9))
+        if key in done:
+            continue
+        done.add(key)
+        m = val & np.isclose(th, t) & np.isclose(g, gg) & np.isclose(lam, ll)
+        hs = h[m]
+        err = float(np.std(hs, ddof=1) / math.sqrt(hs.size)) if hs.size > 1 else math.nan
+        rows.append((t, gg, ll, float(hs.mean()), err, "value"))
+    rows += [(t, gg, ll, hh, math.nan, k) for t, gg, ll, hh, k
+             in zip(th[~val], g[~val], lam[~val], h[~val], kind[~val])]
+    cols = list(zip(*rows)) if rows else [[] for _ in keys]
+    return {k: np.asarray(c, dtype=str if k == "kind" else float) for k, c in zip(keys, cols)}
+
+
 def _plot_hstop(ax: plt.Axes, x: np.ndarray, h: np.ndarray, kinds: np.ndarray, color: str,
-                marker: str, label: str) -> None:
-    """Values filled; bounds open markers with an arrow towards where h_stop lies."""
+                marker: str, label: str, err: np.ndarray | None = None) -> None:
+    """Values filled (with their standard error over seeds as a bar, where known); bounds
+    open markers with an arrow towards where h_stop lies."""
     val = kinds == "value"
     ax.plot(x[val], h[val], linestyle="none", marker=marker, color=color, label=label)
+    if err is not None:
+        bar = val & np.isfinite(err)
+        if bar.any():
+            ax.errorbar(x[bar], h[bar], yerr=err[bar], fmt="none", ecolor=color, elinewidth=0.7,
+                        capsize=1.5)
     for kind, sign in (("upper_bound", -1), ("lower_bound", +1)):
         sel = kinds == kind
         if not sel.any():
@@ -419,32 +704,31 @@ def _inset(ax: plt.Axes, bounds: Sequence[float], xlabel: str, ylabel: str,
 
 # ------------------------------------------------------------------------------ Fig. 3
 def fig03(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
-    """h_stop/d against tan θ at Γ = 0 and 0.21 with the Eq. 1 fits; inset h_stop/d
-    against θ/θ1."""
+    """h_stop/d against tan θ at Γ = 0 and 0.21 with the Eq. 1 fits and the paper's Eq. 1
+    curves; inset h_stop/d against θ/θ1."""
     fig, axes = _figure(height=2.8)
     ax = axes[0, 0]
     ax.set_xlabel(r"$\tan\theta$")
     ax.set_ylabel(r"$h_{stop}/d$")
     ins = _inset(ax, [0.56, 0.5, 0.4, 0.45], r"$\theta/\theta_1$", r"$h_{stop}/d$", 6)
-    if not _has_cases(hstop):
+    pts = hstop_points(hstop)
+    if not pts["h"].size:
         _nodata(ax)
         _nodata(ins, "no data")
     else:
-        kinds = _hstop_kinds(hstop)
-        gam = hstop["gamma"].values.astype(float)
-        lam = hstop["lambda_over_d"].values.astype(float)
-        theta = hstop["theta"].values.astype(float)
-        h = hstop["h_stop_over_d"].values.astype(float)
+        kinds, gam, lam, theta, h = (pts[k] for k in ("kind", "gamma", "lambda_over_d",
+                                                      "theta", "h"))
         wanted = [g for g in paper.FIG3_GAMMAS if np.any(np.isclose(gam, g))]
         others = sorted({round(g, 6) for g in gam} - set(paper.FIG3_GAMMAS))
         groups = wanted if wanted else others[:2]
+        hmax = float(np.nanmax(h))
         for k, g in enumerate(groups):
             sel = np.isclose(gam, g) & np.isclose(lam, paper.LAMBDA_OVER_D)
             if not sel.any():
                 sel = np.isclose(gam, g)
             c, m = f"C{k}", "os"[k % 2]
             x = np.tan(np.radians(theta[sel]))
-            _plot_hstop(ax, x, h[sel], kinds[sel], c, m, f"Γ = {g:g}")
+            _plot_hstop(ax, x, h[sel], kinds[sel], c, m, f"Γ = {g:g}", pts["err"][sel])
             fit = _one(fits, "eq1", gamma=g, lambda_over_d=paper.LAMBDA_OVER_D) or \
                 _one(fits, "eq1", gamma=g)
             if fit is not None and fit.converged:
@@ -456,16 +740,26 @@ def fig03(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
                 v = kinds[sel] == "value"
                 ins.plot(theta[sel][v] / t1, h[sel][v], m, color=c, ms=2.5)
             else:
-                # in the legend (its own column), clear of the data and the inset
+                # in the legend (its own column), clear of the data and the inset; the whole
+                # reason, wrapped (cut at 45 characters it read "h_stop...)")
                 why = "no fit" if fit is None else (fit.message or "no reason given")
-                why = why if len(why) <= 48 else why[:45] + "..."
-
                 ax.plot([], [], " ", label="\n".join(textwrap.wrap(
                     f"Eq. 1, Γ = {g:g}: fit failed ({why})", 34)))
+            # the paper's Eq. 1 at this Γ, over the angles of the data (where h_stop stays
+            # within twice the data's): a broad pale line, seen under a fit that follows it
+            pf = _paper_fit("eq1", gamma=g)
+            if pf is not None:
+                t1, t2, L = (pf.value(p) for p in ("theta1_deg", "theta2_deg", "L"))
+                tt = np.linspace(max(theta[sel].min(), t1 + 0.05), theta[sel].max(), 200)
+                hp = laws.flow_rule_hstop(tt, t1, t2, L)
+                inside = np.isfinite(hp) & (hp <= 2 * hmax)
+                ax.plot(np.tan(np.radians(tt[inside])), hp[inside], "-", color=c, **PAPER_LINE,
+                        label=laws.law("eq1").legend(pf, tag=f"paper, Γ = {g:g}", std=False)
+                        .replace(", θ2", ",\nθ2"))
         if not ins.lines:
             _nodata(ins, "θ1 unavailable:\nEq. 1 fit failed")
         ax.set_ylim(bottom=0)
-        # one column per Gamma (points, bounds, Eq. 1): the legend as wide as the axes
+        # one column per Gamma (points, bounds, Eq. 1, paper): the legend as wide as the axes
         _legend(ax, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=len(groups))
         if ax.get_legend() is not None:
             for t in ax.get_legend().get_texts():
@@ -476,7 +770,9 @@ def fig03(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
 
 
 # ------------------------------------------------------------------------------ Fig. 4 / 8
-def _stress_panels(axs, sweep, idx, keys, tan_lines: Sequence[float]) -> None:
+def _stress_panels(axs, sweep, idx, styles, tan_lines: Sequence[float]) -> None:
+    """(a) σzz/σxx(z) with the isotropic 1, (b) σzx/σzz(z) with tan θ of each angle (dotted);
+    the scenes' entries go in (a)'s legend, the reference lines' in (b)'s."""
     ax_a, ax_b = axs
     ax_a.set_xlabel(r"$\sigma_{zz}/\sigma_{xx}$")
     ax_b.set_xlabel(r"$\sigma_{zx}/\sigma_{zz}$")
@@ -486,84 +782,106 @@ def _stress_panels(axs, sweep, idx, keys, tan_lines: Sequence[float]) -> None:
         _nodata(ax_a)
         _nodata(ax_b)
         return
-    for k, i in enumerate(idx):
-        st = _style(sweep, i, k)
-        za, ra = _zprof(sweep, i, _ratio(sweep["sigma_zz"].values[i],
-                                         sweep["sigma_xx"].values[i]))
-        zb, rb = _zprof(sweep, i, _ratio(_shear(sweep, i), sweep["sigma_zz"].values[i]))
-        ax_a.plot(ra, za, label=_label(sweep, i, keys), **st)
+    for s in idx:
+        st = styles[s]
+        za, ra = _zprof(sweep, s, _ratio(_arr(sweep, s, "sigma_zz"), _arr(sweep, s, "sigma_xx")))
+        zb, rb = _zprof(sweep, s, _ratio(_shear(sweep, s), _arr(sweep, s, "sigma_zz")))
+        ax_a.plot(ra, za, **st)
         ax_b.plot(rb, zb, **st)
     ax_a.axvline(1.0, ls="--", color="k", lw=0.7)
-    for t in tan_lines:
-        ax_b.axvline(math.tan(math.radians(t)), ls=":", color="0.4", lw=0.7)
+    for k, t in enumerate(tan_lines):
+        ax_b.axvline(math.tan(math.radians(t)), ls=":", color="0.4", lw=0.7,
+                     label=r"$\tan\theta$ (steady flow)" if k == 0 else None)
+    ax_b.plot([], [], ls="--", color="k", lw=0.7, label=r"(a): $\sigma_{zz}=\sigma_{xx}$")
     ax_a.set_xlim(0, 2)
     ax_b.set_xlim(0, 1)
 
 
+def _phi_points(ax, sweep, pts, x_key: str, color: Any, marker: str = "o") -> None:
+    """Bulk φ of the scenes ``pts`` against ``x_key`` with their bars (:func:`_bulk_spread`)."""
+    for s in pts:
+        e = _bulk_spread(sweep, s)
+        ax.errorbar(_num(sweep, s, x_key), _num(sweep, s, "phi_bulk"),
+                    yerr=e if math.isfinite(e) else None, ms=3.5, elinewidth=0.6, capsize=1.5,
+                    **_point_style(_steady(sweep, s), color, marker))
+
+
 def fig04(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
     """(a) σzz/σxx(z), (b) σzx/σzz(z) for the largest N at each θ; (c) φ(z) at θ = 28° for
-    each N (lines Γ = 0, markers Γ = 0.21); (d) bulk φ against θ with the Eq. 2 fit."""
+    each N (lines Γ = 0, markers Γ = 0.21); (d) bulk φ against θ with the Eq. 2 fit and
+    the paper's Eq. 2."""
+    sweep = ensemble(sweep)
     fig, axes = _figure(2, 2, height=4.6)
     (a, b), (c, dd) = axes
     grav = _idx(sweep, "gravity", lambda_over_d=paper.LAMBDA_OVER_D)
-    nv = [i for i in grav if float(sweep["gamma"].values[i]) == 0.0] or grav
+    nv = [s for s in grav if _num(sweep, s, "gamma") == 0.0] or grav
     sel = []
-    for th in sorted({float(sweep["theta"].values[i]) for i in nv}):
-        sel += _largest_n(sweep, [i for i in nv if float(sweep["theta"].values[i]) == th])[:1]
-    _stress_panels((a, b), sweep, sel, ("theta", "N"),
-                   sorted({float(sweep["theta"].values[i]) for i in sel}))
+    for th in sorted({_num(sweep, s, "theta") for s in nv}):
+        sel += _largest_n(sweep, [s for s in nv if _num(sweep, s, "theta") == th])[:1]
+    st_ab = {s: _style(sweep, s, k) for k, s in enumerate(sel)}
+    _stress_panels((a, b), sweep, sel, st_ab, sorted({_num(sweep, s, "theta") for s in sel}))
+    for s in sel:
+        a.plot([], [], label=_label(sweep, s, ("theta", "N")), **st_ab[s])
     note_a = (f"(a), (b): the paper shows N = {paper.FIG4_N}; the largest N run at each θ is "
-              "shown" if sel and any(int(sweep["n_paper"].values[i]) != paper.FIG4_N
-                                     for i in sel) else None)
+              "shown" if sel and any(int(_num(sweep, s, "n_paper")) != paper.FIG4_N
+                                     for s in sel) else None)
     # (c)
     c.set_xlabel(r"$\phi$")
     c.set_ylabel(r"$z/d$")
-    at28 = [i for i in grav if float(sweep["theta"].values[i]) == paper.FIG4C_THETA]
-    at28 = [i for i in at28 if float(sweep["gamma"].values[i]) in paper.FIG4C_GAMMAS]
+    at28 = [s for s in grav if _num(sweep, s, "theta") == paper.FIG4C_THETA]
+    at28 = [s for s in at28 if _num(sweep, s, "gamma") in paper.FIG4C_GAMMAS]
     if not at28:
         _nodata(c)
-    ns = sorted({int(sweep["n_paper"].values[i]) for i in at28})
-    for i in at28:
-        k = ns.index(int(sweep["n_paper"].values[i]))
-        st = _style(sweep, i, k)
-        z, p = _zprof(sweep, i, sweep["phi"].values[i])
-        if float(sweep["gamma"].values[i]) == 0.0:
+    ns = sorted({int(_num(sweep, s, "n_paper")) for s in at28})
+    for s in at28:
+        k = ns.index(int(_num(sweep, s, "n_paper")))
+        st = _style(sweep, s, k)
+        phi = _arr(sweep, s, "phi")
+        z, p = _zprof(sweep, s, phi)
+        if _num(sweep, s, "gamma") == 0.0:
             st["marker"] = "none"
         else:
             st["linestyle"] = "none"
-        c.plot(p, z, label=_label(sweep, i, ("N", "gamma")), **st)
+        c.plot(p, z, label=_label(sweep, s, ("N", "gamma")), **st)
+        _band(c, sweep, s, "phi", z, color=st["color"], keep=_zkeep(sweep, s, phi))
     if at28:
         c.set_xlim(0.3, 0.7)
     # (d)
     dd.set_xlabel(r"$\theta$ (°)")
     dd.set_ylabel(r"$\phi$")
-    pts = [i for i in grav if np.isfinite(sweep["phi_bulk"].values[i])]
+    pts = [s for s in grav if np.isfinite(_num(sweep, s, "phi_bulk"))]
     if not pts:
         _nodata(dd)
-    for i in pts:
-        dd.plot(float(sweep["theta"].values[i]), float(sweep["phi_bulk"].values[i]),
-                **_point_style(_steady(sweep, i), "C0"))
-    if pts and not all(_steady(sweep, i) for i in pts):
-        dd.plot([], [], **_point_style(False, "C0"), label="not steady")
+    _phi_points(dd, sweep, pts, "theta", "C0")
+    if pts:
+        dd.plot([], [], **_point_style(True, "C0"), label="(d) DEM")
+        dd.plot([], [], "|", color="C0", label="(d) " + _bulk_bar_note(sweep))
+    if pts and not all(_steady(sweep, s) for s in pts):
+        dd.plot([], [], **_point_style(False, "C0"), label="(d) not steady")
     f2 = _one(fits, "eq2")
+    thetas = [_num(sweep, s, "theta") for s in pts]
     if f2 is not None and f2.converged:
         tc = float(f2.extra.get("theta_c_deg", math.nan))
-        th = np.linspace(min(tc, *(float(sweep["theta"].values[i]) for i in pts))
-                         if pts else tc, 30.0, 50)
+        th = np.linspace(min(tc, *thetas) if pts else tc, max([30.0, *thetas]), 50)
         # on two lines: on one the legend was as wide as the panel
         dd.plot(th, paper.PHI_MAX - f2.value("c3D") * (th - tc), "-", color="k", lw=0.8,
-                label=laws.law("eq2").legend(f2).replace(" = ", " =\n", 1))
+                label="(d) " + laws.law("eq2").legend(f2))
     else:
         _failed_note(dd, "Eq. 2", f2)
+    p2, tc_paper = _paper_fit("eq2"), _paper_value("theta1_deg", gamma=0.0)
+    if p2 is not None and tc_paper is not None and pts:
+        th = np.linspace(tc_paper, max([30.0, *thetas]), 50)
+        dd.plot(th, paper.PHI_MAX - p2.value("c3D") * (th - tc_paper), "-", color="0.3",
+                **PAPER_LINE, label=f"(d) paper: c3D = {p2.value('c3D'):g}, θc = {tc_paper:g}°")
     for ax, t in zip((a, b, c, dd), "abcd"):
         _panel_tag(ax, t)
         if ax in (b, c):
             _legend(ax, loc="best")
     fig.tight_layout(pad=0.4)
-    # (d): "best" put the Eq. 2 legend across its own falling line; the corners that line
-    # leaves free first, and never over a point or the line
-    _legend_clear(dd, ("upper right", "lower left", "upper left", "lower right"))
-    _legend_under_figure(fig, a, ncol=2, title=note_a)
+    # (d)'s entries (points, bars, Eq. 2 and the paper's) under the figure too: inside the
+    # panel they covered its points wherever they went
+    _legend_under_figure(fig, a, ncol=2, title=" ".join(
+        t for t in (note_a, _spread_note(sweep)) if t) or None, also=(dd,))
     if note_a and not a.get_legend_handles_labels()[0]:
         _note(a, note_a, y=0.98, va="top")
     return _save(fig, outdir, "fig04", formats)
@@ -571,45 +889,49 @@ def fig04(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
 
 def fig08(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
     """θ = 20°: (a) σzz/σxx(z), (b) σzx/σzz(z) with tan 20°, (c) φ(z) for every N and Γ;
-    (d) bulk φ against Γ for each N."""
+    (d) bulk φ against Γ for each N, with bars, φ_max and the paper's <φ>."""
+    sweep = ensemble(sweep)
     fig, axes = _figure(2, 2, height=4.6)
     (a, b), (c, dd) = axes
     vib = _idx(sweep, "vibration")
-    _stress_panels((a, b), sweep, vib, ("N", "gamma"),
-                   sorted({float(sweep["theta"].values[i]) for i in vib}) or [20.0])
+    styles, entries = _styles(sweep, vib) if vib else ({}, [])
+    _stress_panels((a, b), sweep, vib, styles,
+                   sorted({_num(sweep, s, "theta") for s in vib}) or [20.0])
+    _proxies(a, entries)
     c.set_xlabel(r"$\phi$")
     c.set_ylabel(r"$z/d$")
     if not vib:
         _nodata(c)
-    for k, i in enumerate(vib):
-        z, p = _zprof(sweep, i, sweep["phi"].values[i])
-        c.plot(p, z, **_style(sweep, i, k))
+    for s in vib:
+        phi = _arr(sweep, s, "phi")
+        z, p = _zprof(sweep, s, phi)
+        c.plot(p, z, **styles[s])
+        _band(c, sweep, s, "phi", z, color=styles[s]["color"], keep=_zkeep(sweep, s, phi))
     if vib:
         c.set_xlim(0.3, 0.7)
     dd.set_xlabel(r"$\Gamma$")
     dd.set_ylabel(r"$\langle\phi\rangle$")
-    ns = sorted({int(sweep["n_paper"].values[i]) for i in vib})
-    pts = [i for i in vib if np.isfinite(sweep["phi_bulk"].values[i])]
+    pts = [s for s in vib if np.isfinite(_num(sweep, s, "phi_bulk"))]
     if not pts:
         _nodata(dd)
-    for n in ns:
-        k = ns.index(n)
-        for i in [j for j in pts if int(sweep["n_paper"].values[j]) == n]:
-            dd.plot(float(sweep["gamma"].values[i]), float(sweep["phi_bulk"].values[i]),
-                    **_point_style(_steady(sweep, i), f"C{k}", MARKERS[k]))
-        dd.plot([], [], **_point_style(True, f"C{k}", MARKERS[k]), label=f"N={n}")
-    if pts and not all(_steady(sweep, i) for i in pts):
-        dd.plot([], [], **_point_style(False, "0.4"), label="not steady")
+    for s in pts:  # the colours of the profiles (N), told in the legend under the figure
+        _phi_points(dd, sweep, [s], "gamma", styles[s]["color"])
+    if pts:
+        dd.plot([], [], "|", color="0.3", label="(d) " + _bulk_bar_note(sweep))
     dd.axhline(paper.PHI_MAX, ls="--", color="k", lw=0.7,
-               label=rf"$\phi_{{max}}$ = {paper.PHI_MAX:g}")
+               label=rf"(d) $\phi_{{max}}$ = {paper.PHI_MAX:g}")
+    thetas = sorted({_num(sweep, s, "theta") for s in pts})
+    pb = _paper_value("phi_bulk", theta=thetas[0]) if len(thetas) == 1 else None
+    if pb is not None:
+        dd.axhline(pb, ls="-", color="0.3", **PAPER_LINE, label=f"(d) paper: <φ> = {pb:g}")
     fb = _one(fits, "phi_bulk")
     if fb is not None and not fb.converged:
         _failed_note(dd, "<φ>", fb, y=0.15)
     for ax, t in zip((a, b, c, dd), "abcd"):
         _panel_tag(ax, t)
-    _legend(dd, loc="center right")
+    _legend(b, loc="lower right")
     fig.tight_layout(pad=0.4)
-    _legend_under_figure(fig, a, ncol=3)
+    _legend_under_figure(fig, a, ncol=3, title=_spread_note(sweep), also=(dd,))
     return _save(fig, outdir, "fig08", formats)
 
 
@@ -618,7 +940,10 @@ def fig08(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
 _NOTE_CHARS = 80
 
 
-def _velocity_panel(ax, sweep, idx, fits, key_fit: str) -> None:
+def _velocity_panel(ax, sweep, idx, fits, key_fit: str, styles) -> None:
+    """v/√(gd)(z) of the scenes ``idx`` (markers, their band over seeds) with their Eq. 4
+    (Bagnold, or linear where it fits better: dotted) or Eq. 7 fits (lines); the kinds of
+    line get legend entries."""
     d = _d(sweep) if _n_scenes(sweep) else 1.0
     vs = velocity_scale(d)
     ax.set_xlabel(r"$v/\sqrt{gd}$")
@@ -627,36 +952,46 @@ def _velocity_panel(ax, sweep, idx, fits, key_fit: str) -> None:
         _nodata(ax)
         return
     y = 0.97
-    for k, i in enumerate(idx):
-        st = _style(sweep, i, k)
-        z, v = _zprof(sweep, i, sweep["vx"].values[i] / vs)
+    kinds: set[str] = set()
+    for s in idx:
+        st = styles[s]
+        vx = _arr(sweep, s, "vx") / vs
+        z, v = _zprof(sweep, s, vx)
         ax.plot(v, z, linestyle="none", marker=st["marker"], color=st["color"],
-                markerfacecolor=st["markerfacecolor"], ms=2.5, label=_label(sweep, i))
-        name = str(sweep["scene"].values[i])
-        h = float(sweep["h_over_d"].values[i])
+                markerfacecolor=st["markerfacecolor"], ms=2.5)
+        _band(ax, sweep, s, "vx", z, scale=vs, color=st["color"], keep=_zkeep(sweep, s, vx))
+        h = _num(sweep, s, "h_over_d")
         zz = np.linspace(0, h, 100)
         if key_fit == "eq4":
-            bag, lin = _one(fits, "eq4_bagnold", scene=name), _one(fits, "eq4_linear",
-                                                                  scene=name)
+            bag = _scene_fit(fits, "eq4_bagnold", sweep, s)
+            lin = _scene_fit(fits, "eq4_linear", sweep, s)
             better = (bag.extra.get("better") if bag is not None else "none")
             if better == "linear" and lin is not None and lin.converged:
                 ax.plot(lin.value("b_linear") * zz + lin.value("v0_linear"), zz, ":",
                         color=st["color"])
+                kinds.add("linear")
             elif bag is not None and bag.converged:
                 ax.plot(laws.bagnold_profile(zz, bag.value("a_bagnold"), h), zz,
                         st["linestyle"], color=st["color"])
+                kinds.add("eq4")
             else:
-                y -= 0.055 * _failed_note(ax, "Eq. 4" + f" ({_label(sweep, i)})", bag, y=y,
+                y -= 0.055 * _failed_note(ax, "Eq. 4" + f" ({_label(sweep, s)})", bag, y=y,
                                           wrap_at=_NOTE_CHARS)
         else:
-            f7 = _one(fits, "eq7", scene=name)
+            f7 = _scene_fit(fits, "eq7", sweep, s)
             if f7 is not None and f7.converged:
                 ax.plot(laws.exponential_profile(zz, f7.value("vs_over_sqrt_gd"),
                                                  f7.value("xi_over_d"), h), zz,
                         st["linestyle"], color=st["color"])
-            elif float(sweep["gamma"].values[i]) > 0:
-                y -= 0.055 * _failed_note(ax, "Eq. 7" + f" ({_label(sweep, i, ('N', 'gamma'))})",
+                kinds.add("eq7")
+            elif _num(sweep, s, "gamma") > 0:
+                y -= 0.055 * _failed_note(ax, "Eq. 7" + f" ({_label(sweep, s, ('N', 'gamma'))})",
                                           f7, y=y, wrap_at=_NOTE_CHARS)
+    for kind, text, ls in (("eq4", "line: Eq. 4 (Bagnold) fit", "-"),
+                           ("linear", "dotted: linear fit (fits better)", ":"),
+                           ("eq7", "line: Eq. 7 fit", "-")):
+        if kind in kinds:
+            ax.plot([], [], ls, color="0.3", label=text)
     if y < 0.97:  # room above the profiles for the notes (they printed over the profiles)
         lo, hi = ax.get_ylim()
         ax.set_ylim(lo, lo + (hi - lo) / max(y - 0.03, 0.3))
@@ -666,7 +1001,11 @@ def _velocity_panel(ax, sweep, idx, fits, key_fit: str) -> None:
 _GUIDE_LOCS = ("lower right", "upper left", "lower left", "upper right")
 
 
-def _shear_panels(ax_s, ax_f, sweep, idx, guide_power: float) -> None:
+def _shear_panels(ax_s, ax_f, sweep, idx, guide_power: float, styles) -> None:
+    """σ/(ρgd)(z) (with its band over seeds) and the flow curves σ–γ̇ of the scenes ``idx``
+    with the σ ∝ γ̇^n guide. A scene that does not flow (:func:`_arrested`) is left out of
+    the flow curves, and named on the panel: its shear rate, decades below the flowing
+    scenes', stretched the log axis over 6 decades."""
     ax_s.set_xlabel(r"$\sigma/\rho g d$")
     ax_s.set_ylabel(r"$z/d$")
     ax_f.set_xlabel(r"$\dot\gamma\sqrt{d/g}$")
@@ -677,20 +1016,30 @@ def _shear_panels(ax_s, ax_f, sweep, idx, guide_power: float) -> None:
         return
     d = _d(sweep)
     ss, gs = stress_scale(d, _rho(sweep)), shear_rate_scale(d)
-    xs, ys = [], []
-    for k, i in enumerate(idx):
-        st = _style(sweep, i, k)
-        z, s = _zprof(sweep, i, _shear(sweep, i) / ss)
-        ax_s.plot(s, z, ms=2.5, **st)
-        zz = sweep["z_over_d"].values
-        h = float(sweep["h_over_d"].values[i])
-        sr = sweep["shear_rate"].values[i] / gs
-        sg = _shear(sweep, i) / ss
+    xs, ys, still = [], [], []
+    zz = sweep["z_over_d"].values
+    for s in idx:
+        st = styles[s]
+        sg = _shear(sweep, s) / ss
+        z, sp = _zprof(sweep, s, sg)
+        ax_s.plot(sp, z, ms=2.5, **st)
+        _band(ax_s, sweep, s, "sigma_xz", z, scale=ss, color=st["color"],
+              keep=_zkeep(sweep, s, sg))
+        if _arrested(sweep, s):
+            still.append(s)
+            continue
+        h = _num(sweep, s, "h_over_d")
+        sr = _arr(sweep, s, "shear_rate") / gs
         keep = (zz > 0) & (zz <= h) & np.isfinite(sr) & np.isfinite(sg) & (sr > 0) & (sg > 0)
         ax_f.plot(sr[keep], sg[keep], linestyle="none", marker=st["marker"], ms=2.5,
                   color=st["color"], markerfacecolor=st["markerfacecolor"])
         xs += list(sr[keep])
         ys += list(sg[keep])
+    if still:
+        names = "; ".join(_label(sweep, s) for s in still)
+        _note(ax_f, "\n".join(textwrap.wrap(
+            f"not flowing (v < {FLOWING_V_OVER_SQRT_GD:g}√(gd)), not drawn: {names}", 60)),
+            y=0.98, va="top")
     if xs:
         _log(ax_f)
         guide = _guide_x(xs, ys, guide_power)
@@ -698,41 +1047,47 @@ def _shear_panels(ax_s, ax_f, sweep, idx, guide_power: float) -> None:
             ax_f.plot(*guide, "--", color="k", lw=0.7,
                       label=rf"$\sigma\propto\dot\gamma^{{{guide_power:g}}}$ (guide)")
         # its legend: _legend_clear(ax_f, ...) once the figure's layout is final
-    else:
+    elif not still:
         _nodata(ax_f, "no point with σ > 0 and γ̇ > 0")
 
 
 def fig05(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
     """(a) v/√(gd)(z) of the gravity scenes with the Eq. 4 (or linear, where it fits better)
-    curves; (b) σxz/(ρgd)(z) and (c) flow curves σ–γ̇ at Γ = 0 with the σ ∝ γ̇² guide."""
+    curves; (b) σxz/(ρgd)(z) and (c) flow curves σ–γ̇ at Γ = 0 with the σ ∝ γ̇² guide.
+    Colour: θ and N; marker: Γ (:func:`_styles`)."""
+    sweep = ensemble(sweep)
     fig, axes = _figure(3, 1, height=6.6)
     a, b, c = axes[:, 0]
     grav = _idx(sweep, "gravity", lambda_over_d=paper.LAMBDA_OVER_D)
-    _velocity_panel(a, sweep, grav, fits, "eq4")
-    if grav:
-        a.set_title("lines: Eq. 4 Bagnold fits; dotted: linear where it fits better",
-                    fontsize=5.5, loc="right", color="0.3")
-    nv = [i for i in grav if float(sweep["gamma"].values[i]) == 0.0]
-    _shear_panels(b, c, sweep, nv, 2.0)
+    styles, entries = _styles(sweep, grav) if grav else ({}, [])
+    _proxies(a, entries)
+    _velocity_panel(a, sweep, grav, fits, "eq4", styles)
+    nv = [s for s in grav if _num(sweep, s, "gamma") == 0.0]
+    _shear_panels(b, c, sweep, nv, 2.0, styles)
     for ax, t in zip((a, b, c), "abc"):
         _panel_tag(ax, t)
     fig.tight_layout(pad=0.4)
     _legend_clear(c, _GUIDE_LOCS)
     # under the figure, not under (a): there the scenes' legend covered (a)'s x label and
     # tight_layout squeezed (a) until its failed-fit notes printed over each other
-    _legend_under_figure(fig, a, ncol=2)
+    _legend_under_figure(fig, a, ncol=3, title=_spread_note(sweep))
     return _save(fig, outdir, "fig05", formats)
 
 
 def fig09(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
-    """θ = 20°: (a) σxz/(ρgd)(z), (b) flow curves with the σ ∝ γ̇^{1/2} guide, (c) v/√(gd)(z)
-    with the Eq. 7 fits."""
+    """θ = 20°: (a) σxz/(ρgd)(z), (b) flow curves with the σ ∝ γ̇^{1/2} guide, (c)
+    v/√(gd)(z) with the Eq. 7 fits. Colour: N; marker: Γ."""
+    sweep = ensemble(sweep)
     fig, axes = _figure(3, 1, height=6.6)
     a, b, c = axes[:, 0]
     vib = _idx(sweep, "vibration")
-    _shear_panels(a, b, sweep, vib, 0.5)
-    _velocity_panel(c, sweep, vib, fits, "eq7")
-    _legend_below(c, ncol=2)
+    styles, entries = _styles(sweep, vib) if vib else ({}, [])
+    _shear_panels(a, b, sweep, vib, 0.5, styles)
+    _proxies(c, entries)
+    _velocity_panel(c, sweep, vib, fits, "eq7", styles)
+    _legend_below(c, ncol=3)
+    if c.get_legend() is not None and _spread_note(sweep):
+        c.get_legend().set_title(_spread_note(sweep), prop={"size": 5.5})
     for ax, t in zip((a, b, c), "abc"):
         _panel_tag(ax, t)
     fig.tight_layout(pad=0.4)
@@ -742,7 +1097,8 @@ def fig09(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
 
 # ------------------------------------------------------------------------------ Fig. 6
 def fig06(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
-    """h_stop/d against Γ/Γc at θ/θc ≈ 1.05 (Γc from the straight-line fit)."""
+    """h_stop/d against Γ/Γc at θ/θc ≈ 1.05 (Γc from the straight-line fit), with the
+    paper's Γc: where its line h0 (1 − Γ/Γc) would reach 0 on this axis."""
     fig, axes = _figure(height=2.5)
     ax = axes[0, 0]
     ax.set_ylabel(r"$h_{stop}/d$")
@@ -750,26 +1106,37 @@ def fig06(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
     ok = f is not None and f.converged
     ax.set_xlabel(r"$\Gamma/\Gamma_c$" if ok else r"$\Gamma$ ($\Gamma_c$ unavailable)")
     theta = f.extra.get("theta_deg") if f is not None else None
-    if not _has_cases(hstop) or theta is None or not np.isfinite(theta):
+    pts = hstop_points(hstop)
+    if not pts["h"].size or theta is None or not np.isfinite(theta):
         _nodata(ax)
     else:
-        sel = np.isclose(hstop["theta"].values.astype(float), float(theta)) & \
-            np.isclose(hstop["lambda_over_d"].values.astype(float), paper.LAMBDA_OVER_D)
-        kinds = _hstop_kinds(hstop)[sel]
-        g = hstop["gamma"].values.astype(float)[sel]
-        h = hstop["h_stop_over_d"].values.astype(float)[sel]
+        sel = np.isclose(pts["theta"], float(theta)) & \
+            np.isclose(pts["lambda_over_d"], paper.LAMBDA_OVER_D)
+        g, h = pts["gamma"][sel], pts["h"][sel]
         gc = f.value("Gamma_c") if ok else 1.0
-        _plot_hstop(ax, g / gc, h, kinds, "C0", "o",
+        _plot_hstop(ax, g / gc, h, pts["kind"][sel], "C0", "o",
                     f"DEM, θ = {float(theta):g}° (θ/θc = "
-                    f"{float(f.extra.get('theta_over_theta_c', math.nan)):.3f})")
+                    f"{float(f.extra.get('theta_over_theta_c', math.nan)):.3f})",
+                    pts["err"][sel])
+        h0 = f.value("h0_over_d") if ok else math.nan
         if ok:
             x = np.linspace(0, 1, 20)
-            ax.plot(x, f.value("h0_over_d") * (1 - x), "--", color="k", lw=0.8,
+            ax.plot(x, h0 * (1 - x), "--", color="k", lw=0.8,
                     label=laws.law("gamma_c").legend(f, parameters=["Gamma_c"]))
+        gc_paper = _paper_value("Gamma_c", **{"theta/theta_c": paper.THETA_C_RATIO})
+        if gc_paper is not None:
+            xp = gc_paper / gc
+            if ok:  # the paper's line through this run's h0
+                ax.plot([0, xp], [h0, 0], "-", color="0.3", **PAPER_LINE,
+                        label=f"paper: Γc = {gc_paper:g} (DEM), h0 (1 − Γ/Γc)")
+            else:
+                ax.axvline(xp, ls="-", color="0.3", **PAPER_LINE,
+                           label=f"paper: Γc = {gc_paper:g} (DEM)")
         ax.set_ylim(bottom=0)
-        _legend(ax, loc="upper right")
     if not ok:
         _failed_note(ax, "Γc", f, y=0.85)
+    fig.tight_layout(pad=0.4)
+    _legend_clear(ax)
     ax.set_title(NO_EXPERIMENT + "; d/λ = 1/3", fontsize=5.5, loc="left", color="0.3")
     return _save(fig, outdir, "fig06", formats)
 
@@ -825,6 +1192,14 @@ def fig07(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
                     label=laws.law("eq6_surface").legend(fs))
         else:
             _failed_note(ax, "Eq. 6", fs, y=0.5)
+        c_paper = _paper_value("c_surface", hstop_eff="nv")
+        if c_paper is not None and np.isfinite(x).any():
+            xx = np.linspace(1, max(np.nanmax(x), 1.5), 20)
+            ax.plot(xx, c_paper * (xx - 1), "-", color="0.3", **PAPER_LINE,
+                    label=f"paper: {c_paper:g} (h/h_stop_NV − 1)")
+        r_paper = _paper_value("v_over_vs")
+        if r_paper is not None:
+            ins.axhline(r_paper, ls="-", color="0.3", **PAPER_LINE)
         for tok, lab in (("nv", "h_stop_NV"), ("nv_x_d_over_lambda", "h_stop_NV d/λ")):
             fb = _one(fits, "eq6_beta", hstop_eff=tok)
             if fb is not None and fb.converged:
@@ -833,6 +1208,9 @@ def fig07(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
         fr = _one(fits, "eq6_ratio")
         if fr is not None and fr.converged:
             ins.axhline(fr.value("v_over_vs"), ls="--", color="k", lw=0.6)
+            ax.plot([], [], "--", color="k", lw=0.6,
+                    label=f"inset: <v/v_s> = {fr.value('v_over_vs'):.2f}"
+                    + (f" (paper {r_paper:g}, pale)" if r_paper is not None else ""))
         # under the axes: inside, its 7 lines lay over the Eq. 6 line and the points
         _legend(ax, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2)
     ax.set_title(NO_EXPERIMENT, fontsize=5.5, loc="left", color="0.3")
@@ -840,44 +1218,93 @@ def fig07(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
 
 
 # ------------------------------------------------------------------------------ Fig. 10
+#: the Fig. 10 points as the fits store them (dimension ``xi_point``): what a figure needs
+#: and the names it accepts for it (a coordinate on ``xi_point`` cannot be named ``gamma``
+#: or ``seed`` when the fits Dataset has those names on its ``fit`` or ``seed`` dimensions)
+XI_POINT_FIELDS = ("gamma", "seed", "n_paper", "steady", "xi_over_d", "delta_over_beta_d",
+                   "xi_over_d_std", "delta_over_beta_d_std")
+
+
+def xi_points(fits: Fits | None) -> dict[str, np.ndarray] | None:
+    """The ξ/d and δ/(βd) points of Fig. 10 stored in the fits (dimension ``xi_point``,
+    variables ``xi_over_d`` and ``delta_over_beta_d``, coordinates ``gamma`` and ``seed``,
+    optionally ``n_paper``, ``steady`` and the fits' own ``*_std``; each may also be named
+    ``xi_point_<name>`` or ``xi_<name>``), or None when the fits have none."""
+    if fits is None or "xi_point" not in fits.dims:
+        return None
+    on = {str(v) for v in fits.variables if fits[v].dims == ("xi_point",)}
+    out: dict[str, np.ndarray] = {}
+    for want in XI_POINT_FIELDS:
+        for name in (want, f"xi_point_{want}", f"xi_{want}"):
+            if name in on:
+                out[want] = np.asarray(fits[name].values)
+                break
+    missing = [k for k in ("gamma", "xi_over_d", "delta_over_beta_d") if k not in out]
+    if missing:
+        raise ValueError(f"fits: dimension xi_point without {', '.join(missing)} "
+                         f"(has {', '.join(sorted(on)) or 'nothing'})")
+    return out
+
+
+def _xi_means(pts: dict[str, np.ndarray], key: str) -> list[tuple[float, int, float, float, bool]]:
+    """(Γ, N, mean, bar, steady) per (Γ, N) of the stored points ``key``: the mean over the
+    seeds and its standard error; with one seed the fit's own std where stored (else none)."""
+    g = pts["gamma"].astype(float)
+    n = pts["n_paper"].astype(float) if "n_paper" in pts else np.zeros(g.shape)
+    y = pts[key].astype(float)
+    std = pts[f"{key}_std"].astype(float) if f"{key}_std" in pts else np.full(g.shape, np.nan)
+    st = pts["steady"].astype(bool) if "steady" in pts else np.ones(g.shape, bool)
+    out = []
+    for gg, nn in sorted({(float(a), float(b)) for a, b in zip(g, n)}):
+        m = np.isclose(g, gg) & (n == nn) & np.isfinite(y)
+        if not m.any():
+            continue
+        k = int(m.sum())
+        bar = float(np.std(y[m], ddof=1) / math.sqrt(k)) if k > 1 else float(std[m][0])
+        out.append((gg, int(nn), float(y[m].mean()), bar, bool(st[m].all())))
+    return out
+
+
 def fig10(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
-    """ξ/d (Eq. 7, blue) and δ/(βd) (Eq. 12 with β of Eq. 9, red) against Γ, with the power
-    law fits and the 1/Γ guide."""
+    """ξ/d (Eq. 7, blue) and δ/(βd) (Eq. 12 with β of Eq. 9, red) against Γ, the points the
+    fits stored (:func:`xi_points`: mean ± standard error over seeds), with the power law
+    fits and the paper's 1/Γ guide (its scale: δ/(βd) = 1/(κβ) at the Fig. 13 Γ, with the
+    paper's κ and Eq. 9's β)."""
     fig, axes = _figure(height=2.6)
     ax = axes[0, 0]
     ax.set_xlabel(r"$\Gamma$")
     ax.set_ylabel(r"$\xi/d$, $\delta/\beta d$")
-    vib = [i for i in _idx(sweep, "vibration") if float(sweep["gamma"].values[i]) > 0]
-    f9 = _one(fits, "eq9", temperature="total")
-    beta = f9.value("beta") if f9 is not None and f9.converged else math.nan
-    ns = sorted({int(sweep["n_paper"].values[i]) for i in vib})
-    gs, vals = [], []
-    for i in vib:
-        name = str(sweep["scene"].values[i])
-        g = float(sweep["gamma"].values[i])
-        k = ns.index(int(sweep["n_paper"].values[i]))
-        f7, f12 = _one(fits, "eq7", scene=name), _one(fits, "eq12", scene=name)
-        if f7 is not None and f7.converged:
-            ax.errorbar(g, f7.value("xi_over_d"), yerr=f7.std("xi_over_d"), ms=3.5,
-                        **_point_style(_steady(sweep, i), "tab:blue", MARKERS[k]))
-            gs.append(g)
-            vals.append(f7.value("xi_over_d"))
-        if f12 is not None and f12.converged and math.isfinite(beta):
-            ax.errorbar(g * 1.02, f12.value("delta_over_d") / beta,
-                        yerr=f12.std("delta_over_d") / beta, ms=3.5,
-                        **_point_style(_steady(sweep, i), "tab:red", MARKERS[k]))
-    for k, n in enumerate(ns):
-        ax.plot([], [], **_point_style(True, "0.3", MARKERS[k]), label=f"N={n}")
-    if vals:
-        ax.plot([], [], **_point_style(True, "tab:blue"), label=r"$\xi/d$ (Eq. 7)")
-        if math.isfinite(beta):
+    pts = xi_points(fits)
+    xi = _xi_means(pts, "xi_over_d") if pts else []
+    de = _xi_means(pts, "delta_over_beta_d") if pts else []
+    ns = sorted({p[1] for p in xi + de})
+    for rows, col, dx in ((xi, "tab:blue", 1.0), (de, "tab:red", 1.02)):
+        for g, n, y, bar, st in rows:
+            ax.errorbar(g * dx, y, yerr=bar if math.isfinite(bar) else None, ms=3.5,
+                        **_point_style(st, col, MARKERS[ns.index(n)]))
+    if len(ns) > 1 or (ns and ns[0] > 0):
+        for k, n in enumerate(ns):
+            ax.plot([], [], **_point_style(True, "0.3", MARKERS[k]), label=f"N={n}")
+    if xi or de:
+        if xi:
+            ax.plot([], [], **_point_style(True, "tab:blue"), label=r"$\xi/d$ (Eq. 7)")
+        if de:
             ax.plot([], [], **_point_style(True, "tab:red"), label=r"$\delta/\beta d$ (Eq. 12)")
-        if not all(_steady(sweep, i) for i in vib):
+        if not all(p[4] for p in xi + de):
             ax.plot([], [], **_point_style(False, "0.3"), label="not steady")
+        seeds = len(set(pts["seed"].tolist())) if "seed" in pts else 1
+        if seeds > 1:
+            ax.plot([], [], "|", color="0.3", label=f"bars: ± s.e. over {seeds} seeds")
         _log(ax)
+        gs = [p[0] for p in xi + de]
         g = np.geomspace(min(gs) * 0.8, max(gs) * 1.2, 20)
-        a0 = float(np.exp(np.mean(np.log(np.array(vals) * np.array(gs)))))
-        ax.plot(g, a0 / g, "--", color="k", lw=0.7, label=r"$\propto 1/\Gamma$ (guide)")
+        kappa = _paper_value("kappa", theta=20.0, N=paper.FIG13_N, gamma=paper.FIG13_GAMMA)
+        if kappa is not None:
+            a0 = paper.FIG13_GAMMA / (kappa * paper.EQ9_BETA)
+            ax.plot(g, a0 / g, "--", color="k", lw=0.7,
+                    label=rf"paper: $\propto 1/\Gamma$, $1/(\kappa\beta)$ at "
+                          rf"$\Gamma$ = {paper.FIG13_GAMMA:g} (κ = {kappa:g}, β = "
+                          rf"{_fraction(paper.EQ9_BETA)})")
         for key, col in (("xi_power", "tab:blue"), ("delta_power", "tab:red")):
             fp = _one(fits, key, **({"temperature": "total"} if key == "delta_power" else {}))
             if fp is not None and fp.converged:
@@ -886,11 +1313,15 @@ def fig10(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
             else:
                 _failed_note(ax, "ξ/d power law" if key == "xi_power" else "δ/(βd) power law",
                              fp, y=0.12 if key == "xi_power" else 0.06)
-        _legend(ax, loc="upper right")
+        f9 = _one(fits, "eq9", temperature="total")
+        if not de and (f9 is None or not f9.converged):
+            _failed_note(ax, "Eq. 9 β (for δ/βd)", f9, y=0.2)
+        # under the axes: inside it covered the points
+        _legend(ax, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2)
     else:
-        _nodata(ax, NO_DATA + "\n(no converged Eq. 7 fit)" if vib else NO_DATA)
-    if not math.isfinite(beta):
-        _failed_note(ax, "Eq. 9 β (for δ/βd)", f9, y=0.2)
+        vib = [s for s in _idx(ensemble(sweep), "vibration")
+               if _num(ensemble(sweep), s, "gamma") > 0]
+        _nodata(ax, NO_DATA + ("\n(no ξ/d point stored with the fits)" if vib else ""))
     return _save(fig, outdir, "fig10", formats)
 
 
@@ -898,35 +1329,41 @@ def fig10(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
 def fig11(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
     """γ̇√(d/g) against T/(gd) on the bulk bins of the vibrated scenes, with the Eq. 9 fits
     for the total T (markers) and the incoherent T (+), and the paper's 1.33 (T/gd)^{2/3}."""
+    sweep = ensemble(sweep)
     fig, axes = _figure(height=2.8)
     ax = axes[0, 0]
     ax.set_xlabel(r"$T/gd$")
     ax.set_ylabel(r"$\dot\gamma\sqrt{d/g}$")
-    vib = [i for i in _idx(sweep, "vibration") if float(sweep["gamma"].values[i]) > 0]
+    vib = [s for s in _idx(sweep, "vibration") if _num(sweep, s, "gamma") > 0]
     xs = []
     if vib:
+        styles, entries = _styles(sweep, vib)
         d = _d(sweep)
         ts, gs = temperature_scale(d), shear_rate_scale(d)
         z = sweep["z_over_d"].values
-        for k, i in enumerate(vib):
-            h = float(sweep["h_over_d"].values[i])
-            s = sweep["shear_rate"].values[i] / gs
+        inc = False
+        for s in vib:
+            h = _num(sweep, s, "h_over_d")
+            sr = _arr(sweep, s, "shear_rate") / gs
             # the bulk bins Eq. 9 is fitted on
             bed, top = laws.law("eq9").z_margins_d
             band = (z >= bed) & (z <= h - top)
-            st = _style(sweep, i, k)
-            T = sweep["T"].values[i] / ts
-            keep = band & np.isfinite(T) & np.isfinite(s) & (T > 0) & (s > 0)
-            ax.plot(T[keep], s[keep], linestyle="none", marker=st["marker"], ms=2.5,
-                    color=st["color"], markerfacecolor=st["markerfacecolor"],
-                    label=_label(sweep, i, ("N", "gamma")))
+            st = styles[s]
+            T = _arr(sweep, s, "T") / ts
+            keep = band & np.isfinite(T) & np.isfinite(sr) & (T > 0) & (sr > 0)
+            ax.plot(T[keep], sr[keep], linestyle="none", marker=st["marker"], ms=2.5,
+                    color=st["color"], markerfacecolor=st["markerfacecolor"])
             xs += list(T[keep])
             if "T_incoherent" in sweep:
-                Ti = sweep["T_incoherent"].values[i] / ts
-                ki = band & np.isfinite(Ti) & np.isfinite(s) & (Ti > 0) & (s > 0)
-                ax.plot(Ti[ki], s[ki], linestyle="none", marker="+", ms=2.5,
+                Ti = _arr(sweep, s, "T_incoherent") / ts
+                ki = band & np.isfinite(Ti) & np.isfinite(sr) & (Ti > 0) & (sr > 0)
+                ax.plot(Ti[ki], sr[ki], linestyle="none", marker="+", ms=2.5,
                         color=st["color"])
                 xs += list(Ti[ki])
+                inc = inc or bool(ki.any())
+        _proxies(ax, entries)
+        if inc:
+            ax.plot([], [], "+", color="0.3", label="+: incoherent T (same colours)")
     if xs:
         _log(ax)
         x = np.geomspace(min(xs), max(xs), 30)
@@ -948,49 +1385,63 @@ def fig11(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
 
 
 # ------------------------------------------------------------------------------ Fig. 12
+def _eq10_curve(ax, f10: FitResult, h: float, ls: str, color: Any) -> None:
+    lo, hi = f10.extra.get("z_window", [0, h])
+    zz = np.linspace(float(lo), float(hi), 50)
+    ax.plot(f10.value("T0_over_Tmax") * np.exp(-zz / f10.value("ell_over_d")), zz, ls,
+            color=color)
+
+
 def fig12(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
     """T/T_max against z/d for the vibrated scenes with the Eq. 10 fits: the total T
     (markers, lines) and the incoherent T (+, dotted)."""
+    sweep = ensemble(sweep)
     fig, axes = _figure(height=2.8)
     ax = axes[0, 0]
     ax.set_xlabel(r"$T/T_{max}$")
     ax.set_ylabel(r"$z/d$")
-    vib = [i for i in _idx(sweep, "vibration") if float(sweep["gamma"].values[i]) > 0]
-    drawn = False
+    vib = [s for s in _idx(sweep, "vibration") if _num(sweep, s, "gamma") > 0]
+    styles, entries = _styles(sweep, vib) if vib else ({}, [])
+    drawn, inc, inc_fit, tot_fit = False, False, False, False
     y = 0.97
-    for k, i in enumerate(vib):
-        z, T = _zprof(sweep, i, sweep["T"].values[i])
+    for s in vib:
+        z, T = _zprof(sweep, s, _arr(sweep, s, "T"))
         if not (T > 0).any():
             continue
         T = T / np.nanmax(T)
-        st = _style(sweep, i, k)
+        st = styles[s]
+        h = _num(sweep, s, "h_over_d")
         ax.plot(T, z, linestyle="none", marker=st["marker"], ms=2.5, color=st["color"],
-                markerfacecolor=st["markerfacecolor"], label=_label(sweep, i, ("N", "gamma")))
+                markerfacecolor=st["markerfacecolor"])
         drawn = True
         if "T_incoherent" in sweep:
-            zi, Ti = _zprof(sweep, i, sweep["T_incoherent"].values[i])
+            zi, Ti = _zprof(sweep, s, _arr(sweep, s, "T_incoherent"))
             if (Ti > 0).any():
                 ax.plot(Ti / np.nanmax(Ti), zi, linestyle="none", marker="+", ms=2.5,
                         color=st["color"])
-                fi = _one(fits, "eq10", scene=str(sweep["scene"].values[i]),
-                          temperature="incoherent")
+                inc = True
+                fi = _scene_fit(fits, "eq10", sweep, s, temperature="incoherent")
                 if fi is not None and fi.converged:
-                    lo, hi = fi.extra.get("z_window", [0, float(sweep["h_over_d"].values[i])])
-                    zz = np.linspace(float(lo), float(hi), 50)
-                    ax.plot(fi.value("T0_over_Tmax") * np.exp(-zz / fi.value("ell_over_d")),
-                            zz, ":", color=st["color"])
-        f10 = _one(fits, "eq10", scene=str(sweep["scene"].values[i]), temperature="total")
+                    _eq10_curve(ax, fi, h, ":", st["color"])
+                    inc_fit = True
+        f10 = _scene_fit(fits, "eq10", sweep, s, temperature="total")
         if f10 is not None and f10.converged:
-            lo, hi = f10.extra.get("z_window", [0, float(sweep["h_over_d"].values[i])])
-            zz = np.linspace(float(lo), float(hi), 50)
-            ax.plot(f10.value("T0_over_Tmax") * np.exp(-zz / f10.value("ell_over_d")), zz,
-                    st["linestyle"], color=st["color"])
+            _eq10_curve(ax, f10, h, st["linestyle"], st["color"])
+            tot_fit = True
         else:
-            _failed_note(ax, f"Eq. 10 ({_label(sweep, i, ('N', 'gamma'))})", f10, y=y,
+            _failed_note(ax, f"Eq. 10 ({_label(sweep, s, ('N', 'gamma'))})", f10, y=y,
                          x=0.98, ha="right")
             y -= 0.06
     if drawn:
         _log(ax, y=False)
+        _proxies(ax, entries)
+        for ok, kw, text in (
+                (True, {"marker": "o", "linestyle": "none"}, "markers: total T"),
+                (inc, {"marker": "+", "linestyle": "none"}, "+: incoherent T"),
+                (tot_fit, {"linestyle": "-"}, "line: Eq. 10 fit, total T"),
+                (inc_fit, {"linestyle": ":"}, "dotted: Eq. 10 fit, incoherent T")):
+            if ok:
+                ax.plot([], [], color="0.3", label=text, **kw)
         _legend_below(ax, ncol=3)
     else:
         _nodata(ax)
@@ -1000,32 +1451,33 @@ def fig12(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
 # ------------------------------------------------------------------------------ Fig. 13
 def fig13(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
     """v_y/√(gd)(z) (a) at the phases of one period and (b) superposed, with the Eq. 12
-    envelope ±γ exp(−κ z/d), for N = 62500 and Γ = 2.13 (or the nearest vibrated scene)."""
+    envelope ±γ exp(−κ z/d) and the paper's, for N = 62500 and Γ = 2.13 (or the nearest
+    vibrated scene)."""
+    sweep = ensemble(sweep)
     fig, axes = _figure(1, 2, height=2.6, sharey=True)
     a, b = axes[0]
     for ax in (a, b):
         ax.set_xlabel(r"$v_y/\sqrt{gd}$")
     a.set_ylabel(r"$z/d$")
-    vib = [i for i in _idx(sweep, "vibration") if float(sweep["gamma"].values[i]) > 0]
-    vib = [i for i in vib if np.isfinite(sweep["vy_phase"].values[i]).any()]
+    vib = [s for s in _idx(sweep, "vibration") if _num(sweep, s, "gamma") > 0]
+    vib = [s for s in vib if np.isfinite(_arr(sweep, s, "vy_phase")).any()]
     if not vib:
         _nodata(a)
         _nodata(b)
         return _save(fig, outdir, "fig13", formats)
-    i = min(vib, key=lambda j: (abs(math.log(int(sweep["n_paper"].values[j]) / paper.FIG13_N)),
-                                abs(float(sweep["gamma"].values[j]) - paper.FIG13_GAMMA)))
+    s = min(vib, key=lambda j: (abs(math.log(int(_num(sweep, j, "n_paper")) / paper.FIG13_N)),
+                                abs(_num(sweep, j, "gamma") - paper.FIG13_GAMMA)))
     d = _d(sweep)
     vs = velocity_scale(d)
     z = sweep["z_over_d"].values
-    h = float(sweep["h_over_d"].values[i])
+    h = _num(sweep, s, "h_over_d")
     keep = (z > 0) & (z <= h)
-    vyp = sweep["vy_phase"].isel(scene=i)
-    st = _steady(sweep, i)
+    vyp = sweep["vy_phase"].sel(scene=s)
+    st = _steady(sweep, s)
     ls = "-" if st else "--"
-    phases = sweep["phase"].values
     omega_T = 2 * math.pi
-    for k, ph in enumerate(phases):
-        v = vyp.values[k] / vs
+    for k, ph in enumerate(sweep["phase"].values):
+        v = np.asarray(vyp.sel(phase=ph).values, float) / vs
         if not np.isfinite(v[keep]).any():
             continue
         frac = ph / omega_T
@@ -1034,21 +1486,36 @@ def fig13(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
         b.plot(v[keep], z[keep], linestyle="none", marker="o", ms=2, color="0.4",
                markerfacecolor="0.4" if st else "none")
     a.axvline(0, color="0.6", lw=0.5)
-    f12 = _one(fits, "eq12", scene=str(sweep["scene"].values[i]))
+    b.plot([], [], linestyle="none", marker="o", ms=2, color="0.4", label="v_y at every phase")
+    zz = np.linspace(0, h, 100)
+    f12 = _scene_fit(fits, "eq12", sweep, s)
     if f12 is not None and f12.converged:
-        zz = np.linspace(0, h, 100)
         env = f12.value("gamma_vy") * np.exp(-f12.value("kappa") * zz)
-        b.plot(env, zz, "-", color="k", lw=0.9, label=laws.law("eq12").legend(f12))
+        b.plot(env, zz, "-", color="k", lw=0.9, label="Eq. 12 fit: " + laws.law("eq12").legend(f12))
         b.plot(-env, zz, "-", color="k", lw=0.9)
     else:
         _failed_note(b, "Eq. 12", f12, y=0.97)
-    title = _label(sweep, i, ("theta", "N", "gamma"))
+    # the paper's envelope (it states γ and κ, not δ/d = 1/κ)
+    pv = {k: _paper_value(k, theta=20.0, N=paper.FIG13_N, gamma=paper.FIG13_GAMMA)
+          for k in ("gamma_vy", "kappa")}
+    if all(v is not None for v in pv.values()):
+        p12 = FitResult("paper eq12", pv, {k: math.nan for k in pv}, True)
+        env = p12.value("gamma_vy") * np.exp(-p12.value("kappa") * zz)
+        pale = {"color": "firebrick", **PAPER_LINE}
+        b.plot(env, zz, "-", label="paper: " + laws.law("eq12").legend(p12) + " (Γ = "
+               f"{paper.FIG13_GAMMA:g}, N = {paper.FIG13_N})", **pale)
+        b.plot(-env, zz, "-", **pale)
+    title = _label(sweep, s, ("theta", "N", "gamma"))
     fig.suptitle(title, fontsize=7, y=1.0)
     for ax, t in zip((a, b), "ab"):
         _panel_tag(ax, t)
-        # under the panel: the profiles reach the top corners
-        _legend(ax, loc="upper center", bbox_to_anchor=(0.5, -0.3), ncol=2)
     fig.tight_layout(pad=0.4)
+    # under the figure, (a)'s phases then (b)'s curves: the profiles reach the top corners,
+    # and a legend under each panel ran into the other's
+    ha, la = a.get_legend_handles_labels()
+    hb, lb = b.get_legend_handles_labels()
+    fig.legend(ha + hb, la + lb, loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=2,
+               fontsize=5.5, handlelength=1.6, frameon=False)
     return _save(fig, outdir, "fig13", formats)
 
 
@@ -1076,7 +1543,7 @@ def law_figure(key: str, sweep, hstop, fits, outdir, formats=FORMATS) -> list[Pa
     y = 0.97
     x = np.linspace(*law.x_range, 100)
     for k in range(got.sizes["fit"]):
-        f, cond = fit_at(got, k), str(got["condition"].values[k])
+        f, cond = fit_at(got, k), str(got["condition"].isel(fit=k).values)
         if f.converged and law.model is not None:
             ax.plot(x, law.model(x, **f.params), "-", color=f"C{k % 10}",
                     label=f"{law.legend(f)} [{cond}]")
@@ -1095,17 +1562,112 @@ def figures_of_laws() -> dict[str, str]:
             if (lw.figure or lw.key) not in FIGURES}
 
 
+#: what each of the paper's figures needs from a study's grid (:func:`figures_fed_by`)
+NEEDS: dict[str, str] = {
+    "fig03": "h_stop chains",
+    "fig04": "gravity-driven scenes",
+    "fig05": "gravity-driven scenes at d/λ = 1/3",
+    "fig06": "h_stop chains at two Γ or more at one angle (d/λ = 1/3)",
+    "fig07": "gravity-driven scenes and h_stop chains at Γ = 0",
+    "fig08": "vibration-driven scenes",
+    "fig09": "vibration-driven scenes",
+    "fig10": "vibrated scenes (Γ > 0) of the vibration-driven regime",
+    "fig11": "vibrated scenes (Γ > 0) of the vibration-driven regime",
+    "fig12": "vibrated scenes (Γ > 0) of the vibration-driven regime",
+    "fig13": "vibrated scenes (Γ > 0) of the vibration-driven regime",
+}
+
+
+def _fed(sweep: xr.Dataset | None, hstop: xr.Dataset | None) -> dict[str, bool]:
+    """Whether the grid of ``sweep`` (its scenes' coordinates) and ``hstop`` (its cases')
+    feeds each paper figure (:data:`NEEDS`); data values are not looked at."""
+    grav_all = _idx(sweep, "gravity")
+    grav = _idx(sweep, "gravity", lambda_over_d=paper.LAMBDA_OVER_D)
+    vib = _idx(sweep, "vibration")
+    vibg = [s for s in vib if _num(sweep, s, "gamma") > 0]
+    cases = _has_cases(hstop)
+    th = hstop["theta"].values.astype(float) if cases else np.array([])
+    g = hstop["gamma"].values.astype(float) if cases else np.array([])
+    lam = hstop["lambda_over_d"].values.astype(float) if cases else np.array([])
+    at3 = np.isclose(lam, paper.LAMBDA_OVER_D)
+    two_gammas = any(len({round(x, 9) for x in g[at3 & np.isclose(th, t)]}) >= 2
+                     for t in set(th[at3].tolist()))
+    return {"fig03": cases, "fig04": bool(grav_all), "fig05": bool(grav),
+            "fig06": two_gammas, "fig07": bool(grav_all) and bool(np.isclose(g, 0.0).any()),
+            "fig08": bool(vib), "fig09": bool(vib), "fig10": bool(vibg), "fig11": bool(vibg),
+            "fig12": bool(vibg), "fig13": bool(vibg)}
+
+
+def figures_fed_by(sweep: xr.Dataset | None, hstop: xr.Dataset | None,
+                   fits: Fits | Pairs | None = None) -> list[str]:
+    """The figures a study's grid feeds: the paper's figures for which ``sweep`` and
+    ``hstop`` hold the scenes and chains one of their panels needs (:data:`NEEDS`, decided
+    on the coordinates alone, so the planned grid of :func:`grid_datasets` will do), then
+    the registered laws' own figures (:func:`figures_of_laws`; with ``fits``: only those
+    whose law has a fit). In :data:`FIGURES`' order."""
+    fed = _fed(sweep, hstop)
+    out = [name for name in FIGURES if fed[name]]
+    extra = figures_of_laws()
+    ds = None if fits is None else _as_dataset(fits)
+    for name, key in extra.items():
+        if ds is None or select_fits(ds, key).sizes["fit"]:
+            out.append(name)
+    return out
+
+
+def grid_datasets(points: Sequence[Any], cases: Sequence[Any] = ()
+                  ) -> tuple[xr.Dataset | None, xr.Dataset | None]:
+    """The planned grid as the (data-less) datasets :func:`figures_fed_by` reads: ``points``
+    (:class:`granflow.model.sweep.ScenePoint`-like: ``name``, ``regime``, ``theta``,
+    ``n_paper``, ``gamma``, ``lambda_over_d``) as a sweep of scenes with those coordinates,
+    ``cases`` (:class:`granflow.model.sweep.HStopCase`-like: ``theta``, ``gamma``,
+    ``lambda_over_d``) as an h_stop dataset; None for an empty list."""
+    points, cases = list(points), list(cases)
+    sweep = hstop = None
+    if points:
+        names = [str(getattr(p, "name", f"scene{k}")) for k, p in enumerate(points)]
+        sweep = xr.Dataset(
+            {"steady": ("scene", np.ones(len(points), int))},
+            coords={"scene": names,
+                    "regime": ("scene", [str(p.regime) for p in points]),
+                    **{k: ("scene", [float(getattr(p, k)) for p in points])
+                       for k in ("theta", "n_paper", "gamma", "lambda_over_d")}})
+    if cases:
+        hstop = xr.Dataset(coords={k: ("case", [float(getattr(c, k)) for c in cases])
+                                   for k in ("theta", "gamma", "lambda_over_d")})
+    return sweep, hstop
+
+
+def not_fed_figure(name: str, outdir: str | os.PathLike,
+                   formats: Sequence[str] = FORMATS) -> list[Path]:
+    """Figure ``name`` as one statement: this study's grid does not feed it (it needs
+    :data:`NEEDS`)."""
+    fig, axes = _figure(height=1.2)
+    ax = axes[0, 0]
+    ax.set_axis_off()
+    ax.text(0.5, 0.5, "\n".join(textwrap.wrap(
+        f"{name}: {NOT_FED}; it needs {NEEDS[name]}.", 60)), transform=ax.transAxes,
+        ha="center", va="center", fontsize=7, color="0.3")
+    return _save(fig, outdir, name, formats)
+
+
 def make_all(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Fits | Pairs | None,
              outdir: str | os.PathLike, names: Sequence[str] | None = None,
              formats: Sequence[str] = FORMATS) -> list[Path]:
     """Every figure (or those in ``names``) in ``formats``, the paper's and those of the
-    registered laws (:func:`figures_of_laws`); returns the written paths."""
+    registered laws (:func:`figures_of_laws`); returns the written paths. A paper figure
+    the grid does not feed (:func:`figures_fed_by`) is one statement that says so
+    (:func:`not_fed_figure`), not panels of "no data"."""
     fits = _as_dataset(fits)
+    sweep = ensemble(sweep)
     extra = figures_of_laws()
+    fed = _fed(sweep, hstop)
     paths: list[Path] = []
     for name in names or [*FIGURES, *extra]:
         with plt.rc_context(RC):
-            if name in FIGURES:
+            if name in FIGURES and not fed[name]:
+                paths += not_fed_figure(name, outdir, formats)
+            elif name in FIGURES:
                 paths += FIGURES[name][1](sweep, hstop, fits, outdir, formats)
             elif name in extra:
                 paths += law_figure(extra[name], sweep, hstop, fits, outdir, formats)
