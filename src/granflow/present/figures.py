@@ -41,6 +41,7 @@ from pathlib import Path
 from typing import Any, Callable, Sequence
 
 import matplotlib
+import matplotlib.lines
 from matplotlib.ticker import FuncFormatter, LogFormatterSciNotation
 
 matplotlib.use("Agg")
@@ -133,7 +134,7 @@ def ensemble(sweep: xr.Dataset | None) -> xr.Dataset | None:
             n = sub[num].count("scene")
             se = (sub[num].std("scene", ddof=1, skipna=True) / np.sqrt(n)).where(n >= 2)
         g = mean.merge(se.rename({v: f"{v}_stderr" for v in num}))
-        g = g.drop_vars([c for c in g.coords if c not in g.dims])
+        g = g.drop_vars([c for c in g.coords if g[c].ndim == 0])
         for v in sub.data_vars:
             if v not in num and "scene" in sub[v].dims:
                 g[v] = (first[v].dims, first[v].values, first[v].attrs)
@@ -519,6 +520,8 @@ def _one(fits: Fits, key: str, **match: Any) -> FitResult | None:
     """The first fit of law ``key`` matching ``match`` (coordinates or extras), or None.
     Where the fits carry realizations (``stderr`` of more than one seed), its ``std`` is
     the standard error over them (what its legend then prints)."""
+    if "law" not in fits:  # fits without fits (Fig. 10's points alone)
+        return None
     got = select_fits(fits, key, **match)
     if not got.sizes["fit"]:
         return None
@@ -722,7 +725,9 @@ def fig03(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
         others = sorted({round(g, 6) for g in gam} - set(paper.FIG3_GAMMAS))
         groups = wanted if wanted else others[:2]
         hmax = float(np.nanmax(h))
+        starts = []
         for k, g in enumerate(groups):
+            starts.append(len(ax.get_legend_handles_labels()[0]))
             sel = np.isclose(gam, g) & np.isclose(lam, paper.LAMBDA_OVER_D)
             if not sel.any():
                 sel = np.isclose(gam, g)
@@ -759,8 +764,16 @@ def fig03(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
         if not ins.lines:
             _nodata(ins, "θ1 unavailable:\nEq. 1 fit failed")
         ax.set_ylim(bottom=0)
-        # one column per Gamma (points, bounds, Eq. 1, paper): the legend as wide as the axes
-        _legend(ax, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=len(groups))
+        # one column per Gamma (points, bounds, Eq. 1, paper), padded to the same length so
+        # that a column is one Gamma: the legend as wide as the axes
+        hs, ls = ax.get_legend_handles_labels()
+        cols = [list(zip(hs, ls))[i0:i1] for i0, i1 in zip(starts, [*starts[1:], len(hs)])]
+        blank = (matplotlib.lines.Line2D([], [], linestyle="none", marker="none"), "")
+        rows = max((len(c) for c in cols), default=0)
+        cells = [cell for c in cols for cell in c + [blank] * (rows - len(c))]
+        if cells:
+            ax.legend(*zip(*cells), fontsize=5.5, handlelength=1.6, loc="upper center",
+                      bbox_to_anchor=(0.5, -0.2), ncol=len(groups))
         if ax.get_legend() is not None:
             for t in ax.get_legend().get_texts():
                 if "fit failed" in t.get_text():
@@ -1250,7 +1263,8 @@ def _xi_means(pts: dict[str, np.ndarray], key: str) -> list[tuple[float, int, fl
     """(Γ, N, mean, bar, steady) per (Γ, N) of the stored points ``key``: the mean over the
     seeds and its standard error; with one seed the fit's own std where stored (else none)."""
     g = pts["gamma"].astype(float)
-    n = pts["n_paper"].astype(float) if "n_paper" in pts else np.zeros(g.shape)
+    n = np.nan_to_num(pts["n_paper"].astype(float), nan=0.0) if "n_paper" in pts else \
+        np.zeros(g.shape)
     y = pts[key].astype(float)
     std = pts[f"{key}_std"].astype(float) if f"{key}_std" in pts else np.full(g.shape, np.nan)
     st = pts["steady"].astype(bool) if "steady" in pts else np.ones(g.shape, bool)
@@ -1718,6 +1732,10 @@ def ablation_figure(rows: Sequence[dict[str, Any]], path: str | os.PathLike) -> 
     return _save(fig, Path(path).parent, Path(path).stem, formats=("png",))[0]
 
 
+_GC_DEM = _paper_value("Gamma_c", **{"theta/theta_c": paper.THETA_C_RATIO})
+_GC_EXP = _paper_value("Gamma_c", **{"theta/theta_c": paper.THETA_C_RATIO, "experiment": True})
+_G3 = " and ".join(f"{g:g}" for g in paper.FIG3_GAMMAS)
+
 #: each figure's caption: what the paper's figure shows, and what this run's figure shows
 #: (the report's captions, workflow/report/figure.rst, are made from it: caption_rst)
 CAPTIONS: dict[str, tuple[str, str]] = {
@@ -1726,49 +1744,57 @@ CAPTIONS: dict[str, tuple[str, str]] = {
               "H/d ~ 25 (N = 62500).",
               "The last kept atom snapshot of one scene of this run on the preset's base "
               "(granflow fig02 SCENE): (a) filled box, (b) the bed alone, (c) seen from below."),
-    "fig03": ("h_stop/d against tan(theta) at Gamma = 0 and 0.21 with the Eq. 1 fits (dashed); "
+    "fig03": (f"h_stop/d against tan(theta) at Gamma = {_G3} with the Eq. 1 fits (dashed); "
               "inset h_stop/d against theta/theta_1 with the experiments of Gaudel et al. "
               "(2016).",
               "The h_stop chains of this run (open markers: bounds, the bisection did not "
-              "close) and their Eq. 1 fits; the experimental points are not available."),
-    "fig04": ("Gravity regime, N = 112500: sigma_zz/sigma_xx and sigma_xz/sigma_zz against "
-              "z/d for several theta; phi(z) at 28 deg for several N; phi against theta with "
-              "the Eq. 2 fit.",
+              "close; bars: standard error over seeds) and their Eq. 1 fits, with the paper's "
+              "Eq. 1 (pale); the experimental points are not available."),
+    "fig04": (f"Gravity regime, N = {paper.FIG4_N}: sigma_zz/sigma_xx and sigma_xz/sigma_zz "
+              "against z/d for several theta; phi(z) at 28 deg for several N; phi against theta "
+              "with the Eq. 2 fit.",
               "The same profiles of this run's steady gravity scenes (N on the preset's base, "
-              "the paper's N in the labels) and its Eq. 2 fit."),
+              "the paper's N in the labels), its Eq. 2 fit and the paper's (pale); bulk phi "
+              "bars: s.d. of phi(z) over the bulk bins, or the standard error over seeds."),
     "fig05": ("Gravity regime: velocity profiles with Bagnold fits (Eq. 4, a linear fit for "
               "N = 12500), sigma_xz profiles and the flow curves sigma against the shear rate.",
-              "This run's gravity scenes with their Eq. 4 fits; unsteady scenes drawn open "
-              "and labelled."),
-    "fig06": ("h_stop/d against Gamma/Gamma_c at theta/theta_c = 1.05, DEM (Gamma_c = 0.28) "
-              "and experiments (Gamma_c = 1.48).",
+              "This run's gravity scenes (colour: theta and N; marker: Gamma) with their Eq. 4 "
+              "fits; unsteady scenes drawn open; scenes that do not flow are named in (c), "
+              "not drawn."),
+    "fig06": ("h_stop/d against Gamma/Gamma_c at theta/theta_c = "
+              f"{paper.THETA_C_RATIO:g}, DEM (Gamma_c = {_GC_DEM:g}) "
+              f"and experiments (Gamma_c = {_GC_EXP:g}).",
               "This run's h_stop chains at the theta nearest 1.05 theta_c and the fitted "
-              "Gamma_c; no experimental points."),
+              "Gamma_c, with the paper's (pale); no experimental points."),
     "fig07": ("Froude number v_s/sqrt(gh) against h/h_stop^eff with the Eq. 6 fit; inset "
               "v/v_s.",
               "This run's steady flowing scenes against both h_stop^eff definitions, with "
-              "both beta_tilde fits."),
+              "both beta_tilde fits, and the paper's Eq. 6 (pale)."),
     "fig08": ("Vibration regime, theta = 20 deg: stress ratios and phi profiles for several "
               "N and Gamma; bulk phi against Gamma.",
-              "The same profiles of this run's vibrated scenes."),
+              "The same profiles of this run's vibrated scenes (colour: N; marker: Gamma); "
+              "bulk phi with bars, phi_max and the paper's <phi> (pale)."),
     "fig09": ("Vibration regime, theta = 20 deg: sigma_xz profiles, flow curves (guide "
               "sigma ~ shear rate^1/2) and velocity profiles with Eq. 7 exponential fits.",
               "This run's vibrated scenes with their Eq. 7 fits."),
     "fig10": ("xi/d (Eq. 7, blue) and delta/(beta d) (Eq. 12, red) against Gamma at 20 deg, "
               "with the 1/Gamma guide.",
-              "This run's fits of xi/d and delta/(beta d) with the fitted power laws and "
-              "the 1/Gamma guide."),
+              "The xi/d and delta/(beta d) points of this run's analysis (mean and standard "
+              "error over seeds), the fitted power laws and the paper's 1/Gamma guide, "
+              f"scaled by its kappa at Gamma = {paper.FIG13_GAMMA:g} and beta = "
+              f"{_fraction(paper.EQ9_BETA)}."),
     "fig11": ("Local shear rate sqrt(d/g) against T/(gd) at 20 deg; the power law "
-              "1.33 (T/gd)^(2/3) (Eq. 9).",
+              f"{paper.EQ9_ALPHA:g} (T/gd)^({_fraction(paper.EQ9_BETA)}) (Eq. 9).",
               "This run's bulk bins with the Eq. 9 fits on both temperatures (total and "
               "about the phase-resolved mean)."),
     "fig12": ("T/T_max against z/d at 20 deg for several N and Gamma with the Eq. 10 fits.",
               "This run's vibrated scenes with their Eq. 10 fits (a scene not steady is not "
               "fitted)."),
-    "fig13": ("v_y/sqrt(gd) against z/d at 20 deg, N = 62500, Gamma = 2.13: (a) at four "
+    "fig13": (f"v_y/sqrt(gd) against z/d at 20 deg, N = {paper.FIG13_N}, Gamma = "
+              f"{paper.FIG13_GAMMA:g}: (a) at four "
               "times of one period, (b) superposed, with the exponential envelope of Eq. 12.",
               "The phase-resolved v_y of this run's scene nearest to that one, with its "
-              "Eq. 12 envelope."),
+              "Eq. 12 envelope and the paper's (pale)."),
 }
 
 
