@@ -1694,7 +1694,9 @@ def make_all(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Fits | Pa
 # ---------------------------------------------------------------------------------- ablation
 def ablation_figure(rows: Sequence[dict[str, Any]], path: str | os.PathLike) -> Path:
     """One panel per law of the ablation table: each variant's value with its standard
-    error, the paper's value as a dashed line; a failed fit is marked, never drawn as a bar.
+    error (over realizations, column ``stderr_realizations``, where there are several; else
+    the fit's own ``std``), the paper's value as a dashed line; a failed fit is marked,
+    never drawn as a bar.
 
     ``rows`` are those of :func:`granflow.studies.ablation.variant_rows` (fits.csv rows with a
     ``variant`` column); ``path`` is the PNG written.
@@ -1722,8 +1724,10 @@ def ablation_figure(rows: Sequence[dict[str, Any]], path: str | os.PathLike) -> 
                 ax.text(k, 0.0, "failed" if r is not None else "n/a", rotation=90, fontsize=5,
                         ha="center", va="bottom", transform=ax.get_xaxis_transform())
                 continue
-            ax.errorbar([k], [float(r["value"])], yerr=[float(r["std"] or 0.0)], fmt="o",
-                        ms=3, color=f"C{k}", capsize=2)
+            # the spread over realizations where fits.csv has one, else the fit's own error
+            err = r.get("stderr_realizations") or r.get("std") or 0.0
+            ax.errorbar([k], [float(r["value"])], yerr=[float(err)], fmt="o", ms=3,
+                        color=f"C{k}", capsize=2)
         paper = next((float(r["paper_value"]) for r in group if r["paper_value"] != ""), None)
         if paper is not None:
             ax.axhline(paper, ls="--", lw=0.8, color="k", label="paper")
