@@ -323,7 +323,7 @@ def _failed_note(ax: plt.Axes, label: str, fit: FitResult | None, y: float = 0.9
         ax.text(x, y, f"{label}: not fitted (not steady)", transform=ax.transAxes, ha=ha,
                 va="top", fontsize=5, color="0.4")
         return 1
-    if len(why) > 48:
+    if len(why) > 48 and not wrap_at:  # a wrapped note keeps the whole reason
         why = why[:45] + "..."
     text = f"{label}: fit failed ({why})"
     if wrap_at:
