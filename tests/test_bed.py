@@ -51,3 +51,77 @@ def test_loose_lattice_no_overlap_and_above_bed():
     assert dist.min() > d
     assert pack.z.min() - d / 2 > 3 * d  # above the bed top (lambda = 3d)
     assert math.isclose(pack.top, 3.1 * d + math.ceil(500 / 36) * 8 * d / 6, rel_tol=0.2)
+
+
+# ---- bed.coverage_reading: volume (the settled bed) ---------------------------------------
+
+from granflow.model.bed import (SETTLED_MAX_AREA, area_fraction, rough_bed,  # noqa: E402
+                                settled_bed)
+
+
+def test_volume_reading_is_three_halves_the_area_fraction():
+    assert area_fraction(0.45, "area") == 0.45
+    assert area_fraction(0.45, "volume") == pytest.approx(0.675)  # (pi/4) / (pi/6) = 3/2
+    with pytest.raises(BedError, match="bed.coverage_reading = 'mass'"):
+        area_fraction(0.45, "mass")
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+@pytest.mark.parametrize("lx, ly", [(20, 20), (20, 100)])
+def test_settled_bed_reaches_what_rsa_cannot(seed, lx, ly):
+    d = 0.006
+    bed = rough_bed(lx * d, ly * d, 3 * d, 0.45, seed=seed, reading="volume")
+    assert abs(bed.coverage - 0.675) <= 0.01  # the nearest whole count of discs
+    assert bed.coverage > 0.547  # above RSA's jamming limit
+    assert bed.min_periodic_distance() >= 3 * d  # no overlap, periodic images included
+    assert np.allclose(bed.z, 1.5 * d)
+    assert ((bed.x >= 0) & (bed.x < lx * d) & (bed.y >= 0) & (bed.y < ly * d)).all()
+
+
+def test_settled_bed_same_seed_same_bytes_other_seed_other_bed():
+    d = 0.006
+    a = settled_bed(20 * d, 20 * d, 3 * d, 0.675, seed=1)
+    b = settled_bed(20 * d, 20 * d, 3 * d, 0.675, seed=1)
+    c = settled_bed(20 * d, 20 * d, 3 * d, 0.675, seed=2)
+    assert a.x.tobytes() == b.x.tobytes() and a.y.tobytes() == b.y.tobytes()
+    assert a.n == c.n and not np.allclose(np.sort(a.x), np.sort(c.x))
+
+
+def test_settled_bed_refuses_an_area_it_cannot_settle():
+    d = 0.006
+    with pytest.raises(BedError, match="settled bed allows"):
+        settled_bed(20 * d, 20 * d, 3 * d, SETTLED_MAX_AREA + 0.05, seed=1)
+
+
+def test_area_reading_is_the_rsa_bed_unchanged():
+    d = 0.006
+    a = rough_bed(20 * d, 20 * d, 3 * d, 0.45, seed=4)
+    b = random_sequential_adsorption(20 * d, 20 * d, 3 * d, 0.45, seed=4)
+    assert a.x.tobytes() == b.x.tobytes() and a.y.tobytes() == b.y.tobytes()
+
+
+def test_scene_data_file_per_reading_and_seed():
+    """The scene's data file: same seed same bytes; the volume reading another, denser bed;
+    the default reading leaves the scene's identity (its params) as before the key."""
+    from granflow.engine import liggghts_input
+    from granflow.model.material import Material
+    from granflow.model.scene import Bed, Box, Scene, Timing, Vibration
+
+    def text(seed, reading):
+        scene = Scene(material=Material(), box=Box(10, 10),
+                      bed=Bed(coverage=0.45, coverage_reading=reading), theta_deg=24.0,
+                      n_particles=200, vibration=Vibration(), timing=Timing(dt=1e-4),
+                      seed=seed)
+        return liggghts_input.data_file_text(scene, liggghts_input.initial_state(scene)), scene
+
+    same, scene = text(1, "volume")
+    assert same == text(1, "volume")[0]
+    assert same != text(2, "volume")[0]
+    area, default_scene = text(1, "area")
+    assert area != same
+    assert "coverage_reading" not in default_scene.to_dict()["bed"]
+    assert scene.to_dict()["bed"]["coverage_reading"] == "volume"
+    assert Scene.from_dict(scene.to_dict()) == scene
+    assert Scene.from_dict(default_scene.to_dict()) == default_scene
+    n_bed = lambda t: int(t.split("rough bed (")[1].split()[0])  # noqa: E731
+    assert n_bed(same) > n_bed(area)

@@ -25,7 +25,7 @@ import numpy as np
 from granflow import __version__
 from granflow.engine import dump
 from granflow.model import floor
-from granflow.model.bed import InitialPack, RoughBed, loose_lattice, random_sequential_adsorption
+from granflow.model.bed import InitialPack, RoughBed, loose_lattice, rough_bed
 from granflow.model.scene import G, Scene
 
 #: columns of the atom dump: the atom id and what the reducers read (one home: engine.dump)
@@ -49,8 +49,8 @@ class InitialState:
 
 def initial_state(scene: Scene) -> InitialState:
     """The rough bed and the loose pack of ``scene`` (deterministic in ``scene.seed``)."""
-    bed = random_sequential_adsorption(scene.lx, scene.ly, scene.bed_diameter,
-                                       scene.bed.coverage, seed=scene.seed)
+    bed = rough_bed(scene.lx, scene.ly, scene.bed_diameter, scene.bed.coverage,
+                    seed=scene.seed, reading=scene.bed.coverage_reading)
     pack = loose_lattice(scene.n_particles, scene.lx, scene.ly, scene.d,
                          z_start=scene.bed_top + 0.1 * scene.d, seed=scene.seed)
     return InitialState(bed=bed, pack=pack)

@@ -48,17 +48,22 @@ class Bed:
     """Rough bed of fixed spheres of diameter lambda resting on a flat wall at z = 0.
 
     ``lambda_over_d`` is a grid row's (the 3.0 here is not a config default: the paper's
-    d/lambda = 1/3 for a hand-built bed); ``coverage`` defaults to the schema's.
+    d/lambda = 1/3 for a hand-built bed); ``coverage`` and ``coverage_reading`` (``area``:
+    projected area fraction, RSA; ``volume``: volume fraction of the layer lambda thick,
+    settled; :mod:`granflow.model.bed`) default to the schema's.
     """
 
     lambda_over_d: float = 3.0
     coverage: float = default("bed", "coverage")
+    coverage_reading: str = default("bed", "coverage_reading")
 
     def __post_init__(self) -> None:
         require(self.lambda_over_d > 0, "bed.lambda_over_d", self.lambda_over_d,
                  "lambda/d > 0")
         require(0.0 < self.coverage <= 0.5, "bed.coverage", self.coverage,
                  "0 < coverage <= 0.5 (random sequential adsorption jams at 0.547)")
+        require(self.coverage_reading in ("area", "volume"), "bed.coverage_reading",
+                 self.coverage_reading, "'area' or 'volume'")
 
     @property
     def roughness(self) -> float:
@@ -263,7 +268,10 @@ class Scene:
 
     # ---- identity ---------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
+        data = dataclasses.asdict(self)
+        if data["bed"]["coverage_reading"] == "area":  # the default leaves the identity as
+            del data["bed"]["coverage_reading"]        # it was before the key existed
+        return data
 
     def to_json(self) -> str:
         return json.dumps(self.to_dict(), sort_keys=True, indent=1)

@@ -145,7 +145,8 @@ def scene(config: Mapping[str, Any], point: ScenePoint, mpi_ranks: int = 1) -> S
     return Scene(
         material=Material(**config["material"]),
         box=box(config, point.row),
-        bed=Bed(lambda_over_d=point.lambda_over_d, coverage=config["bed"]["coverage"]),
+        bed=Bed(lambda_over_d=point.lambda_over_d, coverage=config["bed"]["coverage"],
+                coverage_reading=config["bed"].get("coverage_reading", "area")),
         theta_deg=point.theta,
         n_particles=point.n,
         vibration=Vibration(gamma=point.gamma, frequency=config["vibration"]["frequency"],
