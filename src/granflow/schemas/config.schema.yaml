@@ -6,7 +6,7 @@ required: [fidelity, grid, box, timing, rows]
 properties:
   fidelity:
     description: preset of numerical knobs, config/presets/<fidelity>.yaml
-    enum: [smoke, quick, paper]
+    enum: [smoke, quick, paper, quick-base20x20, hstop-base20x100, quick-window3x, quick-dt-half, quick-average2x, quick-bed-volume]
   seed:
     description: random seed of the bed and the initial pack
     type: integer

@@ -1,0 +1,37 @@
+# quick-base20x20: a rung of the fidelity ladder (docs/ladder.md). The quick preset on a
+# 20d x 20d base, 4 times its area (N scaled by area, so h/d is the same), 4 times the bed
+# spheres; up to 4 MPI ranks per run (capped by --cores). Everything else as quick.
+box: {lx_over_d: 20, ly_over_d: 20}
+timing:
+  dt: 1.0e-4
+  settle_time: 0.5
+  tilt_time: 0.2
+  segment_time: 0.49
+  max_time: 5.0
+  average_time: 0.98
+  samples_per_period: 4
+  contact_samples_per_period: 1
+  launch_theta: 30.0   # gravity scenes and h_stop probes flow at 30 deg first, then tilt down
+  launch_time: 0.5
+profiles: {bin_width_over_d: 0.5}
+parallel: {beads_per_rank: 3000, max_ranks: 4}
+rows:
+  g24a: {}
+  g28a: {}
+  v20: {N: [62500], gamma: [2.13, 4.26, 6.40]}
+  v20ctl: {}
+hstop:
+  rows:
+    # 21 and 25 deg: Eq. 1 has three parameters; at 26 and 28 deg even the lowest probe
+    # (h ~ 1.6d) flows on the quick bed, so those two are upper bounds only
+    flowrule: {theta: [21, 22, 23, 24, 25, 26, 28], gamma: [0, 0.21]}
+    gammac: {theta: [22, 23], gamma: [0.021, 0.13]}
+  h_max_over_d: 20
+  h_min_over_d: 0.5   # above the layer that fills the bed gaps: the lowest probe is h ~ 1.4d
+  tolerance_over_d: 0.5
+  max_probes: 8
+  probe_time: 4.9     # a 20d pile launched at 30 deg still relaxes at 22 deg after 2.45 s
+  window: 0.49
+steady:
+  window: 0.49
+  drift_tolerance: 0.05   # 5 % between two 0.49 s windows: the paper states no number

@@ -1,0 +1,108 @@
+"""The fidelity ladder's figure: each law against the rung's measured cost.
+
+One panel per law that has a paper value and a value at one rung at least
+(:func:`granflow.studies.ladder.ladder_dataset`): x the rung's measured core-hours (log axis),
+y the mean over realizations with the standard error as error bar (the fit's own standard
+error where a rung has one realization), each realization a small grey point, the paper's
+value a line and its band (where the law registry gives one) a shaded range. Rungs are
+labelled by name beside their points.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import xarray as xr  # noqa: E402
+
+from granflow.core.atomic import replacing  # noqa: E402
+
+RC = {"font.size": 7, "axes.titlesize": 6.5, "axes.labelsize": 7, "xtick.labelsize": 6,
+      "ytick.labelsize": 6, "legend.fontsize": 6, "savefig.dpi": 200}
+
+
+def panel_laws(ds: xr.Dataset) -> list[int]:
+    """Indices of the laws drawn: a finite paper value and a finite value at some rung
+    whose cost was measured."""
+    cost = ds["core_hours"].values
+    out = []
+    for b in range(ds.sizes["law"]):
+        if not math.isfinite(float(ds["paper_value"].values[b])):
+            continue
+        vals = ds["value"].values[:, b]
+        if any(math.isfinite(v) and math.isfinite(c) and c > 0 for v, c in zip(vals, cost)):
+            out.append(b)
+    return out
+
+
+def ladder_figure(ds: xr.Dataset, out: str | Path, formats: Sequence[str] = ("png",),
+                  ncols: int = 3) -> list[Path]:
+    """Draw the ladder figure of ``ds`` to ``out`` (its suffix replaced per format).
+
+    A ladder with no drawable law (no measured rung yet) gives one panel that says so.
+    """
+    laws = panel_laws(ds)
+    n = max(1, len(laws))
+    ncols = min(ncols, n)
+    nrows = math.ceil(n / ncols)
+    with plt.rc_context(RC):
+        fig, axes = plt.subplots(nrows, ncols, figsize=(2.4 * ncols, 1.9 * nrows),
+                                 squeeze=False)
+        flat = axes.ravel()
+        if not laws:
+            flat[0].text(0.5, 0.5, "no rung measured yet", ha="center", va="center",
+                         transform=flat[0].transAxes)
+            flat[0].set_axis_off()
+        for ax, b in zip(flat, laws):
+            _panel(ax, ds, b)
+        for ax in flat[len(laws):] if laws else flat[1:]:
+            ax.set_axis_off()
+        fig.suptitle("granflow fidelity ladder: each law against the rung's measured cost",
+                     fontsize=7.5)
+        fig.tight_layout()
+        paths = []
+        for ext in formats:
+            p = Path(out).with_suffix(f".{ext}")
+            p.parent.mkdir(parents=True, exist_ok=True)
+            with replacing(p) as tmp:
+                fig.savefig(tmp, format=ext, bbox_inches="tight")
+            paths.append(p)
+        plt.close(fig)
+    return paths
+
+
+def _panel(ax: plt.Axes, ds: xr.Dataset, b: int) -> None:
+    cost = ds["core_hours"].values
+    paper = float(ds["paper_value"].values[b])
+    lo, hi = float(ds["band_low"].values[b]), float(ds["band_high"].values[b])
+    if math.isfinite(lo) and math.isfinite(hi):
+        ax.axhspan(lo, hi, color="C0", alpha=0.12, lw=0, label="paper's band")
+    ax.axhline(paper, color="C0", lw=0.8, label="paper")
+    for a, rung in enumerate(ds["rung"].values):
+        x, y = float(cost[a]), float(ds["value"].values[a, b])
+        if not (math.isfinite(x) and x > 0 and math.isfinite(y)):
+            continue
+        err = float(ds["stderr"].values[a, b])
+        if not math.isfinite(err):
+            err = float(ds["fit_stderr"].values[a, b])
+        per = ds["value_per_seed"].values[a, b]
+        per = per[np.isfinite(per)]
+        ax.plot(np.full(per.size, x), per, ".", color="0.6", ms=2.5, zorder=2)
+        ax.errorbar([x], [y], yerr=[err] if math.isfinite(err) else None, fmt="o", ms=3.5,
+                    color="C3", capsize=2, lw=0.8, zorder=3)
+        ax.annotate(str(rung), (x, y), xytext=(3, 3), textcoords="offset points",
+                    fontsize=5, color="0.25")
+    ax.set_xscale("log")
+    ax.set_xlabel("measured cost (core-hours)")
+    units = str(ds["units"].values[b])
+    ax.set_ylabel(str(ds["parameter"].values[b]) + (f" ({units})" if units not in ("", "1")
+                                                      else ""))
+    cond = str(ds["condition"].values[b])
+    ax.set_title(cond if len(cond) < 48 else cond[:45] + "...")
+    ax.legend(loc="best", fontsize=5)
