@@ -15,6 +15,7 @@ include: "workflow/rules/analysis.smk"
 include: "workflow/rules/hstop.smk"
 include: "workflow/rules/convergence.smk"
 include: "workflow/rules/ablation.smk"
+include: "workflow/rules/ladder.smk"
 include: "workflow/rules/snapshots.smk"
 include: "workflow/rules/report.smk"
 

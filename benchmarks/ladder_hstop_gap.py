@@ -4,7 +4,8 @@ The chain is the production one (granflow.run.hstop.run_chain on the probes of
 granflow.model.sweep), under the project's config/config.yaml with the preset ``--fidelity``,
 the bed seed ``--seed`` and any ``--set KEY=VALUE`` (as ``granflow estimate
 --config-override``), so two runs differ in the knobs given only. It writes the chain's steps
-and probes under OUT and prints the summary (h_stop/d and the bracket half-width).
+and probes under OUT and prints the summary (h_stop/d, the bracket half-width, the chain's wall time and the CPU
+time of its LIGGGHTS runs).
 
     nice -n 10 .venv/bin/python benchmarks/ladder_hstop_gap.py OUT --theta 24 --gamma 0 \\
         --seed 1 --set bed.coverage_reading=volume
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import resource
 import time
 from pathlib import Path
 
@@ -62,9 +64,11 @@ def main() -> None:
                             tolerance_over_d=cfg["hstop"]["tolerance_over_d"])
     summary["knobs"] = {"fidelity": args.fidelity, "seed": args.seed, "set": args.set}
     summary["wall_s"] = time.time() - start
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)  # the LIGGGHTS runs
+    summary["cpu_s"] = children.ru_utime + children.ru_stime
     atomic_write_text(out / "hstop.json", json.dumps(summary, indent=1))
     print(json.dumps({k: summary.get(k) for k in ("h_stop_over_d", "half_width_over_d",
-                                                   "status", "wall_s")}))
+                                                   "status", "wall_s", "cpu_s")}))
 
 
 if __name__ == "__main__":

@@ -72,18 +72,28 @@ def test_preset_changes_names_only_what_differs():
 def test_unknown_rung_is_refused_with_the_allowed_ones():
     with pytest.raises(ValueError, match="allowed: .*quick-base20x20"):
         ladder.rung("quick-base30")
+    assert [r.name for r in ladder.selected(["quick-dt-half", "quick"])] == ["quick",
+                                                                             "quick-dt-half"]
+
+
+def test_ladder_rungs_key_defaults_to_every_rung_and_refuses_others():
+    cfg = gconfig.load(CONFIG)
+    assert cfg["ladder"]["rungs"] == [r.name for r in ladder.RUNGS]
+    with pytest.raises(gconfig.ConfigError, match="ladder.rungs"):
+        gconfig.load(CONFIG, overrides={"ladder": {"rungs": ["quick-base30"]}})
 
 
 def test_study_command_runs_the_workflow_in_its_own_directory(tmp_path):
     r = ladder.rung("quick-dt-half")
-    cmd = ladder.study_command(r, 2, snakemake="snakemake", snakefile="Snakefile",
-                               configfile="/p/config/config.yaml",
+    cmd = ladder.study_command(r, 2, snakemake=["python", "-m", "snakemake"],
+                               snakefile="Snakefile", configfiles=["/p/config/config.yaml"],
                                workdir=ladder.study_dir(tmp_path, r.name, 2), cores=2)
     assert cmd[cmd.index("--directory") + 1] == str(tmp_path / "quick-dt-half" / "seed~2")
-    assert "fidelity=quick-dt-half" in cmd and "seed=2" in cmd
+    assert cmd[:3] == ["python", "-m", "snakemake"]
+    assert "fidelity=quick-dt-half" in cmd and ("seed=2" in cmd or "seeds=[2]" in cmd)
     assert cmd[cmd.index("--") + 1:] == ["results/tables/fits.csv", "results/fits/fits.nc"]
-    hs = ladder.study_command(ladder.rung("hstop-base20x100"), 1, snakemake="s",
-                              snakefile="S", configfile="c", workdir="w", cores=2)
+    hs = ladder.study_command(ladder.rung("hstop-base20x100"), 1, snakemake=["s"],
+                              snakefile="S", configfiles=["c"], workdir="w", cores=2)
     assert hs[hs.index("--") + 1:] == ["results/hstop/hstop.nc"]
 
 
@@ -241,3 +251,39 @@ def test_ladder_figure_draws_laws_with_a_paper_value(tmp_path):
     empty["core_hours"][:] = np.nan
     assert panel_laws(empty) == []
     assert ladder_figure(empty, tmp_path / "none.png")[0].exists()
+
+
+def test_snakemake_ladder_collects_the_studies_it_finds(root, tmp_path):
+    """`snakemake ladder` on finished (synthetic) studies of the quick rung: no study is
+    rerun, ladder.csv/nc and the figure are made, with the measured costs."""
+    import shutil
+    import subprocess
+    import sys
+
+    shutil.copytree(root / "config", tmp_path / "config")
+    truth = {1: 21.8, 2: 22.0, 3: 22.3}
+    for seed, value in truth.items():
+        study = tmp_path / "results" / "ladder" / "quick" / f"seed~{seed}"
+        study.mkdir(parents=True)
+        provenance.write_dataset(_fits_today({"theta1_deg": value}), study / "fits.nc")
+        (study / "cost.json").write_text(ladder.cost_json(
+            {"core_hours": 0.25 * seed, "job_hours": 0.5, "n_jobs": 3}))
+    cmd = [sys.executable, "-m", "snakemake", "-s", str(root / "Snakefile"), "-d",
+           str(tmp_path), "--cores", "1", "--config", "ladder={rungs: [quick]}", "--",
+           "ladder"]
+    dry = subprocess.run(cmd[:-2] + ["-n", "--", "ladder"], capture_output=True, text=True,
+                         timeout=600)
+    assert dry.returncode == 0, dry.stderr[-3000:]
+    assert "rule ladder_study" not in dry.stdout and "rule ladder_table" in dry.stdout
+    run = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr[-3000:]
+    out = tmp_path / "results" / "ladder"
+    rows = list(csv.DictReader((out / "ladder.csv").open()))
+    (row,) = [r for r in rows if r["parameter"] == "theta1_deg"]
+    assert float(row["value"]) == pytest.approx(np.mean(list(truth.values())), rel=1e-5)
+    assert float(row["core_hours"]) == pytest.approx(1.5) and row["n_realizations"] == "3"
+    assert float(row["priced_core_hours_upper"]) > 0
+    with xr.open_dataset(out / "ladder.nc") as ds:
+        assert ds["value_per_seed"].sel(rung="quick").values.ravel().tolist() == list(
+            truth.values())
+    assert (out / "ladder.png").stat().st_size > 10_000

@@ -249,6 +249,19 @@ properties:
             dt: {type: number, exclusiveMinimum: 0}
             coverage: {type: number, exclusiveMinimum: 0, maximum: 0.5}
             parts: {type: array, items: {type: string, enum: [vibration, flowrule, gravity]}, minItems: 1}
+  ladder:
+    description: the fidelity ladder (snakemake ladder), granflow.studies.ladder; each rung is a preset run as its own study
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      rungs:
+        description: "the rungs (presets) the ladder runs, each with its own seeds (granflow.studies.ladder.RUNGS); default every rung"
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: string, enum: [quick, quick-base20x20, hstop-base20x100, quick-window3x, quick-dt-half, quick-average2x, quick-bed-volume]}
+        default: [quick, quick-base20x20, hstop-base20x100, quick-window3x, quick-dt-half, quick-average2x, quick-bed-volume]
   rows:
     description: "which grid rows run: all, or a mapping row id -> subsets of N and gamma"
     oneOf:

@@ -129,14 +129,24 @@ def study_targets(r: Rung) -> list[str]:
     return ["results/tables/fits.csv", "results/fits/fits.nc"]
 
 
-def study_command(r: Rung, seed: int, *, snakemake: str, snakefile: str | Path,
-                  configfile: str | Path, workdir: str | Path, cores: int) -> list[str]:
+def study_command(r: Rung, seed: int, *, snakemake: Sequence[str], snakefile: str | Path,
+                  configfiles: Sequence[str | Path], workdir: str | Path,
+                  cores: int) -> list[str]:
     """The nested Snakemake run of one (rung, seed): the project's workflow with
-    ``fidelity`` and ``seed`` set, in its own working directory."""
-    return [str(snakemake), "--snakefile", str(snakefile), "--directory", str(workdir),
-            "--configfile", str(configfile), "--cores", str(int(cores)),
-            "--config", f"fidelity={r.name}", f"seed={int(seed)}",
-            "--", *study_targets(r)]
+    ``fidelity`` and the seed set (``seeds=[K]`` where the schema has the list, else
+    ``seed=K``), in its own working directory ``workdir``."""
+    has_list = "seeds" in gconfig.schema().get("properties", {})
+    seed_arg = f"seeds=[{int(seed)}]" if has_list else f"seed={int(seed)}"
+    return [*map(str, snakemake), "--snakefile", str(snakefile), "--directory", str(workdir),
+            "--configfile", *map(str, configfiles), "--cores", str(int(cores)),
+            "--config", f"fidelity={r.name}", seed_arg, "--", *study_targets(r)]
+
+
+def selected(names: Sequence[str]) -> list[Rung]:
+    """The rungs of ``ladder.rungs``, in :data:`RUNGS` order."""
+    for name in names:
+        rung(name)
+    return [r for r in RUNGS if r.name in names]
 
 
 def fit_hstop_only(hstop: xr.Dataset) -> xr.Dataset:
