@@ -213,7 +213,7 @@ def test_shipped_configs_pass_every_check(root, user, shipped):
     else:
         cfg = resolve_config({**user, "fidelity": shipped})
     points = sweep.points(cfg)
-    assert points, "a shipped config plans no scene"
+    assert points or sweep.hstop_cases(cfg), "a shipped config plans no scene and no chain"
     for point in points:
         sweep.scene(cfg, point)
 
