@@ -287,3 +287,27 @@ def test_snakemake_ladder_collects_the_studies_it_finds(root, tmp_path):
         assert ds["value_per_seed"].sel(rung="quick").values.ravel().tolist() == list(
             truth.values())
     assert (out / "ladder.png").stat().st_size > 10_000
+
+
+def test_hstop_rung_fits_eq1_from_its_chains_alone():
+    """An h_stop rung has no scene: Eq. 1 is fitted from its chains, known theta1, theta2, L
+    recovered; the laws that need scenes say they had none."""
+    from granflow.analysis.laws import flow_rule_hstop
+    from granflow.run.hstop import collect_hstop
+
+    t1, t2, L = 21.0, 33.0, 4.0
+    thetas = [22, 23, 24, 25, 26, 28]
+    h = [float(v) for v in flow_rule_hstop(np.array(thetas), t1, t2, L)]
+    summaries = [{"theta": t, "gamma": 0.0, "lambda_over_d": 3.0, "kind": "value",
+                  "h_stop_over_d": v, "half_width_over_d": 0.01, "n_probes": 7,
+                  "n_undecided": 0, "simulated_time": 10.0, "wall_seconds": 100.0}
+                 for t, v in zip(thetas, h)]
+    fits = ladder.fit_hstop_only(collect_hstop(summaries, d=0.006))
+    laws = ladder.read_fits(fits, seed=1)
+    key = next(k for k in laws if k.startswith("theta1_deg [gamma=0,"))
+    assert laws[key]["values"][1] == pytest.approx(t1, abs=0.05)
+    assert laws[key.replace("theta1_deg", "theta2_deg", 1)]["values"][1] == pytest.approx(
+        t2, abs=0.3)
+    assert laws[key.replace("theta1_deg", "L", 1)]["values"][1] == pytest.approx(L, rel=0.02)
+    no_scene = [law for law in laws.values() if law["parameter"] == "c3D"]
+    assert no_scene and all(math.isnan(v) for law in no_scene for v in law["values"].values())
