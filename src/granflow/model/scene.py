@@ -48,14 +48,15 @@ class Bed:
     """Rough bed of fixed spheres of diameter lambda resting on a flat wall at z = 0.
 
     ``lambda_over_d`` is a grid row's (the 3.0 here is not a config default: the paper's
-    d/lambda = 1/3 for a hand-built bed); ``coverage`` and ``coverage_reading`` (``area``:
-    projected area fraction, RSA; ``volume``: volume fraction of the layer lambda thick,
-    settled; :mod:`granflow.model.bed`) default to the schema's.
+    d/lambda = 1/3 for a hand-built bed); ``coverage`` defaults to the schema's and
+    ``coverage_reading`` to ``area`` (projected area fraction, RSA; ``volume``: volume
+    fraction of the layer lambda thick, settled; :mod:`granflow.model.bed`).
     """
 
     lambda_over_d: float = 3.0
     coverage: float = default("bed", "coverage")
-    coverage_reading: str = default("bed", "coverage_reading")
+    #: no schema default: an absent ``bed.coverage_reading`` is "area" (granflow.model.bed)
+    coverage_reading: str = "area"
 
     def __post_init__(self) -> None:
         require(self.lambda_over_d > 0, "bed.lambda_over_d", self.lambda_over_d,

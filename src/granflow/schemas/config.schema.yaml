@@ -32,7 +32,7 @@ properties:
     default: {}
     properties:
       coverage: {type: number, exclusiveMinimum: 0, maximum: 0.5, default: 0.45}
-      coverage_reading: {type: string, enum: [area, volume], default: area, description: "bed.coverage as the projected area fraction of the discs (random sequential adsorption) or as the volume fraction of the layer lambda thick (area fraction 3/2 of it, spheres settled onto the plane); granflow.model.bed"}
+      coverage_reading: {type: string, enum: [area, volume], description: "bed.coverage as the projected area fraction of the discs (area, random sequential adsorption; what an absent key means, so the default config and its runs' parameters stay as they were) or as the volume fraction of the layer lambda thick (volume: area fraction 3/2 of it, spheres settled onto the plane); granflow.model.bed"}
   vibration:
     type: object
     additionalProperties: false
