@@ -223,6 +223,10 @@ def test_verdicts_converged_moving_and_set_by_the_model():
     assert ladder.verdicts(wide)[t1] == "converged"
     only = ds.sel(rung=["quick"])
     assert ladder.verdicts(only)[t1] == "quick only"
+    blind = ds.copy(deep=True)
+    blind["spread"][:] = np.nan
+    blind["fit_stderr"][:] = np.nan
+    assert ladder.verdicts(blind)[L] == "no spread known to judge quick-base20x20 by"
 
 
 def test_ladder_csv_and_netcdf(tmp_path):

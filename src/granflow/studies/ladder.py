@@ -401,7 +401,8 @@ def ladder_dataset(rungs: Mapping[str, Mapping[str, dict[str, Any]]],
             ds[f"priced_core_hours_{bound}"] = (
                 ("rung",), np.array([priced.get(r, {}).get(bound, np.nan) for r in names]),
                 {"long_name": f"granflow estimate of one seed ({bound} bound)", "units": "h"})
-    ds["verdict"] = (("law",), np.array([verdicts(ds).get(k, "") for k in laws], dtype=str),
+    verdict = verdicts(ds)
+    ds["verdict"] = (("law",), np.array([verdict.get(k, "") for k in laws], dtype=str),
                      {"long_name": "converged / moving with <rungs> / set by the model or "
                                    "protocol (out of band at every rung) / quick only"})
     return ds
@@ -421,7 +422,8 @@ def verdicts(ds: xr.Dataset) -> dict[str, str]:
     two spreads (:func:`_scale`). Then the law is ``moving with <rungs> (quick -> value)``;
     with no rung moving it, ``set by the model or protocol`` when every measured rung is out
     of the band, else ``converged``. ``quick only`` when no other rung has a value, ``not
-    measured`` when quick has none.
+    measured`` when quick has none; ``no spread known ...`` when neither rung has a spread
+    over seeds nor a fit standard error to judge the difference by.
     """
     out: dict[str, str] = {}
     names = [str(r) for r in ds["rung"].values]
@@ -439,16 +441,20 @@ def verdicts(ds: xr.Dataset) -> dict[str, str]:
         if not others:
             out[key] = "quick only"
             continue
-        moving = []
+        moving, unknown = [], []
         for a in others:
-            scale = np.nanmax([_scale(ds, q, b), _scale(ds, a, b)])
+            scales = [x for x in (_scale(ds, q, b), _scale(ds, a, b)) if math.isfinite(x)]
             diff = float(ds["value"].values[a, b]) - base
-            if not math.isfinite(scale) or abs(diff) > scale:
+            if not scales:
+                unknown.append(names[a])
+            elif abs(diff) > max(scales):
                 moving.append(f"{names[a]} ({base:.3g} -> {float(ds['value'].values[a, b]):.3g})")
         lo, hi = float(ds["band_low"].values[b]), float(ds["band_high"].values[b])
         measured = [q, *others]
         if moving:
             out[key] = "moving with " + ", ".join(moving)
+        elif unknown:
+            out[key] = "no spread known to judge " + ", ".join(unknown) + " by"
         elif math.isfinite(lo) and math.isfinite(hi) and all(
                 not lo <= float(ds["value"].values[a, b]) <= hi for a in measured):
             out[key] = "set by the model or protocol"
