@@ -74,6 +74,8 @@ def test_unknown_rung_is_refused_with_the_allowed_ones():
         ladder.rung("quick-base30")
     assert [r.name for r in ladder.selected(["quick-dt-half", "quick"])] == ["quick",
                                                                              "quick-dt-half"]
+    assert [r.seeds for r in ladder.selected(["quick", "quick-dt-half"], [4])] == [(4,), (4,)]
+    assert ladder.selected(["quick"])[0].seeds == (1, 2, 3)
 
 
 def test_ladder_rungs_key_defaults_to_every_rung_and_refuses_others():

@@ -3,10 +3,11 @@
 # in results/ladder/<rung>/seed~<K>/, against the rung's measured cost. Not part of `all`:
 #     snakemake --cores 2 ladder
 #     snakemake --cores 2 ladder --config 'ladder={rungs: [quick, quick-dt-half]}'
+#     snakemake --cores 2 ladder --config 'ladder={rungs: [quick], seeds: [1]}'
 from granflow.studies import ladder as granflow_ladder
 
 LADDER_DIR = "results/ladder"
-LADDER_RUNGS = granflow_ladder.selected(config["ladder"]["rungs"])
+LADDER_RUNGS = granflow_ladder.selected(config["ladder"]["rungs"], config["ladder"].get("seeds"))
 LADDER_STUDIES = {
     r.name: {
         str(s): {

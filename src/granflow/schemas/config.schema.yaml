@@ -262,6 +262,12 @@ properties:
         uniqueItems: true
         items: {type: string, enum: [quick, quick-base20x20, hstop-base20x100, quick-window3x, quick-dt-half, quick-average2x, quick-bed-volume]}
         default: [quick, quick-base20x20, hstop-base20x100, quick-window3x, quick-dt-half, quick-average2x, quick-bed-volume]
+      seeds:
+        description: "the bed seeds every selected rung runs with, instead of each rung's own (granflow.studies.ladder.RUNGS)"
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: integer, minimum: 1}
   rows:
     description: "which grid rows run: all, or a mapping row id -> subsets of N and gamma"
     oneOf:

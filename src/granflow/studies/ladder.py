@@ -23,7 +23,7 @@ import csv
 import io
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
@@ -142,11 +142,15 @@ def study_command(r: Rung, seed: int, *, snakemake: Sequence[str], snakefile: st
             "--config", f"fidelity={r.name}", seed_arg, "--", *study_targets(r)]
 
 
-def selected(names: Sequence[str]) -> list[Rung]:
-    """The rungs of ``ladder.rungs``, in :data:`RUNGS` order."""
+def selected(names: Sequence[str], seeds: Sequence[int] | None = None) -> list[Rung]:
+    """The rungs of ``ladder.rungs``, in :data:`RUNGS` order, each with ``ladder.seeds``
+    when given (else its own seeds)."""
     for name in names:
         rung(name)
-    return [r for r in RUNGS if r.name in names]
+    out = [r for r in RUNGS if r.name in names]
+    if seeds:
+        out = [replace(r, seeds=tuple(int(s) for s in seeds)) for r in out]
+    return out
 
 
 def fit_hstop_only(hstop: xr.Dataset) -> xr.Dataset:
