@@ -99,6 +99,10 @@ def _panel(ax: plt.Axes, ds: xr.Dataset, b: int) -> None:
         ax.annotate(str(rung), (x, y), xytext=(3, 3), textcoords="offset points",
                     fontsize=5, color="0.25")
     ax.set_xscale("log")
+    drawn = [float(c) for c, v in zip(cost, ds["value"].values[:, b])
+             if math.isfinite(c) and c > 0 and math.isfinite(v)]
+    if drawn:  # room for the rung labels on either side
+        ax.set_xlim(min(drawn) / 2, max(drawn) * 3)
     ax.set_xlabel("measured cost (core-hours)")
     units = str(ds["units"].values[b])
     ax.set_ylabel(str(ds["parameter"].values[b]) + (f" ({units})" if units not in ("", "1")
