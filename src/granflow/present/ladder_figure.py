@@ -20,6 +20,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
+from matplotlib.ticker import NullFormatter  # noqa: E402
 
 from granflow.core.atomic import replacing  # noqa: E402
 
@@ -65,7 +66,7 @@ def ladder_figure(ds: xr.Dataset, out: str | Path, formats: Sequence[str] = ("pn
             ax.set_axis_off()
         fig.suptitle("granflow fidelity ladder: each law against the rung's measured cost",
                      fontsize=7.5)
-        fig.tight_layout()
+        fig.tight_layout(rect=(0, 0, 1, 1 - 0.25 / (1.9 * nrows)))
         paths = []
         for ext in formats:
             p = Path(out).with_suffix(f".{ext}")
@@ -99,6 +100,7 @@ def _panel(ax: plt.Axes, ds: xr.Dataset, b: int) -> None:
         ax.annotate(str(rung), (x, y), xytext=(3, 3), textcoords="offset points",
                     fontsize=5, color="0.25")
     ax.set_xscale("log")
+    ax.xaxis.set_minor_formatter(NullFormatter())  # decades only: no overlapping labels
     drawn = [float(c) for c, v in zip(cost, ds["value"].values[:, b])
              if math.isfinite(c) and c > 0 and math.isfinite(v)]
     if drawn:  # room for the rung labels on either side
