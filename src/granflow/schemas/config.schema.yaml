@@ -6,7 +6,7 @@ required: [fidelity, grid, box, timing, rows]
 properties:
   fidelity:
     description: preset of numerical knobs, config/presets/<fidelity>.yaml
-    enum: [smoke, quick, paper]
+    enum: [smoke, quick, paper, quick-base20x20, hstop-base20x100, quick-window3x, quick-dt-half, quick-average2x, quick-bed-volume]
   seed:
     description: random seed of the bed and the initial pack
     type: integer
@@ -32,6 +32,7 @@ properties:
     default: {}
     properties:
       coverage: {type: number, exclusiveMinimum: 0, maximum: 0.5, default: 0.45}
+      coverage_reading: {type: string, enum: [area, volume], description: "bed.coverage as the projected area fraction of the discs (area, random sequential adsorption; what an absent key means, so the default config and its runs' parameters stay as they were) or as the volume fraction of the layer lambda thick (volume: area fraction 3/2 of it, spheres settled onto the plane); granflow.model.bed"}
   vibration:
     type: object
     additionalProperties: false
@@ -248,6 +249,25 @@ properties:
             dt: {type: number, exclusiveMinimum: 0}
             coverage: {type: number, exclusiveMinimum: 0, maximum: 0.5}
             parts: {type: array, items: {type: string, enum: [vibration, flowrule, gravity]}, minItems: 1}
+  ladder:
+    description: the fidelity ladder (snakemake ladder), granflow.studies.ladder; each rung is a preset run as its own study
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      rungs:
+        description: "the rungs (presets) the ladder runs, each with its own seeds (granflow.studies.ladder.RUNGS); default every rung"
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: string, enum: [quick, quick-base20x20, hstop-base20x100, quick-window3x, quick-dt-half, quick-average2x, quick-bed-volume]}
+        default: [quick, quick-base20x20, hstop-base20x100, quick-window3x, quick-dt-half, quick-average2x, quick-bed-volume]
+      seeds:
+        description: "the bed seeds every selected rung runs with, instead of each rung's own (granflow.studies.ladder.RUNGS)"
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: integer, minimum: 1}
   rows:
     description: "which grid rows run: all, or a mapping row id -> subsets of N and gamma"
     oneOf:
