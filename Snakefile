@@ -1,14 +1,24 @@
 # granflow: DEM sweeps of granular flows down rough, vibrated inclines
 # (Gaudel & Kiesgen de Richter 2019). This file is a table of contents.
+import os
+
 from snakemake.utils import min_version
 
 min_version("9.0")
 
 
-configfile: "config/config.yaml"
+# the project's config/config.yaml: the working directory's when it has one (`-d DIR` with a
+# config/ of its own), else the one beside this Snakefile (as are the presets, always)
+CONFIGFILE = "config/config.yaml"
+if not os.path.exists(CONFIGFILE):
+    CONFIGFILE = os.path.join(workflow.basedir, CONFIGFILE)
+
+
+configfile: CONFIGFILE
 
 
 include: "workflow/rules/common.smk"
+include: "workflow/rules/studies.smk"
 include: "workflow/rules/simulate.smk"
 include: "workflow/rules/reduce.smk"
 include: "workflow/rules/analysis.smk"

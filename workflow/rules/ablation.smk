@@ -6,16 +6,16 @@
 # it lists parts [flowrule]) under results/ablation/<variant>/.
 rule ablation_scene:
     output:
-        f"{ABL_DIR}/{{variant}}/scenes/{SCENE}/profiles.nc",
+        f"{ABL_DIR}/{{variant}}/scenes/{ABL_SCENE}/profiles.nc",
     log:
-        f"logs/ablation_scene/{{variant}}/{SCENE}.log",
+        f"{LOGS}/ablation_scene/{{variant}}/{ABL_SCENE}.log",
     benchmark:
-        benchmark_file("ablation_scene", f"{{variant}}/{SCENE}")
+        benchmark_file("ablation_scene", f"{{variant}}/{ABL_SCENE}")
     threads: lambda wc: sweep.ranks(config, ablation_point(wc).n)
     resources:
         mem_mb=1000,
     params:
-        scene=lambda wc: sweep.scene_params(ablation_config(wc), ablation_point(wc)),
+        scene=lambda wc: sweep.Digest(sweep.scene_params(ablation_config(wc), ablation_point(wc))),
         name=lambda wc: f"ablation {wc.variant} {ablation_point(wc).name}",
         steady=config["steady"],
         bin_width_over_d=config["profiles"]["bin_width_over_d"],
@@ -25,11 +25,11 @@ rule ablation_scene:
 
 rule ablation_hstop:
     output:
-        f"{ABL_DIR}/{{variant}}/hstop/{HSTOP_CASE}/hstop.json",
+        f"{ABL_DIR}/{{variant}}/hstop/{ABL_CASE}/hstop.json",
     log:
-        f"logs/ablation_hstop/{{variant}}/{HSTOP_CASE}.log",
+        f"{LOGS}/ablation_hstop/{{variant}}/{ABL_CASE}.log",
     benchmark:
-        benchmark_file("ablation_hstop", f"{{variant}}/{HSTOP_CASE}")
+        benchmark_file("ablation_hstop", f"{{variant}}/{ABL_CASE}")
     threads: hstop_threads
     resources:
         mem_mb=1000,
@@ -54,7 +54,7 @@ rule ablation_table:
         png=ABL_OUTPUTS[1],
         md=f"{ABL_DIR}/ablation.md",
     log:
-        "logs/ablation_table.log",
+        f"{LOGS}/ablation_table.log",
     benchmark:
         benchmark_file("ablation_table")
     params:

@@ -4,11 +4,11 @@
 
 rule collect_sweep:
     input:
-        profiles=scene_files("results/scenes/{scene}/profiles.nc"),
+        profiles=scene_files(f"{RESULTS}/scenes/{{scene}}/profiles.nc"),
     output:
-        "results/sweep/sweep.nc",
+        f"{RESULTS}/sweep/sweep.nc",
     log:
-        "logs/collect_sweep.log",
+        f"{LOGS}/collect_sweep.log",
     benchmark:
         benchmark_file("collect_sweep")
     localrule: True
@@ -22,13 +22,13 @@ rule collect_sweep:
 
 rule fit_laws:
     input:
-        sweep="results/sweep/sweep.nc",
+        sweep=f"{RESULTS}/sweep/sweep.nc",
         hstop=hstop_input,
     output:
-        csv="results/tables/fits.csv",
-        nc="results/fits/fits.nc",
+        csv=f"{RESULTS}/tables/fits.csv",
+        nc=f"{RESULTS}/fits/fits.nc",
     log:
-        "logs/fit_laws.log",
+        f"{LOGS}/fit_laws.log",
     benchmark:
         benchmark_file("fit_laws")
     localrule: True
@@ -42,20 +42,20 @@ rule fit_laws:
 
 rule plot_gravity_figure:
     input:
-        sweep="results/sweep/sweep.nc",
-        fits="results/fits/fits.nc",
+        sweep=f"{RESULTS}/sweep/sweep.nc",
+        fits=f"{RESULTS}/fits/fits.nc",
         hstop=hstop_input,
     output:
         png=report(
-            "results/figures/{fig}.png",
+            f"{RESULTS}/figures/{{fig}}.png",
             category="Gravity-driven regime",
             subcategory="{fig}",
             labels={"figure": "{fig}"},
             caption="../report/figure.rst",
         ),
-        pdf="results/figures/{fig}.pdf",
+        pdf=f"{RESULTS}/figures/{{fig}}.pdf",
     log:
-        "logs/plot_figure/{fig}.log",
+        f"{LOGS}/plot_figure/{{fig}}.log",
     benchmark:
         benchmark_file("plot_gravity_figure", "{fig}")
     wildcard_constraints:
@@ -69,20 +69,20 @@ rule plot_gravity_figure:
 
 rule plot_vibration_figure:
     input:
-        sweep="results/sweep/sweep.nc",
-        fits="results/fits/fits.nc",
+        sweep=f"{RESULTS}/sweep/sweep.nc",
+        fits=f"{RESULTS}/fits/fits.nc",
         hstop=hstop_input,
     output:
         png=report(
-            "results/figures/{fig}.png",
+            f"{RESULTS}/figures/{{fig}}.png",
             category="Vibration-driven regime",
             subcategory="{fig}",
             labels={"figure": "{fig}"},
             caption="../report/figure.rst",
         ),
-        pdf="results/figures/{fig}.pdf",
+        pdf=f"{RESULTS}/figures/{{fig}}.pdf",
     log:
-        "logs/plot_figure/{fig}.log",
+        f"{LOGS}/plot_figure/{{fig}}.log",
     benchmark:
         benchmark_file("plot_vibration_figure", "{fig}")
     wildcard_constraints:

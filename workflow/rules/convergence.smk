@@ -13,7 +13,7 @@ rule convergence_job:
     output:
         f"{CONV_DIR}/jobs/{{cjob}}/rows.json",
     log:
-        "logs/convergence_job/{cjob}.log",
+        f"{LOGS}/convergence_job/{{cjob}}.log",
     benchmark:
         benchmark_file("convergence_job", "{cjob}")
     threads: 1
@@ -32,7 +32,7 @@ rule convergence_table:
     output:
         CONV_OUTPUTS,
     log:
-        "logs/convergence_table.log",
+        f"{LOGS}/convergence_table.log",
     benchmark:
         benchmark_file("convergence_table")
     params:

@@ -8,9 +8,9 @@ checkpoint hstop_step:
     input:
         previous=hstop_previous_step,
     output:
-        f"results/hstop/{HSTOP_CASE}/step~{{k}}.json",
+        f"{RESULTS}/hstop/{HSTOP_CASE}/step~{{k}}.json",
     log:
-        f"logs/hstop_step/{HSTOP_CASE}/step~{{k}}.log",
+        f"{LOGS}/hstop_step/{HSTOP_CASE}/step~{{k}}.log",
     benchmark:
         benchmark_file("hstop_step", f"{HSTOP_CASE}/step~{{k}}")
     # the chains are the run's long poles (one probe after another): start them first and
@@ -26,7 +26,7 @@ checkpoint hstop_step:
             k: config["hstop"][k]
             for k in ("threshold", "window", "probe_time", "tolerance_over_d")
         },
-        probe_root=lambda wc: f"results/hstop/{hstop_case(wc).name}",
+        probe_root=lambda wc: f"{RESULTS}/hstop/{hstop_run(wc).name}",
     script:
         "../scripts/hstop_step.py"
 
@@ -35,14 +35,15 @@ rule hstop_summary:
     input:
         hstop_last_step,
     output:
-        f"results/hstop/{HSTOP_CASE}/hstop.json",
+        f"{RESULTS}/hstop/{HSTOP_CASE}/hstop.json",
     log:
-        f"logs/hstop_summary/{HSTOP_CASE}.log",
+        f"{LOGS}/hstop_summary/{HSTOP_CASE}.log",
     benchmark:
         benchmark_file("hstop_summary", HSTOP_CASE)
     localrule: True
     params:
         case=lambda wc: hstop_case(wc).__dict__,
+        seed=lambda wc: hstop_run(wc).seed,
         tolerance_over_d=config["hstop"]["tolerance_over_d"],
     script:
         "../scripts/hstop_summary.py"
@@ -50,11 +51,11 @@ rule hstop_summary:
 
 rule collect_hstop:
     input:
-        hstop_files("results/hstop/{case}/hstop.json"),
+        hstop_files(f"{RESULTS}/hstop/{{case}}/hstop.json"),
     output:
         HSTOP_TARGET,
     log:
-        "logs/collect_hstop.log",
+        f"{LOGS}/collect_hstop.log",
     benchmark:
         benchmark_file("collect_hstop")
     localrule: True

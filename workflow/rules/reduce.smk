@@ -1,10 +1,10 @@
 rule reduce_profiles:
     input:
-        manifest=f"results/scenes/{SCENE}/run/manifest.json",
+        manifest=f"{RESULTS}/scenes/{SCENE}/run/manifest.json",
     output:
-        f"results/scenes/{SCENE}/profiles.nc",
+        f"{RESULTS}/scenes/{SCENE}/profiles.nc",
     log:
-        f"logs/reduce_profiles/{SCENE}.log",
+        f"{LOGS}/reduce_profiles/{SCENE}.log",
     benchmark:
         benchmark_file("reduce_profiles", SCENE)
     resources:

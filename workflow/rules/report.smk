@@ -11,37 +11,37 @@ report: "../report/workflow.rst"
 
 rule report_tables:
     input:
-        fits="results/tables/fits.csv",
-        profiles=scene_files("results/scenes/{scene}/profiles.nc"),
-        figures=ANALYSIS_TARGETS + (["results/figures/fig02.png"] if FIG02_SCENE else []),
+        fits=f"{RESULTS}/tables/fits.csv",
+        profiles=scene_files(f"{RESULTS}/scenes/{{scene}}/profiles.nc"),
+        figures=ANALYSIS_TARGETS + ([f"{RESULTS}/figures/fig02.png"] if FIG02_SCENE else []),
         benchmarks=report_benchmarks,
     output:
         fits=report(
-            "results/report/fits.html",
+            f"{RESULTS}/report/fits.html",
             caption="../report/fits.rst",
             category="Tables",
             labels={"table": "fits"},
         ),
         runs=report(
-            "results/report/runs.html",
+            f"{RESULTS}/report/runs.html",
             caption="../report/runs.rst",
             category="Tables",
             labels={"table": "runs"},
         ),
         cost=report(
-            "results/report/cost.html",
+            f"{RESULTS}/report/cost.html",
             caption="../report/cost.rst",
             category="Tables",
             labels={"table": "cost"},
         ),
         page=report(
-            "results/report/index.html",
+            f"{RESULTS}/report/index.html",
             caption="../report/workflow.rst",
             category="Tables",
             labels={"table": "one page: figures and fits"},
         ),
     log:
-        "logs/report_tables.log",
+        f"{LOGS}/report_tables.log",
     benchmark:
         benchmark_file("report_tables")
     localrule: True

@@ -1,8 +1,8 @@
 rule simulate:
     output:
-        f"results/scenes/{SCENE}/run/manifest.json",
+        f"{RESULTS}/scenes/{SCENE}/run/manifest.json",
     log:
-        f"logs/simulate/{SCENE}.log",
+        f"{LOGS}/simulate/{SCENE}.log",
     benchmark:
         benchmark_file("simulate", SCENE)
     threads: scene_threads
@@ -14,7 +14,7 @@ rule simulate:
         cpus_per_task=scene_cpus_per_task,
     params:
         scene=scene_params,
-        name=lambda wc: point(wc).name,
+        name=lambda wc: scene_run(wc).name,
         steady=config["steady"],
     script:
         "../scripts/simulate.py"

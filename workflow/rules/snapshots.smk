@@ -6,12 +6,12 @@
 
 rule fig02:
     input:
-        manifest=f"results/scenes/{FIG02_SCENE}/run/manifest.json" if FIG02_SCENE else [],
+        manifest=f"{RESULTS}/scenes/{FIG02_SCENE}/run/manifest.json" if FIG02_SCENE else [],
     output:
-        png=report("results/figures/fig02.png", category="Snapshot", caption="../report/fig02.rst"),
-        pdf="results/figures/fig02.pdf",
+        png=report(f"{RESULTS}/figures/fig02.png", category="Snapshot", caption="../report/fig02.rst"),
+        pdf=f"{RESULTS}/figures/fig02.pdf",
     log:
-        "logs/plot_figure/fig02.log",
+        f"{LOGS}/plot_figure/fig02.log",
     benchmark:
         benchmark_file("fig02")
     localrule: True

@@ -8,7 +8,7 @@ from granflow.present import snapshots
 log = joblog.start(snakemake.log[0])
 
 run = Path(snakemake.input.manifest).parent
-scene = str(run.parent.relative_to(Path("results") / "scenes"))
+scene = str(Path(*run.parent.parts[run.parent.parts.index("scenes") + 1:]))
 snap = snapshots.last_snapshot(run)
 paths = snapshots.fig02(snap, snakemake.output.png, title=scene)
 print("wrote", ", ".join(map(str, paths)), "from", scene, "timestep", snap.timestep)

@@ -230,43 +230,52 @@ def hstop_probes(config: Mapping[str, Any]) -> list[int]:
 
 def estimate(config: Mapping[str, Any], bound: str = "upper",
              throughput: float = THROUGHPUT_1RANK,
-             results: str | Path | None = None) -> Estimate:
+             results: str | Path | None = None,
+             runs: tuple[Mapping[str, Any], Mapping[str, Any]] | None = None) -> Estimate:
     """Predicted cost of every job of a validated config (``granflow.model.config.resolve``).
 
-    With ``results`` (the workflow's results folder), only what is left to run: a scene
-    whose ``scenes/<scene>/profiles.nc`` and an h_stop case whose ``hstop/<case>/hstop.json``
-    exist are left out.
+    ``runs`` are the scene and h_stop runs by directory name (:func:`granflow.model.sweep.
+    scene_runs`, :func:`~granflow.model.sweep.hstop_runs`; default: every run of the config,
+    once per seed). With ``results`` (the study's results folder), only what is left to run:
+    a scene run whose ``scenes/<run>/profiles.nc`` and an h_stop chain whose
+    ``hstop/<run>/hstop.json`` exist are left out. A run's name carries every input that
+    shapes it, so a config that changes one names a new run, which is then counted.
     """
     if bound not in BOUNDS:
         raise ValueError(f"bound = {bound!r}: allowed {BOUNDS}")
+    if runs is None:
+        runs = ({r.name: r for r in sweep.scene_runs(config)},
+                {r.name: r for r in sweep.hstop_runs(config)})
+    scene_runs, hstop_runs = runs
     est = Estimate(bound=bound, throughput=throughput)
     root = Path(results) if results is not None else None
-    for point in sweep.points(config):
-        if root is not None and (root / "scenes" / point.name / "profiles.nc").exists():
+    for name, run in scene_runs.items():
+        if root is not None and (root / "scenes" / name / "profiles.nc").exists():
             continue
+        point = run.point
         ranks = sweep.ranks(config, point.n)
-        scene = sweep.scene(config, point, mpi_ranks=ranks)
+        scene = sweep.scene(config, point, mpi_ranks=ranks, seed=run.seed)
         settle, flow, n_seg = simulate_steps(scene, config, bound)
         ps = float(scene.n_particles) * (settle + flow)
         wall = run_wall(ps, ranks, 1 + n_seg, throughput)
-        est.rule("simulate").add(ps, wall, ranks, point.name)
+        est.rule("simulate").add(ps, wall, ranks, name)
         _, average = flow_segments(scene, config, bound)
         rwall = JOB_OVERHEAD_S + reduce_rows(scene, average) / REDUCE_ROWS_PER_S
-        est.rule("reduce_profiles").add(0.0, rwall, 1, point.name)
+        est.rule("reduce_profiles").add(0.0, rwall, 1, name)
         est.critical_path_s = max(est.critical_path_s, wall + rwall)
         transient, _ = flow_segments(scene, config, bound)
         restart = (scene.n_particles + _bed_spheres(scene)) * RESTART_BYTES
-        est.disk.add(point.name, dump_bytes(scene, average) + restart,
+        est.disk.add(name, dump_bytes(scene, average) + restart,
                      dump_bytes(scene, transient + average) + 2 * restart)
-    cases = [c for c in sweep.hstop_cases(config)
-             if root is None or not (root / "hstop" / c.name / "hstop.json").exists()]
-    if cases:
+    left = {name: run for name, run in hstop_runs.items()
+            if root is None or not (root / "hstop" / name / "hstop.json").exists()}
+    if left:
         hs = config["hstop"]
         ranks = sweep.hstop_ranks(config)
-        for case in cases:
+        for name, run in left.items():
             chain = 0.0
             for i, n in enumerate(hstop_probes(config)):
-                scene = sweep.hstop_scene(config, case, n, mpi_ranks=ranks)
+                scene = sweep.hstop_scene(config, run.case, n, mpi_ranks=ranks, seed=run.seed)
                 probe_time = hs["probe_time"] if bound == "upper" else min(
                     2 * hs["window"], hs["probe_time"])
                 n_seg = segments_for(probe_time, scene)
@@ -275,12 +284,12 @@ def estimate(config: Mapping[str, Any], bound: str = "upper",
                     steps += scene.preparation_steps()
                 ps = float(n) * steps
                 wall = run_wall(ps, ranks, n_seg + (1 if i == 0 else 0), throughput)
-                est.rule("hstop_step").add(ps, wall, ranks, f"{case.name}/step~{i}")
+                est.rule("hstop_step").add(ps, wall, ranks, f"{name}/step~{i}")
                 chain += wall
                 atoms = n + _bed_spheres(scene)
-                est.disk.add(f"{case.name}/step~{i}", atoms * RESTART_BYTES + n * ATOM_BYTES,
+                est.disk.add(f"{name}/step~{i}", atoms * RESTART_BYTES + n * ATOM_BYTES,
                              dump_bytes(scene, n_seg) + 2 * atoms * RESTART_BYTES)
-            est.rule("hstop_summary").add(0.0, JOB_OVERHEAD_S, 1, case.name)
+            est.rule("hstop_summary").add(0.0, JOB_OVERHEAD_S, 1, name)
             est.critical_path_s = max(est.critical_path_s, chain + JOB_OVERHEAD_S)
         est.rule("collect_hstop").add(0.0, JOB_OVERHEAD_S)
     return est
@@ -297,9 +306,11 @@ def format_estimate(config: Mapping[str, Any], estimates: list[Estimate], cores:
     for e in estimates:
         names += [n for n in e.rules if n not in names]
     head = " | ".join(f"{e.bound}: core-h (jobs)" for e in estimates)
+    n_seeds = len(sweep.seeds(config))
+    per_seed = f" x {n_seeds} seeds" if n_seeds > 1 else ""
     lines = [f"granflow estimate: fidelity {config.get('fidelity')}, "
              f"{len(sweep.points(config))} scenes, {len(sweep.hstop_cases(config))} h_stop "
-             f"cases; throughput {estimates[0].throughput:.3g} flowing particle-steps/s per "
+             f"cases{per_seed}; throughput {estimates[0].throughput:.3g} flowing particle-steps/s per "
              f"rank, 2-rank speedup {SPEEDUP_2RANKS:g}",
              f"| rule | {head} |", "|---|" + "---|" * len(estimates)]
     for n in names:
@@ -335,21 +346,25 @@ def format_per_job(estimate: Estimate) -> str:
 
 
 def banner(config: Mapping[str, Any], cores: int = 2,
-           results: str | Path | None = None) -> str:
-    """The estimate printed at the workflow's start (and by a dry run); never raises.
+           results: str | Path | None = None,
+           runs: tuple[Mapping[str, Any], Mapping[str, Any]] | None = None) -> str:
+    """The estimate printed at the workflow's start (also by a dry run); never raises.
 
-    With ``results``, of what is left to run (:func:`estimate`).
+    With ``results``, of what is left to run (:func:`estimate`): the count of scene runs
+    and h_stop chains is that of the simulate jobs and chains Snakemake plans.
     """
     try:
-        estimates = [estimate(config, b, results=results) for b in BOUNDS]
+        if runs is None:
+            runs = ({r.name: r for r in sweep.scene_runs(config)},
+                    {r.name: r for r in sweep.hstop_runs(config)})
+        estimates = [estimate(config, b, results=results, runs=runs) for b in BOUNDS]
         text = format_estimate(config, estimates, cores=cores)
         if results is not None:
-            n_scenes = len(sweep.points(config))
-            n_cases = len(sweep.hstop_cases(config))
             left = estimates[0]
             text += (f"\nleft to run: {left.rules.get('simulate', RuleCost('')).jobs} of "
-                     f"{n_scenes} scenes, {left.rules.get('hstop_summary', RuleCost('')).jobs} "
-                     f"of {n_cases} h_stop cases (finished ones in {results} are not counted)")
+                     f"{len(runs[0])} scene runs, "
+                     f"{left.rules.get('hstop_summary', RuleCost('')).jobs} of {len(runs[1])} "
+                     f"h_stop chains (finished ones in {results} are not counted)")
         return text
     except Exception as err:  # the estimate must never stop a run
         return f"granflow estimate: not available ({type(err).__name__}: {err})"

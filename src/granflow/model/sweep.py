@@ -1,15 +1,22 @@
-"""The parameter grid of a validated config: scene points, their names and their Scenes.
+"""The parameter grid of a validated config: scene points, their runs, names and Scenes.
 
-A scene's name is its directory: ``theta~24/N~625/gamma~0/dl~0.333``, where N is the
-number of flowing beads actually simulated (the Table 2 N scaled from the paper's 20d x 100d
-base to the preset's base at the same h/d).
+A scene point's name is ``theta~24/N~625/gamma~0/dl~0.333``, where N is the number of
+flowing beads actually simulated (the Table 2 N scaled from the paper's 20d x 100d base to
+the preset's base at the same h/d). A run of it (:class:`SceneRun`) is one realization:
+its directory is the point's name, then ``p~<digest>`` when its inputs differ from the
+reference config's (the shipped reproduction), then ``seed~K``. So a directory name carries
+every input that shapes its result, and two configs share a run only if those are equal.
+h_stop chains (:class:`HStopRun`) are named the same way. A study's files live under
+:func:`study_root`.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 from granflow.core.errors import ConfigError
 from granflow.model.scene import (
@@ -133,8 +140,10 @@ def hstop_ranks(config: Mapping[str, Any]) -> int:
     return ranks(config, hstop_range(config)[1])
 
 
-def scene(config: Mapping[str, Any], point: ScenePoint, mpi_ranks: int = 1) -> Scene:
-    """The Scene of ``point`` under ``config`` (raises SceneError on a bad value).
+def scene(config: Mapping[str, Any], point: ScenePoint, mpi_ranks: int = 1,
+          seed: int | None = None) -> Scene:
+    """The Scene of ``point`` under ``config`` (raises SceneError on a bad value), with
+    ``seed`` (default: the config's first, :func:`seeds`).
 
     The flowing launch (``timing.launch_theta``) applies to the gravity regime and the h_stop
     probes only: a vibration-regime pile starts from rest, as its arrest at Gamma = 0 must.
@@ -151,7 +160,7 @@ def scene(config: Mapping[str, Any], point: ScenePoint, mpi_ranks: int = 1) -> S
         vibration=Vibration(gamma=point.gamma, frequency=config["vibration"]["frequency"],
                             floor=config["vibration"]["floor"]),
         timing=Timing(**timing),
-        seed=int(config["seed"]),
+        seed=int(seeds(config)[0] if seed is None else seed),
         mpi_ranks=mpi_ranks,
         neighbor_skin_over_d=config["parallel"]["neighbor_skin_over_d"],
     )
@@ -215,13 +224,13 @@ def hstop_range(config: Mapping[str, Any]) -> tuple[int, int]:
 
 
 def hstop_scene(config: Mapping[str, Any], case: HStopCase, n: int,
-                mpi_ranks: int = 1) -> Scene:
+                mpi_ranks: int = 1, seed: int | None = None) -> Scene:
     """Scene of an h_stop probe of ``n`` beads (timing from the config, probe_time limit)."""
     timing = dict(config["timing"])
     timing["max_time"] = config["hstop"]["probe_time"]
     point = ScenePoint(row="hstop", regime="hstop", theta=case.theta, n_paper=0, n=n,
                        gamma=case.gamma, lambda_over_d=case.lambda_over_d)
-    return scene({**config, "timing": timing}, point, mpi_ranks)
+    return scene({**config, "timing": timing}, point, mpi_ranks, seed)
 
 
 def hstop_scene_params(config: Mapping[str, Any], case: HStopCase) -> dict[str, Any]:
@@ -251,4 +260,123 @@ def scene_config_subset(config: Mapping[str, Any], scene_name: str) -> dict[str,
     out["grid_row"] = next((r for r in config.get("grid", []) if r.get("id") == row), {})
     if row in config.get("boxes", {}):
         out["boxes"] = {row: config["boxes"][row]}
+    return out
+
+
+# ---- realizations, run names and the study's directories -------------------------------------
+
+def seeds(config: Mapping[str, Any]) -> list[int]:
+    """The config's realizations: ``seeds``, else the one-element list ``[seed]``."""
+    chosen = config.get("seeds")
+    if chosen is None:
+        chosen = [config.get("seed", 1)]
+    return [int(k) for k in chosen]
+
+
+#: the study whose files are ``results/`` and ``logs/`` themselves
+REPRODUCTION = "reproduction"
+
+
+def study_root(config: Mapping[str, Any]) -> tuple[str, str]:
+    """(results, logs) directories of the config's ``study``: ``results``/``logs`` for the
+    reproduction, ``results/study~NAME``/``logs/study~NAME`` for any other study."""
+    study = str(config.get("study") or REPRODUCTION)
+    if study == REPRODUCTION:
+        return "results", "logs"
+    return f"results/study~{study}", f"logs/study~{study}"
+
+
+class Digest(dict):
+    """A dict whose ``repr`` is its short digest: a rule parameter that Snakemake records and
+    compares in full (any change reruns) but prints as a few characters in a job's reason."""
+
+    def __repr__(self) -> str:
+        return f"<{digest(self)}>"
+
+
+def digest(data: Any) -> str:
+    """The first 8 hex digits of the SHA-256 of ``data`` as sorted JSON."""
+    text = json.dumps(data, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:8]
+
+
+def scene_inputs(config: Mapping[str, Any], point: ScenePoint) -> dict[str, Any]:
+    """What shapes a scene run's result besides its seed: the Scene's physical and numerical
+    parameters, the steady-state test and the depth bins."""
+    data = scene_params(config, point)
+    data.pop("seed")
+    return {"scene": data, "steady": dict(config["steady"]),
+            "profiles": dict(config["profiles"])}
+
+
+def hstop_inputs(config: Mapping[str, Any], case: HStopCase) -> dict[str, Any]:
+    """What shapes an h_stop chain's result besides its seed: its probes' Scene parameters
+    and the search's settings (not the grid and row selection that chose the case)."""
+    data = hstop_scene_params(config, case)
+    data.pop("seed")
+    search = {k: v for k, v in config["hstop"].items() if k not in ("grid", "rows")}
+    return {"scene": data, "hstop": search}
+
+
+def _tag(inputs: Callable[[Mapping[str, Any]], dict[str, Any]],
+         reference: Mapping[str, Any] | None, config: Mapping[str, Any]) -> str:
+    """'' when ``inputs`` gives the same under ``reference`` as under ``config``, else
+    ``p~<digest>`` of the config's."""
+    mine = inputs(config)
+    if reference is not None:
+        try:
+            if inputs(reference) == mine:
+                return ""
+        except Exception:  # the point is not a valid scene of the reference config
+            pass
+    return f"p~{digest(mine)}"
+
+
+@dataclass(frozen=True)
+class SceneRun:
+    """One realization of a scene point: its seed and the tag of inputs unlike the
+    reference's."""
+
+    point: ScenePoint
+    seed: int
+    tag: str = ""
+
+    @property
+    def name(self) -> str:
+        return "/".join([self.point.name, *([self.tag] if self.tag else []),
+                         f"seed~{self.seed}"])
+
+
+@dataclass(frozen=True)
+class HStopRun:
+    """One realization of an h_stop case (named like :class:`SceneRun`)."""
+
+    case: HStopCase
+    seed: int
+    tag: str = ""
+
+    @property
+    def name(self) -> str:
+        return "/".join([self.case.name, *([self.tag] if self.tag else []),
+                         f"seed~{self.seed}"])
+
+
+def scene_runs(config: Mapping[str, Any],
+               reference: Mapping[str, Any] | None = None) -> list[SceneRun]:
+    """Every point of the grid once per seed; tagged where its inputs differ from those the
+    ``reference`` config gives the same point (every run tagged without a reference)."""
+    out = []
+    for p in points(config):
+        tag = _tag(lambda c, p=p: scene_inputs(c, p), reference, config)
+        out += [SceneRun(p, k, tag) for k in seeds(config)]
+    return out
+
+
+def hstop_runs(config: Mapping[str, Any],
+               reference: Mapping[str, Any] | None = None) -> list[HStopRun]:
+    """Every h_stop case once per seed, tagged as :func:`scene_runs` tags scenes."""
+    out = []
+    for c in hstop_cases(config):
+        tag = _tag(lambda cfg, c=c: hstop_inputs(cfg, c), reference, config)
+        out += [HStopRun(c, k, tag) for k in seeds(config)]
     return out

@@ -12,6 +12,17 @@ properties:
     type: integer
     minimum: 1
     default: 1
+  seeds:
+    description: "realizations: every scene and h_stop chain runs once per seed (its own bed and pack); left out, [seed]"
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {type: integer, minimum: 1}
+  study:
+    description: "name of the study: 'reproduction' writes results/ and logs/, any other name results/study~NAME/ and logs/study~NAME/"
+    type: string
+    pattern: "^[A-Za-z0-9][A-Za-z0-9_.-]*$"
+    default: reproduction
   material:
     type: object
     additionalProperties: false
