@@ -18,6 +18,7 @@ configfile: CONFIGFILE
 
 
 include: "workflow/rules/common.smk"
+include: "workflow/rules/params.smk"
 include: "workflow/rules/studies.smk"
 include: "workflow/rules/simulate.smk"
 include: "workflow/rules/reduce.smk"

@@ -1,7 +1,7 @@
-# The reproduction report (issue 9): `snakemake --cores 2 report` writes the report's pages
+# The reproduction report: `all` (and `snakemake --cores 2 report`) writes the report's pages
 # (granflow.present.report, from the inputs listed here, nothing else): the one-page index
-# results/report/index.html (every figure and the fit table, linking the other pages) and the
-# fits, runs and cost tables. Snakemake's own self-contained HTML report, which collects those
+# results/report/index.html (every figure, what went wrong and the fit table, linking the
+# other pages) and the fits, runs and cost tables. Snakemake's own self-contained HTML report, which collects those
 # pages with every figure, is the user's command, not a job (a job does not start Snakemake):
 #     snakemake --report results/report/report.html all report
 
@@ -49,6 +49,10 @@ rule report_tables:
         # the one file read but not an input: the convergence study is not part of `all`
         # and is shown only when it has been run (as an input, the report would start it)
         convergence=CONV_OUTPUTS[0],
+        # what went wrong (granflow.present.report.run_problems), also on the index page
+        problems=sweep.Digest(
+            results=RESULTS, logs=LOGS, scenes=list(RUNS), chains=list(HSTOP_RUNS)
+        ),
     script:
         "../scripts/report_tables.py"
 

@@ -8,7 +8,9 @@ rule fig02:
     input:
         manifest=f"{RESULTS}/scenes/{FIG02_SCENE}/run/manifest.json" if FIG02_SCENE else [],
     output:
-        png=report(f"{RESULTS}/figures/fig02.png", category="Snapshot", caption="../report/fig02.rst"),
+        png=report(
+            f"{RESULTS}/figures/fig02.png", category="Snapshot", caption="../report/fig02.rst"
+        ),
         pdf=f"{RESULTS}/figures/fig02.pdf",
     log:
         f"{LOGS}/plot_figure/fig02.log",

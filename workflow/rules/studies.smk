@@ -14,9 +14,7 @@ def report_benchmarks(wildcards):
     files += [benchmark_file("plot_vibration_figure", fig) for fig in VIBRATION_FIGURES]
     if HSTOP_RUNS:
         for name in HSTOP_RUNS:
-            files += [
-                benchmark_file("hstop_step", f"{name}/step~{k}") for k in hstop_chain(name)
-            ]
+            files += [benchmark_file("hstop_step", f"{name}/step~{k}") for k in hstop_chain(name)]
             files.append(benchmark_file("hstop_summary", name))
         files.append(benchmark_file("collect_hstop"))
     if FIG02_SCENE:
@@ -48,7 +46,7 @@ wildcard_constraints:
 def _default_run(runs, name):
     """The first seed's run of the default sweep's point (or case) ``name``."""
     return next(
-        (r.name for r in runs.values() if r.name.startswith(name + "/") and r.seed == _FIRST_SEED),
+        (r.name for r in runs.values() if r.name.startswith(f"{name}/") and r.seed == _FIRST_SEED),
         f"{name}/seed~{_FIRST_SEED}",
     )
 
@@ -62,8 +60,7 @@ def ablation_files(vid):
                 f"{RESULTS}/scenes/{_default_run(RUNS, n)}/profiles.nc" for n in ABL_POINTS[vid]
             ],
             "hstop": [
-                f"{RESULTS}/hstop/{_default_run(HSTOP_RUNS, n)}/hstop.json"
-                for n in ABL_CASES[vid]
+                f"{RESULTS}/hstop/{_default_run(HSTOP_RUNS, n)}/hstop.json" for n in ABL_CASES[vid]
             ],
         }
     root = f"{ABL_DIR}/{vid}"

@@ -18,5 +18,6 @@ figures = [f for f in snakemake.input.figures if str(f).endswith(".png")]
 pages = [("fits beside the paper", out.fits), ("run provenance", out.runs), ("cost", out.cost)]
 atomic_write_text(out.page, report.one_page(
     figures, snakemake.input.fits, "granflow: Figs. 2-13 and the fitted laws beside the paper",
-    links=[(label, Path(p).relative_to(Path(out.page).parent)) for label, p in pages]))
+    links=[(label, Path(p).relative_to(Path(out.page).parent)) for label, p in pages],
+    problems=report.run_problems(**snakemake.params.problems)))
 log(f"{len(figures)} figures, {len(snakemake.input.benchmarks)} benchmark files")

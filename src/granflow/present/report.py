@@ -14,6 +14,7 @@ import csv
 import html
 import json
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Sequence
 
@@ -200,11 +201,12 @@ def _caption(name: str) -> str:
 
 
 def one_page(figures: Sequence[str | Path], fits_csv: str | Path, title: str,
-             links: Sequence[tuple[str, str | Path]] = ()) -> str:
+             links: Sequence[tuple[str, str | Path]] = (),
+             problems: Sequence["Problem"] | None = None) -> str:
     """Every figure (embedded PNG) and the fit table on one self-contained page.
 
     ``links`` are (label, relative path) pairs of the report's other pages, listed under the
-    title.
+    title; ``problems`` (:func:`run_problems`), what went wrong, under them.
     """
 
     parts = [f"<h2>{html.escape(title)}</h2>"]
@@ -212,6 +214,8 @@ def one_page(figures: Sequence[str | Path], fits_csv: str | Path, title: str,
         items = " &middot; ".join(f"<a href='{html.escape(str(href), quote=True)}'>"
                                   f"{html.escape(label)}</a>" for label, href in links)
         parts.append(f"<p>{items}</p>")
+    if problems is not None:
+        parts.append(summary_html(problems))
     for path in sorted(figures, key=lambda p: Path(p).stem):  # the paper's order: Fig. 2 first
         raw = Path(path).read_bytes()
         data = base64.b64encode(raw).decode()
@@ -228,3 +232,71 @@ def one_page(figures: Sequence[str | Path], fits_csv: str | Path, title: str,
     body = fits_page(fits_csv)
     table = body[body.index("<table>"): body.rindex("</p>") + 4]
     return _page(title, "".join(parts) + "<br>" + table)
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One thing that went wrong in a run: what kind, which run or fit, the file to read."""
+
+    kind: str  # "unsteady scene", "undecided h_stop chain" or "failed fit"
+    what: str
+    file: str
+
+
+def run_problems(results: str | Path, logs: str | Path, scenes: Sequence[str],
+                 chains: Sequence[str]) -> list[Problem]:
+    """The unsteady scenes, undecided h_stop chains and failed fits of a study so far.
+
+    ``scenes`` and ``chains`` are run names (directories under ``results/scenes`` and
+    ``results/hstop``); a run not finished yet is not listed. Scenes from their
+    ``run/manifest.json``, chains from their ``hstop.json``, fits from
+    ``tables/fits.csv``.
+    """
+    results, logs = Path(results), Path(logs)
+    out: list[Problem] = []
+    for name in scenes:
+        manifest = results / "scenes" / name / "run" / "manifest.json"
+        if not manifest.is_file():
+            continue
+        m = json.loads(manifest.read_text())
+        if not m.get("steady", False):
+            reason = str((m.get("verdict") or {}).get("reason") or "not steady")
+            out.append(Problem("unsteady scene", f"{name}: {reason}",
+                               str(logs / "simulate" / f"{name}.log")))
+    for name in chains:
+        path = results / "hstop" / name / "hstop.json"
+        if not path.is_file():
+            continue
+        s = json.loads(path.read_text())
+        n_und = int(s.get("n_undecided", 0) or 0)
+        if s.get("status") in ("undecided", "stalled") or n_und:
+            out.append(Problem("undecided h_stop chain",
+                               f"{name}: {s.get('status')}, {n_und} probe(s) undecided, "
+                               f"h_stop {s.get('kind')}", str(path)))
+    fits = results / "tables" / "fits.csv"
+    if fits.is_file():
+        with open(fits, newline="") as fh:
+            for r in csv.DictReader(fh):
+                if r.get("status", "ok") != "ok":
+                    out.append(Problem("failed fit", f"{r['parameter']} [{r['condition']}]: "
+                                       f"{r['status']}", str(logs / "fit_laws.log")))
+    return out
+
+
+def summary_text(problems: Sequence[Problem]) -> str:
+    """The end-of-run summary for the terminal: counts, then one line per problem."""
+    kinds = ("unsteady scene", "undecided h_stop chain", "failed fit")
+    counts = ", ".join(f"{sum(p.kind == k for p in problems)} {k}s" for k in kinds)
+    lines = [f"granflow summary: {counts}"]
+    lines += [f"  {p.kind}: {p.what}  (see {p.file})" for p in problems]
+    return "\n".join(lines)
+
+
+def summary_html(problems: Sequence[Problem]) -> str:
+    """The end-of-run summary as a table for the report's index page."""
+    if not problems:
+        return ("<p>Every scene reached steady state, every h_stop chain was decided and "
+                "every fit converged.</p>")
+    return _table(f"What went wrong: {len(problems)} item(s)", ("kind", "what", "look at"),
+                  [("unsteady" if p.kind != "failed fit" else "failed",
+                    (p.kind, p.what, p.file)) for p in problems], text_columns=(0, 1, 2))
