@@ -34,3 +34,13 @@ rule all:
     default_target: True
     input:
         get_final_output(),
+
+
+rule scenes:  # a scenes-only study: the sweep dataset, no h_stop chain, fit or figure
+    input:
+        f"{RESULTS}/sweep/sweep.nc",
+
+
+rule hstop:  # an h_stop-only study: every chain and hstop.nc, no scene
+    input:
+        HSTOP_TARGET,

@@ -18,14 +18,7 @@ from granflow.present import snapshots as granflow_snapshots
 
 PRESETS = Path(workflow.basedir) / "config" / "presets"
 for _configfile in workflow.configfiles:  # YAML syntax, a mapping, no key twice
-    try:
-        granflow_config.read_yaml(_configfile)
-    except UnicodeDecodeError:
-        raise WorkflowError(
-            f"--configfile {_configfile}: not a YAML file. --configfile takes every "
-            "argument after it: give targets first (snakemake TARGET --configfile FILE) "
-            "or after `--`"
-        ) from None
+    granflow_config.read_yaml(_configfile)
 _resolved = granflow_config.resolve(config, PRESETS)  # validated, defaults filled in
 config.clear()
 config.update(_resolved)

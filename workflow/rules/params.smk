@@ -11,7 +11,7 @@ def scene_run(wildcards):
 
 def scene_params(wildcards):
     r = scene_run(wildcards)
-    return sweep.Digest(sweep.scene_params({**config, "seed": r.seed}, r.point))
+    return sweep.Digest(sweep.scene_params(sweep.for_seed(config, r.seed), r.point))
 
 
 def scene_config_subset(wildcards):
@@ -51,7 +51,7 @@ def hstop_range(wildcards):
 def hstop_scene_params(wildcards):
     """Physical parameters of the chain's probes (N is set per probe), with its seed."""
     r = hstop_run(wildcards)
-    return sweep.Digest(sweep.hstop_scene_params({**config, "seed": r.seed}, r.case))
+    return sweep.Digest(sweep.hstop_scene_params(sweep.for_seed(config, r.seed), r.case))
 
 
 def hstop_threads(wildcards):

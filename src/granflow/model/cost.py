@@ -237,8 +237,9 @@ def estimate(config: Mapping[str, Any], bound: str = "upper",
     ``runs`` are the scene and h_stop runs by directory name (:func:`granflow.model.sweep.
     scene_runs`, :func:`~granflow.model.sweep.hstop_runs`; default: every run of the config,
     once per seed). With ``results`` (the study's results folder), only what is left to run:
-    a scene run whose ``scenes/<run>/profiles.nc`` and an h_stop chain whose
-    ``hstop/<run>/hstop.json`` exist are left out. A run's name carries every input that
+    a scene run whose simulate outputs (``scenes/<run>/run/manifest.json`` and its benchmark
+    file) exist, and an h_stop chain whose first step, its benchmark and ``hstop.json``
+    exist, are left out. A run's name carries every input that
     shapes it, so a config that changes one names a new run, which is then counted.
     """
     if bound not in BOUNDS:
@@ -250,7 +251,8 @@ def estimate(config: Mapping[str, Any], bound: str = "upper",
     est = Estimate(bound=bound, throughput=throughput)
     root = Path(results) if results is not None else None
     for name, run in scene_runs.items():
-        if root is not None and (root / "scenes" / name / "profiles.nc").exists():
+        if root is not None and _finished(root, f"scenes/{name}/run/manifest.json",
+                                          f"benchmarks/simulate/{name}.tsv"):
             continue
         point = run.point
         ranks = sweep.ranks(config, point.n)
@@ -268,7 +270,9 @@ def estimate(config: Mapping[str, Any], bound: str = "upper",
         est.disk.add(name, dump_bytes(scene, average) + restart,
                      dump_bytes(scene, transient + average) + 2 * restart)
     left = {name: run for name, run in hstop_runs.items()
-            if root is None or not (root / "hstop" / name / "hstop.json").exists()}
+            if root is None or not _finished(root, f"hstop/{name}/step~0.json",
+                                             f"benchmarks/hstop_step/{name}/step~0.tsv",
+                                             f"hstop/{name}/hstop.json")}
     if left:
         hs = config["hstop"]
         ranks = sweep.hstop_ranks(config)
@@ -293,6 +297,11 @@ def estimate(config: Mapping[str, Any], bound: str = "upper",
             est.critical_path_s = max(est.critical_path_s, chain + JOB_OVERHEAD_S)
         est.rule("collect_hstop").add(0.0, JOB_OVERHEAD_S)
     return est
+
+
+def _finished(root: Path, *files: str) -> bool:
+    """True when every file (a rule's outputs, as Snakemake sees them) exists under root."""
+    return all((root / f).exists() for f in files)
 
 
 def _bed_spheres(scene: Scene) -> int:

@@ -273,6 +273,11 @@ def seeds(config: Mapping[str, Any]) -> list[int]:
     return [int(k) for k in chosen]
 
 
+def for_seed(config: Mapping[str, Any], seed: int) -> dict[str, Any]:
+    """``config`` with the one realization ``seed`` (what a run of that seed is made of)."""
+    return {**config, "seed": int(seed), "seeds": [int(seed)]}
+
+
 #: the study whose files are ``results/`` and ``logs/`` themselves
 REPRODUCTION = "reproduction"
 

@@ -52,7 +52,7 @@ def scenes_with_runs(results: str | os.PathLike) -> list[str]:
     """Names of the scenes under ``results/scenes`` with a finished run, vibrated first."""
     root = Path(results) / "scenes"
     names = sorted(str(m.parent.parent.relative_to(root))
-                   for m in root.glob("theta~*/N~*/gamma~*/dl~*/run/manifest.json"))
+                   for m in root.glob("theta~*/N~*/gamma~*/dl~*/**/run/manifest.json"))
     return sorted(names, key=lambda n: "gamma~0/" in n)
 
 
