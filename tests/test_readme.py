@@ -91,12 +91,11 @@ def test_readme_commands_dry_run_and_results_paths(tmp_path):
     assert len(named) >= 8
     for path in sorted(named):
         if path.startswith(("results/scenes/SCENE", "results/figures/fig02")) or \
-                ".../" in path:
-            continue  # written by the granflow commands, not the workflow
-        pattern = re.escape(path).replace(re.escape("<scene>"), r"theta~[^/]+/N~[^/]+/gamma~"
-                                          r"[^/]+/dl~[^/\s.]+(\.[0-9]+)?")
-        pattern = pattern.replace(re.escape("theta~24/N~625/gamma~0/dl~0.333"),
-                                  r"theta~[^/]+/N~[^/]+/gamma~[^/]+/dl~[0-9.]+")
+                ".../" in path or "study~NAME" in path:
+            continue  # written by the granflow commands or by a study of its own
+        run = r"theta~[^/]+/N~[^/]+/gamma~[^/]+/dl~[0-9.]+(/p~[0-9a-f]{8})?/seed~[0-9]+"
+        pattern = re.escape(path).replace(re.escape("<scene>"), run)
+        pattern = pattern.replace(re.escape("theta~24/N~625/gamma~0/dl~0.333/seed~1"), run)
         if path.endswith("/"):
             pattern = pattern + ".*"
         assert re.search(pattern, text) or re.search(pattern.replace(r"\.png", r"\.pdf"),
