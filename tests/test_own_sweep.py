@@ -131,7 +131,12 @@ def test_readme_recipe_dry_run_plans_the_own_grid(root, user_dir):
 def test_readme_recipe_runs_one_tiny_scene(root, user_dir):
     tiny = ("timing={dt: 1.0e-4, settle_time: 0.1, tilt_time: 0.05, segment_time: 0.098, "
             "max_time: 0.196, average_time: 0.098, launch_time: 0.05}")
-    target = "results/scenes/theta~25/N~400/gamma~0/dl~0.333/profiles.nc"
+    overrides = {"timing": yaml.safe_load(tiny.split("=", 1)[1]), "steady": {"window": 0.098}}
+    cfg = gconfig.load(user_dir / "my_sweep.yaml", overrides=overrides)
+    results, _ = sweep.study_root(cfg)
+    run = next(r for r in sweep.scene_runs(cfg, gconfig.load(root / "config" / "config.yaml"))
+               if r.point.name == "theta~25/N~400/gamma~0/dl~0.333")
+    target = f"{results}/scenes/{run.name}/profiles.nc"
     out = smk(root, user_dir, "--cores", "1", "--configfile", "my_sweep.yaml",
               "--config", tiny, "steady={window: 0.098}", "--", target)
     assert out.returncode == 0, (out.stdout + out.stderr)[-3000:]

@@ -297,7 +297,7 @@ def test_own_study_after_a_reproduction_leaves_it_byte_identical(root, tmp_path)
     res = tmp_path / "results"
     kept = [res / "sweep" / "sweep.nc", res / "tables" / "fits.csv",
             *sorted((res / "figures").glob("fig*.png")), res / "report" / "index.html"]
-    assert len(kept) == 3 + 12 + 1 - 0 and all(p.stat().st_size > 0 for p in kept)
+    assert len(kept) == 2 + 12 + 1 and all(p.stat().st_size > 0 for p in kept)  # fig02-13
     before = _digests(kept)
 
     yaml_text, commands = recipe(root)

@@ -19,6 +19,17 @@ def smk(root: Path, workdir: Path, *args: str) -> subprocess.CompletedProcess:
     return subprocess.run(cmd, capture_output=True, text=True, timeout=600)
 
 
+def run_name(root: Path, workdir: Path, point: str) -> str:
+    """The directory of the first seed's run of scene point ``point`` of the workdir's config."""
+    from granflow.model import config as gconfig
+    from granflow.model import sweep
+
+    presets = root / "config" / "presets"
+    cfg = gconfig.load(workdir / "config" / "config.yaml", presets)
+    ref = gconfig.load(root / "config" / "config.yaml", presets)
+    return next(r.name for r in sweep.scene_runs(cfg, ref) if r.point.name == point)
+
+
 @pytest.fixture
 def workdir(tmp_path, root):
     (tmp_path / "config").mkdir()
@@ -112,7 +123,8 @@ def test_schema_refuses_bad_values_before_running(root, workdir, edit, message):
 def test_tiny_sweep_runs_and_config_edits_rerun_exactly_what_depends(root, workdir):
     out = smk(root, workdir, "--cores", "2")
     assert out.returncode == 0, out.stderr[-3000:]
-    nc = workdir / "results/scenes/theta~24/N~400/gamma~0/dl~0.333/profiles.nc"
+    run = run_name(root, workdir, "theta~24/N~400/gamma~0/dl~0.333")
+    nc = workdir / f"results/scenes/{run}/profiles.nc"
     with xr.open_dataset(nc) as ds:
         for name in ("phi", "vx", "vy", "vz", "T", "sigma_xx", "sigma_yy", "sigma_zz",
                      "sigma_xz", "shear_rate"):
@@ -120,9 +132,9 @@ def test_tiny_sweep_runs_and_config_edits_rerun_exactly_what_depends(root, workd
         assert ds.attrs["liggghts_version"].startswith("LIGGGHTS")
         assert ds.attrs["seed"] == 1 and "granflow_version" in ds.attrs
         assert float(ds["phi"].max()) > 0.3
-    log = (workdir / "logs/simulate/theta~24/N~400/gamma~0/dl~0.333.log").read_text()
+    log = (workdir / f"logs/simulate/{run}.log").read_text()
     assert "segment 1 done" in log
-    bench = workdir / "results/benchmarks/simulate/theta~24/N~400/gamma~0/dl~0.333.tsv"
+    bench = workdir / f"results/benchmarks/simulate/{run}.tsv"
     assert bench.read_text().startswith("s\t")
 
     # the report: its pages from its inputs, no nested Snakemake, nothing under benchmarks/
