@@ -313,3 +313,32 @@ def test_own_study_after_a_reproduction_leaves_it_byte_identical(root, tmp_path)
     assert (study / "sweep" / "sweep.nc").stat().st_size > 0
     assert (study / "tables" / "fits.csv").stat().st_size > 0
     assert _digests(kept) == before
+
+
+# ---- the docs match the presets ---------------------------------------------------------------
+
+def test_config_readme_preset_table_matches_the_presets(root):
+    text = (root / "config" / "README.md").read_text()
+    for name in ("smoke", "quick"):
+        preset = yaml.safe_load((root / "config" / "presets" / f"{name}.yaml").read_text())
+        row = next(line for line in text.splitlines() if line.startswith(f"| `{name}`"))
+        cells = [c.strip() for c in row.split("|")[1:-1]]
+        box = preset["box"]
+        assert cells[1] == f"{box['lx_over_d']}d × {box['ly_over_d']}d", row
+        t = preset["timing"]
+        assert cells[2] == f"{t['dt']:g} s".replace("0.0001", "1e-4"), row
+        assert cells[3] == f"{t['segment_time']:g} / {t['max_time']:g} / " \
+                           f"{t['average_time']:g} s", row
+        thetas = {th for r in preset["hstop"]["rows"].values() for th in r["theta"]}
+        listed = re.findall(r"θ = ([0-9, and]+)°", cells[5])
+        named = {int(x) for group in listed for x in re.findall(r"\d+", group)}
+        assert named == thetas, (name, named, thetas)
+        hs = preset["hstop"]
+        assert f"h ≤ {hs['h_max_over_d']:g}d" in cells[5]
+        assert f"±{hs['tolerance_over_d']:g}d" in cells[5]
+
+
+def test_docs_read_as_documentation(root):
+    for path in [root / "README.md", root / "config" / "README.md", *(root / "docs").glob("*.md"),
+                 *(root / "workflow" / "rules").glob("*.smk")]:
+        assert not re.search(r"\bissues? \d+", path.read_text()), path

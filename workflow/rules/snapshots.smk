@@ -1,7 +1,8 @@
-# Fig. 2 (issue 15): `snakemake --cores 1 fig02` draws the paper's snapshot figure from the
-# last kept atom dump of one scene (granflow.present.snapshots); not part of `all`. The scene is the
-# one nearest the paper's (N = 62500, the smallest Gamma > 0), as granflow.present.snapshots.fig02_scene
-# picks it (FIG02_SCENE, common.smk); `granflow fig02 SCENE` draws any other.
+# Fig. 2: the paper's snapshot figure from the last kept atom dump of one scene run
+# (granflow.present.snapshots), part of `all`. The run is the first seed's of the scene
+# nearest the paper's (N = 62500, the smallest Gamma > 0), as
+# granflow.present.snapshots.fig02_scene picks it (FIG02_SCENE, common.smk);
+# `granflow fig02 SCENE` draws any other.
 
 
 rule fig02:
