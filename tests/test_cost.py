@@ -118,25 +118,30 @@ def test_disk_model_counts_kept_dumps_and_restarts():
     assert per_seg == pytest.approx(sc.n_particles * (
         steps // sc.sample_every * cost.ATOM_BYTES
         + steps // sc.contact_sample_every * cost.CONTACT_BYTES))
-    kept = est.disk.per_job[point.name]
+    kept = est.disk.per_job[sweep.scene_runs(cfg)[0].name]  # the point's first seed's run
     assert kept > average * per_seg and kept < (average + 1) * per_seg
     assert est.disk.peak_run >= (transient + average) * per_seg
     assert est.disk.kept == pytest.approx(sum(est.disk.per_job.values()))
 
 
 def test_estimate_of_what_is_left(tmp_path):
-    """Finished scenes and h_stop cases in the results folder are not counted again."""
+    """Finished scene runs and h_stop chains in the results folder are not counted again."""
     from conftest import ROOT
     cfg = gconfig.load(ROOT / "config" / "config.yaml")
-    full = cost.estimate(cfg, "upper", results=tmp_path)
-    point, case = sweep.points(cfg)[0], sweep.hstop_cases(cfg)[0]
-    (tmp_path / "scenes" / point.name).mkdir(parents=True)
-    (tmp_path / "scenes" / point.name / "profiles.nc").write_text("")
-    (tmp_path / "hstop" / case.name).mkdir(parents=True)
-    (tmp_path / "hstop" / case.name / "hstop.json").write_text("{}")
-    left = cost.estimate(cfg, "upper", results=tmp_path)
+    runs = ({r.name: r for r in sweep.scene_runs(cfg, cfg)},
+            {r.name: r for r in sweep.hstop_runs(cfg, cfg)})
+    full = cost.estimate(cfg, "upper", results=tmp_path, runs=runs)
+    scene, chain = next(iter(runs[0])), next(iter(runs[1]))
+    assert scene == "theta~24/N~625/gamma~0/dl~0.333/seed~1"
+    for f in (f"scenes/{scene}/run/manifest.json", f"benchmarks/simulate/{scene}.tsv",
+              f"hstop/{chain}/step~0.json", f"hstop/{chain}/hstop.json",
+              f"benchmarks/hstop_step/{chain}/step~0.tsv"):
+        (tmp_path / f).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / f).write_text("{}")
+    left = cost.estimate(cfg, "upper", results=tmp_path, runs=runs)
     assert left.rules["simulate"].jobs == full.rules["simulate"].jobs - 1
     assert left.rules["hstop_summary"].jobs == full.rules["hstop_summary"].jobs - 1
-    assert point.name not in left.rules["simulate"].per_job
-    text = cost.banner(cfg, results=tmp_path)
-    assert f"left to run: {len(sweep.points(cfg)) - 1} of {len(sweep.points(cfg))} scenes" in text
+    assert scene not in left.rules["simulate"].per_job
+    text = cost.banner(cfg, results=tmp_path, runs=runs)
+    n = len(sweep.points(cfg))
+    assert f"left to run: {n - 1} of {n} scene runs" in text
