@@ -58,10 +58,10 @@ rule ablation_table:
     benchmark:
         benchmark_file("ablation_table")
     params:
-        files={vid: ablation_files(vid) for vid in ABL_VARIANTS},
+        files=sweep.Digest({vid: ablation_files(vid) for vid in ABL_VARIANTS}),
         variants={vid: v.__dict__ for vid, v in ABL_VARIANTS.items()},
         knobs={vid: granflow_ablation.knob_columns(config, v) for vid, v in ABL_VARIANTS.items()},
-        points={vid: {n: p.__dict__ for n, p in pts.items()} for vid, pts in ABL_POINTS.items()},
+        points=sweep.Digest({vid: ablation_points(vid) for vid in ABL_VARIANTS}),
         d=config["material"]["d"],
     script:
         "../scripts/ablation_table.py"

@@ -33,7 +33,6 @@ for _run in RUNS.values():  # refuse a bad scene before any simulation starts
     except SceneError as err:
         raise ValueError(f"scene {_run.name}: {err}") from None
 HSTOP_RUNS = {r.name: r for r in sweep.hstop_runs(config, REFERENCE)}
-HSTOP_CASES = HSTOP_RUNS  # every h_stop chain, by its directory name
 HSTOP_TARGET = f"{RESULTS}/hstop/hstop.nc"
 SCENE = "{scene}"  # a scene run's directory under RESULTS/scenes/
 HSTOP_CASE = "{case}"  # an h_stop chain's directory under RESULTS/hstop/

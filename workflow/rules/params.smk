@@ -26,11 +26,15 @@ def scene_threads(wildcards):
 
 def scene_mpi(wildcards):
     """The `mpi` resource of a simulate job (granflow.engine.launch.mpi_launcher)."""
-    return launch.mpi_launcher(scene_threads(wildcards), workflow.executor_plugin.name)
+    return launch.mpi_launcher(
+        scene_threads(wildcards), getattr(workflow.executor_plugin, "name", None)
+    )
 
 
 def scene_cpus_per_task(wildcards):
-    return launch.cpus_per_task(scene_threads(wildcards), workflow.executor_plugin.name)
+    return launch.cpus_per_task(
+        scene_threads(wildcards), getattr(workflow.executor_plugin, "name", None)
+    )
 
 
 def hstop_run(wildcards):

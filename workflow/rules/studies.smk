@@ -70,6 +70,14 @@ def ablation_files(vid):
     }
 
 
+def ablation_points(vid):
+    """The variant's scene points as plain data, by the name its profiles.nc carries."""
+    pts = ABL_POINTS[vid]
+    if vid == "default":
+        return {_default_run(RUNS, n): p.__dict__ for n, p in pts.items()}
+    return {n: p.__dict__ for n, p in pts.items()}
+
+
 def ablation_point(wildcards):
     name = ABL_SCENE.format(**{k: wildcards[k] for k in ("theta", "N", "gamma", "dl")})
     return ABL_POINTS[wildcards.variant][name]
