@@ -26,12 +26,12 @@ config.update(_resolved)
 REFERENCE = granflow_config.load(PRESETS.parent / "config.yaml", PRESETS)
 RESULTS, LOGS = sweep.study_root(config)
 
-RUNS = {r.name: r for r in sweep.scene_runs(config, REFERENCE)}
-for _run in RUNS.values():  # refuse a bad scene before any simulation starts
+for _point in sweep.points(config):  # refuse a bad scene before any simulation starts
     try:
-        sweep.scene(config, _run.point, seed=_run.seed)
+        sweep.scene(config, _point)
     except SceneError as err:
-        raise ValueError(f"scene {_run.name}: {err}") from None
+        raise ValueError(f"scene {_point.name}: {err}") from None
+RUNS = {r.name: r for r in sweep.scene_runs(config, REFERENCE)}
 HSTOP_RUNS = {r.name: r for r in sweep.hstop_runs(config, REFERENCE)}
 HSTOP_TARGET = f"{RESULTS}/hstop/hstop.nc"
 SCENE = "{scene}"  # a scene run's directory under RESULTS/scenes/
