@@ -6,7 +6,7 @@
 # nothing a cluster profile needs otherwise: no jobs, retries, latency or resources. `cores`
 # would cap every job's threads under SLURM (the h_stop chains' MPI ranks) at 2, so a
 # cluster run skips this profile: `--profile profiles/slurm --workflow-profile none`
-# (workflow/rules/common.smk refuses a SLURM run that inherits these cores).
+# (the workflow refuses a SLURM run that inherits these cores: granflow.engine.launch).
 cores: 2                   # the machine the quick preset is sized for (config/presets/quick.yaml)
 show-failed-logs: true     # a failed job prints its log (LIGGGHTS' own error is in it)
 rerun-incomplete: true     # after Ctrl-C or a crash the interrupted jobs run again; a

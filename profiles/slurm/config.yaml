@@ -2,14 +2,14 @@
 # `GRANFLOW_EXTRAS=slurm bash setup.sh`). Use:
 #   snakemake --profile profiles/slurm --workflow-profile none
 # (`none`: Snakemake would also load profiles/default, the local run's, whose `cores: 2`
-# caps every job's threads; workflow/rules/common.smk refuses that.)
+# caps every job's threads; the workflow refuses that: granflow.engine.launch.)
 #
 # Partition and account are the user's: add `slurm_partition=<p>` (and `slurm_account=<a>`)
 # to default-resources in a profile of your own, or on the command line:
 #   --default-resources slurm_partition=<p> slurm_account=<a>
 # (a command-line --default-resources replaces the list below; repeat what you keep).
 #
-# MPI: workflow/rules/common.smk gives each simulate job `tasks` = its rank count
+# MPI: each simulate job gets `tasks` = its rank count (granflow.engine.launch)
 # (config `parallel`: one rank per beads_per_rank beads, at most max_ranks) and, when that
 # is more than one, `mpi: srun` and one CPU per task; LIGGGHTS then runs as
 # `srun -n <tasks> liggghts ...` inside the allocation. Set GRANFLOW_MPIRUN in the
