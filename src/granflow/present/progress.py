@@ -69,10 +69,11 @@ def _hms(seconds: float) -> str:
 
 
 def start_clock(workflow: Any, config: Mapping[str, Any], results: str,
-                runs: tuple[Mapping[str, Any], Mapping[str, Any]], every: float = 60.0,
+                runs: tuple[Mapping[str, Any], Mapping[str, Any]], every: float = 30.0,
                 out: TextIO = sys.stderr) -> threading.Thread | None:
-    """Print a progress line every ``every`` seconds while the Snakemake ``workflow`` runs
-    (a daemon thread reading its DAG; it never raises into the run)."""
+    """Print a progress line at the start, then when jobs have finished (at most one line
+    every ``every`` seconds, and one at least every 10 ``every``) while the Snakemake
+    ``workflow`` runs: a daemon thread reading its DAG; it never raises into the run."""
     try:
         clock = Clock(weights(cost.estimate(config, "upper", results=results, runs=runs)),
                       cores=int(workflow.cores or 2))
@@ -85,14 +86,20 @@ def start_clock(workflow: Any, config: Mapping[str, Any], results: str,
                 if pick(j) and not j.rule.norun]
 
     def loop() -> None:
+        printed, last = -1, 0.0
         while True:
-            time.sleep(every)
             try:
                 dag = workflow.dag
-                text = clock.line(jobs(dag.finished), jobs(lambda j: not dag.finished(j)))
+                done = jobs(dag.finished)
+                now = time.monotonic()
+                due = len(done) != printed and (printed < 0 or now - last >= every)
+                if due or now - last >= 10 * every:
+                    print(clock.line(done, jobs(lambda j: not dag.finished(j))), file=out,
+                          flush=True)
+                    printed, last = len(done), now
             except Exception:  # the DAG changed under us: try again next time
-                continue
-            print(text, file=out, flush=True)
+                pass
+            time.sleep(min(5.0, every))
 
     thread = threading.Thread(target=loop, name="granflow-progress", daemon=True)
     thread.start()
