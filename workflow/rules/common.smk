@@ -59,11 +59,12 @@ def total_cores():
 
 
 # the cost of what is left to run, before the plan (a run's names carry its inputs, so a
-# run is left exactly when its output is missing)
-print(
-    granflow_cost.banner(config, cores=total_cores(), results=RESULTS, runs=(RUNS, HSTOP_RUNS)),
-    file=sys.stderr,
-)
+# run is left exactly when its output is missing); not again in each job of a cluster run
+if not (workflow.remote_exec or workflow.subprocess_exec):
+    print(
+        granflow_cost.banner(config, cores=total_cores(), results=RESULTS, runs=(RUNS, HSTOP_RUNS)),
+        file=sys.stderr,
+    )
 
 
 onstart:
