@@ -1,7 +1,7 @@
-# The reproduction report (issue 9): `snakemake --cores 2 report` writes the report's pages
+# The reproduction report: `all` (and `snakemake --cores 2 report`) writes the report's pages
 # (granflow.present.report, from the inputs listed here, nothing else): the one-page index
-# results/report/index.html (every figure and the fit table, linking the other pages) and the
-# fits, runs and cost tables. Snakemake's own self-contained HTML report, which collects those
+# results/report/index.html (every figure, what went wrong and the fit table, linking the
+# other pages) and the fits, runs and cost tables. Snakemake's own self-contained HTML report, which collects those
 # pages with every figure, is the user's command, not a job (a job does not start Snakemake):
 #     snakemake --report results/report/report.html all report
 
@@ -11,37 +11,37 @@ report: "../report/workflow.rst"
 
 rule report_tables:
     input:
-        fits="results/tables/fits.csv",
-        profiles=scene_files("results/scenes/{scene}/profiles.nc"),
-        figures=ANALYSIS_TARGETS + (["results/figures/fig02.png"] if FIG02_SCENE else []),
+        fits=f"{RESULTS}/tables/fits.csv",
+        profiles=scene_files(f"{RESULTS}/scenes/{{scene}}/profiles.nc"),
+        figures=ANALYSIS_TARGETS + ([f"{RESULTS}/figures/fig02.png"] if FIG02_SCENE else []),
         benchmarks=report_benchmarks,
     output:
         fits=report(
-            "results/report/fits.html",
+            f"{RESULTS}/report/fits.html",
             caption="../report/fits.rst",
             category="Tables",
             labels={"table": "fits"},
         ),
         runs=report(
-            "results/report/runs.html",
+            f"{RESULTS}/report/runs.html",
             caption="../report/runs.rst",
             category="Tables",
             labels={"table": "runs"},
         ),
         cost=report(
-            "results/report/cost.html",
+            f"{RESULTS}/report/cost.html",
             caption="../report/cost.rst",
             category="Tables",
             labels={"table": "cost"},
         ),
         page=report(
-            "results/report/index.html",
+            f"{RESULTS}/report/index.html",
             caption="../report/workflow.rst",
             category="Tables",
             labels={"table": "one page: figures and fits"},
         ),
     log:
-        "logs/report_tables.log",
+        f"{LOGS}/report_tables.log",
     benchmark:
         benchmark_file("report_tables")
     localrule: True
@@ -49,6 +49,10 @@ rule report_tables:
         # the one file read but not an input: the convergence study is not part of `all`
         # and is shown only when it has been run (as an input, the report would start it)
         convergence=CONV_OUTPUTS[0],
+        # what went wrong (granflow.present.report.run_problems), also on the index page
+        problems=sweep.Digest(
+            results=RESULTS, logs=LOGS, scenes=list(RUNS), chains=list(HSTOP_RUNS)
+        ),
     script:
         "../scripts/report_tables.py"
 

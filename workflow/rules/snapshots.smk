@@ -1,17 +1,20 @@
-# Fig. 2 (issue 15): `snakemake --cores 1 fig02` draws the paper's snapshot figure from the
-# last kept atom dump of one scene (granflow.present.snapshots); not part of `all`. The scene is the
-# one nearest the paper's (N = 62500, the smallest Gamma > 0), as granflow.present.snapshots.fig02_scene
-# picks it (FIG02_SCENE, common.smk); `granflow fig02 SCENE` draws any other.
+# Fig. 2: the paper's snapshot figure from the last kept atom dump of one scene run
+# (granflow.present.snapshots), part of `all`. The run is the first seed's of the scene
+# nearest the paper's (N = 62500, the smallest Gamma > 0), as
+# granflow.present.snapshots.fig02_scene picks it (FIG02_SCENE, common.smk);
+# `granflow fig02 SCENE` draws any other.
 
 
 rule fig02:
     input:
-        manifest=f"results/scenes/{FIG02_SCENE}/run/manifest.json" if FIG02_SCENE else [],
+        manifest=f"{RESULTS}/scenes/{FIG02_SCENE}/run/manifest.json" if FIG02_SCENE else [],
     output:
-        png=report("results/figures/fig02.png", category="Snapshot", caption="../report/fig02.rst"),
-        pdf="results/figures/fig02.pdf",
+        png=report(
+            f"{RESULTS}/figures/fig02.png", category="Snapshot", caption="../report/fig02.rst"
+        ),
+        pdf=f"{RESULTS}/figures/fig02.pdf",
     log:
-        "logs/plot_figure/fig02.log",
+        f"{LOGS}/plot_figure/fig02.log",
     benchmark:
         benchmark_file("fig02")
     localrule: True
