@@ -1,8 +1,8 @@
 """A finished run (its ``manifest.json``) reduced to its depth profiles, ``profiles.nc``.
 
 The profiles (:func:`granflow.reduce.profiles.depth_profiles`) average the dumps of the
-run's reduced segments (:func:`granflow.run.simulate.reduced_segments`) and carry the run's
-time series (:func:`granflow.run.simulate.run_time_series`) and its provenance.
+run's reduced segments (:func:`granflow.run.rundir.reduced_segments`) and carry the run's
+time series (:func:`granflow.run.rundir.run_time_series`) and its provenance.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from granflow.engine.liggghts_input import BED_TYPE
 from granflow.engine.verify import check_finite
 from granflow.model.scene import Scene
 from granflow.reduce import profiles
-from granflow.run.simulate import RunState, run_time_series, segment_log
+from granflow.run.rundir import RunState, run_time_series, segment_file
 
 
 def scene_profiles(scene: Scene, n_bed: int, atom_files: Iterable[str | Path],
@@ -49,7 +49,7 @@ def reduce_run(manifest_path: str | Path, out_path: str | Path, *, bin_width_ove
     segments = manifest["segments"]
     chosen = [s for s in segments if s["index"] in manifest["reduced_segments"]]
     for seg in chosen:  # the time series of every segment was checked when it was made
-        log_file = segment_log(run_dir, seg["atom_dump"])
+        log_file = run_dir / segment_file(seg["index"], "log")
         check_finite(run_dir / seg["atom_dump"], log_file)
         check_finite(run_dir / seg["contact_dump"], log_file)
     ds = scene_profiles(scene, int(manifest["n_bed"]),

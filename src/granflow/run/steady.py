@@ -54,9 +54,11 @@ from typing import Any, Literal, Mapping
 import numpy as np
 import xarray as xr
 
-from granflow.model.scene import G, Scene
+from granflow.model.scene import Scene
+from granflow.reduce.scaling import velocity_scale
+from granflow.run.rundir import RunState, run_time_series
 from granflow.run.simulate import Action as RunAction
-from granflow.run.simulate import RunState, averaging_action, run_time_series
+from granflow.run.simulate import averaging_action
 
 #: fixed parameters of the method (not config keys): allowed drift in multiples of the
 #: batch-means error, batches per window, samples required in each window
@@ -230,13 +232,8 @@ def assess(ts: xr.Dataset, *, window: float, drift_tolerance: float,
     SteadyVerdict
         ``steady`` is (i) and (ii), or an arrested pile; ``flowing`` is separate.
     """
-    for key, value in (("window", window), ("v_floor", v_floor)):
-        if not value > 0:
-            raise ValueError(f"{key} = {value!r} must be > 0")
-    for key, value in (("drift_tolerance", drift_tolerance),
-                       ("uniformity_tolerance", uniformity_tolerance), ("n_sigma", n_sigma)):
-        if not value >= 0:
-            raise ValueError(f"{key} = {value!r} must be >= 0")
+    _check_settings(window=window, v_floor=v_floor, drift_tolerance=drift_tolerance,
+                    uniformity_tolerance=uniformity_tolerance, n_sigma=n_sigma)
     _check_dataset(ts)
     time = _time_values(ts)
     t_end = float(time[-1]) if time.size else math.nan
@@ -284,14 +281,30 @@ def assess(ts: xr.Dataset, *, window: float, drift_tolerance: float,
         problems.append(f"drifting: surface_vx mean changed by {surf.drift:+.3g} m/s between "
                         f"the last two {window:g} s windows (allowed {drift_allowed:.3g})")
     if not uniform:
-        problems.append(f"non-uniform: x-slab means deviate by up to {nonuniformity:.3g} m/s "
-                        f"from their average {u:.3g} m/s (allowed {nonuniformity_allowed:.3g})")
+        problems.append(_nonuniform(nonuniformity, u, nonuniformity_allowed))
     steady = not problems
     return SteadyVerdict(steady=steady, flowing=True, arrested=False,
                          reason="steady" if steady else "; ".join(problems),
                          t_steady_from=(_steady_from(ts["surface_vx"], window, drift_allowed,
                                                      min_samples) if steady else None),
                          **base, **numbers)
+
+
+def _check_settings(*, window: float, v_floor: float, drift_tolerance: float,
+                    uniformity_tolerance: float, n_sigma: float) -> None:
+    """Refuse settings of :func:`assess` out of their range, naming them."""
+    for key, value in (("window", window), ("v_floor", v_floor)):
+        if not value > 0:
+            raise ValueError(f"{key} = {value!r} must be > 0")
+    for key, value in (("drift_tolerance", drift_tolerance),
+                       ("uniformity_tolerance", uniformity_tolerance), ("n_sigma", n_sigma)):
+        if not value >= 0:
+            raise ValueError(f"{key} = {value!r} must be >= 0")
+
+
+def _nonuniform(nonuniformity: float, u: float, allowed: float) -> str:
+    return (f"non-uniform: x-slab means deviate by up to {nonuniformity:.3g} m/s "
+            f"from their average {u:.3g} m/s (allowed {allowed:.3g})")
 
 
 def _short_reason(ts: xr.Dataset, window: float) -> str:
@@ -367,14 +380,14 @@ class SteadyCriteria:
         """Keyword arguments of :func:`assess` for beads of diameter ``d`` (m)."""
         return {"window": self.window, "drift_tolerance": self.drift_tolerance,
                 "uniformity_tolerance": self.uniformity_tolerance,
-                "v_floor": self.v_floor_over_sqrt_gd * math.sqrt(G * d)}
+                "v_floor": self.v_floor_over_sqrt_gd * velocity_scale(d)}
 
 
 @dataclass
 class SteadyController:
     """Continue while transient; average once steady; give up at ``timing.max_time``.
 
-    Decides from the run's time series (:func:`granflow.run.simulate.run_time_series`)
+    Decides from the run's time series (:func:`granflow.run.rundir.run_time_series`)
     after the tilt with :func:`next_action`; a :class:`granflow.run.simulate.Controller`.
     """
 
