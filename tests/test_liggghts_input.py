@@ -1,7 +1,7 @@
 import re
 
 import pytest
-from conftest import tiny_scene
+from helpers import tiny_scene
 
 from granflow.engine import liggghts_input as li
 from granflow.model.material import Material
@@ -48,7 +48,7 @@ def test_dumps_only_the_reduced_columns():
     text = _segment(scene)
     m = re.search(r"dump\s+atoms all custom (\d+) a.dump (.*)", text)
     assert int(m.group(1)) == scene.sample_every
-    assert tuple(m.group(2).split()) == li.ATOM_COLUMNS
+    assert m.group(2).split() == ["id", "type", "x", "y", "z", "vx", "vy", "vz", "radius"]
     assert "pair/gran/local pos id force" in text
 
 

@@ -297,8 +297,8 @@ def law(key: str) -> Law:
 _PROFILE = "bins 0 < z <= h (h: the measured free surface)"
 #: the bulk of Eqs. 9 and 10, away from the bed and the free surface ("except close to the
 #: boundaries"): 1 d <= z <= h - 2 d
-BULK_MARGINS_D = (1.0, 2.0)
-_BULK = f"bulk bins {BULK_MARGINS_D[0]:g} d <= z <= h - {BULK_MARGINS_D[1]:g} d"
+BULK_FIT_MARGINS_D = (1.0, 2.0)
+_BULK = f"bulk bins {BULK_FIT_MARGINS_D[0]:g} d <= z <= h - {BULK_FIT_MARGINS_D[1]:g} d"
 _FROUDE = ("steady gravity scenes that flow (v/sqrt(gd) >= 0.01) with h > h_stop_NV(theta)")
 
 for _law in (
@@ -359,11 +359,11 @@ for _law in (
         "Eq. 9 shear rate against temperature over the vibrated scenes (extra "
         "temperature: total or incoherent)", ("alpha", "beta"),
         _BULK + ", T > 0 and shear rate > 0, T and shear rate joined by z", "fig11",
-        z_margins_d=BULK_MARGINS_D, headline=("alpha", "beta")),
+        z_margins_d=BULK_FIT_MARGINS_D, headline=("alpha", "beta")),
     Law("eq10", "Eq. 10", "Eq. 10 temperature decay",
         "Eq. 10 temperature decay per vibrated scene (total and incoherent T)",
         ("T0_over_Tmax", "ell_over_d"), _BULK + ", T > 0", "fig12",
-        z_margins_d=BULK_MARGINS_D),
+        z_margins_d=BULK_FIT_MARGINS_D),
     Law("eq12", "Eq. 12", "Eq. 12 v_y envelope (rms)", "Eq. 12 v_y envelope per vibrated scene",
         ("gamma_vy", "kappa", "delta_over_d"),
         _PROFILE + " where the envelope stands clear of 3 x its noise floor", "fig13",

@@ -317,7 +317,7 @@ def froude_table(sweep: xr.Dataset, nv: FitResult) -> xr.Dataset:
                                                 "lambda_over_d")})
     ds["steady"] = sub["steady"]
     d = float(sweep.attrs["d"])
-    ds["flowing"] = ("scene", (sub["v_mean"].values / math.sqrt(G * d)
+    ds["flowing"] = ("scene", (sub["v_mean"].values / velocity_scale(d)
                                >= FLOWING_V_OVER_SQRT_GD).astype(int),
                      {"units": "1", "long_name": f"v / sqrt(gd) >= {FLOWING_V_OVER_SQRT_GD:g}"})
     ds["above_h_stop"] = ("scene", (sub["h_over_d"].values > hnv).astype(int),

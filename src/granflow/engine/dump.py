@@ -44,11 +44,14 @@ import numpy as np
 
 __all__ = ["Snapshot", "DumpFormatError", "iter_snapshots", "read_snapshots",
            "format_snapshot", "binary_snapshot", "CONTACT_COLUMNS",
-           "ATOM_COLUMNS", "ATOM_COLUMNS_NO_ID"]
+           "ATOM_COLUMNS", "ATOM_COLUMNS_NO_ID", "REDUCED_COLUMNS"]
 
-#: columns of the scenes' atom dumps, in order: the atom id (LIGGGHTS' own, stable over a
-#: run: OVITO and LPP track beads by it) and what the reducers read
-ATOM_COLUMNS = ("id", "type", "x", "y", "z", "vx", "vy", "vz", "radius")
+#: columns of an atom dump the depth profiles need (:mod:`granflow.reduce.profiles`)
+REDUCED_COLUMNS = ("x", "y", "z", "vx", "vy", "vz", "radius")
+#: columns of the scenes' atom dumps, in order (``segment.in`` dumps these): the atom id
+#: (LIGGGHTS' own, stable over a run: OVITO and LPP track beads by it), the atom type and
+#: what the reducers read
+ATOM_COLUMNS = ("id", "type") + REDUCED_COLUMNS
 #: the atom dumps of runs made before the ids were dumped (read by their 8 columns)
 ATOM_COLUMNS_NO_ID = ATOM_COLUMNS[1:]
 _BOUNDARY = {0: "p", 1: "f", 2: "s", 3: "m"}

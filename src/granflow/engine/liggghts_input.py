@@ -26,12 +26,7 @@ from granflow import __version__
 from granflow.engine import dump
 from granflow.model import floor
 from granflow.model.bed import InitialPack, RoughBed, loose_lattice, random_sequential_adsorption
-from granflow.model.scene import G, Scene
-
-#: columns of the atom dump: the atom id and what the reducers read (one home: engine.dump)
-ATOM_COLUMNS = dump.ATOM_COLUMNS
-FLOW_TYPE = 1
-BED_TYPE = 2
+from granflow.model.scene import BED_TYPE, FLOW_TYPE, G, Scene
 
 
 def _template(name: str) -> Template:
@@ -97,7 +92,7 @@ def _contact_model(scene: Scene) -> str:
         mu_pp=f"{m.friction_pp:g}", mu_pw=f"{m.friction_pw:g}",
         rolling_property=rolling_property, rolling_model=rolling_model,
         rolling_keywords=rolling_keywords,
-        floor_wall=floor.wall_lines(uses_floor_mesh(scene),
+        bed_type=BED_TYPE, floor_wall=floor.wall_lines(uses_floor_mesh(scene),
                                     f"model hertz tangential history{rolling_model}",
                                     rolling_keywords),
         dt=f"{scene.dt:.12g}", thermo_every=scene.timing.thermo_every,
@@ -149,8 +144,8 @@ def settle_input(scene: Scene, data_file: str, restart_out: str, scene_name: str
     """Input of the settle-and-tilt stage (with the flowing launch when the scene has one)."""
     return _template("settle.in").substitute(
         scene_name=scene_name, granflow_version=__version__,
-        processors=processors(scene), data_file=data_file,
-        contact_model=_contact_model(scene), g=f"{G:g}",
+        processors=processors(scene), data_file=data_file, bed_type=BED_TYPE,
+        flow_type=FLOW_TYPE, contact_model=_contact_model(scene), g=f"{G:g}",
         settle_steps=scene.steps(scene.timing.settle_time),
         tilt_block=_tilt_block(scene), restart_out=restart_out,
     )
@@ -192,7 +187,8 @@ def segment_input(scene: Scene, *, segment: int, restart_in: str, restart_out: s
         gx=f"{math.sin(theta):.12g}", gz=f"{-math.cos(theta):.12g}",
         delete_block=delete_block, vibration_block=vibration_block,
         sample_every=scene.sample_every, contact_every=scene.contact_sample_every,
-        atom_dump=atom_dump, contact_dump=contact_dump, segment_steps=segment_steps,
+        atom_dump=atom_dump, atom_columns=" ".join(dump.ATOM_COLUMNS),
+        contact_dump=contact_dump, segment_steps=segment_steps,
         atom_dump_format=("# binary dump (.bin): full double precision, no text to format"
                           if dump.is_binary(atom_dump) else
                           'dump_modify     atoms format "%d %d %.9g %.9g %.9g %.9g %.9g %.9g %.6g"'),

@@ -33,7 +33,7 @@ from typing import Sequence
 import numpy as np
 
 from granflow.engine import liggghts_run
-from granflow.engine.dump import CONTACT_COLUMNS, is_binary, iter_snapshots
+from granflow.engine.dump import CONTACT_COLUMNS, REDUCED_COLUMNS, is_binary, iter_snapshots
 
 __all__ = ["IncompleteOutputError", "check_text_dump", "check_binary_dump", "check_dump",
            "DumpCheck", "check_restart_header", "check_restart_readable", "BrokenRunError",
@@ -260,8 +260,6 @@ def check_restart_readable(path: str | Path, n_atoms: int | None = None) -> int:
 
 
 # ---- the inputs of ``granflow reduce`` -------------------------------------------------------
-#: columns an atom dump must have for the depth profiles
-ATOM_COLUMNS = ("x", "y", "z", "vx", "vy", "vz", "radius")
 #: most z bins a reduction may allocate (a stray bead at z = 1e9 m must not ask for TiB)
 MAX_BINS = 100_000
 
@@ -330,7 +328,8 @@ def check_reduce_inputs(dumps: Sequence[str | Path], contacts: Sequence[str | Pa
     """Check the files of a reduction before any output is opened; return what was found.
 
     Every file must be a whole dump (:func:`check_dump`), every number finite, every atom
-    snapshot non-empty with the columns of :data:`ATOM_COLUMNS` (and ``type`` when
+    snapshot non-empty with the columns of
+    :data:`granflow.engine.dump.REDUCED_COLUMNS` (and ``type`` when
     ``bed_type`` is given), every radius > 0, and the z range over ``width`` (default: half
     the median flowing diameter) at most ``max_bins`` bins. The messages name the file.
 
@@ -346,7 +345,7 @@ def check_reduce_inputs(dumps: Sequence[str | Path], contacts: Sequence[str | Pa
     for path in dumps:
         check_dump(path)
         for snap in iter_snapshots([path]):
-            need = ATOM_COLUMNS + (("type",) if bed_type is not None else ())
+            need = REDUCED_COLUMNS + (("type",) if bed_type is not None else ())
             missing = [c for c in need if c not in snap]
             if missing:
                 raise ValueError(f"{path}: snapshot at timestep {snap.timestep} has no "

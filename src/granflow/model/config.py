@@ -38,7 +38,7 @@ from granflow.core import schema as core_schema
 from granflow.core.errors import ConfigError
 from granflow.model import bed, sweep
 from granflow.model.cost import ATOM_BYTES
-from granflow.model.scene import n_for_height
+from granflow.model.scene import n_for_height, steps_in_period
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
@@ -87,12 +87,6 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
 def schema() -> dict[str, Any]:
     """The config schema (:func:`granflow.core.schema.schema`)."""
     return core_schema.schema()
-
-
-def defaults(section: str) -> dict[str, Any]:
-    """The schema's defaults of config section ``section``
-    (:func:`granflow.core.schema.defaults`)."""
-    return core_schema.defaults(section)
 
 
 def deep_merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
@@ -287,7 +281,7 @@ def check_consistency(config: Mapping[str, Any]) -> None:
     t, st, hs = config["timing"], config["steady"], config["hstop"]
     period = 1.0 / config["vibration"]["frequency"]
     k = t["samples_per_period"]
-    steps_per_period = k * max(1, math.ceil(period / (k * t["dt"]) - 1e-9))
+    steps_per_period = steps_in_period(period, t["dt"], k)
     dt = period / steps_per_period
     errors = []
     conv = config.get("convergence", {})
@@ -329,7 +323,7 @@ def _check_dump_volume(config: Mapping[str, Any], period: float, k: int) -> None
     t, lim = config["timing"], config["limits"]
     seconds = t["max_time"] + t["average_time"]
     snapshots = math.ceil(seconds / period) * k
-    steps_per_period = k * max(1, math.ceil(period / (k * t["dt"]) - 1e-9))
+    steps_per_period = steps_in_period(period, t["dt"], k)
     prep = t["settle_time"] + 2 * t["tilt_time"] + t["launch_time"]
     steps = math.ceil((seconds + prep) / period) * steps_per_period
     if steps > lim["max_steps"]:

@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import math
 
+from granflow.model.scene import BED_TYPE
+
 FLOOR_MODES = ("moving", "still")
 #: largest side of a mesh cell, in bead diameters
 MAX_CELL_OVER_D = 5.0
@@ -73,9 +75,9 @@ def wall_lines(mesh: bool, model: str, rolling_keywords: str) -> str:
     ``rolling_keywords`` what follows the geometry (``torsionTorque on`` or nothing).
     """
     if not mesh:
-        return (f"fix             floor flow wall/gran {model} primitive type 2 zplane 0.0"
-                f"{rolling_keywords}")
-    return (f"fix             {MESH_ID} all mesh/surface file {STL_NAME} type 2\n"
+        return (f"fix             floor flow wall/gran {model} primitive type {BED_TYPE} "
+                f"zplane 0.0{rolling_keywords}")
+    return (f"fix             {MESH_ID} all mesh/surface file {STL_NAME} type {BED_TYPE}\n"
             f"fix             floor flow wall/gran {model} mesh n_meshes 1 meshes {MESH_ID}"
             f"{rolling_keywords}")
 

@@ -18,12 +18,23 @@ from granflow.model import contact
 from granflow.model.material import Material, require
 
 G = 9.81  # m/s^2, gravitational acceleration used everywhere in granflow
+#: LIGGGHTS atom types of a scene: the flowing beads and the bed spheres (the floor wall
+#: takes the bed's material)
+FLOW_TYPE = 1
+BED_TYPE = 2
 
 #: beads per d^3 of pile height and base area implied by the paper's Fig. 2 caption
-#: (N = 62500 <-> H/d = 25 on a 20d x 100d base), see shared/reference/table2-reading.md
+#: (N = 62500 <-> H/d = 25 on a 20d x 100d base), see docs/table2.md
 BEADS_PER_D3 = 62500 / (25 * 20 * 100)
 #: the paper's base, in units of d^2, on which the N of Table 2 are given
 PAPER_BASE_AREA_D2 = 20 * 100
+
+
+def steps_in_period(period: float, dt: float, samples_per_period: int) -> int:
+    """Time steps in one vibration ``period`` (s) at a requested step ``dt`` (s): the
+    fewest, a multiple of ``samples_per_period``, whose step is at most ``dt``."""
+    k = samples_per_period
+    return k * max(1, math.ceil(period / (k * dt) - 1e-9))
 
 
 @dataclass(frozen=True)
@@ -226,8 +237,8 @@ class Scene:
     @property
     def steps_per_period(self) -> int:
         """Time steps in one vibration period: a multiple of samples_per_period."""
-        k = self.timing.samples_per_period
-        return k * max(1, math.ceil(self.vibration.period / (k * self.timing.dt) - 1e-9))
+        return steps_in_period(self.vibration.period, self.timing.dt,
+                               self.timing.samples_per_period)
 
     @property
     def dt(self) -> float:

@@ -62,14 +62,14 @@ from granflow.core.provenance import write_dataset
 from granflow.model.scene import Box, paper_n
 from granflow.reduce.profiles import SURFACE_DEPTH_D, surface_of_phi
 
-__all__ = ["PROFILE_VARS", "BULK_MARGIN_D", "scene_scalars", "bulk_phi", "collect",
+__all__ = ["PROFILE_VARS", "PHI_BULK_MARGIN_D", "scene_scalars", "bulk_phi", "collect",
            "collect_files", "write_sweep", "open_sweep"]
 
 #: profile variables stacked on (scene, z)
 PROFILE_VARS = ("phi", "density", "vx", "vy", "vz", "T", "T_incoherent", "sigma_xx",
                 "sigma_yy", "sigma_zz", "sigma_xz", "shear_rate", "vy_amplitude", "vy_lag")
-#: bulk phi is averaged over BULK_MARGIN_D * d < z < h - BULK_MARGIN_D * d
-BULK_MARGIN_D = 2.0
+#: bulk phi is averaged over PHI_BULK_MARGIN_D * d < z < h - PHI_BULK_MARGIN_D * d
+PHI_BULK_MARGIN_D = 2.0
 
 _SCALAR_META = {
     "h": ("m", "free-surface height above the bed top (mean over the averaging window)"),
@@ -79,8 +79,8 @@ _SCALAR_META = {
     "v_mean": ("m s-1", "depth-averaged velocity: mass-weighted mean of vx over 0 < z <= h"),
     "v_s_top2d": ("m s-1", "mean surface_vx over the averaging window (beads within 2d below "
                            "the free surface)"),
-    "phi_bulk": ("1", f"bulk solid fraction: mean phi over {BULK_MARGIN_D:g} d < z < "
-                      f"h - {BULK_MARGIN_D:g} d"),
+    "phi_bulk": ("1", f"bulk solid fraction: mean phi over {PHI_BULK_MARGIN_D:g} d < z < "
+                      f"h - {PHI_BULK_MARGIN_D:g} d"),
     "steady": ("1", "1 if the run reached a steady state (attrs['steady'] of profiles.nc)"),
     "simulated_time": ("s", "simulated time of the run"),
     "n_window_samples": ("1", "time-series samples in the averaging window"),
@@ -125,7 +125,7 @@ def bulk_phi(z: np.ndarray, phi: np.ndarray, h: float, margin: float) -> float:
 
     Away from the bed and from the dilute layer under the free surface ``h`` (m); NaN when
     that band holds no bin with a finite φ. The sweep's ``phi_bulk`` uses
-    ``margin = BULK_MARGIN_D d``.
+    ``margin = PHI_BULK_MARGIN_D d``.
     """
     band = np.isfinite(phi) & (z > margin) & (z < h - margin)
     return float(phi[band].mean()) if band.any() else math.nan
@@ -178,7 +178,7 @@ def scene_scalars(ds: xr.Dataset) -> dict[str, Any]:
         vs = float(np.sum(rho[top] * vx[top]) / np.sum(rho[top])) if top.any() else math.nan
     out["v_s_top2d"] = vs
 
-    out["phi_bulk"] = bulk_phi(z, phi, h, BULK_MARGIN_D * d)
+    out["phi_bulk"] = bulk_phi(z, phi, h, PHI_BULK_MARGIN_D * d)
     out["steady"] = int(bool(int(_attr(ds, "steady", 0))))
     out["steady_reason"] = str(_attr(ds, "steady_reason", ""))
     out["simulated_time"] = float(_attr(ds, "simulated_time_s", math.nan))
@@ -377,13 +377,13 @@ def collect(datasets: Sequence[xr.Dataset], names: Sequence[str] | None = None,
         "n_steady": int(sum(s["steady"] for s in scalars)),
         "sources": json.dumps(list(sources) if sources is not None else []),
         "scene_provenance": json.dumps(prov, default=str, sort_keys=True),
-        "bulk_margin_d": BULK_MARGIN_D,
+        "bulk_margin_d": PHI_BULK_MARGIN_D,
         "definitions": ("h: mean free_surface over the averaging window; v_s: vx(z = h) of "
                         "the profile; v_mean: mass-weighted mean of vx(z) over 0 < z <= h; "
                         "v_s_top2d: mean surface_vx over the window; T: Eq. 8 about the time-"
                         "mean velocity; T_incoherent: about the phase-resolved mean; "
-                        "phi_bulk: mean "
-                        f"phi over {BULK_MARGIN_D:g}d < z < h - {BULK_MARGIN_D:g}d; profiles "
+                        "phi_bulk: mean phi over "
+                        f"{PHI_BULK_MARGIN_D:g}d < z < h - {PHI_BULK_MARGIN_D:g}d; profiles "
                         "linearly interpolated onto the common z grid"),
     })
     return out

@@ -63,7 +63,8 @@ from granflow.core.atomic import atomic_write_text
 from granflow.engine.dump import iter_snapshots
 from granflow.engine.liggghts_input import BED_TYPE
 from granflow.model.bed import bed_count, coverage_of
-from granflow.model.scene import BEADS_PER_D3, G, Scene
+from granflow.model.scene import BEADS_PER_D3, Scene
+from granflow.reduce.scaling import velocity_scale
 from granflow.run.simulate import Action, RunState, last_segment, run_time_series, simulate
 from granflow.run.steady import MIN_SAMPLES, N_BATCHES, N_SIGMA, window_stats
 
@@ -126,7 +127,7 @@ def classify_probe(ts: xr.Dataset, *, d: float, threshold: float, window: float,
         raise ValueError(f"threshold = {threshold!r} must be > 0")
     if "mean_vx" not in ts:
         raise KeyError("time series lacks 'mean_vx', which classify_probe needs")
-    scale = math.sqrt(G * d)
+    scale = velocity_scale(d)
     stats = window_stats(ts["mean_vx"], window, n_batches=n_batches, min_samples=min_samples)
     if stats is None:
         return ProbeVerdict(flowing=True, decided=False, reason="too short", threshold=threshold)

@@ -46,9 +46,10 @@ from granflow.engine import collision, liggghts_run
 from granflow.engine.verify import BrokenRunError
 from granflow.model import sweep
 from granflow.model.material import Material
-from granflow.model.scene import Box, G, Scene, n_for_height
-from granflow.reduce.collect import BULK_MARGIN_D, bulk_phi
+from granflow.model.scene import Box, Scene, n_for_height
+from granflow.reduce.collect import PHI_BULK_MARGIN_D, bulk_phi
 from granflow.reduce.profiles import surface_of_phi
+from granflow.reduce.scaling import velocity_scale
 from granflow.run import hstop
 from granflow.run.reduction import reduce_run, scene_profiles
 from granflow.run.simulate import FixedController, simulate
@@ -152,14 +153,14 @@ def observables(ds, d: float) -> dict[str, float]:
     else:  # the same definition on the phi profile
         h = surface_of_phi(z, phi, float(ds.attrs.get("bin_width", z[1] - z[0])))
     # 2d off the bed and the surface (less on a thin pile)
-    phi_bulk = bulk_phi(z, phi, h, min(BULK_MARGIN_D * d, h / 4))
+    phi_bulk = bulk_phi(z, phi, h, min(PHI_BULK_MARGIN_D * d, h / 4))
     inside = (z > 0) & (z <= h) & np.isfinite(vx)
-    fit = fits.fit_exponential_profile(z[inside] / d, vx[inside] / math.sqrt(G * d), h / d)
+    fit = fits.fit_exponential_profile(z[inside] / d, vx[inside] / velocity_scale(d), h / d)
     ok = bool(fit.converged) and math.isfinite(fit.value("xi_over_d"))
     return {"v_s": fit.value("vs_over_sqrt_gd") if ok else math.nan,
             "xi": fit.value("xi_over_d") if ok else math.nan,
             "phi": phi_bulk, "H_over_d": h / d,
-            "mean_vx": float(np.nanmean(vx[inside]) / math.sqrt(G * d)) if inside.any()
+            "mean_vx": float(np.nanmean(vx[inside]) / velocity_scale(d)) if inside.any()
             else math.nan}
 
 
