@@ -26,8 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
+from granflow.core.schema import defaults
 from granflow.engine.liggghts_run import LiggghtsError
-from granflow.model.config import defaults
 from granflow.model.material import Material, SceneError
 from granflow.model.scene import Bed, Box, G, Scene, Timing, Vibration
 from granflow.run.reduction import reduce_run

@@ -22,7 +22,7 @@ bed:
 vibration:
   frequency: 40.816326530612244   # Hz, one period = 24.5 ms (Fig. 13)
 
-# Table 2, one entry per printed row (shared/reference/table2-reading.md); within a row
+# Table 2, one entry per printed row (docs/table2.md); within a row
 # every N runs at every Gamma. N is given on the paper's 20d x 100d base and scaled to the
 # preset's base at the same h/d. lambda_over_d = 3 is d/lambda = 1/3.
 grid:

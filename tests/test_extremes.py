@@ -13,10 +13,10 @@ import math
 
 import numpy as np
 import pytest
-from conftest import tiny_scene
+from helpers import tiny_scene
 
+from granflow.core.schema import defaults
 from granflow.engine.liggghts_run import LiggghtsError
-from granflow.model.config import defaults
 from granflow.model.scene import G, Timing, Vibration
 from granflow.run.reduction import reduce_run
 from granflow.run.simulate import FixedController, RunState, run_time_series, simulate

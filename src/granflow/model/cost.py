@@ -57,7 +57,7 @@ from granflow.model.scene import Scene
 #: achieved 0.4-1.2e6 (overheads included): timings on this VM vary by +-30 % with the load.
 THROUGHPUT_1RANK = 1.1e6
 #: wall-time speedup of 2 MPI ranks (processors 2 1 1) over 1 rank: 1.4-1.7 on an idle machine
-#: (shared/notes/liggghts-facts.md), ~1.8 for the N = 3125 scenes of the default run
+#: (benchmarks/mpi_ranks.py), ~1.8 for the N = 3125 scenes of the default run
 #: (2026-12-12); none at N = 1875 while other jobs loaded the machine
 SPEEDUP_2RANKS = 1.7
 #: seconds of wall time per LIGGGHTS start and segment (start-up, restart in and out, the

@@ -1,6 +1,6 @@
 """Depth profiles and time series of a chute flow, coarse-grained from LIGGGHTS dumps.
 
-The reduction follows MercuryCG's order (see shared/STYLE.md): for every snapshot only sums over
+The reduction follows MercuryCG's order (MercuryDPM): for every snapshot only sums over
 particles or contacts are accumulated on bins of height ``bin_width`` -- volume of the spheres'
 slices, mass, momentum, momentum flux ``sum m v v``, contact ``sum f l`` -- the sums are averaged
 over snapshots, and the fields (velocity, temperature, stresses) are derived from the averages

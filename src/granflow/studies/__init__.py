@@ -1,2 +1,1 @@
-"""Layer 6, studies of the pipeline itself: the one-knob ablation, the convergence study and the
-mesh-bed geometry of the rejected neighbour-list lever (docs/mesh-bed.md)."""
+"""Layer 6, studies of the pipeline itself: the one-knob ablation and the convergence study."""
