@@ -3,8 +3,7 @@
 import math
 
 import pytest
-from conftest import ROOT
-from test_collect import synthetic_hstop, synthetic_sweep
+from helpers import ROOT, synthetic_hstop, synthetic_sweep
 
 from granflow.analysis import sweep_fits
 from granflow.analysis.fit_store import fits_dataset, select_fits

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from test_collect import (
+from helpers import (
     ALPHA,
     BETA,
     C3D,

@@ -1,6 +1,6 @@
 import pytest
 import xarray as xr
-from conftest import tiny_scene
+from helpers import tiny_scene
 
 from granflow import cli
 from granflow.run.simulate import FixedController, simulate

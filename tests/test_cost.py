@@ -52,9 +52,9 @@ def test_simulate_particle_steps_are_n_times_settle_tilt_and_flow_steps(cfg):
 def test_wall_and_core_seconds_add_up_per_rule_and_in_total(cfg):
     est = cost.estimate(cfg, "upper", throughput=1.0e6)
     sim = est.rules["simulate"]
-    n_seg = 6
-    expected_wall = (sim.particle_steps / 1.0e6 + 2 * (1 + n_seg) * cost.LIGGGHTS_START_S
-                     + 2 * cost.JOB_OVERHEAD_S)
+    # 1200 beads x (32 + 6 x 10 periods of 248 steps) = 27.3792e6 particle steps at 1e6/s,
+    # 2 jobs x 7 LIGGGHTS starts (settle and 6 segments) x 1 s, 2 job overheads x 1 s
+    expected_wall = 27.3792 + 14.0 + 2.0
     assert sim.jobs == 2
     assert sim.wall_seconds == pytest.approx(expected_wall)
     assert sim.core_seconds == pytest.approx(expected_wall)  # one rank each
@@ -107,7 +107,7 @@ def test_estimate_command_prints_every_rule(root, capsys):
 def test_disk_model_counts_kept_dumps_and_restarts():
     """One scene: the dumps of its averaging segments and its last restart are what is left;
     its largest footprint is every segment's dumps before the pruning."""
-    from conftest import ROOT
+    from helpers import ROOT
     cfg = gconfig.load(ROOT / "config" / "config.yaml")
     est = cost.estimate(cfg, "upper", throughput=1.0e6)
     point = sweep.points(cfg)[0]
@@ -126,7 +126,7 @@ def test_disk_model_counts_kept_dumps_and_restarts():
 
 def test_estimate_of_what_is_left(tmp_path):
     """Finished scenes and h_stop cases in the results folder are not counted again."""
-    from conftest import ROOT
+    from helpers import ROOT
     cfg = gconfig.load(ROOT / "config" / "config.yaml")
     full = cost.estimate(cfg, "upper", results=tmp_path)
     point, case = sweep.points(cfg)[0], sweep.hstop_cases(cfg)[0]

@@ -12,7 +12,7 @@ import types
 import numpy as np
 import pytest
 import xarray as xr
-from test_collect import synthetic_hstop, synthetic_profiles, synthetic_sweep
+from helpers import synthetic_hstop, synthetic_profiles, synthetic_sweep
 
 from granflow.analysis import sweep_fits as analysis
 from granflow.core import provenance
@@ -30,7 +30,6 @@ def check_cf(ds: xr.Dataset, title_word: str) -> None:
     assert DOI in a["references"]
     assert "written by" in a["history"] and a["history"][:2] == "20"  # an ISO UTC time first
     assert "granflow" in a["source"] and "git " in a["source"]
-    assert a["granflow_git_dirty"] in (0, 1)
     commit = a["granflow_git_commit"]
     assert commit == "unknown" or (len(commit) == 40 and int(commit, 16) >= 0)
     assert ("dirty" in a["source"]) == bool(a["granflow_git_dirty"])

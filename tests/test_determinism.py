@@ -6,7 +6,7 @@ import filecmp
 import numpy as np
 import pytest
 import xarray as xr
-from conftest import tiny_scene
+from helpers import tiny_scene
 
 from granflow.engine import liggghts_input
 from granflow.model.scene import Timing, Vibration

@@ -141,7 +141,7 @@ def test_bytes_per_bead_of_a_snapshot_are_the_cost_models():
 def test_a_real_atom_dump_holds_the_cost_models_bytes_per_bead(tmp_path):
     """What LIGGGHTS writes: every atom dump of a tiny run (full and pruned segments) holds
     cost.ATOM_BYTES per atom (bead or bed sphere) and snapshot, within its headers."""
-    from conftest import tiny_scene
+    from helpers import tiny_scene
 
     from granflow.model import cost
     from granflow.run.simulate import FixedController, simulate

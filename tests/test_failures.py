@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import tiny_scene
+from helpers import tiny_scene
 
 from granflow.engine import liggghts_run
 from granflow.engine.dump import ATOM_COLUMNS

@@ -5,28 +5,13 @@ from __future__ import annotations
 
 import dataclasses
 
-import matplotlib.text
 import numpy as np
 import pytest
-from test_collect import synthetic_hstop, synthetic_profiles, synthetic_sweep
+from helpers import synthetic_hstop, synthetic_profiles, synthetic_sweep, texts_of
 
 from granflow.analysis import sweep_fits as analysis
 from granflow.present import figures
 from granflow.reduce import collect
-
-
-def texts_of(monkeypatch) -> dict[str, list[str]]:
-    """Capture every text drawn on each figure before it is saved (at a test resolution)."""
-    monkeypatch.setitem(figures.RC, "savefig.dpi", 60)
-    seen: dict[str, list[str]] = {}
-    real = figures._save
-
-    def spy(fig, outdir, name, formats=("png", "pdf")):
-        seen[name] = [t.get_text() for t in fig.findobj(matplotlib.text.Text)]
-        return real(fig, outdir, name, formats)
-
-    monkeypatch.setattr(figures, "_save", spy)
-    return seen
 
 
 def test_full_inputs_render_every_figure(tmp_path, monkeypatch):

@@ -8,7 +8,7 @@ import os
 
 import numpy as np
 import pytest
-from test_collect import eq1_h_stop
+from helpers import eq1_h_stop
 
 from granflow.analysis import fits as F
 from granflow.analysis.fit_table import (

@@ -8,8 +8,7 @@ import csv
 
 import numpy as np
 import pytest
-from test_collect import synthetic_hstop, synthetic_sweep
-from test_figures import texts_of
+from helpers import synthetic_hstop, synthetic_sweep, texts_of
 
 from granflow.analysis import fits as F
 from granflow.analysis import laws
@@ -102,10 +101,14 @@ def test_the_throwaway_law_changes_no_other_fit(registered):
 def test_paper_laws_come_from_the_registry():
     sweep, hstop = synthetic_sweep(), synthetic_hstop()
     pairs = analysis.analyse(sweep, hstop)
-    for cond, fit in pairs:
-        law = laws.law(fit.extra["key"])
-        assert list(fit.params) == law.params, law.key     # fits.csv order: the registry's
-    assert {f.extra["key"] for _, f in pairs} == set(laws.paper_law_keys())
+    # the parameters of the paper's laws, in the order of their equations (fits.csv's order)
+    typed = {"eq1": ["theta1_deg", "theta2_deg", "L"], "eq2": ["c3D"],
+             "eq7": ["vs_over_sqrt_gd", "xi_over_d"], "eq9": ["alpha", "beta"],
+             "eq10": ["T0_over_Tmax", "ell_over_d"], "eq12": ["gamma_vy", "kappa", "delta_over_d"],
+             "gamma_c": ["h0_over_d", "Gamma_c"]}
+    seen = {f.extra["key"]: list(f.params) for _, f in pairs}
+    assert {k: seen.get(k) for k in typed} == typed
+    assert set(seen) == set(laws.paper_law_keys())
     # a failed fit is named and shaped by the registry too
     bad = F.fit_flow_rule([22.0], [5.0])
     assert bad.name == laws.law("eq1").name and list(bad.params) == laws.law("eq1").params
@@ -130,8 +133,9 @@ def test_eq10_fits_use_the_registry_s_bulk_bins():
     registry's bed margin above the bed to its surface margin under the free surface, the
     band Eq. 9 is declared with too."""
     sweep = synthetic_sweep()
-    bed, top = laws.law("eq10").z_margins_d
-    assert laws.law("eq9").z_margins_d == (bed, top)
+    # "except close to the boundaries": 1 d above the bed, 2 d under the free surface
+    bed, top = 1.0, 2.0
+    assert laws.law("eq10").z_margins_d == laws.law("eq9").z_margins_d == (bed, top)
     z, scenes = sweep["z_over_d"].values, list(sweep["scene"].values)
     fits10 = analysis.select(analysis.analyse(sweep, None), "eq10")
     assert len(fits10) == 2 * 9

@@ -10,7 +10,7 @@ decomposition (beads lost at a boundary, a domain missing its ghosts) is far out
 
 import numpy as np
 import pytest
-from conftest import tiny_scene
+from helpers import tiny_scene
 
 from granflow.engine import liggghts_run
 from granflow.model.scene import Timing

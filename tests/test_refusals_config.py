@@ -27,7 +27,7 @@ import subprocess
 import sys
 
 import pytest
-from conftest import ROOT, resolve_config
+from helpers import ROOT, resolve_config
 
 from granflow.model import config as gconfig
 from granflow.model import sweep

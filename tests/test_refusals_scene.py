@@ -13,7 +13,7 @@ import re
 from pathlib import Path
 
 import pytest
-from conftest import resolve_config, tiny_scene
+from helpers import resolve_config, tiny_scene
 
 from granflow.model import config as gconfig
 from granflow.model import sweep

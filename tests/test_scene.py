@@ -1,16 +1,13 @@
 """The typed Scene: vibration, time step and sampling, N and height, the time scales.
 Its refusals are in test_refusals_scene.py."""
 
-import math
-
 import pytest
-from conftest import tiny_scene
+from helpers import tiny_scene
 
 from granflow.model import contact
 from granflow.model.material import Material
 from granflow.model.scene import (
     Box,
-    G,
     Scene,
     Timing,
     Vibration,
@@ -21,8 +18,8 @@ from granflow.model.scene import (
 
 def test_amplitude_from_gamma():
     vib = Vibration(gamma=2.13, frequency=1 / 0.0245)
-    assert vib.amplitude * (2 * math.pi * vib.frequency) ** 2 / G == pytest.approx(2.13)
-    assert vib.amplitude == pytest.approx(3.18e-4, rel=1e-2)  # 0.053 d for d = 6 mm
+    # A = Gamma g / (2 pi f)^2 = 2.13 x 9.81 m/s^2 x (0.0245 s / 2 pi)^2 (0.053 d for d = 6 mm)
+    assert vib.amplitude == pytest.approx(3.17703e-4, rel=1e-5)
 
 
 @pytest.mark.parametrize("dt", [5e-5, 7.3e-5, 1e-4, 1e-6])

@@ -7,7 +7,7 @@ import json
 
 import numpy as np
 import pytest
-from test_collect import synthetic_profiles
+from helpers import synthetic_profiles
 
 from granflow.cli import main
 from granflow.engine import dump
@@ -117,7 +117,7 @@ def test_vtk_uses_dumped_ids(tmp_path):
 def test_a_runs_dump_carries_the_atom_ids_into_the_vtk_file(tmp_path):
     """A tiny LIGGGHTS run: its atom dump has the ids 1..N of bed and beads (each once), the
     same in every snapshot, and the VTK file carries them next to their positions."""
-    from conftest import tiny_scene
+    from helpers import tiny_scene
 
     from granflow.model.scene import Timing
     from granflow.run.simulate import FixedController, simulate
