@@ -30,17 +30,6 @@ from pathlib import Path
 DECK_FILES = re.compile(r"(\.in|\.data|\.stl|^scene\.json|^bed\.json)$")
 
 
-def _fake_liggghts(input_file, cwd, log_file=None, **_kwargs):
-    """Stands in for LIGGGHTS: writes the files an input asks for, empty."""
-    cwd = Path(cwd)
-    text = (cwd / input_file).read_text()
-    for m in re.finditer(r"^(?:write_restart\s+(\S+)|dump\s+\S+\s+\S+\s+\S+\s+\d+\s+(\S+))",
-                         text, re.MULTILINE):
-        (cwd / (m.group(1) or m.group(2))).write_text("")
-    Path(log_file).write_text("fake\n")
-    return ""
-
-
 def _runs(config):
     """(directory name, scene, scene name, starts from) of every run to write: ``starts from``
     names the run whose last restart a thinned h_stop probe continues (else None)."""
@@ -84,12 +73,14 @@ def _runs(config):
 
 def write(config_file: Path, out: Path) -> int:
     """Write every run directory's decks under ``out`` with the granflow on the path."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from helpers import fake_liggghts  # the tests' stand-in for LIGGGHTS
     from granflow.engine import collision, liggghts_run, verify
     from granflow.model import config as gconfig
     from granflow.model.material import Material
     from granflow.run import simulate as gsim
 
-    liggghts_run.run = _fake_liggghts
+    liggghts_run.run = fake_liggghts
     liggghts_run.version = lambda: "fake"
     gsim._verify_segment = lambda *args, **kwargs: None
     verify.check_restart_readable = lambda *args, **kwargs: 0

@@ -32,6 +32,7 @@ from granflow.engine import liggghts_input, liggghts_run
 from granflow.model import config as gconfig
 from granflow.model import floor
 from granflow.model.sweep import ScenePoint, scene
+from granflow.run.rundir import segment_file
 from granflow.run.simulate import FixedController, simulate
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -97,7 +98,7 @@ def flowing_restart(sc, workdir: Path) -> tuple[Path, int]:
                         controller=FixedController(transient_time=0.49),
                         scene_name="throughput", progress_every=60.0)
     last = manifest["segments"][-1]["index"]
-    return run_dir / f"seg{last:04d}.restart", int(manifest["n_bed"])
+    return run_dir / segment_file(last, "restart"), int(manifest["n_bed"])
 
 
 def variant_input(sc, v: Variant, restart: Path, steps: int, out: Path) -> str:

@@ -1,5 +1,6 @@
-"""What several test files share: the repository root, a tiny scene, a resolved config,
-synthetic datasets that follow the paper's laws, and a spy on the figures' texts.
+"""What several test files share: the repository root, a tiny scene, a resolved config, a
+stand-in for LIGGGHTS, synthetic datasets that follow the paper's laws, and a spy on the
+figures' texts.
 
 The synthetic builders (profiles datasets following README's contract, built from the
 paper's laws, a sweep of them and an h_stop dataset) type the laws in from the paper
@@ -11,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 
 import matplotlib.text
@@ -24,6 +26,17 @@ from granflow.present import figures
 from granflow.reduce import collect
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def fake_liggghts(input_file, cwd, log_file=None, **_kwargs):
+    """Stands in for LIGGGHTS: writes the files an input asks for, empty."""
+    cwd = Path(cwd)
+    text = (cwd / input_file).read_text()
+    for m in re.finditer(r"^(?:write_restart\s+(\S+)|dump\s+\S+\s+\S+\s+\S+\s+\d+\s+(\S+))",
+                         text, re.MULTILINE):
+        (cwd / (m.group(1) or m.group(2))).write_text("")
+    Path(log_file).write_text("fake\n")
+    return ""
 
 
 def resolve_config(cfg: dict) -> dict:

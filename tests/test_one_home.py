@@ -1,4 +1,5 @@
-"""One home per formula: steps per vibration period and sqrt(g d) are each written once.
+"""One home per formula: steps per vibration period and sqrt(g d) are each written once, and
+one function names a segment's files.
 
 The package's source is read as syntax trees (``ast``), so a second definition is found
 however it is spelled (``math.sqrt(G * d)``, ``np.sqrt(g * scene.d)``, ``(G * d) ** 0.5``,
@@ -11,6 +12,8 @@ import ast
 from pathlib import Path
 
 import pytest
+
+from granflow.run.rundir import segment_file
 
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "granflow"
 #: formula -> (module, function) where it lives
@@ -112,3 +115,26 @@ def test_each_formula_has_one_home():
             where[formula][0].endswith(f"({function})"), \
             f"{formula} is computed at {where.get(formula)}; its one home is " \
             f"{module}:{function}"
+
+
+def _segment_names(tree: ast.AST) -> list[int]:
+    """Lines of f-strings that build a segment's file name, ``f"seg{k:04d}..."``."""
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.JoinedStr) and len(node.values) >= 2:
+            head, value = node.values[0], node.values[1]
+            if isinstance(head, ast.Constant) and str(head.value).endswith("seg") and \
+                    isinstance(value, ast.FormattedValue) and value.format_spec is not None:
+                out.append(node.lineno)
+    return out
+
+
+def test_segment_file_names_come_from_one_function():
+    assert _segment_names(ast.parse('p = run_dir / f"seg{k - 1:04d}.restart"')) == [1]
+    where = [f"{path.relative_to(PACKAGE)}:{line}" for path in sorted(PACKAGE.rglob("*.py"))
+             for line in _segment_names(ast.parse(path.read_text()))]
+    assert where == [], \
+        f"segment file names built at {where}; granflow.run.rundir.segment_file names them"
+    assert segment_file(3, "bin") == "seg0003.bin"
+    assert segment_file(12, "ts.nc") == "seg0012.ts.nc"
+    assert segment_file(0, "restart") == "settled.restart"  # what segment 1 starts from

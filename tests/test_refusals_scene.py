@@ -9,11 +9,8 @@ the manifest. The config schema's own refusals are in test_refusals_config.py, t
 line's in test_refusals_cli.py.
 """
 
-import re
-from pathlib import Path
-
 import pytest
-from helpers import resolve_config, tiny_scene
+from helpers import fake_liggghts, resolve_config, tiny_scene
 
 from granflow.model import config as gconfig
 from granflow.model import sweep
@@ -115,17 +112,6 @@ def test_edges_are_accepted():
 
 
 # ---- a time step that does not divide the period: lowered, and said so ----------------
-def _fake_liggghts(input_file, cwd, log_file=None, **_kwargs):
-    """Stands in for LIGGGHTS: writes the files an input asks for, empty."""
-    cwd = Path(cwd)
-    text = (cwd / input_file).read_text()
-    for m in re.finditer(r"^(?:write_restart\s+(\S+)|dump\s+\S+\s+\S+\s+\S+\s+\d+\s+(\S+))",
-                         text, re.MULTILINE):
-        (cwd / (m.group(1) or m.group(2))).write_text("")
-    Path(log_file).write_text("fake\n")
-    return ""
-
-
 def _no_verification(monkeypatch):
     """The fake LIGGGHTS writes empty outputs: skip their verification (granflow.engine.verify)."""
     monkeypatch.setattr(gsim, "_verify_segment", lambda *args, **kwargs: None)
@@ -133,7 +119,7 @@ def _no_verification(monkeypatch):
 
 
 def test_adjusted_dt_is_logged_and_recorded(tmp_path, monkeypatch):
-    monkeypatch.setattr(gsim.liggghts_run, "run", _fake_liggghts)
+    monkeypatch.setattr(gsim.liggghts_run, "run", fake_liggghts)
     monkeypatch.setattr(gsim.liggghts_run, "version", lambda: "fake")
     _no_verification(monkeypatch)
     scene = tiny_scene(timing=Timing(dt=7.3e-5, settle_time=0.05, tilt_time=0.0,
@@ -152,7 +138,7 @@ def test_adjusted_dt_is_logged_and_recorded(tmp_path, monkeypatch):
 
 
 def test_exact_dt_is_not_reported(tmp_path, monkeypatch):
-    monkeypatch.setattr(gsim.liggghts_run, "run", _fake_liggghts)
+    monkeypatch.setattr(gsim.liggghts_run, "run", fake_liggghts)
     monkeypatch.setattr(gsim.liggghts_run, "version", lambda: "fake")
     _no_verification(monkeypatch)
     scene = tiny_scene(timing=Timing(dt=0.0245 / 400, settle_time=0.05, tilt_time=0.0,
