@@ -276,12 +276,7 @@ def assess(ts: xr.Dataset, *, window: float, drift_tolerance: float,
                                                         min_samples),
                              **base, **numbers)
 
-    problems = []
-    if not stationary:
-        problems.append(f"drifting: surface_vx mean changed by {surf.drift:+.3g} m/s between "
-                        f"the last two {window:g} s windows (allowed {drift_allowed:.3g})")
-    if not uniform:
-        problems.append(_nonuniform(nonuniformity, u, nonuniformity_allowed))
+    problems = _problems(numbers, window, u)
     steady = not problems
     return SteadyVerdict(steady=steady, flowing=True, arrested=False,
                          reason="steady" if steady else "; ".join(problems),
@@ -302,9 +297,16 @@ def _check_settings(*, window: float, v_floor: float, drift_tolerance: float,
             raise ValueError(f"{key} = {value!r} must be >= 0")
 
 
-def _nonuniform(nonuniformity: float, u: float, allowed: float) -> str:
-    return (f"non-uniform: x-slab means deviate by up to {nonuniformity:.3g} m/s "
-            f"from their average {u:.3g} m/s (allowed {allowed:.3g})")
+def _problems(numbers: Mapping[str, Any], window: float, u: float) -> list[str]:
+    """Why a flowing pile is not steady (empty if it is), from :func:`assess`'s numbers."""
+    n, out = numbers, []
+    if not n["stationary"]:
+        out.append(f"drifting: surface_vx mean changed by {n['drift']:+.3g} m/s between "
+                   f"the last two {window:g} s windows (allowed {n['drift_allowed']:.3g})")
+    if not n["uniform"]:
+        out.append(f"non-uniform: x-slab means deviate by up to {n['nonuniformity']:.3g} m/s "
+                   f"from their average {u:.3g} m/s (allowed {n['nonuniformity_allowed']:.3g})")
+    return out
 
 
 def _short_reason(ts: xr.Dataset, window: float) -> str:
