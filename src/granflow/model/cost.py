@@ -28,7 +28,7 @@ here, named:
 Disk (:class:`Disk`): the bytes a run leaves and the most it holds at once. A scene writes
 a binary atom dump (``ATOM_BYTES`` per bead and snapshot) and a text contact dump
 (``CONTACT_BYTES`` per bead and contact snapshot) for every segment; when it is done
-(:func:`granflow.run.simulate.prune_dumps`) only its averaging segments keep their dumps, beside
+(:func:`granflow.run.rundir.prune_dumps`) only its averaging segments keep their dumps, beside
 its last restart (``RESTART_BYTES`` per atom). An h_stop probe keeps its last restart and
 one snapshot. ``peak`` is one run's dumps and two restarts before the pruning (the upper
 bound of its segments).
