@@ -14,9 +14,8 @@ from typing import Any, Iterable, Mapping
 import xarray as xr
 
 from granflow.core import provenance
-from granflow.engine.liggghts_input import BED_TYPE
 from granflow.engine.verify import check_finite
-from granflow.model.scene import Scene
+from granflow.model.scene import BED_TYPE, Scene
 from granflow.reduce import profiles
 from granflow.run.rundir import RunState, run_time_series, segment_file
 

@@ -23,8 +23,8 @@ import xarray as xr
 
 from granflow.core import provenance
 from granflow.core.atomic import replacing
-from granflow.engine import dump, liggghts_input, verify
-from granflow.model.scene import Scene
+from granflow.engine import dump, verify
+from granflow.model.scene import BED_TYPE, Scene
 from granflow.reduce import profiles
 
 #: the restart a run's first segment starts from (the settled and tilted pile)
@@ -168,7 +168,7 @@ def run_time_series(scene: Scene, run_dir: Path, state: RunState) -> xr.Dataset:
         verify.check_finite(run_dir / seg.atom_dump,
                             run_dir / segment_file(seg.index, "log"))
         ts = profiles.time_series([run_dir / seg.atom_dump], z0=scene.bed_top, dt=scene.dt,
-                                  bed_type=liggghts_input.BED_TYPE, d=scene.d,
+                                  bed_type=BED_TYPE, d=scene.d,
                                   density=scene.material.density)
         provenance.write_dataset(ts, path)
         parts.append(ts)
