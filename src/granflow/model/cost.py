@@ -28,7 +28,7 @@ here, named:
 Disk (:class:`Disk`): the bytes a run leaves and the most it holds at once. A scene writes
 a binary atom dump (``ATOM_BYTES`` per bead and snapshot) and a text contact dump
 (``CONTACT_BYTES`` per bead and contact snapshot) for every segment; when it is done
-(:func:`granflow.run.simulate.prune_dumps`) only its averaging segments keep their dumps, beside
+(:func:`granflow.run.rundir.prune_dumps`) only its averaging segments keep their dumps, beside
 its last restart (``RESTART_BYTES`` per atom). An h_stop probe keeps its last restart and
 one snapshot. ``peak`` is one run's dumps and two restarts before the pruning (the upper
 bound of its segments).
@@ -57,7 +57,7 @@ from granflow.model.scene import Scene
 #: achieved 0.4-1.2e6 (overheads included): timings on this VM vary by +-30 % with the load.
 THROUGHPUT_1RANK = 1.1e6
 #: wall-time speedup of 2 MPI ranks (processors 2 1 1) over 1 rank: 1.4-1.7 on an idle machine
-#: (shared/notes/liggghts-facts.md), ~1.8 for the N = 3125 scenes of the default run
+#: (benchmarks/mpi_ranks.py), ~1.8 for the N = 3125 scenes of the default run
 #: (2026-12-12); none at N = 1875 while other jobs loaded the machine
 SPEEDUP_2RANKS = 1.7
 #: seconds of wall time per LIGGGHTS start and segment (start-up, restart in and out, the
