@@ -227,7 +227,7 @@ def test_every_accepted_value_gives_a_name_the_wildcards_match(root, user, theta
              "N": [62500], "gamma": [gamma]}]
     cfg = resolve_config({**user, "grid": grid, "rows": "all"})
     smk = (root / "workflow" / "rules" / "common.smk").read_text()
-    assert "theta=sweep.NUMBER_RE" in smk and "gamma=sweep.NUMBER_RE" in smk
+    assert "_N = sweep.NUMBER_RE" in smk and "theta=_N" in smk and "gamma=_N" in smk
     for p in sweep.points(cfg):
         for key in ("theta", "gamma"):
             assert re.fullmatch(sweep.NUMBER_RE, p.wildcards[key]), p.wildcards

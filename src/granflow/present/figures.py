@@ -63,7 +63,7 @@ from granflow.analysis.fits import FitResult  # noqa: E402
 from granflow.analysis.sweep_fits import FLOWING_V_OVER_SQRT_GD  # noqa: E402
 from granflow.core import paper_values as paper  # noqa: E402
 from granflow.core.atomic import replacing  # noqa: E402
-from granflow.reduce.collect import BULK_MARGIN_D  # noqa: E402
+from granflow.reduce.collect import PHI_BULK_MARGIN_D  # noqa: E402
 from granflow.reduce.scaling import (  # noqa: E402
     shear_rate_scale,
     stress_scale,
@@ -619,15 +619,15 @@ def _arrested(sweep: xr.Dataset, s: str) -> bool:
 
 def _bulk_spread(sweep: xr.Dataset, s: str) -> float:
     """The bar of a bulk φ point: its standard error over seeds, or with one seed the
-    standard deviation of φ(z) over the bulk bins it averages (BULK_MARGIN_D d < z <
-    h − BULK_MARGIN_D d); NaN when neither is known."""
+    standard deviation of φ(z) over the bulk bins it averages (PHI_BULK_MARGIN_D d < z <
+    h − PHI_BULK_MARGIN_D d); NaN when neither is known."""
     if "phi_bulk_stderr" in sweep:
         se = _num(sweep, s, "phi_bulk_stderr")
         if math.isfinite(se):
             return se
     z, h = sweep["z_over_d"].values, _num(sweep, s, "h_over_d")
     phi = _arr(sweep, s, "phi")
-    bulk = (z > BULK_MARGIN_D) & (z < h - BULK_MARGIN_D) & np.isfinite(phi)
+    bulk = (z > PHI_BULK_MARGIN_D) & (z < h - PHI_BULK_MARGIN_D) & np.isfinite(phi)
     return float(np.std(phi[bulk], ddof=1)) if bulk.sum() >= 2 else math.nan
 
 
