@@ -29,10 +29,12 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
 import numpy as np
-from scipy.optimize import curve_fit
+from scipy.optimize import curve_fit, minimize
+from scipy.special import log_ndtr
 
 from granflow.analysis.laws import (  # noqa: F401  (the laws' equations, fitted here)
     LAWS,
+    VY_CLEAR_FACTOR,
     bagnold_profile,
     exponential_profile,
     exponential_profile_slip,
@@ -334,6 +336,119 @@ def fit_flow_rule(theta_deg: Any, h_stop_over_d: Any, h_err_over_d: Any = None) 
     bounds = ([0.0, float(theta.max()), 0.0], [float(theta.min()), 89.0, np.inf])
     popt, pcov, r2 = _curve_fit(flow_rule_hstop, theta, h, p0, names, sigma=err, bounds=bounds)
     return _result(name, names, popt, pcov, n, r2, weighted=err is not None)
+
+
+def _hessian(f: Callable[[np.ndarray], float], x: np.ndarray, step: np.ndarray) -> np.ndarray:
+    """Central-difference Hessian of ``f`` at ``x``."""
+    k = x.size
+    hess = np.empty((k, k))
+    for i in range(k):
+        for j in range(i, k):
+            ei, ej = np.eye(k)[i] * step[i], np.eye(k)[j] * step[j]
+            v = (f(x + ei + ej) - f(x + ei - ej) - f(x - ei + ej) + f(x - ei - ej)) / (
+                4 * step[i] * step[j])
+            hess[i, j] = hess[j, i] = v
+    return hess
+
+
+def _bounds_arrays(theta: Any, h: Any, err: Any, fallback: float
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    t, b = (np.ravel(_values(a)) if a is not None else np.empty(0) for a in (theta, h))
+    e = np.ravel(_values(err)) if err is not None else np.full(t.shape, np.nan)
+    e = np.where(np.isfinite(e) & (e > 0), e, fallback)
+    keep = np.isfinite(t) & np.isfinite(b)
+    return t[keep], b[keep], e[keep]
+
+
+@_fit_of("eq1_censored")
+def fit_flow_rule_censored(theta_deg: Any, h_stop_over_d: Any, h_err_over_d: Any,
+                           upper_theta_deg: Any = None, upper_h_over_d: Any = None,
+                           lower_theta_deg: Any = None, lower_h_over_d: Any = None,
+                           upper_err_over_d: Any = None, lower_err_over_d: Any = None
+                           ) -> FitResult:
+    """Eq. 1 by maximum likelihood with the h_stop bounds as censored points (Tobit).
+
+    A value h_i ± σ_i (σ: the bracket half width) enters as a Gaussian; an upper bound
+    ("the lowest probe flowed": h_stop < u_j) as log Φ((u_j − h(θ_j))/σ_j), a lower bound
+    (h_stop > l_k) as log Φ((h(θ_k) − l_k)/σ_k), h(θ) Eq. 1 (infinite for θ <= θ1). A bound
+    without a half width takes the median σ of the values. θ1 lies in (0°, the smallest
+    angle of a value or an upper bound), θ2 above the largest angle of a value, L > 0; a
+    parameter ending on its bound is a failure. Standard errors from the inverse Hessian
+    of the negative log-likelihood.
+
+    Returns
+    -------
+    FitResult
+        ``theta1_deg``, ``theta2_deg``, ``L``; extras ``n_upper``, ``n_lower``.
+    """
+    name, names = _law("eq1_censored")
+    if h_err_over_d is None:
+        raise FitFailure("the censored fit needs the bracket half widths (h_err_over_d) of "
+                         "the values")
+    theta, h, err = _finite(theta_deg, h_stop_over_d, h_err_over_d)
+    keep = (h > 0) & (err > 0)
+    theta, h, err = theta[keep], h[keep], err[keep]
+    n = h.size
+    if n < len(names):
+        raise FitFailure(f"too few points: {n} value(s) with h_stop > 0 and a half width, "
+                         f"need at least {len(names)} beside the bounds", n)
+    sig0 = float(np.median(err))
+    tu, hu, eu = _bounds_arrays(upper_theta_deg, upper_h_over_d, upper_err_over_d, sig0)
+    tl, hl, el = _bounds_arrays(lower_theta_deg, lower_h_over_d, lower_err_over_d, sig0)
+    if n + tu.size + tl.size <= len(names):
+        raise FitFailure(f"too few points: {n} value(s) and {tu.size + tl.size} bound(s) for "
+                         f"3 parameters, need at least 4", n)
+    lo = [0.0, float(theta.max()), 0.0]
+    hi = [float(min(theta.min(), tu.min() if tu.size else np.inf)), 89.0,
+          float(100 * max(h.max(), 1.0))]
+    start = fit_flow_rule(theta, h, err)
+    if start.converged:
+        p0 = [start.value(p) for p in names]
+    else:
+        p0 = list(_flow_rule_p0(theta, h, 1.0 / err**2))
+        if not math.isfinite(p0[2]) or p0[2] <= 0:
+            raise FitFailure("no flow-rule curve with L > 0 reaches the values", n)
+    p0 = [float(np.clip(v, a + 1e-3 * (b - a), b - 1e-3 * (b - a)))
+          for v, a, b in zip(p0, lo, hi)]
+    big = 1e6  # h_stop is infinite below θ1: a value or upper bound there is impossible
+
+    def model(p: np.ndarray, t: np.ndarray) -> np.ndarray:
+        with np.errstate(all="ignore"):
+            m = flow_rule_hstop(t, *p)
+        return np.where(np.isfinite(m), m, big)
+
+    def nll(p: np.ndarray) -> float:
+        r = (h - model(p, theta)) / err
+        out = 0.5 * float(np.sum(r * r))
+        if tu.size:
+            out -= float(np.sum(log_ndtr((hu - model(p, tu)) / eu)))
+        if tl.size:
+            out -= float(np.sum(log_ndtr((model(p, tl) - hl) / el)))
+        return out if math.isfinite(out) else 1e300
+
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore")
+        res = minimize(nll, np.array(p0), method="L-BFGS-B", bounds=list(zip(lo, hi)))
+        res = minimize(nll, res.x, method="Nelder-Mead",
+                       options={"xatol": 1e-8, "fatol": 1e-10, "maxiter": 20000})
+    popt = np.asarray(res.x, float)
+    for pname, p, a, b in zip(names, popt, lo, hi):
+        side = _at_bound(float(p), a, b) or ("lower" if p < a else "upper" if p > b else "")
+        if side:
+            raise FitFailure(f"{pname} = {p:.6g} at its {side} bound [{a:.6g}, {b:.6g}]: the "
+                             "data do not constrain the law", n)
+    step = np.maximum(1e-4 * np.abs(popt), 1e-5)
+    try:
+        pcov = np.linalg.inv(_hessian(nll, popt, step))
+    except np.linalg.LinAlgError:
+        raise FitFailure("the likelihood is flat (parameters not determined by the data)",
+                         n) from None
+    if not np.all(np.isfinite(pcov)) or np.any(np.diag(pcov) <= 0):
+        raise FitFailure("covariance not finite (parameters not determined by the data)", n)
+    with np.errstate(all="ignore"):
+        r2 = _r2(h, flow_rule_hstop(theta, *popt))
+    return _result(name, names, popt, pcov, n, r2, weighted=True, n_upper=int(tu.size),
+                   n_lower=int(tl.size), method="censored maximum likelihood")
 
 
 # --------------------------------------------------------------------------------------------
@@ -900,10 +1015,6 @@ def fit_vy_envelope(vy: Any, z_over_d: Any = None, method: str = "rms",
     return _result(name, ["gamma_vy", "kappa"], [g, k], pcov, z.size, r2,
                    derived={"delta_over_d": (1.0 / k, math.sqrt(pcov[1, 1]) / k**2)},
                    method=method, z_window=z_window)
-
-
-#: Eq. 12 is fitted only where the envelope exceeds this many times its noise floor
-VY_CLEAR_FACTOR = 3.0
 
 
 @_never_raises("Eq. 12 v_y envelope noise floor", ["gamma_vy_floor_fit", "kappa_floor_fit",

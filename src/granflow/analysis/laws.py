@@ -22,15 +22,57 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from granflow.core import paper_values as paper
 from granflow.core.paper_values import ALIASES, PAPER_VALUES, PaperValue
 
-__all__ = ["Parameter", "Law", "PARAMETERS", "LAWS", "law", "register", "unregister",
-           "parameter_units", "flow_rule_hstop", "bagnold_profile", "exponential_profile",
-           "exponential_profile_slip"]
+__all__ = ["Band", "Parameter", "Law", "PARAMETERS", "LAWS", "law", "register", "unregister",
+           "parameter_units", "band_of", "verdict", "flow_rule_hstop", "bagnold_profile",
+           "exponential_profile", "exponential_profile_slip", "FLOWING_V_OVER_SQRT_GD",
+           "THETA_C_RATIO_TOL", "VY_CLEAR_FACTOR"]
+
+#: a gravity scene enters Eqs. 5-6 only if its mean v / sqrt(gd) reaches this (the h_stop
+#: probes' arrest threshold)
+FLOWING_V_OVER_SQRT_GD = 0.01
+#: Γc is read at the tested angle nearest θ/θc = paper.THETA_C_RATIO, if within this
+THETA_C_RATIO_TOL = 0.025
+#: Eq. 12 is fitted where the v_y envelope stands clear of this many times its noise floor
+VY_CLEAR_FACTOR = 3.0
+
+
+@dataclass(frozen=True)
+class Band:
+    """How close to the paper's value a fitted value must be to be called "in band".
+
+    ``|value − paper| <= width`` (absolute, in the parameter's units) or, when ``relative``,
+    ``<= width × |paper|``. Declared once per parameter (:attr:`Parameter.band`); fits.csv,
+    fits.nc, the headline and the ladder quote it from here.
+    """
+
+    width: float
+    relative: bool = True
+
+    def half_width(self, paper_value: float) -> float:
+        return self.width * abs(paper_value) if self.relative else self.width
+
+    def limits(self, paper_value: float) -> tuple[float, float]:
+        w = self.half_width(paper_value)
+        return paper_value - w, paper_value + w
+
+    def contains(self, value: float, paper_value: float) -> bool:
+        """``value`` lies in the band around ``paper_value`` (False for a NaN)."""
+        if not (math.isfinite(value) and math.isfinite(paper_value)):
+            return False
+        return abs(value - paper_value) <= self.half_width(paper_value) * (1 + 1e-12)
+
+    def text(self, units: str = "1") -> str:
+        """``"±25 %"`` or ``"±1 degree"`` (``"±0.1"`` for a pure number)."""
+        if self.relative:
+            return f"±{100 * self.width:g} %"
+        return f"±{self.width:g}" + ("" if units == "1" else f" {units}")
 
 
 @dataclass(frozen=True)
@@ -50,6 +92,8 @@ class Parameter:
         How a legend writes it.
     digits : int
         Decimals a legend shows.
+    band : Band, optional
+        The agreement with the paper's value called "in band" (None: no paper value).
     """
 
     name: str
@@ -57,6 +101,7 @@ class Parameter:
     meaning: str = "dimensionless number"
     symbol: str = ""
     digits: int = 3
+    band: Band | None = None
 
     @property
     def label(self) -> str:
@@ -64,8 +109,16 @@ class Parameter:
 
 
 def _p(name: str, units: str = "1", meaning: str = "dimensionless number", symbol: str = "",
-       digits: int = 3) -> Parameter:
-    return Parameter(name, units, meaning, symbol, digits)
+       digits: int = 3, band: Band | None = None) -> Parameter:
+    return Parameter(name, units, meaning, symbol, digits, band)
+
+
+# The bands are granflow's choice, one per parameter the paper gives a value of: 25 % for
+# coefficients and lengths (the paper's own DEM-to-experiment gaps, e.g. β̃ 0.108 against
+# 0.1, are within it), 1° and 2° for the flow-rule angles (θ1 of the experiments is 3.8°
+# above the DEM's), 0.2 on the ξ exponent (the paper's 1/Γ is "a guide for the eyes"),
+# 0.1 on Eq. 9's β, 0.01 on a packing fraction and 0.05 on <v/v_s> (≃ 0.6).
+_REL = Band(0.25)
 
 
 _D = "length in bead diameters d"
@@ -73,32 +126,56 @@ _V = "velocity in units of sqrt(g d)"
 
 #: every fitted parameter, once (several laws may share one, e.g. the power law's exponent)
 PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
-    _p("theta1_deg", "degree", "angle", "θ1", 2), _p("theta2_deg", "degree", "angle", "θ2", 2),
-    _p("L", "1", "length in bead diameters d (Eq. 1)", "L", 2),
-    _p("c3D", "1/degree", "per degree of tilt (Eq. 2)", "c3D", 4),
-    _p("phi_bulk", "1", "volume fraction", "<φ>", 3),
+    _p("theta1_deg", "degree", "angle", "θ1", 2, Band(1.0, False)), _p("theta2_deg", "degree", "angle", "θ2", 2, Band(2.0, False)),
+    _p("L", "1", "length in bead diameters d (Eq. 1)", "L", 2, _REL),
+    _p("c3D", "1/degree", "per degree of tilt (Eq. 2)", "c3D", 4, _REL),
+    _p("phi_bulk", "1", "volume fraction", "<φ>", 3, Band(0.01, False)),
     _p("a_bagnold", "1", "sqrt(g d) / d^(3/2) (Eq. 4, z in d)", "a", 4),
     _p("b_linear", "1", "shear rate in units of sqrt(g/d)", "b", 4),
     _p("v0_linear", "1", _V, "v0", 3),
     _p("r2_bagnold", "1", "coefficient of determination", "R² Bagnold", 3),
     _p("r2_linear", "1", "coefficient of determination", "R² linear", 3),
-    _p("beta_pouliquen", symbol="β", digits=3), _p("c_surface", symbol="c", digits=3),
-    _p("v_over_vs", symbol="<v/v_s>", digits=3), _p("beta_tilde", symbol="β̃", digits=3),
-    _p("beta_tilde_direct", symbol="β̃ (direct)", digits=3),
+    _p("beta_pouliquen", symbol="β", digits=3, band=_REL),
+    _p("c_surface", symbol="c", digits=3, band=_REL),
+    _p("v_over_vs", symbol="<v/v_s>", digits=3, band=Band(0.05, False)),
+    _p("beta_tilde", symbol="β̃", digits=3, band=_REL),
+    _p("beta_tilde_direct", symbol="β̃ (direct)", digits=3, band=_REL),
     _p("h0_over_d", "1", _D, "h0/d", 2),
-    _p("Gamma_c", "1", "relative acceleration a omega^2 / g", "Γc", 3),
+    _p("Gamma_c", "1", "relative acceleration a omega^2 / g", "Γc", 3, _REL),
     _p("vs_over_sqrt_gd", "1", _V, "v_s/√(gd)", 3), _p("xi_over_d", "1", _D, "ξ/d", 2),
     _p("v0_slip_over_sqrt_gd", "1", _V, "v0/√(gd)", 3),
     _p("vs_slip_over_sqrt_gd", "1", _V, "v_s/√(gd)", 3),
     _p("xi_slip_over_d", "1", _D, "ξ/d", 2),
-    _p("xi_prefactor", symbol="a", digits=2), _p("xi_exponent", symbol="exponent", digits=2),
-    _p("alpha", symbol="α", digits=2), _p("beta", symbol="β", digits=3),
+    _p("xi_prefactor", symbol="a", digits=2),
+    _p("xi_exponent", symbol="exponent", digits=2, band=Band(0.2, False)),
+    _p("alpha", symbol="α", digits=2, band=_REL), _p("beta", symbol="β", digits=3, band=Band(0.1, False)),
     _p("T0_over_Tmax", "1", "temperature relative to its largest value", "A", 3),
     _p("ell_over_d", "1", _D, "ℓ/d", 2),
-    _p("gamma_vy", "1", "velocity in units of sqrt(g d) (Eq. 12)", "γ", 3),
-    _p("kappa", "1", "inverse length in 1/d (Eq. 12, exp(-kappa z/d))", "κ", 3),
+    _p("gamma_vy", "1", "velocity in units of sqrt(g d) (Eq. 12)", "γ", 3, _REL),
+    _p("kappa", "1", "inverse length in 1/d (Eq. 12, exp(-kappa z/d))", "κ", 3, _REL),
     _p("delta_over_d", "1", _D, "δ/d", 2),
 )}
+
+
+def band_of(parameter: str) -> Band | None:
+    """The band of a parameter (of the paper quantity it estimates, :data:`ALIASES`)."""
+    par = PARAMETERS.get(parameter) or PARAMETERS.get(ALIASES.get(parameter, parameter))
+    return par.band if par is not None else None
+
+
+def verdict(parameter: str, value: float, paper_value: float, converged: bool = True,
+            why: str = "") -> str:
+    """"in band" / "out of band" / "failed: <why>" / "" (no paper value or no band).
+
+    A failed fit is "failed: <why>" whether or not the paper gives a value: the paper's
+    value is never set beside a failed fit as if it were a comparison.
+    """
+    if not converged:
+        return f"failed: {why or 'no reason given'}"
+    band = band_of(parameter)
+    if band is None or not math.isfinite(paper_value):
+        return ""
+    return "in band" if band.contains(value, paper_value) else "out of band"
 
 
 def parameter_units(name: str) -> tuple[str, str]:
@@ -299,13 +376,20 @@ _PROFILE = "bins 0 < z <= h (h: the measured free surface)"
 #: boundaries"): 1 d <= z <= h - 2 d
 BULK_MARGINS_D = (1.0, 2.0)
 _BULK = f"bulk bins {BULK_MARGINS_D[0]:g} d <= z <= h - {BULK_MARGINS_D[1]:g} d"
-_FROUDE = ("steady gravity scenes that flow (v/sqrt(gd) >= 0.01) with h > h_stop_NV(theta)")
+_FROUDE = (f"steady gravity scenes that flow (v/sqrt(gd) >= {FLOWING_V_OVER_SQRT_GD:g}) with "
+           "h > h_stop_NV(theta)")
 
 for _law in (
     Law("eq1", "Eq. 1", "Eq. 1 flow rule", "Eq. 1 flow rule per (Gamma, lambda/d), from h_stop",
         ("theta1_deg", "theta2_deg", "L"),
         "h_stop cases of kind 'value' per (Gamma, lambda/d), h_stop > 0", "fig03",
         model=flow_rule_hstop, headline=("theta1_deg", "theta2_deg", "L")),
+    Law("eq1_censored", "Eq. 1", "Eq. 1 flow rule (censored)",
+        "Eq. 1 per (Gamma, lambda/d) with the h_stop bounds as censored points",
+        ("theta1_deg", "theta2_deg", "L"),
+        "h_stop cases of kind 'value' (Gaussian, sigma = bracket half width) and "
+        "'upper_bound' / 'lower_bound' (censored) per (Gamma, lambda/d)", "fig03",
+        model=flow_rule_hstop),
     Law("eq2", "Eq. 2", "Eq. 2 packing fraction",
         "Eq. 2 packing fraction against theta (gravity scenes)", ("c3D",),
         "steady gravity scenes at the lambda/d of the theta_c fit; phi_max imposed", "fig04",
@@ -334,9 +418,10 @@ for _law in (
     Law("eq6_direct", "Eq. 6", "Eq. 6 Froude (direct)", "Eq. 6 fitted directly on v/sqrt(gh)",
         ("beta_tilde_direct",), _FROUDE),
     Law("gamma_c", "Fig. 6", "Fig. 6 critical relative acceleration",
-        "Gamma_c at theta/theta_c = 1.05 (Fig. 6)", ("h0_over_d", "Gamma_c"),
+        f"Gamma_c at theta/theta_c = {paper.THETA_C_RATIO:g} (Fig. 6)", ("h0_over_d", "Gamma_c"),
         "h_stop cases (kind 'value', lambda/d of the theta_c fit) at the tested angle "
-        "nearest theta/theta_c = 1.05, within 0.025", "fig06", headline=("Gamma_c",)),
+        f"nearest theta/theta_c = {paper.THETA_C_RATIO:g}, within {THETA_C_RATIO_TOL:g}",
+        "fig06", headline=("Gamma_c",)),
     Law("eq7", "Eq. 7", "Eq. 7 exponential profile", "Eq. 7 exponential profile per vibrated scene",
         ("vs_over_sqrt_gd", "xi_over_d"), _PROFILE, "fig09"),
     Law("eq7_slip", "Eq. 7 (slip)", "Eq. 7 exponential profile with slip",
@@ -344,8 +429,9 @@ for _law in (
         ("v0_slip_over_sqrt_gd", "vs_slip_over_sqrt_gd", "xi_slip_over_d"), _PROFILE),
     Law("xi_power", "Fig. 10", "Fig. 10 xi/d power law in Gamma",
         "xi/d power law in Gamma (Fig. 10)", ("xi_prefactor", "xi_exponent"),
-        "converged Eq. 7 fits of the steady vibrated scenes (N = 37500 left out when other N "
-        "exist)", "fig10",
+        "converged Eq. 7 fits of the steady vibrated scenes (N = "
+        f"{', '.join(str(n) for n in paper.XI_EXCLUDED_N)} left out when other N exist)",
+        "fig10",
         formula="fit: exponent {xi_exponent:.2f} ± {xi_exponent_std:.2f}",
         headline=("xi_exponent",)),
     Law("xi_power_slip", "Fig. 10", "Fig. 10 xi/d (Eq. 7 with slip) power law in Gamma",
@@ -354,7 +440,8 @@ for _law in (
     Law("delta_power", "Fig. 10", "Fig. 10 delta/(beta d) power law in Gamma",
         "delta/(beta d) power law in Gamma (Fig. 10)", ("xi_prefactor", "xi_exponent"),
         "converged Eq. 12 fits with beta of Eq. 9, as xi_power", "fig10",
-        formula="fit: exponent {xi_exponent:.2f} ± {xi_exponent_std:.2f}"),
+        formula="fit: exponent {xi_exponent:.2f} ± {xi_exponent_std:.2f}",
+        headline=("xi_exponent",)),
     Law("eq9", "Eq. 9", "Eq. 9 shear rate vs temperature (loglog)",
         "Eq. 9 shear rate against temperature over the vibrated scenes (extra "
         "temperature: total or incoherent)", ("alpha", "beta"),
@@ -366,7 +453,8 @@ for _law in (
         z_margins_d=BULK_MARGINS_D),
     Law("eq12", "Eq. 12", "Eq. 12 v_y envelope (rms)", "Eq. 12 v_y envelope per vibrated scene",
         ("gamma_vy", "kappa", "delta_over_d"),
-        _PROFILE + " where the envelope stands clear of 3 x its noise floor", "fig13",
+        _PROFILE + f" where the envelope stands clear of {VY_CLEAR_FACTOR:g} x its noise floor",
+        "fig13",
         formula="±{gamma_vy:.3f} exp(−{kappa:.3f} z/d)", headline=("kappa",)),
 ):
     register(_law)
@@ -392,8 +480,3 @@ def headline_parameters() -> tuple[str, ...]:
     for lw in LAWS.values():
         out += [p for p in lw.headline if p not in out]
     return tuple(out)
-
-
-def names_of(mapping: Mapping[str, Law] | None = None) -> dict[str, str]:
-    """{key: name} of the registered laws."""
-    return {k: lw.name for k, lw in (mapping or LAWS).items()}

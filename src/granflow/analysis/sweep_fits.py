@@ -240,10 +240,13 @@ def _kinds(hstop: xr.Dataset) -> np.ndarray:
 
 
 def flow_rule_fits(hstop: xr.Dataset | None) -> list[Pair]:
-    """Eq. 1 for every (Γ, λ/d) of the h_stop dataset (kind "value" only).
+    """Eq. 1 for every (Γ, λ/d) of the h_stop dataset (kind "value" only), then Eq. 1 with
+    the bounds as censored points (``eq1_censored``) for the same groups.
 
     Condition ``"gamma=<Γ>, lambda_over_d=<λ/d>"``; ``extra`` holds ``gamma``,
-    ``lambda_over_d``, ``n_bounds_excluded``.
+    ``lambda_over_d``, ``n_bounds_excluded``, ``n_angles`` (angles tested) and
+    ``grid_limited`` (True when the grid tests fewer angles than Eq. 1 needs, 4: a fit the
+    preset cannot make, whatever the data).
     """
     if hstop is None or "case" not in hstop.dims or hstop.sizes["case"] == 0:
         cond = Condition(gamma=0.0, lambda_over_d=PAPER_LAMBDA_OVER_D)
@@ -251,25 +254,39 @@ def flow_rule_fits(hstop: xr.Dataset | None) -> list[Pair]:
                              "empty)", gamma=0.0, lambda_over_d=PAPER_LAMBDA_OVER_D,
                              n_bounds_excluded=0))]
     kinds = _kinds(hstop)
-    out = []
+    out, censored = [], []
+    need = len(laws.law("eq1").params) + 1
     for g, lam, idx in _hstop_groups(hstop):
-        val = idx[kinds[idx] == "value"]
-        theta = hstop["theta"].values[val].astype(float)
-        h = hstop["h_stop_over_d"].values[val].astype(float)
-        err = hstop["half_width_over_d"].values[val].astype(float)
+        case = hstop.isel(case=idx)
+        kind = kinds[idx]
+
+        def of(k: str, var: str) -> np.ndarray:
+            return case[var].where(xr.DataArray(kind == k, dims="case"), drop=True
+                                   ).values.astype(float)
+
+        theta, h, err = (of("value", v) for v in ("theta", "h_stop_over_d",
+                                                  "half_width_over_d"))
         if not (err.size and np.all(np.isfinite(err) & (err > 0))):
             err = None  # unweighted unless every point has a positive half width
+        n_angles = int(np.unique(case["theta"].values).size)
+        info = {"gamma": g, "lambda_over_d": lam, "n_angles": n_angles,
+                "grid_limited": n_angles < need}
+        cond = Condition(gamma=g, lambda_over_d=lam)
         fit = fits.fit_flow_rule(theta, h, err)
-        out.append((Condition(gamma=g, lambda_over_d=lam),
-                    _tag(fit, "eq1", gamma=g, lambda_over_d=lam,
-                         n_bounds_excluded=int(idx.size - val.size))))
-    return out
+        out.append((cond, _tag(fit, "eq1", n_bounds_excluded=int(idx.size - theta.size),
+                               **info)))
+        fc = fits.fit_flow_rule_censored(
+            theta, h, err, of("upper_bound", "theta"), of("upper_bound", "h_stop_over_d"),
+            of("lower_bound", "theta"), of("lower_bound", "h_stop_over_d"),
+            of("upper_bound", "half_width_over_d"), of("lower_bound", "half_width_over_d"))
+        censored.append((cond, _tag(fc, "eq1_censored", **info)))
+    return out + censored
 
 
 def theta_c_fit(eq1: Sequence[Pair]) -> FitResult:
     """The Γ = 0 flow-rule fit at d/λ = 1/3 (or the only Γ = 0 one); a failed result if
     there is none. Its θ1 is θc when it converged."""
-    nv = [f for _, f in eq1 if same(f.extra.get("gamma"), 0.0)]
+    nv = [f for _, f in eq1 if f.extra.get("key") == "eq1" and same(f.extra.get("gamma"), 0.0)]
     pick = [f for f in nv if same(f.extra.get("lambda_over_d"), PAPER_LAMBDA_OVER_D)]
     pick = pick or nv
     if not pick:
