@@ -22,6 +22,7 @@ from test_collect import (
     synthetic_sweep,
 )
 
+from granflow.analysis import fit_store
 from granflow.analysis import sweep_fits as analysis
 
 
@@ -140,7 +141,7 @@ def test_without_hstop_dependent_fits_fail_without_paper_fallback(tmp_path):
             assert all(math.isnan(v) for v in f.params.values())
     assert one(pairs, "eq9", temperature="total")[1].converged  # the rest still fits
     csv_path, nc_path = tmp_path / "fits.csv", tmp_path / "fits.nc"
-    analysis.write_fits(pairs, str(csv_path), str(nc_path))
+    fit_store.write_fits(pairs, str(csv_path), str(nc_path))
     rows = list(csv.DictReader(open(csv_path)))
     for r in rows:
         if r["status"] != "ok":
@@ -156,9 +157,9 @@ def test_empty_sweep_gives_failed_fits_only():
 
 
 def test_fits_nc_round_trip(pairs, tmp_path):
-    analysis.write_fits(pairs, str(tmp_path / "f.csv"), str(tmp_path / "f.nc"))
-    ds = analysis.load_fits(str(tmp_path / "f.nc"))
-    back = analysis.fit_pairs(ds)
+    fit_store.write_fits(pairs, str(tmp_path / "f.csv"), str(tmp_path / "f.nc"))
+    ds = fit_store.load_fits(str(tmp_path / "f.nc"))
+    back = fit_store.fit_pairs(ds)
     assert len(back) == len(pairs) == ds.sizes["fit"]
     for (c1, f1), (c2, f2) in zip(pairs, back):
         assert c1 == c2 and c1.items_ == c2.items_
@@ -177,22 +178,22 @@ def test_fits_nc_round_trip(pairs, tmp_path):
     for v in ("value", "std", "paper_value"):  # units per parameter: no one units attribute
         assert "units" not in ds[v].attrs and "units per parameter" in ds[v].attrs["comment"]
     # conditions are numeric coordinates: select Eq. 12 at N = 62500, Gamma = 2.13
-    k = analysis.select_fits(ds, "eq12", n_paper=62500, gamma=2.13)
+    k = fit_store.select_fits(ds, "eq12", n_paper=62500, gamma=2.13)
     assert k.sizes["fit"] == 1 and float(k["theta"][0]) == 20.0
     assert float(k["paper_value"].sel(parameter="kappa")[0]) == 0.112
     f9 = ds.where((ds["law"] == "eq9") & (ds["temperature"] == "total"), drop=True)
     assert float(f9["value"].sel(parameter="beta")[0]) == pytest.approx(BETA, rel=0.02)
     # fits.csv is made from the Dataset: its rows, the same as the pairs' rows
     from granflow.analysis.fit_table import table_rows
-    assert analysis.table_rows_of(ds) == table_rows(pairs)
+    assert fit_store.table_rows_of(ds) == table_rows(pairs)
 
 
 def test_figures_read_the_stored_froude_table_and_theta_c():
     sweep, hstop = synthetic_sweep(unsteady=(0, 9)), synthetic_hstop()
     ds = analysis.analysis_dataset(sweep, hstop)
-    nv = analysis.theta_c_of(ds)
+    nv = fit_store.theta_c_of(ds)
     assert nv.converged and nv.value("theta1_deg") == pytest.approx(PAPER_NV[0], rel=0.02)
-    ft = analysis.froude_of(ds)
+    ft = fit_store.froude_of(ds)
     grav = [str(s) for s, r in zip(sweep["scene"].values, sweep["regime"].values)
             if r == "gravity"]
     assert list(ft["scene"].values.astype(str)) == grav
@@ -241,7 +242,7 @@ def test_froude_fits_leave_out_stopped_and_thin_piles():
 
 
 def test_beta_tilde_paper_value_beside_the_named_definition_only(pairs, tmp_path):
-    analysis.write_fits(pairs, str(tmp_path / "f.csv"), str(tmp_path / "f.nc"))
+    fit_store.write_fits(pairs, str(tmp_path / "f.csv"), str(tmp_path / "f.nc"))
     rows = list(csv.DictReader(open(tmp_path / "f.csv")))
     bt = {r["condition"]: r for r in rows if r["parameter"] == "beta_tilde"}
     assert bt["regime=gravity, hstop_eff=nv"]["paper_value"] == "0.108"

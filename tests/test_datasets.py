@@ -14,6 +14,8 @@ import pytest
 import xarray as xr
 from test_collect import synthetic_hstop, synthetic_profiles, synthetic_sweep
 
+from granflow.analysis import fit_store
+from granflow.analysis import laws
 from granflow.analysis import sweep_fits as analysis
 from granflow.core import provenance
 from granflow.model import config as gconfig
@@ -89,7 +91,7 @@ def test_sweep_nc_cf_and_indexable_by_numbers(tmp_path):
 def test_fits_nc_units_per_parameter(tmp_path):
     sweep, hstop = synthetic_sweep(), synthetic_hstop()
     prov = json.dumps({"s": {"liggghts_version": "LIGGGHTS-PUBLIC 3.8.0"}})
-    analysis.write_fits(analysis.analyse(sweep, hstop), str(tmp_path / "fits.csv"),
+    fit_store.write_fits(analysis.analyse(sweep, hstop), str(tmp_path / "fits.csv"),
                         str(tmp_path / "fits.nc"), attrs={"scene_provenance": prov})
     with xr.open_dataset(tmp_path / "fits.nc") as ds:
         check_cf(ds, "fits")
@@ -112,10 +114,10 @@ def test_other_datasets_carry_cf(tmp_path, name, word):
 
 
 def test_parameter_units_known_answers():
-    assert analysis.parameter_units("theta_c_deg") == ("degree", "angle")
-    assert analysis.parameter_units("xi_over_d")[0] == "1"
-    assert "sqrt(g d)" in analysis.parameter_units("vs_over_sqrt_gd")[1]
-    assert analysis.parameter_units("alpha") == ("1", "dimensionless number")
+    assert laws.parameter_units("theta_c_deg") == ("degree", "angle")
+    assert laws.parameter_units("xi_over_d")[0] == "1"
+    assert "sqrt(g d)" in laws.parameter_units("vs_over_sqrt_gd")[1]
+    assert laws.parameter_units("alpha") == ("1", "dimensionless number")
 
 
 def test_title_follows_the_file_kind_not_a_merged_input(tmp_path):

@@ -13,6 +13,7 @@ from test_figures import texts_of
 
 from granflow.analysis import fits as F
 from granflow.analysis import laws
+from granflow.analysis import fit_store
 from granflow.analysis import sweep_fits as analysis
 from granflow.present import figures, report
 
@@ -63,7 +64,7 @@ def test_a_registered_law_reaches_dataset_csv_report_and_figure(registered, tmp_
     sweep, hstop = synthetic_sweep(), synthetic_hstop()
     ds = analysis.analysis_dataset(sweep, hstop)
     # the fits Dataset: its law coordinate, its parameters with the registry's units
-    line = analysis.select_fits(ds, "test_phi_line")
+    line = fit_store.select_fits(ds, "test_phi_line")
     assert line.sizes["fit"] == 1
     b1 = float(line["value"].sel(parameter="phi_slope_per_deg")[0])
     b0 = float(line["value"].sel(parameter="phi_at_zero_deg")[0])
@@ -71,7 +72,7 @@ def test_a_registered_law_reaches_dataset_csv_report_and_figure(registered, tmp_
     assert str(ds["units"].sel(parameter="phi_slope_per_deg").values) == "1/degree"
     # fits.csv, written from that Dataset
     csv_path = tmp_path / "fits.csv"
-    analysis.write_fits(ds, str(csv_path), str(tmp_path / "fits.nc"))
+    fit_store.write_fits(ds, str(csv_path), str(tmp_path / "fits.nc"))
     rows = {r["parameter"]: r for r in csv.DictReader(open(csv_path))}
     assert float(rows["phi_slope_per_deg"]["value"]) == b1
     assert rows["phi_at_zero_deg"]["condition"] == "regime=gravity"
@@ -91,9 +92,9 @@ def test_a_registered_law_reaches_dataset_csv_report_and_figure(registered, tmp_
 
 def test_the_throwaway_law_changes_no_other_fit(registered):
     sweep, hstop = synthetic_sweep(), synthetic_hstop()
-    with_law = analysis.table_rows_of(analysis.analysis_dataset(sweep, hstop))
+    with_law = fit_store.table_rows_of(analysis.analysis_dataset(sweep, hstop))
     laws.unregister(registered.key)
-    without = analysis.table_rows_of(analysis.analysis_dataset(sweep, hstop))
+    without = fit_store.table_rows_of(analysis.analysis_dataset(sweep, hstop))
     laws.register(registered)
     assert [r for r in with_law if not r["parameter"].startswith("phi_")
             or r["parameter"] == "phi_bulk"] == without

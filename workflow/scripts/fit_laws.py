@@ -2,6 +2,7 @@
 
 import json
 
+from granflow.analysis import fit_store
 from granflow.analysis import sweep_fits as analysis
 from granflow.core import joblog
 from granflow.reduce import collect
@@ -20,7 +21,7 @@ fits = analysis.analysis_dataset(
            "scene_provenance": sweep.attrs.get("scene_provenance", "{}"),
            "hstop_provenance": json.dumps(dict(hstop.attrs) if hstop is not None else {},
                                           default=str)})
-analysis.write_fits(fits, snakemake.output.csv, snakemake.output.nc)
+fit_store.write_fits(fits, snakemake.output.csv, snakemake.output.nc)
 for name, cond, status in zip(fits["fit_name"].values, fits["condition"].values,
                               fits["status"].values):
     print(f"{name} [{cond}]: {status}")

@@ -2,6 +2,7 @@
 
 from pathlib import Path
 
+from granflow.analysis import fit_store
 from granflow.analysis import sweep_fits as analysis
 from granflow.core import joblog
 from granflow.present import figures
@@ -11,7 +12,7 @@ log = joblog.start(snakemake.log[0])
 
 name = snakemake.wildcards.fig
 sweep = collect.open_sweep(snakemake.input.sweep)
-fits = analysis.load_fits(snakemake.input.fits)
+fits = fit_store.load_fits(snakemake.input.fits)
 hstop = analysis.open_hstop(snakemake.input)
 outdir = Path(snakemake.output.png).parent
 paths = figures.make_all(sweep, hstop, fits, outdir, names=[name])

@@ -8,19 +8,34 @@ from the law registry :mod:`granflow.analysis.laws`); per fit the coordinates ``
 ``gamma``, ``lambda_over_d`` (NaN where a fit has none) and texts ``regime``,
 ``temperature``, ``hstop_eff``, ``scene``. Figures select with :func:`select_fits` (or
 ``ds.where``/``ds.sel``) and rebuild a FitResult with :func:`fit_at`.
+
+Realizations (:func:`combine_realizations`): the fits of every seed are matched by law,
+condition and scene (its name without the ``/seed~K`` part, :func:`base_scene`); ``value`` is
+the mean over the seeds whose fit converged, ``stderr`` its standard error (std / sqrt(n),
+NaN with fewer than 2), ``std`` = ``fit_stderr`` the fits' own one-sigma error (mean over
+seeds), ``value_per_seed(fit, parameter, seed)``, ``converged_per_seed(fit, seed)``,
+``n_realizations(fit)``; ``verdict(fit, parameter)`` and ``band_low``/``band_high`` from the
+registry's band (:class:`granflow.analysis.laws.Band`). Units: a variable whose parameters
+share one unit carries it as ``units``; ``value``, ``std``, ... hold parameters of several
+units and carry theirs in the per-parameter coordinate ``units`` (CF: ``ancillary
+variables``-style, named in each variable's ``comment``).
 """
 
 from __future__ import annotations
 
 import json
 import math
-from typing import Any, Sequence
+import re
+import warnings
+from dataclasses import dataclass, replace
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 import xarray as xr
 
 from granflow import __version__
-from granflow.analysis.fit_table import fit_rows, write_fits_csv
+from granflow.analysis import laws
+from granflow.analysis.fit_table import band_text, fit_rows, write_fits_csv
 from granflow.analysis.fits import FitResult
 from granflow.analysis.laws import parameter_units
 from granflow.core import paper_values as paper
@@ -28,9 +43,93 @@ from granflow.core.paper_values import Condition
 from granflow.core.provenance import write_dataset
 
 __all__ = ["fits_dataset", "froude_of", "theta_c_of", "fit_at", "fit_pairs", "select_fits",
-           "table_rows_of", "write_fits", "load_fits", "NUMERIC_COORDS", "TEXT_COORDS"]
+           "table_rows_of", "write_fits", "load_fits", "NUMERIC_COORDS", "TEXT_COORDS",
+           "Realizations", "combine_realizations", "base_scene", "xi_points_of", "xi_points"]
 
 Pair = tuple[str, FitResult]
+#: the seed label of a realization whose seed no dataset records
+SEED_UNKNOWN = -1
+_SEED_PART = re.compile(r"/seed~-?\d+$")
+
+
+def base_scene(name: str) -> str:
+    """A scene's name without its last ``/seed~K`` part: the same scene of every seed."""
+    return _SEED_PART.sub("", str(name))
+
+
+@dataclass(frozen=True)
+class Realizations:
+    """The per-seed fits behind combined pairs: ``per_fit[k][s]`` is the FitResult of fit k
+    for ``seeds[s]`` (None where that seed has no such fit)."""
+
+    seeds: tuple[int, ...]
+    per_fit: tuple[tuple[FitResult | None, ...], ...]
+
+
+def _key(cond: str, fit: FitResult) -> tuple[str, str, str]:
+    items = {k: v for k, v in (cond.items_ if isinstance(cond, Condition)
+                               else paper.parse_condition(cond)).items()
+             if str(k).lower() != "unsteady"}
+    return (str(fit.extra.get("key", fit.name)), str(Condition(items)),
+            base_scene(fit.extra.get("scene", "")))
+
+
+def _mean(values: Sequence[float]) -> float:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return float(np.nanmean(values)) if len(values) else math.nan
+
+
+def _combined(fits: Sequence[FitResult | None], seeds: Sequence[int]) -> FitResult:
+    """One FitResult for a law over the seeds: the mean of the converged ones."""
+    have = [(s, f) for s, f in zip(seeds, fits) if f is not None]
+    conv = [f for _, f in have if f.converged]
+    first = conv[0] if conv else have[0][1]
+    extra = dict(first.extra)
+    if "scene" in extra:
+        extra["scene"] = base_scene(extra["scene"])
+    if len(have) == 1:
+        return replace(first, extra=extra)
+    if not conv:
+        msgs = list(dict.fromkeys(f.message for _, f in have))
+        msg = msgs[0] if len(msgs) == 1 else "; ".join(
+            f"seed {s}: {f.message}" for s, f in have)
+        return replace(first, message=msg, extra=extra,
+                       n_points=int(sum(f.n_points for _, f in have)))
+    failed = {str(s): f.message for s, f in have if not f.converged}
+    if failed:
+        extra["failed_seeds"] = failed
+    return FitResult(name=first.name,
+                     params={p: _mean([f.params[p] for f in conv]) for p in first.params},
+                     stds={p: _mean([f.stds[p] for f in conv]) for p in first.params},
+                     converged=True, message="",
+                     n_points=int(sum(f.n_points for _, f in have)),
+                     r2=_mean([f.r2 for f in conv]), extra=extra)
+
+
+def combine_realizations(per_seed: Mapping[int, Sequence[Pair]]
+                         ) -> tuple[list[Pair], Realizations]:
+    """The pairs of every seed, matched by law, condition and scene (:func:`base_scene`),
+    combined: per matched fit the mean of the seeds whose fit converged (a seed's failure
+    kept in ``extra["failed_seeds"]``; all failed: the failure, one message per seed when
+    they differ). The order is the first seed's, fits only other seeds have appended."""
+    seeds = tuple(sorted(per_seed))
+    order: list[tuple[str, str, str]] = []
+    table: dict[tuple[str, str, str], list[FitResult | None]] = {}
+    conds: dict[tuple[str, str, str], str] = {}
+    for s_i, seed in enumerate(seeds):
+        seen: dict[tuple[str, str, str], int] = {}
+        for cond, fit in per_seed[seed]:
+            base = _key(cond, fit)
+            seen[base] = seen.get(base, 0) + 1
+            key = (*base[:2], f"{base[2]}#{seen[base]}")
+            if key not in table:
+                order.append(key)
+                table[key] = [None] * len(seeds)
+                conds[key] = cond
+            table[key][s_i] = fit
+    pairs = [(conds[k], _combined(table[k], seeds)) for k in order]
+    return pairs, Realizations(seeds, tuple(tuple(table[k]) for k in order))
 
 
 def same(a: Any, b: Any) -> bool:
@@ -73,8 +172,9 @@ def _items(cond: str) -> dict[str, Any]:
 
 
 def fits_dataset(pairs: Sequence[Pair], attrs: dict[str, Any] | None = None,
-                 froude: xr.Dataset | None = None, theta_c_fit_index: int = -1
-                 ) -> xr.Dataset:
+                 froude: xr.Dataset | None = None, theta_c_fit_index: int = -1,
+                 realizations: Realizations | None = None,
+                 xi_points: xr.Dataset | None = None) -> xr.Dataset:
     """The fits as a labelled Dataset (what ``fits.nc`` holds and ``fits.csv`` is made of).
 
     Dimensions ``fit`` (one per FitResult, in the order of the analysis) and ``parameter``
@@ -91,6 +191,10 @@ def fits_dataset(pairs: Sequence[Pair], attrs: dict[str, Any] | None = None,
     ``froude``: the per-scene table of Eqs. 5-6 (:func:`froude_table`), stored with a
     ``froude_`` prefix on dimension ``froude_scene`` (read back with :func:`froude_of`);
     ``theta_c_fit_index``: which fit gives θc (attribute, -1 for none).
+    ``realizations``: the per-seed fits behind ``pairs`` (:func:`combine_realizations`;
+    default: ``pairs`` are one realization of an unrecorded seed): dimension ``seed`` and the
+    variables of the module docstring. ``xi_points``: Fig. 10's points (:func:`xi_points_of`),
+    merged on dimension ``xi_point``.
     """
     rows = [fit_rows(f, c) for c, f in pairs]
     names: list[str] = []
@@ -181,7 +285,18 @@ def fits_dataset(pairs: Sequence[Pair], attrs: dict[str, Any] | None = None,
             dict(c.items_) if isinstance(c, Condition) else _items(c))) for c, _ in pairs],
             dtype=str), {"long_name": "items of the condition, JSON (numbers as numbers)"}),
     }
+    real = realizations or Realizations((SEED_UNKNOWN,), tuple((f,) for f in fitv))
+    data.update(_seed_variables(real, names, fitv, grids["value"], grids["paper_value"],
+                                order))
+    data["fit_stderr"] = (("fit", "parameter"), grids["std"],
+                          {"long_name": "the fit's own one-sigma error (mean over the "
+                                        "realizations; the same as std)", "comment": per})
+    coords["seed"] = ("seed", np.array(real.seeds, dtype=np.int64),
+                      {"long_name": "realization: the seed of the scenes' beds and packs "
+                                    f"({SEED_UNKNOWN}: not recorded)"})
     ds = xr.Dataset(data, coords=coords)
+    if xi_points is not None:
+        ds = ds.merge(xi_points)
     if froude is not None:
         ft = froude.rename({v: _FROUDE + v for v in list(froude.variables)})
         ds = ds.merge(ft)
@@ -197,6 +312,166 @@ def fits_dataset(pairs: Sequence[Pair], attrs: dict[str, Any] | None = None,
                      "liggghts_version": "; ".join(sorted(versions - {""})),
                      "theta_c_fit": int(theta_c_fit_index), **extra})
     return ds
+
+
+def _seed_variables(real: Realizations, names: Sequence[str], fitv: Sequence[FitResult],
+                    value: np.ndarray, paper_value: np.ndarray, order: np.ndarray
+                    ) -> dict[str, Any]:
+    """value_per_seed, converged_per_seed, n_realizations, stderr, fit_stderr, verdict and
+    the band limits (module docstring)."""
+    nf, npar, ns = len(fitv), len(names), len(real.seeds)
+    per = np.full((nf, npar, ns), np.nan)
+    conv = np.zeros((nf, ns), dtype=np.int8)
+    for k, row in enumerate(real.per_fit):
+        for s_i, f in enumerate(row):
+            if f is None or not f.converged:
+                continue
+            conv[k, s_i] = 1
+            for j, p in enumerate(names):
+                if p in f.params:
+                    per[k, j, s_i] = f.params[p]
+    n_ok = np.sum(np.isfinite(per), axis=-1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        sd = np.nanstd(per, axis=-1, ddof=1)
+    stderr = np.where(n_ok >= 2, sd / np.sqrt(np.maximum(n_ok, 1)), np.nan)
+    verdict = np.full((nf, npar), "", dtype=object)
+    lo, hi = np.full((nf, npar), np.nan), np.full((nf, npar), np.nan)
+    for k, f in enumerate(fitv):
+        for j, p in enumerate(names):
+            if order[k, j] < 0:
+                continue
+            verdict[k, j] = laws.verdict(p, value[k, j], paper_value[k, j], f.converged,
+                                         f.message)
+            band = laws.band_of(p)
+            if band is not None and math.isfinite(paper_value[k, j]):
+                lo[k, j], hi[k, j] = band.limits(float(paper_value[k, j]))
+    per_par = "units per parameter: the parameter's units coordinate"
+    return {
+        "value_per_seed": (("fit", "parameter", "seed"), per,
+                           {"long_name": "fitted value of each realization (NaN where its "
+                                         "fit failed)", "comment": per_par}),
+        "converged_per_seed": (("fit", "seed"), conv,
+                               {"long_name": "1 if the realization's fit converged",
+                                "units": "1"}),
+        "n_realizations": ("fit", conv.sum(axis=1).astype(np.int64),
+                           {"long_name": "realizations whose fit converged (value is their "
+                                         "mean)", "units": "1"}),
+        "stderr": (("fit", "parameter"), stderr,
+                   {"long_name": "standard error of value over realizations, std(ddof=1) / "
+                                 "sqrt(n); NaN with fewer than 2", "comment": per_par}),
+        "band_low": (("fit", "parameter"), lo,
+                     {"long_name": "lower end of the band around paper_value "
+                                   "(granflow.analysis.laws.Band)", "comment": per_par}),
+        "band_high": (("fit", "parameter"), hi,
+                      {"long_name": "upper end of the band around paper_value",
+                       "comment": per_par}),
+        "verdict": (("fit", "parameter"), verdict.astype(str),
+                    {"long_name": "in band / out of band / failed: <why> / '' (no paper "
+                                  "value)"}),
+    }
+
+
+def xi_points_of(per_seed: Mapping[int, Sequence[Pair]]) -> xr.Dataset:
+    """Fig. 10's points: per realization and vibrated scene, ξ/d of Eq. 7 (and with slip)
+    and δ/(βd) of Eq. 12 with β of that realization's Eq. 9 at the scene's θ (both
+    temperatures), on dimension ``xi_point`` (coordinates ``gamma``, ``seed``, ``theta``,
+    ``n_paper``, ``scene``, stored as ``xi_gamma`` ... beside the fits' coordinates of these
+    names: read them back with :func:`xi_points`; NaN where the fit failed). ``in_fit``: the point's scene enters
+    the power laws (the paper's left-out N excepted)."""
+    rows: list[dict[str, Any]] = []
+    for seed in sorted(per_seed):
+        pairs = per_seed[seed]
+        beta = {}
+        for cond, f in pairs:
+            if f.extra.get("key") == "eq9" and f.converged:
+                beta[(round(float(_items(cond).get("theta", math.nan)), 9),
+                      f.extra.get("temperature"))] = f.value("beta")
+        left: dict[float, set[int]] = {}
+        for cond, f in pairs:
+            if f.extra.get("key") == "xi_power":
+                left[round(float(_items(cond).get("theta", math.nan)), 9)] = set(
+                    f.extra.get("n_paper_left_out", []))
+        by_scene: dict[str, dict[str, Any]] = {}
+        for cond, f in pairs:
+            key = f.extra.get("key")
+            if key not in ("eq7", "eq7_slip", "eq12"):
+                continue
+            it = _items(cond)
+            r = by_scene.setdefault(str(f.extra.get("scene", "")), {
+                "seed": seed, "scene": base_scene(f.extra.get("scene", "")),
+                "gamma": float(it.get("gamma", math.nan)),
+                "theta": float(it.get("theta", math.nan)),
+                "n_paper": float(it.get("n", math.nan)),
+                "steady": int(not it.get("unsteady", False))})
+            r[key] = f
+        for r in by_scene.values():
+            th = round(r["theta"], 9)
+            r["in_fit"] = int(int(r["n_paper"]) not in left.get(th, set())
+                              if math.isfinite(r["n_paper"]) else 1)
+            r["beta"] = {t: beta.get((th, t), math.nan) for t in ("total", "incoherent")}
+            rows.append(r)
+
+    def val(r: dict[str, Any], key: str, p: str, std: bool = False, scale: float = 1.0
+            ) -> float:
+        f = r.get(key)
+        if f is None or not f.converged:
+            return math.nan
+        return (f.std(p) if std else f.value(p)) / scale
+
+    def col(fn: Any) -> np.ndarray:
+        return np.array([fn(r) for r in rows], float)
+
+    one = {"units": "1"}
+    data = {
+        "xi_over_d": ("xi_point", col(lambda r: val(r, "eq7", "xi_over_d")),
+                      {**one, "long_name": "xi/d of Eq. 7 (Fig. 10)"}),
+        "xi_over_d_std": ("xi_point", col(lambda r: val(r, "eq7", "xi_over_d", True)),
+                          {**one, "long_name": "one-sigma error of xi/d"}),
+        "xi_slip_over_d": ("xi_point", col(lambda r: val(r, "eq7_slip", "xi_slip_over_d")),
+                           {**one, "long_name": "xi/d of Eq. 7 with slip"}),
+        "delta_over_beta_d": ("xi_point", col(lambda r: val(
+            r, "eq12", "delta_over_d", scale=r["beta"]["total"])),
+            {**one, "long_name": "delta/(beta d): Eq. 12's delta/d over beta of Eq. 9 "
+                                 "(total T, Fig. 10)"}),
+        "delta_over_beta_d_std": ("xi_point", col(lambda r: val(
+            r, "eq12", "delta_over_d", True, scale=r["beta"]["total"])),
+            {**one, "long_name": "one-sigma error of delta/(beta d) (beta held fixed)"}),
+        "delta_over_beta_d_incoherent": ("xi_point", col(lambda r: val(
+            r, "eq12", "delta_over_d", scale=r["beta"]["incoherent"])),
+            {**one, "long_name": "delta/(beta d) with beta of Eq. 9 on the incoherent T"}),
+        "in_fit": ("xi_point", np.array([r["in_fit"] for r in rows], dtype=np.int8),
+                   {**one, "long_name": "1 if the scene enters the Fig. 10 power laws"}),
+        "steady": ("xi_point", np.array([r["steady"] for r in rows], dtype=np.int8),
+                   {**one, "long_name": "1 if the scene was steady"}),
+    }
+    coords = {
+        "gamma": ("xi_point", col(lambda r: r["gamma"]),
+                  {**one, "long_name": "relative acceleration Gamma of the point's scene"}),
+        "seed": ("xi_point", np.array([r["seed"] for r in rows], dtype=np.int64),
+                 {"long_name": "realization (seed) of the point"}),
+        "theta": ("xi_point", col(lambda r: r["theta"]),
+                  {"units": "degree", "long_name": "tilt angle theta"}),
+        "n_paper": ("xi_point", col(lambda r: r["n_paper"]),
+                    {**one, "long_name": "number of beads N of the paper's Table 2"}),
+        "scene": ("xi_point", np.array([r["scene"] for r in rows], dtype=str),
+                  {"long_name": "scene (name without its seed)"}),
+    }
+    # stored as xi_gamma, xi_seed, ... beside the fit coordinates of the same names
+    return xr.Dataset(data, coords={f"{_XI}{c}": v for c, v in coords.items()})
+
+
+_XI = "xi_"
+_XI_COORDS = ("gamma", "seed", "theta", "n_paper", "scene")
+
+
+def xi_points(ds: xr.Dataset) -> xr.Dataset | None:
+    """Fig. 10's points stored in a fits Dataset, coordinates under their plain names
+    (``gamma``, ``seed``, ``theta``, ``n_paper``, ``scene``), or None."""
+    if "xi_point" not in ds.dims:
+        return None
+    names = [v for v in ds.variables if "xi_point" in ds[v].dims]
+    return ds[names].rename({f"{_XI}{c}": c for c in _XI_COORDS if f"{_XI}{c}" in names})
 
 
 def froude_of(ds: xr.Dataset) -> xr.Dataset | None:
@@ -216,23 +491,25 @@ def theta_c_of(ds: xr.Dataset) -> FitResult | None:
 
 def fit_at(ds: xr.Dataset, k: int) -> FitResult:
     """The FitResult of fit ``k`` of a fits Dataset (covariances are not stored)."""
-    order = ds["order"].values[k]
-    names = [str(ds["parameter"].values[j]) for j in np.argsort(order) if order[j] >= 0]
-    j = {str(p): i for i, p in enumerate(ds["parameter"].values)}
-    converged = bool(ds["converged"].values[k])
-    params = {p: float(ds["value"].values[k, j[p]]) if converged else math.nan for p in names}
-    stds = {p: float(ds["std"].values[k, j[p]]) if converged else math.nan for p in names}
-    extra = json.loads(str(ds["extra"].values[k]))
+    row = ds.isel(fit=k)
+    order = row["order"].values
+    pnames = row["parameter"].values.astype(str)
+    names = [str(pnames[j]) for j in np.argsort(order) if order[j] >= 0]
+    converged = bool(row["converged"])
+    value, std = row["value"], row["std"]
+    params = {p: float(value.sel(parameter=p)) if converged else math.nan for p in names}
+    stds = {p: float(std.sel(parameter=p)) if converged else math.nan for p in names}
+    extra = json.loads(str(row["extra"].values))
     extra = {key: (math.nan if v is None else v) for key, v in extra.items()}
-    return FitResult(name=str(ds["fit_name"].values[k]), params=params, stds=stds,
-                     converged=converged, message=str(ds["message"].values[k]),
-                     n_points=int(ds["n_points"].values[k]), r2=float(ds["r2"].values[k]),
-                     extra=extra)
+    return FitResult(name=str(row["fit_name"].values), params=params, stds=stds,
+                     converged=converged, message=str(row["message"].values),
+                     n_points=int(row["n_points"]), r2=float(row["r2"]), extra=extra)
 
 
 def _condition_at(ds: xr.Dataset, k: int) -> Condition:
-    return Condition.shown_as(str(ds["condition"].values[k]),
-                              json.loads(str(ds["condition_items"].values[k])))
+    row = ds.isel(fit=k)
+    return Condition.shown_as(str(row["condition"].values),
+                              json.loads(str(row["condition_items"].values)))
 
 
 def fit_pairs(ds: xr.Dataset) -> list[Pair]:
@@ -260,21 +537,29 @@ def select_fits(ds: xr.Dataset, law: str, **match: Any) -> xr.Dataset:
 def table_rows_of(ds: xr.Dataset) -> list[dict[str, object]]:
     """The rows of ``fits.csv`` (:data:`granflow.analysis.fit_table.COLUMNS`) from a fits
     Dataset: per fit, its parameters in order; empty cells where a value is NaN."""
-    def cell(x: float) -> float | str:
-        return float(x) if math.isfinite(x) else ""
+    def cell(x: Any) -> float | str:
+        x = float(x)
+        return x if math.isfinite(x) else ""
 
     rows = []
-    pnames = [str(p) for p in ds["parameter"].values]
     for k in range(ds.sizes["fit"]):
-        order = ds["order"].values[k]
+        row = ds.isel(fit=k)
+        order = row["order"].values
+        n_real = int(row["n_realizations"]) if "n_realizations" in row else int(
+            row["converged"])
         for j in [j for j in np.argsort(order, kind="stable") if order[j] >= 0]:
-            rows.append({"parameter": pnames[j], "condition": str(ds["condition"].values[k]),
-                         "value": cell(ds["value"].values[k, j]),
-                         "std": cell(ds["std"].values[k, j]),
-                         "n_points": int(ds["n_points"].values[k]),
-                         "paper_value": cell(ds["paper_value"].values[k, j]),
-                         "rel_deviation": cell(ds["rel_deviation"].values[k, j]),
-                         "status": str(ds["status"].values[k])})
+            r = row.isel(parameter=j)
+            name = str(r["parameter"].values)
+            ref = cell(r["paper_value"])
+            rows.append({"parameter": name, "condition": str(r["condition"].values),
+                         "value": cell(r["value"]), "std": cell(r["std"]),
+                         "n_points": int(r["n_points"]), "paper_value": ref,
+                         "rel_deviation": cell(r["rel_deviation"]),
+                         "status": str(r["status"].values),
+                         "stderr_realizations": cell(r["stderr"]) if "stderr" in r else "",
+                         "fit_stderr": cell(r["std"]), "n_realizations": n_real,
+                         "band": band_text(name, None if ref == "" else ref),
+                         "verdict": str(r["verdict"].values) if "verdict" in r else ""})
     return rows
 
 

@@ -1,10 +1,16 @@
 """The fits table: one row per fitted parameter, set beside the paper's value (``fits.csv``).
 
-Columns: ``parameter, condition, value, std, n_points, paper_value, rel_deviation, status``.
+Columns: ``parameter, condition, value, std, n_points, paper_value, rel_deviation, status``,
+then ``stderr_realizations, fit_stderr, n_realizations, band, verdict``.
 ``status`` is ``"ok"`` or ``"failed: <message>"``; a failed fit leaves ``value``, ``std`` and
 ``rel_deviation`` empty (the paper value is never put in the value column). ``paper_value``
 (from :mod:`granflow.core.paper_values`) is empty where the paper gives none, and
-``rel_deviation = (value - paper_value) / paper_value``.
+``rel_deviation = (value - paper_value) / paper_value``. Over realizations (seeds) ``value``
+is the mean, ``stderr_realizations`` the standard error of that mean (std / sqrt(n), empty
+with one realization), ``std`` = ``fit_stderr`` the fit's own one-sigma error (mean over
+seeds), ``n_realizations`` the seeds whose fit converged. ``band`` is the registry's band
+around the paper value (:class:`granflow.analysis.laws.Band`), ``verdict`` "in band",
+"out of band", "failed: <why>" or "" (no paper value).
 """
 
 from __future__ import annotations
@@ -15,12 +21,22 @@ import os
 from pathlib import Path
 from typing import Iterable, Sequence
 
+from granflow.analysis import laws
 from granflow.analysis.fits import FitResult
 from granflow.core.atomic import replacing
 from granflow.core.paper_values import PAPER_VALUES, PaperValue, lookup
 
 COLUMNS = ("parameter", "condition", "value", "std", "n_points", "paper_value",
-           "rel_deviation", "status")
+           "rel_deviation", "status", "stderr_realizations", "fit_stderr", "n_realizations",
+           "band", "verdict")
+
+
+def band_text(parameter: str, paper_value: float | None) -> str:
+    """The registry's band of ``parameter`` as fits.csv quotes it ("" without a paper value)."""
+    band = laws.band_of(parameter)
+    if band is None or paper_value is None or not math.isfinite(paper_value):
+        return ""
+    return band.text(laws.parameter_units(parameter)[0])
 
 
 def _num(x: float | None) -> float | str:
@@ -56,7 +72,12 @@ def fit_rows(fit: FitResult, condition: str,
         rel = (val - ref) / ref if (val != "" and ref not in (None, 0.0)) else ""
         rows.append({"parameter": name, "condition": condition, "value": val, "std": std,
                      "n_points": int(fit.n_points), "paper_value": _num(ref),
-                     "rel_deviation": rel, "status": status})
+                     "rel_deviation": rel, "status": status, "stderr_realizations": "",
+                     "fit_stderr": std, "n_realizations": int(fit.converged),
+                     "band": band_text(name, ref),
+                     "verdict": laws.verdict(name, val if val != "" else math.nan,
+                                             ref if ref is not None else math.nan,
+                                             fit.converged, fit.message)})
     return rows
 
 

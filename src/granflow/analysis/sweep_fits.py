@@ -1,72 +1,34 @@
-"""The paper's fits on the sweep dataset and the h_stop dataset (Sections 3.1-3.3).
+"""The paper's fits on the sweep and h_stop datasets (Sections 3.1-3.3).
 
-:func:`analyse` returns ``(condition, FitResult)`` pairs in the order of the paper (split by
-regime, :func:`gravity_fits` and :func:`vibration_fits`, and by law), then those of the laws
-registered with their own rule (:mod:`granflow.analysis.laws`). Conditions are
-:class:`granflow.core.paper_values.Condition`: numbers (θ, N, Γ, λ/d ...), a string only for
-display. :func:`analysis_dataset` turns them into the labelled fits Dataset
-(:func:`fits_dataset`: dims ``fit`` x ``parameter``, condition coordinates as numbers, units
-per parameter), with the Eqs. 5-6 table and the θc fit stored beside the fits for the
-figures; :func:`write_fits` writes ``fits.nc`` and, from the same Dataset, ``fits.csv``;
-:func:`load_fits` reads ``fits.nc`` back, :func:`select_fits` selects from it (these live in
-:mod:`granflow.analysis.fit_store`, re-exported here). Every
-FitResult carries ``extra["key"]`` (its law, a key of :data:`granflow.analysis.laws.LAWS`,
-whose names, parameters and units every fit here takes) and, for per-scene fits,
-``extra["scene"]``.
+:func:`analyse` returns ``(Condition, FitResult)`` pairs of one realization in the paper's
+order (Eqs. 1, 2, 4, 5-6, Fig. 6, Fig. 8d, Eqs. 7, 10, 12, 9, Fig. 10), then the laws
+registered with their own rule (:mod:`granflow.analysis.laws`); every FitResult carries
+``extra["key"]`` (its law) and, per scene, ``extra["scene"]``. :func:`analysis_dataset`
+fits every realization (the ``seed`` coordinate of the sweep's ``scene`` and the h_stop
+``case`` dimension) and combines them into the fits Dataset of
+:mod:`granflow.analysis.fit_store` (written as ``fits.nc`` / ``fits.csv`` by
+:func:`granflow.analysis.fit_store.write_fits`).
 
-Inputs
-------
-sweep : xarray.Dataset
-    From :func:`granflow.reduce.collect.collect` (dims ``scene``, ``z``, ``phase``).
-hstop : xarray.Dataset or None
-    ``results/hstop/hstop.nc``: dim ``case``; coords ``theta`` (deg), ``gamma``,
-    ``lambda_over_d``; variables ``h_stop`` (m), ``h_stop_over_d``, ``half_width_over_d``,
-    ``kind`` ("value", "upper_bound", "lower_bound", "undecided"), ``n_probes``,
-    ``simulated_time`` (s).
-    Only ``kind == "value"`` enters the fits (bounds are counted in ``extra``).
+Inputs: the sweep dataset of :mod:`granflow.reduce.collect`; the h_stop dataset
+(``results/hstop/hstop.nc``: dim ``case``, coords ``theta`` (degree), ``gamma``,
+``lambda_over_d``, ``seed``; ``h_stop_over_d``, ``half_width_over_d``, ``kind``).
 
-Choices
--------
-* **Unsteady scenes never enter a fit** (default ``include_unsteady=False``): a per-scene
-  fit of an unsteady scene is reported as failed, "excluded: scene not steady (<reason>)";
-  multi-scene fits list the scenes they left out in ``extra["excluded_unsteady"]`` and count
-  them in ``extra["n_excluded_unsteady"]`` (also in the message when the fit fails for lack
-  of points). With ``include_unsteady=True`` they are fitted, their conditions carry the
-  flag ``unsteady`` and multi-scene fits count them in ``extra["n_unsteady_included"]``.
-* θc is θ1 of the Γ = 0 flow-rule fit at d/λ = 1/3 (the paper's definition), only when that
-  fit converged; Eq. 2, Eqs. 5-6 and Γc fail otherwise (the paper's θc is never used).
-* h_stop_NV(θ) is that same Γ = 0 fit evaluated at the scene's θ (NaN for θ <= θ1: such
-  scenes are left out and counted); h_stop^eff = h_stop_NV × d/λ with the scene's λ.
-* Γc: the h_stop cases (kind "value", d/λ = 1/3) at the tested angle nearest to 1.05 θc,
-  if that angle is within ±0.025 of θ/θc = 1.05 (else failed, naming the nearest angle).
-* z is measured from the bottom of the flowing stack, the top of the bed spheres (the
-  paper's "z measured from the bottom of the stack"). Eqs. 4 and 7 use the bins
-  0 < z <= h with H = h (the measured free surface); Eq. 7 is fitted as the paper writes it
-  (v(0) = 0) and also with a slip velocity at the bed (``eq7_slip``, ``xi_power_slip``).
-  Eqs. 9 and 10 use the bulk bins 1 d <= z <= h − 2 d (away from the bed and the free
-  surface, "except close to the boundaries"); Eq. 9 joins T and γ̇ by z, and a scene whose
-  T and γ̇ bins do not line up there fails the fit, naming the scene (never dropped
-  silently); it uses only the points with γ̇ > 0 and T > 0 (the fit counts the rest).
-  Eq. 12 uses 0 < z <= h where the envelope stands clear of its noise floor
-  (:func:`granflow.analysis.fits.fit_vy_envelope_clear`).
-* Granular temperature: Eqs. 9 and 10 (and δ/(βd)) are fitted with both definitions,
-  ``T`` (total, about the time-mean velocity) and ``T_incoherent`` (about the
-  phase-resolved mean); conditions carry ``T=total`` / ``T=incoherent``, extras
-  ``temperature``.
-* Eqs. 5-6 (Fig. 7) take only steady, flowing (v/sqrt(gd) >= FLOWING_V_OVER_SQRT_GD) scenes
-  with h above h_stop_NV(θ); excluded scenes are counted in the extras. β̃, c and the
-  direct fit are reported for both h_stop^eff = h_stop_NV × d/λ (as Eq. 6 is written,
-  ``hstop_eff=nv_x_d_over_lambda``) and h_stop^eff = h_stop_NV (``hstop_eff=nv``); the
-  paper's 0.108 (= 0.18 × 0.6) is set beside the latter, the only reading under which it
-  agrees with Pouliquen's β = 0.136 as the paper states (on h/h_stop_NV × λ/d the same
-  flows would give β̃ ≈ 0.136 d/λ ≈ 0.045).
-* ξ/d against Γ (Fig. 10) follows the paper and leaves out N = 37500 when other N exist;
-  δ/(βd) uses β of the Eq. 9 fit (failed when that fit failed).
+Rules (the fit ranges are the registry's):
+
+* unsteady scenes never enter a fit unless ``include_unsteady`` (then flagged);
+* θc is θ1 of the Γ = 0 Eq. 1 fit at d/λ = 1/3; the fits that need it fail without it;
+* Eq. 1 uses kind "value" only; ``eq1_censored`` adds the bounds as censored points;
+* Eqs. 5-6: h_stop_NV(θ) from that fit, h_stop^eff = h_stop_NV × d/λ (``hstop_eff=
+  nv_x_d_over_lambda``) and = h_stop_NV (``hstop_eff=nv``, beside the paper's 0.108);
+* Γc at the tested angle nearest θ/θc = 1.05, within ±0.025;
+* Eqs. 9, 10: bulk bins, both temperatures (``T=total`` and ``T=incoherent``);
+* Fig. 10 leaves out the paper's N = 37500 when other N exist; δ/(βd) uses β of Eq. 9.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 from typing import Any, Iterable, Sequence
 
@@ -74,17 +36,12 @@ import numpy as np
 import xarray as xr
 
 from granflow.analysis import fits, laws
-from granflow.analysis.fit_store import (  # noqa: F401  (the fits Dataset, re-exported)
-    fit_at,
-    fit_pairs,
+from granflow.analysis.fit_store import (
+    SEED_UNKNOWN,
+    combine_realizations,
     fits_dataset,
-    froude_of,
-    load_fits,
     same,
-    select_fits,
-    table_rows_of,
-    theta_c_of,
-    write_fits,
+    xi_points_of,
 )
 from granflow.analysis.fits import FitResult, failed
 from granflow.core import paper_values as paper
@@ -92,28 +49,20 @@ from granflow.core.paper_values import Condition
 from granflow.model.scene import G
 from granflow.reduce.scaling import shear_rate_scale, temperature_scale, velocity_scale
 
-__all__ = ["analyse", "analysis_dataset", "bulk_pairs", "BinMismatchError", "TEMPERATURES",
-           "HSTOP_EFF", "flow_rule_fits", "theta_c_fit", "froude_table", "gravity_fits",
-           "vibration_fits", "scene_condition", "select", "select_fits", "fit_at",
-           "fits_dataset", "fit_pairs", "table_rows_of", "write_fits", "load_fits",
-           "parameter_units", "THETA_C_RATIO", "PAPER_LAMBDA_OVER_D"]
+__all__ = ["analyse", "analysis_dataset", "realizations", "bulk_pairs", "BinMismatchError",
+           "TEMPERATURES", "HSTOP_EFF", "flow_rule_fits", "theta_c_fit", "froude_table",
+           "gravity_fits", "vibration_fits", "scene_condition", "select", "open_hstop"]
 
 THETA_C_RATIO = paper.THETA_C_RATIO
-#: a gravity scene enters Eqs. 5-6 only if its mean v / sqrt(gd) reaches this (the h_stop
-#: probes' arrest threshold)
-FLOWING_V_OVER_SQRT_GD = 0.01
+FLOWING_V_OVER_SQRT_GD = laws.FLOWING_V_OVER_SQRT_GD
 #: the two h_stop^eff of Eq. 6: (condition token, factor applied to h_stop_NV)
 HSTOP_EFF = (("nv_x_d_over_lambda", "d/lambda"), ("nv", "1"))
 #: the two granular temperatures: (condition token, sweep variable)
 TEMPERATURES = (("total", "T"), ("incoherent", "T_incoherent"))
-THETA_C_RATIO_TOL = 0.025
+THETA_C_RATIO_TOL = laws.THETA_C_RATIO_TOL
 PAPER_LAMBDA_OVER_D = paper.LAMBDA_OVER_D
 #: the bulk bins of Eqs. 9 and 10 (the registry's margins from the bed and the free surface)
 EQ10_BED_MARGIN_D, EQ10_SURFACE_MARGIN_D = laws.law("eq10").z_margins_d
-#: Fig. 10: the paper leaves out its thinnest pile (confinement effects)
-XI_EXCLUDED_N_PAPER = paper.XI_EXCLUDED_N
-#: the units of a parameter (the registry's)
-parameter_units = laws.parameter_units
 
 Pair = tuple[str, FitResult]
 
@@ -241,7 +190,8 @@ def _kinds(hstop: xr.Dataset) -> np.ndarray:
 
 def flow_rule_fits(hstop: xr.Dataset | None) -> list[Pair]:
     """Eq. 1 for every (Γ, λ/d) of the h_stop dataset (kind "value" only), then Eq. 1 with
-    the bounds as censored points (``eq1_censored``) for the same groups.
+    the bounds as censored points (``eq1_censored``, condition ``"eq1=censored, gamma=<Γ>,
+    lambda_over_d=<λ/d>"``) for the same groups.
 
     Condition ``"gamma=<Γ>, lambda_over_d=<λ/d>"``; ``extra`` holds ``gamma``,
     ``lambda_over_d``, ``n_bounds_excluded``, ``n_angles`` (angles tested) and
@@ -279,7 +229,8 @@ def flow_rule_fits(hstop: xr.Dataset | None) -> list[Pair]:
             theta, h, err, of("upper_bound", "theta"), of("upper_bound", "h_stop_over_d"),
             of("lower_bound", "theta"), of("lower_bound", "h_stop_over_d"),
             of("upper_bound", "half_width_over_d"), of("lower_bound", "half_width_over_d"))
-        censored.append((cond, _tag(fc, "eq1_censored", **info)))
+        censored.append((Condition(eq1="censored", gamma=g, lambda_over_d=lam),
+                         _tag(fc, "eq1_censored", **info)))
     return out + censored
 
 
@@ -578,8 +529,8 @@ def _power_law_fits(sweep: xr.Dataset, th: float, use: Sequence[int],
     cond = Condition(theta=th)
     ok = [i for i in use if i in per]
     ns = {int(sweep["n_paper"].values[i]) for i in ok}
-    kept = [i for i in ok if int(sweep["n_paper"].values[i]) not in XI_EXCLUDED_N_PAPER] \
-        if ns - set(XI_EXCLUDED_N_PAPER) else ok
+    kept = [i for i in ok if int(sweep["n_paper"].values[i]) not in paper.XI_EXCLUDED_N] \
+        if ns - set(paper.XI_EXCLUDED_N) else ok
     left = sorted({int(sweep["n_paper"].values[i]) for i in ok if i not in kept})
     pairs = []
     for key, k7, pname, c_xi in (("xi_power", "eq7", "xi_over_d", cond),
@@ -702,21 +653,77 @@ def bulk_pairs(sweep: xr.Dataset, i: int, temperature: str = "T"
     return z[keep], T[keep], s[keep]
 
 
+def _seeds(ds: xr.Dataset | None, dim: str) -> np.ndarray | None:
+    """The seed of each entry of ``dim`` (None without a seed coordinate on it)."""
+    if ds is None or dim not in ds.dims or "seed" not in ds.coords or ds["seed"].dims != (dim,):
+        return None
+    return ds["seed"].values.astype(np.int64)
+
+
+def _recorded_seed(sweep: xr.Dataset | None) -> int:
+    """The one seed the sweep's provenance records for all its scenes, else SEED_UNKNOWN."""
+    try:
+        prov = json.loads((sweep.attrs if sweep is not None else {}).get(
+            "scene_provenance", "{}"))
+        seeds = {int(p["seed"]) for p in prov.values() if p.get("seed") is not None}
+    except (TypeError, ValueError, KeyError, AttributeError):
+        return SEED_UNKNOWN
+    return seeds.pop() if len(seeds) == 1 else SEED_UNKNOWN
+
+
+def realizations(sweep: xr.Dataset | None, hstop: xr.Dataset | None
+                 ) -> list[tuple[int, xr.Dataset | None, xr.Dataset | None]]:
+    """``(seed, sweep, hstop)`` of every realization: the scenes and h_stop cases of one
+    seed (the ``seed`` coordinate). A dataset without a seed coordinate is one realization,
+    joined to the other's first seed; a seed one dataset lacks has None there."""
+    ss, hs = _seeds(sweep, "scene"), _seeds(hstop, "case")
+    labels = sorted(set(ss.tolist() if ss is not None else []) |
+                    set(hs.tolist() if hs is not None else []))
+    if not labels:
+        return [(_recorded_seed(sweep), sweep, hstop)]
+    out = []
+    for k, seed in enumerate(labels):
+        sw = (sweep.isel(scene=np.flatnonzero(ss == seed)) if ss is not None else
+              sweep if k == 0 else None)
+        hs_k = (hstop.isel(case=np.flatnonzero(hs == seed)) if hs is not None else
+                hstop if k == 0 else None)
+        if sw is not None and sw.sizes.get("scene", 0) == 0:
+            sw = None
+        out.append((int(seed), sw, hs_k))
+    return out
+
+
+def _froude_of_seed(sweep: xr.Dataset | None, pairs: Sequence[Pair], seed: int
+                    ) -> xr.Dataset | None:
+    nv = theta_c_fit([p for p in pairs if p[1].extra.get("key") == "eq1"])
+    if not (nv.converged and sweep is not None and sweep.sizes.get("scene", 0)
+            and _scenes(sweep, regime="gravity")):
+        return None
+    ft = froude_table(sweep, nv)
+    return ft.assign_coords(seed=("scene", np.full(ft.sizes["scene"], seed, np.int64),
+                                  {"long_name": "realization of the scene"}))
+
+
 def analysis_dataset(sweep: xr.Dataset | None, hstop: xr.Dataset | None = None, *,
                      include_unsteady: bool = False, attrs: dict[str, Any] | None = None
                      ) -> xr.Dataset:
-    """:func:`analyse`, as the labelled Dataset of :func:`fits_dataset`, with what the
-    figures draw beside the fits: the Eqs. 5-6 table (:func:`froude_table`) and which fit
-    gives θc."""
-    pairs = analyse(sweep, hstop, include_unsteady=include_unsteady)
-    eq1 = [p for p in pairs if p[1].extra.get("key") == "eq1"]
-    nv = theta_c_fit(eq1)
+    """:func:`analyse` of every realization (:func:`realizations`), combined into the fits
+    Dataset (:func:`granflow.analysis.fit_store.combine_realizations`), with what the
+    figures draw beside the fits: the Eqs. 5-6 table of every realization, Fig. 10's
+    points (dimension ``xi_point``) and which fit gives θc."""
+    per_seed: dict[int, list[Pair]] = {}
+    tables = []
+    for seed, sw, hs in realizations(sweep, hstop):
+        per_seed[seed] = analyse(sw, hs, include_unsteady=include_unsteady)
+        ft = _froude_of_seed(sw, per_seed[seed], seed)
+        if ft is not None:
+            tables.append(ft)
+    pairs, real = combine_realizations(per_seed)
+    nv = theta_c_fit([p for p in pairs if p[1].extra.get("key") == "eq1"])
     index = next((k for k, (_, f) in enumerate(pairs) if f is nv), -1)
-    ft = None
-    if (nv.converged and sweep is not None and sweep.sizes.get("scene", 0)
-            and _scenes(sweep, regime="gravity")):
-        ft = froude_table(sweep, nv)
-    return fits_dataset(pairs, attrs, froude=ft, theta_c_fit_index=index)
+    ft = xr.concat(tables, dim="scene") if tables else None
+    return fits_dataset(pairs, attrs, froude=ft, theta_c_fit_index=index, realizations=real,
+                        xi_points=xi_points_of(per_seed))
 
 
 def open_hstop(paths) -> xr.Dataset | None:

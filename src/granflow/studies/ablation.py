@@ -176,8 +176,7 @@ def knob_columns(config: Mapping[str, Any], variant: Variant) -> dict[str, Any]:
     return {knob: cfg[section].get(key, "") for knob, (section, key) in KNOBS.items()}
 
 
-COLUMNS = ("variant", *KNOBS, "parameter", "condition", "value", "std", "n_points",
-           "paper_value", "rel_deviation", "status")
+COLUMNS = ("variant", *KNOBS, *fit_table.COLUMNS)
 
 
 def write_csv(rows: Sequence[Mapping[str, Any]], path: str | Path) -> Path:
