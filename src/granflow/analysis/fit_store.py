@@ -559,7 +559,8 @@ def table_rows_of(ds: xr.Dataset) -> list[dict[str, object]]:
                          "stderr_realizations": cell(r["stderr"]) if "stderr" in r else "",
                          "fit_stderr": cell(r["std"]), "n_realizations": n_real,
                          "band": band_text(name, None if ref == "" else ref),
-                         "verdict": str(r["verdict"].values) if "verdict" in r else ""})
+                         "verdict": str(r["verdict"].values) if "verdict" in r else "",
+                         "law": str(r["law"].values)})
     return rows
 
 

@@ -10,7 +10,8 @@ is the mean, ``stderr_realizations`` the standard error of that mean (std / sqrt
 with one realization), ``std`` = ``fit_stderr`` the fit's own one-sigma error (mean over
 seeds), ``n_realizations`` the seeds whose fit converged. ``band`` is the registry's band
 around the paper value (:class:`granflow.analysis.laws.Band`), ``verdict`` "in band",
-"out of band", "failed: <why>" or "" (no paper value).
+"out of band", "failed: <why>" or "" (no paper value); ``law`` the registry key of the fit
+(:data:`granflow.analysis.laws.LAWS`).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from granflow.core.paper_values import PAPER_VALUES, PaperValue, lookup
 
 COLUMNS = ("parameter", "condition", "value", "std", "n_points", "paper_value",
            "rel_deviation", "status", "stderr_realizations", "fit_stderr", "n_realizations",
-           "band", "verdict")
+           "band", "verdict", "law")
 
 
 def band_text(parameter: str, paper_value: float | None) -> str:
@@ -77,7 +78,8 @@ def fit_rows(fit: FitResult, condition: str,
                      "band": band_text(name, ref),
                      "verdict": laws.verdict(name, val if val != "" else math.nan,
                                              ref if ref is not None else math.nan,
-                                             fit.converged, fit.message)})
+                                             fit.converged, fit.message),
+                     "law": str(fit.extra.get("key", ""))})
     return rows
 
 

@@ -275,6 +275,9 @@ class Law:
         the free surface h, the bins ``bed <= z/d <= h/d - surface``.
     headline : tuple of str
         Its parameters shown in the README's headline table.
+    headline_condition : tuple of (str, str)
+        Condition items a fit must have to be shown there (e.g. ``(("T", "total"),)``: a
+        law whose rows repeat one number is listed once).
     analyse : callable, optional
         ``analyse(sweep, hstop, pairs) -> list of (condition, FitResult)``: a law not among
         the paper's (whose rules live in :mod:`granflow.analysis.sweep_fits`) is fitted by
@@ -293,6 +296,7 @@ class Law:
     x_range: tuple[float, float] = (0.0, 1.0)
     z_margins_d: tuple[float, float] | None = None
     headline: tuple[str, ...] = ()
+    headline_condition: tuple[tuple[str, str], ...] = ()
     analyse: Callable[..., list] | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
@@ -441,7 +445,7 @@ for _law in (
         "delta/(beta d) power law in Gamma (Fig. 10)", ("xi_prefactor", "xi_exponent"),
         "converged Eq. 12 fits with beta of Eq. 9, as xi_power", "fig10",
         formula="fit: exponent {xi_exponent:.2f} ± {xi_exponent_std:.2f}",
-        headline=("xi_exponent",)),
+        headline=("xi_exponent",), headline_condition=(("T", "total"),)),
     Law("eq9", "Eq. 9", "Eq. 9 shear rate vs temperature (loglog)",
         "Eq. 9 shear rate against temperature over the vibrated scenes (extra "
         "temperature: total or incoherent)", ("alpha", "beta"),
@@ -472,6 +476,11 @@ _PAPER_KEYS = tuple(LAWS)
 def extra_laws() -> list[Law]:
     """Registered laws with their own ``analyse`` rule (not among the paper's)."""
     return [lw for k, lw in LAWS.items() if k not in _PAPER_KEYS and lw.analyse is not None]
+
+
+#: the start of the failure message of a fit the grid of the preset cannot make (fewer
+#: tested points than the law has parameters + 1), whatever the data
+GRID_LIMITED = "not made by this grid: "
 
 
 def headline_parameters() -> tuple[str, ...]:

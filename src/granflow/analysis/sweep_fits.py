@@ -222,13 +222,19 @@ def flow_rule_fits(hstop: xr.Dataset | None) -> list[Pair]:
         info = {"gamma": g, "lambda_over_d": lam, "n_angles": n_angles,
                 "grid_limited": n_angles < need}
         cond = Condition(gamma=g, lambda_over_d=lam)
-        fit = fits.fit_flow_rule(theta, h, err)
+        if info["grid_limited"]:
+            why = (f"{laws.GRID_LIMITED}{n_angles} angle(s) tested at Γ = {g:g}, λ/d = "
+                   f"{lam:g}; Eq. 1 needs at least {need}")
+            fit = _fail("eq1", why, int(theta.size))
+            fc = _fail("eq1_censored", why, int(theta.size))
+        else:
+            fit = fits.fit_flow_rule(theta, h, err)
+            fc = fits.fit_flow_rule_censored(
+                theta, h, err, of("upper_bound", "theta"), of("upper_bound", "h_stop_over_d"),
+                of("lower_bound", "theta"), of("lower_bound", "h_stop_over_d"),
+                of("upper_bound", "half_width_over_d"), of("lower_bound", "half_width_over_d"))
         out.append((cond, _tag(fit, "eq1", n_bounds_excluded=int(idx.size - theta.size),
                                **info)))
-        fc = fits.fit_flow_rule_censored(
-            theta, h, err, of("upper_bound", "theta"), of("upper_bound", "h_stop_over_d"),
-            of("lower_bound", "theta"), of("lower_bound", "h_stop_over_d"),
-            of("upper_bound", "half_width_over_d"), of("lower_bound", "half_width_over_d"))
         censored.append((Condition(eq1="censored", gamma=g, lambda_over_d=lam),
                          _tag(fc, "eq1_censored", **info)))
     return out + censored

@@ -20,7 +20,7 @@ from typing import Iterable, Sequence
 import xarray as xr
 from matplotlib import image
 
-from granflow.analysis import laws
+from granflow.analysis import headline as headline_table
 from granflow.present import figures
 
 _STYLE = """
@@ -176,15 +176,7 @@ def headline(results: str | Path, docs: str | Path, *, commit: str, fidelity: st
         scale = width_px / w
         image.thumbnail(str(src), str(docs / f"{fig}.png"), scale=scale)
         lines.append(f"![{fig}](docs/{fig}.png)")
-    with open(results / "tables" / "fits.csv", newline="") as fh:
-        records = [r for r in csv.DictReader(fh) if r["parameter"] in laws.headline_parameters()]
-    lines += ["", "| parameter | condition | granflow | paper | deviation | status |",
-              "|---|---|---|---|---|---|"]
-    for r in records:
-        value = (f"{_num(r['value'])} ± {_num(r['std'], 2)}" if r["status"] == "ok" else "")
-        dev = (_num(float(r["rel_deviation"]) * 100, 3) + " %") if r["rel_deviation"] else ""
-        lines.append(f"| {r['parameter']} | {r['condition']} | {value} | "
-                     f"{_num(r['paper_value'])} | {dev} | {r['status']} |")
+    lines += ["", headline_table.markdown_of_csv(results / "tables" / "fits.csv").rstrip()]
     text = "\n".join(lines) + "\n"
     (docs / "headline.md").write_text(text)
     ablation = results / "ablation" / "ablation.md"

@@ -1,0 +1,92 @@
+"""The README headline (granflow.analysis.headline, `granflow headline`): mean ± realization
+spread, the paper's value and the registry's band, a verdict worked out from the numbers; no
+paper value beside a failed fit, "in band" only inside the band, grid-limited fits said once."""
+
+from __future__ import annotations
+
+import csv
+import math
+import re
+
+import pytest
+from test_collect import synthetic_hstop, synthetic_sweep
+
+from granflow.analysis import fit_store, headline, laws
+from granflow.analysis import sweep_fits as analysis
+from granflow.analysis.fit_table import COLUMNS
+
+
+def table_rows(text: str) -> list[dict[str, str]]:
+    lines = [line for line in text.splitlines() if line.startswith("| ")]
+    head = [c.strip() for c in lines[0].strip("|").split("|")]
+    return [dict(zip(head, (c.strip() for c in line.strip("|").split("|"))))
+            for line in lines[1:]]
+
+
+def fits_csv(tmp_path, sweep, hstop):
+    path = tmp_path / "fits.csv"
+    fit_store.write_fits(analysis.analysis_dataset(sweep, hstop), str(path),
+                         str(tmp_path / "fits.nc"))
+    return path
+
+
+@pytest.fixture(scope="module")
+def with_hstop(tmp_path_factory):
+    return fits_csv(tmp_path_factory.mktemp("with"), synthetic_sweep(), synthetic_hstop())
+
+
+def test_no_paper_value_beside_a_failed_fit(tmp_path, with_hstop):
+    path = fits_csv(tmp_path, synthetic_sweep(), None)      # no h_stop: Eq. 1 fails
+    rows = table_rows(headline.markdown_of_csv(path))
+    failed = [r for r in rows if r["verdict"].startswith("fit failed")]
+    assert any(r["parameter"] == "theta1_deg" for r in failed)
+    assert any(r["parameter"] == "c3D" for r in failed)        # θc unavailable
+    for r in failed:
+        assert r["paper"] == "" and r["band"] == "", r
+        assert r["granflow (mean ± s.e., n)"] == ""
+    # the same table with a converged Eq. 1 does set the paper's value beside it
+    ok = table_rows(headline.markdown_of_csv(with_hstop))
+    t1 = [r for r in ok if r["parameter"] == "theta1_deg" and r["condition"].startswith(
+        "gamma=0,")][0]
+    assert t1["paper"] == "20.92" and t1["verdict"] == "in band"
+
+
+def _record(value: float, paper: str = "20.92", verdict: str = "in band") -> dict:
+    r = {c: "" for c in COLUMNS}
+    r.update(parameter="theta1_deg", condition="gamma=0, lambda_over_d=3", value=repr(value),
+             std="0.05", n_points="7", paper_value=paper, status="ok", fit_stderr="0.05",
+             n_realizations="3", stderr_realizations="0.3", verdict=verdict, law="eq1")
+    return r
+
+
+@pytest.mark.parametrize("value", [19.90, 19.93, 20.92, 21.91, 21.93, 25.0])
+def test_in_band_only_inside_the_band(value):
+    """The verdict comes from the numbers and the registry's band (±1°), not from a verdict
+    column that says otherwise."""
+    rows = table_rows(headline.markdown([_record(value)]))
+    assert len(rows) == 1
+    inside = abs(value - 20.92) <= laws.band_of("theta1_deg").half_width(20.92)
+    assert (rows[0]["verdict"] == "in band") == inside
+    assert rows[0]["verdict"] == ("in band" if inside else "out of band")
+    lo, hi = (float(x) for x in re.findall(r"[\d.]+", rows[0]["band"])[:2])
+    assert (lo, hi) == pytest.approx((19.92, 21.92))
+    assert rows[0]["granflow (mean ± s.e., n)"] == f"{value:.4g} ± 0.3 (n = 3)"
+
+
+def test_grid_limited_fits_said_once_and_delta_listed_once(with_hstop):
+    """Eq. 1 at Γ = 0.021 and 0.13 from one angle each (the synthetic h_stop's Γc cases):
+    one sentence, not six failed rows; δ/(βd)'s exponent once (T = total)."""
+    path = with_hstop
+    text = headline.markdown_of_csv(path)
+    rows = table_rows(text)
+    assert not [r for r in rows if "0.021" in r["condition"] or "0.13" in r["condition"]]
+    assert text.count("gamma=0.021") == 1 and text.count("gamma=0.13") == 1
+    assert "Not made by this preset's grid" in text
+    delta = [r for r in rows if "delta_over_beta_d" in r["condition"]]
+    assert len(delta) == 1 and "T=total" in delta[0]["condition"]
+    # every fit the CSV has for a headline parameter at Γ = 0.021 is the grid's
+    recs = list(csv.DictReader(open(path)))
+    lim = [r for r in recs if r["law"] == "eq1" and r["condition"].startswith("gamma=0.021")]
+    assert lim and all(r["status"].startswith("failed: " + laws.GRID_LIMITED) for r in lim)
+    assert all(r["verdict"].startswith("failed: ") for r in lim)
+    assert not math.isnan(float([r for r in recs if r["parameter"] == "L"][0]["value"]))
