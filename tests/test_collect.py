@@ -261,10 +261,17 @@ def test_collect_stacks_scenes_on_a_common_grid_with_units():
     assert list(sw["n_paper"].values) == [12500, 62500]   # second from the base area
     assert list(sw["steady"].values) == [1, 0]
     assert "not steady" in str(sw["steady_reason"].values[1])
-    for v in sw.data_vars:
-        assert "units" in sw[v].attrs, v
-    for c in ("theta", "N", "gamma", "lambda_over_d", "z", "z_over_d"):
+    for v in sw.data_vars:  # numbers carry units, text none (CF)
+        assert ("units" in sw[v].attrs) == (sw[v].dtype.kind in "fiu"), v
+    for c in ("theta", "N", "gamma", "lambda_over_d", "seed", "z", "z_over_d"):
         assert "units" in sw[c].attrs, c
+    for c in ("regime", "row", "scene"):
+        assert "units" not in sw[c].attrs, c
+    # one meaning of N: the paper's; the simulated count is n_beads
+    assert list(sw["N"].values) == [12500, 62500]
+    assert list(sw["n_beads"].values) == [a.attrs["n_particles"], b.attrs["n_particles"]]
+    assert list(sw["seed"].values) == [1, 1]
+
     # exact on shared bin centres, NaN above the thinner pile's bins
     za = a["z"].values
     got = sw["vx"].isel(scene=0).sel(z=za, method="nearest").values
@@ -313,7 +320,8 @@ def test_collect_a_real_run(tmp_path):
     sw = collect.collect_files([out])
     assert list(sw["scene"].values) == [name]
     assert float(sw["theta"][0]) == 24.0 and float(sw["gamma"][0]) == 0.0
-    assert int(sw["N"][0]) == 600 and int(sw["n_paper"][0]) == paper_n(600, scene.box)
+    assert int(sw["n_beads"][0]) == 600 and int(sw["N"][0]) == paper_n(600, scene.box)
+    assert int(sw["n_paper"][0]) == int(sw["N"][0])
     assert float(sw["lambda_over_d"][0]) == 3.0 and str(sw["regime"][0].values) == "gravity"
     assert int(sw["steady"][0]) == int(bool(manifest["steady"])) == 0
     phi_bulk, h = float(sw["phi_bulk"][0]), float(sw["h_over_d"][0])

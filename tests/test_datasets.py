@@ -39,6 +39,24 @@ def check_cf(ds: xr.Dataset, title_word: str) -> None:
     if "z" in ds.variables:
         assert ds["z"].attrs["positive"] == "up" and ds["z"].attrs["axis"] == "Z"
         assert ds["z"].attrs["units"] == "m"
+    if "time" in ds.variables:
+        assert ds["time"].attrs["axis"] == "T" and ds["time"].attrs["units"] == "s"
+    check_cf_details(ds)
+
+
+def check_cf_details(ds: xr.Dataset) -> None:
+    """Issue 24.9, by hand: no _FillValue on a coordinate (as read back: its encoding), no
+    units on text, a numeric global attribute of ATTRIBUTE_UNITS with its <name>_units."""
+    from granflow.core.provenance import ATTRIBUTE_UNITS
+    for name in ds.coords:
+        assert "_FillValue" not in ds[name].encoding, name
+    for name in ds.variables:
+        v = ds[name]
+        if v.dtype.kind in "OSU":
+            assert "units" not in v.attrs, name
+    for key, unit in ATTRIBUTE_UNITS.items():
+        if key in ds.attrs:
+            assert ds.attrs[f"{key}_units"] == unit, key
 
 
 def test_profiles_nc_carries_cf_and_its_config_subset(tmp_path, monkeypatch, root):
@@ -84,8 +102,13 @@ def test_sweep_nc_cf_and_indexable_by_numbers(tmp_path):
     h = float(raw["h"].values[list(raw["scene"].values).index(str(one["scene_name"].values[0]))])
     assert float(one["h"].values[0]) == h
     ds.close()
-    same = collect.open_sweep(path, index=True).sel(theta=24, N=400)
-    assert same.sizes["scene"] == 1 and str(same["scene_name"].values[0]).startswith("theta~24")
+    # N is the paper's: the scene named N~400 (simulated beads) is Table 2's N = 12500
+    same = collect.open_sweep(path, index=True).sel(theta=24, N=12500)
+    assert same.sizes["scene"] == 1 and str(same["scene_name"].values[0]).startswith(
+        "theta~24/N~400/")
+    assert int(same["n_beads"].values[0]) == 400
+    two = collect.open_sweep(path, index=True).sel(theta=20, N=62500)
+    assert two.sizes["scene"] == 3 and set(two["gamma"].values) == {2.13, 4.26, 6.4}
 
 
 def test_fits_nc_units_per_parameter(tmp_path):

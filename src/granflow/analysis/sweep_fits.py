@@ -126,7 +126,8 @@ def _meta(sweep: xr.Dataset, i: int) -> dict[str, Any]:
             "n_paper": int(s["n_paper"]), "gamma": float(s["gamma"]),
             "lambda_over_d": float(s["lambda_over_d"]), "steady": bool(int(s["steady"])),
             "steady_reason": str(s["steady_reason"].values) if "steady_reason" in s else "",
-            "h_over_d": float(s["h_over_d"]), "n_sim": int(s["N"]),
+            "h_over_d": float(s["h_over_d"]),
+            "n_sim": int(s["n_beads"] if "n_beads" in s else s["N"]),
             "duplicate": _duplicated(sweep, i)}
 
 

@@ -90,6 +90,14 @@ def _title(ds: xr.Dataset, name: str) -> str:
     return str(ds.attrs.get("title") or "granflow dataset")
 
 
+#: units of the numeric global attributes granflow's datasets carry; CF gives global
+#: attributes no units, so each is stated beside it as ``<name>_units``
+ATTRIBUTE_UNITS = {"dt": "s", "z0": "m", "bin_width": "m", "d": "m", "density": "kg m-3",
+                   "simulated_time_s": "s", "surface_depth_d": "1", "bulk_margin_d": "1"}
+ATTRIBUTE_CONVENTION = ("a numeric global attribute <name> has its UDUNITS units in the "
+                        "global attribute <name>_units")
+
+
 def cf_attrs(ds: xr.Dataset, path: str | Path) -> None:
     """Lay the CF global attributes and the ``z`` axis attributes on ``ds`` (in place).
 
@@ -99,7 +107,10 @@ def cf_attrs(ds: xr.Dataset, path: str | Path) -> None:
     history the dataset already holds), ``references`` (the paper's DOI); plus
     ``granflow_version``, ``granflow_git_commit`` and ``granflow_git_dirty`` (0/1) as
     separate attributes. A vertical coordinate ``z`` gets ``positive = "up"`` and
-    ``axis = "Z"`` (section 4.3).
+    ``axis = "Z"`` (section 4.3), ``time`` gets ``axis = "T"``, and no floating-point
+    coordinate is written with a ``_FillValue``. A global attribute of
+    :data:`ATTRIBUTE_UNITS` gets its units beside it (``dt_units = "s"`` ...;
+    ``attribute_units`` states the convention).
     """
     commit, dirty = git_state()
     lig = str(ds.attrs.get("liggghts_version", "")) or "LIGGGHTS (version not recorded)"
@@ -119,6 +130,14 @@ def cf_attrs(ds: xr.Dataset, path: str | Path) -> None:
     if "z" in ds.variables:
         ds["z"].attrs.update(positive="up", axis="Z")
         ds["z"].attrs.setdefault("standard_name", "height")
+    if "time" in ds.variables:
+        ds["time"].attrs.update(axis="T", standard_name="time")
+    units = {f"{k}_units": u for k, u in ATTRIBUTE_UNITS.items() if k in ds.attrs}
+    if units:
+        ds.attrs.update(units, attribute_units=ATTRIBUTE_CONVENTION)
+    for name in ds.coords:  # a coordinate has no missing values: no _FillValue (CF 2.5.1)
+        if ds[name].dtype.kind == "f":
+            ds[name].encoding["_FillValue"] = None
 
 
 def write_dataset(ds: xr.Dataset, path: str | Path) -> None:

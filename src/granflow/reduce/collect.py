@@ -5,11 +5,16 @@ Sweep dataset contract
 Dimensions ``scene`` (one per profiles.nc), ``z`` (a common height grid), ``phase``.
 
 Coordinates on ``scene``
-    ``scene`` (str, the scene's directory name ``theta~24/N~625/gamma~0/dl~0.333``),
-    ``theta`` (deg), ``N`` (flowing beads simulated), ``n_paper`` (Table 2's N on the paper's
-    20d x 100d base), ``gamma`` (Γ), ``lambda_over_d`` (λ/d), ``regime`` (``gravity`` /
-    ``vibration``), ``row`` (the config's grid row id).
+    ``scene`` (str, the scene's directory name ``theta~24/N~625/gamma~0/dl~0.333``, with its
+    last ``/seed~K`` part when the run directory has one), ``theta`` (deg), ``N`` (the
+    paper's N: Table 2's number of beads on its 20d x 100d base, the N every label and fit
+    condition uses; ``sel(theta=20, N=62500)`` after :func:`index_scenes`), ``n_paper`` (the
+    same numbers, the name the fits Dataset uses), ``gamma`` (Γ), ``lambda_over_d`` (λ/d),
+    ``seed`` (the realization: the seed of the scene's bed and pack), ``regime``
+    (``gravity`` / ``vibration``), ``row`` (the config's grid row id).
 Per-scene scalars (on ``scene``)
+    ``n_beads``: the flowing beads simulated (the scene's box is smaller than the paper's:
+    ``n_beads`` = N × box area / 20d x 100d, rounded);
     ``h`` (m) and ``h_over_d``: free-surface height, the mean of the ``free_surface`` time
     series over the averaging window (``h_source`` = "free_surface"), or, without that series,
     the same definition on the φ profile (:func:`granflow.reduce.profiles.surface_of_phi`:
@@ -38,7 +43,9 @@ Profiles on ``(scene, z)``
     centres. ``z_over_d`` is a coordinate on ``z``. Phases are the union of the scenes'
     phases (rounded to 1e-6 rad); a scene without a phase gets NaN there.
 Attributes
-    ``d`` (m, common to all scenes; scenes of different d are refused), ``density``,
+    ``d`` (m, common to all scenes; scenes of different d are refused), ``density``
+    (units in ``d_units``, ``density_units``: the convention of
+    :data:`granflow.core.provenance.ATTRIBUTE_CONVENTION`, laid when written),
     ``granflow_version``, ``n_scenes``, ``sources`` (JSON list of the files read),
     ``scene_provenance`` (JSON: per scene, its seed, LIGGGHTS version, simulated time,
     steady verdict), ``definitions`` (the definitions above, short form).
@@ -51,6 +58,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
@@ -88,15 +96,17 @@ _SCALAR_META = {
 }
 _COORD_META = {
     "theta": ("degree", "tilt angle theta"),
-    "N": ("1", "number of flowing beads simulated"),
-    "n_paper": ("1", "Table 2 N on the paper's 20d x 100d base"),
+    "N": ("1", "number of beads N of the paper's Table 2 (on its 20d x 100d base)"),
+    "n_paper": ("1", "the same as N: Table 2's N (the fits Dataset's name)"),
     "gamma": ("1", "relative acceleration Gamma = A (2 pi f)^2 / g"),
     "lambda_over_d": ("1", "bed bead diameter / d (d/lambda = 1/lambda_over_d)"),
-    "regime": ("1", "gravity- or vibration-driven regime (config grid row)"),
-    "row": ("1", "config grid row id"),
-    "scene": ("1", "scene directory name"),
-    "h_source": ("1", "how h was measured: free_surface time series or phi profile"),
-    "steady_reason": ("1", "steady-state verdict of the run"),
+    "seed": ("1", "realization: the seed of the scene's bed and initial pack"),
+    # text: no units (CF: units belong to numbers)
+    "regime": ("", "gravity- or vibration-driven regime (config grid row)"),
+    "row": ("", "config grid row id"),
+    "scene": ("", "scene directory name"),
+    "h_source": ("", "how h was measured: free_surface time series or phi profile"),
+    "steady_reason": ("", "steady-state verdict of the run"),
 }
 
 
@@ -227,16 +237,37 @@ def _paper_n(ds: xr.Dataset, n: int) -> int:
     return paper_n(n, base)
 
 
+_SEED = re.compile(r"(?:^|/)seed~(-?\d+)$")
+
+
+def _seed_of(ds: xr.Dataset, name: str, meta: Mapping[str, Any]) -> int:
+    """The scene's seed: its config point's, the name's ``seed~K``, the file's ``seed``
+    attribute, else -1 (not recorded)."""
+    if meta.get("seed") is not None:
+        return int(meta["seed"])
+    m = _SEED.search(name)
+    if m:
+        return int(m.group(1))
+    seed = _attr(ds, "seed")
+    try:
+        return int(seed)
+    except (TypeError, ValueError):
+        return -1
+
+
 def _scene_meta(ds: xr.Dataset, name: str, meta: Mapping[str, Any] | None) -> dict[str, Any]:
     meta = dict(meta or {})
     n = int(meta.get("n", _attr(ds, "n_particles", -1)))
     theta = float(meta.get("theta", _attr(ds, "theta_deg", math.nan)))
     gamma = float(meta.get("gamma", _attr(ds, "gamma", math.nan)))
+    n_paper = int(meta["n_paper"]) if "n_paper" in meta else _paper_n(ds, n)
     return {
         "scene": name,
         "theta": theta,
-        "N": n,
-        "n_paper": int(meta["n_paper"]) if "n_paper" in meta else _paper_n(ds, n),
+        "N": n_paper,
+        "n_beads": n,
+        "seed": _seed_of(ds, name, meta),
+        "n_paper": n_paper,
         "gamma": gamma,
         "lambda_over_d": float(meta.get("lambda_over_d", _attr(ds, "lambda_over_d", math.nan))),
         # without the config's row: gravity-driven above the paper's theta = 20 deg row
@@ -299,6 +330,9 @@ def collect(datasets: Sequence[xr.Dataset], names: Sequence[str] | None = None,
         raise ValueError("no profiles datasets to collect: the sweep has no scene")
     names = list(names) if names is not None else [
         str(_attr(ds, "scene_name", f"scene{i}")) for i, ds in enumerate(datasets)]
+    if len(set(names)) != len(names):  # the same scene of several seeds: name the seed
+        names = [n if _SEED.search(n) or _attr(ds, "seed") is None else
+                 f"{n}/seed~{int(_attr(ds, 'seed'))}" for n, ds in zip(names, datasets)]
     if len(set(names)) != len(names):
         raise ValueError(f"scene names are not unique: {names}")
     ds_d = [float(_attr(ds, "d")) for ds in datasets]
@@ -307,7 +341,8 @@ def collect(datasets: Sequence[xr.Dataset], names: Sequence[str] | None = None,
                          "share one sweep dataset")
     d = ds_d[0]
     points = points or {}
-    metas = [_scene_meta(ds, n, points.get(n)) for ds, n in zip(datasets, names)]
+    metas = [_scene_meta(ds, n, points.get(n, points.get(_SEED.sub("", n))))
+             for ds, n in zip(datasets, names)]
     scalars = [scene_scalars(ds) for ds in datasets]
 
     zgrid = _common_grid(datasets)
@@ -336,12 +371,15 @@ def collect(datasets: Sequence[xr.Dataset], names: Sequence[str] | None = None,
     coords: dict[str, Any] = {"scene": ("scene", names), "scene_name": ("scene", names),
                               "z": ("z", zgrid),
                               "z_over_d": ("z", zgrid / d), "phase": ("phase", phases)}
-    for key in ("theta", "N", "n_paper", "gamma", "lambda_over_d", "regime", "row"):
+    for key in ("theta", "N", "n_paper", "gamma", "lambda_over_d", "seed", "regime", "row"):
         coords[key] = ("scene", [m[key] for m in metas])
     out = xr.Dataset(coords=coords)
     for key, (u, ln) in _COORD_META.items():
         if key in out.coords:
-            out[key].attrs.update(units=u, long_name=ln)
+            out[key].attrs.update({"long_name": ln, **({"units": u} if u else {})})
+    out["n_beads"] = ("scene", np.array([m["n_beads"] for m in metas], dtype=np.int64),
+                      {"units": "1", "long_name": "number of flowing beads simulated (the "
+                                                  "scene's box, smaller than the paper's)"})
     out["z"].attrs.update(units="m", long_name="height above the bed top (common grid)")
     out["z_over_d"].attrs.update(units="1", long_name="height above the bed top / d")
     out["phase"].attrs.update(units="rad", long_name="vibration phase omega t mod 2 pi")
@@ -351,7 +389,7 @@ def collect(datasets: Sequence[xr.Dataset], names: Sequence[str] | None = None,
                                       else float), {"units": u, "long_name": ln})
     for key in ("h_source", "steady_reason"):
         out[key] = ("scene", np.array([str(s[key]) for s in scalars], dtype=object),
-                    {"units": _COORD_META[key][0], "long_name": _COORD_META[key][1]})
+                    {"long_name": _COORD_META[key][1]})
     for v in PROFILE_VARS:
         meta = units.get(v, {"units": "", "long_name": v})
         out[v] = (("scene", "z"), prof[v], dict(meta))
@@ -369,8 +407,9 @@ def collect(datasets: Sequence[xr.Dataset], names: Sequence[str] | None = None,
         "granflow_version": __version__,
         "liggghts_version": "; ".join(sorted({str(_attr(ds, "liggghts_version", ""))
                                               for ds in datasets} - {""})),
-        "index_hint": ("xr.open_dataset(path).set_index(scene=" + repr(list(INDEX_COORDS))
-                       + ") makes sel(theta=24) work (granflow.reduce.collect.index_scenes)"),
+        "index_hint": ("granflow.reduce.collect.open_sweep(path, index=True) indexes the scenes "
+                       "by " + ", ".join(INDEX_COORDS) + " and seed: sel(theta=20, N=62500) "
+                       "works (N is the paper's)"),
         "d": d,
         "density": float(_attr(datasets[0], "density", math.nan)),
         "n_scenes": n_s,
@@ -390,9 +429,14 @@ def collect(datasets: Sequence[xr.Dataset], names: Sequence[str] | None = None,
 
 
 def _scene_name_from_path(path: Path) -> str:
+    """``theta~/N~/gamma~/dl~`` of the path, and its ``seed~K`` part when it follows."""
     parts = path.parts
     idx = [i for i, p in enumerate(parts) if p.startswith("theta~")]
-    return "/".join(parts[idx[-1]:idx[-1] + 4]) if idx else str(path.parent)
+    if not idx:
+        return str(path.parent)
+    k = idx[-1]
+    seed = [p for p in parts[k + 4:k + 5] if _SEED.search(p)]
+    return "/".join(parts[k:k + 4] + tuple(seed))
 
 
 def collect_files(paths: Iterable[str | Path],
@@ -405,7 +449,11 @@ def collect_files(paths: Iterable[str | Path],
         with xr.open_dataset(p) as ds:
             ds = ds.load()
         datasets.append(ds)
-        names.append(str(_attr(ds, "scene_name", "")) or _scene_name_from_path(p))
+        name = str(_attr(ds, "scene_name", "")) or _scene_name_from_path(p)
+        from_path = _SEED.search(_scene_name_from_path(p))
+        if from_path and not _SEED.search(name):  # the run directory names the seed
+            name = f"{name}/seed~{from_path.group(1)}"
+        names.append(name)
     return collect(datasets, names=names, points=points, sources=[str(p) for p in paths])
 
 
@@ -420,20 +468,23 @@ def write_sweep(ds: xr.Dataset, path: str | Path) -> Path:
     return Path(path)
 
 
-#: the numeric coordinates that index the scenes of a sweep (:func:`index_scenes`)
+#: the numeric coordinates that index the scenes of a sweep (:func:`index_scenes`; ``seed``
+#: too where the sweep has it)
 INDEX_COORDS = ("theta", "N", "gamma", "lambda_over_d")
 
 
 def index_scenes(ds: xr.Dataset) -> xr.Dataset:
-    """``ds`` with dimension ``scene`` indexed by theta, N, gamma and lambda_over_d.
+    """``ds`` with dimension ``scene`` indexed by theta, N (the paper's), gamma,
+    lambda_over_d and seed.
 
     netCDF stores no multi-index, so a sweep read back indexes its scenes by name; this
-    makes ``sel(theta=24)``, ``sel(theta=20, gamma=4.26)`` work on the numbers. The names
-    stay as coordinate ``scene_name``.
+    makes ``sel(theta=24)``, ``sel(theta=20, N=62500)``, ``sel(theta=20, gamma=4.26,
+    seed=2)`` work on the numbers. The names stay as coordinate ``scene_name``.
     """
     if "scene_name" not in ds.variables:
         ds = ds.assign_coords(scene_name=("scene", ds["scene"].values.astype(str)))
-    return ds.drop_vars("scene").set_index(scene=list(INDEX_COORDS))
+    keys = list(INDEX_COORDS) + (["seed"] if "seed" in ds.coords else [])
+    return ds.drop_vars("scene").set_index(scene=keys)
 
 
 def open_sweep(path: str | Path, index: bool = False) -> xr.Dataset:
