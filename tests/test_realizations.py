@@ -103,8 +103,8 @@ def test_sweep_and_hstop_per_seed_give_the_spread_of_eq1(tmp_path):
     # fits.csv: the added columns, the realization spread beside the fit's own error
     fit_store.write_fits(ds, str(tmp_path / "fits.csv"), str(tmp_path / "fits.nc"))
     rows = list(csv.DictReader(open(tmp_path / "fits.csv")))
-    assert list(rows[0])[-5:] == ["stderr_realizations", "fit_stderr", "n_realizations",
-                                  "band", "verdict"]
+    assert list(rows[0])[-6:] == ["stderr_realizations", "fit_stderr", "n_realizations",
+                                  "band", "verdict", "law"]
     r = [r for r in rows if r["parameter"] == "L" and r["condition"] ==
          "gamma=0, lambda_over_d=3"][0]
     assert float(r["stderr_realizations"]) == pytest.approx(float(eq1["stderr"]))

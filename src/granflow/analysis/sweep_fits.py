@@ -105,10 +105,12 @@ def select(pairs: Iterable[Pair], key: str, **match: Any) -> list[Pair]:
 
 
 def _scenes(sweep: xr.Dataset, regime: str | None = None, vibrated: bool | None = None,
-            lambda_over_d: float | None = None) -> list[int]:
+            lambda_over_d: float | None = None) -> list[str]:
+    """The names of the scenes of a regime (vibrated or not, at a λ/d), in the sweep's
+    order; every scene is then selected by its name (``sel(scene=name)``)."""
     idx = []
-    for i in range(sweep.sizes.get("scene", 0)):
-        s = sweep.isel(scene=i)
+    for name in sweep["scene"].values.astype(str) if "scene" in sweep.dims else []:
+        s = sweep.sel(scene=name)
         if regime is not None and str(s["regime"].values) != regime:
             continue
         if vibrated is not None and (float(s["gamma"]) > 0) != vibrated:
@@ -116,12 +118,17 @@ def _scenes(sweep: xr.Dataset, regime: str | None = None, vibrated: bool | None 
         if lambda_over_d is not None and not math.isclose(float(s["lambda_over_d"]),
                                                           lambda_over_d):
             continue
-        idx.append(i)
+        idx.append(str(name))
     return idx
 
 
-def _meta(sweep: xr.Dataset, i: int) -> dict[str, Any]:
-    s = sweep.isel(scene=i)
+def _of(ds: xr.Dataset, var: str, names: Sequence[str]) -> np.ndarray:
+    """``var`` of the scenes ``names`` (by name), as numbers."""
+    return ds[var].sel(scene=list(names)).values.astype(float)
+
+
+def _meta(sweep: xr.Dataset, i: str) -> dict[str, Any]:
+    s = sweep.sel(scene=i)
     return {"scene": str(s["scene"].values), "theta": float(s["theta"]),
             "n_paper": int(s["n_paper"]), "gamma": float(s["gamma"]),
             "lambda_over_d": float(s["lambda_over_d"]), "steady": bool(int(s["steady"])),
@@ -131,11 +138,12 @@ def _meta(sweep: xr.Dataset, i: int) -> dict[str, Any]:
             "duplicate": _duplicated(sweep, i)}
 
 
-def _duplicated(sweep: xr.Dataset, i: int) -> bool:
+def _duplicated(sweep: xr.Dataset, i: str) -> bool:
     """Another scene has the same (theta, Table 2 N, Gamma, lambda/d) as scene i."""
-    key = lambda j: tuple(round(float(sweep[c].values[j]), 9)  # noqa: E731
-                          for c in ("theta", "n_paper", "gamma", "lambda_over_d"))
-    return sum(key(j) == key(i) for j in range(sweep.sizes["scene"])) > 1
+    cols = ("theta", "n_paper", "gamma", "lambda_over_d")
+    keys = np.round(np.stack([sweep[c].values.astype(float) for c in cols], axis=-1), 9)
+    mine = np.round([float(sweep[c].sel(scene=i)) for c in cols], 9)
+    return int(np.sum(np.all(keys == mine, axis=-1))) > 1
 
 
 def _scene_cond(m: dict[str, Any]) -> Condition:
@@ -145,11 +153,11 @@ def _scene_cond(m: dict[str, Any]) -> Condition:
     return cond.with_items(n_sim=int(m["n_sim"])) if m["duplicate"] else cond
 
 
-def _split_steady(sweep: xr.Dataset, idx: Sequence[int], include_unsteady: bool
-                  ) -> tuple[list[int], dict[str, Any]]:
+def _split_steady(sweep: xr.Dataset, idx: Sequence[str], include_unsteady: bool
+                  ) -> tuple[list[str], dict[str, Any]]:
     """Scenes entering a multi-scene fit, and the extras that say which were left out."""
-    unsteady = [i for i in idx if not bool(int(sweep["steady"].values[i]))]
-    names = [str(sweep["scene"].values[i]) for i in unsteady]
+    unsteady = [i for i in idx if not bool(int(sweep["steady"].sel(scene=i)))]
+    names = list(unsteady)
     if include_unsteady:
         return list(idx), {"n_unsteady_included": len(unsteady), "unsteady_included": names}
     return ([i for i in idx if i not in unsteady],
@@ -166,12 +174,12 @@ def _with_exclusions(fit: FitResult, key: str, info: dict[str, Any], **extra: An
     return fit
 
 
-def _profile(sweep: xr.Dataset, i: int, var: str, zmin: float = 0.0,
+def _profile(sweep: xr.Dataset, i: str, var: str, zmin: float = 0.0,
              zmax: float | None = None, strict_min: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """(z/d, values) of scene i between zmin < z/d <= zmax (zmax default h/d)."""
     z = sweep["z_over_d"].values.astype(float)
-    y = sweep[var].values[i].astype(float)
-    h = float(sweep["h_over_d"].values[i])
+    y = sweep[var].sel(scene=i).values.astype(float)
+    h = float(sweep["h_over_d"].sel(scene=i))
     top = h if zmax is None else zmax
     keep = (z > zmin if strict_min else z >= zmin) & (z <= top) & np.isfinite(y)
     return z[keep], y[keep]
@@ -266,7 +274,7 @@ def froude_table(sweep: xr.Dataset, nv: FitResult) -> xr.Dataset:
     h_stop^eff = h_stop_NV × d/λ.
     """
     idx = _scenes(sweep, regime="gravity")
-    sub = sweep.isel(scene=idx)
+    sub = sweep.sel(scene=idx)
     theta = sub["theta"].values.astype(float)
     if nv.converged:
         hnv = fits.flow_rule_hstop(theta, nv.value("theta1_deg"), nv.value("theta2_deg"),
@@ -318,26 +326,30 @@ def _froude_fits(sweep: xr.Dataset, nv: FitResult, include_unsteady: bool) -> li
         return _froude_failed(f"h_stop_NV unavailable: the Γ = 0 flow-rule fit failed "
                               f"({nv.message})")
     ft = froude_table(sweep, nv)
-    idx = list(range(ft.sizes["scene"]))
-    unsteady = [i for i in idx if not bool(int(ft["steady"].values[i]))]
-    names = [str(ft["scene"].values[i]) for i in unsteady]
+    idx = list(ft["scene"].values.astype(str))
+
+    def at(var: str, i: str) -> float:
+        return float(ft[var].sel(scene=i))
+
+    unsteady = [i for i in idx if not bool(int(at("steady", i)))]
+    names = list(unsteady)
     if include_unsteady:
         use, info = idx, {"n_unsteady_included": len(unsteady), "unsteady_included": names}
     else:
         use = [i for i in idx if i not in unsteady]
         info = {"n_excluded_unsteady": len(unsteady), "excluded_unsteady": names}
-    below = [i for i in use if not np.isfinite(ft["h_stop_nv_over_d"].values[i])]
+    below = [i for i in use if not np.isfinite(at("h_stop_nv_over_d", i))]
     use = [i for i in use if i not in below]
     info["n_excluded_theta_below_theta1"] = len(below)
-    still = [i for i in use if not int(ft["flowing"].values[i])]
+    still = [i for i in use if not int(at("flowing", i))]
     use = [i for i in use if i not in still]
     info["n_excluded_not_flowing"] = len(still)
-    info["excluded_not_flowing"] = [str(ft["scene"].values[i]) for i in still]
-    thin = [i for i in use if not int(ft["above_h_stop"].values[i])]
+    info["excluded_not_flowing"] = list(still)
+    thin = [i for i in use if not int(at("above_h_stop", i))]
     use = [i for i in use if i not in thin]
     info["n_excluded_h_below_h_stop"] = len(thin)
-    info["excluded_h_below_h_stop"] = [str(ft["scene"].values[i]) for i in thin]
-    f = ft.isel(scene=use)
+    info["excluded_h_below_h_stop"] = list(thin)
+    f = ft.sel(scene=use)
     ratio = fits.fit_velocity_ratio(f["froude"], f["surface_froude"])
     out = [(cond, _with_exclusions(fits.fit_pouliquen(f["h_over_h_stop_nv"], f["froude"]),
                                    "eq5", info)),
@@ -377,10 +389,11 @@ def _gamma_c_fit(hstop: xr.Dataset | None, nv: FitResult) -> Pair:
                            f"{theta_c:.2f}°)", **extra)
     sel = ok & np.isclose(theta, best)
     val = sel & (kinds == "value")
-    err = hstop["half_width_over_d"].values[val].astype(float)
+    cases = hstop.isel(case=np.flatnonzero(val))
+    err = cases["half_width_over_d"].values.astype(float)
     if not (err.size and np.all(np.isfinite(err) & (err > 0))):
         err = None
-    fit = fits.fit_gamma_c(hstop["gamma"].values[val], hstop["h_stop_over_d"].values[val], err)
+    fit = fits.fit_gamma_c(cases["gamma"].values, cases["h_stop_over_d"].values, err)
     return cond, _tag(fit, "gamma_c", n_bounds_excluded=int(sel.sum() - val.sum()), **extra)
 
 
@@ -394,7 +407,7 @@ def _packing_fit(sweep: xr.Dataset, nv: FitResult, include_unsteady: bool) -> Pa
     if not nv.converged:
         return cond, _fail("eq2", _theta_c_why(nv), **info)
     theta_c = nv.value("theta1_deg")
-    fit = fits.fit_packing_fraction(sweep["theta"].values[idx], sweep["phi_bulk"].values[idx],
+    fit = fits.fit_packing_fraction(_of(sweep, "theta", idx), _of(sweep, "phi_bulk", idx),
                                     theta_c)
     return cond, _with_exclusions(fit, "eq2", info, theta_c_deg=theta_c)
 
@@ -405,7 +418,7 @@ def _excluded(key: str, cond: Condition, m: dict[str, Any], **extra: Any) -> Pai
                        scene=m["scene"], **extra)
 
 
-def _profile_fits(sweep: xr.Dataset, i: int, include_unsteady: bool) -> list[Pair]:
+def _profile_fits(sweep: xr.Dataset, i: str, include_unsteady: bool) -> list[Pair]:
     """Eq. 4 (Bagnold), the linear profile and their R² for gravity scene i."""
     m = _meta(sweep, i)
     cond = _scene_cond(m)
@@ -442,10 +455,10 @@ def gravity_fits(sweep: xr.Dataset, hstop: xr.Dataset | None, nv: FitResult,
 
 
 # -------------------------------------------------------------------------------- vibration
-def _bulk_phi_fit(sweep: xr.Dataset, use: Sequence[int]) -> FitResult:
+def _bulk_phi_fit(sweep: xr.Dataset, use: Sequence[str]) -> FitResult:
     """Fig. 8d: the mean bulk φ of the scenes ``use`` with its standard error."""
     name = laws.law("phi_bulk").name
-    phis = sweep["phi_bulk"].values[use].astype(float)
+    phis = _of(sweep, "phi_bulk", use)
     phis = phis[np.isfinite(phis)]
     if phis.size < 2:
         return failed(name, ["phi_bulk"], f"too few points: {phis.size} scene(s) with a bulk "
@@ -456,7 +469,7 @@ def _bulk_phi_fit(sweep: xr.Dataset, use: Sequence[int]) -> FitResult:
                      extra={"space": "linear", "n_free": 1})
 
 
-def _temperature_fit(sweep: xr.Dataset, i: int, var: str, H: float) -> FitResult:
+def _temperature_fit(sweep: xr.Dataset, i: str, var: str, H: float) -> FitResult:
     """Eq. 10 of scene i on its bulk bins for the temperature ``var``."""
     if var not in sweep:
         return _fail("eq10", f"no {var} in the sweep dataset (made before granflow had it: "
@@ -468,17 +481,18 @@ def _temperature_fit(sweep: xr.Dataset, i: int, var: str, H: float) -> FitResult
         EQ10_BED_MARGIN_D, H - EQ10_SURFACE_MARGIN_D]})
 
 
-def _envelope_fit(sweep: xr.Dataset, i: int, H: float) -> FitResult:
+def _envelope_fit(sweep: xr.Dataset, i: str, H: float) -> FitResult:
     """Eq. 12 of scene i: the v_y envelope over 0 < z <= h, clear of its noise floor."""
-    vyp = sweep["vy_phase"].isel(scene=i) / velocity_scale(float(sweep.attrs["d"]))
-    vyp = vyp.dropna("phase", how="all")
+    vyp = sweep["vy_phase"].sel(scene=i) / velocity_scale(float(sweep.attrs["d"]))
+    vyp = vyp.dropna("phase", how="all").transpose("phase", "z")
     zz = sweep["z_over_d"].values
     keep = (zz > 0) & (zz <= H)
-    return fits.fit_vy_envelope_clear(vyp.values[:, keep] if vyp.sizes["phase"] else
+    return fits.fit_vy_envelope_clear(vyp.isel(z=np.flatnonzero(keep)).values
+                                      if vyp.sizes["phase"] else
                                       np.empty((0, keep.sum())), zz[keep])
 
 
-def _vibrated_scene_fits(sweep: xr.Dataset, i: int, include_unsteady: bool
+def _vibrated_scene_fits(sweep: xr.Dataset, i: str, include_unsteady: bool
                          ) -> tuple[list[Pair], dict[str, FitResult] | None]:
     """Eq. 7 (with and without slip), Eq. 10 (both temperatures) and Eq. 12 of scene i;
     the fits by key (None for a scene left out)."""
@@ -507,7 +521,7 @@ def _vibrated_scene_fits(sweep: xr.Dataset, i: int, include_unsteady: bool
     return out, per
 
 
-def _eq9_fit(sweep: xr.Dataset, use: Sequence[int], var: str, tname: str,
+def _eq9_fit(sweep: xr.Dataset, use: Sequence[str], var: str, tname: str,
              info: dict[str, Any]) -> FitResult:
     """Eq. 9 over the scenes ``use``, bulk bins, T and shear rate joined by z."""
     if var not in sweep:
@@ -529,22 +543,23 @@ def _eq9_fit(sweep: xr.Dataset, use: Sequence[int], var: str, tname: str,
                             z_window=[EQ10_BED_MARGIN_D, f"h - {EQ10_SURFACE_MARGIN_D:g}"])
 
 
-def _power_law_fits(sweep: xr.Dataset, th: float, use: Sequence[int],
-                    per: dict[int, dict[str, FitResult]], f9s: dict[str, FitResult],
+def _power_law_fits(sweep: xr.Dataset, th: float, use: Sequence[str],
+                    per: dict[str, dict[str, FitResult]], f9s: dict[str, FitResult],
                     info: dict[str, Any]) -> list[Pair]:
     """Fig. 10: ξ/d (Eq. 7, with and without slip) and δ/(βd) against Γ."""
     cond = Condition(theta=th)
     ok = [i for i in use if i in per]
-    ns = {int(sweep["n_paper"].values[i]) for i in ok}
-    kept = [i for i in ok if int(sweep["n_paper"].values[i]) not in paper.XI_EXCLUDED_N] \
+    n_of = {i: int(sweep["n_paper"].sel(scene=i)) for i in ok}
+    ns = set(n_of.values())
+    kept = [i for i in ok if n_of[i] not in paper.XI_EXCLUDED_N] \
         if ns - set(paper.XI_EXCLUDED_N) else ok
-    left = sorted({int(sweep["n_paper"].values[i]) for i in ok if i not in kept})
+    left = sorted({n_of[i] for i in ok if i not in kept})
     pairs = []
     for key, k7, pname, c_xi in (("xi_power", "eq7", "xi_over_d", cond),
                                  ("xi_power_slip", "eq7_slip", "xi_slip_over_d",
                                   cond.with_items(eq7="slip"))):
         conv = [i for i in kept if per[i][k7].converged]
-        fxi = fits.fit_xi_power_law(sweep["gamma"].values[conv],
+        fxi = fits.fit_xi_power_law(_of(sweep, "gamma", conv),
                                     [per[i][k7].value(pname) for i in conv],
                                     [per[i][k7].std(pname) for i in conv])
         if key == "xi_power_slip":
@@ -560,7 +575,7 @@ def _power_law_fits(sweep: xr.Dataset, th: float, use: Sequence[int],
             conv12 = [i for i in kept if per[i]["eq12"].converged]
             dl = [per[i]["eq12"].value("delta_over_d") / beta for i in conv12]
             dle = [per[i]["eq12"].std("delta_over_d") / beta for i in conv12]
-            fdl = _renamed(fits.fit_xi_power_law(sweep["gamma"].values[conv12], dl, dle),
+            fdl = _renamed(fits.fit_xi_power_law(_of(sweep, "gamma", conv12), dl, dle),
                            "delta_power")
             fdl = _with_exclusions(fdl, "delta_power", info, beta=beta, n_paper_left_out=left)
         pairs.append((cond_d, _tag(fdl, "delta_power", temperature=tname)))
@@ -571,14 +586,14 @@ def vibration_fits(sweep: xr.Dataset, include_unsteady: bool = False) -> list[Pa
     """The vibration-driven regime, per θ: Fig. 8d, Eqs. 7, 10, 12 per scene, Eq. 9 and
     Fig. 10."""
     vib_all = _scenes(sweep, regime="vibration", vibrated=True)
-    thetas = sorted({float(sweep["theta"].values[i]) for i in vib_all}) or [20.0]
+    thetas = sorted({float(sweep["theta"].sel(scene=i)) for i in vib_all}) or [20.0]
     pairs: list[Pair] = []
     for th in thetas:
-        group = [i for i in vib_all if math.isclose(float(sweep["theta"].values[i]), th)]
+        group = [i for i in vib_all if math.isclose(float(sweep["theta"].sel(scene=i)), th)]
         use, info = _split_steady(sweep, group, include_unsteady)
         pairs.append((Condition(theta=th),
                       _with_exclusions(_bulk_phi_fit(sweep, use), "phi_bulk", info)))
-        per: dict[int, dict[str, FitResult]] = {}
+        per: dict[str, dict[str, FitResult]] = {}
         for i in group:
             out, fitted = _vibrated_scene_fits(sweep, i, include_unsteady)
             pairs += out
@@ -636,24 +651,24 @@ class BinMismatchError(ValueError):
     """T and the shear rate of a scene do not share their bins (names the scene and z)."""
 
 
-def bulk_pairs(sweep: xr.Dataset, i: int, temperature: str = "T"
+def bulk_pairs(sweep: xr.Dataset, i: str, temperature: str = "T"
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(z/d, T, γ̇) of scene i on its bulk bins, joined by z (Eq. 9's points).
+    """(z/d, T, γ̇) of the scene named i on its bulk bins, joined by z (Eq. 9's points).
 
     The bulk is 1 d <= z <= h − 2 d (as Eq. 10). Every bin there must carry both a finite T
     and a finite γ̇; a bin with only one of them raises :class:`BinMismatchError` naming
     the scene and the heights, never dropped silently.
     """
     z = sweep["z_over_d"].values.astype(float)
-    h = float(sweep["h_over_d"].values[i])
-    T = sweep[temperature].values[i].astype(float)
-    s = sweep["shear_rate"].values[i].astype(float)
+    h = float(sweep["h_over_d"].sel(scene=i))
+    T = sweep[temperature].sel(scene=i).values.astype(float)
+    s = sweep["shear_rate"].sel(scene=i).values.astype(float)
     band = (z >= EQ10_BED_MARGIN_D) & (z <= h - EQ10_SURFACE_MARGIN_D)
     ft, fs = np.isfinite(T) & band, np.isfinite(s) & band
     if np.any(ft != fs):
         bad = z[ft != fs]
         raise BinMismatchError(
-            f"scene {sweep['scene'].values[i]}: {temperature} and shear_rate do not line up "
+            f"scene {i}: {temperature} and shear_rate do not line up "
             f"in the bulk ({EQ10_BED_MARGIN_D:g} <= z/d <= h/d - {EQ10_SURFACE_MARGIN_D:g}): "
             f"only one of them at z/d = {', '.join(f'{v:.3g}' for v in bad[:6])}")
     keep = ft & fs

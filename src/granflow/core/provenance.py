@@ -130,8 +130,8 @@ def cf_attrs(ds: xr.Dataset, path: str | Path) -> None:
     if "z" in ds.variables:
         ds["z"].attrs.update(positive="up", axis="Z")
         ds["z"].attrs.setdefault("standard_name", "height")
-    if "time" in ds.variables:
-        ds["time"].attrs.update(axis="T", standard_name="time")
+    if "time" in ds.variables:  # simulated seconds, no calendar: no standard_name "time"
+        ds["time"].attrs.update(axis="T")
     units = {f"{k}_units": u for k, u in ATTRIBUTE_UNITS.items() if k in ds.attrs}
     if units:
         ds.attrs.update(units, attribute_units=ATTRIBUTE_CONVENTION)
