@@ -108,7 +108,8 @@ def cf_attrs(ds: xr.Dataset, path: str | Path) -> None:
     ``granflow_version``, ``granflow_git_commit`` and ``granflow_git_dirty`` (0/1) as
     separate attributes. A vertical coordinate ``z`` gets ``positive = "up"`` and
     ``axis = "Z"`` (section 4.3), ``time`` gets ``axis = "T"``, and no floating-point
-    coordinate is written with a ``_FillValue``. A global attribute of
+    coordinate is written with a ``_FillValue``, no text variable with ``units``. A global
+    attribute of
     :data:`ATTRIBUTE_UNITS` gets its units beside it (``dt_units = "s"`` ...;
     ``attribute_units`` states the convention).
     """
@@ -135,6 +136,9 @@ def cf_attrs(ds: xr.Dataset, path: str | Path) -> None:
     units = {f"{k}_units": u for k, u in ATTRIBUTE_UNITS.items() if k in ds.attrs}
     if units:
         ds.attrs.update(units, attribute_units=ATTRIBUTE_CONVENTION)
+    for name in ds.variables:  # units belong to numbers: text carries none (CF 3.1)
+        if ds[name].dtype.kind in "OSU":
+            ds[name].attrs.pop("units", None)
     for name in ds.coords:  # a coordinate has no missing values: no _FillValue (CF 2.5.1)
         if ds[name].dtype.kind == "f":
             ds[name].encoding["_FillValue"] = None
