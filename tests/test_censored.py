@@ -43,8 +43,9 @@ def test_a_violated_bound_pulls_the_curve_down():
     loose = F.fit_flow_rule_censored(theta, h, err, ut + 10, uh + 50)
     tight = F.fit_flow_rule_censored(theta, h, err, ut, uh)
     assert loose.converged and tight.converged
-    at = lambda f: flow_rule_hstop(27.0, *(f.value(p) for p in ("theta1_deg", "theta2_deg",  # noqa: E731
-                                                                 "L")))
+    def at(f):
+        return flow_rule_hstop(27.0, *(f.value(p) for p in ("theta1_deg", "theta2_deg", "L")))
+
     assert at(tight) < at(loose)
 
 

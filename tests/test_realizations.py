@@ -95,6 +95,8 @@ def test_sweep_and_hstop_per_seed_give_the_spread_of_eq1(tmp_path):
     # per-scene fits are matched by the scene without its seed
     eq12 = fit_store.select_fits(ds, "eq12", scene="theta~20/N~2000/gamma~2.13/dl~0.333")
     assert eq12.sizes["fit"] == 1 and int(eq12["n_realizations"][0]) == 3
+    same = fit_store.select_fits(ds, "eq12", scene="theta~20/N~2000/gamma~2.13/dl~0.333/seed~2")
+    assert same.sizes["fit"] == 1
     # Fig. 10's points: one per vibrated scene and seed
     pts = fit_store.xi_points(ds)
     assert pts.sizes["xi_point"] == 27 and sorted(set(pts["seed"].values)) == [1, 2, 3]
@@ -116,7 +118,7 @@ def test_sweep_and_hstop_per_seed_give_the_spread_of_eq1(tmp_path):
 
 def test_verdict_follows_the_registry_band():
     band = laws.band_of("theta1_deg")
-    assert band.text("degree") == "±1 degree"
+    assert band.text("degree") == "±1°" and laws.Band(0.1, False).text("1") == "±0.1"
     assert laws.verdict("theta1_deg", 21.9, 20.92) == "in band"
     assert laws.verdict("theta1_deg", 21.96, 20.92) == "out of band"
     assert laws.verdict("theta1_deg", math.nan, 20.92, False, "too few") == "failed: too few"

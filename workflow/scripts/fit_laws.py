@@ -22,6 +22,7 @@ fits = analysis.analysis_dataset(
            "hstop_provenance": json.dumps(dict(hstop.attrs) if hstop is not None else {},
                                           default=str)})
 fit_store.write_fits(fits, snakemake.output.csv, snakemake.output.nc)
+print(f"{fits.sizes['seed']} realization(s), seeds {fits['seed'].values.tolist()}")
 for name, cond, status in zip(fits["fit_name"].values, fits["condition"].values,
                               fits["status"].values):
     print(f"{name} [{cond}]: {status}")

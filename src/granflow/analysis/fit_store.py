@@ -377,8 +377,8 @@ def xi_points_of(per_seed: Mapping[int, Sequence[Pair]]) -> xr.Dataset:
     and δ/(βd) of Eq. 12 with β of that realization's Eq. 9 at the scene's θ (both
     temperatures), on dimension ``xi_point`` (coordinates ``gamma``, ``seed``, ``theta``,
     ``n_paper``, ``scene``, stored as ``xi_gamma`` ... beside the fits' coordinates of these
-    names: read them back with :func:`xi_points`; NaN where the fit failed). ``in_fit``: the point's scene enters
-    the power laws (the paper's left-out N excepted)."""
+    names: read them back with :func:`xi_points`; NaN where the fit failed). ``in_fit``: the
+    point's scene enters the power laws (the paper's left-out N excepted)."""
     rows: list[dict[str, Any]] = []
     for seed in sorted(per_seed):
         pairs = per_seed[seed]
@@ -519,9 +519,12 @@ def fit_pairs(ds: xr.Dataset) -> list[Pair]:
 
 def select_fits(ds: xr.Dataset, law: str, **match: Any) -> xr.Dataset:
     """The fits of ``law`` whose coordinates (``scene``, ``gamma``, ``temperature`` ...; a
-    number compared as a number) or, for other keys, extras equal ``match``."""
+    number compared as a number; a scene name with or without its ``/seed~K``) or, for
+    other keys, extras equal ``match``."""
     mask = ds["law"].values == law
     for key, want in match.items():
+        if key == "scene":  # a scene of a realization is the same scene of every seed
+            want = base_scene(want)
         if key in ds.coords and ds[key].dims == ("fit",):
             have = ds[key].values
             if isinstance(want, (int, float)) and not isinstance(want, bool):

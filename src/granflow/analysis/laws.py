@@ -69,10 +69,10 @@ class Band:
         return abs(value - paper_value) <= self.half_width(paper_value) * (1 + 1e-12)
 
     def text(self, units: str = "1") -> str:
-        """``"±25 %"`` or ``"±1 degree"`` (``"±0.1"`` for a pure number)."""
+        """``"±25 %"`` or ``"±1°"`` (``"±0.1"`` for a pure number, ``"±2 s"`` with units)."""
         if self.relative:
             return f"±{100 * self.width:g} %"
-        return f"±{self.width:g}" + ("" if units == "1" else f" {units}")
+        return f"±{self.width:g}" + {"1": "", "degree": "°"}.get(units, f" {units}")
 
 
 @dataclass(frozen=True)
@@ -126,7 +126,8 @@ _V = "velocity in units of sqrt(g d)"
 
 #: every fitted parameter, once (several laws may share one, e.g. the power law's exponent)
 PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
-    _p("theta1_deg", "degree", "angle", "θ1", 2, Band(1.0, False)), _p("theta2_deg", "degree", "angle", "θ2", 2, Band(2.0, False)),
+    _p("theta1_deg", "degree", "angle", "θ1", 2, Band(1.0, False)),
+    _p("theta2_deg", "degree", "angle", "θ2", 2, Band(2.0, False)),
     _p("L", "1", "length in bead diameters d (Eq. 1)", "L", 2, _REL),
     _p("c3D", "1/degree", "per degree of tilt (Eq. 2)", "c3D", 4, _REL),
     _p("phi_bulk", "1", "volume fraction", "<φ>", 3, Band(0.01, False)),
@@ -148,7 +149,8 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
     _p("xi_slip_over_d", "1", _D, "ξ/d", 2),
     _p("xi_prefactor", symbol="a", digits=2),
     _p("xi_exponent", symbol="exponent", digits=2, band=Band(0.2, False)),
-    _p("alpha", symbol="α", digits=2, band=_REL), _p("beta", symbol="β", digits=3, band=Band(0.1, False)),
+    _p("alpha", symbol="α", digits=2, band=_REL),
+    _p("beta", symbol="β", digits=3, band=Band(0.1, False)),
     _p("T0_over_Tmax", "1", "temperature relative to its largest value", "A", 3),
     _p("ell_over_d", "1", _D, "ℓ/d", 2),
     _p("gamma_vy", "1", "velocity in units of sqrt(g d) (Eq. 12)", "γ", 3, _REL),
