@@ -44,6 +44,7 @@ from granflow.analysis.fit_store import (
     xi_points_of,
 )
 from granflow.analysis.fits import FitResult, failed
+from granflow.analysis.laws import FLOWING_V_OVER_SQRT_GD
 from granflow.core import paper_values as paper
 from granflow.core.paper_values import Condition
 from granflow.model.scene import G
@@ -53,14 +54,10 @@ __all__ = ["analyse", "analysis_dataset", "realizations", "bulk_pairs", "BinMism
            "TEMPERATURES", "HSTOP_EFF", "flow_rule_fits", "theta_c_fit", "froude_table",
            "gravity_fits", "vibration_fits", "scene_condition", "select", "open_hstop"]
 
-THETA_C_RATIO = paper.THETA_C_RATIO
-FLOWING_V_OVER_SQRT_GD = laws.FLOWING_V_OVER_SQRT_GD
 #: the two h_stop^eff of Eq. 6: (condition token, factor applied to h_stop_NV)
 HSTOP_EFF = (("nv_x_d_over_lambda", "d/lambda"), ("nv", "1"))
 #: the two granular temperatures: (condition token, sweep variable)
 TEMPERATURES = (("total", "T"), ("incoherent", "T_incoherent"))
-THETA_C_RATIO_TOL = laws.THETA_C_RATIO_TOL
-PAPER_LAMBDA_OVER_D = paper.LAMBDA_OVER_D
 #: the bulk bins of Eqs. 9 and 10 (the registry's margins from the bed and the free surface)
 EQ10_BED_MARGIN_D, EQ10_SURFACE_MARGIN_D = laws.law("eq10").z_margins_d
 
@@ -208,9 +205,9 @@ def flow_rule_fits(hstop: xr.Dataset | None) -> list[Pair]:
     preset cannot make, whatever the data).
     """
     if hstop is None or "case" not in hstop.dims or hstop.sizes["case"] == 0:
-        cond = Condition(gamma=0.0, lambda_over_d=PAPER_LAMBDA_OVER_D)
+        cond = Condition(gamma=0.0, lambda_over_d=paper.LAMBDA_OVER_D)
         return [(cond, _fail("eq1", "no h_stop data (results/hstop/hstop.nc missing or "
-                             "empty)", gamma=0.0, lambda_over_d=PAPER_LAMBDA_OVER_D,
+                             "empty)", gamma=0.0, lambda_over_d=paper.LAMBDA_OVER_D,
                              n_bounds_excluded=0))]
     kinds = _kinds(hstop)
     out, censored = [], []
@@ -253,11 +250,11 @@ def theta_c_fit(eq1: Sequence[Pair]) -> FitResult:
     """The Γ = 0 flow-rule fit at d/λ = 1/3 (or the only Γ = 0 one); a failed result if
     there is none. Its θ1 is θc when it converged."""
     nv = [f for _, f in eq1 if f.extra.get("key") == "eq1" and same(f.extra.get("gamma"), 0.0)]
-    pick = [f for f in nv if same(f.extra.get("lambda_over_d"), PAPER_LAMBDA_OVER_D)]
+    pick = [f for f in nv if same(f.extra.get("lambda_over_d"), paper.LAMBDA_OVER_D)]
     pick = pick or nv
     if not pick:
         return _fail("eq1", "no Γ = 0 h_stop data", gamma=0.0,
-                     lambda_over_d=PAPER_LAMBDA_OVER_D)
+                     lambda_over_d=paper.LAMBDA_OVER_D)
     return pick[0]
 
 
@@ -367,7 +364,7 @@ def _froude_fits(sweep: xr.Dataset, nv: FitResult, include_unsteady: bool) -> li
 
 # -------------------------------------------------------------------------------- Fig. 6
 def _gamma_c_fit(hstop: xr.Dataset | None, nv: FitResult) -> Pair:
-    cond = Condition({"theta/theta_c": THETA_C_RATIO})
+    cond = Condition({"theta/theta_c": paper.THETA_C_RATIO})
     if not nv.converged:
         return cond, _fail("gamma_c", _theta_c_why(nv))
     if hstop is None or "case" not in hstop.dims:
@@ -375,16 +372,16 @@ def _gamma_c_fit(hstop: xr.Dataset | None, nv: FitResult) -> Pair:
     theta_c = nv.value("theta1_deg")
     lam = hstop["lambda_over_d"].values.astype(float)
     kinds = _kinds(hstop)
-    ok = np.isclose(lam, float(nv.extra.get("lambda_over_d", PAPER_LAMBDA_OVER_D)))
+    ok = np.isclose(lam, float(nv.extra.get("lambda_over_d", paper.LAMBDA_OVER_D)))
     theta = hstop["theta"].values.astype(float)
     angles = np.unique(theta[ok])
     if not angles.size:
         return cond, _fail("gamma_c", "no h_stop case at d/λ of the θc fit")
-    best = float(angles[np.argmin(np.abs(angles / theta_c - THETA_C_RATIO))])
+    best = float(angles[np.argmin(np.abs(angles / theta_c - paper.THETA_C_RATIO))])
     ratio = best / theta_c
     extra = {"theta_deg": best, "theta_over_theta_c": ratio, "theta_c_deg": theta_c}
-    if abs(ratio - THETA_C_RATIO) > THETA_C_RATIO_TOL:
-        return cond, _fail("gamma_c", f"no h_stop angle near θ/θc = {THETA_C_RATIO:g}: "
+    if abs(ratio - paper.THETA_C_RATIO) > laws.THETA_C_RATIO_TOL:
+        return cond, _fail("gamma_c", f"no h_stop angle near θ/θc = {paper.THETA_C_RATIO:g}: "
                            f"nearest θ = {best:g}° gives θ/θc = {ratio:.3f} (θc = "
                            f"{theta_c:.2f}°)", **extra)
     sel = ok & np.isclose(theta, best)
@@ -400,7 +397,7 @@ def _gamma_c_fit(hstop: xr.Dataset | None, nv: FitResult) -> Pair:
 # -------------------------------------------------------------------------------- gravity
 def _packing_fit(sweep: xr.Dataset, nv: FitResult, include_unsteady: bool) -> Pair:
     """Eq. 2 over the gravity scenes at the d/λ of the θc fit."""
-    lam_c = float(nv.extra.get("lambda_over_d", PAPER_LAMBDA_OVER_D))
+    lam_c = float(nv.extra.get("lambda_over_d", paper.LAMBDA_OVER_D))
     idx, info = _split_steady(sweep, _scenes(sweep, regime="gravity", lambda_over_d=lam_c),
                               include_unsteady)
     cond = Condition(regime="gravity", lambda_over_d=lam_c)
