@@ -128,3 +128,20 @@ def test_verdict_follows_the_registry_band():
     for pv in PAPER_VALUES:
         if pv.parameter in laws.PARAMETERS:
             assert laws.band_of(pv.parameter) is not None, pv.parameter
+
+
+def test_a_scene_unsteady_in_one_seed_is_the_same_fit_with_the_steady_seed_condition():
+    name = "theta~20/N~2000/gamma~2.13/dl~0.333"
+    cond = Condition(theta=20.0, N=62500, gamma=2.13, lambda_over_d=3.0)
+    out = failed("Eq. 12 v_y envelope (rms)", ["gamma_vy", "kappa", "delta_over_d"],
+                 "excluded: scene not steady (x)", key="eq12", scene=f"{name}/seed~1")
+    ok = FitResult("Eq. 12 v_y envelope (rms)", {"gamma_vy": 0.1, "kappa": 0.12,
+                                                "delta_over_d": 8.3},
+                   {"gamma_vy": 0.01, "kappa": 0.01, "delta_over_d": 0.5}, True,
+                   extra={"key": "eq12", "scene": f"{name}/seed~2"})
+    pairs, real = fit_store.combine_realizations(
+        {1: [(cond.with_items(unsteady=True), out)], 2: [(cond, ok)]})
+    assert len(pairs) == 1 and "unsteady" not in pairs[0][0]
+    assert pairs[0][1].extra["scene"] == name and pairs[0][1].value("kappa") == 0.12
+    ds = fit_store.fits_dataset(pairs, realizations=real)
+    assert int(ds["n_realizations"][0]) == 1 and list(ds["seed"].values) == [1, 2]

@@ -126,7 +126,9 @@ def combine_realizations(per_seed: Mapping[int, Sequence[Pair]]
             if key not in table:
                 order.append(key)
                 table[key] = [None] * len(seeds)
-                conds[key] = cond
+            if key not in conds or (fit.converged and not any(
+                    f is not None and f.converged for f in table[key])):
+                conds[key] = cond  # the condition of the first seed whose fit converged
             table[key][s_i] = fit
     pairs = [(conds[k], _combined(table[k], seeds)) for k in order]
     return pairs, Realizations(seeds, tuple(tuple(table[k]) for k in order))
