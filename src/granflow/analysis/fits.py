@@ -429,7 +429,7 @@ def fit_flow_rule_censored(theta_deg: Any, h_stop_over_d: Any, h_err_over_d: Any
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore")
         res = minimize(nll, np.array(p0), method="L-BFGS-B", bounds=list(zip(lo, hi)))
-        res = minimize(nll, res.x, method="Nelder-Mead",
+        res = minimize(nll, res.x, method="Nelder-Mead", bounds=list(zip(lo, hi)),
                        options={"xatol": 1e-8, "fatol": 1e-10, "maxiter": 20000})
     popt = np.asarray(res.x, float)
     for pname, p, a, b in zip(names, popt, lo, hi):
