@@ -338,3 +338,13 @@ def test_collect_a_real_run(tmp_path):
     assert np.isfinite(float(sw["v_s"][0])) and np.isfinite(float(sw["v_mean"][0]))
     back = collect.open_sweep(collect.write_sweep(sw, tmp_path / "sweep.nc"))
     xr.testing.assert_allclose(back["h_over_d"], sw["h_over_d"])
+
+
+def test_scene_names_from_run_directories_carry_tag_and_seed():
+    from pathlib import Path
+    name = collect._scene_name_from_path(Path(
+        "results/scenes/theta~24/N~625/gamma~0/dl~0.333/p~0123abcd/seed~2/profiles.nc"))
+    assert name == "theta~24/N~625/gamma~0/dl~0.333/p~0123abcd/seed~2"
+    assert collect._scene_name_from_path(Path(
+        "results/scenes/theta~24/N~625/gamma~0/dl~0.333/profiles.nc")) == \
+        "theta~24/N~625/gamma~0/dl~0.333"

@@ -429,14 +429,13 @@ def collect(datasets: Sequence[xr.Dataset], names: Sequence[str] | None = None,
 
 
 def _scene_name_from_path(path: Path) -> str:
-    """``theta~/N~/gamma~/dl~`` of the path, and its ``seed~K`` part when it follows."""
+    """The run's directory from ``theta~`` on: ``theta~/N~/gamma~/dl~``, then any ``p~<digest>``
+    and ``seed~K`` parts (the parents of the file)."""
     parts = path.parts
     idx = [i for i, p in enumerate(parts) if p.startswith("theta~")]
     if not idx:
         return str(path.parent)
-    k = idx[-1]
-    seed = [p for p in parts[k + 4:k + 5] if _SEED.search(p)]
-    return "/".join(parts[k:k + 4] + tuple(seed))
+    return "/".join(parts[idx[-1]:-1])
 
 
 def collect_files(paths: Iterable[str | Path],
