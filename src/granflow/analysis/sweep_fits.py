@@ -1,72 +1,34 @@
-"""The paper's fits on the sweep dataset and the h_stop dataset (Sections 3.1-3.3).
+"""The paper's fits on the sweep and h_stop datasets (Sections 3.1-3.3).
 
-:func:`analyse` returns ``(condition, FitResult)`` pairs in the order of the paper (split by
-regime, :func:`gravity_fits` and :func:`vibration_fits`, and by law), then those of the laws
-registered with their own rule (:mod:`granflow.analysis.laws`). Conditions are
-:class:`granflow.core.paper_values.Condition`: numbers (θ, N, Γ, λ/d ...), a string only for
-display. :func:`analysis_dataset` turns them into the labelled fits Dataset
-(:func:`fits_dataset`: dims ``fit`` x ``parameter``, condition coordinates as numbers, units
-per parameter), with the Eqs. 5-6 table and the θc fit stored beside the fits for the
-figures; :func:`write_fits` writes ``fits.nc`` and, from the same Dataset, ``fits.csv``;
-:func:`load_fits` reads ``fits.nc`` back, :func:`select_fits` selects from it (these live in
-:mod:`granflow.analysis.fit_store`, re-exported here). Every
-FitResult carries ``extra["key"]`` (its law, a key of :data:`granflow.analysis.laws.LAWS`,
-whose names, parameters and units every fit here takes) and, for per-scene fits,
-``extra["scene"]``.
+:func:`analyse` returns ``(Condition, FitResult)`` pairs of one realization in the paper's
+order (Eqs. 1, 2, 4, 5-6, Fig. 6, Fig. 8d, Eqs. 7, 10, 12, 9, Fig. 10), then the laws
+registered with their own rule (:mod:`granflow.analysis.laws`); every FitResult carries
+``extra["key"]`` (its law) and, per scene, ``extra["scene"]``. :func:`analysis_dataset`
+fits every realization (the ``seed`` coordinate of the sweep's ``scene`` and the h_stop
+``case`` dimension) and combines them into the fits Dataset of
+:mod:`granflow.analysis.fit_store` (written as ``fits.nc`` / ``fits.csv`` by
+:func:`granflow.analysis.fit_store.write_fits`).
 
-Inputs
-------
-sweep : xarray.Dataset
-    From :func:`granflow.reduce.collect.collect` (dims ``scene``, ``z``, ``phase``).
-hstop : xarray.Dataset or None
-    ``results/hstop/hstop.nc``: dim ``case``; coords ``theta`` (deg), ``gamma``,
-    ``lambda_over_d``; variables ``h_stop`` (m), ``h_stop_over_d``, ``half_width_over_d``,
-    ``kind`` ("value", "upper_bound", "lower_bound", "undecided"), ``n_probes``,
-    ``simulated_time`` (s).
-    Only ``kind == "value"`` enters the fits (bounds are counted in ``extra``).
+Inputs: the sweep dataset of :mod:`granflow.reduce.collect`; the h_stop dataset
+(``results/hstop/hstop.nc``: dim ``case``, coords ``theta`` (degree), ``gamma``,
+``lambda_over_d``, ``seed``; ``h_stop_over_d``, ``half_width_over_d``, ``kind``).
 
-Choices
--------
-* **Unsteady scenes never enter a fit** (default ``include_unsteady=False``): a per-scene
-  fit of an unsteady scene is reported as failed, "excluded: scene not steady (<reason>)";
-  multi-scene fits list the scenes they left out in ``extra["excluded_unsteady"]`` and count
-  them in ``extra["n_excluded_unsteady"]`` (also in the message when the fit fails for lack
-  of points). With ``include_unsteady=True`` they are fitted, their conditions carry the
-  flag ``unsteady`` and multi-scene fits count them in ``extra["n_unsteady_included"]``.
-* θc is θ1 of the Γ = 0 flow-rule fit at d/λ = 1/3 (the paper's definition), only when that
-  fit converged; Eq. 2, Eqs. 5-6 and Γc fail otherwise (the paper's θc is never used).
-* h_stop_NV(θ) is that same Γ = 0 fit evaluated at the scene's θ (NaN for θ <= θ1: such
-  scenes are left out and counted); h_stop^eff = h_stop_NV × d/λ with the scene's λ.
-* Γc: the h_stop cases (kind "value", d/λ = 1/3) at the tested angle nearest to 1.05 θc,
-  if that angle is within ±0.025 of θ/θc = 1.05 (else failed, naming the nearest angle).
-* z is measured from the bottom of the flowing stack, the top of the bed spheres (the
-  paper's "z measured from the bottom of the stack"). Eqs. 4 and 7 use the bins
-  0 < z <= h with H = h (the measured free surface); Eq. 7 is fitted as the paper writes it
-  (v(0) = 0) and also with a slip velocity at the bed (``eq7_slip``, ``xi_power_slip``).
-  Eqs. 9 and 10 use the bulk bins 1 d <= z <= h − 2 d (away from the bed and the free
-  surface, "except close to the boundaries"); Eq. 9 joins T and γ̇ by z, and a scene whose
-  T and γ̇ bins do not line up there fails the fit, naming the scene (never dropped
-  silently); it uses only the points with γ̇ > 0 and T > 0 (the fit counts the rest).
-  Eq. 12 uses 0 < z <= h where the envelope stands clear of its noise floor
-  (:func:`granflow.analysis.fits.fit_vy_envelope_clear`).
-* Granular temperature: Eqs. 9 and 10 (and δ/(βd)) are fitted with both definitions,
-  ``T`` (total, about the time-mean velocity) and ``T_incoherent`` (about the
-  phase-resolved mean); conditions carry ``T=total`` / ``T=incoherent``, extras
-  ``temperature``.
-* Eqs. 5-6 (Fig. 7) take only steady, flowing (v/sqrt(gd) >= FLOWING_V_OVER_SQRT_GD) scenes
-  with h above h_stop_NV(θ); excluded scenes are counted in the extras. β̃, c and the
-  direct fit are reported for both h_stop^eff = h_stop_NV × d/λ (as Eq. 6 is written,
-  ``hstop_eff=nv_x_d_over_lambda``) and h_stop^eff = h_stop_NV (``hstop_eff=nv``); the
-  paper's 0.108 (= 0.18 × 0.6) is set beside the latter, the only reading under which it
-  agrees with Pouliquen's β = 0.136 as the paper states (on h/h_stop_NV × λ/d the same
-  flows would give β̃ ≈ 0.136 d/λ ≈ 0.045).
-* ξ/d against Γ (Fig. 10) follows the paper and leaves out N = 37500 when other N exist;
-  δ/(βd) uses β of the Eq. 9 fit (failed when that fit failed).
+Rules (the fit ranges are the registry's):
+
+* unsteady scenes never enter a fit unless ``include_unsteady`` (then flagged);
+* θc is θ1 of the Γ = 0 Eq. 1 fit at d/λ = 1/3; the fits that need it fail without it;
+* Eq. 1 uses kind "value" only; ``eq1_censored`` adds the bounds as censored points;
+* Eqs. 5-6: h_stop_NV(θ) from that fit, h_stop^eff = h_stop_NV × d/λ (``hstop_eff=
+  nv_x_d_over_lambda``) and = h_stop_NV (``hstop_eff=nv``, beside the paper's 0.108);
+* Γc at the tested angle nearest θ/θc = 1.05, within ±0.025;
+* Eqs. 9, 10: bulk bins, both temperatures (``T=total`` and ``T=incoherent``);
+* Fig. 10 leaves out the paper's N = 37500 when other N exist; δ/(βd) uses β of Eq. 9.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 from typing import Any, Iterable, Sequence
 
@@ -74,46 +36,30 @@ import numpy as np
 import xarray as xr
 
 from granflow.analysis import fits, laws
-from granflow.analysis.fit_store import (  # noqa: F401  (the fits Dataset, re-exported)
-    fit_at,
-    fit_pairs,
+from granflow.analysis.fit_store import (
+    SEED_UNKNOWN,
+    combine_realizations,
     fits_dataset,
-    froude_of,
-    load_fits,
     same,
-    select_fits,
-    table_rows_of,
-    theta_c_of,
-    write_fits,
+    xi_points_of,
 )
 from granflow.analysis.fits import FitResult, failed
+from granflow.analysis.laws import FLOWING_V_OVER_SQRT_GD
 from granflow.core import paper_values as paper
 from granflow.core.paper_values import Condition
 from granflow.model.scene import G
 from granflow.reduce.scaling import shear_rate_scale, temperature_scale, velocity_scale
 
-__all__ = ["analyse", "analysis_dataset", "bulk_pairs", "BinMismatchError", "TEMPERATURES",
-           "HSTOP_EFF", "flow_rule_fits", "theta_c_fit", "froude_table", "gravity_fits",
-           "vibration_fits", "scene_condition", "select", "select_fits", "fit_at",
-           "fits_dataset", "fit_pairs", "table_rows_of", "write_fits", "load_fits",
-           "parameter_units", "THETA_C_RATIO", "PAPER_LAMBDA_OVER_D"]
+__all__ = ["analyse", "analysis_dataset", "realizations", "bulk_pairs", "BinMismatchError",
+           "TEMPERATURES", "HSTOP_EFF", "flow_rule_fits", "theta_c_fit", "froude_table",
+           "gravity_fits", "vibration_fits", "scene_condition", "select", "open_hstop"]
 
-THETA_C_RATIO = paper.THETA_C_RATIO
-#: a gravity scene enters Eqs. 5-6 only if its mean v / sqrt(gd) reaches this (the h_stop
-#: probes' arrest threshold)
-FLOWING_V_OVER_SQRT_GD = 0.01
 #: the two h_stop^eff of Eq. 6: (condition token, factor applied to h_stop_NV)
 HSTOP_EFF = (("nv_x_d_over_lambda", "d/lambda"), ("nv", "1"))
 #: the two granular temperatures: (condition token, sweep variable)
 TEMPERATURES = (("total", "T"), ("incoherent", "T_incoherent"))
-THETA_C_RATIO_TOL = 0.025
-PAPER_LAMBDA_OVER_D = paper.LAMBDA_OVER_D
 #: the bulk bins of Eqs. 9 and 10 (the registry's margins from the bed and the free surface)
 EQ10_BED_MARGIN_D, EQ10_SURFACE_MARGIN_D = laws.law("eq10").z_margins_d
-#: Fig. 10: the paper leaves out its thinnest pile (confinement effects)
-XI_EXCLUDED_N_PAPER = paper.XI_EXCLUDED_N
-#: the units of a parameter (the registry's)
-parameter_units = laws.parameter_units
 
 Pair = tuple[str, FitResult]
 
@@ -156,10 +102,12 @@ def select(pairs: Iterable[Pair], key: str, **match: Any) -> list[Pair]:
 
 
 def _scenes(sweep: xr.Dataset, regime: str | None = None, vibrated: bool | None = None,
-            lambda_over_d: float | None = None) -> list[int]:
+            lambda_over_d: float | None = None) -> list[str]:
+    """The names of the scenes of a regime (vibrated or not, at a λ/d), in the sweep's
+    order; every scene is then selected by its name (``sel(scene=name)``)."""
     idx = []
-    for i in range(sweep.sizes.get("scene", 0)):
-        s = sweep.isel(scene=i)
+    for name in sweep["scene"].values.astype(str) if "scene" in sweep.dims else []:
+        s = sweep.sel(scene=name)
         if regime is not None and str(s["regime"].values) != regime:
             continue
         if vibrated is not None and (float(s["gamma"]) > 0) != vibrated:
@@ -167,25 +115,32 @@ def _scenes(sweep: xr.Dataset, regime: str | None = None, vibrated: bool | None 
         if lambda_over_d is not None and not math.isclose(float(s["lambda_over_d"]),
                                                           lambda_over_d):
             continue
-        idx.append(i)
+        idx.append(str(name))
     return idx
 
 
-def _meta(sweep: xr.Dataset, i: int) -> dict[str, Any]:
-    s = sweep.isel(scene=i)
+def _of(ds: xr.Dataset, var: str, names: Sequence[str]) -> np.ndarray:
+    """``var`` of the scenes ``names`` (by name), as numbers."""
+    return ds[var].sel(scene=list(names)).values.astype(float)
+
+
+def _meta(sweep: xr.Dataset, i: str) -> dict[str, Any]:
+    s = sweep.sel(scene=i)
     return {"scene": str(s["scene"].values), "theta": float(s["theta"]),
             "n_paper": int(s["n_paper"]), "gamma": float(s["gamma"]),
             "lambda_over_d": float(s["lambda_over_d"]), "steady": bool(int(s["steady"])),
             "steady_reason": str(s["steady_reason"].values) if "steady_reason" in s else "",
-            "h_over_d": float(s["h_over_d"]), "n_sim": int(s["N"]),
+            "h_over_d": float(s["h_over_d"]),
+            "n_sim": int(s["n_beads"] if "n_beads" in s else s["N"]),
             "duplicate": _duplicated(sweep, i)}
 
 
-def _duplicated(sweep: xr.Dataset, i: int) -> bool:
+def _duplicated(sweep: xr.Dataset, i: str) -> bool:
     """Another scene has the same (theta, Table 2 N, Gamma, lambda/d) as scene i."""
-    key = lambda j: tuple(round(float(sweep[c].values[j]), 9)  # noqa: E731
-                          for c in ("theta", "n_paper", "gamma", "lambda_over_d"))
-    return sum(key(j) == key(i) for j in range(sweep.sizes["scene"])) > 1
+    cols = ("theta", "n_paper", "gamma", "lambda_over_d")
+    keys = np.round(np.stack([sweep[c].values.astype(float) for c in cols], axis=-1), 9)
+    mine = np.round([float(sweep[c].sel(scene=i)) for c in cols], 9)
+    return int(np.sum(np.all(keys == mine, axis=-1))) > 1
 
 
 def _scene_cond(m: dict[str, Any]) -> Condition:
@@ -195,11 +150,11 @@ def _scene_cond(m: dict[str, Any]) -> Condition:
     return cond.with_items(n_sim=int(m["n_sim"])) if m["duplicate"] else cond
 
 
-def _split_steady(sweep: xr.Dataset, idx: Sequence[int], include_unsteady: bool
-                  ) -> tuple[list[int], dict[str, Any]]:
+def _split_steady(sweep: xr.Dataset, idx: Sequence[str], include_unsteady: bool
+                  ) -> tuple[list[str], dict[str, Any]]:
     """Scenes entering a multi-scene fit, and the extras that say which were left out."""
-    unsteady = [i for i in idx if not bool(int(sweep["steady"].values[i]))]
-    names = [str(sweep["scene"].values[i]) for i in unsteady]
+    unsteady = [i for i in idx if not bool(int(sweep["steady"].sel(scene=i)))]
+    names = list(unsteady)
     if include_unsteady:
         return list(idx), {"n_unsteady_included": len(unsteady), "unsteady_included": names}
     return ([i for i in idx if i not in unsteady],
@@ -216,12 +171,12 @@ def _with_exclusions(fit: FitResult, key: str, info: dict[str, Any], **extra: An
     return fit
 
 
-def _profile(sweep: xr.Dataset, i: int, var: str, zmin: float = 0.0,
+def _profile(sweep: xr.Dataset, i: str, var: str, zmin: float = 0.0,
              zmax: float | None = None, strict_min: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """(z/d, values) of scene i between zmin < z/d <= zmax (zmax default h/d)."""
     z = sweep["z_over_d"].values.astype(float)
-    y = sweep[var].values[i].astype(float)
-    h = float(sweep["h_over_d"].values[i])
+    y = sweep[var].sel(scene=i).values.astype(float)
+    h = float(sweep["h_over_d"].sel(scene=i))
     top = h if zmax is None else zmax
     keep = (z > zmin if strict_min else z >= zmin) & (z <= top) & np.isfinite(y)
     return z[keep], y[keep]
@@ -240,41 +195,66 @@ def _kinds(hstop: xr.Dataset) -> np.ndarray:
 
 
 def flow_rule_fits(hstop: xr.Dataset | None) -> list[Pair]:
-    """Eq. 1 for every (Γ, λ/d) of the h_stop dataset (kind "value" only).
+    """Eq. 1 for every (Γ, λ/d) of the h_stop dataset (kind "value" only), then Eq. 1 with
+    the bounds as censored points (``eq1_censored``, condition ``"eq1=censored, gamma=<Γ>,
+    lambda_over_d=<λ/d>"``) for the same groups.
 
     Condition ``"gamma=<Γ>, lambda_over_d=<λ/d>"``; ``extra`` holds ``gamma``,
-    ``lambda_over_d``, ``n_bounds_excluded``.
+    ``lambda_over_d``, ``n_bounds_excluded``, ``n_angles`` (angles tested) and
+    ``grid_limited`` (True when the grid tests fewer angles than Eq. 1 needs, 4: a fit the
+    preset cannot make, whatever the data).
     """
     if hstop is None or "case" not in hstop.dims or hstop.sizes["case"] == 0:
-        cond = Condition(gamma=0.0, lambda_over_d=PAPER_LAMBDA_OVER_D)
+        cond = Condition(gamma=0.0, lambda_over_d=paper.LAMBDA_OVER_D)
         return [(cond, _fail("eq1", "no h_stop data (results/hstop/hstop.nc missing or "
-                             "empty)", gamma=0.0, lambda_over_d=PAPER_LAMBDA_OVER_D,
+                             "empty)", gamma=0.0, lambda_over_d=paper.LAMBDA_OVER_D,
                              n_bounds_excluded=0))]
     kinds = _kinds(hstop)
-    out = []
+    out, censored = [], []
+    need = len(laws.law("eq1").params) + 1
     for g, lam, idx in _hstop_groups(hstop):
-        val = idx[kinds[idx] == "value"]
-        theta = hstop["theta"].values[val].astype(float)
-        h = hstop["h_stop_over_d"].values[val].astype(float)
-        err = hstop["half_width_over_d"].values[val].astype(float)
+        case = hstop.isel(case=idx)
+        kind = kinds[idx]
+
+        def of(k: str, var: str) -> np.ndarray:
+            return case[var].where(xr.DataArray(kind == k, dims="case"), drop=True
+                                   ).values.astype(float)
+
+        theta, h, err = (of("value", v) for v in ("theta", "h_stop_over_d",
+                                                  "half_width_over_d"))
         if not (err.size and np.all(np.isfinite(err) & (err > 0))):
             err = None  # unweighted unless every point has a positive half width
-        fit = fits.fit_flow_rule(theta, h, err)
-        out.append((Condition(gamma=g, lambda_over_d=lam),
-                    _tag(fit, "eq1", gamma=g, lambda_over_d=lam,
-                         n_bounds_excluded=int(idx.size - val.size))))
-    return out
+        n_angles = int(np.unique(case["theta"].values).size)
+        info = {"gamma": g, "lambda_over_d": lam, "n_angles": n_angles,
+                "grid_limited": n_angles < need}
+        cond = Condition(gamma=g, lambda_over_d=lam)
+        if info["grid_limited"]:
+            why = (f"{laws.GRID_LIMITED}{n_angles} angle(s) tested at Γ = {g:g}, λ/d = "
+                   f"{lam:g}; Eq. 1 needs at least {need}")
+            fit = _fail("eq1", why, int(theta.size))
+            fc = _fail("eq1_censored", why, int(theta.size))
+        else:
+            fit = fits.fit_flow_rule(theta, h, err)
+            fc = fits.fit_flow_rule_censored(
+                theta, h, err, of("upper_bound", "theta"), of("upper_bound", "h_stop_over_d"),
+                of("lower_bound", "theta"), of("lower_bound", "h_stop_over_d"),
+                of("upper_bound", "half_width_over_d"), of("lower_bound", "half_width_over_d"))
+        out.append((cond, _tag(fit, "eq1", n_bounds_excluded=int(idx.size - theta.size),
+                               **info)))
+        censored.append((Condition(eq1="censored", gamma=g, lambda_over_d=lam),
+                         _tag(fc, "eq1_censored", **info)))
+    return out + censored
 
 
 def theta_c_fit(eq1: Sequence[Pair]) -> FitResult:
     """The Γ = 0 flow-rule fit at d/λ = 1/3 (or the only Γ = 0 one); a failed result if
     there is none. Its θ1 is θc when it converged."""
-    nv = [f for _, f in eq1 if same(f.extra.get("gamma"), 0.0)]
-    pick = [f for f in nv if same(f.extra.get("lambda_over_d"), PAPER_LAMBDA_OVER_D)]
+    nv = [f for _, f in eq1 if f.extra.get("key") == "eq1" and same(f.extra.get("gamma"), 0.0)]
+    pick = [f for f in nv if same(f.extra.get("lambda_over_d"), paper.LAMBDA_OVER_D)]
     pick = pick or nv
     if not pick:
         return _fail("eq1", "no Γ = 0 h_stop data", gamma=0.0,
-                     lambda_over_d=PAPER_LAMBDA_OVER_D)
+                     lambda_over_d=paper.LAMBDA_OVER_D)
     return pick[0]
 
 
@@ -291,7 +271,7 @@ def froude_table(sweep: xr.Dataset, nv: FitResult) -> xr.Dataset:
     h_stop^eff = h_stop_NV × d/λ.
     """
     idx = _scenes(sweep, regime="gravity")
-    sub = sweep.isel(scene=idx)
+    sub = sweep.sel(scene=idx)
     theta = sub["theta"].values.astype(float)
     if nv.converged:
         hnv = fits.flow_rule_hstop(theta, nv.value("theta1_deg"), nv.value("theta2_deg"),
@@ -343,26 +323,30 @@ def _froude_fits(sweep: xr.Dataset, nv: FitResult, include_unsteady: bool) -> li
         return _froude_failed(f"h_stop_NV unavailable: the Γ = 0 flow-rule fit failed "
                               f"({nv.message})")
     ft = froude_table(sweep, nv)
-    idx = list(range(ft.sizes["scene"]))
-    unsteady = [i for i in idx if not bool(int(ft["steady"].values[i]))]
-    names = [str(ft["scene"].values[i]) for i in unsteady]
+    idx = list(ft["scene"].values.astype(str))
+
+    def at(var: str, i: str) -> float:
+        return float(ft[var].sel(scene=i))
+
+    unsteady = [i for i in idx if not bool(int(at("steady", i)))]
+    names = list(unsteady)
     if include_unsteady:
         use, info = idx, {"n_unsteady_included": len(unsteady), "unsteady_included": names}
     else:
         use = [i for i in idx if i not in unsteady]
         info = {"n_excluded_unsteady": len(unsteady), "excluded_unsteady": names}
-    below = [i for i in use if not np.isfinite(ft["h_stop_nv_over_d"].values[i])]
+    below = [i for i in use if not np.isfinite(at("h_stop_nv_over_d", i))]
     use = [i for i in use if i not in below]
     info["n_excluded_theta_below_theta1"] = len(below)
-    still = [i for i in use if not int(ft["flowing"].values[i])]
+    still = [i for i in use if not int(at("flowing", i))]
     use = [i for i in use if i not in still]
     info["n_excluded_not_flowing"] = len(still)
-    info["excluded_not_flowing"] = [str(ft["scene"].values[i]) for i in still]
-    thin = [i for i in use if not int(ft["above_h_stop"].values[i])]
+    info["excluded_not_flowing"] = list(still)
+    thin = [i for i in use if not int(at("above_h_stop", i))]
     use = [i for i in use if i not in thin]
     info["n_excluded_h_below_h_stop"] = len(thin)
-    info["excluded_h_below_h_stop"] = [str(ft["scene"].values[i]) for i in thin]
-    f = ft.isel(scene=use)
+    info["excluded_h_below_h_stop"] = list(thin)
+    f = ft.sel(scene=use)
     ratio = fits.fit_velocity_ratio(f["froude"], f["surface_froude"])
     out = [(cond, _with_exclusions(fits.fit_pouliquen(f["h_over_h_stop_nv"], f["froude"]),
                                    "eq5", info)),
@@ -380,7 +364,7 @@ def _froude_fits(sweep: xr.Dataset, nv: FitResult, include_unsteady: bool) -> li
 
 # -------------------------------------------------------------------------------- Fig. 6
 def _gamma_c_fit(hstop: xr.Dataset | None, nv: FitResult) -> Pair:
-    cond = Condition({"theta/theta_c": THETA_C_RATIO})
+    cond = Condition({"theta/theta_c": paper.THETA_C_RATIO})
     if not nv.converged:
         return cond, _fail("gamma_c", _theta_c_why(nv))
     if hstop is None or "case" not in hstop.dims:
@@ -388,38 +372,39 @@ def _gamma_c_fit(hstop: xr.Dataset | None, nv: FitResult) -> Pair:
     theta_c = nv.value("theta1_deg")
     lam = hstop["lambda_over_d"].values.astype(float)
     kinds = _kinds(hstop)
-    ok = np.isclose(lam, float(nv.extra.get("lambda_over_d", PAPER_LAMBDA_OVER_D)))
+    ok = np.isclose(lam, float(nv.extra.get("lambda_over_d", paper.LAMBDA_OVER_D)))
     theta = hstop["theta"].values.astype(float)
     angles = np.unique(theta[ok])
     if not angles.size:
         return cond, _fail("gamma_c", "no h_stop case at d/λ of the θc fit")
-    best = float(angles[np.argmin(np.abs(angles / theta_c - THETA_C_RATIO))])
+    best = float(angles[np.argmin(np.abs(angles / theta_c - paper.THETA_C_RATIO))])
     ratio = best / theta_c
     extra = {"theta_deg": best, "theta_over_theta_c": ratio, "theta_c_deg": theta_c}
-    if abs(ratio - THETA_C_RATIO) > THETA_C_RATIO_TOL:
-        return cond, _fail("gamma_c", f"no h_stop angle near θ/θc = {THETA_C_RATIO:g}: "
+    if abs(ratio - paper.THETA_C_RATIO) > laws.THETA_C_RATIO_TOL:
+        return cond, _fail("gamma_c", f"no h_stop angle near θ/θc = {paper.THETA_C_RATIO:g}: "
                            f"nearest θ = {best:g}° gives θ/θc = {ratio:.3f} (θc = "
                            f"{theta_c:.2f}°)", **extra)
     sel = ok & np.isclose(theta, best)
     val = sel & (kinds == "value")
-    err = hstop["half_width_over_d"].values[val].astype(float)
+    cases = hstop.isel(case=np.flatnonzero(val))
+    err = cases["half_width_over_d"].values.astype(float)
     if not (err.size and np.all(np.isfinite(err) & (err > 0))):
         err = None
-    fit = fits.fit_gamma_c(hstop["gamma"].values[val], hstop["h_stop_over_d"].values[val], err)
+    fit = fits.fit_gamma_c(cases["gamma"].values, cases["h_stop_over_d"].values, err)
     return cond, _tag(fit, "gamma_c", n_bounds_excluded=int(sel.sum() - val.sum()), **extra)
 
 
 # -------------------------------------------------------------------------------- gravity
 def _packing_fit(sweep: xr.Dataset, nv: FitResult, include_unsteady: bool) -> Pair:
     """Eq. 2 over the gravity scenes at the d/λ of the θc fit."""
-    lam_c = float(nv.extra.get("lambda_over_d", PAPER_LAMBDA_OVER_D))
+    lam_c = float(nv.extra.get("lambda_over_d", paper.LAMBDA_OVER_D))
     idx, info = _split_steady(sweep, _scenes(sweep, regime="gravity", lambda_over_d=lam_c),
                               include_unsteady)
     cond = Condition(regime="gravity", lambda_over_d=lam_c)
     if not nv.converged:
         return cond, _fail("eq2", _theta_c_why(nv), **info)
     theta_c = nv.value("theta1_deg")
-    fit = fits.fit_packing_fraction(sweep["theta"].values[idx], sweep["phi_bulk"].values[idx],
+    fit = fits.fit_packing_fraction(_of(sweep, "theta", idx), _of(sweep, "phi_bulk", idx),
                                     theta_c)
     return cond, _with_exclusions(fit, "eq2", info, theta_c_deg=theta_c)
 
@@ -430,7 +415,7 @@ def _excluded(key: str, cond: Condition, m: dict[str, Any], **extra: Any) -> Pai
                        scene=m["scene"], **extra)
 
 
-def _profile_fits(sweep: xr.Dataset, i: int, include_unsteady: bool) -> list[Pair]:
+def _profile_fits(sweep: xr.Dataset, i: str, include_unsteady: bool) -> list[Pair]:
     """Eq. 4 (Bagnold), the linear profile and their R² for gravity scene i."""
     m = _meta(sweep, i)
     cond = _scene_cond(m)
@@ -467,10 +452,10 @@ def gravity_fits(sweep: xr.Dataset, hstop: xr.Dataset | None, nv: FitResult,
 
 
 # -------------------------------------------------------------------------------- vibration
-def _bulk_phi_fit(sweep: xr.Dataset, use: Sequence[int]) -> FitResult:
+def _bulk_phi_fit(sweep: xr.Dataset, use: Sequence[str]) -> FitResult:
     """Fig. 8d: the mean bulk φ of the scenes ``use`` with its standard error."""
     name = laws.law("phi_bulk").name
-    phis = sweep["phi_bulk"].values[use].astype(float)
+    phis = _of(sweep, "phi_bulk", use)
     phis = phis[np.isfinite(phis)]
     if phis.size < 2:
         return failed(name, ["phi_bulk"], f"too few points: {phis.size} scene(s) with a bulk "
@@ -481,7 +466,7 @@ def _bulk_phi_fit(sweep: xr.Dataset, use: Sequence[int]) -> FitResult:
                      extra={"space": "linear", "n_free": 1})
 
 
-def _temperature_fit(sweep: xr.Dataset, i: int, var: str, H: float) -> FitResult:
+def _temperature_fit(sweep: xr.Dataset, i: str, var: str, H: float) -> FitResult:
     """Eq. 10 of scene i on its bulk bins for the temperature ``var``."""
     if var not in sweep:
         return _fail("eq10", f"no {var} in the sweep dataset (made before granflow had it: "
@@ -493,17 +478,18 @@ def _temperature_fit(sweep: xr.Dataset, i: int, var: str, H: float) -> FitResult
         EQ10_BED_MARGIN_D, H - EQ10_SURFACE_MARGIN_D]})
 
 
-def _envelope_fit(sweep: xr.Dataset, i: int, H: float) -> FitResult:
+def _envelope_fit(sweep: xr.Dataset, i: str, H: float) -> FitResult:
     """Eq. 12 of scene i: the v_y envelope over 0 < z <= h, clear of its noise floor."""
-    vyp = sweep["vy_phase"].isel(scene=i) / velocity_scale(float(sweep.attrs["d"]))
-    vyp = vyp.dropna("phase", how="all")
+    vyp = sweep["vy_phase"].sel(scene=i) / velocity_scale(float(sweep.attrs["d"]))
+    vyp = vyp.dropna("phase", how="all").transpose("phase", "z")
     zz = sweep["z_over_d"].values
     keep = (zz > 0) & (zz <= H)
-    return fits.fit_vy_envelope_clear(vyp.values[:, keep] if vyp.sizes["phase"] else
+    return fits.fit_vy_envelope_clear(vyp.isel(z=np.flatnonzero(keep)).values
+                                      if vyp.sizes["phase"] else
                                       np.empty((0, keep.sum())), zz[keep])
 
 
-def _vibrated_scene_fits(sweep: xr.Dataset, i: int, include_unsteady: bool
+def _vibrated_scene_fits(sweep: xr.Dataset, i: str, include_unsteady: bool
                          ) -> tuple[list[Pair], dict[str, FitResult] | None]:
     """Eq. 7 (with and without slip), Eq. 10 (both temperatures) and Eq. 12 of scene i;
     the fits by key (None for a scene left out)."""
@@ -532,7 +518,7 @@ def _vibrated_scene_fits(sweep: xr.Dataset, i: int, include_unsteady: bool
     return out, per
 
 
-def _eq9_fit(sweep: xr.Dataset, use: Sequence[int], var: str, tname: str,
+def _eq9_fit(sweep: xr.Dataset, use: Sequence[str], var: str, tname: str,
              info: dict[str, Any]) -> FitResult:
     """Eq. 9 over the scenes ``use``, bulk bins, T and shear rate joined by z."""
     if var not in sweep:
@@ -554,22 +540,23 @@ def _eq9_fit(sweep: xr.Dataset, use: Sequence[int], var: str, tname: str,
                             z_window=[EQ10_BED_MARGIN_D, f"h - {EQ10_SURFACE_MARGIN_D:g}"])
 
 
-def _power_law_fits(sweep: xr.Dataset, th: float, use: Sequence[int],
-                    per: dict[int, dict[str, FitResult]], f9s: dict[str, FitResult],
+def _power_law_fits(sweep: xr.Dataset, th: float, use: Sequence[str],
+                    per: dict[str, dict[str, FitResult]], f9s: dict[str, FitResult],
                     info: dict[str, Any]) -> list[Pair]:
     """Fig. 10: ξ/d (Eq. 7, with and without slip) and δ/(βd) against Γ."""
     cond = Condition(theta=th)
     ok = [i for i in use if i in per]
-    ns = {int(sweep["n_paper"].values[i]) for i in ok}
-    kept = [i for i in ok if int(sweep["n_paper"].values[i]) not in XI_EXCLUDED_N_PAPER] \
-        if ns - set(XI_EXCLUDED_N_PAPER) else ok
-    left = sorted({int(sweep["n_paper"].values[i]) for i in ok if i not in kept})
+    n_of = {i: int(sweep["n_paper"].sel(scene=i)) for i in ok}
+    ns = set(n_of.values())
+    kept = [i for i in ok if n_of[i] not in paper.XI_EXCLUDED_N] \
+        if ns - set(paper.XI_EXCLUDED_N) else ok
+    left = sorted({n_of[i] for i in ok if i not in kept})
     pairs = []
     for key, k7, pname, c_xi in (("xi_power", "eq7", "xi_over_d", cond),
                                  ("xi_power_slip", "eq7_slip", "xi_slip_over_d",
                                   cond.with_items(eq7="slip"))):
         conv = [i for i in kept if per[i][k7].converged]
-        fxi = fits.fit_xi_power_law(sweep["gamma"].values[conv],
+        fxi = fits.fit_xi_power_law(_of(sweep, "gamma", conv),
                                     [per[i][k7].value(pname) for i in conv],
                                     [per[i][k7].std(pname) for i in conv])
         if key == "xi_power_slip":
@@ -585,7 +572,7 @@ def _power_law_fits(sweep: xr.Dataset, th: float, use: Sequence[int],
             conv12 = [i for i in kept if per[i]["eq12"].converged]
             dl = [per[i]["eq12"].value("delta_over_d") / beta for i in conv12]
             dle = [per[i]["eq12"].std("delta_over_d") / beta for i in conv12]
-            fdl = _renamed(fits.fit_xi_power_law(sweep["gamma"].values[conv12], dl, dle),
+            fdl = _renamed(fits.fit_xi_power_law(_of(sweep, "gamma", conv12), dl, dle),
                            "delta_power")
             fdl = _with_exclusions(fdl, "delta_power", info, beta=beta, n_paper_left_out=left)
         pairs.append((cond_d, _tag(fdl, "delta_power", temperature=tname)))
@@ -596,14 +583,14 @@ def vibration_fits(sweep: xr.Dataset, include_unsteady: bool = False) -> list[Pa
     """The vibration-driven regime, per θ: Fig. 8d, Eqs. 7, 10, 12 per scene, Eq. 9 and
     Fig. 10."""
     vib_all = _scenes(sweep, regime="vibration", vibrated=True)
-    thetas = sorted({float(sweep["theta"].values[i]) for i in vib_all}) or [20.0]
+    thetas = sorted({float(sweep["theta"].sel(scene=i)) for i in vib_all}) or [20.0]
     pairs: list[Pair] = []
     for th in thetas:
-        group = [i for i in vib_all if math.isclose(float(sweep["theta"].values[i]), th)]
+        group = [i for i in vib_all if math.isclose(float(sweep["theta"].sel(scene=i)), th)]
         use, info = _split_steady(sweep, group, include_unsteady)
         pairs.append((Condition(theta=th),
                       _with_exclusions(_bulk_phi_fit(sweep, use), "phi_bulk", info)))
-        per: dict[int, dict[str, FitResult]] = {}
+        per: dict[str, dict[str, FitResult]] = {}
         for i in group:
             out, fitted = _vibrated_scene_fits(sweep, i, include_unsteady)
             pairs += out
@@ -661,45 +648,101 @@ class BinMismatchError(ValueError):
     """T and the shear rate of a scene do not share their bins (names the scene and z)."""
 
 
-def bulk_pairs(sweep: xr.Dataset, i: int, temperature: str = "T"
+def bulk_pairs(sweep: xr.Dataset, i: str, temperature: str = "T"
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(z/d, T, γ̇) of scene i on its bulk bins, joined by z (Eq. 9's points).
+    """(z/d, T, γ̇) of the scene named i on its bulk bins, joined by z (Eq. 9's points).
 
     The bulk is 1 d <= z <= h − 2 d (as Eq. 10). Every bin there must carry both a finite T
     and a finite γ̇; a bin with only one of them raises :class:`BinMismatchError` naming
     the scene and the heights, never dropped silently.
     """
     z = sweep["z_over_d"].values.astype(float)
-    h = float(sweep["h_over_d"].values[i])
-    T = sweep[temperature].values[i].astype(float)
-    s = sweep["shear_rate"].values[i].astype(float)
+    h = float(sweep["h_over_d"].sel(scene=i))
+    T = sweep[temperature].sel(scene=i).values.astype(float)
+    s = sweep["shear_rate"].sel(scene=i).values.astype(float)
     band = (z >= EQ10_BED_MARGIN_D) & (z <= h - EQ10_SURFACE_MARGIN_D)
     ft, fs = np.isfinite(T) & band, np.isfinite(s) & band
     if np.any(ft != fs):
         bad = z[ft != fs]
         raise BinMismatchError(
-            f"scene {sweep['scene'].values[i]}: {temperature} and shear_rate do not line up "
+            f"scene {i}: {temperature} and shear_rate do not line up "
             f"in the bulk ({EQ10_BED_MARGIN_D:g} <= z/d <= h/d - {EQ10_SURFACE_MARGIN_D:g}): "
             f"only one of them at z/d = {', '.join(f'{v:.3g}' for v in bad[:6])}")
     keep = ft & fs
     return z[keep], T[keep], s[keep]
 
 
+def _seeds(ds: xr.Dataset | None, dim: str) -> np.ndarray | None:
+    """The seed of each entry of ``dim`` (None without a seed coordinate on it)."""
+    if ds is None or dim not in ds.dims or "seed" not in ds.coords or ds["seed"].dims != (dim,):
+        return None
+    return ds["seed"].values.astype(np.int64)
+
+
+def _recorded_seed(sweep: xr.Dataset | None) -> int:
+    """The one seed the sweep's provenance records for all its scenes, else SEED_UNKNOWN."""
+    try:
+        prov = json.loads((sweep.attrs if sweep is not None else {}).get(
+            "scene_provenance", "{}"))
+        seeds = {int(p["seed"]) for p in prov.values() if p.get("seed") is not None}
+    except (TypeError, ValueError, KeyError, AttributeError):
+        return SEED_UNKNOWN
+    return seeds.pop() if len(seeds) == 1 else SEED_UNKNOWN
+
+
+def realizations(sweep: xr.Dataset | None, hstop: xr.Dataset | None
+                 ) -> list[tuple[int, xr.Dataset | None, xr.Dataset | None]]:
+    """``(seed, sweep, hstop)`` of every realization: the scenes and h_stop cases of one
+    seed (the ``seed`` coordinate). A dataset without a seed coordinate is one realization,
+    joined to the other's first seed; a seed one dataset lacks has None there."""
+    ss, hs = _seeds(sweep, "scene"), _seeds(hstop, "case")
+    labels = sorted(set(ss.tolist() if ss is not None else []) |
+                    set(hs.tolist() if hs is not None else []))
+    if not labels:
+        return [(_recorded_seed(sweep), sweep, hstop)]
+    out = []
+    for k, seed in enumerate(labels):
+        sw = (sweep.isel(scene=np.flatnonzero(ss == seed)) if ss is not None else
+              sweep if k == 0 else None)
+        hs_k = (hstop.isel(case=np.flatnonzero(hs == seed)) if hs is not None else
+                hstop if k == 0 else None)
+        if sw is not None and sw.sizes.get("scene", 0) == 0:
+            sw = None
+        out.append((int(seed), sw, hs_k))
+    return out
+
+
+def _froude_of_seed(sweep: xr.Dataset | None, pairs: Sequence[Pair], seed: int
+                    ) -> xr.Dataset | None:
+    nv = theta_c_fit([p for p in pairs if p[1].extra.get("key") == "eq1"])
+    if not (nv.converged and sweep is not None and sweep.sizes.get("scene", 0)
+            and _scenes(sweep, regime="gravity")):
+        return None
+    ft = froude_table(sweep, nv)
+    return ft.assign_coords(seed=("scene", np.full(ft.sizes["scene"], seed, np.int64),
+                                  {"long_name": "realization of the scene"}))
+
+
 def analysis_dataset(sweep: xr.Dataset | None, hstop: xr.Dataset | None = None, *,
                      include_unsteady: bool = False, attrs: dict[str, Any] | None = None
                      ) -> xr.Dataset:
-    """:func:`analyse`, as the labelled Dataset of :func:`fits_dataset`, with what the
-    figures draw beside the fits: the Eqs. 5-6 table (:func:`froude_table`) and which fit
-    gives θc."""
-    pairs = analyse(sweep, hstop, include_unsteady=include_unsteady)
-    eq1 = [p for p in pairs if p[1].extra.get("key") == "eq1"]
-    nv = theta_c_fit(eq1)
+    """:func:`analyse` of every realization (:func:`realizations`), combined into the fits
+    Dataset (:func:`granflow.analysis.fit_store.combine_realizations`), with what the
+    figures draw beside the fits: the Eqs. 5-6 table of every realization, Fig. 10's
+    points (dimension ``xi_point``) and which fit gives θc."""
+    per_seed: dict[int, list[Pair]] = {}
+    tables = []
+    for seed, sw, hs in realizations(sweep, hstop):
+        per_seed[seed] = analyse(sw, hs, include_unsteady=include_unsteady)
+        ft = _froude_of_seed(sw, per_seed[seed], seed)
+        if ft is not None:
+            tables.append(ft)
+    pairs, real = combine_realizations(per_seed)
+    nv = theta_c_fit([p for p in pairs if p[1].extra.get("key") == "eq1"])
     index = next((k for k, (_, f) in enumerate(pairs) if f is nv), -1)
-    ft = None
-    if (nv.converged and sweep is not None and sweep.sizes.get("scene", 0)
-            and _scenes(sweep, regime="gravity")):
-        ft = froude_table(sweep, nv)
-    return fits_dataset(pairs, attrs, froude=ft, theta_c_fit_index=index)
+    ft = xr.concat(tables, dim="scene") if tables else None
+    return fits_dataset(pairs, attrs, froude=ft, theta_c_fit_index=index, realizations=real,
+                        xi_points=xi_points_of(per_seed))
 
 
 def open_hstop(paths) -> xr.Dataset | None:
