@@ -12,12 +12,11 @@ from pathlib import Path
 
 import matplotlib.colors
 import matplotlib.lines
-import matplotlib.text
 import numpy as np
 import pytest
 import xarray as xr
-from helpers import synthetic_hstop, synthetic_profiles, synthetic_sweep, texts_of
 from matplotlib.collections import PolyCollection
+from helpers import synthetic_hstop, synthetic_profiles, synthetic_sweep, texts_of
 
 from granflow.analysis import sweep_fits as analysis
 from granflow.present import figures
@@ -63,8 +62,6 @@ def with_xi_points(fits: xr.Dataset) -> xr.Dataset:
 
 @pytest.fixture(scope="module")
 def full():
-def test_full_inputs_render_every_figure(tmp_path, monkeypatch):
-    seen = texts_of(monkeypatch)
     sweep = synthetic_sweep(unsteady=(0, 9))
     hstop = synthetic_hstop()
     return sweep, hstop, with_xi_points(analysis.analysis_dataset(sweep, hstop))
