@@ -9,7 +9,7 @@ import math
 import re
 
 import pytest
-from test_collect import synthetic_hstop, synthetic_sweep
+from helpers import synthetic_hstop, synthetic_sweep
 
 from granflow.analysis import fit_store, headline, laws
 from granflow.analysis import sweep_fits as analysis

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 import xarray as xr
-from test_collect import PAPER_NV, synthetic_hstop, synthetic_sweep
+from helpers import PAPER_NV, synthetic_hstop, synthetic_sweep
 
 from granflow.analysis import fit_store, laws
 from granflow.analysis import sweep_fits as analysis
