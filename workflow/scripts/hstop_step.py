@@ -1,4 +1,4 @@
-"""Snakemake adapter: one iteration of the h_stop bisection (granflow.run.hstop.hstop_step)."""
+"""Snakemake adapter: one step of the h_stop search (granflow.run.hstop.hstop_step)."""
 
 
 from granflow.core import joblog
@@ -14,4 +14,5 @@ hstop_step(snakemake.input.previous or None, snakemake.output[0],
            probe_root=snakemake.params.probe_root, threshold=hs["threshold"],
            window=hs["window"], probe_time=hs["probe_time"],
            tolerance_over_d=hs["tolerance_over_d"], mpi_ranks=snakemake.threads,
+           neighbours=snakemake.params.neighbours,
            log=log)

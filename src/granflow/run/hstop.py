@@ -1,60 +1,32 @@
-"""Bisection for the deposit height h_stop(theta, Gamma) (paper Section 3.1, Eq. 1).
+"""The h_stop chain: run the probes of :mod:`granflow.run.hstop_search` (paper Sec. 3.1, Eq. 1).
 
-"The deposits h_stop are determined by keeping the angle constant, and gradually decreasing
-the height h, i.e. the system size N ... the height at which the system jams and flow ceases
-upon reducing h": a flowing state is thinned by deleting its top beads down to N, run, and
-classified flowing or arrested. This module is the pure state machine behind that search; the
-Snakemake checkpoint chain runs one probe per iteration and writes the :class:`Bracket` to one
-JSON file each time.
+"Keeping the angle constant, and gradually decreasing the height h": a flowing state is
+thinned by deleting its top beads down to N, run at (theta, Gamma) and classified
+(:func:`granflow.run.hstop_search.sequential_verdict`); h is the free surface (half-bulk solid
+fraction) above the bed top, averaged over the probe's last window. One probe per Snakemake
+checkpoint step (:func:`hstop_step`), its record written to one JSON file; :func:`hstop_summary`
+and :func:`collect_hstop` once the chain is over.
 
-The search, on the bead count N (heights ``h`` are measured free-surface heights in units of d):
+Contract of a step file: ``bracket`` (:func:`to_json`), ``probes`` (one record per probe:
+``n``, ``h_over_d``, ``flowing``, ``decided``, ``reason``, ``simulated_time``,
+``wall_seconds``, ``run``, ``source``), ``status``, and ``plan`` / ``guess`` (where the chain
+probes before it bisects, and which neighbour that came from; absent in chains of the plain
+bisection).
 
-1. probe ``n_max`` (the config's starting, flowing N). If it arrests, h_stop lies above the
-   range: the result is a lower bound, ``h_stop >= h_arrest(n_max)``.
-2. probe ``n_min``. If it flows, h_stop lies below the range: the result is an upper bound,
-   ``h_stop < h_flow(n_min)``.
-3. bisect on N between the smallest flowing and the largest arrested N until the half width
-   ``|h_flow - h_arrest| / 2 <= tol_over_d`` (or the two N are adjacent); the result is
-   ``h_stop = (h_flow + h_arrest) / 2 +- |h_flow - h_arrest| / 2``.
-
-Probe classification (:func:`classify_probe`): with ``m1``, ``m2`` the means of the bulk
-``mean_vx`` over the previous and last window (batch-means error ``se``, see
-:mod:`granflow.run.steady`) and ``v_c = threshold * sqrt(g d)``, a probe is
-
-* arrested iff ``|m2| < v_c`` and ``|m2| - |m1| <= max(drift_tolerance |m2|, n_sigma se)``
-  (below the threshold and not growing: surface beads may still rearrange, the bulk does not
-  move);
-* undecided (``decided = False``, ``flowing = True``) while it is above ``v_c`` but still
-  decelerating by more than that allowance, or while the series is shorter than two windows;
-* flowing otherwise.
-
-A probe runs until it is decided, up to its time limit (``hstop.probe_time``); one still
-undecided there is recorded as undecided (``Probe.decided = False``) and moves neither end of
-the bracket: the search bisects the widest remaining gap between the known ends and the
-undecided bead counts, and ends ``"stalled"`` when no gap is left (``result`` then gives the
-bracket it has, with the undecided probes counted). An undecided starting probe (``n_max``)
-ends the chain as ``"undecided"``.
-
-Lowest probe: :func:`gap_fill_height_over_d` is the height of bulk-packed beads that would
-fill the free volume between the bed spheres (diameter lambda, area coverage c, resting on
-z = 0, top at z = lambda); :func:`min_probe_n` puts the smallest probe ``h_min_over_d`` above
-that, so its beads do not all sink into the bed gaps. Every probe's h is measured the same
-way: the free surface (half-bulk solid fraction, :func:`granflow.reduce.profiles.free_surface_height`)
-above the bed top, averaged over the last ``window`` of the probe.
-
-The chain (:func:`hstop_step`, one probe per Snakemake checkpoint step, its record written
-to one JSON file; :func:`hstop_summary` and :func:`collect_hstop` once it is over) runs each
-probe through :func:`granflow.run.simulate.simulate` with a :class:`ProbeController`.
+Warm start: a probe thins the smallest flowing probe of its own chain; before one exists, the
+smallest flowing probe at least as large of a neighbouring chain (same theta first, then
+theta +- 2 deg; :func:`find_source`); only without either is a pile launched (settled, run at
+``timing.launch_theta``, tilted to theta). Lowest probe: :func:`min_probe_n` puts it
+``h_min_over_d`` above the layer that fills the bed gaps (:func:`gap_fill_height_over_d`).
 """
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Literal, Mapping
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 import xarray as xr
@@ -63,349 +35,27 @@ from granflow.core.atomic import atomic_write_text
 from granflow.engine.dump import iter_snapshots
 from granflow.engine.liggghts_input import BED_TYPE
 from granflow.model.bed import bed_count, coverage_of
-from granflow.model.scene import BEADS_PER_D3, G, Scene
+from granflow.model.scene import BEADS_PER_D3, Scene
+from granflow.run.hstop_search import (  # noqa: F401  (the search's API, re-exported)
+    JSON_FORMAT, PROBE_DRIFT_TOLERANCE, Bracket, BracketError, Guess, HStopResult, Neighbour,
+    Plan, Probe, ProbeVerdict, Status, _from_dict, classify_probe, converged, early_arrest,
+    from_json, guess_from, next_n, next_probe_n, plain_plan, plan_for, result, search_status,
+    sequential_verdict, start, status, to_json, update)
 from granflow.run.simulate import Action, RunState, last_segment, run_time_series, simulate
-from granflow.run.steady import MIN_SAMPLES, N_BATCHES, N_SIGMA, window_stats
 
-#: the drift a probe's bulk velocity may show and still count as not growing, relative to its
-#: last-window mean (a fixed parameter of the probe rule, not a config key)
-PROBE_DRIFT_TOLERANCE = 0.02
-#: the format tag of a bracket's JSON (data, not a module path: the step files of finished
-#: chains carry it, so it stays what it was when the module was granflow.hstop)
-JSON_FORMAT = "granflow.hstop.bracket/1"
-
-Status = Literal["probing", "converged", "below_range", "above_range", "stalled",
-                 "undecided"]
-
-
-class BracketError(ValueError):
-    """A probe or bracket inconsistent with the search; the message names the values."""
-
-
-# ---- probe classification -----------------------------------------------------------------
-@dataclass(frozen=True)
-class ProbeVerdict:
-    """Outcome of :func:`classify_probe`; velocities scaled by sqrt(g d)."""
-
-    flowing: bool
-    #: False while the probe is too short or still decelerating above the threshold
-    decided: bool
-    reason: str
-    mean_vx_over_sqrt_gd: float = math.nan
-    #: change of |mean_vx| between the last two windows, and what counts as growth
-    growth_over_sqrt_gd: float = math.nan
-    growth_allowed_over_sqrt_gd: float = math.nan
-    threshold: float = math.nan
-
-
-def classify_probe(ts: xr.Dataset, *, d: float, threshold: float, window: float,
-                   drift_tolerance: float = PROBE_DRIFT_TOLERANCE, n_sigma: float = N_SIGMA,
-                   n_batches: int = N_BATCHES, min_samples: int = MIN_SAMPLES) -> ProbeVerdict:
-    """Classify an h_stop probe run as flowing or arrested (criterion in the module docstring).
-
-    Parameters
-    ----------
-    ts
-        The probe's time series (dimension ``time`` in s, variable ``mean_vx`` in m/s).
-    d
-        Bead diameter (m).
-    threshold
-        Arrest threshold on ``|mean_vx| / sqrt(g d)`` (``hstop.threshold``).
-    window
-        Length (s) of each of the two compared windows.
-    drift_tolerance, n_sigma, n_batches, min_samples
-        As in :func:`granflow.run.steady.assess`.
-
-    Returns
-    -------
-    ProbeVerdict
-    """
-    if not d > 0:
-        raise ValueError(f"d = {d!r} must be > 0 m")
-    if not threshold > 0:
-        raise ValueError(f"threshold = {threshold!r} must be > 0")
-    if "mean_vx" not in ts:
-        raise KeyError("time series lacks 'mean_vx', which classify_probe needs")
-    scale = math.sqrt(G * d)
-    stats = window_stats(ts["mean_vx"], window, n_batches=n_batches, min_samples=min_samples)
-    if stats is None:
-        return ProbeVerdict(flowing=True, decided=False, reason="too short", threshold=threshold)
-    if not all(map(math.isfinite, (stats.mean_last, stats.mean_previous,
-                                   stats.standard_error))):
-        return ProbeVerdict(flowing=True, decided=False,
-                            reason="non-finite values in the last two windows",
-                            threshold=threshold)
-    v = abs(stats.mean_last) / scale
-    growth = (abs(stats.mean_last) - abs(stats.mean_previous)) / scale
-    allowed = stats.allowed_drift(drift_tolerance, n_sigma) / scale
-    numbers = dict(mean_vx_over_sqrt_gd=stats.mean_last / scale, growth_over_sqrt_gd=growth,
-                   growth_allowed_over_sqrt_gd=allowed, threshold=threshold)
-    if v < threshold and growth <= allowed:
-        return ProbeVerdict(flowing=False, decided=True,
-                            reason=f"arrested: |mean_vx|/sqrt(gd) = {v:.3g} < {threshold:g} "
-                                   "and not growing", **numbers)
-    if v >= threshold and -growth > allowed:
-        return ProbeVerdict(flowing=True, decided=False,
-                            reason=f"decelerating: |mean_vx|/sqrt(gd) = {v:.3g} fell by "
-                                   f"{-growth:.3g} over one window", **numbers)
-    why = "growing" if v < threshold else f"|mean_vx|/sqrt(gd) = {v:.3g} >= {threshold:g}"
-    return ProbeVerdict(flowing=True, decided=True, reason=f"flowing: {why}", **numbers)
-
-
-# ---- bracket state ------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Probe:
-    """One finished probe: bead count, measured free-surface height h/d, outcome.
-
-    ``decided = False``: still undecided at the probe's time limit; ``flowing`` is then
-    meaningless and the probe moves neither end of the bracket.
-    """
-
-    n: int
-    h: float
-    flowing: bool
-    decided: bool = True
-
-
-@dataclass(frozen=True)
-class Bracket:
-    """State of the h_stop search at one (theta, Gamma).
-
-    ``n_flow``/``h_flow``: the smallest N seen flowing and its height h/d; ``n_arrest``/
-    ``h_arrest``: the largest N seen arrested and its h/d; None until observed. ``n_min`` and
-    ``n_max`` bound the search (default: the bracket's own ends). ``history`` lists every probe.
-    """
-
-    h_flow: float | None = None
-    n_flow: int | None = None
-    h_arrest: float | None = None
-    n_arrest: int | None = None
-    n_min: int | None = None
-    n_max: int | None = None
-    history: tuple[Probe, ...] = field(default=())
-
-    def __post_init__(self) -> None:
-        n_min = self.n_min if self.n_min is not None else self.n_arrest
-        n_max = self.n_max if self.n_max is not None else self.n_flow
-        if n_min is None or n_max is None:
-            raise BracketError(f"bracket needs n_min and n_max (or n_arrest and n_flow); got "
-                               f"n_min = {self.n_min!r}, n_max = {self.n_max!r}")
-        object.__setattr__(self, "n_min", int(n_min))
-        object.__setattr__(self, "n_max", int(n_max))
-        object.__setattr__(self, "history", tuple(self.history))
-        if not 1 <= self.n_min < self.n_max:
-            raise BracketError(f"need 1 <= n_min < n_max; got n_min = {self.n_min}, "
-                               f"n_max = {self.n_max}")
-        for n_key, h_key in (("n_flow", "h_flow"), ("n_arrest", "h_arrest")):
-            n, h = getattr(self, n_key), getattr(self, h_key)
-            if (n is None) != (h is None):
-                raise BracketError(f"{n_key} = {n!r} and {h_key} = {h!r}: give both or neither")
-            if n is not None and not self.n_min <= n <= self.n_max:
-                raise BracketError(f"{n_key} = {n} outside [n_min, n_max] = "
-                                   f"[{self.n_min}, {self.n_max}]")
-        if (self.n_flow is not None and self.n_arrest is not None
-                and not self.n_arrest < self.n_flow):
-            raise BracketError(f"n_arrest = {self.n_arrest} must be < n_flow = {self.n_flow}")
-
-    @property
-    def complete(self) -> bool:
-        """Both a flowing and an arrested probe are known."""
-        return self.n_flow is not None and self.n_arrest is not None
-
-    @property
-    def undecided(self) -> tuple[int, ...]:
-        """Bead counts of the probes still undecided at their time limit (sorted)."""
-        return tuple(sorted({p.n for p in self.history if not p.decided}))
-
-    def probed(self, n: int) -> bool:
-        """Whether a probe at ``n`` beads has been run."""
-        return any(p.n == n for p in self.history)
-
-
-def start(n_max: int, n_min: int) -> Bracket:
-    """Empty bracket over ``[n_min, n_max]``; ``n_max`` is the starting (flowing) N."""
-    return Bracket(n_min=n_min, n_max=n_max)
-
-
-def status(bracket: Bracket, tol_over_d: float) -> Status:
-    """``'above_range'``, ``'below_range'``, ``'converged'``, ``'undecided'`` (the starting
-    probe ``n_max`` was undecided), ``'stalled'`` (no bead count left to probe between the
-    bracket's ends and the undecided probes), or ``'probing'``."""
-    if bracket.n_flow is None and bracket.n_arrest is not None and \
-            bracket.n_arrest == bracket.n_max:
-        return "above_range"
-    if bracket.n_arrest is None and bracket.n_flow is not None and \
-            bracket.n_flow == bracket.n_min:
-        return "below_range"
-    if converged(bracket, tol_over_d):
-        return "converged"
-    if bracket.n_max in bracket.undecided:
-        return "undecided"
-    if _next(bracket) is None:
-        return "stalled"
-    return "probing"
-
-
-def _next(bracket: Bracket) -> int | None:
-    """The next bead count to probe, or None when nothing is left (see next_probe_n)."""
-    if bracket.n_flow is None and bracket.n_arrest is None:
-        return None if bracket.probed(bracket.n_max) else bracket.n_max
-    if bracket.n_flow is None:
-        return None  # n_max arrested, or arrested below an undecided n_max
-    if bracket.n_arrest is None and not bracket.probed(bracket.n_min):
-        return bracket.n_min
-    lo = bracket.n_arrest if bracket.n_arrest is not None else bracket.n_min
-    hi = bracket.n_flow
-    points = [lo] + [n for n in bracket.undecided if lo < n < hi] + [hi]
-    gaps = [(b - a, a, b) for a, b in zip(points[:-1], points[1:]) if b - a > 1]
-    if not gaps:
-        return None
-    _, a, b = max(gaps)
-    return (a + b) // 2
-
-
-def converged(bracket: Bracket, tol_over_d: float) -> bool:
-    """Whether h_stop is known to +- ``tol_over_d`` (or the flowing and arrested N touch)."""
-    if not tol_over_d > 0:
-        raise ValueError(f"tol_over_d = {tol_over_d!r} must be > 0")
-    if not bracket.complete:
-        return False
-    return (abs(bracket.h_flow - bracket.h_arrest) / 2 <= tol_over_d
-            or bracket.n_flow - bracket.n_arrest <= 1)
-
-
-def next_probe_n(bracket: Bracket) -> int:
-    """Bead count of the next probe: ``n_max``, then ``n_min``, then the bisection midpoint
-    (with undecided probes in the bracket: the midpoint of the widest gap between the
-    bracket's ends and the undecided bead counts).
-
-    Raises :class:`BracketError` when the search is over (out of range, or adjacent N);
-    check :func:`status` first.
-    """
-    if bracket.n_flow is None and bracket.n_arrest is None:
-        if bracket.probed(bracket.n_max):
-            raise BracketError(f"the starting probe n_max = {bracket.n_max} was undecided: "
-                               "no flowing state to bisect from")
-        return bracket.n_max
-    if bracket.n_flow is None:
-        if bracket.n_arrest == bracket.n_max:
-            raise BracketError(f"n_max = {bracket.n_max} arrested: h_stop is above the range")
-        return bracket.n_max
-    if bracket.n_arrest is None:
-        if bracket.n_flow == bracket.n_min:
-            raise BracketError(f"n_min = {bracket.n_min} flows: h_stop is below the range")
-        n = _next(bracket)
-        if n is None:
-            raise BracketError(f"no bead count left between n_min = {bracket.n_min} and "
-                               f"n_flow = {bracket.n_flow} besides the undecided probes "
-                               f"{list(bracket.undecided)}")
-        return n
-    if bracket.n_flow - bracket.n_arrest <= 1:
-        raise BracketError(f"n_arrest = {bracket.n_arrest} and n_flow = {bracket.n_flow} are "
-                           "adjacent: nothing left to bisect")
-    n = _next(bracket)
-    if n is None:
-        raise BracketError(f"no bead count left between n_arrest = {bracket.n_arrest}, "
-                           f"n_flow = {bracket.n_flow} and the undecided probes "
-                           f"{list(bracket.undecided)}")
-    return n
-
-
-def update(bracket: Bracket, n: int, h_measured: float, flowing: bool,
-           decided: bool = True) -> Bracket:
-    """The bracket after a probe at ``n`` beads, measured height ``h_measured`` (units of d).
-
-    An undecided probe (``decided=False``) is added to the history only: it moves neither
-    ``n_flow`` nor ``n_arrest``.
-
-    Raises :class:`BracketError` for a probe outside the open interval (n_arrest, n_flow)
-    (inside [n_min, n_max]) — a repeated or contradictory probe.
-    """
-    n = int(n)
-    h_measured = float(h_measured)
-    if not math.isfinite(h_measured) or h_measured < 0:
-        raise BracketError(f"h_measured = {h_measured!r} must be a finite height >= 0 (in d)")
-    low = bracket.n_arrest if bracket.n_arrest is not None else bracket.n_min - 1
-    high = bracket.n_flow if bracket.n_flow is not None else bracket.n_max + 1
-    if not low < n < high:
-        raise BracketError(f"probe at N = {n} outside the open interval ({low}, {high}) still "
-                           "to be searched")
-    if n in bracket.undecided:
-        raise BracketError(f"probe at N = {n} repeats an undecided probe")
-    history = bracket.history + (Probe(n=n, h=h_measured, flowing=bool(flowing) and decided,
-                                       decided=bool(decided)),)
-    if not decided:
-        return dataclasses.replace(bracket, history=history)
-    if flowing:
-        return dataclasses.replace(bracket, n_flow=n, h_flow=h_measured, history=history)
-    return dataclasses.replace(bracket, n_arrest=n, h_arrest=h_measured, history=history)
-
-
-# ---- result -------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class HStopResult:
-    """h_stop/d from a bracket. ``kind``: ``'value'`` (h_stop +- half_width), ``'upper_bound'``
-    (h_stop < h_stop field), ``'lower_bound'`` (h_stop >= field), or ``'pending'``."""
-
-    kind: Literal["value", "upper_bound", "lower_bound", "pending", "undecided"]
-    h_stop: float
-    half_width: float
-    n_probes: int
-    #: probes still undecided at their time limit (they moved no end of the bracket)
-    n_undecided: int = 0
-
-
-def result(bracket: Bracket) -> HStopResult:
-    """h_stop/d as midpoint +- half width, or the bound an out-of-range search gives.
-
-    ``"undecided"``: the starting probe was undecided (no h_stop). A search whose smaller
-    probes were all undecided gives the bound it has, ``h_stop < h_flow`` (``"upper_bound"``);
-    the undecided probes are counted in ``n_undecided``.
-    """
-    n_probes, n_und = len(bracket.history), len(bracket.undecided)
-    if bracket.complete:
-        return HStopResult("value", (bracket.h_flow + bracket.h_arrest) / 2,
-                           abs(bracket.h_flow - bracket.h_arrest) / 2, n_probes, n_und)
-    if bracket.n_arrest is not None and bracket.n_arrest == bracket.n_max:
-        return HStopResult("lower_bound", bracket.h_arrest, math.nan, n_probes, n_und)
-    if bracket.n_flow is not None and bracket.n_flow == bracket.n_min:
-        return HStopResult("upper_bound", bracket.h_flow, math.nan, n_probes, n_und)
-    if bracket.n_max in bracket.undecided:
-        return HStopResult("undecided", math.nan, math.nan, n_probes, n_und)
-    if bracket.n_flow is not None and _next(bracket) is None:
-        return HStopResult("upper_bound", bracket.h_flow, math.nan, n_probes, n_und)
-    return HStopResult("pending", math.nan, math.nan, n_probes, n_und)
-
-
-# ---- JSON ---------------------------------------------------------------------------------
-def to_json(bracket: Bracket) -> str:
-    """The bracket as a JSON document (with its probe history)."""
-    data = dataclasses.asdict(bracket)
-    data["history"] = [dataclasses.asdict(p) for p in bracket.history]
-    return json.dumps({"format": JSON_FORMAT, **data}, indent=1, sort_keys=True)
-
-
-def from_json(text: str) -> Bracket:
-    """Inverse of :func:`to_json`."""
-    return _from_dict(json.loads(text))
+#: how far in theta (deg) a neighbouring chain's flowing probe may serve as a warm start
+SOURCE_THETA_RANGE = 2.0
+#: the first step (in d) by which a search leaves a side of its guess that did not confirm
+GALLOP_STEP_OVER_D = 1.0
+#: the guess's half width as a fraction of hstop.tolerance_over_d: both sides confirmed is
+#: a converged bracket
+GUESS_HALF_WIDTH = 0.8
 
 
 def read_step(path: str | Path) -> tuple[dict[str, Any], Bracket]:
     """A chain step's record (the JSON :func:`hstop_step` writes) and its bracket."""
     record = json.loads(Path(path).read_text())
     return record, _from_dict(record["bracket"])
-
-
-def _from_dict(data: Mapping[str, Any]) -> Bracket:
-    """The bracket of a parsed :func:`to_json` document (``data`` is not changed)."""
-    data = dict(data)
-    fmt = data.pop("format", None)
-    if fmt != JSON_FORMAT:
-        raise BracketError(f"format = {fmt!r}; expected {JSON_FORMAT!r}")
-    history = tuple(Probe(n=int(p["n"]), h=float(p["h"]), flowing=bool(p["flowing"]),
-                          decided=bool(p.get("decided", True)))
-                    for p in data.pop("history", []))
-    return Bracket(history=history, **data)
 
 
 # ---- the lowest probe ---------------------------------------------------------------------
@@ -461,7 +111,7 @@ def min_probe_n(h_min_over_d: float, lambda_over_d: float, coverage: float,
 # ---- the chain: one probe per step --------------------------------------------------------
 @dataclass
 class ProbeController:
-    """Run an h_stop probe until it is classified flowing or arrested (:func:`classify_probe`).
+    """Run an h_stop probe until it is flowing or arrested (:func:`sequential_verdict`).
 
     ``probe_time`` (s of flow) is the cap: a probe still undecided there ends with
     ``verdict["decided"] = False`` and moves neither end of the bracket.
@@ -476,7 +126,7 @@ class ProbeController:
         t0 = state.t_settled if state.segments and state.t_settled > 0 else None
         if t0 is not None:
             ts = ts.sel(time=slice(t0 + 1e-12, None))
-        verdict = classify_probe(ts, d=scene.d, threshold=self.threshold, window=self.window)
+        verdict = sequential_verdict(ts, d=scene.d, threshold=self.threshold, window=self.window)
         state.verdict = {"steady": bool(verdict.decided), "flowing": bool(verdict.flowing),
                          "decided": bool(verdict.decided), "reason": verdict.reason,
                          "mean_vx_over_sqrt_gd": verdict.mean_vx_over_sqrt_gd}
@@ -522,39 +172,35 @@ def _probe_height_over_d(scene: Scene, run_dir: Path, window: float) -> float:
 def hstop_step(previous: str | Path | None, output: str | Path, *, scene_params: Mapping,
                n_min: int, n_max: int, probe_root: str | Path, threshold: float,
                window: float, probe_time: float, tolerance_over_d: float,
-               mpi_ranks: int = 1, log: Callable[[str], None] = print) -> dict[str, Any]:
-    """One iteration of the h_stop bisection: run the next probe, update the bracket.
+               mpi_ranks: int = 1, neighbours: Sequence[Mapping[str, Any]] = (),
+               log: Callable[[str], None] = print) -> dict[str, Any]:
+    """One step of the h_stop search: run the next probe of the plan, update the bracket.
 
-    The first probe settles and tilts a fresh pile of ``n_max`` beads; every later probe
-    starts from the last restart of the smallest flowing probe so far, with its top beads
-    deleted down to N (the paper's "reducing h back down").
+    ``neighbours``: the other chains of the study on the same bed (``theta``, ``gamma``,
+    ``root``: their step directories). Step 0 takes its guess from those finished and keeps it
+    in its record (:func:`first_record`); every probe starts warm where it can
+    (:func:`warm_start`). Returns the step's record, also written to ``output``.
     """
     probe_root = Path(probe_root)
     if previous is None:
-        n_min = lowest_probe_n(scene_params, n_min, n_max, probe_root)
-        if n_min >= n_max:
-            raise BracketError(
-                f"the lowest probe ({n_min} beads: hstop.h_min_over_d above the layer that "
-                f"fills the bed gaps) is not below the starting probe ({n_max} beads, "
-                "hstop.h_max_over_d): raise h_max_over_d")
-        bracket, record = start(n_max=n_max, n_min=n_min), {"probes": []}
+        record, bracket = first_record(scene_params, n_min, n_max, probe_root, neighbours,
+                                       tolerance_over_d, log)
     else:
         record, bracket = read_step(previous)
-    n = next_probe_n(bracket)
+    plan = Plan(**record["plan"]) if "plan" in record else plain_plan(bracket.n_min,
+                                                                     bracket.n_max)
+    n = next_n(bracket, plan)
+    if n is None:
+        raise BracketError(f"the search in {probe_root} is over "
+                           f"({status(bracket, tolerance_over_d)}): no probe left to run")
     scene = Scene.from_dict({**scene_params, "n_particles": n, "mpi_ranks": mpi_ranks})
-    controller = ProbeController(threshold=threshold, window=window, probe_time=probe_time)
     run_dir = probe_dir(probe_root, n)
-    restart_from = delete_above = None
-    if bracket.n_flow is not None:
-        source = probe_dir(probe_root, bracket.n_flow)
-        restart_from, dump = last_segment(source)
-        delete_above = cut_height(dump, n)
-        log(f"probe N = {n}: from {source.name}, deleting beads above z = {delete_above:.4g} m")
-    else:
-        log(f"probe N = {n}: a fresh pile (the flowing start of the bracket)")
-    manifest = simulate(scene, run_dir, controller=controller, scene_name=f"hstop {run_dir}",
-                        log=log, restart_from=restart_from, delete_above=delete_above,
-                        reduced=False)
+    restart_from, delete_above, source = warm_start(bracket, n, probe_root, scene, neighbours,
+                                                    log)
+    manifest = simulate(scene, run_dir, scene_name=f"hstop {run_dir}", log=log,
+                        controller=ProbeController(threshold=threshold, window=window,
+                                                   probe_time=probe_time),
+                        restart_from=restart_from, delete_above=delete_above, reduced=False)
     decided = bool(manifest["verdict"].get("decided", True))
     flowing = bool(manifest["verdict"]["flowing"]) and decided
     h = _probe_height_over_d(scene, run_dir, window)
@@ -562,19 +208,108 @@ def hstop_step(previous: str | Path | None, output: str | Path, *, scene_params:
     probe = {"n": n, "h_over_d": h, "flowing": flowing, "decided": decided,
              "reason": manifest["verdict"]["reason"],
              "simulated_time": manifest["simulated_time"],
-             "wall_seconds": manifest["wall_seconds"], "run": str(run_dir)}
+             "wall_seconds": manifest["wall_seconds"], "run": str(run_dir), "source": source}
     word = ("flowing" if flowing else "arrested") if decided else "undecided"
     log(f"probe N = {n}: h = {h:.2f} d, {word} ({probe['reason']})")
-    out = {"bracket": json.loads(to_json(bracket)), "probes": record["probes"] + [probe],
-           "status": status(bracket, tolerance_over_d)}
+    out = {**record, "bracket": json.loads(to_json(bracket)),
+           "probes": record["probes"] + [probe],
+           "status": search_status(bracket, tolerance_over_d, plan)}
     atomic_write_text(output, json.dumps(out, indent=1))
     return out
 
 
+def first_record(scene_params: Mapping, n_min: int, n_max: int, probe_root: Path,
+                 neighbours: Sequence[Mapping[str, Any]], tolerance_over_d: float,
+                 log: Callable[[str], None]) -> tuple[dict[str, Any], Bracket]:
+    """The empty record and bracket of a chain's step 0, with its plan: from the guess of
+    the finished neighbours (:func:`granflow.run.hstop_search.guess_from`), if any."""
+    n_min = lowest_probe_n(scene_params, n_min, n_max, probe_root)
+    if n_min >= n_max:
+        raise BracketError(
+            f"the lowest probe ({n_min} beads: hstop.h_min_over_d above the layer that "
+            f"fills the bed gaps) is not below the starting probe ({n_max} beads, "
+            "hstop.h_max_over_d): raise h_max_over_d")
+    theta, gamma = _case_of(scene_params)
+    known = [_neighbour(nb) for nb in neighbours]
+    guess = guess_from(theta, gamma, [k for k in known if k is not None],
+                       GUESS_HALF_WIDTH * tolerance_over_d)
+    per_d, fill = bed_geometry(scene_params, n_max, probe_root)
+    plan = plan_for(guess, n_min=n_min, n_max=n_max, beads_per_d=per_d, fill_over_d=fill,
+                    step_over_d=GALLOP_STEP_OVER_D)
+    log(f"plan: first N = {plan.first}, then {plan.low or n_min} "
+        f"({'guess from ' + guess.source if guess else 'no finished neighbour: bisection'})")
+    record = {"probes": [], "plan": plan.to_dict(),
+              "guess": None if guess is None else {"h_high": guess.h_high,
+                                                   "h_low": guess.h_low,
+                                                   "source": guess.source}}
+    return record, start(n_max=n_max, n_min=n_min)
+
+
+def _case_of(scene_params: Mapping) -> tuple[float, float]:
+    scene = Scene.from_dict({**scene_params, "n_particles": 1, "mpi_ranks": 1})
+    return float(scene.theta_deg), float(scene.vibration.gamma)
+
+
+def last_step(root: str | Path) -> tuple[dict[str, Any], Bracket] | None:
+    """The record and bracket of the last step written in a chain directory, or None."""
+    steps = sorted(Path(root).glob("step~*.json"), key=lambda p: int(p.stem.split("~")[1]))
+    return read_step(steps[-1]) if steps else None
+
+
+def _neighbour(nb: Mapping[str, Any]) -> Neighbour | None:
+    """What a neighbouring chain knows once it is finished (None before)."""
+    last = last_step(nb["root"])
+    if last is None or last[0]["status"] == "probing":
+        return None
+    bracket = last[1]
+    return Neighbour(theta=float(nb["theta"]), gamma=float(nb["gamma"]),
+                     kind=result(bracket).kind, h_flow=bracket.h_flow,
+                     h_arrest=bracket.h_arrest)
+
+
+def find_source(theta: float, gamma: float, n: int,
+                neighbours: Sequence[Mapping[str, Any]]) -> Path | None:
+    """The run directory of a neighbour's flowing probe to thin down to ``n`` beads: at the
+    same theta if any, else the nearest theta within :data:`SOURCE_THETA_RANGE`; of those the
+    smallest of at least ``n`` beads, then the nearest Gamma. None if there is none."""
+    best: tuple[tuple[float, int, float], Path] | None = None
+    for nb in neighbours:
+        dtheta = abs(float(nb["theta"]) - theta)
+        last = last_step(nb["root"]) if dtheta <= SOURCE_THETA_RANGE else None
+        for p in (last[0]["probes"] if last else []):
+            run_dir = probe_dir(nb["root"], p["n"])
+            if not (p["flowing"] and p["decided"] and p["n"] >= n
+                    and (run_dir / "state.json").exists()):
+                continue
+            key = (dtheta, int(p["n"]), abs(float(nb["gamma"]) - gamma))
+            if best is None or key < best[0]:
+                best = (key, run_dir)
+    return None if best is None else best[1]
+
+
+def warm_start(bracket: Bracket, n: int, probe_root: Path, scene: Scene,
+               neighbours: Sequence[Mapping[str, Any]],
+               log: Callable[[str], None]) -> tuple[Path | None, float | None, str]:
+    """(restart, cut height, what it is) of the probe of ``n`` beads: the chain's smallest
+    flowing probe, else a neighbour's (:func:`find_source`), else a launched pile."""
+    source = (probe_dir(probe_root, bracket.n_flow) if bracket.n_flow is not None else
+              find_source(scene.theta_deg, scene.vibration.gamma, n, neighbours))
+    if source is None:
+        log(f"probe N = {n}: a launched pile (no flowing state to thin)")
+        return None, None, "launched"
+    restart, dump = last_segment(source)
+    n_source = int(source.name.split("~")[1])
+    cut = cut_height(dump, n) if n < n_source else None
+    log(f"probe N = {n}: from {source}" +
+        (f", deleting beads above z = {cut:.4g} m" if cut is not None else ""))
+    return restart, cut, str(source)
+
+
 def run_chain(out_dir: str | Path, *, scene_params: Mapping, n_min: int, n_max: int,
               settings: Mapping[str, Any], mpi_ranks: int = 1,
+              neighbours: Sequence[Mapping[str, Any]] = (),
               log: Callable[[str], None] = print) -> Path:
-    """The whole bisection in ``out_dir``, one :func:`hstop_step` after another (as the
+    """The whole search in ``out_dir``, one :func:`hstop_step` after another (as the
     workflow's checkpoint chain runs it) until its status is no longer ``"probing"`` or
     ``settings["max_probes"]`` steps are done; a killed chain resumes at its last finished
     step. ``settings`` is the config's ``hstop`` section. Returns the last step's JSON."""
@@ -588,24 +323,20 @@ def run_chain(out_dir: str | Path, *, scene_params: Mapping, n_min: int, n_max: 
                        probe_root=out_dir, threshold=settings["threshold"],
                        window=settings["window"], probe_time=settings["probe_time"],
                        tolerance_over_d=settings["tolerance_over_d"], mpi_ranks=mpi_ranks,
-                       log=log)
+                       neighbours=neighbours, log=log)
         previous = step
         if json.loads(step.read_text())["status"] != "probing":
             break
-    assert previous is not None  # max_probes >= 2 (schema)
+    if previous is None:
+        raise ValueError(f"hstop.max_probes = {settings['max_probes']!r}: no step to run")
     return previous
 
 
-def lowest_probe_n(scene_params: Mapping, n_min: int, n_max: int,
-                   probe_root: str | Path) -> int:
-    """Bead count of the lowest h_stop probe on the case's bed (:func:`min_probe_n`).
-
-    ``n_min`` (the config's ``hstop.h_min_over_d`` on the base) is taken as the height wanted
-    above the layer that fills the bed gaps. The bed is the one the case builds: its achieved
-    coverage from ``bed.json`` of the starting probe when it exists, else from the same
-    sphere count :func:`granflow.model.bed.bed_count` gives.
-    """
-
+def bed_geometry(scene_params: Mapping, n_max: int,
+                 probe_root: str | Path) -> tuple[float, float]:
+    """(beads per d of height on the base, the gap-filling layer's height in d) of the
+    case's bed: its achieved coverage from ``bed.json`` of the starting probe when it
+    exists, else from the sphere count :func:`granflow.model.bed.bed_count` gives."""
     scene = Scene.from_dict({**scene_params, "n_particles": n_max, "mpi_ranks": 1})
     info = probe_dir(probe_root, n_max) / "bed.json"
     coverage = math.nan
@@ -615,7 +346,16 @@ def lowest_probe_n(scene_params: Mapping, n_min: int, n_max: int,
         n_bed = bed_count(scene.lx, scene.ly, scene.bed_diameter, scene.bed.coverage)
         coverage = coverage_of(n_bed, scene.bed_diameter, scene.lx, scene.ly)
     per_d = BEADS_PER_D3 * scene.box.area_d2()
-    return min_probe_n(n_min / per_d, scene.bed.lambda_over_d, coverage, per_d)
+    return per_d, gap_fill_height_over_d(scene.bed.lambda_over_d, coverage)
+
+
+def lowest_probe_n(scene_params: Mapping, n_min: int, n_max: int,
+                   probe_root: str | Path) -> int:
+    """Bead count of the lowest h_stop probe on the case's bed (:func:`min_probe_n`):
+    ``n_min`` (the config's ``hstop.h_min_over_d`` on the base) is the height wanted above
+    the layer that fills the bed gaps (:func:`bed_geometry`)."""
+    per_d, fill = bed_geometry(scene_params, n_max, probe_root)
+    return int(math.ceil(per_d * (fill + n_min / per_d)))
 
 
 def hstop_summary(step_json: str | Path, *, theta: float, gamma: float, lambda_over_d: float,
