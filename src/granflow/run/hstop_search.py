@@ -21,7 +21,8 @@ Where to probe (:func:`next_n` with a :class:`Plan`): a guess from a neighbourin
 (:func:`guess_from`: h_stop at the same Gamma and the neighbouring theta, or at the same theta
 and the neighbouring Gamma) is probed first on its flowing side, then on its arrested side.
 A side that does not confirm is left by a gallop (steps of ``Plan.step`` beads, doubling) until
-the bracket is closed, then bisected: a wrong guess costs probes, never a wrong result. Without
+the bracket is closed, then bisected: a wrong guess costs probes, never a wrong result. A
+probe undecided before anything flowed sends the search to ``n_max`` at once. Without
 a guess the plan is the plain bisection: ``n_max``, then ``n_min``, then midpoints
 (:func:`next_probe_n`).
 """
@@ -522,6 +523,8 @@ def next_n(bracket: Bracket, plan: Plan) -> int | None:
         top = probed[-1]
         if top >= bracket.n_max:
             return None
+        if bracket.undecided:  # still decelerating at the cap: no ladder of slow probes
+            return bracket.n_max
         return min(bracket.n_max, top + plan.step * 2 ** (len(probed) - 1))
     if bracket.n_arrest is None:  # flowed, nothing arrested: the guess's low side, downwards
         if bracket.n_flow == bracket.n_min:
