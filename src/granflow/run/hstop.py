@@ -229,7 +229,7 @@ def first_record(scene_params: Mapping, n_min: int, n_max: int, probe_root: Path
             f"the lowest probe ({n_min} beads: hstop.h_min_over_d above the layer that "
             f"fills the bed gaps) is not below the starting probe ({n_max} beads, "
             "hstop.h_max_over_d): raise h_max_over_d")
-    theta, gamma = _case_of(scene_params)
+    theta, gamma = _case_of(scene_params, n_max)
     known = [_neighbour(nb) for nb in neighbours]
     guess = guess_from(theta, gamma, [k for k in known if k is not None],
                        GUESS_HALF_WIDTH * tolerance_over_d)
@@ -245,8 +245,8 @@ def first_record(scene_params: Mapping, n_min: int, n_max: int, probe_root: Path
     return record, start(n_max=n_max, n_min=n_min)
 
 
-def _case_of(scene_params: Mapping) -> tuple[float, float]:
-    scene = Scene.from_dict({**scene_params, "n_particles": 1, "mpi_ranks": 1})
+def _case_of(scene_params: Mapping, n: int) -> tuple[float, float]:
+    scene = Scene.from_dict({**scene_params, "n_particles": n, "mpi_ranks": 1})
     return float(scene.theta_deg), float(scene.vibration.gamma)
 
 

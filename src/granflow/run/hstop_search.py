@@ -8,8 +8,8 @@ Verdict (:func:`classify_probe`, the probe rule): with ``m1``, ``m2`` the means 
 arrested iff ``|m2| < v_c`` and ``|m2| - |m1| <= max(drift_tolerance |m2|, n_sigma se)``;
 undecided while above ``v_c`` and still decelerating by more than that, or shorter than two
 windows; flowing otherwise. :func:`sequential_verdict` decides as soon as it is decided: the
-same flowing verdicts at the same time, and an arrest already when the whole last window lies
-below ``v_c`` and does not grow (:func:`early_arrest`).
+same flowing verdicts at the same time, and an arrest already when the whole last half window
+lies below ``v_c`` and does not grow (:func:`early_arrest`).
 
 Bracket (:class:`Bracket`, on the bead count N; heights are measured free-surface heights
 above the bed top, in d): the smallest flowing and the largest arrested N. A probe still
@@ -385,6 +385,7 @@ def early_arrest(ts: xr.Dataset, *, d: float, threshold: float, window: float,
     Arrested when every finite sample of ``|mean_vx|`` in the last ``window`` (s) lies below
     ``threshold sqrt(g d)`` and the mean of its second half does not exceed that of its first
     half; None otherwise (or when the series is shorter than one window).
+    :func:`sequential_verdict` asks it over half the probe rule's window.
     """
     time = np.asarray(ts["time"].values, dtype=float)
     values = np.abs(np.asarray(ts["mean_vx"].values, dtype=float))
@@ -413,7 +414,7 @@ def sequential_verdict(ts: xr.Dataset, *, d: float, threshold: float,
     verdict = classify_probe(ts, d=d, threshold=threshold, window=window)
     if verdict.decided:
         return verdict
-    return early_arrest(ts, d=d, threshold=threshold, window=window) or verdict
+    return early_arrest(ts, d=d, threshold=threshold, window=window / 2) or verdict
 
 
 # ---- start from what is known -------------------------------------------------------------
