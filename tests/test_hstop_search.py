@@ -125,6 +125,8 @@ def test_guess_order_interpolates_then_same_theta_then_same_gamma():
     bound = [hs.Neighbour(25, 0, "upper_bound", 1.6, None)]
     assert hs.guess_from(26, 0, bound, 0.4) == hs.Guess(1.6, None, bound_source(bound[0]))
     assert hs.guess_from(24, 0, bound, 0.4) is None  # h_stop rises as theta falls
+    undecided = [hs.Neighbour(21, 0, "undecided"), hs.Neighbour(22, 0.21, "value", 3.8, 3.5)]
+    assert hs.guess_from(21, 0.21, undecided, 0.4) is None
 
 
 def bound_source(n):

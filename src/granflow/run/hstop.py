@@ -9,9 +9,9 @@ and :func:`collect_hstop` once the chain is over.
 
 Contract of a step file: ``bracket`` (:func:`to_json`), ``probes`` (one record per probe:
 ``n``, ``h_over_d``, ``flowing``, ``decided``, ``reason``, ``simulated_time``,
-``wall_seconds``, ``run``, ``source``), ``status``, and ``plan`` / ``guess`` (where the chain
-probes before it bisects, and which neighbour that came from; absent in chains of the plain
-bisection).
+``wall_seconds``, ``cpu_seconds`` of its LIGGGHTS runs, ``run``, ``source``), ``status``, and
+``plan`` / ``guess`` (where the chain probes before it bisects, and which neighbour that came
+from; absent in the step files of the plain bisection).
 
 Warm start: a probe thins the smallest flowing probe of its own chain; before one exists, the
 smallest flowing probe at least as large of a neighbouring chain (same theta first, then
@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import json
 import math
+import resource
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
@@ -197,6 +198,7 @@ def hstop_step(previous: str | Path | None, output: str | Path, *, scene_params:
     run_dir = probe_dir(probe_root, n)
     restart_from, delete_above, source = warm_start(bracket, n, probe_root, scene, neighbours,
                                                     log)
+    cpu_before = _children_cpu_seconds()
     manifest = simulate(scene, run_dir, scene_name=f"hstop {run_dir}", log=log,
                         controller=ProbeController(threshold=threshold, window=window,
                                                    probe_time=probe_time),
@@ -208,7 +210,8 @@ def hstop_step(previous: str | Path | None, output: str | Path, *, scene_params:
     probe = {"n": n, "h_over_d": h, "flowing": flowing, "decided": decided,
              "reason": manifest["verdict"]["reason"],
              "simulated_time": manifest["simulated_time"],
-             "wall_seconds": manifest["wall_seconds"], "run": str(run_dir), "source": source}
+             "wall_seconds": manifest["wall_seconds"], "run": str(run_dir), "source": source,
+             "cpu_seconds": _children_cpu_seconds() - cpu_before}
     word = ("flowing" if flowing else "arrested") if decided else "undecided"
     log(f"probe N = {n}: h = {h:.2f} d, {word} ({probe['reason']})")
     out = {**record, "bracket": json.loads(to_json(bracket)),
@@ -216,6 +219,12 @@ def hstop_step(previous: str | Path | None, output: str | Path, *, scene_params:
            "status": search_status(bracket, tolerance_over_d, plan)}
     atomic_write_text(output, json.dumps(out, indent=1))
     return out
+
+
+def _children_cpu_seconds() -> float:
+    """CPU seconds (user + system) of this process's finished children: the LIGGGHTS runs."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
 
 
 def first_record(scene_params: Mapping, n_min: int, n_max: int, probe_root: Path,
@@ -364,7 +373,8 @@ def hstop_summary(step_json: str | Path, *, theta: float, gamma: float, lambda_o
     record, bracket = read_step(step_json)
     res = result(bracket)
     return {"theta": theta, "gamma": gamma, "lambda_over_d": lambda_over_d,
-            "status": status(bracket, tolerance_over_d), "kind": res.kind, "h_stop_over_d": res.h_stop,
+            "status": record.get("status", status(bracket, tolerance_over_d)),
+            "kind": res.kind, "h_stop_over_d": res.h_stop,
             "half_width_over_d": res.half_width, "n_probes": len(record["probes"]),
             "n_undecided": res.n_undecided,
             "simulated_time": sum(p["simulated_time"] for p in record["probes"]),

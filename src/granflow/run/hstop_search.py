@@ -417,6 +417,21 @@ def sequential_verdict(ts: xr.Dataset, *, d: float, threshold: float,
     return early_arrest(ts, d=d, threshold=threshold, window=window / 2) or verdict
 
 
+def verdict_after_segments(ts: xr.Dataset, ends: Sequence[float], rule: Any, *, d: float,
+                           threshold: float, window: float) -> tuple[str, float]:
+    """("flowing" / "arrested" / "undecided", when) of ``rule`` (:func:`classify_probe` or
+    :func:`sequential_verdict`) judged after each segment ending at ``ends`` (s, on the
+    series' clock), as the probe controller judges it; "undecided" at the last end."""
+    for t_end in ends:
+        part = ts.sel(time=slice(None, float(t_end) + 1e-9))
+        if part.sizes["time"] < 2:
+            continue
+        v = rule(part, d=d, threshold=threshold, window=window)
+        if v.decided:
+            return ("flowing" if v.flowing else "arrested"), float(t_end)
+    return "undecided", float(ends[-1])
+
+
 # ---- start from what is known -------------------------------------------------------------
 @dataclass(frozen=True)
 class Neighbour:
@@ -446,8 +461,11 @@ def guess_from(theta: float, gamma: float, neighbours: Sequence[Neighbour],
     In order: the same Gamma on both sides in theta (interpolated linearly); the same theta at
     the nearest Gamma; the same Gamma at the nearest theta. The guess brackets that value by
     +- ``half_width``. Failing those, an upper bound at the same theta or a smaller theta
-    (h_stop falls with theta) gives ``h_high`` only.
+    (h_stop falls with theta) gives ``h_high`` only. None when a chain at the same theta
+    ended undecided: its starting pile was still decelerating, so start from ``n_max``.
     """
+    if any(n.theta == theta and n.kind == "undecided" for n in neighbours):
+        return None
     values = [n for n in neighbours if n.kind == "value"]
     same_g = [n for n in values if n.gamma == gamma and n.theta != theta]
     below = [n for n in same_g if n.theta < theta]
