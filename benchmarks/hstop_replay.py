@@ -6,7 +6,7 @@ each segment, on the bulk ``mean_vx`` since the pile settled. The probe rule
 (:func:`granflow.run.hstop_search.classify_probe`) must give the stored verdict; the
 sequential verdict (:func:`granflow.run.hstop_search.sequential_verdict`) must give the same
 verdict, never a flowing one earlier. Prints one line per probe and the disagreements.
-``--extract FILE`` also writes the probes' series (netCDF, float32, compressed) for
+``--extract FILE`` also writes the probes' series (netCDF, compressed; velocities float32) for
 ``tests/test_hstop_replay.py``.
 
     .venv/bin/python benchmarks/hstop_replay.py [results] [--extract tests/data/hstop_probes.nc]
@@ -22,7 +22,8 @@ import numpy as np
 import xarray as xr
 
 from granflow.core.atomic import replacing
-from granflow.run.hstop_search import classify_probe, sequential_verdict
+from granflow.run.hstop_search import (classify_probe, sequential_verdict,
+                                       verdict_after_segments)
 
 D = 0.006  # m, the default config's bead diameter
 THRESHOLD, WINDOW = 0.01, 0.49  # hstop.threshold, hstop.window of the quick preset
@@ -48,18 +49,10 @@ def load_probe(run_dir: Path) -> dict | None:
 
 
 def replay(time: np.ndarray, mean_vx: np.ndarray, ends: np.ndarray, rule) -> tuple[str, float]:
-    """(verdict, time it was given) of ``rule`` evaluated after each segment, as the
-    controller does; "undecided" at the last segment if never decided."""
+    """(verdict, time it was given) of ``rule`` judged after each segment."""
     ts = xr.Dataset({"mean_vx": ("time", np.asarray(mean_vx, dtype=float))},
                     coords={"time": np.asarray(time, dtype=float)})
-    for t_end in ends:
-        part = ts.sel(time=slice(None, t_end + 1e-9))
-        if part.sizes["time"] < 2:
-            continue
-        v = rule(part, d=D, threshold=THRESHOLD, window=WINDOW)
-        if v.decided:
-            return ("flowing" if v.flowing else "arrested"), float(t_end)
-    return "undecided", float(ends[-1])
+    return verdict_after_segments(ts, ends, rule, d=D, threshold=THRESHOLD, window=WINDOW)
 
 
 def disagreements(probes: dict[str, dict]) -> list[str]:
@@ -97,7 +90,7 @@ def to_dataset(probes: dict[str, dict]) -> xr.Dataset:
     n_g = max(p["ends"].size for p in probes.values())
 
     def pad(key: str, size: int) -> np.ndarray:
-        out = np.full((len(names), size), np.nan, dtype=np.float32 if key != "ends" else float)
+        out = np.full((len(names), size), np.nan, dtype=np.float32 if key == "mean_vx" else float)
         for i, k in enumerate(names):
             out[i, :probes[k][key].size] = probes[k][key]
         return out
@@ -134,7 +127,8 @@ def main() -> None:
         print("  " + line)
     if args.extract:
         enc = {v: {"zlib": True, "complevel": 9} for v in ("time", "mean_vx")}
-        with replacing(args.extract, args.extract.with_name(args.extract.stem + ".part.nc")) as tmp:
+        part = args.extract.with_name(args.extract.stem + ".part.nc")
+        with replacing(args.extract, part) as tmp:
             to_dataset(probes).to_netcdf(tmp, encoding=enc)
 
 

@@ -149,7 +149,8 @@ def probe_dir(probe_root: str | Path, n: int) -> Path:
 
 
 def cut_height(atom_dump: Path, n_keep: int) -> float:
-    """Height (m) below which exactly the ``n_keep`` lowest flowing beads of the last snapshot lie."""
+    """Height (m) below which exactly the ``n_keep`` lowest flowing beads of the last snapshot
+    lie."""
     snap = None
     for snap in iter_snapshots([atom_dump]):
         pass
