@@ -2,6 +2,7 @@
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -301,3 +302,46 @@ def test_probe_controller_reports_undecided_at_the_cap(monkeypatch, tmp_path):
     assert ctl.after_segment(scene, tmp_path, capped) == "done"
     assert not capped.verdict["decided"] and not capped.verdict["flowing"]
     assert "undecided at the probe time limit" in capped.verdict["reason"]
+
+
+def _fake_chain(root, probes):
+    """A chain directory with one step file recording ``probes`` [(n, flowing, decided)]."""
+    root.mkdir(parents=True)
+    recs = []
+    for n, flowing, decided in probes:
+        (root / f"probe~{n}").mkdir()
+        (root / f"probe~{n}" / "state.json").write_text("{}")
+        recs.append({"n": n, "flowing": flowing, "decided": decided, "simulated_time": 1.0,
+                     "wall_seconds": 1.0})
+    b = hstop.Bracket(n_min=100, n_max=3000)
+    (root / "step~0.json").write_text(json.dumps(
+        {"bracket": json.loads(hstop.to_json(b)), "probes": recs, "status": "probing"}))
+    return str(root)
+
+
+def test_find_source_prefers_the_same_theta_then_the_smallest_flowing_probe(tmp_path):
+    nb = [{"theta": 24.0, "gamma": 0.0,
+           "root": _fake_chain(tmp_path / "a", [(2500, True, True), (900, True, True),
+                                                (700, False, True)])},
+          {"theta": 23.0, "gamma": 0.21,
+           "root": _fake_chain(tmp_path / "b", [(2500, True, True), (800, True, True)])},
+          {"theta": 27.0, "gamma": 0.21,
+           "root": _fake_chain(tmp_path / "c", [(750, True, True)])}]
+    assert hstop.find_source(24.0, 0.21, 750, nb) == Path(nb[0]["root"]) / "probe~900"
+    assert hstop.find_source(24.0, 0.21, 1000, nb) == Path(nb[0]["root"]) / "probe~2500"
+    # no flowing probe at theta = 24 large enough: the nearest theta within 2 deg
+    assert hstop.find_source(22.0, 0.21, 780, nb) == Path(nb[1]["root"]) / "probe~800"
+    assert hstop.find_source(22.0, 0.21, 2600, nb) is None
+    assert hstop.find_source(30.0, 0.0, 700, nb) is None  # 27 deg is 3 deg away
+
+
+def test_a_neighbour_counts_once_its_chain_is_over(tmp_path):
+    root = _fake_chain(tmp_path / "a", [(2500, True, True)])
+    assert hstop._neighbour({"theta": 24.0, "gamma": 0.0, "root": root}) is None
+    step = json.loads((Path(root) / "step~0.json").read_text())
+    step["status"] = "converged"
+    step["bracket"] = json.loads(hstop.to_json(hstop.Bracket(
+        n_min=100, n_max=3000, n_flow=900, h_flow=6.0, n_arrest=800, h_arrest=5.4)))
+    (Path(root) / "step~1.json").write_text(json.dumps(step))
+    assert hstop._neighbour({"theta": 24.0, "gamma": 0.0, "root": root}) == hstop.Neighbour(
+        24.0, 0.0, "value", 6.0, 5.4)
