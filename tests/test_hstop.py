@@ -329,10 +329,10 @@ def test_find_source_prefers_the_same_theta_then_the_smallest_flowing_probe(tmp_
            "root": _fake_chain(tmp_path / "c", [(750, True, True)])}]
     assert hstop.find_source(24.0, 0.21, 750, nb) == Path(nb[0]["root"]) / "probe~900"
     assert hstop.find_source(24.0, 0.21, 1000, nb) == Path(nb[0]["root"]) / "probe~2500"
-    # no flowing probe at theta = 24 large enough: the nearest theta within 2 deg
-    assert hstop.find_source(22.0, 0.21, 780, nb) == Path(nb[1]["root"]) / "probe~800"
-    assert hstop.find_source(22.0, 0.21, 2600, nb) is None
-    assert hstop.find_source(30.0, 0.0, 700, nb) is None  # 27 deg is 3 deg away
+    assert hstop.find_source(23.0, 0.0, 780, nb) == Path(nb[1]["root"]) / "probe~800"
+    assert hstop.find_source(23.0, 0.0, 2600, nb) is None
+    # another theta never serves (hstop.SOURCE_THETA_RANGE = 0): its flow is not this one's
+    assert hstop.find_source(22.0, 0.21, 700, nb) is None
 
 
 def test_a_neighbour_counts_once_its_chain_is_over(tmp_path):

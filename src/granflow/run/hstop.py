@@ -14,8 +14,8 @@ Contract of a step file: ``bracket`` (:func:`to_json`), ``probes`` (one record p
 from; absent in the step files of the plain bisection).
 
 Warm start: a probe thins the smallest flowing probe of its own chain; before one exists, the
-smallest flowing probe at least as large of a neighbouring chain (same theta first, then
-theta +- 2 deg; :func:`find_source`); only without either is a pile launched (settled, run at
+smallest flowing probe at least as large of a chain at the same theta (another Gamma;
+:func:`find_source`); only without either is a pile launched (settled, run at
 ``timing.launch_theta``, tilted to theta). Lowest probe: :func:`min_probe_n` puts it
 ``h_min_over_d`` above the layer that fills the bed gaps (:func:`gap_fill_height_over_d`).
 """
@@ -44,8 +44,11 @@ from granflow.run.hstop_search import (  # noqa: F401  (the search's API, re-exp
     sequential_verdict, start, status, to_json, update)
 from granflow.run.simulate import Action, RunState, last_segment, run_time_series, simulate
 
-#: how far in theta (deg) a neighbouring chain's flowing probe may serve as a warm start
-SOURCE_THETA_RANGE = 2.0
+#: how far in theta (deg) a neighbouring chain's flowing probe may serve as a warm start: 0,
+#: the same theta only. A state flowing at 24 deg thinned to 8.25d flowed at 22 deg, where
+#: the default run's 11.06d probe thinned from a 22 deg flow arrested: a steeper flow brings
+#: its momentum along, and h_stop is defined at a constant angle
+SOURCE_THETA_RANGE = 0.0
 #: the first step (in d) by which a search leaves a side of its guess that did not confirm
 GALLOP_STEP_OVER_D = 1.0
 #: the guess's half width as a fraction of hstop.tolerance_over_d: both sides confirmed is
@@ -279,9 +282,9 @@ def _neighbour(nb: Mapping[str, Any]) -> Neighbour | None:
 
 def find_source(theta: float, gamma: float, n: int,
                 neighbours: Sequence[Mapping[str, Any]]) -> Path | None:
-    """The run directory of a neighbour's flowing probe to thin down to ``n`` beads: at the
-    same theta if any, else the nearest theta within :data:`SOURCE_THETA_RANGE`; of those the
-    smallest of at least ``n`` beads, then the nearest Gamma. None if there is none."""
+    """The run directory of a neighbour's flowing probe to thin down to ``n`` beads: within
+    :data:`SOURCE_THETA_RANGE` of theta (the nearest theta first), the smallest of at least
+    ``n`` beads, then the nearest Gamma. None if there is none."""
     best: tuple[tuple[float, int, float], Path] | None = None
     for nb in neighbours:
         dtheta = abs(float(nb["theta"]) - theta)

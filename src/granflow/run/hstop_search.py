@@ -571,8 +571,8 @@ def chain_order(cases: Sequence[tuple[float, float]]) -> list[int]:
     """Indices of the (theta, Gamma) cases in the order their chains should start.
 
     The smallest Gamma first, steepest theta first (its launched pile flows and decides
-    soonest, and serves as the warm start of the next theta down); then every other Gamma in
-    the same theta order, each with the finished chain of its theta as guess and source.
+    soonest); then every other Gamma in the same theta order, each with the finished chain
+    of its theta as guess and warm start.
     """
     gammas = sorted({g for _, g in cases})
     return sorted(range(len(cases)),
