@@ -98,6 +98,8 @@ def main() -> None:
     cases = [c.name for c in sweep.hstop_cases(config)]
     keys = ("probes", "bead_seconds", "core_seconds", "bench_seconds", "cpu_seconds")
     total = {t: dict.fromkeys(keys, 0.0) for t in ("old", "new")}
+    both = {t: dict.fromkeys(keys, 0.0) for t in ("old", "new")}  # cases finished in both
+    n_both = 0
     print(f"{'case':34s} {'probes':>9s} {'bead-s old/new':>17s} {'core-s old/new':>15s} "
           f"{'result old':>14s} {'result new':>14s}  agreement")
     for case in cases:
@@ -105,13 +107,25 @@ def main() -> None:
         for tag, c in (("old", old), ("new", new)):
             for k in keys:
                 total[tag][k] += c[k] if c else math.nan
+        if old and new and old["finished"] and new["finished"]:
+            n_both += 1
+            for tag, c in (("old", old), ("new", new)):
+                for k in keys:
+                    both[tag][k] += c[k]
         o = old or dict.fromkeys(keys, math.nan)
         n = new or dict.fromkeys(keys, math.nan)
         print(f"{case:34s} {o['probes']:4.0f}/{n['probes']:<4.0f} "
               f"{o['bead_seconds']:8.0f}/{n['bead_seconds']:<8.0f} "
               f"{o['core_seconds']:7.0f}/{n['core_seconds']:<7.0f} "
               f"{fmt_result(old):>14s} {fmt_result(new):>14s}  {agreement(old, new)}")
-    print()
+    for title, tot in ((f"all {len(cases)} cases", total),
+                       (f"the {n_both} cases finished in both trees", both)):
+        print(f"\n{title}:")
+        _print_totals(tot)
+
+
+def _print_totals(total: dict) -> None:
+    keys = ("probes", "bead_seconds", "core_seconds", "bench_seconds", "cpu_seconds")
     for k, label in zip(keys, ("probes", "bead-seconds (sum N x simulated time)",
                                "core-seconds (probe wall x ranks)",
                                "core-seconds (benchmark files, wall x threads)",
