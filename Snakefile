@@ -17,6 +17,7 @@ include: "workflow/rules/convergence.smk"
 include: "workflow/rules/ablation.smk"
 include: "workflow/rules/snapshots.smk"
 include: "workflow/rules/report.smk"
+include: "workflow/rules/phase.smk"
 
 
 rule all:

@@ -36,3 +36,15 @@ hstop:
 steady:
   window: 0.49
   drift_tolerance: 0.05   # 5 % between two 0.49 s windows: the paper states no number
+# Fig. 1 measured (`snakemake phase`, not in `all`): the vibration-driven boundary Gamma_a of a
+# 10d pile below theta_c(10d) ~ 21.5 deg on this bed (where the Gamma = 0 h_stop chains of the
+# sweep put h_stop = 10d), from rest at six angles and from flow at three, two bed realizations
+phase:
+  theta_c: 21.5
+  h_over_d: [10]
+  protocols: {rest: [16, 17, 18, 19, 20, 21], flow: [17, 19, 21]}
+  gamma_min: 0.05
+  gamma_max: 6.4
+  tolerance: 0.25
+  max_probes: 8
+  seeds: [1, 2]

@@ -103,6 +103,10 @@ def _cmd_estimate(args: argparse.Namespace) -> int:
     throughput = args.throughput or cost.THROUGHPUT_1RANK
     estimates = [cost.estimate(cfg, bound, throughput) for bound in cost.BOUNDS]
     print(cost.format_estimate(cfg, estimates, cores=args.cores))
+    if cfg.get("phase", {}).get("protocols", {}).get("rest") or \
+            cfg.get("phase", {}).get("protocols", {}).get("flow"):
+        print(cost.format_phase_estimate(
+            cfg, [cost.phase_estimate(cfg, b, throughput) for b in cost.BOUNDS], args.cores))
     if args.per_job:
         print(cost.format_per_job(estimates[0]))
     return 0

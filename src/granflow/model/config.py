@@ -36,7 +36,7 @@ import yaml
 
 from granflow.core import schema as core_schema
 from granflow.core.errors import ConfigError
-from granflow.model import bed, sweep
+from granflow.model import bed, phase, sweep
 from granflow.model.cost import ATOM_BYTES
 from granflow.model.scene import n_for_height
 
@@ -273,6 +273,7 @@ def validate(config: Mapping[str, Any]) -> dict[str, Any]:
     check_consistency(data)
     sweep.points(data)
     sweep.hstop_cases(data)
+    phase.check(data)  # the phase section: angles below theta_c, h in the probe range
     return data
 
 

@@ -46,7 +46,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-from granflow.model import sweep
+from granflow.model import phase, sweep
 from granflow.model.bed import bed_count
 from granflow.model.scene import Scene
 
@@ -353,3 +353,56 @@ def banner(config: Mapping[str, Any], cores: int = 2,
         return text
     except Exception as err:  # the estimate must never stop a run
         return f"granflow estimate: not available ({type(err).__name__}: {err})"
+
+
+# ---- the phase diagram (`snakemake phase`, not in `all`) -----------------------------------
+def phase_estimate(config: Mapping[str, Any], bound: str = "upper",
+                   throughput: float = THROUGHPUT_1RANK) -> Estimate:
+    """Predicted cost of the ``phase`` section's chains (:mod:`granflow.model.phase`): each
+    chain runs :func:`granflow.model.phase.expected_probes` probes, the first on a fresh pile
+    (settled and tilted, launched from flow), each at most ``hstop.probe_time`` (``upper``)
+    or two ``hstop.window`` (``lower``), like the h_stop probes."""
+    if bound not in BOUNDS:
+        raise ValueError(f"bound = {bound!r}: allowed {BOUNDS}")
+    est = Estimate(bound=bound, throughput=throughput)
+    hs = config["hstop"]
+    chains = phase.chains(config)
+    if not chains:
+        return est
+    ranks = phase.ranks(config)
+    probe_time = hs["probe_time"] if bound == "upper" else min(2 * hs["window"],
+                                                               hs["probe_time"])
+    for chain in chains:
+        wall_chain = ps_chain = 0.0
+        for i in range(phase.expected_probes(config)):
+            gamma = 0.0 if (i == 0 and chain.protocol == "rest") else config["phase"]["gamma_max"]
+            scene = phase.scene(config, chain, gamma, fresh=i == 0, mpi_ranks=ranks)
+            n_seg = segments_for(probe_time, scene)
+            steps = n_seg * scene.steps(scene.timing.segment_time)
+            if i == 0:
+                steps += scene.preparation_steps()
+            ps = float(scene.n_particles) * steps
+            wall_chain += run_wall(ps, ranks, n_seg + (1 if i == 0 else 0), throughput) \
+                - JOB_OVERHEAD_S
+            ps_chain += ps
+        wall_chain += JOB_OVERHEAD_S
+        est.rule("phase_chain").add(ps_chain, wall_chain, ranks, chain.name)
+        est.critical_path_s = max(est.critical_path_s, wall_chain + 2 * JOB_OVERHEAD_S)
+    est.rule("collect_phase").add(0.0, JOB_OVERHEAD_S)
+    est.rule("plot_fig01").add(0.0, JOB_OVERHEAD_S)
+    return est
+
+
+def format_phase_estimate(config: Mapping[str, Any], estimates: list[Estimate],
+                          cores: int = 2) -> str:
+    """The cost of `snakemake phase` under each bound (not part of the default run's)."""
+    n = len(phase.chains(config))
+    head = " | ".join(f"{e.bound}" for e in estimates)
+    lines = [f"snakemake phase (not in `all`): {n} chains of at most "
+             f"{phase.expected_probes(config)} probes inside the Gamma range",
+             f"| | {head} |", "|---|" + "---|" * len(estimates),
+             "| core-h | " + " | ".join(f"{e.core_seconds / 3600:.3f}" for e in estimates)
+             + " |",
+             f"| wall on {cores} cores (h) | " + " | ".join(
+                 f"{e.wall_seconds(cores) / 3600:.2f}" for e in estimates) + " |"]
+    return "\n".join(lines)

@@ -273,3 +273,30 @@ properties:
         theta: {type: number, minimum: 0, exclusiveMaximum: 90, description: tilt (deg)}
         N: {type: array, items: {type: integer, minimum: 1}, minItems: 1}
         gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1}
+  phase:
+    description: "the flow/no-flow diagram in (theta, Gamma), Fig. 1 measured (granflow.run.phase; target `snakemake phase`)"
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      theta_c: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90, default: 20.92, description: "critical angle (deg) of the diagram's piles without vibration; every searched angle lies below it (default: the paper's theta_1)"}
+      h_over_d:
+        description: "pile heights h/d, each inside [hstop.h_min_over_d, hstop.h_max_over_d]"
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        minItems: 1
+        default: [10]
+      protocols:
+        description: "angles (deg) searched from rest (Gamma raised on a settled pile: Gamma_start) and from flow (Gamma lowered on a flowing pile: Gamma_stop)"
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          rest: {type: array, items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90}, default: []}
+          flow: {type: array, items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90}, default: []}
+      gamma_min: {type: number, exclusiveMinimum: 0, default: 0.05, description: "smallest Gamma probed (flowing there: Gamma_a < gamma_min)"}
+      gamma_max: {type: number, exclusiveMinimum: 0, default: 6.4, description: "largest Gamma probed, and the flowing start of the flow protocol"}
+      tolerance: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.25, description: "converged when the bracket's width is at most this fraction of its midpoint"}
+      max_probes: {type: integer, minimum: 2, default: 8, description: probes per chain at most}
+      seeds: {type: array, items: {type: integer, minimum: 1}, minItems: 1, default: [1, 2], description: "bed realizations: every chain runs once per seed"}
+      lambda_over_d: {type: number, minimum: 1, default: 3, description: "bed sphere diameter / d of the diagram's bed"}

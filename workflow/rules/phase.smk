@@ -1,0 +1,74 @@
+# Fig. 1 measured: the flow/no-flow diagram in (theta, Gamma), `snakemake phase` (not in
+# `all`: see docs/phase.md for its cost). One job per chain (h, theta, protocol, seed) runs
+# its Gamma search probe by probe (granflow.run.phase); a killed job resumes at its last
+# finished probe.
+from granflow.model import phase as granflow_phase
+
+PHASE_CHAINS = {c.name: c for c in granflow_phase.chains(config)}
+PHASE_CHAIN = "h~{h}/theta~{theta}/protocol~{protocol}/seed~{seed}"
+
+
+wildcard_constraints:
+    h=sweep.NUMBER_RE,
+    protocol="rest|flow",
+    seed=r"[0-9]+",
+
+
+def phase_chain(wildcards):
+    return granflow_phase.chain_from_wildcards(config, wildcards)
+
+
+rule phase:
+    input:
+        "results/phase/phase.nc",
+        expand("results/figures/fig01.{ext}", ext=["png", "pdf"]),
+
+
+rule phase_chain:
+    output:
+        f"results/phase/{PHASE_CHAIN}/phase.json",
+    log:
+        f"logs/phase_chain/{PHASE_CHAIN}.log",
+    benchmark:
+        benchmark_file("phase_chain", PHASE_CHAIN)
+    threads: granflow_phase.ranks(config)
+    resources:
+        mem_mb=1000,
+    params:
+        chain=lambda wc: phase_chain(wc).__dict__,
+        config_subset=granflow_phase.config_subset(config),
+        out_dir=lambda wc: f"results/phase/{phase_chain(wc).name}",
+    script:
+        "../scripts/phase_chain.py"
+
+
+rule collect_phase:
+    input:
+        [f"results/phase/{name}/phase.json" for name in PHASE_CHAINS],
+    output:
+        "results/phase/phase.nc",
+    log:
+        "logs/collect_phase.log",
+    benchmark:
+        benchmark_file("collect_phase")
+    localrule: True
+    params:
+        config_subset=granflow_phase.config_subset(config),
+    script:
+        "../scripts/phase_collect.py"
+
+
+rule plot_fig01:
+    input:
+        phase="results/phase/phase.nc",
+        hstop=hstop_input,
+    output:
+        png="results/figures/fig01.png",
+        pdf="results/figures/fig01.pdf",
+    log:
+        "logs/plot_figure/fig01.log",
+    benchmark:
+        benchmark_file("plot_fig01")
+    localrule: True
+    script:
+        "../scripts/phase_figure.py"
