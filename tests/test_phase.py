@@ -208,3 +208,40 @@ def test_summary_of_a_finished_chain(tmp_path):
     assert out["wall_seconds"] == 10.0 * len(probes)
     assert out["core_seconds"] == 2 * out["wall_seconds"]
     assert np.isfinite(out["gamma_a"])
+
+
+def test_run_chain_resumes_and_restarts_under_other_settings(tmp_path, monkeypatch):
+    calls = []
+
+    def fake_step(previous, output, *, make_scene, protocol, gamma_min, gamma_max, tolerance,
+                  probe_root, threshold, window, probe_time, log, settings):
+        b = ps.start(protocol, gamma_min, gamma_max) if previous is None else \
+            rphase.read_step(previous)[1]
+        g = ps.next_gamma(b, tolerance)
+        calls.append(g)
+        b = ps.update(b, g, g >= 0.7)
+        (tmp_path / "chain" / f"gamma~{g:g}").mkdir()
+        output.write_text(json.dumps({"bracket": ps.to_dict(b), "probes": [],
+                                      "status": ps.status(b, tolerance),
+                                      "settings": settings}))
+
+    monkeypatch.setattr(rphase, "phase_step", fake_step)
+    settings = {"gamma_min": 0.05, "gamma_max": 6.4, "tolerance": 0.25, "max_probes": 3}
+    probe = {"threshold": 0.01, "window": 0.49, "probe_time": 4.9}
+    out = tmp_path / "chain"
+    rphase.run_chain(out, make_scene=None, protocol="rest", settings=settings, probe=probe,
+                     log=lambda s: None)
+    assert len(calls) == 3  # max_probes
+    last = rphase.run_chain(out, make_scene=None, protocol="rest",
+                            settings={**settings, "max_probes": 10}, probe=probe,
+                            log=lambda s: None)
+    assert len(calls) == 6 and json.loads(last.read_text())["status"] == "converged"
+    assert calls[3] not in calls[:3]  # resumed: no probe repeated
+    # other settings: the chain's probes and steps are gone, the search starts again
+    messages = []
+    rphase.run_chain(out, make_scene=None, protocol="rest",
+                     settings={**settings, "gamma_max": 3.2, "max_probes": 1}, probe=probe,
+                     log=messages.append)
+    assert "starting afresh" in messages[0]
+    assert calls[-1] == 0.0 and sorted(p.name for p in out.iterdir()) == ["gamma~0",
+                                                                        "step~0.json"]

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
@@ -61,7 +62,8 @@ def read_step(path: str | Path) -> tuple[dict[str, Any], phase_search.GammaBrack
 def phase_step(previous: str | Path | None, output: str | Path, *, make_scene: SceneMaker,
                protocol: str, gamma_min: float, gamma_max: float, tolerance: float,
                probe_root: str | Path, threshold: float, window: float, probe_time: float,
-               log: Callable[[str], None] = print) -> dict[str, Any]:
+               log: Callable[[str], None] = print,
+               settings: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """One probe of a chain's Gamma search: run the next probe, update the bracket, write
     ``output`` (the previous step's record plus this probe)."""
     if previous is None:
@@ -93,9 +95,19 @@ def phase_step(previous: str | Path | None, output: str | Path, *, make_scene: S
     word = ("flowing" if flowing else "arrested") if decided else "undecided"
     log(f"probe Gamma = {gamma:g}: h = {h:.2f} d, {word} ({probe['reason']})")
     out = {"bracket": phase_search.to_dict(bracket), "probes": record["probes"] + [probe],
-           "status": phase_search.status(bracket, tolerance)}
+           "status": phase_search.status(bracket, tolerance),
+           "settings": dict(settings) if settings is not None else None}
     atomic_write_text(output, json.dumps(out, indent=1))
     return out
+
+
+def search_settings(protocol: str, settings: Mapping[str, Any],
+                    probe: Mapping[str, Any]) -> dict[str, Any]:
+    """What a chain's probes depend on besides its scene: recorded in every step, and a
+    chain resumed under others starts afresh."""
+    return {"protocol": protocol,
+            **{k: settings[k] for k in ("gamma_min", "gamma_max", "tolerance")},
+            **{k: probe[k] for k in ("threshold", "window", "probe_time")}}
 
 
 def run_chain(out_dir: str | Path, *, make_scene: SceneMaker, protocol: str,
@@ -108,6 +120,18 @@ def run_chain(out_dir: str | Path, *, make_scene: SceneMaker, protocol: str,
     step's JSON."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    wanted = search_settings(protocol, settings, probe)
+    first = out_dir / "step~0.json"
+    if first.exists() and json.loads(first.read_text()).get("settings") != wanted:
+        # another search lived here: its probes (and the states later probes continued
+        # from) are not this one's
+        log(f"{out_dir}: its probes were run under other settings "
+            f"({json.loads(first.read_text()).get('settings')} -> {wanted}): starting afresh")
+        for path in sorted(out_dir.iterdir()):
+            if path.is_dir():
+                shutil.rmtree(path)
+            else:
+                path.unlink()
     previous: Path | None = None
     for k in range(settings["max_probes"]):
         step = out_dir / f"step~{k}.json"
@@ -116,7 +140,7 @@ def run_chain(out_dir: str | Path, *, make_scene: SceneMaker, protocol: str,
                        gamma_min=settings["gamma_min"], gamma_max=settings["gamma_max"],
                        tolerance=settings["tolerance"], probe_root=out_dir,
                        threshold=probe["threshold"], window=probe["window"],
-                       probe_time=probe["probe_time"], log=log)
+                       probe_time=probe["probe_time"], log=log, settings=wanted)
         previous = step
         if json.loads(step.read_text())["status"] != "probing":
             break
