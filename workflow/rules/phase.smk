@@ -63,7 +63,12 @@ rule plot_fig01:
         phase="results/phase/phase.nc",
         hstop=hstop_input,
     output:
-        png="results/figures/fig01.png",
+        png=report(
+            "results/figures/fig01.png",
+            category="Phase diagram",
+            labels={"figure": "fig01"},
+            caption="../report/fig01.rst",
+        ),
         pdf="results/figures/fig01.pdf",
     log:
         "logs/plot_figure/fig01.log",

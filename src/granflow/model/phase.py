@@ -73,6 +73,8 @@ def check(config: Mapping[str, Any]) -> None:
         if len(set(ph["protocols"].get(protocol, []))) != len(ph["protocols"].get(protocol, [])):
             _refuse(f"phase.protocols.{protocol}", ph["protocols"][protocol],
                     "an angle is listed twice")
+    if not any(ph["protocols"].get(p) for p in PROTOCOLS):
+        return  # no chains: the heights are not used
     hs = config["hstop"]
     lo, hi = hs["h_min_over_d"], hs["h_max_over_d"]
     for h in ph["h_over_d"]:
