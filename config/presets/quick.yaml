@@ -43,8 +43,8 @@ phase:
   theta_c: 21.5
   h_over_d: [10]
   protocols: {rest: [16, 17, 18, 19, 20, 21], flow: [17, 19, 21]}
-  gamma_min: 0.05
-  gamma_max: 6.4
+  gamma_min: 0.03    # Gamma_a(16 deg) ~ 0.8 in a pilot chain: 4 bisections reach 25 %
+  gamma_max: 1.6
   tolerance: 0.25
   max_probes: 8
   seeds: [1, 2]

@@ -36,7 +36,7 @@ rule phase_chain:
         mem_mb=1000,
     params:
         chain=lambda wc: phase_chain(wc).__dict__,
-        config_subset=granflow_phase.config_subset(config),
+        config_subset=granflow_phase.chain_config(config),
         out_dir=lambda wc: f"results/phase/{phase_chain(wc).name}",
     script:
         "../scripts/phase_chain.py"

@@ -136,6 +136,19 @@ def config_subset(config: Mapping[str, Any]) -> dict[str, Any]:
     return {k: config[k] for k in CONFIG_KEYS if k in config}
 
 
+#: the phase keys a chain's search depends on (its angle, height and seed are its own; the
+#: lists of the others, and theta_c, are not part of it)
+SEARCH_KEYS = ("gamma_min", "gamma_max", "tolerance", "max_probes", "lambda_over_d")
+
+
+def chain_config(config: Mapping[str, Any]) -> dict[str, Any]:
+    """:func:`config_subset` with only the :data:`SEARCH_KEYS` of ``phase``: a chain job's
+    params, so that adding an angle or a seed reruns no finished chain."""
+    out = config_subset(config)
+    out["phase"] = {k: config["phase"][k] for k in SEARCH_KEYS}
+    return out
+
+
 def chain_from_wildcards(config: Mapping[str, Any], wildcards: Mapping[str, str]) -> PhaseChain:
     """The configured chain of a job's wildcards (h, theta, protocol, seed)."""
     by_name = {c.name: c for c in chains(config)}
