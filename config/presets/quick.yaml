@@ -37,12 +37,13 @@ steady:
   window: 0.49
   drift_tolerance: 0.05   # 5 % between two 0.49 s windows: the paper states no number
 # Fig. 1 measured (`snakemake phase`, not in `all`): the vibration-driven boundary Gamma_a of a
-# 10d pile below theta_c(10d) ~ 21.5 deg on this bed (where the Gamma = 0 h_stop chains of the
-# sweep put h_stop = 10d), from rest at six angles and from flow at three, two bed realizations
+# 10d pile below theta_c(10d), from rest at seven angles and from flow at three, two bed
+# realizations. theta_c(10d) lies above 22 deg on this bed: the sweep's h_stop(22 deg, Gamma = 0)
+# is 11.9d (docs/phase.md); 22 deg is also where the h_stop(theta, Gamma) chains cross 10d
 phase:
-  theta_c: 21.5
+  theta_c: 22.5
   h_over_d: [10]
-  protocols: {rest: [16, 17, 18, 19, 20, 21], flow: [17, 19, 21]}
+  protocols: {rest: [16, 17, 18, 19, 20, 21, 22], flow: [17, 19, 22]}
   gamma_min: 0.03    # Gamma_a(16 deg) ~ 0.8 in a pilot chain: 4 bisections reach 25 %
   gamma_max: 1.6
   tolerance: 0.25
