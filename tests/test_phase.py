@@ -82,6 +82,11 @@ def test_chains_and_their_scenes(user):
     assert gphase.scene(cfg, flow, 0.5, fresh=False).vibration.active
     assert rest.n_particles == gphase.n_beads(cfg, c) == 1250  # 10d on the 10d x 10d base
     assert gphase.chain_from_wildcards(cfg, c.wildcards) == c
+    # a chain job's params (its search and probe keys only) make the same scenes
+    small = gphase.chain_config(cfg)
+    assert set(small["phase"]) == set(gphase.SEARCH_KEYS)
+    assert gphase.scene(small, flow, 0.5, fresh=False) == gphase.scene(cfg, flow, 0.5,
+                                                                       fresh=False)
 
 
 def test_expected_probes_agree(user):

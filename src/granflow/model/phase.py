@@ -141,11 +141,16 @@ def config_subset(config: Mapping[str, Any]) -> dict[str, Any]:
 SEARCH_KEYS = ("gamma_min", "gamma_max", "tolerance", "max_probes", "lambda_over_d")
 
 
+#: the hstop keys a chain's probes use (the probe verdict and its time limit; not its grid)
+PROBE_KEYS = ("threshold", "window", "probe_time")
+
+
 def chain_config(config: Mapping[str, Any]) -> dict[str, Any]:
     """:func:`config_subset` with only the :data:`SEARCH_KEYS` of ``phase``: a chain job's
     params, so that adding an angle or a seed reruns no finished chain."""
     out = config_subset(config)
     out["phase"] = {k: config["phase"][k] for k in SEARCH_KEYS}
+    out["hstop"] = {k: config["hstop"][k] for k in PROBE_KEYS}
     return out
 
 
