@@ -38,13 +38,12 @@ steady:
   drift_tolerance: 0.05   # 5 % between two 0.49 s windows: the paper states no number
 # Fig. 1 measured (`snakemake phase`, not in `all`): the vibration-driven boundary Gamma_a of a
 # 10d pile below theta_c(10d), from rest at seven angles and from flow at three, two bed
-# realizations. theta_c(10d) lies above 22 deg on this bed: the sweep's h_stop(22 deg, Gamma = 0)
-# is 11.9d (docs/phase.md); 22 deg is also where the h_stop(theta, Gamma) chains cross 10d
+# realizations (docs/phase.md). 22 deg is where the sweep's h_stop(theta, Gamma) chains cross 10d
 phase:
-  theta_c: 22.5
+  theta_c: 22.3      # where the sweep's Gamma = 0 h_stop chains cross 10d: 11.9d at 22, 5.4d at 23 deg
   h_over_d: [10]
   protocols: {rest: [16, 17, 18, 19, 20, 21, 22], flow: [17, 19, 22]}
-  gamma_min: 0.03    # Gamma_a(16 deg) ~ 0.8 in a pilot chain: 4 bisections reach 25 %
+  gamma_min: 0.03    # Gamma_a(16 deg) ~ 0.7 in a pilot chain: 4 bisections reach 25 %
   gamma_max: 1.6
   tolerance: 0.25
   max_probes: 8
