@@ -39,8 +39,8 @@ def test_shipped_quick_phase_section_is_valid(user):
 
 
 @pytest.mark.parametrize("phase, key", [
-    ({"protocols": {"rest": [17, 22.5]}}, "phase.protocols.rest"),
-    ({"protocols": {"flow": [21.5]}}, "phase.protocols.flow"),
+    ({"protocols": {"rest": [17, 22.5], "flow": [19]}}, "phase.protocols.rest"),
+    ({"protocols": {"rest": [17], "flow": [21.5]}}, "phase.protocols.flow"),
     ({"h_over_d": [40]}, "phase.h_over_d"),
     ({"h_over_d": [0.2]}, "phase.h_over_d"),
     ({"tolerance": 0}, "phase.tolerance"),
@@ -59,7 +59,7 @@ def test_bad_phase_config_is_refused_naming_the_key(user, phase, key):
 def test_theta_above_theta_c_names_the_value_and_the_limit(user):
     with pytest.raises(ConfigError, match=r"phase.protocols.rest' = 23.*below phase.theta_c "
                                           r"= 21.5"):
-        resolve_config(_config(user, protocols={"rest": [23]}))
+        resolve_config(_config(user, protocols={"rest": [23], "flow": []}))
 
 
 def test_h_outside_the_probe_range_names_the_range(user):
