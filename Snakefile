@@ -29,6 +29,7 @@ include: "workflow/rules/ablation.smk"
 include: "workflow/rules/ladder.smk"
 include: "workflow/rules/snapshots.smk"
 include: "workflow/rules/report.smk"
+include: "workflow/rules/phase.smk"
 
 
 rule all:
