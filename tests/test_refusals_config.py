@@ -171,11 +171,11 @@ def test_every_numeric_key_has_the_finiteness_rule(user):
      r"'hstop.h_max_over_d' = 1.0: must be > hstop.h_min_over_d = 1.5"),
     # a predicted dump volume above the limit is refused with the number
     ({"limits": {"max_dump_gb": 0.001}},
-     r"atom dumps would hold about [0-9.]+ GB .* above limits.max_dump_gb = 0.001"),
+     r"dumps would hold about [0-9.]+ GB .* above limits.max_dump_gb = 0.001"),
     ({"timing": {"samples_per_period": 400}, "box": {"lx_over_d": 200, "ly_over_d": 200}},
-     r"atom dumps would hold about [0-9.e+]+ GB"),
+     r"dumps would hold about [0-9.e+]+ GB"),
     ({"limits": {"max_dump_gb": 0.5}, "hstop": {"h_max_over_d": 300}},
-     r"h_stop probe of flowrule: its atom dumps would hold about [0-9.]+ GB"),
+     r"h_stop probe of flowrule: its dumps would hold about [0-9.]+ GB"),
     # a time step that makes a scene last for ever
     ({"timing": {"dt": 1.0e-9}},
      r"'timing.dt' = 1e-09: a scene would take about 7.4e\+09 time steps .* above "
@@ -220,7 +220,7 @@ def test_shipped_configs_pass_every_check(root, user, shipped):
 
 # ---- names and regexes agree ---------------------------------------------------------------
 @pytest.mark.parametrize("theta, gamma", [
-    (24, 1.0e-5), (-0.0, 0), (0, 1.0e-300), (89.99999, 4.26), (24.5, 1.0e5), (1.0e-5, 0.021),
+    (24, 1.0e-5), (-0.0, 0), (0, 1.0e-300), (89.99999, 4.26), (24.5, 64.25), (1.0e-5, 0.021),
 ])
 def test_every_accepted_value_gives_a_name_the_wildcards_match(root, user, theta, gamma):
     grid = [{"id": "x", "regime": "vibration", "lambda_over_d": 3, "theta": theta,

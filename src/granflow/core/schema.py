@@ -11,11 +11,11 @@ from __future__ import annotations
 import copy
 import functools
 from importlib import resources
-from typing import Any
+from typing import Any, Mapping
 
 import yaml
 
-__all__ = ["schema", "defaults", "default"]
+__all__ = ["schema", "defaults", "default", "counts", "result_part", "node"]
 
 
 @functools.lru_cache(maxsize=1)
@@ -46,3 +46,65 @@ def default(section: str, key: str) -> Any:
     node = _schema()["properties"]
     sub = node[key] if not section else node[section]["properties"][key]
     return copy.deepcopy(sub["default"])
+
+
+def node(path: str) -> dict[str, Any]:
+    """The schema node of the dotted config key ``path`` (e.g. ``timing.thermo_every``)."""
+    out: dict[str, Any] = _schema()
+    for part in path.split(".") if path else []:
+        out = out["properties"][part]
+    return copy.deepcopy(out)
+
+
+def counts(path: str) -> bool:
+    """Whether config key ``path`` can change a run's result (the schema marks the keys that
+    cannot ``result: false``; a key under such a key counts no more than it)."""
+    out: dict[str, Any] = _schema()
+    for part in path.split(".") if path else []:
+        out = out.get("properties", {}).get(part, {})
+        if out.get("result") is False:
+            return False
+    return True
+
+
+def _branches(node_: Mapping[str, Any]) -> list[Mapping[str, Any]]:
+    return [node_, *node_.get("oneOf", []), *node_.get("anyOf", [])]
+
+
+def result_part(value: Any, node_: Mapping[str, Any] | None = None) -> Any:
+    """``value`` (a config, a section or a key's value) without the keys marked
+    ``result: false``, numbers normalised (a schema ``number`` is a float: ``28`` and
+    ``28.0`` are one value), so that two configs of the same result give equal values and
+    equal ``repr`` -- what a rule's recorded params are compared by."""
+    node_ = _schema() if node_ is None else node_
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return value
+    if isinstance(value, (int, float)):
+        types = set()
+        for branch in _branches(node_):
+            kind = branch.get("type")
+            types.update([kind] if isinstance(kind, str) else (kind or []))
+        return value + 0.0 if "number" in types and "integer" not in types else value
+    if isinstance(value, Mapping):
+        out = {}
+        for key, sub in value.items():
+            child: Mapping[str, Any] = {}
+            for branch in _branches(node_):
+                if key in branch.get("properties", {}):
+                    child = branch["properties"][key]
+                    break
+                if isinstance(branch.get("additionalProperties"), Mapping):
+                    child = branch["additionalProperties"]
+                    break
+            if child.get("result") is False:
+                continue
+            out[key] = result_part(sub, child)
+        return out
+    if isinstance(value, (list, tuple)):
+        item: Mapping[str, Any] = {}
+        for branch in _branches(node_):
+            if isinstance(branch.get("items"), Mapping):
+                item = branch["items"]
+                break
+        return [result_part(v, item) for v in value]
+    return value

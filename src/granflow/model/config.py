@@ -37,8 +37,8 @@ import yaml
 from granflow.core import schema as core_schema
 from granflow.core.errors import ConfigError
 from granflow.model import bed, sweep
-from granflow.model.cost import ATOM_BYTES
-from granflow.model.scene import n_for_height
+from granflow.model.cost import ATOM_BYTES, CONTACT_BYTES
+from granflow.model.scene import G, n_for_height
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
@@ -66,7 +66,11 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
     """A YAML config file as a mapping; :class:`ConfigError` naming the file otherwise."""
     path = Path(path)
     try:
-        data = yaml.load(path.read_text(), Loader=_UniqueKeyLoader)  # noqa: S506 (safe)
+        data = yaml.load(path.read_text(encoding="utf-8"),  # noqa: S506 (safe)
+                         Loader=_UniqueKeyLoader)
+    except UnicodeDecodeError as err:
+        raise ConfigError(f"{path}: not UTF-8 text (byte {err.object[err.start]:#04x} at "
+                          f"offset {err.start}); save it as UTF-8") from None
     except yaml.YAMLError as err:
         where = ""
         mark = getattr(err, "problem_mark", None)
@@ -78,10 +82,41 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
         raise ConfigError(f"{path}: cannot read it ({err.strerror or err})") from None
     if data is None:
         return {}
+    check_size(data, str(path))
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: the top level must be a mapping of keys, "
                           f"not a {type(data).__name__}")
     return data
+
+
+#: the most values a config may hold once YAML's aliases are expanded (the default config
+#: holds about 300; a few nested aliases of a small file expand to billions)
+MAX_VALUES = 100_000
+
+
+def check_size(data: Any, where: str) -> None:
+    """Refuse ``data`` (as YAML read it) if it holds more than :data:`MAX_VALUES` values once
+    its aliases are expanded -- counted without expanding them, before anything walks it."""
+    sizes: dict[int, int] = {}
+
+    def size(node: Any) -> int:
+        if not isinstance(node, (dict, list)):
+            return 1
+        if id(node) not in sizes:
+            sizes[id(node)] = 0  # a recursive alias counts once
+            children = node.values() if isinstance(node, dict) else node
+            total = 1
+            for child in children:
+                total += size(child)
+                if total > MAX_VALUES:
+                    break
+            sizes[id(node)] = total
+        return sizes[id(node)]
+
+    total = size(data)
+    if total > MAX_VALUES:
+        raise ConfigError(f"{where}: holds more than {MAX_VALUES} values once its YAML aliases "
+                          "(*name) are expanded (an alias bomb?); write the values out")
 
 
 def schema() -> dict[str, Any]:
@@ -146,6 +181,12 @@ def _describe(error: jsonschema.ValidationError) -> str:
     return f"config key '{key}' = {value!r}: {error.message}"
 
 
+def _is_record(node: Mapping[str, Any]) -> bool:
+    """A mapping of named keys (``properties``), not of ids (``additionalProperties``)."""
+    return node.get("type") == "object" and bool(node.get("properties")) \
+        and node.get("additionalProperties") is False
+
+
 def _validator_with_defaults() -> type:
     base = jsonschema.Draft202012Validator
 
@@ -154,6 +195,12 @@ def _validator_with_defaults() -> type:
             for name, sub in properties.items():
                 if "default" in sub and name not in instance:
                     instance[name] = copy.deepcopy(sub["default"])
+                elif _is_record(sub) and isinstance(sub.get("default"), dict) \
+                        and isinstance(instance.get(name), dict):
+                    # a partial record (convergence.timing: {average_time: 1}) keeps the
+                    # default of every key it leaves out
+                    for key, value in sub["default"].items():
+                        instance[name].setdefault(key, copy.deepcopy(value))
         yield from base.VALIDATORS["properties"](validator, properties, instance, schema_)
 
     return jsonschema.validators.extend(base, {"properties": set_defaults})
@@ -238,6 +285,7 @@ def coerce(value: Any, node: Mapping[str, Any] | None = None) -> Any:
             parsed = yaml.safe_load(value)
         except yaml.YAMLError:
             return value
+        check_size(parsed, f"config value {value[:40]!r}")
         if isinstance(parsed, bool) and value.strip().lower() not in ("true", "false"):
             return value  # YAML 1.1's yes/no/on/off: a boolean is written true or false
         if isinstance(parsed, str) and _NUMBER.fullmatch(parsed.strip()):
@@ -271,7 +319,10 @@ def validate(config: Mapping[str, Any]) -> dict[str, Any]:
     _check_rows(data)
     check_finite(data)  # the defaults too
     check_consistency(data)
-    sweep.points(data)
+    if not sweep.points(data):
+        raise ConfigError(f"config key 'rows' = {data['rows']!r}: selects no scene of the "
+                          f"grid (rows {[r['id'] for r in data['grid']]}); name at least one "
+                          "row, or write rows: all")
     sweep.hstop_cases(data)
     return data
 
@@ -313,15 +364,66 @@ def check_consistency(config: Mapping[str, Any]) -> None:
         errors.append(f"config key 'timing.max_time' = {t['max_time']!r}: must be at least "
                       f"two steady windows, 2 x steady.window = {2 * st['window']:g} s, or no "
                       "run can ever be called steady")
-    if hs["probe_time"] < 2 * hs["window"] * (1 - 1e-9) and hs["grid"]:
-        errors.append(f"config key 'hstop.probe_time' = {hs['probe_time']!r}: must be at "
-                      f"least two windows, 2 x hstop.window = {2 * hs['window']:g} s")
-    if hs["h_max_over_d"] <= hs["h_min_over_d"] and hs["grid"]:
-        errors.append(f"config key 'hstop.h_max_over_d' = {hs['h_max_over_d']!r}: must be "
-                      f"> hstop.h_min_over_d = {hs['h_min_over_d']!r}")
+    sample = period / k  # the time series and the atom dumps: k samples a period
+    shortest = MIN_WINDOW_SAMPLES * sample
+    windows = [("steady.window", st["window"])]
+    if hs["grid"]:
+        errors += _check_bisection("hstop", hs)
+        windows.append(("hstop.window", hs["window"]))
+    if isinstance(conv.get("hstop"), Mapping):
+        errors += _check_bisection("convergence.hstop", conv["hstop"])
+        windows.append(("convergence.hstop.window", conv["hstop"].get("window")))
+    for key, value in windows:
+        if value is not None and value < shortest * (1 - 1e-9):
+            errors.append(f"config key '{key}' = {value!r}: must be at least "
+                          f"{MIN_WINDOW_SAMPLES} samples of the time series, "
+                          f"{MIN_WINDOW_SAMPLES} x 1/(timing.samples_per_period x "
+                          f"vibration.frequency) = {shortest:.4g} s: a shorter window holds too "
+                          "few samples for the steady test, which never calls it steady")
+    errors += _check_amplitudes(config)
     if errors:
         raise ConfigError("invalid configuration:\n  " + "\n  ".join(errors))
     _check_dump_volume(config, period, k)
+
+
+#: a steady (or arrest) window holds at least this many samples (granflow.run.steady's
+#: MIN_SAMPLES: a window with fewer is never judged)
+MIN_WINDOW_SAMPLES = 10
+#: the largest vibration amplitude, in bead diameters (the paper's largest: 0.16 d)
+MAX_AMPLITUDE_OVER_D = 10.0
+
+
+def _check_bisection(prefix: str, hs: Mapping[str, Any]) -> list[str]:
+    """The cross-key rules of an h_stop bisection (``hstop``, ``convergence.hstop``)."""
+    errors = []
+    if hs["probe_time"] < 2 * hs["window"] * (1 - 1e-9):
+        errors.append(f"config key '{prefix}.probe_time' = {hs['probe_time']!r}: must be at "
+                      f"least two windows, 2 x {prefix}.window = {2 * hs['window']:g} s")
+    if hs["h_max_over_d"] <= hs["h_min_over_d"]:
+        errors.append(f"config key '{prefix}.h_max_over_d' = {hs['h_max_over_d']!r}: must be "
+                      f"> {prefix}.h_min_over_d = {hs['h_min_over_d']!r}")
+    return errors
+
+
+def _check_amplitudes(config: Mapping[str, Any]) -> list[str]:
+    """Refuse a Gamma whose amplitude Gamma g / (2 pi f)^2 is above MAX_AMPLITUDE_OVER_D d."""
+    omega = 2 * math.pi * config["vibration"]["frequency"]
+    d = config["material"]["d"]
+    gammas = [(f"grid row {row['id']}", g) for row in config["grid"] for g in row["gamma"]]
+    gammas += [(f"hstop.grid row {row['id']}", g) for row in config["hstop"]["grid"]
+               for g in row["gamma"]]
+    conv = config.get("convergence", {})
+    gammas += [(f"convergence.{k}", conv[k]["gamma"]) for k in ("gravity", "vibration")
+               if isinstance(conv.get(k), Mapping) and "gamma" in conv[k]]
+    errors = []
+    for where, gamma in gammas:
+        amplitude = gamma * G / omega**2
+        if amplitude > MAX_AMPLITUDE_OVER_D * d:
+            errors.append(f"{where}: gamma = {gamma!r} gives a vibration amplitude Gamma g / "
+                          f"(2 pi f)^2 = {amplitude:.3g} m = {amplitude / d:.3g} d, above "
+                          f"{MAX_AMPLITUDE_OVER_D:g} d (the paper's largest is 0.16 d); lower "
+                          "gamma or raise vibration.frequency")
+    return errors
 
 
 def _check_dump_volume(config: Mapping[str, Any], period: float, k: int) -> None:
@@ -348,15 +450,21 @@ def _check_dump_volume(config: Mapping[str, Any], period: float, k: int) -> None
         probe = math.ceil(hs["probe_time"] / period) * k
         cases += [(f"h_stop probe of {row['id']}", n_max, base, row["lambda_over_d"], probe,
                    "hstop.probe_time", hs["probe_time"]) for row in hs["grid"]]
+    kc = t["contact_samples_per_period"]
     for what, n, base, lam, snaps, times, secs in cases:
         n_bed = bed.bed_count(base.lx_over_d, base.ly_over_d, lam, config["bed"]["coverage"])
-        gb = (n + n_bed) * snaps * ATOM_BYTES / 1e9
+        contact_snaps = snaps // k * kc
+        atoms = (n + n_bed) * snaps * ATOM_BYTES / 1e9
+        contacts = n * contact_snaps * CONTACT_BYTES / 1e9
+        gb = atoms + contacts
         if gb > lim["max_dump_gb"]:
             raise ConfigError(
-                f"{what}: its atom dumps would hold about {gb:.3g} GB ({n} beads x {snaps} "
-                f"snapshots over {times} = {secs:g} s at {k} per period), above "
-                f"limits.max_dump_gb = {lim['max_dump_gb']:g}; lower "
-                "timing.samples_per_period or the times, or raise limits.max_dump_gb")
+                f"{what}: its dumps would hold about {gb:.3g} GB (atoms {atoms:.3g} GB: "
+                f"{n} beads x {snaps} snapshots, {k} per period; contacts {contacts:.3g} GB: "
+                f"{contact_snaps} snapshots, {kc} per period; over {times} = {secs:g} s), "
+                f"above limits.max_dump_gb = {lim['max_dump_gb']:g}; lower "
+                "timing.samples_per_period, timing.contact_samples_per_period or the times, "
+                "or raise limits.max_dump_gb")
 
 
 def _check_rows(config: Mapping[str, Any]) -> None:
@@ -369,17 +477,67 @@ def _check_rows(config: Mapping[str, Any]) -> None:
             raise ConfigError(f"config key 'boxes.{row_id}': no grid row with that id; "
                               f"allowed: {sorted(grid)}")
     _check_hstop_rows(config["hstop"])
+    abl = config.get("ablation", {})
+    for key in ("rows", "gravity_rows"):  # the ablation's rows are rows of the grid
+        _check_row_selection(f"ablation.{key}", abl.get(key, {}), grid)
+    _check_ablation(config)
     if rows == "all":
         return
+    _check_row_selection("rows", rows, grid)
+
+
+def _check_row_selection(key: str, rows: Mapping[str, Any], grid: Mapping[str, Any]) -> None:
+    """A mapping row id -> subsets of N and gamma (``rows``, ``ablation.rows``): every id a
+    grid row's, every value one of that row's."""
     for row_id, subset in rows.items():
         if row_id not in grid:
-            raise ConfigError(f"config key 'rows.{row_id}': no grid row with that id; "
+            raise ConfigError(f"config key '{key}.{row_id}': no grid row with that id; "
                               f"allowed: {sorted(grid)}")
-        for key in ("N", "gamma"):
-            extra = sorted(set(subset.get(key, [])) - set(grid[row_id][key]))
+        for sub in ("N", "gamma"):
+            extra = sorted(set(subset.get(sub, [])) - set(grid[row_id][sub]))
             if extra:
-                raise ConfigError(f"config key 'rows.{row_id}.{key}' = {extra!r}: not in "
-                                  f"grid row {row_id}, whose {key} are {grid[row_id][key]}")
+                raise ConfigError(f"config key '{key}.{row_id}.{sub}' = {extra!r}: not in "
+                                  f"grid row {row_id}, whose {sub} are {grid[row_id][sub]}")
+
+
+#: the variant id of the default sweep (granflow.studies.ablation.BASELINE)
+ABLATION_BASELINE = "default"
+
+
+def _check_ablation(config: Mapping[str, Any]) -> None:
+    """The ablation's variants: ids unique and not the default sweep's; a knob each; the
+    flow-rule chains (when a variant asks for them) on an hstop.grid row, at its theta and
+    at Gamma = 0."""
+    abl = config.get("ablation")
+    if not abl:
+        return
+    ids = [v["id"] for v in abl.get("variants", [])]
+    for i, v in enumerate(abl.get("variants", [])):
+        if v["id"] == ABLATION_BASELINE or ids.count(v["id"]) > 1:
+            raise ConfigError(f"config key 'ablation.variants[{i}].id' = {v['id']!r}: ids must "
+                              f"be unique and not {ABLATION_BASELINE!r} (the default sweep's); "
+                              f"ids: {ids}")
+        knobs = sorted(set(v) - {"id", "parts"})
+        if not knobs:
+            raise ConfigError(f"config key 'ablation.variants[{i}]' ({v['id']!r}): sets no "
+                              "knob; allowed knobs: ['coverage', 'dt', 'floor', "
+                              "'torsion_torque']")
+    flow = abl.get("flowrule", {})
+    if not flow.get("theta"):  # the default sweep's flow-rule chains are always compared
+        return
+    grid = {row["id"]: row for row in config["hstop"]["grid"]}
+    if flow["row"] not in grid:
+        raise ConfigError(f"config key 'ablation.flowrule.row' = {flow['row']!r}: no "
+                          f"hstop.grid row with that id; allowed: {sorted(grid)} (or "
+                          "ablation.flowrule.theta: [] for no flow-rule chains)")
+    row = grid[flow["row"]]
+    extra = [t for t in flow["theta"] if t not in row["theta"]]
+    if extra:
+        raise ConfigError(f"config key 'ablation.flowrule.theta' = {extra!r}: not in "
+                          f"hstop.grid row {row['id']}, whose theta are {row['theta']}")
+    if 0 not in row["gamma"]:
+        raise ConfigError(f"config key 'ablation.flowrule.row' = {flow['row']!r}: the chains "
+                          f"run at Gamma = 0, not in that row's gamma {row['gamma']}")
 
 
 def _check_hstop_rows(hs: Mapping[str, Any]) -> None:
@@ -449,6 +607,14 @@ def own_design(user_config: Mapping[str, Any], presets_dir: str | Path) -> dict[
         out["hstop"] = {"rows": "all"}
         if "rows" not in hs:  # the default h_stop cases belong to the default grid
             out["hstop"]["grid"] = []
+    # the ablation's default rows and flow-rule chains name rows of the default design
+    abl = user.get("ablation") or {}
+    if own_grid:
+        for key in ("rows", "gravity_rows"):
+            if key not in abl:
+                out.setdefault("ablation", {})[key] = {}
+    if (own_hstop or own_grid) and "flowrule" not in abl:
+        out.setdefault("ablation", {})["flowrule"] = {"theta": []}
     return out
 
 

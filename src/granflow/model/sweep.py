@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
+from granflow.core import schema as core_schema
 from granflow.core.errors import ConfigError
 from granflow.model.scene import (
     Bed,
@@ -157,11 +158,47 @@ def scene(config: Mapping[str, Any], point: ScenePoint, mpi_ranks: int = 1) -> S
     )
 
 
-def scene_params(config: Mapping[str, Any], point: ScenePoint) -> dict[str, Any]:
-    """The physical parameters of ``point`` as plain data (what a simulate rule depends on)."""
+#: a Scene field whose config key is not the section of its own name
+_SCENE_FIELD_KEYS = {"neighbor_skin_over_d": "parallel.neighbor_skin_over_d"}
+
+
+class SceneParams(dict):
+    """A scene's parameters as plain data: every field a run needs, recorded by the part
+    that makes its result only.
+
+    Snakemake compares a rule's params by their ``repr``: this one is the repr of
+    :meth:`result` -- without the fields of config keys marked ``result: false`` in the
+    schema (``timing.thermo_every``, ``parallel.*``) and with numbers normalised
+    (:func:`granflow.core.schema.result_part`) -- so editing such a key, or writing ``28.0``
+    for ``28``, reruns no simulation. It pickles as a plain dict.
+    """
+
+    def result(self) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for key, value in self.items():
+            path = _SCENE_FIELD_KEYS.get(key, key)
+            if not core_schema.counts(path):
+                continue
+            sections = core_schema.schema()["properties"]
+            # a field named after a config section (material, timing, ...) is read with that
+            # section's schema; theta_deg, n_particles and the like are kept as they are
+            out[key] = core_schema.result_part(value, core_schema.node(path)) \
+                if path in sections else value
+        return out
+
+    def __repr__(self) -> str:
+        return repr(self.result())
+
+    def __reduce__(self):  # type: ignore[override]
+        return (dict, (dict(self),))
+
+
+def scene_params(config: Mapping[str, Any], point: ScenePoint) -> SceneParams:
+    """The physical parameters of ``point`` as plain data (what a simulate rule depends on;
+    :class:`SceneParams`: its result part is what the rule's record compares)."""
     data = scene(config, point).to_dict()
     data.pop("mpi_ranks")  # how a scene is run is not what it is
-    return data
+    return SceneParams(data)
 
 
 @dataclass(frozen=True)
@@ -224,12 +261,12 @@ def hstop_scene(config: Mapping[str, Any], case: HStopCase, n: int,
     return scene({**config, "timing": timing}, point, mpi_ranks)
 
 
-def hstop_scene_params(config: Mapping[str, Any], case: HStopCase) -> dict[str, Any]:
+def hstop_scene_params(config: Mapping[str, Any], case: HStopCase) -> SceneParams:
     """The physical parameters of the probes of ``case`` as plain data, as those of its
     starting probe (each probe sets its own N; how many ranks run it is not what it is)."""
     data = hstop_scene(config, case, hstop_range(config)[1]).to_dict()
     data.pop("mpi_ranks")
-    return data
+    return SceneParams(data)
 
 
 #: the config keys that shape one scene's run and its reduction (besides its grid row)

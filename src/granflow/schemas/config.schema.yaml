@@ -3,10 +3,15 @@ description: granflow sweep configuration (config/README.md documents every key)
 type: object
 additionalProperties: false
 required: [fidelity, grid, box, timing, rows]
+# A key marked `result: false` changes no run's result (how a run is logged, checked or
+# spread over ranks, a name): the simulate and reduce rules' recorded params leave it out
+# (granflow.core.schema.result_part), so editing it reruns nothing. Every other key counts.
+# Ids name directories: their patterns refuse '.', '..' and '/' (tests walk every id).
 properties:
   fidelity:
     description: preset of numerical knobs, config/presets/<fidelity>.yaml
     enum: [smoke, quick, paper]
+    result: false
   seed:
     description: random seed of the bed and the initial pack
     type: integer
@@ -69,7 +74,7 @@ properties:
       average_time: {type: number, minimum: 0, default: 1.0}
       samples_per_period: {type: integer, minimum: 1, default: 4}
       contact_samples_per_period: {type: integer, minimum: 1, default: 1}
-      thermo_every: {type: integer, minimum: 1, default: 1000}
+      thermo_every: {type: integer, minimum: 1, default: 1000, result: false, description: steps between two thermo lines of the log}
       max_dt_rayleigh_fraction: {type: number, exclusiveMinimum: 0, default: 0.3}
       max_dt_collision_fraction: {type: number, exclusiveMinimum: 0, default: 0.2}
       impact_speed: {type: number, exclusiveMinimum: 0, default: 1.0}
@@ -79,10 +84,11 @@ properties:
   limits:
     description: what a config may ask of the disk (granflow.model.config.check_consistency)
     type: object
+    result: false
     additionalProperties: false
     default: {}
     properties:
-      max_dump_gb: {type: number, exclusiveMinimum: 0, default: 100, description: "largest predicted atom dump of one scene (GB); a config predicting more is refused"}
+      max_dump_gb: {type: number, exclusiveMinimum: 0, default: 100, description: "largest predicted dump (atom and contact dumps) of one scene (GB); a config predicting more is refused"}
       max_steps: {type: number, exclusiveMinimum: 0, default: 1.0e+8, description: "most time steps of one scene (settle to the end of averaging); a config predicting more is refused"}
   steady:
     description: steady-state test (granflow.run.steady), Section 2.2 of the paper
@@ -110,7 +116,7 @@ properties:
           additionalProperties: false
           required: [id, lambda_over_d, theta, gamma]
           properties:
-            id: {type: string, pattern: "^[A-Za-z0-9_]+$"}
+            id: {type: string, pattern: "^[A-Za-z0-9_]+$", result: false}
             lambda_over_d: {type: number, minimum: 1, description: "bed sphere diameter / d: bed spheres are not smaller than a bead"}
             theta: {type: array, items: {type: number, minimum: 0, exclusiveMaximum: 90}, minItems: 1}
             gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1}
@@ -147,7 +153,9 @@ properties:
     properties:
       bin_width_over_d: {type: number, minimum: 0.01, default: 0.5, description: "depth bin width (d); at least d/100 (finer bins hold no bead and cost memory)"}
   parallel:
+    description: how a run is spread over MPI ranks (changes no result beyond round-off)
     type: object
+    result: false
     additionalProperties: false
     default: {}
     properties:
@@ -217,10 +225,22 @@ properties:
         description: "the grid rows (and N, gamma subsets) every variant runs, as config key rows"
         type: object
         default: {v20: {N: [62500], gamma: [2.13, 4.26, 6.40]}}
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          properties:
+            N: {type: array, items: {type: integer, minimum: 1}, minItems: 1}
+            gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1}
       gravity_rows:
         description: "the grid rows a variant with parts [gravity] runs (Eqs. 2, 5, 6)"
         type: object
         default: {g24a: {}, g28a: {}}
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          properties:
+            N: {type: array, items: {type: integer, minimum: 1}, minItems: 1}
+            gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1}
       flowrule:
         type: object
         additionalProperties: false
@@ -242,7 +262,7 @@ properties:
           additionalProperties: false
           required: [id]
           properties:
-            id: {type: string, pattern: "^[A-Za-z0-9_.-]+$"}
+            id: {type: string, pattern: "^[A-Za-z0-9_][A-Za-z0-9_.-]*$", description: "a directory under results/ablation: no '/', not '.' or '..'"}
             floor: {type: string, enum: [moving, still]}
             torsion_torque: {type: boolean}
             dt: {type: number, exclusiveMinimum: 0}
@@ -267,7 +287,7 @@ properties:
       additionalProperties: false
       required: [id, regime, lambda_over_d, theta, N, gamma]
       properties:
-        id: {type: string, pattern: "^[A-Za-z0-9_]+$"}
+        id: {type: string, pattern: "^[A-Za-z0-9_]+$", result: false}
         regime: {enum: [gravity, vibration]}
         lambda_over_d: {type: number, minimum: 1, description: "bed sphere diameter / d: bed spheres are not smaller than a bead"}
         theta: {type: number, minimum: 0, exclusiveMaximum: 90, description: tilt (deg)}
