@@ -154,6 +154,7 @@ def scene_files(pattern, points=None):
 
 def get_final_output():
     targets = scene_files("results/scenes/{scene}/profiles.nc")
+    targets.append("results/sweep/sweep.nc")  # a documented output: redone when deleted
     if HSTOP_CASES:
         targets.append(HSTOP_TARGET)
     targets += ANALYSIS_TARGETS  # fits.csv, fits.nc, figures: defined in analysis.smk

@@ -11,6 +11,7 @@ rule reduce_profiles:
         mem_mb=1000,
     params:
         bin_width_over_d=config["profiles"]["bin_width_over_d"],
-        config_subset=scene_config_subset,
+        # what made the scene's result only (a renamed row or a log knob reruns nothing)
+        config_subset=lambda wc: granflow_config.result_subset(scene_config_subset(wc)),
     script:
         "../scripts/reduce_profiles.py"

@@ -1,3 +1,6 @@
+from granflow.core import schema as granflow_schema
+
+
 rule simulate:
     output:
         f"results/scenes/{SCENE}/run/manifest.json",
@@ -15,6 +18,7 @@ rule simulate:
     params:
         scene=scene_params,
         name=lambda wc: point(wc).name,
-        steady=config["steady"],
+        # the steady test's settings, numbers normalised (28.0 is 28: nothing reruns)
+        steady=granflow_schema.result_part(config["steady"], granflow_schema.node("steady")),
     script:
         "../scripts/simulate.py"

@@ -559,6 +559,18 @@ def _check_hstop_rows(hs: Mapping[str, Any]) -> None:
                                   f"{grid[row_id][key]}")
 
 
+def result_subset(subset: Mapping[str, Any]) -> dict[str, Any]:
+    """A scene's config subset (:func:`granflow.model.sweep.scene_config_subset`) without
+    the keys that change no result, numbers normalised
+    (:func:`granflow.core.schema.result_part`): what a reduce rule records, so that a
+    renamed row, a log frequency or a disk limit reruns no reduction."""
+    out = core_schema.result_part({k: v for k, v in subset.items() if k != "grid_row"})
+    if "grid_row" in subset:
+        out["grid_row"] = core_schema.result_part(subset["grid_row"],
+                                                  core_schema.node("grid")["items"])
+    return out
+
+
 #: the project's own directory (a source checkout: src/granflow/model/ -> the root)
 PROJECT_ROOT = Path(__file__).resolve().parents[3]
 

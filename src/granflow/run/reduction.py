@@ -15,7 +15,8 @@ import xarray as xr
 
 from granflow.core import provenance
 from granflow.engine.liggghts_input import BED_TYPE
-from granflow.engine.verify import check_finite
+from granflow.engine import verify
+from granflow.engine.verify import IncompleteOutputError, check_finite
 from granflow.model.scene import Scene
 from granflow.reduce import profiles
 from granflow.run.simulate import RunState, run_time_series, segment_log
@@ -32,6 +33,23 @@ def scene_profiles(scene: Scene, n_bed: int, atom_files: Iterable[str | Path],
         d=scene.d, bed_type=BED_TYPE, n_bed=n_bed, bed_diameter=scene.bed_diameter,
         steps_per_period=scene.steps_per_period,
         samples_per_period=scene.timing.samples_per_period, time_series=time_series)
+
+
+def check_kept_dumps(manifest_path: str | Path) -> None:
+    """Raise :class:`granflow.engine.verify.IncompleteOutputError` naming the first dump of a
+    finished run's reduced segments that is missing, truncated or not the segment's whole
+    run (the manifest says which segments, their steps and the scene's sampling)."""
+    manifest_path = Path(manifest_path)
+    manifest = json.loads(manifest_path.read_text())
+    scene = Scene.from_dict(manifest["scene"])
+    for seg in manifest["segments"]:
+        if seg["index"] in manifest["reduced_segments"]:
+            for name, every in ((seg["atom_dump"], scene.sample_every),
+                                (seg["contact_dump"], scene.contact_sample_every)):
+                path = manifest_path.parent / name
+                if not path.is_file():
+                    raise IncompleteOutputError(f"{path}: missing")
+                verify.check_dump(path, seg["steps"], every)
 
 
 def reduce_run(manifest_path: str | Path, out_path: str | Path, *, bin_width_over_d: float,

@@ -11,7 +11,6 @@ properties:
   fidelity:
     description: preset of numerical knobs, config/presets/<fidelity>.yaml
     enum: [smoke, quick, paper]
-    result: false
   seed:
     description: random seed of the bed and the initial pack
     type: integer
