@@ -12,6 +12,7 @@ from __future__ import annotations
 import re
 import shutil
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -219,3 +220,123 @@ def test_estimate_override_inf_refused(root, capsys):
     code, err = _run(["estimate", str(root / "config" / "config.yaml"), "--config-override",
                       "timing.average_time=.inf"], capsys)
     assert code == 2 and "'timing.average_time' = inf: must be a finite number" in err
+
+
+# ---- reduce trusts nothing: the output, every header field, column and bound ------------
+def test_output_that_is_not_a_regular_file_refused(tmp_path, capsys):
+    import os
+
+    pipe = tmp_path / "p.nc"
+    os.mkfifo(pipe)  # a named pipe stands for every non-regular file (a character device)
+    code, err = _run(["reduce", str(_good(tmp_path)), "-o", str(pipe)], capsys)
+    assert code == 2 and f"-o {pipe} is not a regular file (a named pipe)" in err
+    assert pipe.is_fifo() and not list(tmp_path.glob("*.part"))
+    code, err = _run(["reduce", str(_good(tmp_path)), "-o", str(tmp_path / "no" / "p.nc")],
+                     capsys)
+    assert code == 2 and f"no directory {tmp_path / 'no'}" in err
+
+
+def _boxed(path, box, local=False, cols=None):
+    path.write_text(format_snapshot(0, cols if cols is not None else _atoms(), box,
+                                    local=local))
+    return path
+
+
+@pytest.mark.parametrize("box, message", [
+    ([[0, float("nan")], [0, 0.048], [-0.006, 0.072]], r"box bounds x = 0.0 nan"),
+    ([[0, 0.048], [0.048, 0], [-0.006, 0.072]], r"box bounds y = 0.048 0.0"),
+    ([[0, 0.048], [0, 0.048], [0.072, 0.072]], r"box bounds z = 0.072 0.072"),
+    ([[0, float("inf")], [0, 0.048], [-0.006, 0.072]], r"box bounds x = 0.0 inf"),
+])
+def test_box_bounds_finite_and_ordered(tmp_path, capsys, box, message):
+    dump = _boxed(tmp_path / "b.dump", box)
+    out = tmp_path / "p.nc"
+    code, err = _run(["reduce", str(dump), "-o", str(out)], capsys)
+    assert code == 2 and len(err.splitlines()) == 1, err
+    assert re.search(r"b.dump: snapshot at timestep 0: " + message + r"; must be finite, "
+                     r"low < high", err), err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"box": [[0, float("nan")], [0, 0.048], [-0.006, 0.072]]}, r"box bounds x = 0.0 nan"),
+    ({"id1": (2, 0)}, r"entry 3: id1 = 0.0; an atom id is an integer >= 1"),
+    ({"id2": (1, -4)}, r"entry 2: id2 = -4.0; an atom id is an integer >= 1"),
+])
+def test_contact_header_and_ids_checked(tmp_path, capsys, change, message):
+    box = change.pop("box", BOX)
+    contacts = tmp_path / "c.contacts"
+    contacts.write_text(format_snapshot(0, _contacts(**change), box, local=True))
+    code, err = _run(["reduce", str(_good(tmp_path)), "-o", str(tmp_path / "p.nc"),
+                      "--contacts", str(contacts)], capsys)
+    assert code == 2 and len(err.splitlines()) == 1, err
+    assert "c.contacts: snapshot at timestep 0" in err and re.search(message, err), err
+
+
+def test_contacts_with_bed_atoms_need_the_bed_diameter(tmp_path, capsys):
+    contacts = _write(tmp_path / "c.contacts", [(0, _contacts())], local=True)
+    code, err = _run(["reduce", str(_good(tmp_path)), "-o", str(tmp_path / "p.nc"),
+                      "--contacts", str(contacts), "--n-bed", "5"], capsys)
+    assert code == 2 and "--n-bed 5 counts bed atoms in the contacts of" in err
+    assert "c.contacts: give their diameter with --bed-diameter" in err
+
+
+# ---- one line where a message suffices ---------------------------------------------------
+def test_ctrl_c_is_one_line(tmp_path, capsys, monkeypatch):
+    def interrupted(args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "_cmd_reduce", interrupted)
+    monkeypatch.setattr(cli.verify, "check_reduce_inputs", interrupted)
+    code = cli.main(["reduce", str(_good(tmp_path)), "-o", str(tmp_path / "p.nc")])
+    err = capsys.readouterr().err.strip()
+    assert code == 130 and err == "granflow reduce: interrupted (Ctrl-C)"
+
+
+def test_a_corrupt_netcdf_is_named(tmp_path, capsys):
+    scene = "theta~24/N~400/gamma~0/dl~0.333"
+    nc = tmp_path / "scenes" / scene / "profiles.nc"
+    nc.parent.mkdir(parents=True)
+    nc.write_bytes(b"CDF\x01garbage" * 10)
+    code, err = _run(["plot", scene, "--results", str(tmp_path)], capsys)
+    assert code == 2 and len(err.splitlines()) == 1 and "Traceback" not in err
+    assert f"{nc}: not a readable netCDF file" in err
+
+
+def test_reversed_readme_markers_are_named(tmp_path):
+    readme = tmp_path / "README.md"
+    readme.write_text(f"a\n{cli.HEADLINE_END}\nold\n{cli.HEADLINE_BEGIN}\nb\n")
+    with pytest.raises(ValueError, match=r"README.md: <!-- headline:end --> stands before "
+                                         r"<!-- headline:begin -->"):
+        cli.set_headline(readme, "new")
+    readme.write_text(f"a\n{cli.HEADLINE_BEGIN}\nold\n{cli.HEADLINE_END}\nb\n")
+    cli.set_headline(readme, "new")
+    assert readme.read_text() == f"a\n{cli.HEADLINE_BEGIN}\nnew\n{cli.HEADLINE_END}\nb\n"
+
+
+@pytest.mark.parametrize("error, message", [
+    ('OSError(28, "No space left on device", "/r/seg0003.bin")',
+     "OSError: /r/seg0003.bin: No space left on device (the disk is full: free space and "
+     "rerun)"),
+    ("KeyboardInterrupt()", "KeyboardInterrupt: interrupted (Ctrl-C): a rerun resumes"),
+])
+def test_a_job_ends_in_one_line_on_a_full_disk_or_ctrl_c(tmp_path, error, message):
+    script = tmp_path / "job.py"
+    script.write_text("import sys\nfrom granflow.core import joblog\n"
+                      f"joblog.start({str(tmp_path / 'job.log')!r})\n"
+                      f"raise {error}\n")
+    res = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                         timeout=60)
+    log = (tmp_path / "job.log").read_text()
+    assert res.returncode != 0 and "Traceback" not in log + res.stderr
+    assert log.strip() == message or log.strip().startswith(message), log
+    assert res.stderr.strip().startswith(message)
+
+
+def test_a_job_keeps_the_traceback_of_a_bug(tmp_path):
+    script = tmp_path / "job.py"
+    script.write_text("from granflow.core import joblog\n"
+                      f"joblog.start({str(tmp_path / 'job.log')!r})\n{{}}['nope']\n")
+    res = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                         timeout=60)
+    assert res.returncode != 0 and "Traceback" in (tmp_path / "job.log").read_text()

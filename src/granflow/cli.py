@@ -5,11 +5,13 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import stat
 import subprocess
 import sys
 from pathlib import Path
 from typing import Callable, Sequence
 
+import xarray as xr
 import yaml
 
 from granflow import __version__
@@ -54,6 +56,15 @@ def _same_file(a: str | Path, b: str | Path) -> bool:
         return False
 
 
+def _file_kind(path: Path) -> str:
+    mode = path.stat().st_mode
+    for test, kind in ((stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+                       (stat.S_ISFIFO, "a named pipe"), (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return kind
+    return "not a regular file"
+
+
 def _cmd_reduce(args: argparse.Namespace) -> int:
     out = Path(args.output)
     for path in [*args.dumps, *(args.contacts or [])]:
@@ -63,12 +74,20 @@ def _cmd_reduce(args: argparse.Namespace) -> int:
             raise ValueError(f"{path}: no such file")
     if out.is_dir():
         raise ValueError(f"-o {out} is a directory: give the netCDF file to write")
+    if out.exists() and not out.is_file():
+        raise ValueError(f"-o {out} is not a regular file ({_file_kind(out)}): give the "
+                         "netCDF file to write")
+    if not out.parent.is_dir():
+        raise ValueError(f"-o {out}: no directory {out.parent}")
     z0 = args.z0 if args.z0 is not None else 0.0
     # every input read and checked before the output is opened
     found = verify.check_reduce_inputs(args.dumps, args.contacts or [], z0=z0,
                                        width=args.width, bed_type=args.bed_type)
     d = found["d"]
     width = args.width if args.width is not None else d / 2
+    if args.contacts and args.bed_diameter is None and args.n_bed > 0:
+        raise ValueError(f"--n-bed {args.n_bed} counts bed atoms in the contacts of "
+                         f"{args.contacts[0]}: give their diameter with --bed-diameter")
     ds = profiles.depth_profiles(args.dumps, args.contacts or None, z0=z0, bin_width=width,
                                  density=args.density, dt=args.dt, d=d,
                                  bed_type=args.bed_type, n_bed=args.n_bed,
@@ -141,9 +160,21 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     nc = Path(args.results) / "scenes" / scene / "profiles.nc"
     if not nc.is_file():
         raise ValueError(f"{nc}: no such file (the scene is not reduced yet)")
+    _readable_netcdf(nc)
     out = snapshots.plot_profiles(nc, args.output or nc.with_suffix(".png"))
     print(f"wrote {out[0]}: phi, v_x, T, sigma against z/d of {scene}")
     return 0
+
+
+def _readable_netcdf(path: Path) -> None:
+    """Raise ValueError naming ``path`` unless it opens as a netCDF file."""
+    try:
+        with xr.open_dataset(path):
+            pass
+    except Exception as err:  # noqa: BLE001 - whatever the backend says, name the file
+        why = " ".join(str(err).split())[:160] or type(err).__name__
+        raise ValueError(f"{path}: not a readable netCDF file ({why}); reduce its scene "
+                         "again (delete it and run snakemake)") from None
 
 
 def _cmd_headline(args: argparse.Namespace) -> int:
@@ -166,8 +197,11 @@ def set_headline(readme: str | Path, text: str) -> None:
     body = readme.read_text()
     if HEADLINE_BEGIN not in body or HEADLINE_END not in body:
         raise ValueError(f"{readme}: no {HEADLINE_BEGIN} ... {HEADLINE_END} markers")
-    before, rest = body.split(HEADLINE_BEGIN, 1)
-    after = rest.split(HEADLINE_END, 1)[1]
+    begin, end = body.index(HEADLINE_BEGIN), body.find(HEADLINE_END, body.index(HEADLINE_BEGIN))
+    if end < 0:
+        raise ValueError(f"{readme}: {HEADLINE_END} stands before {HEADLINE_BEGIN}; put the "
+                         "begin marker first")
+    before, after = body[:begin], body[end + len(HEADLINE_END):]
     readme.write_text(f"{before}{HEADLINE_BEGIN}\n{text.strip()}\n{HEADLINE_END}{after}")
 
 
@@ -285,6 +319,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         return int(args.func(args))
+    except KeyboardInterrupt:
+        if args.debug:
+            raise
+        print(f"granflow {args.command}: interrupted (Ctrl-C)", file=sys.stderr)
+        return 130
     except Exception as err:  # noqa: BLE001 - no traceback for the user without --debug
         if args.debug:
             raise

@@ -11,6 +11,7 @@ leaves no job writing a run directory that a rerun writes too.
 
 from __future__ import annotations
 
+import errno
 import os
 import signal
 import sys
@@ -48,7 +49,39 @@ def start(log_path: str | Path, *, die_with_job: bool = False) -> Callable[[str]
     def line(text: str) -> None:
         print(text, file=fh, flush=True)
 
+    sys.excepthook = _one_line_errors
     return line
+
+
+#: errno of an OSError that says what happened in its own words (the disk, not the code)
+_PLAIN_OS_ERRORS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.ENOENT}
+
+
+def plain_message(err: BaseException) -> str | None:
+    """One line for an error that needs no traceback, else None.
+
+    An error granflow raises on purpose (one of its own exception classes: its message
+    names the file or key), Ctrl-C (or SIGINT), and a full, read-only or missing disk
+    location say what happened; any other exception is a bug and keeps its traceback.
+    """
+    if isinstance(err, KeyboardInterrupt):
+        return "interrupted (Ctrl-C): a rerun resumes where this job stopped"
+    if isinstance(err, OSError) and err.errno in _PLAIN_OS_ERRORS:
+        where = f"{err.filename}: " if err.filename else ""
+        return f"{where}{err.strerror or err}" + \
+            (" (the disk is full: free space and rerun)" if err.errno == errno.ENOSPC else "")
+    if type(err).__module__.startswith("granflow."):
+        return " ".join(str(err).split()) or type(err).__name__
+    return None
+
+
+def _one_line_errors(kind, err, tb) -> None:  # type: ignore[no-untyped-def]
+    text = plain_message(err)
+    if text is None:
+        sys.__excepthook__(kind, err, tb)
+        return
+    for stream in {id(s): s for s in (sys.stderr, sys.__stderr__)}.values():
+        print(f"{type(err).__name__}: {text}", file=stream, flush=True)
 
 
 def _alive(pid: int, start: str | None) -> bool:

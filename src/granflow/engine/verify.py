@@ -355,6 +355,7 @@ def check_reduce_inputs(dumps: Sequence[str | Path], contacts: Sequence[str | Pa
                 raise ValueError(f"{path}: snapshot at timestep {snap.timestep} holds "
                                  f"{snap.n} atoms; at least one is needed")
             _require_finite(path, snap, "atom row")
+            _require_box(path, snap)
             r = snap["radius"]
             if (r <= 0).any():
                 i = int(np.flatnonzero(r <= 0)[0])
@@ -378,5 +379,28 @@ def check_reduce_inputs(dumps: Sequence[str | Path], contacts: Sequence[str | Pa
     for path in contacts:
         check_dump(path)
         for snap in iter_snapshots([path], column_names=CONTACT_COLUMNS):
+            missing = [c for c in CONTACT_COLUMNS if c not in snap]
+            if missing:
+                raise ValueError(f"{path}: snapshot at timestep {snap.timestep} has no "
+                                 f"column(s) {missing}; a contact dump needs "
+                                 f"{list(CONTACT_COLUMNS)}")
             _require_finite(path, snap, "entry")
+            _require_box(path, snap)
+            for name in ("id1", "id2"):
+                ids = snap[name]
+                bad = (ids < 1) | (ids != np.round(ids))
+                if bad.any():
+                    i = int(np.flatnonzero(bad)[0])
+                    raise ValueError(f"{path}: snapshot at timestep {snap.timestep}, entry "
+                                     f"{i + 1}: {name} = {float(ids[i])!r}; an atom id is an "
+                                     "integer >= 1")
     return {"d": d, "z_min": z_min, "z_max": z_max}
+
+
+def _require_box(path, snap) -> None:
+    """The box bounds a reducer divides by: finite, each low bound below its high bound."""
+    box = np.asarray(snap.box, dtype=float)
+    for axis, (lo, hi) in zip("xyz", box.tolist()):
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise ValueError(f"{path}: snapshot at timestep {snap.timestep}: box bounds "
+                             f"{axis} = {lo!r} {hi!r}; must be finite, low < high")
