@@ -417,3 +417,252 @@ def test_orphaned_job_dies_with_its_workflow_and_the_rerun_completes(tmp_path, r
     assert not (run / "manifest.json").exists()
     simulate(_scene(), run, controller=_controller(), scene_name="orphan", log=lambda _: None)
     _same_run(reference, run)
+
+
+# ---- a finished workflow run heals, and only result keys rerun a simulation -------------------
+# The workflow cases run Snakemake on tests/data/tiny_config.yaml (two scenes of 400 beads).
+# Without LIGGGHTS, a finished run is made by `snakemake --touch -F` over empty outputs: every
+# job is then recorded with its params as after a real run, which is what the dry runs compare.
+SNAKEMAKE = [sys.executable, "-m", "snakemake"]
+ROOT = Path(__file__).resolve().parents[1]
+TINY_SCENE = "theta~24/N~400/gamma~0/dl~0.333"
+
+
+def _smk(workdir: Path, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(SNAKEMAKE + ["-s", str(ROOT / "Snakefile"), "-d", str(workdir),
+                                       *args], capture_output=True, text=True, timeout=900)
+
+
+def _tiny_workdir(path: Path) -> Path:
+    (path / "config").mkdir(parents=True)
+    shutil.copy(ROOT / "tests" / "data" / "tiny_config.yaml", path / "config" / "config.yaml")
+    return path
+
+
+def _planned(workdir: Path, *targets: str) -> dict[str, int]:
+    """Rule -> job count of a dry run (its job stats table)."""
+    out = _smk(workdir, "-n", "--cores", "1", "--quiet", "rules", *targets)
+    assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
+    text = out.stdout + out.stderr
+    return {m.group(1): int(m.group(2)) for m in
+            __import__("re").finditer(r"^(\w+)\s+(\d+)$", text, flags=__import__("re").M)
+            if m.group(1) != "total"}
+
+
+@pytest.fixture(scope="module")
+def touched(tmp_path_factory):
+    """A tiny workdir whose every output exists and is recorded (``--touch -F``)."""
+    workdir = _tiny_workdir(tmp_path_factory.mktemp("touched"))
+    summary = _smk(workdir, "--summary", "--cores", "1")
+    assert summary.returncode == 0, summary.stderr[-2000:]
+    for line in summary.stdout.splitlines()[1:]:
+        path = workdir / line.split("\t")[0]
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.touch()
+    out = _smk(workdir, "--touch", "-F", "--cores", "1")
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert _planned(workdir) == {}, "the touched run is not finished"
+    return workdir
+
+
+@pytest.fixture
+def finished(touched, tmp_path):
+    """A copy of the touched run (its .snakemake records too), free to edit."""
+    workdir = tmp_path / "w"
+    shutil.copytree(touched, workdir, symlinks=True)
+    return workdir
+
+
+def test_a_deleted_sweep_nc_is_redone(finished):
+    (finished / "results" / "sweep" / "sweep.nc").unlink()
+    planned = _planned(finished)
+    assert planned.get("collect_sweep") == 1 and "simulate" not in planned, planned
+
+
+def _cosmetic_leaves(node, path=()):
+    """Dotted config keys (a ``[0]`` for a list item) the schema marks ``result: false``, or
+    that lie under such a key."""
+    from granflow.core import schema as core_schema
+
+    if node.get("result") is False:
+        if node.get("properties"):
+            for key, sub in node["properties"].items():
+                yield from _cosmetic_leaves({**sub, "result": False}, path + (key,))
+        else:
+            yield path, node
+        return
+    for key, sub in node.get("properties", {}).items():
+        yield from _cosmetic_leaves(sub, path + (key,))
+    if isinstance(node.get("items"), dict):
+        yield from _cosmetic_leaves(node["items"], path + (0,))
+    del core_schema
+
+
+def _edited(value, node):
+    if isinstance(value, bool):
+        return not value
+    if isinstance(value, int) and node.get("type") == "integer":
+        return value + 1
+    if isinstance(value, (int, float)):
+        return value * 1.5 if "maximum" not in node else (value + node["maximum"]) / 2
+    if isinstance(value, str):
+        return value + "x"
+    raise AssertionError(f"no edit for {value!r}")
+
+
+def _cosmetic_edits():
+    import yaml
+
+    from granflow.core import schema as core_schema
+    from granflow.model import config as gconfig
+
+    base = gconfig.load(ROOT / "tests" / "data" / "tiny_config.yaml",
+                        presets_dir=ROOT / "config" / "presets")  # as the workdir has it
+    user = yaml.safe_load((ROOT / "tests" / "data" / "tiny_config.yaml").read_text())
+    edits = []
+    for path, node in _cosmetic_leaves(core_schema.schema()):
+        data, have = base, True
+        for key in path:
+            try:
+                data = data[key]
+            except (KeyError, IndexError, TypeError):
+                have = False
+                break
+        if not have:
+            continue  # not in this config (an h_stop grid's id): nothing to edit
+        edit = copy.deepcopy(user)
+        node_ = edit
+        for key in path[:-1]:
+            if isinstance(key, int):
+                node_ = node_[key]
+            else:
+                node_ = node_.setdefault(key, {})
+        node_[path[-1]] = _edited(data, node)
+        edits.append(pytest.param(edit, id=".".join(map(str, path))))
+    return edits
+
+
+import copy  # noqa: E402 (used by the helpers above, which run at collection)
+
+COSMETIC_EDITS = _cosmetic_edits()
+
+
+def test_the_cosmetic_keys_the_edits_cover():
+    ids = {p.id for p in COSMETIC_EDITS}
+    assert {"timing.thermo_every", "limits.max_dump_gb", "limits.max_steps",
+            "parallel.beads_per_rank", "parallel.max_ranks", "parallel.neighbor_skin_over_d",
+            "grid.0.id"} <= ids, ids
+
+
+def _write_config(workdir: Path, cfg: dict) -> None:
+    import yaml
+
+    (workdir / "config" / "config.yaml").write_text(yaml.safe_dump(cfg, sort_keys=False))
+
+
+@pytest.mark.parametrize("edit", COSMETIC_EDITS)
+def test_a_key_that_changes_no_result_reruns_no_simulation(finished, edit):
+    _write_config(finished, edit)
+    planned = _planned(finished)
+    assert "simulate" not in planned and "reduce_profiles" not in planned, planned
+
+
+def test_a_number_written_as_a_float_reruns_nothing(finished):
+    import yaml
+
+    cfg = yaml.safe_load((finished / "config" / "config.yaml").read_text())
+    cfg["grid"][0]["theta"] = 24.0
+    cfg["material"] = {"density": 2500, "d": 0.006}  # the defaults, written as int and float
+    cfg["timing"]["max_time"] = int(round(cfg["timing"]["max_time"] * 1000)) / 1000
+    _write_config(finished, cfg)
+    assert _planned(finished) == {}
+
+
+def test_a_result_key_still_reruns_the_simulations(finished):
+    import yaml
+
+    cfg = yaml.safe_load((finished / "config" / "config.yaml").read_text())
+    cfg["material"] = {"friction_pp": 0.45}
+    _write_config(finished, cfg)
+    assert _planned(finished).get("simulate") == 2
+
+
+def test_a_hostile_ablation_id_is_refused_before_anything_runs(finished):
+    import yaml
+
+    run = finished / "results" / "scenes" / TINY_SCENE
+    before = {p: p.stat().st_mtime_ns for p in run.rglob("*")}
+    cfg = yaml.safe_load((finished / "config" / "config.yaml").read_text())
+    cfg["ablation"] = {"rows": {"t24": {}}, "gravity_rows": {},
+                       "flowrule": {"theta": []},
+                       "variants": [{"id": "..", "dt": 5.0e-5}]}
+    _write_config(finished, cfg)
+    out = _smk(finished, "--cores", "1", "ablation")
+    assert out.returncode != 0
+    assert "config key 'ablation.variants[0].id' = '..'" in out.stdout + out.stderr
+    assert {p: p.stat().st_mtime_ns for p in run.rglob("*")} == before
+
+
+# ---- the real thing: a tiny finished run, damaged, heals -----------------------------------
+@pytest.fixture(scope="module")
+def real_run(tmp_path_factory):
+    workdir = _tiny_workdir(tmp_path_factory.mktemp("real"))
+    out = _smk(workdir, "--cores", "2", "results/sweep/sweep.nc")
+    assert out.returncode == 0, out.stderr[-3000:]
+    return workdir
+
+
+def _profiles_data(path: Path) -> xr.Dataset:
+    with xr.open_dataset(path) as ds:
+        return ds.load().drop_attrs()
+
+
+@pytest.mark.liggghts
+def test_a_damaged_kept_dump_is_named_and_the_next_snakemake_redoes_the_run(real_run):
+    from granflow.run.reduction import check_kept_dumps
+
+    scene = real_run / "results" / "scenes" / TINY_SCENE
+    manifest = scene / "run" / "manifest.json"
+    reference = _profiles_data(scene / "profiles.nc")
+    check_kept_dumps(manifest)  # the undamaged run passes
+    kept = json.loads(manifest.read_text())["reduced_segments"]
+    dump = scene / "run" / f"seg{kept[-1]:04d}.bin"
+    whole = dump.read_bytes()
+    dump.write_bytes(whole[: len(whole) // 2])  # truncated
+    with pytest.raises(verify.IncompleteOutputError, match=str(dump)):
+        check_kept_dumps(manifest)
+    dump.unlink()  # deleted
+    with pytest.raises(verify.IncompleteOutputError, match=f"{dump}: missing"):
+        check_kept_dumps(manifest)
+    dump.write_bytes(whole[:-10])  # truncated, as the workflow meets it
+    (scene / "profiles.nc").unlink()
+    target = f"results/scenes/{TINY_SCENE}/profiles.nc"
+    first = _smk(real_run, "--cores", "2", target)
+    text = first.stdout + first.stderr
+    assert first.returncode != 0 and "Traceback" not in text
+    lines = [line for line in text.splitlines() if line.startswith("reduce_profiles: ")]
+    assert lines and str(dump.relative_to(real_run)) in lines[0]
+    assert "the next `snakemake` redoes the run" in lines[0]
+    assert not manifest.exists()
+    second = _smk(real_run, "--cores", "2", target)
+    assert second.returncode == 0, second.stderr[-3000:]
+    assert _profiles_data(scene / "profiles.nc").equals(reference)
+
+
+@pytest.mark.liggghts
+def test_a_garbage_profiles_nc_is_named_and_reduced_again(real_run):
+    scene = real_run / "results" / "scenes" / TINY_SCENE
+    reference = _profiles_data(scene / "profiles.nc")
+    (scene / "profiles.nc").write_bytes(b"not a netCDF file\n" * 20)
+    (real_run / "results" / "sweep" / "sweep.nc").unlink()
+    first = _smk(real_run, "--cores", "2", "results/sweep/sweep.nc")
+    text = first.stdout + first.stderr
+    assert first.returncode != 0 and "Traceback" not in text
+    lines = [line for line in text.splitlines() if line.startswith("collect_sweep: ")]
+    assert lines and f"results/scenes/{TINY_SCENE}/profiles.nc: not a readable netCDF" in \
+        lines[0]
+    second = _smk(real_run, "--cores", "2", f"results/scenes/{TINY_SCENE}/profiles.nc",
+                  "results/sweep/sweep.nc")
+    assert second.returncode == 0, second.stderr[-3000:]
+    assert "simulate" not in second.stderr.split("Job stats")[1].split("Select jobs")[0]
+    assert _profiles_data(scene / "profiles.nc").equals(reference)

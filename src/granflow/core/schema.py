@@ -74,8 +74,9 @@ def _branches(node_: Mapping[str, Any]) -> list[Mapping[str, Any]]:
 def result_part(value: Any, node_: Mapping[str, Any] | None = None) -> Any:
     """``value`` (a config, a section or a key's value) without the keys marked
     ``result: false``, numbers normalised (a schema ``number`` is a float: ``28`` and
-    ``28.0`` are one value), so that two configs of the same result give equal values and
-    equal ``repr`` -- what a rule's recorded params are compared by."""
+    ``28.0`` are one value) and mapping keys sorted (the order a config file writes them in
+    is not a result), so that two configs of the same result give equal values and equal
+    ``repr`` -- what a rule's recorded params are compared by."""
     node_ = _schema() if node_ is None else node_
     if isinstance(value, bool) or value is None or isinstance(value, str):
         return value
@@ -87,7 +88,7 @@ def result_part(value: Any, node_: Mapping[str, Any] | None = None) -> Any:
         return value + 0.0 if "number" in types and "integer" not in types else value
     if isinstance(value, Mapping):
         out = {}
-        for key, sub in value.items():
+        for key, sub in sorted(value.items(), key=lambda item: str(item[0])):
             child: Mapping[str, Any] = {}
             for branch in _branches(node_):
                 if key in branch.get("properties", {}):
