@@ -1,15 +1,20 @@
-"""Issue 16's listed config and CLI cases, run against a granflow tree: good / ok / bad each.
+"""The hardening cases of issues 16 and 25, run against a granflow tree: good / ok / bad each.
 
-``good``: refused with a message naming the key (or file, or option); ``ok``: refused, but
-the message does not name it or takes more than one line; ``bad``: accepted, or a Python
-traceback. The run-level cases (full disk, stale verdict, orphaned job, second writer) need
-LIGGGHTS and are tests (tests/test_run_integrity.py). Before and after::
+``good``: refused with a message naming the key (or file, or option), or -- for the workflow
+cases -- the right thing done (a damaged run redone, a cosmetic edit rerunning nothing);
+``ok``: refused, but the message does not name it or takes more than one line; ``bad``:
+accepted, a Python traceback, a hang, or the wrong jobs planned. The run-level cases of
+issue 16 (full disk, stale verdict, orphaned job, second writer) and the real damaged runs
+of issue 25 need LIGGGHTS and are tests (tests/test_run_integrity.py); the workflow cases here
+run Snakemake on a finished run made by ``snakemake --touch -F`` (no LIGGGHTS) of
+tests/data/tiny_config.yaml. Before and after::
 
-    git archive 40c62e5 src config workflow | tar -x -C /tmp/granflow-before
-    .venv/bin/python benchmarks/hardening_cases.py /tmp/granflow-before   # before issue 16
-    .venv/bin/python benchmarks/hardening_cases.py .                      # this tree
+    git archive 5184cd1 src config workflow profiles tests/data Snakefile | tar -x -C /tmp/before
+    .venv/bin/python benchmarks/hardening_cases.py /tmp/before   # before issue 25
+    .venv/bin/python benchmarks/hardening_cases.py .             # this tree
 
-Takes about a minute (one Python process per CLI case).
+Takes several minutes on a loaded machine (one Python process per CLI case, one Snakemake
+per workflow case); ``--no-workflow`` leaves the workflow cases out.
 """
 import math
 import re
@@ -19,6 +24,7 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(sys.argv[1]).resolve()
+WORKFLOW = "--no-workflow" not in sys.argv
 sys.path.insert(0, str(ROOT / "src"))
 import yaml
 
@@ -153,6 +159,236 @@ cases["estimate yaml syntax"] = cli_case(["estimate", "c.yaml"], "c.yaml", {"c.y
 cases["estimate top-level list"] = cli_case(["estimate", "c.yaml"], "c.yaml", {"c.yaml": "- a\n"})
 cases["estimate inf time"] = cli_case(["estimate", "{root}/config/config.yaml", "--config-override", "timing.max_time=.inf"], "max_time")
 
+# ---- issue 25 -------------------------------------------------------------------------------
+def accepted_case(over, check):
+    """good when the config resolves and ``check(resolved)`` holds; bad otherwise."""
+    def run():
+        try:
+            c = resolve_scenes(gconfig.deep_merge(user, over))
+        except Exception:
+            return "bad"
+        return "good" if check(c) else "bad"
+    return run
+
+OWN = [R("x")]
+cases["ablation id '..'"] = cfg_case({"ablation": {"variants": [{"id": "..", "dt": 5.0e-5}]}}, "ablation.variants[0].id")
+cases["ablation id 'default'"] = cfg_case({"ablation": {"variants": [{"id": "default", "dt": 5.0e-5}]}}, "ablation.variants[0].id")
+cases["ablation.rows typo v2O"] = cfg_case({"ablation": {"rows": {"v2O": {"N": [62500]}}}}, "ablation.rows.v2O")
+cases["ablation.gravity_rows typo"] = cfg_case({"ablation": {"gravity_rows": {"g24": {}}}}, "ablation.gravity_rows.g24")
+cases["ablation.flowrule.row typo"] = cfg_case({"ablation": {"flowrule": {"row": "flowrul"}}}, "ablation.flowrule.row")
+cases["ablation.rows gamma not in row"] = cfg_case({"ablation": {"rows": {"v20": {"gamma": [9.9]}}}}, "ablation.rows.v20.gamma")
+cases["partial convergence.timing merged"] = accepted_case(
+    {"convergence": {"timing": {"average_time": 0.5}}},
+    lambda c: c["convergence"]["timing"].get("settle_time") == 0.3 and c["convergence"]["timing"]["average_time"] == 0.5)
+cases["partial convergence.hstop merged"] = accepted_case(
+    {"convergence": {"hstop": {"theta": 24}}}, lambda c: c["convergence"]["hstop"].get("h_max_over_d") == 8)
+cases["convergence.hstop h_min > h_max"] = cfg_case({"convergence": {"hstop": {"h_min_over_d": 9}}}, "convergence.hstop.h_max_over_d")
+cases["convergence.timing typo key"] = cfg_case({"convergence": {"timing": {"averge_time": 1}}}, "averge_time")
+cases["steady.window 1e-6"] = cfg_case({"steady": {"window": 1e-6}}, "steady.window")
+cases["gamma 1e6 amplitude"] = cfg_case({"grid": [R("x", regime="vibration", gamma=[1e6])], "rows": "all"}, "149 m")
+cases["rows {} with own grid"] = cfg_case({"grid": OWN, "rows": {}}, "'rows'")
+cases["contact dumps counted (paper, 1000 per period)"] = cfg_case(
+    {"fidelity": "paper", "timing": {"contact_samples_per_period": 1000}}, "contact")
+
+def bomb_text():
+    lines = ["fidelity: smoke", "a0: &a0 [x,x,x,x,x,x,x,x,x]"]
+    lines += [f"a{i}: &a{i} [{','.join([f'*a{i - 1}'] * 9)}]" for i in range(1, 7)]
+    return "\n".join(lines) + "\n"
+
+def safe(fn):
+    def run():
+        try:
+            return fn()
+        except subprocess.TimeoutExpired:
+            return "bad"
+    return run
+
+cases["alias bomb: estimate"] = safe(cli_case(["estimate", "b.yaml"], "b.yaml", {"b.yaml": bomb_text()}))
+cases["non-UTF-8 config: estimate"] = cli_case(["estimate", "c.yaml"], "c.yaml", {"c.yaml": "fidelity: smoke\n# r\xe9sum\xe9\n"})
+import os as _os
+def reduce_fifo():
+    d = Path(tempfile.mkdtemp()); (d / "a.dump").write_text(good); _os.mkfifo(d / "p.nc")
+    r = subprocess.run([sys.executable, "-c", "import sys; sys.path.insert(0, %r); from granflow import cli; sys.exit(cli.main(sys.argv[1:]))" % str(ROOT / "src"), "reduce", "a.dump", "-o", "p.nc"],
+                       capture_output=True, text=True, cwd=d, timeout=60)
+    if r.returncode == 0 or "Traceback" in r.stderr or not (d / "p.nc").is_fifo():
+        return "bad"
+    return "good" if "p.nc" in r.stderr and len(r.stderr.strip().splitlines()) == 1 else "ok"
+cases["reduce -o a non-regular file (a named pipe)"] = reduce_fifo
+def boxed(box, **ch):
+    c = {"type": np.ones(20), "x": rng.random(20)*0.04, "y": rng.random(20)*0.04, "z": 0.01+rng.random(20)*0.02,
+         "vx": rng.random(20), "vy": rng.random(20), "vz": rng.random(20), "radius": np.full(20, 0.003)}
+    return format_snapshot(0, c, box)
+cases["reduce box 0 nan"] = cli_case(["reduce", "a.dump", "-o", "p.nc"], "a.dump", {"a.dump": boxed([[0, float("nan")], [0, 0.048], [-0.006, 0.072]])})
+cases["reduce box reversed"] = cli_case(["reduce", "a.dump", "-o", "p.nc"], "a.dump", {"a.dump": boxed([[0, 0.048], [0.048, 0], [-0.006, 0.072]])})
+from granflow.engine.dump import CONTACT_COLUMNS
+def contacts(box=BOX, **ch):
+    c = {n: rng.random(6) for n in CONTACT_COLUMNS}
+    c["id1"], c["id2"], c["periodic"] = np.arange(6) + 1, np.arange(6) + 7, np.zeros(6)
+    for k, (row, v) in ch.items(): c[k][row] = v
+    return format_snapshot(0, {f"c_cpl[{i + 1}]": c[n] for i, n in enumerate(CONTACT_COLUMNS)}, box, local=True)
+cases["reduce contact id 0"] = cli_case(["reduce", "a.dump", "-o", "p.nc", "--contacts", "c.contacts"], "c.contacts", {"a.dump": good, "c.contacts": contacts(id1=(2, 0))})
+cases["reduce contacts nan box"] = cli_case(["reduce", "a.dump", "-o", "p.nc", "--contacts", "c.contacts"], "c.contacts", {"a.dump": good, "c.contacts": contacts(box=[[0, float("nan")], [0, 0.048], [-0.006, 0.072]])})
+cases["reduce contacts with bed ids, no --bed-diameter"] = cli_case(["reduce", "a.dump", "-o", "p.nc", "--contacts", "c.contacts", "--n-bed", "5"], "--bed-diameter", {"a.dump": good, "c.contacts": contacts()})
+
+def py_case(code, want, expect_rc=None):
+    """A Python snippet run against the tree: good if it ends in one line naming ``want``."""
+    def run():
+        d = Path(tempfile.mkdtemp())
+        r = subprocess.run([sys.executable, "-c", f"import sys; sys.path.insert(0, {str(ROOT / 'src')!r})\n" + code.format(d=d)],
+                           capture_output=True, text=True, cwd=d, timeout=120)
+        text = (r.stderr + (d / "job.log").read_text() if (d / "job.log").exists() else r.stderr).strip()
+        if "Traceback" in text or r.returncode == 0:
+            return "bad"
+        return "good" if want in text and len(r.stderr.strip().splitlines()) == 1 else "ok"
+    return run
+
+cases["Ctrl-C in granflow estimate"] = py_case(
+    "from granflow import cli\ndef boom(a): raise KeyboardInterrupt\ncli._cmd_estimate = boom\n"
+    "sys.exit(cli.main(['estimate', 'x.yaml']))", "interrupted")
+cases["transient full disk in a job (IncompleteOutputError)"] = py_case(
+    "from granflow.core import joblog\nfrom granflow.engine.verify import IncompleteOutputError\n"
+    "joblog.start('{d}/job.log')\nraise IncompleteOutputError('seg0003.bin: 2 snapshot(s), expected 5 (a full disk?)')",
+    "seg0003.bin")
+cases["disk full OSError in a job"] = py_case(
+    "from granflow.core import joblog\njoblog.start('{d}/job.log')\n"
+    "raise OSError(28, 'No space left on device', 'seg0003.bin')", "seg0003.bin")
+cases["Ctrl-C in a job"] = py_case(
+    "from granflow.core import joblog\njoblog.start('{d}/job.log')\nraise KeyboardInterrupt", "interrupted")
+cases["reversed README markers"] = py_case(
+    "from pathlib import Path\nfrom granflow import cli\np = Path('README.md')\n"
+    "p.write_text('a\\n' + cli.HEADLINE_END + '\\nx\\n' + cli.HEADLINE_BEGIN + '\\n')\n"
+    "try:\n    cli.set_headline(p, 'new')\nexcept ValueError as e:\n    print(e, file=sys.stderr); sys.exit(2)\n",
+    "README.md")
+cases["corrupt netCDF: granflow plot"] = py_case(
+    "from pathlib import Path\nfrom granflow import cli\n"
+    "nc = Path('scenes/theta~24/N~400/gamma~0/dl~0.333/profiles.nc'); nc.parent.mkdir(parents=True)\n"
+    "nc.write_bytes(b'CDF garbage' * 9)\n"
+    "sys.exit(cli.main(['plot', 'theta~24/N~400/gamma~0/dl~0.333', '--results', '.']))", "profiles.nc")
+
+# ---- issue 25, the workflow: a finished run (snakemake --touch -F) of the tiny config --------
+import shutil
+SMK = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
+ENV = {**_os.environ, "PYTHONPATH": str(ROOT / "src")}
+SCENE = "theta~24/N~400/gamma~0/dl~0.333"
+
+def run_smk(d, *args, timeout=600):
+    return subprocess.run(SMK + ["-d", str(d), *args], capture_output=True, text=True, env=ENV, timeout=timeout)
+
+def planned(d, *targets):
+    r = run_smk(d, "-n", "--cores", "1", "--quiet", "rules", *targets)
+    if r.returncode != 0:
+        return None
+    return {m.group(1): int(m.group(2)) for m in re.finditer(r"^(\w+)\s+(\d+)$", r.stdout + r.stderr, re.M) if m.group(1) != "total"}
+
+_TOUCHED = []
+def touched():
+    """A copy of a finished tiny run (every job recorded by --touch -F)."""
+    if not _TOUCHED:
+        d = Path(tempfile.mkdtemp()) / "w"
+        (d / "config").mkdir(parents=True)
+        shutil.copy(ROOT / "tests/data/tiny_config.yaml", d / "config/config.yaml")
+        for line in run_smk(d, "--summary", "--cores", "1").stdout.splitlines()[1:]:
+            f = d / line.split("\t")[0]; f.parent.mkdir(parents=True, exist_ok=True); f.touch()
+        run_smk(d, "--touch", "-F", "--cores", "1")
+        _TOUCHED.append(d)
+    copy = Path(tempfile.mkdtemp()) / "w"
+    shutil.copytree(_TOUCHED[0], copy, symlinks=True)
+    return copy
+
+def edit_config(d, fn):
+    cfg = yaml.safe_load((d / "config/config.yaml").read_text()); fn(cfg)
+    (d / "config/config.yaml").write_text(yaml.safe_dump(cfg, sort_keys=False))
+
+def cosmetic_case(fn, what="simulate"):
+    def run():
+        d = touched(); edit_config(d, fn); p = planned(d)
+        return "bad" if p is None or what in p else "good"
+    return run
+
+def setin(path, value):
+    def fn(cfg):
+        node = cfg
+        for k in path[:-1]: node = node.setdefault(k, {})
+        node[path[-1]] = value
+    return fn
+
+def rename_row(cfg): cfg["grid"][0]["id"] = "t24renamed"
+def as_float(cfg): cfg["grid"][0]["theta"] = 24.0; cfg["timing"]["dt"] = 0.0001; cfg["material"] = {"density": 2500}
+if WORKFLOW:
+    cases["workflow: timing.thermo_every 1000 -> 500 reruns no simulate"] = cosmetic_case(setin(("timing", "thermo_every"), 500))
+    cases["workflow: limits.max_dump_gb reruns no reduce"] = cosmetic_case(setin(("limits", "max_dump_gb"), 50), "reduce_profiles")
+    cases["workflow: parallel.beads_per_rank reruns no reduce"] = cosmetic_case(setin(("parallel", "beads_per_rank"), 2000), "reduce_profiles")
+    cases["workflow: parallel.neighbor_skin_over_d reruns no simulate"] = cosmetic_case(setin(("parallel", "neighbor_skin_over_d"), 0.7))
+    cases["workflow: renamed row id reruns no reduce"] = cosmetic_case(rename_row, "reduce_profiles")
+    cases["workflow: 24.0 for 24, 2500 for 2500.0 rerun no reduce"] = cosmetic_case(as_float, "reduce_profiles")
+    def control():
+        d = touched(); edit_config(d, setin(("material", "friction_pp"), 0.45)); p = planned(d)
+        return "good" if p and p.get("simulate") == 2 else "bad"
+    cases["workflow: a result key (friction) still reruns both simulations"] = control
+    def sweep_deleted():
+        d = touched(); (d / "results/sweep/sweep.nc").unlink(); p = planned(d)
+        return "good" if p and p.get("collect_sweep") == 1 else "bad"
+    cases["workflow: deleted sweep.nc is redone"] = sweep_deleted
+    def hostile_ablation():
+        d = touched(); run = d / "results/scenes" / SCENE
+        before = {q: q.stat().st_mtime_ns for q in run.rglob("*")}
+        edit_config(d, setin(("ablation",), {"rows": {"t24": {}}, "gravity_rows": {}, "flowrule": {"theta": []},
+                                             "variants": [{"id": "..", "dt": 5.0e-5}]}))
+        p = planned(d, "ablation")
+        if p is not None and p.get("ablation_scene"):
+            return "bad"  # it would simulate through results/ablation/../scenes
+        unchanged = {q: q.stat().st_mtime_ns for q in run.rglob("*")} == before
+        r = run_smk(d, "-n", "--cores", "1", "ablation")
+        return "good" if unchanged and "ablation.variants[0].id" in r.stdout + r.stderr else "ok"
+    cases["workflow: ablation id '..' refused before anything runs"] = hostile_ablation
+    def fake_manifest(d, dump_text):
+        """The finished tiny scene's run replaced by one kept segment whose dump is given."""
+        from granflow.model import config as gc
+        cfg = gc.load(d / "config/config.yaml", presets_dir=ROOT / "config/presets")
+        p = next(q for q in sweep.points(cfg) if q.name == SCENE)
+        sc = {**dict(sweep.scene_params(cfg, p)), "mpi_ranks": 1}
+        run = d / "results/scenes" / SCENE / "run"
+        (run / "seg0001.dump").write_text(dump_text) if dump_text is not None else None
+        seg = {"index": 1, "steps": 10, "t_end": 0.001, "atom_dump": "seg0001.dump",
+               "contact_dump": "seg0001.contacts", "phase": "average", "kept": "all"}
+        (run / "seg0001.contacts").write_text(contacts())
+        (run / "manifest.json").write_text(json.dumps({"scene": sc, "segments": [seg], "reduced_segments": [1], "n_bed": 0, "steady": True}))
+        (d / "results/scenes" / SCENE / "profiles.nc").unlink()
+    import json
+    def damaged_dump(text):
+        def run():
+            d = touched(); fake_manifest(d, text)
+            r = run_smk(d, "--cores", "1", f"results/scenes/{SCENE}/profiles.nc")
+            out = r.stdout + r.stderr
+            if r.returncode == 0 or "Traceback" in out:
+                return "bad"
+            lines = [l for l in out.splitlines() if l.startswith("reduce_profiles: ")]
+            return "good" if lines and "seg0001.dump" in lines[0] and "snakemake" in lines[0] else "ok"
+        return run
+    cases["workflow: deleted kept dump (and profiles.nc)"] = damaged_dump(None)
+    cases["workflow: truncated kept dump (and profiles.nc)"] = damaged_dump(good[: len(good) // 2])
+    def garbage_profiles():
+        d = touched()
+        (d / "results/scenes" / SCENE / "profiles.nc").write_bytes(b"garbage\n" * 40)
+        (d / "results/sweep/sweep.nc").unlink()
+        r = run_smk(d, "--cores", "1", "results/sweep/sweep.nc")
+        out = r.stdout + r.stderr
+        if r.returncode == 0 or "Traceback" in out:
+            return "bad"
+        lines = [l for l in out.splitlines() if l.startswith("collect_sweep: ")]
+        return "good" if lines and "profiles.nc" in lines[0] else "ok"
+    cases["workflow: garbage profiles.nc in collect_sweep"] = garbage_profiles
+    def bomb_dry_run():
+        d = touched(); (d / "b.yaml").write_text(bomb_text())
+        try:
+            r = run_smk(d, "-n", "--cores", "1", "--configfile", "b.yaml", timeout=120)
+        except subprocess.TimeoutExpired:
+            return "bad"
+        out = r.stdout + r.stderr
+        return "bad" if r.returncode == 0 else "good" if "b.yaml" in out else "ok"
+    cases["workflow: alias bomb in snakemake -n"] = bomb_dry_run
+
+
 counts = {"good": 0, "ok": 0, "bad": 0}
 out = {}
 for name, fn in cases.items():
@@ -160,8 +396,8 @@ for name, fn in cases.items():
         r = fn()
     except Exception as e:
         r = "bad"
+        name = f"{name} ({type(e).__name__}: {str(e)[:80]})"
     out[name] = r
     counts[r] += 1
-for name, r in out.items():
-    print(f"{r:5s} {name}")
+    print(f"{r:5s} {name}", flush=True)
 print(f"{len(cases)} cases: {counts['good']} good, {counts['ok']} ok, {counts['bad']} bad")

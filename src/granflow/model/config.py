@@ -8,17 +8,28 @@ Errors name the key, the value and the allowed range.
 
 What is refused, one rule per class (issue 16; config/README.md lists them):
 
-* **YAML**: a syntax error, a top level that is not a mapping, or a key given twice in one
-  mapping (the second would silently replace the first) -- named with the file and line.
+* **YAML**: a syntax error, a top level that is not a mapping, a key given twice in one
+  mapping (the second would silently replace the first), a file that is not UTF-8, or
+  aliases that expand to more than ``MAX_VALUES`` values (counted before anything walks
+  them) -- named with the file and line.
 * **finiteness** (:func:`check_finite`): every number anywhere in the config must be finite;
   a NaN or an infinity is refused with its key before any other check can blame another key.
-* **types and ranges**: the JSON schema (each key's own range).
+* **types and ranges**: the JSON schema (each key's own range), for every section alike: a
+  record (a mapping of named keys) refuses unknown keys, and a partial record keeps the
+  defaults of the keys it leaves out (``convergence.timing: {average_time: 1}``); ids that
+  name directories refuse ``.``, ``..`` and ``/``.
 * **cross-key consistency** (:func:`check_consistency`): a segment covers at least one
   vibration period and ``MIN_SEGMENT_STEPS`` steps; ``max_time`` and ``hstop.probe_time`` hold
   two steady windows; the requested ``dt`` is not lowered by more than ``MAX_DT_LOWERING`` to
-  fit ``samples_per_period``; ``h_max_over_d > h_min_over_d``; a scene's predicted atom dump
-  is at most ``limits.max_dump_gb``.
-* **rows**: ``rows`` and ``hstop.rows`` name existing grid ids and values of their grid row.
+  fit ``samples_per_period``; ``h_max_over_d > h_min_over_d`` and two windows a probe (in
+  ``hstop`` and ``convergence.hstop``); a steady or arrest window holds at least
+  ``MIN_WINDOW_SAMPLES`` samples; a vibration amplitude is at most ``MAX_AMPLITUDE_OVER_D``
+  bead diameters; a scene's predicted dumps (atoms and contacts) are at most
+  ``limits.max_dump_gb``.
+* **rows**: ``rows``, ``hstop.rows``, ``ablation.rows`` and ``ablation.gravity_rows`` name
+  existing grid ids and values of their grid row, ``ablation.flowrule`` an hstop.grid row
+  and its theta; ablation variant ids are unique, not ``default``, and set a knob; ``rows``
+  selects at least one scene.
 * **collisions** (:func:`granflow.model.sweep.points`, :func:`granflow.model.sweep.hstop_cases`): two
   distinct scenes (or h_stop cases) whose names, and so directories, are the same.
 """
