@@ -25,6 +25,8 @@ from pathlib import Path
 
 ROOT = Path(sys.argv[1]).resolve()
 WORKFLOW = "--no-workflow" not in sys.argv
+#: --only TEXT: run only the cases whose name holds TEXT
+ONLY = sys.argv[sys.argv.index("--only") + 1] if "--only" in sys.argv else ""
 sys.path.insert(0, str(ROOT / "src"))
 import yaml
 
@@ -118,7 +120,10 @@ def cli_case(args, want, files=None, forbid_out=None):
     def run():
         d = Path(tempfile.mkdtemp())
         for name, text in (files or {}).items():
-            (d / name).write_text(text)
+            if isinstance(text, bytes):
+                (d / name).write_bytes(text)
+            else:
+                (d / name).write_text(text)
         r = subprocess.run([sys.executable, "-c", "import sys; sys.path.insert(0, %r); from granflow import cli; sys.exit(cli.main(sys.argv[1:]))" % str(ROOT / "src"), *[a.format(d=d, root=ROOT) for a in args]],
                            capture_output=True, text=True, cwd=d, timeout=60)
         if "Traceback" in r.stderr or r.returncode == 0:
@@ -204,7 +209,7 @@ def safe(fn):
     return run
 
 cases["alias bomb: estimate"] = safe(cli_case(["estimate", "b.yaml"], "b.yaml", {"b.yaml": bomb_text()}))
-cases["non-UTF-8 config: estimate"] = cli_case(["estimate", "c.yaml"], "c.yaml", {"c.yaml": "fidelity: smoke\n# r\xe9sum\xe9\n"})
+cases["non-UTF-8 config: estimate"] = cli_case(["estimate", "c.yaml"], "c.yaml", {"c.yaml": "fidelity: smoke\n# r\xe9sum\xe9\n".encode("latin-1")})
 import os as _os
 def reduce_fifo():
     d = Path(tempfile.mkdtemp()); (d / "a.dump").write_text(good); _os.mkfifo(d / "p.nc")
@@ -392,6 +397,8 @@ if WORKFLOW:
 counts = {"good": 0, "ok": 0, "bad": 0}
 out = {}
 for name, fn in cases.items():
+    if ONLY not in name:
+        continue
     try:
         r = fn()
     except Exception as e:
@@ -400,4 +407,4 @@ for name, fn in cases.items():
     out[name] = r
     counts[r] += 1
     print(f"{r:5s} {name}", flush=True)
-print(f"{len(cases)} cases: {counts['good']} good, {counts['ok']} ok, {counts['bad']} bad")
+print(f"{sum(counts.values())} cases: {counts['good']} good, {counts['ok']} ok, {counts['bad']} bad")
