@@ -165,6 +165,7 @@ cases["estimate top-level list"] = cli_case(["estimate", "c.yaml"], "c.yaml", {"
 cases["estimate inf time"] = cli_case(["estimate", "{root}/config/config.yaml", "--config-override", "timing.max_time=.inf"], "max_time")
 
 # ---- issue 25 -------------------------------------------------------------------------------
+FIRST_25 = len(cases)  # the cases above are issue 16's
 def accepted_case(over, check):
     """good when the config resolves and ``check(resolved)`` holds; bad otherwise."""
     def run():
@@ -407,4 +408,9 @@ for name, fn in cases.items():
     out[name] = r
     counts[r] += 1
     print(f"{r:5s} {name}", flush=True)
+for title, part in (("issue 16", list(out.items())[:FIRST_25] if not ONLY else []),
+                    ("issue 25", list(out.items())[FIRST_25:] if not ONLY else [])):
+    if part:
+        c = {k: sum(1 for _, r in part if r == k) for k in counts}
+        print(f"{title}: {len(part)} cases: {c['good']} good, {c['ok']} ok, {c['bad']} bad")
 print(f"{sum(counts.values())} cases: {counts['good']} good, {counts['ok']} ok, {counts['bad']} bad")
