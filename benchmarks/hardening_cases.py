@@ -197,8 +197,10 @@ cases["contact dumps counted (paper, 1000 per period)"] = cfg_case(
     {"fidelity": "paper", "timing": {"contact_samples_per_period": 1000}}, "contact")
 
 def bomb_text():
-    lines = ["fidelity: smoke", "a0: &a0 [x,x,x,x,x,x,x,x,x]"]
-    lines += [f"a{i}: &a{i} [{','.join([f'*a{i - 1}'] * 9)}]" for i in range(1, 7)]
+    """About 330 bytes: ten levels of eight aliases, 8**10 (a billion) values expanded."""
+    names = "abcdefghij"
+    lines = ["fidelity: smoke", "a: &a [x,x,x,x,x,x,x,x]"]
+    lines += [f"{n}: &{n} [{','.join([f'*{p}'] * 8)}]" for p, n in zip(names, names[1:])]
     return "\n".join(lines) + "\n"
 
 def safe(fn):
@@ -340,11 +342,10 @@ if WORKFLOW:
         before = {q: q.stat().st_mtime_ns for q in run.rglob("*")}
         edit_config(d, setin(("ablation",), {"rows": {"t24": {}}, "gravity_rows": {}, "flowrule": {"theta": []},
                                              "variants": [{"id": "..", "dt": 5.0e-5}]}))
-        p = planned(d, "ablation")
-        if p is not None and p.get("ablation_scene"):
-            return "bad"  # it would simulate through results/ablation/../scenes
-        unchanged = {q: q.stat().st_mtime_ns for q in run.rglob("*")} == before
         r = run_smk(d, "-n", "--cores", "1", "ablation")
+        if r.returncode == 0:
+            return "bad"  # accepted: its jobs write through results/ablation/../scenes
+        unchanged = {q: q.stat().st_mtime_ns for q in run.rglob("*")} == before
         return "good" if unchanged and "ablation.variants[0].id" in r.stdout + r.stderr else "ok"
     cases["workflow: ablation id '..' refused before anything runs"] = hostile_ablation
     def fake_manifest(d, dump_text):

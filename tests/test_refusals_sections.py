@@ -283,8 +283,10 @@ def test_the_shortest_window_allowed_is_judged_by_the_steady_test():
 
 # ---- the file itself --------------------------------------------------------------------
 def _bomb(path: Path) -> Path:
-    lines = ["fidelity: smoke", "a0: &a0 [x,x,x,x,x,x,x,x,x]"]
-    lines += [f"a{i}: &a{i} [{','.join([f'*a{i - 1}'] * 9)}]" for i in range(1, 7)]
+    """About 330 bytes: ten levels of eight aliases, 8**10 (a billion) values expanded."""
+    names = "abcdefghij"
+    lines = ["fidelity: smoke", "a: &a [x,x,x,x,x,x,x,x]"]
+    lines += [f"{n}: &{n} [{','.join([f'*{p}'] * 8)}]" for p, n in zip(names, names[1:])]
     path.write_text("\n".join(lines) + "\n")
     return path
 
