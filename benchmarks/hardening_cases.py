@@ -116,7 +116,13 @@ def yaml_case(text, want):
     return run
 cases["duplicate top-level key"] = yaml_case("fidelity: smoke\ntiming: {dt: 1.0e-4}\ntiming: {max_time: 9}\n", "twice")
 
-def cli_case(args, want, files=None, forbid_out=None):
+def _limit_memory():
+    """A case's process gets at most 4 GB of address space: an alias bomb on a tree that
+    expands it fails there, not by starving the machine."""
+    import resource
+    resource.setrlimit(resource.RLIMIT_AS, (4 << 30, 4 << 30))
+
+def cli_case(args, want, files=None, forbid_out=None, limit=False):
     def run():
         d = Path(tempfile.mkdtemp())
         for name, text in (files or {}).items():
@@ -125,7 +131,8 @@ def cli_case(args, want, files=None, forbid_out=None):
             else:
                 (d / name).write_text(text)
         r = subprocess.run([sys.executable, "-c", "import sys; sys.path.insert(0, %r); from granflow import cli; sys.exit(cli.main(sys.argv[1:]))" % str(ROOT / "src"), *[a.format(d=d, root=ROOT) for a in args]],
-                           capture_output=True, text=True, cwd=d, timeout=60)
+                           capture_output=True, text=True, cwd=d, timeout=60,
+                           preexec_fn=_limit_memory if limit else None)
         if "Traceback" in r.stderr or r.returncode == 0:
             return "bad"
         if forbid_out and (d / forbid_out).exists() and forbid_out.endswith(".part"):
@@ -211,7 +218,7 @@ def safe(fn):
             return "bad"
     return run
 
-cases["alias bomb: estimate"] = safe(cli_case(["estimate", "b.yaml"], "b.yaml", {"b.yaml": bomb_text()}))
+cases["alias bomb: estimate"] = safe(cli_case(["estimate", "b.yaml"], "b.yaml", {"b.yaml": bomb_text()}, limit=True))
 cases["non-UTF-8 config: estimate"] = cli_case(["estimate", "c.yaml"], "c.yaml", {"c.yaml": "fidelity: smoke\n# r\xe9sum\xe9\n".encode("latin-1")})
 import os as _os
 def reduce_fifo():
@@ -279,8 +286,9 @@ SMK = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
 ENV = {**_os.environ, "PYTHONPATH": str(ROOT / "src")}
 SCENE = "theta~24/N~400/gamma~0/dl~0.333"
 
-def run_smk(d, *args, timeout=600):
-    return subprocess.run(SMK + ["-d", str(d), *args], capture_output=True, text=True, env=ENV, timeout=timeout)
+def run_smk(d, *args, timeout=600, limit=False):
+    return subprocess.run(SMK + ["-d", str(d), *args], capture_output=True, text=True, env=ENV,
+                          timeout=timeout, preexec_fn=_limit_memory if limit else None)
 
 def planned(d, *targets):
     r = run_smk(d, "-n", "--cores", "1", "--quiet", "rules", *targets)
@@ -388,7 +396,7 @@ if WORKFLOW:
     def bomb_dry_run():
         d = touched(); (d / "b.yaml").write_text(bomb_text())
         try:
-            r = run_smk(d, "-n", "--cores", "1", "--configfile", "b.yaml", timeout=120)
+            r = run_smk(d, "-n", "--cores", "1", "--configfile", "b.yaml", timeout=120, limit=True)
         except subprocess.TimeoutExpired:
             return "bad"
         out = r.stdout + r.stderr
