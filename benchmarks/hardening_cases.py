@@ -396,11 +396,14 @@ if WORKFLOW:
     def bomb_dry_run():
         d = touched(); (d / "b.yaml").write_text(bomb_text())
         try:
-            r = run_smk(d, "-n", "--cores", "1", "--configfile", "b.yaml", timeout=120, limit=True)
+            r = run_smk(d, "-n", "--cores", "1", "--configfile", str(d / "b.yaml"), timeout=120,
+                        limit=True)
         except subprocess.TimeoutExpired:
             return "bad"
         out = r.stdout + r.stderr
-        return "bad" if r.returncode == 0 else "good" if "b.yaml" in out else "ok"
+        if r.returncode == 0 or "MemoryError" in out:
+            return "bad"
+        return "good" if "b.yaml: " in out else "ok"  # the file named by the message
     cases["workflow: alias bomb in snakemake -n"] = bomb_dry_run
 
 
