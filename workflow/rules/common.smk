@@ -128,6 +128,7 @@ REPORT_INDEX = f"{RESULTS}/report/index.html"
 
 def get_final_output():
     targets = scene_files(f"{RESULTS}/scenes/{{scene}}/profiles.nc")
+    targets.append(f"{RESULTS}/sweep/sweep.nc")  # a documented output: redone when deleted
     if HSTOP_RUNS:
         targets.append(HSTOP_TARGET)
     return targets + ANALYSIS_TARGETS + FIG02_TARGETS + [REPORT_INDEX]
