@@ -9,7 +9,9 @@ import pytest
 
 pytestmark = [pytest.mark.liggghts, pytest.mark.slow]
 
-FIGURES = [f"fig{n:02d}" for n in range(3, 14)]
+#: the smoke grid feeds every figure but Fig. 6 (h_stop against Gamma at one angle: its
+#: one h_stop chain is at Gamma = 0 only), which an own study's grid does not draw
+FIGURES = [f"fig{n:02d}" for n in range(3, 14) if n != 6]
 
 
 def test_smoke_preset_runs_every_rule_and_the_report(root, tmp_path):
@@ -27,6 +29,7 @@ def test_smoke_preset_runs_every_rule_and_the_report(root, tmp_path):
     for fig in FIGURES:
         for ext in ("png", "pdf"):
             assert (tmp_path / "results" / "figures" / f"{fig}.{ext}").stat().st_size > 0
+    assert not (tmp_path / "results" / "figures" / "fig06.png").exists()
     fits = (tmp_path / "results" / "tables" / "fits.csv").read_text()
     assert fits.startswith("parameter,condition,value,std,n_points,paper_value,rel_deviation")
     assert (tmp_path / "results" / "hstop" / "hstop.nc").exists()

@@ -12,6 +12,7 @@ from granflow.model import config as granflow_config
 from granflow.model import cost as granflow_cost
 from granflow.model import sweep
 from granflow.model.material import SceneError
+from granflow.present import figures as granflow_figures
 from granflow.present import progress as granflow_progress
 from granflow.present import report as granflow_report
 from granflow.present import snapshots as granflow_snapshots
@@ -115,8 +116,14 @@ def hstop_files(pattern):
 FIG02_SCENE = granflow_snapshots.fig02_scene(
     [(r.name, r.point.n_paper, r.point.gamma) for r in RUNS.values()]
 )
-GRAVITY_FIGURES = ["fig03", "fig04", "fig05", "fig06", "fig07"]
-VIBRATION_FIGURES = ["fig08", "fig09", "fig10", "fig11", "fig12", "fig13"]
+#: the paper's figures the study's grid feeds: an own sweep draws only those
+FED_FIGURES = granflow_figures.figures_fed_by(
+    *granflow_figures.grid_datasets(
+        [r.point for r in RUNS.values()], [r.case for r in HSTOP_RUNS.values()]
+    )
+)
+GRAVITY_FIGURES = [f"fig0{k}" for k in range(3, 8) if f"fig0{k}" in FED_FIGURES]
+VIBRATION_FIGURES = [f"fig{k:02d}" for k in range(8, 14) if f"fig{k:02d}" in FED_FIGURES]
 ANALYSIS_TARGETS = [f"{RESULTS}/tables/fits.csv", f"{RESULTS}/fits/fits.nc"] + expand(
     f"{RESULTS}/figures/{{fig}}.{{ext}}",
     fig=GRAVITY_FIGURES + VIBRATION_FIGURES,

@@ -387,7 +387,7 @@ def hstop_summary(step_json: str | Path, *, theta: float, gamma: float, lambda_o
 
 
 def collect_hstop(summaries: list[Mapping[str, Any]], d: float) -> xr.Dataset:
-    """The h_stop dataset: one ``case`` per (theta, Gamma, d/lambda)."""
+    """The h_stop dataset: one ``case`` per (theta, Gamma, d/lambda, seed)."""
     def col(key: str) -> np.ndarray:
         return np.array([s[key] for s in summaries])
 
@@ -400,7 +400,7 @@ def collect_hstop(summaries: list[Mapping[str, Any]], d: float) -> xr.Dataset:
          "h_stop_over_d": ("case", h, {"units": "1", "long_name": "h_stop / d"}),
          "half_width_over_d": ("case", hw, {"units": "1",
                                             "long_name": "half width of the final bracket / d"}),
-         "kind": ("case", col("kind").astype(str), {"units": "1", "long_name":
+         "kind": ("case", col("kind").astype(str), {"long_name":
                   "value, upper_bound (flows at the smallest h, or every smaller probe "
                   "undecided), lower_bound (arrests at the largest h) or undecided (the "
                   "starting probe undecided)"}),
@@ -414,7 +414,13 @@ def collect_hstop(summaries: list[Mapping[str, Any]], d: float) -> xr.Dataset:
                             {"units": "s", "long_name": "simulated time of all probes"}),
          "wall_seconds": ("case", col("wall_seconds").astype(float),
                           {"units": "s", "long_name": "wall time of all probes"})},
-        coords={"theta": ("case", col("theta").astype(float), {"units": "degree"}),
-                "gamma": ("case", col("gamma").astype(float), {"units": "1"}),
-                "lambda_over_d": ("case", col("lambda_over_d").astype(float), {"units": "1"})})
+        coords={"theta": ("case", col("theta").astype(float),
+                          {"units": "degree", "long_name": "tilt angle theta"}),
+                "gamma": ("case", col("gamma").astype(float),
+                          {"units": "1", "long_name": "relative acceleration Gamma"}),
+                "lambda_over_d": ("case", col("lambda_over_d").astype(float),
+                                  {"units": "1", "long_name": "bed sphere diameter / d"}),
+                "seed": ("case", np.array([int(s.get("seed") or 1) for s in summaries]),
+                         {"units": "1", "long_name": "realization: the seed of the bed and "
+                          "the pile"})})
     return ds
