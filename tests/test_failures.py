@@ -164,13 +164,17 @@ def test_keep_going_finishes_the_rest_of_the_sweep(root, tmp_path):
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=env)
     text = out.stdout + out.stderr
     assert out.returncode != 0, text[-2000:]
+    # the runs' directories end in [p~<digest>/]seed~1 below the scene's point
     good = work / "results/scenes/theta~24/N~400/gamma~0/dl~0.333"
     bad = work / "results/scenes/theta~20/N~400/gamma~4.26/dl~0.333"
-    assert (good / "profiles.nc").exists(), text[-3000:]
-    assert not (bad / "profiles.nc").exists() and not (bad / "run/manifest.json").exists()
-    log = (work / "logs/simulate/theta~20/N~400/gamma~4.26/dl~0.333.log").read_text()
-    assert "LIGGGHTS lost atoms" in log and f"see {bad / 'run' / 'settle.log'}" in log
-    assert "logs/simulate/theta~20/N~400/gamma~4.26/dl~0.333.log" in text
+    assert list(good.glob("**/seed~1/profiles.nc")), text[-3000:]
+    assert not list(bad.glob("**/profiles.nc")) and not list(bad.glob("**/run/manifest.json"))
+    (log_path,) = (work / "logs/simulate/theta~20/N~400/gamma~4.26/dl~0.333").glob("**/seed~1.log")
+    run = bad / log_path.relative_to(work / "logs/simulate/theta~20/N~400/gamma~4.26/dl~0.333")
+    run = run.with_suffix("")
+    log = log_path.read_text()
+    assert "LIGGGHTS lost atoms" in log and f"see {run / 'run' / 'settle.log'}" in log
+    assert str(log_path.relative_to(work)) in text
 
 
 def _progress_rates(tmp_path, monkeypatch, body: str) -> list[float]:

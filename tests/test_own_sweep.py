@@ -150,7 +150,9 @@ def test_readme_recipe_runs_one_tiny_scene(root, user_dir):
         assert "snakemake rule reduce_profiles" in ds.attrs["history"]
         assert ds["z"].attrs["positive"] == "up" and ds["z"].attrs["axis"] == "Z"
         sub = yaml.safe_load(ds.attrs["config"])
-        assert sub["grid_row"]["id"] == "mine" and sub["timing"]["max_time"] == 0.196
+        # the result part only: the row's id changes no result, so it is not recorded
+        assert "id" not in sub["grid_row"] and sub["grid_row"]["theta"] == 25
+        assert sub["timing"]["max_time"] == 0.196
 
 
 def test_own_hstop_grid_with_the_default_grid(root):

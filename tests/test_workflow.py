@@ -83,7 +83,9 @@ def test_one_benchmark_layout_and_the_report_reads_its_files(root, tmp_path):
     jobs = _dry_run_jobs(out.stdout)
     inputs = next(j for j in jobs if j["rule"] == "report_tables")["input"].split(", ")
     shown = [j["benchmark"] for j in jobs if j["rule"] not in ("report_tables", "report")]
-    assert len(shown) == 2 + 2 + 1 + 1 + 11 + 1  # simulate, reduce, collect, fit, figs, fig02
+    # simulate, reduce, collect, fit, the figures the tiny grid feeds (fig04, fig05, fig08 to
+    # fig13: it has no h_stop chain, so no fig03, fig06 or fig07), fig02
+    assert len(shown) == 2 + 2 + 1 + 1 + 8 + 1
     assert sorted(f for f in inputs if "/benchmarks/" in f) == sorted(shown)
 
 

@@ -324,10 +324,10 @@ def validate(config: Mapping[str, Any]) -> dict[str, Any]:
     _check_rows(data)
     check_finite(data)  # the defaults too
     check_consistency(data)
-    if not sweep.points(data):
+    if not sweep.points(data) and not sweep.hstop_cases(data):
         raise ConfigError(f"config key 'rows' = {data['rows']!r}: selects no scene of the "
-                          f"grid (rows {[r['id'] for r in data['grid']]}); name at least one "
-                          "row, or write rows: all")
+                          f"grid (rows {[r['id'] for r in data['grid']]}) and the config has "
+                          "no h_stop chain; name at least one row, or write rows: all")
     sweep.hstop_cases(data)
     phase.check(data)  # the phase section: angles below theta_c, h in the probe range
     return data

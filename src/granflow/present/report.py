@@ -235,6 +235,15 @@ class Problem:
     file: str
 
 
+def _json_of(path: Path) -> dict | None:
+    """The JSON object in ``path``, or None when it is not one (empty, cut short, garbage)."""
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
 def run_problems(results: str | Path, logs: str | Path, scenes: Sequence[str],
                  chains: Sequence[str]) -> list[Problem]:
     """The unsteady scenes, undecided h_stop chains and failed fits of a study so far.
@@ -250,7 +259,12 @@ def run_problems(results: str | Path, logs: str | Path, scenes: Sequence[str],
         manifest = results / "scenes" / name / "run" / "manifest.json"
         if not manifest.is_file():
             continue
-        m = json.loads(manifest.read_text())
+        m = _json_of(manifest)
+        if m is None:
+            out.append(Problem("unreadable file", f"{name}: its manifest is not JSON "
+                               "(a touched or damaged run: snakemake redoes it when deleted)",
+                               str(manifest)))
+            continue
         if not m.get("steady", False):
             reason = str((m.get("verdict") or {}).get("reason") or "not steady")
             out.append(Problem("unsteady scene", f"{name}: {reason}",
@@ -259,7 +273,10 @@ def run_problems(results: str | Path, logs: str | Path, scenes: Sequence[str],
         path = results / "hstop" / name / "hstop.json"
         if not path.is_file():
             continue
-        s = json.loads(path.read_text())
+        s = _json_of(path)
+        if s is None:
+            out.append(Problem("unreadable file", f"{name}: its summary is not JSON", str(path)))
+            continue
         n_und = int(s.get("n_undecided", 0) or 0)
         if s.get("status") in ("undecided", "stalled") or n_und:
             out.append(Problem("undecided h_stop chain",
@@ -277,7 +294,7 @@ def run_problems(results: str | Path, logs: str | Path, scenes: Sequence[str],
 
 def summary_text(problems: Sequence[Problem]) -> str:
     """The end-of-run summary for the terminal: counts, then one line per problem."""
-    kinds = ("unsteady scene", "undecided h_stop chain", "failed fit")
+    kinds = ("unsteady scene", "undecided h_stop chain", "failed fit", "unreadable file")
     counts = ", ".join(f"{sum(p.kind == k for p in problems)} {k}s" for k in kinds)
     lines = [f"granflow summary: {counts}"]
     lines += [f"  {p.kind}: {p.what}  (see {p.file})" for p in problems]

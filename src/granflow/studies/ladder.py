@@ -101,11 +101,20 @@ def flatten(mapping: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     return out
 
 
+#: preset sections that are studies of their own, not knobs of a rung (a rung preset leaves
+#: them out: the phase diagram is priced and run by ``snakemake phase``)
+NOT_RUNG_SECTIONS = ("phase",)
+
+
 def preset_changes(base: Mapping[str, Any], preset: Mapping[str, Any]) -> dict[str, Any]:
     """The dotted keys whose value differs between two presets, with ``preset``'s value
-    (a key ``preset`` drops is given as None). A key of ``base`` whose mapping ``preset``
-    replaces by an empty one (``rows: {}``) is reported once, as that key."""
-    fb, fp = flatten(base), flatten(preset)
+    (a key ``preset`` drops is given as None), outside :data:`NOT_RUNG_SECTIONS`. A key of
+    ``base`` whose mapping ``preset`` replaces by an empty one (``rows: {}``) is reported
+    once, as that key."""
+    def rung_part(p: Mapping[str, Any]) -> dict[str, Any]:
+        return {k: v for k, v in p.items() if k not in NOT_RUNG_SECTIONS}
+
+    fb, fp = flatten(rung_part(base)), flatten(rung_part(preset))
     out: dict[str, Any] = {k: v for k, v in fp.items() if fb.get(k, object()) != v}
     emptied = [k for k, v in fp.items() if v == {}]
     for key in [k for k in fb if k not in fp]:
