@@ -455,7 +455,10 @@ def touched(tmp_path_factory):
     workdir = _tiny_workdir(tmp_path_factory.mktemp("touched"))
     summary = _smk(workdir, "--summary", "--cores", "1")
     assert summary.returncode == 0, summary.stderr[-2000:]
-    for line in summary.stdout.splitlines()[1:]:
+    plan = _smk(workdir, "-n", "-F", "--cores", "1")  # the benchmark files too
+    benchmarks = [m.group(1) for m in __import__("re").finditer(
+        r"^\s+benchmark: (\S+)$", plan.stdout + plan.stderr, flags=__import__("re").M)]
+    for line in [*summary.stdout.splitlines()[1:], *benchmarks]:
         path = workdir / line.split("\t")[0]
         path.parent.mkdir(parents=True, exist_ok=True)
         path.touch()

@@ -333,8 +333,16 @@ class Digest(dict):
     """A dict whose ``repr`` is its short digest: a rule parameter that Snakemake records and
     compares in full (any change reruns) but prints as a few characters in a job's reason."""
 
+    def __init__(self, data: Mapping[str, Any] = (), **more: Any) -> None:
+        super().__init__(data, **more)
+        #: what the digest is of: a SceneParams' result part (cosmetic keys rerun nothing)
+        self._of = data.result() if isinstance(data, SceneParams) else None
+
     def __repr__(self) -> str:
-        return f"<{digest(self)}>"
+        return f"<{digest(dict(self) if self._of is None else self._of)}>"
+
+    def __reduce__(self):  # type: ignore[override]
+        return (dict, (dict(self),))
 
 
 def digest(data: Any) -> str:
@@ -346,19 +354,21 @@ def digest(data: Any) -> str:
 def scene_inputs(config: Mapping[str, Any], point: ScenePoint) -> dict[str, Any]:
     """What shapes a scene run's result besides its seed: the Scene's physical and numerical
     parameters, the steady-state test and the depth bins."""
-    data = scene_params(config, point)
-    data.pop("seed")
-    return {"scene": data, "steady": dict(config["steady"]),
-            "profiles": dict(config["profiles"])}
+    data = scene_params(config, point).result()
+    data.pop("seed", None)
+    return {"scene": data,
+            "steady": core_schema.result_part(config["steady"], core_schema.node("steady")),
+            "profiles": core_schema.result_part(config["profiles"],
+                                                core_schema.node("profiles"))}
 
 
 def hstop_inputs(config: Mapping[str, Any], case: HStopCase) -> dict[str, Any]:
     """What shapes an h_stop chain's result besides its seed: its probes' Scene parameters
     and the search's settings (not the grid and row selection that chose the case)."""
-    data = hstop_scene_params(config, case)
-    data.pop("seed")
+    data = hstop_scene_params(config, case).result()
+    data.pop("seed", None)
     search = {k: v for k, v in config["hstop"].items() if k not in ("grid", "rows")}
-    return {"scene": data, "hstop": search}
+    return {"scene": data, "hstop": core_schema.result_part(search, core_schema.node("hstop"))}
 
 
 def _tag(inputs: Callable[[Mapping[str, Any]], dict[str, Any]],
