@@ -145,16 +145,9 @@ def settled_bed(lx: float, ly: float, diameter: float, area: float, seed: int,
     until no pair overlaps: a random monolayer denser than random sequential adsorption
     reaches (up to :data:`SETTLED_MAX_AREA`).
 
-    Parameters
-    ----------
-    lx, ly : float
-        Base lengths (m), periodic.
-    diameter : float
-        Bed sphere diameter lambda (m).
-    area : float
-        Target projected area fraction, 0 < area <= SETTLED_MAX_AREA.
-    seed : int
-        Random seed: the same seed gives the same bed, byte for byte.
+    ``lx``, ``ly``, ``diameter`` and ``seed`` as in :func:`random_sequential_adsorption`;
+    ``area`` is the target projected area fraction, 0 < area <= SETTLED_MAX_AREA. The same
+    seed gives the same bed, byte for byte.
 
     Returns
     -------

@@ -505,6 +505,11 @@ def _save(fig: plt.Figure, outdir: str | os.PathLike, name: str,
     return paths
 
 
+#: the writer of every figure file (atomic, at the figures' print settings), for the
+#: present layer's other figures (Fig. 1 measured, the ladder)
+save_figure = _save
+
+
 def _fraction(x: float) -> str:
     """2/3 for 0.6667 (a paper exponent as the paper writes it)."""
     f = Fraction(x).limit_denominator(12)

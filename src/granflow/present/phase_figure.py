@@ -24,7 +24,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from granflow.core.atomic import replacing  # noqa: E402
+from granflow.present.figures import save_figure  # noqa: E402
 from granflow.run.phase import hstop_crossings, theta_c_at  # noqa: E402
 
 #: the paper's Gamma_c (DEM, Fig. 6 caption) and the theta/theta_c it is measured at
@@ -167,13 +167,5 @@ def fig01(phase: xr.Dataset, hstop: xr.Dataset | None, outdir: str | Path,
         ax.set_title("Fig. 1 measured", fontsize=8)
         if legend_regions or heights:
             ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=2)
-        outdir = Path(outdir)
-        outdir.mkdir(parents=True, exist_ok=True)
-        paths = []
-        for ext in formats:
-            p = outdir / f"{name}.{ext}"
-            with replacing(p) as tmp:
-                fig.savefig(tmp, format=ext, bbox_inches="tight")
-            paths.append(p)
-        plt.close(fig)
+        paths = save_figure(fig, outdir, name, formats)
     return paths
