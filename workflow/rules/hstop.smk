@@ -4,37 +4,6 @@
 # search stands and a rerun continues it. A chain reads its neighbours' step files (guess and
 # warm start) when they are there and never waits for them: the priorities start the chains
 # in granflow.run.hstop_search.chain_order, so that neighbours finish early.
-from granflow.run.hstop_search import chain_order as hstop_chain_order
-
-
-def hstop_same_bed(a, b):
-    """Two chains on one bed: the same lambda and the same seed."""
-    return a.case.lambda_over_d == b.case.lambda_over_d and a.seed == b.seed
-
-
-def hstop_neighbours(wildcards):
-    """With hstop.neighbours, the other chains on the run's bed (theta, Gamma and step
-    directory of each); without, none: the plain bisection."""
-    if not config["hstop"]["neighbours"]:
-        return []
-    me = hstop_run(wildcards)
-    return [
-        {"theta": r.case.theta, "gamma": r.case.gamma, "root": f"{RESULTS}/hstop/{r.name}"}
-        for r in HSTOP_RUNS.values()
-        if r.name != me.name and hstop_same_bed(r, me)
-    ]
-
-
-HSTOP_ORDER = hstop_chain_order([(r.case.theta, r.case.gamma) for r in HSTOP_RUNS.values()])
-HSTOP_RANK = {list(HSTOP_RUNS)[i]: rank for rank, i in enumerate(HSTOP_ORDER)}
-
-
-def hstop_priority(wildcards):
-    """50 + how early the case's chain should run: above every scene (the chains are the
-    run's long poles), the first chain of hstop_chain_order highest."""
-    return 50 + len(HSTOP_RANK) - HSTOP_RANK[hstop_run(wildcards).name]
-
-
 checkpoint hstop_step:
     input:
         previous=hstop_previous_step,

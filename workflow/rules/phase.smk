@@ -14,41 +14,37 @@ wildcard_constraints:
     seed=r"[0-9]+",
 
 
-def phase_chain(wildcards):
-    return granflow_phase.chain_from_wildcards(config, wildcards)
-
-
 rule phase:
     input:
-        "results/phase/phase.nc",
-        expand("results/figures/fig01.{ext}", ext=["png", "pdf"]),
+        f"{RESULTS}/phase/phase.nc",
+        expand(f"{RESULTS}/figures/fig01.{{ext}}", ext=["png", "pdf"]),
 
 
 rule phase_chain:
     output:
-        f"results/phase/{PHASE_CHAIN}/phase.json",
+        f"{RESULTS}/phase/{PHASE_CHAIN}/phase.json",
     log:
-        f"logs/phase_chain/{PHASE_CHAIN}.log",
+        f"{LOGS}/phase_chain/{PHASE_CHAIN}.log",
     benchmark:
         benchmark_file("phase_chain", PHASE_CHAIN)
     threads: granflow_phase.ranks(config)
     resources:
         mem_mb=1000,
     params:
-        chain=lambda wc: phase_chain(wc).__dict__,
+        chain=lambda wc: granflow_phase.chain_from_wildcards(config, wc).__dict__,
         config_subset=granflow_phase.chain_config(config),
-        out_dir=lambda wc: f"results/phase/{phase_chain(wc).name}",
+        out_dir=lambda wc: f"{RESULTS}/phase/{granflow_phase.chain_from_wildcards(config, wc).name}",
     script:
         "../scripts/phase_chain.py"
 
 
 rule collect_phase:
     input:
-        [f"results/phase/{name}/phase.json" for name in PHASE_CHAINS],
+        [f"{RESULTS}/phase/{name}/phase.json" for name in PHASE_CHAINS],
     output:
-        "results/phase/phase.nc",
+        f"{RESULTS}/phase/phase.nc",
     log:
-        "logs/collect_phase.log",
+        f"{LOGS}/collect_phase.log",
     benchmark:
         benchmark_file("collect_phase")
     localrule: True
@@ -60,18 +56,18 @@ rule collect_phase:
 
 rule plot_fig01:
     input:
-        phase="results/phase/phase.nc",
+        phase=f"{RESULTS}/phase/phase.nc",
         hstop=hstop_input,
     output:
         png=report(
-            "results/figures/fig01.png",
+            f"{RESULTS}/figures/fig01.png",
             category="Phase diagram",
             labels={"figure": "fig01"},
             caption="../report/fig01.rst",
         ),
-        pdf="results/figures/fig01.pdf",
+        pdf=f"{RESULTS}/figures/fig01.pdf",
     log:
-        "logs/plot_figure/fig01.log",
+        f"{LOGS}/plot_figure/fig01.log",
     benchmark:
         benchmark_file("plot_fig01")
     localrule: True
