@@ -77,7 +77,9 @@ def test_readme_commands_dry_run_and_results_paths(tmp_path):
     shutil.copytree(ROOT / "config", tmp_path / "config")
     cmd = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile"), "-d",
            str(tmp_path), "-n", "--cores", "2"]
-    out = subprocess.run(cmd + ["all", "report"], capture_output=True, text=True, timeout=600)
+    # the README names the outputs of `all` and of the targets outside it (phase, ladder)
+    out = subprocess.run(cmd + ["all", "report", "phase", "ladder"], capture_output=True,
+                         text=True, timeout=600)
     text = out.stdout + out.stderr
     assert out.returncode == 0, text[-2000:]
     smoke = subprocess.run(cmd + ["--config", "fidelity=smoke", "--quiet", "rules"],
