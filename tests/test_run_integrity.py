@@ -615,6 +615,13 @@ def real_run(tmp_path_factory):
     return workdir
 
 
+def _tiny_run(workdir: Path) -> str:
+    """The tiny scene's run name: its point, then ``p~<digest>/seed~1`` (the tiny config is
+    not the reproduction's)."""
+    (run,) = (workdir / "results" / "scenes" / TINY_SCENE).glob("**/seed~1")
+    return str(run.relative_to(workdir / "results" / "scenes"))
+
+
 def _profiles_data(path: Path) -> xr.Dataset:
     with xr.open_dataset(path) as ds:
         return ds.load().drop_attrs()
@@ -624,7 +631,8 @@ def _profiles_data(path: Path) -> xr.Dataset:
 def test_a_damaged_kept_dump_is_named_and_the_next_snakemake_redoes_the_run(real_run):
     from granflow.run.reduction import check_kept_dumps
 
-    scene = real_run / "results" / "scenes" / TINY_SCENE
+    name = _tiny_run(real_run)
+    scene = real_run / "results" / "scenes" / name
     manifest = scene / "run" / "manifest.json"
     reference = _profiles_data(scene / "profiles.nc")
     check_kept_dumps(manifest)  # the undamaged run passes
@@ -639,7 +647,7 @@ def test_a_damaged_kept_dump_is_named_and_the_next_snakemake_redoes_the_run(real
         check_kept_dumps(manifest)
     dump.write_bytes(whole[:-10])  # truncated, as the workflow meets it
     (scene / "profiles.nc").unlink()
-    target = f"results/scenes/{TINY_SCENE}/profiles.nc"
+    target = f"results/scenes/{name}/profiles.nc"
     first = _smk(real_run, "--cores", "2", target)
     text = first.stdout + first.stderr
     assert first.returncode != 0 and "Traceback" not in text
@@ -654,7 +662,8 @@ def test_a_damaged_kept_dump_is_named_and_the_next_snakemake_redoes_the_run(real
 
 @pytest.mark.liggghts
 def test_a_garbage_profiles_nc_is_named_and_reduced_again(real_run):
-    scene = real_run / "results" / "scenes" / TINY_SCENE
+    name = _tiny_run(real_run)
+    scene = real_run / "results" / "scenes" / name
     reference = _profiles_data(scene / "profiles.nc")
     (scene / "profiles.nc").write_bytes(b"not a netCDF file\n" * 20)
     (real_run / "results" / "sweep" / "sweep.nc").unlink()
@@ -662,9 +671,9 @@ def test_a_garbage_profiles_nc_is_named_and_reduced_again(real_run):
     text = first.stdout + first.stderr
     assert first.returncode != 0 and "Traceback" not in text
     lines = [line for line in text.splitlines() if line.startswith("collect_sweep: ")]
-    assert lines and f"results/scenes/{TINY_SCENE}/profiles.nc: not a readable netCDF" in \
+    assert lines and f"results/scenes/{name}/profiles.nc: not a readable netCDF" in \
         lines[0]
-    second = _smk(real_run, "--cores", "2", f"results/scenes/{TINY_SCENE}/profiles.nc",
+    second = _smk(real_run, "--cores", "2", f"results/scenes/{name}/profiles.nc",
                   "results/sweep/sweep.nc")
     assert second.returncode == 0, second.stderr[-3000:]
     assert "simulate" not in second.stderr.split("Job stats")[1].split("Select jobs")[0]

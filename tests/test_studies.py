@@ -297,7 +297,8 @@ def test_own_study_after_a_reproduction_leaves_it_byte_identical(root, tmp_path)
     res = tmp_path / "results"
     kept = [res / "sweep" / "sweep.nc", res / "tables" / "fits.csv",
             *sorted((res / "figures").glob("fig*.png")), res / "report" / "index.html"]
-    assert len(kept) == 2 + 12 + 1 and all(p.stat().st_size > 0 for p in kept)  # fig02-13
+    # fig02 and the figures the tiny grid feeds (fig04, fig05, fig08-13: no h_stop chain)
+    assert len(kept) == 2 + 9 + 1 and all(p.stat().st_size > 0 for p in kept)
     before = _digests(kept)
 
     yaml_text, commands = recipe(root)

@@ -32,7 +32,8 @@ rule ladder_study:
     wildcard_constraints:
         rung="|".join(re.escape(r.name) for r in granflow_ladder.RUNGS),
         seed=r"[0-9]+",
-    threads: workflow.cores
+    # the nested study's cores (workflow.cores is undefined under an executor plugin)
+    threads: 2
     resources:
         mem_mb=2000,
     params:
