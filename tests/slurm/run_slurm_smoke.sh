@@ -209,7 +209,7 @@ sed -E 's/.*JobId=([0-9]+) .*JobState=([A-Z]+) .*StartTime=([^ ]+) EndTime=([^ ]
 # the 2-rank scene: a 2-CPU SLURM job, srun as the launcher, LIGGGHTS on a 2 x 1 x 1 grid
 grep -q 'ProcCnt=2 ' "$jobcomp" || fail "no 2-CPU (2-rank) job in SLURM's log"
 n_steps=$(grep -c 'launch task StepId=' "$work/log/slurmd.log" || true)
-mpi_log=$(grep -l "2 MPI rank(s) with 'srun'" "$work"/wf/logs/simulate/*/*/*/*.log 2>/dev/null | head -1)
+mpi_log=$(grep -rl --include='*.log' "2 MPI rank(s) with 'srun'" "$work"/wf/logs/simulate 2>/dev/null | head -1)
 [ -n "$mpi_log" ] || fail "no simulate job ran LIGGGHTS on 2 ranks with srun"
 grep -rqs "2 by 1 by 1 MPI processor grid" "$work/wf/results" \
   || fail "LIGGGHTS did not report a 2 x 1 x 1 processor grid"

@@ -51,12 +51,17 @@ wildcard_constraints:  # what sweep.fmt and the run names write (tests check it)
     k=r"[0-9]+",
 
 
-def total_cores():
-    """--cores of a local run; a cluster executor may have none (then the estimate's 2)."""
+def given_cores():
+    """--cores, or None where an executor plugin runs without (workflow.cores raises)."""
     try:
         return int(workflow.cores)
     except Exception:
-        return 2
+        return None
+
+
+def total_cores():
+    """--cores of a local run; a cluster executor may have none (then the estimate's 2)."""
+    return given_cores() or 2
 
 
 # the cost of what is left to run, before the plan (a run's names carry its inputs, so a
@@ -72,7 +77,7 @@ onstart:
     _refusal = launch.default_profile_refusal(
         sys.argv[1:],
         getattr(workflow.executor_plugin, "name", None),
-        workflow.cores,
+        given_cores(),
         workflow.basedir,
     )
     if _refusal:
