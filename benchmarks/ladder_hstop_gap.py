@@ -19,23 +19,16 @@ import resource
 import time
 from pathlib import Path
 
-import yaml
 
 from granflow.core.atomic import atomic_write_text
+from granflow import cli as granflow_cli
 from granflow.model import config as gconfig
 from granflow.model import sweep
 from granflow.run.hstop import hstop_summary, run_chain
 
 
-def _override(text: str) -> dict:
-    key, _, value = text.partition("=")
-    out: dict = {}
-    node = out
-    parts = key.split(".")
-    for part in parts[:-1]:
-        node = node.setdefault(part, {})
-    node[parts[-1]] = yaml.safe_load(value)
-    return out
+#: ``a.b=v`` -> {"a": {"b": v}}, as `granflow estimate --config-override` reads it
+_override = granflow_cli._parse_override
 
 
 def main() -> None:
