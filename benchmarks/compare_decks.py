@@ -1,4 +1,4 @@
-"""The LIGGGHTS input decks of two source trees, compared byte for byte (issue 23).
+"""The LIGGGHTS input decks of two source trees, compared byte for byte.
 
 For every scene of the config, every h_stop case (its fresh starting probe and a thinned
 probe restarted from it), every ablation variant's scenes and probes, and every convergence

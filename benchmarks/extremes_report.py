@@ -1,4 +1,4 @@
-"""Reliability report (issue 7): tiny scenes at the extremes, and the cost of a killed job.
+"""Reliability report: tiny scenes at the extremes, and the cost of a killed job.
 
 Runs, on one rank, 200 beads on an 8d x 8d base at dt = 1e-4 s (dt = 5e-5 s for the pile at
 rest), and prints one table row per case: Gamma = 0, 0.001, 6.4, 20 at theta = 20 deg;

@@ -1,16 +1,16 @@
-"""The hardening cases of issues 16 and 25, run against a granflow tree: good / ok / bad each.
+"""The hardening cases of the first and second pass, run against a granflow tree: good / ok / bad each.
 
 ``good``: refused with a message naming the key (or file, or option), or -- for the workflow
 cases -- the right thing done (a damaged run redone, a cosmetic edit rerunning nothing);
 ``ok``: refused, but the message does not name it or takes more than one line; ``bad``:
 accepted, a Python traceback, a hang, or the wrong jobs planned. The run-level cases of
-issue 16 (full disk, stale verdict, orphaned job, second writer) and the real damaged runs
-of issue 25 need LIGGGHTS and are tests (tests/test_run_integrity.py); the workflow cases here
+the first pass (full disk, stale verdict, orphaned job, second writer) and the real damaged runs
+of the second pass need LIGGGHTS and are tests (tests/test_run_integrity.py); the workflow cases here
 run Snakemake on a finished run made by ``snakemake --touch -F`` (no LIGGGHTS) of
 tests/data/tiny_config.yaml. Before and after::
 
     git archive 5184cd1 src config workflow profiles tests/data Snakefile | tar -x -C /tmp/before
-    .venv/bin/python benchmarks/hardening_cases.py /tmp/before   # before issue 25
+    .venv/bin/python benchmarks/hardening_cases.py /tmp/before   # before the second pass
     .venv/bin/python benchmarks/hardening_cases.py .             # this tree
 
 Takes several minutes on a loaded machine (one Python process per CLI case, one Snakemake
@@ -171,8 +171,8 @@ cases["estimate yaml syntax"] = cli_case(["estimate", "c.yaml"], "c.yaml", {"c.y
 cases["estimate top-level list"] = cli_case(["estimate", "c.yaml"], "c.yaml", {"c.yaml": "- a\n"})
 cases["estimate inf time"] = cli_case(["estimate", "{root}/config/config.yaml", "--config-override", "timing.max_time=.inf"], "max_time")
 
-# ---- issue 25 -------------------------------------------------------------------------------
-FIRST_25 = len(cases)  # the cases above are issue 16's
+# ---- second pass -------------------------------------------------------------------------------
+N_FIRST_PASS = len(cases)  # the cases above are the first pass's
 def accepted_case(over, check):
     """good when the config resolves and ``check(resolved)`` holds; bad otherwise."""
     def run():
@@ -280,7 +280,7 @@ cases["corrupt netCDF: granflow plot"] = py_case(
     "nc.write_bytes(b'CDF garbage' * 9)\n"
     "sys.exit(cli.main(['plot', 'theta~24/N~400/gamma~0/dl~0.333', '--results', '.']))", "profiles.nc")
 
-# ---- issue 25, the workflow: a finished run (snakemake --touch -F) of the tiny config --------
+# ---- second pass, the workflow: a finished run (snakemake --touch -F) of the tiny config --------
 import shutil
 SMK = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
 ENV = {**_os.environ, "PYTHONPATH": str(ROOT / "src")}
@@ -420,8 +420,8 @@ for name, fn in cases.items():
     out[name] = r
     counts[r] += 1
     print(f"{r:5s} {name}", flush=True)
-for title, part in (("issue 16", list(out.items())[:FIRST_25] if not ONLY else []),
-                    ("issue 25", list(out.items())[FIRST_25:] if not ONLY else [])):
+for title, part in (("first pass", list(out.items())[:N_FIRST_PASS] if not ONLY else []),
+                    ("second pass", list(out.items())[N_FIRST_PASS:] if not ONLY else [])):
     if part:
         c = {k: sum(1 for _, r in part if r == k) for k in counts}
         print(f"{title}: {len(part)} cases: {c['good']} good, {c['ok']} ok, {c['bad']} bad")

@@ -1,4 +1,4 @@
-"""One scene on 1 and on 2 MPI ranks: wall time and agreement of the profiles (issue 8).
+"""One scene on 1 and on 2 MPI ranks: wall time and agreement of the profiles.
 
 A granular flow is chaotic: 2 ranks sum forces in another order, so the runs part ways
 bead by bead and only agree statistically. The scale of "statistically" is measured too:

@@ -1,4 +1,4 @@
-"""Physics check of the foundation (issue 2): arrest below the critical angle.
+"""Physics check of the foundation: arrest below the critical angle.
 
 On a 10d x 10d base with h ~ 15d and Gamma = 0, theta = 20 deg must arrest (mean v_x below
 1 % of sqrt(g d) within 5 s of simulated time after tilting) and theta = 28 deg must flow.

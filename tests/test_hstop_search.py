@@ -2,7 +2,7 @@
 
 The stand-in probe of N beads has height h = N / BEADS_PER_D - FILL (in d) and flows iff
 h > h_stop(theta, Gamma). The monotone grid is Eq. (1) with theta_1 lowered by Gamma; the
-non-monotone one is the quick preset's table of issue 21 (at 23 deg, Gamma = 0.021 and 0.13
+non-monotone one is the quick preset's h_stop table of seed 1 (at 23 deg, Gamma = 0.021 and 0.13
 lie above Gamma = 0), so a neighbour's guess there is wrong.
 """
 

@@ -6,7 +6,7 @@ preset can be overridden. The merged config is validated against the JSON schema
 ``granflow/schemas/config.schema.yaml``, which also fills defaults and refuses unknown keys.
 Errors name the key, the value and the allowed range.
 
-What is refused, one rule per class (issue 16; config/README.md lists them):
+What is refused, one rule per class (config/README.md lists them):
 
 * **YAML**: a syntax error, a top level that is not a mapping, a key given twice in one
   mapping (the second would silently replace the first), a file that is not UTF-8, or

@@ -10,7 +10,7 @@ Which segments to run is decided after each one by a ``Controller``: keep going 
 flow is transient, then average over ``timing.average_time``, or give up at
 ``timing.max_time`` and say so (``steady = false``).
 
-Hardening (issue 16):
+What a run guards against:
 
 * a segment counts as finished only when its outputs are verified complete
   (:mod:`granflow.engine.verify`: every dump snapshot whole and all of them there, the restart read
