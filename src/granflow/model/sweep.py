@@ -385,6 +385,11 @@ def _tag(inputs: Callable[[Mapping[str, Any]], dict[str, Any]],
     return f"p~{digest(mine)}"
 
 
+def run_name(base: str, tag: str, seed: int) -> str:
+    """A run's directory under its kind's root: ``<base>[/<tag>]/seed~<seed>``."""
+    return "/".join([base, *([tag] if tag else []), f"seed~{seed}"])
+
+
 @dataclass(frozen=True)
 class SceneRun:
     """One realization of a scene point: its seed and the tag of inputs unlike the
@@ -396,8 +401,7 @@ class SceneRun:
 
     @property
     def name(self) -> str:
-        return "/".join([self.point.name, *([self.tag] if self.tag else []),
-                         f"seed~{self.seed}"])
+        return run_name(self.point.name, self.tag, self.seed)
 
 
 @dataclass(frozen=True)
@@ -410,8 +414,7 @@ class HStopRun:
 
     @property
     def name(self) -> str:
-        return "/".join([self.case.name, *([self.tag] if self.tag else []),
-                         f"seed~{self.seed}"])
+        return run_name(self.case.name, self.tag, self.seed)
 
 
 def scene_runs(config: Mapping[str, Any],
