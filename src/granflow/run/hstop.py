@@ -42,7 +42,8 @@ from granflow.run.hstop_search import (  # noqa: F401  (the search's API, re-exp
     Plan, Probe, ProbeVerdict, Status, _from_dict, classify_probe, converged, early_arrest,
     from_json, guess_from, next_n, next_probe_n, plain_plan, plan_for, result, search_status,
     sequential_verdict, start, status, to_json, update)
-from granflow.run.simulate import Action, RunState, last_segment, run_time_series, simulate
+from granflow.run.rundir import RunState, last_segment, run_time_series
+from granflow.run.simulate import Action, simulate
 
 #: how far in theta (deg) a neighbouring chain's flowing probe may serve as a warm start: 0,
 #: the same theta only. A state flowing at 24 deg thinned to 8.25d flowed at 22 deg, where

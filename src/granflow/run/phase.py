@@ -35,7 +35,8 @@ from granflow.model import sweep
 from granflow.model.scene import Scene
 from granflow.run import phase_search
 from granflow.run.hstop import ProbeController
-from granflow.run.simulate import RunState, last_segment, run_time_series, simulate
+from granflow.run.rundir import RunState, last_segment, run_time_series
+from granflow.run.simulate import simulate
 
 #: makes the Scene of one probe: (Gamma, fresh pile?) -> Scene
 SceneMaker = Callable[[float, bool], Scene]
