@@ -47,3 +47,6 @@ hstop:
   grid:
     - {id: flowrule, lambda_over_d: 3, theta: [21, 22, 23, 24, 25, 26, 28, 30], gamma: [0, 0.21]}
     - {id: gammac, lambda_over_d: 3, theta: [22, 23], gamma: [0.021, 0.043, 0.13]}
+    # where the 10d boundary of Fig. 1 measured crosses 22 deg (docs/phase.md): a chain whose
+    # h_stop should be 10d if the diagram and the h_stop chains agree
+    - {id: phase10d, lambda_over_d: 3, theta: [22], gamma: [0.12]}

@@ -243,7 +243,7 @@ def test_every_accepted_value_gives_a_name_the_wildcards_match(root, user, theta
 # ---- rows ----------------------------------------------------------------------------------
 @pytest.mark.parametrize("rows, message", [
     ({"flowrul": {}}, r"'hstop.rows.flowrul': no hstop.grid row with that id; allowed: "
-                      r"\['flowrule', 'gammac'\]"),
+                      r"\['flowrule', 'gammac', 'phase10d'\]"),
     ({"flowrule": {"theta": [2.8]}}, r"'hstop.rows.flowrule.theta' = \[2.8\]: not in "
                                      r"hstop.grid row flowrule"),
     ({"gammac": {"gamma": [0.5]}}, r"'hstop.rows.gammac.gamma' = \[0.5\]: not in"),
