@@ -1,21 +1,28 @@
 """Cost of the h_stop search: probes, bead-seconds and core-seconds of two results trees.
 
-For each h_stop case of the config (the default: the 18 cases of the quick preset), reads the
-last step file of its chain in each tree (``<results>/hstop/<case>/step~K.json``) and prints
+Each tree is read under its own config: the project's config/config.yaml merged with that
+tree's ``--old-set`` / ``--new-set KEY=VALUE`` (as ``granflow estimate --config-override``
+reads them), so its h_stop runs (case x seed, with the ``p~`` tag of inputs unlike the
+shipped config's) are named as the workflow named them. A run's step files are
+``<results>/hstop/<run>/step~K.json``; a tree from before the seed axis
+(``<results>/hstop/<case>/step~K.json``) is read as seed 1. For each run it prints
 
 * probes: the probes the chain ran;
 * bead-seconds: sum over its probes of N x simulated time (settling included);
 * core-seconds: sum over its probes of the probe's wall time x its MPI ranks
   (``manifest.json``), i.e. the LIGGGHTS runs and their segment bookkeeping; and the sum of
-  the chain's Snakemake benchmark files (``benchmarks/hstop_step/<case>/step~K.tsv``,
+  the chain's Snakemake benchmark files (``benchmarks/hstop_step/<run>/step~K.tsv``,
   wall x threads) when the tree has them;
 * CPU seconds of the LIGGGHTS runs, when the step files record them (``cpu_seconds``);
 
-then the totals, the ratios new / old, and each case's result in both trees (kind, h_stop/d
-+- half width) with whether the new one lies within the old one's half width.
+then the totals and the ratios new / old over the runs finished in both trees, and each
+run's result in both trees (kind, h_stop/d +- half width) with whether the new one lies
+within the old one's half width. Where a case has values from two seeds or more in both
+trees, it prints their means +- standard errors over the seeds and whether the means differ
+by more than twice the combined standard error (the realization spread).
 
-    .venv/bin/python benchmarks/hstop_cost.py --old /work/base/results --new results
-        [--config config/config.yaml]
+    .venv/bin/python benchmarks/hstop_cost.py --old /work/base/results --new results \
+        [--old-set seeds=[1,2,3]] [--new-set hstop.neighbours=true --new-set seeds=[1,2,3]]
 """
 
 from __future__ import annotations
@@ -24,18 +31,31 @@ import argparse
 import csv
 import json
 import math
+import statistics
 from pathlib import Path
 
+from granflow import cli as granflow_cli
 from granflow.model import config as gconfig
 from granflow.model import sweep
 from granflow.run.hstop_search import from_json, result
 
 ROOT = Path(__file__).resolve().parents[1]
+KEYS = ("probes", "bead_seconds", "core_seconds", "bench_seconds", "cpu_seconds")
 
 
-def chain_cost(results: Path, case: str) -> dict | None:
+def chain_dir(results: Path, run: sweep.HStopRun) -> Path:
+    """The run's step directory; a tree from before the seed axis holds seed 1 at the case."""
+    chain = results / "hstop" / run.name
+    old_layout = results / "hstop" / run.case.name
+    if (not any(chain.glob("step~*.json")) and run.seed == 1 and not run.tag
+            and any(old_layout.glob("step~*.json"))):
+        return old_layout
+    return chain
+
+
+def chain_cost(results: Path, run: sweep.HStopRun) -> dict | None:
     """Probes, bead-seconds, core-seconds, CPU seconds and result of one chain (None: absent)."""
-    chain = results / "hstop" / case
+    chain = chain_dir(results, run)
     steps = sorted(chain.glob("step~*.json"), key=lambda p: int(p.stem.split("~")[1]))
     if not steps:
         return None
@@ -47,8 +67,9 @@ def chain_cost(results: Path, case: str) -> dict | None:
         ranks = json.loads(manifest.read_text()).get("mpi_ranks", 1) if manifest.exists() else 1
         core += p["wall_seconds"] * ranks
     bench = 0.0
+    rel = chain.relative_to(results / "hstop")
     for k in range(len(steps)):
-        tsv = results / "benchmarks" / "hstop_step" / case / f"step~{k}.tsv"
+        tsv = results / "benchmarks" / "hstop_step" / rel / f"step~{k}.tsv"
         if tsv.exists():
             with open(tsv) as fh:
                 rows = list(csv.DictReader(fh, delimiter="\t"))
@@ -88,50 +109,79 @@ def agreement(old: dict | None, new: dict | None) -> str:
     return f"{'within' if diff <= old['hw'] + 1e-9 else 'OUTSIDE'} (|Δ| {diff:.2f})"
 
 
+def mean_se(values: list[float]) -> tuple[float, float]:
+    """Mean and standard error over realizations (NaN error below two)."""
+    if len(values) < 2:
+        return (values[0] if values else math.nan), math.nan
+    return statistics.fmean(values), statistics.stdev(values) / math.sqrt(len(values))
+
+
+def realization_line(case: str, old: list[dict], new: list[dict]) -> str | None:
+    """The case's means over seeds in both trees, and whether they differ by more than twice
+    the combined standard error; None without two values in each tree."""
+    vo = [c["h"] for c in old if c["kind"] == "value"]
+    vn = [c["h"] for c in new if c["kind"] == "value"]
+    if len(vo) < 2 or len(vn) < 2:
+        return None
+    (mo, so), (mn, sn) = mean_se(vo), mean_se(vn)
+    se = math.hypot(so, sn)
+    verdict = "within 2 s.e." if abs(mn - mo) <= 2 * se else "DIFFERS"
+    return (f"{case:28s} old {mo:5.2f} ± {so:4.2f} ({len(vo)})  new {mn:5.2f} ± {sn:4.2f} "
+            f"({len(vn)})  Δ {mn - mo:+5.2f}, 2 s.e. {2 * se:4.2f}: {verdict}")
+
+
+def tree_config(sets: list[str]) -> dict:
+    over: dict = {}
+    for text in sets:
+        over = gconfig.deep_merge(over, granflow_cli._parse_override(text))
+    return gconfig.load(ROOT / "config" / "config.yaml", overrides=over)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--old", type=Path, required=True)
     ap.add_argument("--new", type=Path, required=True)
-    ap.add_argument("--config", type=Path, default=ROOT / "config" / "config.yaml")
+    ap.add_argument("--old-set", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--new-set", action="append", default=[], metavar="KEY=VALUE")
     args = ap.parse_args()
-    config = gconfig.load(args.config)
-    cases = [c.name for c in sweep.hstop_cases(config)]
-    keys = ("probes", "bead_seconds", "core_seconds", "bench_seconds", "cpu_seconds")
-    total = {t: dict.fromkeys(keys, 0.0) for t in ("old", "new")}
-    both = {t: dict.fromkeys(keys, 0.0) for t in ("old", "new")}  # cases finished in both
+    shipped = gconfig.load(ROOT / "config" / "config.yaml")
+    runs = {}
+    for tag, sets in (("old", args.old_set), ("new", args.new_set)):
+        cfg = tree_config(sets)
+        runs[tag] = {(r.case.name, r.seed): r for r in sweep.hstop_runs(cfg, reference=shipped)}
+    keys = [k for k in runs["old"] if k in runs["new"]]
+    total = {t: dict.fromkeys(KEYS, 0.0) for t in ("old", "new")}
     n_both = 0
-    print(f"{'case':34s} {'probes':>9s} {'bead-s old/new':>17s} {'core-s old/new':>15s} "
+    per_case: dict[str, dict[str, list[dict]]] = {}
+    print(f"{'case':28s} seed {'probes':>9s} {'bead-s old/new':>17s} {'core-s old/new':>15s} "
           f"{'result old':>14s} {'result new':>14s}  agreement")
-    for case in cases:
-        old, new = chain_cost(args.old, case), chain_cost(args.new, case)
-        for tag, c in (("old", old), ("new", new)):
-            for k in keys:
-                total[tag][k] += c[k] if c else math.nan
+    for key in keys:
+        old = chain_cost(args.old, runs["old"][key])
+        new = chain_cost(args.new, runs["new"][key])
         if old and new and old["finished"] and new["finished"]:
             n_both += 1
             for tag, c in (("old", old), ("new", new)):
-                for k in keys:
-                    both[tag][k] += c[k]
-        o = old or dict.fromkeys(keys, math.nan)
-        n = new or dict.fromkeys(keys, math.nan)
-        print(f"{case:34s} {o['probes']:4.0f}/{n['probes']:<4.0f} "
+                for k in KEYS:
+                    total[tag][k] += c[k]
+                per_case.setdefault(key[0], {"old": [], "new": []})[tag].append(c)
+        o = old or dict.fromkeys(KEYS, math.nan)
+        n = new or dict.fromkeys(KEYS, math.nan)
+        print(f"{key[0]:28s} {key[1]:4d} {o['probes']:4.0f}/{n['probes']:<4.0f} "
               f"{o['bead_seconds']:8.0f}/{n['bead_seconds']:<8.0f} "
               f"{o['core_seconds']:7.0f}/{n['core_seconds']:<7.0f} "
               f"{fmt_result(old):>14s} {fmt_result(new):>14s}  {agreement(old, new)}")
-    for title, tot in ((f"all {len(cases)} cases", total),
-                       (f"the {n_both} cases finished in both trees", both)):
-        print(f"\n{title}:")
-        _print_totals(tot)
-
-
-def _print_totals(total: dict) -> None:
-    keys = ("probes", "bead_seconds", "core_seconds", "bench_seconds", "cpu_seconds")
-    for k, label in zip(keys, ("probes", "bead-seconds (sum N x simulated time)",
+    print(f"\nthe {n_both} of {len(keys)} runs finished in both trees:")
+    for k, label in zip(KEYS, ("probes", "bead-seconds (sum N x simulated time)",
                                "core-seconds (probe wall x ranks)",
                                "core-seconds (benchmark files, wall x threads)",
                                "CPU seconds of the LIGGGHTS runs")):
         o, n = total["old"][k], total["new"][k]
         print(f"{label:48s} old {o:10.0f}  new {n:10.0f}  new/old {n / o if o else math.nan:.3f}")
+    lines = [line for case, c in per_case.items()
+             if (line := realization_line(case, c["old"], c["new"]))]
+    if lines:
+        print("\nover the seeds (values only; mean ± standard error, realizations):")
+        print("\n".join(lines))
 
 
 if __name__ == "__main__":
