@@ -1,0 +1,83 @@
+"""The tables of docs/phase.md from a finished ``snakemake phase``: each chain's Γa with its
+bracket, per point the mean ± s.d. over seeds, the cost, and where the h_stop(θ, Γ) chains
+put the jamming line of the diagram's h (granflow.run.phase.hstop_crossings).
+
+    .venv/bin/python benchmarks/phase_table.py results/phase/phase.nc results/hstop/hstop.nc
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from granflow.run.phase import hstop_crossings, theta_c_at
+
+
+def chain_rows(ds: xr.Dataset) -> list[str]:
+    """One markdown row per (h, θ, protocol): each seed's Γa [bracket], mean ± s.d., probes."""
+    out = []
+    keys = sorted({(float(h), float(t), str(p)) for h, t, p in
+                   zip(ds["h_over_d"].values, ds["theta"].values, ds["protocol"].values)})
+    for h, theta, protocol in keys:
+        idx = [i for i in range(ds.sizes["chain"])
+               if float(ds["h_over_d"].values[i]) == h and float(ds["theta"].values[i]) == theta
+               and str(ds["protocol"].values[i]) == protocol]
+        cells, values, probes = [], [], []
+        for i in sorted(idx, key=lambda i: int(ds["seed"].values[i])):
+            g, lo, hi = (float(ds[v].values[i]) for v in ("gamma_a", "gamma_lo", "gamma_hi"))
+            kind = str(ds["kind"].values[i])
+            cells.append(f"seed {int(ds['seed'].values[i])}: {g:.3f} [{lo:.3f}, {hi:.3f}]"
+                         + ("" if kind == "value" else f" ({kind})"))
+            if kind == "value" and math.isfinite(g):
+                values.append(g)
+            probes.append(f"{int(ds['n_probes'].values[i])} ({int(ds['n_undecided'].values[i])})")
+        spread = (f"{np.mean(values):.3f} ± {np.std(values, ddof=1):.3f}" if len(values) > 1
+                  else "n/a")
+        out.append(f"| {h:g} | {theta:g} | {protocol} | {'; '.join(cells)} | {spread} | "
+                   f"{', '.join(probes)} |")
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("phase", type=Path)
+    ap.add_argument("hstop", type=Path, nargs="?")
+    args = ap.parse_args()
+    ds = xr.open_dataset(args.phase)
+    print("| h/d | θ (°) | protocol | Γa [bracket] per seed | mean ± s.d. | probes (undecided) |")
+    print("|---|---|---|---|---|---|")
+    print("\n".join(chain_rows(ds)))
+    width = (ds["gamma_hi"] - ds["gamma_lo"]) / ds["gamma_a"]
+    ok = ds["kind"] == "value"
+    core = float(ds["core_seconds"].sum())
+    print(f"\n{ds.sizes['chain']} chains, {int(ds['n_probes'].sum())} probes "
+          f"({int(ds['n_undecided'].sum())} undecided); statuses "
+          f"{ {str(k): int(v) for k, v in zip(*np.unique(ds['status'].values, return_counts=True))} }; bracket width / Γa "
+          f"at most {float(width.where(ok).max()):.3f}; core-seconds {core:.0f} "
+          f"({core / 3600:.2f} core-h); simulated time per chain "
+          f"{float(ds['simulated_time'].min()):.2f}–{float(ds['simulated_time'].max()):.2f} s")
+    for protocol in ("rest", "flow"):
+        sel = ds["protocol"] == protocol
+        if bool(sel.any()):
+            w = ds["core_seconds"].where(sel, drop=True)
+            print(f"one chain {protocol}: {float(w.min()):.0f}–{float(w.max()):.0f} core-s")
+    if args.hstop is None:
+        return
+    hs = xr.open_dataset(args.hstop)
+    for h in sorted({float(v) for v in ds["h_over_d"].values}):
+        tc = theta_c_at(hs, h)
+        print(f"\nh = {h:g}d: θc from the Γ = 0 chains: "
+              + ("none bracketed" if tc is None else
+                 f"{tc['theta_c']:.2f}° (between {tc['theta_lo']:g} and {tc['theta_hi']:g}°, "
+                 f"{tc['n']} seed(s))"))
+        for c in hstop_crossings(hs, h):
+            print(f"  θ = {c['theta']:g}°, seed {c['seed']}: {c['kind']} Γ = {c['gamma']:.3f} "
+                  f"[{c['gamma_lo']:.3f}, {c['gamma_hi']:.3f}]")
+
+
+if __name__ == "__main__":
+    main()
