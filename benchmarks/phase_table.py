@@ -54,9 +54,11 @@ def main() -> None:
     width = (ds["gamma_hi"] - ds["gamma_lo"]) / ds["gamma_a"]
     ok = ds["kind"] == "value"
     core = float(ds["core_seconds"].sum())
+    names, counts = np.unique(ds["status"].values, return_counts=True)
+    statuses = ", ".join(f"{int(c)} {s}" for s, c in zip(names, counts))
     print(f"\n{ds.sizes['chain']} chains, {int(ds['n_probes'].sum())} probes "
           f"({int(ds['n_undecided'].sum())} undecided); statuses "
-          f"{ {str(k): int(v) for k, v in zip(*np.unique(ds['status'].values, return_counts=True))} }; bracket width / Γa "
+          f"{statuses}; bracket width / Γa "
           f"at most {float(width.where(ok).max()):.3f}; core-seconds {core:.0f} "
           f"({core / 3600:.2f} core-h); simulated time per chain "
           f"{float(ds['simulated_time'].min()):.2f}–{float(ds['simulated_time'].max()):.2f} s")
