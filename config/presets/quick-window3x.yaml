@@ -27,6 +27,7 @@ hstop:
     # (h ~ 1.6d) flows on the quick bed, so those two are upper bounds only
     flowrule: {theta: [21, 22, 23, 24, 25, 26, 28], gamma: [0, 0.21]}
     gammac: {theta: [22, 23], gamma: [0.021, 0.13]}
+    phase10d: {theta: [22], gamma: [0.12]}   # Fig. 1's 10d boundary at 22 deg from flow, seed 1
   h_max_over_d: 20
   h_min_over_d: 0.5   # above the layer that fills the bed gaps: the lowest probe is h ~ 1.4d
   tolerance_over_d: 0.5
