@@ -555,3 +555,13 @@ def test_figures_fed_by_the_grid_known_answers(full):
     assert figures.figures_fed_by(*figures.grid_datasets(
         _points(("vibration", 20, 62500, 0.0, 3.0)))) == ["fig08", "fig09"]
     assert figures.figures_fed_by(None, None) == []
+
+
+def test_figures_fed_by_a_grid_listed_once_per_seed():
+    """Three seeds list every point and case three times: the same figures as one seed."""
+    pts = _points(("gravity", 24, 12500, 0.0, 3.0), ("gravity", 24, 25000, 0.0, 3.0),
+                  ("vibration", 20, 62500, 2.13, 3.0), ("vibration", 20, 62500, 4.26, 3.0))
+    cases = _cases((24, 0.0, 3.0), (24, 0.21, 3.0), (26, 0.0, 3.0))
+    once = figures.figures_fed_by(*figures.grid_datasets(pts, cases))
+    assert figures.figures_fed_by(*figures.grid_datasets(pts * 3, cases * 3)) == once
+    assert "fig05" in once and "fig06" in once

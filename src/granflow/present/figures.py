@@ -1640,8 +1640,12 @@ def grid_datasets(points: Sequence[Any], cases: Sequence[Any] = ()
     (:class:`granflow.model.sweep.ScenePoint`-like: ``name``, ``regime``, ``theta``,
     ``n_paper``, ``gamma``, ``lambda_over_d``) as a sweep of scenes with those coordinates,
     ``cases`` (:class:`granflow.model.sweep.HStopCase`-like: ``theta``, ``gamma``,
-    ``lambda_over_d``) as an h_stop dataset; None for an empty list."""
-    points, cases = list(points), list(cases)
+    ``lambda_over_d``) as an h_stop dataset; None for an empty list. A point or case listed
+    more than once (once per seed) counts once."""
+    points = list({str(getattr(p, "name", f"scene{k}")): p for k, p in enumerate(points)}
+                  .values())
+    cases = list({tuple(float(getattr(c, k)) for k in ("theta", "gamma", "lambda_over_d")): c
+                  for c in cases}.values())
     sweep = hstop = None
     if points:
         names = [str(getattr(p, "name", f"scene{k}")) for k, p in enumerate(points)]
