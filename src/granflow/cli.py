@@ -181,10 +181,27 @@ def _readable_netcdf(path: Path) -> None:
                          "again (delete it and run snakemake)") from None
 
 
+def _made_by(results: str | Path) -> tuple[str, str]:
+    """(commit, command) of the run that wrote ``results``: from its fits.nc (the commit in
+    its provenance, the seeds on its ``seed`` dimension), else this checkout's HEAD."""
+    commit, command = "", "snakemake --cores 2"
+    fits_nc = Path(results) / "fits" / "fits.nc"
+    if fits_nc.exists():
+        with xr.open_dataset(fits_nc) as ds:
+            commit = str(ds.attrs.get("granflow_git_commit", ""))[:7]
+            seeds = [int(s) for s in ds["seed"].values] if "seed" in ds.coords else []
+        if len(seeds) > 1:
+            command += f" --config 'seeds={seeds}'"
+    if not commit or commit == "unknown":
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                                text=True).stdout.strip() or "unknown"
+    return commit, command
+
+
 def _cmd_headline(args: argparse.Namespace) -> int:
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                            text=True).stdout.strip() or "unknown"
-    text = report.headline(args.results, args.docs, commit=commit, fidelity=args.fidelity)
+    commit, command = _made_by(args.results)
+    text = report.headline(args.results, args.docs, commit=commit, fidelity=args.fidelity,
+                           command=command)
     print(text)
     if args.readme:
         set_headline(args.readme, text)

@@ -159,7 +159,7 @@ HEADLINE_FIGURES = ("fig03", "fig05", "fig09", "fig13")
 
 
 def headline(results: str | Path, docs: str | Path, *, commit: str, fidelity: str,
-             width_px: int = 480) -> str:
+             width_px: int = 480, command: str = "snakemake --cores 2") -> str:
     """Small PNGs of the headline figures into ``docs`` and a Markdown table of the fits.
 
     Returns the Markdown (also written to ``docs/headline.md``), stamped with the commit and
@@ -168,7 +168,7 @@ def headline(results: str | Path, docs: str | Path, *, commit: str, fidelity: st
     results, docs = Path(results), Path(docs)
     docs.mkdir(parents=True, exist_ok=True)
     lines = [f"Made by commit `{commit}` with `fidelity: {fidelity}` "
-             f"(`snakemake --cores 2`; the full set is in `results/figures/`).", ""]
+             f"(`{command}`; the full set is in `results/figures/`).", ""]
     for fig in HEADLINE_FIGURES:
         src = results / "figures" / f"{fig}.png"
         if not src.exists():
