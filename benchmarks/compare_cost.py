@@ -21,7 +21,7 @@ import math
 from collections import defaultdict
 from pathlib import Path
 
-from granflow.cli import _parse_override
+from granflow.cli import parse_overrides
 from granflow.model import config as gconfig
 from granflow.model import cost, sweep
 
@@ -105,10 +105,7 @@ def main() -> None:
                     "config's jobs")
     ap.add_argument("--per-job", action="store_true", help="also each simulate job")
     args = ap.parse_args()
-    overrides: dict = {}
-    for text in args.config_override or []:
-        overrides = gconfig.deep_merge(overrides, _parse_override(text))
-    cfg = gconfig.load(args.config, overrides=overrides)
+    cfg = gconfig.load(args.config, overrides=parse_overrides(args.config_override))
     est = {b: cost.estimate(cfg, b, args.throughput) for b in cost.BOUNDS}
     meas = measured(Path(args.benchmarks), cfg, args.all)
     rules = list(dict.fromkeys(list(est["upper"].rules) + sorted(meas)))

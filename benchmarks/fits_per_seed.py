@@ -1,8 +1,7 @@
-"""Each headline law's value per seed, beside the mean ± standard error over the seeds:
-the realization table of docs/ladder.md, from a finished run's ``fits.nc`` and ``fits.csv``.
-
-The rows are those of the README headline (granflow.analysis.headline.headline_records);
-a seed whose fit failed is printed as "failed".
+"""Each headline law's value per seed, beside its headline row (mean ± standard error over
+the seeds, paper, band, verdict): the realization table of docs/ladder.md, from a finished
+run's ``fits.nc`` (the per-seed values) and ``fits.csv`` (the rows of the README headline,
+granflow.analysis.headline.row_cells). A seed whose fit failed is printed as "failed".
 
     .venv/bin/python benchmarks/fits_per_seed.py results
 """
@@ -14,11 +13,12 @@ import csv
 import math
 from pathlib import Path
 
-import numpy as np
 import xarray as xr
 
-from granflow.analysis import laws
-from granflow.analysis.headline import headline_records, row_verdict
+from granflow.analysis.headline import HEADER, headline_records, is_grid_limited, row_cells
+
+#: the per-seed columns go after law, parameter and condition
+N_KEY_COLUMNS = 3
 
 
 def _fmt(x: float) -> str:
@@ -32,28 +32,22 @@ def main() -> None:
     ds = xr.open_dataset(args.results / "fits" / "fits.nc")
     with open(args.results / "tables" / "fits.csv", newline="") as fh:
         records = headline_records(list(csv.DictReader(fh)))
-    seeds = [int(s) for s in ds["seed"].values]
-    print("| law | parameter | condition | " + " | ".join(f"seed {s}" for s in seeds)
-          + " | mean ± s.e. (n) | paper | verdict |")
-    print("|---|---|---|" + "---|" * len(seeds) + "---|---|---|")
+    seed_columns = [f"seed {int(s)}" for s in ds["seed"].values]
+    header = [*HEADER[:N_KEY_COLUMNS], *seed_columns, *HEADER[N_KEY_COLUMNS:]]
+    print("| " + " | ".join(header) + " |")
+    print("|" + "---|" * len(header))
     keys = [(str(lw), str(c)) for lw, c in zip(ds["law"].values, ds["condition"].values)]
     parameters = [str(p) for p in ds["parameter"].values]
     for r in records:
-        if str(r["status"]).startswith("failed: " + laws.GRID_LIMITED):
+        if is_grid_limited(r):
             continue  # said once by the headline
-        idx = [i for i, k in enumerate(keys) if k == (r["law"], r["condition"])]
-        if not idx or r["parameter"] not in parameters:
+        if (r["law"], r["condition"]) not in keys or r["parameter"] not in parameters:
             continue
-        per_seed = ds["value_per_seed"].isel(fit=idx[0]).sel(parameter=r["parameter"]).values
-        ok = per_seed[np.isfinite(per_seed)]
-        mean = (f"{ok.mean():.4g} ± {ok.std(ddof=1) / math.sqrt(ok.size):.2g} ({ok.size})"
-                if ok.size > 1 else (f"{ok[0]:.4g} (1)" if ok.size else "n/a"))
-        ref = float(r["paper_value"] or "nan")
-        # no paper value beside a failed fit
-        paper = f"{ref:.4g}" if math.isfinite(ref) and r["status"] == "ok" else ""
-        print(f"| {laws.law(r['law']).equation} | {r['parameter']} | {r['condition']} | "
-              + " | ".join(_fmt(float(v)) for v in per_seed)
-              + f" | {mean} | {paper} | {row_verdict(r)} |")
+        per_seed = (ds["value_per_seed"].isel(fit=keys.index((r["law"], r["condition"])))
+                    .sel(parameter=r["parameter"]).values)
+        cells = row_cells(r)
+        cells[N_KEY_COLUMNS:N_KEY_COLUMNS] = [_fmt(float(v)) for v in per_seed]
+        print("| " + " | ".join(c.replace("|", "/") for c in cells) + " |")
 
 
 if __name__ == "__main__":

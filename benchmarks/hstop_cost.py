@@ -31,13 +31,13 @@ import argparse
 import csv
 import json
 import math
-import statistics
 from pathlib import Path
 
 from granflow import cli as granflow_cli
 from granflow.model import config as gconfig
 from granflow.model import sweep
 from granflow.run.hstop_search import from_json, result
+from granflow.studies.ladder import combine
 
 ROOT = Path(__file__).resolve().parents[1]
 KEYS = ("probes", "bead_seconds", "core_seconds", "bench_seconds", "cpu_seconds")
@@ -109,13 +109,6 @@ def agreement(old: dict | None, new: dict | None) -> str:
     return f"{'within' if diff <= old['hw'] + 1e-9 else 'OUTSIDE'} (|Δ| {diff:.2f})"
 
 
-def mean_se(values: list[float]) -> tuple[float, float]:
-    """Mean and standard error over realizations (NaN error below two)."""
-    if len(values) < 2:
-        return (values[0] if values else math.nan), math.nan
-    return statistics.fmean(values), statistics.stdev(values) / math.sqrt(len(values))
-
-
 def realization_line(case: str, old: list[dict], new: list[dict]) -> str | None:
     """The case's means over seeds in both trees, and whether they differ by more than twice
     the combined standard error; None without two values in each tree."""
@@ -123,7 +116,7 @@ def realization_line(case: str, old: list[dict], new: list[dict]) -> str | None:
     vn = [c["h"] for c in new if c["kind"] == "value"]
     if len(vo) < 2 or len(vn) < 2:
         return None
-    (mo, so), (mn, sn) = mean_se(vo), mean_se(vn)
+    (mo, _, so, _), (mn, _, sn, _) = combine(vo), combine(vn)
     se = math.hypot(so, sn)
     verdict = "within 2 s.e." if abs(mn - mo) <= 2 * se else "DIFFERS"
     return (f"{case:28s} old {mo:5.2f} ± {so:4.2f} ({len(vo)})  new {mn:5.2f} ± {sn:4.2f} "
@@ -131,10 +124,8 @@ def realization_line(case: str, old: list[dict], new: list[dict]) -> str | None:
 
 
 def tree_config(sets: list[str]) -> dict:
-    over: dict = {}
-    for text in sets:
-        over = gconfig.deep_merge(over, granflow_cli._parse_override(text))
-    return gconfig.load(ROOT / "config" / "config.yaml", overrides=over)
+    return gconfig.load(ROOT / "config" / "config.yaml",
+                        overrides=granflow_cli.parse_overrides(sets))
 
 
 def main() -> None:

@@ -27,9 +27,6 @@ from granflow.model import sweep
 from granflow.run.hstop import hstop_summary, run_chain
 
 
-#: ``a.b=v`` -> {"a": {"b": v}}, as `granflow estimate --config-override` reads it
-_override = granflow_cli._parse_override
-
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -40,9 +37,7 @@ def main() -> None:
     ap.add_argument("--fidelity", default="quick")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     args = ap.parse_args()
-    over: dict = {"fidelity": args.fidelity, "seed": args.seed}
-    for text in args.set:
-        over = gconfig.deep_merge(over, _override(text))
+    over = granflow_cli.parse_overrides(args.set, {"fidelity": args.fidelity, "seed": args.seed})
     cfg = gconfig.load(Path(gconfig.PROJECT_ROOT) / "config" / "config.yaml", overrides=over)
     row = next(r for r in cfg["hstop"]["grid"] if r["id"] == "flowrule")
     case = sweep.HStopCase(theta=args.theta, gamma=args.gamma,

@@ -18,27 +18,27 @@ from granflow.run.phase import hstop_crossings, theta_c_at
 
 
 def chain_rows(ds: xr.Dataset) -> list[str]:
-    """One markdown row per (h, θ, protocol): each seed's Γa [bracket], mean ± s.d., probes."""
+    """One markdown row per point (h, θ, protocol): each seed's Γa [bracket], and the point's
+    mean ± s.d. over the seeds as phase.nc holds it (``point_gamma_a``, ``_std``)."""
     out = []
-    keys = sorted({(float(h), float(t), str(p)) for h, t, p in
-                   zip(ds["h_over_d"].values, ds["theta"].values, ds["protocol"].values)})
-    for h, theta, protocol in keys:
-        idx = [i for i in range(ds.sizes["chain"])
-               if float(ds["h_over_d"].values[i]) == h and float(ds["theta"].values[i]) == theta
-               and str(ds["protocol"].values[i]) == protocol]
-        cells, values, probes = [], [], []
-        for i in sorted(idx, key=lambda i: int(ds["seed"].values[i])):
-            g, lo, hi = (float(ds[v].values[i]) for v in ("gamma_a", "gamma_lo", "gamma_hi"))
-            kind = str(ds["kind"].values[i])
-            cells.append(f"seed {int(ds['seed'].values[i])}: {g:.3f} [{lo:.3f}, {hi:.3f}]"
+    for k in range(ds.sizes["point"]):
+        h, theta, protocol = (ds[f"point_{v}"].values[k] for v in ("h_over_d", "theta",
+                                                                    "protocol"))
+        mine = ((ds["h_over_d"] == h) & (ds["theta"] == theta)
+                & (ds["protocol"] == protocol)).values
+        chains = ds.isel(chain=np.flatnonzero(mine)).sortby("seed")
+        cells, probes = [], []
+        for i in range(chains.sizes["chain"]):
+            c = chains.isel(chain=i)
+            kind = str(c["kind"].values)
+            cells.append(f"seed {int(c['seed'])}: {float(c['gamma_a']):.3f} "
+                         f"[{float(c['gamma_lo']):.3f}, {float(c['gamma_hi']):.3f}]"
                          + ("" if kind == "value" else f" ({kind})"))
-            if kind == "value" and math.isfinite(g):
-                values.append(g)
-            probes.append(f"{int(ds['n_probes'].values[i])} ({int(ds['n_undecided'].values[i])})")
-        spread = (f"{np.mean(values):.3f} ± {np.std(values, ddof=1):.3f}" if len(values) > 1
-                  else "n/a")
-        out.append(f"| {h:g} | {theta:g} | {protocol} | {'; '.join(cells)} | {spread} | "
-                   f"{', '.join(probes)} |")
+            probes.append(f"{int(c['n_probes'])} ({int(c['n_undecided'])})")
+        mean, sd = float(ds["point_gamma_a"].values[k]), float(ds["point_gamma_a_std"].values[k])
+        spread = f"{mean:.3f} ± {sd:.3f}" if math.isfinite(sd) else "n/a"
+        out.append(f"| {float(h):g} | {float(theta):g} | {protocol} | {'; '.join(cells)} | "
+                   f"{spread} | {', '.join(probes)} |")
     return out
 
 

@@ -9,7 +9,7 @@ import stat
 import subprocess
 import sys
 from pathlib import Path
-from typing import Callable, Sequence
+from typing import Callable, Mapping, Sequence
 
 import xarray as xr
 import yaml
@@ -114,10 +114,17 @@ def _parse_override(text: str) -> dict:
     return out
 
 
-def _cmd_estimate(args: argparse.Namespace) -> int:
-    overrides: dict = {}
-    for text in args.config_override or []:
+def parse_overrides(texts: Sequence[str] | None, base: Mapping | None = None) -> dict:
+    """``--config-override`` texts (``a.b=v`` each, :func:`_parse_override`) merged in order
+    over ``base``: the overrides mapping of :func:`granflow.model.config.load`."""
+    overrides: dict = dict(base or {})
+    for text in texts or []:
         overrides = gconfig.deep_merge(overrides, _parse_override(text))
+    return overrides
+
+
+def _cmd_estimate(args: argparse.Namespace) -> int:
+    overrides = parse_overrides(args.config_override)
     cfg = gconfig.load(args.config, overrides=overrides)
     throughput = args.throughput or cost.THROUGHPUT_1RANK
     estimates = [cost.estimate(cfg, bound, throughput) for bound in cost.BOUNDS]

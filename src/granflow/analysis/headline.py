@@ -19,7 +19,8 @@ from typing import Iterable, Mapping
 from granflow.analysis import laws
 from granflow.core.paper_values import parse_condition
 
-__all__ = ["headline_records", "markdown", "markdown_of_csv", "row_verdict"]
+__all__ = ["HEADER", "headline_records", "is_grid_limited", "markdown", "markdown_of_csv",
+           "row_cells", "row_verdict"]
 
 HEADER = ("law", "parameter", "condition", "granflow (mean ± s.e., n)", "fit's own ±",
           "paper", "band", "verdict")
@@ -86,7 +87,7 @@ def _grid_limited(records: Iterable[Mapping[str, str]]) -> str:
     """One sentence for the fits the preset's grid cannot make (each fit once)."""
     seen: dict[str, list[str]] = {}
     for r in records:
-        if str(r["status"]).startswith("failed: " + laws.GRID_LIMITED):
+        if is_grid_limited(r):
             lw = laws.law(r["law"]).equation if r.get("law") in laws.LAWS else r["law"]
             conds = seen.setdefault(lw, [])
             if r["condition"] not in conds:
@@ -98,6 +99,23 @@ def _grid_limited(records: Iterable[Mapping[str, str]]) -> str:
             "parameters + 1, whatever the data): " + "; ".join(parts) + ".")
 
 
+def is_grid_limited(record: Mapping[str, str]) -> bool:
+    """The fit is one the preset's grid cannot make (said once, under the table)."""
+    return str(record["status"]).startswith("failed: " + laws.GRID_LIMITED)
+
+
+def row_cells(record: Mapping[str, str]) -> list[str]:
+    """The headline row of one fits.csv record, a cell per :data:`HEADER` column: a failed
+    fit shows neither a value nor the paper's value."""
+    lw = laws.law(record["law"])
+    if _failed(record):
+        return [lw.equation, record["parameter"], record["condition"], "", "", "", "",
+                row_verdict(record)]
+    return [lw.equation, record["parameter"], record["condition"], _granflow(record),
+            _fmt(_num(record.get("fit_stderr", record["std"])), 2),
+            _fmt(_num(record["paper_value"])), _band(record), row_verdict(record)]
+
+
 def markdown(records: Iterable[Mapping[str, str]]) -> str:
     """The headline table (Markdown) of fits.csv ``records`` (dicts by column)."""
     records = list(records)
@@ -105,17 +123,9 @@ def markdown(records: Iterable[Mapping[str, str]]) -> str:
     limited = _grid_limited(shown)
     lines = ["| " + " | ".join(HEADER) + " |", "|" + "---|" * len(HEADER)]
     for r in shown:
-        if str(r["status"]).startswith("failed: " + laws.GRID_LIMITED):
+        if is_grid_limited(r):
             continue
-        lw = laws.law(r["law"])
-        if _failed(r):
-            cells = [lw.equation, r["parameter"], r["condition"], "", "", "", "",
-                     row_verdict(r)]
-        else:
-            cells = [lw.equation, r["parameter"], r["condition"], _granflow(r),
-                     _fmt(_num(r.get("fit_stderr", r["std"])), 2), _fmt(_num(r["paper_value"])),
-                     _band(r), row_verdict(r)]
-        lines.append("| " + " | ".join(c.replace("|", "/") for c in cells) + " |")
+        lines.append("| " + " | ".join(c.replace("|", "/") for c in row_cells(r)) + " |")
     if limited:
         lines += ["", limited]
     return "\n".join(lines) + "\n"

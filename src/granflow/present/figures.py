@@ -1642,16 +1642,15 @@ def grid_datasets(points: Sequence[Any], cases: Sequence[Any] = ()
     ``cases`` (:class:`granflow.model.sweep.HStopCase`-like: ``theta``, ``gamma``,
     ``lambda_over_d``) as an h_stop dataset; None for an empty list. A point or case listed
     more than once (once per seed) counts once."""
-    points = list({str(getattr(p, "name", f"scene{k}")): p for k, p in enumerate(points)}
-                  .values())
+    by_name = {str(getattr(p, "name", f"scene{k}")): p for k, p in enumerate(points)}
+    points = list(by_name.values())
     cases = list({tuple(float(getattr(c, k)) for k in ("theta", "gamma", "lambda_over_d")): c
                   for c in cases}.values())
     sweep = hstop = None
     if points:
-        names = [str(getattr(p, "name", f"scene{k}")) for k, p in enumerate(points)]
         sweep = xr.Dataset(
             {"steady": ("scene", np.ones(len(points), int))},
-            coords={"scene": names,
+            coords={"scene": list(by_name),
                     "regime": ("scene", [str(p.regime) for p in points]),
                     **{k: ("scene", [float(getattr(p, k)) for p in points])
                        for k in ("theta", "n_paper", "gamma", "lambda_over_d")}})
