@@ -1,6 +1,8 @@
 # quick-base20x20: a rung of the fidelity ladder (docs/ladder.md). The quick preset on a
 # 20d x 20d base, 4 times its area (N scaled by area, so h/d is the same), 4 times the bed
-# spheres; up to 4 MPI ranks per run (capped by --cores). Everything else as quick.
+# spheres; up to 4 MPI ranks per run (capped by --cores). Its h_stop chains are the flow-rule
+# row only (Eq. 1 at Gamma = 0 and 0.21): Gamma_c's rows and the 10d check of Fig. 1 are left
+# to quick, a quarter of the rung's h_stop cost. Everything else as quick.
 box: {lx_over_d: 20, ly_over_d: 20}
 timing:
   dt: 1.0e-4
@@ -25,8 +27,6 @@ hstop:
     # 21 and 25 deg: Eq. 1 has three parameters; at 26 and 28 deg even the lowest probe
     # (h ~ 1.6d) flows on the quick bed, so those two are upper bounds only
     flowrule: {theta: [21, 22, 23, 24, 25, 26, 28], gamma: [0, 0.21]}
-    gammac: {theta: [22, 23], gamma: [0.021, 0.13]}
-    phase10d: {theta: [22], gamma: [0.12]}   # Fig. 1's 10d boundary at 22 deg from flow, seed 1
   h_max_over_d: 20
   h_min_over_d: 0.5   # above the layer that fills the bed gaps: the lowest probe is h ~ 1.4d
   tolerance_over_d: 0.5

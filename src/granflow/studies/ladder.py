@@ -65,8 +65,11 @@ class Rung:
 
 RUNGS: tuple[Rung, ...] = (
     Rung(BASE, "the quick preset (10d x 10d base)", {}, "all", (1, 2, 3)),
-    Rung("quick-base20x20", "base 20d x 20d (4 x the area)",
-         {"box.lx_over_d": 20, "box.ly_over_d": 20, "parallel.max_ranks": 4}, "all", (1, 2)),
+    Rung("quick-base20x20", "base 20d x 20d (4 x the area), h_stop chains of Eq. 1 only",
+         {"box.lx_over_d": 20, "box.ly_over_d": 20, "parallel.max_ranks": 4,
+          **{f"hstop.rows.{row}.{key}": None
+             for row in ("gammac", "phase10d") for key in ("theta", "gamma")}},
+         "all", (1, 2)),
     Rung("hstop-base20x100", "the paper's base 20d x 100d, h_stop chains only",
          {"box.lx_over_d": 20, "box.ly_over_d": 100, "parallel.max_ranks": 16, "rows": {}},
          "hstop", (1,)),
