@@ -4,6 +4,7 @@ synthetic fits datasets with known answers, no simulation."""
 from __future__ import annotations
 
 import csv
+import json
 import math
 from pathlib import Path
 
@@ -14,7 +15,7 @@ import xarray as xr
 from granflow import cli
 from granflow.core import provenance
 from granflow.model import config as gconfig
-from granflow.present.ladder_figure import ladder_figure, panel_laws
+from granflow.present.ladder_figure import cost_axis, ladder_figure, panel_laws
 from granflow.studies import ladder
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -109,6 +110,16 @@ def test_measured_cost_sums_the_benchmark_files(tmp_path):
     (tmp_path / "fit_laws.tsv").write_text(BENCH + "36\t0:00:36\t1\t1\t1\t1\t0\t0\t50\tNA\n")
     cost = ladder.measured_cost(tmp_path)
     assert cost == {"core_hours": 1.0, "job_hours": pytest.approx(2.01), "n_jobs": 2.0}
+    runs = tmp_path / "runs"
+    for name, ranks, wall, steps in (("a", 2, 1800.0, 4e9), ("b", 1, 3600.0, 1e9)):
+        (runs / name).mkdir(parents=True)
+        (runs / name / "manifest.json").write_text(json.dumps(
+            {"mpi_ranks": ranks, "wall_seconds": wall, "particle_steps": steps}))
+    (runs / "c").mkdir()
+    (runs / "c" / "manifest.json").write_text(json.dumps({"scene": "not a run's"}))
+    held = ladder.measured_cost(tmp_path / "simulate", runs_dir=runs)
+    assert held["run_core_hours"] == pytest.approx(2.0)
+    assert held["particle_steps"] == 5e9 and held["n_runs"] == 2.0
     (tmp_path / "bad.tsv").write_text("a\tb\n1\t2\n")
     with pytest.raises(ValueError, match="bad.tsv: not a Snakemake benchmark file"):
         ladder.measured_cost(tmp_path)
@@ -192,7 +203,8 @@ def _ladder():
         for law in laws.values():
             p = law["paper_value"]
             law["band_low"], law["band_high"] = p * 0.98, p * 1.02
-    costs = {"quick": {s: {"core_hours": 0.5, "job_hours": 0.6} for s in (1, 2, 3)},
+    costs = {"quick": {s: {"core_hours": 0.5, "job_hours": 0.6, "run_core_hours": 0.7,
+                           "particle_steps": 4e9} for s in (1, 2, 3)},
              "quick-base20x20": {s: {"core_hours": 2.0, "job_hours": 2.5} for s in (1, 2)}}
     knobs = {r.name: r.knob for r in ladder.RUNGS}
     return ladder.ladder_dataset(rungs, costs, knobs,
@@ -210,6 +222,9 @@ def test_ladder_dataset_dimensions_mean_and_stderr():
     assert int(v["n_realizations"].sel(rung="quick-base20x20")) == 2
     assert math.isnan(float(v["value_per_seed"].sel(rung="quick-base20x20", seed=3)))
     assert ds["core_hours"].values.tolist() == [1.5, 4.0]
+    assert ds["run_core_hours"].values[0] == pytest.approx(2.1)
+    assert math.isnan(ds["run_core_hours"].values[1])  # not recorded by its studies
+    assert float(ds["particle_steps_per_seed"].sel(rung="quick", seed=2)) == 4e9
     assert ds["units"].sel(law=t1).item() == "degree"
 
 
@@ -239,6 +254,7 @@ def test_ladder_csv_and_netcdf(tmp_path):
     q = next(r for r in rows if r["rung"] == "quick" and r["parameter"] == "L")
     assert q["values_per_seed"] == "1:1.9 2:2 3:2.1" and q["n_realizations"] == "3"
     assert q["core_hours"] == "1.5" and q["priced_core_hours_upper"] == "3.4"
+    assert q["run_core_hours"] == "2.1" and q["particle_steps"] == "1.2e+10"
     provenance.write_dataset(ds, tmp_path / "ladder.nc")
     with xr.open_dataset(tmp_path / "ladder.nc") as back:
         assert back.attrs["Conventions"].startswith("CF-")
@@ -253,8 +269,14 @@ def test_ladder_figure_draws_laws_with_a_paper_value(tmp_path):
     assert len(panel_laws(ds)) == 2
     (png,) = ladder_figure(ds, tmp_path / "ladder.png")
     assert png.stat().st_size > 10_000
+    # one rung without the runs' core-hours: the whole axis is the sampled CPU time
+    assert cost_axis(ds)[1] == "measured cost (CPU core-hours, sampled)"
+    held = ds.copy(deep=True)
+    held["run_core_hours"][:] = [2.1, 5.0]
+    assert cost_axis(held)[0].tolist() == [2.1, 5.0]
     empty = ds.copy(deep=True)
     empty["core_hours"][:] = np.nan
+    empty["run_core_hours"][:] = np.nan
     assert panel_laws(empty) == []
     assert ladder_figure(empty, tmp_path / "none.png")[0].exists()
 

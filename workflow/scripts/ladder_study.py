@@ -35,7 +35,8 @@ if rung.parts == "hstop":  # no scene, no sweep: the h_stop laws fitted here
 else:
     with replacing(snakemake.output.fits) as tmp:
         shutil.copyfile(workdir / "results" / "fits" / "fits.nc", tmp)
-cost = ladder.measured_cost(workdir / "results" / "benchmarks")
+cost = ladder.measured_cost(workdir / "results" / "benchmarks", runs_dir=workdir / "results")
 atomic_write_text(snakemake.output.cost, ladder.cost_json(cost))
-print(f"rung {rung.name} seed {seed}: {cost['core_hours']:.3f} core-hours measured over "
-      f"{int(cost['n_jobs'])} jobs")
+print(f"rung {rung.name} seed {seed}: {cost['run_core_hours']:.3f} core-hours held by "
+      f"{int(cost['n_runs'])} runs ({cost['particle_steps']:.3g} particle-steps), "
+      f"{cost['core_hours']:.3f} CPU core-hours sampled over {int(cost['n_jobs'])} jobs")

@@ -1,7 +1,8 @@
 """The fidelity ladder's figure: each law against the rung's measured cost.
 
 One panel per law that has a paper value and a value at one rung at least
-(:func:`granflow.studies.ladder.ladder_dataset`): x the rung's measured core-hours (log axis),
+(:func:`granflow.studies.ladder.ladder_dataset`): x the rung's measured core-hours (log axis;
+:func:`cost_axis`),
 y the mean over realizations with the standard error as error bar (the fit's own standard
 error where a rung has one realization), each realization a small grey point, the paper's
 value a line and its band (where the law registry gives one) a shaded range. Rungs are
@@ -28,10 +29,22 @@ RC = {"font.size": 7, "axes.titlesize": 6.5, "axes.labelsize": 7, "xtick.labelsi
       "ytick.labelsize": 6, "legend.fontsize": 6, "savefig.dpi": 200}
 
 
+def cost_axis(ds: xr.Dataset) -> tuple[np.ndarray, str]:
+    """The rungs' measured cost and its axis label: the core-hours their LIGGGHTS runs held
+    (ranks x wall, from the run manifests) where every measured rung has them, else the CPU
+    time Snakemake's benchmark files sampled (which misses the tail of short processes)."""
+    cpu = ds["core_hours"].values
+    held = ds["run_core_hours"].values if "run_core_hours" in ds else np.full_like(cpu, np.nan)
+    if np.isfinite(held).any() and all(math.isfinite(h) for h, c in zip(held, cpu)
+                                       if math.isfinite(c)):
+        return held, "measured cost (core-hours held by the runs)"
+    return cpu, "measured cost (CPU core-hours, sampled)"
+
+
 def panel_laws(ds: xr.Dataset) -> list[int]:
     """Indices of the laws drawn: a finite paper value and a finite value at some rung
     whose cost was measured."""
-    cost = ds["core_hours"].values
+    cost = cost_axis(ds)[0]
     out = []
     for b in range(ds.sizes["law"]):
         if not math.isfinite(float(ds["paper_value"].values[b])):
@@ -79,7 +92,7 @@ def ladder_figure(ds: xr.Dataset, out: str | Path, formats: Sequence[str] = ("pn
 
 
 def _panel(ax: plt.Axes, ds: xr.Dataset, b: int) -> None:
-    cost = ds["core_hours"].values
+    cost, label = cost_axis(ds)
     paper = float(ds["paper_value"].values[b])
     lo, hi = float(ds["band_low"].values[b]), float(ds["band_high"].values[b])
     if math.isfinite(lo) and math.isfinite(hi):
@@ -105,7 +118,7 @@ def _panel(ax: plt.Axes, ds: xr.Dataset, b: int) -> None:
              if math.isfinite(c) and c > 0 and math.isfinite(v)]
     if drawn:  # room for the rung labels on either side
         ax.set_xlim(min(drawn) / 2, max(drawn) * 3)
-    ax.set_xlabel("measured cost (core-hours)")
+    ax.set_xlabel(label)
     units = str(ds["units"].values[b])
     ax.set_ylabel(str(ds["parameter"].values[b]) + (f" ({units})" if units not in ("", "1")
                                                       else ""))

@@ -177,13 +177,19 @@ def priced(r: Rung, config_file: str | Path) -> dict[str, float]:
     return {bound: gcost.estimate(cfg, bound).core_seconds / 3600.0 for bound in gcost.BOUNDS}
 
 
-def measured_cost(benchmark_dir: str | Path) -> dict[str, float]:
-    """The cost a study's Snakemake benchmark files (``*.tsv``, every job) measured.
+def measured_cost(benchmark_dir: str | Path,
+                  runs_dir: str | Path | None = None) -> dict[str, float]:
+    """The cost a study measured: its Snakemake benchmark files (``*.tsv``, every job) and,
+    with ``runs_dir``, the manifests of its LIGGGHTS runs (``**/manifest.json``).
 
-    ``core_hours`` is the CPU time the jobs used (column ``cpu_time``, s), the core-hours of
-    the rung whatever else ran on the machine; ``job_hours`` is their summed wall time
-    (column ``s``), which on a shared machine counts the waiting too. ``n_jobs`` files.
-    A file without those columns is refused, naming it.
+    ``core_hours`` is the CPU time the benchmark files record (column ``cpu_time``, s).
+    Snakemake samples it every few seconds per process and keeps each process's last
+    sample, so a job made of short LIGGGHTS starts (segments, probes) is undercounted.
+    ``job_hours`` is the jobs' summed wall time (column ``s``), which on a shared machine
+    counts the waiting too. ``n_jobs`` files. With ``runs_dir``: ``run_core_hours``, the
+    MPI ranks x wall seconds of every run (the cores the runs held: their CPU time on an
+    idle machine, more on a shared one), ``particle_steps``, their work whatever the
+    machine, and ``n_runs``. A benchmark file without those columns is refused, naming it.
     """
     cpu = wall = 0.0
     n = 0
@@ -196,7 +202,25 @@ def measured_cost(benchmark_dir: str | Path) -> dict[str, float]:
             cpu += _number(row["cpu_time"])
             wall += _number(row["s"])
         n += 1
-    return {"core_hours": cpu / 3600.0, "job_hours": wall / 3600.0, "n_jobs": float(n)}
+    out = {"core_hours": cpu / 3600.0, "job_hours": wall / 3600.0, "n_jobs": float(n)}
+    if runs_dir is not None:
+        out.update(run_cost(runs_dir))
+    return out
+
+
+def run_cost(runs_dir: str | Path) -> dict[str, float]:
+    """``run_core_hours`` (ranks x wall), ``particle_steps`` and ``n_runs`` summed over the
+    run manifests under ``runs_dir`` that record them."""
+    held = steps = 0.0
+    n = 0
+    for path in sorted(Path(runs_dir).rglob("manifest.json")):
+        m = json.loads(path.read_text())
+        if not all(k in m for k in ("mpi_ranks", "wall_seconds", "particle_steps")):
+            continue
+        held += float(m["mpi_ranks"]) * float(m["wall_seconds"])
+        steps += float(m["particle_steps"])
+        n += 1
+    return {"run_core_hours": held / 3600.0, "particle_steps": steps, "n_runs": float(n)}
 
 
 def _number(text: str) -> float:
@@ -338,8 +362,7 @@ def ladder_dataset(rungs: Mapping[str, Mapping[str, dict[str, Any]]],
     status = np.full(shape + (len(seeds),), "", dtype=object)
     mean, sd, se, fit_se = (np.full(shape, np.nan) for _ in range(4))
     n_real = np.zeros(shape, dtype=np.int64)
-    core = np.full((len(names), len(seeds)), np.nan)
-    job = np.full((len(names), len(seeds)), np.nan)
+    core, job, held, steps = (np.full((len(names), len(seeds)), np.nan) for _ in range(4))
     for a, r in enumerate(names):
         for b, key in enumerate(laws):
             law = rungs[r].get(key)
@@ -351,9 +374,14 @@ def ladder_dataset(rungs: Mapping[str, Mapping[str, dict[str, Any]]],
             mean[a, b], sd[a, b], se[a, b], n_real[a, b] = combine(list(law["values"].values()))
             fit_se[a, b] = law["fit_stderr"]
         for s, c in costs.get(r, {}).items():
-            core[a, seeds.index(int(s))] = c["core_hours"]
-            job[a, seeds.index(int(s))] = c["job_hours"]
-    core_total = np.where(np.isfinite(core).any(axis=1), np.nansum(core, axis=1), np.nan)
+            i = seeds.index(int(s))
+            core[a, i], job[a, i] = c["core_hours"], c["job_hours"]
+            held[a, i] = c.get("run_core_hours", np.nan)
+            steps[a, i] = c.get("particle_steps", np.nan)
+
+    def total(per_seed: np.ndarray) -> np.ndarray:
+        return np.where(np.isfinite(per_seed).any(axis=1), np.nansum(per_seed, axis=1), np.nan)
+
     per = "units per law: the law's units coordinate (degree, or 1)"
     ds = xr.Dataset(
         {
@@ -390,9 +418,19 @@ def ladder_dataset(rungs: Mapping[str, Mapping[str, dict[str, Any]]],
             "job_hours_per_seed": (("rung", "seed"), job,
                                    {"long_name": "summed wall time of the study's jobs",
                                     "units": "h"}),
-            "core_hours": (("rung",), core_total,
+            "core_hours": (("rung",), total(core),
                            {"long_name": "measured CPU time of the rung, all its seeds",
                             "units": "h"}),
+            "run_core_hours_per_seed": (("rung", "seed"), held,
+                                        {"long_name": "MPI ranks x wall time of the study's "
+                                                      "LIGGGHTS runs (run manifests)",
+                                         "units": "h"}),
+            "run_core_hours": (("rung",), total(held),
+                               {"long_name": "MPI ranks x wall time of the rung's LIGGGHTS "
+                                             "runs, all its seeds", "units": "h"}),
+            "particle_steps_per_seed": (("rung", "seed"), steps,
+                                        {"long_name": "particle-steps integrated by the "
+                                                      "study's LIGGGHTS runs", "units": "1"}),
         },
         coords={
             "rung": ("rung", np.array(names, dtype=str), {"long_name": "ladder rung (preset)"}),
@@ -481,7 +519,8 @@ def verdicts(ds: xr.Dataset) -> dict[str, str]:
 
 COLUMNS = ("rung", "knob", "parameter", "condition", "units", "value", "stderr_realizations",
            "spread", "fit_stderr", "n_realizations", "values_per_seed", "paper_value",
-           "band_low", "band_high", "core_hours", "priced_core_hours_upper", "verdict")
+           "band_low", "band_high", "core_hours", "run_core_hours", "particle_steps",
+           "priced_core_hours_upper", "verdict")
 
 
 def _fmt(x: Any) -> str:
@@ -516,6 +555,10 @@ def table_rows(ds: xr.Dataset) -> list[dict[str, str]]:
                 "band_low": _fmt(ds["band_low"].values[b]),
                 "band_high": _fmt(ds["band_high"].values[b]),
                 "core_hours": _fmt(ds["core_hours"].values[a]),
+                "run_core_hours": _fmt(ds["run_core_hours"].values[a]),
+                "particle_steps": _fmt(float(np.nansum(ds["particle_steps_per_seed"].values[a]))
+                                       if np.isfinite(ds["particle_steps_per_seed"].values[a]).any()
+                                       else math.nan),
                 "priced_core_hours_upper": _fmt(priced),
                 "verdict": str(ds["verdict"].values[b]),
             })
