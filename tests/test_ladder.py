@@ -77,6 +77,10 @@ def test_unknown_rung_is_refused_with_the_allowed_ones():
                                                                              "quick-dt-half"]
     assert [r.seeds for r in ladder.selected(["quick", "quick-dt-half"], [4])] == [(4,), (4,)]
     assert ladder.selected(["quick"])[0].seeds == (1, 2, 3)
+    both = ladder.selected(["quick", "quick-base20x20"], [4], {"quick-base20x20": [1]})
+    assert [r.seeds for r in both] == [(4,), (1,)]
+    with pytest.raises(ValueError, match="no such rung"):
+        ladder.selected(["quick"], None, {"quick-base40x40": [1]})
 
 
 def test_ladder_rungs_key_defaults_to_every_rung_and_refuses_others():

@@ -4,10 +4,15 @@
 #     snakemake --cores 2 ladder
 #     snakemake --cores 2 ladder --config 'ladder={rungs: [quick, quick-dt-half]}'
 #     snakemake --cores 2 ladder --config 'ladder={rungs: [quick], seeds: [1]}'
+#     snakemake --cores 2 ladder --config 'ladder={rungs: [quick, quick-base20x20], rung_seeds: {quick-base20x20: [1]}}'
 from granflow.studies import ladder as granflow_ladder
 
 LADDER_DIR = "results/ladder"
-LADDER_RUNGS = granflow_ladder.selected(config["ladder"]["rungs"], config["ladder"].get("seeds"))
+LADDER_RUNGS = granflow_ladder.selected(
+    config["ladder"]["rungs"],
+    config["ladder"].get("seeds"),
+    config["ladder"].get("rung_seeds"),
+)
 LADDER_STUDIES = {
     r.name: {
         str(s): {

@@ -299,6 +299,15 @@ properties:
         minItems: 1
         uniqueItems: true
         items: {type: integer, minimum: 1}
+      rung_seeds:
+        description: "the bed seeds of the rungs named here, instead of ladder.seeds or their own"
+        type: object
+        propertyNames: {enum: [quick, quick-base20x20, hstop-base20x100, quick-window3x, quick-dt-half, quick-average2x, quick-bed-volume]}
+        additionalProperties:
+          type: array
+          minItems: 1
+          uniqueItems: true
+          items: {type: integer, minimum: 1}
   rows:
     description: "which grid rows run: all, or a mapping row id -> subsets of N and gamma"
     oneOf:

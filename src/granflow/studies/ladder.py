@@ -154,14 +154,16 @@ def study_command(r: Rung, seed: int, *, snakemake: Sequence[str], snakefile: st
             "--config", f"fidelity={r.name}", seed_arg, "--", *study_targets(r)]
 
 
-def selected(names: Sequence[str], seeds: Sequence[int] | None = None) -> list[Rung]:
-    """The rungs of ``ladder.rungs``, in :data:`RUNGS` order, each with ``ladder.seeds``
-    when given (else its own seeds)."""
-    for name in names:
+def selected(names: Sequence[str], seeds: Sequence[int] | None = None,
+             rung_seeds: Mapping[str, Sequence[int]] | None = None) -> list[Rung]:
+    """The rungs of ``ladder.rungs``, in :data:`RUNGS` order, each with the seeds of
+    ``ladder.rung_seeds`` for it, else ``ladder.seeds`` when given, else its own."""
+    for name in [*names, *(rung_seeds or {})]:
         rung(name)
-    out = [r for r in RUNGS if r.name in names]
-    if seeds:
-        out = [replace(r, seeds=tuple(int(s) for s in seeds)) for r in out]
+    out = []
+    for r in (r for r in RUNGS if r.name in names):
+        chosen = (rung_seeds or {}).get(r.name) or seeds
+        out.append(replace(r, seeds=tuple(int(s) for s in chosen)) if chosen else r)
     return out
 
 
