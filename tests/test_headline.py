@@ -90,3 +90,25 @@ def test_grid_limited_fits_said_once_and_delta_listed_once(with_hstop):
     assert lim and all(r["status"].startswith("failed: " + laws.GRID_LIMITED) for r in lim)
     assert all(r["verdict"].startswith("failed: ") for r in lim)
     assert not math.isnan(float([r for r in recs if r["parameter"] == "L"][0]["value"]))
+
+
+def _ladder_row(rung: str, value: str, se: str = "", fit_se: str = "0.2", n: str = "1") -> dict:
+    return {"rung": rung, "parameter": "theta1_deg", "condition": "gamma=0, lambda_over_d=3",
+            "value": value, "stderr_realizations": se, "fit_stderr": fit_se,
+            "n_realizations": n}
+
+
+def test_bias_against_a_larger_rung_beside_each_law():
+    """quick's mean minus the rung's, ± the errors in quadrature (the rung's fit error where
+    it has one realization); not measured where the rung has no value."""
+    ladder = [_ladder_row("quick", "21.8", se="0.3", n="3"),
+              _ladder_row("quick-base20x20", "21.4", fit_se="0.4")]
+    (row,) = table_rows(headline.markdown([_record(21.8)], ladder))
+    assert row["measured bias: quick − quick-base20x20"] == "+0.4 ± 0.5 (n = 1)"
+    (row,) = table_rows(headline.markdown([_record(21.8)], ladder[:1]))
+    assert row["measured bias: quick − quick-base20x20"] == "not measured"
+    failed = {**_record(21.8), "status": "failed: too few points"}
+    (row,) = table_rows(headline.markdown([failed], ladder))
+    assert row["measured bias: quick − quick-base20x20"] == ""
+    (row,) = table_rows(headline.markdown([_record(21.8)]))
+    assert not any(k.startswith("measured bias") for k in row)

@@ -208,7 +208,7 @@ def _made_by(results: str | Path) -> tuple[str, str]:
 def _cmd_headline(args: argparse.Namespace) -> int:
     commit, command = _made_by(args.results)
     text = report.headline(args.results, args.docs, commit=commit, fidelity=args.fidelity,
-                           command=command)
+                           command=command, ladder_csv=args.ladder, rung=args.ladder_rung)
     print(text)
     if args.readme:
         set_headline(args.readme, text)
@@ -299,6 +299,10 @@ def parser() -> argparse.ArgumentParser:
     hl.add_argument("--fidelity", default="quick", help="the preset that made the results")
     hl.add_argument("--readme", help="also replace the headline between the markers of this "
                                      "file (README.md)")
+    hl.add_argument("--ladder", help="a ladder.csv: add quick's measured bias against "
+                                     "--ladder-rung beside each law")
+    hl.add_argument("--ladder-rung", default="quick-base20x20",
+                    help="the rung the bias is measured against (default %(default)s)")
     hl.set_defaults(func=_cmd_headline)
 
     for name, help_text in (("fig02", "Fig. 2: 3D and bottom view of a scene's last kept "

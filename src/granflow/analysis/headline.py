@@ -7,6 +7,10 @@ the paper's value, the registry's band around it and the verdict, worked out her
 numbers and the band (never copied): *in band*, *out of band*, or *fit failed (why)*. A
 failed fit shows neither a value nor the paper's value. Fits the preset's grid cannot make
 (:data:`granflow.analysis.laws.GRID_LIMITED`) are said once, under the table.
+
+Given the fidelity ladder's rows (``ladder.csv``, :mod:`granflow.studies.ladder`), one more
+column states the default rung's measured bias against a larger rung (:func:`bias_cell`):
+quick's mean minus that rung's, ± the two standard errors combined.
 """
 
 from __future__ import annotations
@@ -19,8 +23,8 @@ from typing import Iterable, Mapping
 from granflow.analysis import laws
 from granflow.core.paper_values import parse_condition
 
-__all__ = ["HEADER", "headline_records", "is_grid_limited", "markdown", "markdown_of_csv",
-           "row_cells", "row_verdict"]
+__all__ = ["HEADER", "bias_cell", "bias_header", "headline_records", "is_grid_limited",
+           "markdown", "markdown_of_csv", "row_cells", "row_verdict"]
 
 HEADER = ("law", "parameter", "condition", "granflow (mean ± s.e., n)", "fit's own ±",
           "paper", "band", "verdict")
@@ -116,22 +120,69 @@ def row_cells(record: Mapping[str, str]) -> list[str]:
             _fmt(_num(record["paper_value"])), _band(record), row_verdict(record)]
 
 
-def markdown(records: Iterable[Mapping[str, str]]) -> str:
-    """The headline table (Markdown) of fits.csv ``records`` (dicts by column)."""
+def _ladder_value(rows: Iterable[Mapping[str, str]], rung: str, parameter: str,
+                  condition: str) -> tuple[float, float, int]:
+    """(mean, its error, realizations) of one law at ``rung`` in ladder.csv rows: the
+    standard error over realizations, else (one realization) the fit's own."""
+    for r in rows:
+        if (r["rung"], r["parameter"], r["condition"]) == (rung, parameter, condition):
+            se = _num(r.get("stderr_realizations", ""))
+            if not math.isfinite(se):
+                se = _num(r.get("fit_stderr", ""))
+            n = int(_num(r.get("n_realizations", "0")) or 0)
+            return _num(r["value"]), se, n
+    return math.nan, math.nan, 0
+
+
+def bias_header(base: str, rung: str) -> str:
+    return f"measured bias: {base} − {rung}"
+
+
+def bias_cell(record: Mapping[str, str], ladder: Iterable[Mapping[str, str]], rung: str,
+              base: str = "quick") -> str:
+    """The default rung's bias against ``rung`` for one headline record: ``base``'s mean
+    minus ``rung``'s on the ladder, ± the two errors in quadrature, with ``rung``'s number
+    of realizations; "not measured" where either rung has no value (a failed fit among
+    them), nothing beside a failed fit."""
+    if _failed(record):
+        return ""
+    ladder = list(ladder)
+    q, qe, _ = _ladder_value(ladder, base, record["parameter"], record["condition"])
+    v, ve, n = _ladder_value(ladder, rung, record["parameter"], record["condition"])
+    if not (math.isfinite(q) and math.isfinite(v)):
+        return "not measured"
+    err = math.hypot(qe, ve) if math.isfinite(qe) and math.isfinite(ve) else math.nan
+    text = f"{q - v:+.3g}" + (f" ± {err:.2g}" if math.isfinite(err) else "")
+    return f"{text} (n = {n})"
+
+
+def markdown(records: Iterable[Mapping[str, str]],
+             ladder: Iterable[Mapping[str, str]] | None = None,
+             rung: str = "quick-base20x20") -> str:
+    """The headline table (Markdown) of fits.csv ``records`` (dicts by column); with the
+    ladder's rows, a column of quick's measured bias against ``rung`` (:func:`bias_cell`)."""
     records = list(records)
+    ladder = list(ladder) if ladder is not None else None
     shown = headline_records(records)
     limited = _grid_limited(shown)
-    lines = ["| " + " | ".join(HEADER) + " |", "|" + "---|" * len(HEADER)]
+    header = list(HEADER) + ([bias_header("quick", rung)] if ladder is not None else [])
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for r in shown:
         if is_grid_limited(r):
             continue
-        lines.append("| " + " | ".join(c.replace("|", "/") for c in row_cells(r)) + " |")
+        cells = row_cells(r) + ([bias_cell(r, ladder, rung)] if ladder is not None else [])
+        lines.append("| " + " | ".join(c.replace("|", "/") for c in cells) + " |")
     if limited:
         lines += ["", limited]
     return "\n".join(lines) + "\n"
 
 
-def markdown_of_csv(path: str | Path) -> str:
-    """:func:`markdown` of a fits.csv file."""
+def markdown_of_csv(path: str | Path, ladder_csv: str | Path | None = None,
+                    rung: str = "quick-base20x20") -> str:
+    """:func:`markdown` of a fits.csv file (and of a ladder.csv, when given)."""
+    ladder = None
+    if ladder_csv is not None:
+        with open(ladder_csv, newline="", encoding="utf-8") as fh:
+            ladder = list(csv.DictReader(fh))
     with open(path, newline="", encoding="utf-8") as fh:
-        return markdown(csv.DictReader(fh))
+        return markdown(csv.DictReader(fh), ladder, rung)

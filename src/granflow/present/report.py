@@ -159,8 +159,10 @@ HEADLINE_FIGURES = ("fig03", "fig05", "fig09", "fig13")
 
 
 def headline(results: str | Path, docs: str | Path, *, commit: str, fidelity: str,
-             width_px: int = 480, command: str = "snakemake --cores 2") -> str:
-    """Small PNGs of the headline figures into ``docs`` and a Markdown table of the fits.
+             width_px: int = 480, command: str = "snakemake --cores 2",
+             ladder_csv: str | Path | None = None, rung: str = "quick-base20x20") -> str:
+    """Small PNGs of the headline figures into ``docs`` and a Markdown table of the fits
+    (with quick's measured bias against ``rung`` when ``ladder_csv`` is given).
 
     Returns the Markdown (also written to ``docs/headline.md``), stamped with the commit and
     the preset that made the results (matplotlib draws with Agg: granflow.present.figures).
@@ -177,7 +179,8 @@ def headline(results: str | Path, docs: str | Path, *, commit: str, fidelity: st
         scale = width_px / w
         image.thumbnail(str(src), str(docs / f"{fig}.png"), scale=scale)
         lines.append(f"![{fig}](docs/{fig}.png)")
-    lines += ["", headline_table.markdown_of_csv(results / "tables" / "fits.csv").rstrip()]
+    lines += ["", headline_table.markdown_of_csv(results / "tables" / "fits.csv", ladder_csv,
+                                                 rung).rstrip()]
     text = "\n".join(lines) + "\n"
     (docs / "headline.md").write_text(text)
     ablation = results / "ablation" / "ablation.md"
