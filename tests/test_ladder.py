@@ -274,13 +274,16 @@ def test_ladder_figure_draws_laws_with_a_paper_value(tmp_path):
     (png,) = ladder_figure(ds, tmp_path / "ladder.png")
     assert png.stat().st_size > 10_000
     # one rung without the runs' core-hours: the whole axis is the sampled CPU time
-    assert cost_axis(ds)[1] == "measured cost (CPU core-hours, sampled)"
+    # one rung without the runs' core-hours: the whole axis is the sampled CPU time, of one
+    # realization (the mean over the rung's seeds)
+    assert cost_axis(ds)[1] == "core-hours per realization (CPU, sampled)"
+    assert cost_axis(ds)[0].tolist() == [0.5, 2.0]
     held = ds.copy(deep=True)
-    held["run_core_hours"][:] = [2.1, 5.0]
-    assert cost_axis(held)[0].tolist() == [2.1, 5.0]
+    held["run_core_hours_per_seed"].loc[{"rung": "quick-base20x20", "seed": [1, 2]}] = 5.0
+    assert cost_axis(held)[0].tolist() == [pytest.approx(0.7), 5.0]
     empty = ds.copy(deep=True)
-    empty["core_hours"][:] = np.nan
-    empty["run_core_hours"][:] = np.nan
+    empty["core_hours_per_seed"][:] = np.nan
+    empty["run_core_hours_per_seed"][:] = np.nan
     assert panel_laws(empty) == []
     assert ladder_figure(empty, tmp_path / "none.png")[0].exists()
 

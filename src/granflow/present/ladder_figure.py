@@ -1,8 +1,8 @@
 """The fidelity ladder's figure: each law against the rung's measured cost.
 
 One panel per law that has a paper value and a value at one rung at least
-(:func:`granflow.studies.ladder.ladder_dataset`): x the rung's measured core-hours (log axis;
-:func:`cost_axis`),
+(:func:`granflow.studies.ladder.ladder_dataset`): x the rung's measured core-hours of one
+realization (log axis; :func:`cost_axis`),
 y the mean over realizations with the standard error as error bar (the fit's own standard
 error where a rung has one realization), each realization a small grey point, the paper's
 value a line and its band (where the law registry gives one) a shaded range. Rungs are
@@ -30,15 +30,22 @@ RC = {"font.size": 7, "axes.titlesize": 6.5, "axes.labelsize": 7, "xtick.labelsi
 
 
 def cost_axis(ds: xr.Dataset) -> tuple[np.ndarray, str]:
-    """The rungs' measured cost and its axis label: the core-hours their LIGGGHTS runs held
-    (ranks x wall, from the run manifests) where every measured rung has them, else the CPU
-    time Snakemake's benchmark files sampled (which misses the tail of short processes)."""
-    cpu = ds["core_hours"].values
-    held = ds["run_core_hours"].values if "run_core_hours" in ds else np.full_like(cpu, np.nan)
+    """Each rung's measured cost of one realization (the mean over its seeds) and the axis
+    label: the core-hours its LIGGGHTS runs held (ranks x wall, from the run manifests)
+    where every measured rung has them, else the CPU time Snakemake's benchmark files
+    sampled (which misses the tail of short processes)."""
+    def per_seed(var: str) -> np.ndarray:
+        if var not in ds:
+            return np.full(ds.sizes["rung"], np.nan)
+        v = ds[var].values
+        n = np.isfinite(v).sum(axis=1)
+        return np.where(n > 0, np.nansum(v, axis=1) / np.maximum(n, 1), np.nan)
+
+    cpu, held = per_seed("core_hours_per_seed"), per_seed("run_core_hours_per_seed")
     if np.isfinite(held).any() and all(math.isfinite(h) for h, c in zip(held, cpu)
                                        if math.isfinite(c)):
-        return held, "measured cost (core-hours held by the runs)"
-    return cpu, "measured cost (CPU core-hours, sampled)"
+        return held, "core-hours per realization (held by the runs)"
+    return cpu, "core-hours per realization (CPU, sampled)"
 
 
 def panel_laws(ds: xr.Dataset) -> list[int]:
