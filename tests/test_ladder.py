@@ -248,6 +248,17 @@ def test_verdicts_converged_moving_and_set_by_the_model():
     blind["spread"][:] = np.nan
     blind["fit_stderr"][:] = np.nan
     assert ladder.verdicts(blind)[L] == "no spread known to judge quick-base20x20 by"
+    # one realization at the larger rung, its fit error 10 times quick's spread: a 3-unit
+    # difference is neither a move (it is under twice that error) nor a convergence
+    loose = ds.copy(deep=True)
+    a = list(loose["rung"].values).index("quick-base20x20")
+    b = list(loose["law"].values).index(L)
+    loose["value"].values[a, b] = 5.0
+    loose["spread"].values[a, b] = np.nan
+    loose["fit_stderr"].values[a, b] = 2.0
+    assert ladder.verdicts(loose)[L].startswith("not resolved by quick-base20x20 (±2 against")
+    loose["fit_stderr"].values[a, b] = 0.5     # now 3 > 2 x 0.5: a move
+    assert ladder.verdicts(loose)[L].startswith("moving with quick-base20x20 (2 -> 5)")
 
 
 def test_ladder_csv_and_netcdf(tmp_path):

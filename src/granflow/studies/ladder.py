@@ -459,8 +459,9 @@ def ladder_dataset(rungs: Mapping[str, Mapping[str, dict[str, Any]]],
                 {"long_name": f"granflow estimate of one seed ({bound} bound)", "units": "h"})
     verdict = verdicts(ds)
     ds["verdict"] = (("law",), np.array([verdict.get(k, "") for k in laws], dtype=str),
-                     {"long_name": "converged / moving with <rungs> / set by the model or "
-                                   "protocol (out of band at every rung) / quick only"})
+                     {"long_name": "converged / moving with <rungs> / not resolved by "
+                                   "<rungs> / set by the model or protocol (out of band at "
+                                   "every rung) / quick only"})
     return ds
 
 
@@ -475,11 +476,13 @@ def verdicts(ds: xr.Dataset) -> dict[str, str]:
     """Per law: how it behaves on the ladder, against the base rung (quick).
 
     A rung *moves* a law when its mean differs from quick's by more than the larger of the
-    two spreads (:func:`_scale`). Then the law is ``moving with <rungs> (quick -> value)``;
-    with no rung moving it, ``set by the model or protocol`` when every measured rung is out
-    of the band, else ``converged``. ``quick only`` when no other rung has a value, ``not
-    measured`` when quick has none; ``no spread known ...`` when neither rung has a spread
-    over seeds nor a fit standard error to judge the difference by.
+    two spreads (:func:`_scale`) and by at least twice the rung's own. Then the law is
+    ``moving with <rungs> (quick -> value)``. A rung that does not move it but whose own
+    spread is larger than quick's cannot tell a move from none: ``not resolved by <rungs>``.
+    Otherwise ``set by the model or protocol`` when every measured rung is out of the band,
+    else ``converged``. ``quick only`` when no other rung has a value, ``not measured`` when
+    quick has none; ``no spread known ...`` when neither rung has a spread over seeds nor a
+    fit standard error to judge the difference by.
     """
     out: dict[str, str] = {}
     names = [str(r) for r in ds["rung"].values]
@@ -497,18 +500,23 @@ def verdicts(ds: xr.Dataset) -> dict[str, str]:
         if not others:
             out[key] = "quick only"
             continue
-        moving, unknown = [], []
+        moving, unresolved, unknown = [], [], []
         for a in others:
-            scales = [x for x in (_scale(ds, q, b), _scale(ds, a, b)) if math.isfinite(x)]
+            own, ref = _scale(ds, a, b), _scale(ds, q, b)
+            scales = [x for x in (ref, own) if math.isfinite(x)]
             diff = float(ds["value"].values[a, b]) - base
             if not scales:
                 unknown.append(names[a])
-            elif abs(diff) > max(scales):
+            elif abs(diff) > max(scales) and not abs(diff) < 2 * own:
                 moving.append(f"{names[a]} ({base:.3g} -> {float(ds['value'].values[a, b]):.3g})")
+            elif math.isfinite(own) and math.isfinite(ref) and own > ref:
+                unresolved.append(f"{names[a]} (±{own:.2g} against quick's ±{ref:.2g})")
         lo, hi = float(ds["band_low"].values[b]), float(ds["band_high"].values[b])
         measured = [q, *others]
         if moving:
             out[key] = "moving with " + ", ".join(moving)
+        elif unresolved:
+            out[key] = "not resolved by " + ", ".join(unresolved)
         elif unknown:
             out[key] = "no spread known to judge " + ", ".join(unknown) + " by"
         elif math.isfinite(lo) and math.isfinite(hi) and all(
