@@ -242,6 +242,24 @@ def test_froude_fits_leave_out_stopped_and_thin_piles():
     assert fs.value("c_surface") == pytest.approx(C_SURFACE, rel=0.03)
 
 
+def test_froude_fits_leave_out_angles_beyond_theta2(pairs):
+    """A Γ = 0 flow rule whose θ2 lies below a scene's θ gives h_stop_NV <= 0 there: those
+    scenes are left out of the Froude fits (and counted), never fitted with h/h_stop < 0."""
+    import dataclasses
+
+    sweep = synthetic_sweep()
+    _, nv = one(pairs, "eq1", gamma=0.0)
+    low = dataclasses.replace(nv, params={**nv.params, "theta2_deg": 27.0})
+    ft = analysis.froude_table(sweep, low)
+    at28 = [str(s) for s, t in zip(ft["scene"].values, ft["theta"].values) if t == 28]
+    assert at28 and all(ft["h_stop_nv_over_d"].sel(scene=at28).values <= 0)
+    _, eq5 = analysis._froude_fits(sweep, low, False)[0]    # Eq. 5 comes first
+    assert eq5.name.startswith("Eq. 5")
+    assert eq5.extra["n_excluded_theta_above_theta2"] == len(at28)
+    assert sorted(eq5.extra["excluded_theta_above_theta2"]) == sorted(at28)
+    assert eq5.n_points <= len(ft["scene"]) - len(at28)
+
+
 def test_beta_tilde_paper_value_beside_the_named_definition_only(pairs, tmp_path):
     fit_store.write_fits(pairs, str(tmp_path / "f.csv"), str(tmp_path / "f.nc"))
     rows = list(csv.DictReader(open(tmp_path / "f.csv")))

@@ -267,8 +267,8 @@ def froude_table(sweep: xr.Dataset, nv: FitResult) -> xr.Dataset:
     """Per gravity scene: h_stop_NV/d, h_stop^eff/d, h/h_stop^eff, Fr = v/sqrt(gh),
     Fr_s = v_s/sqrt(gh), v/v_s (NaN everywhere when the Γ = 0 fit failed).
 
-    h_stop_NV(θ) is Eq. 1 with the Γ = 0 parameters at the scene's θ (NaN for θ <= θ1),
-    h_stop^eff = h_stop_NV × d/λ.
+    h_stop_NV(θ) is Eq. 1 with the Γ = 0 parameters at the scene's θ (NaN for θ <= θ1, not
+    positive for θ >= θ2: the Froude fits leave both out), h_stop^eff = h_stop_NV × d/λ.
     """
     idx = _scenes(sweep, regime="gravity")
     sub = sweep.sel(scene=idx)
@@ -338,6 +338,11 @@ def _froude_fits(sweep: xr.Dataset, nv: FitResult, include_unsteady: bool) -> li
     below = [i for i in use if not np.isfinite(at("h_stop_nv_over_d", i))]
     use = [i for i in use if i not in below]
     info["n_excluded_theta_below_theta1"] = len(below)
+    # at or beyond the fit's theta2, Eq. 1 gives h_stop_NV <= 0: no h / h_stop to scale by
+    above = [i for i in use if not at("h_stop_nv_over_d", i) > 0]
+    use = [i for i in use if i not in above]
+    info["n_excluded_theta_above_theta2"] = len(above)
+    info["excluded_theta_above_theta2"] = list(above)
     still = [i for i in use if not int(at("flowing", i))]
     use = [i for i in use if i not in still]
     info["n_excluded_not_flowing"] = len(still)
