@@ -291,7 +291,7 @@ properties:
         type: array
         minItems: 1
         uniqueItems: true
-        items: {type: string, enum: [quick, quick-base20x20, hstop-base20x100, quick-window3x, quick-dt-half, quick-average2x, quick-bed-volume]}
+        items: {type: string, enum: &rung_names [quick, quick-base20x20, hstop-base20x100, quick-window3x, quick-dt-half, quick-average2x, quick-bed-volume]}
         default: [quick, quick-base20x20, hstop-base20x100, quick-window3x, quick-dt-half, quick-average2x, quick-bed-volume]
       seeds:
         description: "the bed seeds every selected rung runs with, instead of each rung's own (granflow.studies.ladder.RUNGS)"
@@ -302,7 +302,7 @@ properties:
       rung_seeds:
         description: "the bed seeds of the rungs named here, instead of ladder.seeds or their own"
         type: object
-        propertyNames: {enum: [quick, quick-base20x20, hstop-base20x100, quick-window3x, quick-dt-half, quick-average2x, quick-bed-volume]}
+        propertyNames: {enum: *rung_names}
         additionalProperties:
           type: array
           minItems: 1

@@ -336,6 +336,11 @@ def combine(values: Sequence[float]) -> tuple[float, float, float, int]:
 
 
 # ---- the ladder dataset --------------------------------------------------------------------
+def _rung_total(per_seed: np.ndarray) -> np.ndarray:
+    """Per rung, the sum over its seeds of a (rung, seed) array; NaN where no seed has one."""
+    return np.where(np.isfinite(per_seed).any(axis=-1), np.nansum(per_seed, axis=-1), np.nan)
+
+
 def ladder_dataset(rungs: Mapping[str, Mapping[str, dict[str, Any]]],
                    costs: Mapping[str, Mapping[int, Mapping[str, float]]],
                    knobs: Mapping[str, str] | None = None,
@@ -381,9 +386,6 @@ def ladder_dataset(rungs: Mapping[str, Mapping[str, dict[str, Any]]],
             held[a, i] = c.get("run_core_hours", np.nan)
             steps[a, i] = c.get("particle_steps", np.nan)
 
-    def total(per_seed: np.ndarray) -> np.ndarray:
-        return np.where(np.isfinite(per_seed).any(axis=1), np.nansum(per_seed, axis=1), np.nan)
-
     per = "units per law: the law's units coordinate (degree, or 1)"
     ds = xr.Dataset(
         {
@@ -420,14 +422,14 @@ def ladder_dataset(rungs: Mapping[str, Mapping[str, dict[str, Any]]],
             "job_hours_per_seed": (("rung", "seed"), job,
                                    {"long_name": "summed wall time of the study's jobs",
                                     "units": "h"}),
-            "core_hours": (("rung",), total(core),
+            "core_hours": (("rung",), _rung_total(core),
                            {"long_name": "measured CPU time of the rung, all its seeds",
                             "units": "h"}),
             "run_core_hours_per_seed": (("rung", "seed"), held,
                                         {"long_name": "MPI ranks x wall time of the study's "
                                                       "LIGGGHTS runs (run manifests)",
                                          "units": "h"}),
-            "run_core_hours": (("rung",), total(held),
+            "run_core_hours": (("rung",), _rung_total(held),
                                {"long_name": "MPI ranks x wall time of the rung's LIGGGHTS "
                                              "runs, all its seeds", "units": "h"}),
             "particle_steps_per_seed": (("rung", "seed"), steps,
@@ -566,9 +568,7 @@ def table_rows(ds: xr.Dataset) -> list[dict[str, str]]:
                 "band_high": _fmt(ds["band_high"].values[b]),
                 "core_hours": _fmt(ds["core_hours"].values[a]),
                 "run_core_hours": _fmt(ds["run_core_hours"].values[a]),
-                "particle_steps": _fmt(float(np.nansum(ds["particle_steps_per_seed"].values[a]))
-                                       if np.isfinite(ds["particle_steps_per_seed"].values[a]).any()
-                                       else math.nan),
+                "particle_steps": _fmt(float(_rung_total(ds["particle_steps_per_seed"].values[a]))),
                 "priced_core_hours_upper": _fmt(priced),
                 "verdict": str(ds["verdict"].values[b]),
             })
