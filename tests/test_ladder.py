@@ -357,3 +357,38 @@ def test_hstop_rung_fits_eq1_from_its_chains_alone():
     assert laws[key.replace("theta1_deg", "L", 1)]["values"][1] == pytest.approx(L, rel=0.02)
     no_scene = [law for law in laws.values() if law["parameter"] == "c3D"]
     assert no_scene and all(math.isnan(v) for law in no_scene for v in law["values"].values())
+
+
+def test_hstop_row_fit_script_fits_a_row_of_chains_as_fit_laws_does(tmp_path):
+    """benchmarks/hstop_row_fit.py on chains run without their study: three values and three
+    upper bounds (each above the true h_stop) of a known Eq. 1. Least squares refuses (three
+    values for three parameters); the censored fit recovers theta1 and L."""
+    import subprocess
+    import sys
+
+    from granflow.analysis.laws import flow_rule_hstop
+
+    t1, t2, L = 21.5, 30.0, 2.0
+    chains = {22: "value", 23: "value", 24: "value", 25: "upper_bound", 26: "upper_bound",
+              28: "upper_bound"}
+    for theta, kind in chains.items():
+        h = float(flow_rule_hstop(np.array([theta]), t1, t2, L)[0])
+        summary = {"theta": theta, "gamma": 0.21, "lambda_over_d": 3.0, "kind": kind,
+                   "h_stop_over_d": h if kind == "value" else h + 0.3,
+                   "half_width_over_d": 0.05 if kind == "value" else None, "n_probes": 7,
+                   "n_undecided": 0, "simulated_time": 10.0, "wall_seconds": 100.0}
+        chain = tmp_path / f"results/hstop/theta~{theta}/gamma~0.21/dl~0.333/p~0/seed~3"
+        chain.mkdir(parents=True)
+        (chain / "hstop.json").write_text(json.dumps(summary))
+    run = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "hstop_row_fit.py"),
+                          str(tmp_path), "--d", "0.006"], capture_output=True, text=True,
+                         timeout=120)
+    assert run.returncode == 0, run.stderr[-2000:]
+    lines = run.stdout.splitlines()
+    assert sum("upper_bound" in line for line in lines) == 3
+    (lsq,) = [line for line in lines if line.startswith("Eq. 1 flow rule [")]
+    assert "failed: too few points" in lsq
+    (cens,) = [line for line in lines if "(censored)" in line]
+    got = dict(part.split(" ")[:2] for part in cens.split(": ", 1)[1].split(", "))
+    assert float(got["theta1_deg"]) == pytest.approx(t1, abs=0.05)
+    assert float(got["L"]) == pytest.approx(L, rel=0.05)
