@@ -19,7 +19,8 @@ from granflow.run.hstop import collect_hstop
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("study", type=Path, help="a study directory (holds results/hstop/)")
-    ap.add_argument("--d", type=float, required=True, help="particle diameter d (m): h_stop in metres only; the fits use h_stop/d")
+    ap.add_argument("--d", type=float, required=True,
+                    help="particle diameter d (m): h_stop in metres only; the fits use h_stop/d")
     args = ap.parse_args()
     paths = sorted(args.study.glob("results/hstop/theta~*/gamma~*/dl~*/p~*/seed~*/hstop.json"))
     if not paths:

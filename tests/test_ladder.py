@@ -335,6 +335,14 @@ def test_snakemake_ladder_collects_the_studies_it_finds(root, tmp_path):
     assert (out / "ladder.png").stat().st_size > 10_000
 
 
+def _chain_summary(theta: float, gamma: float, kind: str, h: float,
+                   half_width: float | None) -> dict:
+    """One finished h_stop chain's summary (hstop.json), as the hstop_summary rule writes it."""
+    return {"theta": theta, "gamma": gamma, "lambda_over_d": 3.0, "kind": kind,
+            "h_stop_over_d": h, "half_width_over_d": half_width, "n_probes": 7,
+            "n_undecided": 0, "simulated_time": 10.0, "wall_seconds": 100.0}
+
+
 def test_hstop_rung_fits_eq1_from_its_chains_alone():
     """An h_stop rung has no scene: Eq. 1 is fitted from its chains, known theta1, theta2, L
     recovered; the laws that need scenes say they had none."""
@@ -344,10 +352,7 @@ def test_hstop_rung_fits_eq1_from_its_chains_alone():
     t1, t2, L = 21.0, 33.0, 4.0
     thetas = [22, 23, 24, 25, 26, 28]
     h = [float(v) for v in flow_rule_hstop(np.array(thetas), t1, t2, L)]
-    summaries = [{"theta": t, "gamma": 0.0, "lambda_over_d": 3.0, "kind": "value",
-                  "h_stop_over_d": v, "half_width_over_d": 0.01, "n_probes": 7,
-                  "n_undecided": 0, "simulated_time": 10.0, "wall_seconds": 100.0}
-                 for t, v in zip(thetas, h)]
+    summaries = [_chain_summary(t, 0.0, "value", v, 0.01) for t, v in zip(thetas, h)]
     fits = ladder.fit_hstop_only(collect_hstop(summaries, d=0.006))
     laws = ladder.read_fits(fits, seed=1)
     key = next(k for k in laws if k.startswith("theta1_deg [gamma=0,"))
@@ -373,10 +378,9 @@ def test_hstop_row_fit_script_fits_a_row_of_chains_as_fit_laws_does(tmp_path):
               28: "upper_bound"}
     for theta, kind in chains.items():
         h = float(flow_rule_hstop(np.array([theta]), t1, t2, L)[0])
-        summary = {"theta": theta, "gamma": 0.21, "lambda_over_d": 3.0, "kind": kind,
-                   "h_stop_over_d": h if kind == "value" else h + 0.3,
-                   "half_width_over_d": 0.05 if kind == "value" else None, "n_probes": 7,
-                   "n_undecided": 0, "simulated_time": 10.0, "wall_seconds": 100.0}
+        value = kind == "value"
+        summary = _chain_summary(theta, 0.21, kind, h if value else h + 0.3,
+                                 0.05 if value else None)
         chain = tmp_path / f"results/hstop/theta~{theta}/gamma~0.21/dl~0.333/p~0/seed~3"
         chain.mkdir(parents=True)
         (chain / "hstop.json").write_text(json.dumps(summary))
