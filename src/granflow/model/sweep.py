@@ -263,9 +263,14 @@ def hstop_range(config: Mapping[str, Any]) -> tuple[int, int]:
 
 def hstop_scene(config: Mapping[str, Any], case: HStopCase, n: int,
                 mpi_ranks: int = 1, seed: int | None = None) -> Scene:
-    """Scene of an h_stop probe of ``n`` beads (timing from the config, probe_time limit)."""
-    timing = dict(config["timing"])
-    timing["max_time"] = config["hstop"]["probe_time"]
+    """Scene of an h_stop probe of ``n`` beads (timing from the config; the time limit is
+    ``hstop.probe_time``, or for ``protocol: step_down`` ``observation_time`` plus one segment,
+    with no steeper launch)."""
+    timing, hs = dict(config["timing"]), config["hstop"]
+    timing["max_time"] = hs["probe_time"]
+    if hs.get("protocol") == "step_down":  # entered at theta itself, flowing after T_obs
+        timing["launch_theta"] = 0.0
+        timing["max_time"] = hs["observation_time"] + timing["segment_time"]
     point = ScenePoint(row="hstop", regime="hstop", theta=case.theta, n_paper=0, n=n,
                        gamma=case.gamma, lambda_over_d=case.lambda_over_d)
     return scene({**config, "timing": timing}, point, mpi_ranks, seed)

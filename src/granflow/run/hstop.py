@@ -42,7 +42,7 @@ from granflow.run.hstop_search import (  # noqa: F401  (the search's API, re-exp
     Plan, Probe, ProbeVerdict, Status, _from_dict, classify_probe, converged, early_arrest,
     from_json, guess_from, next_n, next_probe_n, plain_plan, plan_for, result, search_status,
     sequential_verdict, start, status, to_json, update)
-from granflow.run.rundir import RunState, last_segment, run_time_series
+from granflow.run.rundir import RunState, last_segment, probe_height_over_d, run_time_series
 from granflow.run.simulate import Action, simulate
 
 #: how far in theta (deg) a neighbouring chain's flowing probe may serve as a warm start: 0,
@@ -166,15 +166,6 @@ def cut_height(atom_dump: Path, n_keep: int) -> float:
     return float(0.5 * (z[n_keep - 1] + z[n_keep]))
 
 
-def _probe_height_over_d(scene: Scene, run_dir: Path, window: float) -> float:
-    ts = run_time_series(scene, run_dir, RunState.load(run_dir / "state.json"))
-    t_end = float(ts["time"].values[-1])
-    h = ts["free_surface"].sel(time=slice(t_end - window, None))
-    # a free surface at (or, by the half-bin of the profile, just below) the bed top means
-    # that no bead lies above the bed: a deposit of height 0
-    return max(float(h.mean()) / scene.d, 0.0)
-
-
 def hstop_step(previous: str | Path | None, output: str | Path, *, scene_params: Mapping,
                n_min: int, n_max: int, probe_root: str | Path, threshold: float,
                window: float, probe_time: float, tolerance_over_d: float,
@@ -210,7 +201,7 @@ def hstop_step(previous: str | Path | None, output: str | Path, *, scene_params:
                         restart_from=restart_from, delete_above=delete_above, reduced=False)
     decided = bool(manifest["verdict"].get("decided", True))
     flowing = bool(manifest["verdict"]["flowing"]) and decided
-    h = _probe_height_over_d(scene, run_dir, window)
+    h = probe_height_over_d(scene, run_dir, window)
     bracket = update(bracket, n, h, flowing, decided=decided)
     probe = {"n": n, "h_over_d": h, "flowing": flowing, "decided": decided,
              "reason": manifest["verdict"]["reason"],

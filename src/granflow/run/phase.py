@@ -35,7 +35,7 @@ from granflow.model import sweep
 from granflow.model.scene import Scene
 from granflow.run import phase_search
 from granflow.run.hstop import ProbeController
-from granflow.run.rundir import RunState, last_segment, run_time_series
+from granflow.run.rundir import last_segment, probe_height_over_d
 from granflow.run.simulate import simulate
 
 #: makes the Scene of one probe: (Gamma, fresh pile?) -> Scene
@@ -45,14 +45,6 @@ SceneMaker = Callable[[float, bool], Scene]
 def probe_dir(probe_root: str | Path, gamma: float) -> Path:
     """The run directory of the chain's probe at ``gamma``."""
     return Path(probe_root) / f"gamma~{sweep.fmt(gamma)}"
-
-
-def probe_height_over_d(scene: Scene, run_dir: Path, window: float) -> float:
-    """Free-surface height h/d above the bed top, averaged over the probe's last window."""
-    ts = run_time_series(scene, run_dir, RunState.load(run_dir / "state.json"))
-    t_end = float(ts["time"].values[-1])
-    h = ts["free_surface"].sel(time=slice(t_end - window, None))
-    return max(float(h.mean()) / scene.d, 0.0)
 
 
 def read_step(path: str | Path) -> tuple[dict[str, Any], phase_search.GammaBracket]:

@@ -31,7 +31,7 @@ from granflow.reduce import profiles
 SETTLED_RESTART = "settled.restart"
 #: the files a segment writes, by suffix: atom dump, contact dump, time series, restart,
 #: LIGGGHTS input and log
-SEGMENT_SUFFIXES = ("bin", "contacts", "ts.nc", "restart", "in", "log")
+SEGMENT_SUFFIXES = ("bin", "contacts", "ts.nc", "mobile.json", "restart", "in", "log")
 _PREFIX = "seg"
 
 
@@ -176,6 +176,15 @@ def run_time_series(scene: Scene, run_dir: Path, state: RunState) -> xr.Dataset:
         raise ValueError(f"no finished segment in {run_dir}")
     ts = xr.concat(parts, dim="time", combine_attrs="override") if len(parts) > 1 else parts[0]
     return ts.drop_duplicates("time")
+
+
+def probe_height_over_d(scene: Scene, run_dir: Path, window: float) -> float:
+    """Free-surface height h/d above the bed top, averaged over the run's last ``window`` s
+    (0 when no bead lies above the bed: the half bin of the profile may put it just below)."""
+    ts = run_time_series(scene, run_dir, RunState.load(run_dir / "state.json"))
+    t_end = float(ts["time"].values[-1])
+    h = ts["free_surface"].sel(time=slice(t_end - window, None))
+    return max(float(h.mean()) / scene.d, 0.0)
 
 
 def reduced_segments(scene: Scene, state: RunState) -> list[Segment]:

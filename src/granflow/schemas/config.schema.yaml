@@ -113,7 +113,7 @@ properties:
       v_floor_over_sqrt_gd: {type: number, exclusiveMinimum: 0, default: 0.01}
       min_flow_time: {type: number, minimum: 0, default: 0.0, description: s}
   hstop:
-    description: h_stop bisection (Section 3.1), granflow.run.hstop
+    description: h_stop chains (Section 3.1), granflow.run.stepdown (protocol step_down) or granflow.run.hstop (bisection)
     type: object
     additionalProperties: false
     default: {}
@@ -150,6 +150,13 @@ properties:
       probe_time: {type: number, exclusiveMinimum: 0, default: 3.0, description: "s of flow per probe at most (a probe undecided there is reported undecided)"}
       window: {type: number, exclusiveMinimum: 0, default: 0.5, description: s}
       threshold: {type: number, exclusiveMinimum: 0, default: 0.01, description: arrest below this mean v_x / sqrt(gd)}
+      protocol: {enum: [step_down, bisection], default: step_down, description: "step_down: the paper's protocol (granflow.run.stepdown): enter flowing at theta, cut the layer by step_over_d until it arrests, flowing only after observation_time; bisection: the earlier bisection on N from a pile launched at timing.launch_theta, with the mean-v_x verdict (kept to measure the two against each other)"}
+      observation_time: {type: number, exclusiveMinimum: 0, maximum: 600, default: 9.8, description: "T_obs (s): a step_down probe is called flowing only after flowing this long (arrests are called as soon as a window shows them); at most 600 s"}
+      step_over_d: {type: number, exclusiveMinimum: 0, maximum: 5, default: 0.5, description: "step_down: the height Δh (d) cut from a flowing layer at each step near h_stop; at most 5 d"}
+      coarse_fraction: {type: number, minimum: 0, maximum: 0.5, default: 0.25, description: "step_down: the share of a flowing layer cut while no arrest lies below it (0: steps of step_over_d from the entry on); at most 0.5"}
+      entry_margin_over_d: {type: number, minimum: 0, maximum: 20, default: 1.0, description: "step_down: the entry pile's height above a finished neighbour's h_stop (d)"}
+      mobile_over_d: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.1, description: "step_down: a bead that moved more than this (d) over one segment counts as mobile; at most 1 d"}
+      mobile_fraction: {type: number, exclusiveMinimum: 0, maximum: 0.5, default: 0.05, description: "step_down: a layer with fewer mobile beads than this fraction over one segment is arrested (only a few beads at the free surface rearrange); at most 0.5"}
       neighbours: {type: boolean, default: false, description: "guess from finished chains of the same bed and warm-start from their flowing probes at the same theta (measured: 0.55 of the bead-seconds, but the verdicts depend on the state a probe is thinned from, docs/speed.md); false: the plain bisection, every chain on its own"}
   analysis:
     description: fits and figures (granflow.analysis.sweep_fits)

@@ -1,0 +1,113 @@
+"""h_stop by the step-down protocol against its knobs, each branch from one entry state.
+
+For each (theta, seed): one entry probe (a pile launched at theta at ``--entry-over-d``,
+checked flowing for the longest T_obs asked) is run once; every value of ``--t-obs``
+(and of ``--step-over-d``) then runs its own chain from that same flowing state
+(granflow.run.stepdown_run.run_chain). Prints one row per chain and writes it as JSON
+lines to ``ROOT/rows.jsonl``; rerunning resumes every chain where it stopped.
+
+    .venv/bin/python benchmarks/hstop_protocol.py ROOT --theta 23 24 25 --seeds 1 2 \\
+        --t-obs 2.45 4.9 9.8 19.6
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+from pathlib import Path
+
+from granflow.model import config as granflow_config
+from granflow.model import sweep
+from granflow.run import stepdown, stepdown_run
+
+PROJECT = Path(__file__).resolve().parents[1]
+
+
+def chain_settings(config: dict, t_obs: float, step: float) -> dict:
+    hs = {**config["hstop"], "observation_time": t_obs, "step_over_d": step}
+    return {k: hs[k] for k in stepdown_run.SETTINGS_KEYS}
+
+
+def entry(root: Path, params: dict, n_range: tuple[int, int], settings: dict,
+          n_entry: int) -> Path:
+    """The shared entry: the first steps of a chain entering at ``n_entry`` beads (galloping
+    up while its launched piles arrest) up to its first flowing probe; that step file."""
+    root.mkdir(parents=True, exist_ok=True)
+    previous = None
+    for k in range(int(settings["max_probes"])):
+        step = root / f"step~{k}.json"
+        if not step.exists():
+            stepdown_run.chain_step(previous, step, scene_params=params, n_min=n_range[0],
+                                    n_max=n_range[1], root=root, settings=settings,
+                                    n_entry=n_entry, log=print)
+        previous = step
+        rec = json.loads(step.read_text())
+        if rec["probes"][-1]["verdict"] == "flowing" or rec["status"] != "probing":
+            break
+    return previous
+
+
+def branch(entry_root: Path, entry_step: Path, root: Path, settings: dict) -> Path:
+    """A chain in ``root`` that starts from the entry's probes, under its own settings."""
+    root.mkdir(parents=True, exist_ok=True)
+    rec = json.loads(entry_step.read_text())
+    k = len(rec["probes"]) - 1
+    first = root / f"step~{k}.json"
+    if not first.exists():
+        for j in range(k + 1):
+            src, dst = stepdown_run.probe_dir(entry_root, j), stepdown_run.probe_dir(root, j)
+            if not dst.exists():
+                shutil.copytree(src, dst, symlinks=True)
+        for j in range(k):
+            shutil.copyfile(entry_root / f"step~{j}.json", root / f"step~{j}.json")
+        rec["settings"] = settings
+        rec["plan"] = {**rec["plan"], "max_probes": int(settings["max_probes"])}
+        probes = [stepdown.StepProbe.from_dict(p) for p in rec["probes"]]
+        rec["status"] = stepdown.status(probes, stepdown.StepPlan(**rec["plan"]))
+        first.write_text(json.dumps(rec, indent=1))
+    return first
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("root", type=Path)
+    ap.add_argument("--theta", type=float, nargs="+", required=True)
+    ap.add_argument("--gamma", type=float, default=0.0)
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1])
+    ap.add_argument("--t-obs", type=float, nargs="+", required=True)
+    ap.add_argument("--step-over-d", type=float, nargs="+", default=[0.5])
+    ap.add_argument("--entry-over-d", type=float, nargs="+", required=True,
+                    help="the entry height (N-based, d) per theta")
+    ap.add_argument("--fidelity", default="quick")
+    args = ap.parse_args()
+    config = granflow_config.load(PROJECT / "config/config.yaml",
+                                  overrides={"fidelity": args.fidelity})
+    n_range = sweep.hstop_range(config)
+    per_d = sweep.n_for_height(1.0, sweep.box(config))
+    rows = args.root / "rows.jsonl"
+    for seed in args.seeds:
+        for theta, h_entry in zip(args.theta, args.entry_over_d):
+            case = sweep.HStopCase(theta=theta, gamma=args.gamma, lambda_over_d=3.0)
+            params = dict(sweep.hstop_scene_params(sweep.for_seed(config, seed), case))
+            base = args.root / f"theta~{theta:g}/gamma~{args.gamma:g}/seed~{seed}"
+            top = chain_settings(config, max(args.t_obs), min(args.step_over_d))
+            e = entry(base / "entry", params, n_range, top, int(round(h_entry * per_d)))
+            for t_obs in args.t_obs:
+                for step in args.step_over_d:
+                    s = chain_settings(config, t_obs, step)
+                    root = base / f"tobs~{t_obs:g}/step~{step:g}"
+                    branch(base / "entry", e, root, s)
+                    last = stepdown_run.run_chain(root, scene_params=params, n_min=n_range[0],
+                                                  n_max=n_range[1], settings=s, log=print)
+                    row = {"theta": theta, "gamma": args.gamma, "seed": seed,
+                           **{k: v for k, v in stepdown_run.summary(
+                               last, theta=theta, gamma=args.gamma,
+                               lambda_over_d=3.0).items() if k != "probes"}}
+                    with rows.open("a") as f:
+                        f.write(json.dumps(row) + "\n")
+                    print(json.dumps(row))
+
+
+if __name__ == "__main__":
+    main()
