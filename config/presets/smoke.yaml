@@ -27,3 +27,5 @@ hstop:
   max_probes: 4
   probe_time: 0.98
   window: 0.245
+  observation_time: 0.49   # two segments: the plumbing of the step-down chain, not h_stop
+  step_over_d: 1.0

@@ -22,10 +22,8 @@ checkpoint hstop_step:
     params:
         scene=hstop_scene_params,
         range=hstop_range,
-        probe={
-            k: config["hstop"][k]
-            for k in ("threshold", "window", "probe_time", "tolerance_over_d")
-        },
+        protocol=config["hstop"]["protocol"],
+        settings=sweep.hstop_settings(config),
         probe_root=lambda wc: f"{RESULTS}/hstop/{hstop_run(wc).name}",
         neighbours=hstop_neighbours,
     script:

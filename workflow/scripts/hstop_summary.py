@@ -1,10 +1,10 @@
-"""Snakemake adapter: the h_stop of a finished bisection chain (granflow.run.hstop.hstop_summary)."""
+"""Snakemake adapter: the h_stop of a finished chain (granflow.run.hstop_chain.summary)."""
 
 import json
 
 from granflow.core import joblog
 from granflow.core.atomic import atomic_write_text
-from granflow.run.hstop import hstop_summary
+from granflow.run.hstop_chain import summary as hstop_summary
 
 log = joblog.start(snakemake.log[0])
 

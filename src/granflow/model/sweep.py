@@ -261,6 +261,22 @@ def hstop_range(config: Mapping[str, Any]) -> tuple[int, int]:
     return n_min, n_max
 
 
+#: the ``hstop`` keys each protocol's probes and plan read (granflow.run.hstop_chain)
+HSTOP_SETTINGS = {
+    "step_down": ("observation_time", "step_over_d", "mobile_over_d", "mobile_fraction",
+                  "tolerance_over_d", "coarse_fraction", "entry_margin_over_d",
+                  "max_probes"),
+    "bisection": ("threshold", "window", "probe_time", "tolerance_over_d", "max_probes"),
+}
+
+
+def hstop_settings(config: Mapping[str, Any]) -> dict[str, Any]:
+    """The ``hstop`` keys the configured protocol reads (and only those: editing another
+    reruns no chain)."""
+    hs = config["hstop"]
+    return {k: hs[k] for k in HSTOP_SETTINGS[hs["protocol"]]}
+
+
 def hstop_scene(config: Mapping[str, Any], case: HStopCase, n: int,
                 mpi_ranks: int = 1, seed: int | None = None) -> Scene:
     """Scene of an h_stop probe of ``n`` beads (timing from the config; the time limit is
@@ -270,6 +286,7 @@ def hstop_scene(config: Mapping[str, Any], case: HStopCase, n: int,
     timing["max_time"] = hs["probe_time"]
     if hs.get("protocol") == "step_down":  # entered at theta itself, flowing after T_obs
         timing["launch_theta"] = 0.0
+        # as granflow.run.stepdown_run.probe_scene sets it for every probe
         timing["max_time"] = hs["observation_time"] + timing["segment_time"]
     point = ScenePoint(row="hstop", regime="hstop", theta=case.theta, n_paper=0, n=n,
                        gamma=case.gamma, lambda_over_d=case.lambda_over_d)

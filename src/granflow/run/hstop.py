@@ -375,6 +375,8 @@ def hstop_summary(step_json: str | Path, *, theta: float, gamma: float, lambda_o
             "n_undecided": res.n_undecided,
             "simulated_time": sum(p["simulated_time"] for p in record["probes"]),
             "wall_seconds": sum(p["wall_seconds"] for p in record["probes"]),
+            "cpu_seconds": sum(p.get("cpu_seconds", 0.0) for p in record["probes"]),
+            "bead_seconds": sum(p["n"] * p["simulated_time"] for p in record["probes"]),
             "probes": record["probes"]}
 
 
@@ -383,19 +385,41 @@ def collect_hstop(summaries: list[Mapping[str, Any]], d: float) -> xr.Dataset:
     def col(key: str) -> np.ndarray:
         return np.array([s[key] for s in summaries])
 
-    h = np.array([np.nan if s["h_stop_over_d"] is None else s["h_stop_over_d"]
-                  for s in summaries], dtype=float)
-    hw = np.array([np.nan if s["half_width_over_d"] is None else s["half_width_over_d"]
-                   for s in summaries], dtype=float)
+    def num(key: str) -> np.ndarray:  # None or absent (the other protocol's keys): NaN
+        return np.array([np.nan if s.get(key) is None else s[key] for s in summaries],
+                        dtype=float)
+
+    h, hw = num("h_stop_over_d"), num("half_width_over_d")
     ds = xr.Dataset(
-        {"h_stop": ("case", h * d, {"units": "m", "long_name": "deposit height h_stop"}),
-         "h_stop_over_d": ("case", h, {"units": "1", "long_name": "h_stop / d"}),
+        {"h_stop": ("case", h * d, {"units": "m", "long_name": "deposit height h_stop "
+                                    "(measured free surface above the bed top)"}),
+         "h_stop_over_d": ("case", h, {"units": "1", "long_name": "h_stop / d, measured "
+                                       "free surface above the bed top"}),
          "half_width_over_d": ("case", hw, {"units": "1",
                                             "long_name": "half width of the final bracket / d"}),
+         "h_stop_nominal_over_d": ("case", num("h_stop_nominal_over_d"), {
+             "units": "1", "long_name": "h_stop / d from N, the paper's N <-> H relation "
+             "(counts the beads in the bed's gaps); NaN for the bisection protocol"}),
+         "half_width_nominal_over_d": ("case", num("half_width_nominal_over_d"), {
+             "units": "1", "long_name": "half width of the final bracket / d, N-based"}),
+         "observation_time": ("case", num("observation_time"), {
+             "units": "s", "long_name": "T_obs: flow time before a probe is called flowing "
+             "(step_down; NaN for the bisection)"}),
+         "step_over_d": ("case", num("step_over_d"), {
+             "units": "1", "long_name": "the step cut from a flowing layer near h_stop / d "
+             "(step_down; NaN for the bisection)"}),
+         "bead_seconds": ("case", num("bead_seconds"), {
+             "units": "s", "long_name": "sum over probes of beads x simulated time"}),
+         "cpu_seconds": ("case", num("cpu_seconds"), {
+             "units": "s", "long_name": "CPU time of the probes' LIGGGHTS runs"}),
+         "protocol": ("case", np.array([str(s.get("protocol", "bisection"))
+                                        for s in summaries], dtype=str),
+                      {"long_name": "h_stop protocol: step_down (the paper's) or bisection"}),
          "kind": ("case", col("kind").astype(str), {"long_name":
                   "value, upper_bound (flows at the smallest h, or every smaller probe "
-                  "undecided), lower_bound (arrests at the largest h) or undecided (the "
-                  "starting probe undecided)"}),
+                  "undecided), lower_bound (arrests at the largest h), undecided (the "
+                  "starting probe undecided) or no_entry (step_down: no pile launched at "
+                  "theta flowed up to h_max_over_d)"}),
          "n_probes": ("case", col("n_probes").astype(int), {"units": "1",
                       "long_name": "probes run"}),
          "n_undecided": ("case", np.array([int(s.get("n_undecided", 0)) for s in summaries],

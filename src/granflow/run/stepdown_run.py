@@ -23,6 +23,7 @@ from granflow.core.atomic import atomic_write_text
 from granflow.engine.dump import iter_snapshots
 from granflow.engine.liggghts_input import BED_TYPE
 from granflow.model.scene import BEADS_PER_D3, Scene
+from granflow.model.sweep import HSTOP_SETTINGS
 from granflow.run import stepdown
 from granflow.run.hstop import bed_geometry, cut_height, lowest_probe_n
 from granflow.run.hstop_search import Neighbour, guess_from
@@ -31,8 +32,7 @@ from granflow.run.rundir import (RunState, Segment, last_segment, probe_height_o
 from granflow.run.simulate import Action, PrunedDumpsNeeded, simulate
 
 #: the config keys of ``hstop`` that decide a step-down chain's probes and plan
-SETTINGS_KEYS = ("observation_time", "step_over_d", "mobile_over_d", "mobile_fraction",
-                 "tolerance_over_d", "coarse_fraction", "entry_margin_over_d", "max_probes")
+SETTINGS_KEYS = HSTOP_SETTINGS[stepdown.PROTOCOL]
 
 
 # ---- one probe's verdict ------------------------------------------------------------------
@@ -154,6 +154,16 @@ def _neighbour(nb: Mapping[str, Any]) -> Neighbour | None:
                      h_flow=h_flow, h_arrest=h_arrest)
 
 
+def probe_scene(scene_params: Mapping, n: int, settings: Mapping[str, Any],
+                mpi_ranks: int = 1) -> Scene:
+    """The Scene of a probe of ``n`` beads: its time limit one segment past
+    ``observation_time`` (the controller decides by then), whatever ``scene_params`` say."""
+    timing = dict(scene_params["timing"])
+    timing["max_time"] = float(settings["observation_time"]) + float(timing["segment_time"])
+    return Scene.from_dict({**scene_params, "timing": timing, "n_particles": n,
+                            "mpi_ranks": mpi_ranks})
+
+
 def chain_step(previous: str | Path | None, output: str | Path, *, scene_params: Mapping,
                n_min: int, n_max: int, root: str | Path, settings: Mapping[str, Any],
                mpi_ranks: int = 1, neighbours: Sequence[Mapping[str, Any]] = (),
@@ -174,7 +184,7 @@ def chain_step(previous: str | Path | None, output: str | Path, *, scene_params:
         raise stepdown.ChainError(f"the chain in {root} is over "
                                   f"({stepdown.status(probes, plan)}): no probe left to run")
     k = len(probes)
-    scene = Scene.from_dict({**scene_params, "n_particles": nxt.n, "mpi_ranks": mpi_ranks})
+    scene = probe_scene(scene_params, nxt.n, settings, mpi_ranks)
     restart, cut = None, None
     if nxt.source is not None:
         restart, dump = last_segment(probe_dir(root, nxt.source))
