@@ -58,7 +58,7 @@ def test_every_granflow_subcommand_named_exists():
 
 def test_headline_is_the_generated_one():
     body = README.split(cli.HEADLINE_BEGIN)[1].split(cli.HEADLINE_END)[0].strip()
-    assert body == (ROOT / "docs" / "headline.md").read_text().strip()
+    assert body == (ROOT / "reference" / "headline" / "headline.md").read_text().strip()
 
 
 def test_set_headline_replaces_between_markers(tmp_path):

@@ -81,3 +81,24 @@ def test_one_page_embeds_figures_and_the_table(tmp_path):
     assert page.index("alt='fig02'") < page.index("alt='fig03'")
     assert "alt='fig02' src='data:image/png;base64," in page
     assert page.count("style='width:700px'") == 1 and page.count("style='width:340px'") == 1
+
+
+def test_headline_writes_into_its_own_directory_not_docs(tmp_path, monkeypatch):
+    """`granflow headline` writes reference/headline/ by default, nothing under docs/."""
+    from pathlib import Path
+
+    from granflow import cli
+
+    root = Path(__file__).resolve().parents[1]
+    assert report.HEADLINE_DIR.parts[0] != "docs"
+    hl = cli.parser().parse_args(["headline"])
+    assert Path(hl.out) == report.HEADLINE_DIR
+    results = tmp_path / "results"
+    (results / "tables").mkdir(parents=True)
+    stored = root / "reference" / "ladder-studies" / "quick-base20x20" / "seed~2" / "fits.csv"
+    (results / "tables" / "fits.csv").write_text(stored.read_text())
+    monkeypatch.chdir(tmp_path)
+    text = report.headline(results, commit="abc1234", fidelity="quick")
+    assert text.startswith("Made by commit `abc1234` with `fidelity: quick`")
+    assert (tmp_path / report.HEADLINE_DIR / "headline.md").read_text() == text
+    assert not (tmp_path / "docs").exists()

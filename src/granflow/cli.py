@@ -207,7 +207,7 @@ def _made_by(results: str | Path) -> tuple[str, str]:
 
 def _cmd_headline(args: argparse.Namespace) -> int:
     commit, command = _made_by(args.results)
-    text = report.headline(args.results, args.docs, commit=commit, fidelity=args.fidelity,
+    text = report.headline(args.results, args.out, commit=commit, fidelity=args.fidelity,
                            command=command, ladder_csv=args.ladder, rung=args.ladder_rung)
     print(text)
     if args.readme:
@@ -295,7 +295,9 @@ def parser() -> argparse.ArgumentParser:
 
     hl = sub.add_parser("headline", help="README thumbnails and fit table from a finished run")
     hl.add_argument("--results", default="results")
-    hl.add_argument("--docs", default="docs")
+    hl.add_argument("--out", default=str(report.HEADLINE_DIR),
+                    help="directory of headline.md, ablation-table.md and the thumbnails "
+                         "(default %(default)s)")
     hl.add_argument("--fidelity", default="quick", help="the preset that made the results")
     hl.add_argument("--readme", help="also replace the headline between the markers of this "
                                      "file (README.md)")

@@ -158,17 +158,38 @@ def cost_page(benchmark_files: Sequence[str | Path], convergence_csv: str | Path
 HEADLINE_FIGURES = ("fig03", "fig05", "fig09", "fig13")
 
 
-def headline(results: str | Path, docs: str | Path, *, commit: str, fidelity: str,
-             width_px: int = 480, command: str = "snakemake --cores 2",
-             ladder_csv: str | Path | None = None, rung: str = "quick-base20x20") -> str:
-    """Small PNGs of the headline figures into ``docs`` and a Markdown table of the fits
-    (with quick's measured bias against ``rung`` when ``ladder_csv`` is given).
+#: where ``granflow headline`` writes its Markdown and thumbnails (committed; never docs/)
+HEADLINE_DIR = Path("reference") / "headline"
 
-    Returns the Markdown (also written to ``docs/headline.md``), stamped with the commit and
-    the preset that made the results (matplotlib draws with Agg: granflow.present.figures).
+
+def headline(results: str | Path, out: str | Path = HEADLINE_DIR, *, commit: str,
+             fidelity: str, width_px: int = 480, command: str = "snakemake --cores 2",
+             ladder_csv: str | Path | None = None, rung: str = "quick-base20x20") -> str:
+    """Small PNGs of the headline figures and a Markdown table of the fits into ``out``.
+
+    Parameters
+    ----------
+    results
+        A finished results tree (reads ``figures/``, ``tables/fits.csv``, ``ablation/``).
+    out
+        The directory written: ``headline.md``, the thumbnails ``figNN.png`` (linked as
+        ``out/figNN.png``, so ``out`` is given relative to the README's directory) and,
+        when the ablation ran, ``ablation-table.md``.
+    commit, fidelity, command
+        The provenance line: the commit and preset that made the results, and the command.
+    width_px
+        Width of the thumbnails.
+    ladder_csv, rung
+        With a ``ladder.csv``: quick's measured bias against ``rung`` beside each law.
+
+    Returns
+    -------
+    str
+        The Markdown of ``headline.md`` (matplotlib draws with Agg:
+        granflow.present.figures).
     """
-    results, docs = Path(results), Path(docs)
-    docs.mkdir(parents=True, exist_ok=True)
+    results, out = Path(results), Path(out)
+    out.mkdir(parents=True, exist_ok=True)
     lines = [f"Made by commit `{commit}` with `fidelity: {fidelity}` "
              f"(`{command}`; the full set is in `results/figures/`).", ""]
     for fig in HEADLINE_FIGURES:
@@ -177,15 +198,15 @@ def headline(results: str | Path, docs: str | Path, *, commit: str, fidelity: st
             continue
         h, w = image.imread(src).shape[:2]
         scale = width_px / w
-        image.thumbnail(str(src), str(docs / f"{fig}.png"), scale=scale)
-        lines.append(f"![{fig}](docs/{fig}.png)")
+        image.thumbnail(str(src), str(out / f"{fig}.png"), scale=scale)
+        lines.append(f"![{fig}]({out.as_posix()}/{fig}.png)")
     lines += ["", headline_table.markdown_of_csv(results / "tables" / "fits.csv", ladder_csv,
                                                  rung).rstrip()]
     text = "\n".join(lines) + "\n"
-    (docs / "headline.md").write_text(text)
+    (out / "headline.md").write_text(text)
     ablation = results / "ablation" / "ablation.md"
     if ablation.exists():  # the ablation table of docs/ablation.md, as the workflow wrote it
-        (docs / "ablation-table.md").write_text(
+        (out / "ablation-table.md").write_text(
             f"Made by commit `{commit}` with `fidelity: {fidelity}` "
             f"(`snakemake --cores 2 ablation`, `{ablation}`).\n\n" + ablation.read_text())
     return text
