@@ -19,7 +19,7 @@ from granflow.core import provenance, schema
 from granflow.engine import liggghts_input, verify
 from granflow.model import config as gconfig
 from granflow.model import cost, sweep
-from granflow.present import report, snapshots
+from granflow.present import manual, report, snapshots
 from granflow.reduce import profiles
 
 
@@ -216,6 +216,26 @@ def _cmd_headline(args: argparse.Namespace) -> int:
     return 0
 
 
+#: the project root of a source checkout (where ``workflow/rules`` lives)
+_ROOT = Path(__file__).resolve().parents[2]
+
+
+def _cmd_manual(args: argparse.Namespace) -> int:
+    if args.page == "config":
+        text = manual.config_reference()
+    elif args.page == "layout":
+        text = manual.layout_map(args.root)
+    else:
+        found = manual.open_datasets(args.results)
+        if not found:
+            print(f"granflow manual datasets: none of {sorted(manual.DATASETS.values())} "
+                  f"under {args.results}", file=sys.stderr)
+            return 2
+        text = manual.dataset_reference(found)
+    sys.stdout.write(text)
+    return 0
+
+
 HEADLINE_BEGIN, HEADLINE_END = "<!-- headline:begin -->", "<!-- headline:end -->"
 
 
@@ -306,6 +326,14 @@ def parser() -> argparse.ArgumentParser:
     hl.add_argument("--ladder-rung", default="quick-base20x20",
                     help="the rung the bias is measured against (default %(default)s)")
     hl.set_defaults(func=_cmd_headline)
+
+    mn = sub.add_parser("manual", help="print a generated reference page (docs/reference/)")
+    mn.add_argument("page", choices=["config", "datasets", "layout"],
+                    help="config: every config key, from the schema; datasets: the variables "
+                         "of the datasets under --results; layout: the modules and rule files")
+    mn.add_argument("--results", default="results", help="results tree (datasets)")
+    mn.add_argument("--root", default=str(_ROOT), help="project root (layout)")
+    mn.set_defaults(func=_cmd_manual)
 
     for name, help_text in (("fig02", "Fig. 2: 3D and bottom view of a scene's last kept "
                                       "snapshot (results/figures/fig02.png)"),

@@ -1,3 +1,5 @@
+# Reduction: a finished scene run's dumps -> its depth profiles, profiles.nc
+# (granflow.run.reduction).
 rule reduce_profiles:
     input:
         manifest=f"{RESULTS}/scenes/{SCENE}/run/manifest.json",

@@ -1,3 +1,5 @@
+# Simulation: one scene run through LIGGGHTS in segments until steady and averaged
+# (granflow.run.simulate).
 from granflow.core import schema as granflow_schema
 
 

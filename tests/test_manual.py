@@ -1,0 +1,103 @@
+"""The generated reference pages (granflow.present.manual, `granflow manual`): every config
+key, every dataset variable, every module and rule file has its entry, and the pages under
+docs/reference/ are what the generators print."""
+
+from __future__ import annotations
+
+import gzip
+import json
+import re
+from pathlib import Path
+
+import pytest
+import xarray as xr
+from helpers import synthetic_hstop, synthetic_sweep
+from test_phase import _synthetic_phase
+
+from granflow import cli
+from granflow.analysis import fit_store
+from granflow.analysis import sweep_fits as analysis
+from granflow.core import provenance
+from granflow.present import manual
+from granflow.reduce import collect
+from granflow.run.hstop import collect_hstop
+from granflow.studies import ladder
+
+ROOT = Path(__file__).resolve().parents[1]
+REFERENCE = ROOT / "docs" / "reference"
+STORED = ROOT / "reference"
+
+
+def test_config_page_is_the_generated_one():
+    assert (REFERENCE / "config.md").read_text() == manual.config_reference()
+
+
+def test_every_config_key_has_a_described_entry():
+    page = (REFERENCE / "config.md").read_text()
+    keys = list(manual.config_keys())
+    assert len(keys) > 100
+    for path, node in keys:
+        assert f"| `{path}` |" in page, path
+        assert str(node.get("description", "")).strip(), f"{path}: no description in the schema"
+
+
+def test_cli_prints_the_pages(capsys):
+    assert cli.main(["manual", "config"]) == 0
+    assert capsys.readouterr().out == manual.config_reference()
+    assert cli.main(["manual", "layout"]) == 0
+    assert capsys.readouterr().out == (REFERENCE / "layout.md").read_text()
+
+
+def writer_datasets(tmp: Path) -> dict[str, xr.Dataset]:
+    """Small sweep.nc, hstop.nc, fits.nc, phase.nc and ladder.nc, each made and written by
+    its writer's own functions (what the workflow's adapters call), then read back."""
+    res = tmp / "results"
+    paths = {name: res / rel for name, rel in manual.DATASETS.items()}
+    for p in paths.values():
+        p.parent.mkdir(parents=True, exist_ok=True)
+    sweep = synthetic_sweep()
+    collect.write_sweep(sweep, paths["sweep.nc"])
+    chains = sorted((STORED / "ladder-chains").rglob("hstop.json"))
+    provenance.write_dataset(collect_hstop([json.loads(p.read_text()) for p in chains],
+                                           d=0.006), paths["hstop.nc"])
+    fits = analysis.analysis_dataset(sweep, synthetic_hstop(), include_unsteady=False)
+    fit_store.write_fits(fits, tmp / "fits.csv", paths["fits.nc"])
+    provenance.write_dataset(_synthetic_phase(), paths["phase.nc"])
+    stored = tmp / "stored-fits.nc"
+    seed2 = STORED / "ladder-studies" / "quick-base20x20" / "seed~2"
+    stored.write_bytes(gzip.decompress((seed2 / "fits.nc.gz").read_bytes()))
+    with xr.open_dataset(stored) as ds:
+        laws = ladder.merge_studies([ladder.read_fits(ds.load(), seed=2)])
+    cost = json.loads((seed2 / "cost.json").read_text())
+    rung = ladder.ladder_dataset({"quick-base20x20": laws}, {"quick-base20x20": {2: cost}},
+                                 {r.name: r.knob for r in ladder.RUNGS})
+    provenance.write_dataset(rung, paths["ladder.nc"])
+    return manual.open_datasets(res)
+
+
+@pytest.fixture(scope="module")
+def datasets(tmp_path_factory) -> dict[str, xr.Dataset]:
+    return writer_datasets(tmp_path_factory.mktemp("datasets"))
+
+
+def test_every_dataset_variable_appears_with_its_dims_and_units(datasets):
+    assert set(datasets) == set(manual.DATASETS)
+    page = (REFERENCE / "datasets.md").read_text()
+    generated = manual.dataset_reference(datasets)
+    for name, ds in datasets.items():
+        section = page.split(f"## `{name}`")[1].split("\n## ")[0]
+        for var in ds.variables:
+            line = next(ln for ln in generated.split(f"## `{name}`")[1].splitlines()
+                        if ln.startswith(f"| `{var}` |"))
+            assert line in section, f"{name}: {var} missing or changed: {line}"
+
+
+def test_layout_page_names_every_module_and_rule_file():
+    page = (REFERENCE / "layout.md").read_text()
+    assert page == manual.layout_map(ROOT)
+    package = ROOT / "src" / "granflow"
+    for path in package.rglob("*.py"):
+        assert f"`{path.relative_to(package).as_posix()}`" in page, path
+    for path in (ROOT / "workflow" / "rules").glob("*.smk"):
+        assert f"`{path.name}`" in page, path
+    assert not re.search(r"^- `[^`]+\.py`$", page, re.M), "a module without a docstring"
