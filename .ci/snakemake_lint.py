@@ -2,7 +2,7 @@
 
 granflow's rules run in the project's own virtual environment (setup.sh installs it, with
 LIGGGHTS), not in per-rule conda environments or containers, so that lint is expected on
-every rule (docs/how-it-works.md says why). Any other lint, or a workflow that does not
+every rule (docs/explanation/how-it-works.md says why). Any other lint, or a workflow that does not
 parse, fails: exit status 1 and the offending lines.
 
     .venv/bin/python .ci/snakemake_lint.py [snakemake args...]

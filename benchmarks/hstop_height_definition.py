@@ -1,6 +1,6 @@
 """Eq. 1 at Gamma = 0 under two definitions of a deposit's height h.
 
-granflow measures h as the free surface above the bed top (docs/observables.md). The paper
+granflow measures h as the free surface above the bed top (docs/explanation/observables.md). The paper
 lowers "the height h, i.e. the system size N" and ties N to H by Fig. 2's caption (N = 62500
 <-> H/d = 25 on 20d x 100d: 1.25 beads per d^3), so its h is N's nominal height, which also
 counts the beads that fill the gaps of the bed. This script reads the finished h_stop chains

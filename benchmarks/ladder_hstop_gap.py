@@ -1,4 +1,4 @@
-"""One h_stop chain at one (theta, Gamma) with one knob changed: the h_stop gap of docs/ladder.md.
+"""One h_stop chain at one (theta, Gamma) with one knob changed: the h_stop gap of docs/explanation/ladder.md.
 
 The chain is the production one (granflow.run.hstop.run_chain on the probes of
 granflow.model.sweep), under the project's config/config.yaml with the preset ``--fidelity``,

@@ -3,7 +3,7 @@
 Seed 2's study is read from its fits.nc (reference/ladder-studies/quick-base20x20/seed~2/).
 The studies of 20d x 20d seed 1 and of quick seeds 1-3 ran on 2026-12-18 on a machine that did
 not survive, before studies were archived: their numbers below are copied from
-docs/ladder.md's tables of that day (quick: the per-seed values where the table has them,
+docs/explanation/ladder.md's tables of that day (quick: the per-seed values where the table has them,
 else mean and standard error over three seeds; seed 1: value and the fit's own error).
 Combined with granflow.studies.ladder.combine, judged with granflow.studies.ladder.verdicts.
 

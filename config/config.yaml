@@ -22,7 +22,7 @@ bed:
 vibration:
   frequency: 40.816326530612244   # Hz, one period = 24.5 ms (Fig. 13)
 
-# Table 2, one entry per printed row (docs/table2.md); within a row
+# Table 2, one entry per printed row (docs/reference/table2.md); within a row
 # every N runs at every Gamma. N is given on the paper's 20d x 100d base and scaled to the
 # preset's base at the same h/d. lambda_over_d = 3 is d/lambda = 1/3.
 grid:
@@ -47,6 +47,6 @@ hstop:
   grid:
     - {id: flowrule, lambda_over_d: 3, theta: [21, 22, 23, 24, 25, 26, 28, 30], gamma: [0, 0.21]}
     - {id: gammac, lambda_over_d: 3, theta: [22, 23], gamma: [0.021, 0.043, 0.13]}
-    # where the 10d boundary of Fig. 1 measured crosses 22 deg (docs/phase.md): a chain whose
+    # where the 10d boundary of Fig. 1 measured crosses 22 deg (docs/explanation/phase.md): a chain whose
     # h_stop should be 10d if the diagram and the h_stop chains agree
     - {id: phase10d, lambda_over_d: 3, theta: [22], gamma: [0.12]}

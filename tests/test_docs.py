@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA_SUFFIXES = (".nc", ".gz", ".json", ".csv")
@@ -22,3 +25,37 @@ def test_every_stored_file_is_described_in_reference_readme():
             assert f"`{top[0]}/" in readme, path
             if top[0] != "ladder-chains":  # seven chains, described as one set
                 assert f"`{path.name}`" in readme, path
+
+
+#: what makes a page a run log instead of a manual: a heading that dates a run or names the
+#: commit it ran on, an absolute path of a machine, an account of the work's own rounds
+HISTORY = {
+    "heading with a date or commit": re.compile(
+        r"^#{1,6} .*(\b\d{4}-\d{2}-\d{2}\b|\b20\d{2}\b|\bcommit\b|\bsessions?\b)", re.M | re.I),
+    "absolute machine path": re.compile(
+        r"(?<![\w.~:/-])/(work|tmp|home|root|mnt|scratch|srv|Users)/"),
+    "history of the work": re.compile(
+        r"\b(sessions?|that day|of that day|yesterday|of today|this VM|this machine)\b", re.I),
+}
+
+
+def _pages() -> list[Path]:
+    return [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
+
+
+@pytest.mark.parametrize("path", _pages(), ids=lambda p: str(p.relative_to(ROOT)))
+def test_pages_carry_no_history(path: Path):
+    text = path.read_text()
+    found = [f"{what}: {m.group(0).strip()!r} (line {text[:m.start()].count(chr(10)) + 1})"
+             for what, pattern in HISTORY.items() for m in pattern.finditer(text)]
+    assert not found, found
+
+
+def test_docs_are_organised_by_the_four_kinds():
+    kinds = ("tutorial", "how-to", "reference", "explanation")
+    loose = [p.name for p in (ROOT / "docs").glob("*.md")]
+    assert not loose, f"pages outside {kinds}: {loose}"
+    readme = (ROOT / "README.md").read_text()
+    for kind in kinds:
+        assert any((ROOT / "docs" / kind).glob("*.md")), kind
+        assert f"](docs/{kind}/" in readme, f"the README links no {kind} page"

@@ -340,6 +340,6 @@ def test_config_readme_preset_table_matches_the_presets(root):
 
 
 def test_docs_read_as_documentation(root):
-    for path in [root / "README.md", root / "config" / "README.md", *(root / "docs").glob("*.md"),
+    for path in [root / "README.md", root / "config" / "README.md", *(root / "docs").rglob("*.md"),
                  *(root / "workflow" / "rules").glob("*.smk")]:
         assert not re.search(r"\bissues? \d+", path.read_text()), path

@@ -1,4 +1,4 @@
-# hstop-base20x100: a rung of the fidelity ladder (docs/ladder.md), cluster-sized. The h_stop
+# hstop-base20x100: a rung of the fidelity ladder (docs/explanation/ladder.md), cluster-sized. The h_stop
 # chains of the quick preset (Eq. 1 at Gamma = 0 and 0.21, Gamma_c) on the paper's 20d x 100d
 # base, 20 times quick's area (N scaled by area); no scene, so the flow laws are not fitted.
 # Up to 16 MPI ranks per probe (capped by --cores). Everything else as quick.

@@ -1,4 +1,4 @@
-# quick-average2x: a one-knob rung of the fidelity ladder (docs/ladder.md). The quick preset
+# quick-average2x: a one-knob rung of the fidelity ladder (docs/explanation/ladder.md). The quick preset
 # with twice its averaging time (timing.average_time 1.96 s, the profiles and scalars of each
 # steady scene averaged over 80 periods). Everything else as quick.
 box: {lx_over_d: 10, ly_over_d: 10}

@@ -1,4 +1,4 @@
-# quick-base20x20: a rung of the fidelity ladder (docs/ladder.md). The quick preset on a
+# quick-base20x20: a rung of the fidelity ladder (docs/explanation/ladder.md). The quick preset on a
 # 20d x 20d base, 4 times its area (N scaled by area, so h/d is the same), 4 times the bed
 # spheres; up to 4 MPI ranks per run (capped by --cores). Its h_stop chains are the flow-rule
 # row only (Eq. 1 at Gamma = 0 and 0.21): Gamma_c's rows and the 10d check of Fig. 1 are left

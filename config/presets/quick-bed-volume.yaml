@@ -1,4 +1,4 @@
-# quick-bed-volume: a one-knob rung of the fidelity ladder (docs/ladder.md). The quick preset
+# quick-bed-volume: a one-knob rung of the fidelity ladder (docs/explanation/ladder.md). The quick preset
 # with the paper's "volume fraction similar to 45%" read as the volume fraction of the bed
 # layer lambda thick: an area fraction 3/2 of bed.coverage (0.675 for 0.45), spheres settled
 # onto the plane (granflow.model.bed). Everything else as quick.

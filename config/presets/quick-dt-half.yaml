@@ -1,4 +1,4 @@
-# quick-dt-half: a one-knob rung of the fidelity ladder (docs/ladder.md). The quick preset
+# quick-dt-half: a one-knob rung of the fidelity ladder (docs/explanation/ladder.md). The quick preset
 # with half its time step: dt = 5e-5 s requested (0.13 Rayleigh time). Everything else as
 # quick.
 box: {lx_over_d: 10, ly_over_d: 10}

@@ -1,4 +1,4 @@
-# quick-window3x: a one-knob rung of the fidelity ladder (docs/ladder.md). The quick preset
+# quick-window3x: a one-knob rung of the fidelity ladder (docs/explanation/ladder.md). The quick preset
 # with the h_stop probe's observation time 3 times longer: hstop.window 1.47 s (a flowing
 # verdict must hold over windows this long) and hstop.probe_time 14.7 s. Everything else as
 # quick.

@@ -39,7 +39,7 @@ steady:
   drift_tolerance: 0.05   # 5 % between two 0.49 s windows: the paper states no number
 # Fig. 1 measured (`snakemake phase`, not in `all`): the vibration-driven boundary Gamma_a of a
 # 10d pile below theta_c(10d), from rest at seven angles and from flow at three, two bed
-# realizations (docs/phase.md). 22 deg is where the sweep's h_stop(theta, Gamma) chains cross 10d
+# realizations (docs/explanation/phase.md). 22 deg is where the sweep's h_stop(theta, Gamma) chains cross 10d
 phase:
   theta_c: 22.3      # where the sweep's Gamma = 0 h_stop chains cross 10d: 11.9d at 22, 5.4d at 23 deg
   h_over_d: [10]

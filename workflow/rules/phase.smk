@@ -1,5 +1,5 @@
 # Fig. 1 measured: the flow/no-flow diagram in (theta, Gamma), `snakemake phase` (not in
-# `all`: see docs/phase.md for its cost). One job per chain (h, theta, protocol, seed) runs
+# `all`: see docs/explanation/phase.md for its cost). One job per chain (h, theta, protocol, seed) runs
 # its Gamma search probe by probe (granflow.run.phase); a killed job resumes at its last
 # finished probe.
 from granflow.model import phase as granflow_phase

@@ -126,7 +126,7 @@ PAPER_VALUES: tuple[PaperValue, ...] = (
     # Eq. 6 writes h_stop_eff = h_stop_NV x d/lambda, but its 0.108 agrees with Pouliquen's
     # 0.136 (as the paper states) only on h/h_stop_NV: with d/lambda = 1/3 the same flows
     # would give beta_tilde ~ 0.136/3. The paper's c and beta_tilde are therefore set beside
-    # the fits on h/h_stop_NV (condition hstop_eff=nv); see docs/observables.md.
+    # the fits on h/h_stop_NV (condition hstop_eff=nv); see docs/explanation/observables.md.
     PaperValue("c_surface", "hstop_eff=nv", 0.18, "Sec. 3.2.2 (Fig. 7)",
                "v_s/sqrt(gh) = 0.18 (h/h_stop_eff - 1); read as h_stop_eff = h_stop_NV"),
     PaperValue("v_over_vs", "", 0.6, "Sec. 3.2.2 (Fig. 7 inset)", "approximate (v/v_s ≃ 0.6)"),

@@ -52,9 +52,9 @@ from granflow.model.scene import Scene
 
 #: flowing particle-steps per second on one rank, default scene (quick preset: 10d x 10d,
 #: theta = 24 deg, N = 1875, dt ~ 1e-4 s, production dumps, skin 0.5d), measured with
-#: benchmarks/throughput.py on this 2-core VM on 2026-12-12 (README "Speed and accuracy": 1.0 to
+#: benchmarks/throughput.py on a 2-core machine (docs/explanation/measurements.md: 1.0 to
 #: 1.3e6 with other load on the machine); the first jobs of the default run, two at a time,
-#: achieved 0.4-1.2e6 (overheads included): timings on this VM vary by +-30 % with the load.
+#: achieved 0.4-1.2e6 (overheads included): such timings vary by +-30 % with the load.
 THROUGHPUT_1RANK = 1.1e6
 #: wall-time speedup of 2 MPI ranks (processors 2 1 1) over 1 rank: 1.4-1.7 on an idle machine
 #: (benchmarks/mpi_ranks.py), ~1.8 for the N = 3125 scenes of the default run

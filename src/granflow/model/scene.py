@@ -24,7 +24,7 @@ FLOW_TYPE = 1
 BED_TYPE = 2
 
 #: beads per d^3 of pile height and base area implied by the paper's Fig. 2 caption
-#: (N = 62500 <-> H/d = 25 on a 20d x 100d base), see docs/table2.md
+#: (N = 62500 <-> H/d = 25 on a 20d x 100d base), see docs/reference/table2.md
 BEADS_PER_D3 = 62500 / (25 * 20 * 100)
 #: the paper's base, in units of d^2, on which the N of Table 2 are given
 PAPER_BASE_AREA_D2 = 20 * 100

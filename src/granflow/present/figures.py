@@ -1164,7 +1164,7 @@ def fig07(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
     """v_s/√(gh) against h/h_stop^eff with the Eq. 6 fit; inset v/v_s.
 
     The axis is h/h_stop_NV, the reading of h_stop^eff under which the paper's 0.108 holds
-    (``hstop_eff=nv``, docs/observables.md); the legend also gives β̃ with the d/λ factor.
+    (``hstop_eff=nv``, docs/explanation/observables.md); the legend also gives β̃ with the d/λ factor.
     Scenes left out of the fits (stopped, or h below h_stop_NV) are grey crosses.
     """
 

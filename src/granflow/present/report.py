@@ -205,7 +205,7 @@ def headline(results: str | Path, out: str | Path = HEADLINE_DIR, *, commit: str
     text = "\n".join(lines) + "\n"
     (out / "headline.md").write_text(text)
     ablation = results / "ablation" / "ablation.md"
-    if ablation.exists():  # the ablation table of docs/ablation.md, as the workflow wrote it
+    if ablation.exists():  # the ablation table of docs/explanation/ablation.md, as the workflow wrote it
         (out / "ablation-table.md").write_text(
             f"Made by commit `{commit}` with `fidelity: {fidelity}` "
             f"(`snakemake --cores 2 ablation`, `{ablation}`).\n\n" + ablation.read_text())

@@ -155,7 +155,7 @@ properties:
       probe_time: {type: number, exclusiveMinimum: 0, default: 3.0, description: "s of flow per probe at most (a probe undecided there is reported undecided)"}
       window: {type: number, exclusiveMinimum: 0, default: 0.5, description: "the probe's two compared windows (s)"}
       threshold: {type: number, exclusiveMinimum: 0, default: 0.01, description: arrest below this mean v_x / sqrt(gd)}
-      neighbours: {type: boolean, default: false, description: "guess from finished chains of the same bed and warm-start from their flowing probes at the same theta (measured: 0.55 of the bead-seconds, but the verdicts depend on the state a probe is thinned from, docs/speed.md); false: the plain bisection, every chain on its own"}
+      neighbours: {type: boolean, default: false, description: "guess from finished chains of the same bed and warm-start from their flowing probes at the same theta (measured: 0.55 of the bead-seconds, but the verdicts depend on the state a probe is thinned from, docs/explanation/speed.md); false: the plain bisection, every chain on its own"}
   analysis:
     description: fits and figures (granflow.analysis.sweep_fits)
     type: object
