@@ -59,3 +59,12 @@ def test_docs_are_organised_by_the_four_kinds():
     for kind in kinds:
         assert any((ROOT / "docs" / kind).glob("*.md")), kind
         assert f"](docs/{kind}/" in readme, f"the README links no {kind} page"
+
+
+def test_every_relative_link_of_the_manual_resolves():
+    pages = [ROOT / "README.md", ROOT / "config" / "README.md", ROOT / "reference" / "README.md",
+             *(ROOT / "docs").rglob("*.md")]
+    broken = [(str(p.relative_to(ROOT)), t) for p in pages
+              for t in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", p.read_text())
+              if not re.match(r"^[a-z]+:", t) and not (p.parent / t).exists()]
+    assert not broken, broken
