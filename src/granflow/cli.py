@@ -19,7 +19,7 @@ from granflow.core import provenance, schema
 from granflow.engine import liggghts_input, verify
 from granflow.model import config as gconfig
 from granflow.model import cost, sweep
-from granflow.present import report, snapshots
+from granflow.present import manual, report, snapshots
 from granflow.reduce import profiles
 
 
@@ -207,12 +207,32 @@ def _made_by(results: str | Path) -> tuple[str, str]:
 
 def _cmd_headline(args: argparse.Namespace) -> int:
     commit, command = _made_by(args.results)
-    text = report.headline(args.results, args.docs, commit=commit, fidelity=args.fidelity,
+    text = report.headline(args.results, args.out, commit=commit, fidelity=args.fidelity,
                            command=command, ladder_csv=args.ladder, rung=args.ladder_rung)
     print(text)
     if args.readme:
         set_headline(args.readme, text)
         print(f"updated the headline of {args.readme}")
+    return 0
+
+
+#: the project root of a source checkout (where ``workflow/rules`` lives)
+_ROOT = Path(__file__).resolve().parents[2]
+
+
+def _cmd_manual(args: argparse.Namespace) -> int:
+    if args.page == "config":
+        text = manual.config_reference()
+    elif args.page == "layout":
+        text = manual.layout_map(args.root)
+    else:
+        found = manual.open_datasets(args.results)
+        if not found:
+            print(f"granflow manual datasets: none of {sorted(manual.DATASETS.values())} "
+                  f"under {args.results}", file=sys.stderr)
+            return 2
+        text = manual.dataset_reference(found)
+    sys.stdout.write(text)
     return 0
 
 
@@ -295,7 +315,9 @@ def parser() -> argparse.ArgumentParser:
 
     hl = sub.add_parser("headline", help="README thumbnails and fit table from a finished run")
     hl.add_argument("--results", default="results")
-    hl.add_argument("--docs", default="docs")
+    hl.add_argument("--out", default=str(report.HEADLINE_DIR),
+                    help="directory of headline.md, ablation-table.md and the thumbnails "
+                         "(default %(default)s)")
     hl.add_argument("--fidelity", default="quick", help="the preset that made the results")
     hl.add_argument("--readme", help="also replace the headline between the markers of this "
                                      "file (README.md)")
@@ -304,6 +326,14 @@ def parser() -> argparse.ArgumentParser:
     hl.add_argument("--ladder-rung", default="quick-base20x20",
                     help="the rung the bias is measured against (default %(default)s)")
     hl.set_defaults(func=_cmd_headline)
+
+    mn = sub.add_parser("manual", help="print a generated reference page (docs/reference/)")
+    mn.add_argument("page", choices=["config", "datasets", "layout"],
+                    help="config: every config key, from the schema; datasets: the variables "
+                         "of the datasets under --results; layout: the modules and rule files")
+    mn.add_argument("--results", default="results", help="results tree (datasets)")
+    mn.add_argument("--root", default=str(_ROOT), help="project root (layout)")
+    mn.set_defaults(func=_cmd_manual)
 
     for name, help_text in (("fig02", "Fig. 2: 3D and bottom view of a scene's last kept "
                                       "snapshot (results/figures/fig02.png)"),
