@@ -22,7 +22,7 @@ import xarray as xr
 from granflow.model import config as gconfig
 from granflow.model.material import Material
 from granflow.model.scene import Bed, Box, G, Scene, Timing, Vibration
-from granflow.present import figures
+from granflow.present.figures import style
 from granflow.reduce import collect
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -239,13 +239,13 @@ def synthetic_hstop(seed: int = 0) -> xr.Dataset:
 
 def texts_of(monkeypatch) -> dict[str, list[str]]:
     """Capture every text drawn on each figure before it is saved (at a test resolution)."""
-    monkeypatch.setitem(figures.RC, "savefig.dpi", 60)
+    monkeypatch.setitem(style.RC, "savefig.dpi", 60)
     seen: dict[str, list[str]] = {}
-    real = figures._save
+    real = style.save_figure
 
-    def spy(fig, outdir, name, formats=("png", "pdf")):
+    def spy(fig, outdir, name, formats=("png", "pdf"), **kw):
         seen[name] = [t.get_text() for t in fig.findobj(matplotlib.text.Text)]
-        return real(fig, outdir, name, formats)
+        return real(fig, outdir, name, formats, **kw)
 
-    monkeypatch.setattr(figures, "_save", spy)
+    monkeypatch.setattr(style, "save_figure", spy)
     return seen

@@ -8,7 +8,7 @@ from helpers import ROOT, synthetic_hstop, synthetic_sweep
 from granflow.analysis import sweep_fits
 from granflow.analysis.fit_store import fits_dataset, select_fits
 from granflow.model import config as gconfig
-from granflow.present import figures
+from granflow.present.figures.ablation import ablation_figure
 from granflow.studies import ablation
 
 
@@ -86,6 +86,6 @@ def test_table_and_figure_write_failed_fits_without_numbers(tmp_path):
     assert md[0] == "| law | condition | default | floor_still | paper |"
     assert md[2] == "| xi_exponent | theta=20 | -0.5 ± 0.05 | failed | -1 |"
     assert "floor_still xi_exponent [theta=20]: failed: too few points" in md[-1]
-    png = figures.ablation_figure(rows, tmp_path / "ablation.png")
+    png = ablation_figure(rows, tmp_path / "ablation.png")
     assert png.exists() and png.stat().st_size > 1000
     assert not math.isnan(float(text[1].split(",")[7]))

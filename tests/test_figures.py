@@ -19,22 +19,22 @@ from matplotlib.collections import PolyCollection
 from helpers import synthetic_hstop, synthetic_profiles, synthetic_sweep, texts_of
 
 from granflow.analysis import sweep_fits as analysis
-from granflow.present import figures
+from granflow.present.figures import common, gravity, registry, style, vibration
 from granflow.reduce import collect
 
 
 def kept(monkeypatch) -> dict:
     """Keep each Figure object drawn (closed after saving, its artists stay readable)."""
-    monkeypatch.setitem(figures.RC, "savefig.dpi", 50)
+    monkeypatch.setitem(style.RC, "savefig.dpi", 50)
     figs: dict = {}
-    real = figures._save
+    real = style.save_figure
 
-    def spy(fig, outdir, name, formats=("png", "pdf")):
+    def spy(fig, outdir, name, formats=("png", "pdf"), **kw):
         fig.canvas.draw()
         figs[name] = fig
-        return real(fig, outdir, name, formats)
+        return real(fig, outdir, name, formats, **kw)
 
-    monkeypatch.setattr(figures, "_save", spy)
+    monkeypatch.setattr(style, "save_figure", spy)
     return figs
 
 
@@ -70,7 +70,7 @@ def full():
 def test_full_inputs_render_every_figure(tmp_path, monkeypatch, full):
     seen = texts_of(monkeypatch)
     sweep, hstop, fits = full
-    paths = figures.make_all(sweep, hstop, fits, tmp_path, formats=("png",))
+    paths = registry.make_all(sweep, hstop, fits, tmp_path, formats=("png",))
     assert sorted(p.name for p in paths) == [f"fig{n:02d}.png" for n in range(3, 14)]
     for p in paths:
         assert p.stat().st_size > 2000 and p.read_bytes()[:4] == b"\x89PNG"
@@ -95,7 +95,7 @@ def test_sparse_and_failed_fits_are_announced(tmp_path, monkeypatch):
     pairs = [(c, dataclasses.replace(f, converged=False, message="forced failure",
                                      params={k: float("nan") for k in f.params}))
              if f.extra.get("key") == "eq9" else (c, f) for c, f in pairs]
-    figures.make_all(sweep, None, pairs, tmp_path, names=["fig03", "fig05", "fig11"],
+    registry.make_all(sweep, None, pairs, tmp_path, names=["fig03", "fig05", "fig11"],
                      formats=("png",))
     joined = {k: " ".join(v) for k, v in seen.items()}
     # no h_stop dataset: one statement, not panels of "no data"
@@ -108,40 +108,40 @@ def test_sparse_and_failed_fits_are_announced(tmp_path, monkeypatch):
 
 def test_empty_inputs_render_every_figure(tmp_path, monkeypatch):
     seen = texts_of(monkeypatch)
-    paths = figures.make_all(None, None, analysis.analysis_dataset(None, None), tmp_path,
+    paths = registry.make_all(None, None, analysis.analysis_dataset(None, None), tmp_path,
                              formats=("png",))
     assert len(paths) == 11
     for name, texts in seen.items():
-        assert any(figures.NOT_FED in t for t in texts), name
+        assert any(style.NOT_FED in t for t in texts), name
 
 
 def test_unknown_figure_is_refused(tmp_path):
     with pytest.raises(ValueError, match="unknown figure 'fig99'"):
-        figures.make_all(None, None, [], tmp_path, names=["fig99"])
+        registry.make_all(None, None, [], tmp_path, names=["fig99"])
 
 
 def test_fig10_gamma_axis_and_fig03_layout_readable(tmp_path, monkeypatch):
     """Readable in print: fig10's short log Gamma axis has tick labels; fig03's note
     sits in the title line, its legend has one column per Gamma."""
     figs = {}
-    real = figures._save
+    real = style.save_figure
 
-    def keep(fig, outdir, name, formats=("png", "pdf")):
+    def keep(fig, outdir, name, formats=("png", "pdf"), **kw):
         fig.canvas.draw()
         figs[name] = {
             "x": [t.get_text() for t in fig.axes[0].get_xticklabels(minor=True)
                   + fig.axes[0].get_xticklabels() if t.get_text()],
             "title": fig.axes[0].get_title(loc="left"),
             "ncol": fig.axes[0].get_legend()._ncols if fig.axes[0].get_legend() else 0}
-        return real(fig, outdir, name, formats)
+        return real(fig, outdir, name, formats, **kw)
 
-    monkeypatch.setattr(figures, "_save", keep)
-    monkeypatch.setitem(figures.RC, "savefig.dpi", 60)
+    monkeypatch.setattr(style, "save_figure", keep)
+    monkeypatch.setitem(style.RC, "savefig.dpi", 60)
     sweep, hstop = synthetic_sweep(), synthetic_hstop()
-    figures.make_all(sweep, hstop, with_xi_points(analysis.analysis_dataset(sweep, hstop)),
+    registry.make_all(sweep, hstop, with_xi_points(analysis.analysis_dataset(sweep, hstop)),
                      tmp_path, names=["fig03", "fig10"], formats=("png",))
     assert {"2", "3", "5"} <= set(figs["fig10"]["x"]), figs["fig10"]["x"]
-    assert figures.NO_EXPERIMENT in figs["fig03"]["title"]
+    assert style.NO_EXPERIMENT in figs["fig03"]["title"]
     assert figs["fig03"]["ncol"] == 2
 
 
@@ -156,15 +156,15 @@ def test_every_figure_has_a_caption_and_the_report_renders_it(root, tmp_path):
 
     names = [f"fig{n:02d}" for n in range(2, 14)]
     for name in names:
-        text = figures.caption(name)
+        text = registry.caption(name)
         assert text.startswith("Paper: ") and " This run: " in text, name
     rst = (root / "workflow" / "report" / "figure.rst").read_text()
-    assert rst == figures.caption_rst()  # regenerate: figures.caption_rst()
+    assert rst == registry.caption_rst()  # regenerate: registry.caption_rst()
     env = jinja2.Environment()
     for name in names[1:]:
         out = env.from_string(rst).render(
             snakemake=types.SimpleNamespace(wildcards={"fig": name}))
-        assert out.strip() == f"**{name}.** {figures.caption(name)}"
+        assert out.strip() == f"**{name}.** {registry.caption(name)}"
     png = tmp_path / "fig10.png"
     png.write_bytes(b"\x89PNG fake")
     fits = tmp_path / "fits.csv"
@@ -177,7 +177,7 @@ def test_every_figure_has_a_caption_and_the_report_renders_it(root, tmp_path):
 def test_guide_line_stays_inside_the_data_known_answer():
     """σ ∝ γ̇² through the data's geometric mean (1e-3, 1) drawn only while inside the data's
     y range 1e-2 .. 1e2: x from 1e-4 to 1e-2 (not over the data's 6 decades of x)."""
-    x, y = figures._guide_x([1e-6, 1.0], [1e-2, 1e2], 2.0, n=3)
+    x, y = style._guide_x([1e-6, 1.0], [1e-2, 1e2], 2.0, n=3)
     assert x == pytest.approx([1e-4, 1e-3, 1e-2], rel=1e-9)
     assert y == pytest.approx([1e-2, 1.0, 1e2], rel=1e-9)
 
@@ -192,13 +192,13 @@ def test_touches_sees_lines_markers_and_texts():
     ax.plot([0, 1], [1, 0], "-")                              # a falling line
     fig.canvas.draw()
     box = lambda x0, y0, x1, y1: Bbox(ax.transData.transform([(x0, y0), (x1, y1)]))  # noqa: E731
-    assert figures._touches(ax, box(0.05, 0.8, 0.3, 0.9))      # upper left: on the line
-    assert not figures._touches(ax, box(0.7, 0.8, 0.95, 0.95))  # upper right: clear
+    assert style._touches(ax, box(0.05, 0.8, 0.3, 0.9))      # upper left: on the line
+    assert not style._touches(ax, box(0.7, 0.8, 0.95, 0.95))  # upper right: clear
     ax.plot([0.8], [0.9], "o", ms=4)                           # a point there
-    assert figures._touches(ax, box(0.7, 0.8, 0.95, 0.95))
-    assert not figures._touches(ax, box(0.05, 0.02, 0.2, 0.1))
+    assert style._touches(ax, box(0.7, 0.8, 0.95, 0.95))
+    assert not style._touches(ax, box(0.05, 0.02, 0.2, 0.1))
     ax.text(0.1, 0.05, "note")
-    assert figures._touches(ax, box(0.05, 0.02, 0.2, 0.1))
+    assert style._touches(ax, box(0.05, 0.02, 0.2, 0.1))
     plt.close(fig)
 
 
@@ -207,16 +207,16 @@ def test_law_legends_clear_of_the_data_and_guides_inside_it(tmp_path, monkeypatc
     fig07's and fig11's legends lie under their axes; the flow-curve guides of fig05(c) and
     fig09(b) stay within the data's y range."""
     seen: dict[str, dict] = {}
-    real = figures._save
+    real = style.save_figure
 
-    def keep(fig, outdir, name, formats=("png", "pdf")):
+    def keep(fig, outdir, name, formats=("png", "pdf"), **kw):
         fig.canvas.draw()
         r = fig.canvas.get_renderer()
         info = {}
         if name == "fig04":  # (d)'s legend under the figure, clear of the panel
             ax = fig.axes[3]
             leg = fig.legends[0]
-            info["clear"] = not figures._touches(ax, leg.get_window_extent(r))
+            info["clear"] = not style._touches(ax, leg.get_window_extent(r))
             info["labels"] = [t.get_text() for t in leg.get_texts()]
         elif name in ("fig07", "fig11"):
             ax = fig.axes[0]
@@ -232,12 +232,12 @@ def test_law_legends_clear_of_the_data_and_guides_inside_it(tmp_path, monkeypatc
                              float(np.max(guide[0].get_ydata()))) if guide else None
             info["data"] = (float(np.nanmin(ys)), float(np.nanmax(ys)))
         seen[name] = info
-        return real(fig, outdir, name, formats)
+        return real(fig, outdir, name, formats, **kw)
 
-    monkeypatch.setattr(figures, "_save", keep)
-    monkeypatch.setitem(figures.RC, "savefig.dpi", 60)
+    monkeypatch.setattr(style, "save_figure", keep)
+    monkeypatch.setitem(style.RC, "savefig.dpi", 60)
     sweep, hstop = synthetic_sweep(), synthetic_hstop()
-    figures.make_all(sweep, hstop, analysis.analysis_dataset(sweep, hstop), tmp_path,
+    registry.make_all(sweep, hstop, analysis.analysis_dataset(sweep, hstop), tmp_path,
                      names=["fig04", "fig05", "fig07", "fig09", "fig11"], formats=("png",))
     assert any(t.startswith("(d) Eq. 2: c3D = ") for t in seen["fig04"]["labels"]), seen["fig04"]
     assert seen["fig04"]["clear"]
@@ -262,7 +262,7 @@ def test_paper_curves_and_values_are_drawn(tmp_path, monkeypatch, full):
     δ/(βd) = 1/(κβ) = 1/(0.112 × 2/3) at Γ = 2.13: Γ ξ/d = 2.13 × 1.5 / 0.112 = 28.527."""
     figs = kept(monkeypatch)
     sweep, hstop, fits = full
-    figures.make_all(sweep, hstop, fits, tmp_path, names=["fig03", "fig06", "fig10", "fig13"],
+    registry.make_all(sweep, hstop, fits, tmp_path, names=["fig03", "fig06", "fig10", "fig13"],
                      formats=("png",))
     eq1 = _line(figs["fig03"], "Eq. 1, paper, Γ = 0: θ1 = 20.92°")
     t = np.arctan(np.asarray(eq1.get_xdata(), float))
@@ -271,7 +271,7 @@ def test_paper_curves_and_values_are_drawn(tmp_path, monkeypatch, full):
         4.73 * np.log((t2 - t1) / (np.tan(t) - t1)), rel=1e-9)
     assert _line(figs["fig03"], "Eq. 1, paper, Γ = 0.21: θ1 = 20.47°,\nθ2 = 32.00°, L = 2.19")
     gc = _line(figs["fig06"], "paper: Γc = 0.28 (DEM)")
-    fit_gc = figures._one(fits, "gamma_c").value("Gamma_c")
+    fit_gc = common._one(fits, "gamma_c").value("Gamma_c")
     assert gc.get_xdata()[-1] == pytest.approx(0.28 / fit_gc, rel=1e-9)
     assert gc.get_ydata()[-1] == 0.0
     env = _line(figs["fig13"], "paper: ±0.115 exp(−0.112 z/d)")
@@ -282,14 +282,19 @@ def test_paper_curves_and_values_are_drawn(tmp_path, monkeypatch, full):
         2.13 * 1.5 / 0.112, rel=1e-12)
 
 
-def test_no_literal_paper_number_and_no_positional_scene_in_the_figures_module():
+#: the modules that draw Figs. 3-13
+FIGURE_MODULES = ("ablation", "common", "gravity", "panels", "registry", "style", "vibration")
+
+
+@pytest.mark.parametrize("module", FIGURE_MODULES)
+def test_no_literal_paper_number_and_no_positional_scene_in_the_figures_modules(module):
     """The paper's numbers come from paper_values or the law registry: none of its fitted
-    values is typed in the code or the strings of figures.py (docstrings aside); scenes are
-    selected by their labels, never by position (``.values[``)."""
+    values is typed in the code or the strings of the modules of Figs. 3-13 (docstrings
+    aside); scenes are selected by their labels, never by position (``.values[``)."""
     import ast
     import re
 
-    src = Path(figures.__file__).read_text()
+    src = (Path(style.__file__).parent / f"{module}.py").read_text()
     assert ".values[" not in src
     tree = ast.parse(src)
     docs = {id(n.body[0].value) for n in ast.walk(tree)
@@ -347,7 +352,7 @@ def test_every_kind_of_mark_has_a_legend_entry(tmp_path, monkeypatch, full):
     lines and "+" (and every other mark of Figs. 4, 5, 9, 12) have legend entries."""
     figs = kept(monkeypatch)
     sweep, hstop, fits = full
-    figures.make_all(sweep, hstop, fits, tmp_path, names=["fig04", "fig05", "fig09", "fig12"],
+    registry.make_all(sweep, hstop, fits, tmp_path, names=["fig04", "fig05", "fig09", "fig12"],
                      formats=("png",))
     for name, fig in figs.items():
         assert _kinds_without_entry(fig) == [], name
@@ -362,7 +367,7 @@ def test_fig05_colour_tells_theta_and_n_and_marker_tells_gamma(tmp_path, monkeyp
     grid = [(th, n, g) for th in (24.0, 28.0) for n in (12500, 37500) for g in (0.0, 0.021, 0.043)]
     sweep = collect.collect([synthetic_profiles(th, n, g, seed=k)
                              for k, (th, n, g) in enumerate(grid)])
-    figures.make_all(sweep, None, [], tmp_path, names=["fig05"], formats=("png",))
+    registry.make_all(sweep, None, [], tmp_path, names=["fig05"], formats=("png",))
     series = [ln for ln in figs["fig05"].axes[0].get_lines() if len(ln.get_xdata())
               and ln.get_linestyle() == "None"]
     assert len(series) == 12
@@ -383,7 +388,7 @@ def test_fig05c_axis_spans_the_flowing_scenes_only(tmp_path, monkeypatch):
     for v in ("vx", "shear_rate", "surface_vx", "mean_vx"):
         still[v] = still[v] * 1e-5
     sweep = collect.collect([flowing, still])
-    figures.make_all(sweep, None, analysis.analysis_dataset(sweep, None), tmp_path,
+    registry.make_all(sweep, None, analysis.analysis_dataset(sweep, None), tmp_path,
                      names=["fig05"], formats=("png",))
     c = figs["fig05"].axes[2]
     lo, hi = c.get_xlim()
@@ -404,7 +409,7 @@ def test_fig03_failure_reason_is_printed_whole(tmp_path, monkeypatch, full):
     fits = fits.copy(deep=True)
     fits["converged"][k] = 0
     fits["message"][k] = why
-    figures.make_all(None, hstop, fits, tmp_path, names=["fig03"], formats=("png",))
+    registry.make_all(None, hstop, fits, tmp_path, names=["fig03"], formats=("png",))
     legend_text = " ".join(" ".join(seen["fig03"]).split())
     assert f"Eq. 1, Γ = 0.21: fit failed ({why})" in legend_text
 
@@ -421,7 +426,7 @@ def test_fig08d_points_carry_bars(tmp_path, monkeypatch):
     n = int(bulk.sum())
     sign = np.where(np.arange(z.size) % 2 == 0, 1.0, -1.0)
     sweep["phi"][0] = np.where(bulk, 0.59 + 0.002 * sign, sweep["phi"].values[0])
-    figures.make_all(sweep, None, [], tmp_path, names=["fig08"], formats=("png",))
+    registry.make_all(sweep, None, [], tmp_path, names=["fig08"], formats=("png",))
     dd = figs["fig08"].axes[3]
     bars = [c for c in dd.containers if c.has_yerr]
     assert len(bars) == 1
@@ -446,7 +451,7 @@ def test_seeds_are_averaged_with_their_standard_error():
     """mean (1 + 1.1)/2 = 1.05 of seed 1's v, standard error std([1, 1.1]) / √2 = 0.05;
     one point named without its seed; one seed: no standard error at all (NaN)."""
     sweep = seeded_sweep()
-    ens = figures.ensemble(sweep)
+    ens = common.ensemble(sweep)
     v1 = sweep["vx"].values[0]
     name = str(sweep["scene"].values[0]).rsplit("/", 1)[0]
     assert [str(s) for s in ens["scene"].values] == [name]
@@ -454,17 +459,17 @@ def test_seeds_are_averaged_with_their_standard_error():
     assert ens["vx"].values[0][ok] == pytest.approx(1.05 * v1[ok], rel=1e-12)
     assert ens["vx_stderr"].values[0][ok] == pytest.approx(0.05 * np.abs(v1[ok]), rel=1e-9)
     assert int(ens["n_seeds"].values[0]) == 2 and float(ens["theta"].values[0]) == 28.0
-    one = figures.ensemble(sweep.isel(scene=[0]))
+    one = common.ensemble(sweep.isel(scene=[0]))
     assert np.isnan(one["vx_stderr"].values).all()
 
 
 def test_profile_bands_only_with_several_seeds(tmp_path, monkeypatch):
     figs = kept(monkeypatch)
     sweep = seeded_sweep()
-    figures.make_all(sweep, None, [], tmp_path, names=["fig05"], formats=("png",))
+    registry.make_all(sweep, None, [], tmp_path, names=["fig05"], formats=("png",))
     bands = [c for c in figs["fig05"].axes[0].collections if isinstance(c, PolyCollection)]
     assert len(bands) == 1
-    figures.make_all(sweep.isel(scene=[0]), None, [], tmp_path, names=["fig05"],
+    registry.make_all(sweep.isel(scene=[0]), None, [], tmp_path, names=["fig05"],
                      formats=("png",))
     assert not [c for ax in figs["fig05"].axes for c in ax.collections
                 if isinstance(c, PolyCollection)]
@@ -478,14 +483,14 @@ def test_hstop_points_over_seeds_known_answer(tmp_path, monkeypatch):
                    coords={"theta": ("case", [24.0, 24.0, 26.0, 28.0]),
                            "gamma": ("case", [0.0] * 4), "lambda_over_d": ("case", [3.0] * 4),
                            "seed": ("case", [1, 2, 1, 1])})
-    p = figures.hstop_points(h)
+    p = gravity.hstop_points(h)
     assert list(p["h"]) == pytest.approx([5.0, 2.0, 1.5])
     assert p["err"][0] == pytest.approx(1.0, rel=1e-12) and np.isnan(p["err"][1:]).all()
     assert list(p["kind"]) == ["value", "value", "upper_bound"]
-    flat = figures.hstop_points(h.drop_vars("seed"))
+    flat = gravity.hstop_points(h.drop_vars("seed"))
     assert list(flat["h"]) == [4.0, 6.0, 2.0, 1.5] and np.isnan(flat["err"]).all()
     figs = kept(monkeypatch)
-    figures.make_all(None, h, [], tmp_path, names=["fig03"], formats=("png",))
+    registry.make_all(None, h, [], tmp_path, names=["fig03"], formats=("png",))
     bars = [c for c in figs["fig03"].axes[0].containers if c.has_yerr]
     assert len(bars) == 1
     seg = bars[0].lines[2][0].get_segments()[0]
@@ -499,11 +504,11 @@ def test_fit_legends_print_the_standard_error_over_realizations(tmp_path, monkey
     fits = fits.copy()
     fits["stderr"] = xr.full_like(fits["value"], 0.05)
     fits["n_realizations"] = ("fit", np.full(fits.sizes["fit"], 3))
-    figures.make_all(sweep, hstop, fits, tmp_path, names=["fig06"], formats=("png",))
+    registry.make_all(sweep, hstop, fits, tmp_path, names=["fig06"], formats=("png",))
     assert "Fig. 6: Γc = 0.280 ± 0.050" in seen["fig06"]
     one = fits.assign(n_realizations=("fit", np.ones(fits.sizes["fit"], int)),
                       stderr=xr.full_like(fits["value"], np.nan))
-    figures.make_all(sweep, hstop, one, tmp_path, names=["fig06"], formats=("png",))
+    registry.make_all(sweep, hstop, one, tmp_path, names=["fig06"], formats=("png",))
     assert "Fig. 6: Γc = 0.280 ± 0.001" in seen["fig06"]
 
 
@@ -512,7 +517,7 @@ def test_fig10_draws_the_stored_points(tmp_path, monkeypatch):
     Γ = 2.13 (seeds 1, 2) give 14 ± 1, 6 and 8 at 4.26 give 7 ± 1; δ/(βd) likewise."""
     figs = kept(monkeypatch)
     pts = xi_contract([2.13, 2.13, 4.26, 4.26], [1, 2, 1, 2], [13, 15, 6, 8], [12, 14, 5, 7])
-    figures.fig10(None, None, pts, tmp_path, formats=("png",))
+    vibration.fig10(None, None, pts, tmp_path, formats=("png",))
     ax = figs["fig10"].axes[0]
     got = {}
     for c in ax.containers:
@@ -525,7 +530,7 @@ def test_fig10_draws_the_stored_points(tmp_path, monkeypatch):
                    ("tab:red", round(2.13 * 1.02, 4)): pytest.approx((13.0, 1.0)),
                    ("tab:red", round(4.26 * 1.02, 4)): pytest.approx((6.0, 1.0))}
     one = xi_contract([2.13, 4.26], [1, 1], [13, 6], [12, 5])
-    figures.fig10(None, None, one, tmp_path, formats=("png",))
+    vibration.fig10(None, None, one, tmp_path, formats=("png",))
     assert all(not c.has_yerr for c in figs["fig10"].axes[0].containers)  # no NaN bars
 
 
@@ -541,20 +546,20 @@ def _cases(*rows):
 
 def test_figures_fed_by_the_grid_known_answers(full):
     sweep, hstop, fits = full
-    assert figures.figures_fed_by(sweep, hstop, fits) == [f"fig{n:02d}" for n in range(3, 14)]
+    assert registry.figures_fed_by(sweep, hstop, fits) == [f"fig{n:02d}" for n in range(3, 14)]
     # an h_stop-only study at one angle, Gamma = 0: Fig. 3 only
-    assert figures.figures_fed_by(*figures.grid_datasets([], _cases((24, 0.0, 3.0)))) == [
+    assert registry.figures_fed_by(*registry.grid_datasets([], _cases((24, 0.0, 3.0)))) == [
         "fig03"]
     # two Gammas at one angle: Fig. 6 too
-    assert figures.figures_fed_by(*figures.grid_datasets(
+    assert registry.figures_fed_by(*registry.grid_datasets(
         [], _cases((24, 0.0, 3.0), (24, 0.21, 3.0)))) == ["fig03", "fig06"]
     # gravity scenes at d/lambda = 1/2 and no h_stop: Fig. 4 only (Fig. 5 wants 1/3)
-    assert figures.figures_fed_by(*figures.grid_datasets(
+    assert registry.figures_fed_by(*registry.grid_datasets(
         _points(("gravity", 24, 12500, 0.0, 2.0)))) == ["fig04"]
     # a vibrated scene at Gamma = 0 only (the vibration regime's reference)
-    assert figures.figures_fed_by(*figures.grid_datasets(
+    assert registry.figures_fed_by(*registry.grid_datasets(
         _points(("vibration", 20, 62500, 0.0, 3.0)))) == ["fig08", "fig09"]
-    assert figures.figures_fed_by(None, None) == []
+    assert registry.figures_fed_by(None, None) == []
 
 
 def test_figures_fed_by_a_grid_listed_once_per_seed():
@@ -562,6 +567,6 @@ def test_figures_fed_by_a_grid_listed_once_per_seed():
     pts = _points(("gravity", 24, 12500, 0.0, 3.0), ("gravity", 24, 25000, 0.0, 3.0),
                   ("vibration", 20, 62500, 2.13, 3.0), ("vibration", 20, 62500, 4.26, 3.0))
     cases = _cases((24, 0.0, 3.0), (24, 0.21, 3.0), (26, 0.0, 3.0))
-    once = figures.figures_fed_by(*figures.grid_datasets(pts, cases))
-    assert figures.figures_fed_by(*figures.grid_datasets(pts * 3, cases * 3)) == once
+    once = registry.figures_fed_by(*registry.grid_datasets(pts, cases))
+    assert registry.figures_fed_by(*registry.grid_datasets(pts * 3, cases * 3)) == once
     assert "fig05" in once and "fig06" in once

@@ -1,4 +1,4 @@
-"""The fidelity ladder (granflow.studies.ladder, present.ladder_figure, the rung presets):
+"""The fidelity ladder (granflow.studies.ladder, present.figures.ladder, the rung presets):
 synthetic fits datasets with known answers, no simulation."""
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import xarray as xr
 from granflow import cli
 from granflow.core import provenance
 from granflow.model import config as gconfig
-from granflow.present.ladder_figure import cost_axis, ladder_figure, panel_laws
+from granflow.present.figures.ladder import cost_axis, ladder_figure, panel_laws
 from granflow.studies import ladder
 
 ROOT = Path(__file__).resolve().parents[1]

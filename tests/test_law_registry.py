@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 from helpers import synthetic_hstop, synthetic_sweep, texts_of
 
+from granflow.analysis import fit_store, laws
 from granflow.analysis import fits as F
-from granflow.analysis import laws
-from granflow.analysis import fit_store
 from granflow.analysis import sweep_fits as analysis
-from granflow.present import figures, report
+from granflow.present import report
+from granflow.present.figures import registry
 
 # Known answer, typed from the paper's Eq. 2: phi(theta) = 0.595 - 0.009 (theta - 20.92), which
 # the synthetic gravity scenes follow (their bulk phi to 0.3 %, the bulk average of binned
@@ -81,8 +81,8 @@ def test_a_registered_law_reaches_dataset_csv_report_and_figure(registered, tmp_
     assert "phi_slope_per_deg" in page and "phi_at_zero_deg" in page
     # a figure of its own, with the registry's legend
     seen = texts_of(monkeypatch)
-    assert figures.figures_of_laws() == {"law_test_phi": "test_phi_line"}
-    paths = figures.make_all(sweep, hstop, ds, tmp_path, names=["law_test_phi"],
+    assert registry.figures_of_laws() == {"law_test_phi": "test_phi_line"}
+    paths = registry.make_all(sweep, hstop, ds, tmp_path, names=["law_test_phi"],
                              formats=("png",))
     assert [p.name for p in paths] == ["law_test_phi.png"]
     legend = " ".join(seen["law_test_phi"])

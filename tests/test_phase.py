@@ -14,7 +14,7 @@ from conftest import resolve_config
 from granflow.core.errors import ConfigError
 from granflow.model import cost
 from granflow.model import phase as gphase
-from granflow.present.phase_figure import boundary_line, fig01
+from granflow.present.figures.phase import boundary_line, fig01
 from granflow.run import phase as rphase
 from granflow.run import phase_search as ps
 

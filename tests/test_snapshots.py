@@ -11,7 +11,9 @@ from helpers import synthetic_profiles
 
 from granflow.cli import main
 from granflow.engine import dump
+from granflow.engine.liggghts_input import BED_TYPE
 from granflow.present import snapshots
+from granflow.present.figures import particles, style
 
 SCENE = "theta~20/N~9/gamma~4.26/dl~0.333"
 BOX = [0.0, 0.03, 0.0, 0.03, -0.006, 0.05]
@@ -74,11 +76,11 @@ def test_fig02_colours_bed_dark_and_beads_light(results, tmp_path, monkeypatch):
 
     monkeypatch.setattr(matplotlib.collections.PathCollection, "set_facecolor", spy)
     snap = snapshots.last_snapshot(snapshots.run_dir(results, SCENE))
-    out = snapshots.fig02(snap, tmp_path / "fig02.png", formats=("png", "pdf"), dpi=60)
+    out = particles.fig02(snap, tmp_path / "fig02.png", formats=("png", "pdf"), dpi=60)
     assert [p.suffix for p in out] == [".png", ".pdf"]
     assert out[0].read_bytes()[:4] == b"\x89PNG" and out[1].read_bytes()[:4] == b"%PDF"
-    dark = matplotlib.colors.to_rgba(snapshots.BED_COLOR)
-    light = matplotlib.colors.to_rgba(snapshots.BEAD_COLOR)
+    dark = matplotlib.colors.to_rgba(style.BED_COLOR)
+    light = matplotlib.colors.to_rgba(style.BEAD_COLOR)
     full = [c for c in seen if len(c) == 9]
     assert full, [len(c) for c in seen]
     n_dark = sum(np.allclose(row, dark) for row in full[0])
@@ -130,13 +132,13 @@ def test_a_runs_dump_carries_the_atom_ids_into_the_vtk_file(tmp_path):
     snaps = list(dump.iter_snapshots(snapshots.kept_dumps(run)))
     assert len(snaps) >= 2 and tuple(snaps[-1].columns) == dump.ATOM_COLUMNS
     n = snaps[-1].n
-    n_bed = int(np.sum(snaps[-1]["type"] == snapshots.BED_TYPE))
+    n_bed = int(np.sum(snaps[-1]["type"] == BED_TYPE))
     assert n - n_bed == 100 and n_bed > 0
     for snap in snaps:
         assert sorted(snap["id"].astype(int)) == list(range(1, n + 1))
     first, last = snaps[0], snaps[-1]
     at = {int(i): k for k, i in enumerate(first["id"])}  # a bed sphere does not move
-    bed = [int(i) for i, t in zip(last["id"], last["type"]) if t == snapshots.BED_TYPE]
+    bed = [int(i) for i, t in zip(last["id"], last["type"]) if t == BED_TYPE]
     assert all(first["x"][at[i]] == last["x"][list(last["id"].astype(int)).index(i)]
                for i in bed[:5])
     lines = snapshots.write_vtk(last, tmp_path / "s.vtk").read_text().splitlines()
@@ -167,9 +169,9 @@ def test_cli_fig02_vtk_plot(results, tmp_path, capsys):
 
 def test_fig02_scene_nearest_the_papers():
     pts = [("a", 37500, 2.13), ("b", 62500, 0.0), ("c", 62500, 4.26), ("d", 62500, 2.13)]
-    assert snapshots.fig02_scene(pts) == "d"
-    assert snapshots.fig02_scene([("b", 62500, 0.0), ("e", 12500, 0.0)]) == "b"
-    assert snapshots.fig02_scene([]) == ""
+    assert particles.fig02_scene(pts) == "d"
+    assert particles.fig02_scene([("b", 62500, 0.0), ("e", 12500, 0.0)]) == "b"
+    assert particles.fig02_scene([]) == ""
 
 
 def test_fig02_rule_plans_from_the_chosen_scene(root, tmp_path):

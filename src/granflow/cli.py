@@ -20,6 +20,7 @@ from granflow.engine import liggghts_input, verify
 from granflow.model import config as gconfig
 from granflow.model import cost, sweep
 from granflow.present import report, snapshots
+from granflow.present.figures import particles
 from granflow.reduce import profiles
 
 
@@ -150,7 +151,7 @@ def _scene_arg(args: argparse.Namespace) -> str:
 def _cmd_fig02(args: argparse.Namespace) -> int:
     scene = _scene_arg(args)
     snap = snapshots.last_snapshot(snapshots.run_dir(args.results, scene))
-    out = snapshots.fig02(snap, args.output, title=scene)
+    out = particles.fig02(snap, args.output, title=scene)
     print(f"wrote {', '.join(map(str, out))}: scene {scene}, timestep {snap.timestep}, "
           f"{snap.n} spheres")
     return 0

@@ -12,10 +12,10 @@ from granflow.model import config as granflow_config
 from granflow.model import cost as granflow_cost
 from granflow.model import sweep
 from granflow.model.material import SceneError
-from granflow.present import figures as granflow_figures
 from granflow.present import progress as granflow_progress
 from granflow.present import report as granflow_report
-from granflow.present import snapshots as granflow_snapshots
+from granflow.present.figures import particles as granflow_particles
+from granflow.present.figures import registry as granflow_registry
 
 PRESETS = Path(workflow.basedir) / "config" / "presets"
 for _configfile in workflow.configfiles:  # YAML syntax, a mapping, no key twice
@@ -118,12 +118,12 @@ def hstop_files(pattern):
 
 # ---- the sweep's targets: scenes, h_stop, fits, figures, Fig. 2 and the report's index -----
 #: the scene of Fig. 2 (workflow/rules/snapshots.smk): the first seed's nearest the paper's
-FIG02_SCENE = granflow_snapshots.fig02_scene(
+FIG02_SCENE = granflow_particles.fig02_scene(
     [(r.name, r.point.n_paper, r.point.gamma) for r in RUNS.values()]
 )
 #: the paper's figures the study's grid feeds: an own sweep draws only those
-FED_FIGURES = granflow_figures.figures_fed_by(
-    *granflow_figures.grid_datasets(
+FED_FIGURES = granflow_registry.figures_fed_by(
+    *granflow_registry.grid_datasets(
         [r.point for r in RUNS.values()], [r.case for r in HSTOP_RUNS.values()]
     )
 )

@@ -1,7 +1,7 @@
 # Fig. 2: the paper's snapshot figure from the last kept atom dump of one scene run
 # (granflow.present.snapshots), part of `all`. The run is the first seed's of the scene
 # nearest the paper's (N = 62500, the smallest Gamma > 0), as
-# granflow.present.snapshots.fig02_scene picks it (FIG02_SCENE, common.smk);
+# granflow.present.figures.particles.fig02_scene picks it (FIG02_SCENE, common.smk);
 # `granflow fig02 SCENE` draws any other.
 
 

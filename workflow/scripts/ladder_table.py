@@ -1,12 +1,12 @@
 """Snakemake adapter: every (rung, seed) study's fits.nc and cost.json -> ladder.csv,
-ladder.nc and the ladder figure (granflow.studies.ladder, granflow.present.ladder_figure)."""
+ladder.nc and the ladder figure (granflow.studies.ladder, granflow.present.figures.ladder)."""
 
 import json
 
 import xarray as xr
 
 from granflow.core import joblog, provenance
-from granflow.present.ladder_figure import ladder_figure
+from granflow.present.figures.ladder import ladder_figure
 from granflow.studies import ladder
 
 log = joblog.start(snakemake.log[0])

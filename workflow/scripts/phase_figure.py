@@ -1,11 +1,12 @@
-"""Snakemake adapter: Fig. 1 measured from results/phase/phase.nc (granflow.present.phase_figure)."""
+"""Snakemake adapter: Fig. 1 measured from results/phase/phase.nc
+(granflow.present.figures.phase)."""
 
 from pathlib import Path
 
 import xarray as xr
 
 from granflow.core import joblog
-from granflow.present.phase_figure import fig01
+from granflow.present.figures.phase import fig01
 
 log = joblog.start(snakemake.log[0])
 

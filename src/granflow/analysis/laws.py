@@ -13,7 +13,7 @@ The registry drives:
   registered with an ``analyse`` rule is fitted by :func:`~granflow.analysis.sweep_fits.analyse`
   after the paper's laws, and so appears in the fits Dataset, ``fits.csv`` and the report),
 * the figures' legends (:meth:`Law.legend`) and, for a registered law not drawn in one of the
-  paper's figures, a figure of its own (:func:`granflow.present.figures.law_figure`).
+  paper's figures, a figure of its own (:func:`granflow.present.figures.registry.law_figure`).
 
 Register a new law with :func:`register` (one entry; :func:`unregister` removes it).
 """

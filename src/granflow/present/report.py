@@ -22,7 +22,7 @@ import xarray as xr
 from matplotlib import image
 
 from granflow.analysis import headline as headline_table
-from granflow.present import figures
+from granflow.present.figures import registry
 
 _STYLE = """
 body { font-family: sans-serif; font-size: 13px; margin: 1em; }
@@ -165,7 +165,7 @@ def headline(results: str | Path, docs: str | Path, *, commit: str, fidelity: st
     (with quick's measured bias against ``rung`` when ``ladder_csv`` is given).
 
     Returns the Markdown (also written to ``docs/headline.md``), stamped with the commit and
-    the preset that made the results (matplotlib draws with Agg: granflow.present.figures).
+    the preset that made the results (matplotlib draws with Agg: granflow.present.figures.style).
     """
     results, docs = Path(results), Path(docs)
     docs.mkdir(parents=True, exist_ok=True)
@@ -192,7 +192,7 @@ def headline(results: str | Path, docs: str | Path, *, commit: str, fidelity: st
 
 
 def _caption(name: str) -> str:
-    return figures.caption(name)
+    return registry.caption(name)
 
 
 def one_page(figures: Sequence[str | Path], fits_csv: str | Path, title: str,

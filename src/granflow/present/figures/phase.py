@@ -24,17 +24,14 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from granflow.present.figures import save_figure  # noqa: E402
+from granflow.present.figures import style  # noqa: E402
+from granflow.present.figures.style import PHASE_COLORS, PHASE_RC  # noqa: E402
+from granflow.present.figures.style import PHASE_SHADE as SHADE  # noqa: E402
 from granflow.run.phase import hstop_crossings, theta_c_at  # noqa: E402
 
 #: the paper's Gamma_c (DEM, Fig. 6 caption) and the theta/theta_c it is measured at
 PAPER_GAMMA_C = 0.28
 PAPER_THETA_OVER_THETA_C = 1.05
-RC = {"font.size": 7, "axes.labelsize": 8, "legend.fontsize": 5.5, "xtick.labelsize": 7,
-      "ytick.labelsize": 7, "lines.linewidth": 1.0, "lines.markersize": 4,
-      "legend.frameon": False, "savefig.dpi": 300}
-COLORS = ("C0", "C3", "C2", "C4")
-SHADE = {"jammed": "0.85", "vibration-driven": "#cfe3f5", "gravity-driven": "#fde2c4"}
 
 
 def _points(ds: xr.Dataset, h: float, protocol: str) -> list[dict[str, Any]]:
@@ -77,7 +74,7 @@ def fig01(phase: xr.Dataset, hstop: xr.Dataset | None, outdir: str | Path,
     theta_c_cfg = float(phase.attrs.get("theta_c", math.nan))
     heights = sorted({float(h) for h in phase["point_h_over_d"].values}) if \
         phase.sizes.get("point", 0) else []
-    with plt.rc_context(RC):
+    with plt.rc_context(PHASE_RC):
         fig, ax = plt.subplots(figsize=(3.5, 2.9))
         thetas = [float(t) for t in phase["theta"].values] if phase.sizes.get("chain") else []
         t_lo = min(thetas + [theta_c_cfg - 6]) - 1
@@ -88,7 +85,7 @@ def fig01(phase: xr.Dataset, hstop: xr.Dataset | None, outdir: str | Path,
         legend_regions = False
         notes = []
         for k, h in enumerate(heights):
-            color = COLORS[k % len(COLORS)]
+            color = PHASE_COLORS[k % len(PHASE_COLORS)]
             rest, flow = _points(phase, h, "rest"), _points(phase, h, "flow")
             tc = theta_c_at(hstop, h) if hstop is not None else None
             theta_c = tc["theta_c"] if tc else theta_c_cfg
@@ -167,5 +164,5 @@ def fig01(phase: xr.Dataset, hstop: xr.Dataset | None, outdir: str | Path,
         ax.set_title("Fig. 1 measured", fontsize=8)
         if legend_regions or heights:
             ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=2)
-        paths = save_figure(fig, outdir, name, formats)
+        paths = style.save_figure(fig, outdir, name, formats)
     return paths

@@ -23,10 +23,8 @@ import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 from matplotlib.ticker import NullFormatter  # noqa: E402
 
-from granflow.core.atomic import replacing  # noqa: E402
-
-RC = {"font.size": 7, "axes.titlesize": 6.5, "axes.labelsize": 7, "xtick.labelsize": 6,
-      "ytick.labelsize": 6, "legend.fontsize": 6, "savefig.dpi": 200}
+from granflow.present.figures import style  # noqa: E402
+from granflow.present.figures.style import LADDER_RC  # noqa: E402
 
 
 def cost_axis(ds: xr.Dataset) -> tuple[np.ndarray, str]:
@@ -72,7 +70,7 @@ def ladder_figure(ds: xr.Dataset, out: str | Path, formats: Sequence[str] = ("pn
     n = max(1, len(laws))
     ncols = min(ncols, n)
     nrows = math.ceil(n / ncols)
-    with plt.rc_context(RC):
+    with plt.rc_context(LADDER_RC):
         fig, axes = plt.subplots(nrows, ncols, figsize=(2.4 * ncols, 1.9 * nrows),
                                  squeeze=False)
         flat = axes.ravel()
@@ -87,14 +85,8 @@ def ladder_figure(ds: xr.Dataset, out: str | Path, formats: Sequence[str] = ("pn
         fig.suptitle("granflow fidelity ladder: each law against the rung's measured cost",
                      fontsize=7.5)
         fig.tight_layout(rect=(0, 0, 1, 1 - 0.25 / (1.9 * nrows)))
-        paths = []
-        for ext in formats:
-            p = Path(out).with_suffix(f".{ext}")
-            p.parent.mkdir(parents=True, exist_ok=True)
-            with replacing(p) as tmp:
-                fig.savefig(tmp, format=ext, bbox_inches="tight")
-            paths.append(p)
-        plt.close(fig)
+        target = Path(out)
+        paths = style.save_figure(fig, target.parent, target.stem, formats, rc=LADDER_RC)
     return paths
 
 
