@@ -4,8 +4,10 @@ the flow curves, Γc, the Froude number."""
 from __future__ import annotations
 
 import math
+import os
 import textwrap
 from pathlib import Path
+from typing import Sequence
 
 import matplotlib
 
@@ -23,6 +25,7 @@ from granflow.analysis.fit_store import (  # noqa: E402
 from granflow.core import paper_values as paper  # noqa: E402
 from granflow.present.figures import style  # noqa: E402
 from granflow.present.figures.common import (  # noqa: E402
+    Fits,
     _arr,
     _band,
     _bulk_bar_note,
@@ -124,7 +127,8 @@ def _plot_hstop(ax: plt.Axes, x: np.ndarray, h: np.ndarray, kinds: np.ndarray, c
 
 
 # ------------------------------------------------------------------------------ Fig. 3
-def fig03(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
+def fig03(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Fits,
+          outdir: str | os.PathLike, formats: Sequence[str] = FORMATS) -> list[Path]:
     """h_stop/d against tan θ at Γ = 0 and 0.21 with the Eq. 1 fits and the paper's Eq. 1
     curves; inset h_stop/d against θ/θ1."""
     fig, axes = _figure(height=2.8)
@@ -200,7 +204,8 @@ def fig03(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
     return style.save_figure(fig, outdir, "fig03", formats)
 
 
-def fig04(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
+def fig04(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Fits,
+          outdir: str | os.PathLike, formats: Sequence[str] = FORMATS) -> list[Path]:
     """(a) σzz/σxx(z), (b) σzx/σzz(z) for the largest N at each θ; (c) φ(z) at θ = 28° for
     each N (lines Γ = 0, markers Γ = 0.21); (d) bulk φ against θ with the Eq. 2 fit and
     the paper's Eq. 2."""
@@ -281,7 +286,8 @@ def fig04(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
     return style.save_figure(fig, outdir, "fig04", formats)
 
 
-def fig05(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
+def fig05(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Fits,
+          outdir: str | os.PathLike, formats: Sequence[str] = FORMATS) -> list[Path]:
     """(a) v/√(gd)(z) of the gravity scenes with the Eq. 4 (or linear, where it fits better)
     curves; (b) σxz/(ρgd)(z) and (c) flow curves σ–γ̇ at Γ = 0 with the σ ∝ γ̇² guide.
     Colour: θ and N; marker: Γ (:func:`_styles`)."""
@@ -305,7 +311,8 @@ def fig05(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
 
 
 # ------------------------------------------------------------------------------ Fig. 6
-def fig06(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
+def fig06(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Fits,
+          outdir: str | os.PathLike, formats: Sequence[str] = FORMATS) -> list[Path]:
     """h_stop/d against Γ/Γc at θ/θc ≈ 1.05 (Γc from the straight-line fit), with the
     paper's Γc: where its line h0 (1 − Γ/Γc) would reach 0 on this axis."""
     fig, axes = _figure(height=2.5)
@@ -351,7 +358,8 @@ def fig06(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
 
 
 # ------------------------------------------------------------------------------ Fig. 7
-def fig07(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
+def fig07(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Fits,
+          outdir: str | os.PathLike, formats: Sequence[str] = FORMATS) -> list[Path]:
     """v_s/√(gh) against h/h_stop^eff with the Eq. 6 fit; inset v/v_s.
 
     The axis is h/h_stop_NV, the reading of h_stop^eff under which the paper's 0.108 holds

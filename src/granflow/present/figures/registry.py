@@ -70,7 +70,9 @@ FIGURES: dict[str, tuple[str, Callable[..., list[Path]]]] = {
 }
 
 
-def law_figure(key: str, sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
+def law_figure(key: str, sweep: xr.Dataset | None, hstop: xr.Dataset | None,
+               fits: Fits | Pairs | None, outdir: str | os.PathLike,
+               formats: Sequence[str] = FORMATS) -> list[Path]:
     """The figure of a registered law that none of the paper's figures draws: the law's
     curve (its ``model`` over ``x_range``) for each converged fit, labelled with the
     registry's legend and the fit's condition; a failed fit says so. Written as

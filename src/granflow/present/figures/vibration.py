@@ -4,10 +4,12 @@ curves and velocity, ξ/d and δ/(βd), the shear rate against T, T(z), the phas
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
+import xarray as xr
 
 from granflow.analysis import laws
 from granflow.analysis.fits import FitResult
@@ -64,7 +66,8 @@ from granflow.reduce.scaling import (
 )
 
 
-def fig08(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
+def fig08(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Fits,
+          outdir: str | os.PathLike, formats: Sequence[str] = FORMATS) -> list[Path]:
     """θ = 20°: (a) σzz/σxx(z), (b) σzx/σzz(z) with tan 20°, (c) φ(z) for every N and Γ;
     (d) bulk φ against Γ for each N, with bars, φ_max and the paper's <φ>."""
     sweep = ensemble(sweep)
@@ -112,7 +115,8 @@ def fig08(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
     return style.save_figure(fig, outdir, "fig08", formats)
 
 
-def fig09(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
+def fig09(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Fits,
+          outdir: str | os.PathLike, formats: Sequence[str] = FORMATS) -> list[Path]:
     """θ = 20°: (a) σxz/(ρgd)(z), (b) flow curves with the σ ∝ γ̇^{1/2} guide, (c)
     v/√(gd)(z) with the Eq. 7 fits. Colour: N; marker: Γ."""
     sweep = ensemble(sweep)
@@ -182,7 +186,8 @@ def _xi_means(pts: dict[str, np.ndarray], key: str) -> list[tuple[float, int, fl
     return out
 
 
-def fig10(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
+def fig10(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Fits,
+          outdir: str | os.PathLike, formats: Sequence[str] = FORMATS) -> list[Path]:
     """ξ/d (Eq. 7, blue) and δ/(βd) (Eq. 12 with β of Eq. 9, red) against Γ, the points the
     fits stored (:func:`xi_points`: mean ± standard error over seeds), with the power law
     fits and the paper's 1/Γ guide (its scale: δ/(βd) = 1/(κβ) at the Fig. 13 Γ, with the
@@ -243,7 +248,8 @@ def fig10(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
 
 
 # ------------------------------------------------------------------------------ Fig. 11
-def fig11(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
+def fig11(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Fits,
+          outdir: str | os.PathLike, formats: Sequence[str] = FORMATS) -> list[Path]:
     """γ̇√(d/g) against T/(gd) on the bulk bins of the vibrated scenes, with the Eq. 9 fits
     for the total T (markers) and the incoherent T (+), and the paper's 1.33 (T/gd)^{2/3}."""
     sweep = ensemble(sweep)
@@ -309,7 +315,8 @@ def _eq10_curve(ax, f10: FitResult, h: float, ls: str, color: Any) -> None:
             color=color)
 
 
-def fig12(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
+def fig12(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Fits,
+          outdir: str | os.PathLike, formats: Sequence[str] = FORMATS) -> list[Path]:
     """T/T_max against z/d for the vibrated scenes with the Eq. 10 fits: the total T
     (markers, lines) and the incoherent T (+, dotted)."""
     sweep = ensemble(sweep)
@@ -366,7 +373,8 @@ def fig12(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
 
 
 # ------------------------------------------------------------------------------ Fig. 13
-def fig13(sweep, hstop, fits, outdir, formats=FORMATS) -> list[Path]:
+def fig13(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Fits,
+          outdir: str | os.PathLike, formats: Sequence[str] = FORMATS) -> list[Path]:
     """v_y/√(gd)(z) (a) at the phases of one period and (b) superposed, with the Eq. 12
     envelope ±γ exp(−κ z/d) and the paper's, for N = 62500 and Γ = 2.13 (or the nearest
     vibrated scene)."""
