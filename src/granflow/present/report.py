@@ -22,7 +22,7 @@ import xarray as xr
 from matplotlib import image
 
 from granflow.analysis import headline as headline_table
-from granflow.present import figures
+from granflow.present.figures import registry
 
 _STYLE = """
 body { font-family: sans-serif; font-size: 13px; margin: 1em; }
@@ -186,7 +186,7 @@ def headline(results: str | Path, out: str | Path = HEADLINE_DIR, *, commit: str
     -------
     str
         The Markdown of ``headline.md`` (matplotlib draws with Agg:
-        granflow.present.figures).
+        granflow.present.figures.style).
     """
     results, out = Path(results), Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -213,7 +213,7 @@ def headline(results: str | Path, out: str | Path = HEADLINE_DIR, *, commit: str
 
 
 def _caption(name: str) -> str:
-    return figures.caption(name)
+    return registry.caption(name)
 
 
 def one_page(figures: Sequence[str | Path], fits_csv: str | Path, title: str,
