@@ -25,7 +25,10 @@ PROJECT = Path(__file__).resolve().parents[1]
 
 
 def chain_settings(config: dict, t_obs: float, step: float) -> dict:
-    hs = {**config["hstop"], "observation_time": t_obs, "step_over_d": step}
+    """The chain's settings: the config's, with this T_obs and step, converged within half a
+    step (the protocol's resolution)."""
+    hs = {**config["hstop"], "observation_time": t_obs, "step_over_d": step,
+          "tolerance_over_d": step / 2}
     return {k: hs[k] for k in stepdown_run.SETTINGS_KEYS}
 
 

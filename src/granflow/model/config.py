@@ -376,6 +376,12 @@ def check_consistency(config: Mapping[str, Any]) -> None:
     if hs["grid"]:
         errors += _check_bisection("hstop", hs)
         windows.append(("hstop.window", hs["window"]))
+        if hs["protocol"] == "step_down" and \
+                hs["observation_time"] < t["segment_time"] * (1 - 1e-9):
+            errors.append(f"config key 'hstop.observation_time' = {hs['observation_time']!r}: "
+                          f"must be at least one segment, timing.segment_time = "
+                          f"{t['segment_time']:g} s (a probe's layer is judged once per "
+                          "segment)")
     if isinstance(conv.get("hstop"), Mapping):
         errors += _check_bisection("convergence.hstop", conv["hstop"])
         windows.append(("convergence.hstop.window", conv["hstop"].get("window")))

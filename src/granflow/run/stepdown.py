@@ -17,8 +17,9 @@ the probe it was cut from). :func:`next_probe` says what comes next:
    deleted down to ``n``. With no arrest below ``f`` the cut is ``max(step_n, coarse_fraction
    x f.n)``; once an arrest lies more than ``BISECT_STEPS`` steps below ``f`` the next probe is
    their midpoint; otherwise ``f.n - step_n``, the paper's small step.
-3. **End.** ``converged`` when an arrest cut from ``f`` itself lies within ``tolerance_over_d``
-   of ``f`` (half the bracket) or one bead below it; ``below_range`` when ``plan.n_min``
+3. **End.** ``converged`` when an arrest cut from ``f`` itself lies at most one step below
+   ``f`` and within ``tolerance_over_d`` of it (half the N-based bracket), or one bead below;
+   an arrest cut from ``f`` by more than a step is followed by the one-step cut; ``below_range`` when ``plan.n_min``
    flows; ``no_entry`` when nothing flowed up to ``plan.n_max``; ``max_probes`` when the cap
    is reached first. The arrest that closes the bracket is thus always a cut of at most one
    step from a state checked to be flowing.
@@ -170,8 +171,11 @@ def status(probes: Sequence[StepProbe], plan: StepPlan) -> Status:
 
 
 def _closed(f: StepProbe, a: StepProbe, plan: StepPlan) -> bool:
-    return (abs(f.h_over_d - a.h_over_d) / 2 <= plan.tolerance_over_d
-            or f.n - a.n <= 1)
+    """A bracket of one cut of at most a step, within the tolerance (N-based heights: the
+    bead counts themselves) or down to one bead."""
+    return f.n - a.n <= plan.step_n and (
+        abs(f.h_nominal_over_d - a.h_nominal_over_d) / 2 <= plan.tolerance_over_d
+        or f.n - a.n <= 1)
 
 
 def next_probe(probes: Sequence[StepProbe], plan: StepPlan) -> NextProbe | None:
@@ -186,7 +190,9 @@ def next_probe(probes: Sequence[StepProbe], plan: StepPlan) -> NextProbe | None:
         return NextProbe(min(plan.n_max, top + plan.step_n * 2 ** (len(probes) - 1)), None)
     nf = probes[f].n
     a = _closing_arrest(probes, f)
-    if a is not None:  # a bracket of one cut, wider than the tolerance: halve it
+    if a is not None:  # an arrest cut from f: one step from f, then halve below a step
+        if nf - probes[a].n > plan.step_n:
+            return NextProbe(nf - plan.step_n, f)
         return NextProbe((probes[a].n + nf) // 2, f)
     hint = _hint_arrest(probes, f)
     if hint is None:

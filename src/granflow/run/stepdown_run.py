@@ -185,15 +185,53 @@ def chain_step(previous: str | Path | None, output: str | Path, *, scene_params:
                                   f"({stepdown.status(probes, plan)}): no probe left to run")
     k = len(probes)
     scene = probe_scene(scene_params, nxt.n, settings, mpi_ranks)
-    restart, cut = None, None
-    if nxt.source is not None:
-        restart, dump = last_segment(probe_dir(root, nxt.source))
-        cut = cut_height(dump, nxt.n) if nxt.n < probes[nxt.source].n else None
     log(f"probe {k}: N = {nxt.n}, " + ("launched at theta" if nxt.source is None else
                                         f"cut from probe {nxt.source} (N = "
                                         f"{probes[nxt.source].n})"))
+    outcome = run_probe(scene, probe_dir(root, k),
+                        None if nxt.source is None else probe_dir(root, nxt.source),
+                        settings, log)
+    probe = stepdown.StepProbe(
+        n=nxt.n, h_over_d=outcome.h_over_d,
+        h_nominal_over_d=nxt.n / (BEADS_PER_D3 * scene.box.area_d2()),
+        verdict=outcome.verdict, source=nxt.source, t_arrest=outcome.t_arrest)
+    probes.append(probe)
+    log(f"probe {k}: h = {probe.h_over_d:.2f} d (N-based {probe.h_nominal_over_d:.2f} d), "
+        f"{outcome.reason}")
+    cost = {"simulated_time": outcome.simulated_time, "wall_seconds": outcome.wall_seconds,
+            "cpu_seconds": outcome.cpu_seconds,
+            "bead_seconds": nxt.n * outcome.simulated_time,
+            "run": str(probe_dir(root, k)), "reason": outcome.reason}
+    out = {**record, "probes": [{**p.to_dict(), **c} for p, c in
+                                zip(probes, [*record["probes"], cost])],
+           "status": stepdown.status(probes, plan)}
+    atomic_write_text(output, json.dumps(out, indent=1))
+    return out
+
+
+@dataclass(frozen=True)
+class ProbeOutcome:
+    """What one probe run gives the chain: its verdict, height and cost."""
+
+    verdict: stepdown.Verdict
+    t_arrest: float | None
+    h_over_d: float
+    reason: str
+    simulated_time: float
+    wall_seconds: float
+    cpu_seconds: float
+
+
+def run_probe(scene: Scene, run_dir: Path, source: Path | None, settings: Mapping[str, Any],
+              log: Callable[[str], None]) -> ProbeOutcome:
+    """Run one probe in ``run_dir`` (resuming what it finished): cut from the last state of
+    the probe in ``source`` down to ``scene.n_particles`` beads, or launched at theta."""
+    restart, cut = None, None
+    if source is not None:
+        restart, dump = last_segment(source)
+        n_source = int(json.loads((source / "scene.json").read_text())["n_particles"])
+        cut = cut_height(dump, scene.n_particles) if scene.n_particles < n_source else None
     cpu_before = _children_cpu_seconds()
-    run_dir = probe_dir(root, k)
     controller = LayerController(observation_time=float(settings["observation_time"]),
                                  mobile_over_d=float(settings["mobile_over_d"]),
                                  mobile_fraction=float(settings["mobile_fraction"]))
@@ -204,24 +242,13 @@ def chain_step(previous: str | Path | None, output: str | Path, *, scene_params:
     if not verdict.get("decided", False):
         raise stepdown.ChainError(f"{run_dir}: stopped undecided ({verdict.get('reason')}); "
                                   "timing.max_time must exceed hstop.observation_time")
-    probe = stepdown.StepProbe(
-        n=nxt.n, h_over_d=probe_height_over_d(scene, run_dir, scene.timing.segment_time),
-        h_nominal_over_d=nxt.n / (BEADS_PER_D3 * scene.box.area_d2()),
-        verdict="flowing" if verdict["flowing"] else "arrested", source=nxt.source,
-        t_arrest=verdict.get("t_arrest"))
-    probes.append(probe)
-    log(f"probe {k}: h = {probe.h_over_d:.2f} d (N-based {probe.h_nominal_over_d:.2f} d), "
-        f"{verdict['reason']}")
-    cost = {"simulated_time": manifest["simulated_time"],
-            "wall_seconds": manifest["wall_seconds"],
-            "cpu_seconds": _children_cpu_seconds() - cpu_before,
-            "bead_seconds": nxt.n * manifest["simulated_time"], "run": str(run_dir),
-            "reason": verdict["reason"]}
-    out = {**record, "probes": [{**p.to_dict(), **c} for p, c in
-                                zip(probes, [*record["probes"], cost])],
-           "status": stepdown.status(probes, plan)}
-    atomic_write_text(output, json.dumps(out, indent=1))
-    return out
+    return ProbeOutcome(verdict="flowing" if verdict["flowing"] else "arrested",
+                        t_arrest=verdict.get("t_arrest"),
+                        h_over_d=probe_height_over_d(scene, run_dir, scene.timing.segment_time),
+                        reason=str(verdict["reason"]),
+                        simulated_time=float(manifest["simulated_time"]),
+                        wall_seconds=float(manifest["wall_seconds"]),
+                        cpu_seconds=_children_cpu_seconds() - cpu_before)
 
 
 def _children_cpu_seconds() -> float:
