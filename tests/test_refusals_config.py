@@ -312,6 +312,9 @@ def test_yaml_refused_naming_the_file(tmp_path, root, text, message):
      "gamma: [1.0e-5]}\n", True, "gamma~1e-05"),
     ("timing: {dt: 1.0e-4, max_time: 0.196}\n", False, "key 'timing' is given twice"),
     ("seed: .nan\n", False, "config key 'seed' = nan: must be a finite number"),
+    # it passed the schema, and the DAG build died with a PeriodicWildcardError
+    ("seeds: [99999999999999999999]\n", False,
+     "config key 'seeds[0]' = 99999999999999999999: must be <= 2147483647"),
 ])
 def test_workflow_applies_the_rules(root, tmp_path, edit, ok, text):
     (tmp_path / "config").mkdir()

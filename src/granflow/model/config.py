@@ -162,16 +162,32 @@ def _key(path: Iterator[Any]) -> str:
     return out or "(top level)"
 
 
+#: a schema range keyword and how a message writes it
+_LIMITS = {"minimum": ">=", "exclusiveMinimum": ">", "maximum": "<=", "exclusiveMaximum": "<"}
+
+
+def _range(node: Mapping[str, Any]) -> str:
+    """The range of a schema node in words, e.g. ``">= 1 and <= 2147483647"``."""
+    return " and ".join(f"{op} {node[word]}" for word, op in _LIMITS.items() if word in node)
+
+
 def _describe(error: jsonschema.ValidationError) -> str:
     if error.validator in ("oneOf", "anyOf") and error.context:
         # name the deepest failing key of the alternative that came closest
         return _describe(max(error.context, key=lambda e: len(e.absolute_path)))
     key = _key(iter(error.absolute_path))
     v, value = error.validator, error.instance
-    limits = {"minimum": ">=", "exclusiveMinimum": ">", "maximum": "<=",
-              "exclusiveMaximum": "<"}
-    if v in limits:
-        return f"config key '{key}' = {value!r}: must be {limits[v]} {error.validator_value}"
+    if v in _LIMITS:
+        allowed = _range(error.schema)
+        both = f" (allowed: {allowed})" if " and " in allowed else ""
+        return (f"config key '{key}' = {value!r}: must be {_LIMITS[v]} "
+                f"{error.validator_value}{both}")
+    if v in ("minItems", "maxItems"):
+        shown = repr(value) if len(repr(value)) <= 60 else repr(value)[:56] + " ...]"
+        low, high = error.schema.get("minItems", 0), error.schema.get("maxItems")
+        allowed = f"{low} to {high}" if high is not None else f"at least {low}"
+        return (f"config key '{key}' = {shown}: holds {len(value)} item(s); allowed: "
+                f"{allowed}")
     if v == "enum":
         return f"config key '{key}' = {value!r}: allowed values are {error.validator_value}"
     if v == "type":

@@ -13,7 +13,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-from granflow.core.schema import default
+from granflow.core.schema import default, node
 from granflow.model import contact
 from granflow.model.material import Material, require
 
@@ -194,7 +194,9 @@ class Scene:
         require(self.n_particles >= n_layer, "N", self.n_particles,
                  f"N >= {n_layer} (one layer of beads on the {self.box.lx_over_d:g}d x "
                  f"{self.box.ly_over_d:g}d base)")
-        require(self.seed >= 1, "seed", self.seed, "a positive integer")
+        seed_max = node("seed")["maximum"]
+        require(1 <= self.seed <= seed_max, "seed", self.seed,
+                f"an integer from 1 to {seed_max} (the schema's range)")
         require(self.mpi_ranks >= 1, "mpi_ranks", self.mpi_ranks, ">= 1")
         if not self.timing.allow_unstable_dt:
             t_r = contact.rayleigh_time(self.material)

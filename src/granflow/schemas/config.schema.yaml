@@ -7,6 +7,11 @@ required: [fidelity, grid, box, timing, rows]
 # spread over ranks, a name): the simulate and reduce rules' recorded params leave it out
 # (granflow.core.schema.result_part), so editing it reruns nothing. Every other key counts.
 # Ids name directories: their patterns refuse '.', '..' and '/' (tests walk every id).
+# Every integer has a range (minimum and maximum) and every list a length range (minItems
+# and maxItems): a value no run can use (a seed of 20 digits) is refused here, naming it
+# (tests/test_schema_bounds.py walks them and names its exceptions). The anchors name the
+# shared limits: a seed below 2^31 (a C int), at most 1000 seeds, at most 100 values in a
+# list of angles, Gammas, N, time steps or widths, N at most 10^7.
 properties:
   fidelity:
     description: preset of numerical knobs, config/presets/<fidelity>.yaml
@@ -15,13 +20,15 @@ properties:
     description: random seed of the bed and the initial pack
     type: integer
     minimum: 1
+    maximum: &seed_max 2147483647
     default: 1
   seeds:
     description: "realizations: every scene and h_stop chain runs once per seed (its own bed and pack); left out, [seed]"
     type: array
     minItems: 1
+    maxItems: &seeds_max 1000
     uniqueItems: true
-    items: {type: integer, minimum: 1}
+    items: {type: integer, minimum: 1, maximum: *seed_max}
   study:
     description: "name of the study: 'reproduction' writes results/ and logs/, any other name results/study~NAME/ and logs/study~NAME/"
     type: string
@@ -83,9 +90,9 @@ properties:
       segment_time: {type: number, exclusiveMinimum: 0, default: 0.49}
       max_time: {type: number, minimum: 0, default: 6.0}
       average_time: {type: number, minimum: 0, default: 1.0}
-      samples_per_period: {type: integer, minimum: 1, default: 4}
-      contact_samples_per_period: {type: integer, minimum: 1, default: 1}
-      thermo_every: {type: integer, minimum: 1, default: 1000, result: false, description: steps between two thermo lines of the log}
+      samples_per_period: {type: integer, minimum: 1, maximum: 10000000, default: 4}
+      contact_samples_per_period: {type: integer, minimum: 1, maximum: 10000000, default: 1}
+      thermo_every: {type: integer, minimum: 1, maximum: 1000000000, default: 1000, result: false, description: steps between two thermo lines of the log}
       max_dt_rayleigh_fraction: {type: number, exclusiveMinimum: 0, default: 0.3}
       max_dt_collision_fraction: {type: number, exclusiveMinimum: 0, default: 0.2}
       impact_speed: {type: number, exclusiveMinimum: 0, default: 1.0}
@@ -146,7 +153,7 @@ properties:
       h_max_over_d: {type: number, exclusiveMinimum: 0, default: 30, description: starting (flowing) height h/d}
       h_min_over_d: {type: number, exclusiveMinimum: 0, default: 1.5, description: smallest probed h/d above the layer that fills the bed gaps}
       tolerance_over_d: {type: number, exclusiveMinimum: 0, default: 0.5, description: bracket half width in h/d}
-      max_probes: {type: integer, minimum: 2, default: 10}
+      max_probes: {type: integer, minimum: 2, maximum: 100, default: 10}
       probe_time: {type: number, exclusiveMinimum: 0, default: 3.0, description: "s of flow per probe at most (a probe undecided there is reported undecided)"}
       window: {type: number, exclusiveMinimum: 0, default: 0.5, description: s}
       threshold: {type: number, exclusiveMinimum: 0, default: 0.01, description: arrest below this mean v_x / sqrt(gd)}
@@ -171,8 +178,8 @@ properties:
     additionalProperties: false
     default: {}
     properties:
-      beads_per_rank: {type: integer, minimum: 1, default: 3000}
-      max_ranks: {type: integer, minimum: 1, default: 2}
+      beads_per_rank: {type: integer, minimum: 1, maximum: 10000000, default: 3000}
+      max_ranks: {type: integer, minimum: 1, maximum: 4096, default: 2}
       neighbor_skin_over_d: {type: number, exclusiveMinimum: 0, maximum: 5, default: 0.5, description: "LIGGGHTS neighbor skin (d); at most 5 d (neighbor lists grow with its cube)"}
   convergence:
     description: the convergence study (snakemake convergence), granflow.studies.convergence; one knob at a time on a small base
@@ -181,7 +188,7 @@ properties:
     default: {}
     properties:
       base_over_d: {type: number, exclusiveMinimum: 0, default: 8, description: side of the square base of the dt runs (d)}
-      bases_over_d: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 1, default: [6, 8, 12], description: bases of the base-area runs (d)}
+      bases_over_d: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 1, maxItems: &values_max 100, default: [6, 8, 12], description: bases of the base-area runs (d)}
       h_over_d: {type: number, exclusiveMinimum: 0, default: 12, description: pile height of the flow runs (d)}
       lambda_over_d: {type: number, minimum: 1, default: 3, description: "bed spheres are not smaller than a bead"}
       gravity:
@@ -204,11 +211,11 @@ properties:
           segment_time: {type: number, exclusiveMinimum: 0}
           transient_time: {type: number, minimum: 0, description: flow before averaging (s), the same for every variant}
           average_time: {type: number, exclusiveMinimum: 0}
-      dt: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 1, default: [2.0e-4, 1.0e-4, 5.0e-5, 2.0e-5], description: time steps of the full flow runs (s)}
+      dt: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 1, maxItems: *values_max, default: [2.0e-4, 1.0e-4, 5.0e-5, 2.0e-5], description: time steps of the full flow runs (s)}
       dt_default: {type: number, exclusiveMinimum: 0, default: 1.0e-4, description: dt of the base-area, window and bin variants (s)}
-      short_dt: {type: array, items: {type: number, exclusiveMinimum: 0}, default: [1.0e-6, 1.0e-5, 1.0e-4], description: time steps of the short runs from the default gravity run's restart (s)}
+      short_dt: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 0, maxItems: *values_max, default: [1.0e-6, 1.0e-5, 1.0e-4], description: time steps of the short runs from the default gravity run's restart (s)}
       short_time: {type: number, exclusiveMinimum: 0, default: 0.098, description: segment of a short run (s); one transient and one averaged}
-      hstop_dt: {type: array, items: {type: number, exclusiveMinimum: 0}, default: [1.0e-4, 5.0e-5, 2.0e-5], description: time steps of the h_stop bisections (s)}
+      hstop_dt: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 0, maxItems: *values_max, default: [1.0e-4, 5.0e-5, 2.0e-5], description: time steps of the h_stop bisections (s)}
       hstop:
         type: object
         additionalProperties: false
@@ -219,13 +226,13 @@ properties:
           h_max_over_d: {type: number, exclusiveMinimum: 0}
           h_min_over_d: {type: number, exclusiveMinimum: 0}
           tolerance_over_d: {type: number, exclusiveMinimum: 0}
-          max_probes: {type: integer, minimum: 2}
+          max_probes: {type: integer, minimum: 2, maximum: 100}
           probe_time: {type: number, exclusiveMinimum: 0}
           window: {type: number, exclusiveMinimum: 0}
-      average_times: {type: array, items: {type: number, exclusiveMinimum: 0}, default: [0.245, 0.49, 0.98], description: averaging windows taken from the default run (s)}
+      average_times: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 0, maxItems: *values_max, default: [0.245, 0.49, 0.98], description: averaging windows taken from the default run (s)}
       bin_width_over_d: {type: number, minimum: 0.01, default: 0.5, description: bin width of every run but the bin variants (d)}
-      bins_over_d: {type: array, items: {type: number, minimum: 0.01}, default: [0.25, 0.5, 1.0], description: bin widths applied to the default run (d)}
-      restitution_dt: {type: array, items: {type: number, exclusiveMinimum: 0}, default: [1.0e-6, 1.0e-5, 2.0e-5, 5.0e-5, 1.0e-4, 2.0e-4], description: time steps of the collision runs (s)}
+      bins_over_d: {type: array, items: {type: number, minimum: 0.01}, minItems: 0, maxItems: *values_max, default: [0.25, 0.5, 1.0], description: bin widths applied to the default run (d)}
+      restitution_dt: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 0, maxItems: *values_max, default: [1.0e-6, 1.0e-5, 2.0e-5, 5.0e-5, 1.0e-4, 2.0e-4], description: time steps of the collision runs (s)}
       impact_speed: {type: number, exclusiveMinimum: 0, default: 0.5, description: relative normal speed of the collision runs (m/s)}
   ablation:
     description: "the ablation (snakemake ablation), granflow.studies.ablation: which set-up knob moves which law; each variant re-runs the ablation rows (and, with parts [flowrule], the Gamma = 0 h_stop chains) with its knobs changed"
@@ -241,8 +248,8 @@ properties:
           type: object
           additionalProperties: false
           properties:
-            N: {type: array, items: {type: integer, minimum: 1}, minItems: 1}
-            gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1}
+            N: {type: array, items: {type: integer, minimum: 1, maximum: &n_max 10000000}, minItems: 1, maxItems: *values_max}
+            gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1, maxItems: *values_max}
       gravity_rows:
         description: "the grid rows a variant with parts [gravity] runs (Eqs. 2, 5, 6)"
         type: object
@@ -251,17 +258,19 @@ properties:
           type: object
           additionalProperties: false
           properties:
-            N: {type: array, items: {type: integer, minimum: 1}, minItems: 1}
-            gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1}
+            N: {type: array, items: {type: integer, minimum: 1, maximum: *n_max}, minItems: 1, maxItems: *values_max}
+            gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1, maxItems: *values_max}
       flowrule:
         type: object
         additionalProperties: false
         default: {row: flowrule, theta: [21, 22, 23, 24, 25, 26, 28]}
         properties:
           row: {type: string, description: the hstop.grid row of the chains}
-          theta: {type: array, items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90}}
+          theta: {type: array, items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90}, minItems: 0, maxItems: *values_max}
       variants:
         type: array
+        minItems: 0
+        maxItems: 100
         default:
           - {id: floor_still, floor: still}
           - {id: torsion_on, torsion_torque: true, parts: [vibration, flowrule, gravity]}
@@ -279,7 +288,7 @@ properties:
             torsion_torque: {type: boolean}
             dt: {type: number, exclusiveMinimum: 0}
             coverage: {type: number, exclusiveMinimum: 0, maximum: 0.5}
-            parts: {type: array, items: {type: string, enum: [vibration, flowrule, gravity]}, minItems: 1}
+            parts: {type: array, items: {type: string, enum: [vibration, flowrule, gravity]}, minItems: 1, maxItems: 3}
   ladder:
     description: the fidelity ladder (snakemake ladder), granflow.studies.ladder; each rung is a preset run as its own study
     type: object
@@ -290,6 +299,7 @@ properties:
         description: "the rungs (presets) the ladder runs, each with its own seeds (granflow.studies.ladder.RUNGS); default every rung"
         type: array
         minItems: 1
+        maxItems: 7
         uniqueItems: true
         items: {type: string, enum: &rung_names [quick, quick-base20x20, hstop-base20x100, quick-window3x, quick-dt-half, quick-average2x, quick-bed-volume]}
         default: [quick, quick-base20x20, hstop-base20x100, quick-window3x, quick-dt-half, quick-average2x, quick-bed-volume]
@@ -297,8 +307,9 @@ properties:
         description: "the bed seeds every selected rung runs with, instead of each rung's own (granflow.studies.ladder.RUNGS)"
         type: array
         minItems: 1
+        maxItems: *seeds_max
         uniqueItems: true
-        items: {type: integer, minimum: 1}
+        items: {type: integer, minimum: 1, maximum: *seed_max}
       rung_seeds:
         description: "the bed seeds of the rungs named here, instead of ladder.seeds or their own"
         type: object
@@ -306,8 +317,9 @@ properties:
         additionalProperties:
           type: array
           minItems: 1
+          maxItems: *seeds_max
           uniqueItems: true
-          items: {type: integer, minimum: 1}
+          items: {type: integer, minimum: 1, maximum: *seed_max}
   rows:
     description: "which grid rows run: all, or a mapping row id -> subsets of N and gamma"
     oneOf:
@@ -317,11 +329,12 @@ properties:
           type: object
           additionalProperties: false
           properties:
-            N: {type: array, items: {type: integer, minimum: 1}, minItems: 1}
-            gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1}
+            N: {type: array, items: {type: integer, minimum: 1, maximum: *n_max}, minItems: 1, maxItems: *values_max}
+            gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1, maxItems: *values_max}
   grid:
     type: array
     minItems: 1
+    maxItems: 1000
     items:
       type: object
       additionalProperties: false
@@ -331,8 +344,8 @@ properties:
         regime: {enum: [gravity, vibration]}
         lambda_over_d: {type: number, minimum: 1, description: "bed sphere diameter / d: bed spheres are not smaller than a bead"}
         theta: {type: number, minimum: 0, exclusiveMaximum: 90, description: tilt (deg)}
-        N: {type: array, items: {type: integer, minimum: 1}, minItems: 1}
-        gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1}
+        N: {type: array, items: {type: integer, minimum: 1, maximum: *n_max}, minItems: 1, maxItems: *values_max}
+        gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1, maxItems: *values_max}
   phase:
     description: "the flow/no-flow diagram in (theta, Gamma), Fig. 1 measured (granflow.run.phase; target `snakemake phase`)"
     type: object
@@ -345,6 +358,7 @@ properties:
         type: array
         items: {type: number, exclusiveMinimum: 0}
         minItems: 1
+        maxItems: *values_max
         default: [10]
       protocols:
         description: "angles (deg) searched from rest (Gamma raised on a settled pile: Gamma_start) and from flow (Gamma lowered on a flowing pile: Gamma_stop)"
@@ -352,11 +366,11 @@ properties:
         additionalProperties: false
         default: {}
         properties:
-          rest: {type: array, items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90}, default: []}
-          flow: {type: array, items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90}, default: []}
+          rest: {type: array, items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90}, minItems: 0, maxItems: *values_max, default: []}
+          flow: {type: array, items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90}, minItems: 0, maxItems: *values_max, default: []}
       gamma_min: {type: number, exclusiveMinimum: 0, default: 0.05, description: "smallest Gamma probed (flowing there: Gamma_a < gamma_min)"}
       gamma_max: {type: number, exclusiveMinimum: 0, default: 6.4, description: "largest Gamma probed, and the flowing start of the flow protocol"}
       tolerance: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.25, description: "converged when the bracket's width is at most this fraction of its midpoint"}
-      max_probes: {type: integer, minimum: 2, default: 8, description: probes per chain at most}
-      seeds: {type: array, items: {type: integer, minimum: 1}, minItems: 1, default: [1, 2], description: "bed realizations: every chain runs once per seed"}
+      max_probes: {type: integer, minimum: 2, maximum: 100, default: 8, description: probes per chain at most}
+      seeds: {type: array, items: {type: integer, minimum: 1, maximum: *seed_max}, minItems: 1, maxItems: *seeds_max, default: [1, 2], description: "bed realizations: every chain runs once per seed"}
       lambda_over_d: {type: number, minimum: 1, default: 3, description: "bed sphere diameter / d of the diagram's bed"}
