@@ -1,11 +1,15 @@
-"""The ``granflow`` command line: inspect scenes and reduce dumps outside the workflow."""
+"""The ``granflow`` command line: inspect scenes and reduce dumps outside the workflow.
+
+Every command checks each file it reads (a regular file it may read, never a named pipe, a
+device or a directory) and each file it writes (writable) with
+:mod:`granflow.core.files` before it opens the first: a refusal writes nothing.
+"""
 
 from __future__ import annotations
 
 import argparse
 import math
 import os
-import stat
 import subprocess
 import sys
 from pathlib import Path
@@ -15,7 +19,7 @@ import xarray as xr
 import yaml
 
 from granflow import __version__
-from granflow.core import provenance, schema
+from granflow.core import files, provenance, schema
 from granflow.engine import liggghts_input, verify
 from granflow.model import config as gconfig
 from granflow.model import cost, sweep
@@ -36,6 +40,9 @@ def _cmd_scene(args: argparse.Namespace) -> int:
     point = points[args.scene]
     scene = sweep.scene(cfg, point, mpi_ranks=1)
     out = Path(args.output or Path("scene") / point.name)
+    files.require_writable(out, "-o", directory=True)
+    files.require_all_writable(out / name for name in
+                               (*liggghts_input.scene_files(scene), "seg0001.in"))
     info = liggghts_input.write_scene_files(scene, out, point.name)
     seg = liggghts_input.segment_input(
         scene, segment=1, restart_in="settled.restart", restart_out="seg0001.restart",
@@ -56,29 +63,13 @@ def _same_file(a: str | Path, b: str | Path) -> bool:
         return False
 
 
-def _file_kind(path: Path) -> str:
-    mode = path.stat().st_mode
-    for test, kind in ((stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
-                       (stat.S_ISFIFO, "a named pipe"), (stat.S_ISSOCK, "a socket")):
-        if test(mode):
-            return kind
-    return "not a regular file"
-
-
 def _cmd_reduce(args: argparse.Namespace) -> int:
     out = Path(args.output)
     for path in [*args.dumps, *(args.contacts or [])]:
         if _same_file(path, out):
             raise ValueError(f"-o {out} is also an input: the output must be a new file")
-        if not Path(path).is_file():
-            raise ValueError(f"{path}: no such file")
-    if out.is_dir():
-        raise ValueError(f"-o {out} is a directory: give the netCDF file to write")
-    if out.exists() and not out.is_file():
-        raise ValueError(f"-o {out} is not a regular file ({_file_kind(out)}): give the "
-                         "netCDF file to write")
-    if not out.parent.is_dir():
-        raise ValueError(f"-o {out}: no directory {out.parent}")
+        files.require_readable(path)
+    files.require_writable(out, "-o", make_parents=False)
     z0 = args.z0 if args.z0 is not None else 0.0
     # every input read and checked before the output is opened
     found = verify.check_reduce_inputs(args.dumps, args.contacts or [], z0=z0,
@@ -149,19 +140,26 @@ def _scene_arg(args: argparse.Namespace) -> str:
 
 def _cmd_fig02(args: argparse.Namespace) -> int:
     scene = _scene_arg(args)
+    files.require_all_writable((Path(args.output).with_suffix(f".{ext}") for ext in
+                                FIG02_FORMATS), "-o")
     snap = snapshots.last_snapshot(snapshots.run_dir(args.results, scene))
-    out = snapshots.fig02(snap, args.output, title=scene)
+    out = snapshots.fig02(snap, args.output, title=scene, formats=FIG02_FORMATS)
     print(f"wrote {', '.join(map(str, out))}: scene {scene}, timestep {snap.timestep}, "
           f"{snap.n} spheres")
     return 0
 
 
+#: the files ``granflow fig02`` writes (beside each other, the -o name with these suffixes)
+FIG02_FORMATS = ("png", "pdf")
+
+
 def _cmd_vtk(args: argparse.Namespace) -> int:
     scene = _scene_arg(args)
     out_dir = Path(args.output or Path(args.results) / "scenes" / scene / "vtk")
-    files = snapshots.vtk_series(snapshots.run_dir(args.results, scene), out_dir,
-                                 every=args.every, last_only=not args.all)
-    print(f"wrote {len(files)} legacy VTK file(s) in {out_dir} (last {files[-1].name}); "
+    files.require_writable(out_dir, "-o", directory=True)
+    written = snapshots.vtk_series(snapshots.run_dir(args.results, scene), out_dir,
+                                   every=args.every, last_only=not args.all)
+    print(f"wrote {len(written)} legacy VTK file(s) in {out_dir} (last {written[-1].name}); "
           "ParaView: Glyph filter, Sphere, scale by radius x 2")
     return 0
 
@@ -169,10 +167,13 @@ def _cmd_vtk(args: argparse.Namespace) -> int:
 def _cmd_plot(args: argparse.Namespace) -> int:
     scene = _scene_arg(args)
     nc = Path(args.results) / "scenes" / scene / "profiles.nc"
-    if not nc.is_file():
+    if files.file_kind(nc) == "missing":
         raise ValueError(f"{nc}: no such file (the scene is not reduced yet)")
+    files.require_readable(nc)
+    png = Path(args.output or nc.with_suffix(".png"))
+    files.require_writable(png, "-o")
     _readable_netcdf(nc)
-    out = snapshots.plot_profiles(nc, args.output or nc.with_suffix(".png"))
+    out = snapshots.plot_profiles(nc, png)
     print(f"wrote {out[0]}: phi, v_x, T, sigma against z/d of {scene}")
     return 0
 
@@ -193,7 +194,8 @@ def _made_by(results: str | Path) -> tuple[str, str]:
     its provenance, the seeds on its ``seed`` dimension), else this checkout's HEAD."""
     commit, command = "", "snakemake --cores 2"
     fits_nc = Path(results) / "fits" / "fits.nc"
-    if fits_nc.exists():
+    if files.file_kind(fits_nc) != "missing":
+        files.require_readable(fits_nc)
         with xr.open_dataset(fits_nc) as ds:
             commit = str(ds.attrs.get("granflow_git_commit", ""))[:7]
             seeds = [int(s) for s in ds["seed"].values] if "seed" in ds.coords else []
@@ -206,6 +208,9 @@ def _made_by(results: str | Path) -> tuple[str, str]:
 
 
 def _cmd_headline(args: argparse.Namespace) -> int:
+    if args.readme:  # the README is read, checked and writable before any figure is written
+        _headline_parts(args.readme)
+        files.require_writable(args.readme, "--readme")
     commit, command = _made_by(args.results)
     text = report.headline(args.results, args.docs, commit=commit, fidelity=args.fidelity,
                            command=command, ladder_csv=args.ladder, rung=args.ladder_rung)
@@ -219,9 +224,10 @@ def _cmd_headline(args: argparse.Namespace) -> int:
 HEADLINE_BEGIN, HEADLINE_END = "<!-- headline:begin -->", "<!-- headline:end -->"
 
 
-def set_headline(readme: str | Path, text: str) -> None:
-    """Replace what stands between the headline markers of ``readme`` with ``text``."""
-    readme = Path(readme)
+def _headline_parts(readme: str | Path) -> tuple[str, str]:
+    """What stands before the begin marker and after the end marker of ``readme``; raise
+    ValueError naming it when it is no readable file or its markers are missing."""
+    readme = files.require_readable(readme, "--readme")
     body = readme.read_text()
     if HEADLINE_BEGIN not in body or HEADLINE_END not in body:
         raise ValueError(f"{readme}: no {HEADLINE_BEGIN} ... {HEADLINE_END} markers")
@@ -229,8 +235,14 @@ def set_headline(readme: str | Path, text: str) -> None:
     if end < 0:
         raise ValueError(f"{readme}: {HEADLINE_END} stands before {HEADLINE_BEGIN}; put the "
                          "begin marker first")
-    before, after = body[:begin], body[end + len(HEADLINE_END):]
-    readme.write_text(f"{before}{HEADLINE_BEGIN}\n{text.strip()}\n{HEADLINE_END}{after}")
+    return body[:begin], body[end + len(HEADLINE_END):]
+
+
+def set_headline(readme: str | Path, text: str) -> None:
+    """Replace what stands between the headline markers of ``readme`` with ``text``."""
+    before, after = _headline_parts(readme)
+    files.require_writable(readme, "--readme")
+    Path(readme).write_text(f"{before}{HEADLINE_BEGIN}\n{text.strip()}\n{HEADLINE_END}{after}")
 
 
 def _number(low: float | None = None, *, strict: bool = True,

@@ -18,13 +18,15 @@ from __future__ import annotations
 import csv
 import math
 from pathlib import Path
-from typing import Iterable, Mapping
+from typing import Iterable, Mapping, Sequence
 
 from granflow.analysis import laws
+from granflow.core import files
 from granflow.core.paper_values import parse_condition
 
-__all__ = ["HEADER", "bias_cell", "bias_header", "headline_records", "is_grid_limited",
-           "markdown", "markdown_of_csv", "row_cells", "row_verdict"]
+__all__ = ["HEADER", "FITS_COLUMNS", "LADDER_COLUMNS", "bias_cell", "bias_header",
+           "headline_records", "is_grid_limited", "markdown", "markdown_of_csv", "read_table",
+           "row_cells", "row_verdict"]
 
 HEADER = ("law", "parameter", "condition", "granflow (mean ± s.e., n)", "fit's own ±",
           "paper", "band", "verdict")
@@ -177,12 +179,43 @@ def markdown(records: Iterable[Mapping[str, str]],
     return "\n".join(lines) + "\n"
 
 
+#: the fits.csv columns the headline reads (:data:`granflow.analysis.fit_table.COLUMNS` has
+#: them all); the others it reads where present
+FITS_COLUMNS = ("law", "parameter", "condition", "value", "std", "paper_value", "status")
+#: the ladder.csv columns the bias reads (:func:`bias_cell`)
+LADDER_COLUMNS = ("rung", "parameter", "condition", "value")
+
+
+def read_table(path: str | Path, columns: Sequence[str], what: str = "") -> list[dict[str, str]]:
+    """The rows of the CSV file ``path`` (dicts by column), once its header is checked.
+
+    Raises
+    ------
+    ValueError
+        Naming the file: no regular readable file (:func:`granflow.core.files.
+        require_readable`), no header, a column named twice, or any of ``columns`` missing
+        (named, with the columns the file has).
+    """
+    path = files.require_readable(path, what)
+    with open(path, newline="", encoding="utf-8") as fh:
+        reader = csv.DictReader(fh)
+        header = reader.fieldnames
+        if not header:
+            raise ValueError(f"{path}: empty, no header line; expected the columns "
+                             f"{', '.join(columns)}")
+        twice = sorted({c for c in header if header.count(c) > 1})
+        if twice:
+            raise ValueError(f"{path}: column(s) {', '.join(twice)} named twice in the header")
+        missing = [c for c in columns if c not in header]
+        if missing:
+            raise ValueError(f"{path}: no column(s) {', '.join(missing)} (it has "
+                             f"{', '.join(header)}); expected at least {', '.join(columns)}")
+        return list(reader)
+
+
 def markdown_of_csv(path: str | Path, ladder_csv: str | Path | None = None,
                     rung: str = "quick-base20x20") -> str:
-    """:func:`markdown` of a fits.csv file (and of a ladder.csv, when given)."""
-    ladder = None
-    if ladder_csv is not None:
-        with open(ladder_csv, newline="", encoding="utf-8") as fh:
-            ladder = list(csv.DictReader(fh))
-    with open(path, newline="", encoding="utf-8") as fh:
-        return markdown(csv.DictReader(fh), ladder, rung)
+    """:func:`markdown` of a fits.csv file (and of a ladder.csv, when given), their headers
+    checked first (:func:`read_table`)."""
+    ladder = None if ladder_csv is None else read_table(ladder_csv, LADDER_COLUMNS, "--ladder")
+    return markdown(read_table(path, FITS_COLUMNS), ladder, rung)

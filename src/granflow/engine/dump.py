@@ -42,6 +42,8 @@ from typing import Iterable, Iterator, Sequence
 
 import numpy as np
 
+from granflow.core.files import require_readable
+
 __all__ = ["Snapshot", "DumpFormatError", "iter_snapshots", "read_snapshots",
            "format_snapshot", "binary_snapshot", "CONTACT_COLUMNS",
            "ATOM_COLUMNS", "ATOM_COLUMNS_NO_ID", "REDUCED_COLUMNS"]
@@ -195,6 +197,15 @@ def _expect(line: bytes | None, prefix: bytes, where: str) -> bytes:
     return s[len(prefix):].strip()
 
 
+def _unique_names(names: Sequence[str], where: str) -> None:
+    """Refuse a column header that names a column twice: a reader would keep one of the two
+    silently (``z`` twice gave the last one, and a wrong packing fraction)."""
+    twice = sorted({n for n in names if list(names).count(n) > 1})
+    if twice:
+        raise DumpFormatError(f"{where}: column(s) {', '.join(twice)} named twice in the "
+                              f"header {' '.join(names)}")
+
+
 def _read_one(r: _Reader, path: str, column_names: Sequence[str] | None,
               skip: bool) -> Snapshot | None | bool:
     """Read one snapshot; False at end of file; None if ``skip`` (data not parsed)."""
@@ -217,6 +228,7 @@ def _read_one(r: _Reader, path: str, column_names: Sequence[str] | None,
         raise DumpFormatError(f"{where()}: malformed snapshot header ({exc})") from None
     if column_names is not None:
         names = list(column_names)
+    _unique_names(names, where())
     block = r.read_lines(n) if n > 0 else b""
     if skip:
         return None
@@ -287,6 +299,7 @@ def _read_binary(fh, path: str, size: int, column_names: Sequence[str] | None, e
                 f"{path}: binary snapshots of {size_one} columns; give column_names "
                 f"(granflow's atom dumps have the {len(ATOM_COLUMNS)} {ATOM_COLUMNS}, "
                 f"before the ids the {len(ATOM_COLUMNS_NO_ID)} without id)")
+        _unique_names(names, path)
         skip = (count % every) != 0
         count += 1
         chunks = []
@@ -347,7 +360,7 @@ def iter_snapshots(files: str | os.PathLike | Iterable[str | os.PathLike], *,
     last: int | None = None
     count = 0
     for path in files:
-        path = str(path)
+        path = str(require_readable(path))  # a named pipe would block, a directory fail late
         reader = _iter_binary if is_binary(path) else _iter_text
         for snap in reader(path, column_names, every, count):
             count += 1

@@ -23,6 +23,7 @@ from string import Template
 import numpy as np
 
 from granflow import __version__
+from granflow.core import files
 from granflow.engine import dump
 from granflow.model import floor
 from granflow.model.bed import InitialPack, RoughBed, loose_lattice, rough_bed
@@ -196,12 +197,22 @@ def segment_input(scene: Scene, *, segment: int, restart_in: str, restart_out: s
     )
 
 
+def scene_files(scene: Scene) -> tuple[str, ...]:
+    """The names of the files :func:`write_scene_files` writes for ``scene``."""
+    return ("scene.json", *((floor.STL_NAME,) if uses_floor_mesh(scene) else ()),
+            "initial.data", "settle.in")
+
+
 def write_scene_files(scene: Scene, directory: str | Path, scene_name: str = "") -> dict:
-    """Write ``scene.json``, ``initial.data`` and ``settle.in`` into ``directory``.
+    """Write ``scene.json``, ``initial.data`` and ``settle.in`` (and the floor mesh of a
+    moving floor, :func:`scene_files`) into ``directory``, each checked writable before the
+    first is written.
 
     Returns a summary with the bed's achieved coverage and sphere count.
     """
     directory = Path(directory)
+    files.require_writable(directory, directory=True)
+    files.require_all_writable(directory / name for name in scene_files(scene))
     directory.mkdir(parents=True, exist_ok=True)
     state = initial_state(scene)
     (directory / "scene.json").write_text(scene.to_json() + "\n")

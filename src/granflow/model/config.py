@@ -45,6 +45,7 @@ from typing import Any, Iterator, Mapping
 import jsonschema
 import yaml
 
+from granflow.core import files
 from granflow.core import schema as core_schema
 from granflow.core.errors import ConfigError
 from granflow.model import bed, phase, sweep
@@ -75,7 +76,7 @@ _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
 
 def read_yaml(path: str | Path) -> dict[str, Any]:
     """A YAML config file as a mapping; :class:`ConfigError` naming the file otherwise."""
-    path = Path(path)
+    path = files.require_readable(path, error=ConfigError)  # a named pipe would block
     try:
         data = yaml.load(path.read_text(encoding="utf-8"),  # noqa: S506 (safe)
                          Loader=_UniqueKeyLoader)

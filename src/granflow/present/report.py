@@ -22,6 +22,7 @@ import xarray as xr
 from matplotlib import image
 
 from granflow.analysis import headline as headline_table
+from granflow.core import files
 from granflow.present import figures
 
 _STYLE = """
@@ -168,26 +169,34 @@ def headline(results: str | Path, docs: str | Path, *, commit: str, fidelity: st
     the preset that made the results (matplotlib draws with Agg: granflow.present.figures).
     """
     results, docs = Path(results), Path(docs)
+    # every input read and checked, every output checked writable, before the first write
+    table = headline_table.markdown_of_csv(results / "tables" / "fits.csv", ladder_csv, rung)
+    sources = [results / "figures" / f"{fig}.png" for fig in HEADLINE_FIGURES]
+    sources = [files.require_readable(src) for src in sources
+               if files.file_kind(src) != "missing"]
+    ablation = results / "ablation" / "ablation.md"
+    # the ablation table of docs/ablation.md, as the workflow wrote it
+    ablation_text = files.require_readable(ablation).read_text() \
+        if files.file_kind(ablation) != "missing" else None
+    files.require_writable(docs, "--docs", directory=True)
+    pages = ["headline.md", *(["ablation-table.md"] if ablation_text is not None else [])]
+    files.require_all_writable([*(docs / src.name for src in sources),
+                                *(docs / page for page in pages)])
     docs.mkdir(parents=True, exist_ok=True)
     lines = [f"Made by commit `{commit}` with `fidelity: {fidelity}` "
              f"(`{command}`; the full set is in `results/figures/`).", ""]
-    for fig in HEADLINE_FIGURES:
-        src = results / "figures" / f"{fig}.png"
-        if not src.exists():
-            continue
+    for src in sources:
         h, w = image.imread(src).shape[:2]
         scale = width_px / w
-        image.thumbnail(str(src), str(docs / f"{fig}.png"), scale=scale)
-        lines.append(f"![{fig}](docs/{fig}.png)")
-    lines += ["", headline_table.markdown_of_csv(results / "tables" / "fits.csv", ladder_csv,
-                                                 rung).rstrip()]
+        image.thumbnail(str(src), str(docs / src.name), scale=scale)
+        lines.append(f"![{src.stem}](docs/{src.name})")
+    lines += ["", table.rstrip()]
     text = "\n".join(lines) + "\n"
     (docs / "headline.md").write_text(text)
-    ablation = results / "ablation" / "ablation.md"
-    if ablation.exists():  # the ablation table of docs/ablation.md, as the workflow wrote it
+    if ablation_text is not None:
         (docs / "ablation-table.md").write_text(
             f"Made by commit `{commit}` with `fidelity: {fidelity}` "
-            f"(`snakemake --cores 2 ablation`, `{ablation}`).\n\n" + ablation.read_text())
+            f"(`snakemake --cores 2 ablation`, `{ablation}`).\n\n" + ablation_text)
     return text
 
 

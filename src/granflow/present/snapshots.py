@@ -28,6 +28,7 @@ import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
+from granflow.core import files  # noqa: E402
 from granflow.core.atomic import atomic_write_text, replacing  # noqa: E402
 from granflow.engine import dump  # noqa: E402
 from granflow.engine.liggghts_input import BED_TYPE  # noqa: E402
@@ -75,7 +76,7 @@ def fig02_scene(points: Sequence[tuple[str, int, float]]) -> str:
 def kept_dumps(run: str | os.PathLike) -> list[Path]:
     """The atom dumps a finished run kept, in segment order (``kept`` in its manifest)."""
     run = Path(run)
-    manifest = json.loads((run / "manifest.json").read_text())
+    manifest = json.loads(files.require_readable(run / "manifest.json").read_text())
     out = []
     for seg in sorted(manifest.get("segments", []), key=lambda s: s["index"]):
         if seg.get("kept", "all") in ("all", "atoms", "last") and \
