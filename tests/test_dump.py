@@ -198,3 +198,55 @@ def test_the_id_column_leaves_the_reduced_profiles_identical(tmp_path):
     a, b = depth_profiles([new], **kw), depth_profiles([old], **kw)
     assert float(a["phi"].max()) > 0
     xr.testing.assert_identical(a, b)
+
+
+def _z_twice(tmp_path, first_good=False):
+    """A text dump whose ATOMS header names z twice (the second z column holds 1.0); with
+    ``first_good`` after a good snapshot."""
+    good = format_snapshot(0, _cols(4), BOX)
+    head, rows = format_snapshot(10, _cols(4), BOX).split(
+        "ITEM: ATOMS type x y z vx vy vz radius\n")
+    rows = "".join(f"{line} 1.0\n" for line in rows.splitlines())
+    p = tmp_path / "twice.dump"
+    p.write_text((good if first_good else "")
+                 + f"{head}ITEM: ATOMS type x y z vx vy vz radius z\n{rows}")
+    return p
+
+
+def test_a_column_named_twice_is_refused(tmp_path):
+    """``z`` twice in ITEM: ATOMS: the reader kept the last z silently (and reduce wrote
+    phi = 2.18); now the header is refused naming the column, in a snapshot ``every``
+    skips too."""
+    for p, every in ((_z_twice(tmp_path), 1), (_z_twice(tmp_path, first_good=True), 2)):
+        with pytest.raises(DumpFormatError, match=r"twice.dump:\d+: column\(s\) z named twice "
+                                                  r"in the header type x y z vx vy vz radius z"):
+            read_snapshots(p, every=every)
+    with pytest.raises(DumpFormatError, match=r"column\(s\) x named twice"):
+        read_snapshots(_write_ok(tmp_path),
+                       column_names=("type", "x", "y", "x", "vx", "vy", "vz", "radius"))
+
+
+def _write_ok(tmp_path):
+    p = tmp_path / "ok.dump"
+    p.write_text(format_snapshot(0, _cols(4), BOX))
+    return p
+
+
+def test_binary_column_names_given_twice_are_refused(tmp_path):
+    from granflow.engine.dump import ATOM_COLUMNS_NO_ID, binary_snapshot
+
+    cols = _binary_columns(5)
+    p = tmp_path / "a.bin"
+    p.write_bytes(binary_snapshot(0, {k: cols[k] for k in ATOM_COLUMNS_NO_ID},
+                                  [[0, 1], [0, 1], [0, 1]]))
+    with pytest.raises(DumpFormatError, match=r"a.bin: column\(s\) z named twice"):
+        read_snapshots(p, column_names=("type", "x", "y", "z", "vx", "vy", "z", "radius"))
+
+
+def test_reduce_refuses_a_column_named_twice(tmp_path, capsys):
+    from granflow import cli
+
+    out = tmp_path / "p.nc"
+    assert cli.main(["reduce", str(_z_twice(tmp_path)), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "column(s) z named twice in the header" in err and not out.exists()

@@ -95,13 +95,21 @@ def _parse_override(text: str) -> dict:
 
     key, sep, value = text.partition("=")
     if not sep or not key:
-        raise ValueError(f"--config-override {text!r}: expected key=value, e.g. timing.dt=5.0e-5")
+        raise gconfig.ConfigError(f"--config-override {text!r}: expected key=value, e.g. "
+                                  "timing.dt=5.0e-5")
+    try:
+        parsed = yaml.safe_load(value)
+    except yaml.YAMLError as err:
+        problem = getattr(err, "problem", None) or " ".join(str(err).split())
+        raise gconfig.ConfigError(f"--config-override {text!r}: the value of config key "
+                                  f"'{key}' is not valid YAML ({problem}); e.g. "
+                                  "timing={dt: 1.0e-4} or timing.dt=1.0e-4") from None
     out: dict = {}
     node = out
     parts = key.split(".")
     for part in parts[:-1]:
         node = node.setdefault(part, {})
-    node[parts[-1]] = yaml.safe_load(value)
+    node[parts[-1]] = parsed
     return out
 
 

@@ -80,8 +80,8 @@ def kept_dumps(run: str | os.PathLike) -> list[Path]:
     out = []
     for seg in sorted(manifest.get("segments", []), key=lambda s: s["index"]):
         if seg.get("kept", "all") in ("all", "atoms", "last") and \
-                (run / seg["atom_dump"]).is_file():
-            out.append(run / seg["atom_dump"])
+                files.file_kind(run / seg["atom_dump"]) != "missing":
+            out.append(files.require_readable(run / seg["atom_dump"]))  # a FIFO: named
     if not out:
         raise SnapshotError(f"{run}: no kept atom dump (segments "
                             f"{[s.get('kept') for s in manifest.get('segments', [])]})")
