@@ -288,3 +288,16 @@ def test_a_malformed_override_names_itself(capsys, text, key):
     assert code == 2 and len(err.splitlines()) == 1 and "Traceback" not in err
     assert err.startswith(f"granflow estimate: --config-override {text!r}: the value of "
                           f"config key '{key}' is not valid YAML (expected ")
+
+
+def test_vtk_checks_the_snapshots_it_may_write_again(tmp_path, capsys):
+    scene = "theta~20/N~9/gamma~4.26/dl~0.333"
+    _run_dir(tmp_path / "results", scene, "seg0001.dump")
+    out = tmp_path / "vtk"
+    out.mkdir()
+    old = out / "snap_0000000010.vtk"
+    old.write_text("old\n")
+    old.chmod(0o444)
+    code, err = _run(["vtk", scene, "--results", str(tmp_path / "results"), "--all", "-o",
+                      str(out)], capsys)
+    assert code == 2 and f"-o {old} is read-only" in err and old.read_text() == "old\n"

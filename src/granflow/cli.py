@@ -165,6 +165,8 @@ def _cmd_vtk(args: argparse.Namespace) -> int:
     scene = _scene_arg(args)
     out_dir = Path(args.output or Path(args.results) / "scenes" / scene / "vtk")
     files.require_writable(out_dir, "-o", directory=True)
+    if files.file_kind(out_dir) == "a directory":  # the snapshots it may write again
+        files.require_all_writable(sorted(out_dir.glob("snap_*.vtk")), "-o")
     written = snapshots.vtk_series(snapshots.run_dir(args.results, scene), out_dir,
                                    every=args.every, last_only=not args.all)
     print(f"wrote {len(written)} legacy VTK file(s) in {out_dir} (last {written[-1].name}); "
