@@ -26,6 +26,7 @@ import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
+from granflow.core import files  # noqa: E402
 from granflow.core.atomic import atomic_write_text  # noqa: E402
 from granflow.engine import dump  # noqa: E402
 from granflow.present.figures import style  # noqa: E402
@@ -54,12 +55,12 @@ def scenes_with_runs(results: str | os.PathLike) -> list[str]:
 def kept_dumps(run: str | os.PathLike) -> list[Path]:
     """The atom dumps a finished run kept, in segment order (``kept`` in its manifest)."""
     run = Path(run)
-    manifest = json.loads((run / "manifest.json").read_text())
+    manifest = json.loads(files.require_readable(run / "manifest.json").read_text())
     out = []
     for seg in sorted(manifest.get("segments", []), key=lambda s: s["index"]):
         if seg.get("kept", "all") in ("all", "atoms", "last") and \
-                (run / seg["atom_dump"]).is_file():
-            out.append(run / seg["atom_dump"])
+                files.file_kind(run / seg["atom_dump"]) != "missing":
+            out.append(files.require_readable(run / seg["atom_dump"]))  # a FIFO: named
     if not out:
         raise SnapshotError(f"{run}: no kept atom dump (segments "
                             f"{[s.get('kept') for s in manifest.get('segments', [])]})")

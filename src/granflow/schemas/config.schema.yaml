@@ -7,6 +7,11 @@ required: [fidelity, grid, box, timing, rows]
 # spread over ranks, a name): the simulate and reduce rules' recorded params leave it out
 # (granflow.core.schema.result_part), so editing it reruns nothing. Every other key counts.
 # Ids name directories: their patterns refuse '.', '..' and '/' (tests walk every id).
+# Every integer has a range (minimum and maximum) and every list a length range (minItems
+# and maxItems): a value no run can use (a seed of 20 digits) is refused here, naming it
+# (tests/test_schema_bounds.py walks them and names its exceptions). The anchors name the
+# shared limits: a seed below 2^31 (a C int), at most 1000 seeds, at most 100 values in a
+# list of angles, Gammas, N, time steps or widths, N at most 10^7.
 properties:
   fidelity:
     description: preset of numerical knobs, config/presets/<fidelity>.yaml
@@ -15,13 +20,15 @@ properties:
     description: random seed of the bed and the initial pack
     type: integer
     minimum: 1
+    maximum: &seed_max 2147483647
     default: 1
   seeds:
     description: "realizations: every scene and h_stop chain runs once per seed (its own bed and pack); left out, [seed]"
     type: array
     minItems: 1
+    maxItems: &seeds_max 1000
     uniqueItems: true
-    items: {type: integer, minimum: 1}
+    items: {type: integer, minimum: 1, maximum: *seed_max}
   study:
     description: "name of the study: 'reproduction' writes results/ and logs/, any other name results/study~NAME/ and logs/study~NAME/"
     type: string
@@ -88,9 +95,9 @@ properties:
       segment_time: {type: number, exclusiveMinimum: 0, default: 0.49, description: "length of one segment (s, rounded up to whole periods); the steady test runs after each"}
       max_time: {type: number, minimum: 0, default: 6.0, description: "flow time after tilting at which an unsteady run gives up (s; steady = false)"}
       average_time: {type: number, minimum: 0, default: 1.0, description: "averaging window once steady (s)"}
-      samples_per_period: {type: integer, minimum: 1, default: 4, description: "atom dumps per vibration period (paper: 4, T/4)"}
-      contact_samples_per_period: {type: integer, minimum: 1, default: 1, description: "contact dumps per period (stress)"}
-      thermo_every: {type: integer, minimum: 1, default: 1000, result: false, description: steps between two thermo lines of the log}
+      samples_per_period: {type: integer, minimum: 1, maximum: 10000000, default: 4, description: "atom dumps per vibration period (paper: 4, T/4)"}
+      contact_samples_per_period: {type: integer, minimum: 1, maximum: 10000000, default: 1, description: "contact dumps per period (stress)"}
+      thermo_every: {type: integer, minimum: 1, maximum: 1000000000, default: 1000, result: false, description: steps between two thermo lines of the log}
       max_dt_rayleigh_fraction: {type: number, exclusiveMinimum: 0, default: 0.3, description: "largest dt / Rayleigh time accepted"}
       max_dt_collision_fraction: {type: number, exclusiveMinimum: 0, default: 0.2, description: "largest dt / Hertz contact time at impact_speed accepted"}
       impact_speed: {type: number, exclusiveMinimum: 0, default: 1.0, description: "impact speed of the contact-time check (m/s)"}
@@ -126,6 +133,8 @@ properties:
       grid:
         description: cases, one entry per (lambda, list of theta, list of gamma)
         type: array
+        minItems: 0
+        maxItems: 1000
         default: []
         items:
           type: object
@@ -134,8 +143,8 @@ properties:
           properties:
             id: {type: string, pattern: "^[A-Za-z0-9_]+$", result: false, description: "case name"}
             lambda_over_d: {type: number, minimum: 1, description: "bed sphere diameter / d: bed spheres are not smaller than a bead"}
-            theta: {type: array, items: {type: number, minimum: 0, exclusiveMaximum: 90}, minItems: 1, description: "tilts of the case (deg)"}
-            gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1, description: "Gamma values of the case"}
+            theta: {type: array, items: {type: number, minimum: 0, exclusiveMaximum: 90}, minItems: 1, maxItems: 100, description: "tilts of the case (deg)"}
+            gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1, maxItems: 100, description: "Gamma values of the case"}
       rows:
         description: "which hstop.grid entries run: all, or a mapping id -> subsets of theta and gamma"
         default: all
@@ -146,12 +155,12 @@ properties:
               type: object
               additionalProperties: false
               properties:
-                theta: {type: array, items: {type: number}, minItems: 1, description: "the tilts of that hstop.grid entry that run"}
-                gamma: {type: array, items: {type: number}, minItems: 1, description: "the Gamma values of that hstop.grid entry that run"}
+                theta: {type: array, items: {type: number}, minItems: 1, maxItems: 100, description: "the tilts of that hstop.grid entry that run"}
+                gamma: {type: array, items: {type: number}, minItems: 1, maxItems: 100, description: "the Gamma values of that hstop.grid entry that run"}
       h_max_over_d: {type: number, exclusiveMinimum: 0, default: 30, description: starting (flowing) height h/d}
       h_min_over_d: {type: number, exclusiveMinimum: 0, default: 1.5, description: smallest probed h/d above the layer that fills the bed gaps}
       tolerance_over_d: {type: number, exclusiveMinimum: 0, default: 0.5, description: bracket half width in h/d}
-      max_probes: {type: integer, minimum: 2, default: 10, description: "most probes of a chain"}
+      max_probes: {type: integer, minimum: 2, maximum: 100, default: 10, description: "most probes of a chain"}
       probe_time: {type: number, exclusiveMinimum: 0, default: 3.0, description: "s of flow per probe at most (a probe undecided there is reported undecided)"}
       window: {type: number, exclusiveMinimum: 0, default: 0.5, description: "the probe's two compared windows (s)"}
       threshold: {type: number, exclusiveMinimum: 0, default: 0.01, description: arrest below this mean v_x / sqrt(gd)}
@@ -184,8 +193,8 @@ properties:
     additionalProperties: false
     default: {}
     properties:
-      beads_per_rank: {type: integer, minimum: 1, default: 3000, description: "one MPI rank per this many beads"}
-      max_ranks: {type: integer, minimum: 1, default: 2, description: "most ranks for one scene (never more than --cores)"}
+      beads_per_rank: {type: integer, minimum: 1, maximum: 10000000, default: 3000, description: "one MPI rank per this many beads"}
+      max_ranks: {type: integer, minimum: 1, maximum: 4096, default: 2, description: "most ranks for one scene (never more than --cores)"}
       neighbor_skin_over_d: {type: number, exclusiveMinimum: 0, maximum: 5, default: 0.5, description: "LIGGGHTS neighbor skin (d); at most 5 d (neighbor lists grow with its cube)"}
   convergence:
     description: the convergence study (snakemake convergence), granflow.studies.convergence; one knob at a time on a small base
@@ -194,7 +203,7 @@ properties:
     default: {}
     properties:
       base_over_d: {type: number, exclusiveMinimum: 0, default: 8, description: side of the square base of the dt runs (d)}
-      bases_over_d: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 1, default: [6, 8, 12], description: bases of the base-area runs (d)}
+      bases_over_d: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 1, maxItems: &values_max 100, default: [6, 8, 12], description: bases of the base-area runs (d)}
       h_over_d: {type: number, exclusiveMinimum: 0, default: 12, description: pile height of the flow runs (d)}
       lambda_over_d: {type: number, minimum: 1, default: 3, description: "bed spheres are not smaller than a bead"}
       gravity:
@@ -220,11 +229,11 @@ properties:
           segment_time: {type: number, exclusiveMinimum: 0, description: "segment length (s)"}
           transient_time: {type: number, minimum: 0, description: flow before averaging (s), the same for every variant}
           average_time: {type: number, exclusiveMinimum: 0, description: "averaging window (s)"}
-      dt: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 1, default: [2.0e-4, 1.0e-4, 5.0e-5, 2.0e-5], description: time steps of the full flow runs (s)}
+      dt: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 1, maxItems: *values_max, default: [2.0e-4, 1.0e-4, 5.0e-5, 2.0e-5], description: time steps of the full flow runs (s)}
       dt_default: {type: number, exclusiveMinimum: 0, default: 1.0e-4, description: dt of the base-area, window and bin variants (s)}
-      short_dt: {type: array, items: {type: number, exclusiveMinimum: 0}, default: [1.0e-6, 1.0e-5, 1.0e-4], description: time steps of the short runs from the default gravity run's restart (s)}
+      short_dt: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 0, maxItems: *values_max, default: [1.0e-6, 1.0e-5, 1.0e-4], description: time steps of the short runs from the default gravity run's restart (s)}
       short_time: {type: number, exclusiveMinimum: 0, default: 0.098, description: segment of a short run (s); one transient and one averaged}
-      hstop_dt: {type: array, items: {type: number, exclusiveMinimum: 0}, default: [1.0e-4, 5.0e-5, 2.0e-5], description: time steps of the h_stop bisections (s)}
+      hstop_dt: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 0, maxItems: *values_max, default: [1.0e-4, 5.0e-5, 2.0e-5], description: time steps of the h_stop bisections (s)}
       hstop:
         description: "the h_stop bisection of the study (as the hstop keys)"
         type: object
@@ -236,13 +245,13 @@ properties:
           h_max_over_d: {type: number, exclusiveMinimum: 0, description: "starting height h/d"}
           h_min_over_d: {type: number, exclusiveMinimum: 0, description: "smallest probed height h/d"}
           tolerance_over_d: {type: number, exclusiveMinimum: 0, description: "bracket half width h/d"}
-          max_probes: {type: integer, minimum: 2, description: "most probes"}
+          max_probes: {type: integer, minimum: 2, maximum: 100, description: "most probes"}
           probe_time: {type: number, exclusiveMinimum: 0, description: "flow per probe at most (s)"}
           window: {type: number, exclusiveMinimum: 0, description: "compared windows (s)"}
-      average_times: {type: array, items: {type: number, exclusiveMinimum: 0}, default: [0.245, 0.49, 0.98], description: averaging windows taken from the default run (s)}
+      average_times: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 0, maxItems: *values_max, default: [0.245, 0.49, 0.98], description: averaging windows taken from the default run (s)}
       bin_width_over_d: {type: number, minimum: 0.01, default: 0.5, description: bin width of every run but the bin variants (d)}
-      bins_over_d: {type: array, items: {type: number, minimum: 0.01}, default: [0.25, 0.5, 1.0], description: bin widths applied to the default run (d)}
-      restitution_dt: {type: array, items: {type: number, exclusiveMinimum: 0}, default: [1.0e-6, 1.0e-5, 2.0e-5, 5.0e-5, 1.0e-4, 2.0e-4], description: time steps of the collision runs (s)}
+      bins_over_d: {type: array, items: {type: number, minimum: 0.01}, minItems: 0, maxItems: *values_max, default: [0.25, 0.5, 1.0], description: bin widths applied to the default run (d)}
+      restitution_dt: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 0, maxItems: *values_max, default: [1.0e-6, 1.0e-5, 2.0e-5, 5.0e-5, 1.0e-4, 2.0e-4], description: time steps of the collision runs (s)}
       impact_speed: {type: number, exclusiveMinimum: 0, default: 0.5, description: relative normal speed of the collision runs (m/s)}
   ablation:
     description: "the ablation (snakemake ablation), granflow.studies.ablation: which set-up knob moves which law; each variant re-runs the ablation rows (and, with parts [flowrule], the Gamma = 0 h_stop chains) with its knobs changed"
@@ -258,8 +267,8 @@ properties:
           type: object
           additionalProperties: false
           properties:
-            N: {type: array, items: {type: integer, minimum: 1}, minItems: 1, description: "the N of that row that run"}
-            gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1, description: "the Gamma values of that row that run"}
+            N: {type: array, items: {type: integer, minimum: 1, maximum: &n_max 10000000}, minItems: 1, maxItems: *values_max, description: "the N of that row that run"}
+            gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1, maxItems: *values_max, description: "the Gamma values of that row that run"}
       gravity_rows:
         description: "the grid rows a variant with parts [gravity] runs (Eqs. 2, 5, 6)"
         type: object
@@ -268,8 +277,8 @@ properties:
           type: object
           additionalProperties: false
           properties:
-            N: {type: array, items: {type: integer, minimum: 1}, minItems: 1, description: "the N of that row that run"}
-            gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1, description: "the Gamma values of that row that run"}
+            N: {type: array, items: {type: integer, minimum: 1, maximum: *n_max}, minItems: 1, maxItems: *values_max, description: "the N of that row that run"}
+            gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1, maxItems: *values_max, description: "the Gamma values of that row that run"}
       flowrule:
         description: "the Gamma = 0 h_stop chains of a variant with parts [flowrule]"
         type: object
@@ -277,10 +286,12 @@ properties:
         default: {row: flowrule, theta: [21, 22, 23, 24, 25, 26, 28]}
         properties:
           row: {type: string, description: the hstop.grid row of the chains}
-          theta: {type: array, items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90}, description: "their tilts (deg)"}
+          theta: {type: array, items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90}, minItems: 0, maxItems: *values_max, description: "their tilts (deg)"}
       variants:
         description: "the variants besides default, each with the knobs it changes; parts is [vibration] (default) and/or flowrule, gravity"
         type: array
+        minItems: 0
+        maxItems: 100
         default:
           - {id: floor_still, floor: still}
           - {id: torsion_on, torsion_torque: true, parts: [vibration, flowrule, gravity]}
@@ -298,7 +309,7 @@ properties:
             torsion_torque: {type: boolean, description: "LIGGGHTS' torsionTorque"}
             dt: {type: number, exclusiveMinimum: 0, description: "time step (s)"}
             coverage: {type: number, exclusiveMinimum: 0, maximum: 0.5, description: "bed coverage"}
-            parts: {type: array, items: {type: string, enum: [vibration, flowrule, gravity]}, minItems: 1, description: "which rows the variant reruns"}
+            parts: {type: array, items: {type: string, enum: [vibration, flowrule, gravity]}, minItems: 1, maxItems: 3, description: "which rows the variant reruns"}
   ladder:
     description: the fidelity ladder (snakemake ladder), granflow.studies.ladder; each rung is a preset run as its own study
     type: object
@@ -309,6 +320,7 @@ properties:
         description: "the rungs (presets) the ladder runs, each with its own seeds (granflow.studies.ladder.RUNGS); default every rung"
         type: array
         minItems: 1
+        maxItems: 7
         uniqueItems: true
         items: {type: string, enum: &rung_names [quick, quick-base20x20, hstop-base20x100, quick-window3x, quick-dt-half, quick-average2x, quick-bed-volume]}
         default: [quick, quick-base20x20, hstop-base20x100, quick-window3x, quick-dt-half, quick-average2x, quick-bed-volume]
@@ -316,8 +328,9 @@ properties:
         description: "the bed seeds every selected rung runs with, instead of each rung's own (granflow.studies.ladder.RUNGS)"
         type: array
         minItems: 1
+        maxItems: *seeds_max
         uniqueItems: true
-        items: {type: integer, minimum: 1}
+        items: {type: integer, minimum: 1, maximum: *seed_max}
       rung_seeds:
         description: "the bed seeds of the rungs named here, instead of ladder.seeds or their own"
         type: object
@@ -325,8 +338,9 @@ properties:
         additionalProperties:
           type: array
           minItems: 1
+          maxItems: *seeds_max
           uniqueItems: true
-          items: {type: integer, minimum: 1}
+          items: {type: integer, minimum: 1, maximum: *seed_max}
   rows:
     description: "which grid rows run: all, or a mapping row id -> subsets of N and gamma"
     oneOf:
@@ -336,12 +350,13 @@ properties:
           type: object
           additionalProperties: false
           properties:
-            N: {type: array, items: {type: integer, minimum: 1}, minItems: 1, description: "the N of that grid row that run (the paper's counts)"}
-            gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1, description: "the Gamma values of that grid row that run"}
+            N: {type: array, items: {type: integer, minimum: 1, maximum: *n_max}, minItems: 1, maxItems: *values_max, description: "the N of that grid row that run (the paper's counts)"}
+            gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1, maxItems: *values_max, description: "the Gamma values of that grid row that run"}
   grid:
     description: "the design, one entry per row (Table 2 of the paper in config/config.yaml)"
     type: array
     minItems: 1
+    maxItems: 1000
     items:
       type: object
       additionalProperties: false
@@ -351,8 +366,8 @@ properties:
         regime: {enum: [gravity, vibration], description: "theta above (gravity) or below (vibration) theta_c"}
         lambda_over_d: {type: number, minimum: 1, description: "bed sphere diameter / d: bed spheres are not smaller than a bead"}
         theta: {type: number, minimum: 0, exclusiveMaximum: 90, description: tilt (deg)}
-        N: {type: array, items: {type: integer, minimum: 1}, minItems: 1, description: "particle counts on the paper's 20d x 100d base, scaled to the preset's base at the same h/d"}
-        gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1, description: "Gamma = A (2 pi f)^2 / g"}
+        N: {type: array, items: {type: integer, minimum: 1, maximum: *n_max}, minItems: 1, maxItems: *values_max, description: "particle counts on the paper's 20d x 100d base, scaled to the preset's base at the same h/d"}
+        gamma: {type: array, items: {type: number, minimum: 0}, minItems: 1, maxItems: *values_max, description: "Gamma = A (2 pi f)^2 / g"}
   phase:
     description: "the flow/no-flow diagram in (theta, Gamma), Fig. 1 measured (granflow.run.phase; target `snakemake phase`)"
     type: object
@@ -365,6 +380,7 @@ properties:
         type: array
         items: {type: number, exclusiveMinimum: 0}
         minItems: 1
+        maxItems: *values_max
         default: [10]
       protocols:
         description: "angles (deg) searched from rest (Gamma raised on a settled pile: Gamma_start) and from flow (Gamma lowered on a flowing pile: Gamma_stop)"
@@ -372,11 +388,11 @@ properties:
         additionalProperties: false
         default: {}
         properties:
-          rest: {type: array, items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90}, default: [], description: "angles (deg) searched from rest"}
-          flow: {type: array, items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90}, default: [], description: "angles (deg) searched from flow"}
+          rest: {type: array, items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90}, minItems: 0, maxItems: *values_max, default: [], description: "angles (deg) searched from rest"}
+          flow: {type: array, items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90}, minItems: 0, maxItems: *values_max, default: [], description: "angles (deg) searched from flow"}
       gamma_min: {type: number, exclusiveMinimum: 0, default: 0.05, description: "smallest Gamma probed (flowing there: Gamma_a < gamma_min)"}
       gamma_max: {type: number, exclusiveMinimum: 0, default: 6.4, description: "largest Gamma probed, and the flowing start of the flow protocol"}
       tolerance: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.25, description: "converged when the bracket's width is at most this fraction of its midpoint"}
-      max_probes: {type: integer, minimum: 2, default: 8, description: probes per chain at most}
-      seeds: {type: array, items: {type: integer, minimum: 1}, minItems: 1, default: [1, 2], description: "bed realizations: every chain runs once per seed"}
+      max_probes: {type: integer, minimum: 2, maximum: 100, default: 8, description: probes per chain at most}
+      seeds: {type: array, items: {type: integer, minimum: 1, maximum: *seed_max}, minItems: 1, maxItems: *seeds_max, default: [1, 2], description: "bed realizations: every chain runs once per seed"}
       lambda_over_d: {type: number, minimum: 1, default: 3, description: "bed sphere diameter / d of the diagram's bed"}
