@@ -208,6 +208,10 @@ def synthetic_sweep(unsteady: tuple[int, ...] = ()) -> xr.Dataset:
     return collect.collect(dss, points=points)
 
 
+#: synthetic_hstop's N-based heights lie this far (d) above its measured ones
+NOMINAL_OFFSET = 0.8
+
+
 def synthetic_hstop(seed: int = 0) -> xr.Dataset:
     """h_stop cases: Eq. 1 at Gamma = 0 and 0.21, and h_stop(Gamma) at 22 deg (Gamma_c = 0.28)."""
     rng = np.random.default_rng(seed)
@@ -228,6 +232,9 @@ def synthetic_hstop(seed: int = 0) -> xr.Dataset:
         {"h_stop": ("case", h * D, {"units": "m"}),
          "h_stop_over_d": ("case", h, {"units": "1"}),
          "half_width_over_d": ("case", np.full(h.size, 0.25), {"units": "1"}),
+         # the N-based height: the beads in the bed's gaps lie NOMINAL_OFFSET above
+         "h_stop_nominal_over_d": ("case", h + NOMINAL_OFFSET, {"units": "1"}),
+         "half_width_nominal_over_d": ("case", np.full(h.size, 0.25), {"units": "1"}),
          "kind": ("case", kind.astype(str)),
          "n_probes": ("case", np.full(h.size, 5)),
          "simulated_time": ("case", np.full(h.size, 3.0), {"units": "s"})},

@@ -63,7 +63,7 @@ def test_a_variant_keeps_the_rows_of_its_laws_at_their_coordinates(monkeypatch):
     eq12 = select_fits(fits, "eq12", theta=20.0, gamma=2.13)
     assert sorted(eq12["n_paper"].values.tolist()) == [37500, 62500, 112500]
     assert kept("kappa") == kept("gamma_vy") == sorted(eq12["condition"].values.astype(str))
-    eq1 = select_fits(fits, "eq1", gamma=0.0)
+    eq1 = select_fits(fits, "eq1", gamma=0.0, height="measured")
     assert eq1.sizes["fit"] == 1
     assert kept("L") == kept("theta1_deg") == kept("theta2_deg") == [str(
         eq1["condition"].values[0])]

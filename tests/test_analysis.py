@@ -38,13 +38,43 @@ def one(pairs, key, **match):
 
 
 def test_flow_rule_and_theta_c(pairs):
-    cond, f = one(pairs, "eq1", gamma=0.0)
+    cond, f = one(pairs, "eq1", gamma=0.0, height="measured")
     assert cond == "gamma=0, lambda_over_d=3" and f.converged
     for p, v in zip(("theta1_deg", "theta2_deg", "L"), PAPER_NV):
         assert f.value(p) == pytest.approx(v, rel=0.02)
-    _, f21 = one(pairs, "eq1", gamma=0.21)
+    _, f21 = one(pairs, "eq1", gamma=0.21, height="measured")
     assert f21.value("theta1_deg") == pytest.approx(PAPER_V21[0], abs=0.2)
     assert f21.extra["n_bounds_excluded"] == 1      # the lower bound at 22 deg
+
+
+def test_flow_rule_on_the_n_based_height_recovers_its_own_law():
+    """Eq. 1 on both heights of one dataset whose N-based h_stop follows the paper's law
+    and whose measured one lies 0.8 d lower: the N fit (condition height=N) gives the
+    paper's numbers, the measured fit does not, and only the measured one gives theta_c."""
+    hs = synthetic_hstop()
+    law = hs["h_stop_over_d"].copy()
+    hs["h_stop_nominal_over_d"] = law
+    hs["h_stop_over_d"] = law - 0.8
+    (cond, f_n), = [p for p in analysis.flow_rule_fits(hs, height="N")
+                    if p[1].extra["key"] == "eq1" and p[1].extra["gamma"] == 0.0]
+    assert cond == "height=N, gamma=0, lambda_over_d=3" and f_n.converged
+    for p, v in zip(("theta1_deg", "theta2_deg", "L"), PAPER_NV):
+        assert f_n.value(p) == pytest.approx(v, rel=0.02)
+    measured = analysis.flow_rule_fits(hs)
+    (_, f_m), = [p for p in measured
+                 if p[1].extra["key"] == "eq1" and p[1].extra["gamma"] == 0.0]
+    assert abs(f_m.value("theta2_deg") - PAPER_NV[1]) > 1.0  # the offset moves theta2
+    assert analysis.theta_c_fit(measured + analysis.flow_rule_fits(hs, height="N")) is f_m
+
+
+@pytest.mark.parametrize("drop", [True, False])
+def test_without_n_based_heights_the_n_based_fit_fails_saying_why(drop):
+    hs = synthetic_hstop()
+    hs = (hs.drop_vars(["h_stop_nominal_over_d", "half_width_nominal_over_d"]) if drop else
+          hs.assign(h_stop_nominal_over_d=hs["h_stop_nominal_over_d"] * np.nan))
+    (cond, f), = analysis.flow_rule_fits(hs, height="N")
+    assert cond == "height=N, gamma=0, lambda_over_d=3" and not f.converged
+    assert "no N-based h_stop" in f.message and "step_down" in f.message
 
 
 def test_gravity_regime_laws(pairs):
@@ -248,7 +278,7 @@ def test_froude_fits_leave_out_angles_beyond_theta2(pairs):
     import dataclasses
 
     sweep = synthetic_sweep()
-    _, nv = one(pairs, "eq1", gamma=0.0)
+    _, nv = one(pairs, "eq1", gamma=0.0, height="measured")
     low = dataclasses.replace(nv, params={**nv.params, "theta2_deg": 27.0})
     ft = analysis.froude_table(sweep, low)
     at28 = [str(s) for s, t in zip(ft["scene"].values, ft["theta"].values) if t == 28]

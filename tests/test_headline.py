@@ -47,13 +47,13 @@ def test_no_paper_value_beside_a_failed_fit(tmp_path, with_hstop):
     # the same table with a converged Eq. 1 does set the paper's value beside it
     ok = table_rows(headline.markdown_of_csv(with_hstop))
     t1 = [r for r in ok if r["parameter"] == "theta1_deg" and r["condition"].startswith(
-        "gamma=0,")][0]
+        "height=N, gamma=0,")][0]
     assert t1["paper"] == "20.92" and t1["verdict"] == "in band"
 
 
 def _record(value: float, paper: str = "20.92", verdict: str = "in band") -> dict:
     r = {c: "" for c in COLUMNS}
-    r.update(parameter="theta1_deg", condition="gamma=0, lambda_over_d=3", value=repr(value),
+    r.update(parameter="theta1_deg", condition="height=N, gamma=0, lambda_over_d=3", value=repr(value),
              std="0.05", n_points="7", paper_value=paper, status="ok", fit_stderr="0.05",
              n_realizations="3", stderr_realizations="0.3", verdict=verdict, law="eq1")
     return r
@@ -93,7 +93,7 @@ def test_grid_limited_fits_said_once_and_delta_listed_once(with_hstop):
 
 
 def _ladder_row(rung: str, value: str, se: str = "", fit_se: str = "0.2", n: str = "1") -> dict:
-    return {"rung": rung, "parameter": "theta1_deg", "condition": "gamma=0, lambda_over_d=3",
+    return {"rung": rung, "parameter": "theta1_deg", "condition": "height=N, gamma=0, lambda_over_d=3",
             "value": value, "stderr_realizations": se, "fit_stderr": fit_se,
             "n_realizations": n}
 

@@ -389,7 +389,9 @@ for _law in (
     Law("eq1", "Eq. 1", "Eq. 1 flow rule", "Eq. 1 flow rule per (Gamma, lambda/d), from h_stop",
         ("theta1_deg", "theta2_deg", "L"),
         "h_stop cases of kind 'value' per (Gamma, lambda/d), h_stop > 0", "fig03",
-        model=flow_rule_hstop, headline=("theta1_deg", "theta2_deg", "L")),
+        model=flow_rule_hstop, headline=("theta1_deg", "theta2_deg", "L"),
+        # the paper's h: counted from N (H/d of Table 2), so the headline sets it beside that
+        headline_condition=(("height", "N"),)),
     Law("eq1_censored", "Eq. 1", "Eq. 1 flow rule (censored)",
         "Eq. 1 per (Gamma, lambda/d) with the h_stop bounds as censored points",
         ("theta1_deg", "theta2_deg", "L"),

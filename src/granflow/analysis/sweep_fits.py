@@ -194,21 +194,39 @@ def _kinds(hstop: xr.Dataset) -> np.ndarray:
     return np.asarray([str(k) for k in hstop["kind"].values])
 
 
-def flow_rule_fits(hstop: xr.Dataset | None) -> list[Pair]:
+#: the h_stop heights Eq. 1 is fitted on: the measured free surface (what every other law's
+#: h is) and the paper's N-based height (condition ``height=N``, its own definition)
+HSTOP_HEIGHTS = {"measured": ("h_stop_over_d", "half_width_over_d"),
+                 "N": ("h_stop_nominal_over_d", "half_width_nominal_over_d")}
+
+
+def flow_rule_fits(hstop: xr.Dataset | None, height: str = "measured") -> list[Pair]:
     """Eq. 1 for every (Γ, λ/d) of the h_stop dataset (kind "value" only), then Eq. 1 with
     the bounds as censored points (``eq1_censored``, condition ``"eq1=censored, gamma=<Γ>,
     lambda_over_d=<λ/d>"``) for the same groups.
+
+    ``height``: ``"measured"`` (the free surface) or ``"N"`` (the N-based height of
+    :data:`HSTOP_HEIGHTS`; its conditions carry ``height=N``). Without N-based heights (the
+    bisection protocol's chains) the ``"N"`` fits are empty.
 
     Condition ``"gamma=<Γ>, lambda_over_d=<λ/d>"``; ``extra`` holds ``gamma``,
     ``lambda_over_d``, ``n_bounds_excluded``, ``n_angles`` (angles tested) and
     ``grid_limited`` (True when the grid tests fewer angles than Eq. 1 needs, 4: a fit the
     preset cannot make, whatever the data).
     """
+    h_var, hw_var = HSTOP_HEIGHTS[height]
+    # the condition names the N-based height only (the measured one is every law's h)
+    extra_items = {} if height == "measured" else {"height": height}
+    why = None
     if hstop is None or "case" not in hstop.dims or hstop.sizes["case"] == 0:
-        cond = Condition(gamma=0.0, lambda_over_d=paper.LAMBDA_OVER_D)
-        return [(cond, _fail("eq1", "no h_stop data (results/hstop/hstop.nc missing or "
-                             "empty)", gamma=0.0, lambda_over_d=paper.LAMBDA_OVER_D,
-                             n_bounds_excluded=0))]
+        why = "no h_stop data (results/hstop/hstop.nc missing or empty)"
+    elif h_var not in hstop or not np.isfinite(hstop[h_var].values.astype(float)).any():
+        why = ("no N-based h_stop in the h_stop data (chains of the bisection protocol; "
+               "hstop.protocol: step_down measures it)")
+    if why is not None:
+        cond = Condition(**extra_items, gamma=0.0, lambda_over_d=paper.LAMBDA_OVER_D)
+        return [(cond, _fail("eq1", why, gamma=0.0, lambda_over_d=paper.LAMBDA_OVER_D,
+                             n_bounds_excluded=0, height=height))]
     kinds = _kinds(hstop)
     out, censored = [], []
     need = len(laws.law("eq1").params) + 1
@@ -220,14 +238,13 @@ def flow_rule_fits(hstop: xr.Dataset | None) -> list[Pair]:
             return case[var].where(xr.DataArray(kind == k, dims="case"), drop=True
                                    ).values.astype(float)
 
-        theta, h, err = (of("value", v) for v in ("theta", "h_stop_over_d",
-                                                  "half_width_over_d"))
+        theta, h, err = (of("value", v) for v in ("theta", h_var, hw_var))
         if not (err.size and np.all(np.isfinite(err) & (err > 0))):
             err = None  # unweighted unless every point has a positive half width
         n_angles = int(np.unique(case["theta"].values).size)
         info = {"gamma": g, "lambda_over_d": lam, "n_angles": n_angles,
-                "grid_limited": n_angles < need}
-        cond = Condition(gamma=g, lambda_over_d=lam)
+                "grid_limited": n_angles < need, "height": height}
+        cond = Condition(**extra_items, gamma=g, lambda_over_d=lam)
         if info["grid_limited"]:
             why = (f"{laws.GRID_LIMITED}{n_angles} angle(s) tested at Γ = {g:g}, λ/d = "
                    f"{lam:g}; Eq. 1 needs at least {need}")
@@ -236,12 +253,12 @@ def flow_rule_fits(hstop: xr.Dataset | None) -> list[Pair]:
         else:
             fit = fits.fit_flow_rule(theta, h, err)
             fc = fits.fit_flow_rule_censored(
-                theta, h, err, of("upper_bound", "theta"), of("upper_bound", "h_stop_over_d"),
-                of("lower_bound", "theta"), of("lower_bound", "h_stop_over_d"),
-                of("upper_bound", "half_width_over_d"), of("lower_bound", "half_width_over_d"))
+                theta, h, err, of("upper_bound", "theta"), of("upper_bound", h_var),
+                of("lower_bound", "theta"), of("lower_bound", h_var),
+                of("upper_bound", hw_var), of("lower_bound", hw_var))
         out.append((cond, _tag(fit, "eq1", n_bounds_excluded=int(idx.size - theta.size),
                                **info)))
-        censored.append((Condition(eq1="censored", gamma=g, lambda_over_d=lam),
+        censored.append((Condition(eq1="censored", **extra_items, gamma=g, lambda_over_d=lam),
                          _tag(fc, "eq1_censored", **info)))
     return out + censored
 
@@ -249,7 +266,8 @@ def flow_rule_fits(hstop: xr.Dataset | None) -> list[Pair]:
 def theta_c_fit(eq1: Sequence[Pair]) -> FitResult:
     """The Γ = 0 flow-rule fit at d/λ = 1/3 (or the only Γ = 0 one); a failed result if
     there is none. Its θ1 is θc when it converged."""
-    nv = [f for _, f in eq1 if f.extra.get("key") == "eq1" and same(f.extra.get("gamma"), 0.0)]
+    nv = [f for _, f in eq1 if f.extra.get("key") == "eq1" and same(f.extra.get("gamma"), 0.0)
+          and f.extra.get("height", "measured") == "measured"]  # the scenes' h is measured
     pick = [f for f in nv if same(f.extra.get("lambda_over_d"), paper.LAMBDA_OVER_D)]
     pick = pick or nv
     if not pick:
@@ -633,6 +651,7 @@ def analyse(sweep: xr.Dataset | None, hstop: xr.Dataset | None = None, *,
         sweep = None
     pairs: list[Pair] = flow_rule_fits(hstop)
     nv = theta_c_fit(pairs)
+    pairs += flow_rule_fits(hstop, height="N")
     if sweep is None:
         msg = "no scene in the sweep"
         pairs.append((Condition(regime="gravity"), _fail("eq2", msg)))
