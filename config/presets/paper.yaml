@@ -22,4 +22,5 @@ hstop:
   tolerance_over_d: 0.5
   max_probes: 12
   probe_time: 10.0
+  observation_time: 19.6   # 800 tau: four times quick's (docs/explanation/hstop.md)
   window: 1.0

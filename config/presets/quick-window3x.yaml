@@ -22,6 +22,7 @@ rows:
   v20: {N: [62500], gamma: [2.13, 4.26, 6.40]}
   v20ctl: {}
 hstop:
+  protocol: bisection   # this rung measures the earlier protocol's verdict window
   rows:
     # 21 and 25 deg: Eq. 1 has three parameters; at 26 and 28 deg even the lowest probe
     # (h ~ 1.6d) flows on the quick bed, so those two are upper bounds only

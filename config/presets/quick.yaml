@@ -31,7 +31,7 @@ hstop:
   h_max_over_d: 20
   h_min_over_d: 0.5   # above the layer that fills the bed gaps: the lowest probe is h ~ 1.4d
   tolerance_over_d: 0.5
-  max_probes: 8
+  max_probes: 14    # step_down: the entry's launched piles, the coarse cuts, the one-step cuts
   probe_time: 4.9     # a 20d pile launched at 30 deg still relaxes at 22 deg after 2.45 s
   window: 0.49
 steady:

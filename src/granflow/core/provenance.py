@@ -47,7 +47,7 @@ TITLES = {
     "profiles.nc": "granflow scene: time-averaged depth profiles of one DEM run",
     "sweep.nc": "granflow sweep: per-scene scalars and depth profiles",
     "fits.nc": "granflow fits of the paper's laws",
-    "hstop.nc": "granflow h_stop: deposit heights from the bisection chains",
+    "hstop.nc": "granflow h_stop: deposit heights from the h_stop chains",
     "convergence.nc": "granflow convergence: observables against numerical knobs",
 }
 _ROOT = Path(__file__).resolve().parents[3]

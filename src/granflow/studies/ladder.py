@@ -73,8 +73,10 @@ RUNGS: tuple[Rung, ...] = (
     Rung("hstop-base20x100", "the paper's base 20d x 100d, h_stop chains only",
          {"box.lx_over_d": 20, "box.ly_over_d": 100, "parallel.max_ranks": 16, "rows": {}},
          "hstop", (1,)),
-    Rung("quick-window3x", "h_stop window 1.47 s, probe_time 14.7 s (3 x quick)",
-         {"hstop.window": 1.47, "hstop.probe_time": 14.7}, "all", (1, 2)),
+    Rung("quick-window3x", "the earlier bisection protocol with its window 1.47 s, "
+         "probe_time 14.7 s (3 x quick's old ones)",
+         {"hstop.protocol": "bisection", "hstop.max_probes": 8, "hstop.window": 1.47,
+          "hstop.probe_time": 14.7}, "all", (1, 2)),
     Rung("quick-dt-half", "dt 5e-5 s (quick / 2)", {"timing.dt": 5.0e-5}, "all", (1, 2)),
     Rung("quick-average2x", "average_time 1.96 s (2 x quick)", {"timing.average_time": 1.96},
          "all", (1, 2)),
