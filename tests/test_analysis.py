@@ -133,7 +133,9 @@ def test_include_unsteady_flags_instead():
     assert one(pairs, "eq9", temperature="total")[1].extra["n_unsteady_included"] == 1
 
 
-def test_without_hstop_dependent_fits_fail_without_paper_fallback(tmp_path):
+def test_without_hstop_dependent_fits_are_not_applicable_without_paper_fallback(tmp_path):
+    """A grid without h_stop chains cannot feed Eq. 1 nor the laws that need θc or
+    h_stop_NV: not applicable to this grid (not failed), with no value and no fallback."""
     pairs = analysis.analyse(synthetic_sweep(), None)
     for key in ("eq1", "eq2", "eq5", "eq6_surface", "gamma_c"):
         for _, f in analysis.select(pairs, key):
@@ -147,8 +149,13 @@ def test_without_hstop_dependent_fits_fail_without_paper_fallback(tmp_path):
         if r["status"] != "ok":
             assert r["value"] == "" and r["std"] == "" and r["rel_deviation"] == ""
     c3d = [r for r in rows if r["parameter"] == "c3D"][0]
-    assert c3d["status"].startswith("failed: θc unavailable")
+    assert c3d["status"].startswith("not applicable to this grid: θc needs the Γ = 0 flow")
+    assert c3d["verdict"] == "not applicable"
     assert c3d["paper_value"] == "0.009"
+    na = {r["law"] for r in rows if r["status"].startswith("not applicable to this grid: ")}
+    assert na == {"eq1", "eq2", "eq5", "eq6_ratio", "eq6_surface", "eq6_beta", "eq6_direct",
+                  "gamma_c"}
+    assert not [r for r in rows if r["status"].startswith("failed: ") and r["law"] in na]
 
 
 def test_empty_sweep_gives_failed_fits_only():

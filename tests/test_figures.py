@@ -100,7 +100,8 @@ def test_sparse_and_failed_fits_are_announced(tmp_path, monkeypatch):
     joined = {k: " ".join(v) for k, v in seen.items()}
     # no h_stop dataset: one statement, not panels of "no data"
     assert " ".join(joined["fig03"].split()) == (
-        "fig03: not drawn, this study's grid does not feed it; it needs h_stop chains.")
+        "fig03: not drawn, this study's grid does not feed it; it needs h_stop chains at 2 "
+        "angles or more at one (Γ, d/λ).")
     assert "Eq. 9: fit failed (forced failure)" in joined["fig11"]
     assert "α =" not in joined["fig11"]
     assert "not steady" in joined["fig05"]
@@ -547,12 +548,18 @@ def _cases(*rows):
 def test_figures_fed_by_the_grid_known_answers(full):
     sweep, hstop, fits = full
     assert registry.figures_fed_by(sweep, hstop, fits) == [f"fig{n:02d}" for n in range(3, 14)]
-    # an h_stop-only study at one angle, Gamma = 0: Fig. 3 only
-    assert registry.figures_fed_by(*registry.grid_datasets([], _cases((24, 0.0, 3.0)))) == [
-        "fig03"]
-    # two Gammas at one angle: Fig. 6 too
+    # an h_stop-only study at one angle, Gamma = 0: no flow rule, no figure
+    assert registry.figures_fed_by(*registry.grid_datasets([], _cases((24, 0.0, 3.0)))) == []
+    # two angles: Fig. 3's points
     assert registry.figures_fed_by(*registry.grid_datasets(
-        [], _cases((24, 0.0, 3.0), (24, 0.21, 3.0)))) == ["fig03", "fig06"]
+        [], _cases((24, 0.0, 3.0), (26, 0.0, 3.0)))) == ["fig03"]
+    # two Gammas at one angle are two points for Fig. 6's two parameters: not yet
+    assert registry.figures_fed_by(*registry.grid_datasets(
+        [], _cases((24, 0.0, 3.0), (24, 0.21, 3.0), (26, 0.0, 3.0)))) == ["fig03"]
+    # three: Fig. 6 too
+    assert registry.figures_fed_by(*registry.grid_datasets(
+        [], _cases((24, 0.0, 3.0), (24, 0.21, 3.0), (24, 0.43, 3.0), (26, 0.0, 3.0)))) == [
+        "fig03", "fig06"]
     # gravity scenes at d/lambda = 1/2 and no h_stop: Fig. 4 only (Fig. 5 wants 1/3)
     assert registry.figures_fed_by(*registry.grid_datasets(
         _points(("gravity", 24, 12500, 0.0, 2.0)))) == ["fig04"]
@@ -566,7 +573,7 @@ def test_figures_fed_by_a_grid_listed_once_per_seed():
     """Three seeds list every point and case three times: the same figures as one seed."""
     pts = _points(("gravity", 24, 12500, 0.0, 3.0), ("gravity", 24, 25000, 0.0, 3.0),
                   ("vibration", 20, 62500, 2.13, 3.0), ("vibration", 20, 62500, 4.26, 3.0))
-    cases = _cases((24, 0.0, 3.0), (24, 0.21, 3.0), (26, 0.0, 3.0))
+    cases = _cases((24, 0.0, 3.0), (24, 0.21, 3.0), (24, 0.43, 3.0), (26, 0.0, 3.0))
     once = registry.figures_fed_by(*registry.grid_datasets(pts, cases))
     assert registry.figures_fed_by(*registry.grid_datasets(pts * 3, cases * 3)) == once
     assert "fig05" in once and "fig06" in once

@@ -36,7 +36,9 @@ def with_hstop(tmp_path_factory):
 
 
 def test_no_paper_value_beside_a_failed_fit(tmp_path, with_hstop):
-    path = fits_csv(tmp_path, synthetic_sweep(), None)      # no h_stop: Eq. 1 fails
+    hstop = synthetic_hstop()  # chains at Γ = 0 whose h_stop came out NaN: Eq. 1 fails
+    hstop["h_stop_over_d"] = hstop["h_stop_over_d"].where(hstop["gamma"] != 0)
+    path = fits_csv(tmp_path, synthetic_sweep(), hstop)
     rows = table_rows(headline.markdown_of_csv(path))
     failed = [r for r in rows if r["verdict"].startswith("fit failed")]
     assert any(r["parameter"] == "theta1_deg" for r in failed)
@@ -81,14 +83,15 @@ def test_grid_limited_fits_said_once_and_delta_listed_once(with_hstop):
     rows = table_rows(text)
     assert not [r for r in rows if "0.021" in r["condition"] or "0.13" in r["condition"]]
     assert text.count("gamma=0.021") == 1 and text.count("gamma=0.13") == 1
-    assert "Not made by this preset's grid" in text
+    assert text.count("not applicable to this grid") == 1
+    assert "Eq. 1 (eq1): 1 angle(s) tested at Γ = 0.021" in text
     delta = [r for r in rows if "delta_over_beta_d" in r["condition"]]
     assert len(delta) == 1 and "T=total" in delta[0]["condition"]
     # every fit the CSV has for a headline parameter at Γ = 0.021 is the grid's
     recs = list(csv.DictReader(open(path)))
     lim = [r for r in recs if r["law"] == "eq1" and r["condition"].startswith("gamma=0.021")]
-    assert lim and all(r["status"].startswith("failed: " + laws.GRID_LIMITED) for r in lim)
-    assert all(r["verdict"].startswith("failed: ") for r in lim)
+    assert lim and all(r["status"].startswith(laws.GRID_LIMITED) for r in lim)
+    assert all(r["verdict"] == "not applicable" for r in lim)
     assert not math.isnan(float([r for r in recs if r["parameter"] == "L"][0]["value"]))
 
 

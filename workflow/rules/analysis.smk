@@ -36,6 +36,8 @@ rule fit_laws:
         mem_mb=1000,
     params:
         include_unsteady=config["analysis"]["include_unsteady"],
+        # the study's own h_stop dataset, as the messages of the fits name it
+        hstop_file=f"{RESULTS}/hstop/hstop.nc",
     script:
         "../scripts/fit_laws.py"
 

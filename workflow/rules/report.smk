@@ -53,6 +53,8 @@ rule report_tables:
         problems=sweep.Digest(
             results=RESULTS, logs=LOGS, scenes=list(RUNS), chains=list(HSTOP_RUNS)
         ),
+        # the paper's figures the study's grid does not feed: not written, said once
+        not_drawn=[f for f in granflow_registry.FIGURES if f not in FED_FIGURES],
     script:
         "../scripts/report_tables.py"
 

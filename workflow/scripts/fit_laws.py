@@ -13,9 +13,11 @@ sweep = collect.open_sweep(snakemake.input.sweep)
 hstop = analysis.open_hstop(snakemake.input)
 hstop_files = [str(f) for f in snakemake.input if str(f).endswith("hstop.nc")]
 if hstop is None:
-    print("no h_stop dataset yet: Eq. 1, Eq. 2, Eqs. 5-6 and Gamma_c are reported as failed")
+    print(f"no h_stop chain in this grid ({snakemake.params.hstop_file} is not made): Eq. 1, "
+          "Eq. 2, Eqs. 5-6 and Gamma_c are not applicable to it")
 fits = analysis.analysis_dataset(
     sweep, hstop, include_unsteady=bool(snakemake.params.include_unsteady),
+    hstop_file=str(snakemake.params.hstop_file),
     attrs={"sweep": str(snakemake.input.sweep), "hstop": hstop_files[0] if hstop_files else "",
            "include_unsteady": int(bool(snakemake.params.include_unsteady)),
            "scene_provenance": sweep.attrs.get("scene_provenance", "{}"),

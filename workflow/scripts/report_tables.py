@@ -17,7 +17,8 @@ atomic_write_text(out.cost, report.cost_page(snakemake.input.benchmarks,
 figures = [f for f in snakemake.input.figures if str(f).endswith(".png")]
 pages = [("fits beside the paper", out.fits), ("run provenance", out.runs), ("cost", out.cost)]
 atomic_write_text(out.page, report.one_page(
-    figures, snakemake.input.fits, "granflow: Figs. 2-13 and the fitted laws beside the paper",
+    figures, snakemake.input.fits, "granflow: the paper's figures and fitted laws, this study's",
     links=[(label, Path(p).relative_to(Path(out.page).parent)) for label, p in pages],
-    problems=report.run_problems(**snakemake.params.problems)))
+    problems=report.run_problems(**snakemake.params.problems),
+    not_drawn=list(snakemake.params.not_drawn)))
 log(f"{len(figures)} figures, {len(snakemake.input.benchmarks)} benchmark files")

@@ -34,7 +34,7 @@ import numpy as np
 import xarray as xr
 
 from granflow import __version__
-from granflow.analysis import laws
+from granflow.analysis import applicable, laws
 from granflow.analysis.fit_table import band_text, fit_rows, write_fits_csv
 from granflow.analysis.fits import FitResult
 from granflow.analysis.laws import parameter_units
@@ -270,10 +270,15 @@ def fits_dataset(pairs: Sequence[Pair], attrs: dict[str, Any] | None = None,
                      {"long_name": "name of the fit"}),
         "converged": ("fit", np.array([int(f.converged) for f in fitv], dtype=np.int8),
                       {"long_name": "1 if converged", "units": "1"}),
-        "status": ("fit", np.array(["ok" if f.converged else
-                                    f"failed: {f.message or 'no reason given'}"
+        "status": ("fit", np.array([applicable.status(f.converged, f.message)
                                     for f in fitv], dtype=str),
-                   {"long_name": "ok or failed: <reason>"}),
+                   {"long_name": "ok, failed: <reason>, or not applicable to this grid: "
+                                 "<why> (the study's grid cannot feed the law; not a "
+                                 "failure)"}),
+        "applicable": ("fit", np.array([int(not applicable.is_not_applicable(f.message))
+                                        for f in fitv], dtype=np.int8),
+                       {"long_name": "1 if the study's grid can feed the fit's law",
+                        "units": "1"}),
         "message": ("fit", np.array([f.message for f in fitv], dtype=str),
                     {"long_name": "reason of a failure"}),
         "n_points": ("fit", np.array([int(f.n_points) for f in fitv], dtype=np.int64),

@@ -2,7 +2,9 @@
 
 Columns: ``parameter, condition, value, std, n_points, paper_value, rel_deviation, status``,
 then ``stderr_realizations, fit_stderr, n_realizations, band, verdict``.
-``status`` is ``"ok"`` or ``"failed: <message>"``; a failed fit leaves ``value``, ``std`` and
+``status`` is ``"ok"``, ``"failed: <message>"`` or, for a law the study's grid cannot feed,
+``"not applicable to this grid: <why>"`` (:mod:`granflow.analysis.applicable`: not a
+failure); a fit that did not converge leaves ``value``, ``std`` and
 ``rel_deviation`` empty (the paper value is never put in the value column). ``paper_value``
 (from :mod:`granflow.core.paper_values`) is empty where the paper gives none, and
 ``rel_deviation = (value - paper_value) / paper_value``. Over realizations (seeds) ``value``
@@ -10,8 +12,8 @@ is the mean, ``stderr_realizations`` the standard error of that mean (std / sqrt
 with one realization), ``std`` = ``fit_stderr`` the fit's own one-sigma error (mean over
 seeds), ``n_realizations`` the seeds whose fit converged. ``band`` is the registry's band
 around the paper value (:class:`granflow.analysis.laws.Band`), ``verdict`` "in band",
-"out of band", "failed: <why>" or "" (no paper value); ``law`` the registry key of the fit
-(:data:`granflow.analysis.laws.LAWS`).
+"out of band", "failed: <why>", "not applicable" or "" (no paper value); ``law`` the
+registry key of the fit (:data:`granflow.analysis.laws.LAWS`).
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ import os
 from pathlib import Path
 from typing import Iterable, Sequence
 
-from granflow.analysis import laws
+from granflow.analysis import applicable, laws
 from granflow.analysis.fits import FitResult
 from granflow.core.atomic import replacing
 from granflow.core.paper_values import PAPER_VALUES, PaperValue, lookup
@@ -64,7 +66,7 @@ def fit_rows(fit: FitResult, condition: str,
     list of dict
     """
     rows = []
-    status = "ok" if fit.converged else f"failed: {fit.message or 'no reason given'}"
+    status = applicable.status(fit.converged, fit.message)
     for name, value in fit.params.items():
         pv = lookup(name, condition, paper)
         ref = pv.value if pv is not None else None

@@ -20,7 +20,7 @@ import math
 from pathlib import Path
 from typing import Iterable, Mapping
 
-from granflow.analysis import laws
+from granflow.analysis import applicable, laws
 from granflow.core.paper_values import parse_condition
 
 __all__ = ["HEADER", "bias_cell", "bias_header", "headline_records", "is_grid_limited",
@@ -88,24 +88,13 @@ def _granflow(record: Mapping[str, str]) -> str:
 
 
 def _grid_limited(records: Iterable[Mapping[str, str]]) -> str:
-    """One sentence for the fits the preset's grid cannot make (each fit once)."""
-    seen: dict[str, list[str]] = {}
-    for r in records:
-        if is_grid_limited(r):
-            lw = laws.law(r["law"]).equation if r.get("law") in laws.LAWS else r["law"]
-            conds = seen.setdefault(lw, [])
-            if r["condition"] not in conds:
-                conds.append(r["condition"])
-    if not seen:
-        return ""
-    parts = [f"{eq} at {'; '.join(conds)}" for eq, conds in seen.items()]
-    return ("Not made by this preset's grid (it tests fewer angles than the law has "
-            "parameters + 1, whatever the data): " + "; ".join(parts) + ".")
+    """One sentence for the fits the study's grid cannot make (each law once)."""
+    return applicable.sentence(records)
 
 
 def is_grid_limited(record: Mapping[str, str]) -> bool:
-    """The fit is one the preset's grid cannot make (said once, under the table)."""
-    return str(record["status"]).startswith("failed: " + laws.GRID_LIMITED)
+    """The fit is one the study's grid cannot make (said once, under the table)."""
+    return applicable.is_not_applicable(record["status"])
 
 
 def row_cells(record: Mapping[str, str]) -> list[str]:

@@ -167,11 +167,14 @@ def band_of(parameter: str) -> Band | None:
 
 def verdict(parameter: str, value: float, paper_value: float, converged: bool = True,
             why: str = "") -> str:
-    """"in band" / "out of band" / "failed: <why>" / "" (no paper value or no band).
+    """"in band" / "out of band" / "failed: <why>" / "not applicable" (the study's grid
+    cannot make the fit, :data:`GRID_LIMITED`) / "" (no paper value or no band).
 
     A failed fit is "failed: <why>" whether or not the paper gives a value: the paper's
     value is never set beside a failed fit as if it were a comparison.
     """
+    if not converged and why.startswith(GRID_LIMITED):
+        return "not applicable"
     if not converged:
         return f"failed: {why or 'no reason given'}"
     band = band_of(parameter)
@@ -480,9 +483,10 @@ def extra_laws() -> list[Law]:
     return [lw for k, lw in LAWS.items() if k not in _PAPER_KEYS and lw.analyse is not None]
 
 
-#: the start of the failure message of a fit the grid of the preset cannot make (fewer
-#: tested points than the law has parameters + 1), whatever the data
-GRID_LIMITED = "not made by this grid: "
+#: the start of the message of a fit the study's grid cannot make (no chain, no scene of the
+#: regime, fewer tested points than the law has parameters + 1), whatever the data: not a
+#: failure (granflow.analysis.applicable)
+GRID_LIMITED = "not applicable to this grid: "
 
 
 def headline_parameters() -> tuple[str, ...]:

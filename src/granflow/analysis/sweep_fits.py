@@ -10,7 +10,7 @@ fits every realization (the ``seed`` coordinate of the sweep's ``scene`` and the
 :func:`granflow.analysis.fit_store.write_fits`).
 
 Inputs: the sweep dataset of :mod:`granflow.reduce.collect`; the h_stop dataset
-(``results/hstop/hstop.nc``: dim ``case``, coords ``theta`` (degree), ``gamma``,
+(``RESULTS/hstop/hstop.nc`` of the study: dim ``case``, coords ``theta`` (degree), ``gamma``,
 ``lambda_over_d``, ``seed``; ``h_stop_over_d``, ``half_width_over_d``, ``kind``).
 
 Rules (the fit ranges are the registry's):
@@ -22,7 +22,10 @@ Rules (the fit ranges are the registry's):
   nv_x_d_over_lambda``) and = h_stop_NV (``hstop_eff=nv``, beside the paper's 0.108);
 * Γc at the tested angle nearest θ/θc = 1.05, within ±0.025;
 * Eqs. 9, 10: bulk bins, both temperatures (``T=total`` and ``T=incoherent``);
-* Fig. 10 leaves out the paper's N = 37500 when other N exist; δ/(βd) uses β of Eq. 9.
+* Fig. 10 leaves out the paper's N = 37500 when other N exist; δ/(βd) uses β of Eq. 9;
+* a law whose inputs the grid cannot make (no chain, no vibrated scene, fewer grid points
+  than its parameters + 1) is not applicable to this grid
+  (:mod:`granflow.analysis.applicable`), and so is every law that needs its result.
 """
 
 from __future__ import annotations
@@ -35,7 +38,8 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 import xarray as xr
 
-from granflow.analysis import fits, laws
+from granflow.analysis import applicable, fits, laws
+from granflow.analysis.applicable import PREFIX as NA
 from granflow.analysis.fit_store import (
     SEED_UNKNOWN,
     combine_realizations,
@@ -71,8 +75,19 @@ def _tag(fit: FitResult, key: str, **extra: Any) -> FitResult:
 
 
 def _fail(key: str, message: str, n_points: int = 0, **extra: Any) -> FitResult:
+    """A fit of law ``key`` that was not made: a failure, or, when ``message`` starts with
+    :data:`granflow.analysis.applicable.PREFIX`, a law the grid cannot feed."""
     lw = laws.law(key)
     return failed(lw.name, lw.params, message, n_points, key=key, **extra)
+
+
+def _short(key: str, have: int, what: str) -> str:
+    """The not-applicable message of law ``key`` when the grid has fewer ``what`` (``have``)
+    than it needs (:func:`granflow.analysis.applicable.need`), else ""."""
+    n = applicable.need(key)
+    if have >= n:
+        return ""
+    return f"{NA}{have} {what} in the grid; {laws.law(key).equation} needs at least {n}"
 
 
 def _renamed(fit: FitResult, key: str) -> FitResult:
@@ -194,7 +209,7 @@ def _kinds(hstop: xr.Dataset) -> np.ndarray:
     return np.asarray([str(k) for k in hstop["kind"].values])
 
 
-def flow_rule_fits(hstop: xr.Dataset | None) -> list[Pair]:
+def flow_rule_fits(hstop: xr.Dataset | None, hstop_file: str = "hstop/hstop.nc") -> list[Pair]:
     """Eq. 1 for every (Γ, λ/d) of the h_stop dataset (kind "value" only), then Eq. 1 with
     the bounds as censored points (``eq1_censored``, condition ``"eq1=censored, gamma=<Γ>,
     lambda_over_d=<λ/d>"``) for the same groups.
@@ -202,12 +217,15 @@ def flow_rule_fits(hstop: xr.Dataset | None) -> list[Pair]:
     Condition ``"gamma=<Γ>, lambda_over_d=<λ/d>"``; ``extra`` holds ``gamma``,
     ``lambda_over_d``, ``n_bounds_excluded``, ``n_angles`` (angles tested) and
     ``grid_limited`` (True when the grid tests fewer angles than Eq. 1 needs, 4: a fit the
-    preset cannot make, whatever the data).
+    grid cannot make, whatever the data: not applicable to this grid). Without an h_stop
+    case the study's grid has no chain: Eq. 1 is not applicable, and the message names the
+    study's ``hstop_file``, which it does not make.
     """
     if hstop is None or "case" not in hstop.dims or hstop.sizes["case"] == 0:
         cond = Condition(gamma=0.0, lambda_over_d=paper.LAMBDA_OVER_D)
-        return [(cond, _fail("eq1", "no h_stop data (results/hstop/hstop.nc missing or "
-                             "empty)", gamma=0.0, lambda_over_d=paper.LAMBDA_OVER_D,
+        return [(cond, _fail("eq1", f"{NA}no h_stop chain in the study's grid, so no "
+                             f"{hstop_file} (hstop.grid or hstop.rows: all adds chains)",
+                             gamma=0.0, lambda_over_d=paper.LAMBDA_OVER_D,
                              n_bounds_excluded=0))]
     kinds = _kinds(hstop)
     out, censored = [], []
@@ -229,8 +247,8 @@ def flow_rule_fits(hstop: xr.Dataset | None) -> list[Pair]:
                 "grid_limited": n_angles < need}
         cond = Condition(gamma=g, lambda_over_d=lam)
         if info["grid_limited"]:
-            why = (f"{laws.GRID_LIMITED}{n_angles} angle(s) tested at Γ = {g:g}, λ/d = "
-                   f"{lam:g}; Eq. 1 needs at least {need}")
+            why = (f"{NA}{n_angles} angle(s) tested at Γ = {g:g}, λ/d = {lam:g}; Eq. 1 "
+                   f"needs at least {need}")
             fit = _fail("eq1", why, int(theta.size))
             fc = _fail("eq1_censored", why, int(theta.size))
         else:
@@ -253,12 +271,15 @@ def theta_c_fit(eq1: Sequence[Pair]) -> FitResult:
     pick = [f for f in nv if same(f.extra.get("lambda_over_d"), paper.LAMBDA_OVER_D)]
     pick = pick or nv
     if not pick:
-        return _fail("eq1", "no Γ = 0 h_stop data", gamma=0.0,
+        return _fail("eq1", f"{NA}no Γ = 0 h_stop chain in the study's grid", gamma=0.0,
                      lambda_over_d=paper.LAMBDA_OVER_D)
     return pick[0]
 
 
 def _theta_c_why(nv: FitResult) -> str:
+    """Why θc is missing: not applicable when the Γ = 0 flow rule is, else a failure."""
+    if applicable.is_not_applicable(nv.message):
+        return f"{NA}θc needs the Γ = 0 flow rule (Eq. 1), {applicable.why(nv.message)}"
     return f"θc unavailable: the Γ = 0 flow-rule fit failed ({nv.message})"
 
 
@@ -319,6 +340,12 @@ def _froude_failed(msg: str) -> list[Pair]:
 
 def _froude_fits(sweep: xr.Dataset, nv: FitResult, include_unsteady: bool) -> list[Pair]:
     cond = Condition(regime="gravity")
+    if applicable.is_not_applicable(nv.message):
+        return _froude_failed(f"{NA}h_stop_NV needs the Γ = 0 flow rule (Eq. 1), "
+                              f"{applicable.why(nv.message)}")
+    short = _short("eq5", len(_scenes(sweep, regime="gravity")), "gravity-driven scene(s)")
+    if short:
+        return _froude_failed(short)
     if not nv.converged:
         return _froude_failed(f"h_stop_NV unavailable: the Γ = 0 flow-rule fit failed "
                               f"({nv.message})")
@@ -370,10 +397,15 @@ def _froude_fits(sweep: xr.Dataset, nv: FitResult, include_unsteady: bool) -> li
 # -------------------------------------------------------------------------------- Fig. 6
 def _gamma_c_fit(hstop: xr.Dataset | None, nv: FitResult) -> Pair:
     cond = Condition({"theta/theta_c": paper.THETA_C_RATIO})
-    if not nv.converged:
+    lam_c = float(nv.extra.get("lambda_over_d", paper.LAMBDA_OVER_D))
+    n_gammas, n_cases = applicable.largest_gamma_set(hstop, lam_c)
+    need = applicable.need("gamma_c")
+    if n_gammas < 2 or n_cases < need:
+        return cond, _fail("gamma_c", f"{NA}at most {n_gammas} Γ value(s) and {n_cases} "
+                           f"h_stop case(s) at one angle (λ/d = {lam_c:g}) in the grid; "
+                           f"Fig. 6 needs at least 2 Γ and {need} cases")
+    if not nv.converged or hstop is None:
         return cond, _fail("gamma_c", _theta_c_why(nv))
-    if hstop is None or "case" not in hstop.dims:
-        return cond, _fail("gamma_c", "no h_stop data")
     theta_c = nv.value("theta1_deg")
     lam = hstop["lambda_over_d"].values.astype(float)
     kinds = _kinds(hstop)
@@ -406,8 +438,10 @@ def _packing_fit(sweep: xr.Dataset, nv: FitResult, include_unsteady: bool) -> Pa
     idx, info = _split_steady(sweep, _scenes(sweep, regime="gravity", lambda_over_d=lam_c),
                               include_unsteady)
     cond = Condition(regime="gravity", lambda_over_d=lam_c)
-    if not nv.converged:
-        return cond, _fail("eq2", _theta_c_why(nv), **info)
+    short = _short("eq2", len(idx) + info.get("n_excluded_unsteady", 0),
+                   f"gravity-driven scene(s) at λ/d = {lam_c:g}")
+    if short or not nv.converged:
+        return cond, _fail("eq2", short or _theta_c_why(nv), **info)
     theta_c = nv.value("theta1_deg")
     fit = fits.fit_packing_fraction(_of(sweep, "theta", idx), _of(sweep, "phi_bulk", idx),
                                     theta_c)
@@ -584,17 +618,38 @@ def _power_law_fits(sweep: xr.Dataset, th: float, use: Sequence[str],
     return pairs
 
 
+def _vibration_not_applicable(message: str, theta: float | None = None) -> list[Pair]:
+    """The laws over the vibrated scenes of one angle (Fig. 8d, Eq. 9, Fig. 10) when the
+    grid cannot feed them: one not-applicable fit each, at ``theta`` (default the paper's
+    20°)."""
+    th = paper.VIBRATION_THETA if theta is None else theta
+    out = [(Condition(theta=th), _fail("phi_bulk", message))]
+    out += [(Condition(theta=th, T=t), _fail("eq9", message, temperature=t))
+            for t, _ in TEMPERATURES]
+    out += [(Condition(theta=th), _fail("xi_power", message)),
+            (Condition(theta=th, eq7="slip"), _fail("xi_power_slip", message))]
+    out += [(Condition(theta=th, quantity="delta_over_beta_d", T=t),
+             _fail("delta_power", message, temperature=t)) for t, _ in TEMPERATURES]
+    return out
+
+
 def vibration_fits(sweep: xr.Dataset, include_unsteady: bool = False) -> list[Pair]:
     """The vibration-driven regime, per θ: Fig. 8d, Eqs. 7, 10, 12 per scene, Eq. 9 and
     Fig. 10."""
     vib_all = _scenes(sweep, regime="vibration", vibrated=True)
-    thetas = sorted({float(sweep["theta"].sel(scene=i)) for i in vib_all}) or [20.0]
+    thetas = sorted({float(sweep["theta"].sel(scene=i)) for i in vib_all})
+    if not thetas:
+        return _vibration_not_applicable(
+            f"{NA}no vibrated scene (Γ > 0) of the vibration-driven regime in the study's "
+            f"grid, at θ = {paper.VIBRATION_THETA:g}° or any other angle")
     pairs: list[Pair] = []
     for th in thetas:
         group = [i for i in vib_all if math.isclose(float(sweep["theta"].sel(scene=i)), th)]
         use, info = _split_steady(sweep, group, include_unsteady)
-        pairs.append((Condition(theta=th),
-                      _with_exclusions(_bulk_phi_fit(sweep, use), "phi_bulk", info)))
+        short = _short("phi_bulk", len(group), f"vibrated scene(s) at θ = {th:g}°")
+        pairs.append((Condition(theta=th), _with_exclusions(
+            _fail("phi_bulk", short) if short else _bulk_phi_fit(sweep, use), "phi_bulk",
+            info)))
         per: dict[str, dict[str, FitResult]] = {}
         for i in group:
             out, fitted = _vibrated_scene_fits(sweep, i, include_unsteady)
@@ -605,13 +660,33 @@ def vibration_fits(sweep: xr.Dataset, include_unsteady: bool = False) -> list[Pa
         for tname, var in TEMPERATURES:
             f9s[tname] = _eq9_fit(sweep, use, var, tname, info)
             pairs.append((Condition(theta=th, T=tname), f9s[tname]))
-        pairs += _power_law_fits(sweep, th, use, per, f9s, info)
+        short = _power_law_short(sweep, group, th)
+        if short:
+            pairs += [p for p in _vibration_not_applicable(short, th)
+                      if p[1].extra["key"] in ("xi_power", "xi_power_slip", "delta_power")]
+        else:
+            pairs += _power_law_fits(sweep, th, use, per, f9s, info)
     return pairs
+
+
+def _power_law_short(sweep: xr.Dataset, group: Sequence[str], th: float) -> str:
+    """The not-applicable message of Fig. 10's power laws at θ when the grid's vibrated
+    scenes there (the paper's left-out N excepted when other N exist) span fewer than 2 Γ
+    or number fewer than the law's parameters + 1; else ""."""
+    n_of = {i: int(sweep["n_paper"].sel(scene=i)) for i in group}
+    kept = [i for i in group if n_of[i] not in paper.XI_EXCLUDED_N] \
+        if set(n_of.values()) - set(paper.XI_EXCLUDED_N) else list(group)
+    gammas = {round(float(sweep["gamma"].sel(scene=i)), 9) for i in kept}
+    need = applicable.need("xi_power")
+    if len(gammas) >= 2 and len(kept) >= need:
+        return ""
+    return (f"{NA}{len(gammas)} Γ value(s) and {len(kept)} vibrated scene(s) at θ = {th:g}° "
+            f"in the grid; Fig. 10's power law needs at least 2 Γ and {need} scenes")
 
 
 # -------------------------------------------------------------------------------- main
 def analyse(sweep: xr.Dataset | None, hstop: xr.Dataset | None = None, *,
-            include_unsteady: bool = False) -> list[Pair]:
+            include_unsteady: bool = False, hstop_file: str = "hstop/hstop.nc") -> list[Pair]:
     """Every fit of the paper, in the paper's order, as ``(condition, FitResult)`` pairs,
     then those of the laws registered with their own rule (:func:`granflow.analysis.laws.
     extra_laws`).
@@ -624,17 +699,22 @@ def analyse(sweep: xr.Dataset | None, hstop: xr.Dataset | None = None, *,
         The h_stop dataset (module docstring).
     include_unsteady : bool
         Fit unsteady scenes too (flagged) instead of excluding them.
+    hstop_file : str
+        The study's h_stop dataset, as messages name it (``results/study~NAME/hstop/
+        hstop.nc``).
 
     Returns
     -------
     list of (Condition, FitResult)
+        A law the grid cannot feed is a fit whose message starts with
+        :data:`granflow.analysis.applicable.PREFIX` (not applicable, not failed).
     """
     if sweep is None or sweep.sizes.get("scene", 0) == 0:
         sweep = None
-    pairs: list[Pair] = flow_rule_fits(hstop)
+    pairs: list[Pair] = flow_rule_fits(hstop, hstop_file)
     nv = theta_c_fit(pairs)
     if sweep is None:
-        msg = "no scene in the sweep"
+        msg = f"{NA}no scene in the study's grid"
         pairs.append((Condition(regime="gravity"), _fail("eq2", msg)))
         pairs += _froude_failed(msg)
         pairs.append(_gamma_c_fit(hstop, nv))
@@ -729,8 +809,8 @@ def _froude_of_seed(sweep: xr.Dataset | None, pairs: Sequence[Pair], seed: int
 
 
 def analysis_dataset(sweep: xr.Dataset | None, hstop: xr.Dataset | None = None, *,
-                     include_unsteady: bool = False, attrs: dict[str, Any] | None = None
-                     ) -> xr.Dataset:
+                     include_unsteady: bool = False, attrs: dict[str, Any] | None = None,
+                     hstop_file: str = "hstop/hstop.nc") -> xr.Dataset:
     """:func:`analyse` of every realization (:func:`realizations`), combined into the fits
     Dataset (:func:`granflow.analysis.fit_store.combine_realizations`), with what the
     figures draw beside the fits: the Eqs. 5-6 table of every realization, Fig. 10's
@@ -738,7 +818,8 @@ def analysis_dataset(sweep: xr.Dataset | None, hstop: xr.Dataset | None = None, 
     per_seed: dict[int, list[Pair]] = {}
     tables = []
     for seed, sw, hs in realizations(sweep, hstop):
-        per_seed[seed] = analyse(sw, hs, include_unsteady=include_unsteady)
+        per_seed[seed] = analyse(sw, hs, include_unsteady=include_unsteady,
+                                 hstop_file=hstop_file)
         ft = _froude_of_seed(sw, per_seed[seed], seed)
         if ft is not None:
             tables.append(ft)

@@ -237,3 +237,5 @@ FIG4_N, FIG4C_THETA, FIG4C_GAMMAS = 112500, 28.0, (0.0, 0.21)
 FIG3_GAMMAS = (0.0, 0.21)
 #: Fig. 13: v_y of N = 62500 at Gamma = 2.13
 FIG13_N, FIG13_GAMMA = 62500, 2.13
+#: the tilt (degrees) of the paper's vibration-driven runs (Figs. 8-13)
+VIBRATION_THETA = 20.0

@@ -21,6 +21,7 @@ from typing import Iterable, Sequence
 import xarray as xr
 from matplotlib import image
 
+from granflow.analysis import applicable
 from granflow.analysis import headline as headline_table
 from granflow.present.figures import registry
 
@@ -63,10 +64,15 @@ def _table(caption: str, header: Sequence[str], rows: Iterable[tuple[str, Sequen
             f"{''.join(body)}</table>")
 
 
-def fits_page(fits_csv: str | Path) -> str:
-    """The fit table: granflow's value +- std beside the paper's, the deviation, the status."""
+def fits_page(fits_csv: str | Path, not_applicable_note: bool = True) -> str:
+    """The fit table: granflow's value +- std beside the paper's, the deviation, the status.
+
+    The fits the study's grid cannot make are not rows: one sentence under the table says
+    which (left out with ``not_applicable_note=False``, when the page says it elsewhere).
+    """
     with open(fits_csv, newline="") as fh:
-        records = list(csv.DictReader(fh))
+        every = list(csv.DictReader(fh))
+    records = [r for r in every if not applicable.is_not_applicable(r["status"])]
     rows = []
     for r in records:
         ok = r["status"] == "ok"
@@ -80,6 +86,9 @@ def fits_page(fits_csv: str | Path) -> str:
                     "deviation", "status"), rows, text_columns=(0, 1, 7))
     note = ("<p>A failed fit shows no value: its status says why. The paper's values are "
             "typed once, with their source, in <code>granflow/core/paper_values.py</code>.</p>")
+    na = applicable.sentence(every) if not_applicable_note else ""
+    if na:
+        note += f"<p>{html.escape(na)}</p>"
     return _page("granflow fits", table + note)
 
 
@@ -216,13 +225,24 @@ def _caption(name: str) -> str:
     return registry.caption(name)
 
 
+def not_drawn_sentence(names: Sequence[str]) -> str:
+    """One sentence: the paper's figures ``names`` are not drawn, and what each needs from
+    the grid (:data:`granflow.present.figures.registry.NEEDS`)."""
+    items = [f"{n} (needs {registry.NEEDS[n]})" if n in registry.NEEDS else n for n in names]
+    return ("Not drawn, the study's grid does not feed them: " + "; ".join(items) + "."
+            if items else "")
+
+
 def one_page(figures: Sequence[str | Path], fits_csv: str | Path, title: str,
              links: Sequence[tuple[str, str | Path]] = (),
-             problems: Sequence["Problem"] | None = None) -> str:
+             problems: Sequence["Problem"] | None = None,
+             not_drawn: Sequence[str] = ()) -> str:
     """Every figure (embedded PNG) and the fit table on one self-contained page.
 
     ``links`` are (label, relative path) pairs of the report's other pages, listed under the
-    title; ``problems`` (:func:`run_problems`), what went wrong, under them.
+    title; ``problems`` (:func:`run_problems`), what went wrong, under them; ``not_drawn``,
+    the paper's figures the study's grid does not feed (not written), in one sentence
+    (:func:`not_drawn_sentence`).
     """
 
     parts = [f"<h2>{html.escape(title)}</h2>"]
@@ -232,6 +252,8 @@ def one_page(figures: Sequence[str | Path], fits_csv: str | Path, title: str,
         parts.append(f"<p>{items}</p>")
     if problems is not None:
         parts.append(summary_html(problems))
+    if not_drawn:
+        parts.append(f"<p>{html.escape(not_drawn_sentence(not_drawn))}</p>")
     for path in sorted(figures, key=lambda p: Path(p).stem):  # the paper's order: Fig. 2 first
         raw = Path(path).read_bytes()
         data = base64.b64encode(raw).decode()
@@ -245,7 +267,7 @@ def one_page(figures: Sequence[str | Path], fits_csv: str | Path, title: str,
                      f"src='data:image/png;base64,{data}' style='width:{width}px'>"
                      f"<figcaption><b>{name}</b> {html.escape(_caption(name))}"
                      "</figcaption></figure>")
-    body = fits_page(fits_csv)
+    body = fits_page(fits_csv, not_applicable_note=problems is None)
     table = body[body.index("<table>"): body.rindex("</p>") + 4]
     return _page(title, "".join(parts) + "<br>" + table)
 
@@ -254,7 +276,7 @@ def one_page(figures: Sequence[str | Path], fits_csv: str | Path, title: str,
 class Problem:
     """One thing that went wrong in a run: what kind, which run or fit, the file to read."""
 
-    kind: str  # "unsteady scene", "undecided h_stop chain" or "failed fit"
+    kind: str  # "unsteady scene", "undecided h_stop chain", "failed fit" or "not applicable"
     what: str
     file: str
 
@@ -275,7 +297,8 @@ def run_problems(results: str | Path, logs: str | Path, scenes: Sequence[str],
     ``scenes`` and ``chains`` are run names (directories under ``results/scenes`` and
     ``results/hstop``); a run not finished yet is not listed. Scenes from their
     ``run/manifest.json``, chains from their ``hstop.json``, fits from
-    ``tables/fits.csv``.
+    ``tables/fits.csv``: a fit the grid cannot make is not a failure, and all of them are
+    one item of kind "not applicable" (:func:`granflow.analysis.applicable.sentence`).
     """
     results, logs = Path(results), Path(logs)
     out: list[Problem] = []
@@ -309,10 +332,15 @@ def run_problems(results: str | Path, logs: str | Path, scenes: Sequence[str],
     fits = results / "tables" / "fits.csv"
     if fits.is_file():
         with open(fits, newline="") as fh:
-            for r in csv.DictReader(fh):
-                if r.get("status", "ok") != "ok":
-                    out.append(Problem("failed fit", f"{r['parameter']} [{r['condition']}]: "
-                                       f"{r['status']}", str(logs / "fit_laws.log")))
+            records = list(csv.DictReader(fh))
+        for r in records:
+            status = r.get("status", "ok")
+            if status != "ok" and not applicable.is_not_applicable(status):
+                out.append(Problem("failed fit", f"{r['parameter']} [{r['condition']}]: "
+                                   f"{status}", str(logs / "fit_laws.log")))
+        na = applicable.sentence(records)
+        if na:
+            out.append(Problem("not applicable", na, str(fits)))
     return out
 
 
@@ -321,15 +349,20 @@ def summary_text(problems: Sequence[Problem]) -> str:
     kinds = ("unsteady scene", "undecided h_stop chain", "failed fit", "unreadable file")
     counts = ", ".join(f"{sum(p.kind == k for p in problems)} {k}s" for k in kinds)
     lines = [f"granflow summary: {counts}"]
-    lines += [f"  {p.kind}: {p.what}  (see {p.file})" for p in problems]
+    lines += [f"  {p.kind}: {p.what}  (see {p.file})" for p in problems
+              if p.kind != "not applicable"]
+    lines += [f"  {p.what}  (see {p.file})" for p in problems if p.kind == "not applicable"]
     return "\n".join(lines)
 
 
 def summary_html(problems: Sequence[Problem]) -> str:
     """The end-of-run summary as a table for the report's index page."""
-    if not problems:
+    na = "".join(f"<p>{html.escape(p.what)}</p>" for p in problems
+                 if p.kind == "not applicable")
+    wrong = [p for p in problems if p.kind != "not applicable"]
+    if not wrong:
         return ("<p>Every scene reached steady state, every h_stop chain was decided and "
-                "every fit converged.</p>")
-    return _table(f"What went wrong: {len(problems)} item(s)", ("kind", "what", "look at"),
+                "every fit the grid can make converged.</p>" + na)
+    return _table(f"What went wrong: {len(wrong)} item(s)", ("kind", "what", "look at"),
                   [("unsteady" if p.kind != "failed fit" else "failed",
-                    (p.kind, p.what, p.file)) for p in problems], text_columns=(0, 1, 2))
+                    (p.kind, p.what, p.file)) for p in wrong], text_columns=(0, 1, 2)) + na

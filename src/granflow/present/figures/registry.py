@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from granflow.analysis import laws  # noqa: E402
+from granflow.analysis import applicable, laws  # noqa: E402
 from granflow.analysis.fit_store import (  # noqa: E402
     fit_at,
     select_fits,
@@ -27,7 +27,6 @@ from granflow.present.figures.common import (  # noqa: E402
     Fits,
     Pairs,
     _as_dataset,
-    _has_cases,
     _idx,
     _num,
     _paper_value,
@@ -106,14 +105,14 @@ def figures_of_laws() -> dict[str, str]:
 
 #: what each of the paper's figures needs from a study's grid (:func:`figures_fed_by`)
 NEEDS: dict[str, str] = {
-    "fig03": "h_stop chains",
+    "fig03": "h_stop chains at 2 angles or more at one (Γ, d/λ)",
     "fig04": "gravity-driven scenes",
     "fig05": "gravity-driven scenes at d/λ = 1/3",
-    "fig06": "h_stop chains at two Γ or more at one angle (d/λ = 1/3)",
-    "fig07": "gravity-driven scenes and h_stop chains at Γ = 0",
+    "fig06": "h_stop chains at two Γ or more and 3 cases or more at one angle (d/λ = 1/3)",
+    "fig07": "2 gravity-driven scenes or more and h_stop chains at Γ = 0 at 4 angles or more",
     "fig08": "vibration-driven scenes",
     "fig09": "vibration-driven scenes",
-    "fig10": "vibrated scenes (Γ > 0) of the vibration-driven regime",
+    "fig10": "vibrated scenes (Γ > 0) at two Γ or more, 3 scenes or more at one angle",
     "fig11": "vibrated scenes (Γ > 0) of the vibration-driven regime",
     "fig12": "vibrated scenes (Γ > 0) of the vibration-driven regime",
     "fig13": "vibrated scenes (Γ > 0) of the vibration-driven regime",
@@ -122,21 +121,26 @@ NEEDS: dict[str, str] = {
 
 def _fed(sweep: xr.Dataset | None, hstop: xr.Dataset | None) -> dict[str, bool]:
     """Whether the grid of ``sweep`` (its scenes' coordinates) and ``hstop`` (its cases')
-    feeds each paper figure (:data:`NEEDS`); data values are not looked at."""
+    feeds each paper figure (:data:`NEEDS`: what the figure's laws need, as
+    :mod:`granflow.analysis.applicable` decides for the fits); data values are not looked
+    at."""
     grav_all = _idx(sweep, "gravity")
     grav = _idx(sweep, "gravity", lambda_over_d=paper.LAMBDA_OVER_D)
     vib = _idx(sweep, "vibration")
     vibg = [s for s in vib if _num(sweep, s, "gamma") > 0]
-    cases = _has_cases(hstop)
-    th = hstop["theta"].values.astype(float) if cases else np.array([])
-    g = hstop["gamma"].values.astype(float) if cases else np.array([])
-    lam = hstop["lambda_over_d"].values.astype(float) if cases else np.array([])
-    at3 = np.isclose(lam, paper.LAMBDA_OVER_D)
-    two_gammas = any(len({round(x, 9) for x in g[at3 & np.isclose(th, t)]}) >= 2
-                     for t in set(th[at3].tolist()))
-    return {"fig03": cases, "fig04": bool(grav_all), "fig05": bool(grav),
-            "fig06": two_gammas, "fig07": bool(grav_all) and bool(np.isclose(g, 0.0).any()),
-            "fig08": bool(vib), "fig09": bool(vib), "fig10": bool(vibg), "fig11": bool(vibg),
+    groups = applicable.flow_rule_groups(hstop)
+    eq1 = [k for k, n in groups.items() if n >= applicable.need("eq1")]
+    curve = [k for k, n in groups.items() if n >= 2]  # a flow rule's points, if not its fit
+    n_g, n_cases = applicable.largest_gamma_set(hstop, paper.LAMBDA_OVER_D)
+    by_theta: dict[float, list[str]] = {}
+    for s in vibg:
+        by_theta.setdefault(round(_num(sweep, s, "theta"), 9), []).append(s)
+    power = any(len({round(_num(sweep, s, "gamma"), 9) for s in group}) >= 2
+                and len(group) >= applicable.need("xi_power") for group in by_theta.values())
+    return {"fig03": bool(curve), "fig04": bool(grav_all), "fig05": bool(grav),
+            "fig06": n_g >= 2 and n_cases >= applicable.need("gamma_c"),
+            "fig07": len(grav_all) >= applicable.need("eq5") and any(g == 0 for g, _ in eq1),
+            "fig08": bool(vib), "fig09": bool(vib), "fig10": power, "fig11": bool(vibg),
             "fig12": bool(vibg), "fig13": bool(vibg)}
 
 
