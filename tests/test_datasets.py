@@ -38,8 +38,12 @@ def check_cf(ds: xr.Dataset, title_word: str) -> None:
     if "z" in ds.variables:
         assert ds["z"].attrs["positive"] == "up" and ds["z"].attrs["axis"] == "Z"
         assert ds["z"].attrs["units"] == "m"
-    if "time" in ds.variables:
-        assert ds["time"].attrs["axis"] == "T" and ds["time"].attrs["units"] == "s"
+    if "time" in ds.variables:  # CF 4.4: "<unit> since <epoch>", the epoch the run's start
+        t = ds["time"]
+        assert t.attrs["axis"] == "T" and t.attrs["standard_name"] == "time"
+        assert t.attrs.get("units", t.encoding.get("units")) == \
+            "seconds since 1970-01-01 00:00:00"
+        assert "the run's start" in t.attrs["comment"]
     check_cf_details(ds)
 
 
@@ -77,6 +81,8 @@ def test_profiles_nc_carries_cf_and_its_config_subset(tmp_path, monkeypatch, roo
         assert sub["grid_row"]["id"] == point.row and sub["material"]["d"] == 0.006
         assert sub["timing"] == cfg["timing"] and sub["fidelity"] == "quick"
     assert "Conventions" not in ds.attrs  # the caller's dataset is not changed
+    with xr.open_dataset(tmp_path / "profiles.nc", **provenance.READ_TIMES) as back:
+        assert back["time"].values.tolist() == ds["time"].values.tolist()  # seconds, floats
 
 
 def test_history_appends_a_line_per_write(tmp_path):

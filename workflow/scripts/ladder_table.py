@@ -19,7 +19,7 @@ for name, seeds in snakemake.params.rungs.items():
     for seed in seeds:
         path = snakemake.params.study_files[name][str(seed)]
         with xr.open_dataset(path["fits"]) as ds:
-            studies.append(ladder.read_fits(ds.load(), seed=seed))
+            studies.append(ladder.read_fits(provenance.text_labels(ds.load()), seed=seed))
         with open(path["cost"]) as f:
             costs[name][seed] = json.load(f)
     rungs[name] = ladder.merge_studies(studies)

@@ -40,7 +40,7 @@ from granflow.analysis.fits import FitResult
 from granflow.analysis.laws import parameter_units
 from granflow.core import paper_values as paper
 from granflow.core.paper_values import Condition
-from granflow.core.provenance import write_dataset
+from granflow.core.provenance import text_labels, write_dataset
 
 __all__ = ["fits_dataset", "froude_of", "theta_c_of", "fit_at", "fit_pairs", "select_fits",
            "table_rows_of", "write_fits", "load_fits", "NUMERIC_COORDS", "TEXT_COORDS",
@@ -589,4 +589,4 @@ def write_fits(fits_or_pairs: xr.Dataset | Sequence[Pair], csv_path: str, nc_pat
 def load_fits(path: str) -> xr.Dataset:
     """Read ``fits.nc`` back (loaded): the Dataset of :func:`fits_dataset`."""
     with xr.open_dataset(path) as ds:
-        return ds.load()
+        return text_labels(ds.load())

@@ -33,6 +33,7 @@ import numpy as np
 import xarray as xr
 
 from granflow.core.paper_values import parse_condition
+from granflow.core.provenance import text_labels
 
 __all__ = ["open_dataset", "index_dataset", "RECORD_INDEXES"]
 
@@ -132,6 +133,6 @@ def open_dataset(path: str | os.PathLike) -> xr.Dataset:
         (:func:`index_dataset`): ``open_dataset("results/hstop/hstop.nc").sel(theta=28,
         gamma=0)``, ``open_dataset("results/fits/fits.nc").sel(law="eq1", gamma=0)``.
     """
-    with xr.open_dataset(path) as ds:
-        ds = ds.load()
+    with xr.open_dataset(path, decode_times=False) as ds:  # simulated seconds stay seconds
+        ds = text_labels(ds.load())
     return index_dataset(ds)

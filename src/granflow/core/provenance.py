@@ -107,7 +107,9 @@ def cf_attrs(ds: xr.Dataset, path: str | Path) -> None:
     history the dataset already holds), ``references`` (the paper's DOI); plus
     ``granflow_version``, ``granflow_git_commit`` and ``granflow_git_dirty`` (0/1) as
     separate attributes. A vertical coordinate ``z`` gets ``positive = "up"`` and
-    ``axis = "Z"`` (section 4.3), ``time`` gets ``axis = "T"``, and no floating-point
+    ``axis = "Z"`` (section 4.3), ``time`` is a CF time coordinate (:func:`time_axis`), a
+    text dimension coordinate (scene names) is written as a char array (labels, CF 6.1:
+    not a numeric coordinate variable), and no floating-point
     coordinate is written with a ``_FillValue``, no text variable with ``units``. A global
     attribute of
     :data:`ATTRIBUTE_UNITS` gets its units beside it (``dt_units = "s"`` ...;
@@ -131,8 +133,11 @@ def cf_attrs(ds: xr.Dataset, path: str | Path) -> None:
     if "z" in ds.variables:
         ds["z"].attrs.update(positive="up", axis="Z")
         ds["z"].attrs.setdefault("standard_name", "height")
-    if "time" in ds.variables:  # simulated seconds, no calendar: no standard_name "time"
-        ds["time"].attrs.update(axis="T")
+    if "time" in ds.variables:
+        time_axis(ds["time"])
+    for name in ds.dims:  # a text coordinate variable as a char array (string labels)
+        if name in ds.variables and ds[name].dtype.kind in "OSU":
+            ds[name].encoding["dtype"] = "S1"
     units = {f"{k}_units": u for k, u in ATTRIBUTE_UNITS.items() if k in ds.attrs}
     if units:
         ds.attrs.update(units, attribute_units=ATTRIBUTE_CONVENTION)
@@ -142,6 +147,34 @@ def cf_attrs(ds: xr.Dataset, path: str | Path) -> None:
     for name in ds.coords:  # a coordinate has no missing values: no _FillValue (CF 2.5.1)
         if ds[name].dtype.kind == "f":
             ds[name].encoding["_FillValue"] = None
+
+
+#: the epoch of a simulated time axis: nominal, it stands for the run's start (time 0)
+TIME_EPOCH = "1970-01-01 00:00:00"
+#: read a dataset with a simulated time axis with this, to keep time in seconds (floats)
+READ_TIMES = {"decode_times": False}
+
+
+def time_axis(time: xr.DataArray) -> None:
+    """Make a simulated-seconds coordinate (units "s") a CF time coordinate, in place:
+    ``units = "seconds since 1970-01-01 00:00:00"`` (CF 4.4), ``standard_name = "time"``,
+    ``axis = "T"`` and a ``comment`` that says the epoch stands for the run's start (time 0,
+    LIGGGHTS timestep 0), not a date. Read such a file with ``decode_times=False``
+    (:data:`READ_TIMES`) to keep seconds."""
+    if str(time.attrs.get("units", "s")) in ("s", "second", "seconds"):
+        time.attrs["units"] = f"seconds since {TIME_EPOCH}"
+    time.attrs.update(standard_name="time", axis="T", calendar="proleptic_gregorian")
+    time.attrs.setdefault("comment", f"simulated time in seconds since the run's start "
+                          f"(time 0 = LIGGGHTS timestep 0); the epoch {TIME_EPOCH} is "
+                          "nominal and stands for that start, not a date")
+
+
+def text_labels(ds: xr.Dataset) -> xr.Dataset:
+    """``ds`` with the text dimension coordinates a char array gave back as objects made
+    ``str`` again (what they were before :func:`write_dataset`)."""
+    text = {n: ds[n].astype(str) for n in ds.dims if n in ds.variables
+            and ds[n].dtype == object}
+    return ds.assign_coords(text) if text else ds
 
 
 def write_dataset(ds: xr.Dataset, path: str | Path) -> None:

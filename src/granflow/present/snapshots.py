@@ -135,7 +135,7 @@ def plot_profiles(profiles: str | os.PathLike, path: str | os.PathLike, *,
 
     A variable the dataset lacks is named in its panel instead of drawn.
     """
-    with xr.open_dataset(profiles) as ds:
+    with xr.open_dataset(profiles, decode_times=False) as ds:
         ds = ds.load()
     zd = ds["z_over_d"].values if "z_over_d" in ds else ds["z"].values
     fig, axes = plt.subplots(1, 4, figsize=(7.0, 2.8), sharey=True)

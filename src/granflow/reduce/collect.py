@@ -66,7 +66,7 @@ import numpy as np
 import xarray as xr
 
 from granflow import __version__
-from granflow.core.provenance import write_dataset
+from granflow.core.provenance import READ_TIMES, text_labels, write_dataset
 from granflow.model.scene import Box, paper_n
 from granflow.reduce.profiles import SURFACE_DEPTH_D, surface_of_phi
 
@@ -445,8 +445,8 @@ def collect_files(paths: Iterable[str | Path],
     paths = [Path(p) for p in paths]
     datasets, names = [], []
     for p in paths:
-        with xr.open_dataset(p) as ds:
-            ds = ds.load()
+        with xr.open_dataset(p, **READ_TIMES) as ds:
+            ds = text_labels(ds.load())
         datasets.append(ds)
         name = str(_attr(ds, "scene_name", "")) or _scene_name_from_path(p)
         from_path = _SEED.search(_scene_name_from_path(p))
@@ -490,5 +490,5 @@ def open_sweep(path: str | Path, index: bool = False) -> xr.Dataset:
     """Read a sweep dataset into memory; ``index=True``: scenes indexed by the numbers
     (:func:`index_scenes`)."""
     with xr.open_dataset(path) as ds:
-        ds = ds.load()
+        ds = text_labels(ds.load())
     return index_scenes(ds) if index else ds

@@ -162,7 +162,7 @@ def run_time_series(scene: Scene, run_dir: Path, state: RunState) -> xr.Dataset:
     for seg in state.segments:
         path = run_dir / segment_file(seg.index, "ts.nc")
         if path.exists():
-            with xr.open_dataset(path) as cached:
+            with xr.open_dataset(path, **provenance.READ_TIMES) as cached:
                 parts.append(cached.load())
             continue
         verify.check_finite(run_dir / seg.atom_dump,
