@@ -30,7 +30,7 @@ from granflow.core import paper_values as paper
 from granflow.core.paper_values import ALIASES, PAPER_VALUES, PaperValue
 
 __all__ = ["Band", "Parameter", "Law", "PARAMETERS", "LAWS", "law", "register", "unregister",
-           "parameter_units", "band_of", "verdict", "flow_rule_hstop", "bagnold_profile",
+           "parameter_units", "axis_label", "band_of", "verdict", "flow_rule_hstop", "bagnold_profile",
            "exponential_profile", "exponential_profile_slip", "FLOWING_V_OVER_SQRT_GD",
            "THETA_C_RATIO_TOL", "VY_CLEAR_FACTOR"]
 
@@ -181,6 +181,28 @@ def verdict(parameter: str, value: float, paper_value: float, converged: bool = 
     if band is None or not math.isfinite(paper_value):
         return ""
     return "in band" if band.contains(value, paper_value) else "out of band"
+
+
+def axis_label(name: str) -> str:
+    """A parameter as an axis names it: its symbol and its units, e.g. ``"θ1 (°)"``,
+    ``"c3D (1/°)"``, ``"ξ/d (length in d)"``, ``"β̃ (dimensionless)"``."""
+    units, meaning = parameter_units(name)
+    par = PARAMETERS.get(name)
+    symbol = par.label if par is not None else name
+    if units == "degree":
+        return f"{symbol} (°)"
+    if units == "1/degree":
+        return f"{symbol} (1/°)"
+    if units != "1":
+        return f"{symbol} ({units})"
+    for start, text in (("length in bead diameters", "length in d"),
+                        ("velocity in units of sqrt(g d)", "velocity in √(gd)"),
+                        ("inverse length in 1/d", "1/d")):
+        if meaning.startswith(start):
+            return f"{symbol} ({text})"
+    if meaning == "dimensionless number":
+        return f"{symbol} (dimensionless)"
+    return f"{symbol} ({meaning.split(' (')[0]})"
 
 
 def parameter_units(name: str) -> tuple[str, str]:

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import math
 import os
-import textwrap
 from pathlib import Path
 from typing import Sequence
 
@@ -167,11 +166,9 @@ def fig03(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Fits,
                 v = kinds[sel] == "value"
                 ins.plot(theta[sel][v] / t1, h[sel][v], m, color=c, ms=2.5)
             else:
-                # in the legend (its own column), clear of the data and the inset; the whole
-                # reason, wrapped (cut at 45 characters it read "h_stop...)")
-                why = "no fit" if fit is None else (fit.message or "no reason given")
-                ax.plot([], [], " ", label="\n".join(textwrap.wrap(
-                    f"Eq. 1, Γ = {g:g}: fit failed ({why})", 34)))
+                # in the caption, the whole reason (cut at 45 characters it read
+                # "h_stop...)"; in the legend it took a third of the figure)
+                _failed_note(ax, f"Eq. 1, Γ = {g:g}", fit)
             # the paper's Eq. 1 at this Γ, over the angles of the data (where h_stop stays
             # within twice the data's): a broad pale line, seen under a fit that follows it
             pf = _paper_fit("eq1", gamma=g)

@@ -6,7 +6,9 @@ realization (log axis; :func:`cost_axis`),
 y the mean over realizations with the standard error as error bar (the fit's own standard
 error where a rung has one realization), each realization a small grey point, the paper's
 value a line and its band (where the law registry gives one) a shaded range. Rungs are
-labelled by name beside their points.
+labelled by name beside their points. The y axis names the parameter by its symbol and
+units (:func:`granflow.analysis.laws.axis_label`); the log x axis has labelled ticks at 1,
+2 and 5 per decade.
 """
 
 from __future__ import annotations
@@ -21,8 +23,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
-from matplotlib.ticker import NullFormatter  # noqa: E402
+from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter  # noqa: E402
 
+from granflow.analysis import laws as law_registry  # noqa: E402
 from granflow.present.figures import style  # noqa: E402
 from granflow.present.figures.style import LADDER_RC  # noqa: E402
 
@@ -112,15 +115,17 @@ def _panel(ax: plt.Axes, ds: xr.Dataset, b: int) -> None:
         ax.annotate(str(rung), (x, y), xytext=(3, 3), textcoords="offset points",
                     fontsize=5, color="0.25")
     ax.set_xscale("log")
-    ax.xaxis.set_minor_formatter(NullFormatter())  # decades only: no overlapping labels
+    # 1, 2 and 5 per decade, as plain numbers: a cost range under a decade still has
+    # several labelled ticks (decades only gave one); no minor labels to overlap them
+    ax.xaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:g}"))
+    ax.xaxis.set_minor_formatter(NullFormatter())
     drawn = [float(c) for c, v in zip(cost, ds["value"].values[:, b])
              if math.isfinite(c) and c > 0 and math.isfinite(v)]
     if drawn:  # room for the rung labels on either side
         ax.set_xlim(min(drawn) / 2, max(drawn) * 3)
     ax.set_xlabel(label)
-    units = str(ds["units"].values[b])
-    ax.set_ylabel(str(ds["parameter"].values[b]) + (f" ({units})" if units not in ("", "1")
-                                                      else ""))
+    ax.set_ylabel(law_registry.axis_label(str(ds["parameter"].values[b])))
     cond = str(ds["condition"].values[b])
     ax.set_title(cond if len(cond) < 48 else cond[:45] + "...")
     ax.legend(loc="best", fontsize=5)

@@ -21,7 +21,8 @@ from typing import Any, Sequence
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
+from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.path import Path as MplPath  # noqa: E402
 from matplotlib.ticker import FuncFormatter, LogFormatterSciNotation  # noqa: E402
@@ -84,23 +85,34 @@ def _note(ax: plt.Axes, text: str, y: float = 0.02, x: float = 0.02, ha: str = "
     ax.text(x, y, text, transform=ax.transAxes, ha=ha, va=va, fontsize=5, color=color)
 
 
+#: the figure attribute holding its caption (:func:`caption_note`)
+_CAPTION = "_granflow_caption"
+
+
+def caption_note(fig: plt.Figure, text: str) -> None:
+    """Add ``text`` as a line of the figure's caption: one text under everything the figure
+    draws (placed by :func:`save_figure`), never across its panels."""
+    cap = getattr(fig, _CAPTION, None)
+    if cap is None:
+        cap = fig.text(0.0, 0.0, "", ha="left", va="top", fontsize=5, color="0.25")
+        setattr(fig, _CAPTION, cap)
+    lines = [ln for ln in cap.get_text().split("\n") if ln]
+    if text not in lines:
+        cap.set_text("\n".join([*lines, text]))
+
+
 def _failed_note(ax: plt.Axes, label: str, fit: FitResult | None, y: float = 0.92,
                  x: float = 0.02, ha: str = "left", wrap_at: int | None = None) -> int:
-    """A fit that failed, in red (``wrap_at``: break lines at that many characters, for a
-    note that must stay clear of an inset); returns its number of lines."""
+    """A fit that failed, with its whole reason, in the figure's caption
+    (:func:`caption_note`), not on the panel (``y``, ``x``, ``ha`` and ``wrap_at`` are
+    kept for the callers' layout: nothing is drawn there); returns the lines it took on
+    the panel, 0."""
     why = "no fit" if fit is None else (fit.message or "no reason given")
     if why.startswith("excluded: scene not steady"):
-        ax.text(x, y, f"{label}: not fitted (not steady)", transform=ax.transAxes, ha=ha,
-                va="top", fontsize=5, color="0.4")
-        return 1
-    if len(why) > 48 and not wrap_at:  # a wrapped note keeps the whole reason
-        why = why[:45] + "..."
-    text = f"{label}: fit failed ({why})"
-    if wrap_at:
-        text = "\n".join(textwrap.wrap(text, wrap_at))
-    ax.text(x, y, text, transform=ax.transAxes, ha=ha, va="top", fontsize=5,
-            color="firebrick")
-    return text.count("\n") + 1
+        caption_note(ax.figure, f"{label}: not fitted (not steady)")
+        return 0
+    caption_note(ax.figure, f"{label}: fit failed ({why})")
+    return 0
 
 
 def _short_log_labels(axis: Any) -> Any:
@@ -271,6 +283,7 @@ def save_figure(fig: plt.Figure, outdir: str | os.PathLike, name: str,
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     paths = []
+    _place_caption(fig)
     with plt.rc_context(RC if rc is None else rc):
         for ext in formats:
             p = outdir / f"{name}.{ext}"
@@ -279,6 +292,24 @@ def save_figure(fig: plt.Figure, outdir: str | os.PathLike, name: str,
             paths.append(p)
     plt.close(fig)
     return paths
+
+
+def _place_caption(fig: plt.Figure) -> None:
+    """Put the caption (:func:`caption_note`) under everything else the figure draws, its
+    lines wrapped to the figure's width."""
+    cap = getattr(fig, _CAPTION, None)
+    if cap is None or not cap.get_text():
+        return
+    cap.set_visible(False)
+    if not hasattr(fig.canvas, "get_renderer"):  # a closed figure: draw it with Agg
+        FigureCanvasAgg(fig)
+    box = fig.get_tightbbox(fig.canvas.get_renderer())  # inches, without the caption
+    cap.set_visible(True)
+    width = max(box.width, fig.get_figwidth() * 0.6)
+    chars = max(40, int(width * 72 / (0.52 * cap.get_fontsize())))
+    lines = [w for ln in cap.get_text().split("\n") for w in textwrap.wrap(ln, chars)]
+    cap.set_text("\n".join(lines))
+    cap.set_position((box.x0 / fig.get_figwidth(), (box.y0 - 0.05) / fig.get_figheight()))
 
 
 def _fraction(x: float) -> str:
