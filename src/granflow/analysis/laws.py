@@ -30,8 +30,8 @@ from granflow.core import paper_values as paper
 from granflow.core.paper_values import ALIASES, PAPER_VALUES, PaperValue
 
 __all__ = ["Band", "Parameter", "Law", "PARAMETERS", "LAWS", "law", "register", "unregister",
-           "parameter_units", "axis_label", "band_of", "verdict", "flow_rule_hstop", "bagnold_profile",
-           "exponential_profile", "exponential_profile_slip", "FLOWING_V_OVER_SQRT_GD",
+           "parameter_units", "axis_label", "band_of", "verdict", "flow_rule_hstop",
+           "bagnold_profile", "exponential_profile", "exponential_profile_slip", "FLOWING_V_OVER_SQRT_GD",
            "THETA_C_RATIO_TOL", "VY_CLEAR_FACTOR"]
 
 #: a gravity scene enters Eqs. 5-6 only if its mean v / sqrt(gd) reaches this (the h_stop
