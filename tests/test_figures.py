@@ -100,7 +100,8 @@ def test_sparse_and_failed_fits_are_announced(tmp_path, monkeypatch):
     joined = {k: " ".join(v) for k, v in seen.items()}
     # no h_stop dataset: one statement, not panels of "no data"
     assert " ".join(joined["fig03"].split()) == (
-        "fig03: not drawn, this study's grid does not feed it; it needs h_stop chains.")
+        "fig03: not drawn, this study's grid does not feed it; it needs h_stop chains at 2 "
+        "angles or more at one (Γ, d/λ).")
     assert "Eq. 9: fit failed (forced failure)" in joined["fig11"]
     assert "α =" not in joined["fig11"]
     assert "not steady" in joined["fig05"]
@@ -547,12 +548,18 @@ def _cases(*rows):
 def test_figures_fed_by_the_grid_known_answers(full):
     sweep, hstop, fits = full
     assert registry.figures_fed_by(sweep, hstop, fits) == [f"fig{n:02d}" for n in range(3, 14)]
-    # an h_stop-only study at one angle, Gamma = 0: Fig. 3 only
-    assert registry.figures_fed_by(*registry.grid_datasets([], _cases((24, 0.0, 3.0)))) == [
-        "fig03"]
-    # two Gammas at one angle: Fig. 6 too
+    # an h_stop-only study at one angle, Gamma = 0: no flow rule, no figure
+    assert registry.figures_fed_by(*registry.grid_datasets([], _cases((24, 0.0, 3.0)))) == []
+    # two angles: Fig. 3's points
     assert registry.figures_fed_by(*registry.grid_datasets(
-        [], _cases((24, 0.0, 3.0), (24, 0.21, 3.0)))) == ["fig03", "fig06"]
+        [], _cases((24, 0.0, 3.0), (26, 0.0, 3.0)))) == ["fig03"]
+    # two Gammas at one angle are two points for Fig. 6's two parameters: not yet
+    assert registry.figures_fed_by(*registry.grid_datasets(
+        [], _cases((24, 0.0, 3.0), (24, 0.21, 3.0), (26, 0.0, 3.0)))) == ["fig03"]
+    # three: Fig. 6 too
+    assert registry.figures_fed_by(*registry.grid_datasets(
+        [], _cases((24, 0.0, 3.0), (24, 0.21, 3.0), (24, 0.43, 3.0), (26, 0.0, 3.0)))) == [
+        "fig03", "fig06"]
     # gravity scenes at d/lambda = 1/2 and no h_stop: Fig. 4 only (Fig. 5 wants 1/3)
     assert registry.figures_fed_by(*registry.grid_datasets(
         _points(("gravity", 24, 12500, 0.0, 2.0)))) == ["fig04"]
@@ -566,7 +573,66 @@ def test_figures_fed_by_a_grid_listed_once_per_seed():
     """Three seeds list every point and case three times: the same figures as one seed."""
     pts = _points(("gravity", 24, 12500, 0.0, 3.0), ("gravity", 24, 25000, 0.0, 3.0),
                   ("vibration", 20, 62500, 2.13, 3.0), ("vibration", 20, 62500, 4.26, 3.0))
-    cases = _cases((24, 0.0, 3.0), (24, 0.21, 3.0), (26, 0.0, 3.0))
+    cases = _cases((24, 0.0, 3.0), (24, 0.21, 3.0), (24, 0.43, 3.0), (26, 0.0, 3.0))
     once = registry.figures_fed_by(*registry.grid_datasets(pts, cases))
     assert registry.figures_fed_by(*registry.grid_datasets(pts * 3, cases * 3)) == once
     assert "fig05" in once and "fig06" in once
+
+
+# --------------------------------------------------------- text clear of the other panels
+def _overlaps(fig) -> list[tuple[str, int]]:
+    """(text, panel) of every visible text whose bounding box runs into the data area of
+    a panel other than its own (an inset's texts are its own, inside its parent)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.transforms import Bbox
+
+    FigureCanvasAgg(fig)
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    panels = [a for a in fig.axes if a.get_visible() and a.axison]
+    owner: dict[int, object] = {}
+    for a in panels:  # a panel's texts, then its insets' (an inset owns its own texts)
+        for holder in (a, *a.child_axes):
+            for t in holder.findobj(matplotlib.text.Text):
+                owner[id(t)] = a
+    out = []
+    for t in fig.findobj(matplotlib.text.Text):
+        if not t.get_visible() or not t.get_text().strip():
+            continue
+        bb = t.get_window_extent(r)
+        for k, a in enumerate(panels):
+            if owner.get(id(t)) is a:
+                continue
+            hit = Bbox.intersection(bb, a.get_window_extent(r))
+            if hit is not None and hit.width > 1 and hit.height > 1:
+                out.append((t.get_text(), k))
+    return out
+
+
+@pytest.mark.parametrize("case", ["full", "sparse", "failed"])
+def test_no_text_runs_into_another_panel(tmp_path, monkeypatch, full, case):
+    """Every figure of Figs. 3-13 (full data, a sparse sweep without h_stop, and every fit
+    failed): no tick label, axis label, title, legend or caption text lies over the data
+    area of a panel other than its own."""
+    figs = kept(monkeypatch)
+    sweep, hstop, fits = full
+    if case == "sparse":
+        sweep, hstop = sweep.isel(scene=[0, 9]), None
+        fits = analysis.analysis_dataset(sweep, None)
+    elif case == "failed":
+        fits = fits.copy(deep=True)
+        fits["converged"][:] = 0
+        fits["message"][:] = "forced failure of every fit, a long reason to wrap in a caption"
+    registry.make_all(sweep, hstop, fits, tmp_path, formats=("png",))
+    assert figs
+    bad = {name: _overlaps(fig) for name, fig in figs.items()}
+    assert {k: v for k, v in bad.items() if v} == {}
+
+
+def test_overlap_check_finds_a_text_across_a_panel():
+    """The check above flags a figure text laid across a panel (the old failure notes)."""
+    fig, axes = style._figure(1, 2, height=2.0)
+    axes[0, 0].text(0.5, 0.5, "a note of panel (a) running far into panel (b) " * 2,
+                    transform=axes[0, 0].transAxes)
+    assert [k for _, k in _overlaps(fig)] == [1]
+    matplotlib.pyplot.close(fig)

@@ -30,8 +30,8 @@ from granflow.core import paper_values as paper
 from granflow.core.paper_values import ALIASES, PAPER_VALUES, PaperValue
 
 __all__ = ["Band", "Parameter", "Law", "PARAMETERS", "LAWS", "law", "register", "unregister",
-           "parameter_units", "band_of", "verdict", "flow_rule_hstop", "bagnold_profile",
-           "exponential_profile", "exponential_profile_slip", "FLOWING_V_OVER_SQRT_GD",
+           "parameter_units", "axis_label", "band_of", "verdict", "flow_rule_hstop",
+           "bagnold_profile", "exponential_profile", "exponential_profile_slip", "FLOWING_V_OVER_SQRT_GD",
            "THETA_C_RATIO_TOL", "VY_CLEAR_FACTOR"]
 
 #: a gravity scene enters Eqs. 5-6 only if its mean v / sqrt(gd) reaches this (the h_stop
@@ -167,17 +167,42 @@ def band_of(parameter: str) -> Band | None:
 
 def verdict(parameter: str, value: float, paper_value: float, converged: bool = True,
             why: str = "") -> str:
-    """"in band" / "out of band" / "failed: <why>" / "" (no paper value or no band).
+    """"in band" / "out of band" / "failed: <why>" / "not applicable" (the study's grid
+    cannot make the fit, :data:`GRID_LIMITED`) / "" (no paper value or no band).
 
     A failed fit is "failed: <why>" whether or not the paper gives a value: the paper's
     value is never set beside a failed fit as if it were a comparison.
     """
+    if not converged and why.startswith(GRID_LIMITED):
+        return "not applicable"
     if not converged:
         return f"failed: {why or 'no reason given'}"
     band = band_of(parameter)
     if band is None or not math.isfinite(paper_value):
         return ""
     return "in band" if band.contains(value, paper_value) else "out of band"
+
+
+def axis_label(name: str) -> str:
+    """A parameter as an axis names it: its symbol and its units, e.g. ``"θ1 (°)"``,
+    ``"c3D (1/°)"``, ``"ξ/d (length in d)"``, ``"β̃ (dimensionless)"``."""
+    units, meaning = parameter_units(name)
+    par = PARAMETERS.get(name)
+    symbol = par.label if par is not None else name
+    if units == "degree":
+        return f"{symbol} (°)"
+    if units == "1/degree":
+        return f"{symbol} (1/°)"
+    if units != "1":
+        return f"{symbol} ({units})"
+    for start, text in (("length in bead diameters", "length in d"),
+                        ("velocity in units of sqrt(g d)", "velocity in √(gd)"),
+                        ("inverse length in 1/d", "1/d")):
+        if meaning.startswith(start):
+            return f"{symbol} ({text})"
+    if meaning == "dimensionless number":
+        return f"{symbol} (dimensionless)"
+    return f"{symbol} ({meaning.split(' (')[0]})"
 
 
 def parameter_units(name: str) -> tuple[str, str]:
@@ -482,9 +507,10 @@ def extra_laws() -> list[Law]:
     return [lw for k, lw in LAWS.items() if k not in _PAPER_KEYS and lw.analyse is not None]
 
 
-#: the start of the failure message of a fit the grid of the preset cannot make (fewer
-#: tested points than the law has parameters + 1), whatever the data
-GRID_LIMITED = "not made by this grid: "
+#: the start of the message of a fit the study's grid cannot make (no chain, no scene of the
+#: regime, fewer tested points than the law has parameters + 1), whatever the data: not a
+#: failure (granflow.analysis.applicable)
+GRID_LIMITED = "not applicable to this grid: "
 
 
 def headline_parameters() -> tuple[str, ...]:
