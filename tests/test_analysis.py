@@ -23,6 +23,7 @@ from helpers import (
 )
 
 from granflow.analysis import fit_store
+from granflow.analysis import laws
 from granflow.analysis import sweep_fits as analysis
 
 
@@ -72,9 +73,13 @@ def test_without_n_based_heights_the_n_based_fit_fails_saying_why(drop):
     hs = synthetic_hstop()
     hs = (hs.drop_vars(["h_stop_nominal_over_d", "half_width_nominal_over_d"]) if drop else
           hs.assign(h_stop_nominal_over_d=hs["h_stop_nominal_over_d"] * np.nan))
-    (cond, f), = analysis.flow_rule_fits(hs, height="N")
-    assert cond == "height=N, gamma=0, lambda_over_d=3" and not f.converged
+    got = {c: f for c, f in analysis.flow_rule_fits(hs, height="N")
+           if f.extra["key"] == "eq1"}
+    f = got["height=N, gamma=0, lambda_over_d=3"]  # 8 angles: the grid feeds it, the data not
+    assert not f.converged
     assert "no N-based h_stop" in f.message and "step_down" in f.message
+    # one angle at Gamma = 0.021: not applicable to the grid, whatever the data
+    assert got["height=N, gamma=0.021, lambda_over_d=3"].message.startswith(laws.GRID_LIMITED)
 
 
 def test_gravity_regime_laws(pairs):

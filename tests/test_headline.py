@@ -37,7 +37,8 @@ def with_hstop(tmp_path_factory):
 
 def test_no_paper_value_beside_a_failed_fit(tmp_path, with_hstop):
     hstop = synthetic_hstop()  # chains at Γ = 0 whose h_stop came out NaN: Eq. 1 fails
-    hstop["h_stop_over_d"] = hstop["h_stop_over_d"].where(hstop["gamma"] != 0)
+    for var in ("h_stop_over_d", "h_stop_nominal_over_d"):  # on both heights
+        hstop[var] = hstop[var].where(hstop["gamma"] != 0)
     path = fits_csv(tmp_path, synthetic_sweep(), hstop)
     rows = table_rows(headline.markdown_of_csv(path))
     failed = [r for r in rows if r["verdict"].startswith("fit failed")]

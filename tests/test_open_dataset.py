@@ -49,8 +49,9 @@ def test_sweep_by_theta_and_gamma(paths):
 
 def test_fits_by_law_and_gamma(paths):
     raw = plain(paths["fits.nc"])
-    got = granflow.open_dataset(paths["fits.nc"]).sel(law="eq1", gamma=0.0)
-    mask = (raw["law"].values == "eq1") & np.isclose(raw["gamma"], 0.0)
+    got = granflow.open_dataset(paths["fits.nc"]).sel(law="eq1", gamma=0.0, height="N")
+    mask = (raw["law"].values == "eq1") & np.isclose(raw["gamma"], 0.0) & \
+        (raw["height"].values == "N")
     assert got.sizes["fit"] == int(mask.sum()) == 1
     assert float(got["value"].sel(parameter="theta1_deg")[0]) == pytest.approx(
         float(raw["value"].sel(parameter="theta1_deg").values[mask][0]))

@@ -162,7 +162,8 @@ NUMERIC_COORDS = (("theta", "theta", "degree", "tilt angle theta"),
                   ("gamma", "gamma", "1", "relative acceleration Gamma = a omega^2 / g"),
                   ("lambda_over_d", "lambda_over_d", "1", "bed bead diameter lambda / d"))
 #: condition items (or extras) that are text coordinates: (item, coordinate)
-TEXT_COORDS = (("regime", "regime"), ("T", "temperature"), ("hstop_eff", "hstop_eff"))
+TEXT_COORDS = (("regime", "regime"), ("T", "temperature"), ("hstop_eff", "hstop_eff"),
+               ("height", "height"))
 _FROUDE = "froude_"
 
 
@@ -186,7 +187,8 @@ def fits_dataset(pairs: Sequence[Pair], attrs: dict[str, Any] | None = None,
     parameter's place in the fit, -1 if not the fit's). Per fit: coordinates ``law`` (the
     registry key), ``condition`` (display text), the numbers ``theta`` (degree), ``n_paper``,
     ``gamma``, ``lambda_over_d`` (NaN where the condition has none), ``regime``,
-    ``temperature``, ``hstop_eff``, ``scene`` (text, "" where none), ``unsteady``;
+    ``temperature``, ``hstop_eff``, ``height`` (Eq. 1's h_stop: measured or N), ``scene``
+    (text, "" where none), ``unsteady``;
     variables ``fit_name``, ``converged``, ``status``, ``message``, ``n_points``, ``r2``,
     ``extra`` and ``condition_items`` (JSON). Select with :func:`select_fits`.
 

@@ -239,13 +239,14 @@ def flow_rule_fits(hstop: xr.Dataset | None, height: str = "measured",
     if hstop is None or "case" not in hstop.dims or hstop.sizes["case"] == 0:
         why = (f"{NA}no h_stop chain in the study's grid, so no {hstop_file} (hstop.grid or "
                "hstop.rows: all adds chains)")
-    elif h_var not in hstop or not np.isfinite(hstop[h_var].values.astype(float)).any():
-        why = ("no N-based h_stop in the h_stop data (chains of the bisection protocol; "
-               "hstop.protocol: step_down measures it)")
     if why is not None:
         cond = Condition(**extra_items, gamma=0.0, lambda_over_d=paper.LAMBDA_OVER_D)
         return [(cond, _fail("eq1", why, gamma=0.0, lambda_over_d=paper.LAMBDA_OVER_D,
                              n_bounds_excluded=0, height=height))]
+    missing = None  # the data lack this height (where the grid could feed the law)
+    if h_var not in hstop or not np.isfinite(hstop[h_var].values.astype(float)).any():
+        missing = ("no N-based h_stop in the h_stop data (chains of the bisection protocol; "
+                   "hstop.protocol: step_down measures it)")
     kinds = _kinds(hstop)
     out, censored = [], []
     need = len(laws.law("eq1").params) + 1
@@ -257,7 +258,10 @@ def flow_rule_fits(hstop: xr.Dataset | None, height: str = "measured",
             return case[var].where(xr.DataArray(kind == k, dims="case"), drop=True
                                    ).values.astype(float)
 
-        theta, h, err = (of("value", v) for v in ("theta", h_var, hw_var))
+        if missing is None:
+            theta, h, err = (of("value", v) for v in ("theta", h_var, hw_var))
+        else:
+            theta = h = err = of("value", "theta")
         if not (err.size and np.all(np.isfinite(err) & (err > 0))):
             err = None  # unweighted unless every point has a positive half width
         n_angles = int(np.unique(case["theta"].values).size)
@@ -269,6 +273,8 @@ def flow_rule_fits(hstop: xr.Dataset | None, height: str = "measured",
                    f"needs at least {need}")
             fit = _fail("eq1", why, int(theta.size))
             fc = _fail("eq1_censored", why, int(theta.size))
+        elif missing is not None:
+            fit, fc = _fail("eq1", missing), _fail("eq1_censored", missing)
         else:
             fit = fits.fit_flow_rule(theta, h, err)
             fc = fits.fit_flow_rule_censored(

@@ -10,7 +10,7 @@ pandas MultiIndex), whichever file it is (told by its dimensions, not its name):
 * ``hstop.nc``: ``case`` by theta, gamma, lambda_over_d, seed (and protocol when the cases
   were searched by more than one);
 * ``fits.nc``: ``fit`` by law, theta, n_paper, gamma, lambda_over_d, temperature,
-  hstop_eff and scene (NaN or "" where a fit has none), ``xi_point`` by xi_theta, xi_gamma,
+  hstop_eff, height and scene (NaN or "" where a fit has none), ``xi_point`` by xi_theta, xi_gamma,
   xi_n_paper, xi_seed;
 * ``phase.nc``: ``chain`` by theta, h_over_d, protocol, seed; ``point`` by point_theta,
   point_h_over_d, point_protocol;
@@ -41,7 +41,7 @@ __all__ = ["open_dataset", "index_dataset", "RECORD_INDEXES"]
 RECORD_INDEXES: dict[str, tuple[str, ...]] = {
     "case": ("theta", "gamma", "lambda_over_d", "seed"),
     "fit": ("law", "theta", "n_paper", "gamma", "lambda_over_d", "temperature", "hstop_eff",
-            "scene"),
+            "height", "scene"),
     "xi_point": ("xi_theta", "xi_gamma", "xi_n_paper", "xi_seed"),
     "chain": ("theta", "h_over_d", "protocol", "seed"),
     "point": ("point_theta", "point_h_over_d", "point_protocol"),
