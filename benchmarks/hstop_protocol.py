@@ -4,7 +4,9 @@ For each (theta, seed): one entry probe (a pile launched at theta at ``--entry-o
 checked flowing for the longest T_obs asked) is run once; every value of ``--t-obs``
 (and of ``--step-over-d``) then runs its own chain from that same flowing state
 (granflow.run.stepdown_run.run_chain). Prints one row per chain and writes it as JSON
-lines to ``ROOT/rows.jsonl``; rerunning resumes every chain where it stopped.
+lines to ``ROOT/rows.jsonl``; rerunning resumes every chain where it stopped. ``--collect
+OUT ROOT...`` writes what the tables of docs/explanation/hstop.md are printed from
+(``granflow hstop-tables``): OUT/rows.jsonl and OUT/probes.jsonl.
 
     .venv/bin/python benchmarks/hstop_protocol.py ROOT --theta 23 24 25 --seeds 1 2 \\
         --t-obs 2.45 4.9 9.8 19.6
@@ -51,6 +53,11 @@ def entry(root: Path, params: dict, n_range: tuple[int, int], settings: dict,
     return previous
 
 
+def entry_cost(entry_step: Path) -> float:
+    """Bead-seconds of the entry's probes (every branch of the case shares them)."""
+    return float(sum(p["bead_seconds"] for p in json.loads(entry_step.read_text())["probes"]))
+
+
 def branch(entry_root: Path, entry_step: Path, root: Path, settings: dict) -> Path:
     """A chain in ``root`` that starts from the entry's probes, under its own settings."""
     root.mkdir(parents=True, exist_ok=True)
@@ -72,18 +79,78 @@ def branch(entry_root: Path, entry_step: Path, root: Path, settings: dict) -> Pa
     return first
 
 
+#: the entries the preparation study compares (issue 31, item 5)
+PREPARATIONS = ("cut", "tilt", "launch")
+
+
+def collect(roots: list[Path], out: Path) -> None:
+    """The rows of the chains under ``roots`` (each with its entry's cost) into
+    ``out/rows.jsonl`` and every probe of theirs into ``out/probes.jsonl``."""
+    rows, probes = [], []
+    for root in roots:
+        steps = [*root.glob("theta~*/gamma~*/seed~*/tobs~*/step~*/step~*.json"),
+                 *root.glob("theta~*/gamma~*/seed~*/prep~*/tobs~*/step~*/step~*.json")]
+        for step in sorted(steps):
+            chain = step.parent
+            if step != max(chain.glob("step~*.json"), key=lambda p: int(p.stem[5:])):
+                continue
+            rec = json.loads(step.read_text())
+            if rec["status"] == "probing":
+                continue
+            case = chain.parents[1]
+            prep = "cut"
+            if case.name.startswith("prep~"):
+                prep, case = case.name.split("~")[1], case.parent
+            theta = float(case.parents[1].name.split("~")[1])
+            gamma = float(case.parent.name.split("~")[1])
+            seed = int(case.name.split("~")[1])
+            base = case if prep == "cut" else case / f"prep~{prep}"
+            entry = max((base / "entry").glob("step~*.json"), key=lambda p: int(p.stem[5:]))
+            summary = stepdown_run.summary(step, theta=theta, gamma=gamma, lambda_over_d=3.0)
+            rows.append({"theta": theta, "gamma": gamma, "seed": seed, "prep": prep,
+                         **{k: v for k, v in summary.items() if k != "probes"},
+                         "entry_bead_seconds": entry_cost(entry)})
+            keep = ("n", "h_over_d", "h_nominal_over_d", "verdict", "source", "t_arrest",
+                    "simulated_time")
+            probes += [{"theta": theta, "gamma": gamma, "seed": seed, "prep": prep,
+                        "observation_time": summary["observation_time"],
+                        "step_over_d": summary["step_over_d"], "k": k,
+                        **{key: p.get(key) for key in keep}}
+                       for k, p in enumerate(rec["probes"])]
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "rows.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    (out / "probes.jsonl").write_text("".join(json.dumps(p) + "\n" for p in probes))
+    print(f"{len(rows)} chains, {len(probes)} probes -> {out}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("root", type=Path)
-    ap.add_argument("--theta", type=float, nargs="+", required=True)
+    ap.add_argument("root", type=Path, nargs="+",
+                    help="the chains' directory (with --collect: several)")
+    ap.add_argument("--collect", type=Path, metavar="OUT",
+                    help="write the finished chains under ROOT to OUT/rows.jsonl and "
+                         "OUT/probes.jsonl, run nothing")
+    ap.add_argument("--theta", type=float, nargs="+")
     ap.add_argument("--gamma", type=float, default=0.0)
     ap.add_argument("--seeds", type=int, nargs="+", default=[1])
-    ap.add_argument("--t-obs", type=float, nargs="+", required=True)
+    ap.add_argument("--t-obs", type=float, nargs="+")
     ap.add_argument("--step-over-d", type=float, nargs="+", default=[0.5])
-    ap.add_argument("--entry-over-d", type=float, nargs="+", required=True,
+    ap.add_argument("--entry-over-d", type=float, nargs="+",
                     help="the entry height (N-based, d) per theta")
     ap.add_argument("--fidelity", default="quick")
+    ap.add_argument("--prep", choices=PREPARATIONS, default="cut",
+                    help="the entry: cut (a thick flow launched at theta, cut down), tilt "
+                         "(a thick flow at theta + 1 deg for --tilt-time s, tilted down to "
+                         "theta), launch (a pile launched at theta at --entry-over-d)")
+    ap.add_argument("--tilt-time", type=float, default=2.45,
+                    help="s of flow at theta + 1 deg before the tilt (prep tilt)")
     args = ap.parse_args()
+    if args.collect:
+        collect(args.root, args.collect)
+        return
+    if len(args.root) != 1 or not (args.theta and args.t_obs and args.entry_over_d):
+        ap.error("a run needs one ROOT, --theta, --t-obs and --entry-over-d")
+    args.root = args.root[0]
     config = granflow_config.load(PROJECT / "config/config.yaml",
                                   overrides={"fidelity": args.fidelity})
     n_range = sweep.hstop_range(config)
@@ -94,6 +161,11 @@ def main() -> None:
             case = sweep.HStopCase(theta=theta, gamma=args.gamma, lambda_over_d=3.0)
             params = dict(sweep.hstop_scene_params(sweep.for_seed(config, seed), case))
             base = args.root / f"theta~{theta:g}/gamma~{args.gamma:g}/seed~{seed}"
+            if args.prep != "cut":
+                base = base / f"prep~{args.prep}"
+            if args.prep == "tilt":  # the entry flows at theta + 1 deg first
+                params["timing"] = {**params["timing"], "launch_theta": theta + 1.0,
+                                    "launch_time": args.tilt_time}
             top = chain_settings(config, max(args.t_obs), min(args.step_over_d))
             e = entry(base / "entry", params, n_range, top, int(round(h_entry * per_d)))
             for t_obs in args.t_obs:
@@ -104,9 +176,11 @@ def main() -> None:
                     last = stepdown_run.run_chain(root, scene_params=params, n_min=n_range[0],
                                                   n_max=n_range[1], settings=s, log=print)
                     row = {"theta": theta, "gamma": args.gamma, "seed": seed,
+                           "prep": args.prep,
                            **{k: v for k, v in stepdown_run.summary(
                                last, theta=theta, gamma=args.gamma,
-                               lambda_over_d=3.0).items() if k != "probes"}}
+                               lambda_over_d=3.0).items() if k != "probes"},
+                           "entry_bead_seconds": entry_cost(e)}
                     with rows.open("a") as f:
                         f.write(json.dumps(row) + "\n")
                     print(json.dumps(row))

@@ -252,6 +252,12 @@ def _cmd_manual(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_hstop_tables(args: argparse.Namespace) -> int:
+    from granflow.studies import hstop_protocol
+    sys.stdout.write(hstop_protocol.tables(hstop_protocol.read_rows(args.rows)))
+    return 0
+
+
 HEADLINE_BEGIN, HEADLINE_END = "<!-- headline:begin -->", "<!-- headline:end -->"
 
 
@@ -357,6 +363,13 @@ def parser() -> argparse.ArgumentParser:
     mn.add_argument("--results", default="results", help="results tree (datasets)")
     mn.add_argument("--root", default=str(_ROOT), help="project root (layout)")
     mn.set_defaults(func=_cmd_manual)
+
+    ht = sub.add_parser("hstop-tables", help="the h_stop protocol's tables "
+                        "(docs/explanation/hstop.md) from its chain rows")
+    ht.add_argument("rows", nargs="?", default=str(_ROOT / "reference" / "hstop" /
+                                                   "rows.jsonl"),
+                    help="JSON lines of benchmarks/hstop_protocol.py (default %(default)s)")
+    ht.set_defaults(func=_cmd_hstop_tables)
 
     for name, help_text in (("fig02", "Fig. 2: 3D and bottom view of a scene's last kept "
                                       "snapshot (results/figures/fig02.png)"),

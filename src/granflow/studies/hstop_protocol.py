@@ -1,0 +1,167 @@
+"""The h_stop protocol against its knobs: the tables of docs/explanation/hstop.md.
+
+Rows are JSON lines, one per step-down chain (``benchmarks/hstop_protocol.py`` writes them:
+theta, seed, ``observation_time``, ``step_over_d``, the chain's summary of
+:func:`granflow.run.stepdown_run.summary` without its probes, and ``entry_bead_seconds``,
+the cost of the entry state every branch of one (theta, seed) shares). ``granflow
+hstop-tables ROWS`` prints :func:`tables`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+from granflow.core import files
+
+Row = Mapping[str, Any]
+
+
+def read_rows(path: str | Path) -> list[dict[str, Any]]:
+    """The rows of a JSON-lines file; a chain written twice (resumed) counts once, as its
+    last line."""
+    path = files.require_readable(Path(path))
+    out: dict[tuple, dict[str, Any]] = {}
+    for k, line in enumerate(path.read_text().splitlines(), start=1):
+        if not line.strip():
+            continue
+        try:
+            row = json.loads(line)
+            key = (float(row["theta"]), float(row["gamma"]), int(row["seed"]),
+                   str(row.get("prep", "cut")), float(row["observation_time"]),
+                   float(row["step_over_d"]))
+        except (ValueError, KeyError, TypeError) as err:
+            raise ValueError(f"{path}, line {k}: not a chain row ({err})") from None
+        out[key] = row
+    return [out[k] for k in sorted(out)]
+
+
+def _cell(row: Row | None) -> str:
+    if row is None:
+        return ""
+    if row["kind"] != "value":
+        return f"{row['kind']} ({row['status']})"
+    return (f"{row['h_stop_nominal_over_d']:.2f} ± {row['half_width_nominal_over_d']:.2f} "
+            f"({row['h_stop_over_d']:.2f})")
+
+
+def _mean(values: Sequence[float]) -> tuple[float, float]:
+    """Mean and standard error (NaN for one value)."""
+    n = len(values)
+    if n == 0:
+        return math.nan, math.nan
+    m = sum(values) / n
+    if n == 1:
+        return m, math.nan
+    sd = math.sqrt(sum((v - m) ** 2 for v in values) / (n - 1))
+    return m, sd / math.sqrt(n)
+
+
+def observation_table(rows: Iterable[Row], step_over_d: float = 0.5) -> str:
+    """h_stop (N-based ± half bracket, measured in brackets) per (theta, seed) against
+    T_obs, at one step; then per theta the mean over seeds and the move when T_obs doubles
+    (the convergence rule: at most 0.25 d, or less than the bracket)."""
+    rows = [r for r in rows if math.isclose(float(r["step_over_d"]), step_over_d)
+            and r.get("prep", "cut") == "cut"]
+    t_obs = sorted({float(r["observation_time"]) for r in rows})
+    head = "| θ (°) | seed | " + " | ".join(f"T_obs {t:g} s" for t in t_obs) + " |"
+    lines = [head, "|" + "---|" * (2 + len(t_obs))]
+    by = {(float(r["theta"]), int(r["seed"]), float(r["observation_time"])): r for r in rows}
+    thetas = sorted({float(r["theta"]) for r in rows})
+    for th in thetas:
+        seeds = sorted({int(r["seed"]) for r in rows if float(r["theta"]) == th})
+        for s in seeds:
+            lines.append(f"| {th:g} | {s} | " + " | ".join(_cell(by.get((th, s, t)))
+                                                       for t in t_obs) + " |")
+        means = []
+        for t in t_obs:
+            vals = [by[(th, s, t)]["h_stop_nominal_over_d"] for s in seeds
+                    if (th, s, t) in by and by[(th, s, t)]["kind"] == "value"]
+            means.append(_mean(vals) + (len(vals),))
+        lines.append(f"| {th:g} | mean ± s.e. | " + " | ".join(
+            "" if not n else f"{m:.2f}" + ("" if math.isnan(se) else f" ± {se:.2f}") +
+            f" (n = {n})" for m, se, n in means) + " |")
+    lines += ["", "Doubling T_obs (N-based, mean over seeds; cells are N-based h_stop/d ± "
+              "half the bracket, the measured free surface in brackets):", ""]
+    for th in thetas:
+        moves = []
+        for (t1, a), (t2, b) in zip(zip(t_obs, _means_at(by, th, t_obs)),
+                                    list(zip(t_obs, _means_at(by, th, t_obs)))[1:]):
+            if math.isfinite(a) and math.isfinite(b) and math.isclose(t2, 2 * t1):
+                moves.append(f"{t1:g} → {t2:g} s: {b - a:+.2f} d")
+        lines.append(f"- θ = {th:g}°: " + ("; ".join(moves) if moves else "no pair"))
+    return "\n".join(lines) + "\n"
+
+
+def _means_at(by: Mapping[tuple, Row], theta: float, t_obs: Sequence[float]) -> list[float]:
+    out = []
+    for t in t_obs:
+        vals = [r["h_stop_nominal_over_d"] for (th, _, tt), r in by.items()
+                if th == theta and tt == t and r["kind"] == "value"]
+        out.append(_mean(vals)[0])
+    return out
+
+
+def _grid(rows: Sequence[Row], column: str, label: str) -> str:
+    """h_stop per (theta, seed) against the values of ``column``."""
+    values = sorted({r[column] for r in rows}, key=lambda v: (isinstance(v, str), v))
+    lines = ["| θ (°) | seed | " + " | ".join(f"{label} {v}" for v in values) + " |",
+             "|" + "---|" * (2 + len(values))]
+    by = {(float(r["theta"]), int(r["seed"]), r[column]): r for r in rows}
+    for th, seed in sorted({(float(r["theta"]), int(r["seed"])) for r in rows}):
+        lines.append(f"| {th:g} | {seed} | " + " | ".join(_cell(by.get((th, seed, v)))
+                                                       for v in values) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def step_table(rows: Iterable[Row], observation_time: float) -> str:
+    """h_stop against the step Δh, at one T_obs, from the thick-flow entry."""
+    rows = [{**r, "step": f"{float(r['step_over_d']):g} d"} for r in rows
+            if r.get("prep", "cut") == "cut"
+            and math.isclose(float(r["observation_time"]), observation_time)]
+    if len({r["step"] for r in rows}) < 2:
+        return "(no second step measured at this T_obs)\n"
+    return _grid(rows, "step", "Δh")
+
+
+def preparation_table(rows: Iterable[Row], observation_time: float,
+                      step_over_d: float) -> str:
+    """h_stop against the entry (cut, tilt, launch) at one T_obs and step."""
+    rows = [{**r, "entry": str(r.get("prep", "cut"))} for r in rows
+            if math.isclose(float(r["observation_time"]), observation_time)
+            and math.isclose(float(r["step_over_d"]), step_over_d)]
+    if len({r["entry"] for r in rows}) < 2:
+        return "(no second entry measured at this T_obs and step)\n"
+    return _grid(rows, "entry", "entry")
+
+
+def cost_table(rows: Iterable[Row]) -> str:
+    """Per chain: probes, bead-seconds of its own probes (the shared entry apart), the
+    entry's, and LIGGGHTS CPU seconds of its own probes."""
+    lines = ["| θ (°) | seed | entry | T_obs (s) | step (d) | probes | bead-s (own) | "
+             "bead-s (entry) | CPU s (own) |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        entry = float(r.get("entry_bead_seconds", 0.0))
+        lines.append(f"| {float(r['theta']):g} | {r['seed']} | {r.get('prep', 'cut')} | "
+                     f"{float(r['observation_time']):g}"
+                     f" | {float(r['step_over_d']):g} | {r['n_probes']} | "
+                     f"{float(r['bead_seconds']) - entry:,.0f} | {entry:,.0f} | "
+                     f"{float(r['cpu_seconds']):,.0f} |")
+    return "\n".join(lines) + "\n"
+
+
+def tables(rows: Sequence[Row], observation_time: float = 4.9,
+           step_over_d: float = 0.5) -> str:
+    """Every table of the page, each under a heading of its own; the step and preparation
+    tables at ``observation_time`` (the default's) and ``step_over_d``."""
+    out = ["### h_stop against the observation time", "",
+           observation_table(rows, step_over_d)]
+    out += [f"### h_stop against the step (T_obs {observation_time:g} s)", "",
+            step_table(rows, observation_time)]
+    out += [f"### h_stop against the preparation (T_obs {observation_time:g} s, "
+            f"Δh {step_over_d:g} d)", "",
+            preparation_table(rows, observation_time, step_over_d)]
+    out += ["### Cost per chain", "", cost_table(rows)]
+    return "\n".join(out)
