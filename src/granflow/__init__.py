@@ -1,7 +1,7 @@
 """granflow: DEM parameter sweeps of granular flows down rough, vibrated inclines.
 
 ``granflow.open_dataset(path)`` opens any of its datasets selectable by value
-(:func:`granflow.core.datasets.open_dataset`).
+(:func:`granflow.reduce.datasets.open_dataset`).
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ __all__ = ["__version__", "open_dataset"]
 def __getattr__(name: str) -> Any:
     """``open_dataset``, imported when first asked for (``import granflow`` stays light)."""
     if name == "open_dataset":
-        from granflow.core.datasets import open_dataset
+        from granflow.reduce.datasets import open_dataset
 
         return open_dataset
     raise AttributeError(f"module 'granflow' has no attribute {name!r}")

@@ -26,6 +26,7 @@ from granflow.model import cost, sweep
 from granflow.present import manual, report, snapshots
 from granflow.present.figures import particles
 from granflow.reduce import profiles
+from granflow.studies import hstop_protocol
 
 
 def _cmd_scene(args: argparse.Namespace) -> int:
@@ -253,7 +254,6 @@ def _cmd_manual(args: argparse.Namespace) -> int:
 
 
 def _cmd_hstop_tables(args: argparse.Namespace) -> int:
-    from granflow.studies import hstop_protocol
     sys.stdout.write(hstop_protocol.tables(hstop_protocol.read_rows(args.rows)))
     return 0
 

@@ -37,11 +37,9 @@ from granflow.engine.dump import iter_snapshots
 from granflow.engine.liggghts_input import BED_TYPE
 from granflow.model.bed import bed_count, coverage_of
 from granflow.model.scene import BEADS_PER_D3, Scene
-from granflow.run.hstop_search import (  # noqa: F401  (the search's API, re-exported)
-    JSON_FORMAT, PROBE_DRIFT_TOLERANCE, Bracket, BracketError, Guess, HStopResult, Neighbour,
-    Plan, Probe, ProbeVerdict, Status, _from_dict, classify_probe, converged, early_arrest,
-    from_json, guess_from, next_n, next_probe_n, plain_plan, plan_for, result, search_status,
-    sequential_verdict, start, status, to_json, update)
+from granflow.run.hstop_search import (
+    Bracket, BracketError, Neighbour, Plan, _from_dict, guess_from, next_n, plain_plan,
+    plan_for, result, search_status, sequential_verdict, start, status, to_json, update)
 from granflow.run.rundir import RunState, last_segment, probe_height_over_d, run_time_series
 from granflow.run.simulate import Action, simulate
 

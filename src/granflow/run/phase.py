@@ -4,7 +4,7 @@ A chain is a pile of fixed height h at one angle theta below theta_c, one protoc
 seed (:class:`granflow.model.phase.PhaseChain`). Each probe is an h_stop probe at fixed N: a
 run of at most ``hstop.probe_time`` s through :func:`granflow.run.simulate.simulate` with the
 h_stop :class:`granflow.run.hstop.ProbeController` (the verdict of
-:func:`granflow.run.hstop.classify_probe`: flowing, arrested or undecided); a Gamma > 0 probe
+:func:`granflow.run.hstop_search.classify_probe`: flowing, arrested or undecided); a Gamma > 0 probe
 has the moving base (the vibration fix), a Gamma = 0 probe none.
 
 * from rest: the first probe settles and tilts a fresh pile to theta without vibration; each

@@ -4,7 +4,7 @@ The paper's Fig. 1 is a sketch: below theta_c "no flow is possible without a min
 acceleration of vibrations Gamma_a". This module is the pure state machine that measures it
 for one (h, theta, protocol, seed): which Gamma to probe next, where the boundary is, when the
 search is over. It runs no simulation; :mod:`granflow.run.phase` runs each probe with the
-verdict of the h_stop probes (:func:`granflow.run.hstop.classify_probe`).
+verdict of the h_stop probes (:func:`granflow.run.hstop_search.classify_probe`).
 
 Protocols (each probe a run of at most ``hstop.probe_time`` classified flowing, arrested or
 undecided):

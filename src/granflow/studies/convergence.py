@@ -50,7 +50,7 @@ from granflow.model.scene import Box, Scene, n_for_height
 from granflow.reduce.collect import PHI_BULK_MARGIN_D, bulk_phi
 from granflow.reduce.profiles import surface_of_phi
 from granflow.reduce.scaling import velocity_scale
-from granflow.run import hstop
+from granflow.run import hstop, hstop_search
 from granflow.run.reduction import reduce_run, scene_profiles
 from granflow.run.simulate import FixedController, simulate
 
@@ -276,7 +276,7 @@ def run_hstop_job(config: Mapping[str, Any], job: Job, out_dir: str | Path,
         return [_row(job, "hstop_dt", job.dt, status="failed", note=str(err)[:200],
                      wall_seconds=time.monotonic() - t0)]
     record, bracket = hstop.read_step(last)
-    res = hstop.result(bracket)
+    res = hstop_search.result(bracket)
     probes = record["probes"]
     steps = sum(p["simulated_time"] for p in probes)
     return [_row(job, "hstop_dt", job.dt, h_stop=float(res.h_stop),

@@ -34,6 +34,7 @@ import xarray as xr
 
 from granflow.core.paper_values import parse_condition
 from granflow.core.provenance import text_labels
+from granflow.reduce import collect
 
 __all__ = ["open_dataset", "index_dataset", "RECORD_INDEXES"]
 
@@ -97,8 +98,6 @@ def index_dataset(ds: xr.Dataset) -> xr.Dataset:
     """``ds`` with every record dimension it has indexed by its physical coordinates (the
     module docstring); dimensions already indexed, or without such coordinates, as they
     are."""
-    from granflow.reduce import collect  # the sweep's own index
-
     scene = ds.indexes.get("scene")
     if "scene" in ds.variables and (scene is None or scene.nlevels == 1) and \
             _on(ds, "scene", collect.INDEX_COORDS) == list(collect.INDEX_COORDS):
