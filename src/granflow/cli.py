@@ -255,6 +255,10 @@ def _cmd_manual(args: argparse.Namespace) -> int:
 
 def _cmd_hstop_tables(args: argparse.Namespace) -> int:
     sys.stdout.write(hstop_protocol.tables(hstop_protocol.read_rows(args.rows)))
+    if args.hstop:
+        with xr.open_dataset(files.require_readable(Path(args.hstop))) as ds:
+            sys.stdout.write(f"\n### Eq. 1 at Γ = 0, bed by bed ({Path(args.hstop).name})\n\n"
+                             + hstop_protocol.eq1_table(ds.load()))
     return 0
 
 
@@ -369,6 +373,8 @@ def parser() -> argparse.ArgumentParser:
     ht.add_argument("rows", nargs="?", default=str(_ROOT / "reference" / "hstop" /
                                                    "rows.jsonl"),
                     help="JSON lines of benchmarks/hstop_protocol.py (default %(default)s)")
+    ht.add_argument("--hstop", help="an hstop.nc of several beds: Eq. 1 at Gamma = 0 per bed "
+                                    "on both heights")
     ht.set_defaults(func=_cmd_hstop_tables)
 
     for name, help_text in (("fig02", "Fig. 2: 3D and bottom view of a scene's last kept "

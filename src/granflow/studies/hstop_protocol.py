@@ -4,7 +4,8 @@ Rows are JSON lines, one per step-down chain (``benchmarks/hstop_protocol.py`` w
 theta, seed, ``observation_time``, ``step_over_d``, the chain's summary of
 :func:`granflow.run.stepdown_run.summary` without its probes, and ``entry_bead_seconds``,
 the cost of the entry state every branch of one (theta, seed) shares). ``granflow
-hstop-tables ROWS`` prints :func:`tables`.
+hstop-tables ROWS`` prints :func:`tables`; with ``--hstop FILE`` (an ``hstop.nc`` of
+several beds) also :func:`eq1_table`, Eq. 1 at Γ = 0 per bed on both heights.
 """
 
 from __future__ import annotations
@@ -14,9 +15,17 @@ import math
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
+import numpy as np
+import xarray as xr
+
+from granflow.analysis import laws
+from granflow.analysis.sweep_fits import flow_rule_fits
 from granflow.core import files
+from granflow.core.paper_values import lookup
 
 Row = Mapping[str, Any]
+#: Eq. 1's parameters, in the paper's order
+EQ1 = ("theta1_deg", "theta2_deg", "L")
 
 
 def read_rows(path: str | Path) -> list[dict[str, Any]]:
@@ -165,3 +174,47 @@ def tables(rows: Sequence[Row], observation_time: float = 4.9,
             preparation_table(rows, observation_time, step_over_d)]
     out += ["### Cost per chain", "", cost_table(rows)]
     return "\n".join(out)
+
+
+def _eq1_of(hs: xr.Dataset, height: str) -> Any:
+    """The Γ = 0 Eq. 1 fit (least squares) of one bed's chains on ``height``, or None."""
+    for _, fit in flow_rule_fits(hs, height=height):
+        if fit.extra.get("key") == "eq1" and float(fit.extra.get("gamma", -1)) == 0.0:
+            return fit
+    return None
+
+
+def eq1_table(hstop: xr.Dataset) -> str:
+    """Eq. 1 at Γ = 0 per bed (``seed``) on the N-based and the measured height: each
+    parameter ± its fit's error, the mean over the beds ± its standard error, the paper's
+    value and the verdict of that mean against the registry's band. A fit that failed says
+    why and gives no number."""
+    seeds = sorted({int(s) for s in np.asarray(hstop["seed"].values)})
+    lines = ["| height | parameter | " + " | ".join(f"seed {s}" for s in seeds) +
+             " | mean ± s.e. (n) | paper | verdict |", "|" + "---|" * (5 + len(seeds))]
+    notes = []
+    for height in ("N", "measured"):
+        fits = {s: _eq1_of(hstop.isel(case=np.flatnonzero(hstop["seed"].values == s)),
+                           height) for s in seeds}
+        for par in EQ1:
+            cells, vals = [], []
+            for s in seeds:
+                f = fits[s]
+                if f is None or not f.converged:
+                    cells.append("fit failed")
+                    why = "no fit" if f is None else f.message
+                    notes.append(f"{height}, seed {s}: {why}")
+                    continue
+                cells.append(f"{f.value(par):.3g} ± {f.std(par):.2g}")
+                vals.append(f.value(par))
+            m, se = _mean(vals)
+            pv = lookup(par, "gamma=0")
+            mean = "" if not vals else f"{m:.3g}" + ("" if math.isnan(se) else
+                                                     f" ± {se:.2g}") + f" ({len(vals)})"
+            verdict = laws.verdict(par, m, pv.value) if vals and pv is not None else ""
+            lines.append(f"| {height} | {par} | " + " | ".join(cells) +
+                         f" | {mean} | {pv.value if vals and pv else ''} | {verdict} |")
+    out = "\n".join(lines) + "\n"
+    if notes:
+        out += "\n" + "\n".join(f"- {n}" for n in dict.fromkeys(notes)) + "\n"
+    return out

@@ -1,0 +1,99 @@
+"""The h_stop protocol's tables (granflow.studies.hstop_protocol, `granflow hstop-tables`):
+typed-in rows give typed-in cells, and docs/explanation/hstop.md carries what the command
+prints from the stored rows."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from granflow import cli
+from granflow.studies import hstop_protocol
+
+ROOT = Path(__file__).resolve().parents[1]
+PAGE = ROOT / "docs" / "explanation" / "hstop.md"
+ROWS = ROOT / "reference" / "hstop" / "rows.jsonl"
+BEGIN, END = "<!-- hstop-tables:begin -->", "<!-- hstop-tables:end -->"
+
+
+def _row(theta, seed, t_obs, h_n, h, step=0.5, prep="cut", kind="value", **kw):
+    return {"theta": theta, "gamma": 0.0, "seed": seed, "prep": prep,
+            "observation_time": t_obs, "step_over_d": step, "kind": kind,
+            "status": "converged", "h_stop_nominal_over_d": h_n,
+            "half_width_nominal_over_d": 0.25, "h_stop_over_d": h, "half_width_over_d": 0.3,
+            "n_probes": 5, "bead_seconds": 30000.0, "entry_bead_seconds": 20000.0,
+            "cpu_seconds": 100.0, **kw}
+
+
+@pytest.fixture
+def rows_file(tmp_path):
+    rows = [_row(24, 1, 2.45, 5.0, 4.0), _row(24, 2, 2.45, 6.0, 5.0),
+            _row(24, 1, 4.9, 6.5, 5.5), _row(24, 2, 4.9, 6.5, 5.6),
+            _row(24, 1, 4.9, 7.0, 6.0, step=0.25), _row(24, 1, 4.9, 6.0, 5.0, prep="launch"),
+            # a chain resumed: its second line replaces the first
+            _row(24, 1, 2.45, 5.5, 4.5)]
+    path = tmp_path / "rows.jsonl"
+    path.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    return path
+
+
+def test_cells_means_and_the_doubling_move(rows_file):
+    rows = hstop_protocol.read_rows(rows_file)
+    assert len(rows) == 6
+    text = hstop_protocol.observation_table(rows)
+    assert "| 24 | 1 | 5.50 ± 0.25 (4.50) | 6.50 ± 0.25 (5.50) |" in text
+    # mean of 5.5 and 6.0 is 5.75, s.e. 0.25; at 4.9 s both 6.5: s.e. 0
+    assert "| 24 | mean ± s.e. | 5.75 ± 0.25 (n = 2) | 6.50 ± 0.00 (n = 2) |" in text
+    assert "θ = 24°: 2.45 → 4.9 s: +0.75 d" in text
+
+
+def test_step_preparation_and_cost_tables(rows_file):
+    rows = hstop_protocol.read_rows(rows_file)
+    step = hstop_protocol.step_table(rows, 4.9)
+    assert "| Δh 0.25 d | Δh 0.5 d |" in step
+    assert "| 24 | 1 | 7.00 ± 0.25 (6.00) | 6.50 ± 0.25 (5.50) |" in step
+    prep = hstop_protocol.preparation_table(rows, 4.9, 0.5)
+    assert "| 24 | 1 | 6.50 ± 0.25 (5.50) | 6.00 ± 0.25 (5.00) |" in prep
+    cost = hstop_protocol.cost_table(rows)
+    assert "| 24 | 1 | cut | 2.45 | 0.5 | 5 | 10,000 | 20,000 | 100 |" in cost
+
+
+def test_a_row_without_its_keys_is_refused_naming_the_line(tmp_path):
+    bad = tmp_path / "rows.jsonl"
+    bad.write_text(json.dumps({"theta": 24}) + "\n")
+    with pytest.raises(ValueError, match=r"rows.jsonl, line 1: not a chain row"):
+        hstop_protocol.read_rows(bad)
+
+
+def test_the_page_carries_what_the_command_prints_from_the_stored_rows(capsys):
+    assert cli.main(["hstop-tables", str(ROWS)]) == 0
+    printed = capsys.readouterr().out
+    page = PAGE.read_text()
+    block = page.split(BEGIN)[1].split(END)[0]
+    assert block.strip() == printed.strip()
+
+
+def test_eq1_table_per_bed_on_both_heights_knows_the_paper_law():
+    """Two beds whose N-based h_stop follows the paper's Eq. 1 (the measured one 0.8 d
+    lower): the N rows give the paper's numbers in band; the measured theta2 moves."""
+    import numpy as np
+    import xarray as xr
+    from helpers import PAPER_NV, synthetic_hstop
+
+    beds = []
+    for seed in (1, 2):
+        hs = synthetic_hstop(seed)
+        hs["h_stop_nominal_over_d"] = hs["h_stop_over_d"]
+        hs["h_stop_over_d"] = hs["h_stop_over_d"] - 0.8
+        beds.append(hs.assign_coords(seed=("case", np.full(hs.sizes["case"], seed))))
+    text = hstop_protocol.eq1_table(xr.concat(beds, dim="case"))
+    rows = {tuple(c.strip() for c in line.strip("|").split("|")[:2]): line
+            for line in text.splitlines()[2:] if line.startswith("| ")}
+    for par, paper in zip(("theta1_deg", "theta2_deg", "L"), PAPER_NV):
+        line = rows[("N", par)]
+        mean = float(line.split("|")[5].split("±")[0])
+        assert mean == pytest.approx(paper, rel=0.02) and line.rstrip().endswith("in band |")
+    measured = float(rows[("measured", "theta2_deg")].split("|")[5].split("±")[0])
+    assert abs(measured - PAPER_NV[1]) > 1.0  # the 0.8 d offset moves theta2
