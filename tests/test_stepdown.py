@@ -260,3 +260,29 @@ def test_each_protocol_reads_only_its_own_keys():
     bis = {"hstop": {**base["hstop"], "protocol": "bisection", "threshold": 0.01,
                      "probe_time": 4.9}}
     assert "observation_time" not in sweep.hstop_settings(bis)
+
+
+def test_a_step_parses_its_chain_spec_once(quick, tmp_path, monkeypatch):
+    """One Scene.from_dict per step: the spec is parsed once, every probe's Scene is a
+    replacement of it (beads, ranks, time limit)."""
+    from granflow.model.scene import Scene
+
+    config, params, (n_min, n_max) = quick
+    monkeypatch.setattr(stepdown_run, "run_probe", StandIn(4.9))
+    calls = []
+    real = Scene.from_dict.__func__
+
+    def counted(cls, data):
+        calls.append(1)
+        return real(cls, data)
+
+    monkeypatch.setattr(Scene, "from_dict", classmethod(counted))
+    settings = _settings(config, 4.9)
+    stepdown_run.chain_step(None, tmp_path / "step~0.json", scene_params=params, n_min=n_min,
+                            n_max=n_max, root=tmp_path, settings=settings, log=lambda s: None)
+    assert len(calls) == 1
+    spec = stepdown_run.ChainSpec.of(params, n_min, n_max)
+    probe = spec.probe(500, settings, mpi_ranks=2)
+    assert (probe.n_particles, probe.mpi_ranks) == (500, 2)
+    assert probe.timing.max_time == pytest.approx(4.9 + probe.timing.segment_time)
+    assert probe.timing.launch_theta == 0.0 and not probe.launched

@@ -10,6 +10,7 @@ launched at theta (settled and tilted, no steeper launch). Each probe is run by
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import resource
@@ -25,7 +26,8 @@ from granflow.engine.liggghts_input import BED_TYPE
 from granflow.model.scene import BEADS_PER_D3, Scene
 from granflow.model.sweep import HSTOP_SETTINGS
 from granflow.run import stepdown
-from granflow.run.hstop import bed_geometry, cut_height, lowest_probe_n
+from granflow.model.bed import bed_count, coverage_of
+from granflow.run.hstop import cut_height, gap_fill_height_over_d, min_probe_n
 from granflow.run.hstop_search import Neighbour, guess_from
 from granflow.run.rundir import (RunState, Segment, last_segment, probe_height_over_d,
                                  run_time_series, segment_file)
@@ -85,6 +87,51 @@ class LayerController:
 
 
 # ---- the chain ----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ChainSpec:
+    """A chain's physics, parsed once from its scene parameters: the scene (at ``n_max``
+    beads, one rank), the lowest and the largest probe, beads per d of height and the
+    height (d) of the layer that fills the bed gaps."""
+
+    scene: Scene
+    n_min: int
+    n_max: int
+    beads_per_d: float
+    fill_over_d: float
+
+    @classmethod
+    def of(cls, scene_params: Mapping, n_min: int, n_max: int) -> "ChainSpec":
+        """``n_min``: the config's lowest probe (``hstop.h_min_over_d`` on the base), taken
+        as the height wanted above the gap-filling layer (:func:`granflow.run.hstop.min_probe_n`)."""
+        scene = Scene.from_dict({**scene_params, "n_particles": n_max, "mpi_ranks": 1})
+        n_bed = bed_count(scene.lx, scene.ly, scene.bed_diameter, scene.bed.coverage)
+        coverage = coverage_of(n_bed, scene.bed_diameter, scene.lx, scene.ly)
+        per_d = BEADS_PER_D3 * scene.box.area_d2()
+        fill = gap_fill_height_over_d(scene.bed.lambda_over_d, coverage)
+        lowest = min_probe_n(n_min / per_d, scene.bed.lambda_over_d, coverage, per_d)
+        if lowest >= n_max:
+            raise stepdown.ChainError(
+                f"the lowest probe ({lowest} beads: hstop.h_min_over_d above the layer that "
+                f"fills the bed gaps) is not below the largest ({n_max} beads, "
+                "hstop.h_max_over_d): raise h_max_over_d")
+        return cls(scene=scene, n_min=lowest, n_max=n_max, beads_per_d=per_d,
+                   fill_over_d=fill)
+
+    def probe(self, n: int, settings: Mapping[str, Any], mpi_ranks: int = 1) -> Scene:
+        """The Scene of a probe of ``n`` beads: its time limit one segment past
+        ``observation_time`` (the controller decides by then)."""
+        timing = dataclasses.replace(
+            self.scene.timing,
+            max_time=float(settings["observation_time"]) + self.scene.timing.segment_time)
+        return dataclasses.replace(self.scene, n_particles=int(n), mpi_ranks=int(mpi_ranks),
+                                   timing=timing)
+
+    def n_of(self, h_over_d: float) -> int:
+        """The bead count of a layer ``h_over_d`` above the gap-filling one, in range."""
+        n = math.ceil(self.beads_per_d * (self.fill_over_d + h_over_d))
+        return int(min(max(n, self.n_min), self.n_max))
+
+
 def probe_dir(root: str | Path, k: int) -> Path:
     """The run directory of probe ``k`` of the chain in ``root``."""
     return Path(root) / f"probe~{k}"
@@ -101,28 +148,24 @@ def read_chain(path: str | Path) -> tuple[dict[str, Any], list[stepdown.StepProb
     return record, probes, stepdown.StepPlan(**record["plan"])
 
 
-def first_record(scene_params: Mapping, n_min: int, n_max: int, root: Path,
-                 settings: Mapping[str, Any], neighbours: Sequence[Mapping[str, Any]],
-                 log: Callable[[str], None], n_entry: int | None = None) -> dict[str, Any]:
+def first_record(spec: ChainSpec, settings: Mapping[str, Any],
+                 neighbours: Sequence[Mapping[str, Any]], log: Callable[[str], None],
+                 n_entry: int | None = None) -> dict[str, Any]:
     """The empty record of a chain: its plan, with the entry from a finished neighbour's
     h_stop plus ``entry_margin_over_d`` (the lowest probe without one; ``n_entry`` given:
     that bead count)."""
-    n_min = lowest_probe_n(scene_params, n_min, n_max, root)
-    per_d, fill = bed_geometry(scene_params, n_max, root)
-    scene = Scene.from_dict({**scene_params, "n_particles": n_max, "mpi_ranks": 1})
     known = [k for k in (_neighbour(nb) for nb in neighbours) if k is not None]
-    guess = guess_from(float(scene.theta_deg), float(scene.vibration.gamma), known, 0.0)
+    guess = None
     if n_entry is not None:
-        n_entry = int(min(max(n_entry, n_min), n_max))
-        guess = None
-    elif guess is None:
-        n_entry = n_min
+        n_entry = int(min(max(n_entry, spec.n_min), spec.n_max))
     else:
-        h = guess.h_high + float(settings["entry_margin_over_d"])
-        n_entry = int(min(max(math.ceil(per_d * (fill + h)), n_min), n_max))
+        guess = guess_from(float(spec.scene.theta_deg), float(spec.scene.vibration.gamma),
+                           known, 0.0)
+        n_entry = spec.n_min if guess is None else spec.n_of(
+            guess.h_high + float(settings["entry_margin_over_d"]))
     plan = stepdown.StepPlan(
-        n_entry=n_entry, n_min=n_min, n_max=n_max,
-        step_n=max(1, int(round(float(settings["step_over_d"]) * per_d))),
+        n_entry=n_entry, n_min=spec.n_min, n_max=spec.n_max,
+        step_n=max(1, int(round(float(settings["step_over_d"]) * spec.beads_per_d))),
         tolerance_over_d=float(settings["tolerance_over_d"]),
         coarse_fraction=float(settings["coarse_fraction"]),
         max_probes=int(settings["max_probes"]))
@@ -154,16 +197,6 @@ def _neighbour(nb: Mapping[str, Any]) -> Neighbour | None:
                      h_flow=h_flow, h_arrest=h_arrest)
 
 
-def probe_scene(scene_params: Mapping, n: int, settings: Mapping[str, Any],
-                mpi_ranks: int = 1) -> Scene:
-    """The Scene of a probe of ``n`` beads: its time limit one segment past
-    ``observation_time`` (the controller decides by then), whatever ``scene_params`` say."""
-    timing = dict(scene_params["timing"])
-    timing["max_time"] = float(settings["observation_time"]) + float(timing["segment_time"])
-    return Scene.from_dict({**scene_params, "timing": timing, "n_particles": n,
-                            "mpi_ranks": mpi_ranks})
-
-
 def chain_step(previous: str | Path | None, output: str | Path, *, scene_params: Mapping,
                n_min: int, n_max: int, root: str | Path, settings: Mapping[str, Any],
                mpi_ranks: int = 1, neighbours: Sequence[Mapping[str, Any]] = (),
@@ -172,9 +205,9 @@ def chain_step(previous: str | Path | None, output: str | Path, *, scene_params:
     """Run the chain's next probe (:func:`granflow.run.stepdown.next_probe`) and write the
     chain after it to ``output``; returns that record."""
     root = Path(root)
+    spec = ChainSpec.of(scene_params, n_min, n_max)
     if previous is None:
-        record = first_record(scene_params, n_min, n_max, root, settings, neighbours, log,
-                              n_entry)
+        record = first_record(spec, settings, neighbours, log, n_entry)
         probes: list[stepdown.StepProbe] = []
         plan = stepdown.StepPlan(**record["plan"])
     else:
@@ -184,7 +217,7 @@ def chain_step(previous: str | Path | None, output: str | Path, *, scene_params:
         raise stepdown.ChainError(f"the chain in {root} is over "
                                   f"({stepdown.status(probes, plan)}): no probe left to run")
     k = len(probes)
-    scene = probe_scene(scene_params, nxt.n, settings, mpi_ranks)
+    scene = spec.probe(nxt.n, settings, mpi_ranks)
     log(f"probe {k}: N = {nxt.n}, " + ("launched at theta" if nxt.source is None else
                                         f"cut from probe {nxt.source} (N = "
                                         f"{probes[nxt.source].n})"))
