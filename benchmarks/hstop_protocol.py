@@ -3,7 +3,7 @@
 For each (theta, seed): one entry probe (a pile launched at theta at ``--entry-over-d``,
 checked flowing for the longest T_obs asked) is run once; every value of ``--t-obs``
 (and of ``--step-over-d``) then runs its own chain from that same flowing state
-(granflow.run.stepdown_run.run_chain). Prints one row per chain and writes it as JSON
+(granflow.run.hstop_chain.run_chain). Prints one row per chain and writes it as JSON
 lines to ``ROOT/rows.jsonl``; rerunning resumes every chain where it stopped. ``--collect
 OUT ROOT...`` writes what the tables of docs/explanation/hstop.md are printed from
 (``granflow hstop-tables``): OUT/rows.jsonl and OUT/probes.jsonl.
@@ -21,7 +21,7 @@ from pathlib import Path
 
 from granflow.model import config as granflow_config
 from granflow.model import sweep
-from granflow.run import stepdown, stepdown_run
+from granflow.run import hstop_chain, stepdown, stepdown_run
 
 PROJECT = Path(__file__).resolve().parents[1]
 
@@ -173,8 +173,9 @@ def main() -> None:
                     s = chain_settings(config, t_obs, step)
                     root = base / f"tobs~{t_obs:g}/step~{step:g}"
                     branch(base / "entry", e, root, s)
-                    last = stepdown_run.run_chain(root, scene_params=params, n_min=n_range[0],
-                                                  n_max=n_range[1], settings=s, log=print)
+                    last = hstop_chain.run_chain(root, protocol="step_down",
+                                                 scene_params=params, n_min=n_range[0],
+                                                 n_max=n_range[1], settings=s, log=print)
                     row = {"theta": theta, "gamma": args.gamma, "seed": seed,
                            "prep": args.prep,
                            **{k: v for k, v in stepdown_run.summary(

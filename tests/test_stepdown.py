@@ -16,7 +16,7 @@ from helpers import ROOT, resolve_config
 from granflow.model import config as gconfig
 from granflow.model import sweep
 from granflow.model.scene import BEADS_PER_D3
-from granflow.run import stepdown, stepdown_run
+from granflow.run import hstop_chain, stepdown, stepdown_run
 
 D = 0.006
 SEGMENT = 0.49
@@ -159,8 +159,9 @@ def test_the_chain_finds_the_stand_in_h_stop_within_its_step(quick, tmp_path, mo
     pile = StandIn(t_obs)
     monkeypatch.setattr(stepdown_run, "run_probe", pile)
     settings = _settings(config, t_obs)
-    last = stepdown_run.run_chain(tmp_path, scene_params=params, n_min=n_min, n_max=n_max,
-                                  settings=settings, log=lambda s: None)
+    last = hstop_chain.run_chain(tmp_path, protocol="step_down", scene_params=params,
+                                 n_min=n_min, n_max=n_max, settings=settings,
+                                 log=lambda s: None)
     s = stepdown_run.summary(last, theta=24.0, gamma=0.0, lambda_over_d=3.0)
     # what a finite T_obs can see: the layer whose arrest takes exactly T_obs
     h_seen = H_TRUE - TAU_A / t_obs
@@ -192,9 +193,9 @@ def test_a_longer_observation_time_finds_a_higher_h_stop_on_the_stand_in(quick, 
     found = []
     for t_obs in (1.47, 11.76):
         monkeypatch.setattr(stepdown_run, "run_probe", StandIn(t_obs))
-        last = stepdown_run.run_chain(tmp_path / f"t{t_obs}", scene_params=params,
-                                      n_min=n_min, n_max=n_max,
-                                      settings=_settings(config, t_obs), log=lambda s: None)
+        last = hstop_chain.run_chain(tmp_path / f"t{t_obs}", protocol="step_down",
+                                     scene_params=params, n_min=n_min, n_max=n_max,
+                                     settings=_settings(config, t_obs), log=lambda s: None)
         found.append(stepdown_run.summary(last, theta=24.0, gamma=0.0,
                                           lambda_over_d=3.0)["h_stop_nominal_over_d"])
     # TAU_A / T_obs: 0.34 d and 0.04 d below H_TRUE
@@ -207,8 +208,9 @@ def test_a_chain_killed_mid_step_resumes_to_the_same_bytes(quick, tmp_path, monk
 
     def chain(pile):
         monkeypatch.setattr(stepdown_run, "run_probe", pile)
-        return stepdown_run.run_chain(tmp_path / "chain", scene_params=params, n_min=n_min,
-                                      n_max=n_max, settings=settings, log=lambda s: None)
+        return hstop_chain.run_chain(tmp_path / "chain", protocol="step_down",
+                                     scene_params=params, n_min=n_min, n_max=n_max,
+                                     settings=settings, log=lambda s: None)
 
     last = chain(StandIn(4.9))
     whole = {p.name: p.read_bytes() for p in sorted((tmp_path / "chain").glob("step~*"))}

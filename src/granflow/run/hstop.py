@@ -192,7 +192,7 @@ def hstop_step(previous: str | Path | None, output: str | Path, *, scene_params:
     run_dir = probe_dir(probe_root, n)
     restart_from, delete_above, source = warm_start(bracket, n, probe_root, scene, neighbours,
                                                     log)
-    cpu_before = _children_cpu_seconds()
+    cpu_before = children_cpu_seconds()
     manifest = simulate(scene, run_dir, scene_name=f"hstop {run_dir}", log=log,
                         controller=ProbeController(threshold=threshold, window=window,
                                                    probe_time=probe_time),
@@ -205,7 +205,7 @@ def hstop_step(previous: str | Path | None, output: str | Path, *, scene_params:
              "reason": manifest["verdict"]["reason"],
              "simulated_time": manifest["simulated_time"],
              "wall_seconds": manifest["wall_seconds"], "run": str(run_dir), "source": source,
-             "cpu_seconds": _children_cpu_seconds() - cpu_before}
+             "cpu_seconds": children_cpu_seconds() - cpu_before}
     word = ("flowing" if flowing else "arrested") if decided else "undecided"
     log(f"probe N = {n}: h = {h:.2f} d, {word} ({probe['reason']})")
     out = {**record, "bracket": json.loads(to_json(bracket)),
@@ -215,7 +215,7 @@ def hstop_step(previous: str | Path | None, output: str | Path, *, scene_params:
     return out
 
 
-def _children_cpu_seconds() -> float:
+def children_cpu_seconds() -> float:
     """CPU seconds (user + system) of this process's finished children: the LIGGGHTS runs."""
     usage = resource.getrusage(resource.RUSAGE_CHILDREN)
     return usage.ru_utime + usage.ru_stime
@@ -306,33 +306,6 @@ def warm_start(bracket: Bracket, n: int, probe_root: Path, scene: Scene,
     log(f"probe N = {n}: from {source}" +
         (f", deleting beads above z = {cut:.4g} m" if cut is not None else ""))
     return restart, cut, str(source)
-
-
-def run_chain(out_dir: str | Path, *, scene_params: Mapping, n_min: int, n_max: int,
-              settings: Mapping[str, Any], mpi_ranks: int = 1,
-              neighbours: Sequence[Mapping[str, Any]] = (),
-              log: Callable[[str], None] = print) -> Path:
-    """The whole search in ``out_dir``, one :func:`hstop_step` after another (as the
-    workflow's checkpoint chain runs it) until its status is no longer ``"probing"`` or
-    ``settings["max_probes"]`` steps are done; a killed chain resumes at its last finished
-    step. ``settings`` is the config's ``hstop`` section. Returns the last step's JSON."""
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    previous = None
-    for k in range(settings["max_probes"]):
-        step = out_dir / f"step~{k}.json"
-        if not step.exists():
-            hstop_step(previous, step, scene_params=scene_params, n_min=n_min, n_max=n_max,
-                       probe_root=out_dir, threshold=settings["threshold"],
-                       window=settings["window"], probe_time=settings["probe_time"],
-                       tolerance_over_d=settings["tolerance_over_d"], mpi_ranks=mpi_ranks,
-                       neighbours=neighbours, log=log)
-        previous = step
-        if json.loads(step.read_text())["status"] != "probing":
-            break
-    if previous is None:
-        raise ValueError(f"hstop.max_probes = {settings['max_probes']!r}: no step to run")
-    return previous
 
 
 def bed_geometry(scene_params: Mapping, n_max: int,

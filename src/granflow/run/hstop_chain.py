@@ -37,6 +37,31 @@ def step(previous: str | Path | None, output: str | Path, *, protocol: str,
                      "bisection")
 
 
+def run_chain(root: str | Path, *, protocol: str, scene_params: Mapping, n_min: int,
+              n_max: int, settings: Mapping[str, Any], mpi_ranks: int = 1,
+              neighbours: Sequence[Mapping[str, Any]] = (),
+              log: Callable[[str], None] = print) -> Path:
+    """The whole chain in ``root``, one :func:`step` after another as the workflow's
+    checkpoints run them, until its status is no longer ``"probing"`` or
+    ``settings["max_probes"]`` steps are done; a killed chain resumes at its last finished
+    step (and its probe at the last finished segment). Returns the last step file."""
+    root = Path(root)
+    root.mkdir(parents=True, exist_ok=True)
+    previous = None
+    for k in range(int(settings["max_probes"])):
+        path = root / f"step~{k}.json"
+        if not path.exists():
+            step(previous, path, protocol=protocol, scene_params=scene_params, n_min=n_min,
+                 n_max=n_max, root=root, settings=settings, mpi_ranks=mpi_ranks,
+                 neighbours=neighbours, log=log)
+        previous = path
+        if json.loads(path.read_text())["status"] != "probing":
+            break
+    if previous is None:
+        raise ValueError(f"hstop.max_probes = {settings['max_probes']!r}: no step to run")
+    return previous
+
+
 def summary(step_json: str | Path, *, theta: float, gamma: float, lambda_over_d: float,
             tolerance_over_d: float) -> dict[str, Any]:
     """The h_stop of a finished chain of either protocol (the step file says which)."""

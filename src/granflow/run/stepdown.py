@@ -19,8 +19,8 @@ the probe it was cut from). :func:`next_probe` says what comes next:
    their midpoint; otherwise ``f.n - step_n``, the paper's small step.
 3. **End.** ``converged`` when an arrest cut from ``f`` itself lies at most one step below
    ``f`` and within ``tolerance_over_d`` of it (half the N-based bracket), or one bead below;
-   an arrest cut from ``f`` by more than a step is followed by the one-step cut; ``below_range`` when ``plan.n_min``
-   flows; ``no_entry`` when nothing flowed up to ``plan.n_max``; ``max_probes`` when the cap
+   an arrest cut from ``f`` by more than a step is followed by the one-step cut;
+   ``below_range`` when ``plan.n_min`` flows; ``no_entry`` when nothing flowed up to ``plan.n_max``; ``max_probes`` when the cap
    is reached first. The arrest that closes the bracket is thus always a cut of at most one
    step from a state checked to be flowing.
 

@@ -1,6 +1,7 @@
 """The paper's h_stop protocol, run: one probe per step, resumable (:mod:`granflow.run.stepdown`).
 
-A chain directory holds ``step~K.json`` (the chain after its K-th probe: ``protocol``,
+:func:`granflow.run.hstop_chain.run_chain` runs a whole chain. A chain directory holds
+``step~K.json`` (the chain after its K-th probe: ``protocol``,
 ``plan``, ``settings``, ``probes``, ``status``, ``guess``) and ``probe~K/`` (the run directory
 of probe K). Probe K is cut from the last snapshot of its source probe, or, for an entry,
 launched at theta (settled and tilted, no steeper launch). Each probe is run by
@@ -13,7 +14,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import resource
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
@@ -27,7 +27,8 @@ from granflow.model.scene import BEADS_PER_D3, Scene
 from granflow.model.sweep import HSTOP_SETTINGS
 from granflow.run import stepdown
 from granflow.model.bed import bed_count, coverage_of
-from granflow.run.hstop import cut_height, gap_fill_height_over_d, min_probe_n
+from granflow.run.hstop import (children_cpu_seconds, cut_height, gap_fill_height_over_d,
+                                min_probe_n)
 from granflow.run.hstop_search import Neighbour, guess_from
 from granflow.run.rundir import (RunState, Segment, last_segment, probe_height_over_d,
                                  run_time_series, segment_file)
@@ -102,7 +103,8 @@ class ChainSpec:
     @classmethod
     def of(cls, scene_params: Mapping, n_min: int, n_max: int) -> "ChainSpec":
         """``n_min``: the config's lowest probe (``hstop.h_min_over_d`` on the base), taken
-        as the height wanted above the gap-filling layer (:func:`granflow.run.hstop.min_probe_n`)."""
+        as the height wanted above the gap-filling layer
+        (:func:`granflow.run.hstop.min_probe_n`)."""
         scene = Scene.from_dict({**scene_params, "n_particles": n_max, "mpi_ranks": 1})
         n_bed = bed_count(scene.lx, scene.ly, scene.bed_diameter, scene.bed.coverage)
         coverage = coverage_of(n_bed, scene.bed_diameter, scene.lx, scene.ly)
@@ -264,7 +266,7 @@ def run_probe(scene: Scene, run_dir: Path, source: Path | None, settings: Mappin
         restart, dump = last_segment(source)
         n_source = int(json.loads((source / "scene.json").read_text())["n_particles"])
         cut = cut_height(dump, scene.n_particles) if scene.n_particles < n_source else None
-    cpu_before = _children_cpu_seconds()
+    cpu_before = children_cpu_seconds()
     controller = LayerController(observation_time=float(settings["observation_time"]),
                                  mobile_over_d=float(settings["mobile_over_d"]),
                                  mobile_fraction=float(settings["mobile_fraction"]))
@@ -281,36 +283,7 @@ def run_probe(scene: Scene, run_dir: Path, source: Path | None, settings: Mappin
                         reason=str(verdict["reason"]),
                         simulated_time=float(manifest["simulated_time"]),
                         wall_seconds=float(manifest["wall_seconds"]),
-                        cpu_seconds=_children_cpu_seconds() - cpu_before)
-
-
-def _children_cpu_seconds() -> float:
-    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return usage.ru_utime + usage.ru_stime
-
-
-def run_chain(root: str | Path, *, scene_params: Mapping, n_min: int, n_max: int,
-              settings: Mapping[str, Any], mpi_ranks: int = 1,
-              neighbours: Sequence[Mapping[str, Any]] = (),
-              log: Callable[[str], None] = print) -> Path:
-    """The whole chain in ``root``, one :func:`chain_step` after another, as the workflow's
-    checkpoints run it; a killed chain resumes at its last finished step. Returns the last
-    step file."""
-    root = Path(root)
-    root.mkdir(parents=True, exist_ok=True)
-    previous = None
-    for k in range(int(settings["max_probes"])):
-        step = root / f"step~{k}.json"
-        if not step.exists():
-            chain_step(previous, step, scene_params=scene_params, n_min=n_min, n_max=n_max,
-                       root=root, settings=settings, mpi_ranks=mpi_ranks,
-                       neighbours=neighbours, log=log)
-        previous = step
-        if json.loads(step.read_text())["status"] != "probing":
-            break
-    if previous is None:
-        raise ValueError(f"hstop.max_probes = {settings['max_probes']!r}: no step to run")
-    return previous
+                        cpu_seconds=children_cpu_seconds() - cpu_before)
 
 
 def summary(step_json: str | Path, *, theta: float, gamma: float,
