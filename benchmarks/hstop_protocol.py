@@ -19,6 +19,7 @@ import json
 import shutil
 from pathlib import Path
 
+from granflow.cli import parse_overrides
 from granflow.model import config as granflow_config
 from granflow.model import sweep
 from granflow.run import hstop_chain, stepdown, stepdown_run
@@ -85,9 +86,12 @@ PREPARATIONS = ("cut", "tilt", "launch")
 
 def collect(roots: list[Path], out: Path) -> None:
     """The rows of the chains under ``roots`` (each with its entry's cost) into
-    ``out/rows.jsonl`` and every probe of theirs into ``out/probes.jsonl``."""
+    ``out/rows.jsonl`` and every probe of theirs into ``out/probes.jsonl``; a root run as a
+    ``--variant`` says so in its ``variant.json``."""
     rows, probes = [], []
     for root in roots:
+        tag = root / "variant.json"
+        variant = json.loads(tag.read_text())["variant"] if tag.exists() else "default"
         steps = [*root.glob("theta~*/gamma~*/seed~*/tobs~*/step~*/step~*.json"),
                  *root.glob("theta~*/gamma~*/seed~*/prep~*/tobs~*/step~*/step~*.json")]
         for step in sorted(steps):
@@ -108,11 +112,13 @@ def collect(roots: list[Path], out: Path) -> None:
             entry = max((base / "entry").glob("step~*.json"), key=lambda p: int(p.stem[5:]))
             summary = stepdown_run.summary(step, theta=theta, gamma=gamma, lambda_over_d=3.0)
             rows.append({"theta": theta, "gamma": gamma, "seed": seed, "prep": prep,
+                         "variant": variant,
                          **{k: v for k, v in summary.items() if k != "probes"},
                          "entry_bead_seconds": entry_cost(entry)})
             keep = ("n", "h_over_d", "h_nominal_over_d", "verdict", "source", "t_arrest",
                     "simulated_time")
             probes += [{"theta": theta, "gamma": gamma, "seed": seed, "prep": prep,
+                        "variant": variant,
                         "observation_time": summary["observation_time"],
                         "step_over_d": summary["step_over_d"], "k": k,
                         **{key: p.get(key) for key in keep}}
@@ -142,6 +148,10 @@ def main() -> None:
                     help="the entry: cut (a thick flow launched at theta, cut down), tilt "
                          "(a thick flow at theta + 1 deg for --tilt-time s, tilted down to "
                          "theta), launch (a pile launched at theta at --entry-over-d)")
+    ap.add_argument("--variant", default="default",
+                    help="a name for a set of --config-override keys (rows carry it)")
+    ap.add_argument("--config-override", action="append", metavar="KEY=VALUE",
+                    help="a config key of the variant, e.g. material.torsion_torque=true")
     ap.add_argument("--tilt-time", type=float, default=2.45,
                     help="s of flow at theta + 1 deg before the tilt (prep tilt)")
     args = ap.parse_args()
@@ -151,8 +161,17 @@ def main() -> None:
     if len(args.root) != 1 or not (args.theta and args.t_obs and args.entry_over_d):
         ap.error("a run needs one ROOT, --theta, --t-obs and --entry-over-d")
     args.root = args.root[0]
-    config = granflow_config.load(PROJECT / "config/config.yaml",
-                                  overrides={"fidelity": args.fidelity})
+    config = granflow_config.load(PROJECT / "config/config.yaml", overrides=parse_overrides(
+        args.config_override, {"fidelity": args.fidelity}))
+    if args.variant != "default" and not args.config_override:
+        ap.error(f"--variant {args.variant}: give its --config-override keys")
+    args.root.mkdir(parents=True, exist_ok=True)
+    tag = args.root / "variant.json"
+    if tag.exists() and json.loads(tag.read_text())["variant"] != args.variant:
+        ap.error(f"{args.root} holds the chains of variant "
+                 f"{json.loads(tag.read_text())['variant']!r}, not {args.variant!r}")
+    tag.write_text(json.dumps({"variant": args.variant,
+                               "config_override": args.config_override or []}))
     n_range = sweep.hstop_range(config)
     per_d = sweep.n_for_height(1.0, sweep.box(config))
     rows = args.root / "rows.jsonl"
@@ -177,7 +196,7 @@ def main() -> None:
                                                  scene_params=params, n_min=n_range[0],
                                                  n_max=n_range[1], settings=s, log=print)
                     row = {"theta": theta, "gamma": args.gamma, "seed": seed,
-                           "prep": args.prep,
+                           "prep": args.prep, "variant": args.variant,
                            **{k: v for k, v in stepdown_run.summary(
                                last, theta=theta, gamma=args.gamma,
                                lambda_over_d=3.0).items() if k != "probes"},

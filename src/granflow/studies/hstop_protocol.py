@@ -38,9 +38,9 @@ def read_rows(path: str | Path) -> list[dict[str, Any]]:
             continue
         try:
             row = json.loads(line)
-            key = (float(row["theta"]), float(row["gamma"]), int(row["seed"]),
-                   str(row.get("prep", "cut")), float(row["observation_time"]),
-                   float(row["step_over_d"]))
+            key = (str(row.get("variant", "default")), float(row["theta"]),
+                   float(row["gamma"]), int(row["seed"]), str(row.get("prep", "cut")),
+                   float(row["observation_time"]), float(row["step_over_d"]))
         except (ValueError, KeyError, TypeError) as err:
             raise ValueError(f"{path}, line {k}: not a chain row ({err})") from None
         out[key] = row
@@ -161,18 +161,48 @@ def cost_table(rows: Iterable[Row]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _default(rows: Iterable[Row]) -> list[Row]:
+    return [r for r in rows if r.get("variant", "default") == "default"]
+
+
+def variant_table(rows: Sequence[Row]) -> str:
+    """Each variant's chains beside the default's of the same (theta, seed, T_obs, step,
+    entry), with the move."""
+    key = ("theta", "seed", "observation_time", "step_over_d", "prep")
+
+    def k(r: Row) -> tuple:
+        return tuple(str(r.get(c, "cut")) for c in key)
+
+    base = {k(r): r for r in _default(rows)}
+    lines = ["| variant | θ (°) | seed | T_obs (s) | h_stop (variant) | h_stop (default) | "
+             "move (N-based) |", "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        if r.get("variant", "default") == "default":
+            continue
+        b = base.get(k(r))
+        move = ""
+        if b is not None and r["kind"] == b["kind"] == "value":
+            move = f"{r['h_stop_nominal_over_d'] - b['h_stop_nominal_over_d']:+.2f} d"
+        lines.append(f"| {r['variant']} | {float(r['theta']):g} | {r['seed']} | "
+                     f"{float(r['observation_time']):g} | {_cell(r)} | {_cell(b)} | {move} |")
+    return "\n".join(lines) + "\n"
+
+
 def tables(rows: Sequence[Row], observation_time: float = 4.9,
            step_over_d: float = 0.5) -> str:
     """Every table of the page, each under a heading of its own; the step and preparation
     tables at ``observation_time`` (the default's) and ``step_over_d``."""
+    default = _default(rows)
     out = ["### h_stop against the observation time", "",
-           observation_table(rows, step_over_d)]
+           observation_table(default, step_over_d)]
     out += [f"### h_stop against the step (T_obs {observation_time:g} s)", "",
-            step_table(rows, observation_time)]
+            step_table(default, observation_time)]
     out += [f"### h_stop against the preparation (T_obs {observation_time:g} s, "
             f"Δh {step_over_d:g} d)", "",
-            preparation_table(rows, observation_time, step_over_d)]
-    out += ["### Cost per chain", "", cost_table(rows)]
+            preparation_table(default, observation_time, step_over_d)]
+    if len(default) < len(rows):
+        out += ["### Model variants on the same protocol", "", variant_table(rows)]
+    out += ["### Cost per chain", "", cost_table(default)]
     return "\n".join(out)
 
 
