@@ -19,7 +19,7 @@ from granflow.core import provenance, schema
 from granflow.engine import liggghts_input, verify
 from granflow.model import config as gconfig
 from granflow.model import cost, sweep
-from granflow.present import manual, report, snapshots
+from granflow.present import manual, report, snapshots, vibration_page
 from granflow.present.figures import particles
 from granflow.reduce import profiles
 
@@ -221,6 +221,17 @@ def _cmd_headline(args: argparse.Namespace) -> int:
 _ROOT = Path(__file__).resolve().parents[2]
 
 
+def _cmd_vibration(args: argparse.Namespace) -> int:
+    if args.action == "store":
+        studies = {"moving": args.moving, "still": args.still}
+        configs = {r: str(Path(args.data) / f"study-{r}.yaml") for r in studies}
+        for path in vibration_page.store(studies, args.data, configs):
+            print(f"wrote {path}")
+        return 0
+    sys.stdout.write(vibration_page.page(args.data))
+    return 0
+
+
 def _cmd_manual(args: argparse.Namespace) -> int:
     if args.page == "config":
         text = manual.config_reference()
@@ -327,6 +338,19 @@ def parser() -> argparse.ArgumentParser:
     hl.add_argument("--ladder-rung", default="quick-base20x20",
                     help="the rung the bias is measured against (default %(default)s)")
     hl.set_defaults(func=_cmd_headline)
+
+    vb = sub.add_parser("vibration", help="the vibration regime under both readings of the "
+                                          "base (docs/explanation/vibration.md)")
+    vb.add_argument("action", choices=["page", "store"],
+                    help="page: print the page's tables from the stored data; store: write "
+                         "the stored data from the two studies")
+    vb.add_argument("data", nargs="?", default="reference/vibration",
+                    help="the stored data directory (default %(default)s)")
+    vb.add_argument("--moving", default="results/study~vib-moving",
+                    help="store: the floor-moving study's results (default %(default)s)")
+    vb.add_argument("--still", default="results/study~vib-still",
+                    help="store: the floor-still study's results (default %(default)s)")
+    vb.set_defaults(func=_cmd_vibration)
 
     mn = sub.add_parser("manual", help="print a generated reference page (docs/reference/)")
     mn.add_argument("page", choices=["config", "datasets", "layout"],
