@@ -2,6 +2,7 @@
 profiles of known ξ, and Eq. 12's γ normalisations on a synthetic wave of known amplitude."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -11,6 +12,9 @@ from granflow.analysis import fits
 from granflow.analysis import vibration_readings as vr
 from granflow.analysis.fit_store import combine_realizations, fits_dataset
 from granflow.core.paper_values import Condition
+from granflow.engine import liggghts_input as li
+from granflow.model import config as gconfig
+from granflow.model import sweep
 
 GAMMAS = (2.13, 4.26, 6.40)
 H = 20.0
@@ -177,3 +181,29 @@ def test_reduce_sweep_keeps_vibrated_scenes_scaled():
     assert float(red["vx"].values[0, 0]) == pytest.approx(1 / math.sqrt(9.81 * D), rel=1e-3)
     with pytest.raises(ValueError, match="reading"):
         vr.reduce_sweep(sw, "wobbly")
+
+
+@pytest.mark.parametrize("reading", vr.READINGS)
+def test_each_reading_study_makes_the_deck_it_says(root, reading):
+    """The study's config runs the vibration rows only, on 3 beds, no h_stop chain; its
+    vibrated decks wiggle the bed spheres by A = Γ g/ω² along y, and the floor mesh by the
+    same A, period and phase (moving) or leave the primitive floor plane still."""
+    cfg = gconfig.load(root / "reference" / "vibration" / f"study-{reading}.yaml")
+    pts = sweep.points(cfg)
+    assert sorted(p.gamma for p in pts) == [0.0, 2.13, 4.26, 6.4]
+    assert {p.theta for p in pts} == {20.0} and sweep.hstop_cases(cfg) == []
+    assert sweep.seeds(cfg) == [1, 2, 3] and cfg["vibration"]["floor"] == reading
+    scene = sweep.scene(cfg, next(p for p in pts if p.gamma == 2.13))
+    assert scene.vibration.floor == reading
+    deck = li.segment_input(scene, segment=1, restart_in="in.restart",
+                            restart_out="out.restart", atom_dump="a.dump",
+                            contact_dump="c.contacts", segment_steps=scene.steps_per_period)
+    bed = re.search(r"fix\s+vibrate bed move wiggle 0.0 (\S+) 0.0 (\S+)", deck)
+    assert bed and float(bed.group(1)) == pytest.approx(
+        2.13 * 9.81 / (2 * math.pi * cfg["vibration"]["frequency"]) ** 2, rel=1e-6)
+    floor = re.search(r"move/mesh mesh floormesh wiggle amplitude 0.0 (\S+) 0.0 period (\S+)",
+                      deck)
+    if reading == "moving":
+        assert floor and floor.groups() == bed.groups() and "zplane" not in deck
+    else:
+        assert floor is None and "primitive type 2 zplane 0.0" in deck
