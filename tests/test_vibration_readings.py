@@ -207,3 +207,10 @@ def test_each_reading_study_makes_the_deck_it_says(root, reading):
         assert floor and floor.groups() == bed.groups() and "zplane" not in deck
     else:
         assert floor is None and "primitive type 2 zplane 0.0" in deck
+
+
+def test_profile_figure_draws_both_readings(tmp_path):
+    from granflow.present.figures import readings
+
+    path = readings.readings_figure(_profiles(), tmp_path)
+    assert path.name == "vibration-profiles.png" and path.stat().st_size > 10_000

@@ -20,7 +20,7 @@ from granflow.engine import liggghts_input, verify
 from granflow.model import config as gconfig
 from granflow.model import cost, sweep
 from granflow.present import manual, report, snapshots, vibration_page
-from granflow.present.figures import particles
+from granflow.present.figures import particles, readings
 from granflow.reduce import profiles
 
 
@@ -228,6 +228,10 @@ def _cmd_vibration(args: argparse.Namespace) -> int:
         for path in vibration_page.store(studies, args.data, configs):
             print(f"wrote {path}")
         return 0
+    if args.action == "figure":
+        with xr.open_dataset(Path(args.data) / vibration_page.PROFILES_NC) as ds:
+            print(f"wrote {readings.readings_figure(ds.load(), args.out)}")
+        return 0
     sys.stdout.write(vibration_page.page(args.data))
     return 0
 
@@ -341,15 +345,18 @@ def parser() -> argparse.ArgumentParser:
 
     vb = sub.add_parser("vibration", help="the vibration regime under both readings of the "
                                           "base (docs/explanation/vibration.md)")
-    vb.add_argument("action", choices=["page", "store"],
+    vb.add_argument("action", choices=["page", "store", "figure"],
                     help="page: print the page's tables from the stored data; store: write "
-                         "the stored data from the two studies")
+                         "the stored data from the two studies; figure: draw the profiles "
+                         "of both readings (--out)")
     vb.add_argument("data", nargs="?", default="reference/vibration",
                     help="the stored data directory (default %(default)s)")
     vb.add_argument("--moving", default="results/study~vib-moving",
                     help="store: the floor-moving study's results (default %(default)s)")
     vb.add_argument("--still", default="results/study~vib-still",
                     help="store: the floor-still study's results (default %(default)s)")
+    vb.add_argument("--out", default="docs/explanation",
+                    help="figure: where vibration-profiles.png goes (default %(default)s)")
     vb.set_defaults(func=_cmd_vibration)
 
     mn = sub.add_parser("manual", help="print a generated reference page (docs/reference/)")
