@@ -214,3 +214,43 @@ def test_profile_figure_draws_both_readings(tmp_path):
 
     path = readings.readings_figure(_profiles(), tmp_path)
     assert path.name == "vibration-profiles.png" and path.stat().st_size > 10_000
+
+
+def _study(root, reading, ps):
+    """A study's results directory: fits/fits.nc of per-seed ξ fits, sweep/sweep.nc."""
+    from granflow.core.provenance import write_dataset
+    from granflow.reduce.scaling import shear_rate_scale, temperature_scale, velocity_scale
+
+    per = {s + 1: _seed_pairs(p) for s, p in enumerate(ps)}
+    pairs, real = combine_realizations(per)
+    (root / "fits").mkdir(parents=True)
+    (root / "sweep").mkdir()
+    write_dataset(fits_dataset(pairs, {}, realizations=real), str(root / "fits" / "fits.nc"))
+    prof = _profiles().isel(scene=slice(0, 9))  # one reading's scenes
+    v, t, s = velocity_scale(D), temperature_scale(D), shear_rate_scale(D)
+    sw = xr.Dataset({"vx": prof["vx"] * v, "T": prof["T"] * t,
+                     "T_incoherent": prof["T_incoherent"] * t,
+                     "shear_rate": prof["shear_rate"] * s, "vy_phase": prof["vy_phase"] * v,
+                     "h_over_d": prof["h_over_d"], "steady": prof["steady"]},
+                    coords={k: prof[k] for k in ("z_over_d", "gamma", "seed", "n_paper")},
+                    attrs={"d": D, "frequency": FREQ, "lambda_over_d": 3.0})
+    sw = sw.assign_coords(scene=[f"s{k}" for k in range(9)])
+    sw.to_netcdf(root / "sweep" / "sweep.nc")
+    return root
+
+
+def test_store_then_page_prints_every_table_from_the_stored_files(tmp_path, capsys):
+    from granflow import cli
+    from granflow.present import vibration_page as vp
+
+    studies = {"moving": _study(tmp_path / "m", "moving", (-0.4, -0.5, -0.6)),
+               "still": _study(tmp_path / "s", "still", (-0.9, -1.0, -1.1))}
+    out = tmp_path / "ref"
+    files = vp.store(studies, out, {"moving": "m.yaml", "still": "s.yaml"})
+    assert sum(f.stat().st_size for f in files) < 300_000
+    assert cli.main(["vibration", "page", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "| ξ exponent (Fig. 10) | -0.5 ± 0.058 (n = 3) | out of band | -1 ± 0.058 (n = 3) " \
+           "| in band | -1 | -0.5 ± 0.082 (6.1σ) |" in text
+    assert "### What the fits depend on" in text and "bed-sphere centres" in text
+    assert "peak A ω/√(gd) | 0.336 (from Γ, f) | out of band" in text

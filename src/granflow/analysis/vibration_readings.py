@@ -471,7 +471,8 @@ def gamma_candidates(profiles: xr.Dataset, reading: str, gamma: float = 2.13,
     Returns
     -------
     list of dict
-        ``candidate``, ``value`` = (mean, s.e., n) over beds, ``paper`` and ``verdict``.
+        ``candidate``, ``value`` = (mean, s.e., n) over beds, ``paper``, ``verdict`` and
+        ``computed`` (True for the three computed from Γ and f, not measured).
     """
     freq = float(frequency if frequency is not None else profiles.attrs["frequency"])
     peak = peak_velocity(gamma, freq, float(profiles.attrs["d"]))
@@ -489,12 +490,12 @@ def gamma_candidates(profiles: xr.Dataset, reading: str, gamma: float = 2.13,
             fitted.append(f.value("gamma_vy") if f.converged else math.nan)
     pv = lookup("gamma_vy", f"theta=20, N=62500, gamma={gamma:g}")
     paper = pv.value if pv is not None else math.nan
-    rows = [("peak A ω/√(gd)", (peak, 0.0, 1)),
-            ("rms, peak ÷ √2", (peak / math.sqrt(2.0), 0.0, 1)),
-            ("per-period mean |v_y|, peak ÷ (π/2)", (peak * 2.0 / math.pi, 0.0, 1)),
+    rows = [("peak A ω/√(gd)", (peak, math.nan, 1)),
+            ("rms, peak ÷ √2", (peak / math.sqrt(2.0), math.nan, 1)),
+            ("per-period mean |v_y|, peak ÷ (π/2)", (peak * 2.0 / math.pi, math.nan, 1)),
             (f"measured amplitude at the first bead layer (z = {FIRST_LAYER_Z:g}d)",
              mean_se(first)),
             ("measured γ of Eq. 12 (fit at z = 0)", mean_se(fitted))]
-    return [{"candidate": name, "value": value, "paper": paper,
+    return [{"candidate": name, "value": value, "paper": paper, "computed": k < 3,
              "verdict": _verdict("gamma_vy", value[0], paper, value[2])}
-            for name, value in rows]
+            for k, (name, value) in enumerate(rows)]

@@ -150,8 +150,10 @@ def gamma_table(profiles: xr.Dataset, gamma: float = 2.13) -> str:
     per = {r: vr.gamma_candidates(profiles, r, gamma) for r in vr.READINGS}
     for k, row in enumerate(per["moving"]):
         st = per["still"][k]
-        lines.append(f"| {row['candidate']} | {_pm(row['value'])} | {row['verdict']} | "
-                     f"{_pm(st['value'])} | {st['verdict']} | {_fmt(row['paper'])} |")
+        cells = [f"{_fmt(r['value'][0])} (from Γ, f)" if r["computed"] else _pm(r["value"])
+                 for r in (row, st)]
+        lines.append(f"| {row['candidate']} | {cells[0]} | {row['verdict']} | "
+                     f"{cells[1]} | {st['verdict']} | {_fmt(row['paper'])} |")
     return "\n".join(lines) + "\n"
 
 
