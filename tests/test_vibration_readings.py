@@ -176,11 +176,12 @@ def test_reduce_sweep_keeps_vibrated_scenes_scaled():
                 "gamma": ("scene", [0.0, 2.13]), "seed": ("scene", [1, 1]),
                 "n_paper": ("scene", [62500, 62500])},
         attrs={"d": D})
-    red = vr.reduce_sweep(sw, "still")
+    red = vr.reduce_sweep(sw, "still", FREQ)
+    assert red.attrs["frequency"] == FREQ
     assert red.sizes["scene"] == 1 and str(red["reading"].values[0]) == "still"
     assert float(red["vx"].values[0, 0]) == pytest.approx(1 / math.sqrt(9.81 * D), rel=1e-3)
     with pytest.raises(ValueError, match="reading"):
-        vr.reduce_sweep(sw, "wobbly")
+        vr.reduce_sweep(sw, "wobbly", FREQ)
 
 
 @pytest.mark.parametrize("reading", vr.READINGS)
@@ -233,20 +234,22 @@ def _study(root, reading, ps):
                      "shear_rate": prof["shear_rate"] * s, "vy_phase": prof["vy_phase"] * v,
                      "h_over_d": prof["h_over_d"], "steady": prof["steady"]},
                     coords={k: prof[k] for k in ("z_over_d", "gamma", "seed", "n_paper")},
-                    attrs={"d": D, "frequency": FREQ, "lambda_over_d": 3.0})
+                    attrs={"d": D})
+    sw = sw.assign_coords(lambda_over_d=("scene", np.full(9, 3.0)))
     sw = sw.assign_coords(scene=[f"s{k}" for k in range(9)])
     sw.to_netcdf(root / "sweep" / "sweep.nc")
     return root
 
 
-def test_store_then_page_prints_every_table_from_the_stored_files(tmp_path, capsys):
+def test_store_then_page_prints_every_table_from_the_stored_files(root, tmp_path, capsys):
     from granflow import cli
     from granflow.present import vibration_page as vp
 
     studies = {"moving": _study(tmp_path / "m", "moving", (-0.4, -0.5, -0.6)),
                "still": _study(tmp_path / "s", "still", (-0.9, -1.0, -1.1))}
     out = tmp_path / "ref"
-    files = vp.store(studies, out, {"moving": "m.yaml", "still": "s.yaml"})
+    files = vp.store(studies, out, {r: root / "reference" / "vibration" / f"study-{r}.yaml"
+                                    for r in vr.READINGS})
     assert sum(f.stat().st_size for f in files) < 300_000
     assert cli.main(["vibration", "page", str(out)]) == 0
     text = capsys.readouterr().out

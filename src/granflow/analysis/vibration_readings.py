@@ -169,14 +169,14 @@ def law_summaries(records: Sequence[Mapping[str, Any]]) -> list[LawSummary]:
 
 
 # ----------------------------------------------------------------------- reduced profiles
-def reduce_sweep(sweep: xr.Dataset, reading: str) -> xr.Dataset:
+def reduce_sweep(sweep: xr.Dataset, reading: str, frequency: float) -> xr.Dataset:
     """The vibrated scenes (Γ > 0) of a study's ``sweep.nc``, scaled, with a reading coord.
 
     Keeps ``vx`` (v/√(gd)), ``T`` and ``T_incoherent`` (T/(gd)), ``shear_rate``
     (γ̇ √(d/g)) on (scene, z) and ``vy_phase`` (v_y/√(gd)) on (scene, phase, z), with the
     scalars ``h_over_d`` and ``steady`` and the coordinates ``gamma``, ``seed``,
-    ``n_paper`` and ``reading``; attributes ``d``, ``lambda_over_d`` and ``frequency``
-    (Hz) where the sweep records them.
+    ``n_paper`` and ``reading``; attributes ``d``, ``lambda_over_d`` (the scenes' one value)
+    and ``frequency`` (Hz, the study's ``vibration.frequency``).
     """
     if reading not in READINGS:
         raise ValueError(f"reading = {reading!r}: one of {READINGS}")
@@ -197,11 +197,14 @@ def reduce_sweep(sweep: xr.Dataset, reading: str) -> xr.Dataset:
               "seed": ("scene", sw["seed"].values.astype(np.int64)),
               "n_paper": ("scene", sw["n_paper"].values.astype(np.int64)),
               "reading": ("scene", np.array([reading] * vib.size))}
-    attrs = {"d": d, "reading": reading,
+    lam = sorted({float(x) for x in sw["lambda_over_d"].values}) if "lambda_over_d" in sw \
+        else []
+    if len(lam) > 1:
+        raise ValueError(f"the vibrated scenes have several lambda/d {lam}: reduce one bed")
+    attrs = {"d": d, "reading": reading, "frequency": float(frequency),
              "units": "z/d above the bed top; v/sqrt(gd); T/(gd); shear rate sqrt(d/g)"}
-    for key in ("lambda_over_d", "frequency"):
-        if key in sweep.attrs:
-            attrs[key] = sweep.attrs[key]
+    if lam:
+        attrs["lambda_over_d"] = lam[0]
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 

@@ -21,6 +21,7 @@ from typing import Any, Mapping, Sequence
 import xarray as xr
 
 from granflow.analysis import vibration_readings as vr
+from granflow.model import config as gconfig
 
 __all__ = ["FITS_CSV", "PROFILES_NC", "PROVENANCE", "store", "page", "law_table",
            "fit_choice_table", "gamma_table"]
@@ -37,7 +38,7 @@ def _commit() -> str:
 
 
 def store(studies: Mapping[str, str | Path], out_dir: str | Path,
-          configs: Mapping[str, str] | None = None) -> list[Path]:
+          configs: Mapping[str, str | Path]) -> list[Path]:
     """Write the stored data of the page from the two studies' result directories.
 
     Parameters
@@ -47,8 +48,9 @@ def store(studies: Mapping[str, str | Path], out_dir: str | Path,
         (``results/study~NAME``, holding ``fits/fits.nc`` and ``sweep/sweep.nc``).
     out_dir : path
         Where the files go (``reference/vibration``).
-    configs : mapping, optional
-        reading -> the config file the study ran with (recorded in ``provenance.json``).
+    configs : mapping
+        reading -> the config file the study ran with (its ``vibration.frequency`` is
+        read; the path is recorded in ``provenance.json``).
 
     Returns
     -------
@@ -66,7 +68,8 @@ def store(studies: Mapping[str, str | Path], out_dir: str | Path,
             records += vr.per_seed_records(fds.load(), reading)
         sweep_path = root / "sweep" / "sweep.nc"
         with xr.open_dataset(sweep_path) as sw:
-            reduced.append(vr.reduce_sweep(sw.load(), reading))
+            freq = gconfig.load(configs[reading])["vibration"]["frequency"]
+            reduced.append(vr.reduce_sweep(sw.load(), reading, freq))
         stamps[reading] = datetime.fromtimestamp(sweep_path.stat().st_mtime,
                                                  timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     with open(out / FITS_CSV, "w", newline="", encoding="utf-8") as fh:
@@ -80,7 +83,7 @@ def store(studies: Mapping[str, str | Path], out_dir: str | Path,
     enc = {v: {"zlib": True, "complevel": 6} for v in prof.data_vars}
     prof.to_netcdf(out / PROFILES_NC, encoding=enc)
     prov = {"commit": _commit(), "data_written": stamps,
-            "configs": dict(configs or {}), "studies": {k: str(v) for k, v in studies.items()}}
+            "configs": {k: str(v) for k, v in configs.items()}, "studies": {k: str(v) for k, v in studies.items()}}
     (out / PROVENANCE).write_text(json.dumps(prov, indent=2) + "\n")
     return [out / FITS_CSV, out / PROFILES_NC, out / PROVENANCE]
 
