@@ -50,12 +50,11 @@ class LawSpec:
     condition: str  # a regular expression the whole fits.csv condition matches
 
 
+#: δ/(βd)'s exponent is the same with either T (β only scales δ/(βd)): the total T's row
 LAW_SPECS: tuple[LawSpec, ...] = (
     LawSpec("ξ exponent (Fig. 10)", "xi_exponent", r"theta=20"),
     LawSpec("δ/(βd) exponent, total T", "xi_exponent",
             r"theta=20, quantity=delta_over_beta_d, T=total"),
-    LawSpec("δ/(βd) exponent, incoherent T", "xi_exponent",
-            r"theta=20, quantity=delta_over_beta_d, T=incoherent"),
     LawSpec("Eq. 9 α, total T", "alpha", r"theta=20, T=total"),
     LawSpec("Eq. 9 β, total T", "beta", r"theta=20, T=total"),
     LawSpec("Eq. 9 α, incoherent T", "alpha", r"theta=20, T=incoherent"),
@@ -224,14 +223,17 @@ def _seeds(profiles: xr.Dataset, reading: str) -> list[int]:
 # ----------------------------------------------------------------------- fit choices
 @dataclass(frozen=True)
 class Choice:
-    """One option of one fit choice: the keyword arguments it sets, and whether the
-    paper's text gives it (``paper``: the words, empty when the text does not choose)."""
+    """One option of one fit choice: the keyword arguments it sets, whether the paper's
+    text gives it (``paper``: the words, empty when the text does not choose) and whether
+    it enters the systematic error of :func:`choice_error`."""
 
     knob: str
     option: str
     kwargs: Mapping[str, Any]
     paper: str = ""
     baseline: bool = False
+    #: False: shown, but left out of the systematic error (the option does not fit the law)
+    systematic: bool = True
 
 
 #: ξ (Eq. 7, Fig. 10): the window in z, the velocity fitted, where the bed's top is taken.
@@ -259,7 +261,8 @@ EQ9_CHOICES: tuple[Choice, ...] = (
     Choice("depths", "1d ≤ z ≤ h − 2d (bulk)", {"band": (1.0, 1.0, 2.0)}, baseline=True),
     Choice("depths", "0 < z ≤ h (all)", {"band": (0.0, 1.0, 0.0)}),
     Choice("depths", "1d ≤ z ≤ h/2 (lower half)", {"band": (1.0, 0.5, 0.0)}),
-    Choice("depths", "h/2 ≤ z ≤ h − 2d (upper half)", {"band": (-0.5, 1.0, 2.0)}),
+    Choice("depths", "h/2 ≤ z ≤ h − 2d (upper half)", {"band": (-0.5, 1.0, 2.0)},
+           systematic=False),  # the plateau: γ̇ within its noise, T over a factor ~3 only
     Choice("near bed", "from 1d", {"band": (1.0, 1.0, 2.0)}, baseline=True),
     Choice("near bed", "from 2d (layers within 2d out)", {"band": (2.0, 1.0, 2.0)}),
     Choice("near bed", "from z > 0 (layers within 2d in)", {"band": (0.0, 1.0, 2.0)}),
@@ -385,7 +388,7 @@ def fit_choice_rows(profiles: xr.Dataset) -> list[dict[str, Any]]:
         for ch in choices:
             row: dict[str, Any] = {"law": label, "parameter": parameter, "knob": ch.knob,
                                    "option": ch.option, "paper": ch.paper,
-                                   "baseline": ch.baseline}
+                                   "baseline": ch.baseline, "systematic": ch.systematic}
             for reading in READINGS:
                 vals = _choice_values(profiles, reading, parameter, ch)
                 row[reading] = mean_se(vals.values())
@@ -399,7 +402,7 @@ def choice_error(rows: Sequence[Mapping[str, Any]], parameter: str, reading: str
 
     The systematic part is, for every knob the paper's text does not choose (no option
     with ``paper`` words, and not in ``fixed_knobs``: knobs reported as separate laws),
-    half the range of its options' means; these add in quadrature with the baseline's
+    half the range of its options' means (those with ``systematic``); these add in quadrature with the baseline's
     standard error over beds.
 
     Returns
@@ -420,7 +423,8 @@ def choice_error(rows: Sequence[Mapping[str, Any]], parameter: str, reading: str
         opts = [r for r in mine if r["knob"] == knob]
         if knob in fixed_knobs or any(r["paper"] for r in opts):
             continue
-        means = [r[reading][0] for r in opts if math.isfinite(r[reading][0])]
+        means = [r[reading][0] for r in opts
+                 if r.get("systematic", True) and math.isfinite(r[reading][0])]
         if len(means) > 1:
             sys2 += (0.5 * (max(means) - min(means))) ** 2
     sysv = math.sqrt(sys2)

@@ -61,7 +61,7 @@ def store(studies: Mapping[str, str | Path], out_dir: str | Path,
     out.mkdir(parents=True, exist_ok=True)
     records: list[dict[str, Any]] = []
     reduced = []
-    stamps = {}
+    stamps, made = {}, {}
     for reading in vr.READINGS:
         root = Path(studies[reading])
         with xr.open_dataset(root / "fits" / "fits.nc") as fds:
@@ -70,6 +70,8 @@ def store(studies: Mapping[str, str | Path], out_dir: str | Path,
         with xr.open_dataset(sweep_path) as sw:
             freq = gconfig.load(configs[reading])["vibration"]["frequency"]
             reduced.append(vr.reduce_sweep(sw.load(), reading, freq))
+            made[reading] = {"commit": str(sw.attrs.get("granflow_git_commit", "unknown")),
+                             "dirty": str(sw.attrs.get("granflow_git_dirty", "unknown"))}
         stamps[reading] = datetime.fromtimestamp(sweep_path.stat().st_mtime,
                                                  timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     with open(out / FITS_CSV, "w", newline="", encoding="utf-8") as fh:
@@ -82,7 +84,7 @@ def store(studies: Mapping[str, str | Path], out_dir: str | Path,
     prof.attrs.pop("reading", None)
     enc = {v: {"zlib": True, "complevel": 6} for v in prof.data_vars}
     prof.to_netcdf(out / PROFILES_NC, encoding=enc)
-    prov = {"commit": _commit(), "data_written": stamps,
+    prov = {"commit": _commit(), "data_written": stamps, "simulated_by": made,
             "configs": {k: str(v) for k, v in configs.items()}, "studies": {k: str(v) for k, v in studies.items()}}
     (out / PROVENANCE).write_text(json.dumps(prov, indent=2) + "\n")
     return [out / FITS_CSV, out / PROFILES_NC, out / PROVENANCE]
@@ -128,7 +130,8 @@ def fit_choice_table(rows: Sequence[Mapping[str, Any]]) -> str:
     lines = ["| law | choice | option | the paper's text | floor moving | floor still |",
              "|---|---|---|---|---|---|"]
     for r in rows:
-        mark = " (baseline)" if r["baseline"] else ""
+        mark = (" (baseline)" if r["baseline"] else "") + \
+            ("" if r.get("systematic", True) else " (not in the systematic)")
         lines.append(f"| {r['law']} | {r['knob']} | {r['option']}{mark} | {r['paper']} | "
                      f"{_pm(r['moving'])} | {_pm(r['still'])} |")
     lines += ["", "| law | reading | baseline ± s.e. | ± choices (systematic) | total ± | "
@@ -172,8 +175,10 @@ def page(data_dir: str | Path) -> str:
     seeds = sorted({int(s) for s in profiles["seed"].values})
     dates = ", ".join(f"{k} {v}" for k, v in prov["data_written"].items())
     cfgs = ", ".join(f"`{c}`" for c in prov.get("configs", {}).values())
-    out = [f"Made by commit `{prov['commit']}` with {cfgs} (seeds {seeds}); data of {dates}; "
-           f"printed by `granflow vibration page {data_dir}`.", "",
+    sims = sorted({v["commit"][:7] for v in prov.get("simulated_by", {}).values()})
+    sim = f"simulated at commit {', '.join(f'`{c}`' for c in sims)}, " if sims else ""
+    out = [f"Data {sim}stored at `{prov['commit']}` with {cfgs} (seeds {seeds}), sweeps "
+           f"written {dates}; printed by `granflow vibration page {data_dir}`.", "",
            "### The laws under both readings", "", law_table(vr.law_summaries(records)),
            "### What the fits depend on (ξ and Eq. 9)", "",
            fit_choice_table(vr.fit_choice_rows(profiles)),
