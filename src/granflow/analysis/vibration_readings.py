@@ -402,8 +402,8 @@ def choice_error(rows: Sequence[Mapping[str, Any]], parameter: str, reading: str
 
     The systematic part is, for every knob the paper's text does not choose (no option
     with ``paper`` words, and not in ``fixed_knobs``: knobs reported as separate laws),
-    half the range of its options' means (those with ``systematic``); these add in quadrature with the baseline's
-    standard error over beds.
+    half the range of its options' means (those with ``systematic``); these add in
+    quadrature with the baseline's standard error over beds.
 
     Returns
     -------

@@ -85,7 +85,8 @@ def store(studies: Mapping[str, str | Path], out_dir: str | Path,
     enc = {v: {"zlib": True, "complevel": 6} for v in prof.data_vars}
     prof.to_netcdf(out / PROFILES_NC, encoding=enc)
     prov = {"commit": _commit(), "data_written": stamps, "simulated_by": made,
-            "configs": {k: str(v) for k, v in configs.items()}, "studies": {k: str(v) for k, v in studies.items()}}
+            "configs": {k: str(v) for k, v in configs.items()},
+            "studies": {k: str(v) for k, v in studies.items()}}
     (out / PROVENANCE).write_text(json.dumps(prov, indent=2) + "\n")
     return [out / FITS_CSV, out / PROFILES_NC, out / PROVENANCE]
 
