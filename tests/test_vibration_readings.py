@@ -129,7 +129,8 @@ def test_gamma_normalisations_on_a_known_wave():
     assert peak == pytest.approx(0.3358, abs=1e-4)
     assert rows["peak A ω/√(gd)"]["value"][0] == pytest.approx(peak)
     assert rows["rms"]["value"][0] == pytest.approx(peak / math.sqrt(2))
-    assert rows["per-period mean |v_y|"]["value"][0] == pytest.approx(2 * peak / math.pi)
+    mean = rows["per-period mean of the magnitude of v_y"]["value"][0]
+    assert mean == pytest.approx(2 * peak / math.pi)
     first = rows["measured amplitude at the first bead layer"]["value"]
     assert first[0] == pytest.approx(0.3 * math.exp(-0.11 * 0.5), rel=1e-3) and first[2] == 3
     fitted = rows["measured γ of Eq. 12"]["value"]
@@ -257,3 +258,12 @@ def test_store_then_page_prints_every_table_from_the_stored_files(root, tmp_path
            "| in band | -1 | -0.5 ± 0.082 (6.1σ) |" in text
     assert "### What the fits depend on" in text and "bed-sphere centres" in text
     assert "peak A ω/√(gd) | 0.336 (from Γ, f) | out of band" in text
+
+
+def test_the_page_quotes_the_tables_printed_from_the_stored_data(root, monkeypatch):
+    from granflow.present import vibration_page as vp
+
+    page = (root / "docs" / "explanation" / "vibration.md").read_text()
+    block = page.split("<!-- vibration:begin -->\n")[1].split("<!-- vibration:end -->")[0]
+    monkeypatch.chdir(root)
+    assert block == vp.page("reference/vibration")

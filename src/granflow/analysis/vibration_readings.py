@@ -499,7 +499,8 @@ def gamma_candidates(profiles: xr.Dataset, reading: str, gamma: float = 2.13,
     paper = pv.value if pv is not None else math.nan
     rows = [("peak A ω/√(gd)", (peak, math.nan, 1)),
             ("rms, peak ÷ √2", (peak / math.sqrt(2.0), math.nan, 1)),
-            ("per-period mean |v_y|, peak ÷ (π/2)", (peak * 2.0 / math.pi, math.nan, 1)),
+            ("per-period mean of the magnitude of v_y, peak ÷ (π/2)",
+             (peak * 2.0 / math.pi, math.nan, 1)),
             (f"measured amplitude at the first bead layer (z = {FIRST_LAYER_Z:g}d)",
              mean_se(first)),
             ("measured γ of Eq. 12 (fit at z = 0)", mean_se(fitted))]
