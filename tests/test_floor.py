@@ -66,3 +66,18 @@ def test_bead_slips_when_friction_cannot_hold_it(liggghts_available):
 def test_nothing_moves_on_a_still_floor(liggghts_available):
     res = _bead(0.0, 2.5 * D, 2.5 * D)
     assert res.max_speed < 1e-9 and math.isnan(res.ratio)
+
+
+def test_the_bead_deck_follows_the_reading():
+    kw = dict(lx=5 * D, ly=5 * D, x0=2.5 * D, y0=2.5 * D)
+    moving = floor_bead.render_input(Material(), Vibration(gamma=2.13), **kw)
+    still = floor_bead.render_input(Material(), Vibration(gamma=2.13, floor="still"), **kw)
+    assert "move/mesh mesh floormesh wiggle" in moving and "zplane" not in moving
+    assert "move/mesh" not in still and "zplane 0.0" in still
+
+
+@pytest.mark.liggghts
+def test_the_still_reading_keeps_the_floor_still_under_a_vibrated_scene(liggghts_available):
+    vib = Vibration(gamma=2.13, floor="still")
+    res = floor_bead.run(Material(), vib, lx=5 * D, ly=5 * D, x0=2.5 * D, y0=2.5 * D)
+    assert res.max_speed < 1e-9 and res.amplitude < 1e-9

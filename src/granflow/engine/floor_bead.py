@@ -57,11 +57,13 @@ def render_input(material: Material, vibration: Vibration, *, lx: float, ly: flo
     """LIGGGHTS input of a bead at (x0, y0) on the floor of an ``lx`` x ``ly`` base (m)."""
     d = material.d
     dt = vibration.period / steps_per_period
-    mesh = vibration.active  # a still floor has nothing to show: the primitive plane
+    # the scenes' choice: a moving mesh plane, or the still primitive plane (Gamma = 0 or
+    # vibration.floor = "still", where only the bed spheres would move)
+    mesh = floor.uses_mesh(vibration.floor, vibration.active)
     if mesh:
         move = floor.move_line(vibration.amplitude, vibration.period)
     else:
-        move = "# Gamma = 0: the floor stays still"
+        move = f"# Gamma = {vibration.gamma:g}, floor {vibration.floor}: the floor stays still"
     text = Template(resources.files("granflow").joinpath("templates", "floor_bead.in")
                     .read_text())
     return text.substitute(
@@ -99,7 +101,7 @@ def first_harmonic(v: np.ndarray, omega: float, dt: float) -> float:
 def _run_in(workdir: Path, text: str, material: Material, vibration: Vibration, lx: float,
             ly: float, steps_per_period: int) -> FloorBeadResult:
     workdir.mkdir(parents=True, exist_ok=True)
-    if vibration.active:
+    if floor.uses_mesh(vibration.floor, vibration.active):
         (workdir / floor.STL_NAME).write_text(floor.stl_text(lx, ly, material.d))
     (workdir / "floor_bead.in").write_text(text)
     liggghts_run.run(workdir / "floor_bead.in", cwd=workdir, log_file=workdir / "log.liggghts")
