@@ -177,8 +177,8 @@ def page(data_dir: str | Path) -> str:
     dates = ", ".join(f"{k} {v}" for k, v in prov["data_written"].items())
     cfgs = ", ".join(f"`{c}`" for c in prov.get("configs", {}).values())
     sims = sorted({v["commit"][:7] for v in prov.get("simulated_by", {}).values()})
-    sim = f"simulated at commit {', '.join(f'`{c}`' for c in sims)}, " if sims else ""
-    out = [f"Data {sim}stored at `{prov['commit']}` with {cfgs} (seeds {seeds}), sweeps "
+    sim = f"collected at commit {', '.join(f'`{c}`' for c in sims)}, " if sims else ""
+    out = [f"Sweeps {sim}stored at `{prov['commit']}` with {cfgs} (seeds {seeds}), "
            f"written {dates}; printed by `granflow vibration page {data_dir}`.", "",
            "### The laws under both readings", "", law_table(vr.law_summaries(records)),
            "### What the fits depend on (ξ and Eq. 9)", "",
