@@ -97,3 +97,34 @@ def test_eq1_table_per_bed_on_both_heights_knows_the_paper_law():
         assert mean == pytest.approx(paper, rel=0.02) and line.rstrip().endswith("in band |")
     measured = float(rows[("measured", "theta2_deg")].split("|")[5].split("±")[0])
     assert abs(measured - PAPER_NV[1]) > 1.0  # the 0.8 d offset moves theta2
+
+
+def test_extrapolation_recovers_a_known_law_of_the_observation_time():
+    """h(T) = 6 - 2 / T at four T_obs on two beds (one 0.1 d higher, one lower): h_inf 6,
+    c 2; the bias column is the mean's distance from h_inf."""
+    t = [2.45, 4.9, 9.8, 19.6]
+    h_inf, e_inf, c, e_c = hstop_protocol.extrapolate(t, [6 - 2 / x for x in t])
+    assert (h_inf, c) == (pytest.approx(6.0), pytest.approx(2.0))
+    assert e_inf == pytest.approx(0.0, abs=1e-9)
+    rows = [_row(24, s, x, 6 - 2 / x + dh, 5.0) for s, dh in ((1, 0.1), (2, -0.1)) for x in t]
+    text = hstop_protocol.extrapolation_table(rows)
+    # the two beds' spread of +-0.1 d becomes the error: s^2 = 8 x 0.01 / 6
+    s2 = 8 * 0.01 / 6
+    x = [1 / v for v in t] * 2
+    mx = sum(x) / 8
+    sxx = sum((v - mx) ** 2 for v in x)
+    e_c = (s2 / sxx) ** 0.5
+    e_h = (s2 * (1 / 8 + mx ** 2 / sxx)) ** 0.5
+    assert f"| 24 | 8 | 6.00 ± {e_h:.2f} | 2.00 ± {e_c:.2f} |" in text
+    assert f"{-2 / 2.45:+.2f} d" in text
+
+
+def test_arrest_times_of_the_cut_probes_only():
+    probes = [{"theta": 24, "seed": 1, "observation_time": 19.6, "verdict": "arrested",
+               "source": 0, "h_nominal_over_d": 6.5, "t_arrest": 12.0},
+              {"theta": 24, "seed": 1, "observation_time": 19.6, "verdict": "arrested",
+               "source": None, "h_nominal_over_d": 3.0, "t_arrest": 0.49},  # launched
+              {"theta": 24, "seed": 1, "observation_time": 19.6, "verdict": "arrested",
+               "source": 2, "h_nominal_over_d": 5.5, "t_arrest": 4.0}]
+    text = hstop_protocol.arrest_time_table(probes, 19.6)
+    assert "| 24 | 1 | 5.50: 4.00, 6.50: 12.00 |" in text

@@ -269,7 +269,10 @@ def _cmd_manual(args: argparse.Namespace) -> int:
 
 
 def _cmd_hstop_tables(args: argparse.Namespace) -> int:
-    sys.stdout.write(hstop_protocol.tables(hstop_protocol.read_rows(args.rows)))
+    probes = Path(args.rows).with_name("probes.jsonl")
+    sys.stdout.write(hstop_protocol.tables(
+        hstop_protocol.read_rows(args.rows),
+        probes=hstop_protocol.read_probes(probes) if probes.is_file() else ()))
     if args.hstop:
         with xr.open_dataset(files.require_readable(Path(args.hstop))) as ds:
             sys.stdout.write(f"\n### Eq. 1 at Γ = 0, bed by bed ({Path(args.hstop).name})\n\n"

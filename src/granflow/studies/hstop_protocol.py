@@ -4,7 +4,7 @@ Rows are JSON lines, one per step-down chain (``benchmarks/hstop_protocol.py`` w
 theta, seed, ``observation_time``, ``step_over_d``, the chain's summary of
 :func:`granflow.run.stepdown_run.summary` without its probes, and ``entry_bead_seconds``,
 the cost of the entry state every branch of one (theta, seed) shares). ``granflow
-hstop-tables ROWS`` prints :func:`tables`; with ``--hstop FILE`` (an ``hstop.nc`` of
+hstop-tables ROWS`` prints :func:`tables` (with the probes of ``probes.jsonl`` beside ROWS); with ``--hstop FILE`` (an ``hstop.nc`` of
 several beds) also :func:`eq1_table`, Eq. 1 at Γ = 0 per bed on both heights.
 """
 
@@ -161,6 +161,62 @@ def cost_table(rows: Iterable[Row]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def extrapolate(t_obs: Sequence[float], h: Sequence[float]) -> tuple[float, float, float,
+                                                                       float]:
+    """(h_inf, its error, c, its error) of h(T) = h_inf - c / T fitted by least squares to
+    h_stop at the observation times ``t_obs``; the errors from the residual scatter (NaN
+    with fewer than three points)."""
+    t, y = np.asarray(t_obs, float), np.asarray(h, float)
+    if t.size < 2 or np.unique(t).size < 2:
+        return math.nan, math.nan, math.nan, math.nan
+    a = np.column_stack([np.ones_like(t), -1.0 / t])
+    coef = np.linalg.lstsq(a, y, rcond=None)[0]
+    if t.size < 3:
+        return float(coef[0]), math.nan, float(coef[1]), math.nan
+    resid = y - a @ coef
+    cov = float(resid @ resid) / (t.size - 2) * np.linalg.inv(a.T @ a)
+    err = np.sqrt(np.diag(cov))
+    return float(coef[0]), float(err[0]), float(coef[1]), float(err[1])
+
+
+def extrapolation_table(rows: Iterable[Row], step_over_d: float = 0.5) -> str:
+    """Per theta: h_stop at infinite T_obs (:func:`extrapolate` over every bed's N-based
+    h_stop), and the bias of each T_obs's mean against it."""
+    rows = [r for r in rows if r["kind"] == "value" and r.get("prep", "cut") == "cut"
+            and math.isclose(float(r["step_over_d"]), step_over_d)]
+    t_obs = sorted({float(r["observation_time"]) for r in rows})
+    lines = ["| θ (°) | points | h_stop(∞)/d | c (s d) | " +
+             " | ".join(f"bias at {t:g} s" for t in t_obs) + " |",
+             "|" + "---|" * (4 + len(t_obs))]
+    for th in sorted({float(r["theta"]) for r in rows}):
+        mine = [r for r in rows if float(r["theta"]) == th]
+        h_inf, e_inf, c, e_c = extrapolate([r["observation_time"] for r in mine],
+                                           [r["h_stop_nominal_over_d"] for r in mine])
+        bias = []
+        for t in t_obs:
+            vals = [r["h_stop_nominal_over_d"] for r in mine
+                    if math.isclose(float(r["observation_time"]), t)]
+            bias.append(f"{_mean(vals)[0] - h_inf:+.2f} d" if vals else "")
+        lines.append(f"| {th:g} | {len(mine)} | {h_inf:.2f} ± {e_inf:.2f} | "
+                     f"{c:.2f} ± {e_c:.2f} | " + " | ".join(bias) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def arrest_time_table(probes: Iterable[Row], observation_time: float) -> str:
+    """The arrested probes cut from a flowing state, at one T_obs: their N-based height and
+    when their arrest was called (s of flow), per (theta, seed)."""
+    chosen = [p for p in probes if p["verdict"] == "arrested" and p.get("source") is not None
+              and p.get("prep", "cut") == "cut" and p.get("variant", "default") == "default"
+              and math.isclose(float(p["observation_time"]), observation_time)]
+    lines = ["| θ (°) | seed | arrested at h/d (N-based): t_a (s) |", "|---|---|---|"]
+    for th, seed in sorted({(float(p["theta"]), int(p["seed"])) for p in chosen}):
+        mine = sorted((p for p in chosen if float(p["theta"]) == th and int(p["seed"]) == seed),
+                      key=lambda p: p["h_nominal_over_d"])
+        lines.append(f"| {th:g} | {seed} | " + ", ".join(
+            f"{p['h_nominal_over_d']:.2f}: {p['t_arrest']:.2f}" for p in mine) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def _default(rows: Iterable[Row]) -> list[Row]:
     return [r for r in rows if r.get("variant", "default") == "default"]
 
@@ -188,13 +244,25 @@ def variant_table(rows: Sequence[Row]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def read_probes(path: str | Path) -> list[dict[str, Any]]:
+    """The probes of a JSON-lines file (``benchmarks/hstop_protocol.py --collect``)."""
+    path = files.require_readable(Path(path))
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
 def tables(rows: Sequence[Row], observation_time: float = 4.9,
-           step_over_d: float = 0.5) -> str:
+           step_over_d: float = 0.5, probes: Sequence[Row] = ()) -> str:
     """Every table of the page, each under a heading of its own; the step and preparation
     tables at ``observation_time`` (the default's) and ``step_over_d``."""
     default = _default(rows)
     out = ["### h_stop against the observation time", "",
            observation_table(default, step_over_d)]
+    out += ["### h_stop at an infinite observation time", "",
+            extrapolation_table(default, step_over_d)]
+    longest = max((float(r["observation_time"]) for r in default), default=math.nan)
+    if probes:
+        out += [f"### When the arrests came (T_obs {longest:g} s)", "",
+                arrest_time_table(probes, longest)]
     out += [f"### h_stop against the step (T_obs {observation_time:g} s)", "",
             step_table(default, observation_time)]
     out += [f"### h_stop against the preparation (T_obs {observation_time:g} s, "
