@@ -67,6 +67,7 @@ def test_wall_and_core_seconds_add_up_per_rule_and_in_total(cfg):
 
 
 def test_hstop_probes_follow_the_bisection(cfg):
+    cfg = {**cfg, "hstop": {**cfg["hstop"], "protocol": "bisection"}}
     n_min, n_max = sweep.hstop_range(cfg)
     probes = cost.hstop_probes(cfg)
     # width 6.5 d, tolerance 1 d: 2 + ceil(log2(6.5 / 2)) = 4 probes
@@ -79,6 +80,27 @@ def test_hstop_probes_follow_the_bisection(cfg):
     probe = 4 * sc.steps(0.245)
     assert hs.particle_steps == pytest.approx(n_max * settle + sum(probes) * probe)
     assert est.rules["hstop_summary"].jobs == 1 and est.rules["collect_hstop"].jobs == 1
+
+
+def test_step_down_chains_priced_from_their_protocol(cfg):
+    """lower: the lowest probe flows at once (one fresh pile, observation_time); upper: the
+    launched piles climb to n_max one segment each, then that pile's observation_time and
+    cuts of coarse_fraction down to n_min, then one step up and one down."""
+    hs = cfg["hstop"]
+    assert hs["protocol"] == "step_down"
+    n_min, n_max = sweep.hstop_range(cfg)
+    t_obs, seg = hs["observation_time"], cfg["timing"]["segment_time"]
+    assert cost.stepdown_probes(cfg, "lower") == [(n_min, True, t_obs)]
+    up = cost.stepdown_probes(cfg, "upper")
+    climb = [p for p in up if p[1]]
+    assert climb[0] == (n_min, True, seg) and climb[-1] == (n_max, True, t_obs)
+    assert all(a[0] < b[0] for a, b in zip(climb, climb[1:]))
+    cuts = up[len(climb):]
+    assert all(not fresh for _, fresh, _ in cuts) and len(up) <= hs["max_probes"]
+    lower = cost.estimate(cfg, "lower", throughput=1.0e6).rules["hstop_step"]
+    sc = sweep.hstop_scene(cfg, sweep.hstop_cases(cfg)[0], n_min)
+    steps = sc.preparation_steps() + cost.segments_for(t_obs, sc) * sc.steps(seg)
+    assert lower.jobs == 1 and lower.particle_steps == pytest.approx(n_min * steps)
 
 
 def test_two_ranks_cost_more_core_seconds_but_less_wall(cfg):

@@ -228,6 +228,37 @@ def hstop_probes(config: Mapping[str, Any]) -> list[int]:
     return ([n_max, n_min] + [mid] * (n_probes - 2))[:n_probes]
 
 
+def stepdown_probes(config: Mapping[str, Any], bound: str) -> list[tuple[int, bool, float]]:
+    """(N, fresh pile?, seconds of flow) of the probes a step-down chain may run
+    (:mod:`granflow.run.stepdown`).
+
+    ``lower``: the lowest probe flows at once, one fresh pile for ``observation_time``.
+    ``upper``: launched piles climb from the lowest probe to ``h_max_over_d`` (doubling
+    steps, each arresting within one segment), that pile flows for ``observation_time``,
+    then coarse cuts (``coarse_fraction``, each flowing) down to the lowest probe, then two
+    one-step cuts (one flows, one arrests after half of ``observation_time``); at most
+    ``max_probes`` probes in all.
+    """
+    hs, seg = config["hstop"], config["timing"]["segment_time"]
+    n_min, n_max = sweep.hstop_range(config)
+    t_obs = float(hs["observation_time"])
+    if bound == "lower":
+        return [(n_min, True, t_obs)]
+    step = max(1, round(float(hs["step_over_d"]) * sweep.n_for_height(1.0, sweep.box(config))))
+    probes: list[tuple[int, bool, float]] = []
+    n, k = n_min, 0
+    while n < n_max:
+        probes.append((n, True, seg))
+        n, k = min(n_max, n + step * 2 ** k), k + 1
+    probes.append((n_max, True, t_obs))
+    n = n_max
+    while n > n_min:
+        n = max(n_min, n - max(step, round(float(hs["coarse_fraction"]) * n)))
+        probes.append((n, False, t_obs))
+    probes += [(n + step, False, t_obs), (n, False, 0.5 * t_obs)]
+    return probes[:int(hs["max_probes"])]
+
+
 def estimate(config: Mapping[str, Any], bound: str = "upper",
              throughput: float = THROUGHPUT_1RANK,
              results: str | Path | None = None,
@@ -276,18 +307,22 @@ def estimate(config: Mapping[str, Any], bound: str = "upper",
     if left:
         hs = config["hstop"]
         ranks = sweep.hstop_ranks(config)
+        if hs.get("protocol") == "step_down":
+            plan = stepdown_probes(config, bound)
+        else:
+            probe_time = hs["probe_time"] if bound == "upper" else min(
+                2 * hs["window"], hs["probe_time"])
+            plan = [(n, i == 0, probe_time) for i, n in enumerate(hstop_probes(config))]
         for name, run in left.items():
             chain = 0.0
-            for i, n in enumerate(hstop_probes(config)):
+            for i, (n, fresh, probe_time) in enumerate(plan):
                 scene = sweep.hstop_scene(config, run.case, n, mpi_ranks=ranks, seed=run.seed)
-                probe_time = hs["probe_time"] if bound == "upper" else min(
-                    2 * hs["window"], hs["probe_time"])
                 n_seg = segments_for(probe_time, scene)
                 steps = n_seg * scene.steps(scene.timing.segment_time)
-                if i == 0:  # the fresh pile of the first probe is settled and tilted
+                if fresh:  # a fresh pile is settled and tilted first
                     steps += scene.preparation_steps()
                 ps = float(n) * steps
-                wall = run_wall(ps, ranks, n_seg + (1 if i == 0 else 0), throughput)
+                wall = run_wall(ps, ranks, n_seg + (1 if fresh else 0), throughput)
                 est.rule("hstop_step").add(ps, wall, ranks, f"{name}/step~{i}")
                 chain += wall
                 atoms = n + _bed_spheres(scene)
