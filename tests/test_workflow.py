@@ -83,9 +83,13 @@ def test_one_benchmark_layout_and_the_report_reads_its_files(root, tmp_path):
     jobs = _dry_run_jobs(out.stdout)
     inputs = next(j for j in jobs if j["rule"] == "report_tables")["input"].split(", ")
     shown = [j["benchmark"] for j in jobs if j["rule"] not in ("report_tables", "report")]
-    # simulate, reduce, collect, fit, the figures the tiny grid feeds (fig04, fig05, fig08 to
-    # fig13: it has no h_stop chain, so no fig03, fig06 or fig07), fig02
-    assert len(shown) == 2 + 2 + 1 + 1 + 8 + 1
+    # simulate, reduce, collect, fit, the figures the tiny grid feeds (fig04, fig05, fig08,
+    # fig09, fig11 to fig13: no h_stop chain, so no fig03, fig06 or fig07, and one Gamma > 0,
+    # so no fig10), fig02
+    figures = sorted(j["benchmark"].split("/")[-1] for j in jobs if "figure" in j["rule"])
+    assert figures == [f"{f}.tsv" for f in ("fig04", "fig05", "fig08", "fig09", "fig11",
+                                            "fig12", "fig13")], figures
+    assert len(shown) == 2 + 2 + 1 + 1 + 7 + 1
     assert sorted(f for f in inputs if "/benchmarks/" in f) == sorted(shown)
 
 
