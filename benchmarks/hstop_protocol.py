@@ -73,7 +73,11 @@ def branch(entry_root: Path, entry_step: Path, root: Path, settings: dict) -> Pa
         for j in range(k):
             shutil.copyfile(entry_root / f"step~{j}.json", root / f"step~{j}.json")
         rec["settings"] = settings
-        rec["plan"] = {**rec["plan"], "max_probes": int(settings["max_probes"])}
+        per_d = rec["plan"]["step_n"] / float(json.loads(
+            (entry_root / "step~0.json").read_text())["settings"]["step_over_d"])
+        rec["plan"] = {**rec["plan"], "max_probes": int(settings["max_probes"]),
+                       "step_n": max(1, round(float(settings["step_over_d"]) * per_d)),
+                       "tolerance_over_d": float(settings["tolerance_over_d"])}
         probes = [stepdown.StepProbe.from_dict(p) for p in rec["probes"]]
         rec["status"] = stepdown.status(probes, stepdown.StepPlan(**rec["plan"]))
         first.write_text(json.dumps(rec, indent=1))
