@@ -23,7 +23,7 @@ SEGMENT = 0.49
 
 
 # ---- the mobility of the layer ---------------------------------------------------------------
-def test_mobile_fraction_follows_beads_across_the_periodic_boundary():
+def test_mobility_follows_beads_across_the_periodic_boundary():
     lx = ly = 10 * D
     ids = [np.array([1, 2, 3, 4])] * 3
     still = np.array([[0.5 * lx, 0.5 * ly, D]])
@@ -36,29 +36,54 @@ def test_mobile_fraction_follows_beads_across_the_periodic_boundary():
     p2 = p1 + np.array([[0.3 * D, 0, 0], [-0.04 * D, 0, 0], [0.025 * D, 0, 0], [0, 0, 0]])
     # the rows come in another order in each snapshot (the dump is not sorted)
     order = np.array([2, 0, 3, 1])
-    frac = stepdown.mobile_fraction(np.array([0.0, 0.1, 0.2]), [ids[0], ids[1][order], ids[2]],
-                                    [p0, p1[order], p2], box_lengths=(lx, ly), d=D,
-                                    mobile_over_d=0.1)
-    assert frac == pytest.approx(0.25)
+    m = stepdown.layer_mobility(np.array([0.0, 0.1, 0.2]), [ids[0], ids[1][order], ids[2]],
+                                [p0, p1[order], p2], box_lengths=(lx, ly), d=D,
+                                mobile_over_d=0.1)
+    assert m.fraction == pytest.approx(0.25)
+    assert m.mean_dx_over_d == pytest.approx((0.6 + 0.0 + 0.05 + 0.0) / 4)
 
 
-def test_mobile_fraction_refuses_snapshots_of_different_beads():
+def test_beads_rattling_across_the_slope_are_no_bulk_motion():
+    """A vibrated base: 40 % of the beads wander 0.3 d across the slope (y) and back down it
+    by 0.05 d, the rest stay: mobile by the fraction, no bulk motion down the slope."""
+    rng = np.random.default_rng(1)
+    n = 100
+    ids = np.arange(1, n + 1)
+    p0 = rng.uniform(0, 10 * D, (n, 3))
+    p1 = p0.copy()
+    p1[:40, 1] += 0.3 * D
+    p1[:40, 0] -= 0.05 * D
+    m = stepdown.layer_mobility(np.array([0.0, 0.49]), [ids, ids], [p0, p1],
+                                box_lengths=(10 * D, 10 * D), d=D, mobile_over_d=0.1)
+    assert m.fraction == pytest.approx(0.4)
+    v = stepdown.layer_verdict([0.49], [m], observation_time=4.9, mobile_fraction_max=0.05,
+                               mobile_over_d=0.1)
+    assert (v.decided, v.verdict) == (True, "arrested") and "down the slope" in v.reason
+
+
+def test_mobility_refuses_snapshots_of_different_beads():
     p = np.zeros((2, 3))
     with pytest.raises(ValueError, match="different beads"):
-        stepdown.mobile_fraction(np.array([0.0, 1.0]), [np.array([1, 2]), np.array([1, 3])],
-                                 [p, p], box_lengths=(1.0, 1.0), d=D, mobile_over_d=0.1)
+        stepdown.layer_mobility(np.array([0.0, 1.0]), [np.array([1, 2]), np.array([1, 3])],
+                                [p, p], box_lengths=(1.0, 1.0), d=D, mobile_over_d=0.1)
+
+
+def _flow(fraction, dx=5.0):
+    return stepdown.Mobility(fraction, dx)
 
 
 def test_layer_verdict_calls_arrest_at_once_and_flowing_only_after_the_observation_time():
-    v = stepdown.layer_verdict([0.49, 0.98], [0.6, 0.01], observation_time=4.9,
-                               mobile_fraction_max=0.05)
+    kw = dict(observation_time=4.9, mobile_fraction_max=0.05, mobile_over_d=0.1)
+    v = stepdown.layer_verdict([0.49, 0.98], [_flow(0.6), _flow(0.01)], **kw)
     assert (v.decided, v.verdict, v.t_arrest) == (True, "arrested", 0.98)
     ends = [SEGMENT * k for k in range(1, 10)]  # 4.41 s: one window short of T_obs
-    v = stepdown.layer_verdict(ends, [0.3] * 9, observation_time=4.9, mobile_fraction_max=0.05)
+    v = stepdown.layer_verdict(ends, [_flow(0.3)] * 9, **kw)
     assert not v.decided
-    v = stepdown.layer_verdict(ends + [4.9], [0.3] * 10, observation_time=4.9,
-                               mobile_fraction_max=0.05)
+    v = stepdown.layer_verdict(ends + [4.9], [_flow(0.3)] * 10, **kw)
     assert (v.decided, v.verdict) == (True, "flowing")
+    # a creep of 0.05 d per window with 30 % of the beads mobile: no bulk motion
+    v = stepdown.layer_verdict([0.49], [_flow(0.3, dx=0.05)], **kw)
+    assert (v.decided, v.verdict) == (True, "arrested")
 
 
 # ---- the chain's ends ------------------------------------------------------------------------
@@ -124,13 +149,14 @@ class StandIn:
             t_a = SEGMENT
         else:
             t_a = math.inf if h >= H_TRUE else TAU_A / (H_TRUE - h)
-        ends, fractions = [], []
+        ends, mobility = [], []
         while True:
             t = SEGMENT * (len(ends) + 1)
             ends.append(t)
-            fractions.append(0.0 if t >= t_a else 0.4)
-            v = stepdown.layer_verdict(ends, fractions, observation_time=self.t_obs,
-                                       mobile_fraction_max=settings["mobile_fraction"])
+            mobility.append(_flow(0.0, 0.0) if t >= t_a else _flow(0.4))
+            v = stepdown.layer_verdict(ends, mobility, observation_time=self.t_obs,
+                                       mobile_fraction_max=settings["mobile_fraction"],
+                                       mobile_over_d=settings["mobile_over_d"])
             if v.decided:
                 break
         self.calls.append((k, v.verdict, ends[-1]))

@@ -24,11 +24,11 @@ the probe it was cut from). :func:`next_probe` says what comes next:
    is reached first. The arrest that closes the bracket is thus always a cut of at most one
    step from a state checked to be flowing.
 
-Verdict of one probe (:func:`layer_verdict`): arrested as soon as, over one window, fewer than
-``mobile_fraction`` of the beads moved more than ``mobile_over_d`` d (only a few beads at the
-free surface rearrange: no bulk motion); flowing only after ``observation_time`` of flow
-without such a window. The window filters the vibration of the base (its amplitude is
-0.005 d at Gamma = 0.21) but not a creep faster than ``mobile_over_d`` d per window.
+Verdict of one probe (:func:`layer_verdict`): arrested as soon as a window shows no bulk
+motion: fewer than ``mobile_fraction`` of the beads moved more than ``mobile_over_d`` d (only a
+few beads at the free surface rearrange), or the layer's mean displacement down the slope is
+below ``mobile_over_d`` d (beads rattling on a vibrated base move, the layer does not);
+flowing only after ``observation_time`` of flow without such a window.
 """
 
 from __future__ import annotations
@@ -242,11 +242,19 @@ def result(probes: Sequence[StepProbe], plan: StepPlan) -> StepResult:
 
 
 # ---- the verdict of one probe -------------------------------------------------------------
-def mobile_fraction(times: np.ndarray, ids: Sequence[np.ndarray],
-                    positions: Sequence[np.ndarray], *, box_lengths: tuple[float, float],
-                    d: float, mobile_over_d: float) -> float:
-    """Fraction of the beads whose net displacement over the snapshots exceeds
-    ``mobile_over_d`` d.
+@dataclass(frozen=True)
+class Mobility:
+    """How a layer moved over one window: the fraction of its beads whose net displacement
+    exceeds ``mobile_over_d`` d, and its mean displacement along the flow (x), in d."""
+
+    fraction: float
+    mean_dx_over_d: float
+
+
+def layer_mobility(times: np.ndarray, ids: Sequence[np.ndarray],
+                   positions: Sequence[np.ndarray], *, box_lengths: tuple[float, float],
+                   d: float, mobile_over_d: float) -> Mobility:
+    """The :class:`Mobility` of the beads over the snapshots.
 
     The path of each bead is the sum of its minimum-image steps in x and y (periodic, box
     lengths ``box_lengths``) between consecutive snapshots, so a bead that crosses the
@@ -270,8 +278,8 @@ def mobile_fraction(times: np.ndarray, ids: Sequence[np.ndarray],
 
     Returns
     -------
-    float
-        In [0, 1].
+    Mobility
+        ``fraction`` in [0, 1]; ``mean_dx_over_d`` the mean net x-displacement / d.
     """
     times = np.asarray(times, dtype=float)
     if times.size < 2 or len(ids) != times.size or len(positions) != times.size:
@@ -293,8 +301,10 @@ def mobile_fraction(times: np.ndarray, ids: Sequence[np.ndarray],
         step[:, :2] -= lengths * np.round(step[:, :2] / lengths)
         path += step
         prev = now
+    if not path.size:
+        return Mobility(0.0, 0.0)
     moved = np.linalg.norm(path, axis=1) > mobile_over_d * d
-    return float(moved.mean()) if moved.size else 0.0
+    return Mobility(float(moved.mean()), float(path[:, 0].mean() / d))
 
 
 @dataclass(frozen=True)
@@ -307,24 +317,34 @@ class LayerVerdict:
     reason: str
 
 
-def layer_verdict(window_ends: Sequence[float], fractions: Sequence[float], *,
-                  observation_time: float, mobile_fraction_max: float) -> LayerVerdict:
-    """The verdict from the mobile fraction of each finished window (s of flow at its end).
+def layer_verdict(window_ends: Sequence[float], mobility: Sequence[Mobility], *,
+                  observation_time: float, mobile_fraction_max: float,
+                  mobile_over_d: float) -> LayerVerdict:
+    """The verdict from the :class:`Mobility` of each finished window (s of flow at its end).
 
-    Arrested at the first window whose mobile fraction is below ``mobile_fraction_max``;
-    flowing once ``observation_time`` s of flow are done without one; undecided before.
+    Arrested at the first window without bulk motion: fewer than ``mobile_fraction_max`` of
+    the beads moved more than ``mobile_over_d`` d, or the layer as a whole moved less than
+    ``mobile_over_d`` d down the slope (beads that rattle on a vibrated base move, the layer
+    does not); flowing once ``observation_time`` s of flow are done without such a window;
+    undecided before.
     """
     if not observation_time > 0:
         raise ValueError(f"observation_time = {observation_time!r} must be > 0 s")
-    for t, frac in zip(window_ends, fractions):
-        if frac < mobile_fraction_max:
+    for t, m in zip(window_ends, mobility):
+        if m.fraction < mobile_fraction_max:
             return LayerVerdict(True, "arrested", float(t),
-                                f"arrested at {t:.3g} s: {100 * frac:.2g} % of the beads moved"
-                                f" (< {100 * mobile_fraction_max:g} %)")
+                                f"arrested at {t:.3g} s: {100 * m.fraction:.2g} % of the beads "
+                                f"moved (< {100 * mobile_fraction_max:g} %)")
+        if abs(m.mean_dx_over_d) < mobile_over_d:
+            return LayerVerdict(True, "arrested", float(t),
+                                f"arrested at {t:.3g} s: the layer moved {m.mean_dx_over_d:.2g} d "
+                                f"down the slope (< {mobile_over_d:g} d), {100 * m.fraction:.2g} "
+                                "% of its beads more than that")
     done = float(window_ends[-1]) if len(window_ends) else 0.0
     if done >= observation_time * (1 - 1e-9):
-        last = float(fractions[-1])
+        last = mobility[-1]
         return LayerVerdict(True, "flowing", None,
-                            f"flowing: {100 * last:.3g} % of the beads still moved after "
-                            f"{done:.3g} s >= observation_time {observation_time:g} s")
+                            f"flowing: {100 * last.fraction:.3g} % of the beads still moved, "
+                            f"the layer {last.mean_dx_over_d:.3g} d, after {done:.3g} s >= "
+                            f"observation_time {observation_time:g} s")
     return LayerVerdict(False, None, None, f"undecided after {done:.3g} s of flow")

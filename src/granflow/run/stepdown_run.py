@@ -5,7 +5,7 @@
 ``plan``, ``settings``, ``probes``, ``status``, ``guess``) and ``probe~K/`` (the run directory
 of probe K). Probe K is cut from the last snapshot of its source probe, or, for an entry,
 launched at theta (settled and tilted, no steeper launch). Each probe is run by
-:class:`LayerController` (the whole layer's mobility per segment, cached as
+:class:`LayerController` (the layer's mobility per segment, cached as
 ``segNNNN.mobile.json``) until it arrests or has flowed for ``observation_time``.
 """
 
@@ -39,15 +39,16 @@ SETTINGS_KEYS = HSTOP_SETTINGS[stepdown.PROTOCOL]
 
 
 # ---- one probe's verdict ------------------------------------------------------------------
-def segment_mobile_fraction(scene: Scene, run_dir: Path, seg: Segment,
-                            mobile_over_d: float) -> float:
-    """Mobile fraction (:func:`granflow.run.stepdown.mobile_fraction`) of the flowing beads
-    over segment ``seg``, from its atom dump; kept in ``segNNNN.mobile.json`` beside it."""
+def segment_mobility(scene: Scene, run_dir: Path, seg: Segment,
+                     mobile_over_d: float) -> stepdown.Mobility:
+    """The :class:`granflow.run.stepdown.Mobility` of the flowing beads over segment
+    ``seg``, from its atom dump; kept in ``segNNNN.mobile.json`` beside it."""
     cache = run_dir / segment_file(seg.index, "mobile.json")
     if cache.exists():
         data = json.loads(cache.read_text())
-        if data.get("mobile_over_d") == mobile_over_d:
-            return float(data["mobile_fraction"])
+        if data.get("mobile_over_d") == mobile_over_d and "mean_dx_over_d" in data:
+            return stepdown.Mobility(float(data["mobile_fraction"]),
+                                     float(data["mean_dx_over_d"]))
     path = run_dir / seg.atom_dump
     if seg.kept not in ("all", "atoms") or not path.exists():
         raise PrunedDumpsNeeded(f"{path}: its mobility must be decided again from its dump")
@@ -58,11 +59,12 @@ def segment_mobile_fraction(scene: Scene, run_dir: Path, seg: Segment,
         ids.append(snap["id"][flowing].astype(np.int64))
         positions.append(np.column_stack([snap["x"], snap["y"], snap["z"]])[flowing])
         lengths = (float(np.diff(snap.box[0])[0]), float(np.diff(snap.box[1])[0]))
-    fraction = stepdown.mobile_fraction(np.array(times), ids, positions, box_lengths=lengths,
-                                        d=scene.d, mobile_over_d=mobile_over_d)
+    mobility = stepdown.layer_mobility(np.array(times), ids, positions, box_lengths=lengths,
+                                       d=scene.d, mobile_over_d=mobile_over_d)
     atomic_write_text(cache, json.dumps({"mobile_over_d": mobile_over_d,
-                                         "mobile_fraction": fraction}))
-    return fraction
+                                         "mobile_fraction": mobility.fraction,
+                                         "mean_dx_over_d": mobility.mean_dx_over_d}))
+    return mobility
 
 
 @dataclass
@@ -77,13 +79,15 @@ class LayerController:
     def after_segment(self, scene: Scene, run_dir: Path, state: RunState) -> Action:
         run_time_series(scene, run_dir, state)  # the heights, and what pruning keeps
         ends = [seg.t_end - state.t_settled for seg in state.segments]
-        fractions = [segment_mobile_fraction(scene, run_dir, seg, self.mobile_over_d)
-                     for seg in state.segments]
-        v = stepdown.layer_verdict(ends, fractions, observation_time=self.observation_time,
-                                   mobile_fraction_max=self.mobile_fraction)
+        mobility = [segment_mobility(scene, run_dir, seg, self.mobile_over_d)
+                    for seg in state.segments]
+        v = stepdown.layer_verdict(ends, mobility, observation_time=self.observation_time,
+                                   mobile_fraction_max=self.mobile_fraction,
+                                   mobile_over_d=self.mobile_over_d)
         state.verdict = {"steady": v.decided, "flowing": v.verdict == "flowing",
                          "decided": v.decided, "reason": v.reason, "t_arrest": v.t_arrest,
-                         "mobile_fraction": fractions[-1]}
+                         "mobile_fraction": mobility[-1].fraction,
+                         "mean_dx_over_d": mobility[-1].mean_dx_over_d}
         return "done" if v.decided else "continue"
 
 
