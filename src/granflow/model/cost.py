@@ -371,9 +371,13 @@ def format_estimate(config: Mapping[str, Any], estimates: list[Estimate], cores:
                                                  for e in estimates) + " |")
     lines.append("| largest run before pruning (GB) | " + " | ".join(
         f"{e.disk.peak_run / 1e9:.2f}" for e in estimates) + " |")
-    lines.append("upper: every run to timing.max_time + average_time, every probe to "
-                 "probe_time; lower: steady (or arrested) after two steady windows, probes "
-                 "decided after two windows.")
+    if config["hstop"].get("protocol") == "step_down":
+        chains = ("h_stop chains: upper, launched piles climbing to h_max_over_d, then cuts "
+                  "each flowing for observation_time; lower, the lowest probe flowing at once")
+    else:
+        chains = "probes to probe_time (upper) or decided after two windows (lower)"
+    lines.append("upper: every run to timing.max_time + average_time; lower: steady (or "
+                 f"arrested) after two steady windows; {chains}.")
     return "\n".join(lines)
 
 
