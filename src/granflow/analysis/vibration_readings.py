@@ -100,16 +100,16 @@ def per_seed_records(fits_ds: xr.Dataset, reading: str) -> list[dict[str, Any]]:
         for k, cond in enumerate(conds):
             if j < 0 or not re.fullmatch(spec.condition, cond):
                 continue
-            if not math.isfinite(float(fits_ds["order"].values[k, j])) or \
-                    float(fits_ds["order"].values[k, j]) < 0:
+            if not math.isfinite(float(fits_ds["order"].isel(fit=k, parameter=j).item())) or \
+                    float(fits_ds["order"].isel(fit=k, parameter=j).item()) < 0:
                 continue  # the parameter is not one of this fit's
             for s, seed in enumerate(seeds):
-                conv = int(fits_ds["converged_per_seed"].values[k, s])
-                value = float(fits_ds["value_per_seed"].values[k, j, s])
+                conv = int(fits_ds["converged_per_seed"].isel(fit=k, seed=s).item())
+                value = float(fits_ds["value_per_seed"].isel(fit=k, parameter=j, seed=s).item())
                 out.append({"reading": reading, "seed": seed, "label": spec.label,
                             "parameter": spec.parameter, "condition": cond,
                             "value": value if conv else math.nan, "converged": conv,
-                            "message": "" if conv else str(fits_ds["message"].values[k])})
+                            "message": "" if conv else str(fits_ds["message"].isel(fit=k).item())})
     return out
 
 
@@ -210,14 +210,14 @@ def reduce_sweep(sweep: xr.Dataset, reading: str, frequency: float) -> xr.Datase
 def _scenes(profiles: xr.Dataset, reading: str, seed: int) -> list[int]:
     """Indices of the steady vibrated scenes of one reading and seed, by Γ."""
     idx = [k for k in range(profiles.sizes["scene"])
-           if str(profiles["reading"].values[k]) == reading
-           and int(profiles["seed"].values[k]) == seed and int(profiles["steady"].values[k])]
-    return sorted(idx, key=lambda k: float(profiles["gamma"].values[k]))
+           if str(profiles["reading"].isel(scene=k).values) == reading
+           and int(profiles["seed"].isel(scene=k).values) == seed and int(profiles["steady"].isel(scene=k).values)]
+    return sorted(idx, key=lambda k: float(profiles["gamma"].isel(scene=k).values))
 
 
 def _seeds(profiles: xr.Dataset, reading: str) -> list[int]:
     mask = profiles["reading"].values.astype(str) == reading
-    return sorted({int(s) for s in profiles["seed"].values[mask]})
+    return sorted({int(s) for s in profiles["seed"].isel(scene=np.flatnonzero(mask)).values})
 
 
 # ----------------------------------------------------------------------- fit choices
@@ -280,8 +280,8 @@ def _xi_of_scene(profiles: xr.Dataset, k: int, window: tuple[float, float, float
                  slip: bool, origin_shift: float) -> tuple[float, float]:
     """(ξ/d, its error) of Eq. 7 on scene k; NaN where the fit fails."""
     z = profiles["z_over_d"].values
-    v = profiles["vx"].values[k].astype(float)
-    h = float(profiles["h_over_d"].values[k])
+    v = profiles["vx"].isel(scene=k).values.astype(float)
+    h = float(profiles["h_over_d"].isel(scene=k).values)
     s = origin_shift * float(profiles.attrs.get("lambda_over_d", 3.0))
     lo, frac, off = window
     keep = ((z + s > 0) if lo == 0 else (z >= lo)) & (z <= frac * h - off) & np.isfinite(v)
@@ -320,7 +320,7 @@ def xi_exponent_per_seed(profiles: xr.Dataset, reading: str, *,
     out = {}
     for seed in _seeds(profiles, reading):
         idx = _scenes(profiles, reading, seed)
-        pts = [(float(profiles["gamma"].values[k]), *_xi_of_scene(profiles, k, window, slip,
+        pts = [(float(profiles["gamma"].isel(scene=k).values), *_xi_of_scene(profiles, k, window, slip,
                                                                    origin_shift)) for k in idx]
         g, xi, err = (np.array(c, dtype=float) for c in zip(*pts)) if pts else ([], [], [])
         f = fits.fit_xi_power_law(g, xi, err)
@@ -338,9 +338,9 @@ def eq9_per_seed(profiles: xr.Dataset, reading: str, *, temperature: str = "T",
     for seed in _seeds(profiles, reading):
         ts, ss = [], []
         for k in _scenes(profiles, reading, seed):
-            h = float(profiles["h_over_d"].values[k])
-            t = profiles[temperature].values[k].astype(float)
-            s = profiles["shear_rate"].values[k].astype(float)
+            h = float(profiles["h_over_d"].isel(scene=k).values)
+            t = profiles[temperature].isel(scene=k).values.astype(float)
+            s = profiles["shear_rate"].isel(scene=k).values.astype(float)
             keep = _in_band(z, h, band) & np.isfinite(t) & np.isfinite(s)
             ts.append(t[keep])
             ss.append(s[keep])
@@ -487,12 +487,12 @@ def gamma_candidates(profiles: xr.Dataset, reading: str, gamma: float = 2.13,
     first, fitted = [], []
     for seed in _seeds(profiles, reading):
         idx = [k for k in _scenes(profiles, reading, seed)
-               if math.isclose(float(profiles["gamma"].values[k]), gamma, rel_tol=1e-6)]
+               if math.isclose(float(profiles["gamma"].isel(scene=k).values), gamma, rel_tol=1e-6)]
         for k in idx:
-            vy = profiles["vy_phase"].values[k].astype(float)
+            vy = profiles["vy_phase"].isel(scene=k).values.astype(float)
             vy = vy[np.isfinite(vy).any(axis=1)]
             first.append(wave_amplitude(vy, z, FIRST_LAYER_Z))
-            keep = (z > 0) & (z <= float(profiles["h_over_d"].values[k]))
+            keep = (z > 0) & (z <= float(profiles["h_over_d"].isel(scene=k).values))
             f = fits.fit_vy_envelope_clear(vy[:, keep], z[keep])
             fitted.append(f.value("gamma_vy") if f.converged else math.nan)
     pv = lookup("gamma_vy", f"theta=20, N=62500, gamma={gamma:g}")
