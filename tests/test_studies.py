@@ -297,8 +297,9 @@ def test_own_study_after_a_reproduction_leaves_it_byte_identical(root, tmp_path)
     res = tmp_path / "results"
     kept = [res / "sweep" / "sweep.nc", res / "tables" / "fits.csv",
             *sorted((res / "figures").glob("fig*.png")), res / "report" / "index.html"]
-    # fig02 and the figures the tiny grid feeds (fig04, fig05, fig08-13: no h_stop chain)
-    assert len(kept) == 2 + 9 + 1 and all(p.stat().st_size > 0 for p in kept)
+    # fig02 and the figures the tiny grid feeds (fig04, fig05, fig08, fig09, fig11-13: no
+    # h_stop chain, and one Gamma > 0, so no fig10)
+    assert len(kept) == 2 + 8 + 1 and all(p.stat().st_size > 0 for p in kept)
     before = _digests(kept)
 
     yaml_text, commands = recipe(root)
