@@ -1,4 +1,4 @@
-"""The vibration regime under both readings of the base (issue 35), from stored data.
+"""The vibration regime under both readings of the base, from stored data.
 
 The paper vibrates "the xy-plane" (Sec. 2.1) and builds the rough bed "by fixing a thin
 layer of particles" (Sec. 2.2). ``vibration.floor`` reads that either way: ``moving`` (the
@@ -43,7 +43,7 @@ _PROFILE_VARS = (("vx", "v"), ("T", "T"), ("T_incoherent", "T"), ("shear_rate", 
 
 @dataclass(frozen=True)
 class LawSpec:
-    """One law of issue 35's table: its label, fits.csv parameter and condition pattern."""
+    """One law of the readings' table: its label, fits.csv parameter and condition pattern."""
 
     label: str
     parameter: str

@@ -1,4 +1,4 @@
-"""The vibration regime's results page (issue 35), printed from the stored data.
+"""The vibration regime's results page, printed from the stored data.
 
 :func:`store` reduces the two studies of ``reference/vibration/study-{moving,still}.yaml``
 to the small files kept in git (``reference/vibration/``): ``fits_per_seed.csv`` (every
