@@ -9,9 +9,10 @@ import pytest
 
 pytestmark = [pytest.mark.liggghts, pytest.mark.slow]
 
-#: the smoke grid feeds every figure but Fig. 6 (h_stop against Gamma at one angle: its
-#: one h_stop chain is at Gamma = 0 only), which an own study's grid does not draw
-FIGURES = [f"fig{n:02d}" for n in range(3, 14) if n != 6]
+#: the figures the smoke grid feeds: not Fig. 3 or 7 (one h_stop chain, one angle: Eq. 1 is
+#: not applicable), Fig. 6 (h_stop against Gamma: one Gamma) or Fig. 10 (one Gamma > 0)
+NOT_FED = ("fig03", "fig06", "fig07", "fig10")
+FIGURES = [f"fig{n:02d}" for n in range(3, 14) if f"fig{n:02d}" not in NOT_FED]
 
 
 def test_smoke_preset_runs_every_rule_and_the_report(root, tmp_path):
@@ -29,7 +30,8 @@ def test_smoke_preset_runs_every_rule_and_the_report(root, tmp_path):
     for fig in FIGURES:
         for ext in ("png", "pdf"):
             assert (tmp_path / "results" / "figures" / f"{fig}.{ext}").stat().st_size > 0
-    assert not (tmp_path / "results" / "figures" / "fig06.png").exists()
+    assert not any((tmp_path / "results" / "figures" / f"{fig}.png").exists()
+                   for fig in NOT_FED)
     fits = (tmp_path / "results" / "tables" / "fits.csv").read_text()
     assert fits.startswith("parameter,condition,value,std,n_points,paper_value,rel_deviation")
     assert (tmp_path / "results" / "hstop" / "hstop.nc").exists()
