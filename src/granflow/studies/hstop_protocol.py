@@ -254,8 +254,9 @@ def tables(rows: Sequence[Row], observation_time: float = 4.9,
            step_over_d: float = 0.5, probes: Sequence[Row] = ()) -> str:
     """Every table of the page, each under a heading of its own; the step and preparation
     tables at ``observation_time`` (the default's) and ``step_over_d``."""
-    default = _default(rows)
-    out = ["### h_stop against the observation time", "",
+    vibrated = [r for r in _default(rows) if float(r["gamma"]) > 0]
+    default = [r for r in _default(rows) if float(r["gamma"]) == 0]
+    out = ["### h_stop against the observation time (Γ = 0)", "",
            observation_table(default, step_over_d)]
     out += ["### h_stop at an infinite observation time", "",
             extrapolation_table(default, step_over_d)]
@@ -270,7 +271,12 @@ def tables(rows: Sequence[Row], observation_time: float = 4.9,
             preparation_table(default, observation_time, step_over_d)]
     if len(default) < len(rows):
         out += ["### Model variants on the same protocol", "", variant_table(rows)]
-    out += ["### Cost per chain", "", cost_table(default)]
+    if vibrated:
+        lines = ["| θ (°) | Γ | seed | T_obs (s) | h_stop |", "|---|---|---|---|---|"]
+        lines += [f"| {float(r['theta']):g} | {float(r['gamma']):g} | {r['seed']} | "
+                  f"{float(r['observation_time']):g} | {_cell(r)} |" for r in vibrated]
+        out += ["### Vibrated chains (Γ > 0)", "", "\n".join(lines) + "\n"]
+    out += ["### Cost per chain", "", cost_table(default + vibrated)]
     return "\n".join(out)
 
 
