@@ -1,4 +1,4 @@
-# issue 35: the vibration rows of the quick preset (theta = 20 deg, v20 at N = 62500 and the
+# the vibration rows of the quick preset (theta = 20 deg, v20 at N = 62500 and the
 # Gamma = 0 control v20ctl, as config/config.yaml) on three beds, the floor under the bed
 # spheres moving. A grid of its own, so the default h_stop chains do not run.
 study: vib-moving

@@ -1,4 +1,4 @@
-"""Issue 35's profile figure: both readings of the base side by side, with the beds' spread.
+"""The vibration profile figure: both readings of the base side by side, with the beds' spread.
 
 Rows Γ = 2.13 and 6.40; columns v_x(z), T(z) (total, solid, and incoherent, dashed) and the
 v_y envelope sqrt(2 ⟨v_y²⟩_phase) of Eq. 12, all against z/d above the bed top. Each line is
