@@ -258,12 +258,12 @@ def flow_rule_fits(hstop: xr.Dataset | None, height: str = "measured",
             return case[var].where(xr.DataArray(kind == k, dims="case"), drop=True
                                    ).values.astype(float)
 
+        theta = of("value", "theta")
+        h = err = None  # read only where the data have this height
         if missing is None:
-            theta, h, err = (of("value", v) for v in ("theta", h_var, hw_var))
-        else:
-            theta = h = err = of("value", "theta")
-        if not (err.size and np.all(np.isfinite(err) & (err > 0))):
-            err = None  # unweighted unless every point has a positive half width
+            h, err = of("value", h_var), of("value", hw_var)
+            if not (err.size and np.all(np.isfinite(err) & (err > 0))):
+                err = None  # unweighted unless every point has a positive half width
         n_angles = int(np.unique(case["theta"].values).size)
         info = {"gamma": g, "lambda_over_d": lam, "n_angles": n_angles,
                 "grid_limited": n_angles < need, "height": height}

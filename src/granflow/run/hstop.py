@@ -310,14 +310,19 @@ def warm_start(bracket: Bracket, n: int, probe_root: Path, scene: Scene,
 
 def bed_geometry(scene_params: Mapping, n_max: int,
                  probe_root: str | Path) -> tuple[float, float]:
-    """(beads per d of height on the base, the gap-filling layer's height in d) of the
-    case's bed: its achieved coverage from ``bed.json`` of the starting probe when it
-    exists, else from the sphere count :func:`granflow.model.bed.bed_count` gives."""
+    """:func:`scene_bed_geometry` of the case's scene, with the achieved coverage from
+    ``bed.json`` of the starting probe when it exists."""
     scene = Scene.from_dict({**scene_params, "n_particles": n_max, "mpi_ranks": 1})
-    info = probe_dir(probe_root, n_max) / "bed.json"
+    return scene_bed_geometry(scene, probe_dir(probe_root, n_max) / "bed.json")
+
+
+def scene_bed_geometry(scene: Scene, bed_info: Path | None = None) -> tuple[float, float]:
+    """(beads per d of height on the base, the gap-filling layer's height in d) of a scene's
+    bed: its achieved coverage from ``bed_info`` (a run's ``bed.json``) when that exists,
+    else from the sphere count :func:`granflow.model.bed.bed_count` gives."""
     coverage = math.nan
-    if info.exists():
-        coverage = float(json.loads(info.read_text()).get("bed_coverage", math.nan))
+    if bed_info is not None and bed_info.exists():
+        coverage = float(json.loads(bed_info.read_text()).get("bed_coverage", math.nan))
     if not math.isfinite(coverage):
         n_bed = bed_count(scene.lx, scene.ly, scene.bed_diameter, scene.bed.coverage)
         coverage = coverage_of(n_bed, scene.bed_diameter, scene.lx, scene.ly)
@@ -325,13 +330,16 @@ def bed_geometry(scene_params: Mapping, n_max: int,
     return per_d, gap_fill_height_over_d(scene.bed.lambda_over_d, coverage)
 
 
+def lowest_of(per_d: float, fill_over_d: float, n_min: int) -> int:
+    """Bead count of the lowest probe: ``n_min`` (the config's ``hstop.h_min_over_d`` on the
+    base) as the height wanted above the layer that fills the bed gaps."""
+    return int(math.ceil(per_d * (fill_over_d + n_min / per_d)))
+
+
 def lowest_probe_n(scene_params: Mapping, n_min: int, n_max: int,
                    probe_root: str | Path) -> int:
-    """Bead count of the lowest h_stop probe on the case's bed (:func:`min_probe_n`):
-    ``n_min`` (the config's ``hstop.h_min_over_d`` on the base) is the height wanted above
-    the layer that fills the bed gaps (:func:`bed_geometry`)."""
-    per_d, fill = bed_geometry(scene_params, n_max, probe_root)
-    return int(math.ceil(per_d * (fill + n_min / per_d)))
+    """:func:`lowest_of` on the case's bed (:func:`bed_geometry`)."""
+    return lowest_of(*bed_geometry(scene_params, n_max, probe_root), n_min)
 
 
 def hstop_summary(step_json: str | Path, *, theta: float, gamma: float, lambda_over_d: float,

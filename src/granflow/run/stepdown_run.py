@@ -26,9 +26,8 @@ from granflow.engine.liggghts_input import BED_TYPE
 from granflow.model.scene import BEADS_PER_D3, Scene
 from granflow.model.sweep import HSTOP_SETTINGS
 from granflow.run import stepdown
-from granflow.model.bed import bed_count, coverage_of
-from granflow.run.hstop import (children_cpu_seconds, cut_height, gap_fill_height_over_d,
-                                min_probe_n)
+from granflow.run.hstop import (children_cpu_seconds, cut_height, lowest_of,
+                                scene_bed_geometry)
 from granflow.run.hstop_search import Neighbour, guess_from
 from granflow.run.rundir import (RunState, Segment, last_segment, probe_height_over_d,
                                  run_time_series, segment_file)
@@ -108,13 +107,10 @@ class ChainSpec:
     def of(cls, scene_params: Mapping, n_min: int, n_max: int) -> "ChainSpec":
         """``n_min``: the config's lowest probe (``hstop.h_min_over_d`` on the base), taken
         as the height wanted above the gap-filling layer
-        (:func:`granflow.run.hstop.min_probe_n`)."""
+        (:func:`granflow.run.hstop.lowest_of`)."""
         scene = Scene.from_dict({**scene_params, "n_particles": n_max, "mpi_ranks": 1})
-        n_bed = bed_count(scene.lx, scene.ly, scene.bed_diameter, scene.bed.coverage)
-        coverage = coverage_of(n_bed, scene.bed_diameter, scene.lx, scene.ly)
-        per_d = BEADS_PER_D3 * scene.box.area_d2()
-        fill = gap_fill_height_over_d(scene.bed.lambda_over_d, coverage)
-        lowest = min_probe_n(n_min / per_d, scene.bed.lambda_over_d, coverage, per_d)
+        per_d, fill = scene_bed_geometry(scene)
+        lowest = lowest_of(per_d, fill, n_min)
         if lowest >= n_max:
             raise stepdown.ChainError(
                 f"the lowest probe ({lowest} beads: hstop.h_min_over_d above the layer that "

@@ -79,6 +79,7 @@ def observation_table(rows: Iterable[Row], step_over_d: float = 0.5) -> str:
     lines = [head, "|" + "---|" * (2 + len(t_obs))]
     by = {(float(r["theta"]), int(r["seed"]), float(r["observation_time"])): r for r in rows}
     thetas = sorted({float(r["theta"]) for r in rows})
+    mean_of: dict[float, list[float]] = {}
     for th in thetas:
         seeds = sorted({int(r["seed"]) for r in rows if float(r["theta"]) == th})
         for s in seeds:
@@ -89,6 +90,7 @@ def observation_table(rows: Iterable[Row], step_over_d: float = 0.5) -> str:
             vals = [by[(th, s, t)]["h_stop_nominal_over_d"] for s in seeds
                     if (th, s, t) in by and by[(th, s, t)]["kind"] == "value"]
             means.append(_mean(vals) + (len(vals),))
+        mean_of[th] = [m for m, _, _ in means]
         lines.append(f"| {th:g} | mean ± s.e. | " + " | ".join(
             "" if not n else f"{m:.2f}" + ("" if math.isnan(se) else f" ± {se:.2f}") +
             f" (n = {n})" for m, se, n in means) + " |")
@@ -96,21 +98,12 @@ def observation_table(rows: Iterable[Row], step_over_d: float = 0.5) -> str:
               "half the bracket, the measured free surface in brackets):", ""]
     for th in thetas:
         moves = []
-        for (t1, a), (t2, b) in zip(zip(t_obs, _means_at(by, th, t_obs)),
-                                    list(zip(t_obs, _means_at(by, th, t_obs)))[1:]):
+        ms = mean_of[th]
+        for t1, t2, a, b in zip(t_obs, t_obs[1:], ms, ms[1:]):
             if math.isfinite(a) and math.isfinite(b) and math.isclose(t2, 2 * t1):
                 moves.append(f"{t1:g} → {t2:g} s: {b - a:+.2f} d")
         lines.append(f"- θ = {th:g}°: " + ("; ".join(moves) if moves else "no pair"))
     return "\n".join(lines) + "\n"
-
-
-def _means_at(by: Mapping[tuple, Row], theta: float, t_obs: Sequence[float]) -> list[float]:
-    out = []
-    for t in t_obs:
-        vals = [r["h_stop_nominal_over_d"] for (th, _, tt), r in by.items()
-                if th == theta and tt == t and r["kind"] == "value"]
-        out.append(_mean(vals)[0])
-    return out
 
 
 def _grid(rows: Sequence[Row], column: str, label: str) -> str:
