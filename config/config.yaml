@@ -4,9 +4,7 @@
 # run); any key set here or with --config overrides the preset.
 fidelity: quick
 
-seed: 1              # the first realization; `seeds` lists them all
-seeds: [1, 2, 3]     # realizations: every scene and h_stop chain once per seed (own bed and pack);
-                     # one draw for a quick look: --config 'seeds=[1]'
+seed: 1              # the realization when `seeds` is not set (the quick preset sets three)
 
 material:            # glass beads, paper Section 2.1
   d: 0.006           # m

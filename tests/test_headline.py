@@ -42,7 +42,8 @@ def test_no_paper_value_beside_a_failed_fit(tmp_path, with_hstop):
     path = fits_csv(tmp_path, synthetic_sweep(), hstop)
     rows = table_rows(headline.markdown_of_csv(path))
     failed = [r for r in rows if r["verdict"].startswith("fit failed")]
-    assert any(r["parameter"] == "theta1_deg" for r in failed)
+    # a failed law is one row naming all its parameters
+    assert any(r["parameter"] == "theta1_deg, theta2_deg, L" for r in failed)
     assert any(r["parameter"] == "c3D" for r in failed)        # θc unavailable
     for r in failed:
         assert r["paper"] == "" and r["band"] == "", r
@@ -106,13 +107,63 @@ def test_bias_against_a_larger_rung_beside_each_law():
     """quick's mean minus the rung's, ± the errors in quadrature (the rung's fit error where
     it has one realization); not measured where the rung has no value."""
     ladder = [_ladder_row("quick", "21.8", se="0.3", n="3"),
-              _ladder_row("quick-base20x20", "21.4", fit_se="0.4")]
-    (row,) = table_rows(headline.markdown([_record(21.8)], ladder))
-    assert row["measured bias: quick − quick-base20x20"] == "+0.4 ± 0.5 (n = 1)"
-    (row,) = table_rows(headline.markdown([_record(21.8)], ladder[:1]))
-    assert row["measured bias: quick − quick-base20x20"] == "not measured"
+              _ladder_row("quick-base20x20", "21.4", se="0.4", n="2")]
+    other = {**_record(21.8), "condition": "height=N, gamma=0.21, lambda_over_d=3"}
+    key = "measured bias: quick − quick-base20x20"
+    text = headline.markdown([_record(21.8), other], ladder)
+    row, row_other = table_rows(text)
+    assert row[key] == "+0.4 ± 0.5 (n = 2)"
+    assert row_other[key] == "not measured"       # the rung has no such law
+    assert "shown where quick-base20x20 has at least 2 beds." in text
     failed = {**_record(21.8), "status": "failed: too few points"}
-    (row,) = table_rows(headline.markdown([failed], ladder))
-    assert row["measured bias: quick − quick-base20x20"] == ""
+    row, _ = table_rows(headline.markdown([failed, _record(21.8)], ladder))
+    assert row[key] == ""
+
+
+def test_bias_left_out_where_the_rung_has_one_bed():
+    """One bed of the larger rung is one draw: no bias column, the reason said once."""
+    ladder = [_ladder_row("quick", "21.8", se="0.3", n="3"),
+              _ladder_row("quick-base20x20", "21.4", fit_se="0.4", n="1")]
+    text = headline.markdown([_record(21.8)], ladder)
+    (row,) = table_rows(text)
+    assert not any(k.startswith("measured bias") for k in row)
+    assert text.count("fewer for every law here") == 1
     (row,) = table_rows(headline.markdown([_record(21.8)]))
     assert not any(k.startswith("measured bias") for k in row)
+
+
+_EQ1_FAILED = ("failed: seed 1: too few points: 3 finite point(s) with h_stop > 0 for 3 "
+               "parameters, need at least 4; seed 2: theta1_deg = 22 at its upper bound "
+               "[0, 22]: the data do not constrain the law; seed 3: too few points: 3 finite "
+               "point(s) with h_stop > 0 for 3 parameters, need at least 4")
+
+
+def test_a_failed_law_is_one_row_with_its_shortest_reason():
+    """Three parameters of one failed Eq. 1 fit: one row, each reason once with its seeds,
+    and no cell of the table over 120 characters."""
+    recs = [{**_record(math.nan), "parameter": p, "status": _EQ1_FAILED, "value": ""}
+            for p in ("theta1_deg", "theta2_deg", "L")]
+    text = headline.markdown([_record(21.0), *recs])
+    ok, failed = table_rows(text)
+    assert ok["verdict"] == "in band"
+    assert failed["parameter"] == "theta1_deg, theta2_deg, L"
+    assert failed["verdict"] == ("fit failed: seeds 1, 3: 3 finite h_stop for 3 parameters; "
+                                 "seed 2: theta1_deg at its upper bound")
+    for line in text.splitlines():
+        if line.startswith("| "):
+            assert max(len(c.strip()) for c in line.strip("|").split("|")) <= headline.MAX_CELL
+
+
+@pytest.mark.parametrize("message, short", [
+    ("too few points: 2 finite ratio(s), need at least 3", "too few points: 2 finite ratio(s)"),
+    ("optimiser failed: RuntimeError: " + "x " * 80, None),
+    ("the likelihood is flat (parameters not determined by the data)",
+     "the likelihood is flat"),
+])
+def test_short_reasons(message, short):
+    got = headline.short_reason(message)
+    assert len(got) <= 60
+    if short is not None:
+        assert got == short
+    # one message for every seed: no seed label
+    assert headline.failure_text("failed: " + message) == got

@@ -61,6 +61,19 @@ def test_headline_is_the_generated_one():
     assert body == (ROOT / "reference" / "headline" / "headline.md").read_text().strip()
 
 
+def test_headline_table_is_what_granflow_headline_prints_for_its_stored_fits():
+    """The README's table is `granflow headline`'s for the fits it was made from, kept in
+    reference/headline/fits.csv: a hand edit of a number, or a table of other fits, fails."""
+    from granflow.analysis import headline
+
+    body = README.split(cli.HEADLINE_BEGIN)[1].split(cli.HEADLINE_END)[0]
+    table = body[body.index("| law |"):].strip()
+    stored = ROOT / "reference" / "headline" / "fits.csv"
+    assert table == headline.markdown_of_csv(stored).strip()
+    assert re.match(r"Made by commit `[0-9a-f]{7}` with `fidelity: quick` "
+                    r"\(`snakemake --cores 2`", body.strip()), body.strip().splitlines()[0]
+
+
 def test_set_headline_replaces_between_markers(tmp_path):
     p = tmp_path / "R.md"
     p.write_text(f"a\n{cli.HEADLINE_BEGIN}\nold\n{cli.HEADLINE_END}\nb\n")

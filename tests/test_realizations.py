@@ -145,3 +145,26 @@ def test_a_scene_unsteady_in_one_seed_is_the_same_fit_with_the_steady_seed_condi
     assert pairs[0][1].extra["scene"] == name and pairs[0][1].value("kappa") == 0.12
     ds = fit_store.fits_dataset(pairs, realizations=real)
     assert int(ds["n_realizations"][0]) == 1 and list(ds["seed"].values) == [1, 2]
+
+
+def test_the_default_config_plans_three_realizations():
+    """The shipped reproduction (config/config.yaml with its quick preset) runs every scene
+    and h_stop chain on at least 3 beds; one draw is one flag away."""
+    from pathlib import Path
+
+    from granflow.model import config, sweep
+
+    root = Path(__file__).resolve().parents[1]
+    default = config.load(root / "config" / "config.yaml")
+    assert len(sweep.seeds(default)) >= 3
+    runs = list(sweep.scene_runs(default, default))
+    per_point: dict[str, set[int]] = {}
+    for r in runs:
+        per_point.setdefault(r.point.name, set()).add(r.seed)
+    assert per_point and all(len(s) >= 3 for s in per_point.values())
+    chains: dict[str, set[int]] = {}
+    for r in sweep.hstop_runs(default, default):
+        chains.setdefault(r.case.name, set()).add(r.seed)
+    assert chains and all(len(s) >= 3 for s in chains.values())
+    one = config.load(root / "config" / "config.yaml", overrides={"seeds": [1]})
+    assert sweep.seeds(one) == [1]

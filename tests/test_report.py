@@ -1,4 +1,5 @@
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -102,3 +103,27 @@ def test_headline_writes_into_its_own_directory_not_docs(tmp_path, monkeypatch):
     assert text.startswith("Made by commit `abc1234` with `fidelity: quick`")
     assert (tmp_path / report.HEADLINE_DIR / "headline.md").read_text() == text
     assert not (tmp_path / "docs").exists()
+
+
+def test_command_line_names_seeds_only_where_they_differ_from_the_default():
+    assert report.command_line([1, 2, 3], [1, 2, 3]) == "snakemake --cores 2"
+    assert report.command_line([1], [1, 2, 3]) == "snakemake --cores 2 --config 'seeds=[1]'"
+    assert report.command_line([1, 2], None) == "snakemake --cores 2 --config 'seeds=[1, 2]'"
+    assert report.command_line([], [1, 2, 3]) == "snakemake --cores 2"
+
+
+def test_headline_summary_gives_each_headline_row_its_verdict_and_n(tmp_path):
+    """The end-of-run summary's laws: one line per headline row, the value with its n and
+    the verdict; nothing without a fits.csv."""
+    from granflow.analysis import headline
+
+    root = Path(__file__).resolve().parents[1]
+    stored = root / "reference" / "ladder-studies" / "quick-base20x20" / "seed~2" / "fits.csv"
+    text = report.headline_summary(stored)
+    rows = [r for r in headline.markdown_of_csv(stored).splitlines()[2:] if r.startswith("| ")]
+    lines = text.splitlines()
+    assert lines[0].startswith("granflow headline") and len(lines) == len(rows) + 1
+    assert all(("(n = " in line) or ("fit failed" in line) for line in lines[1:])
+    assert all(("in band" in line) or ("out of band" in line) or ("fit failed" in line)
+               or ("no paper value" in line) for line in lines[1:])
+    assert report.headline_summary(tmp_path / "none.csv") == ""

@@ -3,6 +3,9 @@
 # (0.26 Rayleigh time, 1/8 of the Hertz contact time at 1 m/s; measured restitution 0.595
 # instead of 0.600, see benchmarks/restitution_vs_dt.py); a subset of Table 2.
 box: {lx_over_d: 10, ly_over_d: 10}
+# three realizations of every scene and h_stop chain (own bed and pack each): one bed is one
+# draw (h_stop(24 deg) spans 3.7-6.6d between beds); one draw: --config 'seeds=[1]'
+seeds: [1, 2, 3]
 timing:
   dt: 1.0e-4
   settle_time: 0.5

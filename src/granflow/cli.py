@@ -201,31 +201,24 @@ def _readable_netcdf(path: Path) -> None:
                          "again (delete it and run snakemake)") from None
 
 
-def _made_by(results: str | Path) -> tuple[str, str]:
-    """(commit, command) of the run that wrote ``results``: from its fits.nc (the commit in
-    its provenance, the seeds on its ``seed`` dimension), else this checkout's HEAD."""
-    commit, command = "", "snakemake --cores 2"
-    fits_nc = Path(results) / "fits" / "fits.nc"
-    if files.file_kind(fits_nc) != "missing":
-        files.require_readable(fits_nc)
-        with xr.open_dataset(fits_nc) as ds:
-            commit = str(ds.attrs.get("granflow_git_commit", ""))[:7]
-            seeds = [int(s) for s in ds["seed"].values] if "seed" in ds.coords else []
-        if len(seeds) > 1:
-            command += f" --config 'seeds={seeds}'"
-    if not commit or commit == "unknown":
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                                text=True).stdout.strip() or "unknown"
-    return commit, command
+def _default_seeds() -> list[int] | None:
+    """The shipped reproduction's realizations: its config/config.yaml resolved with its
+    preset (None outside a checkout)."""
+    path = _ROOT / "config" / "config.yaml"
+    return sweep.seeds(gconfig.load(path)) if path.is_file() else None
 
 
 def _cmd_headline(args: argparse.Namespace) -> int:
     if args.readme:  # the README is read, checked and writable before any figure is written
         _headline_parts(args.readme)
         files.require_writable(args.readme, "--readme")
-    commit, command = _made_by(args.results)
+    commit, command = report.made_by(args.results, _default_seeds())
+    if commit == "unknown":
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                                text=True).stdout.strip() or "unknown"
     text = report.headline(args.results, args.out, commit=commit, fidelity=args.fidelity,
-                           command=command, ladder_csv=args.ladder, rung=args.ladder_rung)
+                           command=command, ladder_csv=args.ladder, rung=args.ladder_rung,
+                           keep_fits=True)
     print(text)
     if args.readme:
         set_headline(args.readme, text)

@@ -86,9 +86,11 @@ onstart:
 
 
 def print_summary():
-    """The unsteady scenes, undecided chains and failed fits, each with its file."""
+    """The headline's laws with their verdicts and n, then the unsteady scenes, undecided
+    chains and failed fits, each with its file."""
+    laws = granflow_report.headline_summary(f"{RESULTS}/tables/fits.csv")
     problems = granflow_report.run_problems(RESULTS, LOGS, list(RUNS), list(HSTOP_RUNS))
-    print(granflow_report.summary_text(problems), file=sys.stderr)
+    print("\n".join(filter(None, [laws, granflow_report.summary_text(problems)])), file=sys.stderr)
 
 
 onsuccess:
@@ -136,6 +138,12 @@ ANALYSIS_TARGETS = [f"{RESULTS}/tables/fits.csv", f"{RESULTS}/fits/fits.nc"] + e
 )
 FIG02_TARGETS = [f"{RESULTS}/figures/fig02.png"] if FIG02_SCENE else []
 REPORT_INDEX = f"{RESULTS}/report/index.html"
+#: the README's headline as this run makes it (workflow/rules/report.smk), with the thumbnails
+#: of the headline figures the grid feeds
+HEADLINE_FIGURES = [f for f in granflow_report.HEADLINE_FIGURES if f in FED_FIGURES]
+HEADLINE_MD = f"{RESULTS}/report/headline.md"
+#: the shipped reproduction's realizations (the command line names seeds only where they differ)
+DEFAULT_SEEDS = sweep.seeds(REFERENCE)
 
 
 def get_final_output():
@@ -143,7 +151,7 @@ def get_final_output():
     targets.append(f"{RESULTS}/sweep/sweep.nc")  # a documented output: redone when deleted
     if HSTOP_RUNS:
         targets.append(HSTOP_TARGET)
-    return targets + ANALYSIS_TARGETS + FIG02_TARGETS + [REPORT_INDEX]
+    return targets + ANALYSIS_TARGETS + FIG02_TARGETS + [REPORT_INDEX, HEADLINE_MD]
 
 
 def sweep_points():

@@ -59,6 +59,27 @@ rule report_tables:
         "../scripts/report_tables.py"
 
 
+rule headline:
+    input:
+        fits=f"{RESULTS}/tables/fits.csv",
+        fits_nc=f"{RESULTS}/fits/fits.nc",
+        figures=expand(f"{RESULTS}/figures/{{fig}}.png", fig=HEADLINE_FIGURES),
+    output:
+        headline=HEADLINE_MD,
+        thumbnails=expand(f"{RESULTS}/report/{{fig}}.png", fig=HEADLINE_FIGURES),
+    log:
+        f"{LOGS}/headline.log",
+    benchmark:
+        benchmark_file("headline")
+    localrule: True
+    params:
+        fidelity=config["fidelity"],
+        # the project's own realizations: the command line names seeds only where they differ
+        default_seeds=DEFAULT_SEEDS,
+    script:
+        "../scripts/headline.py"
+
+
 rule report:
     input:
         rules.report_tables.output,

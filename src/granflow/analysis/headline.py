@@ -8,15 +8,22 @@ numbers and the band (never copied): *in band*, *out of band*, or *fit failed (w
 failed fit shows neither a value nor the paper's value. Fits the preset's grid cannot make
 (:data:`granflow.analysis.laws.GRID_LIMITED`) are said once, under the table.
 
+A law whose fit failed takes one row, its parameters together, with the shortest reason
+per realization (:func:`failure_text`): "3 finite h_stop for 3 parameters", not the fitter's
+whole message once per parameter. No cell is longer than :data:`MAX_CELL` characters.
+
 Given the fidelity ladder's rows (``ladder.csv``, :mod:`granflow.studies.ladder`), one more
 column states the default rung's measured bias against a larger rung (:func:`bias_cell`):
-quick's mean minus that rung's, ± the two standard errors combined.
+quick's mean minus that rung's, ± the two standard errors combined. It is shown only where
+that rung has at least :data:`MIN_BIAS_BEDS` realizations (beds); where none has, the column
+is left out and the reason said once under the table.
 """
 
 from __future__ import annotations
 
 import csv
 import math
+import re
 from pathlib import Path
 from typing import Iterable, Mapping, Sequence
 
@@ -24,12 +31,17 @@ from granflow.analysis import applicable, laws
 from granflow.core import files
 from granflow.core.paper_values import parse_condition
 
-__all__ = ["HEADER", "FITS_COLUMNS", "LADDER_COLUMNS", "bias_cell", "bias_header",
-           "headline_records", "is_grid_limited", "markdown", "markdown_of_csv", "read_table",
-           "row_cells", "row_verdict"]
+__all__ = ["HEADER", "FITS_COLUMNS", "LADDER_COLUMNS", "MAX_CELL", "MIN_BIAS_BEDS",
+           "bias_cell", "bias_header", "failure_text", "headline_records", "is_grid_limited",
+           "markdown", "markdown_of_csv", "read_table", "row_cells", "row_verdict",
+           "short_reason"]
 
 HEADER = ("law", "parameter", "condition", "granflow (mean ± s.e., n)", "fit's own ±",
           "paper", "band", "verdict")
+#: the longest cell the table holds (characters)
+MAX_CELL = 120
+#: a bias against a larger rung is shown only from this many of its realizations
+MIN_BIAS_BEDS = 2
 
 
 def _num(text: object) -> float:
@@ -69,9 +81,49 @@ def row_verdict(record: Mapping[str, str]) -> str:
     the paper's value and the registry's band."""
     status = str(record["status"])
     if _failed(record):
-        return f"fit failed ({status.removeprefix('failed: ')})"
+        return f"fit failed: {failure_text(status)}"
     v = laws.verdict(record["parameter"], _num(record["value"]), _num(record["paper_value"]))
     return v or "no paper value"
+
+
+def short_reason(message: str) -> str:
+    """The shortest reason of one fitter's failure ``message``: what is missing, without
+    the advice ("3 finite h_stop for 3 parameters", "theta1_deg at its upper bound")."""
+    text = " ".join(str(message).split())
+    m = re.match(r"too few points: (\d+) finite point\(s\) with h_stop > 0 for (\d+) "
+                 r"parameters", text)
+    if m:
+        return f"{m[1]} finite h_stop for {m[2]} parameters"
+    m = re.match(r"(\w+) = \S+ at its (upper|lower) bound", text)
+    if m:
+        return f"{m[1]} at its {m[2]} bound"
+    text = re.sub(r",? need(s)? at least.*$", "", text)
+    text = re.sub(r" \([^()]*\)", "", text)
+    text = re.split(r": the data |; ", text)[0].strip()
+    return _clip(text, 60)
+
+
+def _clip(text: str, width: int) -> str:
+    """``text`` cut at a word to at most ``width`` characters (an ellipsis where cut)."""
+    if len(text) <= width:
+        return text
+    return text[:width - 1].rsplit(" ", 1)[0].rstrip(",;:") + "…"
+
+
+def failure_text(status: str) -> str:
+    """A failed fit's ``status`` ("failed: ...", one message or "seed K: ..." per
+    realization) as its shortest reasons, realizations with the same reason together:
+    "seeds 1, 3: 3 finite h_stop for 3 parameters; seed 2: theta1_deg at its upper bound"."""
+    text = str(status).removeprefix("failed: ")
+    parts = re.split(r"(?:^|; )seed (\d+): ", text)
+    if len(parts) < 3:  # one message for every realization
+        return _clip(short_reason(text), MAX_CELL - len("fit failed: "))
+    by_reason: dict[str, list[str]] = {}
+    for seed, message in zip(parts[1::2], parts[2::2]):
+        by_reason.setdefault(short_reason(message), []).append(seed)
+    items = [f"seed{'s' if len(seeds) > 1 else ''} {', '.join(seeds)}: {reason}"
+             for reason, seeds in by_reason.items()]
+    return _clip("; ".join(items), MAX_CELL - len("fit failed: "))
 
 
 def _band(record: Mapping[str, str]) -> str:
@@ -89,26 +141,42 @@ def _granflow(record: Mapping[str, str]) -> str:
     return f"{text} (n = {n})"
 
 
-def _grid_limited(records: Iterable[Mapping[str, str]]) -> str:
-    """One sentence for the fits the study's grid cannot make (each law once)."""
-    return applicable.sentence(records)
-
-
 def is_grid_limited(record: Mapping[str, str]) -> bool:
     """The fit is one the study's grid cannot make (said once, under the table)."""
     return applicable.is_not_applicable(record["status"])
 
 
-def row_cells(record: Mapping[str, str]) -> list[str]:
+def row_cells(record: Mapping[str, str], parameters: Sequence[str] = ()) -> list[str]:
     """The headline row of one fits.csv record, a cell per :data:`HEADER` column: a failed
-    fit shows neither a value nor the paper's value."""
+    fit shows neither a value nor the paper's value, and names every parameter of
+    ``parameters`` (its law's, failed together; default the record's own)."""
     lw = laws.law(record["law"])
     if _failed(record):
-        return [lw.equation, record["parameter"], record["condition"], "", "", "", "",
-                row_verdict(record)]
+        names = ", ".join(parameters or [record["parameter"]])
+        return [lw.equation, names, record["condition"], "", "", "", "", row_verdict(record)]
     return [lw.equation, record["parameter"], record["condition"], _granflow(record),
             _fmt(_num(record.get("fit_stderr", record["std"])), 2),
             _fmt(_num(record["paper_value"])), _band(record), row_verdict(record)]
+
+
+def _rows(shown: Iterable[Mapping[str, str]]) -> list[tuple[Mapping[str, str], list[str]]]:
+    """(record, parameters) per headline row, in the file's order: a converged parameter
+    a row of its own, a failed law (law and condition) one row for all its parameters; the
+    fits the grid cannot make left out (said under the table)."""
+    rows: list[tuple[Mapping[str, str], list[str]]] = []
+    failed: dict[tuple[str, str], list[str]] = {}
+    for r in shown:
+        if is_grid_limited(r):
+            continue
+        if not _failed(r):
+            rows.append((r, [r["parameter"]]))
+            continue
+        key = (r["law"], r["condition"])
+        if key not in failed:
+            failed[key] = []
+            rows.append((r, failed[key]))
+        failed[key].append(r["parameter"])
+    return rows
 
 
 def _ladder_value(rows: Iterable[Mapping[str, str]], rung: str, parameter: str,
@@ -129,42 +197,57 @@ def bias_header(base: str, rung: str) -> str:
     return f"measured bias: {base} − {rung}"
 
 
+def _bias(record: Mapping[str, str], ladder: Sequence[Mapping[str, str]], rung: str,
+          base: str) -> tuple[str, int]:
+    """(cell, realizations of ``rung``) of :func:`bias_cell` before the bed threshold."""
+    if _failed(record):
+        return "", 0
+    q, qe, _ = _ladder_value(ladder, base, record["parameter"], record["condition"])
+    v, ve, n = _ladder_value(ladder, rung, record["parameter"], record["condition"])
+    if not (math.isfinite(q) and math.isfinite(v)):
+        return "not measured", 0
+    err = math.hypot(qe, ve) if math.isfinite(qe) and math.isfinite(ve) else math.nan
+    text = f"{q - v:+.3g}" + (f" ± {err:.2g}" if math.isfinite(err) else "")
+    return f"{text} (n = {n})", n
+
+
 def bias_cell(record: Mapping[str, str], ladder: Iterable[Mapping[str, str]], rung: str,
               base: str = "quick") -> str:
     """The default rung's bias against ``rung`` for one headline record: ``base``'s mean
     minus ``rung``'s on the ladder, ± the two errors in quadrature, with ``rung``'s number
     of realizations; "not measured" where either rung has no value (a failed fit among
-    them), nothing beside a failed fit."""
-    if _failed(record):
-        return ""
-    ladder = list(ladder)
-    q, qe, _ = _ladder_value(ladder, base, record["parameter"], record["condition"])
-    v, ve, n = _ladder_value(ladder, rung, record["parameter"], record["condition"])
-    if not (math.isfinite(q) and math.isfinite(v)):
-        return "not measured"
-    err = math.hypot(qe, ve) if math.isfinite(qe) and math.isfinite(ve) else math.nan
-    text = f"{q - v:+.3g}" + (f" ± {err:.2g}" if math.isfinite(err) else "")
-    return f"{text} (n = {n})"
+    them), nothing beside a failed fit, and nothing where ``rung`` has fewer than
+    :data:`MIN_BIAS_BEDS` realizations (one bed is one draw, not a bias)."""
+    cell, n = _bias(record, list(ladder), rung, base)
+    return "" if 0 < n < MIN_BIAS_BEDS else cell
 
 
 def markdown(records: Iterable[Mapping[str, str]],
              ladder: Iterable[Mapping[str, str]] | None = None,
              rung: str = "quick-base20x20") -> str:
     """The headline table (Markdown) of fits.csv ``records`` (dicts by column); with the
-    ladder's rows, a column of quick's measured bias against ``rung`` (:func:`bias_cell`)."""
-    records = list(records)
-    ladder = list(ladder) if ladder is not None else None
+    ladder's rows, a column of quick's measured bias against ``rung`` (:func:`bias_cell`)
+    where ``rung`` has at least :data:`MIN_BIAS_BEDS` realizations of some law, else the
+    reason under the table."""
     shown = headline_records(records)
-    limited = _grid_limited(shown)
-    header = list(HEADER) + ([bias_header("quick", rung)] if ladder is not None else [])
+    rows = _rows(shown)
+    ladder = list(ladder) if ladder is not None else None
+    bias = [bias_cell(r, ladder, rung) for r, _ in rows] if ladder is not None else []
+    with_bias = any(c and c != "not measured" for c in bias)
+    header = list(HEADER) + ([bias_header("quick", rung)] if with_bias else [])
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    for r in shown:
-        if is_grid_limited(r):
-            continue
-        cells = row_cells(r) + ([bias_cell(r, ladder, rung)] if ladder is not None else [])
-        lines.append("| " + " | ".join(c.replace("|", "/") for c in cells) + " |")
-    if limited:
-        lines += ["", limited]
+    for k, (r, parameters) in enumerate(rows):
+        cells = row_cells(r, parameters) + ([bias[k]] if with_bias else [])
+        lines.append("| " + " | ".join(_clip(c.replace("|", "/"), MAX_CELL)
+                                       for c in cells) + " |")
+    notes = [applicable.sentence(shown)]
+    if ladder is not None:
+        notes.append(f"The bias against {rung} is shown where {rung} has at least "
+                     f"{MIN_BIAS_BEDS} beds" + ("." if with_bias else
+                                                 f"; it has fewer for every law here, so "
+                                                 f"the column is left out."))
+    for note in notes:
+        lines += ["", note] if note else []
     return "\n".join(lines) + "\n"
 
 

@@ -24,6 +24,7 @@ from matplotlib import image
 from granflow.analysis import applicable
 from granflow.analysis import headline as headline_table
 from granflow.core import files
+from granflow.core.atomic import atomic_write_text
 from granflow.present.figures import registry
 
 _STYLE = """
@@ -172,9 +173,35 @@ HEADLINE_FIGURES = ("fig03", "fig05", "fig09", "fig13")
 HEADLINE_DIR = Path("reference") / "headline"
 
 
+def command_line(seeds: Sequence[int], default_seeds: Sequence[int] | None) -> str:
+    """The command that makes a run of ``seeds`` from the project's config, whose own
+    realizations are ``default_seeds`` (None: unknown, the seeds are always written)."""
+    command = "snakemake --cores 2"
+    seeds = [int(s) for s in seeds]
+    if seeds and (default_seeds is None or seeds != [int(s) for s in default_seeds]):
+        command += f" --config 'seeds={seeds}'"
+    return command
+
+
+def made_by(results: str | Path, default_seeds: Sequence[int] | None = None
+            ) -> tuple[str, str]:
+    """(commit, command) of the run that wrote ``results``: the commit its fits.nc records
+    in its provenance ("unknown" without one) and the command of the seeds on its ``seed``
+    dimension (:func:`command_line`)."""
+    commit, seeds = "", []
+    fits_nc = Path(results) / "fits" / "fits.nc"
+    if files.file_kind(fits_nc) != "missing":
+        files.require_readable(fits_nc)
+        with xr.open_dataset(fits_nc) as ds:
+            commit = str(ds.attrs.get("granflow_git_commit", ""))[:7]
+            seeds = [int(s) for s in ds["seed"].values] if "seed" in ds.coords else []
+    return commit or "unknown", command_line(seeds, default_seeds)
+
+
 def headline(results: str | Path, out: str | Path = HEADLINE_DIR, *, commit: str,
              fidelity: str, width_px: int = 480, command: str = "snakemake --cores 2",
-             ladder_csv: str | Path | None = None, rung: str = "quick-base20x20") -> str:
+             ladder_csv: str | Path | None = None, rung: str = "quick-base20x20",
+             with_ablation: bool = True, keep_fits: bool = False) -> str:
     """Small PNGs of the headline figures and a Markdown table of the fits into ``out``.
 
     Parameters
@@ -184,13 +211,16 @@ def headline(results: str | Path, out: str | Path = HEADLINE_DIR, *, commit: str
     out
         The directory written: ``headline.md``, the thumbnails ``figNN.png`` (linked as
         ``out/figNN.png``, so ``out`` is given relative to the README's directory) and,
-        when the ablation ran, ``ablation-table.md``.
+        when the ablation ran and ``with_ablation``, ``ablation-table.md``.
     commit, fidelity, command
         The provenance line: the commit and preset that made the results, and the command.
     width_px
         Width of the thumbnails.
     ladder_csv, rung
         With a ``ladder.csv``: quick's measured bias against ``rung`` beside each law.
+    keep_fits
+        Also copy ``tables/fits.csv`` into ``out``: the stored fits the table is made from
+        (a test checks the README against them).
 
     Returns
     -------
@@ -200,16 +230,18 @@ def headline(results: str | Path, out: str | Path = HEADLINE_DIR, *, commit: str
     """
     results, out = Path(results), Path(out)
     # every input read and checked, every output checked writable, before the first write
-    table = headline_table.markdown_of_csv(results / "tables" / "fits.csv", ladder_csv, rung)
+    fits_csv = results / "tables" / "fits.csv"
+    table = headline_table.markdown_of_csv(fits_csv, ladder_csv, rung)
     sources = [results / "figures" / f"{fig}.png" for fig in HEADLINE_FIGURES]
     sources = [files.require_readable(src) for src in sources
                if files.file_kind(src) != "missing"]
     ablation = results / "ablation" / "ablation.md"
     # the ablation table of docs/explanation/ablation.md, as the workflow wrote it
     ablation_text = files.require_readable(ablation).read_text() \
-        if files.file_kind(ablation) != "missing" else None
+        if with_ablation and files.file_kind(ablation) != "missing" else None
     files.require_writable(out, "--out", directory=True)
-    pages = ["headline.md", *(["ablation-table.md"] if ablation_text is not None else [])]
+    pages = ["headline.md", *(["ablation-table.md"] if ablation_text is not None else []),
+             *(["fits.csv"] if keep_fits else [])]
     files.require_all_writable([*(out / src.name for src in sources),
                                 *(out / page for page in pages)])
     out.mkdir(parents=True, exist_ok=True)
@@ -222,12 +254,36 @@ def headline(results: str | Path, out: str | Path = HEADLINE_DIR, *, commit: str
         lines.append(f"![{src.stem}]({out.as_posix()}/{src.name})")
     lines += ["", table.rstrip()]
     text = "\n".join(lines) + "\n"
-    (out / "headline.md").write_text(text)
+    if keep_fits:
+        atomic_write_text(out / "fits.csv", fits_csv.read_text())
+    atomic_write_text(out / "headline.md", text)
     if ablation_text is not None:
-        (out / "ablation-table.md").write_text(
-            f"Made by commit `{commit}` with `fidelity: {fidelity}` "
-            f"(`snakemake --cores 2 ablation`, `{ablation}`).\n\n" + ablation_text)
+        atomic_write_text(out / "ablation-table.md",
+                          f"Made by commit `{commit}` with `fidelity: {fidelity}` "
+                          f"(`snakemake --cores 2 ablation`, `{ablation}`).\n\n" + ablation_text)
     return text
+
+
+def headline_summary(fits_csv: str | Path) -> str:
+    """The headline's laws for the end-of-run summary: a line per row of the headline
+    table (:func:`granflow.analysis.headline.markdown`), its value, n and verdict; empty
+    without a readable fits.csv (the run did not get that far)."""
+    if files.file_kind(fits_csv) != "a regular file":
+        return ""
+    try:
+        table = headline_table.markdown_of_csv(fits_csv)
+    except ValueError as err:  # the summary names the damage, it does not end the run
+        return f"granflow headline: {err}"
+    lines = ["granflow headline (results/report/headline.md):"]
+    for row in table.splitlines()[2:]:
+        if not row.startswith("| "):
+            break
+        law, parameter, condition, value, _, paper, _, verdict = [
+            c.strip() for c in row.strip("|").split("|")][:8]
+        shown = f"{value}, paper {paper}" if value and paper else value
+        lines.append(f"  {law} {parameter} ({condition}): " +
+                     (f"{shown}: {verdict}" if shown else verdict))
+    return "\n".join(lines)
 
 
 def _caption(name: str) -> str:
