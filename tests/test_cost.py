@@ -165,5 +165,6 @@ def test_estimate_of_what_is_left(tmp_path):
     assert left.rules["hstop_summary"].jobs == full.rules["hstop_summary"].jobs - 1
     assert scene not in left.rules["simulate"].per_job
     text = cost.banner(cfg, results=tmp_path, runs=runs)
-    n = len(sweep.points(cfg))
+    n = len(runs[0])  # every scene once per seed
+    assert n == len(sweep.points(cfg)) * len(sweep.seeds(cfg))
     assert f"left to run: {n - 1} of {n} scene runs" in text

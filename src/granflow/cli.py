@@ -129,6 +129,7 @@ def _cmd_estimate(args: argparse.Namespace) -> int:
     cfg = gconfig.load(args.config, overrides=overrides)
     throughput = args.throughput or cost.THROUGHPUT_1RANK
     estimates = [cost.estimate(cfg, bound, throughput) for bound in cost.BOUNDS]
+    estimates.append(cost.expected(estimates[1], estimates[0]))
     print(cost.format_estimate(cfg, estimates, cores=args.cores))
     if cfg.get("phase", {}).get("protocols", {}).get("rest") or \
             cfg.get("phase", {}).get("protocols", {}).get("flow"):

@@ -82,6 +82,12 @@ CONTACT_BYTES = 262.0
 RESTART_BYTES = 380.0
 
 BOUNDS = ("upper", "lower")
+#: where a run lies between the two bounds, per rule: expected = lower + f (upper - lower),
+#: in particle-steps and core-seconds alike. Measured on the quick preset: the default run's
+#: 22 scenes of seed 1 flowed 136,159 bead-seconds against 101,804 (lower) and 244,652
+#: (upper), f = 0.24; the step-down chains of three beds at Gamma = 0 (reference/hstop/,
+#: 21 chains) 19,229 bead-seconds each on average against 570 and 51,596, f = 0.37
+BETWEEN_BOUNDS = {"simulate": 0.24, "reduce_profiles": 0.24, "hstop_step": 0.37}
 
 
 @dataclass
@@ -334,6 +340,46 @@ def estimate(config: Mapping[str, Any], bound: str = "upper",
     return est
 
 
+def _between(lo: float, up: float, f: float) -> float:
+    return lo + f * (up - lo)
+
+
+def chain_of(job: str) -> str:
+    """The h_stop chain of a ``hstop_step`` job name (``<case>/step~K``)."""
+    return job.rsplit("/step~", 1)[0]
+
+
+def expected(lower: Estimate, upper: Estimate) -> Estimate:
+    """The expected cost: each rule's and each job's between ``lower`` and ``upper`` by its
+    measured fraction (:data:`BETWEEN_BOUNDS`; a fixed-overhead rule at its lower bound).
+
+    A scene is a job of both bounds; an h_stop chain runs 1 probe at the lower bound and
+    up to ``max_probes`` at the upper, so its expected cost is the chain's, kept under the
+    chain's name (:func:`chain_of`) in ``per_job``."""
+    out = Estimate(bound="expected", throughput=lower.throughput, disk=lower.disk,
+                   critical_path_s=_between(lower.critical_path_s, upper.critical_path_s,
+                                            BETWEEN_BOUNDS["hstop_step"]))
+    for name in dict.fromkeys([*lower.rules, *upper.rules]):
+        lo, up = lower.rules.get(name, RuleCost(name)), upper.rules.get(name, RuleCost(name))
+        f = BETWEEN_BOUNDS.get(name, 0.0)
+        r = out.rule(name)
+        r.jobs = lo.jobs
+        r.particle_steps = _between(lo.particle_steps, up.particle_steps, f)
+        r.core_seconds = _between(lo.core_seconds, up.core_seconds, f)
+        r.wall_seconds = _between(lo.wall_seconds, up.wall_seconds, f)
+        r.longest_job_s = _between(lo.longest_job_s, up.longest_job_s, f)
+        if name == "hstop_step":
+            chains: dict[str, list[float]] = {}
+            for bound, rule in enumerate((lo, up)):
+                for job, core_s in rule.per_job.items():
+                    chains.setdefault(chain_of(job), [0.0, 0.0])[bound] += core_s
+            r.per_job = {c: _between(a, b, f) for c, (a, b) in chains.items()}
+        else:
+            r.per_job = {job: _between(core_s, up.per_job.get(job, core_s), f)
+                         for job, core_s in lo.per_job.items()}
+    return out
+
+
 def _finished(root: Path, *files: str) -> bool:
     """True when every file (a rule's outputs, as Snakemake sees them) exists under root."""
     return all((root / f).exists() for f in files)
@@ -377,7 +423,10 @@ def format_estimate(config: Mapping[str, Any], estimates: list[Estimate], cores:
     else:
         chains = "probes to probe_time (upper) or decided after two windows (lower)"
     lines.append("upper: every run to timing.max_time + average_time; lower: steady (or "
-                 f"arrested) after two steady windows; {chains}.")
+                 f"arrested) after two steady windows; {chains}"
+                 + ("; expected: between the two where the quick preset's runs lay "
+                    "(granflow.model.cost.BETWEEN_BOUNDS)." if any(
+                        e.bound == "expected" for e in estimates) else "."))
     return "\n".join(lines)
 
 
@@ -406,6 +455,7 @@ def banner(config: Mapping[str, Any], cores: int = 2,
             runs = ({r.name: r for r in sweep.scene_runs(config)},
                     {r.name: r for r in sweep.hstop_runs(config)})
         estimates = [estimate(config, b, results=results, runs=runs) for b in BOUNDS]
+        estimates.append(expected(estimates[1], estimates[0]))
         text = format_estimate(config, estimates, cores=cores)
         if results is not None:
             left = estimates[0]
