@@ -19,6 +19,7 @@ import xarray as xr
 import yaml
 
 from granflow import __version__
+from granflow.analysis import headline as headline_table
 from granflow.core import files, provenance, schema
 from granflow.engine import liggghts_input, verify
 from granflow.model import config as gconfig
@@ -271,6 +272,12 @@ def _cmd_hstop_tables(args: argparse.Namespace) -> int:
         with xr.open_dataset(files.require_readable(Path(args.hstop))) as ds:
             sys.stdout.write(f"\n### Eq. 1 at Γ = 0, bed by bed ({Path(args.hstop).name})\n\n"
                              + hstop_protocol.eq1_table(ds.load()))
+    if args.laws:
+        before, after = (headline_table.read_table(p, headline_table.FITS_COLUMNS, "--laws")
+                         for p in args.laws)
+        sys.stdout.write("\n### The laws on h_stop, earlier protocol against this one\n\n"
+                         + hstop_protocol.law_change_table(
+                             before, after, Path(args.laws[0]).stem, Path(args.laws[1]).stem))
     return 0
 
 
@@ -403,6 +410,9 @@ def parser() -> argparse.ArgumentParser:
                     help="JSON lines of benchmarks/hstop_protocol.py (default %(default)s)")
     ht.add_argument("--hstop", help="an hstop.nc of several beds: Eq. 1 at Gamma = 0 per bed "
                                     "on both heights")
+    ht.add_argument("--laws", nargs=2, metavar=("BEFORE", "AFTER"),
+                    help="two fits.csv (the earlier protocol's, this one's): each law on h_stop "
+                         "before and after, in units of the realization spread")
     ht.set_defaults(func=_cmd_hstop_tables)
 
     for name, help_text in (("fig02", "Fig. 2: 3D and bottom view of a scene's last kept "

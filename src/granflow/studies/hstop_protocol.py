@@ -18,7 +18,8 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 import xarray as xr
 
-from granflow.analysis import laws
+from granflow.analysis import applicable, laws
+from granflow.analysis.headline import headline_records
 from granflow.analysis.sweep_fits import flow_rule_fits
 from granflow.core import files
 from granflow.core.paper_values import lookup
@@ -315,3 +316,64 @@ def eq1_table(hstop: xr.Dataset) -> str:
     if notes:
         out += "\n" + "\n".join(f"- {n}" for n in dict.fromkeys(notes)) + "\n"
     return out
+
+
+def _value(row: Row | None) -> tuple[float, float, int]:
+    """(mean, its standard error, realizations) of a fits.csv-like row; NaN where failed."""
+    if row is None or str(row.get("status", "")) != "ok":
+        return math.nan, math.nan, 0
+    num = [float(row[k]) if str(row.get(k, "")).strip() else math.nan
+           for k in ("value", "stderr_realizations")]
+    n = int(float(row.get("n_realizations") or 0))
+    return num[0], num[1], n
+
+
+def _value_cell(v: float, se: float, n: int) -> str:
+    if not math.isfinite(v):
+        return "fit failed"
+    return f"{v:.4g}" + (f" ± {se:.2g}" if math.isfinite(se) else "") + f" (n = {n})"
+
+
+#: the headline parameters that rest on h_stop: Eq. 1, beta-tilde (with h_stop_eff), Gamma_c
+HSTOP_PARAMETERS = ("theta1_deg", "theta2_deg", "L", "beta_tilde", "Gamma_c")
+
+
+def _equation(law: str) -> str:
+    """The paper's label of a law: its registry key's (``eq1`` -> ``Eq. 1``) or as given."""
+    return laws.law(law).equation if law in laws.LAWS else law
+
+
+def law_change_table(before: Sequence[Row], after: Sequence[Row], before_label: str,
+                     after_label: str) -> str:
+    """Each headline law that rests on h_stop, before and after a change of the h_stop
+    protocol: the two means over realizations ± their standard errors, their difference in
+    units of the two errors combined (the realization spread), and the paper's value.
+
+    ``before`` and ``after`` are fits.csv rows (``law``, ``parameter``, ``condition``,
+    ``value``, ``stderr_realizations``, ``n_realizations``, ``status``; ``before``'s law may
+    be the paper's label, ``Eq. 1``); a row of ``after`` on the N-based height
+    (``height=N``) is set beside the ``before`` row of the same condition without it (the
+    earlier protocol had the measured height only)."""
+    def key(row: Row) -> tuple[str, str, str]:
+        cond = str(row["condition"]).replace("height=N, ", "").replace("height=measured, ", "")
+        return _equation(str(row["law"])), str(row["parameter"]), cond
+
+    old = {key(r): r for r in before}
+    lines = [f"| law | parameter | height | condition | {before_label} | {after_label} | "
+             "change / spread | paper |", "|" + "---|" * 8]
+    for r in headline_records(after):
+        if r["parameter"] not in HSTOP_PARAMETERS or applicable.is_not_applicable(
+                str(r["status"])):
+            continue
+        lw, par, cond = key(r)
+        b, a = _value(old.get((lw, par, cond))), _value(r)
+        spread = math.hypot(b[1], a[1])
+        change = (f"{(a[0] - b[0]) / spread:+.1f}" if math.isfinite(a[0] - b[0])
+                  and spread > 0 else "")
+        height = "N" if "height=N" in str(r["condition"]) else "measured"
+        if par not in EQ1:
+            height = "measured (θc)" if par != "Gamma_c" else "measured"
+        paper = str(r.get("paper_value", "") or "")
+        lines.append(f"| {lw} | {par} | {height} | {cond} | {_value_cell(*b)} | "
+                     f"{_value_cell(*a)} | {change} | {paper if math.isfinite(a[0]) else ''} |")
+    return "\n".join(lines) + "\n"
