@@ -129,3 +129,28 @@ def test_arrest_times_of_the_cut_probes_only():
                "source": 2, "h_nominal_over_d": 5.5, "t_arrest": 4.0}]
     text = hstop_protocol.arrest_time_table(probes, 19.6)
     assert "| 24 | 1 | 5.50: 4.00, 6.50: 12.00 |" in text
+
+
+def test_law_change_table_sets_each_law_on_hstop_beside_its_earlier_value():
+    """The N-based Eq. 1 row is set beside the earlier measured-height row of the same
+    condition; the change is in units of the two standard errors combined; a law that does
+    not rest on h_stop is left out; a failed fit shows no number and no paper value."""
+    def row(law, par, cond, value, se, n="3", status="ok", paper="20.92"):
+        return {"law": law, "parameter": par, "condition": cond, "value": value,
+                "stderr_realizations": se, "n_realizations": n, "status": status,
+                "std": "0.1", "paper_value": paper}
+
+    before = [row("Eq. 1", "theta1_deg", "gamma=0, lambda_over_d=3", "21.0", "0.3"),
+              row("Eq. 2", "c3D", "regime=gravity, lambda_over_d=3", "0.009", "0.001")]
+    after = [row("eq1", "theta1_deg", "height=N, gamma=0, lambda_over_d=3", "21.5", "0.4"),
+             row("eq1", "theta1_deg", "height=N, gamma=0.21, lambda_over_d=3", "", "",
+                 n="0", status="failed: too few points"),
+             row("eq2", "c3D", "regime=gravity, lambda_over_d=3", "0.010", "0.001")]
+    text = hstop_protocol.law_change_table(before, after, "old", "new")
+    lines = [line for line in text.splitlines() if line.startswith("| Eq")]
+    assert len(lines) == 2 and "c3D" not in text
+    cells = [c.strip() for c in lines[0].strip("|").split("|")]
+    assert cells[:4] == ["Eq. 1", "theta1_deg", "N", "gamma=0, lambda_over_d=3"]
+    assert cells[4:] == ["21 ± 0.3 (n = 3)", "21.5 ± 0.4 (n = 3)", "+1.0", "20.92"]
+    failed = [c.strip() for c in lines[1].strip("|").split("|")]
+    assert failed[4:] == ["fit failed", "fit failed", "", ""]
