@@ -268,6 +268,9 @@ def test_progress_reads_what_is_done_from_the_results_tree(tmp_path):
         (chain / f"step~{k}.json").write_text("{}")
         fractions.append(progress.done_fraction(tmp_path, "chain", "c/seed~1"))
     assert fractions == sorted(fractions) and 0 < fractions[0] and fractions[-1] < 1.0
+    (chain / "step~30.json").write_text('{"status": "converged"}')  # the chain's last step
+    assert progress.done_fraction(tmp_path, "chain", "c/seed~1") == 1.0
+    (chain / "step~30.json").unlink()
     (chain / "hstop.json").write_text("{}")
     assert progress.done_fraction(tmp_path, "chain", "c/seed~1") == 1.0
 

@@ -5,14 +5,15 @@ Each scene run and each h_stop chain weighs its expected core-seconds
 runs lay). What is done is read from the results tree, not from Snakemake's DAG (whose
 checkpoints add a chain's steps one at a time): a scene is done when its ``profiles.nc``
 exists (its simulation, when its ``run/manifest.json`` does), a chain when its
-``hstop.json`` does, and a chain still running counts its finished steps against
-:data:`EXPECTED_STEPS`. The time left is the elapsed time scaled by the weight still to run
+``hstop.json`` does or its last step ended it (a status other than "probing"), and a chain
+still running counts its finished steps against :data:`EXPECTED_STEPS`. The time left is the elapsed time scaled by the weight still to run
 over the weight done since the clock started, so the cost model sets only the proportions
 and the machine's own pace sets the scale; before anything ends it is the expected wall time.
 """
 
 from __future__ import annotations
 
+import json
 import sys
 import threading
 import time
@@ -53,7 +54,17 @@ def done_fraction(results: str | Path, kind: str, name: str) -> float:
     if (chain / "hstop.json").exists():
         return 1.0
     k = len(list(chain.glob("step~*.json"))) if chain.is_dir() else 0
+    if k and _status(chain / f"step~{k - 1}.json") not in ("probing", None):
+        return 1.0  # its last step ended the chain: only the summary is left
     return k / (k + EXPECTED_STEPS)
+
+
+def _status(step: Path) -> str | None:
+    """A chain step's status word ("probing" while it goes on), None when unreadable."""
+    try:
+        return str(json.loads(step.read_text())["status"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
 
 
 def _hms(seconds: float) -> str:
