@@ -22,7 +22,7 @@ from pathlib import Path
 from granflow.cli import parse_overrides
 from granflow.model import config as granflow_config
 from granflow.model import sweep
-from granflow.run import hstop_chain, stepdown, stepdown_run
+from granflow.run import chain, chain_run, hstop_chain
 
 PROJECT = Path(__file__).resolve().parents[1]
 
@@ -32,7 +32,7 @@ def chain_settings(config: dict, t_obs: float, step: float) -> dict:
     step (the protocol's resolution)."""
     hs = {**config["hstop"], "observation_time": t_obs, "step_over_d": step,
           "tolerance_over_d": step / 2}
-    return {k: hs[k] for k in stepdown_run.SETTINGS_KEYS}
+    return {k: hs[k] for k in hstop_chain.SETTINGS_KEYS}
 
 
 def entry(root: Path, params: dict, n_range: tuple[int, int], settings: dict,
@@ -41,12 +41,13 @@ def entry(root: Path, params: dict, n_range: tuple[int, int], settings: dict,
     up while its launched piles arrest) up to its first flowing probe; that step file."""
     root.mkdir(parents=True, exist_ok=True)
     previous = None
+    entering = hstop_chain.StepDownChain.of(root, scene_params=params, n_min=n_range[0],
+                                            n_max=n_range[1], settings=settings,
+                                            n_entry=n_entry)
     for k in range(int(settings["max_probes"])):
-        step = root / f"step~{k}.json"
+        step = chain_run.step_path(root, k)
         if not step.exists():
-            stepdown_run.chain_step(previous, step, scene_params=params, n_min=n_range[0],
-                                    n_max=n_range[1], root=root, settings=settings,
-                                    n_entry=n_entry, log=print)
+            entering.step(previous, step, print)
         previous = step
         rec = json.loads(step.read_text())
         if rec["probes"][-1]["verdict"] == "flowing" or rec["status"] != "probing":
@@ -67,7 +68,7 @@ def branch(entry_root: Path, entry_step: Path, root: Path, settings: dict) -> Pa
     first = root / f"step~{k}.json"
     if not first.exists():
         for j in range(k + 1):
-            src, dst = stepdown_run.probe_dir(entry_root, j), stepdown_run.probe_dir(root, j)
+            src, dst = chain_run.probe_dir(entry_root, j), chain_run.probe_dir(root, j)
             if not dst.exists():
                 shutil.copytree(src, dst, symlinks=True)
         for j in range(k):
@@ -78,8 +79,9 @@ def branch(entry_root: Path, entry_step: Path, root: Path, settings: dict) -> Pa
         rec["plan"] = {**rec["plan"], "max_probes": int(settings["max_probes"]),
                        "step_n": max(1, round(float(settings["step_over_d"]) * per_d)),
                        "tolerance_over_d": float(settings["tolerance_over_d"])}
-        probes = [stepdown.StepProbe.from_dict(p) for p in rec["probes"]]
-        rec["status"] = stepdown.status(probes, stepdown.StepPlan(**rec["plan"]))
+        plan = chain.StepPlan(**rec["plan"])
+        rec["status"] = plan.status([chain.Probe.from_dict(p, plan.axis)
+                                     for p in rec["probes"]])
         first.write_text(json.dumps(rec, indent=1))
     return first
 
@@ -114,7 +116,8 @@ def collect(roots: list[Path], out: Path) -> None:
             seed = int(case.name.split("~")[1])
             base = case if prep == "cut" else case / f"prep~{prep}"
             entry = max((base / "entry").glob("step~*.json"), key=lambda p: int(p.stem[5:]))
-            summary = stepdown_run.summary(step, theta=theta, gamma=gamma, lambda_over_d=3.0)
+            summary = hstop_chain.summary(step, theta=theta, gamma=gamma, lambda_over_d=3.0,
+                                          tolerance_over_d=rec["settings"]["tolerance_over_d"])
             rows.append({"theta": theta, "gamma": gamma, "seed": seed, "prep": prep,
                          "variant": variant,
                          **{k: v for k, v in summary.items() if k != "probes"},
@@ -196,14 +199,15 @@ def main() -> None:
                     s = chain_settings(config, t_obs, step)
                     root = base / f"tobs~{t_obs:g}/step~{step:g}"
                     branch(base / "entry", e, root, s)
-                    last = hstop_chain.run_chain(root, protocol="step_down",
-                                                 scene_params=params, n_min=n_range[0],
-                                                 n_max=n_range[1], settings=s, log=print)
+                    last = chain_run.run_chain(hstop_chain.chain_of(
+                        "step_down", root, scene_params=params, n_min=n_range[0],
+                        n_max=n_range[1], settings=s), log=print)
                     row = {"theta": theta, "gamma": args.gamma, "seed": seed,
                            "prep": args.prep, "variant": args.variant,
-                           **{k: v for k, v in stepdown_run.summary(
-                               last, theta=theta, gamma=args.gamma,
-                               lambda_over_d=3.0).items() if k != "probes"},
+                           **{k: v for k, v in hstop_chain.summary(
+                               last, theta=theta, gamma=args.gamma, lambda_over_d=3.0,
+                               tolerance_over_d=s["tolerance_over_d"]).items()
+                              if k != "probes"},
                            "entry_bead_seconds": entry_cost(e)}
                     with rows.open("a") as f:
                         f.write(json.dumps(row) + "\n")

@@ -1,6 +1,6 @@
 """One h_stop chain at one (theta, Gamma) with one knob changed: the h_stop gap of docs/explanation/ladder.md.
 
-The chain is the production one (granflow.run.hstop_chain.run_chain on the probes of
+The chain is the production one (granflow.run.chain_run.run_chain on the probes of
 granflow.model.sweep), under the project's config/config.yaml with the preset ``--fidelity``,
 the bed seed ``--seed`` and any ``--set KEY=VALUE`` (as ``granflow estimate
 --config-override``), so two runs differ in the knobs given only. It writes the chain's steps
@@ -25,7 +25,8 @@ from granflow import cli as granflow_cli
 from granflow.model import config as gconfig
 from granflow.model import sweep
 from granflow.run.hstop import hstop_summary
-from granflow.run.hstop_chain import run_chain
+from granflow.run.chain_run import run_chain
+from granflow.run.hstop_chain import chain_of
 
 
 
@@ -46,8 +47,9 @@ def main() -> None:
     n_min, n_max = sweep.hstop_range(cfg)
     out = Path(args.out)
     start = time.time()
-    last = run_chain(out, protocol="bisection", scene_params=sweep.hstop_scene_params(cfg, case), n_min=n_min,
-                     n_max=n_max, settings=cfg["hstop"], mpi_ranks=sweep.hstop_ranks(cfg))
+    last = run_chain(chain_of("bisection", out, scene_params=sweep.hstop_scene_params(cfg, case),
+                              n_min=n_min, n_max=n_max, settings=cfg["hstop"],
+                              mpi_ranks=sweep.hstop_ranks(cfg)))
     summary = hstop_summary(last, theta=case.theta, gamma=case.gamma,
                             lambda_over_d=case.lambda_over_d,
                             tolerance_over_d=cfg["hstop"]["tolerance_over_d"])

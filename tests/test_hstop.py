@@ -9,7 +9,7 @@ import pytest
 import xarray as xr
 
 from granflow.model.scene import G
-from granflow.run import hstop, hstop_search
+from granflow.run import chain_run, hstop, hstop_search
 
 D = 0.006  # m
 SQRT_GD = math.sqrt(G * D)
@@ -184,20 +184,21 @@ def test_cut_height_keeps_the_n_lowest_flowing_beads(tmp_path):
     """The height a thinned probe is cut at: midway between the n-th and the (n+1)-th lowest
     flowing bead of the last snapshot; bed beads do not count."""
     from granflow.engine.dump import ATOM_COLUMNS, binary_snapshot
+    from granflow.engine.liggghts_input import BED_TYPE
 
     z_flow = np.array([0.05, 0.01, 0.03, 0.02, 0.04])
     z = np.r_[[0.0, 0.1], z_flow]
-    given = {"type": np.r_[np.full(2, hstop.BED_TYPE), np.ones(5)], "z": z,
+    given = {"type": np.r_[np.full(2, BED_TYPE), np.ones(5)], "z": z,
              "id": np.arange(1.0, 8.0), "radius": np.full(7, D / 2)}
     cols = {name: given.get(name, np.zeros(7)) for name in ATOM_COLUMNS}
     box = [(0.0, 1.0), (0.0, 1.0), (0.0, 1.0)]
     path = tmp_path / "seg0001.bin"
     path.write_bytes(binary_snapshot(0, {**cols, "z": z + 1.0}, box)
                      + binary_snapshot(100, cols, box))
-    assert hstop.cut_height(path, 2) == pytest.approx(0.025)  # the last snapshot's z
-    assert hstop.cut_height(path, 4) == pytest.approx(0.045)
+    assert chain_run.cut_height(path, 2) == pytest.approx(0.025)  # the last snapshot's z
+    assert chain_run.cut_height(path, 4) == pytest.approx(0.045)
     with pytest.raises(ValueError, match="cannot keep 5 of the 5 beads"):
-        hstop.cut_height(path, 5)
+        chain_run.cut_height(path, 5)
 
 
 # ---- undecided probes and the lowest probe ------------------------------------------------

@@ -15,8 +15,8 @@ from granflow.core.errors import ConfigError
 from granflow.model import cost
 from granflow.model import phase as gphase
 from granflow.present.figures.phase import boundary_line, fig01
+from granflow.run import chain, chain_run
 from granflow.run import phase as rphase
-from granflow.run import phase_search as ps
 
 GOOD = {"theta_c": 21.5, "h_over_d": [10], "protocols": {"rest": [17, 19, 21], "flow": [19]},
         "gamma_min": 0.05, "gamma_max": 6.4, "tolerance": 0.25, "seeds": [1, 2]}
@@ -92,8 +92,8 @@ def test_chains_and_their_scenes(user):
 def test_expected_probes_agree(user):
     cfg = resolve_config(_config(user))
     ph = cfg["phase"]
-    assert gphase.expected_probes(cfg) == ps.expected_probes(ph["gamma_min"], ph["gamma_max"],
-                                                             ph["tolerance"])
+    plan = chain.GammaPlan("rest", ph["gamma_min"], ph["gamma_max"], ph["tolerance"])
+    assert gphase.expected_probes(cfg) == min(ph["max_probes"], plan.expected_probes())
 
 
 def test_estimate_prices_the_phase_section(user):
@@ -199,54 +199,53 @@ def test_fig01_from_a_synthetic_phase_dataset(tmp_path):
     assert fig01(_synthetic_phase(), None, tmp_path / "bare")[0].exists()
 
 
-def test_summary_of_a_finished_chain(tmp_path):
-    b = ps.search(lambda g: (g >= 0.7, True), "rest", 0.05, 6.4, 0.25, 10)
-    probes = [{"gamma": p.gamma, "simulated_time": 2.0, "wall_seconds": 10.0}
-              for p in b.history]
-    step = tmp_path / "step~5.json"
-    step.write_text(json.dumps({"bracket": ps.to_dict(b), "probes": probes,
-                                "status": ps.status(b, 0.25)}))
-    chain = {"h_over_d": 10.0, "theta": 19.0, "protocol": "rest", "seed": 1,
-             "lambda_over_d": 3.0}
-    out = rphase.summary(step, chain=chain, tolerance=0.25, mpi_ranks=2)
+def _stand_in(gamma_a, calls=None):
+    """A Gamma chain's runner whose pile flows iff Gamma >= gamma_a."""
+    def run(ch, scene, run_dir, source, log):
+        g = scene.vibration.gamma if scene.vibration.active else 0.0
+        if calls is not None:
+            calls.append(g)
+        run_dir.mkdir(parents=True)
+        return chain_run.ProbeOutcome(verdict="flowing" if g >= gamma_a else "arrested",
+                                      t_arrest=None, h_over_d=9.5, reason="stand-in",
+                                      simulated_time=2.0, wall_seconds=10.0, cpu_seconds=9.0)
+    return run
+
+
+def _gamma_chain(user, root, runner, **phase):
+    cfg = resolve_config(_config(user, **phase))
+    c = gphase.chains(cfg)[2]  # theta 19 from rest, seed 1
+    return rphase.GammaChain(root=root, config=gphase.chain_config(cfg), chain=c,
+                             runner=runner), c
+
+
+def test_summary_of_a_finished_chain(user, tmp_path):
+    ch, c = _gamma_chain(user, tmp_path, _stand_in(0.7))
+    last = chain_run.run_chain(ch, log=lambda s: None)
+    out = rphase.summary(last, chain=c.__dict__, mpi_ranks=2)
     assert out["kind"] == "value" and out["gamma_lo"] < 0.7 <= out["gamma_hi"]
-    assert out["wall_seconds"] == 10.0 * len(probes)
+    assert out["status"] == "converged" and out["n_probes"] == len(out["probes"])
+    assert out["wall_seconds"] == 10.0 * len(out["probes"])
     assert out["core_seconds"] == 2 * out["wall_seconds"]
     assert np.isfinite(out["gamma_a"])
+    assert out["probes"][0]["gamma"] == 0.0 and out["probes"][0]["source"] is None
 
 
-def test_run_chain_resumes_and_restarts_under_other_settings(tmp_path, monkeypatch):
+def test_run_chain_resumes_and_restarts_under_other_settings(user, tmp_path):
     calls = []
-
-    def fake_step(previous, output, *, make_scene, protocol, gamma_min, gamma_max, tolerance,
-                  probe_root, threshold, window, probe_time, log, settings):
-        b = ps.start(protocol, gamma_min, gamma_max) if previous is None else \
-            rphase.read_step(previous)[1]
-        g = ps.next_gamma(b, tolerance)
-        calls.append(g)
-        b = ps.update(b, g, g >= 0.7)
-        (tmp_path / "chain" / f"gamma~{g:g}").mkdir()
-        output.write_text(json.dumps({"bracket": ps.to_dict(b), "probes": [],
-                                      "status": ps.status(b, tolerance),
-                                      "settings": settings}))
-
-    monkeypatch.setattr(rphase, "phase_step", fake_step)
-    settings = {"gamma_min": 0.05, "gamma_max": 6.4, "tolerance": 0.25, "max_probes": 3}
-    probe = {"threshold": 0.01, "window": 0.49, "probe_time": 4.9}
     out = tmp_path / "chain"
-    rphase.run_chain(out, make_scene=None, protocol="rest", settings=settings, probe=probe,
-                     log=lambda s: None)
+    ch, _ = _gamma_chain(user, out, _stand_in(0.7, calls), max_probes=3)
+    chain_run.run_chain(ch, log=lambda s: None)
     assert len(calls) == 3  # max_probes
-    last = rphase.run_chain(out, make_scene=None, protocol="rest",
-                            settings={**settings, "max_probes": 10}, probe=probe,
-                            log=lambda s: None)
+    assert json.loads((out / "step~2.json").read_text())["status"] == "max_probes"
+    ch, _ = _gamma_chain(user, out, _stand_in(0.7, calls), max_probes=10)
+    last = chain_run.run_chain(ch, log=lambda s: None)
     assert len(calls) == 6 and json.loads(last.read_text())["status"] == "converged"
     assert calls[3] not in calls[:3]  # resumed: no probe repeated
     # other settings: the chain's probes and steps are gone, the search starts again
     messages = []
-    rphase.run_chain(out, make_scene=None, protocol="rest",
-                     settings={**settings, "gamma_max": 3.2, "max_probes": 1}, probe=probe,
-                     log=messages.append)
+    ch, _ = _gamma_chain(user, out, _stand_in(0.7, calls), gamma_max=3.2, max_probes=2)
+    chain_run.run_chain(ch, log=messages.append)
     assert "starting afresh" in messages[0]
-    assert calls[-1] == 0.0 and sorted(p.name for p in out.iterdir()) == ["gamma~0",
-                                                                        "step~0.json"]
+    assert calls[-2] == 0.0 and sorted(p.name for p in out.iterdir()) == [
+        "probe~0", "probe~1", "step~0.json", "step~1.json"]

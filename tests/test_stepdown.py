@@ -1,6 +1,7 @@
-"""The paper's h_stop protocol (granflow.run.stepdown, granflow.run.stepdown_run), on known
-answers: a stand-in pile whose arrest time follows a known law, the mobility of beads on a
-periodic base, the chain's ends, its resumption after a kill, and its config refusals."""
+"""The paper's h_stop protocol on the chain machine (granflow.run.chain.StepPlan,
+granflow.run.hstop_chain.StepDownChain, granflow.run.chain_run), on known answers: a stand-in
+pile whose arrest time follows a known law, the mobility of beads on a periodic base, the
+chain's ends, its resumption after a kill, and its config refusals."""
 
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ from helpers import ROOT, resolve_config
 from granflow.model import config as gconfig
 from granflow.model import sweep
 from granflow.model.scene import BEADS_PER_D3
-from granflow.run import hstop_chain, stepdown, stepdown_run
+from granflow.run import chain, chain_run, hstop_chain
 
 D = 0.006
 SEGMENT = 0.49
@@ -36,7 +37,7 @@ def test_mobility_follows_beads_across_the_periodic_boundary():
     p2 = p1 + np.array([[0.3 * D, 0, 0], [-0.04 * D, 0, 0], [0.025 * D, 0, 0], [0, 0, 0]])
     # the rows come in another order in each snapshot (the dump is not sorted)
     order = np.array([2, 0, 3, 1])
-    m = stepdown.layer_mobility(np.array([0.0, 0.1, 0.2]), [ids[0], ids[1][order], ids[2]],
+    m = chain.layer_mobility(np.array([0.0, 0.1, 0.2]), [ids[0], ids[1][order], ids[2]],
                                 [p0, p1[order], p2], box_lengths=(lx, ly), d=D,
                                 mobile_over_d=0.1)
     assert m.fraction == pytest.approx(0.25)
@@ -53,10 +54,10 @@ def test_beads_rattling_across_the_slope_are_no_bulk_motion():
     p1 = p0.copy()
     p1[:40, 1] += 0.3 * D
     p1[:40, 0] -= 0.05 * D
-    m = stepdown.layer_mobility(np.array([0.0, 0.49]), [ids, ids], [p0, p1],
+    m = chain.layer_mobility(np.array([0.0, 0.49]), [ids, ids], [p0, p1],
                                 box_lengths=(10 * D, 10 * D), d=D, mobile_over_d=0.1)
     assert m.fraction == pytest.approx(0.4)
-    v = stepdown.layer_verdict([0.49], [m], observation_time=4.9, mobile_fraction_max=0.05,
+    v = chain.layer_verdict([0.49], [m], observation_time=4.9, mobile_fraction_max=0.05,
                                mobile_over_d=0.1)
     assert (v.decided, v.verdict) == (True, "arrested") and "down the slope" in v.reason
 
@@ -64,59 +65,60 @@ def test_beads_rattling_across_the_slope_are_no_bulk_motion():
 def test_mobility_refuses_snapshots_of_different_beads():
     p = np.zeros((2, 3))
     with pytest.raises(ValueError, match="different beads"):
-        stepdown.layer_mobility(np.array([0.0, 1.0]), [np.array([1, 2]), np.array([1, 3])],
+        chain.layer_mobility(np.array([0.0, 1.0]), [np.array([1, 2]), np.array([1, 3])],
                                 [p, p], box_lengths=(1.0, 1.0), d=D, mobile_over_d=0.1)
 
 
 def _flow(fraction, dx=5.0):
-    return stepdown.Mobility(fraction, dx)
+    return chain.Mobility(fraction, dx)
 
 
 def test_layer_verdict_calls_arrest_at_once_and_flowing_only_after_the_observation_time():
     kw = dict(observation_time=4.9, mobile_fraction_max=0.05, mobile_over_d=0.1)
-    v = stepdown.layer_verdict([0.49, 0.98], [_flow(0.6), _flow(0.01)], **kw)
+    v = chain.layer_verdict([0.49, 0.98], [_flow(0.6), _flow(0.01)], **kw)
     assert (v.decided, v.verdict, v.t_arrest) == (True, "arrested", 0.98)
     ends = [SEGMENT * k for k in range(1, 10)]  # 4.41 s: one window short of T_obs
-    v = stepdown.layer_verdict(ends, [_flow(0.3)] * 9, **kw)
+    v = chain.layer_verdict(ends, [_flow(0.3)] * 9, **kw)
     assert not v.decided
-    v = stepdown.layer_verdict(ends + [4.9], [_flow(0.3)] * 10, **kw)
+    v = chain.layer_verdict(ends + [4.9], [_flow(0.3)] * 10, **kw)
     assert (v.decided, v.verdict) == (True, "flowing")
     # a creep of 0.05 d per window with 30 % of the beads mobile: no bulk motion
-    v = stepdown.layer_verdict([0.49], [_flow(0.3, dx=0.05)], **kw)
+    v = chain.layer_verdict([0.49], [_flow(0.3, dx=0.05)], **kw)
     assert (v.decided, v.verdict) == (True, "arrested")
 
 
 # ---- the chain's ends ------------------------------------------------------------------------
 def _probe(n, verdict, source=None):
-    return stepdown.StepProbe(n=n, h_over_d=n / 100, h_nominal_over_d=n / 100, verdict=verdict,
-                              source=source)
+    return chain.Probe(x=n, h_over_d=n / 100, h_nominal_over_d=n / 100, verdict=verdict,
+                       source=source)
 
 
 def test_the_entry_gallops_up_while_launched_piles_arrest_and_bounds_nothing():
-    plan = stepdown.StepPlan(n_entry=200, n_min=150, n_max=1000, step_n=50,
-                             tolerance_over_d=0.25)
+    plan = chain.StepPlan(n_entry=200, n_min=150, n_max=1000, step_n=50,
+                          tolerance_over_d=0.25)
     probes = [_probe(200, "arrested"), _probe(250, "arrested")]
-    assert stepdown.next_probe(probes, plan) == stepdown.NextProbe(350, None)
+    assert plan.next_probe(probes) == chain.NextProbe(350, None)
     probes += [_probe(350, "flowing")]  # 350 flows; 200 and 250 were launched: no bound
-    nxt = stepdown.next_probe(probes, plan)
-    assert nxt.source == 2 and nxt.n == 350 - max(50, round(0.25 * 350))
-    assert stepdown.result(probes, plan).kind == "pending"
+    nxt = plan.next_probe(probes)
+    assert nxt.source == 2 and nxt.x == 350 - max(50, round(0.25 * 350))
+    assert plan.bracket(probes).kind == "pending"
 
 
 def test_a_chain_ends_no_entry_upper_bound_or_converged():
-    plan = stepdown.StepPlan(n_entry=900, n_min=150, n_max=1000, step_n=50,
-                             tolerance_over_d=0.25)
+    plan = chain.StepPlan(n_entry=900, n_min=150, n_max=1000, step_n=50,
+                          tolerance_over_d=0.25)
     no_entry = [_probe(900, "arrested"), _probe(1000, "arrested")]
-    assert stepdown.status(no_entry, plan) == "no_entry"
-    assert math.isnan(stepdown.result(no_entry, plan).h_stop_over_d)
+    assert plan.status(no_entry) == "no_entry"
+    assert plan.bracket(no_entry).kind == "no_entry"
+    assert math.isnan(plan.bracket(no_entry).estimate(lambda p: p.h_over_d)[0])
     below = [_probe(150, "flowing")]
-    assert stepdown.status(below, replace(plan, n_entry=150)) == "below_range"
-    assert stepdown.result(below, replace(plan, n_entry=150)).kind == "upper_bound"
+    assert replace(plan, n_entry=150).status(below) == "below_range"
+    assert replace(plan, n_entry=150).bracket(below).kind == "upper_bound"
     done = [_probe(900, "flowing"), _probe(675, "arrested", 0), _probe(850, "flowing", 0),
             _probe(800, "arrested", 2)]
-    assert stepdown.status(done, plan) == "converged"
-    res = stepdown.result(done, plan)
-    assert (res.h_stop_nominal_over_d, res.half_width_nominal_over_d) == (8.25, 0.25)
+    assert plan.status(done) == "converged"
+    b = plan.bracket(done)
+    assert b.estimate(lambda p: p.h_nominal_over_d) == (8.25, 0.25)
 
 
 def replace(plan, **kw):
@@ -132,14 +134,16 @@ OFFSET = 0.9      # the measured free surface lies this far below the N-based he
 
 
 class StandIn:
-    """run_probe for a pile that obeys the law above, judged by the protocol's own verdict."""
+    """The chain's runner for a pile that obeys the law above, judged by the protocol's own
+    verdict."""
 
     def __init__(self, observation_time: float, fail_at: int | None = None):
         self.t_obs = observation_time
         self.fail_at = fail_at
         self.calls: list[tuple[int, str, float]] = []
 
-    def __call__(self, scene, run_dir, source, settings, log):
+    def __call__(self, ch, scene, run_dir, source, log):
+        settings = ch.settings
         k = int(run_dir.name.split("~")[1])
         if self.fail_at == k:
             self.fail_at = None
@@ -154,16 +158,16 @@ class StandIn:
             t = SEGMENT * (len(ends) + 1)
             ends.append(t)
             mobility.append(_flow(0.0, 0.0) if t >= t_a else _flow(0.4))
-            v = stepdown.layer_verdict(ends, mobility, observation_time=self.t_obs,
+            v = chain.layer_verdict(ends, mobility, observation_time=self.t_obs,
                                        mobile_fraction_max=settings["mobile_fraction"],
                                        mobile_over_d=settings["mobile_over_d"])
             if v.decided:
                 break
         self.calls.append((k, v.verdict, ends[-1]))
-        return stepdown_run.ProbeOutcome(verdict=v.verdict, t_arrest=v.t_arrest,
-                                         h_over_d=h - OFFSET, reason=v.reason,
-                                         simulated_time=ends[-1], wall_seconds=1.0,
-                                         cpu_seconds=1.0)
+        return chain_run.ProbeOutcome(verdict=v.verdict, t_arrest=v.t_arrest,
+                                      h_over_d=h - OFFSET, reason=v.reason,
+                                      simulated_time=ends[-1], wall_seconds=1.0,
+                                      cpu_seconds=1.0)
 
 
 @pytest.fixture
@@ -173,22 +177,29 @@ def quick():
     return config, dict(sweep.hstop_scene_params(config, case)), sweep.hstop_range(config)
 
 
+def _chain(root, params, n_range, settings, pile):
+    return hstop_chain.StepDownChain.of(root, scene_params=params, n_min=n_range[0],
+                                        n_max=n_range[1], settings=settings, runner=pile)
+
+
+def _summary(last):
+    return hstop_chain.summary(last, theta=24.0, gamma=0.0, lambda_over_d=3.0,
+                               tolerance_over_d=0.125)
+
+
 def _settings(config, t_obs):
     return {**sweep.hstop_settings({"hstop": {**config["hstop"], "protocol": "step_down"}}),
             "observation_time": t_obs, "max_probes": 20, "entry_margin_over_d": 1.0}
 
 
 @pytest.mark.parametrize("t_obs", [2.45, 9.8])
-def test_the_chain_finds_the_stand_in_h_stop_within_its_step(quick, tmp_path, monkeypatch,
-                                                             t_obs):
+def test_the_chain_finds_the_stand_in_h_stop_within_its_step(quick, tmp_path, t_obs):
     config, params, (n_min, n_max) = quick
     pile = StandIn(t_obs)
-    monkeypatch.setattr(stepdown_run, "run_probe", pile)
     settings = _settings(config, t_obs)
-    last = hstop_chain.run_chain(tmp_path, protocol="step_down", scene_params=params,
-                                 n_min=n_min, n_max=n_max, settings=settings,
-                                 log=lambda s: None)
-    s = stepdown_run.summary(last, theta=24.0, gamma=0.0, lambda_over_d=3.0)
+    last = chain_run.run_chain(_chain(tmp_path, params, (n_min, n_max), settings, pile),
+                               log=lambda s: None)
+    s = _summary(last)
     # what a finite T_obs can see: the layer whose arrest takes exactly T_obs
     h_seen = H_TRUE - TAU_A / t_obs
     lo = s["h_stop_nominal_over_d"] - s["half_width_nominal_over_d"]
@@ -213,40 +224,35 @@ def test_the_chain_finds_the_stand_in_h_stop_within_its_step(quick, tmp_path, mo
         <= step + 1e-6
 
 
-def test_a_longer_observation_time_finds_a_higher_h_stop_on_the_stand_in(quick, tmp_path,
-                                                                         monkeypatch):
+def test_a_longer_observation_time_finds_a_higher_h_stop_on_the_stand_in(quick, tmp_path):
     config, params, (n_min, n_max) = quick
     found = []
     for t_obs in (1.47, 11.76):
-        monkeypatch.setattr(stepdown_run, "run_probe", StandIn(t_obs))
-        last = hstop_chain.run_chain(tmp_path / f"t{t_obs}", protocol="step_down",
-                                     scene_params=params, n_min=n_min, n_max=n_max,
-                                     settings=_settings(config, t_obs), log=lambda s: None)
-        found.append(stepdown_run.summary(last, theta=24.0, gamma=0.0,
-                                          lambda_over_d=3.0)["h_stop_nominal_over_d"])
+        last = chain_run.run_chain(_chain(tmp_path / f"t{t_obs}", params, (n_min, n_max),
+                                          _settings(config, t_obs), StandIn(t_obs)),
+                                   log=lambda s: None)
+        found.append(_summary(last)["h_stop_nominal_over_d"])
     # TAU_A / T_obs: 0.34 d and 0.04 d below H_TRUE
     assert found[0] < found[1] <= H_TRUE + 0.5
 
 
-def test_a_chain_killed_mid_step_resumes_to_the_same_bytes(quick, tmp_path, monkeypatch):
+def test_a_chain_killed_mid_step_resumes_to_the_same_bytes(quick, tmp_path):
     config, params, (n_min, n_max) = quick
     settings = _settings(config, 4.9)
 
-    def chain(pile):
-        monkeypatch.setattr(stepdown_run, "run_probe", pile)
-        return hstop_chain.run_chain(tmp_path / "chain", protocol="step_down",
-                                     scene_params=params, n_min=n_min, n_max=n_max,
-                                     settings=settings, log=lambda s: None)
+    def run(pile):
+        return chain_run.run_chain(_chain(tmp_path / "chain", params, (n_min, n_max),
+                                          settings, pile), log=lambda s: None)
 
-    last = chain(StandIn(4.9))
+    last = run(StandIn(4.9))
     whole = {p.name: p.read_bytes() for p in sorted((tmp_path / "chain").glob("step~*"))}
     for p in (tmp_path / "chain").glob("step~*"):
         p.unlink()
     with pytest.raises(KeyboardInterrupt):
-        chain(StandIn(4.9, fail_at=3))
+        run(StandIn(4.9, fail_at=3))
     assert sorted(p.name for p in (tmp_path / "chain").glob("step~*")) == \
         ["step~0.json", "step~1.json", "step~2.json"]
-    assert chain(StandIn(4.9)) == last
+    assert run(StandIn(4.9)) == last
     again = {p.name: p.read_bytes() for p in sorted((tmp_path / "chain").glob("step~*"))}
     assert again == whole
 
@@ -296,7 +302,6 @@ def test_a_step_parses_its_chain_spec_once(quick, tmp_path, monkeypatch):
     from granflow.model.scene import Scene
 
     config, params, (n_min, n_max) = quick
-    monkeypatch.setattr(stepdown_run, "run_probe", StandIn(4.9))
     calls = []
     real = Scene.from_dict.__func__
 
@@ -306,10 +311,10 @@ def test_a_step_parses_its_chain_spec_once(quick, tmp_path, monkeypatch):
 
     monkeypatch.setattr(Scene, "from_dict", classmethod(counted))
     settings = _settings(config, 4.9)
-    stepdown_run.chain_step(None, tmp_path / "step~0.json", scene_params=params, n_min=n_min,
-                            n_max=n_max, root=tmp_path, settings=settings, log=lambda s: None)
+    _chain(tmp_path, params, (n_min, n_max), settings, StandIn(4.9)).step(
+        None, tmp_path / "step~0.json", lambda s: None)
     assert len(calls) == 1
-    spec = stepdown_run.ChainSpec.of(params, n_min, n_max)
+    spec = hstop_chain.ChainSpec.of(params, n_min, n_max)
     probe = spec.probe(500, settings, mpi_ranks=2)
     assert (probe.n_particles, probe.mpi_ranks) == (500, 2)
     assert probe.timing.max_time == pytest.approx(4.9 + probe.timing.segment_time)

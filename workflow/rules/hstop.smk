@@ -1,5 +1,6 @@
 # h_stop search (Section 3.1): a chain of checkpoints unrolled by iteration number. Step k
-# reads the bracket of step k-1, runs one probe and writes the new bracket; hstop_summary
+# reads the chain of step k-1, runs one probe and writes the chain after it
+# (granflow.run.hstop_chain, on the chain machine of granflow.run.chain_run); hstop_summary
 # asks for one step at a time (one checkpoints.get() per step), so a dry run shows where the
 # search stands and a rerun continues it. A chain reads its neighbours' step files (guess and
 # warm start) when they are there and never waits for them: the priorities start the chains

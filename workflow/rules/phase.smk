@@ -1,7 +1,7 @@
 # Fig. 1 measured: the flow/no-flow diagram in (theta, Gamma), `snakemake phase` (not in
 # `all`: see docs/explanation/phase.md for its cost). One job per chain (h, theta, protocol, seed) runs
-# its Gamma search probe by probe (granflow.run.phase); a killed job resumes at its last
-# finished probe.
+# its Gamma search probe by probe (granflow.run.phase.GammaChain on the chain machine,
+# granflow.run.chain_run, as the h_stop chains); a killed job resumes at its last finished probe.
 from granflow.model import phase as granflow_phase
 
 PHASE_CHAINS = {c.name: c for c in granflow_phase.chains(config)}

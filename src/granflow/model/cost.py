@@ -230,7 +230,7 @@ def hstop_probes(config: Mapping[str, Any]) -> list[int]:
 
 def stepdown_probes(config: Mapping[str, Any], bound: str) -> list[tuple[int, bool, float]]:
     """(N, fresh pile?, seconds of flow) of the probes a step-down chain may run
-    (:mod:`granflow.run.stepdown`).
+    (:class:`granflow.run.chain.StepPlan`).
 
     ``lower``: the lowest probe flows at once, one fresh pile for ``observation_time``.
     ``upper``: launched piles climb from the lowest probe to ``h_max_over_d`` (doubling

@@ -1,9 +1,9 @@
 """The phase diagram's chains from the config's ``phase`` section (Fig. 1 measured).
 
 One chain per (pile height h, angle theta, protocol, seed): a bisection in Gamma
-(:mod:`granflow.run.phase_search`) run by :mod:`granflow.run.phase`. This module turns the
-validated config into those chains and their scenes, and refuses what the schema cannot say
-(before anything runs, naming the key):
+(:class:`granflow.run.chain.GammaPlan`) run as a :class:`granflow.run.phase.GammaChain`. This
+module turns the validated config into those chains and their scenes, and refuses what the
+schema cannot say (before anything runs, naming the key):
 
 * an angle of a protocol at or above ``phase.theta_c``: the Gamma search runs below the
   critical angle (above it the diagram's line comes from the h_stop(theta, Gamma) chains);
@@ -174,7 +174,7 @@ def ranks(config: Mapping[str, Any]) -> int:
 
 def expected_probes(config: Mapping[str, Any]) -> int:
     """Probes of one chain whose boundary lies inside the Gamma range (the start probe and the
-    log-Gamma bisections; :func:`granflow.run.phase_search.expected_probes` is the same
+    log-Gamma bisections; :meth:`granflow.run.chain.GammaPlan.expected_probes` is the same
     count), at most ``phase.max_probes``."""
     ph = config["phase"]
     tol = ph["tolerance"]

@@ -286,7 +286,7 @@ def hstop_scene(config: Mapping[str, Any], case: HStopCase, n: int,
     timing["max_time"] = hs["probe_time"]
     if hs.get("protocol") == "step_down":  # entered at theta itself, flowing after T_obs
         timing["launch_theta"] = 0.0
-        # as granflow.run.stepdown_run.probe_scene sets it for every probe
+        # as granflow.run.hstop_chain.ChainSpec.probe sets it for every probe
         timing["max_time"] = hs["observation_time"] + timing["segment_time"]
     point = ScenePoint(row="hstop", regime="hstop", theta=case.theta, n_paper=0, n=n,
                        gamma=case.gamma, lambda_over_d=case.lambda_over_d)

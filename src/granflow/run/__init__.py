@@ -1,1 +1,1 @@
-"""Layer 4, runs: the segmented simulation, the steady-state controller and the h_stop bisection."""
+"""Layer 4, runs: the segmented simulation, the steady-state controller and the probe chains."""

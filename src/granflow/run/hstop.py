@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import json
 import math
-import resource
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
@@ -32,11 +31,10 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 import xarray as xr
 
-from granflow.core.atomic import atomic_write_text
-from granflow.engine.dump import iter_snapshots
-from granflow.engine.liggghts_input import BED_TYPE
 from granflow.model.bed import bed_count, coverage_of
 from granflow.model.scene import BEADS_PER_D3, Scene
+from granflow.run.chain_run import children_cpu_seconds, cut_height, write_step
+from granflow.run.chain_run import last_step as chain_last_step
 from granflow.run.hstop_search import (
     Bracket, BracketError, Neighbour, Plan, _from_dict, guess_from, next_n, plain_plan,
     plan_for, result, search_status, sequential_verdict, start, status, to_json, update)
@@ -150,20 +148,6 @@ def probe_dir(probe_root: str | Path, n: int) -> Path:
     return Path(probe_root) / f"probe~{n}"
 
 
-def cut_height(atom_dump: Path, n_keep: int) -> float:
-    """Height (m) below which exactly the ``n_keep`` lowest flowing beads of the last snapshot
-    lie."""
-    snap = None
-    for snap in iter_snapshots([atom_dump]):
-        pass
-    if snap is None:
-        raise ValueError(f"{atom_dump} holds no snapshot")
-    z = np.sort(snap["z"][snap["type"] != BED_TYPE])
-    if not 0 < n_keep < z.size:
-        raise ValueError(f"cannot keep {n_keep} of the {z.size} beads of {atom_dump}")
-    return float(0.5 * (z[n_keep - 1] + z[n_keep]))
-
-
 def hstop_step(previous: str | Path | None, output: str | Path, *, scene_params: Mapping,
                n_min: int, n_max: int, probe_root: str | Path, threshold: float,
                window: float, probe_time: float, tolerance_over_d: float,
@@ -211,14 +195,8 @@ def hstop_step(previous: str | Path | None, output: str | Path, *, scene_params:
     out = {**record, "bracket": json.loads(to_json(bracket)),
            "probes": record["probes"] + [probe],
            "status": search_status(bracket, tolerance_over_d, plan)}
-    atomic_write_text(output, json.dumps(out, indent=1))
+    write_step(output, out)
     return out
-
-
-def children_cpu_seconds() -> float:
-    """CPU seconds (user + system) of this process's finished children: the LIGGGHTS runs."""
-    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return usage.ru_utime + usage.ru_stime
 
 
 def first_record(scene_params: Mapping, n_min: int, n_max: int, probe_root: Path,
@@ -255,8 +233,8 @@ def _case_of(scene_params: Mapping, n: int) -> tuple[float, float]:
 
 def last_step(root: str | Path) -> tuple[dict[str, Any], Bracket] | None:
     """The record and bracket of the last step written in a chain directory, or None."""
-    steps = sorted(Path(root).glob("step~*.json"), key=lambda p: int(p.stem.split("~")[1]))
-    return read_step(steps[-1]) if steps else None
+    path = chain_last_step(root)
+    return read_step(path) if path is not None else None
 
 
 def _neighbour(nb: Mapping[str, Any]) -> Neighbour | None:

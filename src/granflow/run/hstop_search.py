@@ -39,6 +39,7 @@ import numpy as np
 import xarray as xr
 
 from granflow.reduce.scaling import velocity_scale
+from granflow.run.chain import Status
 from granflow.run.steady import MIN_SAMPLES, N_BATCHES, N_SIGMA, window_stats
 
 #: the drift a probe's bulk velocity may show and still count as not growing, relative to its
@@ -48,8 +49,6 @@ PROBE_DRIFT_TOLERANCE = 0.02
 #: chains carry it, so it stays what it was when the module was granflow.hstop)
 JSON_FORMAT = "granflow.hstop.bracket/1"
 
-Status = Literal["probing", "converged", "below_range", "above_range", "stalled",
-                 "undecided"]
 
 
 class BracketError(ValueError):

@@ -1,11 +1,12 @@
-"""The probes of the phase diagram: one Gamma search (granflow.run.phase_search) per chain.
+"""Fig. 1's Gamma chains on the chain machine, and the phase dataset they make.
 
 A chain is a pile of fixed height h at one angle theta below theta_c, one protocol and one
-seed (:class:`granflow.model.phase.PhaseChain`). Each probe is an h_stop probe at fixed N: a
-run of at most ``hstop.probe_time`` s through :func:`granflow.run.simulate.simulate` with the
-h_stop :class:`granflow.run.hstop.ProbeController` (the verdict of
-:func:`granflow.run.hstop_search.classify_probe`: flowing, arrested or undecided); a Gamma > 0 probe
-has the moving base (the vibration fix), a Gamma = 0 probe none.
+seed (:class:`granflow.model.phase.PhaseChain`): a :class:`GammaChain`, whose plan is the
+bisection along Gamma :class:`granflow.run.chain.GammaPlan`, run step by step by
+:func:`granflow.run.chain_run.run_chain`. Each probe is an h_stop probe at fixed N: a run of
+at most ``hstop.probe_time`` s with the h_stop :class:`granflow.run.hstop.ProbeController`
+(the verdict of :func:`granflow.run.hstop_search.sequential_verdict`: flowing, arrested or
+undecided); a Gamma > 0 probe has the moving base (the vibration fix), a Gamma = 0 probe none.
 
 * from rest: the first probe settles and tilts a fresh pile to theta without vibration; each
   later probe continues from the last restart of the largest Gamma seen arrested and raises
@@ -14,149 +15,106 @@ has the moving base (the vibration fix), a Gamma = 0 probe none.
   launch, ``timing.launch_theta``); each later probe continues from the last restart of the
   smallest Gamma seen flowing and lowers Gamma to its own value.
 
-Every probe's record (Gamma, verdict, measured free-surface height, simulated and wall time)
-and the bracket are written after each probe to ``step~k.json`` (atomically): a killed chain
-resumes at its last finished step, and a killed probe at its last finished segment.
+:func:`summary` gives a finished chain's Gamma_a, :func:`collect` the dataset of all, and
+:func:`hstop_crossings` and :func:`theta_c_at` where the h_stop(theta, Gamma) chains put the
+jamming line of the diagram's h.
 """
 
 from __future__ import annotations
 
-import json
 import math
-import shutil
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 import xarray as xr
 
-from granflow.core.atomic import atomic_write_text
-from granflow.model import sweep
+from granflow.model import phase as gphase
 from granflow.model.scene import Scene
-from granflow.run import phase_search
+from granflow.run import chain, chain_run
+from granflow.run.chain_run import Log, ProbeChain, Runner, simulate_probe
 from granflow.run.hstop import ProbeController
-from granflow.run.rundir import last_segment, probe_height_over_d
-from granflow.run.simulate import simulate
 
-#: makes the Scene of one probe: (Gamma, fresh pile?) -> Scene
-SceneMaker = Callable[[float, bool], Scene]
+GAMMA = chain.GammaPlan.PROTOCOL
 
 
-def probe_dir(probe_root: str | Path, gamma: float) -> Path:
-    """The run directory of the chain's probe at ``gamma``."""
-    return Path(probe_root) / f"gamma~{sweep.fmt(gamma)}"
+@dataclass(frozen=True)
+class GammaChain(ProbeChain):
+    """One chain of the phase diagram in ``root``: ``config`` is
+    :func:`granflow.model.phase.chain_config` (its ``phase`` search keys and its ``hstop``
+    probe keys), ``chain`` the configured chain."""
+
+    root: Path
+    config: Mapping[str, Any]
+    chain: gphase.PhaseChain
+    mpi_ranks: int = 1
+    runner: Runner = field(default=simulate_probe)
+    name: str = "phase"
+    allow_undecided: bool = True
+
+    @property
+    def gamma_plan(self) -> chain.GammaPlan:
+        ph = self.config["phase"]
+        return chain.GammaPlan(start=self.chain.protocol, gamma_min=float(ph["gamma_min"]),
+                               gamma_max=float(ph["gamma_max"]),
+                               tolerance=float(ph["tolerance"]),
+                               max_probes=int(ph["max_probes"]))
+
+    @property
+    def settings(self) -> dict[str, Any]:
+        """What its probes depend on besides its scene: recorded in every step, and a chain
+        resumed under others starts afresh (a larger ``max_probes`` continues it)."""
+        ph, hs = self.config["phase"], self.config["hstop"]
+        return {"start": self.chain.protocol,
+                **{k: ph[k] for k in ("gamma_min", "gamma_max", "tolerance")},
+                **{k: hs[k] for k in gphase.PROBE_KEYS}}
+
+    @property
+    def max_probes(self) -> int:
+        return int(self.config["phase"]["max_probes"])
+
+    def first_record(self, log: Log) -> dict[str, Any]:
+        plan = self.gamma_plan
+        log(f"plan: {plan.start} start, Gamma in [{plan.gamma_min:g}, {plan.gamma_max:g}] "
+            f"to {100 * plan.tolerance:g} %")
+        return {"protocol": GAMMA, "plan": plan.to_dict(), "settings": self.settings,
+                "probes": [], "status": "probing"}
+
+    def plan(self, last: chain_run.Step) -> chain.GammaPlan:
+        return self.gamma_plan  # the config's probe cap, not the recorded one
+
+    def scene(self, nxt: chain.NextProbe) -> Scene:
+        return gphase.scene(self.config, self.chain, nxt.x, nxt.source is None,
+                            mpi_ranks=self.mpi_ranks)
+
+    def controller(self) -> ProbeController:
+        hs = self.config["hstop"]
+        return ProbeController(threshold=hs["threshold"], window=hs["window"],
+                               probe_time=hs["probe_time"])
+
+    def height_window(self, scene: Scene) -> float:
+        return float(self.config["hstop"]["window"])
 
 
-def read_step(path: str | Path) -> tuple[dict[str, Any], phase_search.GammaBracket]:
-    record = json.loads(Path(path).read_text())
-    return record, phase_search.from_dict(record["bracket"])
-
-
-def phase_step(previous: str | Path | None, output: str | Path, *, make_scene: SceneMaker,
-               protocol: str, gamma_min: float, gamma_max: float, tolerance: float,
-               probe_root: str | Path, threshold: float, window: float, probe_time: float,
-               log: Callable[[str], None] = print,
-               settings: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """One probe of a chain's Gamma search: run the next probe, update the bracket, write
-    ``output`` (the previous step's record plus this probe)."""
-    if previous is None:
-        bracket, record = phase_search.start(protocol, gamma_min, gamma_max), {"probes": []}
-    else:
-        record, bracket = read_step(previous)
-    gamma = phase_search.next_gamma(bracket, tolerance)
-    source = phase_search.source_gamma(bracket)
-    scene = make_scene(gamma, source is None)
-    run_dir = probe_dir(probe_root, gamma)
-    restart_from = None
-    if source is not None:
-        restart_from, _ = last_segment(probe_dir(probe_root, source))
-        log(f"probe Gamma = {gamma:g}: from the pile of Gamma = {source:g} ({protocol})")
-    else:
-        log(f"probe Gamma = {gamma:g}: a fresh pile ({protocol})")
-    controller = ProbeController(threshold=threshold, window=window, probe_time=probe_time)
-    manifest = simulate(scene, run_dir, controller=controller, scene_name=f"phase {run_dir}",
-                        log=log, restart_from=restart_from, reduced=False)
-    decided = bool(manifest["verdict"].get("decided", True))
-    flowing = bool(manifest["verdict"]["flowing"]) and decided
-    h = probe_height_over_d(scene, run_dir, window)
-    bracket = phase_search.update(bracket, gamma, flowing, decided=decided, tolerance=tolerance)
-    probe = {"gamma": gamma, "h_over_d": h, "flowing": flowing, "decided": decided,
-             "from_gamma": source, "reason": manifest["verdict"]["reason"],
-             "simulated_time": manifest["simulated_time"],
-             "wall_seconds": manifest["wall_seconds"],
-             "particle_steps": manifest["particle_steps"], "run": str(run_dir)}
-    word = ("flowing" if flowing else "arrested") if decided else "undecided"
-    log(f"probe Gamma = {gamma:g}: h = {h:.2f} d, {word} ({probe['reason']})")
-    out = {"bracket": phase_search.to_dict(bracket), "probes": record["probes"] + [probe],
-           "status": phase_search.status(bracket, tolerance),
-           "settings": dict(settings) if settings is not None else None}
-    atomic_write_text(output, json.dumps(out, indent=1))
-    return out
-
-
-def search_settings(protocol: str, settings: Mapping[str, Any],
-                    probe: Mapping[str, Any]) -> dict[str, Any]:
-    """What a chain's probes depend on besides its scene: recorded in every step, and a
-    chain resumed under others starts afresh."""
-    return {"protocol": protocol,
-            **{k: settings[k] for k in ("gamma_min", "gamma_max", "tolerance")},
-            **{k: probe[k] for k in ("threshold", "window", "probe_time")}}
-
-
-def run_chain(out_dir: str | Path, *, make_scene: SceneMaker, protocol: str,
-              settings: Mapping[str, Any], probe: Mapping[str, Any],
-              log: Callable[[str], None] = print) -> Path:
-    """A chain's whole search in ``out_dir``, one :func:`phase_step` after another until its
-    status is no longer ``"probing"`` or ``settings["max_probes"]`` steps are done; a killed
-    chain resumes at its last finished step. ``settings``: the config's ``phase`` section;
-    ``probe``: its ``hstop`` section (threshold, window, probe_time). Returns the last
-    step's JSON."""
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    wanted = search_settings(protocol, settings, probe)
-    first = out_dir / "step~0.json"
-    if first.exists() and json.loads(first.read_text()).get("settings") != wanted:
-        # another search lived here: its probes (and the states later probes continued
-        # from) are not this one's
-        log(f"{out_dir}: its probes were run under other settings "
-            f"({json.loads(first.read_text()).get('settings')} -> {wanted}): starting afresh")
-        for path in sorted(out_dir.iterdir()):
-            if path.is_dir():
-                shutil.rmtree(path)
-            else:
-                path.unlink()
-    previous: Path | None = None
-    for k in range(settings["max_probes"]):
-        step = out_dir / f"step~{k}.json"
-        if not step.exists():
-            phase_step(previous, step, make_scene=make_scene, protocol=protocol,
-                       gamma_min=settings["gamma_min"], gamma_max=settings["gamma_max"],
-                       tolerance=settings["tolerance"], probe_root=out_dir,
-                       threshold=probe["threshold"], window=probe["window"],
-                       probe_time=probe["probe_time"], log=log, settings=wanted)
-        previous = step
-        if json.loads(step.read_text())["status"] != "probing":
-            break
-    if previous is None:
-        raise ValueError("phase.max_probes must be >= 1")
-    return previous
-
-
-def summary(step_json: str | Path, *, chain: Mapping[str, Any], tolerance: float,
+def summary(step_json: str | Path, *, chain: Mapping[str, Any],
             mpi_ranks: int = 1) -> dict[str, Any]:
     """Gamma_a of a finished chain (value +- half width, or a bound), its bracket and cost."""
-    record, bracket = read_step(step_json)
-    res = phase_search.result(bracket, tolerance)
-    wall = sum(p["wall_seconds"] for p in record["probes"])
+    last = chain_run.read_step(step_json, GAMMA)
+    b = last.plan.bracket(last.probes)
+    gamma_a, half_width = b.estimate(lambda p: p.x)
+    zero = b.kind == "zero"
+    probes = last.record["probes"]
+    wall = sum(p["wall_seconds"] for p in probes)
     return {**{k: chain[k] for k in ("h_over_d", "theta", "protocol", "seed",
                                      "lambda_over_d")},
-            "status": phase_search.status(bracket, tolerance), "kind": res.kind,
-            "gamma_a": res.gamma, "half_width": res.half_width, "gamma_lo": res.gamma_lo,
-            "gamma_hi": res.gamma_hi, "n_probes": res.n_probes,
-            "n_undecided": res.n_undecided,
-            "simulated_time": sum(p["simulated_time"] for p in record["probes"]),
-            "wall_seconds": wall, "core_seconds": wall * mpi_ranks,
-            "probes": record["probes"]}
+            "status": last.status, "kind": b.kind, "gamma_a": gamma_a,
+            "half_width": half_width,
+            "gamma_lo": 0.0 if zero else (b.arrested.x if b.arrested else math.nan),
+            "gamma_hi": 0.0 if zero else (b.flowing.x if b.flowing else math.nan),
+            "n_probes": b.n_probes, "n_undecided": b.n_undecided,
+            "simulated_time": sum(p["simulated_time"] for p in probes),
+            "wall_seconds": wall, "core_seconds": wall * mpi_ranks, "probes": probes}
 
 
 KIND_DOC = ("value (gamma_a +- half_width), zero (flows without vibration: gravity-driven), "
@@ -186,7 +144,7 @@ def collect(summaries: Sequence[Mapping[str, Any]], *, theta_c: float) -> xr.Dat
                   {**one, "long_name": KIND_DOC}),
          "status": ("chain", np.array([str(s["status"]) for s in summaries], dtype=str),
                     {**one, "long_name": "end status of the search "
-                     "(granflow.run.phase_search.status)"}),
+                     "(granflow.run.chain.STATUSES)"}),
          "n_probes": ("chain", col("n_probes", int), {**one, "long_name": "probes run"}),
          "n_undecided": ("chain", col("n_undecided", int), {**one, "long_name":
                          "probes undecided at hstop.probe_time (they moved no end)"}),

@@ -125,7 +125,7 @@ properties:
       v_floor_over_sqrt_gd: {type: number, exclusiveMinimum: 0, default: 0.01, description: "speed (sqrt(gd)) below which a pile counts as arrested"}
       min_flow_time: {type: number, minimum: 0, default: 0.0, description: "earliest flow time at which a run may be called steady (s)"}
   hstop:
-    description: h_stop chains (Section 3.1), granflow.run.stepdown (protocol step_down) or granflow.run.hstop (bisection)
+    description: h_stop chains (Section 3.1), granflow.run.hstop_chain (protocol step_down, on the chain machine granflow.run.chain) or granflow.run.hstop (bisection)
     type: object
     additionalProperties: false
     default: {}
@@ -164,7 +164,7 @@ properties:
       probe_time: {type: number, exclusiveMinimum: 0, default: 3.0, description: "s of flow per probe at most (a probe undecided there is reported undecided)"}
       window: {type: number, exclusiveMinimum: 0, default: 0.5, description: "the probe's two compared windows (s)"}
       threshold: {type: number, exclusiveMinimum: 0, default: 0.01, description: arrest below this mean v_x / sqrt(gd)}
-      protocol: {enum: [step_down, bisection], default: step_down, description: "step_down: the paper's protocol (granflow.run.stepdown): enter flowing at theta, cut the layer by step_over_d until it arrests, flowing only after observation_time; bisection: the earlier bisection on N from a pile launched at timing.launch_theta, with the mean-v_x verdict (kept to measure the two against each other)"}
+      protocol: {enum: [step_down, bisection], default: step_down, description: "step_down: the paper's protocol (granflow.run.chain.StepPlan): enter flowing at theta, cut the layer by step_over_d until it arrests, flowing only after observation_time; bisection: the earlier bisection on N from a pile launched at timing.launch_theta, with the mean-v_x verdict (kept to measure the two against each other)"}
       observation_time: {type: number, exclusiveMinimum: 0, maximum: 600, default: 4.9, description: "T_obs (s): a step_down probe is called flowing only after flowing this long (arrests are called as soon as a window shows them); at most 600 s"}
       step_over_d: {type: number, exclusiveMinimum: 0, maximum: 5, default: 0.5, description: "step_down: the height Δh (d) cut from a flowing layer at each step near h_stop; at most 5 d"}
       coarse_fraction: {type: number, minimum: 0, maximum: 0.5, default: 0.25, description: "step_down: the share of a flowing layer cut while no arrest lies below it (0: steps of step_over_d from the entry on); at most 0.5"}

@@ -36,7 +36,7 @@ from granflow.analysis.fit_table import write_rows_csv
 from granflow.model import sweep
 from granflow.model.sweep import HStopCase, ScenePoint
 from granflow.reduce import collect
-from granflow.run import hstop_chain
+from granflow.run import chain_run, hstop_chain
 from granflow.run.hstop import collect_hstop
 
 #: knob name -> (config section, key)
@@ -142,13 +142,13 @@ def run_hstop_chain(chain: Mapping[str, Any], case: Mapping[str, Any],
                     hstop: Mapping[str, Any], out_dir: str | Path, *, mpi_ranks: int = 1,
                     log: Callable[[str], None] = print) -> dict[str, Any]:
     """The whole h_stop chain of ``case`` (theta, gamma, lambda_over_d) under the config's
-    protocol (:func:`granflow.run.hstop_chain.run_chain`); ``chain`` is
+    protocol (:func:`granflow.run.chain_run.run_chain`); ``chain`` is
     :func:`hstop_chain_params`, ``hstop`` the config's ``hstop`` section. Returns
     :func:`granflow.run.hstop_chain.summary`."""
-    last = hstop_chain.run_chain(out_dir, protocol=hstop.get("protocol", "step_down"),
-                                 scene_params=chain["scene"], n_min=chain["n_min"],
-                                 n_max=chain["n_max"], settings=hstop, mpi_ranks=mpi_ranks,
-                                 log=log)
+    last = chain_run.run_chain(hstop_chain.chain_of(
+        hstop.get("protocol", "step_down"), out_dir, scene_params=chain["scene"],
+        n_min=chain["n_min"], n_max=chain["n_max"], settings=hstop, mpi_ranks=mpi_ranks),
+        log=log)
     return hstop_chain.summary(last, theta=case["theta"], gamma=case["gamma"],
                                lambda_over_d=case["lambda_over_d"],
                                tolerance_over_d=hstop["tolerance_over_d"])

@@ -50,7 +50,7 @@ from granflow.model.scene import Box, Scene, n_for_height
 from granflow.reduce.collect import PHI_BULK_MARGIN_D, bulk_phi
 from granflow.reduce.profiles import surface_of_phi
 from granflow.reduce.scaling import velocity_scale
-from granflow.run import hstop, hstop_chain, hstop_search
+from granflow.run import chain_run, hstop, hstop_chain, hstop_search
 from granflow.run.reduction import reduce_run, scene_profiles
 from granflow.run.simulate import FixedController, simulate
 
@@ -260,7 +260,7 @@ def post_rows(config: Mapping[str, Any], job: Job, scene: Scene, out_dir: Path,
 
 def run_hstop_job(config: Mapping[str, Any], job: Job, out_dir: str | Path,
                   log: Callable[[str], None] = print) -> list[dict[str, Any]]:
-    """One h_stop bisection at ``job.dt`` (:func:`granflow.run.hstop_chain.run_chain`, the
+    """One h_stop bisection at ``job.dt`` (:func:`granflow.run.chain_run.run_chain`, the
     ``bisection`` protocol: the convergence study's ``hstop`` keys are its keys)."""
 
     c = _c(config)
@@ -271,9 +271,9 @@ def run_hstop_job(config: Mapping[str, Any], job: Job, out_dir: str | Path,
     n_min, n_max = sweep.hstop_range(cfg)
     t0 = time.monotonic()
     try:
-        last = hstop_chain.run_chain(out_dir, protocol="bisection",
-                                     scene_params=sweep.hstop_scene_params(cfg, case),
-                                     n_min=n_min, n_max=n_max, settings=hs, log=log)
+        last = chain_run.run_chain(hstop_chain.chain_of(
+            "bisection", out_dir, scene_params=sweep.hstop_scene_params(cfg, case),
+            n_min=n_min, n_max=n_max, settings=hs), log=log)
     except liggghts_run.LiggghtsError as err:
         return [_row(job, "hstop_dt", job.dt, status="failed", note=str(err)[:200],
                      wall_seconds=time.monotonic() - t0)]

@@ -2,7 +2,7 @@
 
 Rows are JSON lines, one per step-down chain (``benchmarks/hstop_protocol.py`` writes them:
 theta, seed, ``observation_time``, ``step_over_d``, the chain's summary of
-:func:`granflow.run.stepdown_run.summary` without its probes, and ``entry_bead_seconds``,
+:func:`granflow.run.hstop_chain.summary` without its probes, and ``entry_bead_seconds``,
 the cost of the entry state every branch of one (theta, seed) shares). ``granflow
 hstop-tables ROWS`` prints :func:`tables` (with the probes of ``probes.jsonl`` beside ROWS); with ``--hstop FILE`` (an ``hstop.nc`` of
 several beds) also :func:`eq1_table`, Eq. 1 at Γ = 0 per bed on both heights.
