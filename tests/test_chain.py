@@ -4,6 +4,8 @@ of known boundary, and the status vocabulary every chain shares."""
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 import typing
 
 import pytest
@@ -144,3 +146,12 @@ def test_a_plan_and_its_probes_round_trip_through_a_step_record():
 def test_one_status_vocabulary_for_every_chain():
     assert set(typing.get_args(chain.Status)) == set(chain.STATUSES)
     assert set(typing.get_args(chain.Kind)) == set(chain.KINDS)
+
+
+def test_the_pure_module_knows_nothing_about_liggghts():
+    """Importing granflow.run.chain loads no other granflow module (no runs, no files)."""
+    code = ("import sys, granflow.run.chain; "
+            "print(sorted(m for m in sys.modules if m.startswith('granflow')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip() == "['granflow', 'granflow.run', 'granflow.run.chain']"

@@ -233,17 +233,21 @@ class BisectionChain:
     scene_params: Mapping
     n_min: int
     n_max: int
-    settings_given: Mapping[str, Any]
+    hstop: Mapping[str, Any]
     mpi_ranks: int = 1
     neighbours: Sequence[Mapping[str, Any]] = ()
-    settings: None = None
+
+    @property
+    def settings(self) -> None:
+        """Not recorded in its steps: a resumed chain is taken as it is."""
+        return None
 
     @property
     def max_probes(self) -> int:
-        return int(self.settings_given["max_probes"])
+        return int(self.hstop["max_probes"])
 
     def step(self, previous: Path | None, output: Path, log: Log) -> dict[str, Any]:
-        s = self.settings_given
+        s = self.hstop
         return hstop.hstop_step(previous, output, scene_params=self.scene_params,
                                 n_min=self.n_min, n_max=self.n_max, probe_root=self.root,
                                 threshold=s["threshold"], window=s["window"],
@@ -263,7 +267,7 @@ def chain_of(protocol: str, root: str | Path, *, scene_params: Mapping, n_min: i
                                 neighbours=tuple(neighbours))
     if protocol == "bisection":
         return BisectionChain(root=Path(root), scene_params=scene_params, n_min=n_min,
-                              n_max=n_max, settings_given=settings, mpi_ranks=mpi_ranks,
+                              n_max=n_max, hstop=settings, mpi_ranks=mpi_ranks,
                               neighbours=tuple(neighbours))
     raise ValueError(f"config key 'hstop.protocol' = {protocol!r}: allowed step_down, "
                      "bisection")
