@@ -1,8 +1,8 @@
-"""The chain machine's plans (granflow.run.chain) give the probes of the searches they replaced.
+"""The chain machine's plans (granflow.run.chain) on recorded stand-in chains.
 
-``tests/data/chain_replay.json`` holds, for stand-in verdicts of known boundary, what the
-earlier Gamma bisection and step-down search probed (each probe's point and source), their
-end status and their result. Each stand-in is replayed through the machine's plan here: the
+``tests/data/chain_replay.json`` holds, for stand-in verdicts of known boundary (Gamma_a for
+the Gamma bisection, the arrest height for the step-down search), each chain's probes (point
+and source), end status and result. Each stand-in is replayed through the plan here: the
 same probes, status and numbers.
 """
 
@@ -44,7 +44,7 @@ def test_gamma_chain_probes_and_results_are_unchanged(row):
     assert [None if p.source is None else probes[p.source].x for p in probes] == \
         row["sources"]  # the state each probe continued from
     status = plan.status(probes)
-    # the earlier search stopped at its cap still "probing"
+    # the record names a chain stopped by its cap "probing"
     assert (status if status != "max_probes" else "probing") == row["status"]
     b = plan.bracket(probes)
     gamma, half_width = b.estimate(lambda p: p.x)

@@ -155,7 +155,7 @@ def test_a_step_down_probe_left_undecided_is_refused(config, tmp_path):
 
 
 def test_the_bisection_runs_on_the_same_run_chain(config, tmp_path, monkeypatch):
-    """The earlier protocol keeps its own steps (probe~N directories, no settings) but is
+    """The bisection protocol keeps its own steps (probe~N directories, no settings) and is
     run by the same loop."""
     steps = []
 

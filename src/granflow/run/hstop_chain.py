@@ -226,8 +226,9 @@ def _neighbour(nb: Mapping[str, Any]) -> Neighbour | None:
 # ---- the bisection's chain ----------------------------------------------------------------
 @dataclass(frozen=True)
 class BisectionChain:
-    """An h_stop chain by the earlier bisection (:func:`granflow.run.hstop.hstop_step`): its
-    own step files and probe directories (``probe~N``); it records no settings."""
+    """An h_stop chain by the bisection protocol (:func:`granflow.run.hstop.hstop_step`): its
+    own step records (a bracket on N) and probe directories (``probe~N``, as its stored
+    chains and their tools read them); it records no settings."""
 
     root: Path
     scene_params: Mapping
