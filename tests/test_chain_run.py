@@ -174,3 +174,34 @@ def test_the_bisection_runs_on_the_same_run_chain(config, tmp_path, monkeypatch)
     assert last == chain_run.step_path(tmp_path, 2) and steps[1][0] == tmp_path / "step~0.json"
     with pytest.raises(ValueError, match="allowed step_down, bisection"):
         hstop_chain.chain_of("guess", tmp_path, scene_params={}, n_min=1, n_max=2, settings={})
+
+
+def test_the_workflow_step_runs_the_chain_of_its_protocol(config, tmp_path, monkeypatch):
+    """hstop_chain.step, the hstop_step checkpoint's entry: step k + 1 continues the file of
+    step k, as run_chain does."""
+    monkeypatch.setattr(hstop_chain.StepDownChain, "__init__", _with_runner(layer))
+    case = sweep.HStopCase(theta=24.0, gamma=0.0, lambda_over_d=3.0)
+    n_min, n_max = sweep.hstop_range(config)
+    kw = dict(protocol="step_down", scene_params=sweep.hstop_scene_params(config, case),
+              n_min=n_min, n_max=n_max, root=tmp_path / "a",
+              settings=sweep.hstop_settings({"hstop": {**config["hstop"],
+                                                       "protocol": "step_down"}}),
+              log=lambda s: None)
+    previous = None
+    for k in range(3):
+        out = tmp_path / "a" / f"step~{k}.json"
+        hstop_chain.step(previous, out, **kw)
+        previous = out
+    whole = chain_run.run_chain(step_down(config, tmp_path / "b"), log=lambda s: None)
+    first = json.loads(whole.with_name("step~2.json").read_text())
+    mine = json.loads(previous.read_text())
+    assert [p["n"] for p in mine["probes"]] == [p["n"] for p in first["probes"]]
+
+
+def _with_runner(runner):
+    init = hstop_chain.StepDownChain.__init__
+
+    def __init__(self, *args, **kw):
+        kw["runner"] = runner
+        init(self, *args, **kw)
+    return __init__

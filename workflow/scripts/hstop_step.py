@@ -1,6 +1,5 @@
-"""Snakemake adapter: one step of an h_stop chain (granflow.run.hstop_chain.chain_of)."""
+"""Snakemake adapter: one step of an h_stop chain (granflow.run.hstop_chain.step)."""
 
-from pathlib import Path
 
 from granflow.core import joblog
 from granflow.run import hstop_chain
@@ -9,9 +8,8 @@ from granflow.run import hstop_chain
 log = joblog.start(snakemake.log[0], die_with_job=True)
 
 n_min, n_max = snakemake.params.range
-chain = hstop_chain.chain_of(snakemake.params.protocol, snakemake.params.probe_root,
-                             scene_params=snakemake.params.scene, n_min=n_min, n_max=n_max,
-                             settings=snakemake.params.settings, mpi_ranks=snakemake.threads,
-                             neighbours=snakemake.params.neighbours)
-previous = snakemake.input.previous
-chain.step(Path(previous) if previous else None, Path(snakemake.output[0]), log)
+hstop_chain.step(snakemake.input.previous or None, snakemake.output[0],
+                 protocol=snakemake.params.protocol, scene_params=snakemake.params.scene,
+                 n_min=n_min, n_max=n_max, root=snakemake.params.probe_root,
+                 settings=snakemake.params.settings, mpi_ranks=snakemake.threads,
+                 neighbours=snakemake.params.neighbours, log=log)

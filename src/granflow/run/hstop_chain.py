@@ -4,9 +4,9 @@
 the plan :class:`granflow.run.chain.StepPlan` along N, run by :mod:`granflow.run.chain_run`)
 or ``bisection`` (the earlier one, :mod:`granflow.run.hstop`, kept to measure one against the
 other; a :class:`BisectionChain` runs its steps). :func:`chain_of` makes either from the
-workflow's parameters; ``chain.step(previous, output, log)`` runs one probe,
-:func:`granflow.run.chain_run.run_chain` a whole chain. A step file says which protocol wrote
-it, so a summary never reads one as the other.
+workflow's parameters; its ``step(previous, output, log)`` runs one probe (:func:`step`, the
+workflow's checkpoint), :func:`granflow.run.chain_run.run_chain` a whole chain. A step file
+says which protocol wrote it, so a summary never reads one as the other.
 
 A step-down probe is cut from the last snapshot of its source probe, or, for an entry,
 launched at theta (settled and tilted, no steeper launch), and run by
@@ -272,6 +272,17 @@ def chain_of(protocol: str, root: str | Path, *, scene_params: Mapping, n_min: i
                               neighbours=tuple(neighbours))
     raise ValueError(f"config key 'hstop.protocol' = {protocol!r}: allowed step_down, "
                      "bisection")
+
+
+def step(previous: str | Path | None, output: str | Path, *, protocol: str,
+         scene_params: Mapping, n_min: int, n_max: int, root: str | Path,
+         settings: Mapping[str, Any], mpi_ranks: int = 1,
+         neighbours: Sequence[Mapping[str, Any]] = (), log: Log = print) -> dict[str, Any]:
+    """One step of the workflow's h_stop chain (the ``hstop_step`` checkpoint): the chain of
+    :func:`chain_of` runs its next probe and writes the step file ``output``."""
+    ch = chain_of(protocol, root, scene_params=scene_params, n_min=n_min, n_max=n_max,
+                  settings=settings, mpi_ranks=mpi_ranks, neighbours=neighbours)
+    return ch.step(None if previous is None else Path(previous), Path(output), log)
 
 
 # ---- the summary --------------------------------------------------------------------------
