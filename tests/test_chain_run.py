@@ -64,8 +64,8 @@ def gamma(root, runner=pile):
     user["phase"] = {"theta_c": 21.5, "h_over_d": [10], "protocols": {"rest": [19], "flow": []},
                      "gamma_min": 0.05, "gamma_max": 6.4, "tolerance": 0.25, "seeds": [1]}
     cfg = resolve_config(user)
-    return rphase.GammaChain(root=root, config=gphase.chain_config(cfg),
-                             chain=gphase.chains(cfg)[0], runner=runner)
+    return rphase.GammaChain.of(root, gphase.chain_config(cfg), gphase.chains(cfg)[0],
+                                runner=runner)
 
 
 def test_the_chain_machine_serves_both_the_h_stop_and_the_gamma_chain(config, tmp_path):

@@ -215,8 +215,7 @@ def _stand_in(gamma_a, calls=None):
 def _gamma_chain(user, root, runner, **phase):
     cfg = resolve_config(_config(user, **phase))
     c = gphase.chains(cfg)[2]  # theta 19 from rest, seed 1
-    return rphase.GammaChain(root=root, config=gphase.chain_config(cfg), chain=c,
-                             runner=runner), c
+    return rphase.GammaChain.of(root, gphase.chain_config(cfg), c, runner=runner), c
 
 
 def test_summary_of_a_finished_chain(user, tmp_path):

@@ -2,7 +2,6 @@
 granflow.run.chain_run.run_chain)."""
 
 import json
-from pathlib import Path
 
 from granflow.core import joblog
 from granflow.core.atomic import atomic_write_text
@@ -13,10 +12,8 @@ from granflow.run import chain_run, phase
 log = joblog.start(snakemake.log[0], die_with_job=True)
 
 ranks = snakemake.threads
-gamma_chain = phase.GammaChain(root=Path(snakemake.params.out_dir),
-                               config=snakemake.params.config_subset,
-                               chain=gphase.PhaseChain(**snakemake.params.chain),
-                               mpi_ranks=ranks)
+gamma_chain = phase.GammaChain.of(snakemake.params.out_dir, snakemake.params.config_subset,
+                                  gphase.PhaseChain(**snakemake.params.chain), mpi_ranks=ranks)
 last = chain_run.run_chain(gamma_chain, log=log)
 out = phase.summary(last, chain=snakemake.params.chain, mpi_ranks=ranks)
 log(f"{gamma_chain.chain.name}: {out['kind']} Gamma_a = {out['gamma_a']:.4g} in "

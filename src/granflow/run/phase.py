@@ -43,36 +43,40 @@ GAMMA = chain.GammaPlan.PROTOCOL
 class GammaChain(ProbeChain):
     """One chain of the phase diagram in ``root``: ``config`` is
     :func:`granflow.model.phase.chain_config` (its ``phase`` search keys and its ``hstop``
-    probe keys), ``chain`` the configured chain."""
+    probe keys, what its scenes are made of), ``chain`` the configured chain, ``gamma_plan``
+    its search (:meth:`of` parses it once)."""
 
     root: Path
     config: Mapping[str, Any]
     chain: gphase.PhaseChain
+    gamma_plan: chain.GammaPlan
     mpi_ranks: int = 1
     runner: Runner = field(default=simulate_probe)
     name: str = "phase"
     allow_undecided: bool = True
 
-    @property
-    def gamma_plan(self) -> chain.GammaPlan:
-        ph = self.config["phase"]
-        return chain.GammaPlan(start=self.chain.protocol, gamma_min=float(ph["gamma_min"]),
+    @classmethod
+    def of(cls, root: str | Path, config: Mapping[str, Any], phase_chain: gphase.PhaseChain,
+           **kw: Any) -> "GammaChain":
+        """The chain of ``phase_chain`` under ``config``, its plan parsed once."""
+        ph = config["phase"]
+        plan = chain.GammaPlan(start=phase_chain.protocol, gamma_min=float(ph["gamma_min"]),
                                gamma_max=float(ph["gamma_max"]),
                                tolerance=float(ph["tolerance"]),
                                max_probes=int(ph["max_probes"]))
+        return cls(root=Path(root), config=config, chain=phase_chain, gamma_plan=plan, **kw)
 
     @property
     def settings(self) -> dict[str, Any]:
         """What its probes depend on besides its scene: recorded in every step, and a chain
         resumed under others starts afresh (a larger ``max_probes`` continues it)."""
-        ph, hs = self.config["phase"], self.config["hstop"]
-        return {"start": self.chain.protocol,
-                **{k: ph[k] for k in ("gamma_min", "gamma_max", "tolerance")},
-                **{k: hs[k] for k in gphase.PROBE_KEYS}}
+        plan, hs = self.gamma_plan, self.config["hstop"]
+        return {"start": plan.start, "gamma_min": plan.gamma_min, "gamma_max": plan.gamma_max,
+                "tolerance": plan.tolerance, **{k: hs[k] for k in gphase.PROBE_KEYS}}
 
     @property
     def max_probes(self) -> int:
-        return int(self.config["phase"]["max_probes"])
+        return self.gamma_plan.max_probes
 
     def first_record(self, log: Log) -> dict[str, Any]:
         plan = self.gamma_plan
