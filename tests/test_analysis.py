@@ -25,6 +25,7 @@ from helpers import (
 from granflow.analysis import fit_store
 from granflow.analysis import laws
 from granflow.analysis import sweep_fits as analysis
+from granflow.analysis import vibration_fits
 
 
 @pytest.fixture(scope="module")
@@ -252,7 +253,7 @@ def test_eq9_bins_that_do_not_line_up_are_an_error():
     i = [k for k in range(sweep.sizes["scene"]) if str(sweep["regime"].values[k]) == "vibration"
          and float(sweep["gamma"].values[k]) > 0][0]
     name = str(sweep["scene"].values[i])
-    z, T, s = analysis.bulk_pairs(sweep, name)
+    z, T, s = vibration_fits.bulk_pairs(sweep, name)
     h = float(sweep["h_over_d"].values[i])
     assert z.min() >= 1.0 and z.max() <= h - 2.0 and z.size == T.size == s.size
     zz = sweep["z_over_d"].values
@@ -260,8 +261,8 @@ def test_eq9_bins_that_do_not_line_up_are_an_error():
     sr = sweep["shear_rate"].values.copy()
     sr[i, j] = np.nan
     sweep["shear_rate"] = (sweep["shear_rate"].dims, sr)
-    with pytest.raises(analysis.BinMismatchError, match="do not line up"):
-        analysis.bulk_pairs(sweep, name)
+    with pytest.raises(vibration_fits.BinMismatchError, match="do not line up"):
+        vibration_fits.bulk_pairs(sweep, name)
     pairs = analysis.analyse(sweep, synthetic_hstop())
     _, f9 = one(pairs, "eq9", temperature="total")
     assert not f9.converged and "do not line up" in f9.message

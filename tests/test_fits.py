@@ -9,6 +9,7 @@ import pytest
 import xarray as xr
 
 from granflow.analysis import fits as F
+from granflow.analysis import vy_envelope as E
 
 SEED = 20190
 
@@ -220,22 +221,22 @@ def test_temperature_decay_eq10_window():
 def test_vy_envelope_eq12(method):
     # max |v_y| is biased (phase sampling below, noise above): it is checked to 2 % only
     da = vy_data(noise=0.002 if method == "rms" else 1e-4, n_phase=4 if method == "rms" else 64)
-    res = F.fit_vy_envelope(da, method=method)
+    res = E.fit_vy_envelope(da, method=method)
     truth = {"gamma_vy": 0.115, "kappa": 0.112, "delta_over_d": 1 / 0.112}
     if method == "rms":
         assert_recovers(res, truth)
     else:
         assert res.converged and res.params == pytest.approx(truth, rel=0.02)
     # numpy input with phases along axis 0 gives the same
-    res_np = F.fit_vy_envelope(da.values, z_over_d=da["z"].values, method=method)
+    res_np = E.fit_vy_envelope(da.values, z_over_d=da["z"].values, method=method)
     assert res_np.params == pytest.approx(res.params)
 
 
 def test_vy_envelope_rms_is_exact_for_four_phases():
     da = vy_data(noise=0.0)
-    env = F.vy_envelope(da)
+    env = E.vy_envelope(da)
     xr.testing.assert_allclose(env, 0.115 * np.exp(-0.112 * da["z"]))
-    assert F.vy_envelope(da, method="max").max() < env.max()
+    assert E.vy_envelope(da, method="max").max() < env.max()
 
 
 def test_xi_power_law():
@@ -262,7 +263,7 @@ def test_stds_shrink_with_more_points_and_less_noise():
     assert s2.stds["beta"] < s1.stds["beta"] and s2.stds["alpha"] < s1.stds["alpha"]
     g1, g2 = F.fit_gamma_c(*gamma_c_data()), F.fit_gamma_c(*gamma_c_data(repeat=10))
     assert g2.stds["Gamma_c"] < g1.stds["Gamma_c"]
-    v1, v2 = F.fit_vy_envelope(vy_data(0.004)), F.fit_vy_envelope(vy_data(0.0005))
+    v1, v2 = E.fit_vy_envelope(vy_data(0.004)), E.fit_vy_envelope(vy_data(0.0005))
     assert v2.stds["kappa"] < v1.stds["kappa"]
 
 
@@ -290,7 +291,7 @@ TOO_FEW = {
     "exponential": lambda: F.fit_exponential_profile([1.0, 2.0], [0.5, 0.7], 10.0),
     "eq9": lambda: F.fit_shear_rate_temperature([0.01, 0.02], [0.1, 0.2]),
     "eq10": lambda: F.fit_temperature_decay([1.0, 2.0], [1.0, 0.5]),
-    "eq12": lambda: F.fit_vy_envelope(np.ones((4, 2)), z_over_d=[1.0, 2.0]),
+    "eq12": lambda: E.fit_vy_envelope(np.ones((4, 2)), z_over_d=[1.0, 2.0]),
     "xi": lambda: F.fit_xi_power_law([2.0, 3.0], [5.0, 3.0]),
 }
 
@@ -307,7 +308,7 @@ ALL_NAN = {
     "exponential": lambda: F.fit_exponential_profile(NAN5, NAN5, 10.0),
     "eq9": lambda: F.fit_shear_rate_temperature(NAN5, NAN5),
     "eq10": lambda: F.fit_temperature_decay(NAN5, NAN5),
-    "eq12": lambda: F.fit_vy_envelope(np.full((4, 5), np.nan), z_over_d=np.arange(5.0)),
+    "eq12": lambda: E.fit_vy_envelope(np.full((4, 5), np.nan), z_over_d=np.arange(5.0)),
     "xi": lambda: F.fit_xi_power_law(NAN5, NAN5),
 }
 
@@ -340,7 +341,7 @@ UNREACHABLE = {
     # temperature growing with z
     "eq10": (lambda: F.fit_temperature_decay(z_lin, np.exp(z_lin / 5)), "does not decay"),
     # growing envelope
-    "eq12": (lambda: F.fit_vy_envelope(np.exp(0.1 * z_lin)[None, :] * [[1.0], [-1.0]],
+    "eq12": (lambda: E.fit_vy_envelope(np.exp(0.1 * z_lin)[None, :] * [[1.0], [-1.0]],
                                        z_over_d=z_lin), "does not decay"),
     # all temperatures equal: beta undetermined
     "eq9": (lambda: F.fit_shear_rate_temperature(np.full(6, 0.01), np.arange(1.0, 7.0)),
@@ -371,9 +372,9 @@ def test_flow_rule_parameter_at_bound_is_failure(shape):
 def test_failed_result_helpers():
     res = F.failed("Eq. 7 exponential profile", ["vs_over_sqrt_gd", "xi_over_d"], "why", 3)
     assert math.isnan(res.r2_adjusted) and res.n_points == 3
-    assert F.fit_vy_envelope(np.ones((4, 5))).message.startswith("z_over_d not given")
+    assert E.fit_vy_envelope(np.ones((4, 5))).message.startswith("z_over_d not given")
     with pytest.raises(ValueError):
-        F.vy_envelope(np.ones((4, 5)), method="mean")
+        E.vy_envelope(np.ones((4, 5)), method="mean")
 
 
 def test_as_dict_round_trips_values():
@@ -386,7 +387,7 @@ def test_as_dict_round_trips_values():
     lambda: F.fit_flow_rule([22, 23, 24], [5, 4]),
     lambda: F.fit_bagnold([1, 2], [1, 2], "x"),
     lambda: F.fit_gamma_c([0, 0.1, 0.2], [[1, 2], [3, 4]]),
-    lambda: F.fit_vy_envelope(np.ones(5), z_over_d=np.arange(5.0)),
+    lambda: E.fit_vy_envelope(np.ones(5), z_over_d=np.arange(5.0)),
     lambda: F.fit_shear_rate_temperature("abc", [1.0]),
 ])
 def test_bad_input_never_raises(call):
@@ -416,7 +417,7 @@ def test_eq12_envelope_clear_of_noise_floor(kind, floor):
         rng = np.random.default_rng(4)
         vy = sig[None, :] * np.cos(PHASES4)[:, None] + rng.normal(
             0, floor / np.sqrt(2), (4, Z_ENV.size))
-    fit = F.fit_vy_envelope_clear(vy, z_over_d=Z_ENV)
+    fit = E.fit_vy_envelope_clear(vy, z_over_d=Z_ENV)
     assert fit.converged, fit.message
     assert fit.value("kappa") == pytest.approx(0.1, rel=0.05)
     assert fit.value("gamma_vy") == pytest.approx(0.3, rel=0.1)
@@ -429,15 +430,15 @@ def test_eq12_floor_biases_the_plain_fit():
     # the plain fit on the whole envelope with a floor: the bias the clear fit removes
     sig = 0.3 * np.exp(-0.1 * Z_ENV)
     vy = np.sqrt(sig ** 2 + 0.03 ** 2)[None, :] * np.cos(PHASES4)[:, None]
-    plain = F.fit_vy_envelope(vy, z_over_d=Z_ENV)
+    plain = E.fit_vy_envelope(vy, z_over_d=Z_ENV)
     assert plain.value("kappa") < 0.095
-    assert F.fit_vy_envelope_clear(vy, z_over_d=Z_ENV).value("kappa") == pytest.approx(
+    assert E.fit_vy_envelope_clear(vy, z_over_d=Z_ENV).value("kappa") == pytest.approx(
         0.1, rel=1e-3)
 
 
 def test_eq12_without_floor_uses_every_point():
     vy = (0.3 * np.exp(-0.1 * Z_ENV))[None, :] * np.cos(PHASES4)[:, None]
-    fit = F.fit_vy_envelope_clear(vy, z_over_d=Z_ENV)
+    fit = E.fit_vy_envelope_clear(vy, z_over_d=Z_ENV)
     assert fit.value("kappa") == pytest.approx(0.1, rel=1e-4)
     assert fit.n_points >= Z_ENV.size - 1
 

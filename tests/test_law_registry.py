@@ -13,6 +13,7 @@ from helpers import synthetic_hstop, synthetic_sweep, texts_of
 from granflow.analysis import fit_store, laws
 from granflow.analysis import fits as F
 from granflow.analysis import sweep_fits as analysis
+from granflow.analysis import vibration_fits
 from granflow.present import report
 from granflow.present.figures import registry
 
@@ -142,7 +143,7 @@ def test_eq10_fits_use_the_registry_s_bulk_bins():
     assert len(fits10) == 2 * 9
     for _, fit in fits10:
         i, H = scenes.index(fit.extra["scene"]), fit.extra["H_over_d"]
-        T = sweep[dict(analysis.TEMPERATURES)[fit.extra["temperature"]]].values[i]
+        T = sweep[dict(vibration_fits.TEMPERATURES)[fit.extra["temperature"]]].values[i]
         assert fit.converged and fit.extra["z_window"] == [bed, H - top]
         assert fit.n_points == np.sum((z >= bed) & (z <= H - top) & np.isfinite(T)) > 10
 

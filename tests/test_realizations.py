@@ -13,7 +13,7 @@ from helpers import PAPER_NV, synthetic_hstop, synthetic_sweep
 
 from granflow.analysis import fit_store, laws
 from granflow.analysis import sweep_fits as analysis
-from granflow.analysis.fits import FitResult, failed
+from granflow.analysis.fitting import FitResult, failed
 from granflow.core.paper_values import Condition
 
 

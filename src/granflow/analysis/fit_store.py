@@ -36,7 +36,7 @@ import xarray as xr
 from granflow import __version__
 from granflow.analysis import applicable, laws
 from granflow.analysis.fit_table import band_text, fit_rows, write_fits_csv
-from granflow.analysis.fits import FitResult
+from granflow.analysis.fitting import FitResult
 from granflow.analysis.laws import parameter_units
 from granflow.core import paper_values as paper
 from granflow.core.paper_values import Condition

@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Iterable, Sequence
 
 from granflow.analysis import applicable, laws
-from granflow.analysis.fits import FitResult
+from granflow.analysis.fitting import FitResult
 from granflow.core.atomic import replacing
 from granflow.core.paper_values import PAPER_VALUES, PaperValue, lookup
 

@@ -1,273 +1,48 @@
 """Fits of the paper's laws (Sections 3.1-3.3) with uncertainties from the covariance.
 
 Every ``fit_*`` function takes numpy arrays or xarray DataArrays (their ``.values`` are used),
-drops non-finite points, and returns a :class:`FitResult`. Parameter standard deviations are
-``sqrt(diag(pcov))`` with the covariance scaled by the reduced chi-square, as
-``scipy.optimize.curve_fit`` does by default (``absolute_sigma=False``); errors given as
-``sigma`` therefore act as relative weights.
-
-A fit never raises for bad data and never invents numbers: too few points, an exception in the
-optimiser, a non-finite covariance, a parameter on its bound, or data the law cannot reach all
-give ``converged=False``, NaN values and a ``message`` saying why.
-
-Each fit function is the fit of one law of the registry (:mod:`granflow.analysis.laws`),
-which declares its name, its parameters (names unique across laws, with units) and the paper's
-equation; a fit fails with that name and those parameters (NaN). The inner optimiser failures
-are raised as :class:`FitFailure` by one helper (:func:`_curve_fit`) and turned into the failed
-result by the law's decorator. The equations themselves (``flow_rule_hstop``,
-``bagnold_profile``, ``exponential_profile``, ``exponential_profile_slip``) live in the
-registry and are imported here.
+drops non-finite points, and returns a :class:`~granflow.analysis.fitting.FitResult`; how a fit
+fails and how its uncertainties are had is :mod:`granflow.analysis.fitting`'s. Each fit
+function is the fit of one law of the registry (:mod:`granflow.analysis.laws`), which declares
+its name, its parameters (names unique across laws, with units) and the paper's equation, and
+holds the equations themselves (``flow_rule_hstop``, ``bagnold_profile``,
+``exponential_profile``, ``exponential_profile_slip``). The envelope of the transverse velocity
+(Eq. 12) is fitted in :mod:`granflow.analysis.vy_envelope`.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import functools
 import math
 import warnings
-from dataclasses import dataclass, field
-from typing import Any, Callable, Sequence
+from typing import Any, Callable
 
 import numpy as np
-from scipy.optimize import curve_fit, minimize
+from scipy.optimize import minimize
 from scipy.special import log_ndtr
 
-from granflow.analysis.laws import (  # noqa: F401  (the laws' equations, fitted here)
+from granflow.analysis.fitting import (
+    FitFailure,
+    FitResult,
+    as_array,
+    at_bound,
+    curve_fit_checked,
+    drop_bad_sigma,
+    failed,
+    finite_points,
+    fit_of,
+    fit_result,
+    fit_through_origin,
+    law_of,
+    r_squared,
+)
+from granflow.analysis.laws import (
     LAWS,
-    VY_CLEAR_FACTOR,
     bagnold_profile,
     exponential_profile,
     exponential_profile_slip,
     flow_rule_hstop,
 )
 from granflow.core.paper_values import PHI_MAX
-
-_BOUND_RTOL = 1e-4  # a parameter this close (relative to the bound interval) is "at the bound"
-
-
-# --------------------------------------------------------------------------------------------
-# result type and shared machinery
-# --------------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class FitResult:
-    """Outcome of one fit.
-
-    Attributes
-    ----------
-    name : str
-        Which law was fitted, with the paper's equation, e.g. ``"Eq. 1 flow rule"``.
-    params : dict of str to float
-        Fitted values (NaN when the fit failed).
-    stds : dict of str to float
-        One-sigma uncertainties from the (scaled) covariance, same keys as ``params``.
-    converged : bool
-        False when the fit failed; then every value is NaN and ``message`` says why.
-    message : str
-        Empty on success, otherwise the reason for the failure.
-    n_points : int
-        Number of finite data points actually used.
-    r2 : float
-        Coefficient of determination 1 - SS_res/SS_tot of the unweighted data, in the space
-        where the fit is done (``extra["space"]``, "linear" or "log").
-    extra : dict
-        Law-specific information (imposed constants, method, covariance, dropped points ...).
-    """
-
-    name: str
-    params: dict[str, float]
-    stds: dict[str, float]
-    converged: bool
-    message: str = ""
-    n_points: int = 0
-    r2: float = math.nan
-    extra: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def n_params(self) -> int:
-        """Number of free parameters of the law (derived parameters excluded)."""
-        return int(self.extra.get("n_free", len(self.params)))
-
-    @property
-    def r2_adjusted(self) -> float:
-        """R^2 corrected for the number of free parameters, 1 - (1 - R^2)(n - 1)/(n - k)."""
-        n, k = self.n_points, self.n_params
-        if not self.converged or n - k <= 0 or not np.isfinite(self.r2):
-            return math.nan
-        return 1.0 - (1.0 - self.r2) * (n - 1) / (n - k)
-
-    def value(self, parameter: str) -> float:
-        """Fitted value of ``parameter``."""
-        return self.params[parameter]
-
-    def std(self, parameter: str) -> float:
-        """One-sigma uncertainty of ``parameter``."""
-        return self.stds[parameter]
-
-    def as_dict(self) -> dict[str, Any]:
-        """Plain-dict form (JSON-friendly apart from NaN)."""
-        d = dataclasses.asdict(self)
-        d["extra"] = {k: v for k, v in self.extra.items() if k != "covariance"}
-        return d
-
-
-def failed(name: str, parameters: Sequence[str], message: str, n_points: int = 0,
-           **extra: Any) -> FitResult:
-    """A non-converged :class:`FitResult` with NaN values for ``parameters``."""
-    nan = {p: math.nan for p in parameters}
-    return FitResult(name=name, params=dict(nan), stds=dict(nan), converged=False,
-                     message=message, n_points=int(n_points), r2=math.nan, extra=dict(extra))
-
-
-class FitFailure(Exception):
-    """Why a fit failed, raised inside a fit function and turned into a failed
-    :class:`FitResult` by the law's decorator (:func:`_fit_of`)."""
-
-    def __init__(self, message: str, n_points: int = 0, name: str | None = None,
-                 **extra: Any) -> None:
-        super().__init__(message)
-        self.message, self.n_points, self.name, self.extra = message, int(n_points), name, extra
-
-
-def _never_raises(name: str, parameters: Sequence[str]) -> Callable[[Callable[..., FitResult]],
-                                                                   Callable[..., FitResult]]:
-    """Turn a :class:`FitFailure` into a failed FitResult named ``name`` with NaN
-    ``parameters``, and any other exception of a fit function (mismatched shapes, wrong
-    types...) too ("bad input: ..."), so bad data never raise."""
-    def wrap(fn: Callable[..., FitResult]) -> Callable[..., FitResult]:
-        @functools.wraps(fn)
-        def safe(*args: Any, **kwargs: Any) -> FitResult:
-            try:
-                return fn(*args, **kwargs)
-            except FitFailure as why:
-                return failed(why.name or name, parameters, why.message, why.n_points,
-                              **why.extra)
-            except Exception as exc:  # noqa: BLE001
-                return failed(name, parameters, f"bad input: {type(exc).__name__}: {exc}")
-        return safe
-    return wrap
-
-
-def _fit_of(key: str) -> Callable[[Callable[..., FitResult]], Callable[..., FitResult]]:
-    """:func:`_never_raises` with the name and parameters of the registered law ``key``."""
-    law = LAWS[key]
-    return _never_raises(law.name, law.params)
-
-
-def _law(key: str) -> tuple[str, list[str]]:
-    """(name, parameters) of the registered law ``key``."""
-    return LAWS[key].name, LAWS[key].params
-
-
-def _values(x: Any) -> np.ndarray:
-    """Float numpy view of an array-like or DataArray (``.values``)."""
-    return np.asarray(getattr(x, "values", x), dtype=float)
-
-
-def _finite(*arrays: Any) -> tuple[np.ndarray, ...]:
-    """Flatten, broadcast and keep the points where every array (None skipped) is finite."""
-    present = [np.ravel(_values(a)) for a in arrays if a is not None]
-    present = list(np.broadcast_arrays(*present))
-    mask = np.ones(present[0].shape, dtype=bool)
-    for a in present:
-        mask &= np.isfinite(a)
-    out = iter([a[mask] for a in present])
-    return tuple(next(out) if a is not None else None for a in arrays)
-
-
-def _r2(y: np.ndarray, yfit: np.ndarray) -> float:
-    ss_res = float(np.sum((y - yfit) ** 2))
-    ss_tot = float(np.sum((y - np.mean(y)) ** 2))
-    return 1.0 - ss_res / ss_tot if ss_tot > 0 else math.nan
-
-
-def _at_bound(p: float, lo: float, hi: float) -> str:
-    width = hi - lo if np.isfinite(hi - lo) else max(1.0, abs(lo if np.isfinite(lo) else hi))
-    tol = _BOUND_RTOL * width
-    if np.isfinite(lo) and p - lo <= tol:
-        return "lower"
-    if np.isfinite(hi) and hi - p <= tol:
-        return "upper"
-    return ""
-
-
-def _curve_fit(model: Callable[..., np.ndarray], x: np.ndarray, y: np.ndarray,
-               p0: Sequence[float], names: Sequence[str], sigma: np.ndarray | None = None,
-               bounds: tuple[Sequence[float], Sequence[float]] | None = None,
-               name: str | None = None, **extra: Any) -> tuple[np.ndarray, np.ndarray, float]:
-    """Run ``curve_fit`` on the parameters ``names`` and return (popt, pcov, r2).
-
-    Raises :class:`FitFailure` saying why it failed (carrying ``name``, when given, and
-    ``extra`` for the failed result).
-    """
-    n, k = int(y.size), len(names)
-
-    def fail(message: str) -> FitFailure:
-        return FitFailure(message, n, name, **extra)
-
-    if n <= k:
-        raise fail(f"too few points: {n} finite point(s) for {k} parameter(s), need at "
-                   f"least {k + 1}")
-    kw: dict[str, Any] = {"sigma": sigma}
-    if bounds is None:
-        kw["maxfev"] = 2000  # Levenberg-Marquardt
-    else:
-        kw.update(bounds=bounds, max_nfev=2000)  # trust-region reflective
-    try:
-        with warnings.catch_warnings(), np.errstate(all="ignore"):
-            warnings.simplefilter("ignore")
-            popt, pcov = curve_fit(model, x, y, p0=list(p0), **kw)
-    except Exception as exc:  # noqa: BLE001 -- any optimiser failure is reported, not raised
-        raise fail(f"optimiser failed: {type(exc).__name__}: {exc}") from None
-    if not np.all(np.isfinite(popt)):
-        raise fail("optimiser returned non-finite parameters")
-    if not np.all(np.isfinite(pcov)) or np.any(np.diag(pcov) < 0):
-        raise fail("covariance not finite (parameters not determined by the data)")
-    if bounds is not None:
-        lo, hi = (np.broadcast_to(np.asarray(b, float), (k,)) for b in bounds)
-        for pname, p, l, h in zip(names, popt, lo, hi):
-            side = _at_bound(float(p), float(l), float(h))
-            if side:
-                raise fail(f"{pname} = {p:.6g} at its {side} bound [{l:.6g}, {h:.6g}]: the "
-                           "data do not constrain the law")
-    with np.errstate(all="ignore"):
-        r2 = _r2(y, model(x, *popt))
-    return popt, pcov, r2
-
-
-def _result(name: str, names: Sequence[str], popt: np.ndarray, pcov: np.ndarray, n: int,
-            r2: float, derived: dict[str, tuple[float, float]] | None = None,
-            **extra: Any) -> FitResult:
-    """Successful FitResult from popt/pcov, plus ``derived`` {name: (value, std)}."""
-    params = {p: float(v) for p, v in zip(names, popt)}
-    stds = {p: float(s) for p, s in zip(names, np.sqrt(np.diag(pcov)))}
-    for p, (v, s) in (derived or {}).items():
-        params[p], stds[p] = float(v), float(s)
-    extra.setdefault("space", "linear")
-    extra["n_free"] = len(names)
-    extra["covariance"] = np.asarray(pcov).tolist()
-    return FitResult(name=name, params=params, stds=stds, converged=True, message="",
-                     n_points=int(n), r2=float(r2), extra=extra)
-
-
-def _drop_bad_sigma(arrays: tuple[np.ndarray | None, ...]) -> tuple[np.ndarray | None, ...]:
-    """Drop points whose error (last array) is not > 0."""
-    sigma = arrays[-1]
-    if sigma is None:
-        return arrays
-    keep = sigma > 0
-    return tuple(a[keep] if a is not None else None for a in arrays)
-
-
-def _through_origin(key: str, x: np.ndarray, y: np.ndarray, **extra: Any) -> FitResult:
-    """Fit y = p x (through the origin) for the one-parameter law ``key`` of the registry."""
-    name, (pname,) = _law(key)
-    if y.size and np.all(x == 0):
-        return failed(name, [pname], "all abscissae are zero", y.size)
-    p0 = [float(np.sum(x * y) / np.sum(x * x))] if y.size and np.sum(x * x) > 0 else [1.0]
-    popt, pcov, r2 = _curve_fit(lambda x, p: p * x, x, y, p0, [pname])
-    return _result(name, [pname], popt, pcov, y.size, r2, **extra)
 
 
 # --------------------------------------------------------------------------------------------
@@ -291,7 +66,7 @@ def _flow_rule_p0(theta: np.ndarray, h: np.ndarray, w: np.ndarray) -> tuple[floa
     return float(th1[i, 0, 0]), float(th2[0, j, 0]), float(L[i, j])
 
 
-@_fit_of("eq1")
+@fit_of("eq1")
 def fit_flow_rule(theta_deg: Any, h_stop_over_d: Any, h_err_over_d: Any = None) -> FitResult:
     """Fit Pouliquen's flow rule, Eq. 1, to deposit heights.
 
@@ -317,11 +92,11 @@ def fit_flow_rule(theta_deg: Any, h_stop_over_d: Any, h_err_over_d: Any = None) 
     FitResult
         ``theta1_deg``, ``theta2_deg`` (degrees) and ``L`` (in units of d).
     """
-    name, names = _law("eq1")
-    theta, h, err = _finite(theta_deg, h_stop_over_d, h_err_over_d)
+    name, names = law_of("eq1")
+    theta, h, err = finite_points(theta_deg, h_stop_over_d, h_err_over_d)
     keep = h > 0
     theta, h, err = theta[keep], h[keep], (err[keep] if err is not None else None)
-    theta, h, err = _drop_bad_sigma((theta, h, err))
+    theta, h, err = drop_bad_sigma((theta, h, err))
     n = h.size
     if n <= len(names):
         return failed(name, names, f"too few points: {n} finite point(s) with h_stop > 0 "
@@ -334,8 +109,9 @@ def fit_flow_rule(theta_deg: Any, h_stop_over_d: Any, h_err_over_d: Any = None) 
         return failed(name, names, "no flow-rule curve with L > 0 reaches the data "
                       "(h_stop must decrease with θ)", n)
     bounds = ([0.0, float(theta.max()), 0.0], [float(theta.min()), 89.0, np.inf])
-    popt, pcov, r2 = _curve_fit(flow_rule_hstop, theta, h, p0, names, sigma=err, bounds=bounds)
-    return _result(name, names, popt, pcov, n, r2, weighted=err is not None)
+    popt, pcov, r2 = curve_fit_checked(flow_rule_hstop, theta, h, p0, names, sigma=err,
+                                       bounds=bounds)
+    return fit_result(name, names, popt, pcov, n, r2, weighted=err is not None)
 
 
 def _hessian(f: Callable[[np.ndarray], float], x: np.ndarray, step: np.ndarray) -> np.ndarray:
@@ -353,14 +129,14 @@ def _hessian(f: Callable[[np.ndarray], float], x: np.ndarray, step: np.ndarray) 
 
 def _bounds_arrays(theta: Any, h: Any, err: Any, fallback: float
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    t, b = (np.ravel(_values(a)) if a is not None else np.empty(0) for a in (theta, h))
-    e = np.ravel(_values(err)) if err is not None else np.full(t.shape, np.nan)
+    t, b = (np.ravel(as_array(a)) if a is not None else np.empty(0) for a in (theta, h))
+    e = np.ravel(as_array(err)) if err is not None else np.full(t.shape, np.nan)
     e = np.where(np.isfinite(e) & (e > 0), e, fallback)
     keep = np.isfinite(t) & np.isfinite(b)
     return t[keep], b[keep], e[keep]
 
 
-@_fit_of("eq1_censored")
+@fit_of("eq1_censored")
 def fit_flow_rule_censored(theta_deg: Any, h_stop_over_d: Any, h_err_over_d: Any,
                            upper_theta_deg: Any = None, upper_h_over_d: Any = None,
                            lower_theta_deg: Any = None, lower_h_over_d: Any = None,
@@ -381,11 +157,11 @@ def fit_flow_rule_censored(theta_deg: Any, h_stop_over_d: Any, h_err_over_d: Any
     FitResult
         ``theta1_deg``, ``theta2_deg``, ``L``; extras ``n_upper``, ``n_lower``.
     """
-    name, names = _law("eq1_censored")
+    name, names = law_of("eq1_censored")
     if h_err_over_d is None:
         raise FitFailure("the censored fit needs the bracket half widths (h_err_over_d) of "
                          "the values")
-    theta, h, err = _finite(theta_deg, h_stop_over_d, h_err_over_d)
+    theta, h, err = finite_points(theta_deg, h_stop_over_d, h_err_over_d)
     keep = (h > 0) & (err > 0)
     theta, h, err = theta[keep], h[keep], err[keep]
     n = h.size
@@ -433,7 +209,7 @@ def fit_flow_rule_censored(theta_deg: Any, h_stop_over_d: Any, h_err_over_d: Any
                        options={"xatol": 1e-8, "fatol": 1e-10, "maxiter": 20000})
     popt = np.asarray(res.x, float)
     for pname, p, a, b in zip(names, popt, lo, hi):
-        side = _at_bound(float(p), a, b) or ("lower" if p < a else "upper" if p > b else "")
+        side = at_bound(float(p), a, b) or ("lower" if p < a else "upper" if p > b else "")
         if side:
             raise FitFailure(f"{pname} = {p:.6g} at its {side} bound [{a:.6g}, {b:.6g}]: the "
                              "data do not constrain the law", n)
@@ -446,9 +222,9 @@ def fit_flow_rule_censored(theta_deg: Any, h_stop_over_d: Any, h_err_over_d: Any
     if not np.all(np.isfinite(pcov)) or np.any(np.diag(pcov) <= 0):
         raise FitFailure("covariance not finite (parameters not determined by the data)", n)
     with np.errstate(all="ignore"):
-        r2 = _r2(h, flow_rule_hstop(theta, *popt))
-    return _result(name, names, popt, pcov, n, r2, weighted=True, n_upper=int(tu.size),
-                   n_lower=int(tl.size), method="censored maximum likelihood")
+        r2 = r_squared(h, flow_rule_hstop(theta, *popt))
+    return fit_result(name, names, popt, pcov, n, r2, weighted=True, n_upper=int(tu.size),
+                      n_lower=int(tl.size), method="censored maximum likelihood")
 
 
 # --------------------------------------------------------------------------------------------
@@ -456,7 +232,7 @@ def fit_flow_rule_censored(theta_deg: Any, h_stop_over_d: Any, h_err_over_d: Any
 # --------------------------------------------------------------------------------------------
 
 
-@_fit_of("eq2")
+@fit_of("eq2")
 def fit_packing_fraction(theta_deg: Any, phi: Any, theta_c_deg: float) -> FitResult:
     """Fit c3D of Eq. 2, φ(θ) = φ_max − c3D (θ − θc), with φ_max imposed.
 
@@ -477,9 +253,9 @@ def fit_packing_fraction(theta_deg: Any, phi: Any, theta_c_deg: float) -> FitRes
     FitResult
         ``c3D`` in units of 1/degree.
     """
-    theta, p = _finite(theta_deg, phi)
-    return _through_origin("eq2", theta - theta_c_deg, PHI_MAX - p, phi_max=PHI_MAX,
-                           theta_c_deg=theta_c_deg)
+    theta, p = finite_points(theta_deg, phi)
+    return fit_through_origin("eq2", theta - theta_c_deg, PHI_MAX - p, phi_max=PHI_MAX,
+                              theta_c_deg=theta_c_deg)
 
 
 # --------------------------------------------------------------------------------------------
@@ -487,7 +263,7 @@ def fit_packing_fraction(theta_deg: Any, phi: Any, theta_c_deg: float) -> FitRes
 # --------------------------------------------------------------------------------------------
 
 
-@_fit_of("eq4_bagnold")
+@fit_of("eq4_bagnold")
 def fit_bagnold(z: Any, v: Any, h: float) -> FitResult:
     """Fit the amplitude of the Bagnold profile, Eq. 4, with the free-surface height imposed.
 
@@ -511,11 +287,11 @@ def fit_bagnold(z: Any, v: Any, h: float) -> FitResult:
     """
     if not (np.isfinite(h) and h > 0):
         raise FitFailure(f"free-surface height h = {h!r} must be > 0")
-    zz, vv = _finite(z, v)
-    return _through_origin("eq4_bagnold", bagnold_profile(zz, 1.0, h), vv, h=float(h))
+    zz, vv = finite_points(z, v)
+    return fit_through_origin("eq4_bagnold", bagnold_profile(zz, 1.0, h), vv, h=float(h))
 
 
-@_fit_of("eq4_linear")
+@fit_of("eq4_linear")
 def fit_linear_profile(z: Any, v: Any) -> FitResult:
     """Fit a linear velocity profile v = b z + v0, the thin-pile alternative to Eq. 4.
 
@@ -533,12 +309,12 @@ def fit_linear_profile(z: Any, v: Any) -> FitResult:
     FitResult
         ``b_linear`` and ``v0_linear``.
     """
-    name, names = _law("eq4_linear")
-    zz, vv = _finite(z, v)
+    name, names = law_of("eq4_linear")
+    zz, vv = finite_points(z, v)
     if zz.size and np.ptp(zz) == 0:
         raise FitFailure("all points at the same height", zz.size)
-    popt, pcov, r2 = _curve_fit(lambda z, b, v0: b * z + v0, zz, vv, [1.0, 0.0], names)
-    return _result(name, names, popt, pcov, zz.size, r2, offset=True)
+    popt, pcov, r2 = curve_fit_checked(lambda z, b, v0: b * z + v0, zz, vv, [1.0, 0.0], names)
+    return fit_result(name, names, popt, pcov, zz.size, r2, offset=True)
 
 
 def better_profile(bagnold: FitResult, linear: FitResult) -> str:
@@ -563,7 +339,7 @@ def better_profile(bagnold: FitResult, linear: FitResult) -> str:
 # --------------------------------------------------------------------------------------------
 
 
-@_fit_of("eq5")
+@fit_of("eq5")
 def fit_pouliquen(h_over_h_stop: Any, froude: Any) -> FitResult:
     """Fit Pouliquen's scaling, Eq. 5, Fr = v/sqrt(gh) = β h/h_stop (through the origin).
 
@@ -572,11 +348,11 @@ def fit_pouliquen(h_over_h_stop: Any, froude: Any) -> FitResult:
     FitResult
         ``beta_pouliquen``.
     """
-    x, y = _finite(h_over_h_stop, froude)
-    return _through_origin("eq5", x, y)
+    x, y = finite_points(h_over_h_stop, froude)
+    return fit_through_origin("eq5", x, y)
 
 
-@_fit_of("eq6_surface")
+@fit_of("eq6_surface")
 def fit_froude_surface(h_over_h_stop_eff: Any, surface_froude: Any) -> FitResult:
     """Fit the surface form of Eq. 6, v_s/sqrt(gh) = c (h/h_stop^eff − 1) (Fig. 7).
 
@@ -587,11 +363,11 @@ def fit_froude_surface(h_over_h_stop_eff: Any, surface_froude: Any) -> FitResult
     FitResult
         ``c_surface``.
     """
-    x, y = _finite(h_over_h_stop_eff, surface_froude)
-    return _through_origin("eq6_surface", x - 1.0, y)
+    x, y = finite_points(h_over_h_stop_eff, surface_froude)
+    return fit_through_origin("eq6_surface", x - 1.0, y)
 
 
-@_fit_of("eq6_direct")
+@fit_of("eq6_direct")
 def fit_beta_tilde(h_over_h_stop_eff: Any, froude: Any) -> FitResult:
     """Direct fit of Eq. 6, Fr = v/sqrt(gh) = β̃ (h/h_stop^eff − 1), on the mean velocity.
 
@@ -600,11 +376,11 @@ def fit_beta_tilde(h_over_h_stop_eff: Any, froude: Any) -> FitResult:
     FitResult
         ``beta_tilde_direct``.
     """
-    x, y = _finite(h_over_h_stop_eff, froude)
-    return _through_origin("eq6_direct", x - 1.0, y)
+    x, y = finite_points(h_over_h_stop_eff, froude)
+    return fit_through_origin("eq6_direct", x - 1.0, y)
 
 
-@_fit_of("eq6_ratio")
+@fit_of("eq6_ratio")
 def fit_velocity_ratio(v_mean: Any, v_surface: Any) -> FitResult:
     """Mean ratio <v/v_s> of depth-averaged to surface velocity (Fig. 7 inset).
 
@@ -617,7 +393,7 @@ def fit_velocity_ratio(v_mean: Any, v_surface: Any) -> FitResult:
         ``v_over_vs``.
     """
     name = LAWS["eq6_ratio"].name
-    v, vs = _finite(v_mean, v_surface)
+    v, vs = finite_points(v_mean, v_surface)
     keep = vs != 0
     r = v[keep] / vs[keep]
     n = r.size
@@ -630,7 +406,7 @@ def fit_velocity_ratio(v_mean: Any, v_surface: Any) -> FitResult:
                      extra={"spread": spread, "space": "linear", "n_free": 1})
 
 
-@_fit_of("eq6_beta")
+@fit_of("eq6_beta")
 def beta_tilde_from_surface(surface: FitResult, ratio: FitResult) -> FitResult:
     """β̃ = c × <v/v_s>, as the paper obtains β̃_simu (Section 3.2.2).
 
@@ -669,7 +445,7 @@ def beta_tilde_from_surface(surface: FitResult, ratio: FitResult) -> FitResult:
 # --------------------------------------------------------------------------------------------
 
 
-@_fit_of("gamma_c")
+@fit_of("gamma_c")
 def fit_gamma_c(gamma: Any, h_stop_over_d: Any, h_err_over_d: Any = None) -> FitResult:
     """Critical relative acceleration Γc where h_stop vanishes at fixed θ/θc (Fig. 6).
 
@@ -693,23 +469,23 @@ def fit_gamma_c(gamma: Any, h_stop_over_d: Any, h_err_over_d: Any = None) -> Fit
     FitResult
         ``h0_over_d`` (h_stop/d at Γ = 0) and ``Gamma_c``; the slope in ``extra["slope"]``.
     """
-    name, names = _law("gamma_c")
-    g, h, err = _finite(gamma, h_stop_over_d, h_err_over_d)
+    name, names = law_of("gamma_c")
+    g, h, err = finite_points(gamma, h_stop_over_d, h_err_over_d)
     keep = h > 0
-    g, h, err = _drop_bad_sigma((g[keep], h[keep], err[keep] if err is not None else None))
+    g, h, err = drop_bad_sigma((g[keep], h[keep], err[keep] if err is not None else None))
     if g.size and np.ptp(g) == 0:
         return failed(name, names, "all points at the same Γ", g.size)
-    (h0, s), pcov, r2 = _curve_fit(lambda x, h0, s: h0 - s * x, g, h,
-                                   [float(np.mean(h)) if h.size else 1.0, 0.0],
-                                   ["h0_over_d", "slope"], sigma=err)
+    (h0, s), pcov, r2 = curve_fit_checked(lambda x, h0, s: h0 - s * x, g, h,
+                                          [float(np.mean(h)) if h.size else 1.0, 0.0],
+                                          ["h0_over_d", "slope"], sigma=err)
     if not (h0 > 0 and s > 0):
         return failed(name, names, f"h_stop does not decrease towards zero with Γ (h0 = "
                       f"{h0:.4g}, slope = {-s:.4g}): Γc is unreachable", g.size)
     gc = h0 / s
     rel2 = pcov[0, 0] / h0**2 + pcov[1, 1] / s**2 - 2 * pcov[0, 1] / (h0 * s)
-    res = _result(name, ["h0_over_d"], [h0], pcov[:1, :1], g.size, r2,
-                  derived={"Gamma_c": (gc, gc * math.sqrt(max(rel2, 0.0)))},
-                  slope=float(-s), slope_std=float(math.sqrt(pcov[1, 1])))
+    res = fit_result(name, ["h0_over_d"], [h0], pcov[:1, :1], g.size, r2,
+                     derived={"Gamma_c": (gc, gc * math.sqrt(max(rel2, 0.0)))},
+                     slope=float(-s), slope_std=float(math.sqrt(pcov[1, 1])))
     res.extra.update(n_free=2, covariance_h0_slope=np.asarray(pcov).tolist())
     return res
 
@@ -719,7 +495,7 @@ def fit_gamma_c(gamma: Any, h_stop_over_d: Any, h_err_over_d: Any = None) -> Fit
 # --------------------------------------------------------------------------------------------
 
 
-@_fit_of("eq7")
+@fit_of("eq7")
 def fit_exponential_profile(z_over_d: Any, v_over_sqrt_gd: Any, H_over_d: float) -> FitResult:
     """Fit the exponential profile, Eq. 7, with the pile height H imposed.
 
@@ -742,10 +518,10 @@ def fit_exponential_profile(z_over_d: Any, v_over_sqrt_gd: Any, H_over_d: float)
     FitResult
         ``vs_over_sqrt_gd`` and ``xi_over_d``.
     """
-    name, names = _law("eq7")
+    name, names = law_of("eq7")
     if not (np.isfinite(H_over_d) and H_over_d > 0):
         return failed(name, names, f"pile height H/d = {H_over_d!r} must be > 0")
-    z, v = _finite(z_over_d, v_over_sqrt_gd)
+    z, v = finite_points(z_over_d, v_over_sqrt_gd)
     if z.size <= 2:
         return failed(name, names, f"too few points: {z.size} finite point(s) for 2 "
                       "parameters, need at least 3", z.size)
@@ -762,11 +538,12 @@ def fit_exponential_profile(z_over_d: Any, v_over_sqrt_gd: Any, H_over_d: float)
     def model(z, vs, xi):
         return exponential_profile(z, vs, xi, H_over_d)
 
-    popt, pcov, r2 = _curve_fit(model, z, v, best[1:], names, bounds=([-np.inf, lo], [np.inf, hi]))
-    return _result(name, names, popt, pcov, z.size, r2, H_over_d=float(H_over_d))
+    popt, pcov, r2 = curve_fit_checked(model, z, v, best[1:], names,
+                                       bounds=([-np.inf, lo], [np.inf, hi]))
+    return fit_result(name, names, popt, pcov, z.size, r2, H_over_d=float(H_over_d))
 
 
-@_fit_of("eq7_slip")
+@fit_of("eq7_slip")
 def fit_exponential_profile_slip(z_over_d: Any, v_over_sqrt_gd: Any, H_over_d: float
                                  ) -> FitResult:
     """Fit Eq. 7 with a slip velocity at the bed (:func:`exponential_profile_slip`).
@@ -779,10 +556,10 @@ def fit_exponential_profile_slip(z_over_d: Any, v_over_sqrt_gd: Any, H_over_d: f
     FitResult
         ``v0_slip_over_sqrt_gd``, ``vs_slip_over_sqrt_gd``, ``xi_slip_over_d``.
     """
-    name, names = _law("eq7_slip")
+    name, names = law_of("eq7_slip")
     if not (np.isfinite(H_over_d) and H_over_d > 0):
         return failed(name, names, f"pile height H/d = {H_over_d!r} must be > 0")
-    z, v = _finite(z_over_d, v_over_sqrt_gd)
+    z, v = finite_points(z_over_d, v_over_sqrt_gd)
     if z.size <= 3:
         return failed(name, names, f"too few points: {z.size} finite point(s) for 3 "
                       "parameters, need at least 4", z.size)
@@ -800,9 +577,9 @@ def fit_exponential_profile_slip(z_over_d: Any, v_over_sqrt_gd: Any, H_over_d: f
     def model(z, v0, vs, xi):
         return exponential_profile_slip(z, v0, vs, xi, H_over_d)
 
-    popt, pcov, r2 = _curve_fit(model, z, v, best[1:], names,
-                                bounds=([-np.inf, -np.inf, lo], [np.inf, np.inf, hi]))
-    return _result(name, names, popt, pcov, z.size, r2, H_over_d=float(H_over_d))
+    popt, pcov, r2 = curve_fit_checked(model, z, v, best[1:], names,
+                                       bounds=([-np.inf, -np.inf, lo], [np.inf, np.inf, hi]))
+    return fit_result(name, names, popt, pcov, z.size, r2, H_over_d=float(H_over_d))
 
 
 # --------------------------------------------------------------------------------------------
@@ -810,7 +587,7 @@ def fit_exponential_profile_slip(z_over_d: Any, v_over_sqrt_gd: Any, H_over_d: f
 # --------------------------------------------------------------------------------------------
 
 
-@_fit_of("eq9")
+@fit_of("eq9")
 def fit_shear_rate_temperature(T_over_gd: Any, shear_rate: Any) -> FitResult:
     """Fit Eq. 9, γ̇ sqrt(d/g) = α (T/(gd))^β, over many (z, run) points (Fig. 11).
 
@@ -830,20 +607,20 @@ def fit_shear_rate_temperature(T_over_gd: Any, shear_rate: Any) -> FitResult:
     FitResult
         ``alpha`` and ``beta``.
     """
-    name, _ = _law("eq9")
-    t, s = _finite(T_over_gd, shear_rate)
+    name, _ = law_of("eq9")
+    t, s = finite_points(T_over_gd, shear_rate)
     keep = (t > 0) & (s > 0)
     n_dropped = int(t.size - keep.sum())
     t, s = t[keep], s[keep]
     if t.size and np.ptp(t) == 0:
         raise FitFailure("all points at the same temperature", t.size)
-    (lna, beta), pcov, r2 = _curve_fit(lambda x, c, b: c + b * x, np.log(t), np.log(s),
-                                       [0.0, 1.0], ["ln_alpha", "beta"], n_dropped=n_dropped)
+    (lna, beta), pcov, r2 = curve_fit_checked(lambda x, c, b: c + b * x, np.log(t), np.log(s),
+                                              [0.0, 1.0], ["ln_alpha", "beta"], n_dropped=n_dropped)
     alpha = math.exp(lna)
-    res = _result(name, [], [], np.zeros((0, 0)), t.size, r2,
-                  derived={"alpha": (alpha, alpha * math.sqrt(pcov[0, 0])),
-                           "beta": (beta, math.sqrt(pcov[1, 1]))},
-                  space="log", method="loglog", n_dropped=n_dropped)
+    res = fit_result(name, [], [], np.zeros((0, 0)), t.size, r2,
+                     derived={"alpha": (alpha, alpha * math.sqrt(pcov[0, 0])),
+                              "beta": (beta, math.sqrt(pcov[1, 1]))},
+                     space="log", method="loglog", n_dropped=n_dropped)
     res.extra.update(n_free=2, covariance_ln_alpha_beta=np.asarray(pcov).tolist())
     return res
 
@@ -853,16 +630,7 @@ def fit_shear_rate_temperature(T_over_gd: Any, shear_rate: Any) -> FitResult:
 # --------------------------------------------------------------------------------------------
 
 
-def _window(z: np.ndarray, z_window: tuple[float | None, float | None] | None) -> np.ndarray:
-    if z_window is None:
-        return np.ones(z.shape, dtype=bool)
-    lo, hi = z_window
-    lo = -np.inf if lo is None else lo
-    hi = np.inf if hi is None else hi
-    return (z >= lo) & (z <= hi)
-
-
-@_fit_of("eq10")
+@fit_of("eq10")
 def fit_temperature_decay(z_over_d: Any, T: Any) -> FitResult:
     """Fit Eq. 10, T(z)/T_max = A exp(−z/ℓ) with ℓ = βξ, away from the boundaries (Fig. 12).
 
@@ -883,8 +651,8 @@ def fit_temperature_decay(z_over_d: Any, T: Any) -> FitResult:
     FitResult
         ``T0_over_Tmax`` (the prefactor A) and ``ell_over_d``.
     """
-    name, names = _law("eq10")
-    z, t = _finite(z_over_d, T)
+    name, names = law_of("eq10")
+    z, t = finite_points(z_over_d, T)
     if not t.size or not np.any(t > 0):
         return failed(name, names, "no finite positive temperature", 0)
     t = t / t.max()
@@ -892,245 +660,18 @@ def fit_temperature_decay(z_over_d: Any, T: Any) -> FitResult:
     z, t = z[keep], t[keep]
     if z.size and np.ptp(z) == 0:
         return failed(name, names, "all points at the same height", z.size)
-    (lna, m), pcov, r2 = _curve_fit(lambda x, c, m: c + m * x, z, np.log(t), [0.0, -0.1],
-                                    ["ln_A", "slope"])
+    (lna, m), pcov, r2 = curve_fit_checked(lambda x, c, m: c + m * x, z, np.log(t), [0.0, -0.1],
+                                           ["ln_A", "slope"])
     if not m < 0:
         return failed(name, names, f"temperature does not decay with z in the window "
                       f"(slope of ln T = {m:.4g})", z.size)
     A, ell = math.exp(lna), -1.0 / m
-    res = _result(name, [], [], np.zeros((0, 0)), z.size, r2,
-                  derived={"T0_over_Tmax": (A, A * math.sqrt(pcov[0, 0])),
-                           "ell_over_d": (ell, ell**2 * math.sqrt(pcov[1, 1]))},
-                  space="log")
+    res = fit_result(name, [], [], np.zeros((0, 0)), z.size, r2,
+                     derived={"T0_over_Tmax": (A, A * math.sqrt(pcov[0, 0])),
+                              "ell_over_d": (ell, ell**2 * math.sqrt(pcov[1, 1]))},
+                     space="log")
     res.extra.update(n_free=2, covariance_ln_A_slope=np.asarray(pcov).tolist())
     return res
-
-
-# --------------------------------------------------------------------------------------------
-# Eq. 12: envelope of the transverse velocity
-# --------------------------------------------------------------------------------------------
-
-
-def vy_envelope(vy: Any, method: str = "rms", phase_dim: str = "phase") -> Any:
-    """Amplitude envelope of a phase-resolved transverse velocity v_y(phase, z) (Fig. 13b).
-
-    ``method="rms"`` (default): sqrt(2 <v_y²>_phase), the exact amplitude f(z) of Eq. 11
-    for a sinusoid sampled at equally spaced phases (even only 4 per period, as the paper's
-    T/4 output), and less noisy than a maximum. ``method="max"``: max |v_y| over phases, what
-    a superposition plot shows; it underestimates f(z) for coarse phase sampling. Noise of
-    variance σ² biases both upwards where f(z) is small: rms gives sqrt(f² + 2σ²), max the
-    largest of the noisy samples (worse with more phases), which flattens the tail and
-    lowers κ; restrict the fit with ``z_window`` to where the envelope is above the noise.
-
-    Parameters
-    ----------
-    vy : xarray.DataArray or array_like
-        DataArray with a ``phase_dim`` dimension, or numpy array with phases along axis 0.
-    method : {"rms", "max"}
-    phase_dim : str
-        Name of the phase dimension of a DataArray.
-
-    Returns
-    -------
-    xarray.DataArray or numpy.ndarray
-        Envelope without the phase dimension (same type as the input).
-    """
-    if method not in ("rms", "max"):
-        raise ValueError(f"method = {method!r} is not one of 'rms', 'max'")
-    if hasattr(vy, "dims"):
-        if method == "rms":
-            return np.sqrt(2.0 * (vy**2).mean(phase_dim, skipna=True))
-        return abs(vy).max(phase_dim, skipna=True)
-    a = _values(vy)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        if method == "rms":
-            return np.sqrt(2.0 * np.nanmean(a**2, axis=0))
-        return np.nanmax(np.abs(a), axis=0)
-
-
-def _envelope_points(vy: Any, z_over_d: Any, method: str, phase_dim: str = "phase",
-                     z_dim: str = "z") -> tuple[np.ndarray, np.ndarray] | str:
-    """(z/d, envelope of :func:`vy_envelope`) flattened, or why they cannot be had."""
-    if method not in ("rms", "max"):
-        return f"method = {method!r} is not one of 'rms', 'max'"
-    if z_over_d is None:
-        if not hasattr(vy, "coords") or z_dim not in vy.coords:
-            return f"z_over_d not given and vy has no {z_dim!r} coordinate"
-        z_over_d = vy[z_dim]
-    try:
-        env = np.ravel(_values(vy_envelope(vy, method=method, phase_dim=phase_dim)))
-    except Exception as exc:  # noqa: BLE001 -- wrong dims are reported, not raised
-        return f"cannot take the envelope: {type(exc).__name__}: {exc}"
-    z = np.ravel(_values(z_over_d))
-    if z.shape != env.shape:
-        return f"z has {z.size} values but the envelope {env.size}"
-    return z, env
-
-
-@_fit_of("eq12")
-def fit_vy_envelope(vy: Any, z_over_d: Any = None, method: str = "rms",
-                    z_window: tuple[float | None, float | None] | None = None,
-                    phase_dim: str = "phase", z_dim: str = "z") -> FitResult:
-    """Fit the exponential envelope of Eq. 12, v_y(z)/sqrt(gd) = γ exp(−κ z/d).
-
-    The envelope is taken with :func:`vy_envelope` (``method``), then γ and κ are fitted by
-    nonlinear least squares on the envelope itself (linear space: the noise floor high in the
-    pile does not dominate, as it would in log space), started from a log-linear fit.
-    δ/d = 1/κ is the penetration depth, σ(δ/d) = σ_κ/κ².
-
-    Parameters
-    ----------
-    vy : xarray.DataArray or array_like
-        v_y/sqrt(gd) with dims (phase, z); numpy arrays have phases along axis 0.
-    z_over_d : array_like, optional
-        Heights z/d; defaults to the ``z_dim`` coordinate of a DataArray (required for numpy).
-    method : {"rms", "max"}
-        Envelope definition, see :func:`vy_envelope`.
-    z_window : (float or None, float or None), optional
-        Range of z/d fitted.
-
-    Returns
-    -------
-    FitResult
-        ``gamma_vy``, ``kappa`` and ``delta_over_d``.
-    """
-    name, names = f"Eq. 12 v_y envelope ({method})", ["gamma_vy", "kappa", "delta_over_d"]
-    points = _envelope_points(vy, z_over_d, method, phase_dim, z_dim)
-    if isinstance(points, str):
-        return failed(name, names, points)
-    z, e = _finite(*points)
-    keep = _window(z, z_window)
-    z, e = z[keep], e[keep]
-    pos = e > 0
-    if pos.sum() >= 2 and np.ptp(z[pos]) > 0:
-        m, c = np.polyfit(z[pos], np.log(e[pos]), 1)
-        p0 = [math.exp(c), max(-m, 1e-3)]
-    else:
-        p0 = [float(np.max(e)) if e.size else 1.0, 0.1]
-    (g, k), pcov, r2 = _curve_fit(lambda x, g, k: g * np.exp(-k * x), z, e, p0,
-                                  ["gamma_vy", "kappa"], name=name)
-    if not k > 0:
-        return failed(name, names, f"envelope does not decay with z (kappa = {k:.4g})", z.size)
-    return _result(name, ["gamma_vy", "kappa"], [g, k], pcov, z.size, r2,
-                   derived={"delta_over_d": (1.0 / k, math.sqrt(pcov[1, 1]) / k**2)},
-                   method=method, z_window=z_window)
-
-
-@_never_raises("Eq. 12 v_y envelope noise floor", ["gamma_vy_floor_fit", "kappa_floor_fit",
-                                                     "vy_floor"])
-def fit_vy_noise_floor(z_over_d: Any, envelope: Any) -> FitResult:
-    """Noise floor of a v_y envelope: env(z) = sqrt(γ² e^{−2κz} + floor²).
-
-    The phase means of v_y carry noise of their own, so the envelope of a decaying wave
-    levels off at a floor high in the pile; this three-parameter fit (linear space, all
-    points) measures that floor. A floor at zero (no noise resolved) is a converged fit with
-    ``vy_floor = 0``.
-
-    Returns
-    -------
-    FitResult
-        ``gamma_vy_floor_fit``, ``kappa_floor_fit``, ``vy_floor`` (same unit as envelope).
-    """
-    name, names = "Eq. 12 v_y envelope noise floor", ["gamma_vy_floor_fit",
-                                                       "kappa_floor_fit", "vy_floor"]
-    z, e = _finite(z_over_d, envelope)
-    pos = e > 0
-    if pos.sum() < 4 or np.ptp(z[pos]) == 0:
-        return failed(name, names, f"too few points: {int(pos.sum())} positive envelope "
-                      "value(s), need at least 4", int(pos.sum()))
-    m, c = np.polyfit(z[pos], np.log(e[pos]), 1)
-    floor0 = float(np.min(e[pos]))
-
-    def model(x, g, k, f):
-        return np.sqrt((g * np.exp(-k * x)) ** 2 + f ** 2)
-
-    kw = dict(p0=[math.exp(c), max(-m, 1e-3), 0.5 * floor0],
-              bounds=([0.0, 0.0, 0.0], [np.inf, np.inf, np.inf]))
-    try:
-        with warnings.catch_warnings(), np.errstate(all="ignore"):
-            warnings.simplefilter("ignore")
-            popt, pcov = curve_fit(model, z, e, max_nfev=4000, **kw)
-    except Exception as exc:  # noqa: BLE001
-        return failed(name, names, f"optimiser failed: {type(exc).__name__}: {exc}", z.size)
-    popt = np.abs(popt)
-    stds = np.sqrt(np.abs(np.diag(pcov))) if np.all(np.isfinite(pcov)) else np.full(3, np.nan)
-    with np.errstate(all="ignore"):
-        r2 = _r2(e, model(z, *popt))
-    return FitResult(name=name, params=dict(zip(names, map(float, popt))),
-                     stds=dict(zip(names, map(float, stds))), converged=True, n_points=z.size,
-                     r2=r2, extra={"space": "linear", "n_free": 3})
-
-
-def clear_of_floor(z_over_d: Any, envelope: Any, floor: float,
-                   factor: float = VY_CLEAR_FACTOR) -> np.ndarray:
-    """Mask of the points from the bottom up to the first one whose envelope falls below
-    ``factor`` × ``floor`` (the envelope "stands clear of its noise floor" there)."""
-    z, e = _values(z_over_d).ravel(), _values(envelope).ravel()
-    order = np.argsort(z)
-    keep = np.zeros(z.shape, bool)
-    for i in order:
-        if not (np.isfinite(e[i]) and e[i] > factor * floor):
-            break
-        keep[i] = True
-    return keep
-
-
-@_fit_of("eq12")
-def fit_vy_envelope_clear(vy: Any, z_over_d: Any = None) -> FitResult:
-    """Eq. 12 only where the envelope stands clear of its noise floor.
-
-    The rms envelope (:func:`vy_envelope`) levels off at the noise of the phase means,
-    env = sqrt(f(z)² + floor²); the floor comes from :func:`fit_vy_noise_floor` on the whole
-    envelope. Eq. 12, γ exp(−κ z/d), is then fitted (linear space, as
-    :func:`fit_vy_envelope`) to sqrt(env² − floor²) on the points from the bed up to the
-    first one below :data:`VY_CLEAR_FACTOR` × floor. Without a resolved floor every point is used.
-    ``extra``: ``vy_floor``, ``z_window`` (the z/d range fitted), ``clear_factor``,
-    ``n_below_floor``.
-
-    Parameters
-    ----------
-    vy : xarray.DataArray or array_like
-        v_y/sqrt(gd) with dims (phase, z); numpy arrays have phases along axis 0.
-    z_over_d : array_like, optional
-        Heights z/d (default: the DataArray's ``z`` coordinate).
-
-    Returns
-    -------
-    FitResult
-        ``gamma_vy``, ``kappa`` and ``delta_over_d``.
-    """
-    method, factor = "rms", VY_CLEAR_FACTOR
-    name, names = _law("eq12")
-    points = _envelope_points(vy, z_over_d, method)
-    if isinstance(points, str):
-        return failed(name, names, points)
-    z, env = _finite(*points)
-    nf = fit_vy_noise_floor(z, env)
-    floor = nf.value("vy_floor") if nf.converged else 0.0
-    keep = clear_of_floor(z, env, floor, factor) if floor > 0 else np.ones(z.shape, bool)
-    info = {"vy_floor": float(floor), "clear_factor": float(factor),
-            "n_below_floor": int(z.size - keep.sum()), "method": method}
-    if keep.sum() < 3:
-        return failed(name, names, f"the envelope stands clear of {factor:g} x its noise "
-                      f"floor ({floor:.3g}) at {int(keep.sum())} point(s), need at least 3",
-                      int(keep.sum()), **info)
-    zk = z[keep]
-    ek = np.sqrt(np.clip(env[keep] ** 2 - floor ** 2, 0.0, None))
-    info["z_window"] = [float(zk.min()), float(zk.max())]
-    pos = ek > 0
-    if pos.sum() >= 2 and np.ptp(zk[pos]) > 0:
-        m, c = np.polyfit(zk[pos], np.log(ek[pos]), 1)
-        p0 = [math.exp(c), max(-m, 1e-3)]
-    else:
-        p0 = [float(np.max(ek)), 0.1]
-    (g, k), pcov, r2 = _curve_fit(lambda x, g, k: g * np.exp(-k * x), zk, ek, p0,
-                                  ["gamma_vy", "kappa"], name=name, **info)
-    if not k > 0:
-        return failed(name, names, f"envelope does not decay with z (kappa = {k:.4g})",
-                      zk.size, **info)
-    return _result(name, ["gamma_vy", "kappa"], [g, k], pcov, zk.size, r2,
-                   derived={"delta_over_d": (1.0 / k, math.sqrt(pcov[1, 1]) / k**2)}, **info)
 
 
 # --------------------------------------------------------------------------------------------
@@ -1138,7 +679,7 @@ def fit_vy_envelope_clear(vy: Any, z_over_d: Any = None) -> FitResult:
 # --------------------------------------------------------------------------------------------
 
 
-@_fit_of("xi_power")
+@fit_of("xi_power")
 def fit_xi_power_law(gamma: Any, xi_over_d: Any, xi_err: Any = None) -> FitResult:
     """Fit ξ/d = a Γ^p across runs (Fig. 10; the paper finds ξ/d ∝ 1/Γ, p ≈ −1).
 
@@ -1159,18 +700,18 @@ def fit_xi_power_law(gamma: Any, xi_over_d: Any, xi_err: Any = None) -> FitResul
     FitResult
         ``xi_prefactor`` (a) and ``xi_exponent`` (p).
     """
-    name, names = _law("xi_power")
-    g, xi, err = _finite(gamma, xi_over_d, xi_err)
+    name, names = law_of("xi_power")
+    g, xi, err = finite_points(gamma, xi_over_d, xi_err)
     keep = (g > 0) & (xi > 0)
-    g, xi, err = _drop_bad_sigma((g[keep], xi[keep], err[keep] if err is not None else None))
+    g, xi, err = drop_bad_sigma((g[keep], xi[keep], err[keep] if err is not None else None))
     if g.size and np.ptp(g) == 0:
         return failed(name, names, "all points at the same Γ", g.size)
     sig = None if err is None else err / xi
-    (lna, p), pcov, r2 = _curve_fit(lambda x, c, p: c + p * x, np.log(g), np.log(xi),
-                                    [0.0, -1.0], ["ln_a", "xi_exponent"], sigma=sig)
+    (lna, p), pcov, r2 = curve_fit_checked(lambda x, c, p: c + p * x, np.log(g), np.log(xi),
+                                           [0.0, -1.0], ["ln_a", "xi_exponent"], sigma=sig)
     a = math.exp(lna)
-    res = _result(name, [], [], np.zeros((0, 0)), g.size, r2,
-                  derived={"xi_prefactor": (a, a * math.sqrt(pcov[0, 0])),
-                           "xi_exponent": (p, math.sqrt(pcov[1, 1]))}, space="log")
+    res = fit_result(name, [], [], np.zeros((0, 0)), g.size, r2,
+                     derived={"xi_prefactor": (a, a * math.sqrt(pcov[0, 0])),
+                              "xi_exponent": (p, math.sqrt(pcov[1, 1]))}, space="log")
     res.extra.update(n_free=2, covariance_ln_a_p=np.asarray(pcov).tolist())
     return res

@@ -26,6 +26,8 @@ import numpy as np
 import xarray as xr
 
 from granflow.analysis import fits, laws
+from granflow.analysis import vy_envelope as envelope
+from granflow.analysis.fitting import FitFailure
 from granflow.core.paper_values import lookup
 from granflow.model.scene import Vibration
 from granflow.reduce.scaling import shear_rate_scale, temperature_scale, velocity_scale
@@ -347,7 +349,7 @@ def eq9_per_seed(profiles: xr.Dataset, reading: str, *, temperature: str = "T",
         try:
             f = fits.fit_shear_rate_temperature(np.concatenate(ts) if ts else [],
                                                 np.concatenate(ss) if ss else [])
-        except fits.FitFailure:
+        except FitFailure:
             f = None
         out[seed] = (f.value("alpha"), f.value("beta")) if f is not None and f.converged \
             else (math.nan, math.nan)
@@ -452,11 +454,11 @@ def peak_velocity(gamma: float, frequency: float, d: float) -> float:
 def wave_amplitude(vy: np.ndarray, z_over_d: np.ndarray, z_at: float) -> float:
     """The amplitude f(z_at) of a phase-resolved wave v_y(phase, z) = f(z) cos(ωt + φ).
 
-    sqrt(2 ⟨v_y²⟩) over equally spaced phases (:func:`granflow.analysis.fits.vy_envelope`,
+    sqrt(2 ⟨v_y²⟩) over equally spaced phases (:func:`granflow.analysis.vy_envelope.vy_envelope`,
     exact for a sinusoid sampled at ≥ 3 phases), linearly interpolated in z; NaN outside
     the finite bins.
     """
-    env = np.asarray(fits.vy_envelope(np.asarray(vy, dtype=float)), dtype=float)
+    env = np.asarray(envelope.vy_envelope(np.asarray(vy, dtype=float)), dtype=float)
     z = np.asarray(z_over_d, dtype=float)
     ok = np.isfinite(env) & np.isfinite(z)
     if ok.sum() < 2 or not (z[ok].min() <= z_at <= z[ok].max()):
@@ -493,7 +495,7 @@ def gamma_candidates(profiles: xr.Dataset, reading: str, gamma: float = 2.13,
             vy = vy[np.isfinite(vy).any(axis=1)]
             first.append(wave_amplitude(vy, z, FIRST_LAYER_Z))
             keep = (z > 0) & (z <= float(profiles["h_over_d"].isel(scene=k).values))
-            f = fits.fit_vy_envelope_clear(vy[:, keep], z[keep])
+            f = envelope.fit_vy_envelope_clear(vy[:, keep], z[keep])
             fitted.append(f.value("gamma_vy") if f.converged else math.nan)
     pv = lookup("gamma_vy", f"theta=20, N=62500, gamma={gamma:g}")
     paper = pv.value if pv is not None else math.nan

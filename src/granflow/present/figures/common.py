@@ -28,8 +28,8 @@ from granflow.analysis.fit_store import (  # noqa: E402
     fits_dataset,
     select_fits,
 )
-from granflow.analysis.fits import FitResult  # noqa: E402
-from granflow.analysis.sweep_fits import FLOWING_V_OVER_SQRT_GD  # noqa: E402
+from granflow.analysis.fitting import FitResult  # noqa: E402
+from granflow.analysis.laws import FLOWING_V_OVER_SQRT_GD  # noqa: E402
 from granflow.core import paper_values as paper  # noqa: E402
 from granflow.present.figures.style import (  # noqa: E402
     _HUES,

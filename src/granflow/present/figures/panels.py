@@ -10,7 +10,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from granflow.analysis import laws
-from granflow.analysis.sweep_fits import FLOWING_V_OVER_SQRT_GD
+from granflow.analysis.laws import FLOWING_V_OVER_SQRT_GD
 from granflow.present.figures.common import (
     _arr,
     _arrested,

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from granflow.analysis import fits
+from granflow.analysis import vy_envelope as envelope
 from granflow.analysis import vibration_readings as vr
 from granflow.core.paper_values import lookup
 from granflow.present.figures.style import _figure, _nodata, save_figure
@@ -33,7 +33,7 @@ def _stack(profiles: xr.Dataset, reading: str, gamma: float, var: str) -> np.nda
         profiles["gamma"].values.astype(float), gamma)
     idx = np.flatnonzero(mask)
     if var == "vy_env":
-        return np.array([fits.vy_envelope(profiles["vy_phase"].values[k].astype(float))
+        return np.array([envelope.vy_envelope(profiles["vy_phase"].values[k].astype(float))
                          for k in idx]).reshape(idx.size, -1)
     return profiles[var].values[idx].astype(float)
 

@@ -28,7 +28,7 @@ from matplotlib.path import Path as MplPath  # noqa: E402
 from matplotlib.ticker import FuncFormatter, LogFormatterSciNotation  # noqa: E402
 from matplotlib.transforms import Bbox  # noqa: E402
 
-from granflow.analysis.fits import FitResult  # noqa: E402
+from granflow.analysis.fitting import FitResult  # noqa: E402
 from granflow.core.atomic import replacing  # noqa: E402
 
 WIDTH_IN = 3.5

@@ -12,7 +12,7 @@ import numpy as np
 import xarray as xr
 
 from granflow.analysis import laws
-from granflow.analysis.fits import FitResult
+from granflow.analysis.fitting import FitResult
 from granflow.core import paper_values as paper
 from granflow.present.figures import style
 from granflow.present.figures.common import (
