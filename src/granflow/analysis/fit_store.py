@@ -165,6 +165,9 @@ NUMERIC_COORDS = (("theta", "theta", "degree", "tilt angle theta"),
 TEXT_COORDS = (("regime", "regime"), ("T", "temperature"), ("hstop_eff", "hstop_eff"),
                ("height", "height"))
 _FROUDE = "froude_"
+#: the comment of a variable whose parameters carry their units in the ``units`` coordinate
+_PER_PARAMETER = ("units per parameter: the parameter's units coordinate (degree, or 1 as "
+                  "unit_meaning says)")
 
 
 def _items(cond: str) -> dict[str, Any]:
@@ -200,6 +203,38 @@ def fits_dataset(pairs: Sequence[Pair], attrs: dict[str, Any] | None = None,
     variables of the module docstring. ``xi_points``: Fig. 10's points (:func:`xi_points_of`),
     merged on dimension ``xi_point``.
     """
+    names, grids, order = _parameter_grids(pairs)
+    fitv = [f for _, f in pairs]
+    coords = _fit_coords(pairs, names)
+    data = _fit_variables(pairs, grids, order)
+    real = realizations or Realizations((SEED_UNKNOWN,), tuple((f,) for f in fitv))
+    data.update(_seed_variables(real, names, fitv, grids["value"], grids["paper_value"],
+                                order))
+    data["fit_stderr"] = (("fit", "parameter"), grids["std"],
+                          {"long_name": "the fit's own one-sigma error (mean over the "
+                                        "realizations; the same as std)",
+                           "comment": _PER_PARAMETER})
+    coords["seed"] = ("seed", np.array(real.seeds, dtype=np.int64),
+                      {"long_name": "realization: the seed of the scenes' beds and packs "
+                                    f"({SEED_UNKNOWN}: not recorded)"})
+    ds = xr.Dataset(data, coords=coords)
+    if xi_points is not None:
+        ds = ds.merge(xi_points)
+    if froude is not None:
+        ft = froude.rename({v: _FROUDE + v for v in list(froude.variables)})
+        ds = ds.merge(ft)
+    ds.attrs.update({"title": "granflow fits of the paper's laws",
+                     "granflow_version": __version__,
+                     "liggghts_version": "; ".join(sorted(_liggghts_versions(attrs))),
+                     "theta_c_fit": int(theta_c_fit_index), **dict(attrs or {})})
+    return ds
+
+
+def _parameter_grids(pairs: Sequence[Pair]
+                     ) -> tuple[list[str], dict[str, np.ndarray], np.ndarray]:
+    """Every fitted parameter in the order met, the (fit, parameter) grids of ``value``,
+    ``std``, ``paper_value`` and ``rel_deviation`` (NaN where not the fit's), and ``order``
+    (the parameter's place in the fit's rows, -1 if not the fit's)."""
     rows = [fit_rows(f, c) for c, f in pairs]
     names: list[str] = []
     for c, f in pairs:
@@ -215,6 +250,11 @@ def fits_dataset(pairs: Sequence[Pair], attrs: dict[str, Any] | None = None,
             order[k, j] = pos
             for v in grids:
                 grids[v][k, j] = np.nan if r[v] == "" else float(r[v])
+    return names, grids, order
+
+
+def _fit_coords(pairs: Sequence[Pair], names: Sequence[str]) -> dict[str, Any]:
+    """The per-parameter and per-fit coordinates of :func:`fits_dataset`."""
     items = [_items(c) for c, _ in pairs]
     fitv = [f for _, f in pairs]
 
@@ -253,8 +293,15 @@ def fits_dataset(pairs: Sequence[Pair], attrs: dict[str, Any] | None = None,
         coords[name] = ("fit", numeric(item, name), {"units": units, "long_name": ln})
     for item, name in TEXT_COORDS:
         coords[name] = ("fit", text(item, name), {"long_name": f"condition item {item}"})
-    per = "units per parameter: the parameter's units coordinate (degree, or 1 as " \
-          "unit_meaning says)"
+    return coords
+
+
+def _fit_variables(pairs: Sequence[Pair], grids: Mapping[str, np.ndarray], order: np.ndarray
+                   ) -> dict[str, Any]:
+    """The (fit, parameter) and per-fit variables of :func:`fits_dataset` (the variables over
+    the realizations are :func:`_seed_variables`)."""
+    fitv = [f for _, f in pairs]
+    per = _PER_PARAMETER
     data = {
         "value": (("fit", "parameter"), grids["value"],
                   {"long_name": "fitted value (NaN when the fit failed)", "comment": per}),
@@ -294,33 +341,18 @@ def fits_dataset(pairs: Sequence[Pair], attrs: dict[str, Any] | None = None,
             dict(c.items_) if isinstance(c, Condition) else _items(c))) for c, _ in pairs],
             dtype=str), {"long_name": "items of the condition, JSON (numbers as numbers)"}),
     }
-    real = realizations or Realizations((SEED_UNKNOWN,), tuple((f,) for f in fitv))
-    data.update(_seed_variables(real, names, fitv, grids["value"], grids["paper_value"],
-                                order))
-    data["fit_stderr"] = (("fit", "parameter"), grids["std"],
-                          {"long_name": "the fit's own one-sigma error (mean over the "
-                                        "realizations; the same as std)", "comment": per})
-    coords["seed"] = ("seed", np.array(real.seeds, dtype=np.int64),
-                      {"long_name": "realization: the seed of the scenes' beds and packs "
-                                    f"({SEED_UNKNOWN}: not recorded)"})
-    ds = xr.Dataset(data, coords=coords)
-    if xi_points is not None:
-        ds = ds.merge(xi_points)
-    if froude is not None:
-        ft = froude.rename({v: _FROUDE + v for v in list(froude.variables)})
-        ds = ds.merge(ft)
-    extra = dict(attrs or {})
+    return data
+
+
+def _liggghts_versions(attrs: Mapping[str, Any] | None) -> set[str]:
+    """The LIGGGHTS version(s) of the scenes behind the fits (attribute ``scene_provenance``)."""
     versions = set()
-    try:  # the LIGGGHTS version(s) of the scenes behind the fits
-        for prov in json.loads(extra.get("scene_provenance", "{}") or "{}").values():
+    try:
+        for prov in json.loads(dict(attrs or {}).get("scene_provenance", "{}") or "{}").values():
             versions.add(str(prov.get("liggghts_version", "")))
     except (ValueError, AttributeError):
         pass
-    ds.attrs.update({"title": "granflow fits of the paper's laws",
-                     "granflow_version": __version__,
-                     "liggghts_version": "; ".join(sorted(versions - {""})),
-                     "theta_c_fit": int(theta_c_fit_index), **extra})
-    return ds
+    return versions - {""}
 
 
 def _seed_variables(real: Realizations, names: Sequence[str], fitv: Sequence[FitResult],

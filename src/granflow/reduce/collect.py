@@ -328,18 +328,8 @@ def collect(datasets: Sequence[xr.Dataset], names: Sequence[str] | None = None,
     """
     if not datasets:
         raise ValueError("no profiles datasets to collect: the sweep has no scene")
-    names = list(names) if names is not None else [
-        str(_attr(ds, "scene_name", f"scene{i}")) for i, ds in enumerate(datasets)]
-    if len(set(names)) != len(names):  # the same scene of several seeds: name the seed
-        names = [n if _SEED.search(n) or _attr(ds, "seed") is None else
-                 f"{n}/seed~{int(_attr(ds, 'seed'))}" for n, ds in zip(names, datasets)]
-    if len(set(names)) != len(names):
-        raise ValueError(f"scene names are not unique: {names}")
-    ds_d = [float(_attr(ds, "d")) for ds in datasets]
-    if not np.allclose(ds_d, ds_d[0], rtol=1e-9):
-        raise ValueError(f"scenes of different bead diameters d = {sorted(set(ds_d))} cannot "
-                         "share one sweep dataset")
-    d = ds_d[0]
+    names = _scene_names(datasets, names)
+    d = _bead_diameter(datasets)
     points = points or {}
     metas = [_scene_meta(ds, n, points.get(n, points.get(_SEED.sub("", n))))
              for ds, n in zip(datasets, names)]
@@ -348,25 +338,7 @@ def collect(datasets: Sequence[xr.Dataset], names: Sequence[str] | None = None,
     zgrid = _common_grid(datasets)
     phases = sorted({round(float(p), 6) for ds in datasets
                      for p in (ds["phase"].values if "phase" in ds.dims else [])})
-    n_s, n_z = len(datasets), zgrid.size
-    prof = {v: np.full((n_s, n_z), np.nan) for v in PROFILE_VARS}
-    vyp = np.full((n_s, len(phases), n_z), np.nan)
-    units: dict[str, dict[str, str]] = {}
-    for i, ds in enumerate(datasets):
-        z = ds["z"].values.astype(float)
-        for v in PROFILE_VARS:
-            if v in ds and ds[v].dims == ("z",):
-                prof[v][i] = _interp(zgrid, z, ds[v].values.astype(float))
-                units.setdefault(v, {"units": ds[v].attrs.get("units", ""),
-                                     "long_name": ds[v].attrs.get("long_name", v)})
-        if "vy_phase" in ds and phases:
-            units.setdefault("vy_phase", {"units": ds["vy_phase"].attrs.get("units", "m s-1"),
-                                          "long_name": ds["vy_phase"].attrs.get(
-                                              "long_name", "phase-resolved v_y")})
-            arr = ds["vy_phase"].transpose("phase", "z").values.astype(float)
-            for k, p in enumerate(ds["phase"].values):
-                j = phases.index(round(float(p), 6))
-                vyp[i, j] = _interp(zgrid, z, arr[k])
+    prof, vyp, units = _on_common_grid(datasets, zgrid, phases)
 
     coords: dict[str, Any] = {"scene": ("scene", names), "scene_name": ("scene", names),
                               "z": ("z", zgrid),
@@ -396,13 +368,70 @@ def collect(datasets: Sequence[xr.Dataset], names: Sequence[str] | None = None,
     out["vy_phase"] = (("scene", "phase", "z"), vyp,
                        units.get("vy_phase", {"units": "m s-1",
                                               "long_name": "phase-resolved v_y"}))
+    out.attrs.update(_sweep_attrs(datasets, names, scalars, sources, d))
+    return out
+
+
+def _scene_names(datasets: Sequence[xr.Dataset], names: Sequence[str] | None) -> list[str]:
+    """The scenes' names (default ``attrs["scene_name"]``), the seed added where the same
+    scene comes in several seeds; refused when they are still not unique."""
+    names = list(names) if names is not None else [
+        str(_attr(ds, "scene_name", f"scene{i}")) for i, ds in enumerate(datasets)]
+    if len(set(names)) != len(names):  # the same scene of several seeds: name the seed
+        names = [n if _SEED.search(n) or _attr(ds, "seed") is None else
+                 f"{n}/seed~{int(_attr(ds, 'seed'))}" for n, ds in zip(names, datasets)]
+    if len(set(names)) != len(names):
+        raise ValueError(f"scene names are not unique: {names}")
+    return names
+
+
+def _bead_diameter(datasets: Sequence[xr.Dataset]) -> float:
+    """The one bead diameter d of all the scenes (refused when they differ)."""
+    ds_d = [float(_attr(ds, "d")) for ds in datasets]
+    if not np.allclose(ds_d, ds_d[0], rtol=1e-9):
+        raise ValueError(f"scenes of different bead diameters d = {sorted(set(ds_d))} cannot "
+                         "share one sweep dataset")
+    return ds_d[0]
+
+
+def _on_common_grid(datasets: Sequence[xr.Dataset], zgrid: np.ndarray, phases: Sequence[float]
+                    ) -> tuple[dict[str, np.ndarray], np.ndarray, dict[str, dict[str, str]]]:
+    """Every scene's profiles (scene, z) and phase-resolved v_y (scene, phase, z) on the
+    common z grid, and the units and long names of each variable (the first scene's)."""
+    n_s, n_z = len(datasets), zgrid.size
+    prof = {v: np.full((n_s, n_z), np.nan) for v in PROFILE_VARS}
+    vyp = np.full((n_s, len(phases), n_z), np.nan)
+    units: dict[str, dict[str, str]] = {}
+    for i, ds in enumerate(datasets):
+        z = ds["z"].values.astype(float)
+        for v in PROFILE_VARS:
+            if v in ds and ds[v].dims == ("z",):
+                prof[v][i] = _interp(zgrid, z, ds[v].values.astype(float))
+                units.setdefault(v, {"units": ds[v].attrs.get("units", ""),
+                                     "long_name": ds[v].attrs.get("long_name", v)})
+        if "vy_phase" in ds and phases:
+            units.setdefault("vy_phase", {"units": ds["vy_phase"].attrs.get("units", "m s-1"),
+                                          "long_name": ds["vy_phase"].attrs.get(
+                                              "long_name", "phase-resolved v_y")})
+            arr = ds["vy_phase"].transpose("phase", "z").values.astype(float)
+            for k, p in enumerate(ds["phase"].values):
+                j = phases.index(round(float(p), 6))
+                vyp[i, j] = _interp(zgrid, z, arr[k])
+    return prof, vyp, units
+
+
+def _sweep_attrs(datasets: Sequence[xr.Dataset], names: Sequence[str],
+                 scalars: Sequence[Mapping[str, Any]], sources: Sequence[str] | None,
+                 d: float) -> dict[str, Any]:
+    """The sweep dataset's attributes: versions, provenance per scene, the definitions."""
+    n_s = len(datasets)
     prov = {n: {"seed": _attr(ds, "seed"), "liggghts_version": _attr(ds, "liggghts_version"),
                 "granflow_version": _attr(ds, "granflow_version"),
                 "simulated_time_s": _attr(ds, "simulated_time_s"),
                 "steady": _attr(ds, "steady"), "steady_reason": _attr(ds, "steady_reason"),
                 "config": _attr(ds, "config")}
             for n, ds in zip(names, datasets)}
-    out.attrs.update({
+    return {
         "title": "granflow sweep: per-scene scalars and depth profiles",
         "granflow_version": __version__,
         "liggghts_version": "; ".join(sorted({str(_attr(ds, "liggghts_version", ""))
@@ -424,8 +453,7 @@ def collect(datasets: Sequence[xr.Dataset], names: Sequence[str] | None = None,
                         "phi_bulk: mean phi over "
                         f"{PHI_BULK_MARGIN_D:g}d < z < h - {PHI_BULK_MARGIN_D:g}d; profiles "
                         "linearly interpolated onto the common z grid"),
-    })
-    return out
+    }
 
 
 def _scene_name_from_path(path: Path) -> str:

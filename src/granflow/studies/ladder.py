@@ -354,40 +354,10 @@ def ladder_dataset(rungs: Mapping[str, Mapping[str, dict[str, Any]]],
     ``granflow estimate`` core-hours (``{"upper": h, "lower": h}``) of one seed.
     """
     names = list(rungs)
-    laws: list[str] = []
-    info: dict[str, dict[str, Any]] = {}
-    for r in names:
-        for key, law in rungs[r].items():
-            if key not in info:
-                laws.append(key)
-                info[key] = law
-            for k in ("paper_value", "band_low", "band_high"):
-                if not math.isfinite(info[key][k]) and math.isfinite(law[k]):
-                    info[key] = {**info[key], k: law[k]}
+    laws, info = _laws_of(rungs)
     seeds = sorted({int(s) for r in names for law in rungs[r].values() for s in law["values"]}
                    | {int(s) for r in names for s in costs.get(r, {})})
-    shape = (len(names), len(laws))
-    value = np.full(shape + (len(seeds),), np.nan)
-    status = np.full(shape + (len(seeds),), "", dtype=object)
-    mean, sd, se, fit_se = (np.full(shape, np.nan) for _ in range(4))
-    n_real = np.zeros(shape, dtype=np.int64)
-    core, job, held, steps = (np.full((len(names), len(seeds)), np.nan) for _ in range(4))
-    for a, r in enumerate(names):
-        for b, key in enumerate(laws):
-            law = rungs[r].get(key)
-            if law is None:
-                continue
-            for s, v in law["values"].items():
-                value[a, b, seeds.index(int(s))] = v
-                status[a, b, seeds.index(int(s))] = law["status"]
-            mean[a, b], sd[a, b], se[a, b], n_real[a, b] = combine(list(law["values"].values()))
-            fit_se[a, b] = law["fit_stderr"]
-        for s, c in costs.get(r, {}).items():
-            i = seeds.index(int(s))
-            core[a, i], job[a, i] = c["core_hours"], c["job_hours"]
-            held[a, i] = c.get("run_core_hours", np.nan)
-            steps[a, i] = c.get("particle_steps", np.nan)
-
+    value, status, mean, sd, se, fit_se, n_real = _law_arrays(rungs, laws, seeds)
     per = "units per law: the law's units coordinate (degree, or 1)"
     ds = xr.Dataset(
         {
@@ -417,26 +387,7 @@ def ladder_dataset(rungs: Mapping[str, Mapping[str, dict[str, Any]]],
             "band_high": (("law",), np.array([info[k]["band_high"] for k in laws]),
                           {"long_name": "upper limit of the 'in band' range",
                            "comment": per}),
-            "core_hours_per_seed": (("rung", "seed"), core,
-                                    {"long_name": "measured CPU time of the study's jobs "
-                                                  "(Snakemake benchmark cpu_time)",
-                                     "units": "h"}),
-            "job_hours_per_seed": (("rung", "seed"), job,
-                                   {"long_name": "summed wall time of the study's jobs",
-                                    "units": "h"}),
-            "core_hours": (("rung",), _rung_total(core),
-                           {"long_name": "measured CPU time of the rung, all its seeds",
-                            "units": "h"}),
-            "run_core_hours_per_seed": (("rung", "seed"), held,
-                                        {"long_name": "MPI ranks x wall time of the study's "
-                                                      "LIGGGHTS runs (run manifests)",
-                                         "units": "h"}),
-            "run_core_hours": (("rung",), _rung_total(held),
-                               {"long_name": "MPI ranks x wall time of the rung's LIGGGHTS "
-                                             "runs, all its seeds", "units": "h"}),
-            "particle_steps_per_seed": (("rung", "seed"), steps,
-                                        {"long_name": "particle-steps integrated by the "
-                                                      "study's LIGGGHTS runs", "units": "1"}),
+            **_cost_variables(costs, names, seeds),
         },
         coords={
             "rung": ("rung", np.array(names, dtype=str), {"long_name": "ladder rung (preset)"}),
@@ -467,6 +418,81 @@ def ladder_dataset(rungs: Mapping[str, Mapping[str, dict[str, Any]]],
                                    "<rungs> / set by the model or protocol (out of band at "
                                    "every rung) / quick only"})
     return ds
+
+
+
+
+def _laws_of(rungs: Mapping[str, Mapping[str, dict[str, Any]]]
+             ) -> tuple[list[str], dict[str, dict[str, Any]]]:
+    """The laws of every rung in the order met, and per law its texts and paper values
+    (the first rung's, a missing paper value or band taken from a later rung)."""
+    laws: list[str] = []
+    info: dict[str, dict[str, Any]] = {}
+    for r in rungs:
+        for key, law in rungs[r].items():
+            if key not in info:
+                laws.append(key)
+                info[key] = law
+            for k in ("paper_value", "band_low", "band_high"):
+                if not math.isfinite(info[key][k]) and math.isfinite(law[k]):
+                    info[key] = {**info[key], k: law[k]}
+    return laws, info
+
+
+def _law_arrays(rungs: Mapping[str, Mapping[str, dict[str, Any]]], laws: Sequence[str],
+                seeds: Sequence[int]) -> tuple[np.ndarray, ...]:
+    """(rung, law, seed) values and statuses, and per (rung, law) the mean, spread, standard
+    error and fit standard error over the realizations and their number (:func:`combine`)."""
+    shape = (len(rungs), len(laws))
+    value = np.full(shape + (len(seeds),), np.nan)
+    status = np.full(shape + (len(seeds),), "", dtype=object)
+    mean, sd, se, fit_se = (np.full(shape, np.nan) for _ in range(4))
+    n_real = np.zeros(shape, dtype=np.int64)
+    for a, r in enumerate(rungs):
+        for b, key in enumerate(laws):
+            law = rungs[r].get(key)
+            if law is None:
+                continue
+            for s, v in law["values"].items():
+                value[a, b, seeds.index(int(s))] = v
+                status[a, b, seeds.index(int(s))] = law["status"]
+            mean[a, b], sd[a, b], se[a, b], n_real[a, b] = combine(list(law["values"].values()))
+            fit_se[a, b] = law["fit_stderr"]
+    return value, status, mean, sd, se, fit_se, n_real
+
+
+def _cost_variables(costs: Mapping[str, Mapping[int, Mapping[str, float]]],
+                    names: Sequence[str], seeds: Sequence[int]) -> dict[str, Any]:
+    """The measured costs of every (rung, seed) and their sums per rung."""
+    core, job, held, steps = (np.full((len(names), len(seeds)), np.nan) for _ in range(4))
+    for a, r in enumerate(names):
+        for s, c in costs.get(r, {}).items():
+            i = seeds.index(int(s))
+            core[a, i], job[a, i] = c["core_hours"], c["job_hours"]
+            held[a, i] = c.get("run_core_hours", np.nan)
+            steps[a, i] = c.get("particle_steps", np.nan)
+    return {
+        "core_hours_per_seed": (("rung", "seed"), core,
+                                {"long_name": "measured CPU time of the study's jobs "
+                                              "(Snakemake benchmark cpu_time)",
+                                 "units": "h"}),
+        "job_hours_per_seed": (("rung", "seed"), job,
+                               {"long_name": "summed wall time of the study's jobs",
+                                "units": "h"}),
+        "core_hours": (("rung",), _rung_total(core),
+                       {"long_name": "measured CPU time of the rung, all its seeds",
+                        "units": "h"}),
+        "run_core_hours_per_seed": (("rung", "seed"), held,
+                                    {"long_name": "MPI ranks x wall time of the study's "
+                                                  "LIGGGHTS runs (run manifests)",
+                                     "units": "h"}),
+        "run_core_hours": (("rung",), _rung_total(held),
+                           {"long_name": "MPI ranks x wall time of the rung's LIGGGHTS "
+                                         "runs, all its seeds", "units": "h"}),
+        "particle_steps_per_seed": (("rung", "seed"), steps,
+                                    {"long_name": "particle-steps integrated by the "
+                                                  "study's LIGGGHTS runs", "units": "1"}),
+    }
 
 
 def _scale(ds: xr.Dataset, a: int, b: int) -> float:
