@@ -75,10 +75,12 @@ def write(config_file: Path, out: Path) -> int:
     """Write every run directory's decks under ``out`` with the granflow on the path."""
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
     from helpers import fake_liggghts  # the tests' stand-in for LIGGGHTS
+
     from granflow.engine import collision, liggghts_run, verify
     from granflow.model import config as gconfig
     from granflow.model.material import Material
     from granflow.run import simulate as gsim
+    from granflow.run.rundir import last_segment
 
     liggghts_run.run = fake_liggghts
     liggghts_run.version = lambda: "fake"
@@ -91,7 +93,7 @@ def write(config_file: Path, out: Path) -> int:
         run_dir = out / name
         kwargs = {}
         if starts_from is not None:
-            kwargs = {"restart_from": gsim.last_segment(out / starts_from)[0],
+            kwargs = {"restart_from": last_segment(out / starts_from)[0],
                       "delete_above": 0.05, "reduced": False}
         gsim.simulate(scene, run_dir, scene_name=scene_name, keep_dumps=True,
                       controller=gsim.FixedController(scene.timing.segment_time),

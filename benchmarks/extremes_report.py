@@ -31,12 +31,13 @@ from granflow.engine.liggghts_run import LiggghtsError
 from granflow.model.material import Material, SceneError
 from granflow.model.scene import Bed, Box, G, Scene, Timing, Vibration
 from granflow.run.reduction import reduce_run
-from granflow.run.simulate import FixedController, RunState, run_time_series, simulate
+from granflow.run.rundir import RunState, run_time_series
+from granflow.run.simulate import FixedController, simulate
 from granflow.run.steady import SteadyController, SteadyCriteria
 
 D = 0.006
-SHORT = dict(dt=1e-4, settle_time=0.1, tilt_time=0.05, segment_time=0.049, max_time=0.098,
-             average_time=0.049)
+SHORT = {"dt": 1e-4, "settle_time": 0.1, "tilt_time": 0.05, "segment_time": 0.049,
+         "max_time": 0.098, "average_time": 0.049}
 
 
 def make(theta=20.0, gamma=0.0, n=200, seed=1, **timing) -> Scene:
@@ -77,7 +78,8 @@ def print_table(rows: list[dict]) -> None:
     print(head)
     print("-" * len(head))
     for r in rows:
-        num = lambda key, f: (format(r[key], f) if key in r else "")  # noqa: E731
+        def num(key: str, f: str, r: dict = r) -> str:
+            return format(r[key], f) if key in r else ""
         print(f"{r['case']:<22} {r['outcome']:<11} {num('segments', 'd'):>3} "
               f"{num('wall', '.1f'):>6} {num('vx', '.4f'):>11} {num('h', '.2f'):>5} "
               f"{num('ke_ratio', '.2g'):>12}  {r.get('note', '')[:110]}")
@@ -148,7 +150,7 @@ def main() -> None:
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
     fixed = FixedController(transient_time=0.049)
-    limit = dict(max_time=0.245)
+    limit = {"max_time": 0.245}
     rows = [case(out, f"Gamma={g:g}", lambda g=g: make(gamma=g), fixed)
             for g in (0.0, 0.001, 6.4, 20.0)]
     for theta in (0.0, 45.0):

@@ -16,6 +16,7 @@ tests/data/tiny_config.yaml. Before and after::
 Takes several minutes on a loaded machine (one Python process per CLI case, one Snakemake
 per workflow case); ``--no-workflow`` leaves the workflow cases out.
 """
+import itertools
 import math
 import re
 import subprocess
@@ -30,6 +31,7 @@ ONLY = sys.argv[sys.argv.index("--only") + 1] if "--only" in sys.argv else ""
 sys.path.insert(0, str(ROOT / "src"))
 import yaml
 
+from granflow.core.errors import ConfigError
 from granflow.model import config as gconfig
 from granflow.model import sweep
 from granflow.model.material import SceneError
@@ -49,9 +51,9 @@ def cfg_case(over, key):
     def run():
         try:
             resolve_scenes(gconfig.deep_merge(user, over))
-        except (gconfig.ConfigError, SceneError) as e:
+        except (ConfigError, SceneError) as e:
             return "good" if key in str(e) else "ok"
-        except Exception as e:
+        except Exception:  # noqa: BLE001 -- any other error is the case's failure
             return "bad"
         return "bad"
     return run
@@ -108,9 +110,9 @@ def yaml_case(text, want):
         d = Path(tempfile.mkdtemp()); f = d / "c.yaml"; f.write_text(text)
         try:
             gconfig.load(f, presets_dir=presets)
-        except gconfig.ConfigError as e:
+        except ConfigError as e:
             return "good" if want in str(e) else "ok"
-        except Exception:
+        except Exception:  # noqa: BLE001 -- any other error is the case's failure
             return "bad"
         return "bad"
     return run
@@ -130,8 +132,8 @@ def cli_case(args, want, files=None, forbid_out=None, limit=False):
                 (d / name).write_bytes(text)
             else:
                 (d / name).write_text(text)
-        r = subprocess.run([sys.executable, "-c", "import sys; sys.path.insert(0, %r); from granflow import cli; sys.exit(cli.main(sys.argv[1:]))" % str(ROOT / "src"), *[a.format(d=d, root=ROOT) for a in args]],
-                           capture_output=True, text=True, cwd=d, timeout=60,
+        r = subprocess.run([sys.executable, "-c", f"import sys; sys.path.insert(0, {str(ROOT / 'src')!r}); from granflow import cli; sys.exit(cli.main(sys.argv[1:]))", *[a.format(d=d, root=ROOT) for a in args]],
+                           capture_output=True, text=True, cwd=d, timeout=60, check=False,
                            preexec_fn=_limit_memory if limit else None)
         if "Traceback" in r.stderr or r.returncode == 0:
             return "bad"
@@ -178,7 +180,7 @@ def accepted_case(over, check):
     def run():
         try:
             c = resolve_scenes(gconfig.deep_merge(user, over))
-        except Exception:
+        except Exception:  # noqa: BLE001 -- any other error is the case's failure
             return "bad"
         return "good" if check(c) else "bad"
     return run
@@ -207,7 +209,7 @@ def bomb_text():
     """About 330 bytes: ten levels of eight aliases, 8**10 (a billion) values expanded."""
     names = "abcdefghij"
     lines = ["fidelity: smoke", "a: &a [x,x,x,x,x,x,x,x]"]
-    lines += [f"{n}: &{n} [{','.join([f'*{p}'] * 8)}]" for p, n in zip(names, names[1:])]
+    lines += [f"{n}: &{n} [{','.join([f'*{p}'] * 8)}]" for p, n in itertools.pairwise(names)]
     return "\n".join(lines) + "\n"
 
 def safe(fn):
@@ -221,10 +223,12 @@ def safe(fn):
 cases["alias bomb: estimate"] = safe(cli_case(["estimate", "b.yaml"], "b.yaml", {"b.yaml": bomb_text()}, limit=True))
 cases["non-UTF-8 config: estimate"] = cli_case(["estimate", "c.yaml"], "c.yaml", {"c.yaml": "fidelity: smoke\n# r\xe9sum\xe9\n".encode("latin-1")})
 import os as _os
+
+
 def reduce_fifo():
     d = Path(tempfile.mkdtemp()); (d / "a.dump").write_text(good); _os.mkfifo(d / "p.nc")
-    r = subprocess.run([sys.executable, "-c", "import sys; sys.path.insert(0, %r); from granflow import cli; sys.exit(cli.main(sys.argv[1:]))" % str(ROOT / "src"), "reduce", "a.dump", "-o", "p.nc"],
-                       capture_output=True, text=True, cwd=d, timeout=60)
+    r = subprocess.run([sys.executable, "-c", f"import sys; sys.path.insert(0, {str(ROOT / 'src')!r}); from granflow import cli; sys.exit(cli.main(sys.argv[1:]))", "reduce", "a.dump", "-o", "p.nc"],
+                       capture_output=True, text=True, cwd=d, timeout=60, check=False)
     if r.returncode == 0 or "Traceback" in r.stderr or not (d / "p.nc").is_fifo():
         return "bad"
     return "good" if "p.nc" in r.stderr and len(r.stderr.strip().splitlines()) == 1 else "ok"
@@ -236,6 +240,8 @@ def boxed(box, **ch):
 cases["reduce box 0 nan"] = cli_case(["reduce", "a.dump", "-o", "p.nc"], "a.dump", {"a.dump": boxed([[0, float("nan")], [0, 0.048], [-0.006, 0.072]])})
 cases["reduce box reversed"] = cli_case(["reduce", "a.dump", "-o", "p.nc"], "a.dump", {"a.dump": boxed([[0, 0.048], [0.048, 0], [-0.006, 0.072]])})
 from granflow.engine.dump import CONTACT_COLUMNS
+
+
 def contacts(box=BOX, **ch):
     c = {n: rng.random(6) for n in CONTACT_COLUMNS}
     c["id1"], c["id2"], c["periodic"] = np.arange(6) + 1, np.arange(6) + 7, np.zeros(6)
@@ -250,7 +256,7 @@ def py_case(code, want, expect_rc=None):
     def run():
         d = Path(tempfile.mkdtemp())
         r = subprocess.run([sys.executable, "-c", f"import sys; sys.path.insert(0, {str(ROOT / 'src')!r})\n" + code.format(d=d)],
-                           capture_output=True, text=True, cwd=d, timeout=120)
+                           capture_output=True, text=True, cwd=d, timeout=120, check=False)
         text = (r.stderr + (d / "job.log").read_text() if (d / "job.log").exists() else r.stderr).strip()
         if "Traceback" in text or r.returncode == 0:
             return "bad"
@@ -282,19 +288,21 @@ cases["corrupt netCDF: granflow plot"] = py_case(
 
 # ---- second pass, the workflow: a finished run (snakemake --touch -F) of the tiny config --------
 import shutil
+
 SMK = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
 ENV = {**_os.environ, "PYTHONPATH": str(ROOT / "src")}
 SCENE = "theta~24/N~400/gamma~0/dl~0.333"
 
 def run_smk(d, *args, timeout=600, limit=False):
     return subprocess.run(SMK + ["-d", str(d), *args], capture_output=True, text=True, env=ENV,
+                          check=False,
                           timeout=timeout, preexec_fn=_limit_memory if limit else None)
 
 def planned(d, *targets):
     r = run_smk(d, "-n", "--cores", "1", "--quiet", "rules", *targets)
     if r.returncode != 0:
         return None
-    return {m.group(1): int(m.group(2)) for m in re.finditer(r"^(\w+)\s+(\d+)$", r.stdout + r.stderr, re.M) if m.group(1) != "total"}
+    return {m.group(1): int(m.group(2)) for m in re.finditer(r"^(\w+)\s+(\d+)$", r.stdout + r.stderr, re.MULTILINE) if m.group(1) != "total"}
 
 _TOUCHED = []
 def touched():
@@ -414,7 +422,7 @@ for name, fn in cases.items():
         continue
     try:
         r = fn()
-    except Exception as e:
+    except Exception as e:  # noqa: BLE001 -- a case that raises is a bad case
         r = "bad"
         name = f"{name} ({type(e).__name__}: {str(e)[:80]})"
     out[name] = r

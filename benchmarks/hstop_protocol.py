@@ -22,6 +22,7 @@ from pathlib import Path
 from granflow.cli import parse_overrides
 from granflow.model import config as granflow_config
 from granflow.model import sweep
+from granflow.model.scene import n_for_height
 from granflow.run import hstop_chain, stepdown, stepdown_run
 
 PROJECT = Path(__file__).resolve().parents[1]
@@ -177,7 +178,7 @@ def main() -> None:
     tag.write_text(json.dumps({"variant": args.variant,
                                "config_override": args.config_override or []}))
     n_range = sweep.hstop_range(config)
-    per_d = sweep.n_for_height(1.0, sweep.box(config))
+    per_d = n_for_height(1.0, sweep.box(config))
     rows = args.root / "rows.jsonl"
     for seed in args.seeds:
         for theta, h_entry in zip(args.theta, args.entry_over_d):
@@ -190,7 +191,7 @@ def main() -> None:
                 params["timing"] = {**params["timing"], "launch_theta": theta + 1.0,
                                     "launch_time": args.tilt_time}
             top = chain_settings(config, max(args.t_obs), min(args.step_over_d))
-            e = entry(base / "entry", params, n_range, top, int(round(h_entry * per_d)))
+            e = entry(base / "entry", params, n_range, top, round(h_entry * per_d))
             for t_obs in args.t_obs:
                 for step in args.step_over_d:
                     s = chain_settings(config, t_obs, step)

@@ -22,8 +22,7 @@ import numpy as np
 import xarray as xr
 
 from granflow.core.atomic import replacing
-from granflow.run.hstop_search import (classify_probe, sequential_verdict,
-                                       verdict_after_segments)
+from granflow.run.hstop_search import classify_probe, sequential_verdict, verdict_after_segments
 
 D = 0.006  # m, the default config's bead diameter
 THRESHOLD, WINDOW = 0.01, 0.49  # hstop.threshold, hstop.window of the quick preset

@@ -28,7 +28,7 @@ def main() -> None:
     ds = collect_hstop([json.loads(p.read_text()) for p in paths], d=args.d)
     for i in range(ds.sizes["case"]):
         c = ds.isel(case=i)
-        print(f"theta {float(c.theta):5g}  Gamma {float(c.gamma):5g}  {str(c.kind.values):12s}"
+        print(f"theta {float(c.theta):5g}  Gamma {float(c.gamma):5g}  {c.kind.values!s:12s}"
               f"  h_stop/d {float(c.h_stop_over_d):6.2f} ± {float(c.half_width_over_d):.2f}")
     for cond, fit in flow_rule_fits(ds):
         values = ", ".join(f"{k} {v:.4g} ± {fit.stds[k]:.2g}" for k, v in fit.params.items())

@@ -19,14 +19,12 @@ import resource
 import time
 from pathlib import Path
 
-
-from granflow.core.atomic import atomic_write_text
 from granflow import cli as granflow_cli
+from granflow.core.atomic import atomic_write_text
 from granflow.model import config as gconfig
 from granflow.model import sweep
 from granflow.run.hstop import hstop_summary
 from granflow.run.hstop_chain import run_chain
-
 
 
 def main() -> None:

@@ -17,7 +17,8 @@ from pathlib import Path
 
 from granflow.model.material import Material
 from granflow.model.scene import Bed, Box, G, Scene, Timing, Vibration, n_for_height
-from granflow.run.simulate import FixedController, RunState, run_time_series, simulate
+from granflow.run.rundir import RunState, run_time_series
+from granflow.run.simulate import FixedController, simulate
 
 
 def run(theta: float, dt: float, out: Path) -> tuple[float, list[tuple[float, float]], float]:

@@ -58,7 +58,7 @@ def make_snapshot_text(n_flow: int, seed: int = 0) -> tuple[str, int]:
 
 
 def generate(path: Path, size_gb: float, n_flow: int) -> int:
-    text, n = make_snapshot_text(n_flow)
+    text, _ = make_snapshot_text(n_flow)
     head, body = text.split("\n", 2)[0], text.split("\n", 2)[2]
     step, written, k = 1000, 0, 0
     with open(path, "w") as fh:
@@ -84,7 +84,8 @@ def main(argv=None) -> int:
     made = args.file is None
     path = args.file or args.workdir / "granflow_reduce_benchmark.dump"
     t0 = time.perf_counter()
-    n_snap = generate(path, args.size_gb, args.n_flow) if made else None
+    if made:
+        generate(path, args.size_gb, args.n_flow)
     t_gen = time.perf_counter() - t0
     size = path.stat().st_size
     mem0 = _peak_mb()
@@ -100,8 +101,8 @@ def main(argv=None) -> int:
         if args.binary:
             bpath = path.with_suffix(".bin")
             with open(bpath, "wb") as fh:
-                for s in iter_snapshots(path):
-                    fh.write(binary_snapshot(s.timestep, {k: s[k] for k in ATOM_COLUMNS}, s.box))
+                fh.writelines(binary_snapshot(s.timestep, {k: s[k] for k in ATOM_COLUMNS}, s.box)
+                              for s in iter_snapshots(path))
             t0 = time.perf_counter()
             depth_profiles(bpath, z0=LAM, bin_width=D / 4, density=RHO, dt=1e-5, bed_type=2,
                            steps_per_period=4000, samples_per_period=4)

@@ -112,20 +112,20 @@ def variant_input(sc, v: Variant, restart: Path, steps: int, out: Path) -> str:
         atom_dump=str(out / ("atoms.dump" if v.before else "atoms.bin")),
         contact_dump=str(out / "contacts.dump"),
         segment_steps=steps, scene_name="throughput")
-    text = re.sub(r"^neigh_modify .*$", f"neigh_modify    {v.neigh_modify}", text, flags=re.M)
+    text = re.sub(r"^neigh_modify .*$", f"neigh_modify    {v.neigh_modify}", text, flags=re.MULTILINE)
     text = re.sub(r"BIN([0-9.]+)", lambda m: f"{float(m.group(1)) * sc.d:.6g}", text)
-    text = re.sub(r"^fix +frz bed freeze\n", "", text, flags=re.M)
+    text = re.sub(r"^fix +frz bed freeze\n", "", text, flags=re.MULTILINE)
     if v.extra:
         text = text.replace("\nfix             gravity ", f"\n{v.extra}\nfix             gravity ", 1)
     if v.before_run:
-        runs = list(re.finditer(r"^run +\S+.*$", text, flags=re.M))
+        runs = list(re.finditer(r"^run +\S+.*$", text, flags=re.MULTILINE))
         text = text[:runs[-1].start()] + v.before_run + "\n" + text[runs[-1].start():]
     if v.processors:
-        text = re.sub(r"^processors .*$", f"processors      {v.processors}", text, flags=re.M)
+        text = re.sub(r"^processors .*$", f"processors      {v.processors}", text, flags=re.MULTILINE)
     return text
 
 
-TIMING = re.compile(r"^(Pair|Neigh|Comm|Outpt|Other|Modify)\s+time \(%\) = ([0-9.eE+-]+)", re.M)
+TIMING = re.compile(r"^(Pair|Neigh|Comm|Outpt|Other|Modify)\s+time \(%\) = ([0-9.eE+-]+)", re.MULTILINE)
 
 
 def measure(sc, v: Variant, restart: Path, steps: int, out: Path) -> dict[str, float]:
@@ -139,7 +139,7 @@ def measure(sc, v: Variant, restart: Path, steps: int, out: Path) -> dict[str, f
     log = (out / "log.liggghts").read_text()
     m = LOOP.findall(text) or LOOP.findall(log)
     loop = float(m[-1][0])
-    parts = dict((k, float(x)) for k, x in TIMING.findall(log))
+    parts = {k: float(x) for k, x in TIMING.findall(log)}
     builds = re.findall(r"Neighbor list builds = (\d+)", log)
     return {"loop": loop, "wall": wall, "neigh": parts.get("Neigh", float("nan")) / loop,
             "builds": float(builds[-1]) if builds else float("nan")}

@@ -7,8 +7,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-# tests import these from helpers; test_resume and test_run_integrity from here
-from helpers import ROOT, resolve_config, tiny_scene  # noqa: F401
+from helpers import ROOT
 
 
 @pytest.fixture

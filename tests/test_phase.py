@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 import xarray as xr
-from conftest import resolve_config
+from helpers import resolve_config
 
 from granflow.core.errors import ConfigError
 from granflow.model import cost

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import jsonschema
 import pytest
-from conftest import ROOT, resolve_config
+from helpers import ROOT, resolve_config
 
 from granflow.core import schema as core_schema
 from granflow.model import config as gconfig

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 import xarray as xr
-from conftest import tiny_scene
+from helpers import tiny_scene
 
 from granflow.model.scene import Timing
 from granflow.run.reduction import reduce_run
@@ -35,7 +35,7 @@ DRIVER = textwrap.dedent("""\
 
 def scene_dict():
     sys.path.insert(0, str(Path(__file__).parent))
-    from conftest import tiny_scene
+    from helpers import tiny_scene
 
     from granflow.model.scene import Timing
 

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
-from conftest import tiny_scene
+from helpers import tiny_scene
 
 from granflow.engine import verify
 from granflow.engine.dump import format_snapshot

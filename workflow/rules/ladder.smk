@@ -1,13 +1,14 @@
 # The fidelity ladder (granflow.studies.ladder): the paper's laws fitted at named rungs, each
 # a preset (config/presets/<rung>.yaml) run once per seed of the rung as its own nested study
-# in results/ladder/<rung>/seed~<K>/, against the rung's measured cost. Not part of `all`:
+# in RESULTS/ladder/<rung>/seed~<K>/ (the study's RESULTS), against the rung's measured cost.
+# Not part of `all`:
 #     snakemake --cores 2 ladder
 #     snakemake --cores 2 ladder --config 'ladder={rungs: [quick, quick-dt-half]}'
 #     snakemake --cores 2 ladder --config 'ladder={rungs: [quick], seeds: [1]}'
 #     snakemake --cores 2 ladder --config 'ladder={rungs: [quick, quick-base20x20], rung_seeds: {quick-base20x20: [1]}}'
 from granflow.studies import ladder as granflow_ladder
 
-LADDER_DIR = "results/ladder"
+LADDER_DIR = f"{RESULTS}/ladder"
 LADDER_RUNGS = granflow_ladder.selected(
     config["ladder"]["rungs"],
     config["ladder"].get("seeds"),
@@ -31,7 +32,7 @@ rule ladder_study:
         fits=f"{LADDER_DIR}/{{rung}}/seed~{{seed}}/fits.nc",
         cost=f"{LADDER_DIR}/{{rung}}/seed~{{seed}}/cost.json",
     log:
-        "logs/ladder_study/{rung}/seed~{seed}.log",
+        f"{LOGS}/ladder_study/{{rung}}/seed~{{seed}}.log",
     benchmark:
         benchmark_file("ladder_study", "{rung}/seed~{seed}")
     wildcard_constraints:
@@ -56,7 +57,7 @@ rule ladder_table:
         nc=LADDER_OUTPUTS[1],
         png=LADDER_OUTPUTS[2],
     log:
-        "logs/ladder_table.log",
+        f"{LOGS}/ladder_table.log",
     benchmark:
         benchmark_file("ladder_table")
     localrule: True

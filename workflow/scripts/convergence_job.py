@@ -4,7 +4,7 @@ from pathlib import Path
 
 from granflow.core import joblog
 from granflow.core.atomic import atomic_write_text
-from granflow.run.simulate import last_segment
+from granflow.run.rundir import last_segment
 from granflow.studies import convergence
 
 # die_with_job: a job whose Snakemake is killed stops writing its run directory

@@ -6,7 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from granflow.analysis import sweep_fits
+from granflow.analysis import fit_store, sweep_fits
 from granflow.core import joblog
 from granflow.core.atomic import atomic_write_text, replacing
 from granflow.studies import ladder
@@ -30,8 +30,8 @@ if done.returncode != 0:
 if rung.parts == "hstop":  # no scene, no sweep: the h_stop laws fitted here
     hstop = sweep_fits.open_hstop([workdir / "results" / "hstop" / "hstop.nc"])
     fits = ladder.fit_hstop_only(hstop)
-    sweep_fits.write_fits(fits, str(workdir / "results" / "tables" / "fits.csv"),
-                          snakemake.output.fits)
+    fit_store.write_fits(fits, str(workdir / "results" / "tables" / "fits.csv"),
+                         snakemake.output.fits)
 else:
     with replacing(snakemake.output.fits) as tmp:
         shutil.copyfile(workdir / "results" / "fits" / "fits.nc", tmp)

@@ -121,7 +121,7 @@ def scene(config: Mapping[str, Any], chain: PhaseChain, gamma: float, fresh: boo
                              n=n_beads(config, chain), gamma=float(gamma) + 0.0,
                              lambda_over_d=chain.lambda_over_d)
     # the chain's seed is its bed realization (the config's own seed(s) are the sweep's)
-    own = {**config, "timing": timing, "seed": chain.seed, "seeds": [chain.seed]}
+    own = {**sweep.for_seed(config, chain.seed), "timing": timing}
     base = sweep.scene(own, point, mpi_ranks)
     return dataclasses.replace(base, seed=chain.seed)
 

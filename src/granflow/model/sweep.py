@@ -20,10 +20,10 @@ from typing import Any, Callable, Mapping
 
 from granflow.core import schema as core_schema
 from granflow.core.errors import ConfigError
+from granflow.model.material import Material
 from granflow.model.scene import (
     Bed,
     Box,
-    Material,
     Scene,
     Timing,
     Vibration,

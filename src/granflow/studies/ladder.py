@@ -147,13 +147,12 @@ def study_command(r: Rung, seed: int, *, snakemake: Sequence[str], snakefile: st
                   configfiles: Sequence[str | Path], workdir: str | Path,
                   cores: int) -> list[str]:
     """The nested Snakemake run of one (rung, seed): the project's workflow with
-    ``fidelity`` and the seed set (``seeds=[K]`` where the schema has the list, else
-    ``seed=K``), in its own working directory ``workdir``."""
-    has_list = "seeds" in gconfig.schema().get("properties", {})
-    seed_arg = f"seeds=[{int(seed)}]" if has_list else f"seed={int(seed)}"
+    ``fidelity`` and the one realization ``seeds=[K]`` (:func:`granflow.model.sweep.seeds`
+    reads it), in its own working directory ``workdir``."""
     return [*map(str, snakemake), "--snakefile", str(snakefile), "--directory", str(workdir),
             "--configfile", *map(str, configfiles), "--cores", str(int(cores)),
-            "--config", f"fidelity={r.name}", seed_arg, "--", *study_targets(r)]
+            "--config", f"fidelity={r.name}", f"seeds=[{int(seed)}]", "--",
+            *study_targets(r)]
 
 
 def selected(names: Sequence[str], seeds: Sequence[int] | None = None,

@@ -17,7 +17,7 @@ import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 
 from granflow.engine import dump  # noqa: E402
-from granflow.engine.liggghts_input import BED_TYPE  # noqa: E402
+from granflow.model.scene import BED_TYPE  # noqa: E402
 from granflow.present.figures import style  # noqa: E402
 from granflow.present.figures.style import BEAD_COLOR, BED_COLOR  # noqa: E402
 
