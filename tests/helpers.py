@@ -256,3 +256,15 @@ def texts_of(monkeypatch) -> dict[str, list[str]]:
 
     monkeypatch.setattr(style, "save_figure", spy)
     return seen
+
+
+def dry_run_jobs(text: str) -> list[dict[str, str]]:
+    """The jobs of a Snakemake dry run's listing: rule name and its fields (input, output,
+    log, benchmark, ...)."""
+    jobs: list[dict[str, str]] = []
+    for line in text.splitlines():
+        if m := re.match(r"^(?:local)?(?:rule|checkpoint) (\w+):$", line):
+            jobs.append({"rule": m.group(1)})
+        elif jobs and (m := re.match(r"^    (\w+): (.*)$", line)):
+            jobs[-1][m.group(1)] = m.group(2)
+    return jobs

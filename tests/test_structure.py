@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
-from helpers import ROOT, synthetic_hstop, synthetic_profiles, synthetic_sweep
+from helpers import ROOT, dry_run_jobs, synthetic_hstop, synthetic_profiles, synthetic_sweep
 
 from granflow.analysis import sweep_fits
 from granflow.reduce import collect
@@ -320,17 +320,6 @@ TARGETS = ("all", "report", "convergence", "ablation", "ladder", "phase")
 UNKNOWN_YET = "<TBD>"
 
 
-def _dry_run_jobs(text: str) -> list[dict[str, str]]:
-    """The jobs of a dry run's listing: rule name and its fields (input, output, log ...)."""
-    jobs: list[dict[str, str]] = []
-    for line in text.splitlines():
-        if m := re.match(r"^(?:local)?(?:rule|checkpoint) (\w+):$", line):
-            jobs.append({"rule": m.group(1)})
-        elif jobs and (m := re.match(r"^    (\w+): (.*)$", line)):
-            jobs[-1][m.group(1)] = m.group(2)
-    return jobs
-
-
 def _rule_names() -> set[str]:
     return {m.group(1) for p in (ROOT / "workflow" / "rules").glob("*.smk")
             for m in re.finditer(r"^(?:rule|checkpoint) (\w+):", p.read_text(), re.MULTILINE)}
@@ -348,7 +337,7 @@ def test_every_rule_path_lives_under_results_or_logs(tmp_path: Path):
            str(tmp_path), "-n", "--cores", "2", "--config", f"study={STUDY}", "--", *TARGETS]
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=600, check=False)
     assert out.returncode == 0, out.stderr[-3000:]
-    jobs = _dry_run_jobs(out.stdout)
+    jobs = dry_run_jobs(out.stdout)
     missing = _rule_names() - {j["rule"] for j in jobs}
     assert not missing, f"rules the dry run does not reach (add a target): {sorted(missing)}"
     roots = (f"results/study~{STUDY}/", f"logs/study~{STUDY}/")

@@ -1,7 +1,6 @@
 """The Snakemake workflow on the default config (dry runs) and on a tiny sweep (real runs)."""
 
 import importlib.util
-import re
 import shutil
 import subprocess
 import sys
@@ -10,6 +9,7 @@ from pathlib import Path
 import pytest
 import xarray as xr
 import yaml
+from helpers import dry_run_jobs
 
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
 
@@ -45,17 +45,6 @@ def test_dry_run_default_config_lists_the_sweep(root, tmp_path):
     assert "simulate" in text and "reduce_profiles" in text
 
 
-def _dry_run_jobs(text: str) -> list[dict[str, str]]:
-    """The jobs of a dry run's listing: rule name and its fields (input, benchmark, ...)."""
-    jobs: list[dict[str, str]] = []
-    for line in text.splitlines():
-        if m := re.match(r"^(?:local)?(?:rule|checkpoint) (\w+):$", line):
-            jobs.append({"rule": m.group(1)})
-        elif jobs and (m := re.match(r"^    (\w+): (.*)$", line)):
-            jobs[-1][m.group(1)] = m.group(2)
-    return jobs
-
-
 def test_one_benchmark_layout_and_the_report_reads_its_files(root, tmp_path):
     """Every job of every target (the sweep, the report, the studies) benchmarks to
     results/benchmarks/<rule>/...; the report's cost table reads them as inputs; no job
@@ -63,7 +52,7 @@ def test_one_benchmark_layout_and_the_report_reads_its_files(root, tmp_path):
     shutil.copytree(root / "config", tmp_path / "config")
     out = smk(root, tmp_path, "-n", "--cores", "2", "all", "report", "convergence", "ablation")
     assert out.returncode == 0, out.stderr[-3000:]
-    jobs = _dry_run_jobs(out.stdout)
+    jobs = dry_run_jobs(out.stdout)
     targets = {"all", "report", "convergence", "ablation"}
     rules = {j["rule"] for j in jobs}
     assert {"simulate", "hstop_step", "report_tables", "convergence_job", "ablation_scene",
@@ -80,7 +69,7 @@ def test_one_benchmark_layout_and_the_report_reads_its_files(root, tmp_path):
     shutil.copy(root / "tests" / "data" / "tiny_config.yaml", tmp_path / "config" / "config.yaml")
     out = smk(root, tmp_path, "-n", "--cores", "2", "report")
     assert out.returncode == 0, out.stderr[-3000:]
-    jobs = _dry_run_jobs(out.stdout)
+    jobs = dry_run_jobs(out.stdout)
     inputs = next(j for j in jobs if j["rule"] == "report_tables")["input"].split(", ")
     shown = [j["benchmark"] for j in jobs if j["rule"] not in ("report_tables", "report")]
     # simulate, reduce, collect, fit, the figures the tiny grid feeds (fig04, fig05, fig08,
