@@ -8,7 +8,7 @@ them with the knobs they change against quick (a test holds the presets to it) a
 seeds each is run with.
 
 Every (rung, seed) is its own study, a nested Snakemake run of the whole workflow in
-``results/ladder/<rung>/seed~<K>/`` (:func:`study_command`), so rungs never overwrite each
+``RESULTS/ladder/<rung>/seed~<K>/`` (:func:`study_command`), so rungs never overwrite each
 other or the reproduction. Its fits are read as ``fits.nc`` is today (one seed) and as the
 helpers' contract has it (a ``seed`` dimension with ``value_per_seed``)
 (:func:`read_fits`); its cost is the CPU time its jobs' Snakemake benchmark files measured
