@@ -102,13 +102,13 @@ def collect(roots: list[Path], out: Path) -> None:
         steps = [*root.glob("theta~*/gamma~*/seed~*/tobs~*/step~*/step~*.json"),
                  *root.glob("theta~*/gamma~*/seed~*/prep~*/tobs~*/step~*/step~*.json")]
         for step in sorted(steps):
-            chain = step.parent
-            if step != max(chain.glob("step~*.json"), key=lambda p: int(p.stem[5:])):
+            chain_dir = step.parent
+            if step != max(chain_dir.glob("step~*.json"), key=lambda p: int(p.stem[5:])):
                 continue
             rec = json.loads(step.read_text())
             if rec["status"] == "probing":
                 continue
-            case = chain.parents[1]
+            case = chain_dir.parents[1]
             prep = "cut"
             if case.name.startswith("prep~"):
                 prep, case = case.name.split("~")[1], case.parent

@@ -23,8 +23,8 @@ from granflow import cli as granflow_cli
 from granflow.core.atomic import atomic_write_text
 from granflow.model import config as gconfig
 from granflow.model import sweep
-from granflow.run.hstop import hstop_summary
 from granflow.run.chain_run import run_chain
+from granflow.run.hstop import hstop_summary
 from granflow.run.hstop_chain import chain_of
 
 

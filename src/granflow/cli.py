@@ -13,7 +13,7 @@ import os
 import subprocess
 import sys
 from pathlib import Path
-from typing import Callable, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import xarray as xr
 import yaml
@@ -21,6 +21,7 @@ import yaml
 from granflow import __version__
 from granflow.analysis import headline as headline_table
 from granflow.core import files, provenance, schema
+from granflow.core.errors import ConfigError
 from granflow.engine import liggghts_input, verify
 from granflow.model import config as gconfig
 from granflow.model import cost, sweep
@@ -98,13 +99,13 @@ def _parse_override(text: str) -> dict:
 
     key, sep, value = text.partition("=")
     if not sep or not key:
-        raise gconfig.ConfigError(f"--config-override {text!r}: expected key=value, e.g. "
+        raise ConfigError(f"--config-override {text!r}: expected key=value, e.g. "
                                   "timing.dt=5.0e-5")
     try:
         parsed = yaml.safe_load(value)
     except yaml.YAMLError as err:
         problem = getattr(err, "problem", None) or " ".join(str(err).split())
-        raise gconfig.ConfigError(f"--config-override {text!r}: the value of config key "
+        raise ConfigError(f"--config-override {text!r}: the value of config key "
                                   f"'{key}' is not valid YAML ({problem}); e.g. "
                                   "timing={dt: 1.0e-4} or timing.dt=1.0e-4") from None
     out: dict = {}
@@ -340,6 +341,14 @@ def parser() -> argparse.ArgumentParser:
                     help="show the Python traceback of an error")
     sub = ap.add_subparsers(dest="command", required=True)
 
+    _add_run_commands(sub)
+    _add_page_commands(sub)
+    _add_scene_views(sub)
+    return ap
+
+
+def _add_run_commands(sub: Any) -> None:
+    """scene, reduce and estimate: one scene's input, any dumps' profiles, a config's cost."""
     sc = sub.add_parser("scene", help="write the LIGGGHTS input and bed of one scene")
     sc.add_argument("config", help="config file, e.g. config/config.yaml")
     sc.add_argument("scene", nargs="?", help="scene name, e.g. theta~24/N~625/gamma~0/dl~0.333")
@@ -365,6 +374,23 @@ def parser() -> argparse.ArgumentParser:
                     help="time step (s) for the time axis")
     rd.set_defaults(func=_cmd_reduce)
 
+    es = sub.add_parser("estimate", help="predicted core-hours per rule of a config")
+    es.add_argument("config", help="config file, e.g. config/config.yaml")
+    es.add_argument("--config-override", action="append", metavar="KEY=VALUE",
+                    help="override one key, e.g. fidelity=smoke or timing.dt=5.0e-5 "
+                         "(repeatable)")
+    es.add_argument("--throughput", type=_number(0),
+                    help="flowing particle-steps per second on one rank "
+                         "(default: granflow.model.cost.THROUGHPUT_1RANK)")
+    es.add_argument("--cores", type=_number(1, strict=False, integer=True), default=2,
+                    help="cores for the wall-time line")
+    es.add_argument("--per-job", action="store_true",
+                    help="also list every scene and h_stop probe (upper bound)")
+    es.set_defaults(func=_cmd_estimate)
+
+
+def _add_page_commands(sub: Any) -> None:
+    """headline, vibration, manual and hstop-tables: pages printed from stored data."""
     hl = sub.add_parser("headline", help="README thumbnails and fit table from a finished run")
     hl.add_argument("--results", default="results")
     hl.add_argument("--out", default=str(report.HEADLINE_DIR),
@@ -415,6 +441,10 @@ def parser() -> argparse.ArgumentParser:
                          "before and after, in units of the realization spread")
     ht.set_defaults(func=_cmd_hstop_tables)
 
+
+
+def _add_scene_views(sub: Any) -> None:
+    """fig02, vtk and plot: looks at one finished scene."""
     for name, help_text in (("fig02", "Fig. 2: 3D and bottom view of a scene's last kept "
                                       "snapshot (results/figures/fig02.png)"),
                             ("vtk", "legacy VTK point data of a scene's kept snapshot(s) "
@@ -440,20 +470,6 @@ def parser() -> argparse.ArgumentParser:
             sp.add_argument("-o", "--output", help="PNG to write (default "
                                                    "results/scenes/SCENE/profiles.png)")
 
-    es = sub.add_parser("estimate", help="predicted core-hours per rule of a config")
-    es.add_argument("config", help="config file, e.g. config/config.yaml")
-    es.add_argument("--config-override", action="append", metavar="KEY=VALUE",
-                    help="override one key, e.g. fidelity=smoke or timing.dt=5.0e-5 "
-                         "(repeatable)")
-    es.add_argument("--throughput", type=_number(0),
-                    help="flowing particle-steps per second on one rank "
-                         "(default: granflow.model.cost.THROUGHPUT_1RANK)")
-    es.add_argument("--cores", type=_number(1, strict=False, integer=True), default=2,
-                    help="cores for the wall-time line")
-    es.add_argument("--per-job", action="store_true",
-                    help="also list every scene and h_stop probe (upper bound)")
-    es.set_defaults(func=_cmd_estimate)
-    return ap
 
 
 def main(argv: Sequence[str] | None = None) -> int:

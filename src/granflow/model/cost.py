@@ -48,7 +48,7 @@ from typing import Any, Mapping
 
 from granflow.model import phase, sweep
 from granflow.model.bed import bed_count
-from granflow.model.scene import Scene
+from granflow.model.scene import Scene, n_for_height
 
 #: flowing particle-steps per second on one rank, default scene (quick preset: 10d x 10d,
 #: theta = 24 deg, N = 1875, dt ~ 1e-4 s, production dumps, skin 0.5d), measured with
@@ -250,7 +250,7 @@ def stepdown_probes(config: Mapping[str, Any], bound: str) -> list[tuple[int, bo
     t_obs = float(hs["observation_time"])
     if bound == "lower":
         return [(n_min, True, t_obs)]
-    step = max(1, round(float(hs["step_over_d"]) * sweep.n_for_height(1.0, sweep.box(config))))
+    step = max(1, round(float(hs["step_over_d"]) * n_for_height(1.0, sweep.box(config))))
     probes: list[tuple[int, bool, float]] = []
     n, k = n_min, 0
     while n < n_max:

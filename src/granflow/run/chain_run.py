@@ -27,8 +27,7 @@ import numpy as np
 
 from granflow.core.atomic import atomic_write_text
 from granflow.engine.dump import iter_snapshots
-from granflow.engine.liggghts_input import BED_TYPE
-from granflow.model.scene import BEADS_PER_D3, Scene
+from granflow.model.scene import BEADS_PER_D3, BED_TYPE, Scene
 from granflow.run import chain
 from granflow.run.rundir import last_segment, probe_height_over_d
 from granflow.run.simulate import Controller, simulate

@@ -27,8 +27,7 @@ import numpy as np
 
 from granflow.core.atomic import atomic_write_text
 from granflow.engine.dump import iter_snapshots
-from granflow.engine.liggghts_input import BED_TYPE
-from granflow.model.scene import Scene
+from granflow.model.scene import BED_TYPE, Scene
 from granflow.model.sweep import HSTOP_SETTINGS
 from granflow.run import chain, chain_run, hstop
 from granflow.run.chain_run import Log, ProbeChain, Runner, simulate_probe
