@@ -4,8 +4,6 @@
 # run); any key set here or with --config overrides the preset.
 fidelity: quick
 
-seed: 1              # the realization when `seeds` is not set (the quick preset sets three)
-
 material:            # glass beads, paper Section 2.1
   d: 0.006           # m
   density: 2500.0    # kg/m^3

@@ -56,13 +56,14 @@ def test_the_reproduction_keeps_plain_names_and_a_mu_r_change_gets_new_ones(root
     ref = reference(root)
     plain = [r.name for r in sweep.scene_runs(ref, ref)]
     assert plain[0] == "theta~24/N~625/gamma~0/dl~0.333/seed~1"
-    assert all(re.fullmatch(r"theta~[^/]+/N~\d+/gamma~[^/]+/dl~[\d.]+/seed~1", n) for n in plain)
+    assert all(re.fullmatch(r"theta~[^/]+/N~\d+/gamma~[^/]+/dl~[\d.]+/seed~[123]", n)
+               for n in plain)
     rf = gconfig.load(root / "config" / "config.yaml",
                       overrides={"material": {"rolling_friction": 0.05}})
     renamed = [r.name for r in sweep.scene_runs(rf, ref)]
     chains = [r.name for r in sweep.hstop_runs(rf, ref)]
     assert len(renamed) == len(plain) and not set(renamed) & set(plain)
-    assert all(re.search(r"/p~[0-9a-f]{8}/seed~1$", n) for n in renamed + chains)
+    assert all(re.search(r"/p~[0-9a-f]{8}/seed~[123]$", n) for n in renamed + chains)
     assert not set(chains) & {r.name for r in sweep.hstop_runs(ref, ref)}
     # a knob of the analysis only (not of a run) keeps every run's name
     fits_only = gconfig.load(root / "config" / "config.yaml",
@@ -82,7 +83,8 @@ def test_a_mu_r_change_reruns_under_a_new_name_in_snakemakes_plan(root, tmp_path
                       overrides={"material": {"rolling_friction": 0.05}})
     assert sorted(outputs) == sorted(f"results/scenes/{r.name}"
                                      for r in sweep.scene_runs(rf, reference(root)))
-    assert all("/p~" in o for o in outputs) and len(outputs) == 22
+    # every scene of the quick preset once per seed (three)
+    assert all("/p~" in o for o in outputs) and len(outputs) == 22 * 3
 
 
 def test_study_roots(root):

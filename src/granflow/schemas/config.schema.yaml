@@ -17,13 +17,13 @@ properties:
     description: preset of numerical knobs, config/presets/<fidelity>.yaml
     enum: [smoke, quick, paper, quick-base20x20, hstop-base20x100, quick-window3x, quick-dt-half, quick-average2x, quick-bed-volume]
   seed:
-    description: random seed of the bed and the initial pack
+    description: "one realization: the random seed of the bed and the initial pack; given without seeds, the run's only seed"
     type: integer
     minimum: 1
     maximum: &seed_max 2147483647
     default: 1
   seeds:
-    description: "realizations: every scene and h_stop chain runs once per seed (its own bed and pack); left out, [seed]"
+    description: "realizations: every scene and h_stop chain runs once per seed (its own bed and pack); left out, the preset's (quick: [1, 2, 3]), or [seed] where seed is given"
     type: array
     minItems: 1
     maxItems: &seeds_max 1000
