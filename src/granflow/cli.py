@@ -23,7 +23,7 @@ from granflow.core import files, provenance, schema
 from granflow.engine import liggghts_input, verify
 from granflow.model import config as gconfig
 from granflow.model import cost, sweep
-from granflow.present import manual, report, snapshots, vibration_page
+from granflow.present import manual, pages, report, snapshots, vibration_page
 from granflow.present.figures import particles, readings
 from granflow.reduce import profiles
 from granflow.studies import hstop_protocol
@@ -449,6 +449,7 @@ def parser() -> argparse.ArgumentParser:
     es.add_argument("--per-job", action="store_true",
                     help="also list every scene and h_stop probe (upper bound)")
     es.set_defaults(func=_cmd_estimate)
+    pages.add_parser(sub)
     return ap
 
 
