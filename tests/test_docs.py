@@ -39,8 +39,35 @@ HISTORY = {
 }
 
 
+#: what dates a page or tells the work's story in its prose; a generated block (between
+#: ``<!-- NAME:begin -->`` and ``<!-- NAME:end -->``) may date the stored data it prints
+STORY = {
+    "a date in the prose": re.compile(r"\b20\d{2}-\d{2}-\d{2}\b"),
+    "the work's own story": re.compile(
+        r"\b(the issue|this issue|the issue's|an issue asks|this work|before this work|"
+        r"today|the round|this round|(first|second|third|last) round)\b", re.I),
+}
+#: pages another change rewrites: their prose still dates its measurements
+STORY_PENDING = {"speed.md": "its measurements are being regenerated with stored data"}
+
+
 def _pages() -> list[Path]:
     return [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
+
+
+def _prose(text: str) -> str:
+    """``text`` without its generated blocks and the README's headline block."""
+    return re.sub(r"<!-- ([\w-]+):begin -->.*?<!-- \1:end -->", "", text, flags=re.S)
+
+
+@pytest.mark.parametrize("path", _pages(), ids=lambda p: str(p.relative_to(ROOT)))
+def test_pages_tell_no_story_of_the_work(path: Path):
+    if path.name in STORY_PENDING:
+        pytest.xfail(STORY_PENDING[path.name])
+    text = _prose(path.read_text())
+    found = [f"{what}: {m.group(0).strip()!r} (line {text[:m.start()].count(chr(10)) + 1})"
+             for what, pattern in STORY.items() for m in pattern.finditer(text)]
+    assert not found, found
 
 
 @pytest.mark.parametrize("path", _pages(), ids=lambda p: str(p.relative_to(ROOT)))

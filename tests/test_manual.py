@@ -98,6 +98,34 @@ def test_layout_page_names_every_module_and_rule_file():
     package = ROOT / "src" / "granflow"
     for path in package.rglob("*.py"):
         assert f"`{path.relative_to(package).as_posix()}`" in page, path
-    for path in (ROOT / "workflow" / "rules").glob("*.smk"):
+    smk = [*ROOT.glob("*.smk"), *(ROOT / "workflow").rglob("*.smk")]
+    assert smk and all(p.parent == ROOT / "workflow" / "rules" for p in smk), smk
+    for path in smk:
         assert f"`{path.name}`" in page, path
+    for path in (ROOT / "workflow" / "scripts").glob("*.py"):
+        assert f"`{path.name}`" in page.split("## `workflow/scripts/`")[1], path
+    layers = re.findall(r"^### (.+)$", page, re.M)
+    assert len(layers) == len(set(layers)), f"a layer twice: {layers}"
     assert not re.search(r"^- `[^`]+\.py`$", page, re.M), "a module without a docstring"
+
+
+def test_the_datasets_page_lists_no_variable_the_writers_do_not_write(datasets):
+    """Each section of datasets.md lists exactly the variables its writer writes: none
+    missing (above), none left from an earlier writer."""
+    page = (REFERENCE / "datasets.md").read_text()
+    for name, ds in datasets.items():
+        section = page.split(f"## `{name}`")[1].split("\n## ")[0]
+        listed = set(re.findall(r"^\| `([^`]+)` \|", section, re.M))
+        assert listed == {str(v) for v in ds.variables}, \
+            f"{name}: stale {sorted(listed - set(map(str, ds.variables)))}, " \
+            f"missing {sorted(set(map(str, ds.variables)) - listed)}"
+
+
+def test_every_dataset_the_manual_reads_has_a_section():
+    """The datasets the README reads (granflow.open_dataset) are the reference's sections."""
+    readme = (ROOT / "README.md").read_text()
+    read = set(re.findall(r'open_dataset\("results/\w+/(\w+\.nc)"\)', readme))
+    assert read == set(manual.DATASETS), read ^ set(manual.DATASETS)
+    page = (REFERENCE / "datasets.md").read_text()
+    for name in manual.DATASETS:
+        assert f"## `{name}`" in page, name
