@@ -84,6 +84,7 @@ def substitute(block: str) -> str:
 
 
 def workspace(tmp: Path, files: dict[str, str]) -> Path:
+    tmp.mkdir(parents=True, exist_ok=True)
     for name in LINKED:
         (tmp / name).symlink_to(ROOT / name)
     shutil.copytree(ROOT / "config", tmp / "config")
@@ -147,7 +148,8 @@ def check_deferred(entry: dict) -> dict:
             return {**entry, "ok": err.code == 0, "mode": "parsed",
                     "why": "granflow's parser refused the arguments"}
         name = ns.command + (f" {ns.action}" if getattr(ns, "action", None) else "")
-        reads = (name in READERS or ns.command in READERS) and not getattr(ns, "page", False)
+        writes = ns.command == "tables" and ns.page  # --page writes the page
+        reads = (name in READERS or ns.command in READERS) and not writes
         if not (reads and entry["paths_exist"]):
             return {**entry, "mode": "parsed"}
         with _in(entry["cwd"]) as out:
@@ -207,3 +209,35 @@ def test_every_command_of_the_page_runs_as_written(page, checked):
     assert not bad and not failures, "\n\n".join(bad + [failures])
     assert entries or not any(t in block for block in command_blocks(page.read_text())
                               for t in (".venv/bin/",)), "no command was checked"
+
+
+def test_every_python_block_of_the_manual_compiles():
+    import ast
+    for page in PAGES:
+        for lang, body in code_blocks(page.read_text()):
+            if lang == "python":
+                ast.parse(body, filename=str(page.relative_to(ROOT)))
+
+
+def test_a_wrong_command_is_caught(tmp_path):
+    """A subcommand granflow does not have, an option a script does not take, a preset that
+    does not exist: each fails the check."""
+    cwd = str(ROOT)
+    bad = [{"tool": "granflow", "args": ["nosuch"], "cwd": cwd, "paths_exist": True},
+           {"tool": "granflow", "args": ["estimate", "config/config.yaml", "--nosuch"],
+            "cwd": cwd, "paths_exist": True},
+           {"tool": "python", "args": ["benchmarks/hstop_row_fit.py", "x", "--nosuch", "1"],
+            "cwd": cwd, "paths_exist": False},
+           {"tool": "python", "args": ["benchmarks/nosuch.py"], "cwd": cwd,
+            "paths_exist": False}]
+    for entry in bad:
+        assert not check_deferred({**entry, "mode": "deferred", "ok": True, "why": "",
+                                   "output": ""})["ok"], entry
+    good = check_deferred({"tool": "granflow", "args": ["manual", "config"], "cwd": cwd,
+                           "paths_exist": True, "mode": "deferred", "ok": True, "why": "",
+                           "output": ""})
+    assert good["ok"] and good["mode"] == "run"
+    page = tmp_path / "page.md"
+    page.write_text("Text.\n\n    .venv/bin/snakemake --config fidelity=nosuch\n")
+    _, entries, failures = run_page(page, tmp_path / "ws", {}, tmp_path)
+    assert failures and entries and not entries[0]["ok"]
