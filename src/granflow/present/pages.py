@@ -53,11 +53,6 @@ def _config(root: Path) -> Path:
     return root / "config" / "config.yaml"
 
 
-def _price(cfg: Mapping) -> dict[str, float]:
-    """Core-hours of ``cfg`` by ``granflow estimate``, per bound."""
-    return {b: gcost.estimate(cfg, b).core_seconds / 3600.0 for b in gcost.BOUNDS}
-
-
 def _num(x: float) -> str:
     return f"{x:,.0f}" if abs(x) >= 1000 else f"{x:.3g}"
 
@@ -74,8 +69,7 @@ def rung_table(root: Path) -> str:
              "| price, its seeds |", "|---|---|---|---|---|---|"]
     total = {"lower": 0.0, "upper": 0.0}
     for r in ladder.RUNGS:
-        cfg = gconfig.load(_config(root), overrides={"fidelity": r.name, "seeds": [1]})
-        p = _price(cfg)
+        p = ladder.priced(r, _config(root))
         n = len(r.seeds)
         for b in total:
             total[b] += p[b] * n

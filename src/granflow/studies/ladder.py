@@ -176,8 +176,9 @@ def fit_hstop_only(hstop: xr.Dataset) -> xr.Dataset:
 
 
 def priced(r: Rung, config_file: str | Path) -> dict[str, float]:
-    """``granflow estimate`` of one seed of the rung: core-hours, upper and lower bound."""
-    cfg = gconfig.load(config_file, overrides={"fidelity": r.name})
+    """``granflow estimate`` of one seed of the rung: core-hours, upper and lower bound (the
+    config's own ``seeds`` replaced by one, as each of the rung's studies runs one)."""
+    cfg = gconfig.load(config_file, overrides={"fidelity": r.name, "seeds": [1]})
     return {bound: gcost.estimate(cfg, bound).core_seconds / 3600.0 for bound in gcost.BOUNDS}
 
 
