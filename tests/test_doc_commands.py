@@ -62,9 +62,14 @@ def code_blocks(text: str) -> list[tuple[str, str]]:
 
 
 def command_blocks(text: str) -> list[str]:
-    return [body for lang, body in code_blocks(text)
-            if lang in ("", "sh", "bash", "console")
-            and COMMAND.match(body.lstrip().splitlines()[0] if body.strip() else "")]
+    """The page's blocks of commands, in order, then each command it writes inline
+    (`` `.venv/bin/...` ``) as a block of its own."""
+    blocks = [body for lang, body in code_blocks(text)
+              if lang in ("", "sh", "bash", "console")
+              and COMMAND.match(body.lstrip().splitlines()[0] if body.strip() else "")]
+    prose = re.sub(r"^ *```.*?^ *```", "", text, flags=re.S | re.M)
+    inline = re.findall(r"`(\.venv/bin/[^`\n]+)`", re.sub(r"\n(?=[^\n])", " ", prose))
+    return blocks + [f"{cmd}\n" for cmd in dict.fromkeys(inline)]
 
 
 def files_of(text: str) -> dict[str, str]:

@@ -95,3 +95,19 @@ def test_every_relative_link_of_the_manual_resolves():
               for t in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", p.read_text())
               if not re.match(r"^[a-z]+:", t) and not (p.parent / t).exists()]
     assert not broken, broken
+
+
+def test_every_page_of_the_manual_is_reached_from_the_readme():
+    """Following the relative links from README.md reaches every page under docs/."""
+    seen, todo = set(), [ROOT / "README.md"]
+    while todo:
+        page = todo.pop()
+        if page in seen or not page.is_file() or page.suffix != ".md":
+            continue
+        seen.add(page)
+        for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", page.read_text()):
+            if not re.match(r"^[a-z]+:", target):
+                todo.append((page.parent / target).resolve())
+    orphans = [p.relative_to(ROOT).as_posix() for p in (ROOT / "docs").rglob("*.md")
+               if p.resolve() not in seen]
+    assert not orphans, orphans
