@@ -86,3 +86,54 @@ def test_every_table_of_a_results_page_is_printed_by_a_command(path):
             f"{path.name}: the page does not name the command {command!r}"
     loose = _tables_outside_blocks(text, names)
     assert not loose, f"{path.name}: {len(loose)} table(s) outside a generated block"
+
+
+def test_table2_page_is_the_default_grid():
+    """Every row of docs/reference/table2.md is a `grid` row of config/config.yaml (d/λ, θ,
+    every N, every Γ, and runs = N × Γ), and every grid row of Table 2 is on the page (the
+    Γ = 0 control v20ctl is the config's, not the paper's)."""
+    import yaml
+    page = (ROOT / "docs" / "reference" / "table2.md").read_text()
+    rows = re.findall(r"^\| 1/(\d+) \| ([\d.]+) \| ([\d, ]+) \| ([\d., ]+) \| (\d+) \|$",
+                      page, re.M)
+    on_page = set()
+    for dl, theta, ns, gammas, runs in rows:
+        n = tuple(int(x) for x in ns.split(", "))
+        g = tuple(float(x) for x in gammas.split(", "))
+        assert int(runs) == len(n) * len(g), (theta, ns, gammas, runs)
+        on_page.add((float(dl), float(theta), n, g))
+    grid = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["grid"]
+    in_config = {(float(r["lambda_over_d"]), float(r["theta"]), tuple(r["N"]),
+                  tuple(float(x) for x in r["gamma"])) for r in grid if r["id"] != "v20ctl"}
+    assert on_page == in_config, (on_page ^ in_config)
+
+
+def test_the_path_tables_of_the_manual_name_what_exists():
+    """A table of paths (header ``| path | what |``) under docs/ names paths that exist, and
+    the files it lists in a directory's row (``common.smk`` beside ``workflow/rules/``) too;
+    what the workflow writes (results/, logs/) is checked by the README's dry-run test."""
+    checked = 0
+    for page in (ROOT / "docs").rglob("*.md"):
+        for table in re.findall(r"^\| path \| what \|\n\|---\|---\|\n((?:\|.*\n)+)",
+                                page.read_text(), re.M):
+            for first, rest in re.findall(r"^\| `([^`]+)` \| (.*) \|$", table, re.M):
+                if first.startswith(("results/", "logs/")):
+                    continue
+                assert (ROOT / first).exists(), f"{page.name}: {first}"
+                checked += 1
+                if first.endswith("/"):
+                    for name in re.findall(r"`([\w.-]+\.(?:smk|yaml|md|py)|[\w-]+/)`", rest):
+                        assert (ROOT / first / name).exists(), f"{page.name}: {first}{name}"
+    assert checked >= 8
+
+
+def test_the_tests_a_page_quotes_exist():
+    """A table row quoting a test (`` `test_x.py::test_y` ``) names a test that exists, so
+    the numbers beside it are what that test checks."""
+    named = set()
+    for page in (ROOT / "docs").rglob("*.md"):
+        named |= set(re.findall(r"`(test_\w+\.py)::(test_\w+)", page.read_text()))
+    assert named
+    for module, test in sorted(named):
+        source = (ROOT / "tests" / module).read_text()
+        assert re.search(rf"^def {test}\(", source, re.M), f"{module}::{test}"
