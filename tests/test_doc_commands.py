@@ -1,11 +1,13 @@
 """Every command of the manual runs as written, cheaply: the code blocks of README.md,
 docs/, config/README.md and reference/README.md run in order, page by page, in a copy of the
 project whose `.venv/bin/` holds stand-ins (tests/doc_commands_shim.py): Snakemake commands
-as dry runs, granflow commands parsed by granflow's parser (and run where they only read
-stored data), scripts run on stored data or asked for `--help`, which must list every option
-the command gives; shell lines (mkdir, cp, gunzip, loops) run for real; `bash setup.sh` is
-checked with `bash -n`. Placeholders of the pages (SCENE, ROOT, <digest> ...) stand for one
-value each (:data:`PLACEHOLDERS`)."""
+as dry runs, granflow commands parsed by granflow's own parser (and run where they only read
+a config or stored data, :data:`READERS`), scripts and modules found, every option the
+command gives one of theirs (and run where they only read stored data); shell lines (mkdir,
+cp, gunzip, loops) run for real; `bash setup.sh` is checked with `bash -n`; the inline
+`` `.venv/bin/...` `` commands of the prose too. Placeholders of the pages (SCENE, ROOT,
+<digest> ...) stand for one value each (:data:`PLACEHOLDERS`). What writes into the project
+(`--page`, `vibration store`, `--collect reference/...`) is parsed, never run."""
 
 from __future__ import annotations
 
