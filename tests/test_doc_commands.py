@@ -248,3 +248,38 @@ def test_a_wrong_command_is_caught(tmp_path):
     page.write_text("Text.\n\n    .venv/bin/snakemake --config fidelity=nosuch\n")
     _, entries, failures = run_page(page, tmp_path / "ws", {}, tmp_path)
     assert failures and entries and not entries[0]["ok"]
+
+
+def test_the_inline_commands_of_the_prose_name_what_exists():
+    """The commands the prose names in passing (`` `snakemake --cores 2 phase` ``,
+    `` `granflow tables NAME --page` ``, synopses included) name rules and targets the
+    workflow has, subcommands granflow has, and options those subcommands take."""
+    from granflow import cli
+    sub = next(a for a in cli.parser()._actions if a.__class__.__name__ ==
+               "_SubParsersAction")
+    rules = set(re.findall(r"^rule (\w+):", "\n".join(
+        p.read_text() for p in [ROOT / "Snakefile", *(ROOT / "workflow").rglob("*.smk")]),
+        re.M))
+    bad = []
+    for page in PAGES:
+        prose = re.sub(r"\n(?=[^\n])", " ", re.sub(r"^ *```.*?^ *```", "", page.read_text(),
+                                                   flags=re.S | re.M))
+        for tool, rest in re.findall(r"`(?:\.venv/bin/)?(snakemake|granflow) ([^`]+)`", prose):
+            words = rest.split()
+            if tool == "granflow":
+                if words[0].startswith("-"):
+                    continue
+                if words[0] not in sub.choices:
+                    bad.append(f"{page.name}: granflow {rest}")
+                    continue
+                opts = {o for a in sub.choices[words[0]]._actions for o in a.option_strings}
+                bad += [f"{page.name}: granflow {rest}: {w}" for w in words[1:]
+                        if w.startswith("--") and w.split("=")[0] not in opts]
+            else:
+                targets = [w for w in words if re.fullmatch(r"[a-z_]+", w)
+                           and not re.match(r"^(fidelity|seeds|study)", w)]
+                prev = dict(zip(words[1:], words[:-1]))
+                targets = [t for t in targets if not str(prev.get(t, "")).startswith("-")]
+                bad += [f"{page.name}: snakemake {rest}: no rule {t}" for t in targets
+                        if t not in rules]
+    assert not bad, bad
