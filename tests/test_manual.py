@@ -129,3 +129,9 @@ def test_every_dataset_the_manual_reads_has_a_section():
     page = (REFERENCE / "datasets.md").read_text()
     for name in manual.DATASETS:
         assert f"## `{name}`" in page, name
+
+
+def test_datasets_page_is_the_generated_one(datasets):
+    """docs/reference/datasets.md is what `granflow manual datasets` prints from the writers'
+    datasets, whole: titles, rows and order."""
+    assert (REFERENCE / "datasets.md").read_text() == manual.dataset_reference(datasets)
