@@ -17,6 +17,7 @@ import hashlib
 import json
 import os
 import re
+import socket
 import subprocess
 import sys
 import time
@@ -95,7 +96,21 @@ def snakemake(args: list[str]) -> int:
         except ImportError:
             return finish("snakemake", args, "skipped", None,
                           why="needs snakemake-executor-plugin-slurm (GRANFLOW_EXTRAS=slurm)")
-    out = run([PYTHON, "-m", "snakemake", "-n", "--quiet=all", *args])
+    dry = ["-n", "--quiet=all", *args]
+    server = os.environ.get("DOC_COMMANDS_SERVER")
+    if not server:
+        return finish("snakemake", args, "dry run", run([PYTHON, "-m", "snakemake", *dry]))
+    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as conn:
+        conn.connect(server)
+        conn.sendall((json.dumps({"cwd": os.getcwd(), "args": dry}) + "\n").encode())
+        data = b""
+        while not data.endswith(b"\n"):
+            chunk = conn.recv(65536)
+            if not chunk:
+                break
+            data += chunk
+    answer = json.loads(data)
+    out = subprocess.CompletedProcess(dry, answer["rc"], answer["output"], "")
     return finish("snakemake", args, "dry run", out)
 
 

@@ -21,6 +21,7 @@ import runpy
 import shutil
 import subprocess
 import sys
+import tempfile
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -28,6 +29,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIM = Path(__file__).resolve().parent / "doc_commands_shim.py"
+SERVER = Path(__file__).resolve().parent / "doc_commands_server.py"
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md")),
          ROOT / "config" / "README.md", ROOT / "reference" / "README.md"]
 #: what a block of commands starts with (other code blocks are output, YAML or Python)
@@ -105,12 +107,12 @@ def workspace(tmp: Path, files: dict[str, str]) -> Path:
     return tmp
 
 
-def run_page(page: Path, tmp: Path, files: dict[str, str],
-             cache: Path) -> tuple[Path, list[dict], str]:
+def run_page(page: Path, tmp: Path, files: dict[str, str], cache: Path,
+             server: str | None = None) -> tuple[Path, list[dict], str]:
     ws = workspace(tmp, files)
     log = tmp / "commands.jsonl"
     env = {**os.environ, "DOC_COMMANDS_LOG": str(log), "DOC_COMMANDS_PYTHON": sys.executable,
-           "DOC_COMMANDS_CACHE": str(cache),
+           "DOC_COMMANDS_CACHE": str(cache), **({"DOC_COMMANDS_SERVER": server} if server else {}),
            "PYTHONPATH": os.pathsep.join([str(ROOT / "src"),
                                           os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep)}
     failures = []
@@ -146,7 +148,7 @@ def _options(source: str) -> set[str]:
 def check_deferred(entry: dict) -> dict:
     """Parse (and, for a reader, run) a granflow command or a script in this process."""
     from granflow import cli
-    args, why = entry["args"], ""
+    args = entry["args"]
     if entry["tool"] == "granflow":
         try:
             with _in(entry["cwd"]):
@@ -186,14 +188,39 @@ def check_deferred(entry: dict) -> dict:
     return {**entry, "mode": "options checked"}
 
 
+@contextlib.contextmanager
+def snakemake_server():
+    """tests/doc_commands_server.py started (Snakemake and the workflow's imports loaded once),
+    yielding its socket (the shim's $DOC_COMMANDS_SERVER); stopped after."""
+    folder = Path(tempfile.mkdtemp(prefix="gfdoc"))
+    sock = folder / "s"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [str(ROOT / "src"), os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep)}
+    proc = subprocess.Popen([sys.executable, str(SERVER), str(sock)], stdout=subprocess.PIPE,
+                            text=True, env=env)
+    try:
+        assert proc.stdout.readline().strip() == "ready", "the Snakemake server did not start"
+        yield str(sock)
+    finally:
+        proc.terminate()
+        proc.wait(timeout=30)
+        shutil.rmtree(folder, ignore_errors=True)
+
+
 @pytest.fixture(scope="module")
-def checked(tmp_path_factory) -> dict[Path, tuple[list[dict], str]]:
+def server():
+    with snakemake_server() as sock:
+        yield sock
+
+
+@pytest.fixture(scope="module")
+def checked(tmp_path_factory, server) -> dict[Path, tuple[list[dict], str]]:
     files = {k: v for p in PAGES for k, v in files_of(p.read_text()).items()}
     pages = [p for p in PAGES if command_blocks(p.read_text())]
     tmps = [tmp_path_factory.mktemp(p.stem) for p in pages]
     cache = tmp_path_factory.mktemp("cache")
     with ThreadPoolExecutor(max_workers=max(2, os.cpu_count() or 2)) as pool:
-        done = list(pool.map(lambda a: run_page(*a, files, cache), zip(pages, tmps)))
+        done = list(pool.map(lambda a: run_page(*a, files, cache, server), zip(pages, tmps)))
     return {page: ([check_deferred(e) if e["mode"] == "deferred" else e for e in entries],
                    failures) for page, entries, failures in done}
 
@@ -226,7 +253,7 @@ def test_every_python_block_of_the_manual_compiles():
                 ast.parse(body, filename=str(page.relative_to(ROOT)))
 
 
-def test_a_wrong_command_is_caught(tmp_path):
+def test_a_wrong_command_is_caught(tmp_path, server):
     """A subcommand granflow does not have, an option a script does not take, a preset that
     does not exist: each fails the check."""
     cwd = str(ROOT)
@@ -246,8 +273,12 @@ def test_a_wrong_command_is_caught(tmp_path):
     assert good["ok"] and good["mode"] == "run"
     page = tmp_path / "page.md"
     page.write_text("Text.\n\n    .venv/bin/snakemake --config fidelity=nosuch\n")
-    _, entries, failures = run_page(page, tmp_path / "ws", {}, tmp_path)
-    assert failures and entries and not entries[0]["ok"]
+    for via in (server, None):  # the server's fork, and a Snakemake of its own
+        (tmp_path / f"cache-{bool(via)}").mkdir()
+        _, entries, failures = run_page(page, tmp_path / f"ws-{bool(via)}", {},
+                                        tmp_path / f"cache-{bool(via)}", via)
+        assert failures and entries and not entries[0]["ok"]
+        assert "nosuch" in entries[0]["output"], entries[0]["output"]
 
 
 def test_the_inline_commands_of_the_prose_name_what_exists():

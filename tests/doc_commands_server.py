@@ -1,0 +1,80 @@
+"""A Snakemake that has already started, for tests/test_doc_commands.py: it imports Snakemake
+and the granflow modules the workflow imports once, then serves each dry run of the manual
+in a fork of itself, several at once (a Unix socket at argv[1]; one JSON request
+``{"cwd", "args"}`` per connection, one JSON answer ``{"rc", "output"}``). A dry run so costs
+its DAG, not its imports. The test kills it when done."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import sys
+import tempfile
+
+import snakemake.cli  # noqa: F401 - imported once, before the forks
+
+# what workflow/rules/common.smk imports (the heavy part of a dry run's start)
+import granflow.engine.launch  # noqa: F401
+import granflow.model.config  # noqa: F401
+import granflow.model.cost  # noqa: F401
+import granflow.model.sweep  # noqa: F401
+import granflow.present.figures.particles  # noqa: F401
+import granflow.present.figures.registry  # noqa: F401
+import granflow.present.progress  # noqa: F401
+import granflow.present.report  # noqa: F401
+
+
+def _read(conn: socket.socket) -> dict:
+    data = b""
+    while not data.endswith(b"\n"):
+        chunk = conn.recv(65536)
+        if not chunk:
+            break
+        data += chunk
+    return json.loads(data or b"{}")
+
+
+def serve(conn: socket.socket) -> None:
+    """In a fork: become ``snakemake ARGS`` in ``cwd``, answer its exit status and its last
+    output, and exit."""
+    code, out = 1, tempfile.TemporaryFile("w+")
+    try:
+        request = _read(conn)
+        os.chdir(request["cwd"])
+        os.dup2(out.fileno(), 1)
+        os.dup2(out.fileno(), 2)
+        sys.argv = ["snakemake", *request["args"]]
+        snakemake.cli.main(request["args"])
+        code = 0
+    except SystemExit as err:
+        code = err.code if isinstance(err.code, int) else (0 if err.code is None else 1)
+    except BaseException:  # noqa: BLE001 - reported through the exit status
+        import traceback
+        traceback.print_exc()
+    finally:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        out.seek(0)
+        conn.sendall((json.dumps({"rc": code, "output": out.read()[-3000:]}) + "\n").encode())
+        conn.close()
+        os._exit(0)
+
+
+def main(path: str) -> None:
+    signal.signal(signal.SIGCHLD, signal.SIG_IGN)  # the forks reap themselves
+    server = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    server.bind(path)
+    server.listen(16)
+    print("ready", flush=True)
+    while True:
+        conn, _ = server.accept()
+        if os.fork() == 0:
+            server.close()
+            serve(conn)
+        conn.close()
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])
