@@ -66,11 +66,14 @@ def writer_datasets(tmp: Path) -> dict[str, xr.Dataset]:
     stored = tmp / "stored-fits.nc"
     seed2 = STORED / "ladder-studies" / "quick-base20x20" / "seed~2"
     stored.write_bytes(gzip.decompress((seed2 / "fits.nc.gz").read_bytes()))
-    with xr.open_dataset(stored) as ds:
-        laws = ladder.merge_studies([ladder.read_fits(ds.load(), seed=2)])
+    with xr.open_dataset(stored) as ds:  # as workflow/scripts/ladder_table.py reads a study
+        laws = ladder.merge_studies([ladder.read_fits(provenance.text_labels(ds.load()),
+                                                      seed=2)])
     cost = json.loads((seed2 / "cost.json").read_text())
-    rung = ladder.ladder_dataset({"quick-base20x20": laws}, {"quick-base20x20": {2: cost}},
-                                 {r.name: r.knob for r in ladder.RUNGS})
+    name = "quick-base20x20"
+    priced = {name: ladder.priced(ladder.rung(name), ROOT / "config" / "config.yaml")}
+    rung = ladder.ladder_dataset({name: laws}, {name: {2: cost}},
+                                 {r.name: r.knob for r in ladder.RUNGS}, priced)
     provenance.write_dataset(rung, paths["ladder.nc"])
     return manual.open_datasets(res)
 
@@ -135,3 +138,19 @@ def test_datasets_page_is_the_generated_one(datasets):
     """docs/reference/datasets.md is what `granflow manual datasets` prints from the writers'
     datasets, whole: titles, rows and order."""
     assert (REFERENCE / "datasets.md").read_text() == manual.dataset_reference(datasets)
+
+
+def test_the_stored_datasets_of_real_runs_have_no_variable_the_page_lacks(tmp_path):
+    """The datasets kept from real runs under reference/ (the ladder study's fits.nc and
+    hstop.nc, the step-down study's hstop.nc) name no variable datasets.md does not list."""
+    page = (REFERENCE / "datasets.md").read_text()
+    seed2 = STORED / "ladder-studies" / "quick-base20x20" / "seed~2"
+    fits = tmp_path / "fits.nc"
+    fits.write_bytes(gzip.decompress((seed2 / "fits.nc.gz").read_bytes()))
+    for name, path in (("fits.nc", fits), ("hstop.nc", seed2 / "hstop.nc"),
+                       ("hstop.nc", STORED / "hstop" / "eq1x3-hstop.nc")):
+        section = page.split(f"## `{name}`")[1].split("\n## ")[0]
+        listed = set(re.findall(r"^\| `([^`]+)` \|", section, re.M))
+        with xr.open_dataset(path) as ds:
+            missing = sorted(set(map(str, ds.variables)) - listed)
+        assert not missing, f"{path.relative_to(ROOT)}: {missing} not in datasets.md"
