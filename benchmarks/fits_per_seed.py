@@ -1,5 +1,5 @@
 """Each headline law's value per seed, beside its headline row (mean ± standard error over
-the seeds, paper, band, verdict): the realization table of docs/explanation/ladder.md, from a finished
+the seeds, paper, band, verdict), from a finished
 run's ``fits.nc`` (the per-seed values) and ``fits.csv`` (the rows of the README headline,
 granflow.analysis.headline.row_cells). A seed whose fit failed is printed as "failed".
 

@@ -1,4 +1,4 @@
-"""The tables of docs/explanation/phase.md from a finished ``snakemake phase``: each chain's Γa with its
+"""The tables of a finished ``snakemake phase`` (docs/explanation/phase.md): each chain's Γa with its
 bracket, per point the mean ± s.d. over seeds, the cost, and where the h_stop(θ, Γ) chains
 put the jamming line of the diagram's h (granflow.run.phase.hstop_crossings).
 
