@@ -137,3 +137,17 @@ def test_the_tests_a_page_quotes_exist():
     for module, test in sorted(named):
         source = (ROOT / "tests" / module).read_text()
         assert re.search(rf"^def {test}\(", source, re.M), f"{module}::{test}"
+
+
+def test_tables_page_rewrites_only_its_block(tmp_path, capsys):
+    """`granflow tables NAME --page --root DIR` rewrites the block of DIR's page and nothing
+    else of it."""
+    import shutil
+    for name in ("config", "reference"):
+        shutil.copytree(ROOT / name, tmp_path / name)
+    page = tmp_path / "docs" / "explanation" / "measurements.md"
+    page.parent.mkdir(parents=True)
+    text = (ROOT / "docs" / "explanation" / "measurements.md").read_text()
+    page.write_text(pages.replace_block(text, "cost-presets", "stale\n"))
+    assert cli.main(["tables", "cost-presets", "--page", "--root", str(tmp_path)]) == 0
+    assert page.read_text() == text
