@@ -71,8 +71,10 @@ def finish(tool: str, args: list[str], mode: str, out: subprocess.CompletedProce
     text = "" if out is None else (out.stdout + out.stderr)[-3000:]
     entry = dict(tool=tool, args=args, mode=mode, ok=ok, why=why, output="" if ok else text)
     key = state_key(tool, args)
-    if key is not None:
-        key.write_text(json.dumps(entry))
+    if key is not None:  # whole or not at all: another page may read it at once
+        part = key.with_suffix(f".{os.getpid()}.part")
+        part.write_text(json.dumps(entry))
+        os.replace(part, key)
     log(**entry)
     return 0 if ok else 1
 
