@@ -39,8 +39,35 @@ HISTORY = {
 }
 
 
+#: what dates a page or tells the work's story in its prose; a generated block (between
+#: ``<!-- NAME:begin -->`` and ``<!-- NAME:end -->``) may date the stored data it prints
+STORY = {
+    "a date in the prose": re.compile(r"\b20\d{2}-\d{2}-\d{2}\b"),
+    "the work's own story": re.compile(
+        r"\b(the issue|this issue|the issue's|an issue asks|this work|before this work|"
+        r"today|the round|this round|(first|second|third|last) round)\b", re.I),
+}
+#: pages another change rewrites: their prose still dates its measurements
+STORY_PENDING = {"speed.md": "its measurements are being regenerated with stored data"}
+
+
 def _pages() -> list[Path]:
     return [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
+
+
+def _prose(text: str) -> str:
+    """``text`` without its generated blocks and the README's headline block."""
+    return re.sub(r"<!-- ([\w-]+):begin -->.*?<!-- \1:end -->", "", text, flags=re.S)
+
+
+@pytest.mark.parametrize("path", _pages(), ids=lambda p: str(p.relative_to(ROOT)))
+def test_pages_tell_no_story_of_the_work(path: Path):
+    if path.name in STORY_PENDING:
+        pytest.xfail(STORY_PENDING[path.name])
+    text = _prose(path.read_text())
+    found = [f"{what}: {m.group(0).strip()!r} (line {text[:m.start()].count(chr(10)) + 1})"
+             for what, pattern in STORY.items() for m in pattern.finditer(text)]
+    assert not found, found
 
 
 @pytest.mark.parametrize("path", _pages(), ids=lambda p: str(p.relative_to(ROOT)))
@@ -68,3 +95,19 @@ def test_every_relative_link_of_the_manual_resolves():
               for t in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", p.read_text())
               if not re.match(r"^[a-z]+:", t) and not (p.parent / t).exists()]
     assert not broken, broken
+
+
+def test_every_page_of_the_manual_is_reached_from_the_readme():
+    """Following the relative links from README.md reaches every page under docs/."""
+    seen, todo = set(), [ROOT / "README.md"]
+    while todo:
+        page = todo.pop()
+        if page in seen or not page.is_file() or page.suffix != ".md":
+            continue
+        seen.add(page)
+        for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", page.read_text()):
+            if not re.match(r"^[a-z]+:", target):
+                todo.append((page.parent / target).resolve())
+    orphans = [p.relative_to(ROOT).as_posix() for p in (ROOT / "docs").rglob("*.md")
+               if p.resolve() not in seen]
+    assert not orphans, orphans

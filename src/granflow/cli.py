@@ -25,7 +25,7 @@ from granflow.core.errors import ConfigError
 from granflow.engine import liggghts_input, verify
 from granflow.model import config as gconfig
 from granflow.model import cost, sweep
-from granflow.present import manual, report, snapshots, vibration_page
+from granflow.present import manual, pages, report, snapshots, vibration_page
 from granflow.present.figures import particles, readings
 from granflow.reduce import profiles
 from granflow.studies import hstop_protocol
@@ -344,6 +344,7 @@ def parser() -> argparse.ArgumentParser:
     _add_run_commands(sub)
     _add_page_commands(sub)
     _add_scene_views(sub)
+    pages.add_parser(sub)
     return ap
 
 
