@@ -13,17 +13,16 @@ import socket
 import sys
 import tempfile
 
-import snakemake.cli  # noqa: F401 - imported once, before the forks
+import importlib
 
-# what workflow/rules/common.smk imports (the heavy part of a dry run's start)
-import granflow.engine.launch  # noqa: F401
-import granflow.model.config  # noqa: F401
-import granflow.model.cost  # noqa: F401
-import granflow.model.sweep  # noqa: F401
-import granflow.present.figures.particles  # noqa: F401
-import granflow.present.figures.registry  # noqa: F401
-import granflow.present.progress  # noqa: F401
-import granflow.present.report  # noqa: F401
+#: imported once, before the forks: Snakemake and what workflow/rules/common.smk imports
+#: (the heavy part of a dry run's start)
+PRELOADED = ("snakemake.cli", "granflow.engine.launch", "granflow.model.config",
+             "granflow.model.cost", "granflow.model.sweep", "granflow.present.figures.particles",
+             "granflow.present.figures.registry", "granflow.present.progress",
+             "granflow.present.report")
+for _module in PRELOADED:
+    importlib.import_module(_module)
 
 
 def _read(conn: socket.socket) -> dict:

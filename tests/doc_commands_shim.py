@@ -14,6 +14,7 @@ It imports nothing heavy: a command costs a process start, a dry run a Snakemake
 from __future__ import annotations
 
 import hashlib
+import importlib
 import json
 import os
 import re
@@ -94,7 +95,7 @@ def paths_exist(args: list[str]) -> bool:
 def snakemake(args: list[str]) -> int:
     if "profiles/slurm" in args:
         try:
-            import snakemake_executor_plugin_slurm  # noqa: F401
+            importlib.import_module("snakemake_executor_plugin_slurm")
         except ImportError:
             return finish("snakemake", args, "skipped", None,
                           why="needs snakemake-executor-plugin-slurm (GRANFLOW_EXTRAS=slurm)")

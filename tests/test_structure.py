@@ -182,7 +182,8 @@ def test_names_are_imported_from_where_they_live():
 
 # ---- 3. one definition of the realizations ---------------------------------------------------
 #: where the config's ``seed`` and ``seeds`` become the list of realizations (and back)
-SEED_HOMES = {("model/sweep.py", "seeds"), ("model/sweep.py", "for_seed")}
+SEED_HOMES = {("model/sweep.py", "seeds"), ("model/sweep.py", "for_seed"),
+              ("model/sweep.py", "named_seeds")}
 _SEED_KEYS = {"seed", "seeds"}
 
 

@@ -671,8 +671,9 @@ def resolve(user_config: Mapping[str, Any], presets_dir: str | Path) -> dict[str
         raise ConfigError(f"config key 'fidelity' = {fidelity!r}: must be a preset name")
     preset = deep_merge(load_preset(fidelity, presets_dir), own_design(user_config, presets_dir))
     merged = deep_merge(preset, user_config)
-    if "seed" in user_config and "seeds" not in user_config:
-        merged["seeds"] = [user_config["seed"]]  # the one realization the user named
+    named = sweep.named_seeds(user_config)
+    if named is not None:  # a seed the user named is the run's only one
+        merged["seeds"] = named
     for key, value in own_design(user_config, presets_dir).get("hstop", {}).items():
         if key == "grid":  # the default h_stop grid inherited from config/config.yaml
             merged["hstop"]["grid"] = value

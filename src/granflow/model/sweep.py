@@ -333,6 +333,16 @@ def seeds(config: Mapping[str, Any]) -> list[int]:
     return [int(k) for k in chosen]
 
 
+def named_seeds(user_config: Mapping[str, Any]) -> list[int] | None:
+    """The realizations a user's own config names (before a preset is laid under it):
+    ``seeds``, else ``[seed]``, else None (the preset's, or the schema's default)."""
+    if "seeds" in user_config:
+        return [int(k) for k in user_config["seeds"]]
+    if "seed" in user_config:
+        return [int(user_config["seed"])]
+    return None
+
+
 def for_seed(config: Mapping[str, Any], seed: int) -> dict[str, Any]:
     """``config`` with the one realization ``seed`` (what a run of that seed is made of)."""
     return {**config, "seed": int(seed), "seeds": [int(seed)]}
