@@ -45,7 +45,7 @@ def serve(conn: socket.socket) -> None:
         os.dup2(out.fileno(), 1)
         os.dup2(out.fileno(), 2)
         sys.argv = ["snakemake", *request["args"]]
-        snakemake.cli.main(request["args"])
+        importlib.import_module("snakemake.cli").main(request["args"])
         code = 0
     except SystemExit as err:
         code = err.code if isinstance(err.code, int) else (0 if err.code is None else 1)
