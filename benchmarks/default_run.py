@@ -137,6 +137,8 @@ def main() -> None:
                          "chains": chain_bead_s},
         "chain_liggghts_cpu_s": chain_cpu_s,
         "peak_rss_mb": peak(args.rss, 1), "peak_disk_mb": peak(args.disk, 2),
+        "disk_left_mb": sum(f.stat().st_size for d in (args.results, args.results.parent / "logs")
+                            for f in d.rglob("*") if f.is_file()) / 2 ** 20,
         "predicted_wall_s": {"lower": lo.wall_seconds(2), "upper": up.wall_seconds(2),
                              "expected": shipped.wall_seconds(2),
                              f"expected, calibrated on seed {args.calibrate_seed}":

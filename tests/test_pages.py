@@ -151,3 +151,29 @@ def test_tables_page_rewrites_only_its_block(tmp_path, capsys):
     page.write_text(pages.replace_block(text, "cost-presets", "stale\n"))
     assert cli.main(["tables", "cost-presets", "--page", "--root", str(tmp_path)]) == 0
     assert page.read_text() == text
+
+
+def test_the_default_run_table_reads_its_stored_numbers(tmp_path):
+    """The default run's block: the measured wall beside the banner's values (their error
+    in per cent of the measured), each part's share of the core-seconds."""
+    import json
+
+    from granflow.present import pages
+
+    data = {"seeds": [1, 2, 3], "scene_runs": 66, "chains": 57, "wall_s": 3600.0,
+            "exit_status": 0,
+            "core_s": {"simulate": 3000.0, "reduce_profiles": 100.0, "hstop_step": 3500.0,
+                       "other": 400.0},
+            "bead_seconds": {"scenes": 4.0e5, "chains": 1.1e6}, "chain_liggghts_cpu_s": 1400.0,
+            "peak_rss_mb": 1024.0, "peak_disk_mb": 2048.0, "disk_left_mb": 512.0,
+            "predicted_wall_s": {"lower": 1800.0, "upper": 7200.0, "expected": 4500.0,
+                                 "expected, calibrated on seed 1": 3240.0}}
+    (tmp_path / pages.DEFAULT_RUN).parent.mkdir(parents=True)
+    (tmp_path / pages.DEFAULT_RUN).write_text(json.dumps(data))
+    text = pages.default_run_table(tmp_path)
+    assert "| wall time on 2 cores | 60 min | lower 30 min, expected 75 min (+25%), " \
+           "upper 120 min |" in text
+    assert "calibrated on seed 1 | | 54 min (-10%) |" in text
+    assert "| h_stop chains: hstop_step | 3,500 | 50% | 1,100,000 |" in text
+    assert "| total | 7,000 | | 1,500,000 |" in text
+    assert "1.00 GB" in text and "2.00 GB, 0.50 GB" in text

@@ -23,7 +23,7 @@ import xarray as xr
 
 from granflow.analysis import headline, laws
 from granflow.analysis.sweep_fits import flow_rule_fits
-from granflow.core import paper_values
+from granflow.core import files, paper_values
 from granflow.model import config as gconfig
 from granflow.model import cost as gcost
 from granflow.run.hstop import collect_hstop
@@ -213,11 +213,59 @@ def stored_ladder_tables(root: Path) -> str:
     return "\n".join(out) + "\n"
 
 
+#: the default run's measured cost (benchmarks/default_run.py --json)
+DEFAULT_RUN = Path("reference") / "speed" / "default-run.json"
+
+
+def _minutes(seconds: float) -> str:
+    return f"{seconds / 60:.0f} min" if math.isfinite(seconds) else "not measured"
+
+
+def default_run_table(root: Path) -> str:
+    """The default run from an empty ``results/`` (reference/speed/default-run.json): its
+    wall time, peak memory and disk beside the cost banner's prediction, then where the
+    time went, part by part (core-seconds = each job's wall x its MPI ranks, from the
+    Snakemake benchmark files) with the bead-seconds each part simulated."""
+    data = json.loads(files.require_readable(root / DEFAULT_RUN).read_text())
+    wall = float(data["wall_s"])
+    pred = data["predicted_wall_s"]
+    calibrated = next(k for k in pred if k.startswith("expected, calibrated"))
+    lines = [f"Seeds {data['seeds']}: {data['scene_runs']} scene runs and {data['chains']} "
+             f"h_stop chains, exit status {data['exit_status']}.", "",
+             "| | measured | cost banner |", "|---|---|---|",
+             f"| wall time on 2 cores | {_minutes(wall)} | lower {_minutes(pred['lower'])}, "
+             f"expected {_minutes(pred['expected'])} ({pred['expected'] / wall - 1:+.0%}), "
+             f"upper {_minutes(pred['upper'])} |",
+             f"| the same, the expected fraction {calibrated.split(', ')[1]} | | "
+             f"{_minutes(pred[calibrated])} ({pred[calibrated] / wall - 1:+.0%}) |",
+             f"| peak memory of the run's processes | {data['peak_rss_mb'] / 1024:.2f} GB | |",
+             f"| disk at the peak, left at the end | {data['peak_disk_mb'] / 1024:.2f} GB, "
+             f"{data['disk_left_mb'] / 1024:.2f} GB | |", "",
+             "| part | core-seconds | share | bead-seconds |", "|---|---|---|---|"]
+    core = data["core_s"]
+    total = sum(core.values())
+    beads = data["bead_seconds"]
+    for key, label, bead in (("simulate", "scenes: simulate", beads["scenes"]),
+                             ("reduce_profiles", "scenes: reduce_profiles", None),
+                             ("hstop_step", "h_stop chains: hstop_step", beads["chains"]),
+                             ("other", "fits, figures, report and summaries", None)):
+        lines.append(f"| {label} | {core[key]:,.0f} | {core[key] / total:.0%} | "
+                     + (f"{bead:,.0f} |" if bead is not None else "|"))
+    lines.append(f"| total | {total:,.0f} | | {beads['scenes'] + beads['chains']:,.0f} |")
+    lines += ["", f"Of the chains' {core['hstop_step']:,.0f} core-seconds, LIGGGHTS itself "
+                  f"used {data['chain_liggghts_cpu_s']:,.0f} CPU-seconds "
+                  f"({data['chain_liggghts_cpu_s'] / core['hstop_step']:.0%}); the rest is "
+                  "each probe's start-up (one LIGGGHTS start per segment, the restart read "
+                  "and written, the verdict read from the segment's dump) and the job's own."]
+    return "\n".join(lines) + "\n"
+
+
 #: block name -> (its page, relative to the project root; the function printing it)
 BLOCKS: dict[str, tuple[str, Callable[[Path], str]]] = {
     "ladder-rungs": ("docs/explanation/ladder.md", rung_table),
     "ladder-stored": ("docs/explanation/ladder.md", stored_ladder_tables),
     "cost-presets": ("docs/explanation/measurements.md", preset_prices),
+    "default-run": ("docs/explanation/speed.md", default_run_table),
 }
 
 
