@@ -48,7 +48,7 @@ STORY = {
         r"today|the round|this round|(first|second|third|last) round)\b", re.I),
 }
 #: pages another change rewrites: their prose still dates its measurements
-STORY_PENDING = {"speed.md": "its measurements are being regenerated with stored data"}
+STORY_PENDING: dict[str, str] = {}
 
 
 def _pages() -> list[Path]:

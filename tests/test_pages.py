@@ -28,7 +28,7 @@ for _name, (_page, _) in pages.BLOCKS.items():
 #: pages whose tables are not results: what a path holds, which test checks what
 NOT_RESULTS = {"how-it-works.md", "observables.md", "mesh-bed.md"}
 #: results pages whose tables are not printed by a command yet
-NOT_YET = {"speed.md": "its measurements have no stored data and no generated block yet"}
+NOT_YET: dict[str, str] = {}
 
 
 @pytest.mark.parametrize("name", sorted(pages.BLOCKS))
