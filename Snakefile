@@ -40,9 +40,12 @@ rule all:
 
 rule scenes:  # a scenes-only study: the sweep dataset, no h_stop chain, fit or figure
     input:
+        scene_files(f"{RESULTS}/scenes/{{scene}}/run/manifest.json"),
+        scene_files(f"{RESULTS}/scenes/{{scene}}/profiles.nc"),
         f"{RESULTS}/sweep/sweep.nc",
 
 
 rule hstop:  # an h_stop-only study: every chain and hstop.nc, no scene
     input:
+        hstop_files(f"{RESULTS}/hstop/{{case}}/hstop.json"),
         HSTOP_TARGET,

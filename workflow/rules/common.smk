@@ -10,12 +10,14 @@ from snakemake.exceptions import WorkflowError
 from granflow.engine import launch
 from granflow.model import config as granflow_config
 from granflow.model import cost as granflow_cost
+from granflow.model import phase as granflow_phase
 from granflow.model import sweep
 from granflow.model.material import SceneError
 from granflow.present import progress as granflow_progress
 from granflow.present import report as granflow_report
 from granflow.present.figures import particles as granflow_particles
 from granflow.present.figures import registry as granflow_registry
+from granflow.run import heal as granflow_heal
 
 PRESETS = Path(workflow.basedir) / "config" / "presets"
 for _configfile in workflow.configfiles:  # YAML syntax, a mapping, no key twice
@@ -64,6 +66,21 @@ def total_cores():
     return given_cores() or 2
 
 
+# every existing file of the study verified before the plan (granflow.run.heal): a damaged
+# one is named, moved aside to LOGS/heal and so rebuilt by this run (a dry run only names
+# it; --touch and the jobs' own processes check nothing)
+HEALED = []
+if workflow.is_main_process and not {"--touch", "-t"} & set(sys.argv[1:]):
+    HEALED = granflow_heal.heal(
+        granflow_heal.study_files(
+            RESULTS, RUNS, HSTOP_RUNS, [c.name for c in granflow_phase.chains(config)]
+        ),
+        f"{LOGS}/heal",
+        move=not workflow.output_settings.dryrun,
+        say=lambda line: print(line, file=sys.stderr),
+    )
+
+
 # the cost of what is left to run, before the plan (a run's names carry its inputs, so a
 # run is left exactly when its output is missing); not again in each job of a cluster run
 if not (workflow.remote_exec or workflow.subprocess_exec):
@@ -88,6 +105,7 @@ onstart:
 def print_summary():
     """The unsteady scenes, undecided chains and failed fits, each with its file."""
     problems = granflow_report.run_problems(RESULTS, LOGS, list(RUNS), list(HSTOP_RUNS))
+    problems += [granflow_report.healed_problem(h) for h in HEALED]
     print(granflow_report.summary_text(problems), file=sys.stderr)
 
 
@@ -138,8 +156,17 @@ FIG02_TARGETS = [f"{RESULTS}/figures/fig02.png"] if FIG02_SCENE else []
 REPORT_INDEX = f"{RESULTS}/report/index.html"
 
 
+def run_records():
+    """Every scene run's manifest and every chain's summary: targets, so that a deleted or
+    moved one is redone (Snakemake rebuilds a missing file no target names only when what is
+    built from it is out of date)."""
+    return scene_files(f"{RESULTS}/scenes/{{scene}}/run/manifest.json") + hstop_files(
+        f"{RESULTS}/hstop/{{case}}/hstop.json"
+    )
+
+
 def get_final_output():
-    targets = scene_files(f"{RESULTS}/scenes/{{scene}}/profiles.nc")
+    targets = run_records() + scene_files(f"{RESULTS}/scenes/{{scene}}/profiles.nc")
     targets.append(f"{RESULTS}/sweep/sweep.nc")  # a documented output: redone when deleted
     if HSTOP_RUNS:
         targets.append(HSTOP_TARGET)

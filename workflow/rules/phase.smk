@@ -16,6 +16,7 @@ wildcard_constraints:
 
 rule phase:
     input:
+        [f"{RESULTS}/phase/{name}/phase.json" for name in PHASE_CHAINS],  # redone when deleted
         f"{RESULTS}/phase/phase.nc",
         expand(f"{RESULTS}/figures/fig01.{{ext}}", ext=["png", "pdf"]),
 

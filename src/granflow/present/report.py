@@ -353,9 +353,19 @@ def run_problems(results: str | Path, logs: str | Path, scenes: Sequence[str],
     return out
 
 
+def healed_problem(healed) -> Problem:
+    """A damaged file of :func:`granflow.run.heal.heal`: rebuilt by the run, or still missing
+    (an "unreadable file": not a target of this run, its job failed, or a dry run)."""
+    if healed.rebuilt:
+        return Problem("rebuilt damaged file", f"{healed.path}: {healed.why}", healed.aside)
+    left = "moved aside, not rebuilt by this run" if healed.moved else "not moved (a dry run)"
+    return Problem("unreadable file", f"{healed.path}: {healed.why}; {left}", healed.aside)
+
+
 def summary_text(problems: Sequence[Problem]) -> str:
     """The end-of-run summary for the terminal: counts, then one line per problem."""
-    kinds = ("unsteady scene", "undecided h_stop chain", "failed fit", "unreadable file")
+    kinds = ("unsteady scene", "undecided h_stop chain", "failed fit", "unreadable file",
+             "rebuilt damaged file")
     counts = ", ".join(f"{sum(p.kind == k for p in problems)} {k}s" for k in kinds)
     lines = [f"granflow summary: {counts}"]
     lines += [f"  {p.kind}: {p.what}  (see {p.file})" for p in problems
