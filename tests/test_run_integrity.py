@@ -628,7 +628,7 @@ def _profiles_data(path: Path) -> xr.Dataset:
 
 
 @pytest.mark.liggghts
-def test_a_damaged_kept_dump_is_named_and_the_next_snakemake_redoes_the_run(real_run):
+def test_a_damaged_kept_dump_is_named_and_the_same_snakemake_redoes_the_run(real_run):
     from granflow.run.reduction import check_kept_dumps
 
     name = _tiny_run(real_run)
@@ -650,13 +650,11 @@ def test_a_damaged_kept_dump_is_named_and_the_next_snakemake_redoes_the_run(real
     target = f"results/scenes/{name}/profiles.nc"
     first = _smk(real_run, "--cores", "2", target)
     text = first.stdout + first.stderr
-    assert first.returncode != 0 and "Traceback" not in text
-    lines = [line for line in text.splitlines() if line.startswith("reduce_profiles: ")]
-    assert lines and str(dump.relative_to(real_run)) in lines[0]
-    assert "the next `snakemake` redoes the run" in lines[0]
-    assert not manifest.exists()
-    second = _smk(real_run, "--cores", "2", target)
-    assert second.returncode == 0, second.stderr[-3000:]
+    assert first.returncode == 0 and "Traceback" not in text, text[-3000:]
+    lines = [line for line in text.splitlines() if line.startswith("granflow heal: ")]
+    assert len(lines) == 1 and str(dump.relative_to(real_run)) in lines[0]
+    assert "the run is redone" in lines[0]
+    assert manifest.exists()
     assert _profiles_data(scene / "profiles.nc").equals(reference)
 
 
@@ -669,12 +667,9 @@ def test_a_garbage_profiles_nc_is_named_and_reduced_again(real_run):
     (real_run / "results" / "sweep" / "sweep.nc").unlink()
     first = _smk(real_run, "--cores", "2", "results/sweep/sweep.nc")
     text = first.stdout + first.stderr
-    assert first.returncode != 0 and "Traceback" not in text
-    lines = [line for line in text.splitlines() if line.startswith("collect_sweep: ")]
-    assert lines and f"results/scenes/{name}/profiles.nc: not a readable netCDF" in \
-        lines[0]
-    second = _smk(real_run, "--cores", "2", f"results/scenes/{name}/profiles.nc",
-                  "results/sweep/sweep.nc")
-    assert second.returncode == 0, second.stderr[-3000:]
-    assert "simulate" not in second.stderr.split("Job stats")[1].split("Select jobs")[0]
+    assert first.returncode == 0 and "Traceback" not in text, text[-3000:]
+    lines = [line for line in text.splitlines() if line.startswith("granflow heal: ")]
+    assert len(lines) == 1
+    assert f"results/scenes/{name}/profiles.nc: not a readable netCDF" in lines[0]
+    assert "simulate" not in text.split("Job stats")[1].split("Select jobs")[0]
     assert _profiles_data(scene / "profiles.nc").equals(reference)

@@ -257,7 +257,8 @@ def heal(files: Iterable[str | os.PathLike], store: str | os.PathLike, *, move: 
         The directory of the verification record, the moved files and the log
         (``<logs>/heal``).
     move
-        False: only name the damaged files (a dry run changes nothing).
+        False: only name the damaged files (a dry run moves nothing; it records what
+        passed).
     say
         Where the one line per damaged file goes.
     """
@@ -297,7 +298,7 @@ def heal(files: Iterable[str | os.PathLike], store: str | os.PathLike, *, move: 
         stamp = _stamp(kind.reads(path), kind)
         if stamp:
             seen[key] = stamp
-    if move and (seen != verified or healed):
+    if seen != verified or (move and healed):
         store.mkdir(parents=True, exist_ok=True)
         atomic_write_text(record, json.dumps(seen, indent=0, sort_keys=True))
     return healed
