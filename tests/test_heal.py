@@ -132,6 +132,8 @@ CASES = {
                    + HSTOP_ON),
     "hstop.json deleted": ("hstop/*/*/*/*/seed~1/hstop.json", "delete",
                            [r"hstop/.*/hstop\.json"] + HSTOP_ON),
+    "hstop step": ("hstop/*/*/*/*/seed~1/step~0.json", "cut10",
+                   [r"hstop/.*/(step~0|hstop)\.json", r"hstop/.*/probe~0/"] + HSTOP_ON),
     "hstop.nc": ("hstop/hstop.nc", "cut", HSTOP_ON),
     "phase.nc": ("phase/phase.nc", "cut", [r"phase/phase\.nc", r"figures/fig01\."]),
     "fits.nc": ("fits/fits.nc", "garbage", SWEEP_ON[1:]),

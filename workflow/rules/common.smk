@@ -68,9 +68,9 @@ def total_cores():
 
 # every existing file of the study verified before the plan (granflow.run.heal): a damaged
 # one is named, moved aside to LOGS/heal and so rebuilt by this run (a dry run only names
-# it; --touch and the jobs' own processes check nothing)
+# it; --touch, --lint and the jobs' own processes check nothing)
 HEALED = []
-if workflow.is_main_process and not {"--touch", "-t"} & set(sys.argv[1:]):
+if workflow.is_main_process and granflow_heal.checks_files(sys.argv[1:]):
     HEALED = granflow_heal.heal(
         granflow_heal.study_files(
             RESULTS, RUNS, HSTOP_RUNS, [c.name for c in granflow_phase.chains(config)]
@@ -152,8 +152,12 @@ ANALYSIS_TARGETS = [f"{RESULTS}/tables/fits.csv", f"{RESULTS}/fits/fits.nc"] + e
     fig=GRAVITY_FIGURES + VIBRATION_FIGURES,
     ext=["png", "pdf"],
 )
-FIG02_TARGETS = [f"{RESULTS}/figures/fig02.png"] if FIG02_SCENE else []
+FIG02_TARGETS = (
+    expand(f"{RESULTS}/figures/fig02.{{ext}}", ext=["png", "pdf"]) if FIG02_SCENE else []
+)
 REPORT_INDEX = f"{RESULTS}/report/index.html"
+# every page a target, so that a deleted or damaged one is written again
+REPORT_PAGES = [REPORT_INDEX] + [f"{RESULTS}/report/{p}.html" for p in ("fits", "runs", "cost")]
 
 
 def run_records():
@@ -170,7 +174,7 @@ def get_final_output():
     targets.append(f"{RESULTS}/sweep/sweep.nc")  # a documented output: redone when deleted
     if HSTOP_RUNS:
         targets.append(HSTOP_TARGET)
-    return targets + ANALYSIS_TARGETS + FIG02_TARGETS + [REPORT_INDEX]
+    return targets + ANALYSIS_TARGETS + FIG02_TARGETS + REPORT_PAGES
 
 
 def sweep_points():

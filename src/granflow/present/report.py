@@ -358,7 +358,8 @@ def healed_problem(healed) -> Problem:
     (an "unreadable file": not a target of this run, its job failed, or a dry run)."""
     if healed.rebuilt:
         return Problem("rebuilt damaged file", f"{healed.path}: {healed.why}", healed.aside)
-    left = "moved aside, not rebuilt by this run" if healed.moved else "not moved (a dry run)"
+    left = ("moved aside, not rebuilt by this run" if healed.moved
+            else "not moved (a dry run, or it could not be)")
     return Problem("unreadable file", f"{healed.path}: {healed.why}; {left}", healed.aside)
 
 

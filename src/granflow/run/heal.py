@@ -29,8 +29,8 @@ import netCDF4
 from granflow.core.atomic import atomic_write_text
 from granflow.run.reduction import check_kept_dumps
 
-__all__ = ["Damaged", "Kind", "kind_of", "study_files", "Healed", "heal", "NETCDF_VARIABLES",
-           "JSON_KEYS"]
+__all__ = ["Damaged", "Kind", "kind_of", "study_files", "Healed", "heal", "checks_files",
+           "NETCDF_VARIABLES", "JSON_KEYS"]
 
 
 class Damaged(Exception):
@@ -209,6 +209,21 @@ def study_files(results: str | os.PathLike, scenes: Iterable[str], chains: Itera
     return [p for p in out if p.is_file()]
 
 
+#: Snakemake flags of a run that executes no job: it moves nothing and checks nothing
+#: (``--touch`` marks the outputs as they are up to date, whatever they hold)
+NO_CHECK_FLAGS = frozenset({"--touch", "-t", "--lint", "--summary", "-S", "--detailed-summary",
+                            "-D", "--list-rules", "--list", "-l", "--list-target-rules", "--lt",
+                            "--unlock", "--dag", "--rulegraph", "--filegraph", "--d3dag",
+                            "--cleanup-metadata", "--cm", "--delete-all-output",
+                            "--delete-temp-output"})
+
+
+def checks_files(argv: Sequence[str]) -> bool:
+    """Whether a Snakemake invoked with ``argv`` checks the study's files (see
+    :data:`NO_CHECK_FLAGS`)."""
+    return not NO_CHECK_FLAGS & set(argv)
+
+
 @dataclass(frozen=True)
 class Healed:
     """A damaged file: what was wrong, the file moved aside (``removed``) and where to."""
@@ -282,15 +297,21 @@ def heal(files: Iterable[str | os.PathLike], store: str | os.PathLike, *, move: 
             why = str(err) if isinstance(err, Damaged) else f"unreadable ({_short(err)})"
             aside = store / "damaged" / (path.relative_to(path.anchor) if path.is_absolute()
                                          else path)
-            h = Healed(key, why, key, str(aside), move)
-            healed.append(h)
             if not move:
+                healed.append(Healed(key, why, key, str(aside), moved=False))
                 say(f"granflow heal: {key}: {why}; a run without -n moves it aside and "
                     "rebuilds it")
                 continue
-            aside.parent.mkdir(parents=True, exist_ok=True)
-            os.replace(path, aside)
-            say(f"granflow heal: {key}: {why}; moved to {aside}, this run rebuilds it")
+            try:
+                aside.parent.mkdir(parents=True, exist_ok=True)
+                os.replace(path, aside)
+            except OSError as move_err:
+                healed.append(Healed(key, why, key, str(aside), moved=False))
+                say(f"granflow heal: {key}: {why}; it cannot be moved aside "
+                    f"({_short(move_err)}): remove it, then run again")
+                continue
+            healed.append(Healed(key, why, key, str(aside)))
+            say(f"granflow heal: {key}: {why}; moved to {aside}, to be rebuilt")
             with open(store / "heal.log", "a") as log:
                 log.write(f"{time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}\t{key}\t"
                           f"{why}\t{aside}\n")
