@@ -154,10 +154,17 @@ def _damage(path: Path, how: str) -> None:
         path.unlink()
 
 
+def _untimed(value):
+    if isinstance(value, dict):
+        return {k: _untimed(v) for k, v in value.items()
+                if k not in ("wall_seconds", "cpu_seconds", "core_seconds")}
+    return [_untimed(v) for v in value] if isinstance(value, list) else value
+
+
 def _same_data(a: Path, b: Path) -> None:
     """The same file, up to when and from which checkout a dataset was written."""
-    if a.suffix == ".json":
-        assert json.loads(a.read_text()) == json.loads(b.read_text())
+    if a.suffix == ".json":  # a redone probe's clock times differ, nothing else
+        assert _untimed(json.loads(a.read_text())) == _untimed(json.loads(b.read_text()))
         return
     if a.suffix != ".nc":  # a page or a figure: whole again (heal.kind_of checks it)
         heal.kind_of(b).check(b)

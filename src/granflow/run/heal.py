@@ -7,8 +7,9 @@ kept dumps (what :func:`granflow.run.reduction.check_kept_dumps` needs). :func:`
 every existing file of a study with the one verifier of its kind (:func:`kind_of`), names a
 damaged one in one line and moves it aside into ``<logs>/heal/damaged/`` (the file a rule
 writes: for a run whose kept dumps are damaged, its ``manifest.json``, so that the run is
-redone), so that Snakemake, planning after it, finds the file missing and rebuilds it and
-what is built from it in the same run. Each move is one line of ``<logs>/heal/heal.log``.
+redone; for an h_stop chain's step, the chain's summary with it, as no target names a step),
+so that Snakemake, planning after it, finds the file missing and rebuilds it and what is
+built from it in the same run. Each move is one line of ``<logs>/heal/heal.log``.
 
 A file that passed is remembered by its size, modification time and inode (with its kind)
 in ``<logs>/heal/verified.json``, so that a later run reads only what changed since.
@@ -69,6 +70,8 @@ class Kind:
     name: str
     check: Callable[[Path], None]
     reads: Callable[[Path], list[Path]] = lambda path: [path]
+    #: files built from this one that no target would rebuild (moved aside with it)
+    feeds: Callable[[Path], list[Path]] = lambda path: []
 
 
 def _netcdf(variables: Sequence[str]) -> Callable[[Path], None]:
@@ -170,7 +173,10 @@ def kind_of(path: str | os.PathLike) -> Kind | None:
     if name == "manifest.json":
         return Kind("finished run", _run, _run_reads)
     if name.startswith("step~") and name.endswith(".json"):
-        return Kind("chain step", _json(JSON_KEYS["step"]))
+        # a chain's steps are unrolled as the chain runs, so no target names them: its
+        # summary goes too, and rebuilding that redoes the step
+        return Kind("chain step", _json(JSON_KEYS["step"]),
+                    feeds=lambda path: [path.parent / "hstop.json"])
     if name in JSON_KEYS:
         return Kind(f"JSON {name}", _json(JSON_KEYS[name]))
     if name in CSV_COLUMNS:
@@ -305,13 +311,17 @@ def heal(files: Iterable[str | os.PathLike], store: str | os.PathLike, *, move: 
             try:
                 aside.parent.mkdir(parents=True, exist_ok=True)
                 os.replace(path, aside)
+                fed = [p for p in kind.feeds(path) if p.is_file()]
+                for p in fed:
+                    os.replace(p, aside.with_name(p.name))
             except OSError as move_err:
                 healed.append(Healed(key, why, key, str(aside), moved=False))
                 say(f"granflow heal: {key}: {why}; it cannot be moved aside "
                     f"({_short(move_err)}): remove it, then run again")
                 continue
             healed.append(Healed(key, why, key, str(aside)))
-            say(f"granflow heal: {key}: {why}; moved to {aside}, to be rebuilt")
+            with_fed = "".join(f" (and {p}, built from it)" for p in fed)
+            say(f"granflow heal: {key}: {why}; moved to {aside}{with_fed}, to be rebuilt")
             with open(store / "heal.log", "a") as log:
                 log.write(f"{time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}\t{key}\t"
                           f"{why}\t{aside}\n")
