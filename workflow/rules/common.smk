@@ -103,7 +103,7 @@ onstart:
 
 
 def print_summary():
-    """The unsteady scenes, undecided chains and failed fits, each with its file."""
+    """The unsteady scenes, undecided chains, failed fits and damaged files, each with its file."""
     problems = granflow_report.run_problems(RESULTS, LOGS, list(RUNS), list(HSTOP_RUNS))
     problems += [granflow_report.healed_problem(h) for h in HEALED]
     print(granflow_report.summary_text(problems), file=sys.stderr)
