@@ -171,7 +171,7 @@ def _same_data(a: Path, b: Path) -> None:
         return
     with xr.open_dataset(a) as x, xr.open_dataset(b) as y:
         xr.testing.assert_equal(x.load(), y.load())
-        drop = {"history", "source", "granflow_git_dirty", "date_created"}
+        drop = {"history", "source", "granflow_git_commit", "granflow_git_dirty", "date_created"}
         assert {k: v for k, v in x.attrs.items() if k not in drop} == \
             {k: v for k, v in y.attrs.items() if k not in drop}
 
