@@ -3,6 +3,8 @@
 # base, 20 times quick's area (N scaled by area); no scene, so the flow laws are not fitted.
 # Up to 16 MPI ranks per probe (capped by --cores). Everything else as quick.
 box: {lx_over_d: 20, ly_over_d: 100}
+# three realizations, as quick (the ladder runs each rung's beds as its own studies)
+seeds: [1, 2, 3]
 timing:
   dt: 1.0e-4
   settle_time: 0.5

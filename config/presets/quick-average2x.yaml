@@ -2,6 +2,8 @@
 # with twice its averaging time (timing.average_time 1.96 s, the profiles and scalars of each
 # steady scene averaged over 80 periods). Everything else as quick.
 box: {lx_over_d: 10, ly_over_d: 10}
+# three realizations, as quick (the ladder runs each rung's beds as its own studies)
+seeds: [1, 2, 3]
 timing:
   dt: 1.0e-4
   settle_time: 0.5

@@ -4,6 +4,8 @@
 # row only (Eq. 1 at Gamma = 0 and 0.21): Gamma_c's rows and the 10d check of Fig. 1 are left
 # to quick, a quarter of the rung's h_stop cost. Everything else as quick.
 box: {lx_over_d: 20, ly_over_d: 20}
+# three realizations, as quick (the ladder runs each rung's beds as its own studies)
+seeds: [1, 2, 3]
 timing:
   dt: 1.0e-4
   settle_time: 0.5

@@ -3,6 +3,8 @@
 # layer lambda thick: an area fraction 3/2 of bed.coverage (0.675 for 0.45), spheres settled
 # onto the plane (granflow.model.bed). Everything else as quick.
 box: {lx_over_d: 10, ly_over_d: 10}
+# three realizations, as quick (the ladder runs each rung's beds as its own studies)
+seeds: [1, 2, 3]
 bed: {coverage_reading: volume}
 timing:
   dt: 1.0e-4

@@ -2,6 +2,8 @@
 # with half its time step: dt = 5e-5 s requested (0.13 Rayleigh time). Everything else as
 # quick.
 box: {lx_over_d: 10, ly_over_d: 10}
+# three realizations, as quick (the ladder runs each rung's beds as its own studies)
+seeds: [1, 2, 3]
 timing:
   dt: 5.0e-5          # half of quick's
   settle_time: 0.5

@@ -3,6 +3,8 @@
 # verdict must hold over windows this long) and hstop.probe_time 14.7 s. Everything else as
 # quick.
 box: {lx_over_d: 10, ly_over_d: 10}
+# three realizations, as quick (the ladder runs each rung's beds as its own studies)
+seeds: [1, 2, 3]
 timing:
   dt: 1.0e-4
   settle_time: 0.5

@@ -158,12 +158,10 @@ FIG02_TARGETS = (
     expand(f"{RESULTS}/figures/fig02.{{ext}}", ext=["png", "pdf"]) if FIG02_SCENE else []
 )
 REPORT_INDEX = f"{RESULTS}/report/index.html"
-#: the README's headline as this run makes it (workflow/rules/report.smk), with the thumbnails
-#: of the headline figures the grid feeds
+#: the README's headline as this run makes it (report.smk), thumbnails of the figures fed
 HEADLINE_FIGURES = [f for f in granflow_report.HEADLINE_FIGURES if f in FED_FIGURES]
 HEADLINE_MD = f"{RESULTS}/report/headline.md"
-#: the shipped reproduction's realizations (the command line names seeds only where they differ)
-DEFAULT_SEEDS = sweep.seeds(REFERENCE)
+DEFAULT_SEEDS = sweep.seeds(REFERENCE)  # the reproduction's (a headline names others)
 # every page a target, so that a deleted or damaged one is written again
 REPORT_PAGES = [REPORT_INDEX] + [f"{RESULTS}/report/{p}.html" for p in ("fits", "runs", "cost")]
 

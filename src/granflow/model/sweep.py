@@ -333,13 +333,13 @@ def seeds(config: Mapping[str, Any]) -> list[int]:
     return [int(k) for k in chosen]
 
 
-def named_seeds(user_config: Mapping[str, Any]) -> list[int] | None:
+def named_seeds(user_config: Mapping[str, Any]) -> Any:
     """The realizations a user's own config names (before a preset is laid under it):
     ``seeds``, else ``[seed]``, else None (the preset's, or the schema's default)."""
-    if "seeds" in user_config:
-        return [int(k) for k in user_config["seeds"]]
+    if "seeds" in user_config:  # as written: the schema checks the values
+        return user_config["seeds"]
     if "seed" in user_config:
-        return [int(user_config["seed"])]
+        return [user_config["seed"]]
     return None
 
 
