@@ -68,8 +68,10 @@ def test_a_row_without_its_keys_is_refused_naming_the_line(tmp_path):
 
 
 def test_the_page_carries_what_the_command_prints_from_the_stored_rows(capsys):
-    assert cli.main(["hstop-tables", str(ROWS), "--hstop", str(ROWS.with_name(
-        "eq1x3-hstop.nc"))]) == 0
+    headline = ROWS.parents[1] / "headline"
+    assert cli.main(["hstop-tables", str(ROWS), "--hstop", str(headline / "hstop.nc"),
+                     "--laws", str(headline / "bisection-69a38c9.csv"),
+                     str(headline / "fits.csv")]) == 0
     printed = capsys.readouterr().out
     page = PAGE.read_text()
     block = page.split(BEGIN)[1].split(END)[0]

@@ -148,7 +148,7 @@ def test_the_stored_datasets_of_real_runs_have_no_variable_the_page_lacks(tmp_pa
     fits = tmp_path / "fits.nc"
     fits.write_bytes(gzip.decompress((seed2 / "fits.nc.gz").read_bytes()))
     for name, path in (("fits.nc", fits), ("hstop.nc", seed2 / "hstop.nc"),
-                       ("hstop.nc", STORED / "hstop" / "eq1x3-hstop.nc")):
+                       ("hstop.nc", STORED / "headline" / "hstop.nc")):
         section = page.split(f"## `{name}`")[1].split("\n## ")[0]
         listed = set(re.findall(r"^\| `([^`]+)` \|", section, re.M))
         with xr.open_dataset(path) as ds:

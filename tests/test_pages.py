@@ -18,7 +18,7 @@ EXPLANATION = ROOT / "docs" / "explanation"
 #: every generated block of the results pages: page -> marker name -> the command printing it
 #: (hstop.md's and vibration.md's own tests hold theirs to their commands)
 GENERATED = {
-    "hstop.md": {"hstop-tables": "granflow hstop-tables --hstop reference/hstop/eq1x3-hstop.nc"},
+    "hstop.md": {"hstop-tables": "granflow hstop-tables --hstop reference/headline/hstop.nc"},
     "vibration.md": {"vibration": "granflow vibration page reference/vibration"},
     **{Path(page).name: {} for page, _ in pages.BLOCKS.values()},
 }
