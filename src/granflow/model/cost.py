@@ -83,11 +83,11 @@ RESTART_BYTES = 380.0
 
 BOUNDS = ("upper", "lower")
 #: where a run lies between the two bounds, per rule: expected = lower + f (upper - lower),
-#: in particle-steps and core-seconds alike. Measured on the quick preset: the default run's
-#: 22 scenes of seed 1 flowed 136,159 bead-seconds against 101,804 (lower) and 244,652
-#: (upper), f = 0.24; the step-down chains of three beds at Gamma = 0 (reference/hstop/,
-#: 21 chains) 19,229 bead-seconds each on average against 570 and 51,596, f = 0.37
-BETWEEN_BOUNDS = {"simulate": 0.24, "reduce_profiles": 0.24, "hstop_step": 0.37}
+#: in particle-steps and core-seconds alike. Measured on the jobs of bed 1 of the default run
+#: (benchmarks/default_run.py --calibrate-seed 1, reference/speed/default-run.json): its h_stop
+#: chains lay at f = 0.31; its scenes ran 13 % below the lower bound (the throughput constant
+#: is pessimistic for them), so they are priced at the lower bound, f = 0
+BETWEEN_BOUNDS = {"simulate": 0.0, "reduce_profiles": 0.0, "hstop_step": 0.31}
 
 
 @dataclass
