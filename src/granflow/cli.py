@@ -278,7 +278,8 @@ def _cmd_hstop_tables(args: argparse.Namespace) -> int:
                          for p in args.laws)
         sys.stdout.write("\n### The laws on h_stop, earlier protocol against this one\n\n"
                          + hstop_protocol.law_change_table(
-                             before, after, Path(args.laws[0]).stem, Path(args.laws[1]).stem))
+                             before, after, Path(args.laws[0]).stem,
+                             f"step-down ({Path(args.laws[1]).parent.name})"))
     return 0
 
 
