@@ -51,7 +51,8 @@ def rereduce(results: Path, scene: str, out: Path, config: dict) -> xr.Dataset:
             (run / segment_file(seg["index"], "ts.nc")).unlink(missing_ok=True)
     return reduce_run(run / "manifest.json", out / scene / "profiles.nc",
                       bin_width_over_d=config["profiles"]["bin_width_over_d"],
-                      config_subset=sweep.scene_config_subset(config, scene))
+                      config_subset=sweep.scene_config_subset(
+                          config, scene.rsplit("/seed~", 1)[0]))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -63,8 +64,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("scene", nargs="*")
     args = ap.parse_args(argv)
     config = gconfig.load(args.config)
-    names = args.scene or [p.name for p in sweep.points(config)
-                           if (args.results / "scenes" / p.name / "profiles.nc").exists()
+    names = args.scene or [r.name for r in sweep.scene_runs(config, config)
+                           if (args.results / "scenes" / r.name / "profiles.nc").exists()
                            ][:args.scenes]
     failed = 0
     for name in names:
