@@ -14,6 +14,7 @@ import csv
 import html
 import json
 import math
+import shutil
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Sequence
@@ -24,7 +25,7 @@ from matplotlib import image
 from granflow.analysis import applicable
 from granflow.analysis import headline as headline_table
 from granflow.core import files
-from granflow.core.atomic import atomic_write_text
+from granflow.core.atomic import atomic_write_text, replacing
 from granflow.present.figures import registry
 
 _STYLE = """
@@ -219,8 +220,9 @@ def headline(results: str | Path, out: str | Path = HEADLINE_DIR, *, commit: str
     ladder_csv, rung
         With a ``ladder.csv``: quick's measured bias against ``rung`` beside each law.
     keep_fits
-        Also copy ``tables/fits.csv`` into ``out``: the stored fits the table is made from
-        (a test checks the README against them).
+        Also copy ``tables/fits.csv`` and ``hstop/hstop.nc`` (where the run has one) into
+        ``out``: the stored fits the table is made from (a test checks the README against
+        them) and the h_stop the laws on it rest on.
 
     Returns
     -------
@@ -240,8 +242,10 @@ def headline(results: str | Path, out: str | Path = HEADLINE_DIR, *, commit: str
     ablation_text = files.require_readable(ablation).read_text() \
         if with_ablation and files.file_kind(ablation) != "missing" else None
     files.require_writable(out, "--out", directory=True)
+    hstop_nc = results / "hstop" / "hstop.nc"
+    kept = [f for f in (fits_csv, hstop_nc) if keep_fits and files.file_kind(f) != "missing"]
     pages = ["headline.md", *(["ablation-table.md"] if ablation_text is not None else []),
-             *(["fits.csv"] if keep_fits else [])]
+             *(f.name for f in kept)]
     files.require_all_writable([*(out / src.name for src in sources),
                                 *(out / page for page in pages)])
     out.mkdir(parents=True, exist_ok=True)
@@ -254,8 +258,9 @@ def headline(results: str | Path, out: str | Path = HEADLINE_DIR, *, commit: str
         lines.append(f"![{src.stem}]({out.as_posix()}/{src.name})")
     lines += ["", table.rstrip()]
     text = "\n".join(lines) + "\n"
-    if keep_fits:
-        atomic_write_text(out / "fits.csv", fits_csv.read_text())
+    for f in kept:
+        with replacing(out / f.name) as tmp:
+            shutil.copyfile(files.require_readable(f), tmp)
     atomic_write_text(out / "headline.md", text)
     if ablation_text is not None:
         atomic_write_text(out / "ablation-table.md",
