@@ -124,10 +124,8 @@ def main() -> None:
     shipped = cost.expected(lo, up)
     f = fractions(cfg, runs, core_s, args.calibrate_seed)
     saved = dict(cost.BETWEEN_BOUNDS)
-    cost.BETWEEN_BOUNDS.update({k: v for k, v in f.items() if math.isfinite(v)})
-    calibrated = cost.expected(lo, up)
-    cost.BETWEEN_BOUNDS.clear()
-    cost.BETWEEN_BOUNDS.update(saved)
+    calibrated = cost.expected(lo, up, {**saved, **{k: v for k, v in f.items()
+                                                   if math.isfinite(v)}})
     run = time_v(args.time) if args.time else {"wall_s": math.nan, "exit_status": -1}
     numbers = {
         "seeds": sweep.seeds(cfg), "scene_runs": len(runs[0]), "chains": len(runs[1]),

@@ -349,19 +349,22 @@ def chain_of(job: str) -> str:
     return job.rsplit("/step~", 1)[0]
 
 
-def expected(lower: Estimate, upper: Estimate) -> Estimate:
+def expected(lower: Estimate, upper: Estimate,
+             fractions: Mapping[str, float] | None = None) -> Estimate:
     """The expected cost: each rule's and each job's between ``lower`` and ``upper`` by its
-    measured fraction (:data:`BETWEEN_BOUNDS`; a fixed-overhead rule at its lower bound).
+    measured fraction (``fractions``, default :data:`BETWEEN_BOUNDS`; a rule without one,
+    a fixed overhead, at its lower bound).
 
     A scene is a job of both bounds; an h_stop chain runs 1 probe at the lower bound and
     up to ``max_probes`` at the upper, so its expected cost is the chain's, kept under the
     chain's name (:func:`chain_of`) in ``per_job``."""
+    fractions = BETWEEN_BOUNDS if fractions is None else fractions
     out = Estimate(bound="expected", throughput=lower.throughput, disk=lower.disk,
                    critical_path_s=_between(lower.critical_path_s, upper.critical_path_s,
-                                            BETWEEN_BOUNDS["hstop_step"]))
+                                            fractions.get("hstop_step", 0.0)))
     for name in dict.fromkeys([*lower.rules, *upper.rules]):
         lo, up = lower.rules.get(name, RuleCost(name)), upper.rules.get(name, RuleCost(name))
-        f = BETWEEN_BOUNDS.get(name, 0.0)
+        f = fractions.get(name, 0.0)
         r = out.rule(name)
         r.jobs = lo.jobs
         r.particle_steps = _between(lo.particle_steps, up.particle_steps, f)
