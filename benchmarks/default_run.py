@@ -6,7 +6,9 @@ summed per rule; the bead-seconds of the scenes (particle-steps x dt of each
 scene's ``run/manifest.json``) and of the h_stop chains (``hstop.nc``). With
 ``--time`` (the output of ``/usr/bin/time -v`` around the run), ``--disk`` and ``--rss``
 (samples "epoch MB" and "epoch used-MB results-MB", see below) it adds the wall time, the peak
-memory of the run's process tree and the peak disk.
+memory of the run's process tree and the peak disk. The levers of the run's wall time are
+measured by ``default_run_levers.py`` beside it (``--time``'s file is also Snakemake's
+standard error, whose job start and finish times give how busy the cores were).
 
 The banner's expected column interpolates between the cost model's two bounds by a fraction
 per rule (granflow.model.cost.BETWEEN_BOUNDS). ``--calibrate-seed K`` measures that fraction
@@ -28,6 +30,7 @@ import re
 from pathlib import Path
 
 import xarray as xr
+from default_run_levers import measure as measure_levers
 
 from granflow.model import config as gconfig
 from granflow.model import cost, sweep
@@ -142,6 +145,8 @@ def main() -> None:
                              f"expected, calibrated on seed {args.calibrate_seed}":
                                  calibrated.wall_seconds(2)},
         "between_bounds": {"shipped": saved, f"seed {args.calibrate_seed}": f},
+        # --time's file is Snakemake's standard error too: its job start and finish times
+        "levers": measure_levers(args.results, args.time, cfg),
     }
     print(json.dumps(numbers, indent=1))
     if args.json:

@@ -17,7 +17,7 @@ import json
 import math
 import re
 from pathlib import Path
-from typing import Callable, Iterable, Mapping
+from typing import Any, Callable, Iterable, Mapping
 
 import xarray as xr
 
@@ -257,7 +257,51 @@ def default_run_table(root: Path) -> str:
                   f"({data['chain_liggghts_cpu_s'] / core['hstop_step']:.0%}); the rest is "
                   "each probe's start-up (one LIGGGHTS start per segment, the restart read "
                   "and written, the verdict read from the segment's dump) and the job's own."]
+    if "levers" in data:
+        lines += ["", *lever_lines(data["levers"])]
     return "\n".join(lines) + "\n"
+
+
+def lever_lines(levers: dict[str, Any]) -> list[str]:
+    """The levers of the default run's wall time, each as measured on that run
+    (benchmarks/default_run_levers.py)."""
+    ch, sc, st = levers["chain_entry"], levers["scene_stop"], levers["settle"]
+    po, al = levers["probe_overhead"], levers["all_contents"]
+    total = ch["chain_bead_s"] + sc["scene_bead_s"]
+    rows = [
+        ("entering each chain near its answer",
+         f"{ch['fresh_piles']} of the chains' {ch['probes']} probes are fresh piles (a chain "
+         "climbs by fresh piles, then thins from the last)",
+         f"{ch['fresh_share']:.0%} of the chains' {ch['chain_bead_s']:,.0f} bead-seconds"),
+        ("scenes stop at steady state plus their averaging time",
+         f"{sc['scenes']} scenes, {sc['unsteady']} of them never steady (run to max_time)",
+         f"{sc['scene_bead_s']:,.0f} bead-seconds against {sc['run_to_max_time_bead_s']:,.0f}"
+         f" run to max_time ({sc['scene_bead_s'] / sc['run_to_max_time_bead_s'] - 1:+.0%}); "
+         f"{sc['averaged_past_average_time_bead_s']:,.0f} averaged past average_time"),
+        ("one settled pack per (seed, bed, bead count)",
+         f"{st['fresh_settles']} fresh settles of {st['distinct_seed_bed_beads']} distinct "
+         "(seed, bed, bead count); not shared (each settle ends tilted to its own angle)",
+         f"{st['settle_bead_s']:,.0f} bead-seconds ({st['settle_bead_s'] / total:.0%} of "
+         "all): the most sharing could save"),
+        ("nothing in `all` that feeds no law, figure or table",
+         f"{al['points']} scene points, each drawn in at least one figure" if not
+         al["feeding_no_figure"] else f"{len(al['feeding_no_figure'])} of {al['points']} "
+         f"scene points feed no figure: {', '.join(al['feeding_no_figure'])}",
+         "every chain feeds h_stop(θ), so Eq. 1, Fig. 3 and Γ_c"),
+        ("one LIGGGHTS start per segment (the probes' overhead)",
+         f"{po['segments']:,} segments in {po['jobs']} chain jobs",
+         f"LIGGGHTS' loops {po['liggghts_loop_s']:,.0f} s of the probes' "
+         f"{po['probe_wall_s']:,.0f} s: {po['per_segment_overhead_s']:.2f} s a segment and "
+         f"{po['per_job_overhead_s']:.2f} s a job around them"),
+    ]
+    if "cores_busy" in levers:
+        cb = levers["cores_busy"]
+        rows.append(("both cores busy to the end",
+                     "the longest chains first (priority), the scenes around them",
+                     f"jobs held {cb['utilisation']:.0%} of {cb['cores']} x the wall time; a "
+                     f"core idle for the last {cb['tail_with_a_core_idle_s']:.0f} s"))
+    return ["| lever | in this run | measured |", "|---|---|---|",
+            *(f"| {a} | {b} | {c} |" for a, b, c in rows)]
 
 
 #: block name -> (its page, relative to the project root; the function printing it)
