@@ -114,6 +114,8 @@ def main() -> None:
     ap.add_argument("--disk", type=Path, help="samples 'epoch used-MB results+logs-MB'")
     ap.add_argument("--calibrate-seed", type=int, default=1)
     ap.add_argument("--json", type=Path, help="write the numbers here as well")
+    ap.add_argument("--machine", default="2 idle cores",
+                    help="what else ran beside the run (said in the page)")
     args = ap.parse_args()
 
     cfg = gconfig.load(ROOT / "config" / "config.yaml")
@@ -130,7 +132,9 @@ def main() -> None:
     calibrated = cost.expected(lo, up, {**saved, **{k: v for k, v in f.items()
                                                    if math.isfinite(v)}})
     run = time_v(args.time) if args.time else {"wall_s": math.nan, "exit_status": -1}
+    stamp = re.search(r"commit `(\w+)`", (args.results / "report" / "headline.md").read_text())
     numbers = {
+        "commit": stamp[1] if stamp else "unknown", "machine": args.machine,
         "seeds": sweep.seeds(cfg), "scene_runs": len(runs[0]), "chains": len(runs[1]),
         "wall_s": run["wall_s"], "exit_status": run["exit_status"],
         "core_s": {rule: sum(v.values()) for rule, v in core_s.items()},

@@ -10,7 +10,7 @@ import signal
 import subprocess
 import sys
 from pathlib import Path
-from typing import Callable, Sequence
+from typing import Callable, Mapping, Sequence
 
 #: words in LIGGGHTS output that mean the run cannot be trusted
 _FAILURE_PATTERNS = (
@@ -39,6 +39,25 @@ def version() -> str:
                          cwd=os.environ.get("TMPDIR", "/tmp"), check=False).stdout
     m = re.search(r"Version (LIGGGHTS[^,)]*)", out)
     return m.group(1).strip() if m else "unknown"
+
+
+#: Open MPI settings for a LIGGGHTS of one rank started without a launcher (an MPI
+#: singleton, which never talks to another rank): no supporting daemon, and the in-process
+#: transports only. Its start then takes about 0.2 s instead of 0.7 s, most of which was
+#: spent waiting, not computing (benchmarks/liggghts_start.py); a probe starts LIGGGHTS twice
+#: a segment (the segment, the restart's read-back). The user's own OMPI_MCA_* values win.
+SINGLETON_MPI = {"OMPI_MCA_ess_singleton_isolated": "1", "OMPI_MCA_pml": "ob1",
+                 "OMPI_MCA_btl": "self,vader"}
+
+
+def environment(ranks: int = 1, environ: Mapping[str, str] | None = None) -> dict[str, str]:
+    """The environment LIGGGHTS runs in: ``environ`` (this process's) plus
+    :data:`SINGLETON_MPI` where the run has one rank and the user set none of them."""
+    env = dict(os.environ if environ is None else environ)
+    if ranks == 1:
+        for key, value in SINGLETON_MPI.items():
+            env.setdefault(key, value)
+    return env
 
 
 def command(input_file: str | Path, log_file: str | Path, ranks: int = 1,
@@ -110,7 +129,7 @@ def run(input_file: str | Path, cwd: str | Path, log_file: str | Path | None = N
     cmd = command(input_file, log_file, ranks, variables) + list(extra_args)
     lines: list[str] = []
     with subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                          text=True, errors="replace", bufsize=1,
+                          text=True, errors="replace", bufsize=1, env=environment(ranks),
                           preexec_fn=_die_with_parent if _LIBC is not None else None
                           ) as proc:
         assert proc.stdout is not None

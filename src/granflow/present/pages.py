@@ -231,7 +231,9 @@ def default_run_table(root: Path) -> str:
     pred = data["predicted_wall_s"]
     calibrated = next(k for k in pred if k.startswith("expected, calibrated"))
     lines = [f"Seeds {data['seeds']}: {data['scene_runs']} scene runs and {data['chains']} "
-             f"h_stop chains, exit status {data['exit_status']}.", "",
+             f"h_stop chains, exit status {data['exit_status']}; made by commit "
+             f"`{data.get('commit', 'unknown')}` on {data.get('machine', 'an unstated machine')}"
+             ".", "",
              "| | measured | cost banner |", "|---|---|---|",
              f"| wall time on 2 cores | {_minutes(wall)} | lower {_minutes(pred['lower'])}, "
              f"expected {_minutes(pred['expected'])} ({pred['expected'] / wall - 1:+.0%}), "
