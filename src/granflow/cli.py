@@ -139,6 +139,8 @@ def _cmd_estimate(args: argparse.Namespace) -> int:
             cfg, [cost.phase_estimate(cfg, b, throughput) for b in cost.BOUNDS], args.cores))
     if args.per_job:
         print(cost.format_per_job(estimates[0]))
+    print("These are the config's scene runs and h_stop chains. The price of the jobs of one "
+          "target, fits, figures and reports included: `snakemake -n TARGET` prints it.")
     return 0
 
 

@@ -9,10 +9,11 @@ from snakemake.exceptions import WorkflowError
 
 from granflow.engine import launch
 from granflow.model import config as granflow_config
-from granflow.model import cost as granflow_cost
 from granflow.model import phase as granflow_phase
 from granflow.model import sweep
 from granflow.model.material import SceneError
+from granflow.present import banner as granflow_banner
+from granflow.present import plan_price as granflow_plan
 from granflow.present import progress as granflow_progress
 from granflow.present import report as granflow_report
 from granflow.present.figures import particles as granflow_particles
@@ -81,13 +82,11 @@ if workflow.is_main_process and granflow_heal.checks_files(sys.argv[1:]):
     )
 
 
-# the cost of what is left to run, before the plan (a run's names carry its inputs, so a
-# run is left exactly when its output is missing); not again in each job of a cluster run
+# the price of the jobs Snakemake plans for the targets asked, printed once the plan is made
+# (a dry run too; granflow.present.banner); not again in each job of a cluster run
+PRICED = granflow_plan.Study(config, RUNS, HSTOP_RUNS, RESULTS, workflow.configfiles, REFERENCE)
 if not (workflow.remote_exec or workflow.subprocess_exec):
-    print(
-        granflow_cost.banner(config, cores=total_cores(), results=RESULTS, runs=(RUNS, HSTOP_RUNS)),
-        file=sys.stderr,
-    )
+    granflow_banner.install(workflow, PRICED, total_cores)
 
 
 onstart:
@@ -99,7 +98,7 @@ onstart:
     )
     if _refusal:
         raise WorkflowError(_refusal)
-    granflow_progress.start_clock(workflow, config, RESULTS, (RUNS, HSTOP_RUNS))
+    granflow_progress.start_clock(workflow, PRICED, total_cores)
 
 
 def print_summary():

@@ -23,7 +23,9 @@ here, named:
   probes: neither bound covers that, both overestimate it. The probes' N: n_max, n_min, and the midpoints at about (n_min + n_max) / 2,
   so the mean N is about half of n_max.
 * **reduce_profiles**: atom and contact rows read from the averaging segments, at a measured
-  row rate; **hstop_summary**, **collect_hstop** and any other rule: a fixed job overhead.
+  row rate; **hstop_summary**, **collect_hstop**: a fixed job overhead. The price of the jobs
+  Snakemake plans for a target (:mod:`granflow.present.plan_price`) counts every job that
+  runs no LIGGGHTS (fits, figures, reports) at its measured seconds, :data:`FIXED_JOB_S`.
 
 Disk (:class:`Disk`): the bytes a run leaves and the most it holds at once. A scene writes
 a binary atom dump (``ATOM_BYTES`` per bead and snapshot) and a text contact dump
@@ -65,6 +67,21 @@ SPEEDUP_2RANKS = 1.7
 LIGGGHTS_START_S = 1.0
 #: seconds of wall time per Snakemake job (Python start, imports, the script's own I/O)
 JOB_OVERHEAD_S = 1.0
+#: wall seconds of one job of each rule that runs no LIGGGHTS (the interpreter's start,
+#: imports, the script's reading, fitting, drawing and writing): the mean of the column
+#: ``s`` of its benchmark files (``results/benchmarks/<rule>/*.tsv``) in the default run
+#: measured on 2026-12-24 (quick preset, 3 seeds, 2 cores shared with tests run under nice;
+#: 57 hstop_summary jobs 0.8-3.3 s, 5 + 6 figures 3.3-4.8 s, one job of each other rule)
+FIXED_JOB_S = {"hstop_summary": 1.5, "collect_hstop": 1.2, "collect_sweep": 2.5,
+               "fit_laws": 2.5, "plot_gravity_figure": 3.8, "plot_vibration_figure": 3.7,
+               "fig02": 4.5, "report_tables": 2.9, "headline": 3.0}
+#: a job of a rule without a measurement there (collect_phase, plot_fig01, the studies'
+#: tables): priced as a figure is
+FIXED_DEFAULT_S = 3.8
+#: wall seconds of a Snakemake start before its first job (imports, the Snakefile, the check
+#: of the study's files, the plan): 3 s for the default run of 2026-12-24, which a nested
+#: study (a ladder rung) pays again
+SNAKEMAKE_START_S = 3.0
 #: dump rows (atoms and contacts) of the averaging segments reduced per second by
 #: reduce_profiles, its NaN scan of every segment included (default run, 2026-12-12:
 #: 1.9 s at N = 250 to 9.5 s at N = 1875, i.e. ~4.7 ms per bead for 0.98 s averaged)
@@ -445,30 +462,17 @@ def format_per_job(estimate: Estimate) -> str:
     return "\n".join(lines)
 
 
-def banner(config: Mapping[str, Any], cores: int = 2,
-           results: str | Path | None = None,
-           runs: tuple[Mapping[str, Any], Mapping[str, Any]] | None = None) -> str:
-    """The estimate printed at the workflow's start (also by a dry run); never raises.
+def fixed_seconds(rule: str) -> float:
+    """Wall seconds of one job of a rule that runs no LIGGGHTS (:data:`FIXED_JOB_S`)."""
+    return FIXED_JOB_S.get(rule, FIXED_DEFAULT_S)
 
-    With ``results``, of what is left to run (:func:`estimate`): the count of scene runs
-    and h_stop chains is that of the simulate jobs and chains Snakemake plans.
-    """
-    try:
-        if runs is None:
-            runs = ({r.name: r for r in sweep.scene_runs(config)},
-                    {r.name: r for r in sweep.hstop_runs(config)})
-        estimates = [estimate(config, b, results=results, runs=runs) for b in BOUNDS]
-        estimates.append(expected(estimates[1], estimates[0]))
-        text = format_estimate(config, estimates, cores=cores)
-        if results is not None:
-            left = estimates[0]
-            text += (f"\nleft to run: {left.rules.get('simulate', RuleCost('')).jobs} of "
-                     f"{len(runs[0])} scene runs, "
-                     f"{left.rules.get('hstop_summary', RuleCost('')).jobs} of {len(runs[1])} "
-                     f"h_stop chains (finished ones in {results} are not counted)")
-        return text
-    except Exception as err:  # the estimate must never stop a run
-        return f"granflow estimate: not available ({type(err).__name__}: {err})"
+
+def remaining(probes: list[float], step: int) -> float:
+    """The part of a chain still to run when its step ``step`` is next: its probes from
+    ``step`` on, and at least one probe (a chain longer than planned runs one more)."""
+    if not probes:
+        return 0.0
+    return sum(probes[step:]) if step < len(probes) else probes[-1]
 
 
 # ---- the phase diagram (`snakemake phase`, not in `all`) -----------------------------------
@@ -481,32 +485,38 @@ def phase_estimate(config: Mapping[str, Any], bound: str = "upper",
     if bound not in BOUNDS:
         raise ValueError(f"bound = {bound!r}: allowed {BOUNDS}")
     est = Estimate(bound=bound, throughput=throughput)
-    hs = config["hstop"]
     chains = phase.chains(config)
     if not chains:
         return est
-    ranks = phase.ranks(config)
-    probe_time = hs["probe_time"] if bound == "upper" else min(2 * hs["window"],
-                                                               hs["probe_time"])
     for chain in chains:
-        wall_chain = ps_chain = 0.0
-        for i in range(phase.expected_probes(config)):
-            gamma = 0.0 if (i == 0 and chain.protocol == "rest") else config["phase"]["gamma_max"]
-            scene = phase.scene(config, chain, gamma, fresh=i == 0, mpi_ranks=ranks)
-            n_seg = segments_for(probe_time, scene)
-            steps = n_seg * scene.steps(scene.timing.segment_time)
-            if i == 0:
-                steps += scene.preparation_steps()
-            ps = float(scene.n_particles) * steps
-            wall_chain += run_wall(ps, ranks, n_seg + (1 if i == 0 else 0), throughput) \
-                - JOB_OVERHEAD_S
-            ps_chain += ps
-        wall_chain += JOB_OVERHEAD_S
+        ps_chain, wall_chain, ranks = phase_chain_cost(config, chain, bound, throughput)
         est.rule("phase_chain").add(ps_chain, wall_chain, ranks, chain.name)
         est.critical_path_s = max(est.critical_path_s, wall_chain + 2 * JOB_OVERHEAD_S)
     est.rule("collect_phase").add(0.0, JOB_OVERHEAD_S)
     est.rule("plot_fig01").add(0.0, JOB_OVERHEAD_S)
     return est
+
+
+def phase_chain_cost(config: Mapping[str, Any], chain: phase.PhaseChain, bound: str,
+                     throughput: float = THROUGHPUT_1RANK) -> tuple[float, float, int]:
+    """(particle-steps, wall seconds, ranks) of one phase chain (:func:`phase_estimate`)."""
+    hs = config["hstop"]
+    ranks = phase.ranks(config)
+    probe_time = hs["probe_time"] if bound == "upper" else min(2 * hs["window"],
+                                                               hs["probe_time"])
+    wall_chain = ps_chain = 0.0
+    for i in range(phase.expected_probes(config)):
+        gamma = 0.0 if (i == 0 and chain.protocol == "rest") else config["phase"]["gamma_max"]
+        scene = phase.scene(config, chain, gamma, fresh=i == 0, mpi_ranks=ranks)
+        n_seg = segments_for(probe_time, scene)
+        steps = n_seg * scene.steps(scene.timing.segment_time)
+        if i == 0:
+            steps += scene.preparation_steps()
+        ps = float(scene.n_particles) * steps
+        wall_chain += run_wall(ps, ranks, n_seg + (1 if i == 0 else 0), throughput) \
+            - JOB_OVERHEAD_S
+        ps_chain += ps
+    return ps_chain, wall_chain + JOB_OVERHEAD_S, ranks
 
 
 def format_phase_estimate(config: Mapping[str, Any], estimates: list[Estimate],
