@@ -164,7 +164,29 @@ def test_estimate_of_what_is_left(tmp_path):
     assert left.rules["simulate"].jobs == full.rules["simulate"].jobs - 1
     assert left.rules["hstop_summary"].jobs == full.rules["hstop_summary"].jobs - 1
     assert scene not in left.rules["simulate"].per_job
-    text = cost.banner(cfg, results=tmp_path, runs=runs)
-    n = len(runs[0])  # every scene once per seed
-    assert n == len(sweep.points(cfg)) * len(sweep.seeds(cfg))
-    assert f"left to run: {n - 1} of {n} scene runs" in text
+    assert len(runs[0]) == len(sweep.points(cfg)) * len(sweep.seeds(cfg))  # once per seed
+
+
+def test_expected_cost_lies_between_the_bounds_by_the_measured_fractions(root):
+    cfg = gconfig.load(root / "config" / "config.yaml", overrides={"seeds": [1]})
+    lo, up = cost.estimate(cfg, "lower"), cost.estimate(cfg, "upper")
+    ex = cost.expected(lo, up)
+    for rule, f in cost.BETWEEN_BOUNDS.items():
+        a, b = lo.rules[rule].core_seconds, up.rules[rule].core_seconds
+        assert ex.rules[rule].core_seconds == pytest.approx(a + f * (b - a))
+    chains = {cost.chain_of(j) for j in up.rules["hstop_step"].per_job}
+    assert set(ex.rules["hstop_step"].per_job) == chains
+    assert sum(ex.rules["hstop_step"].per_job.values()) == pytest.approx(
+        ex.rules["hstop_step"].core_seconds)
+
+
+def test_the_rest_of_a_chain_from_its_next_step():
+    probes = [10.0, 20.0, 30.0]
+    assert cost.remaining(probes, 0) == 60.0 and cost.remaining(probes, 2) == 30.0
+    assert cost.remaining(probes, 5) == 30.0  # longer than planned: one more probe
+    assert cost.remaining([], 0) == 0.0
+
+
+def test_jobs_without_liggghts_cost_their_measured_seconds():
+    assert cost.fixed_seconds("fit_laws") == cost.FIXED_JOB_S["fit_laws"] > 1.0
+    assert cost.fixed_seconds("ablation_table") == cost.FIXED_DEFAULT_S

@@ -1,5 +1,6 @@
 """Studies apart: their own directories, runs named by every input that shapes them, one run
-per seed, the cost banner counting what Snakemake plans, and the end-of-run summary."""
+per seed, the cost banner counting what Snakemake plans, and the end-of-run summary (the
+clock's tests are in test_progress.py)."""
 
 from __future__ import annotations
 
@@ -16,8 +17,8 @@ import yaml
 
 from granflow.engine import launch, liggghts_input
 from granflow.model import config as gconfig
-from granflow.model import cost, sweep
-from granflow.present import progress, report
+from granflow.model import sweep
+from granflow.present import report
 
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
 
@@ -238,62 +239,7 @@ def test_long_params_print_as_a_digest():
     assert big["scene"]["n"][-1] == 499  # the data itself is whole
 
 
-# ---- progress and the end-of-run summary ------------------------------------------------------
-
-def test_eta_scales_the_weights_left_by_the_pace_so_far():
-    clock = progress.Clock({("scene", "a"): 100.0, ("scene", "b"): 300.0}, cores=2,
-                           start=0.0)
-    assert clock.line({}, now=0.0) == (  # nothing done yet: the expected 400 core-s / 2
-        "granflow progress: 0 % of the expected work done (0 of 2 scene runs), 0m00s "
-        "elapsed, about 3m20s left")
-    assert clock.line({("scene", "a"): 1.0}, now=50.0) == (
-        "granflow progress: 25 % of the expected work done (1 of 2 scene runs), 0m50s "
-        "elapsed, about 2m30s left")
-    assert "about 0m00s left" in clock.line({("scene", "a"): 1.0, ("scene", "b"): 1.0},
-                                            now=99.0)
-
-
-def test_progress_reads_what_is_done_from_the_results_tree(tmp_path):
-    """A scene is done with its profiles.nc, simulated with its manifest; a chain is done
-    with its hstop.json, and part done by its finished steps, never whole before it."""
-    scene = tmp_path / "scenes" / "s" / "seed~1"
-    assert progress.done_fraction(tmp_path, "scene", "s/seed~1") == 0.0
-    (scene / "run").mkdir(parents=True)
-    (scene / "run" / "manifest.json").write_text("{}")
-    assert progress.done_fraction(tmp_path, "scene", "s/seed~1") == progress.SIMULATED
-    (scene / "profiles.nc").write_text("")
-    assert progress.done_fraction(tmp_path, "scene", "s/seed~1") == 1.0
-    chain = tmp_path / "hstop" / "c" / "seed~1"
-    chain.mkdir(parents=True)
-    fractions = []
-    for k in range(30):
-        (chain / f"step~{k}.json").write_text("{}")
-        fractions.append(progress.done_fraction(tmp_path, "chain", "c/seed~1"))
-    assert fractions == sorted(fractions) and 0 < fractions[0] and fractions[-1] < 1.0
-    (chain / "step~30.json").write_text('{"status": "converged"}')  # the chain's last step
-    assert progress.done_fraction(tmp_path, "chain", "c/seed~1") == 1.0
-    (chain / "step~30.json").unlink()
-    (chain / "hstop.json").write_text("{}")
-    assert progress.done_fraction(tmp_path, "chain", "c/seed~1") == 1.0
-
-
-def test_expected_cost_lies_between_the_bounds_by_the_measured_fractions():
-    root = Path(__file__).resolve().parents[1]
-    cfg = gconfig.load(root / "config" / "config.yaml", overrides={"seeds": [1]})
-    lo, up = cost.estimate(cfg, "lower"), cost.estimate(cfg, "upper")
-    ex = cost.expected(lo, up)
-    for rule, f in cost.BETWEEN_BOUNDS.items():
-        a, b = lo.rules[rule].core_seconds, up.rules[rule].core_seconds
-        assert ex.rules[rule].core_seconds == pytest.approx(a + f * (b - a))
-    chains = {cost.chain_of(j) for j in up.rules["hstop_step"].per_job}
-    assert set(ex.rules["hstop_step"].per_job) == chains
-    assert sum(ex.rules["hstop_step"].per_job.values()) == pytest.approx(
-        ex.rules["hstop_step"].core_seconds)
-    weights = progress.weights(ex)
-    assert {k for k, _ in weights} == {"scene", "chain"}
-    assert sum(weights.values()) == pytest.approx(sum(
-        ex.rules[r].core_seconds for r in ("simulate", "reduce_profiles", "hstop_step")))
-
+# ---- the end-of-run summary ------------------------------------------------------------------
 
 def test_summary_lists_unsteady_scenes_undecided_chains_and_failed_fits(tmp_path):
     res, logs = tmp_path / "results", tmp_path / "logs"

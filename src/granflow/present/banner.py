@@ -37,7 +37,7 @@ def duration(seconds: float) -> str:
 
 
 def _core(seconds: float, hours: bool) -> str:
-    return f"{seconds / 3600:.2f}" if hours else f"{seconds / 60:.1f}"
+    return f"{seconds / (3600 if hours else 60):.2f}"
 
 
 def banner_text(priced: list[Priced], study: Study, cores: int) -> str:
@@ -74,6 +74,11 @@ def banner_text(priced: list[Priced], study: Study, cores: int) -> str:
     if any(p.job.rule == "ladder_study" for p in priced):
         notes.append("a ladder study is a nested Snakemake run of its rung's own config "
                      f"on {plan_price.LADDER_THREADS} threads")
+    unpriced = [p for p in priced if p.unpriced]
+    if unpriced:
+        notes.append(f"{len(unpriced)} jobs not priced by the model, counted as jobs without "
+                     f"LIGGGHTS: {unpriced[0].job.rule} ({unpriced[0].unpriced})"
+                     + (" and others" if len(unpriced) > 1 else ""))
     lines += notes
     lines.append(f"left to run: {scenes} of {len(study.runs)} scene runs, {chains} of "
                  f"{len(study.hstop_runs)} h_stop chains (finished ones in {study.results} "

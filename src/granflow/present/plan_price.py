@@ -75,6 +75,8 @@ class Priced:
     unit: str
     ranks: int
     core_s: Mapping[str, float]
+    #: why the model could not price the job (then priced as a job without LIGGGHTS)
+    unpriced: str = ""
 
     def wall(self, bound: str) -> float:
         return self.core_s[bound] / max(1, self.ranks)
@@ -246,9 +248,18 @@ def _label(wildcards: Mapping[str, str], keys: Iterable[str] | None = None) -> s
 
 
 def price_plan(jobs: list[PlannedJob], study: Study) -> list[Priced]:
-    """Every planned job with its price (module docstring)."""
+    """Every planned job with its price (module docstring). A job the model cannot price
+    (its run unknown to the study) is priced as a job without LIGGGHTS and says why."""
     pricer = _Pricer(study, jobs)
-    return [pricer.price(job) for job in jobs]
+    out = []
+    for job in jobs:
+        try:
+            out.append(pricer.price(job))
+        except (KeyError, ValueError, TypeError) as err:
+            out.append(Priced(job, f"{job.rule}:{_label(job.wildcards)}", 1,
+                              _same(cost.fixed_seconds(job.rule)),
+                              f"{type(err).__name__}: {err}"))
+    return out
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,5 @@
-"""A run-level ETA in the terminal: one line, the expected work done and the time left.
+"""A run-level ETA in the terminal: one line, the priced work done, the jobs finished and the
+time left.
 
 The clock's units are the jobs Snakemake plans when the run starts, priced as the cost
 banner prices them (:func:`granflow.present.plan_price.price_plan`, expected core-seconds);
