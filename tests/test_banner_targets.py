@@ -93,8 +93,8 @@ TARGETS = {
 def test_the_banner_counts_the_jobs_snakemake_plans_for_each_target(root, tmp_path, target):
     text = smk(root, tmp_path, *TARGETS[target](root))
     jobs, rows = job_counts(text), banner_rows(text)
-    total = rows.pop("total")
-    assert {rule: int(r[0]) for rule, r in rows.items()} == jobs and total[0] == jobs["total"]
+    total, n = rows.pop("total"), jobs.pop("total")
+    assert {rule: int(r[0]) for rule, r in rows.items()} == jobs and total[0] == n
     assert 0 < total[1] <= total[2] <= total[3], rows
     assert re.search(r"^\| wall on 2 cores \| \| .+ \| .+ \| .+ \|$", text, re.MULTILINE)
 

@@ -101,10 +101,11 @@ RESTART_BYTES = 380.0
 BOUNDS = ("upper", "lower")
 #: where a run lies between the two bounds, per rule: expected = lower + f (upper - lower),
 #: in particle-steps and core-seconds alike. Measured on the jobs of bed 1 of the default run
-#: (benchmarks/default_run.py --calibrate-seed 1, reference/speed/default-run.json): its h_stop
-#: chains lay at f = 0.31; its scenes ran 13 % below the lower bound (the throughput constant
-#: is pessimistic for them), so they are priced at the lower bound, f = 0
-BETWEEN_BOUNDS = {"simulate": 0.0, "reduce_profiles": 0.0, "hstop_step": 0.31}
+#: on 2 idle cores (benchmarks/default_run.py --calibrate-seed 1; 2026-12-24, 80.7 min): its
+#: h_stop chains lay at f = 0.22 (0.31 on a run sharing its cores with tests); its scenes ran
+#: 10 % below the lower bound (the throughput constant is pessimistic for them), so they are
+#: priced at the lower bound, f = 0. The whole run predicted from bed 1: 95 min (+18 %)
+BETWEEN_BOUNDS = {"simulate": 0.0, "reduce_profiles": 0.0, "hstop_step": 0.22}
 
 
 @dataclass

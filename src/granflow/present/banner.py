@@ -54,7 +54,8 @@ def banner_text(priced: list[Priced], study: Study, cores: int) -> str:
               f"{cfg.get('fidelity')}, {cores} cores"),
              f"| rule | jobs | {' | '.join(f'{b} ({unit})' for b in BOUNDS)} |",
              "|---|---|" + "---|" * len(BOUNDS)]
-    for rule, jobs in rules.items():
+    for rule, jobs in sorted(rules.items(), key=lambda kv: -sum(p.core_s["expected"]
+                                                                 for p in kv[1])):
         cells = " | ".join(_core(sum(p.core_s[b] for p in jobs), hours) for b in BOUNDS)
         lines.append(f"| {rule} | {len(jobs)} | {cells} |")
     lines.append(f"| total | {len(priced)} | "
