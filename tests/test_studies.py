@@ -130,7 +130,7 @@ def test_two_seeds_in_snakemakes_plan(root, tmp_path):
     text = out.stdout + out.stderr
     assert out.returncode == 0, text[-3000:]
     assert job_counts(text)["simulate"] == 44
-    assert banner_left(text) == (44, 38)
+    assert banner_left(text) == (44, 0)  # the scenes target plans no h_stop chain
 
 
 # ---- the banner counts what Snakemake plans ---------------------------------------------------

@@ -158,9 +158,8 @@ class _Pricer:
         user: dict[str, Any] = {}
         for f in self.study.configfiles:
             user = gconfig.deep_merge(user, gconfig.read_yaml(f))
-        user = gconfig.deep_merge(user, {"fidelity": rung.name, "seeds": [seed]})
         presets = self.study.presets or gconfig.project_presets()
-        cfg = gconfig.resolve(user, presets)
+        cfg = sweep.for_seed(gconfig.resolve({**user, "fidelity": rung.name}, presets), seed)
         workdir = ladder.study_dir(f"{self.study.results}/ladder", rung.name, seed)
         ref = self.study.reference
         runs = ({} if rung.parts == "hstop" else
