@@ -415,6 +415,225 @@ if WORKFLOW:
     cases["workflow: alias bomb in snakemake -n"] = bomb_dry_run
 
 
+# ---- third pass, classes 1 and 3 (issue 37): every damaged file heals in one run; an
+# interrupted run, a full disk, a killed LIGGGHTS and a malformed override say what they are;
+# no command writes before it has checked all its outputs. The healing, interrupt and
+# full-disk cases run LIGGGHTS on tiny studies (tests/data/heal_config.yaml once, about a
+# minute, then one Snakemake run per case); --no-workflow leaves them out.
+N_BEFORE_THIRD_HEAL = len(cases)  # the cases below are the third pass's classes 1 and 3
+import json as _json
+import signal as _signal
+import time
+
+
+def third_pass_heal_cases():
+    """Classes 1 and 3 of the third pass, added to ``cases``."""
+    cases["override: malformed timing={dt: 1e-4 names the key and shows the text"] = cli_case(
+        ["estimate", "{root}/config/config.yaml", "--config-override", "timing={{dt: 1e-4"],
+        "--config-override 'timing={dt: 1e-4': the value of config key 'timing'")
+
+    def headline_tree(d):
+        from matplotlib import image
+
+        from granflow.analysis.fit_table import COLUMNS
+        (d / "results/figures").mkdir(parents=True); (d / "results/tables").mkdir()
+        image.imsave(d / "results/figures/fig03.png", np.zeros((10, 20, 3)))
+        (d / "results/tables/fits.csv").write_text(",".join(COLUMNS) + "\n")
+        (d / "docs").mkdir(); (d / "docs/fig03.png").write_bytes(b"old")
+        (d / "docs/headline.md").write_text("old\n")
+
+    def writes_first(args, want, prepare):
+        """good: refused in one line naming ``want``, and no file of ``d/docs`` changed."""
+        def run():
+            d = Path(tempfile.mkdtemp()); prepare(d)
+            before = {p: p.read_bytes() for p in d.rglob("*") if p.is_file()}
+            r = subprocess.run([sys.executable, "-c", f"import sys; sys.path.insert(0, {str(ROOT / 'src')!r}); from granflow import cli; sys.exit(cli.main(sys.argv[1:]))", *[a.format(d=d) for a in args]],
+                               capture_output=True, text=True, cwd=d, timeout=120, check=False)
+            after = {p: p.read_bytes() for p in d.rglob("*") if p.is_file()}
+            if r.returncode == 0 or "Traceback" in r.stderr or after != before:
+                return "bad"
+            return "good" if want.format(d=d) in r.stderr and len(r.stderr.strip().splitlines()) == 1 else "ok"
+        return run
+
+    def readme(mode):
+        def prepare(d):
+            headline_tree(d)
+            if mode != "missing":
+                (d / "README.md").write_text("<!-- headline:begin -->\nx\n<!-- headline:end -->\n")
+                (d / "README.md").chmod(0o444)
+        return prepare
+    for mode in ("missing", "read-only"):
+        cases[f"headline --readme {mode}: nothing written"] = writes_first(
+            ["headline", "--results", "{d}/results", "--out", "{d}/docs", "--readme", "{d}/README.md"],
+            "{d}/README.md", readme(mode))
+
+    def page_read_only(d):
+        headline_tree(d); (d / "docs/headline.md").chmod(0o444)
+    cases["headline read-only headline.md: no thumbnail written"] = writes_first(
+        ["headline", "--results", "{d}/results", "--out", "{d}/docs"], "{d}/docs/headline.md", page_read_only)
+
+    def provenance_read_only(d):
+        (d / "docs").mkdir(); (d / "docs/fits_per_seed.csv").write_text("old\n")
+        (d / "docs/provenance.json").write_text("{}\n"); (d / "docs/provenance.json").chmod(0o444)
+    cases["vibration store read-only provenance.json: no file written"] = writes_first(
+        ["vibration", "store", "{d}/docs", "--moving", "{d}/m", "--still", "{d}/s"],
+        "{d}/docs/provenance.json", provenance_read_only)
+
+    def figure_read_only(d):
+        (d / "docs").mkdir(); (d / "docs/vibration-profiles.png").write_bytes(b"old")
+        (d / "docs/vibration-profiles.png").chmod(0o444)
+    cases["vibration figure read-only png: refused before drawing"] = writes_first(
+        ["vibration", "figure", "{d}/none", "--out", "{d}/docs"], "{d}/docs/vibration-profiles.png",
+        figure_read_only)
+
+    killed = ("import os, struct\nfrom pathlib import Path\n"
+              "from granflow.engine import liggghts_run, verify\n"
+              "exe = Path('fake'); exe.write_text('#!/bin/sh\\nkill -9 $$\\n'); exe.chmod(0o755)\n"
+              "os.environ['GRANFLOW_LIGGGHTS'] = str(exe.resolve())\n"
+              "v = b'Version LIGGGHTS-PUBLIC 3.8.0'\n"
+              "Path('seg0002.restart').write_bytes(b'\\0' * 4 + struct.pack('<i', len(v)) + v + b'\\0' * 64)\n"
+              "try:\n    verify.check_restart_readable('seg0002.restart')\n"
+              "except Exception as e:\n    print(f'{{type(e).__name__}}: {{e}}', file=sys.stderr); sys.exit(2)\n")
+    cases["killed LIGGGHTS reading a restart back: said killed"] = py_case(killed, "killed by SIGKILL")
+
+    def full_disk():
+        """A tiny scene settled on a 3 MiB tmpfs with 48 kB left (root only)."""
+        d = Path(tempfile.mkdtemp()); mnt = d / "mnt"; mnt.mkdir()
+        if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=3m", "tmpfs", str(mnt)],
+                          capture_output=True, check=False).returncode != 0:
+            print("      (full disk: no tmpfs can be mounted here, not root: untested)")
+            return "ok"
+        code = ("import os, sys\nsys.path.insert(0, sys.argv[2])\nfrom pathlib import Path\n"
+                "from helpers import tiny_scene\nfrom granflow.model.scene import Timing\n"
+                "from granflow.run.simulate import FixedController, simulate\n"
+                "mnt = Path(sys.argv[1]); st = os.statvfs(mnt)\n"
+                "(mnt / 'filler').write_bytes(b'\\0' * (st.f_bavail * st.f_frsize - 48_000))\n"
+                "scene = tiny_scene(n_particles=200, timing=Timing(dt=1e-4, settle_time=0.1, tilt_time=0.05,"
+                " segment_time=0.049, max_time=0.098, average_time=0.049))\n"
+                "try:\n    simulate(scene, mnt / 'run', controller=FixedController(transient_time=0.098), log=lambda _: None)\n"
+                "except Exception as e:\n    print(f'{type(e).__name__}: {e}', file=sys.stderr); sys.exit(2)\n")
+        try:
+            r = subprocess.run([sys.executable, "-c", code, str(mnt), str(ROOT / "tests")], env=ENV,
+                               capture_output=True, text=True, timeout=300, check=False)
+        finally:
+            subprocess.run(["umount", "-l", str(mnt)], check=False)
+        if r.returncode == 0 or "Traceback" in r.stderr:
+            return "bad"
+        return "good" if re.search(r"the disk holding \S+ is full \(.* free of .*\)", r.stderr) else "ok"
+    cases["full disk while settling: the disk named, with its free space"] = full_disk
+
+    if not WORKFLOW:
+        return
+
+    def interrupted(how):
+        """A tiny study's first run, stopped once its first simulation has started."""
+        def run():
+            d = Path(tempfile.mkdtemp()) / "w"; (d / "config").mkdir(parents=True)
+            shutil.copy(ROOT / "tests/data/tiny_config.yaml", d / "config/config.yaml")
+            err = d / "smk.err"
+            with open(err, "w") as fh:
+                proc = subprocess.Popen(SMK + ["-d", str(d), "--cores", "2"], env=ENV, stdout=subprocess.DEVNULL,
+                                        stderr=fh, start_new_session=True)
+            try:
+                deadline = time.monotonic() + 300
+                while not list((d / "results/scenes").glob("**/run/settle.in")):
+                    if proc.poll() is not None or time.monotonic() > deadline:
+                        return "bad"
+                    time.sleep(0.2)
+                if how == "SIGTERM":
+                    proc.send_signal(_signal.SIGTERM)
+                else:
+                    _os.killpg(proc.pid, _signal.SIGINT)
+                code = proc.wait(timeout=300)
+            finally:
+                if proc.poll() is None:
+                    _os.killpg(proc.pid, _signal.SIGKILL)
+            text = err.read_text()
+            if code == 0 or "Traceback" in text:
+                return "bad"
+            said = "granflow: interrupted by " in text
+            misleads = "did not complete successfully" in text
+            return "good" if said and not misleads else "ok" if said else "bad"
+        return run
+    cases["workflow: SIGTERM says the run was interrupted"] = interrupted("SIGTERM")
+    cases["workflow: Ctrl-C says the run was interrupted"] = interrupted("Ctrl-C")
+
+    _FINISHED = []
+    def finished_heal_study():
+        """A copy of a finished tiny study with every kind of file (LIGGGHTS, once)."""
+        if not _FINISHED:
+            d = Path(tempfile.mkdtemp()) / "w"; (d / "config").mkdir(parents=True)
+            shutil.copy(ROOT / "tests/data/heal_config.yaml", d / "config/config.yaml")
+            r = run_smk(d, "--cores", "2", "all", "phase", timeout=1800)
+            if r.returncode != 0:
+                raise RuntimeError(f"the tiny study did not finish: {(r.stdout + r.stderr)[-300:]}")
+            _FINISHED.append(d)
+        copy = Path(tempfile.mkdtemp()) / "w"
+        shutil.copytree(_FINISHED[0], copy, symlinks=True)
+        return copy
+
+    def damage(path, how):
+        data = path.read_bytes()
+        if how == "garbage":
+            path.write_bytes(b"not what it should be\n" * 20)
+        elif how == "delete":
+            path.unlink()
+        else:
+            path.write_bytes(data[: {"cut": 100, "cut10": 10, "half": len(data) // 2}[how]])
+
+    def healed(pattern, how, dumps=None, rebuilt=1):
+        """good: one run finishes the study again (rc 0), naming the damaged file in one
+        line and counting it rebuilt, and nothing is left to do; ok: it finishes only
+        in a second run; bad: it fails twice."""
+        def run():
+            d = finished_heal_study()
+            (path,) = sorted((d / "results").glob(pattern))
+            if dumps:  # the run's kept dumps: cut or deleted (the lost run: every one gone)
+                run_dir = path.parent / "run" if path.name == "profiles.nc" else path.parent
+                reduced = _json.loads((run_dir / "manifest.json").read_text())["reduced_segments"]
+                kept = [run_dir / f"seg{k:04d}.bin" for k in reduced]
+                for dump in (sorted(run_dir.glob("seg*.bin")) if dumps == "all" else kept[-1:]):
+                    damage(dump, "delete" if dumps in ("all", "delete") else "half")
+            if how:
+                damage(path, how)
+            r = run_smk(d, "--cores", "2", "all", "phase", timeout=1800)
+            out = r.stdout + r.stderr
+            if r.returncode != 0:
+                again = run_smk(d, "--cores", "2", "all", "phase", timeout=1800)
+                return "ok" if again.returncode == 0 else "bad"
+            lines = [ln for ln in out.splitlines() if ln.startswith("granflow heal: ")]
+            named = how == "delete" or (len(lines) == rebuilt and f"{rebuilt} rebuilt damaged files" in out)
+            dry = run_smk(d, "-n", "--cores", "1", "all", "phase")
+            done = "Nothing to be done" in dry.stdout + dry.stderr
+            return "good" if named and done and "Traceback" not in out else "ok"
+        return run
+
+    SCENE24 = "scenes/theta~24/*/*/*/*/seed~1"
+    for name, pattern, how in (
+            ("garbage scene profiles.nc", f"{SCENE24}/profiles.nc", "garbage"),
+            ("truncated scene profiles.nc", f"{SCENE24}/profiles.nc", "cut"),
+            ("cut sweep.nc", "sweep/sweep.nc", "cut"),
+            ("hstop.json cut to 10 bytes", "hstop/*/*/*/*/seed~1/hstop.json", "cut10"),
+            ("hstop.json deleted", "hstop/*/*/*/*/seed~1/hstop.json", "delete"),
+            ("h_stop chain step cut", "hstop/*/*/*/*/seed~1/step~0.json", "cut10"),
+            ("cut hstop.nc", "hstop/hstop.nc", "cut"),
+            ("phase.nc cut to 100 bytes", "phase/phase.nc", "cut"),
+            ("phase chain summary cut", "phase/*/*/*/*/phase.json", "cut10"),
+            ("garbage fits.nc", "fits/fits.nc", "garbage"),
+            ("cut fits.csv", "tables/fits.csv", "cut"),
+            ("cut report page", "report/fits.html", "cut"),
+            ("cut headline page", "report/headline.md", "cut"),
+            ("cut figure", "figures/fig04.png", "cut")):
+        cases[f"heal: {name} heals in one run"] = healed(pattern, how)
+    cases["heal: a cut kept dump redoes its run in one run"] = healed(f"{SCENE24}/run/manifest.json", None, "half")
+    cases["heal: a deleted kept dump redoes its run in one run"] = healed(f"{SCENE24}/run/manifest.json", None, "delete")
+    cases["heal: a lost run (profiles.nc garbage, dumps gone) is run again"] = healed(
+        f"{SCENE24}/profiles.nc", "garbage", "all", rebuilt=2)
+
+
+third_pass_heal_cases()
+
+
 counts = {"good": 0, "ok": 0, "bad": 0}
 out = {}
 for name, fn in cases.items():
@@ -429,7 +648,8 @@ for name, fn in cases.items():
     counts[r] += 1
     print(f"{r:5s} {name}", flush=True)
 for title, part in (("first pass", list(out.items())[:N_FIRST_PASS] if not ONLY else []),
-                    ("second pass", list(out.items())[N_FIRST_PASS:] if not ONLY else [])):
+                    ("second pass", list(out.items())[N_FIRST_PASS:N_BEFORE_THIRD_HEAL] if not ONLY else []),
+                    ("third pass, classes 1 and 3", list(out.items())[N_BEFORE_THIRD_HEAL:] if not ONLY else [])):
     if part:
         c = {k: sum(1 for _, r in part if r == k) for k in counts}
         print(f"{title}: {len(part)} cases: {c['good']} good, {c['ok']} ok, {c['bad']} bad")

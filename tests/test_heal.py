@@ -39,7 +39,9 @@ def test_each_kind_passes_whole_and_fails_cut(tmp_path):
     js.write_text(json.dumps({k: 1 for k in heal.JSON_KEYS["hstop.json"]}))
     page = tmp_path / "index.html"
     page.write_text("<!doctype html><html><body>x</body></html>\n")
-    for path in (nc, js, page):
+    md = tmp_path / "headline.md"
+    md.write_text("Made by commit `abc`.\n\n| law | value |\n")
+    for path in (nc, js, page, md):
         heal.kind_of(path).check(path)  # whole: passes
         data = path.read_bytes()
         path.write_bytes(data[: len(data) // 2])
@@ -127,6 +129,8 @@ CASES = {
     # kind: (the file damaged, how, what may change: the file and what is built from it)
     "profiles.nc": (f"{SCENE}/profiles.nc", "garbage",
                     [r"scenes/theta~24/.*/profiles\.nc"] + SWEEP_ON),
+    "profiles.nc cut": (f"{SCENE}/profiles.nc", "cut",
+                        [r"scenes/theta~24/.*/profiles\.nc"] + SWEEP_ON),
     "sweep.nc": ("sweep/sweep.nc", "cut", SWEEP_ON),
     "hstop.json": ("hstop/*/*/*/*/seed~1/hstop.json", "cut10", [r"hstop/.*/hstop\.json"]
                    + HSTOP_ON),
@@ -136,9 +140,14 @@ CASES = {
                    [r"hstop/.*/(step~0|hstop)\.json", r"hstop/.*/probe~0/"] + HSTOP_ON),
     "hstop.nc": ("hstop/hstop.nc", "cut", HSTOP_ON),
     "phase.nc": ("phase/phase.nc", "cut", [r"phase/phase\.nc", r"figures/fig01\."]),
+    "phase.json": ("phase/*/*/*/*/phase.json", "cut10", [r"phase/", r"figures/fig01\."]),
     "fits.nc": ("fits/fits.nc", "garbage", SWEEP_ON[1:]),
+    "fits.csv": ("tables/fits.csv", "cut", SWEEP_ON[1:]),
     "report page": ("report/fits.html", "cut", [r"report/"]),
+    "headline page": ("report/headline.md", "cut", [r"report/"]),
+    "thumbnail": ("report/fig03.png", "cut", [r"report/"]),
     "figure": ("figures/fig04.png", "cut", [r"figures/fig04\.", r"report/"]),
+    "figure pdf": ("figures/fig04.pdf", "cut", [r"figures/fig04\.", r"report/"]),
 }
 
 

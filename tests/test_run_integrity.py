@@ -14,9 +14,11 @@ compare the rerun with an uninterrupted run byte for byte.
 
 from __future__ import annotations
 
+import errno
 import filecmp
 import json
 import os
+import re
 import shutil
 import signal
 import struct
@@ -31,7 +33,7 @@ import pytest
 import xarray as xr
 from helpers import tiny_scene
 
-from granflow.engine import verify
+from granflow.engine import liggghts_run, verify
 from granflow.engine.dump import format_snapshot
 from granflow.model.scene import Timing
 from granflow.run.simulate import FixedController, RunLockedError, run_lock, simulate
@@ -221,6 +223,14 @@ class FillAfter:
         return self.inner.after_segment(scene, run_dir, state)
 
 
+def _names_the_full_disk(message: str, mnt: Path) -> None:
+    """A full disk is named as one: the path on it, its free space of its size (issue 37)."""
+    assert re.search(rf"the disk holding {re.escape(str(mnt))}\S* is full \([0-9.]+ "
+                     r"(bytes|kB) free of [0-9.]+ MB\): free space there and run again",
+                     message), message
+    assert "a full disk or a killed writer?" not in message
+
+
 @pytest.mark.liggghts
 def test_full_disk_for_a_moment_redoes_the_segment(tmpfs, reference):
     """Full during segment 2's first attempt, freed before its second: the job finishes."""
@@ -236,6 +246,7 @@ def test_full_disk_for_a_moment_redoes_the_segment(tmpfs, reference):
     simulate(_scene(), run, controller=ctl, scene_name="disk", log=log)
     text = "\n".join(lines)
     assert "seg0002.part.bin: " in text and "is run again" in text
+    assert f"segment 2: the disk holding {run} is full (" in text  # named, with its free space
     _same_run(reference, run)
 
 
@@ -245,8 +256,10 @@ def test_full_disk_fails_the_job_and_the_rerun_completes(tmpfs, reference):
     finished that is not, and the rerun (disk freed) ends bit-identical."""
     run = tmpfs / "run"
     ctl = FillAfter(tmpfs, 1)
-    with pytest.raises(verify.IncompleteOutputError, match=r"seg0002\.(part\.bin|\w+\.part): "):
+    with pytest.raises(verify.IncompleteOutputError,
+                       match=r"seg0002\.(part\.bin|\w+\.part): ") as failed:
         simulate(_scene(), run, controller=ctl, scene_name="disk", log=lambda _: None)
+    _names_the_full_disk(str(failed.value), tmpfs)
     state = json.loads((run / "state.json").read_text())
     assert [s["index"] for s in state["segments"]] == [1]
     assert not list(run.glob("*.part*")) and not (run / "seg0002.bin").exists()
@@ -262,13 +275,93 @@ def test_full_disk_while_settling_fails_and_the_rerun_completes(tmpfs, reference
     """The settled restart is verified too: cut by a full disk, it is not kept."""
     run = tmpfs / "run"
     filler = _fill(tmpfs, leave=48_000)  # the scene's inputs fit, its settled restart not
-    with pytest.raises(verify.IncompleteOutputError, match=r"settled.restart.part: "):
+    with pytest.raises(verify.IncompleteOutputError, match=r"settled.restart.part: ") as failed:
         simulate(_scene(), run, controller=_controller(), scene_name="settle",
                  log=lambda _: None)
+    _names_the_full_disk(str(failed.value), tmpfs)
     assert not (run / "settled.restart").exists() and not list(run.glob("*.part*"))
     filler.unlink()
     simulate(_scene(), run, controller=_controller(), scene_name="settle", log=lambda _: None)
     _same_run(reference, run)
+
+
+# ---- what ended a LIGGGHTS run, in words: a signal, a full disk (no LIGGGHTS needed) -----------
+def _fake_liggghts(tmp_path: Path, monkeypatch, body: str) -> None:
+    """``$GRANFLOW_LIGGGHTS`` a shell script running ``body``."""
+    exe = tmp_path / "fake-liggghts"
+    exe.write_text(f"#!/bin/sh\n{body}\n")
+    exe.chmod(0o755)
+    monkeypatch.setenv("GRANFLOW_LIGGGHTS", str(exe))
+
+
+def _restart_header(path: Path) -> Path:
+    """A file that starts like a LIGGGHTS restart (what the header check reads)."""
+    version = b"Version LIGGGHTS-PUBLIC 3.8.0"
+    path.write_bytes(b"\0\0\0\0" + struct.pack("<i", len(version)) + version + b"\0" * 64)
+    return path
+
+
+def test_a_killed_liggghts_says_it_was_killed(tmp_path, monkeypatch):
+    _fake_liggghts(tmp_path, monkeypatch, "kill -9 $$")
+    (tmp_path / "in.txt").write_text("")
+    with pytest.raises(liggghts_run.LiggghtsError,
+                       match=r"^LIGGGHTS was killed by SIGKILL \(it did not fail by itself\); "
+                             r"see .*log\.liggghts"):
+        liggghts_run.run("in.txt", tmp_path)
+    # the LIGGGHTS reading a restart back killed: said so, not "cannot read it" alone
+    restart = _restart_header(tmp_path / "seg0002.restart")
+    with pytest.raises(verify.IncompleteOutputError,
+                       match=r"seg0002\.restart: LIGGGHTS cannot read it back \(LIGGGHTS was "
+                             r"killed by SIGKILL"):
+        verify.check_restart_readable(restart)
+
+
+def _nearly_full(monkeypatch, free: int = 512, total: int = 3 << 20) -> None:
+    usage = shutil.disk_usage("/")._replace(total=total, used=total - free, free=free)
+    monkeypatch.setattr(liggghts_run.shutil, "disk_usage", lambda path: usage)
+
+
+def test_a_liggghts_error_on_a_full_disk_names_the_disk(tmp_path, monkeypatch):
+    _fake_liggghts(tmp_path, monkeypatch, "echo 'ERROR: Cannot open restart file'; exit 1")
+    (tmp_path / "in.txt").write_text("")
+    with pytest.raises(liggghts_run.LiggghtsError) as failed:
+        liggghts_run.run("in.txt", tmp_path)
+    assert "is full" not in str(failed.value)  # a disk with room: the error alone
+    _nearly_full(monkeypatch)
+    with pytest.raises(liggghts_run.LiggghtsError) as failed:
+        liggghts_run.run("in.txt", tmp_path)
+    assert str(failed.value).startswith(
+        f"the disk holding {tmp_path.resolve()} is full (512 bytes free of 3.1 MB): free space "
+        "there and run again; LIGGGHTS run failed ('ERROR: Cannot open restart file')")
+
+
+def test_full_disk_words(monkeypatch):
+    _nearly_full(monkeypatch, free=liggghts_run.MIN_FREE_BYTES)
+    assert liggghts_run.full_disk("/") is None  # 1 MiB free: room enough by default
+    assert liggghts_run.full_disk("/", need=2 << 20) == (
+        "the disk holding / is full (1.0 MB free of 3.1 MB): free space there and run again")
+    monkeypatch.undo()
+    words = liggghts_run.full_disk("/", known=True)
+    assert words.startswith("the disk holding / is full (") and " free of " in words
+    assert liggghts_run.full_disk("/", need=shutil.disk_usage("/").free + 1).startswith(
+        "the disk holding / is full")  # less free than the run needs
+    assert liggghts_run.full_disk(Path("/no/such/dir")) is None
+
+
+def test_no_space_for_a_file_granflow_writes_names_the_disk(tmp_path, monkeypatch):
+    from granflow.run import simulate as simulate_module
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device", str(tmp_path / "run/bed.json.part"))
+
+    monkeypatch.setattr(simulate_module, "_prepare", full)
+    _nearly_full(monkeypatch, free=0)
+    with pytest.raises(verify.IncompleteOutputError) as failed:
+        simulate(_scene(), tmp_path / "run", controller=_controller(), log=lambda _: None)
+    assert str(failed.value) == (
+        f"the disk holding {tmp_path / 'run'} is full (0 bytes free of 3.1 MB): free space "
+        f"there and run again; {tmp_path / 'run/bed.json.part'}: No space left on device; "
+        "a rerun goes on from the last finished segment")
 
 
 @pytest.mark.liggghts
@@ -445,7 +538,7 @@ def _planned(workdir: Path, *targets: str) -> dict[str, int]:
     assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
     text = out.stdout + out.stderr
     return {m.group(1): int(m.group(2)) for m in
-            __import__("re").finditer(r"^(\w+)\s+(\d+)$", text, flags=__import__("re").M)
+            re.finditer(r"^(\w+)\s+(\d+)$", text, flags=re.M)
             if m.group(1) != "total"}
 
 
@@ -456,8 +549,8 @@ def touched(tmp_path_factory):
     summary = _smk(workdir, "--summary", "--cores", "1")
     assert summary.returncode == 0, summary.stderr[-2000:]
     plan = _smk(workdir, "-n", "-F", "--cores", "1")  # the benchmark files too
-    benchmarks = [m.group(1) for m in __import__("re").finditer(
-        r"^\s+benchmark: (\S+)$", plan.stdout + plan.stderr, flags=__import__("re").M)]
+    benchmarks = [m.group(1) for m in re.finditer(
+        r"^\s+benchmark: (\S+)$", plan.stdout + plan.stderr, flags=re.M)]
     for line in [*summary.stdout.splitlines()[1:], *benchmarks]:
         path = workdir / line.split("\t")[0]
         path.parent.mkdir(parents=True, exist_ok=True)

@@ -233,7 +233,24 @@ def _cmd_headline(args: argparse.Namespace) -> int:
 _ROOT = Path(__file__).resolve().parents[2]
 
 
+#: the figure ``granflow vibration figure`` draws into --out (a PNG of this name)
+VIBRATION_FIGURE = "vibration-profiles"
+
+
+def _vibration_outputs(args: argparse.Namespace) -> None:
+    """Raise ValueError naming the first file ``granflow vibration store`` or ``figure``
+    may not write (every one checked before the first is written)."""
+    if args.action == "store":
+        files.require_writable(args.data, "DATA", directory=True)
+        files.require_all_writable(Path(args.data) / name for name in (
+            vibration_page.FITS_CSV, vibration_page.PROFILES_NC, vibration_page.PROVENANCE))
+    elif args.action == "figure":
+        files.require_writable(args.out, "--out", directory=True)
+        files.require_writable(Path(args.out) / f"{VIBRATION_FIGURE}.png", "--out")
+
+
 def _cmd_vibration(args: argparse.Namespace) -> int:
+    _vibration_outputs(args)
     if args.action == "store":
         studies = {"moving": args.moving, "still": args.still}
         configs = {r: str(Path(args.data) / f"study-{r}.yaml") for r in studies}
@@ -242,7 +259,7 @@ def _cmd_vibration(args: argparse.Namespace) -> int:
         return 0
     if args.action == "figure":
         with xr.open_dataset(Path(args.data) / vibration_page.PROFILES_NC) as ds:
-            print(f"wrote {readings.readings_figure(ds.load(), args.out)}")
+            print(f"wrote {readings.readings_figure(ds.load(), args.out, VIBRATION_FIGURE)}")
         return 0
     sys.stdout.write(vibration_page.page(args.data))
     return 0

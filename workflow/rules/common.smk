@@ -18,6 +18,7 @@ from granflow.present import report as granflow_report
 from granflow.present.figures import particles as granflow_particles
 from granflow.present.figures import registry as granflow_registry
 from granflow.run import heal as granflow_heal
+from granflow.run import interrupt as granflow_interrupt
 
 PRESETS = Path(workflow.basedir) / "config" / "presets"
 for _configfile in workflow.configfiles:  # YAML syntax, a mapping, no key twice
@@ -66,9 +67,8 @@ def total_cores():
     return given_cores() or 2
 
 
-# every existing file of the study verified before the plan (granflow.run.heal): a damaged
-# one is named, moved aside to LOGS/heal and so rebuilt by this run (a dry run only names
-# it; --touch, --lint and the jobs' own processes check nothing)
+# every file of the study verified before the plan (granflow.run.heal): a damaged one is
+# moved aside and so rebuilt by this run (-n names it; --touch, --lint check nothing)
 HEALED = []
 if workflow.is_main_process and granflow_heal.checks_files(sys.argv[1:]):
     HEALED = granflow_heal.heal(
@@ -77,7 +77,6 @@ if workflow.is_main_process and granflow_heal.checks_files(sys.argv[1:]):
         ),
         f"{LOGS}/heal",
         move=not workflow.output_settings.dryrun,
-        say=lambda line: print(line, file=sys.stderr),
     )
 
 
@@ -100,11 +99,11 @@ onstart:
     if _refusal:
         raise WorkflowError(_refusal)
     granflow_progress.start_clock(workflow, config, RESULTS, (RUNS, HSTOP_RUNS))
+    granflow_interrupt.watch()  # Ctrl-C and SIGTERM: onerror says the run was interrupted
 
 
 def print_summary():
-    """The headline's laws with their verdicts and n, then the unsteady scenes, undecided
-    chains, failed fits and damaged files, each with its file."""
+    """The headline's laws; the unsteady, undecided, failed and rebuilt, each with its file."""
     laws = granflow_report.headline_summary(f"{RESULTS}/tables/fits.csv")
     problems = granflow_report.run_problems(RESULTS, LOGS, list(RUNS), list(HSTOP_RUNS))
     problems += [granflow_report.healed_problem(h) for h in HEALED]
@@ -117,6 +116,7 @@ onsuccess:
 
 onerror:
     print_summary()
+    granflow_interrupt.end_if_interrupted(log)
 
 
 def benchmark_file(rule, job=None):

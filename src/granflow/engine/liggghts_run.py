@@ -1,4 +1,9 @@
-"""Run the LIGGGHTS binary on an input file and fail loudly on any sign of a broken run."""
+"""Run the LIGGGHTS binary on an input file and fail loudly on any sign of a broken run.
+
+A failure says what ended the run: an ``ERROR`` line of LIGGGHTS, a signal that killed it,
+its exit code, and -- first -- a full disk (:func:`full_disk`) where the run's directory has
+next to no free space left, as LIGGGHTS itself never says so.
+"""
 
 from __future__ import annotations
 
@@ -22,6 +27,46 @@ _FAILURE_PATTERNS = (
 
 class LiggghtsError(RuntimeError):
     """LIGGGHTS failed; the message says how and points at the log file."""
+
+
+#: a disk with less free space than this (or than a run's outputs need) counts as full
+MIN_FREE_BYTES = 1 << 20
+
+
+def _size(n: float) -> str:
+    """``n`` bytes in words: 812 bytes, 24.6 kB, 3.1 MB, ..."""
+    units = ("bytes", "kB", "MB", "GB", "TB")
+    i = 0
+    while n >= 1000 and i < len(units) - 1:
+        n, i = n / 1000, i + 1
+    return f"{n:.0f} bytes" if i == 0 else f"{n:.1f} {units[i]}"
+
+
+def full_disk(path: str | Path, need: int = MIN_FREE_BYTES, *,
+              known: bool = False) -> str | None:
+    """The words for a full disk, naming it and its free space, when the file system
+    holding ``path`` has less than ``need`` bytes (at least :data:`MIN_FREE_BYTES`) free for
+    this process, or whatever it has when ``known`` (a write failed with ENOSPC); else None
+    (and None when the free space cannot be read)."""
+    try:
+        usage = shutil.disk_usage(path)
+    except OSError:
+        return None
+    if not known and usage.free >= max(need, MIN_FREE_BYTES):
+        return None
+    return (f"the disk holding {path} is full ({_size(usage.free)} free of "
+            f"{_size(usage.total)}): free space there and run again")
+
+
+def _exit_words(code: int) -> str:
+    """How LIGGGHTS ended, in words: killed by a signal, or its exit code."""
+    if code < 0:
+        try:
+            name = signal.Signals(-code).name
+        except ValueError:
+            name = f"signal {-code}"
+        return f"LIGGGHTS was killed by {name} (it did not fail by itself)"
+    return f"LIGGGHTS exited with code {code}"
 
 
 def executable() -> str:
@@ -127,9 +172,14 @@ def run(input_file: str | Path, cwd: str | Path, log_file: str | Path | None = N
             raise
         code = proc.wait()
     text = "".join(lines)
-    check_output(text, log_file)
-    if code != 0:
-        tail = "".join(lines[-5:]).strip()
-        raise LiggghtsError(f"LIGGGHTS exited with code {code}; see {log_file}; last output: "
-                            f"{tail!r}")
+    try:
+        check_output(text, log_file)
+        if code != 0:
+            tail = "".join(lines[-5:]).strip()
+            raise LiggghtsError(f"{_exit_words(code)}; see {log_file}; last output: {tail!r}")
+    except LiggghtsError as err:
+        disk = full_disk(cwd)  # LIGGGHTS names no full disk: a failed write is its ERROR
+        if disk is None:
+            raise
+        raise LiggghtsError(f"{disk}; {err}") from None
     return text

@@ -2,8 +2,9 @@
 
 A file a job reads is trusted only once it has been read whole: a netCDF dataset opened with
 every variable's data read and the variables its readers need present, a JSON record parsed
-with its keys, a table with its columns, a report page, a figure, and a finished scene run's
-kept dumps (what :func:`granflow.run.reduction.check_kept_dumps` needs). :func:`heal` checks
+with its keys, a table with its columns, a report page (HTML whole, Markdown ending in its
+newline), a figure, and a finished scene run's kept dumps (what
+:func:`granflow.run.reduction.check_kept_dumps` needs). :func:`heal` checks
 every existing file of a study with the one verifier of its kind (:func:`kind_of`), names a
 damaged one in one line and moves it aside into ``<logs>/heal/damaged/`` (the file a rule
 writes: for a run whose kept dumps are damaged, its ``manifest.json``, so that the run is
@@ -20,6 +21,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -127,6 +129,16 @@ def _html(path: Path) -> None:
         raise Damaged("not a whole HTML page (no doctype or no closing </html>)")
 
 
+def _markdown(path: Path) -> None:
+    data = path.read_bytes()
+    try:
+        data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise Damaged("not a UTF-8 text page") from None
+    if not data.endswith(b"\n") or b"\0" in data:
+        raise Damaged("a text page cut short (no newline at its end) or holding NUL bytes")
+
+
 def _png(path: Path) -> None:
     data = path.read_bytes()
     if not data.startswith(b"\x89PNG\r\n\x1a\n") or not data.endswith(b"IEND\xaeB`\x82"):
@@ -182,8 +194,8 @@ def kind_of(path: str | os.PathLike) -> Kind | None:
     if name in CSV_COLUMNS:
         return Kind(f"CSV {name}", _csv(CSV_COLUMNS[name]))
     suffix = Path(name).suffix
-    return {".html": Kind("HTML page", _html), ".png": Kind("PNG figure", _png),
-            ".pdf": Kind("PDF figure", _pdf)}.get(suffix)
+    return {".html": Kind("HTML page", _html), ".md": Kind("Markdown page", _markdown),
+            ".png": Kind("PNG figure", _png), ".pdf": Kind("PDF figure", _pdf)}.get(suffix)
 
 
 def study_files(results: str | os.PathLike, scenes: Iterable[str], chains: Iterable[str],
@@ -191,7 +203,7 @@ def study_files(results: str | os.PathLike, scenes: Iterable[str], chains: Itera
     """The existing files of a study that jobs read or that the workflow makes, in the order
     they are built: every scene run (its ``run/manifest.json``) and its ``profiles.nc``, the
     sweep, every h_stop chain's steps and summary, ``hstop.nc``, every phase chain's summary,
-    ``phase.nc``, the fits, the figures and the report's pages."""
+    ``phase.nc``, the fits, the figures and the report's pages, headline and thumbnails."""
     results = Path(results)
     out: list[Path] = []
     for name in scenes:
@@ -209,7 +221,7 @@ def study_files(results: str | os.PathLike, scenes: Iterable[str], chains: Itera
     out += [results / "phase" / "phase.nc", results / "fits" / "fits.nc",
             results / "tables" / "fits.csv"]
     for folder, pattern in (("figures", "fig*.png"), ("figures", "fig*.pdf"),
-                            ("report", "*.html")):
+                            ("report", "*.html"), ("report", "*.md"), ("report", "fig*.png")):
         if (results / folder).is_dir():
             out += sorted((results / folder).glob(pattern))
     return [p for p in out if p.is_file()]
@@ -265,8 +277,12 @@ def _load_verified(path: Path) -> dict:
     return data if isinstance(data, dict) else {}
 
 
+def _to_stderr(line: str) -> None:
+    print(line, file=sys.stderr)
+
+
 def heal(files: Iterable[str | os.PathLike], store: str | os.PathLike, *, move: bool = True,
-         say: Callable[[str], None] = print) -> list[Healed]:
+         say: Callable[[str], None] = _to_stderr) -> list[Healed]:
     """Verify ``files`` (each by :func:`kind_of`); move each damaged one aside; return them.
 
     Parameters
@@ -281,7 +297,7 @@ def heal(files: Iterable[str | os.PathLike], store: str | os.PathLike, *, move: 
         False: only name the damaged files (a dry run moves nothing; it records what
         passed).
     say
-        Where the one line per damaged file goes.
+        Where the one line per damaged file goes (standard error by default).
     """
     store = Path(store)
     record = store / "verified.json"

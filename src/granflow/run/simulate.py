@@ -29,6 +29,7 @@ A run is :func:`simulate`: :func:`_resume` (what of the directory is kept),
 from __future__ import annotations
 
 import dataclasses
+import errno
 import json
 import os
 import shutil
@@ -146,6 +147,13 @@ def simulate(scene: Scene, run_dir: str | Path, *, controller: Controller,
             log(f"[{scene_name or run_dir.name}] {err}: starting the run afresh")
             shutil.rmtree(run_dir)
             return _simulate(scene, run_dir, **kwargs)
+        except OSError as err:  # a file granflow writes: the disk named, with its free space
+            if err.errno not in (errno.ENOSPC, errno.EDQUOT):
+                raise
+            disk = liggghts_run.full_disk(run_dir, known=True) or "the disk is full"
+            raise IncompleteOutputError(f"{disk}; {err.filename or run_dir}: {err.strerror}; "
+                                        "a rerun goes on from the last finished segment"
+                                        ) from None
 
 
 
@@ -193,6 +201,19 @@ def _verify_pruned(scene: Scene, run_dir: Path, seg: Segment) -> None:
     elif not (run_dir / segment_file(seg.index, "ts.nc")).exists():
         raise IncompleteOutputError(f"segment {seg.index}: dumps pruned and no "
                                     "time series")
+
+
+def _incomplete(err: Exception, run_dir: Path, need: int = 0) -> str:
+    """What an incomplete output says: its file and what is wrong, led by the full disk
+    where less than ``need`` bytes (what the segment before wrote) are free on it, else
+    asking whether its writer was killed (unless the message says so already)."""
+    text = str(err)
+    if "the disk holding" in text:
+        return text
+    disk = liggghts_run.full_disk(run_dir, need)
+    if disk is not None:
+        return f"{disk}; {text}"
+    return text if "killed" in text else f"{text} (a killed writer?)"
 
 
 def _first_unverified(scene: Scene, run_dir: Path, state: RunState) -> int | None:
@@ -307,7 +328,11 @@ def _settle(run: _Run, restart_from: str | Path | None) -> None:
             (run_dir / "settle.run.in").write_text(settle)
             liggghts_run.run("settle.run.in", run_dir, run_dir / "settle.log",
                              ranks=scene.mpi_ranks, on_line=run.watchdog)
-            verify.check_restart_readable(part)
+            try:
+                verify.check_restart_readable(part)
+            except IncompleteOutputError as err:
+                raise IncompleteOutputError(f"{_incomplete(err, run_dir)}: the pile is "
+                                            "settled again by a rerun") from None
         state.t_settled = target * scene.dt
     state.settled = True
     run.save()
@@ -374,11 +399,11 @@ def _run_segment(run: _Run, k: int, phase: str, delete_above: float | None) -> S
             _verify_segment(scene, run_dir, parts["atom_dump"], parts["contact_dump"],
                             parts["restart_out"], seg_steps)
             break
-        except IncompleteOutputError as err:
+        except IncompleteOutputError as err:  # the disk judged before the parts go
+            need = sum(p.stat().st_size for p in segment_files(run_dir, k - 1) if p.is_file())
+            why = f"{_incomplete(err, run_dir, need)}: segment {k} is not counted as finished"
             for path in parts.values():
                 path.unlink(missing_ok=True)
-            why = (f"{err} (a full disk or a killed writer?): segment {k} is not "
-                   "counted as finished")
             if attempt == 2:
                 raise IncompleteOutputError(f"{why}; a rerun runs it again") from None
             run.say(f"segment {k}: {why}; it is run again")
