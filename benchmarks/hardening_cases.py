@@ -364,43 +364,8 @@ if WORKFLOW:
         unchanged = {q: q.stat().st_mtime_ns for q in run.rglob("*")} == before
         return "good" if unchanged and "ablation.variants[0].id" in r.stdout + r.stderr else "ok"
     cases["workflow: ablation id '..' refused before anything runs"] = hostile_ablation
-    def fake_manifest(d, dump_text):
-        """The finished tiny scene's run replaced by one kept segment whose dump is given."""
-        from granflow.model import config as gc
-        cfg = gc.load(d / "config/config.yaml", presets_dir=ROOT / "config/presets")
-        p = next(q for q in sweep.points(cfg) if q.name == SCENE)
-        sc = {**dict(sweep.scene_params(cfg, p)), "mpi_ranks": 1}
-        run = d / "results/scenes" / SCENE / "run"
-        (run / "seg0001.dump").write_text(dump_text) if dump_text is not None else None
-        seg = {"index": 1, "steps": 10, "t_end": 0.001, "atom_dump": "seg0001.dump",
-               "contact_dump": "seg0001.contacts", "phase": "average", "kept": "all"}
-        (run / "seg0001.contacts").write_text(contacts())
-        (run / "manifest.json").write_text(json.dumps({"scene": sc, "segments": [seg], "reduced_segments": [1], "n_bed": 0, "steady": True}))
-        (d / "results/scenes" / SCENE / "profiles.nc").unlink()
-    import json
-    def damaged_dump(text):
-        def run():
-            d = touched(); fake_manifest(d, text)
-            r = run_smk(d, "--cores", "1", f"results/scenes/{SCENE}/profiles.nc")
-            out = r.stdout + r.stderr
-            if r.returncode == 0 or "Traceback" in out:
-                return "bad"
-            lines = [l for l in out.splitlines() if l.startswith("reduce_profiles: ")]
-            return "good" if lines and "seg0001.dump" in lines[0] and "snakemake" in lines[0] else "ok"
-        return run
-    cases["workflow: deleted kept dump (and profiles.nc)"] = damaged_dump(None)
-    cases["workflow: truncated kept dump (and profiles.nc)"] = damaged_dump(good[: len(good) // 2])
-    def garbage_profiles():
-        d = touched()
-        (d / "results/scenes" / SCENE / "profiles.nc").write_bytes(b"garbage\n" * 40)
-        (d / "results/sweep/sweep.nc").unlink()
-        r = run_smk(d, "--cores", "1", "results/sweep/sweep.nc")
-        out = r.stdout + r.stderr
-        if r.returncode == 0 or "Traceback" in out:
-            return "bad"
-        lines = [l for l in out.splitlines() if l.startswith("collect_sweep: ")]
-        return "good" if lines and "profiles.nc" in lines[0] else "ok"
-    cases["workflow: garbage profiles.nc in collect_sweep"] = garbage_profiles
+    # the second pass's damaged kept dumps and garbage profiles.nc now heal: the third pass
+    # runs them on a real finished study (third_pass_heal_cases)
     def bomb_dry_run():
         d = touched(); (d / "b.yaml").write_text(bomb_text())
         try:

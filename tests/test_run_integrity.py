@@ -308,6 +308,12 @@ def test_a_killed_liggghts_says_it_was_killed(tmp_path, monkeypatch):
                        match=r"^LIGGGHTS was killed by SIGKILL \(it did not fail by itself\); "
                              r"see .*log\.liggghts"):
         liggghts_run.run("in.txt", tmp_path)
+    _fake_liggghts(tmp_path, monkeypatch, "exit 137")  # as mpirun ends when a rank is killed
+    with pytest.raises(liggghts_run.LiggghtsError,
+                       match=r"^LIGGGHTS exited with code 137 \(128 \+ SIGKILL: a rank was "
+                             r"killed\); see "):
+        liggghts_run.run("in.txt", tmp_path)
+    _fake_liggghts(tmp_path, monkeypatch, "kill -9 $$")
     # the LIGGGHTS reading a restart back killed: said so, not "cannot read it" alone
     restart = _restart_header(tmp_path / "seg0002.restart")
     with pytest.raises(verify.IncompleteOutputError,

@@ -58,14 +58,21 @@ def full_disk(path: str | Path, need: int = MIN_FREE_BYTES, *,
             f"{_size(usage.total)}): free space there and run again")
 
 
+def _signal_name(num: int) -> str:
+    try:
+        return signal.Signals(num).name
+    except ValueError:
+        return f"signal {num}"
+
+
 def _exit_words(code: int) -> str:
-    """How LIGGGHTS ended, in words: killed by a signal, or its exit code."""
+    """How LIGGGHTS ended, in words: killed by a signal (a negative code; an MPI launcher
+    exits with 128 + the signal of a killed rank), or its exit code."""
     if code < 0:
-        try:
-            name = signal.Signals(-code).name
-        except ValueError:
-            name = f"signal {-code}"
-        return f"LIGGGHTS was killed by {name} (it did not fail by itself)"
+        return f"LIGGGHTS was killed by {_signal_name(-code)} (it did not fail by itself)"
+    if 128 < code < 128 + 65:
+        return (f"LIGGGHTS exited with code {code} (128 + {_signal_name(code - 128)}: a rank "
+                "was killed)")
     return f"LIGGGHTS exited with code {code}"
 
 
