@@ -322,6 +322,52 @@ def test_a_killed_liggghts_says_it_was_killed(tmp_path, monkeypatch):
         verify.check_restart_readable(restart)
 
 
+def test_a_liggghts_stopped_by_sigterm_is_not_taken_for_finished(tmp_path, monkeypatch):
+    """LIGGGHTS catches SIGINT and SIGTERM: it writes a forced restart and exits 0."""
+    _fake_liggghts(tmp_path, monkeypatch,
+                   "echo 'SIGINT/SIGTERM caught - Writing restart on next occasion and quitting "
+                   "after that.'; touch restart_forced_liggghts_$$.data; exit 0")
+    (tmp_path / "in.txt").write_text("")
+    with pytest.raises(liggghts_run.LiggghtsError,
+                       match=r"^LIGGGHTS was stopped by SIGINT or SIGTERM before the end of its "
+                             r"input \(it then exits 0; its forced restart "
+                             r"restart_forced_liggghts_\d+\.data deleted\); see "):
+        liggghts_run.run("in.txt", tmp_path)
+    assert not list(tmp_path.glob("restart_forced_*"))
+
+
+def _children(name: str) -> list[int]:
+    """The pids of this process's children running ``name``."""
+    out = []
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            stat = Path(f"/proc/{pid}/stat").read_text()
+        except OSError:
+            continue
+        if int(stat.rsplit(")", 1)[1].split()[1]) == os.getpid() and f"({name}" in stat:
+            out.append(int(pid))
+    return out
+
+
+@pytest.mark.liggghts
+def test_a_real_liggghts_sent_sigterm_says_so(tmp_path):
+    from granflow.engine import liggghts_input
+
+    scene = _scene()
+    liggghts_input.write_scene_files(scene, tmp_path, "sigterm")
+    sent: list[int] = []
+
+    def on_line(line: str) -> None:
+        if not sent and line.split()[:1] == ["Step"]:  # the settle has started
+            sent.extend(_children("liggghts"))
+            for pid in sent:
+                os.kill(pid, signal.SIGTERM)
+
+    with pytest.raises(liggghts_run.LiggghtsError, match="stopped by SIGINT or SIGTERM"):
+        liggghts_run.run("settle.in", tmp_path, tmp_path / "settle.log", on_line=on_line)
+    assert sent and not list(tmp_path.glob("restart_forced_*"))
+
+
 def _nearly_full(monkeypatch, free: int = 512, total: int = 3 << 20) -> None:
     usage = shutil.disk_usage("/")._replace(total=total, used=total - free, free=free)
     monkeypatch.setattr(liggghts_run.shutil, "disk_usage", lambda path: usage)

@@ -1,8 +1,9 @@
 """Run the LIGGGHTS binary on an input file and fail loudly on any sign of a broken run.
 
-A failure says what ended the run: an ``ERROR`` line of LIGGGHTS, a signal that killed it,
-its exit code, and -- first -- a full disk (:func:`full_disk`) where the run's directory has
-next to no free space left, as LIGGGHTS itself never says so.
+A failure says what ended the run: an ``ERROR`` line of LIGGGHTS, a signal that killed it
+(SIGINT and SIGTERM LIGGGHTS catches: it writes a forced restart and exits 0, so its words
+are looked for), its exit code, and -- first -- a full disk (:func:`full_disk`) where the
+run's directory has next to no free space left, as LIGGGHTS itself never says so.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 from typing import Callable, Sequence
 
@@ -127,6 +129,25 @@ def check_output(text: str, log_file: str | Path) -> None:
             raise LiggghtsError(f"LIGGGHTS run failed ({line!r}); see {log_file}")
 
 
+#: what LIGGGHTS prints when SIGINT or SIGTERM reaches it: it then writes a forced restart
+#: (``restart_forced_liggghts_<pid>.data`` in its directory) and exits 0
+STOPPED_BY_SIGNAL = "SIGINT/SIGTERM caught"
+
+
+def _remove_forced_restarts(cwd: Path, since: float) -> list[str]:
+    """Delete the forced restarts a stopped LIGGGHTS wrote in ``cwd`` since ``since`` (no
+    reader takes them, and they take a restart's room on the disk); return their names."""
+    gone = []
+    for path in cwd.glob("restart_forced_liggghts_*.data"):
+        try:
+            if path.stat().st_mtime >= since - 1:
+                path.unlink()
+                gone.append(path.name)
+        except OSError:
+            continue
+    return sorted(gone)
+
+
 def _load_libc():
     if not sys.platform.startswith("linux"):
         return None
@@ -161,6 +182,7 @@ def run(input_file: str | Path, cwd: str | Path, log_file: str | Path | None = N
     log_file = (Path(log_file) if log_file else cwd / "log.liggghts").resolve()
     cmd = command(input_file, log_file, ranks, variables) + list(extra_args)
     lines: list[str] = []
+    started = time.time()
     with subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                           text=True, errors="replace", bufsize=1,
                           preexec_fn=_die_with_parent if _LIBC is not None else None
@@ -174,12 +196,19 @@ def run(input_file: str | Path, cwd: str | Path, log_file: str | Path | None = N
         except BaseException as exc:  # a watchdog verdict, or a signal: stop LIGGGHTS too
             proc.kill()
             proc.wait()
+            _remove_forced_restarts(cwd, started)
             if isinstance(exc, LiggghtsError):
                 raise LiggghtsError(f"{exc}; see {log_file}") from None
             raise
         code = proc.wait()
     text = "".join(lines)
     try:
+        if STOPPED_BY_SIGNAL in text:  # LIGGGHTS exits 0 then, as if its input had ended
+            forced = _remove_forced_restarts(cwd, started)
+            raise LiggghtsError("LIGGGHTS was stopped by SIGINT or SIGTERM before the end of "
+                                f"its input (it then exits 0; its forced restart "
+                                f"{', '.join(forced) or 'was not written'}"
+                                f"{' deleted' if forced else ''}); see {log_file}")
         check_output(text, log_file)
         if code != 0:
             tail = "".join(lines[-5:]).strip()
