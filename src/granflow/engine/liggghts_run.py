@@ -1,4 +1,10 @@
-"""Run the LIGGGHTS binary on an input file and fail loudly on any sign of a broken run."""
+"""Run the LIGGGHTS binary on an input file and fail loudly on any sign of a broken run.
+
+A failure says what ended the run: an ``ERROR`` line of LIGGGHTS, a signal that killed it
+(SIGINT and SIGTERM LIGGGHTS catches: it writes a forced restart and exits 0, so its words
+are looked for), its exit code, and -- first -- a full disk (:func:`full_disk`) where the
+run's directory has next to no free space left, as LIGGGHTS itself never says so.
+"""
 
 from __future__ import annotations
 
@@ -9,6 +15,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
@@ -22,6 +29,53 @@ _FAILURE_PATTERNS = (
 
 class LiggghtsError(RuntimeError):
     """LIGGGHTS failed; the message says how and points at the log file."""
+
+
+#: a disk with less free space than this (or than a run's outputs need) counts as full
+MIN_FREE_BYTES = 1 << 20
+
+
+def _size(n: float) -> str:
+    """``n`` bytes in words: 812 bytes, 24.6 kB, 3.1 MB, ..."""
+    units = ("bytes", "kB", "MB", "GB", "TB")
+    i = 0
+    while n >= 1000 and i < len(units) - 1:
+        n, i = n / 1000, i + 1
+    return f"{n:.0f} bytes" if i == 0 else f"{n:.1f} {units[i]}"
+
+
+def full_disk(path: str | Path, need: int = MIN_FREE_BYTES, *,
+              known: bool = False) -> str | None:
+    """The words for a full disk, naming it and its free space, when the file system
+    holding ``path`` has less than ``need`` bytes (at least :data:`MIN_FREE_BYTES`) free for
+    this process, or whatever it has when ``known`` (a write failed with ENOSPC); else None
+    (and None when the free space cannot be read)."""
+    try:
+        usage = shutil.disk_usage(path)
+    except OSError:
+        return None
+    if not known and usage.free >= max(need, MIN_FREE_BYTES):
+        return None
+    return (f"the disk holding {path} is full ({_size(usage.free)} free of "
+            f"{_size(usage.total)}): free space there and run again")
+
+
+def _signal_name(num: int) -> str:
+    try:
+        return signal.Signals(num).name
+    except ValueError:
+        return f"signal {num}"
+
+
+def _exit_words(code: int) -> str:
+    """How LIGGGHTS ended, in words: killed by a signal (a negative code; an MPI launcher
+    exits with 128 + the signal of a killed rank), or its exit code."""
+    if code < 0:
+        return f"LIGGGHTS was killed by {_signal_name(-code)} (it did not fail by itself)"
+    if 128 < code < 128 + 65:
+        return (f"LIGGGHTS exited with code {code} (128 + {_signal_name(code - 128)}: a rank "
+                "was killed)")
+    return f"LIGGGHTS exited with code {code}"
 
 
 def executable() -> str:
@@ -94,6 +148,25 @@ def check_output(text: str, log_file: str | Path) -> None:
             raise LiggghtsError(f"LIGGGHTS run failed ({line!r}); see {log_file}")
 
 
+#: what LIGGGHTS prints when SIGINT or SIGTERM reaches it: it then writes a forced restart
+#: (``restart_forced_liggghts_<pid>.data`` in its directory) and exits 0
+STOPPED_BY_SIGNAL = "SIGINT/SIGTERM caught"
+
+
+def _remove_forced_restarts(cwd: Path, since: float) -> list[str]:
+    """Delete the forced restarts a stopped LIGGGHTS wrote in ``cwd`` since ``since`` (no
+    reader takes them, and they take a restart's room on the disk); return their names."""
+    gone = []
+    for path in cwd.glob("restart_forced_liggghts_*.data"):
+        try:
+            if path.stat().st_mtime >= since - 1:
+                path.unlink()
+                gone.append(path.name)
+        except OSError:
+            continue
+    return sorted(gone)
+
+
 def _load_libc():
     if not sys.platform.startswith("linux"):
         return None
@@ -128,6 +201,7 @@ def run(input_file: str | Path, cwd: str | Path, log_file: str | Path | None = N
     log_file = (Path(log_file) if log_file else cwd / "log.liggghts").resolve()
     cmd = command(input_file, log_file, ranks, variables) + list(extra_args)
     lines: list[str] = []
+    started = time.time()
     with subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                           text=True, errors="replace", bufsize=1, env=environment(ranks),
                           preexec_fn=_die_with_parent if _LIBC is not None else None
@@ -141,14 +215,26 @@ def run(input_file: str | Path, cwd: str | Path, log_file: str | Path | None = N
         except BaseException as exc:  # a watchdog verdict, or a signal: stop LIGGGHTS too
             proc.kill()
             proc.wait()
+            _remove_forced_restarts(cwd, started)
             if isinstance(exc, LiggghtsError):
                 raise LiggghtsError(f"{exc}; see {log_file}") from None
             raise
         code = proc.wait()
     text = "".join(lines)
-    check_output(text, log_file)
-    if code != 0:
-        tail = "".join(lines[-5:]).strip()
-        raise LiggghtsError(f"LIGGGHTS exited with code {code}; see {log_file}; last output: "
-                            f"{tail!r}")
+    try:
+        if STOPPED_BY_SIGNAL in text:  # LIGGGHTS exits 0 then, as if its input had ended
+            forced = _remove_forced_restarts(cwd, started)
+            raise LiggghtsError("LIGGGHTS was stopped by SIGINT or SIGTERM before the end of "
+                                f"its input (it then exits 0; its forced restart "
+                                f"{', '.join(forced) or 'was not written'}"
+                                f"{' deleted' if forced else ''}); see {log_file}")
+        check_output(text, log_file)
+        if code != 0:
+            tail = "".join(lines[-5:]).strip()
+            raise LiggghtsError(f"{_exit_words(code)}; see {log_file}; last output: {tail!r}")
+    except LiggghtsError as err:
+        disk = full_disk(cwd)  # LIGGGHTS names no full disk: a failed write is its ERROR
+        if disk is None:
+            raise
+        raise LiggghtsError(f"{disk}; {err}") from None
     return text
