@@ -1,4 +1,4 @@
-"""The hardening cases of the first and second pass, run against a granflow tree: good / ok / bad each.
+"""The hardening cases of the first, second and third pass, run against a granflow tree: good / ok / bad each.
 
 ``good``: refused with a message naming the key (or file, or option), or -- for the workflow
 cases -- the right thing done (a damaged run redone, a cosmetic edit rerunning nothing);
@@ -7,7 +7,9 @@ accepted, a Python traceback, a hang, or the wrong jobs planned. The run-level c
 the first pass (full disk, stale verdict, orphaned job, second writer) and the real damaged runs
 of the second pass need LIGGGHTS and are tests (tests/test_run_integrity.py); the workflow cases here
 run Snakemake on a finished run made by ``snakemake --touch -F`` (no LIGGGHTS) of
-tests/data/tiny_config.yaml. Before and after::
+tests/data/tiny_config.yaml. The third pass's class 2 (issue 37: refusals that came late,
+named the wrong thing or never came) has a block of its own, each case also a test. Before and
+after::
 
     git archive 5184cd1 src config workflow profiles tests/data Snakefile | tar -x -C /tmp/before
     .venv/bin/python benchmarks/hardening_cases.py /tmp/before   # before the second pass
@@ -128,6 +130,7 @@ def cli_case(args, want, files=None, forbid_out=None, limit=False):
     def run():
         d = Path(tempfile.mkdtemp())
         for name, text in (files or {}).items():
+            (d / name).parent.mkdir(parents=True, exist_ok=True)
             if isinstance(text, bytes):
                 (d / name).write_bytes(text)
             else:
@@ -174,7 +177,8 @@ cases["estimate top-level list"] = cli_case(["estimate", "c.yaml"], "c.yaml", {"
 cases["estimate inf time"] = cli_case(["estimate", "{root}/config/config.yaml", "--config-override", "timing.max_time=.inf"], "max_time")
 
 # ---- second pass -------------------------------------------------------------------------------
-N_FIRST_PASS = len(cases)  # the cases above are the first pass's
+#: (title, index of its first case) of each pass, in order: the tally counts them apart
+PASSES = [("first pass", 0), ("second pass", len(cases))]
 def accepted_case(over, check):
     """good when the config resolves and ``check(resolved)`` holds; bad otherwise."""
     def run():
@@ -415,22 +419,125 @@ if WORKFLOW:
     cases["workflow: alias bomb in snakemake -n"] = bomb_dry_run
 
 
+# ---- third pass (issue 37, class 2): refusals that came late, named the wrong thing, or never
+# came. Each case is also a test (tests/test_refusals_*.py, test_schema_bounds.py). -----------
+PASSES.append(("third pass, class 2 (refusals)", len(cases)))
+cases["seeds: [99999999999999999999]"] = cfg_case({"seeds": [99999999999999999999]}, "seeds[0]")
+cases["estimate: seeds: [99999999999999999999]"] = cli_case(
+    ["estimate", "c.yaml"], "seeds[0]", {"c.yaml": "seeds: [99999999999999999999]\n"})
+cases["study: reproduction with a grid of your own"] = cfg_case(
+    {"study": "reproduction", "grid": [R("x")], "rows": "all"}, "'study'")
+cases["phase angles, no h_over_d, at smoke: the default said so"] = cfg_case(
+    {"fidelity": "smoke", "phase": {"protocols": {"rest": [15.0]}}}, "is its default")
+
+
+def estimate_fifo():
+    d = Path(tempfile.mkdtemp()); _os.mkfifo(d / "c.yaml")
+    try:
+        r = subprocess.run([sys.executable, "-c", f"import sys; sys.path.insert(0, {str(ROOT / 'src')!r}); from granflow import cli; sys.exit(cli.main(sys.argv[1:]))", "estimate", "c.yaml"],
+                           capture_output=True, text=True, cwd=d, timeout=60, check=False)
+    except subprocess.TimeoutExpired:
+        return "bad"  # blocked on the pipe
+    if r.returncode == 0 or "Traceback" in r.stderr:
+        return "bad"
+    return "good" if "c.yaml" in r.stderr and len(r.stderr.strip().splitlines()) == 1 else "ok"
+cases["estimate on a named pipe"] = estimate_fifo
+
+
+def z_twice():
+    head, _, rows = good.partition("ITEM: ATOMS type x y z vx vy vz radius\n")
+    return head + "ITEM: ATOMS type x y z vx vy vz radius z\n" + "".join(
+        f"{line} 1.0\n" for line in rows.splitlines())
+cases["reduce: z twice in the ATOMS header"] = cli_case(["reduce", "a.dump", "-o", "p.nc"], "z named twice", {"a.dump": z_twice()})
+def with_ids(ids):
+    n = len(ids)
+    c = {"id": np.asarray(ids, float), "type": np.ones(n), "x": rng.random(n)*0.04, "y": rng.random(n)*0.04,
+         "z": 0.01+rng.random(n)*0.02, "vx": rng.random(n), "vy": rng.random(n), "vz": rng.random(n), "radius": np.full(n, 0.003)}
+    return format_snapshot(0, c, BOX)
+cases["reduce: one atom id twice"] = cli_case(["reduce", "a.dump", "-o", "p.nc"], "atom id 3 appears 2 times", {"a.dump": with_ids([1, 2, 3, 3, 5])})
+cases["reduce: atom id 0"] = cli_case(["reduce", "a.dump", "-o", "p.nc"], "id = 0.0", {"a.dump": with_ids([1, 2, 0, 4, 5])})
+cases["reduce: ITEM: ENTRIES after NUMBER OF ATOMS"] = cli_case(["reduce", "a.dump", "-o", "p.nc"], "'ITEM: ATOMS ...'", {"a.dump": good.replace("ITEM: ATOMS", "ITEM: ENTRIES")})
+cases["headline: fits.csv with the wrong columns"] = cli_case(
+    ["headline", "--results", "results", "--out", "docs"], "fits.csv: no column(s)",
+    {"results/tables/fits.csv": "law,parameter,verdict\nx,y,z\n"})
+
+
+def ladder_nested_study():
+    """A `study:` in the user's config file: the ladder's nested study builds the targets the
+    ladder asks of it (it died with "No rule to produce results/fits/fits.nc")."""
+    import inspect
+
+    from granflow.studies import ladder
+    d = Path(tempfile.mkdtemp())
+    cfg = d / "mine.yaml"
+    cfg.write_text((ROOT / "tests/data/tiny_config.yaml").read_text() + "study: mine\n")
+    kw = {"study": "mine"} if "study" in inspect.signature(ladder.study_command).parameters else {}
+    cmd = ladder.study_command(ladder.rung("quick"), 1, snakemake=SMK[:3], snakefile=ROOT / "Snakefile",
+                               configfiles=[cfg], workdir=d / "results/study~mine/ladder/quick/seed~1",
+                               cores=1, **kw)
+    r = subprocess.run(cmd[:3] + ["-n"] + cmd[3:], capture_output=True, text=True, env=ENV,
+                       check=False, timeout=600)
+    if r.returncode == 0:
+        return "good"
+    return "bad" if "No rule to produce" in r.stdout + r.stderr else "ok"
+cases["ladder: a study in the config file, passed to the nested study"] = ladder_nested_study
+if WORKFLOW:
+    def smk_refusal(args, want):
+        def run():
+            r = run_smk(touched(), "-n", "--cores", "1", *args)
+            out = r.stdout + r.stderr
+            if r.returncode == 0 or "Traceback (most recent" in out:
+                return "bad"
+            return "good" if want in out and "PeriodicWildcardError" not in out else "ok"
+        return run
+    cases["workflow: seeds: [99999999999999999999] in snakemake -n"] = smk_refusal(
+        ["--config", "seeds=[99999999999999999999]"], "config key 'seeds[0]'")
+    cases["workflow: study=reproduction in snakemake -n"] = smk_refusal(
+        ["--config", "study=reproduction"], "config key 'study'")
+    def ladder_under_study():
+        r = run_smk(touched(), "-n", "--cores", "1", "--config", "study=mine",
+                    "ladder={rungs: [quick], seeds: [1]}", "--", "ladder")
+        out = r.stdout + r.stderr
+        if r.returncode != 0:
+            return "bad"
+        inside = "results/study~mine/ladder/quick/seed~1/fits.nc" in out
+        return "good" if inside and not re.search(r"(^|[\s,])results/ladder/", out) else "bad"
+    cases["workflow: the ladder of a study lives under its study directory"] = ladder_under_study
+    def rerun_nothing(fn):
+        def run():
+            d = touched(); edit_config(d, fn); p = planned(d)
+            return "bad" if p is None or {"simulate", "reduce_profiles", "collect_sweep"} & set(p) else "good"
+        return run
+    cases["workflow: bed.coverage_reading: area written out reruns nothing"] = rerun_nothing(
+        setin(("bed", "coverage_reading"), "area"))
+    def every_value_written(cfg):
+        full = gconfig.load(ROOT / "tests/data/tiny_config.yaml", presets_dir=ROOT / "config/presets")
+        for sec in ("material", "bed", "vibration", "timing", "steady", "profiles", "parallel",
+                    "limits", "analysis", "hstop"):
+            cfg[sec] = full[sec]
+        cfg["bed"]["coverage_reading"] = "area"
+    cases["workflow: every scene key written with the value it has when left out reruns nothing"] = rerun_nothing(every_value_written)
+
+
 counts = {"good": 0, "ok": 0, "bad": 0}
 out = {}
 for name, fn in cases.items():
     if ONLY not in name:
         continue
+    shown = name
     try:
         r = fn()
     except Exception as e:  # noqa: BLE001 -- a case that raises is a bad case
         r = "bad"
-        name = f"{name} ({type(e).__name__}: {str(e)[:80]})"
+        shown = f"{name} ({type(e).__name__}: {str(e)[:80]})"
     out[name] = r
     counts[r] += 1
-    print(f"{r:5s} {name}", flush=True)
-for title, part in (("first pass", list(out.items())[:N_FIRST_PASS] if not ONLY else []),
-                    ("second pass", list(out.items())[N_FIRST_PASS:] if not ONLY else [])):
+    print(f"{r:5s} {shown}", flush=True)
+names = list(cases)
+for i, (title, start) in enumerate(PASSES):
+    end = PASSES[i + 1][1] if i + 1 < len(PASSES) else len(names)
+    part = [out[n] for n in names[start:end] if n in out]
     if part:
-        c = {k: sum(1 for _, r in part if r == k) for k in counts}
+        c = {k: part.count(k) for k in counts}
         print(f"{title}: {len(part)} cases: {c['good']} good, {c['ok']} ok, {c['bad']} bad")
 print(f"{sum(counts.values())} cases: {counts['good']} good, {counts['ok']} ok, {counts['bad']} bad")

@@ -315,6 +315,8 @@ def test_yaml_refused_naming_the_file(tmp_path, root, text, message):
     # it passed the schema, and the DAG build died with a PeriodicWildcardError
     ("seeds: [99999999999999999999]\n", False,
      "config key 'seeds[0]' = 99999999999999999999: must be <= 2147483647"),
+    # a study of one's own wrote into the reproduction's results/
+    ("study: reproduction\n", False, "config key 'study' = 'reproduction': not allowed"),
 ])
 def test_workflow_applies_the_rules(root, tmp_path, edit, ok, text):
     (tmp_path / "config").mkdir()
@@ -330,3 +332,38 @@ def test_workflow_applies_the_rules(root, tmp_path, edit, ok, text):
                          capture_output=True, text=True, timeout=300)
     assert (out.returncode == 0) == ok, out.stderr[-2000:]
     assert text in out.stdout + out.stderr
+
+
+# ---- a refusal naming a value the user did not write says where it came from -------------
+def test_a_refusal_naming_a_default_says_it_is_a_default(user):
+    """At the smoke preset a phase section with angles but no h_over_d was refused naming
+    ``phase.h_over_d = 10``, a default the user never wrote, and the preset's range."""
+    bad = {**user, "fidelity": "smoke", "phase": {"protocols": {"rest": [15.0]}}}
+    with pytest.raises(gconfig.ConfigError) as exc:
+        resolve_config(bad)
+    text = str(exc.value)
+    assert "config key 'phase.h_over_d' = 10: must be inside the h_stop probe range" in text
+    assert ("(not written in the config: phase.h_over_d = [10] is its default; "
+            "hstop.h_min_over_d = 1.5 is the smoke preset's; hstop.h_max_over_d = 8 is the "
+            "smoke preset's)") in text
+    written = {**bad, "phase": {**bad["phase"], "h_over_d": [10]}}
+    with pytest.raises(gconfig.ConfigError) as exc:
+        resolve_config(written)
+    assert "phase.h_over_d = [10] is its default" not in str(exc.value)
+    assert "hstop.h_max_over_d = 8 is the smoke preset's" in str(exc.value)
+
+
+def test_a_refusal_naming_only_written_keys_is_unchanged(user):
+    bad = {**user, "timing": {"dt": 1.0e-4, "max_time": 0.4}, "steady": {"window": 0.5}}
+    with pytest.raises(gconfig.ConfigError) as exc:
+        resolve_config(bad)
+    assert str(exc.value).endswith("or no run can ever be called steady")
+
+
+def test_name_unwritten_reads_dotted_and_quoted_keys():
+    said = gconfig.name_unwritten(
+        "invalid configuration:\n  config key 'seeds[0]' = 2: below steady.window = 0.5 s",
+        {"seeds": ([2], "the quick preset's"), "steady.window": (0.5, "its default")})
+    assert said.split("\n")[0] == "invalid configuration:"
+    assert said.endswith("(not written in the config: seeds = [2] is the quick preset's; "
+                         "steady.window = 0.5 is its default)")

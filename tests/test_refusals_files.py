@@ -301,3 +301,72 @@ def test_vtk_checks_the_snapshots_it_may_write_again(tmp_path, capsys):
     code, err = _run(["vtk", scene, "--results", str(tmp_path / "results"), "--all", "-o",
                       str(out)], capsys)
     assert code == 2 and f"-o {old} is read-only" in err and old.read_text() == "old\n"
+
+
+# ---- the page commands' inputs, and the dump's header and ids (issue 37) ----------------
+@pytest.mark.parametrize("action, name", [("figure", "profiles.nc"), ("page", "provenance.json")])
+def test_vibration_refuses_a_stored_file_that_is_a_fifo(tmp_path, capsys, action, name):
+    for stored in ("fits_per_seed.csv", "provenance.json", "profiles.nc"):
+        (tmp_path / stored).write_text("x")
+    (tmp_path / name).unlink()
+    fifo = _fifo(tmp_path / name)
+    code, err = _run(["vibration", action, str(tmp_path), "--out", str(tmp_path / "o")], capsys)
+    assert code == 2 and f"{fifo} is not a regular file (a named pipe)" in err, err
+
+
+def test_vibration_store_refuses_a_missing_study_first(tmp_path, capsys):
+    code, err = _run(["vibration", "store", str(tmp_path / "data"), "--moving",
+                      str(tmp_path / "m"), "--still", str(tmp_path / "s")], capsys)
+    assert code == 2 and f"{tmp_path / 'm' / 'fits' / 'fits.nc'}: no such file" in err
+    assert not (tmp_path / "data").exists()
+
+
+def test_manual_datasets_refuses_a_dataset_that_is_a_fifo(tmp_path, capsys):
+    (tmp_path / "sweep").mkdir()
+    fifo = _fifo(tmp_path / "sweep" / "sweep.nc")
+    code, err = _run(["manual", "datasets", "--results", str(tmp_path)], capsys)
+    assert code == 2 and f"{fifo} is not a regular file (a named pipe)" in err, err
+
+
+def _atoms(ids) -> str:
+    n = len(ids)
+    rng = np.random.default_rng(5)
+    return format_snapshot(0, {"id": np.asarray(ids, float), "type": np.ones(n),
+                               "x": rng.random(n) * 0.04, "y": rng.random(n) * 0.04,
+                               "z": 0.01 + rng.random(n) * 0.02, "vx": rng.random(n),
+                               "vy": rng.random(n), "vz": rng.random(n),
+                               "radius": np.full(n, 0.003)}, BOX)
+
+
+@pytest.mark.parametrize("text, message", [
+    (_atoms([1, 2, 3, 3, 5]), r"a.dump:\d+: atom id 3 appears 2 times in one snapshot"),
+    (_atoms([1, 2, 0, 4]), r"a.dump:\d+: atom row 3: id = 0.0; an atom id is an integer >= 1"),
+    (_atoms([1, 2, 2.5, 4]), r"atom row 3: id = 2.5"),
+    (_atoms([1, 2]).replace("ITEM: ATOMS", "ITEM: ENTRIES"),
+     r"a.dump:\d+: expected 'ITEM: ATOMS \.\.\.' after NUMBER OF ATOMS, found 'ITEM: ENTRIES id"),
+    (_atoms([1, 2]).replace("ITEM: ATOMS id", "ITEM: BOX BOUNDS pp pp fm\nITEM: ATOMS id"),
+     r"expected 'ITEM: ATOMS \.\.\.' after NUMBER OF ATOMS, found 'ITEM: BOX BOUNDS"),
+])
+def test_a_dump_header_and_its_ids_are_checked_before_use(tmp_path, capsys, text, message):
+    from granflow.engine.dump import DumpFormatError, read_snapshots
+
+    dump = tmp_path / "a.dump"
+    dump.write_text(text)
+    with pytest.raises(DumpFormatError, match=message):
+        read_snapshots(dump)
+    code, err = _run(["reduce", str(dump), "-o", str(tmp_path / "p.nc")], capsys)
+    assert code == 2 and len(err.splitlines()) == 1 and "a.dump" in err
+    assert not (tmp_path / "p.nc").exists()
+
+
+def test_binary_dump_ids_are_checked(tmp_path):
+    from granflow.engine.dump import ATOM_COLUMNS, DumpFormatError, binary_snapshot, read_snapshots
+
+    cols = {c: np.ones(3) for c in ATOM_COLUMNS}
+    cols["id"] = np.array([4.0, 7.0, 4.0])
+    (tmp_path / "a.bin").write_bytes(binary_snapshot(0, cols, BOX))
+    with pytest.raises(DumpFormatError, match=r"a.bin: timestep 0: atom id 4 appears 2 times"):
+        read_snapshots(tmp_path / "a.bin")
+    cols["id"] = np.array([4.0, 7.0, 5.0])
+    (tmp_path / "a.bin").write_bytes(binary_snapshot(0, cols, BOX))
+    assert read_snapshots(tmp_path / "a.bin")[0]["id"].tolist() == [4.0, 7.0, 5.0]

@@ -183,3 +183,85 @@ def test_a_scene_built_by_hand_has_the_schema_range_of_seeds():
     with pytest.raises(SceneError, match=r"seed = 2147483648 is not allowed: an integer from 1 "
                                          r"to 2147483647"):
         tiny_scene(seed=2 ** 31)
+
+
+# ---- the walk reaches every integer and every list of the schema ---------------------------
+#: values of the keys the default config leaves empty or out, so that the walk below reaches
+#: every integer and every list the schema has (a test names the one it cannot reach)
+REACH = {"ladder": {"seeds": [1], "rung_seeds": {"quick": [1]}},
+         "ablation": {"gravity_rows": {"g24a": {"N": [62500], "gamma": [0]}},
+                      "variants": [{"id": "v", "dt": 5.0e-5, "parts": ["vibration"]}]},
+         "phase": {"protocols": {"rest": [15], "flow": [15]}},
+         "hstop": {"rows": {"flowrule": {"theta": [24], "gamma": [0]}}},
+         "rows": {"v20": {"N": [62500], "gamma": [4.26]}}}
+
+
+def _schema_path(path: tuple) -> str:
+    """The walk's name (:func:`_nodes`) of the schema node of config value ``path``."""
+    node: Mapping[str, Any] = core_schema.schema()
+    out = ""
+    for part in path:
+        for k, branch in enumerate([node, *node.get("oneOf", []), *node.get("anyOf", [])]):
+            tag = f"<{k - 1}>" if k else ""
+            if isinstance(part, int) and isinstance(branch.get("items"), Mapping):
+                node, out = branch["items"], f"{out}{tag}[]"
+                break
+            if not isinstance(part, int) and part in branch.get("properties", {}):
+                node = branch["properties"][part]
+                out = f"{out}{tag}.{part}" if out or tag else part
+                break
+            if not isinstance(part, int) and isinstance(branch.get("additionalProperties"),
+                                                        Mapping):
+                node, out = branch["additionalProperties"], f"{out}{tag}.*"
+                break
+        else:
+            raise AssertionError(f"no schema node for {path}")
+    return out
+
+
+def _reached(user: Mapping[str, Any]) -> dict[str, list[tuple]]:
+    """Schema path -> the config values there, over the resolved default config and REACH."""
+    full = gconfig.deep_merge(resolve_config(user), REACH)
+    found: dict[str, list[tuple]] = {}
+    for path, _ in _leaves(full):
+        if path:
+            found.setdefault(_schema_path(path), []).append(path)
+    return found
+
+
+def test_the_walk_checks_every_integer_and_every_list_of_the_schema(user):
+    """Every integer node and every list node of the schema holds a value of the walked
+    configs, each one above its maximum (or one item too many) refused naming its key: the
+    two tests above cover the resolved default config, this one the rest."""
+    found = _reached(user)
+    full = gconfig.deep_merge(resolve_config(user), REACH)
+    nodes = dict(_nodes(core_schema.schema()))
+    ints = {p for p, n in nodes.items() if "integer" in _types(n)}
+    lists = {p for p, n in nodes.items() if "array" in _types(n)}
+    assert ints <= set(found), f"integers the walk does not reach: {sorted(ints - set(found))}"
+    assert lists <= set(found), f"lists the walk does not reach: {sorted(lists - set(found))}"
+    for spath in sorted(ints | lists):
+        path = found[spath][0]
+        node = nodes[spath]
+        bad = copy.deepcopy(full)
+        if spath in ints:
+            _set(bad, path, node["maximum"] + 1)
+            want = f"config key '{gconfig._key(iter(path))}' = {node['maximum'] + 1}: must be <="
+        else:
+            _set(bad, path, list(range(1, node["maxItems"] + 2)))
+            want = f"holds {node['maxItems'] + 1} item(s); allowed: "
+        with pytest.raises(gconfig.ConfigError) as exc:
+            gconfig.validate(bad)
+        assert want in str(exc.value) and gconfig._key(iter(path)) in str(exc.value), spath
+
+
+def test_every_mapping_of_ids_has_a_size_limit(user):
+    """rows, boxes and the other mappings of ids hold at most maxProperties entries."""
+    maps = [(p, n) for p, n in _nodes(core_schema.schema())
+            if isinstance(n.get("additionalProperties"), Mapping)]
+    assert len(maps) >= 5
+    assert not [p for p, n in maps if "maxProperties" not in n]
+    bad = {**copy.deepcopy(user), "boxes": {f"r{i}": {} for i in range(1001)}}
+    with pytest.raises(gconfig.ConfigError, match=r"config key 'boxes': holds 1001 entries; "
+                                                  r"allowed: at most 1000"):
+        resolve_config(bad)

@@ -233,7 +233,21 @@ def _cmd_headline(args: argparse.Namespace) -> int:
 _ROOT = Path(__file__).resolve().parents[2]
 
 
+def _vibration_inputs(args: argparse.Namespace) -> list[Path]:
+    """The files ``granflow vibration ACTION`` reads (checked before it opens any)."""
+    data = Path(args.data)
+    if args.action == "store":
+        return [Path(study) / rel for study in (args.moving, args.still)
+                for rel in ("fits/fits.nc", "sweep/sweep.nc")]
+    if args.action == "figure":
+        return [data / vibration_page.PROFILES_NC]
+    return [data / name for name in (vibration_page.FITS_CSV, vibration_page.PROVENANCE,
+                                     vibration_page.PROFILES_NC)]
+
+
 def _cmd_vibration(args: argparse.Namespace) -> int:
+    for path in _vibration_inputs(args):
+        files.require_readable(path)
     if args.action == "store":
         studies = {"moving": args.moving, "still": args.still}
         configs = {r: str(Path(args.data) / f"study-{r}.yaml") for r in studies}
@@ -254,6 +268,9 @@ def _cmd_manual(args: argparse.Namespace) -> int:
     elif args.page == "layout":
         text = manual.layout_map(args.root)
     else:
+        for rel in manual.DATASETS.values():  # a named pipe there would block the reader
+            if files.file_kind(Path(args.results) / rel) != "missing":
+                files.require_readable(Path(args.results) / rel)
         found = manual.open_datasets(args.results)
         if not found:
             print(f"granflow manual datasets: none of {sorted(manual.DATASETS.values())} "

@@ -15,7 +15,12 @@ from typing import Any, Mapping
 
 import yaml
 
-__all__ = ["schema", "defaults", "default", "counts", "result_part", "node"]
+__all__ = ["ABSENT", "counts", "default", "defaults", "node", "result_part", "schema",
+           "without_absent"]
+
+#: the schema keyword of a key without a default whose absence means a value
+#: (``absent: area``): see :func:`without_absent`
+ABSENT = "absent"
 
 
 @functools.lru_cache(maxsize=1)
@@ -71,6 +76,50 @@ def _branches(node_: Mapping[str, Any]) -> list[Mapping[str, Any]]:
     return [node_, *node_.get("oneOf", []), *node_.get("anyOf", [])]
 
 
+def _child(node_: Mapping[str, Any], key: Any) -> Mapping[str, Any]:
+    """The schema node of mapping key ``key`` under ``node_`` (a named key's, else the
+    node of any key of a mapping of ids; ``{}`` when the schema says nothing of it)."""
+    for branch in _branches(node_):
+        if key in branch.get("properties", {}):
+            return branch["properties"][key]
+        if isinstance(branch.get("additionalProperties"), Mapping):
+            return branch["additionalProperties"]
+    return {}
+
+
+def _item(node_: Mapping[str, Any]) -> Mapping[str, Any]:
+    """The schema node of a list's items under ``node_`` (``{}`` when none)."""
+    for branch in _branches(node_):
+        if isinstance(branch.get("items"), Mapping):
+            return branch["items"]
+    return {}
+
+
+def without_absent(value: Any, node_: Mapping[str, Any] | None = None) -> Any:
+    """``value`` (a config, a section or a key's value) without the keys written with the
+    value their absence means.
+
+    A key the schema marks ``absent: V`` has no default (so that the runs made before it
+    existed keep their recorded parameters): leaving it out means ``V``. Written out as
+    ``V``, it is removed here, so that the config is the same as one that leaves it out --
+    the same run names and recorded parameters, nothing rerun
+    (``bed.coverage_reading: area``).
+    """
+    node_ = _schema() if node_ is None else node_
+    if isinstance(value, Mapping):
+        out = {}
+        for key, sub in value.items():
+            child = _child(node_, key)
+            if ABSENT in child and sub == child[ABSENT] and type(sub) is type(child[ABSENT]):
+                continue
+            out[key] = without_absent(sub, child)
+        return out
+    if isinstance(value, list):
+        item = _item(node_)
+        return [without_absent(v, item) for v in value]
+    return value
+
+
 def result_part(value: Any, node_: Mapping[str, Any] | None = None) -> Any:
     """``value`` (a config, a section or a key's value) without the keys marked
     ``result: false``, numbers normalised (a schema ``number`` is a float: ``28`` and
@@ -89,23 +138,12 @@ def result_part(value: Any, node_: Mapping[str, Any] | None = None) -> Any:
     if isinstance(value, Mapping):
         out = {}
         for key, sub in sorted(value.items(), key=lambda item: str(item[0])):
-            child: Mapping[str, Any] = {}
-            for branch in _branches(node_):
-                if key in branch.get("properties", {}):
-                    child = branch["properties"][key]
-                    break
-                if isinstance(branch.get("additionalProperties"), Mapping):
-                    child = branch["additionalProperties"]
-                    break
+            child = _child(node_, key)
             if child.get("result") is False:
                 continue
             out[key] = result_part(sub, child)
         return out
     if isinstance(value, (list, tuple)):
-        item: Mapping[str, Any] = {}
-        for branch in _branches(node_):
-            if isinstance(branch.get("items"), Mapping):
-                item = branch["items"]
-                break
+        item = _item(node_)
         return [result_part(v, item) for v in value]
     return value

@@ -20,6 +20,11 @@ memory held is bounded by one snapshot plus a read buffer. A run split into segm
 larger than the last one yielded (the first snapshot of a restarted segment repeats the last of
 the previous segment) is dropped.
 
+A header is checked before its block is used: the column line is the ``ITEM: ATOMS`` (or
+``ITEM: ENTRIES``) that its ``NUMBER OF`` line counts, no column is named twice, and an atom
+snapshot's ``id`` column holds distinct integers >= 1; a :class:`DumpFormatError` names the
+file and line otherwise.
+
 A file whose name ends in ``.bin`` is LIGGGHTS' binary ``dump custom`` (what the scenes write:
 8 bytes a value, no text to parse), each snapshot::
 
@@ -38,7 +43,7 @@ import io
 import os
 import warnings
 from dataclasses import dataclass, field
-from typing import Iterable, Iterator, Sequence
+from typing import Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -206,6 +211,24 @@ def _unique_names(names: Sequence[str], where: str) -> None:
                               f"header {' '.join(names)}")
 
 
+def _check_ids(columns: Mapping[str, np.ndarray], where: str) -> None:
+    """Refuse an atom snapshot whose ``id`` column holds a value that is no atom id (an
+    integer >= 1) or one id twice: a reader matching beads by id across snapshots (the
+    h_stop probe's mobility) would pair the wrong ones."""
+    if "id" not in columns or not len(columns["id"]):
+        return
+    ids = columns["id"]
+    bad = ~np.isfinite(ids) | (ids < 1) | (ids != np.round(ids))
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise DumpFormatError(f"{where}: atom row {i + 1}: id = {float(ids[i])!r}; an atom id "
+                              "is an integer >= 1")
+    unique, counts = np.unique(ids, return_counts=True)
+    if unique.size != ids.size:
+        raise DumpFormatError(f"{where}: atom id {int(unique[counts > 1][0])} appears "
+                              f"{int(counts[counts > 1][0])} times in one snapshot")
+
+
 def _read_one(r: _Reader, path: str, column_names: Sequence[str] | None,
               skip: bool) -> Snapshot | None | bool:
     """Read one snapshot; False at end of file; None if ``skip`` (data not parsed)."""
@@ -223,9 +246,14 @@ def _read_one(r: _Reader, path: str, column_names: Sequence[str] | None,
         n = int(r.readline().split()[0])
         bb = _expect(r.readline(), b"ITEM: BOX BOUNDS", where()).decode().split()
         box = np.array([[float(v) for v in r.readline().split()[:2]] for _ in range(3)])
-        names = _expect(r.readline(), b"ITEM:", where()).decode().split()[1:]
+        words = _expect(r.readline(), b"ITEM:", where()).decode().split()
     except (IndexError, ValueError, AttributeError) as exc:
         raise DumpFormatError(f"{where()}: malformed snapshot header ({exc})") from None
+    item = "ENTRIES" if kind == "entries" else "ATOMS"
+    if not words or words[0] != item:  # the column line of what NUMBER OF counted
+        raise DumpFormatError(f"{where()}: expected 'ITEM: {item} ...' after NUMBER OF "
+                              f"{item}, found {('ITEM: ' + ' '.join(words))[:60]!r}")
+    names = words[1:]
     if column_names is not None:
         names = list(column_names)
     _unique_names(names, where())
@@ -240,6 +268,8 @@ def _read_one(r: _Reader, path: str, column_names: Sequence[str] | None,
     else:
         data = np.empty((0, len(names)))
     cols = {name: np.ascontiguousarray(data[:, j]) for j, name in enumerate(names)}
+    if kind == "atoms":
+        _check_ids(cols, where())
     return Snapshot(timestep=timestep, box=box, boundary=tuple(bb), columns=cols, kind=kind,
                     source=path)
 
@@ -323,6 +353,9 @@ def _read_binary(fh, path: str, size: int, column_names: Sequence[str] | None, e
             raise DumpFormatError(f"{path}: snapshot at timestep {int(head['timestep'])} "
                                   f"holds {data.size} values, the header says {n} x {size_one}")
         data = data.reshape(n, size_one)
+        if "id" in names:
+            _check_ids({"id": data[:, names.index("id")]},
+                       f"{path}: timestep {int(head['timestep'])}")
         b = head["boundary"]
         boundary = tuple(_BOUNDARY.get(int(b[2 * k]), "?") + _BOUNDARY.get(int(b[2 * k + 1]), "?")
                          for k in range(3))

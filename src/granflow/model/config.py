@@ -30,6 +30,12 @@ What is refused, one rule per class (config/README.md lists them):
   existing grid ids and values of their grid row, ``ablation.flowrule`` an hstop.grid row
   and its theta; ablation variant ids are unique, not ``default``, and set a knob; ``rows``
   selects at least one scene.
+* **origins**: a cross-key refusal that names a key the config leaves out says where its
+  value came from, the schema's default or the preset (:func:`name_unwritten`); and a key
+  written with the value its absence means (``absent`` in the schema) is removed, so the
+  config is the one that leaves it out (:func:`granflow.core.schema.without_absent`).
+* **studies**: ``study`` may not be ``reproduction``, the name of the study that leaves it
+  out (``results/``, ``logs/``).
 * **collisions** (:func:`granflow.model.sweep.points`, :func:`granflow.model.sweep.hstop_cases`): two
   distinct scenes (or h_stop cases) whose names, and so directories, are the same.
 """
@@ -189,6 +195,15 @@ def _describe(error: jsonschema.ValidationError) -> str:
         allowed = f"{low} to {high}" if high is not None else f"at least {low}"
         return (f"config key '{key}' = {shown}: holds {len(value)} item(s); allowed: "
                 f"{allowed}")
+    if v == "maxProperties":
+        return (f"config key '{key}': holds {len(value)} entries; allowed: at most "
+                f"{error.validator_value}")
+    if v == "maxLength":
+        return (f"config key '{key}' = {value[:40]!r}...: {len(value)} characters; allowed: "
+                f"at most {error.validator_value}")
+    if v == "not" and "const" in error.validator_value:
+        return (f"config key '{key}' = {value!r}: not allowed ("
+                f"{error.schema.get('description', 'a reserved value')})")
     if v == "enum":
         return f"config key '{key}' = {value!r}: allowed values are {error.validator_value}"
     if v == "type":
@@ -324,11 +339,16 @@ def coerce(value: Any, node: Mapping[str, Any] | None = None) -> Any:
     return value
 
 
-def validate(config: Mapping[str, Any]) -> dict[str, Any]:
+def validate(config: Mapping[str, Any], *,
+             origins: Mapping[str, str] | None = None) -> dict[str, Any]:
     """Validate a merged config, fill its defaults, and return it; raise :class:`ConfigError`.
 
     Strings where the schema wants a number, a boolean, a list or a mapping are first read
-    as YAML would read them (:func:`coerce`).
+    as YAML would read them (:func:`coerce`); a key written with the value its absence
+    means is removed (:func:`granflow.core.schema.without_absent`). A cross-key refusal
+    that names a key ``config`` leaves out says that its value is the schema's default, and
+    one that names a key of ``origins`` (dotted key -> where its value came from, e.g.
+    "the smoke preset's": :func:`resolve` passes them) says that (:func:`name_unwritten`).
     """
     config = coerce(dict(config))
     check_finite(config)
@@ -338,6 +358,21 @@ def validate(config: Mapping[str, Any]) -> dict[str, Any]:
     if errors:
         raise ConfigError("invalid configuration:\n  " +
                           "\n  ".join(_describe(e) for e in errors))
+    data = core_schema.without_absent(data)
+    try:
+        _check_cross_keys(data)
+    except ConfigError as err:
+        given = keys(config)
+        unwritten = {key: (value, "its default") for key, value in keys(data).items()
+                     if key not in given}
+        unwritten.update({key: (given[key], source) for key, source in (origins or {}).items()
+                          if key in given})
+        raise ConfigError(name_unwritten(str(err), unwritten)) from None
+    return data
+
+
+def _check_cross_keys(data: Mapping[str, Any]) -> None:
+    """Every check of a validated config beyond its keys' own schema (module docstring)."""
     _check_rows(data)
     check_finite(data)  # the defaults too
     check_consistency(data)
@@ -347,7 +382,45 @@ def validate(config: Mapping[str, Any]) -> dict[str, Any]:
                           "no h_stop chain; name at least one row, or write rows: all")
     sweep.hstop_cases(data)
     phase.check(data)  # the phase section: angles below theta_c, h in the probe range
-    return data
+
+
+def keys(data: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Every key of the nested mappings ``data`` as ``{"a.b": value}`` (a list, and an empty
+    mapping, is a value)."""
+    out: dict[str, Any] = {}
+    for key, value in data.items():
+        if isinstance(value, Mapping) and value:
+            out.update(keys(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+#: a key a message names: dotted (``phase.h_over_d``) or quoted (``'rows'``, ``'seeds[0]'``)
+_NAMED_KEY = re.compile(r"'([A-Za-z_][\w.]*)(?:\[\d+\])*'|\b[A-Za-z_]\w*(?:\.[A-Za-z_]\w*)+\b")
+
+
+def name_unwritten(message: str, unwritten: Mapping[str, tuple[Any, str]]) -> str:
+    """``message`` with each line that names a key the config does not write followed by
+    where that key's value came from (``unwritten``: key -> (value, "its default" or "the
+    smoke preset's")): a refusal never blames a value the user did not write without
+    saying so."""
+    out = []
+    for line in message.split("\n"):
+        named = []
+        for match in _NAMED_KEY.finditer(line):
+            key = match.group(1) or match.group(0)
+            if key in unwritten and key not in named:
+                named.append(key)
+        if named:
+            said = []
+            for key in named:
+                value, source = unwritten[key]
+                text = repr(value) if len(repr(value)) <= 60 else repr(value)[:56] + " ..."
+                said.append(f"{key} = {text} is {source}")
+            line += f" (not written in the config: {'; '.join(said)})"
+        out.append(line)
+    return "\n".join(out)
 
 
 #: a segment covers at least this many time steps
@@ -654,7 +727,8 @@ def own_design(user_config: Mapping[str, Any], presets_dir: str | Path) -> dict[
         for key in ("rows", "gravity_rows"):
             if key not in abl:
                 out.setdefault("ablation", {})[key] = {}
-    if (own_hstop or own_grid) and "flowrule" not in abl:
+    if (own_hstop or own_grid) and "theta" not in (abl.get("flowrule") or {}):
+        # (its row written out, with the value it has when left out, changes nothing)
         out.setdefault("ablation", {})["flowrule"] = {"theta": []}
     return out
 
@@ -669,16 +743,22 @@ def resolve(user_config: Mapping[str, Any], presets_dir: str | Path) -> dict[str
     fidelity = user_config.get("fidelity", "quick")
     if not isinstance(fidelity, str):
         raise ConfigError(f"config key 'fidelity' = {fidelity!r}: must be a preset name")
-    preset = deep_merge(load_preset(fidelity, presets_dir), own_design(user_config, presets_dir))
+    design = own_design(user_config, presets_dir)
+    preset = deep_merge(load_preset(fidelity, presets_dir), design)
     merged = deep_merge(preset, user_config)
+    # where the values the user does not write come from (a refusal naming one says so)
+    origins = {key: f"the {fidelity} preset's" for key in keys(preset)}
+    origins.update({key: "what a grid of your own gets" for key in keys(design)})
+    for key in keys(user_config):
+        origins.pop(key, None)
     named = sweep.named_seeds(user_config)
     if named is not None:  # a seed the user named is the run's only one
         merged["seeds"] = named
-    for key, value in own_design(user_config, presets_dir).get("hstop", {}).items():
+    for key, value in design.get("hstop", {}).items():
         if key == "grid":  # the default h_stop grid inherited from config/config.yaml
             merged["hstop"]["grid"] = value
     merged["fidelity"] = fidelity
-    return validate(merged)
+    return validate(merged, origins=origins)
 
 
 def load(config_file: str | Path, presets_dir: str | Path | None = None,

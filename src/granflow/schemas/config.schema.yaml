@@ -11,7 +11,12 @@ required: [fidelity, grid, box, timing, rows]
 # and maxItems): a value no run can use (a seed of 20 digits) is refused here, naming it
 # (tests/test_schema_bounds.py walks them and names its exceptions). The anchors name the
 # shared limits: a seed below 2^31 (a C int), at most 1000 seeds, at most 100 values in a
-# list of angles, Gammas, N, time steps or widths, N at most 10^7.
+# list of angles, Gammas, N, time steps or widths, N at most 10^7; a mapping of ids (rows,
+# boxes) holds at most 1000 (maxProperties).
+# A key with a default is filled in by validation; a key marked `absent: V` has none (its
+# runs' recorded parameters stay as they were before it existed): leaving it out means V,
+# and V written out is removed by validation (granflow.model.config). Either way a key
+# written with the value it has when left out changes no run name and reruns nothing.
 properties:
   fidelity:
     description: preset of numerical knobs, config/presets/<fidelity>.yaml
@@ -30,10 +35,11 @@ properties:
     uniqueItems: true
     items: {type: integer, minimum: 1, maximum: *seed_max}
   study:
-    description: "name of the study: 'reproduction' writes results/ and logs/, any other name results/study~NAME/ and logs/study~NAME/"
+    description: "name of a study of your own: its files go to results/study~NAME/ and logs/study~NAME/ (the ladder's nested studies too); left out, the reproduction, results/ and logs/, whose name 'reproduction' no study may take"
     type: string
     pattern: "^[A-Za-z0-9][A-Za-z0-9_.-]*$"
-    default: reproduction
+    maxLength: 100
+    not: {const: reproduction}
   material:
     description: "bead and bed material (Section 2.1, Table 1 of the paper)"
     type: object
@@ -56,7 +62,7 @@ properties:
     default: {}
     properties:
       coverage: {type: number, exclusiveMinimum: 0, maximum: 0.5, default: 0.45, description: "projected area fraction of the bed spheres"}
-      coverage_reading: {type: string, enum: [area, volume], description: "bed.coverage as the projected area fraction of the discs (area, random sequential adsorption; what an absent key means, so the default config and its runs' parameters stay as they were) or as the volume fraction of the layer lambda thick (volume: area fraction 3/2 of it, spheres settled onto the plane); granflow.model.bed"}
+      coverage_reading: {type: string, enum: [area, volume], absent: area, description: "bed.coverage as the projected area fraction of the discs (area, random sequential adsorption; what an absent key means, so the default config and its runs' parameters stay as they were) or as the volume fraction of the layer lambda thick (volume: area fraction 3/2 of it, spheres settled onto the plane); granflow.model.bed"}
   vibration:
     description: "the bed's vibration (Gamma = A (2 pi f)^2 / g per scene)"
     type: object
@@ -77,6 +83,7 @@ properties:
     description: per-row base overriding box (e.g. a long ly for the transverse waves of Fig. 13)
     type: object
     default: {}
+    maxProperties: &ids_max 1000
     additionalProperties:
       type: object
       additionalProperties: false
@@ -151,6 +158,7 @@ properties:
         oneOf:
           - const: all
           - type: object
+            maxProperties: *ids_max
             additionalProperties:
               type: object
               additionalProperties: false
@@ -263,6 +271,7 @@ properties:
         description: "the grid rows (and N, gamma subsets) every variant runs, as config key rows"
         type: object
         default: {v20: {N: [62500], gamma: [2.13, 4.26, 6.40]}}
+        maxProperties: *ids_max
         additionalProperties:
           type: object
           additionalProperties: false
@@ -273,6 +282,7 @@ properties:
         description: "the grid rows a variant with parts [gravity] runs (Eqs. 2, 5, 6)"
         type: object
         default: {g24a: {}, g28a: {}}
+        maxProperties: *ids_max
         additionalProperties:
           type: object
           additionalProperties: false
@@ -335,6 +345,7 @@ properties:
         description: "the bed seeds of the rungs named here, instead of ladder.seeds or their own"
         type: object
         propertyNames: {enum: *rung_names}
+        maxProperties: 7
         additionalProperties:
           type: array
           minItems: 1
@@ -346,6 +357,7 @@ properties:
     oneOf:
       - const: all
       - type: object
+        maxProperties: *ids_max
         additionalProperties:
           type: object
           additionalProperties: false

@@ -9,7 +9,9 @@ seeds each is run with.
 
 Every (rung, seed) is its own study, a nested Snakemake run of the whole workflow in
 ``RESULTS/ladder/<rung>/seed~<K>/`` (:func:`study_command`), so rungs never overwrite each
-other or the reproduction. Its fits are read as ``fits.nc`` is today (one seed) and as the
+other or the reproduction; the ladder of a study NAME lives in ``results/study~NAME/ladder``
+and its nested runs keep that name (their files under ``results/study~NAME`` of their own
+directory). Its fits are read as ``fits.nc`` is today (one seed) and as the
 helpers' contract has it (a ``seed`` dimension with ``value_per_seed``)
 (:func:`read_fits`); its cost is the CPU time its jobs' Snakemake benchmark files measured
 (:func:`measured_cost`). :func:`ladder_dataset` gathers them on the dimensions ``rung``,
@@ -35,6 +37,7 @@ from granflow.analysis import sweep_fits
 from granflow.core.atomic import atomic_write_text
 from granflow.model import config as gconfig
 from granflow.model import cost as gcost
+from granflow.model import sweep
 
 #: the rung every other is compared with
 BASE = "quick"
@@ -134,25 +137,40 @@ def study_dir(root: str | Path, rung_name: str, seed: int) -> Path:
     return Path(root) / rung_name / f"seed~{int(seed)}"
 
 
-def study_targets(r: Rung) -> list[str]:
-    """What the nested run builds (relative to its directory): the fits for a full rung,
-    the h_stop dataset for an h_stop rung (a sweep without scenes cannot be collected;
-    :func:`fit_hstop_only` fits it)."""
+def nested_results(study: str | None = None) -> str:
+    """The results directory of a nested study, relative to its own directory: the
+    ladder's study's (``results``, or ``results/study~NAME`` when the ladder runs in the
+    study NAME), for the nested run keeps that study's name
+    (:func:`granflow.model.sweep.study_root`)."""
+    return sweep.study_root({"study": study} if study else {})[0]
+
+
+def study_targets(r: Rung, study: str | None = None) -> list[str]:
+    """What the nested run builds (relative to its directory, under
+    :func:`nested_results`): the fits for a full rung, the h_stop dataset for an h_stop rung
+    (a sweep without scenes cannot be collected; :func:`fit_hstop_only` fits it)."""
+    root = nested_results(study)
     if r.parts == "hstop":
-        return ["results/hstop/hstop.nc"]
-    return ["results/tables/fits.csv", "results/fits/fits.nc"]
+        return [f"{root}/hstop/hstop.nc"]
+    return [f"{root}/tables/fits.csv", f"{root}/fits/fits.nc"]
 
 
 def study_command(r: Rung, seed: int, *, snakemake: Sequence[str], snakefile: str | Path,
                   configfiles: Sequence[str | Path], workdir: str | Path,
-                  cores: int) -> list[str]:
+                  cores: int, study: str | None = None) -> list[str]:
     """The nested Snakemake run of one (rung, seed): the project's workflow with
     ``fidelity`` and the one realization ``seeds=[K]`` (:func:`granflow.model.sweep.seeds`
-    reads it), in its own working directory ``workdir``."""
+    reads it), in its own working directory ``workdir``.
+
+    ``study`` is the ladder's study (None: the reproduction's ladder). The nested run is
+    given it, whatever its config files say, so that its targets (:func:`study_targets`)
+    are the ones it builds: a ``study`` in a config file, or one given with ``--config``,
+    gives both runs one name."""
+    named = [f"study={study}"] if study else []
     return [*map(str, snakemake), "--snakefile", str(snakefile), "--directory", str(workdir),
             "--configfile", *map(str, configfiles), "--cores", str(int(cores)),
-            "--config", f"fidelity={r.name}", f"seeds=[{int(seed)}]", "--",
-            *study_targets(r)]
+            "--config", f"fidelity={r.name}", f"seeds=[{int(seed)}]", *named, "--",
+            *study_targets(r, study)]
 
 
 def selected(names: Sequence[str], seeds: Sequence[int] | None = None,
