@@ -97,10 +97,11 @@ cases["collision lambda"] = cfg_case({"grid": [R("a"), R("b", lambda_over_d=3.00
 def name_case(theta, gamma):
     def run():
         c = gconfig.resolve({**user, "grid": [R("x", theta=theta, gamma=[gamma])], "rows": "all"}, presets)
-        g = re.search(r'gamma=(r"[^"]*"|sweep.NUMBER_RE)', smk).group(1)
-        rx = sweep.NUMBER_RE if g == "sweep.NUMBER_RE" else g[2:-1]
-        t = re.search(r'theta=(r"[^"]*"|sweep.NUMBER_RE)', smk).group(1)
-        rt = sweep.NUMBER_RE if t == "sweep.NUMBER_RE" else t[2:-1]
+        named = {"sweep.NUMBER_RE", "_N"}  # common.smk's names of sweep.NUMBER_RE
+        g = re.search(r'gamma=(r"[^"]*"|sweep.NUMBER_RE|_N)', smk).group(1)
+        rx = sweep.NUMBER_RE if g in named else g[2:-1]
+        t = re.search(r'theta=(r"[^"]*"|sweep.NUMBER_RE|_N)', smk).group(1)
+        rt = sweep.NUMBER_RE if t in named else t[2:-1]
         p = sweep.points(c)[0]
         return "good" if re.fullmatch(rx, p.wildcards["gamma"]) and re.fullmatch(rt, p.wildcards["theta"]) else "bad"
     return run
@@ -297,6 +298,11 @@ SMK = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
 ENV = {**_os.environ, "PYTHONPATH": str(ROOT / "src")}
 SCENE = "theta~24/N~400/gamma~0/dl~0.333"
 
+def scene_run(d):
+    """The directory (under results/scenes) of SCENE's run in the tiny study ``d``: the point's
+    name, its tag of inputs unlike the reproduction's, its seed."""
+    return next((d / "results/scenes" / SCENE).glob("**/run")).parent.relative_to(d / "results/scenes")
+
 def run_smk(d, *args, timeout=600, limit=False):
     return subprocess.run(SMK + ["-d", str(d), *args], capture_output=True, text=True, env=ENV,
                           check=False,
@@ -315,8 +321,11 @@ def touched():
         d = Path(tempfile.mkdtemp()) / "w"
         (d / "config").mkdir(parents=True)
         shutil.copy(ROOT / "tests/data/tiny_config.yaml", d / "config/config.yaml")
-        for line in run_smk(d, "--summary", "--cores", "1").stdout.splitlines()[1:]:
-            f = d / line.split("\t")[0]; f.parent.mkdir(parents=True, exist_ok=True); f.touch()
+        made = [line.split("\t")[0] for line in run_smk(d, "--summary", "--cores", "1").stdout.splitlines()[1:]]
+        # and the benchmark files, which --summary does not list: a job missing one is rerun
+        made += re.findall(r"^    benchmark: (\S+)$", run_smk(d, "-n", "-F", "--cores", "1").stdout, re.MULTILINE)
+        for name in made:
+            f = d / name; f.parent.mkdir(parents=True, exist_ok=True); f.touch()
         run_smk(d, "--touch", "-F", "--cores", "1")
         _TOUCHED.append(d)
     copy = Path(tempfile.mkdtemp()) / "w"
@@ -374,18 +383,18 @@ if WORKFLOW:
         cfg = gc.load(d / "config/config.yaml", presets_dir=ROOT / "config/presets")
         p = next(q for q in sweep.points(cfg) if q.name == SCENE)
         sc = {**dict(sweep.scene_params(cfg, p)), "mpi_ranks": 1}
-        run = d / "results/scenes" / SCENE / "run"
+        run = d / "results/scenes" / scene_run(d) / "run"
         (run / "seg0001.dump").write_text(dump_text) if dump_text is not None else None
         seg = {"index": 1, "steps": 10, "t_end": 0.001, "atom_dump": "seg0001.dump",
                "contact_dump": "seg0001.contacts", "phase": "average", "kept": "all"}
         (run / "seg0001.contacts").write_text(contacts())
         (run / "manifest.json").write_text(json.dumps({"scene": sc, "segments": [seg], "reduced_segments": [1], "n_bed": 0, "steady": True}))
-        (d / "results/scenes" / SCENE / "profiles.nc").unlink()
+        (run.parent / "profiles.nc").unlink()
     import json
     def damaged_dump(text):
         def run():
             d = touched(); fake_manifest(d, text)
-            r = run_smk(d, "--cores", "1", f"results/scenes/{SCENE}/profiles.nc")
+            r = run_smk(d, "--cores", "1", f"results/scenes/{scene_run(d)}/profiles.nc")
             out = r.stdout + r.stderr
             if r.returncode == 0 or "Traceback" in out:
                 return "bad"
@@ -396,7 +405,7 @@ if WORKFLOW:
     cases["workflow: truncated kept dump (and profiles.nc)"] = damaged_dump(good[: len(good) // 2])
     def garbage_profiles():
         d = touched()
-        (d / "results/scenes" / SCENE / "profiles.nc").write_bytes(b"garbage\n" * 40)
+        (d / "results/scenes" / scene_run(d) / "profiles.nc").write_bytes(b"garbage\n" * 40)
         (d / "results/sweep/sweep.nc").unlink()
         r = run_smk(d, "--cores", "1", "results/sweep/sweep.nc")
         out = r.stdout + r.stderr
@@ -427,6 +436,9 @@ cases["estimate: seeds: [99999999999999999999]"] = cli_case(
     ["estimate", "c.yaml"], "seeds[0]", {"c.yaml": "seeds: [99999999999999999999]\n"})
 cases["study: reproduction with a grid of your own"] = cfg_case(
     {"study": "reproduction", "grid": [R("x")], "rows": "all"}, "'study'")
+cases["own grid: ablation.flowrule.row written with its default is the same config"] = accepted_case(
+    {"grid": OWN, "rows": "all", "ablation": {"flowrule": {"row": "flowrule"}}},
+    lambda c: c == resolve_scenes(gconfig.deep_merge(user, {"grid": OWN, "rows": "all"})))
 cases["phase angles, no h_over_d, at smoke: the default said so"] = cfg_case(
     {"fidelity": "smoke", "phase": {"protocols": {"rest": [15.0]}}}, "is its default")
 

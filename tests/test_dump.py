@@ -88,7 +88,8 @@ def test_malformed(tmp_path):
 def _binary_columns(n, seed=0):
     rng = np.random.default_rng(seed)
     from granflow.engine.dump import ATOM_COLUMNS
-    return {k: rng.random(n) for k in ATOM_COLUMNS}
+    # LIGGGHTS' atom ids: distinct integers >= 1 (the reader refuses others)
+    return {k: rng.random(n) if k != "id" else np.arange(1.0, n + 1) for k in ATOM_COLUMNS}
 
 
 def test_binary_dump_round_trip_over_ranks(tmp_path):
