@@ -24,14 +24,15 @@ from granflow.present.figures import registry
 from granflow.reduce import collect
 
 
-def grid_sweep(points) -> xr.Dataset:
-    """A sweep whose scenes are the grid's points, their fields the paper's laws."""
+def grid_sweep(points, steady: bool = True) -> xr.Dataset:
+    """A sweep whose scenes are the grid's points, their fields the paper's laws (every
+    scene not steady with ``steady=False``, as in a smoke run)."""
     dss, meta = [], {}
     for k, p in enumerate(points):
         vib = p.regime == "vibration"
         ds = synthetic_profiles(p.theta, p.n_paper, p.gamma, p.lambda_over_d,
                                 kind="exponential" if vib and p.gamma > 0 else "bagnold",
-                                seed=k)
+                                steady=steady, seed=k)
         dss.append(ds)
         meta[ds.attrs["scene_name"]] = {"regime": p.regime, "row": p.row,
                                         "n_paper": p.n_paper}
@@ -157,3 +158,11 @@ def test_a_failure_is_what_the_grid_should_have_made():
     # the Γc cases' single-angle Eq. 1 groups are the grid's, whatever the data
     lim = [f for _, f in analysis.select(pairs, "eq1", gamma=0.021)]
     assert lim and applicable.is_not_applicable(lim[0].message)
+
+
+def test_the_summary_names_the_studys_own_headline(own):
+    """The end-of-run summary's headline lines name the study's page, not the
+    reproduction's results/report/headline.md."""
+    results, _, _ = own
+    first = report.headline_summary(results / "tables" / "fits.csv").splitlines()[0]
+    assert first == f"granflow headline ({results}/report/headline.md):"

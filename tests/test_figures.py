@@ -1,7 +1,8 @@
 """granflow.present.figures: every figure renders to PNG for full, sparse and empty inputs; failed
 fits say so, unsteady runs are labelled, a grid that feeds no panel is said once; the paper's
 curves, a legend entry for every kind of mark, and the spread over realizations (synthetic
-datasets with known answers, Agg at a test resolution)."""
+datasets with known answers, Agg at a test resolution). Where texts lie, axis names, log
+ticks and PNG widths: tests/test_figure_layout.py."""
 
 from __future__ import annotations
 
@@ -26,6 +27,7 @@ from granflow.reduce import collect
 def kept(monkeypatch) -> dict:
     """Keep each Figure object drawn (closed after saving, its artists stay readable)."""
     monkeypatch.setitem(style.RC, "savefig.dpi", 50)
+    monkeypatch.setattr(style, "MIN_WIDTH_PX", 0)
     figs: dict = {}
     real = style.save_figure
 
@@ -577,62 +579,3 @@ def test_figures_fed_by_a_grid_listed_once_per_seed():
     once = registry.figures_fed_by(*registry.grid_datasets(pts, cases))
     assert registry.figures_fed_by(*registry.grid_datasets(pts * 3, cases * 3)) == once
     assert "fig05" in once and "fig06" in once
-
-
-# --------------------------------------------------------- text clear of the other panels
-def _overlaps(fig) -> list[tuple[str, int]]:
-    """(text, panel) of every visible text whose bounding box runs into the data area of
-    a panel other than its own (an inset's texts are its own, inside its parent)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.transforms import Bbox
-
-    FigureCanvasAgg(fig)
-    fig.canvas.draw()
-    r = fig.canvas.get_renderer()
-    panels = [a for a in fig.axes if a.get_visible() and a.axison]
-    owner: dict[int, object] = {}
-    for a in panels:  # a panel's texts, then its insets' (an inset owns its own texts)
-        for holder in (a, *a.child_axes):
-            for t in holder.findobj(matplotlib.text.Text):
-                owner[id(t)] = a
-    out = []
-    for t in fig.findobj(matplotlib.text.Text):
-        if not t.get_visible() or not t.get_text().strip():
-            continue
-        bb = t.get_window_extent(r)
-        for k, a in enumerate(panels):
-            if owner.get(id(t)) is a:
-                continue
-            hit = Bbox.intersection(bb, a.get_window_extent(r))
-            if hit is not None and hit.width > 1 and hit.height > 1:
-                out.append((t.get_text(), k))
-    return out
-
-
-@pytest.mark.parametrize("case", ["full", "sparse", "failed"])
-def test_no_text_runs_into_another_panel(tmp_path, monkeypatch, full, case):
-    """Every figure of Figs. 3-13 (full data, a sparse sweep without h_stop, and every fit
-    failed): no tick label, axis label, title, legend or caption text lies over the data
-    area of a panel other than its own."""
-    figs = kept(monkeypatch)
-    sweep, hstop, fits = full
-    if case == "sparse":
-        sweep, hstop = sweep.isel(scene=[0, 9]), None
-        fits = analysis.analysis_dataset(sweep, None)
-    elif case == "failed":
-        fits = fits.copy(deep=True)
-        fits["converged"][:] = 0
-        fits["message"][:] = "forced failure of every fit, a long reason to wrap in a caption"
-    registry.make_all(sweep, hstop, fits, tmp_path, formats=("png",))
-    assert figs
-    bad = {name: _overlaps(fig) for name, fig in figs.items()}
-    assert {k: v for k, v in bad.items() if v} == {}
-
-
-def test_overlap_check_finds_a_text_across_a_panel():
-    """The check above flags a figure text laid across a panel (the old failure notes)."""
-    fig, axes = style._figure(1, 2, height=2.0)
-    axes[0, 0].text(0.5, 0.5, "a note of panel (a) running far into panel (b) " * 2,
-                    transform=axes[0, 0].transAxes)
-    assert [k for _, k in _overlaps(fig)] == [1]
-    matplotlib.pyplot.close(fig)

@@ -26,7 +26,7 @@ from granflow.analysis import applicable
 from granflow.analysis import headline as headline_table
 from granflow.core import files
 from granflow.core.atomic import atomic_write_text, replacing
-from granflow.present.figures import registry
+from granflow.present.figures import registry, style
 
 _STYLE = """
 body { font-family: sans-serif; font-size: 13px; margin: 1em; }
@@ -200,10 +200,11 @@ def made_by(results: str | Path, default_seeds: Sequence[int] | None = None
 
 
 def headline(results: str | Path, out: str | Path = HEADLINE_DIR, *, commit: str,
-             fidelity: str, width_px: int = 480, command: str = "snakemake --cores 2",
+             fidelity: str, width_px: int = style.MIN_WIDTH_PX,
+             command: str = "snakemake --cores 2",
              ladder_csv: str | Path | None = None, rung: str = "quick-base20x20",
              with_ablation: bool = True, keep_fits: bool = False) -> str:
-    """Small PNGs of the headline figures and a Markdown table of the fits into ``out``.
+    """The headline figures at the README's width and a Markdown table of the fits in ``out``.
 
     Parameters
     ----------
@@ -216,7 +217,8 @@ def headline(results: str | Path, out: str | Path = HEADLINE_DIR, *, commit: str
     commit, fidelity, command
         The provenance line: the commit and preset that made the results, and the command.
     width_px
-        Width of the thumbnails.
+        Width of the thumbnails (the README shows them): the narrowest figure written,
+        :data:`granflow.present.figures.style.MIN_WIDTH_PX`, by default.
     ladder_csv, rung
         With a ``ladder.csv``: quick's measured bias against ``rung`` beside each law.
     keep_fits
@@ -279,7 +281,9 @@ def headline_summary(fits_csv: str | Path) -> str:
         table = headline_table.markdown_of_csv(fits_csv)
     except ValueError as err:  # the summary names the damage, it does not end the run
         return f"granflow headline: {err}"
-    lines = ["granflow headline (results/report/headline.md):"]
+    # the study's own page: RESULTS/report/headline.md beside RESULTS/tables/fits.csv
+    page = Path(fits_csv).parent.parent / "report" / "headline.md"
+    lines = [f"granflow headline ({page}):"]
     for row in table.splitlines()[2:]:
         if not row.startswith("| "):
             break

@@ -54,6 +54,7 @@ from granflow.present.figures.panels import (  # noqa: E402
 from granflow.present.figures.style import (  # noqa: E402
     FORMATS,
     MARKERS,
+    NO_DATA,
     NO_EXPERIMENT,
     PAPER_LINE,
     _failed_note,
@@ -138,7 +139,7 @@ def fig03(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Fits,
     pts = hstop_points(hstop)
     if not pts["h"].size:
         _nodata(ax)
-        _nodata(ins, "no data")
+        ins.remove()  # an empty inset over the statement
     else:
         kinds, gam, lam, theta, h = (pts[k] for k in ("kind", "gamma", "lambda_over_d",
                                                       "theta", "h"))
@@ -224,10 +225,13 @@ def fig04(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Fits,
     # (c)
     c.set_xlabel(r"$\phi$")
     c.set_ylabel(r"$z/d$")
-    at28 = [s for s in grav if _num(sweep, s, "theta") == paper.FIG4C_THETA]
-    at28 = [s for s in at28 if _num(sweep, s, "gamma") in paper.FIG4C_GAMMAS]
+    at28 = _fig04c_scenes(sweep, grav)
     if not at28:
         _nodata(c)
+    else:
+        c.set_title(f"θ = {_num(sweep, at28[0], 'theta'):g}°"
+                    + ("" if _num(sweep, at28[0], "theta") == paper.FIG4C_THETA
+                       else f" (no {paper.FIG4C_THETA:g}°)"), fontsize=6, loc="right")
     ns = sorted({int(_num(sweep, s, "n_paper")) for s in at28})
     for s in at28:
         k = ns.index(int(_num(sweep, s, "n_paper")))
@@ -238,7 +242,7 @@ def fig04(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Fits,
             st["marker"] = "none"
         else:
             st["linestyle"] = "none"
-        c.plot(p, z, label=_label(sweep, s, ("N", "gamma")), **st)
+        c.plot(p, z, label="(c) " + _label(sweep, s, ("N", "gamma")), **st)
         _band(c, sweep, s, "phi", z, color=st["color"], keep=_zkeep(sweep, s, phi))
     if at28:
         c.set_xlim(0.3, 0.7)
@@ -249,8 +253,9 @@ def fig04(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Fits,
     if not pts:
         _nodata(dd)
     _phi_points(dd, sweep, pts, "theta", "C0")
-    if pts:
+    if any(_steady(sweep, s) for s in pts):  # a filled point drawn: its entry
         dd.plot([], [], **_point_style(True, "C0"), label="(d) DEM")
+    if pts:
         dd.plot([], [], "|", color="C0", label="(d) " + _bulk_bar_note(sweep))
     if pts and not all(_steady(sweep, s) for s in pts):
         dd.plot([], [], **_point_style(False, "C0"), label="(d) not steady")
@@ -271,16 +276,25 @@ def fig04(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Fits,
                 **PAPER_LINE, label=f"(d) paper: c3D = {p2.value('c3D'):g}, θc = {tc_paper:g}°")
     for ax, t in zip((a, b, c, dd), "abcd"):
         _panel_tag(ax, t)
-        if ax in (b, c):
-            _legend(ax, loc="best")
     fig.tight_layout(pad=0.4)
-    # (d)'s entries (points, bars, Eq. 2 and the paper's) under the figure too: inside the
-    # panel they covered its points wherever they went
+    # (b)'s, (c)'s and (d)'s entries under the figure too: inside a panel they covered its
+    # profiles or points wherever they went (tan θ and the profiles span the panel's height)
     _legend_under_figure(fig, a, ncol=2, title=" ".join(
-        t for t in (note_a, _spread_note(sweep)) if t) or None, also=(dd,))
+        t for t in (note_a, _spread_note(sweep)) if t) or None, also=(b, c, dd))
     if note_a and not a.get_legend_handles_labels()[0]:
         _note(a, note_a, y=0.98, va="top")
     return style.save_figure(fig, outdir, "fig04", formats)
+
+
+def _fig04c_scenes(sweep: xr.Dataset, grav: Sequence[str]) -> list[str]:
+    """The scenes of Fig. 4c: those at θ = 28° (the paper's), or where the grid has none,
+    at its angle nearest 28°, with Γ among the paper's Fig. 4c values."""
+    cand = [s for s in grav if _num(sweep, s, "gamma") in paper.FIG4C_GAMMAS]
+    if not cand:
+        return []
+    near = min({_num(sweep, s, "theta") for s in cand},
+               key=lambda t: (abs(t - paper.FIG4C_THETA), -t))
+    return [s for s in cand if _num(sweep, s, "theta") == near]
 
 
 def fig05(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Fits,
@@ -374,15 +388,16 @@ def fig07(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Fits,
     nv = theta_c_of(fits)
     ft = froude_of(fits)
     grav = _idx(sweep, "gravity")
+    empty = ""  # why the panel has no data
     if not grav:
-        _nodata(ax)
-        _nodata(ins, "no data")
+        empty = NO_DATA
     elif nv is None or not nv.converged:
-        _nodata(ax, "h_stop^eff unavailable:\nΓ = 0 flow-rule fit failed")
-        _nodata(ins, "no data")
+        empty = "h_stop^eff unavailable:\nΓ = 0 flow-rule fit failed"
     elif ft is None:
-        _nodata(ax, "no Eqs. 5-6 table stored with the fits")
-        _nodata(ins, "no data")
+        empty = "no Eqs. 5-6 table stored with the fits"
+    if empty:
+        _nodata(ax, empty)
+        ins.remove()  # an empty inset over the statement
     else:
         x = ft["h_over_h_stop_nv"].values
         ys, r = ft["surface_froude"].values, ft["v_over_vs"].values

@@ -6,7 +6,9 @@ realization (log axis; :func:`cost_axis`),
 y the mean over realizations with the standard error as error bar (the fit's own standard
 error where a rung has one realization), each realization a small grey point, the paper's
 value a line and its band (where the law registry gives one) a shaded range. Rungs are
-labelled by name beside their points. The y axis names the parameter by its symbol and
+labelled by name beside their points, on the side away from the paper's line; the legend
+sits in a corner clear of the points (:func:`granflow.present.figures.style._legend_clear`).
+The y axis names the parameter by its symbol and
 units (:func:`granflow.analysis.laws.axis_label`); the log x axis has labelled ticks at 1,
 2 and 5 per decade.
 """
@@ -88,6 +90,8 @@ def ladder_figure(ds: xr.Dataset, out: str | Path, formats: Sequence[str] = ("pn
         fig.suptitle("granflow fidelity ladder: each law against the rung's measured cost",
                      fontsize=7.5)
         fig.tight_layout(rect=(0, 0, 1, 1 - 0.25 / (1.9 * nrows)))
+        for ax in flat[:len(laws)]:  # in the corner clear of the points and their labels
+            style._legend_clear(ax)
         target = Path(out)
         paths = style.save_figure(fig, target.parent, target.stem, formats, rc=LADDER_RC)
     return paths
@@ -112,8 +116,10 @@ def _panel(ax: plt.Axes, ds: xr.Dataset, b: int) -> None:
         ax.plot(np.full(per.size, x), per, ".", color="0.6", ms=2.5, zorder=2)
         ax.errorbar([x], [y], yerr=[err] if math.isfinite(err) else None, fmt="o", ms=3.5,
                     color="C3", capsize=2, lw=0.8, zorder=3)
-        ax.annotate(str(rung), (x, y), xytext=(3, 3), textcoords="offset points",
-                    fontsize=5, color="0.25")
+        # on the side of the point away from the paper's line, which it would cross
+        up = y >= paper
+        ax.annotate(str(rung), (x, y), xytext=(3, 3 if up else -3), textcoords="offset points",
+                    va="bottom" if up else "top", fontsize=5, color="0.25")
     ax.set_xscale("log")
     # 1, 2 and 5 per decade, as plain numbers: a cost range under a decade still has
     # several labelled ticks (decades only gave one); no minor labels to overlap them
@@ -128,4 +134,3 @@ def _panel(ax: plt.Axes, ds: xr.Dataset, b: int) -> None:
     ax.set_ylabel(law_registry.axis_label(str(ds["parameter"].values[b])))
     cond = str(ds["condition"].values[b])
     ax.set_title(cond if len(cond) < 48 else cond[:45] + "...")
-    ax.legend(loc="best", fontsize=5)

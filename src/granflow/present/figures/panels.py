@@ -65,7 +65,7 @@ def _stress_panels(axs, sweep, idx, styles, tan_lines: Sequence[float]) -> None:
     ax_a.axvline(1.0, ls="--", color="k", lw=0.7)
     for k, t in enumerate(tan_lines):
         ax_b.axvline(math.tan(math.radians(t)), ls=":", color="0.4", lw=0.7,
-                     label=r"$\tan\theta$ (steady flow)" if k == 0 else None)
+                     label=r"(b) $\tan\theta$ (steady flow)" if k == 0 else None)
     ax_b.plot([], [], ls="--", color="k", lw=0.7, label=r"(a): $\sigma_{zz}=\sigma_{xx}$")
     ax_a.set_xlim(0, 2)
     ax_b.set_xlim(0, 1)

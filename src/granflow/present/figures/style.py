@@ -6,7 +6,8 @@
   reason in red (:func:`_failed_note`), other remarks are small grey notes (:func:`_note`).
 * A legend inside a panel goes where it touches no line, point, note or inset
   (:func:`_legend_clear`); a guide line is drawn only over the data's range (:func:`_guide_x`).
-* :func:`save_figure` writes every figure file, atomically.
+* :func:`save_figure` writes every figure file, atomically, a PNG at least
+  :data:`MIN_WIDTH_PX` wide.
 """
 
 from __future__ import annotations
@@ -24,10 +25,18 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.collections import LineCollection, PathCollection  # noqa: E402
 from matplotlib.path import Path as MplPath  # noqa: E402
-from matplotlib.ticker import FuncFormatter, LogFormatterSciNotation  # noqa: E402
+from matplotlib.ticker import (  # noqa: E402
+    FuncFormatter,
+    Locator,
+    LogFormatterSciNotation,
+    LogLocator,
+    MaxNLocator,
+)
 from matplotlib.transforms import Bbox  # noqa: E402
 
+from granflow.analysis import applicable  # noqa: E402
 from granflow.analysis.fitting import FitResult  # noqa: E402
 from granflow.core.atomic import replacing  # noqa: E402
 
@@ -48,6 +57,8 @@ LADDER_RC = {**RC, "axes.titlesize": 6.5, "axes.labelsize": 7, "xtick.labelsize"
              "ytick.labelsize": 6, "legend.fontsize": 6, "lines.linewidth": 1.5,
              "lines.markersize": 6.0, "legend.frameon": True, "savefig.dpi": 200}
 FORMATS = ("png", "pdf")
+#: the narrowest PNG written (pixels): the README and the report show them at this width
+MIN_WIDTH_PX = 1200
 #: how a curve of the paper's own values is drawn: a broad pale line, seen under a fit
 #: that follows it (Fig. 11's paper curve, dotted, predates it)
 PAPER_LINE = {"lw": 2.5, "alpha": 0.35, "zorder": 1}
@@ -75,9 +86,17 @@ def _point_style(steady: bool, color: str, marker: str = "o") -> dict[str, Any]:
             "markerfacecolor": color if steady else "none", "markeredgecolor": color}
 
 
-def _nodata(ax: plt.Axes, text: str = NO_DATA) -> None:
-    ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", fontsize=6,
-            color="0.35", wrap=True)
+def _nodata(ax: plt.Axes, text: str = NO_DATA, fontsize: float = 6) -> None:
+    """A panel without data: ``text`` in its middle, wrapped to the panel's width, and no
+    tick labels (the 0 to 1 of an empty axis reads as data)."""
+    fig = ax.figure
+    width_in = ax.get_position().width * fig.get_figwidth()
+    chars = max(12, int(0.85 * width_in * 72 / (0.55 * fontsize)))
+    lines = [w for ln in text.split("\n") for w in textwrap.wrap(ln, chars) or [""]]
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax.text(0.5, 0.5, "\n".join(lines), transform=ax.transAxes, ha="center", va="center",
+            fontsize=fontsize, color="0.35")
 
 
 def _note(ax: plt.Axes, text: str, y: float = 0.02, x: float = 0.02, ha: str = "left",
@@ -111,19 +130,52 @@ def _failed_note(ax: plt.Axes, label: str, fit: FitResult | None, y: float = 0.9
     if why.startswith("excluded: scene not steady"):
         caption_note(ax.figure, f"{label}: not fitted (not steady)")
         return 0
+    if applicable.is_not_applicable(why):  # not a failure: the grid cannot feed the law
+        caption_note(ax.figure, f"{label}: {why}")
+        return 0
     caption_note(ax.figure, f"{label}: fit failed ({why})")
     return 0
+
+
+#: a log axis spanning less than this factor gets evenly spaced ticks (:class:`_ShortLogLocator`)
+_SHORT_SPAN = 3.0
+
+
+class _ShortLogLocator(Locator):
+    """Minor ticks of a log axis: at 2 to 9 x 10^k, or, where the axis spans less than
+    :data:`_SHORT_SPAN` (there at most one of those lies inside: Fig. 5c's shear rate from
+    0.13 to 0.27 had only 0.2), at round values evenly spaced (0.15, 0.2, 0.25)."""
+
+    def __init__(self) -> None:
+        self._log = LogLocator(base=10.0, subs=tuple(range(2, 10)))
+
+    def __call__(self) -> Any:
+        lo, hi = self.axis.get_view_interval()
+        return self.tick_values(lo, hi)
+
+    def tick_values(self, vmin: float, vmax: float) -> Any:
+        lo, hi = sorted((float(vmin), float(vmax)))
+        if lo > 0 and hi / lo < _SHORT_SPAN:
+            ticks = MaxNLocator(nbins=4, steps=[1, 2, 2.5, 5, 10]).tick_values(lo, hi)
+            # not on a decade: the major tick is there, labelled
+            return np.array([t for t in ticks if lo <= t <= hi and t > 0
+                             and abs(math.log10(t) - round(math.log10(t))) > 1e-9])
+        self._log.set_axis(self.axis)
+        return self._log.tick_values(lo, hi)
 
 
 def _short_log_labels(axis: Any) -> Any:
     """Minor tick labels of a log axis, plain numbers at 2, 3 and 5 (x 10^k), shown only
     when the axis spans less than two decades (then it has at most one labelled major tick;
-    Fig. 10's Gamma axis from 2.1 to 6.4 had none)."""
+    Fig. 10's Gamma axis from 2.1 to 6.4 had none); on an axis shorter than
+    :data:`_SHORT_SPAN`, every minor tick (:class:`_ShortLogLocator`)."""
 
     def fmt(v: float, pos: Any = None) -> str:
         lo, hi = sorted(axis.get_view_interval())
         if lo <= 0 or hi / lo >= 100 or v <= 0:
             return ""
+        if hi / lo < _SHORT_SPAN:
+            return f"{v:.3g}"
         lead = round(v / 10 ** math.floor(math.log10(v) + 1e-9), 6)
         # within one decade there is room for 4 and 6 as well (Fig. 10's Gamma = 2.1, 4.3, 6.4)
         shown = (2.0, 3.0, 4.0, 5.0, 6.0) if hi / lo < 10 else (2.0, 3.0, 5.0)
@@ -148,14 +200,12 @@ def _plain_log_major(axis: Any) -> Any:
 
 def _log(ax: plt.Axes, x: bool = True, y: bool = True) -> None:
     """Logarithmic axes: minor tick labels only where the axis is short (no crowding)."""
-    if x:
-        ax.set_xscale("log")
-        ax.xaxis.set_minor_formatter(_short_log_labels(ax.xaxis))
-        ax.xaxis.set_major_formatter(_plain_log_major(ax.xaxis))
-    if y:
-        ax.set_yscale("log")
-        ax.yaxis.set_minor_formatter(_short_log_labels(ax.yaxis))
-        ax.yaxis.set_major_formatter(_plain_log_major(ax.yaxis))
+    for on, scale, axis in ((x, ax.set_xscale, ax.xaxis), (y, ax.set_yscale, ax.yaxis)):
+        if on:
+            scale("log")
+            axis.set_minor_locator(_ShortLogLocator())
+            axis.set_minor_formatter(_short_log_labels(axis))
+            axis.set_major_formatter(_plain_log_major(axis))
 
 
 def _panel_tag(ax: plt.Axes, tag: str) -> None:
@@ -181,24 +231,69 @@ def _legend(ax: plt.Axes, **kw: Any) -> None:
         ax.legend(fontsize=5.5, handlelength=1.6, **kw)
 
 
-def _touches(ax: plt.Axes, box: Bbox) -> bool:
-    """Whether the display-space ``box`` meets what ``ax`` draws: a line (its segments), a
-    marker (grown by its radius), a text or an inset."""
+_NO_STYLE = (None, "", " ", "none", "None")
+
+
+def _runs(pts: np.ndarray) -> list[np.ndarray]:
+    """The stretches of finite points of a polyline (a NaN breaks the line there)."""
+    ok = np.isfinite(pts).all(axis=1)
+    cuts = np.flatnonzero(np.diff(ok.astype(int))) + 1
+    return [run for run, good in zip(np.split(pts, cuts), np.split(ok, cuts))
+            if len(run) and good[0]]
+
+
+def _marks(ax: plt.Axes) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+    """What ``ax`` draws as data, in display space: marker centres (n x 2) with their
+    radii (n) and the polylines of its lines, error bars and line collections. Scatter
+    points count as markers; shaded bands and patches do not."""
+    scale = ax.figure.dpi / 72.0
+    pts, radii, lines = [], [], []
     for line in ax.get_lines():
         xy = np.asarray(line.get_xydata(), float).reshape(-1, 2)
-        pts = line.get_transform().transform(xy) if len(xy) else xy
-        pts = pts[np.isfinite(pts).all(axis=1)]
-        if not len(pts):
+        if not line.get_visible() or not len(xy):
             continue
-        if line.get_marker() not in (None, "", " ", "none", "None"):
-            r = line.get_markersize() * ax.figure.dpi / 72.0 / 2.0
-            g = box.padded(r)
-            if np.any((pts[:, 0] >= g.x0) & (pts[:, 0] <= g.x1) & (pts[:, 1] >= g.y0)
-                      & (pts[:, 1] <= g.y1)):
-                return True
-        if line.get_linestyle() not in ("None", "none", "", " ") and len(pts) > 1:
-            if MplPath(pts).intersects_bbox(box, filled=False):
-                return True
+        d = line.get_transform().transform(xy)
+        if line.get_marker() not in _NO_STYLE:
+            good = d[np.isfinite(d).all(axis=1)]
+            pts.append(good)
+            radii.append(np.full(len(good), line.get_markersize() * scale / 2.0))
+        if line.get_linestyle() not in _NO_STYLE:
+            lines += [run for run in _runs(d) if len(run) > 1]
+    for coll in ax.collections:
+        if not coll.get_visible():
+            continue
+        if isinstance(coll, LineCollection):
+            for seg in coll.get_segments():
+                seg = np.asarray(seg, float).reshape(-1, 2)
+                if len(seg) > 1:
+                    lines += [r for r in _runs(coll.get_transform().transform(seg)) if len(r) > 1]
+        elif isinstance(coll, PathCollection):
+            off = np.asarray(coll.get_offsets(), float).reshape(-1, 2)
+            d = coll.get_offset_transform().transform(off)
+            sizes = np.resize(np.asarray(coll.get_sizes(), float), len(d))
+            good = np.isfinite(d).all(axis=1)
+            pts.append(d[good])
+            radii.append(np.sqrt(sizes[good]) * scale / 2.0)  # sizes are areas in pt²
+    return (np.concatenate(pts) if pts else np.zeros((0, 2)),
+            np.concatenate(radii) if radii else np.zeros(0), lines)
+
+
+def _marks_in(ax: plt.Axes, box: Bbox) -> bool:
+    """Whether a data mark of ``ax`` (:func:`_marks`) lies in the display-space ``box``."""
+    pts, radii, lines = _marks(ax)
+    if len(pts):
+        inside = ((pts[:, 0] + radii >= box.x0) & (pts[:, 0] - radii <= box.x1)
+                  & (pts[:, 1] + radii >= box.y0) & (pts[:, 1] - radii <= box.y1))
+        if inside.any():
+            return True
+    return any(MplPath(run).intersects_bbox(box, filled=False) for run in lines)
+
+
+def _touches(ax: plt.Axes, box: Bbox) -> bool:
+    """Whether the display-space ``box`` meets what ``ax`` draws: a line (its segments), a
+    marker (grown by its radius), an error bar, a scatter point, a text or an inset."""
+    if _marks_in(ax, box):
+        return True
     renderer = ax.figure.canvas.get_renderer()
     others = [t for t in ax.texts if t.get_visible() and t.get_text()] + list(ax.child_axes)
     return any(o.get_window_extent(renderer).overlaps(box) for o in others)
@@ -278,7 +373,9 @@ def save_figure(fig: plt.Figure, outdir: str | os.PathLike, name: str,
     """Write ``fig`` as ``outdir/<name>.<ext>`` for each of ``formats``, then close it.
 
     Each file is replaced atomically. ``rc`` (default :data:`RC`) holds the print
-    settings (``savefig.dpi``); ``tight`` crops the page to what the figure draws.
+    settings (``savefig.dpi``); ``tight`` crops the page to what the figure draws. A PNG
+    is written at that resolution or, where it would be narrower than
+    :data:`MIN_WIDTH_PX`, at the resolution that makes it that wide.
     """
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
@@ -287,11 +384,30 @@ def save_figure(fig: plt.Figure, outdir: str | os.PathLike, name: str,
     with plt.rc_context(RC if rc is None else rc):
         for ext in formats:
             p = outdir / f"{name}.{ext}"
+            dpi, box = _png_page(fig, tight) if ext == "png" else (None, None)
             with replacing(p) as tmp:
-                fig.savefig(tmp, format=ext, bbox_inches="tight" if tight else None)
+                fig.savefig(tmp, format=ext, dpi=dpi,
+                            bbox_inches=box if box is not None else "tight" if tight else None)
             paths.append(p)
     plt.close(fig)
     return paths
+
+
+def _png_page(fig: plt.Figure, tight: bool) -> tuple[float, Bbox | None]:
+    """The resolution and page (inches; None: the whole figure) of a PNG of ``fig``:
+    ``savefig.dpi``, raised until the page is :data:`MIN_WIDTH_PX` wide; the page, where
+    ``tight``, what the figure draws with savefig's padding (as ``bbox_inches="tight"``,
+    but measured once, so that the width is the one the resolution was chosen for)."""
+    dpi = plt.rcParams["savefig.dpi"]
+    dpi = fig.dpi if dpi == "figure" else float(dpi)
+    if not hasattr(fig.canvas, "get_renderer"):
+        FigureCanvasAgg(fig)
+    box = None
+    if tight:
+        box = fig.get_tightbbox(fig.canvas.get_renderer()).padded(
+            float(plt.rcParams["savefig.pad_inches"]))
+    width = box.width if box is not None else fig.get_figwidth()
+    return max(dpi, math.ceil(MIN_WIDTH_PX / width)), box
 
 
 def _place_caption(fig: plt.Figure) -> None:

@@ -96,10 +96,10 @@ def fig08(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Fits,
         _nodata(dd)
     for s in pts:  # the colours of the profiles (N), told in the legend under the figure
         _phi_points(dd, sweep, [s], "gamma", styles[s]["color"])
-    if pts:
+    if pts:  # the reference lines with the points only (across a "no data" they read as data)
         dd.plot([], [], "|", color="0.3", label="(d) " + _bulk_bar_note(sweep))
-    dd.axhline(paper.PHI_MAX, ls="--", color="k", lw=0.7,
-               label=rf"(d) $\phi_{{max}}$ = {paper.PHI_MAX:g}")
+        dd.axhline(paper.PHI_MAX, ls="--", color="k", lw=0.7,
+                   label=rf"(d) $\phi_{{max}}$ = {paper.PHI_MAX:g}")
     thetas = sorted({_num(sweep, s, "theta") for s in pts})
     pb = _paper_value("phi_bulk", theta=thetas[0]) if len(thetas) == 1 else None
     if pb is not None:
@@ -109,9 +109,9 @@ def fig08(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Fits,
         _failed_note(dd, "<φ>", fb, y=0.15)
     for ax, t in zip((a, b, c, dd), "abcd"):
         _panel_tag(ax, t)
-    _legend(b, loc="lower right")
     fig.tight_layout(pad=0.4)
-    _legend_under_figure(fig, a, ncol=3, title=_spread_note(sweep), also=(dd,))
+    # (b)'s reference lines under the figure too: tan 20° runs through the profiles
+    _legend_under_figure(fig, a, ncol=3, title=_spread_note(sweep), also=(b, dd))
     return style.save_figure(fig, outdir, "fig08", formats)
 
 
