@@ -1,12 +1,14 @@
 """Figures a referee would accept: no text lies over data, over another panel or over
 another text; axes are named by physical quantities, not code names; a log axis has more
-than one labelled tick; a PNG is at least style.MIN_WIDTH_PX wide.
+than one labelled tick; no text sticks out of the figure; a PNG is at least
+style.MIN_WIDTH_PX wide.
 
 Checked on every figure the smoke run makes (its grid and the README's own sweep, with
 synthetic datasets on those grids, steady and not), on the full synthetic grid (every
-figure), a sparse one and one whose fits all failed, on Fig. 2 from a synthetic snapshot
-and on the ladder's figure. Nothing is simulated: each figure is drawn, then measured with
-matplotlib's own bounding boxes (``fig.canvas.draw()``, ``artist.get_window_extent()``).
+figure; also once per seed, as the default run), a sparse one and one whose fits all
+failed, on Fig. 2 from a synthetic snapshot and on the ladder's figure. Nothing is
+simulated: each figure is drawn, then measured with matplotlib's own bounding boxes
+(``fig.canvas.draw()``, ``artist.get_window_extent()``).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import matplotlib
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
+import xarray as xr
 from helpers import ROOT, synthetic_hstop, synthetic_sweep
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.text import Text
@@ -132,9 +135,13 @@ def has_data(ax) -> bool:
 
 def label_problems(fig) -> list[str]:
     """Panels with data whose axis is unnamed or named by a code name; log axes with fewer
-    than two labelled ticks."""
+    than two labelled ticks; a text sticking out of the figure's width by more than 10 %
+    (a one-line legend title made Fig. 4 half as wide again, its panels squeezed)."""
     fig.canvas.draw()
     out = []
+    page = fig.get_tightbbox(fig.canvas.get_renderer()).width
+    if page > 1.1 * fig.get_figwidth():
+        out.append(f"page {page:.2f} in wide, the figure {fig.get_figwidth():.2f} in")
     for k, a in enumerate(a for a in every_axes(fig) if a.get_visible() and a.axison):
         if a.name == "3d" or not has_data(a):
             continue
@@ -192,8 +199,19 @@ def test_the_checks_see_text_over_data_a_panel_or_a_text():
     b.set_yscale("log")
     b.set_ylim(0.5, 0.9)
     b.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-    assert label_problems(fig) == ["panel 1: y label 'c_surface'",
-                                   "panel 1: log axis with ticks []"]
+    problems = label_problems(fig)
+    assert problems[0].startswith("page ")  # (a)'s long note runs out of the figure
+    assert problems[1:] == ["panel 1: y label 'c_surface'", "panel 1: log axis with ticks []"]
+    plt.close(fig)
+    fig, axes = style._figure()
+    axes[0, 0].plot([0, 1], [0, 1], "o", label="x")
+    axes[0, 0].set_xlabel("x (m)")
+    axes[0, 0].set_ylabel("y (m)")
+    fig.tight_layout()
+    assert label_problems(fig) == []
+    fig.legend(title="a note on one line, wider than the figure " * 2, loc="upper center",
+               bbox_to_anchor=(0.5, 0.0))
+    assert label_problems(fig)[0].startswith("page ")
     plt.close(fig)
 
 
@@ -227,8 +245,25 @@ def full_grid():
     return sweep, hstop, with_xi_points(analysis.analysis_dataset(sweep, hstop))
 
 
+def seeded(sweep, seeds=(1, 2, 3)):
+    """The sweep run once per seed (as the default run's: bands, bars and their note), each
+    seed's velocities a few per cent apart."""
+    runs = []
+    for k in seeds:
+        one = sweep.copy(deep=True)
+        one["vx"] = one["vx"] * (1 + 0.02 * k)
+        runs.append(one.assign_coords(scene=[f"{s}/seed~{k}" for s in sweep["scene"].values],
+                                      seed=("scene", np.full(sweep.sizes["scene"], k))))
+    return xr.concat(runs, dim="scene")
+
+
 def inputs(case: str, tmp_path):
     """(sweep, hstop, fits, figures) of each case."""
+    if case == "seeds":
+        sweep, hstop, _ = full_grid()
+        sweep = seeded(sweep)
+        return sweep, hstop, with_xi_points(analysis.analysis_dataset(sweep, hstop)), \
+            list(registry.FIGURES)
     if case.startswith("smoke"):
         return grid_inputs("fidelity: smoke\nstudy: smoke\n", case == "smoke-steady", tmp_path)
     if case.startswith("own"):
@@ -244,7 +279,7 @@ def inputs(case: str, tmp_path):
     return sweep, hstop, fits, list(registry.FIGURES)
 
 
-CASES = ["smoke", "smoke-steady", "own", "own-steady", "full", "sparse", "failed"]
+CASES = ["smoke", "smoke-steady", "own", "own-steady", "full", "seeds", "sparse", "failed"]
 
 
 @pytest.mark.parametrize("case", CASES)

@@ -383,8 +383,8 @@ def test_fig05_colour_tells_theta_and_n_and_marker_tells_gamma(tmp_path, monkeyp
 
 def test_fig05c_axis_spans_the_flowing_scenes_only(tmp_path, monkeypatch):
     """A scene that does not flow (v 1e-5 of its flowing value, shear rate ~1e-6) is left out
-    of the flow curves and named; the shear-rate axis starts at the flowing scenes' lowest
-    shear rate (over 0.02 here; the arrested one pulled it to ~1e-6)."""
+    of the flow curves and named in the caption; the shear-rate axis starts at the flowing
+    scenes' lowest shear rate (over 0.02 here; the arrested one pulled it to ~1e-6)."""
     figs = kept(monkeypatch)
     flowing = synthetic_profiles(28.0, 37500, 0.0)
     still = synthetic_profiles(24.0, 12500, 0.0, seed=3)
@@ -396,8 +396,8 @@ def test_fig05c_axis_spans_the_flowing_scenes_only(tmp_path, monkeypatch):
     c = figs["fig05"].axes[2]
     lo, hi = c.get_xlim()
     assert lo > 0.01 and hi < 10, (lo, hi)
-    notes = " ".join(t.get_text() for t in c.texts)
-    assert "not flowing" in notes and "θ=24°, N=12500, Γ=0" in notes
+    caption = " ".join(" ".join(t.get_text() for t in figs["fig05"].texts).split())
+    assert "Flow curves: not flowing" in caption and "θ=24°, N=12500, Γ=0" in caption
 
 
 # ------------------------------------------------------------------- fig03: failure text

@@ -279,7 +279,8 @@ def fig04(sweep: xr.Dataset | None, hstop: xr.Dataset | None, fits: Fits,
     fig.tight_layout(pad=0.4)
     # (b)'s, (c)'s and (d)'s entries under the figure too: inside a panel they covered its
     # profiles or points wherever they went (tan θ and the profiles span the panel's height)
-    _legend_under_figure(fig, a, ncol=2, title=" ".join(
+    # the notes on lines of their own: on one they were wider than the figure
+    _legend_under_figure(fig, a, ncol=2, title="\n".join(
         t for t in (note_a, _spread_note(sweep)) if t) or None, also=(b, c, dd))
     if note_a and not a.get_legend_handles_labels()[0]:
         _note(a, note_a, y=0.98, va="top")

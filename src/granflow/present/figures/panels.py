@@ -4,7 +4,6 @@ the velocity, shear stress and flow curves of Figs. 5 and 9."""
 from __future__ import annotations
 
 import math
-import textwrap
 from typing import Any, Sequence
 
 import numpy as np
@@ -30,10 +29,10 @@ from granflow.present.figures.common import (
 )
 from granflow.present.figures.style import (
     _failed_note,
+    caption_note,
     _guide_x,
     _log,
     _nodata,
-    _note,
     _point_style,
 )
 from granflow.reduce.scaling import (
@@ -182,9 +181,9 @@ def _shear_panels(ax_s, ax_f, sweep, idx, guide_power: float, styles) -> None:
         ys += list(sg[keep])
     if still:
         names = "; ".join(_label(sweep, s) for s in still)
-        _note(ax_f, "\n".join(textwrap.wrap(
-            f"not flowing (v < {FLOWING_V_OVER_SQRT_GD:g}√(gd)), not drawn: {names}", 60)),
-            y=0.98, va="top")
+        # in the caption: on the panel it lay over the flowing scenes' points
+        caption_note(ax_f.figure, f"Flow curves: not flowing (v < "
+                     f"{FLOWING_V_OVER_SQRT_GD:g}√(gd)), not drawn: {names}")
     if xs:
         _log(ax_f)
         guide = _guide_x(xs, ys, guide_power)

@@ -226,9 +226,25 @@ def _legend_below(ax: plt.Axes, ncol: int = 1) -> None:
 
 
 def _legend(ax: plt.Axes, **kw: Any) -> None:
+    """``ax``'s legend (in ``kw["ncol"]`` columns or fewer: :func:`_as_wide_as_the_figure`)."""
     handles, labels = ax.get_legend_handles_labels()
     if handles:
-        ax.legend(fontsize=5.5, handlelength=1.6, **kw)
+        ncol = int(kw.pop("ncol", 1))
+        _as_wide_as_the_figure(ax.figure, lambda n: ax.legend(
+            fontsize=5.5, handlelength=1.6, ncol=n, **kw), ncol)
+
+
+def _as_wide_as_the_figure(fig: plt.Figure, make: Any, ncol: int) -> Any:
+    """The legend ``make(n)`` of ``ncol`` columns, or of fewer while it is wider than the
+    figure (its entries printed past the panels, the page wider than the figure)."""
+    if not hasattr(fig.canvas, "get_renderer"):
+        FigureCanvasAgg(fig)
+    for n in range(max(1, ncol), 0, -1):
+        leg = make(n)
+        if n == 1 or leg.get_window_extent(fig.canvas.get_renderer()).width <= fig.bbox.width:
+            return leg
+        leg.remove()
+    return None
 
 
 _NO_STYLE = (None, "", " ", "none", "None")
@@ -360,9 +376,10 @@ def _legend_under_figure(fig: plt.Figure, ax: plt.Axes, ncol: int = 3,
         h, lab = other.get_legend_handles_labels()
         handles, labels = handles + h, labels + lab
     if handles:
-        leg = fig.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, 0.0),
-                         ncol=ncol, fontsize=5.5, handlelength=1.6, frameon=False,
-                         title=title, title_fontsize=5.5)
+        leg = _as_wide_as_the_figure(fig, lambda n: fig.legend(
+            handles, labels, loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=n,
+            fontsize=5.5, handlelength=1.6, frameon=False, title=title, title_fontsize=5.5),
+            ncol)
         if title:
             leg.get_title().set_color("0.3")
 
