@@ -88,7 +88,7 @@ cases["base < bead"] = cfg_case({"box": {"lx_over_d": 0.5, "ly_over_d": 0.5}, "g
 cases["hstop.rows typo"] = cfg_case({"hstop": {"rows": {"flowrul": {}}}}, "flowrul")
 cases["hstop.rows theta 2.8"] = cfg_case({"hstop": {"rows": {"flowrule": {"theta": [2.8]}}}}, "theta")
 cases["collision regime"] = cfg_case({"grid": [R("a"), R("b", regime="vibration")], "rows": "all"}, "'b'")
-cases["collision boxes"] = cfg_case({"grid": [R("a"), R("b", N=[31250])], "boxes": {"b": {"ly_over_d": 20}}, "rows": "all"}, "'b'")
+cases["collision boxes"] = cfg_case({"grid": [R("a"), R("b")], "boxes": {"b": {"ly_over_d": 20}}, "rows": "all"}, "'b'")
 cases["collision theta"] = cfg_case({"grid": [R("a"), R("b", theta=24.0000001)], "rows": "all"}, "'b'")
 cases["collision lambda"] = cfg_case({"grid": [R("a"), R("b", lambda_over_d=3.0004)], "rows": "all"}, "'b'")
 
@@ -282,16 +282,16 @@ cases["reversed README markers"] = py_case(
     "README.md")
 cases["corrupt netCDF: granflow plot"] = py_case(
     "from pathlib import Path\nfrom granflow import cli\n"
-    "nc = Path('scenes/theta~24/N~400/gamma~0/dl~0.333/profiles.nc'); nc.parent.mkdir(parents=True)\n"
+    "nc = Path('scenes/theta~24/N~12500/gamma~0/dl~0.333/profiles.nc'); nc.parent.mkdir(parents=True)\n"
     "nc.write_bytes(b'CDF garbage' * 9)\n"
-    "sys.exit(cli.main(['plot', 'theta~24/N~400/gamma~0/dl~0.333', '--results', '.']))", "profiles.nc")
+    "sys.exit(cli.main(['plot', 'theta~24/N~12500/gamma~0/dl~0.333', '--results', '.']))", "profiles.nc")
 
 # ---- second pass, the workflow: a finished run (snakemake --touch -F) of the tiny config --------
 import shutil
 
 SMK = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
 ENV = {**_os.environ, "PYTHONPATH": str(ROOT / "src")}
-SCENE = "theta~24/N~400/gamma~0/dl~0.333"
+SCENE = "theta~24/N~12500/gamma~0/dl~0.333"
 
 def run_smk(d, *args, timeout=600, limit=False):
     return subprocess.run(SMK + ["-d", str(d), *args], capture_output=True, text=True, env=ENV,

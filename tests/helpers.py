@@ -178,7 +178,7 @@ def synthetic_profiles(theta: float, n_paper: int, gamma: float, lambda_over_d: 
                 "time": ("time", t, {"units": "s"}), "timestep": ("time", steps)},
     )
     dl = f"{1 / lambda_over_d:.3f}"
-    name = f"theta~{theta:g}/N~{n_sim(n_paper)}/gamma~{gamma:g}/dl~{dl}"
+    name = f"theta~{theta:g}/N~{n_paper}/gamma~{gamma:g}/dl~{dl}"
     ds.attrs.update(d=D, density=RHO, dt=dt, first_timestep=2000, last_timestep=3950,
                     bin_width=w * D, steady=int(steady),
                     steady_reason="steady" if steady else "not steady at the time limit",

@@ -91,9 +91,9 @@ def test_gravity_regime_laws(pairs):
     cond, fs = one(pairs, "eq6_surface", hstop_eff="nv_x_d_over_lambda")
     assert cond == "regime=gravity, hstop_eff=nv_x_d_over_lambda"
     assert fs.value("c_surface") == pytest.approx(C_SURFACE, rel=0.03)
-    assert fs.extra["excluded_unsteady"] == ["theta~21/N~3600/gamma~0/dl~0.333"]
+    assert fs.extra["excluded_unsteady"] == ["theta~21/N~112500/gamma~0/dl~0.333"]
     # h = 5d at 24 deg lies below h_stop_NV(24) = 7.1d: left out of Eqs. 5-6
-    assert fs.extra["excluded_h_below_h_stop"] == ["theta~24/N~400/gamma~0/dl~0.333"]
+    assert fs.extra["excluded_h_below_h_stop"] == ["theta~24/N~12500/gamma~0/dl~0.333"]
     _, fr = one(pairs, "eq6_ratio")
     assert fr.value("v_over_vs") == pytest.approx(0.6, abs=0.05)   # Bagnold: 3/5
     _, fb = one(pairs, "eq6_beta", hstop_eff="nv_x_d_over_lambda")
@@ -132,7 +132,7 @@ def test_vibration_regime_laws(pairs):
     assert fx.extra["n_paper_left_out"] == [37500]
     _, fd = one(pairs, "delta_power", temperature="total")
     assert fd.value("xi_exponent") == pytest.approx(-1.0, abs=0.03)
-    cond, f12 = one(pairs, "eq12", scene="theta~20/N~2000/gamma~2.13/dl~0.333")
+    cond, f12 = one(pairs, "eq12", scene="theta~20/N~62500/gamma~2.13/dl~0.333")
     assert cond == "theta=20, N=62500, gamma=2.13, lambda_over_d=3"
     assert f12.value("kappa") == pytest.approx(BETA**-1 * 2.13 / XI_A, rel=0.03)
     for cond, f7 in analysis.select(pairs, "eq7"):
@@ -152,7 +152,7 @@ def test_vibration_regime_laws(pairs):
 
 
 def test_unsteady_scene_excluded_and_never_numbered(pairs):
-    name = "theta~20/N~1200/gamma~2.13/dl~0.333"        # index 9: not steady
+    name = "theta~20/N~37500/gamma~2.13/dl~0.333"        # index 9: not steady
     for key, match in (("eq7", {}), ("eq10", {"temperature": "total"}), ("eq12", {})):
         cond, f = one(pairs, key, scene=name, **match)
         assert not f.converged and "not steady" in f.message and "unsteady" in cond
@@ -164,7 +164,7 @@ def test_unsteady_scene_excluded_and_never_numbered(pairs):
 def test_include_unsteady_flags_instead():
     pairs = analysis.analyse(synthetic_sweep(unsteady=(9,)), synthetic_hstop(),
                              include_unsteady=True)
-    cond, f = one(pairs, "eq7", scene="theta~20/N~1200/gamma~2.13/dl~0.333")
+    cond, f = one(pairs, "eq7", scene="theta~20/N~37500/gamma~2.13/dl~0.333")
     assert f.converged and cond.endswith("unsteady")
     assert one(pairs, "eq9", temperature="total")[1].extra["n_unsteady_included"] == 1
 

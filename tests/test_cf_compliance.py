@@ -1,14 +1,15 @@
 """CF-1.10 compliance of every dataset kind, by the IOOS compliance checker (PyPI package
-``compliance-checker``, the optional extra ``cf``: ``GRANFLOW_EXTRAS=cf bash setup.sh``);
-skipped when it is not installed.
+``compliance-checker``, in the ``test`` extra that setup.sh installs). On CI (``CI=true``, as
+.ci/run runs) a missing checker fails the test; elsewhere it is skipped.
 
 The datasets are small ones written by the writers' own functions: profiles.nc from
 :func:`granflow.reduce.profiles.depth_profiles` (with its time series) on a lattice dump,
 and sweep.nc, hstop.nc, fits.nc, phase.nc, ladder.nc as test_manual's ``writer_datasets``
 makes them. Each must have 0 errors (the checker's high-priority failures) and raise no
-exception inside the checker.
+exception inside the checker (sweep.nc's text ``scene`` coordinate among them).
 
-Remaining warnings (medium priority, accepted and stated here, :data:`WARNINGS`):
+Remaining warnings (medium priority, accepted and stated here, :data:`WARNINGS`, and in
+docs/explanation/how-it-works.md):
 
 * profiles.nc, CF 2.4: ``vx_slab(time, slab)`` has its further dimension ``slab`` right of
   T (recommended left of T, Z, Y, X); it keeps the layout the steady-state test reads.
@@ -18,7 +19,9 @@ Remaining warnings (medium priority, accepted and stated here, :data:`WARNINGS`)
 
 from __future__ import annotations
 
+import importlib
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -33,8 +36,20 @@ from granflow.reduce.profiles import depth_profiles
 #: the accepted warnings of each file: (section, the variable the message names)
 WARNINGS: dict[str, set[tuple[str, str]]] = {"profiles.nc": {("§2.4 Dimensions", "vx_slab")}}
 
-runner = pytest.importorskip("compliance_checker.runner",
-                             reason="compliance-checker not installed (extra 'cf')")
+
+def _runner():
+    """The checker's runner module; on CI a missing checker is a failure, not a skip."""
+    try:
+        return importlib.import_module("compliance_checker.runner")
+    except ImportError as err:
+        if os.environ.get("CI", "").lower() == "true":
+            pytest.fail(f"compliance-checker is not installed on CI ({err}): setup.sh "
+                        "installs the 'test' extra, which lists it", pytrace=False)
+        pytest.skip("compliance-checker not installed (bash setup.sh installs it)",
+                    allow_module_level=True)
+
+
+runner = _runner()
 
 
 def check(path: Path, out: Path) -> tuple[list[str], list[str], bool]:

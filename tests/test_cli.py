@@ -9,7 +9,7 @@ from granflow.run.simulate import FixedController, simulate
 def test_scene_command_writes_inputs(root, tmp_path, capsys):
     out = tmp_path / "s"
     assert cli.main(["scene", str(root / "config/config.yaml"),
-                     "theta~24/N~625/gamma~0/dl~0.333", "-o", str(out)]) == 0
+                     "theta~24/N~12500/gamma~0/dl~0.333", "-o", str(out)]) == 0
     for name in ("settle.in", "seg0001.in", "initial.data", "scene.json"):
         assert (out / name).exists()
     assert "625 beads" in capsys.readouterr().out

@@ -121,7 +121,8 @@ def test_collect_a_real_run(tmp_path):
     (from the beads' positions over time) is that of the beads above the bed top packed at
     the bulk fraction, and the profiles are the file's own."""
     scene = tiny_scene(n_particles=600)
-    name = "theta~24/N~600/gamma~0/dl~0.333"
+    # the name carries the paper's N (18750 on 20d x 100d), the profiles n_beads = 600 too
+    name = f"theta~24/N~{paper_n(600, scene.box)}/gamma~0/dl~0.333"
     run = tmp_path / "run"
     manifest = simulate(scene, run, scene_name=name, controller=FixedController(0.0),
                         log=lambda line: None)
@@ -129,6 +130,8 @@ def test_collect_a_real_run(tmp_path):
     out.parent.mkdir(parents=True)
     bin_over_d = 0.5
     reduce_run(run / "manifest.json", out, bin_width_over_d=bin_over_d)
+    with xr.open_dataset(out) as ds:
+        assert (ds.attrs["N"], ds.attrs["n_beads"]) == (18750, 600)
     sw = collect.collect_files([out])
     assert list(sw["scene"].values) == [name]
     assert float(sw["theta"][0]) == 24.0 and float(sw["gamma"][0]) == 0.0
@@ -155,8 +158,8 @@ def test_collect_a_real_run(tmp_path):
 def test_scene_names_from_run_directories_carry_tag_and_seed():
     from pathlib import Path
     name = collect._scene_name_from_path(Path(
-        "results/scenes/theta~24/N~625/gamma~0/dl~0.333/p~0123abcd/seed~2/profiles.nc"))
-    assert name == "theta~24/N~625/gamma~0/dl~0.333/p~0123abcd/seed~2"
+        "results/scenes/theta~24/N~12500/gamma~0/dl~0.333/p~0123abcd/seed~2/profiles.nc"))
+    assert name == "theta~24/N~12500/gamma~0/dl~0.333/p~0123abcd/seed~2"
     assert collect._scene_name_from_path(Path(
-        "results/scenes/theta~24/N~625/gamma~0/dl~0.333/profiles.nc")) == \
-        "theta~24/N~625/gamma~0/dl~0.333"
+        "results/scenes/theta~24/N~12500/gamma~0/dl~0.333/profiles.nc")) == \
+        "theta~24/N~12500/gamma~0/dl~0.333"

@@ -31,7 +31,7 @@ def test_preset_knob_overridden_by_user(root, user):
 def test_scene_names_say_their_parameters(root, user):
     cfg = resolve(root, user)
     names = [p.name for p in sweep.points(cfg)]
-    assert "theta~24/N~625/gamma~0/dl~0.333" in names
+    assert "theta~24/N~12500/gamma~0/dl~0.333" in names
     assert len(names) == len(set(names))
 
 

@@ -154,7 +154,7 @@ def test_estimate_of_what_is_left(tmp_path):
             {r.name: r for r in sweep.hstop_runs(cfg, cfg)})
     full = cost.estimate(cfg, "upper", results=tmp_path, runs=runs)
     scene, chain = next(iter(runs[0])), next(iter(runs[1]))
-    assert scene == "theta~24/N~625/gamma~0/dl~0.333/seed~1"
+    assert scene == "theta~24/N~12500/gamma~0/dl~0.333/seed~1"
     for f in (f"scenes/{scene}/run/manifest.json", f"benchmarks/simulate/{scene}.tsv",
               f"hstop/{chain}/step~0.json", f"hstop/{chain}/hstop.json",
               f"benchmarks/hstop_step/{chain}/step~0.tsv"):

@@ -1,7 +1,7 @@
 """Every dataset kind the pipeline writes follows the conventions: CF global
 attributes, z positive up, the config subset of a scene, units per fitted parameter, a sweep
-indexable by its numbers. Checked by hand against CF-1.10 sections 2.6 and 4.3 (no CF checker
-package is installed)."""
+indexable by its numbers. Checked by hand against CF-1.10 sections 2.6 and 4.3 (the IOOS
+checker itself runs in tests/test_cf_compliance.py)."""
 
 from __future__ import annotations
 
@@ -69,8 +69,9 @@ def test_profiles_nc_carries_cf_and_its_config_subset(tmp_path, monkeypatch, roo
     monkeypatch.setattr(sys.modules["__main__"], "snakemake",
                         types.SimpleNamespace(config=cfg, rule="reduce_profiles"), raising=False)
     ds = synthetic_profiles(24.0, 12500, 0.0)
+    scene = gsweep.scene(cfg, point).to_dict()
     ds.attrs.update(provenance.attrs({"scene_name": point.name, "liggghts_version":
-                                      "LIGGGHTS-PUBLIC 3.8.0"},
+                                      "LIGGGHTS-PUBLIC 3.8.0", "scene": scene},
                                      gsweep.scene_config_subset(cfg, point.name)))
     provenance.write_dataset(ds, tmp_path / "profiles.nc")
     with xr.open_dataset(tmp_path / "profiles.nc") as back:
@@ -80,6 +81,9 @@ def test_profiles_nc_carries_cf_and_its_config_subset(tmp_path, monkeypatch, roo
         sub = json.loads(back.attrs["config"])
         assert sub["grid_row"]["id"] == point.row and sub["material"]["d"] == 0.006
         assert sub["timing"] == cfg["timing"] and sub["fidelity"] == "quick"
+        # one N: the config's N (the name's), the beads simulated beside it
+        assert f"/N~{back.attrs['N']}/" in point.name and back.attrs["N"] == point.n_paper
+        assert back.attrs["n_beads"] == point.n < point.n_paper
     assert "Conventions" not in ds.attrs  # the caller's dataset is not changed
     with xr.open_dataset(tmp_path / "profiles.nc", **provenance.READ_TIMES) as back:
         assert back["time"].values.tolist() == ds["time"].values.tolist()  # seconds, floats
@@ -107,10 +111,11 @@ def test_sweep_nc_cf_and_indexable_by_numbers(tmp_path):
     h = float(raw["h"].values[list(raw["scene"].values).index(str(one["scene_name"].values[0]))])
     assert float(one["h"].values[0]) == h
     ds.close()
-    # N is the paper's: the scene named N~400 (simulated beads) is Table 2's N = 12500
+    # one N: the scene named N~12500 is Table 2's N = 12500; the beads it simulates on its
+    # 8d x 8d base are the separate n_beads = 400
     same = collect.open_sweep(path, index=True).sel(theta=24, N=12500)
     assert same.sizes["scene"] == 1 and str(same["scene_name"].values[0]).startswith(
-        "theta~24/N~400/")
+        "theta~24/N~12500/")
     assert int(same["n_beads"].values[0]) == 400
     two = collect.open_sweep(path, index=True).sel(theta=20, N=62500)
     assert two.sizes["scene"] == 3 and set(two["gamma"].values) == {2.13, 4.26, 6.4}

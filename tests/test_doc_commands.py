@@ -38,8 +38,8 @@ COMMAND = re.compile(r"^(\.venv/bin/|nice |bash |GRANFLOW_EXTRAS=|mkdir |cp |gun
 #: a page's placeholder -> the value the test puts in its place (whole words only)
 PLACEHOLDERS = {
     "<default run>": "results-old", "<digest>": "abdff560", "<partition>": "part",
-    "<account>": "acct", "<scene>": "theta~24/N~625/gamma~0/dl~0.333/seed~1",
-    "SCENE": "theta~24/N~625/gamma~0/dl~0.333/seed~1", "FILE": "config/config.yaml",
+    "<account>": "acct", "<scene>": "theta~24/N~12500/gamma~0/dl~0.333/seed~1",
+    "SCENE": "theta~24/N~12500/gamma~0/dl~0.333/seed~1", "FILE": "config/config.yaml",
     "ROOT_T": "results/protocol-t", "ROOT_G": "results/protocol-g", "ROOT": "results/protocol",
     "CLONE": "clone",
 }

@@ -165,12 +165,13 @@ def test_keep_going_finishes_the_rest_of_the_sweep(root, tmp_path):
     text = out.stdout + out.stderr
     assert out.returncode != 0, text[-2000:]
     # the runs' directories end in [p~<digest>/]seed~1 below the scene's point
-    good = work / "results/scenes/theta~24/N~400/gamma~0/dl~0.333"
-    bad = work / "results/scenes/theta~20/N~400/gamma~4.26/dl~0.333"
+    good = work / "results/scenes/theta~24/N~12500/gamma~0/dl~0.333"
+    bad = work / "results/scenes/theta~20/N~12500/gamma~4.26/dl~0.333"
     assert list(good.glob("**/seed~1/profiles.nc")), text[-3000:]
     assert not list(bad.glob("**/profiles.nc")) and not list(bad.glob("**/run/manifest.json"))
-    (log_path,) = (work / "logs/simulate/theta~20/N~400/gamma~4.26/dl~0.333").glob("**/seed~1.log")
-    run = bad / log_path.relative_to(work / "logs/simulate/theta~20/N~400/gamma~4.26/dl~0.333")
+    logs = work / "logs/simulate/theta~20/N~12500/gamma~4.26/dl~0.333"
+    (log_path,) = logs.glob("**/seed~1.log")
+    run = bad / log_path.relative_to(logs)
     run = run.with_suffix("")
     log = log_path.read_text()
     assert "LIGGGHTS lost atoms" in log and f"see {run / 'run' / 'settle.log'}" in log

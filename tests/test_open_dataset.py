@@ -4,12 +4,13 @@ writer_datasets), checked against a plain read selected by mask."""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
 import pytest
 import xarray as xr
-from test_manual import writer_datasets
+from test_manual import ROOT, writer_datasets
 
 import granflow
 from granflow.present import manual
@@ -79,3 +80,25 @@ def test_a_file_it_does_not_index_is_returned_as_read(tmp_path):
     xr.Dataset({"x": ("t", [1.0, 2.0])}, coords={"t": [0.0, 1.0]}).to_netcdf(path)
     ds = granflow.open_dataset(path)
     assert list(ds.indexes) == ["t"] and ds.sel(t=1.0)["x"].item() == 2.0
+
+
+#: one README line: granflow.open_dataset("results/<dir>/<file>").sel(<keys>)["<variable>"]
+README_SEL = re.compile(r'granflow\.open_dataset\("results/\w+/(\w+\.nc)"\)\.sel\(([^)]*)\)'
+                        r'\["(\w+)"\]')
+
+
+def test_the_readme_selects_each_dataset_by_its_indexed_coordinates(paths):
+    """Each README line selects by coordinates the opened dataset indexes, and names a
+    variable it has; the same keys at a record's own values select that record."""
+    lines = README_SEL.findall((ROOT / "README.md").read_text())
+    assert sorted(name for name, _, _ in lines) == sorted(paths), lines
+    for name, args, variable in lines:
+        ds = granflow.open_dataset(paths[name])
+        keys = [a.split("=")[0].strip() for a in args.split(",")]
+        assert set(keys) <= set(ds.indexes), (name, keys, sorted(ds.indexes))
+        assert variable in ds.data_vars, (name, variable)
+        (dim,) = {ds[k].dims[0] for k in keys}
+        records = [{k: ds[k].values[i] for k in keys} for i in range(ds.sizes[dim])]
+        record = next(r for r in records  # a record's own values, all numbers finite
+                      if all(np.isfinite(v) for v in r.values() if isinstance(v, float)))
+        assert ds.sel(record)[variable].size >= 1, (name, record)

@@ -135,7 +135,7 @@ def test_readme_recipe_runs_one_tiny_scene(root, user_dir):
     cfg = gconfig.load(user_dir / "my_sweep.yaml", overrides=overrides)
     results, _ = sweep.study_root(cfg)
     run = next(r for r in sweep.scene_runs(cfg, gconfig.load(root / "config" / "config.yaml"))
-               if r.point.name == "theta~25/N~400/gamma~0/dl~0.333")
+               if r.point.name == "theta~25/N~12500/gamma~0/dl~0.333")
     target = f"{results}/scenes/{run.name}/profiles.nc"
     out = smk(root, user_dir, "--cores", "1", "--configfile", "my_sweep.yaml",
               "--config", tiny, "steady={window: 0.098}", "--", target)

@@ -93,9 +93,9 @@ def test_sweep_and_hstop_per_seed_give_the_spread_of_eq1(tmp_path):
     assert float(eq1["stderr"]) == pytest.approx(0.1 * PAPER_NV[2] / math.sqrt(3), rel=0.15)
     assert int(eq1["n_realizations"]) == 3
     # per-scene fits are matched by the scene without its seed
-    eq12 = fit_store.select_fits(ds, "eq12", scene="theta~20/N~2000/gamma~2.13/dl~0.333")
+    eq12 = fit_store.select_fits(ds, "eq12", scene="theta~20/N~62500/gamma~2.13/dl~0.333")
     assert eq12.sizes["fit"] == 1 and int(eq12["n_realizations"][0]) == 3
-    same = fit_store.select_fits(ds, "eq12", scene="theta~20/N~2000/gamma~2.13/dl~0.333/seed~2")
+    same = fit_store.select_fits(ds, "eq12", scene="theta~20/N~62500/gamma~2.13/dl~0.333/seed~2")
     assert same.sizes["fit"] == 1
     # Fig. 10's points: one per vibrated scene and seed
     pts = fit_store.xi_points(ds)
@@ -131,7 +131,7 @@ def test_verdict_follows_the_registry_band():
 
 
 def test_a_scene_unsteady_in_one_seed_is_the_same_fit_with_the_steady_seed_condition():
-    name = "theta~20/N~2000/gamma~2.13/dl~0.333"
+    name = "theta~20/N~62500/gamma~2.13/dl~0.333"
     cond = Condition(theta=20.0, N=62500, gamma=2.13, lambda_over_d=3.0)
     out = failed("Eq. 12 v_y envelope (rms)", ["gamma_vy", "kappa", "delta_over_d"],
                  "excluded: scene not steady (x)", key="eq12", scene=f"{name}/seed~1")

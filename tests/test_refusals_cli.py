@@ -294,7 +294,7 @@ def test_ctrl_c_is_one_line(tmp_path, capsys, monkeypatch):
 
 
 def test_a_corrupt_netcdf_is_named(tmp_path, capsys):
-    scene = "theta~24/N~400/gamma~0/dl~0.333"
+    scene = "theta~24/N~12500/gamma~0/dl~0.333"
     nc = tmp_path / "scenes" / scene / "profiles.nc"
     nc.parent.mkdir(parents=True)
     nc.write_bytes(b"CDF\x01garbage" * 10)

@@ -263,7 +263,7 @@ def _row(id_, **kw):
 
 @pytest.mark.parametrize("grid, boxes", [
     ([_row("a"), _row("b", regime="vibration")], {}),                    # another regime
-    ([_row("a"), _row("b", N=[31250])], {"b": {"ly_over_d": 20}}),        # same N on a base
+    ([_row("a"), _row("b")], {"b": {"ly_over_d": 20}}),                  # N on another base
     ([_row("a"), _row("b", theta=24.0000001)], {}),                      # 6 digits
     ([_row("a"), _row("b", lambda_over_d=3.0004)], {}),                  # dl to 3 digits
 ])

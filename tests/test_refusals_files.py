@@ -159,7 +159,7 @@ def test_fig02_and_vtk_refuse_a_kept_dump_that_is_a_fifo(tmp_path, capsys):
 
 
 def test_plot_refuses_a_profiles_fifo(tmp_path, capsys):
-    scene = "theta~24/N~400/gamma~0/dl~0.333"
+    scene = "theta~24/N~12500/gamma~0/dl~0.333"
     nc = tmp_path / "scenes" / scene / "profiles.nc"
     nc.parent.mkdir(parents=True)
     _fifo(nc)
@@ -254,7 +254,7 @@ def test_scene_checks_every_file_it_writes_first(tmp_path, capsys):
     (out / "seg0001.in").write_text("old\n")
     (out / "seg0001.in").chmod(0o444)
     code, err = _run(["scene", str(ROOT / "config/config.yaml"),
-                      "theta~24/N~625/gamma~0/dl~0.333", "-o", str(out)], capsys)
+                      "theta~24/N~12500/gamma~0/dl~0.333", "-o", str(out)], capsys)
     assert code == 2 and f"{out / 'seg0001.in'} is read-only" in err
     assert sorted(p.name for p in out.iterdir()) == ["seg0001.in"]
 

@@ -21,7 +21,7 @@ def test_fits_page_shows_values_and_failures(tmp_path):
 
 def test_provenance_and_cost_pages(tmp_path):
     ds = xr.Dataset({"phi": ("z", np.zeros(3))})
-    ds.attrs.update(scene_name="theta~24/N~625/gamma~0/dl~0.333", steady=0,
+    ds.attrs.update(scene_name="theta~24/N~12500/gamma~0/dl~0.333", steady=0,
                     steady_reason="not steady at the time limit", simulated_time_s=5.7,
                     scene=json.dumps({"timing": {"dt": 1e-4}}), bed_coverage=0.424, seed=1,
                     liggghts_version="LIGGGHTS-PUBLIC 3.8.0", granflow_version="0.1.0",
@@ -29,7 +29,7 @@ def test_provenance_and_cost_pages(tmp_path):
     nc = tmp_path / "profiles.nc"
     ds.to_netcdf(nc)
     page = report.provenance_page([nc])
-    assert "theta~24/N~625" in page and "class='unsteady'" in page and "3.8.0" in page
+    assert "theta~24/N~12500" in page and "class='unsteady'" in page and "3.8.0" in page
 
 
 def _bench(path, wall, cpu):
@@ -42,8 +42,8 @@ def test_cost_page_sums_per_rule_in_the_one_benchmark_layout(tmp_path):
     """results/benchmarks/<rule>/<job>.tsv: the rule is the directory under benchmarks/,
     whether the job name holds directories (a scene) or not (a one-job rule)."""
     bench = tmp_path / "results" / "benchmarks"
-    files = [_bench(bench / "simulate/theta~24/N~625/gamma~0/dl~0.333.tsv", 12.5, 11.0),
-             _bench(bench / "simulate/theta~28/N~625/gamma~0/dl~0.333.tsv", 7.25, 6.0),
+    files = [_bench(bench / "simulate/theta~24/N~12500/gamma~0/dl~0.333.tsv", 12.5, 11.0),
+             _bench(bench / "simulate/theta~28/N~12500/gamma~0/dl~0.333.tsv", 7.25, 6.0),
              _bench(bench / "fit_laws/fit_laws.tsv", 1.5, 1.25)]
     page = report.cost_page(files, None)
     rows = {r.split("</td>")[0].split(">")[-1]: r for r in page.split("<tr")[2:]}

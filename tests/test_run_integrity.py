@@ -425,7 +425,7 @@ def test_orphaned_job_dies_with_its_workflow_and_the_rerun_completes(tmp_path, r
 # job is then recorded with its params as after a real run, which is what the dry runs compare.
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
 ROOT = Path(__file__).resolve().parents[1]
-TINY_SCENE = "theta~24/N~400/gamma~0/dl~0.333"
+TINY_SCENE = "theta~24/N~12500/gamma~0/dl~0.333"
 
 
 def _smk(workdir: Path, *args: str) -> subprocess.CompletedProcess:

@@ -186,4 +186,4 @@ def test_fig02_rule_plans_from_the_chosen_scene(root, tmp_path):
     text = out.stdout + out.stderr
     assert out.returncode == 0, text[-2000:]
     assert "rule fig02" in text and "results/figures/fig02.png" in text
-    assert "theta~20/N~3125/gamma~2.13/dl~0.333/seed~1/run/manifest.json" in text
+    assert "theta~20/N~62500/gamma~2.13/dl~0.333/seed~1/run/manifest.json" in text

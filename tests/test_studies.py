@@ -55,7 +55,7 @@ def reference(root: Path) -> dict:
 def test_the_reproduction_keeps_plain_names_and_a_mu_r_change_gets_new_ones(root):
     ref = reference(root)
     plain = [r.name for r in sweep.scene_runs(ref, ref)]
-    assert plain[0] == "theta~24/N~625/gamma~0/dl~0.333/seed~1"
+    assert plain[0] == "theta~24/N~12500/gamma~0/dl~0.333/seed~1"
     assert all(re.fullmatch(r"theta~[^/]+/N~\d+/gamma~[^/]+/dl~[\d.]+/seed~[123]", n)
                for n in plain)
     rf = gconfig.load(root / "config" / "config.yaml",

@@ -118,7 +118,7 @@ def test_schema_refuses_bad_values_before_running(root, workdir, edit, message):
 def test_tiny_sweep_runs_and_config_edits_rerun_exactly_what_depends(root, workdir):
     out = smk(root, workdir, "--cores", "2")
     assert out.returncode == 0, out.stderr[-3000:]
-    run = run_name(root, workdir, "theta~24/N~400/gamma~0/dl~0.333")
+    run = run_name(root, workdir, "theta~24/N~12500/gamma~0/dl~0.333")
     nc = workdir / f"results/scenes/{run}/profiles.nc"
     with xr.open_dataset(nc) as ds:
         for name in ("phi", "vx", "vy", "vz", "T", "sigma_xx", "sigma_yy", "sigma_zz",

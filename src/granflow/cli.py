@@ -353,7 +353,7 @@ def _add_run_commands(sub: Any) -> None:
     """scene, reduce and estimate: one scene's input, any dumps' profiles, a config's cost."""
     sc = sub.add_parser("scene", help="write the LIGGGHTS input and bed of one scene")
     sc.add_argument("config", help="config file, e.g. config/config.yaml")
-    sc.add_argument("scene", nargs="?", help="scene name, e.g. theta~24/N~625/gamma~0/dl~0.333")
+    sc.add_argument("scene", nargs="?", help="scene name, e.g. theta~24/N~12500/gamma~0/dl~0.333")
     sc.add_argument("-o", "--output", help="directory (default scene/<name>)")
     sc.add_argument("--list", action="store_true", help="list the scenes of the config")
     sc.set_defaults(func=_cmd_scene)
@@ -453,7 +453,7 @@ def _add_scene_views(sub: Any) -> None:
                                     "for ParaView/OVITO"),
                             ("plot", "phi, v, T, sigma against z/d of a scene's profiles.nc")):
         sp = sub.add_parser(name, help=help_text)
-        sp.add_argument("scene", nargs="?", help="scene name, e.g. theta~20/N~3125/gamma~4.26/"
+        sp.add_argument("scene", nargs="?", help="scene name, e.g. theta~20/N~62500/gamma~4.26/"
                                                  "dl~0.333 (default: the first finished one, "
                                                  "vibrated first)")
         sp.add_argument("--results", default="results", help="results directory")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import json
 import os
+import re
 import shlex
 import subprocess
 import sys
@@ -17,11 +18,33 @@ import xarray as xr
 from granflow import __version__
 from granflow.core.atomic import replacing
 
+#: a scene run's N in its name (``theta~24/N~12500/gamma~0/...``: granflow.model.sweep)
+_NAME_N = re.compile(r"(?:^|/)N~([0-9]+)(?=/|$)")
+
+
+def n_of_name(name: str) -> int | None:
+    """The N a scene run's name carries (``.../N~12500/...``: the config's, Table 2's N),
+    None for a name without one (an h_stop probe, a phase chain)."""
+    m = _NAME_N.search(str(name))
+    return int(m.group(1)) if m else None
+
 
 def attrs(manifest: Mapping[str, Any], config_subset: Mapping[str, Any] | None = None
           ) -> dict[str, Any]:
-    """netCDF-safe provenance attributes of a dataset made from the run in ``manifest``."""
+    """netCDF-safe provenance attributes of a dataset made from the run in ``manifest``.
+
+    A scene run's ``N`` (the config's N, from its name: :func:`n_of_name`) and ``n_beads``
+    (the flowing beads simulated on its smaller base) are attributes where the run has them.
+    """
+    counts: dict[str, int] = {}
+    n = n_of_name(str(manifest.get("scene_name", "")))
+    if n is not None:
+        counts["N"] = n
+    beads = manifest.get("scene", {}).get("n_particles")
+    if beads is not None:
+        counts["n_beads"] = int(beads)
     return {
+        **counts,
         "granflow_version": __version__,
         "liggghts_version": str(manifest.get("liggghts_version", "unknown")),
         "seed": int(manifest.get("seed", 0)),

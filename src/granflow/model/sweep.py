@@ -1,13 +1,15 @@
 """The parameter grid of a validated config: scene points, their runs, names and Scenes.
 
-A scene point's name is ``theta~24/N~625/gamma~0/dl~0.333``, where N is the number of
-flowing beads actually simulated (the Table 2 N scaled from the paper's 20d x 100d base to
-the preset's base at the same h/d). A run of it (:class:`SceneRun`) is one realization:
-its directory is the point's name, then ``p~<digest>`` when its inputs differ from the
-reference config's (the shipped reproduction), then ``seed~K``. So a directory name carries
-every input that shapes its result, and two configs share a run only if those are equal.
-h_stop chains (:class:`HStopRun`) are named the same way. A study's files live under
-:func:`study_root`.
+A scene point's name is ``theta~24/N~12500/gamma~0/dl~0.333``, where N is the N the config's
+grid gives (Table 2's N, on the paper's 20d x 100d base): the N a user types is the N every
+path, dataset and title shows. The flowing beads actually simulated on the preset's smaller
+base at the same h/d are a second number, ``n_beads`` (:attr:`ScenePoint.n`; 625 for
+N = 12500 on quick's 10d x 10d). A run of it (:class:`SceneRun`) is one realization: its
+directory is the point's name, then ``p~<digest>`` when its inputs (the base and the bead
+count among them) differ from the reference config's (the shipped reproduction), then
+``seed~K``. So a directory name carries every input that shapes its result, and two configs
+share a run only if those are equal. h_stop chains (:class:`HStopRun`) are named the same
+way. A study's files live under :func:`study_root`.
 """
 
 from __future__ import annotations
@@ -46,7 +48,11 @@ def fmt(value: float) -> str:
 
 @dataclass(frozen=True)
 class ScenePoint:
-    """One (theta, N, Gamma, d/lambda) point of the grid."""
+    """One (theta, N, Gamma, d/lambda) point of the grid.
+
+    ``n_paper`` is the N the config's grid row gives (the name's ``N~``), ``n`` the flowing
+    beads simulated on the row's base (``n_beads`` in the datasets; :func:`points`).
+    """
 
     row: str
     regime: str
@@ -62,7 +68,7 @@ class ScenePoint:
 
     @property
     def wildcards(self) -> dict[str, str]:
-        return {"theta": fmt(self.theta), "N": str(self.n), "gamma": fmt(self.gamma),
+        return {"theta": fmt(self.theta), "N": str(self.n_paper), "gamma": fmt(self.gamma),
                 "dl": self.dl}
 
     @property
@@ -117,14 +123,15 @@ def _refuse_collision(out: dict, name: str, item: Any, identity: tuple, where: s
             f"{getattr(item, 'row', '?')!r} give distinct scenes with the same name {name} "
             f"(so the same directory): {_describe_identity(out[name][1])} vs "
             f"{_describe_identity(identity)}; make them differ in the name "
-            "(theta, N, gamma to 6 digits, d/lambda to 3) or drop one")
+            "(theta, N, gamma to 6 digits, d/lambda to 3), put a row on another base in its "
+            "own study (key 'study'), or drop one")
 
 
 def _describe_identity(identity: tuple) -> str:
     if len(identity) == 7:
         regime, theta, n, gamma, lam, lx, ly = identity
-        return (f"{regime} theta={theta!r} N={n} gamma={gamma!r} lambda/d={lam!r} "
-                f"base {lx!r}d x {ly!r}d")
+        return (f"{regime} theta={theta!r} gamma={gamma!r} lambda/d={lam!r} "
+                f"base {lx!r}d x {ly!r}d ({n} beads)")
     theta, gamma, lam = identity
     return f"theta={theta!r} gamma={gamma!r} lambda/d={lam!r}"
 
@@ -257,7 +264,7 @@ def hstop_range(config: Mapping[str, Any]) -> tuple[int, int]:
     n_max = n_for_height(hs["h_max_over_d"], base)
     if n_max <= n_min:
         raise ValueError(f"config key 'hstop.h_max_over_d' = {hs['h_max_over_d']!r} gives "
-                         f"N = {n_max}, not above the smallest N = {n_min}")
+                         f"{n_max} beads, not above the smallest pile's {n_min}")
     return n_min, n_max
 
 

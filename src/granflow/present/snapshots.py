@@ -157,7 +157,7 @@ def plot_profiles(profiles: str | os.PathLike, path: str | os.PathLike, *,
     a = ds.attrs
     fig.suptitle(f"{a.get('scene_name', Path(profiles).parent.name)}: "
                  f"θ = {a.get('theta_deg', '?')}°, Γ = {a.get('gamma', '?')}, "
-                 f"N = {a.get('n_particles', '?')}"
+                 f"N = {a.get('N', '?')}, n_beads = {a.get('n_particles', '?')}"
                  f"{'' if int(a.get('steady', 1)) else ' (not steady)'}", fontsize=7)
     fig.tight_layout()
     path = Path(path)

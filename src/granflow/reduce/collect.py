@@ -5,11 +5,12 @@ Sweep dataset contract
 Dimensions ``scene`` (one per profiles.nc), ``z`` (a common height grid), ``phase``.
 
 Coordinates on ``scene``
-    ``scene`` (str, the scene's directory name ``theta~24/N~625/gamma~0/dl~0.333``, with its
-    last ``/seed~K`` part when the run directory has one), ``theta`` (deg), ``N`` (the
-    paper's N: Table 2's number of beads on its 20d x 100d base, the N every label and fit
-    condition uses; ``sel(theta=20, N=62500)`` after :func:`index_scenes`), ``n_paper`` (the
-    same numbers, the name the fits Dataset uses), ``gamma`` (Γ), ``lambda_over_d`` (λ/d),
+    ``scene`` (str, the scene's directory name ``theta~24/N~12500/gamma~0/dl~0.333``, with
+    its last ``/seed~K`` part when the run directory has one), ``theta`` (deg), ``N`` (the
+    config's N, the paper's: Table 2's number of beads on its 20d x 100d base, the N the
+    name, every label and fit condition use; ``sel(theta=20, N=62500)`` after
+    :func:`index_scenes`), ``n_paper`` (the same numbers, the name the fits Dataset uses),
+    ``gamma`` (Γ), ``lambda_over_d`` (λ/d),
     ``seed`` (the realization: the seed of the scene's bed and pack), ``regime``
     (``gravity`` / ``vibration``), ``row`` (the config's grid row id).
 Per-scene scalars (on ``scene``)
@@ -227,8 +228,11 @@ def surface_and_mean_velocity(z: np.ndarray, rho: np.ndarray, vx: np.ndarray,
 
 
 def _paper_n(ds: xr.Dataset, n: int) -> int:
-    """Table 2's N of a scene given without its config point: from the simulated N and the
-    base in ``attrs["scene"]`` (:func:`granflow.model.scene.paper_n`); -1 without a base."""
+    """Table 2's N of a scene given without its config point: its ``N`` attribute (the N its
+    run's name carries), else from the simulated beads and the base in ``attrs["scene"]``
+    (:func:`granflow.model.scene.paper_n`, for files made before); -1 without either."""
+    if _attr(ds, "N") is not None:
+        return int(_attr(ds, "N"))
     try:
         box = json.loads(_attr(ds, "scene", "{}")).get("box", {})
         base = Box(float(box["lx_over_d"]), float(box["ly_over_d"]))
