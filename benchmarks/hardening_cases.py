@@ -83,7 +83,7 @@ cases["lambda 1e-6"] = cfg_case({"grid": [R("x", lambda_over_d=1e-6)], "rows": "
 cases["samples_per_period 1e6"] = cfg_case({"timing": {"samples_per_period": 1000000}}, "samples_per_period")
 cases["max_time < 2 windows"] = cfg_case({"timing": {"max_time": 0.98}, "steady": {"window": 0.5}}, "max_time")
 cases["dump volume"] = cfg_case({"timing": {"samples_per_period": 200}, "box": {"lx_over_d": 300, "ly_over_d": 300}}, "GB")
-cases["N = 0"] = cfg_case({"grid": [R("x", lambda_over_d=1, N=[1])], "rows": "all"}, "N")
+cases["N = 0"] = cfg_case({"grid": [R("x", lambda_over_d=1, N=[1])], "rows": "all"}, "n_beads")
 cases["base < bead"] = cfg_case({"box": {"lx_over_d": 0.5, "ly_over_d": 0.5}, "grid": [R("x", lambda_over_d=0.2)], "rows": "all"}, "lx_over_d")
 cases["hstop.rows typo"] = cfg_case({"hstop": {"rows": {"flowrul": {}}}}, "flowrul")
 cases["hstop.rows theta 2.8"] = cfg_case({"hstop": {"rows": {"flowrule": {"theta": [2.8]}}}}, "theta")

@@ -29,7 +29,7 @@ def _config_scenes(user, overrides):
     # 10d x 10d base: one layer is 100 beads; Table 2's N = 1000 scales to 50
     ({"grid": [{"id": "x", "regime": "gravity", "lambda_over_d": 3, "theta": 24,
                 "N": [1000], "gamma": [0]}], "rows": "all"},
-     r"N = 50 is not allowed: N >= 100 \(one layer of beads on the 10d x 10d base\)"),
+     r"n_beads = 50 is not allowed: n_beads >= 100 \(one layer of beads on the 10d x 10d base\)"),
     # lambda = 6d needs a base of at least 12d
     ({"grid": [{"id": "x", "regime": "gravity", "lambda_over_d": 6, "theta": 24,
                 "N": [62500], "gamma": [0]}], "rows": "all"},
@@ -45,11 +45,11 @@ def _config_scenes(user, overrides):
      r"box.lx_over_d = 0.5 is not allowed: >= 2 lambda/d"),
     ({"grid": [{"id": "x", "regime": "gravity", "lambda_over_d": 1, "theta": 24, "N": [1],
                 "gamma": [0]}], "rows": "all"},
-     r"N = 0 is not allowed: N >= 100"),
+     r"n_beads = 0 is not allowed: n_beads >= 100"),
     ({"timing": {"dt": 3e-4}}, r"timing.dt = 0.0003 is not allowed: dt <= 0.3 x Rayleigh"),
     ({"box": {"lx_over_d": 4, "ly_over_d": 10}}, r"box.lx_over_d = 4 .*narrower than 2"),
     ({"grid": [{"id": "x", "regime": "gravity", "lambda_over_d": 3, "theta": 24,
-                "N": [100], "gamma": [0]}], "rows": "all"}, r"N = 5 .*one layer"),
+                "N": [100], "gamma": [0]}], "rows": "all"}, r"n_beads = 5 .*one layer"),
 ])
 def test_scene_refused_from_config(user, overrides, message):
     with pytest.raises(SceneError, match=message):
@@ -65,12 +65,12 @@ def test_scene_refused_from_config(user, overrides, message):
     (lambda: Material(restitution=-0.5), r"material.restitution = -0.5 .*0 < e <= 1"),
     # a pile thinner than one layer of beads on the base (8 x 8 = 64, 10 x 10 = 100)
     (lambda: tiny_scene(n_particles=63),
-     r"N = 63 is not allowed: N >= 64 \(one layer of beads on the 8d x 8d base\)"),
-    (lambda: tiny_scene(n_particles=1), r"N = 1 is not allowed: N >= 64 \(one layer"),
+     r"n_beads = 63 is not allowed: n_beads >= 64 \(one layer of beads on the 8d x 8d base\)"),
+    (lambda: tiny_scene(n_particles=1), r"n_beads = 1 is not allowed: n_beads >= 64 \(one layer"),
     (lambda: tiny_scene(n_particles=99, box=Box(10, 10)),
-     r"N = 99 is not allowed: N >= 100 \(one layer of beads on the 10d x 10d base\)"),
+     r"n_beads = 99 is not allowed: n_beads >= 100 \(one layer of beads on the 10d x 10d base\)"),
     # a non-integer base: one layer counts whole bead columns (8 x 8 on 8.9d x 8.9d)
-    (lambda: tiny_scene(box=Box(8.9, 8.9), n_particles=63), r"N = 63 .*N >= 64"),
+    (lambda: tiny_scene(box=Box(8.9, 8.9), n_particles=63), r"n_beads = 63 .*n_beads >= 64"),
     (lambda: tiny_scene(box=Box(5.99, 8)), r"box.lx_over_d = 5.99 .*>= 2 lambda/d = 6"),
     (lambda: tiny_scene(timing=Timing(dt=4e-4)), r"timing.dt = 0.0004 .*Rayleigh time"),
     (lambda: tiny_scene(timing=Timing(dt=5e-5, max_dt_collision_fraction=0.05)),
@@ -86,7 +86,7 @@ def test_scene_refused_from_config(user, overrides, message):
     (lambda: Material(restitution=0), r"material.restitution = 0 .*0 < e <= 1"),
     (lambda: Material(restitution=1.2), r"material.restitution = 1.2"),
     (lambda: Bed(lambda_over_d=0), r"bed.lambda_over_d = 0 .*lambda/d > 0"),
-    (lambda: tiny_scene(n_particles=10), r"N = 10 .*N >= 64 \(one layer"),
+    (lambda: tiny_scene(n_particles=10), r"n_beads = 10 .*n_beads >= 64 \(one layer"),
     (lambda: tiny_scene(box=Box(5, 8)), r"box.lx_over_d = 5 .*>= 2 lambda/d = 6"),
     (lambda: tiny_scene(box=Box(8, 4)), r"box.ly_over_d = 4 .*narrower than 2 lambda"),
     (lambda: Material(youngs_modulus=1e6), r"material.youngs_modulus = 1000000.0 .*5e6"),

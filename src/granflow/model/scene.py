@@ -191,8 +191,8 @@ class Scene:
                  (self.box.lx_over_d, self.box.ly_over_d),
                  "a base at least one bead wide along x and y")
         n_layer = max(1, self.one_layer())
-        require(self.n_particles >= n_layer, "N", self.n_particles,
-                 f"N >= {n_layer} (one layer of beads on the {self.box.lx_over_d:g}d x "
+        require(self.n_particles >= n_layer, "n_beads", self.n_particles,
+                 f"n_beads >= {n_layer} (one layer of beads on the {self.box.lx_over_d:g}d x "
                  f"{self.box.ly_over_d:g}d base)")
         seed_max = node("seed")["maximum"]
         require(1 <= self.seed <= seed_max, "seed", self.seed,
