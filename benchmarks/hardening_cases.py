@@ -85,12 +85,12 @@ cases["lambda 1e-6"] = cfg_case({"grid": [R("x", lambda_over_d=1e-6)], "rows": "
 cases["samples_per_period 1e6"] = cfg_case({"timing": {"samples_per_period": 1000000}}, "samples_per_period")
 cases["max_time < 2 windows"] = cfg_case({"timing": {"max_time": 0.98}, "steady": {"window": 0.5}}, "max_time")
 cases["dump volume"] = cfg_case({"timing": {"samples_per_period": 200}, "box": {"lx_over_d": 300, "ly_over_d": 300}}, "GB")
-cases["N = 0"] = cfg_case({"grid": [R("x", lambda_over_d=1, N=[1])], "rows": "all"}, "N")
+cases["N = 0"] = cfg_case({"grid": [R("x", lambda_over_d=1, N=[1])], "rows": "all"}, "n_beads")
 cases["base < bead"] = cfg_case({"box": {"lx_over_d": 0.5, "ly_over_d": 0.5}, "grid": [R("x", lambda_over_d=0.2)], "rows": "all"}, "lx_over_d")
 cases["hstop.rows typo"] = cfg_case({"hstop": {"rows": {"flowrul": {}}}}, "flowrul")
 cases["hstop.rows theta 2.8"] = cfg_case({"hstop": {"rows": {"flowrule": {"theta": [2.8]}}}}, "theta")
 cases["collision regime"] = cfg_case({"grid": [R("a"), R("b", regime="vibration")], "rows": "all"}, "'b'")
-cases["collision boxes"] = cfg_case({"grid": [R("a"), R("b", N=[31250])], "boxes": {"b": {"ly_over_d": 20}}, "rows": "all"}, "'b'")
+cases["collision boxes"] = cfg_case({"grid": [R("a"), R("b")], "boxes": {"b": {"ly_over_d": 20}}, "rows": "all"}, "'b'")
 cases["collision theta"] = cfg_case({"grid": [R("a"), R("b", theta=24.0000001)], "rows": "all"}, "'b'")
 cases["collision lambda"] = cfg_case({"grid": [R("a"), R("b", lambda_over_d=3.0004)], "rows": "all"}, "'b'")
 
@@ -287,16 +287,16 @@ cases["reversed README markers"] = py_case(
     "README.md")
 cases["corrupt netCDF: granflow plot"] = py_case(
     "from pathlib import Path\nfrom granflow import cli\n"
-    "nc = Path('scenes/theta~24/N~400/gamma~0/dl~0.333/profiles.nc'); nc.parent.mkdir(parents=True)\n"
+    "nc = Path('scenes/theta~24/N~12500/gamma~0/dl~0.333/profiles.nc'); nc.parent.mkdir(parents=True)\n"
     "nc.write_bytes(b'CDF garbage' * 9)\n"
-    "sys.exit(cli.main(['plot', 'theta~24/N~400/gamma~0/dl~0.333', '--results', '.']))", "profiles.nc")
+    "sys.exit(cli.main(['plot', 'theta~24/N~12500/gamma~0/dl~0.333', '--results', '.']))", "profiles.nc")
 
 # ---- second pass, the workflow: a finished run (snakemake --touch -F) of the tiny config --------
 import shutil
 
 SMK = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
 ENV = {**_os.environ, "PYTHONPATH": str(ROOT / "src")}
-SCENE = "theta~24/N~400/gamma~0/dl~0.333"
+SCENE = "theta~24/N~12500/gamma~0/dl~0.333"
 
 def scene_run(d):
     """The directory (under results/scenes) of SCENE's run in the tiny study ``d``: the point's
