@@ -50,6 +50,8 @@ def _runner():
 
 
 runner = _runner()
+# the checker's own deprecation of its ioos_sos checks, which this test does not use
+pytestmark = pytest.mark.filterwarnings("ignore:The ioos_sos checker is deprecated")
 
 
 def check(path: Path, out: Path) -> tuple[list[str], list[str], bool]:
