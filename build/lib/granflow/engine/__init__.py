@@ -1,0 +1,1 @@
+"""Layer 2, the engine: LIGGGHTS inputs, running LIGGGHTS, reading and checking its dumps, known-answer runs."""
