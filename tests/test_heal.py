@@ -145,7 +145,7 @@ CASES = {
     "fits.csv": ("tables/fits.csv", "cut", SWEEP_ON[1:]),
     "report page": ("report/fits.html", "cut", [r"report/"]),
     "headline page": ("report/headline.md", "cut", [r"report/"]),
-    "thumbnail": ("report/fig03.png", "cut", [r"report/"]),
+    "thumbnail": ("report/fig05.png", "cut", [r"report/"]),
     "figure": ("figures/fig04.png", "cut", [r"figures/fig04\.", r"report/"]),
     "figure pdf": ("figures/fig04.pdf", "cut", [r"figures/fig04\.", r"report/"]),
 }

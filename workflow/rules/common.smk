@@ -162,14 +162,14 @@ REPORT_INDEX = f"{RESULTS}/report/index.html"
 HEADLINE_FIGURES = [f for f in granflow_report.HEADLINE_FIGURES if f in FED_FIGURES]
 HEADLINE_MD = f"{RESULTS}/report/headline.md"
 DEFAULT_SEEDS = sweep.seeds(REFERENCE)  # the reproduction's (a headline names others)
-# every page a target, so that a deleted or damaged one is written again
+# every page and thumbnail a target, so that a deleted or damaged one is written again
 REPORT_PAGES = [REPORT_INDEX] + [f"{RESULTS}/report/{p}.html" for p in ("fits", "runs", "cost")]
+REPORT_PAGES += [HEADLINE_MD] + [f"{RESULTS}/report/{f}.png" for f in HEADLINE_FIGURES]
 
 
 def run_records():
-    """Every scene run's manifest and every chain's summary: targets, so that a deleted or
-    moved one is redone (Snakemake rebuilds a missing file no target names only when what is
-    built from it is out of date)."""
+    """Every scene run's manifest and chain summary: targets, so that a deleted or moved one
+    is redone (Snakemake rebuilds a missing file no target names only when its users rerun)."""
     return scene_files(f"{RESULTS}/scenes/{{scene}}/run/manifest.json") + hstop_files(
         f"{RESULTS}/hstop/{{case}}/hstop.json"
     )
@@ -180,7 +180,7 @@ def get_final_output():
     targets.append(f"{RESULTS}/sweep/sweep.nc")  # a documented output: redone when deleted
     if HSTOP_RUNS:
         targets.append(HSTOP_TARGET)
-    return targets + ANALYSIS_TARGETS + FIG02_TARGETS + REPORT_PAGES + [HEADLINE_MD]
+    return targets + ANALYSIS_TARGETS + FIG02_TARGETS + REPORT_PAGES
 
 
 def sweep_points():
