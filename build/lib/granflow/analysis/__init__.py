@@ -1,1 +1,0 @@
-"""Layer 5, analysis: the paper's laws, their fits on the sweep and the fit table."""

@@ -1,1 +1,0 @@
-"""Layer 6, studies of the pipeline itself: the one-knob ablation and the convergence study."""
