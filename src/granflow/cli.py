@@ -264,9 +264,9 @@ def _vibration_inputs(args: argparse.Namespace) -> list[Path]:
 
 
 def _cmd_vibration(args: argparse.Namespace) -> int:
+    _vibration_outputs(args)  # every output, then every input: both before any is touched
     for path in _vibration_inputs(args):
         files.require_readable(path)
-    _vibration_outputs(args)
     if args.action == "store":
         studies = {"moving": args.moving, "still": args.still}
         configs = {r: str(Path(args.data) / f"study-{r}.yaml") for r in studies}
