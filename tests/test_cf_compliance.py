@@ -26,11 +26,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import synthetic_hstop
 from test_manual import writer_datasets
 from test_profiles import RHO, atoms, lattice, write
 
+from granflow.analysis import fit_store
+from granflow.analysis import sweep_fits as analysis
 from granflow.core import provenance
 from granflow.present import manual
+from granflow.reduce import collect
 from granflow.reduce.profiles import depth_profiles
 
 #: the accepted warnings of each file: (section, the variable the message names)
@@ -73,6 +77,12 @@ def files(tmp_path_factory) -> dict[str, Path]:
     tmp = tmp_path_factory.mktemp("cf")
     writer_datasets(tmp)
     out = {name: tmp / "results" / rel for name, rel in manual.DATASETS.items()}
+    # fits.nc as the workflow's fit_laws makes it: from sweep.nc read back (its variables
+    # keep that file's encoding, "coordinates" among them)
+    sweep = collect.open_sweep(out["sweep.nc"])
+    fit_store.write_fits(analysis.analysis_dataset(sweep, synthetic_hstop(),
+                                                   include_unsteady=False),
+                         tmp / "fits.csv", out["fits.nc"])
     x, y, z, box = lattice(4, 4, 6)
     dump = write(tmp / "a.dump", [(k * 1000, atoms(x, y, z, vx=0.01 * k), box)
                                   for k in range(3)])

@@ -133,7 +133,9 @@ def cf_attrs(ds: xr.Dataset, path: str | Path) -> None:
     ``axis = "Z"`` (section 4.3), ``time`` is a CF time coordinate (:func:`time_axis`), a
     text dimension coordinate (scene names) is written as a char array (labels, CF 6.1:
     not a numeric coordinate variable), and no floating-point
-    coordinate is written with a ``_FillValue``, no text variable with ``units``. A global
+    coordinate is written with a ``_FillValue``, no text variable with ``units``, no
+    variable with a ``coordinates`` encoding naming variables it lacks (kept from a file it
+    was read from: xarray writes the right one). A global
     attribute of
     :data:`ATTRIBUTE_UNITS` gets its units beside it (``dt_units = "s"`` ...;
     ``attribute_units`` states the convention).
@@ -170,6 +172,11 @@ def cf_attrs(ds: xr.Dataset, path: str | Path) -> None:
     for name in ds.coords:  # a coordinate has no missing values: no _FillValue (CF 2.5.1)
         if ds[name].dtype.kind == "f":
             ds[name].encoding["_FillValue"] = None
+    for name in ds.variables:  # a variable read from another file, then renamed, keeps
+        # that file's "coordinates": dropped when it names what this dataset lacks (CF 5)
+        listed = str(ds[name].encoding.get("coordinates", "")).split()
+        if any(c not in ds.variables for c in listed):
+            del ds[name].encoding["coordinates"]
 
 
 #: the epoch of a simulated time axis: nominal, it stands for the run's start (time 0)
