@@ -497,8 +497,11 @@ def third_pass_heal_cases():
             shutil.copy(ROOT / "tests/data/tiny_config.yaml", d / "config/config.yaml")
             err = d / "smk.err"
             with open(err, "w") as fh:
+                # as from a terminal: SIGINT not inherited ignored (a handler here is not inherited)
+                before = _signal.signal(_signal.SIGINT, _signal.default_int_handler)
                 proc = subprocess.Popen(SMK + ["-d", str(d), "--cores", "2"], env=ENV, stdout=subprocess.DEVNULL,
                                         stderr=fh, start_new_session=True)
+                _signal.signal(_signal.SIGINT, before)
             try:
                 deadline = time.monotonic() + 300
                 while not list((d / "results/scenes").glob("**/run/settle.in")):
@@ -514,9 +517,10 @@ def third_pass_heal_cases():
                 if proc.poll() is None:
                     _os.killpg(proc.pid, _signal.SIGKILL)
             text = err.read_text()
-            if code == 0 or "Traceback" in text:
+            end = text[text.rfind("granflow summary: "):]  # a job cut in its imports may print
+            if code == 0 or "Traceback" in end:           # a traceback of its own above
                 return "bad"
-            said = "granflow: interrupted by " in text
+            said = "granflow: interrupted by " in end
             misleads = "did not complete successfully" in text
             return "good" if said and not misleads else "ok" if said else "bad"
         return run

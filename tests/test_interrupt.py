@@ -50,6 +50,8 @@ def test_a_signal_is_recorded_and_handed_on(handlers):
     assert said == [interrupt.interrupted_text(signal.SIGTERM, "logs/x.log")]
     assert said[0].startswith("granflow: interrupted by SIGTERM, not failed: no new job was "
                               "started") and said[0].endswith("the run's log: logs/x.log")
+    assert interrupt.interrupted_text(signal.SIGTERM, ["a.log", "b.log"]).endswith(
+        "the run's log: a.log, b.log")  # as Snakemake hands it over
 
 
 def test_ctrl_c_still_raises_keyboard_interrupt(handlers):
@@ -74,14 +76,20 @@ def test_a_default_action_is_still_taken():
 
 # ---- the workflow, interrupted while its simulations run --------------------------------------
 def _started(tmp_path: Path) -> tuple[subprocess.Popen, Path]:
-    """A tiny study's snakemake, once its first simulation has started writing its run."""
+    """A tiny study's snakemake, once its first simulation has started writing its run.
+
+    Its SIGINT is not ignored, as a terminal's process's is not: a test started in the
+    background inherits it ignored, and an exec keeps an ignored signal ignored (a handler
+    set here is not inherited)."""
     (tmp_path / "config").mkdir()
     shutil.copy(ROOT / "tests" / "data" / "tiny_config.yaml", tmp_path / "config" / "config.yaml")
     err = tmp_path / "snakemake.err"
     with open(err, "w") as fh:  # the child holds its own copy
+        before = signal.signal(signal.SIGINT, signal.default_int_handler)  # as a terminal's
         proc = subprocess.Popen([sys.executable, "-m", "snakemake", "-s",
                                  str(ROOT / "Snakefile"), "-d", str(tmp_path), "--cores", "2"],
                                 stdout=subprocess.DEVNULL, stderr=fh, start_new_session=True)
+        signal.signal(signal.SIGINT, before)
     deadline = time.monotonic() + 300
     while not list((tmp_path / "results" / "scenes").glob("**/run/settle.in")):
         assert proc.poll() is None, err.read_text()[-3000:]
@@ -109,7 +117,9 @@ def test_an_interrupted_run_says_so(tmp_path, how):
     name = "SIGTERM" if how == "SIGTERM" else "SIGINT (Ctrl-C)"
     assert code == 128 + signum, text[-3000:]
     assert f"granflow: interrupted by {name}, not failed: " in text, text[-3000:]
-    assert "did not complete successfully" not in text and "Traceback" not in text
+    end = text[text.rfind("granflow summary: "):]  # a job cut in its imports prints its own
+    assert "did not complete successfully" not in text and "Traceback" not in end
+    assert "the run's log: " in end and "['" not in end
     dry = subprocess.run([sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile"),
                           "-d", str(tmp_path), "-n", "--cores", "2"], capture_output=True,
                          text=True, timeout=300, check=False)

@@ -14,7 +14,7 @@ from __future__ import annotations
 import os
 import signal
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 __all__ = ["WATCHED", "end_if_interrupted", "interrupted_text", "stopped_by", "watch"]
 
@@ -54,17 +54,19 @@ def stopped_by() -> int | None:
     return _received[0] if _received else None
 
 
-def interrupted_text(signum: int, log: str | None = None) -> str:
-    """The line of a run stopped by ``signum``: what stopped it and how it resumes."""
+def interrupted_text(signum: int, log: str | Sequence[str] | None = None) -> str:
+    """The line of a run stopped by ``signum``: what stopped it and how it resumes, and
+    the run's log file(s) (Snakemake hands its hooks a list)."""
     name = signal.Signals(signum).name + (" (Ctrl-C)" if signum == signal.SIGINT else "")
     ran = ("no new job was started (the jobs running then finished, or stopped with it)"
            if signum == signal.SIGTERM else "the jobs running then were stopped")
-    where = f"; the run's log: {log}" if log else ""
+    logs = [log] if isinstance(log, str) else list(log or [])
+    where = f"; the run's log: {', '.join(map(str, logs))}" if logs else ""
     return (f"granflow: interrupted by {name}, not failed: {ran}. Run the same command again "
             f"to resume (a scene run goes on from its last finished segment){where}")
 
 
-def end_if_interrupted(log: str | None = None,
+def end_if_interrupted(log: str | Sequence[str] | None = None,
                        say: Callable[[str], None] = lambda line: print(line, file=sys.stderr)
                        ) -> None:
     """After a watched signal: say so (:func:`interrupted_text`) and end the process with
