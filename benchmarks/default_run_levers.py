@@ -52,20 +52,15 @@ def last_steps(results: Path) -> dict[Path, dict[str, Any]]:
     return out
 
 
-def chain_entry(results: Path) -> dict[str, float]:
+def chain_entry(records: list[dict[str, Any]]) -> dict[str, float]:
     """Bead-seconds of the chains' fresh piles against all their probes'."""
-    total = fresh = 0.0
-    n_fresh = n_probes = 0
-    for record in last_steps(results).values():
-        for probe in record["probes"]:
-            total += probe["bead_seconds"]
-            n_probes += 1
-            if probe.get("source") is None:
-                fresh += probe["bead_seconds"]
-                n_fresh += 1
-    return {"chains": len(last_steps(results)), "probes": n_probes, "fresh_piles": n_fresh,
-            "chain_bead_s": total, "fresh_pile_bead_s": fresh,
-            "fresh_share": fresh / total if total else float("nan")}
+    probes = [p for record in records for p in record["probes"]]
+    fresh = [p for p in probes if p.get("source") is None]
+    total = sum(p["bead_seconds"] for p in probes)
+    fresh_s = sum(p["bead_seconds"] for p in fresh)
+    return {"chains": len(records), "probes": len(probes), "fresh_piles": len(fresh),
+            "chain_bead_s": total, "fresh_pile_bead_s": fresh_s,
+            "fresh_share": fresh_s / total if total else float("nan")}
 
 
 def _settled_time(manifest: dict[str, Any]) -> float:
@@ -94,7 +89,7 @@ def scene_stop(results: Path) -> dict[str, float]:
             "settle_bead_s": settle}
 
 
-def settles(results: Path) -> dict[str, float]:
+def settles(results: Path, records: list[dict[str, Any]]) -> dict[str, float]:
     """Every fresh settle of the run: scenes and the chains' fresh piles, by (seed, bed,
     beads)."""
     keys: list[tuple] = []
@@ -104,7 +99,7 @@ def settles(results: Path) -> dict[str, float]:
         s = m["scene"]
         keys.append((s["seed"], json.dumps(s["bed"], sort_keys=True), s["n_particles"]))
         bead_s += int(s["n_particles"]) * _settled_time(m)
-    for record in last_steps(results).values():
+    for record in records:
         for probe in record["probes"]:
             if probe.get("source") is not None:
                 continue
@@ -130,11 +125,11 @@ def all_contents(cfg: dict[str, Any]) -> dict[str, Any]:
             "figures_per_point": {k: v for k, v in sorted(fed.items())}}
 
 
-def probe_overhead(results: Path) -> dict[str, float]:
+def probe_overhead(results: Path, records: list[dict[str, Any]]) -> dict[str, float]:
     """The chains' job wall against their probes' wall and LIGGGHTS' loop time."""
     probe_wall = loop = 0.0
     segments = probes = 0
-    for record in last_steps(results).values():
+    for record in records:
         for probe in record["probes"]:
             probe_wall += probe["wall_seconds"]
             probes += 1
@@ -187,9 +182,10 @@ def cores_busy(err_log: Path, cores: int = 2) -> dict[str, float]:
 
 def measure(results: Path, err_log: Path | None, cfg: dict[str, Any]) -> dict[str, Any]:
     """Every lever's numbers (``cores_busy`` only with Snakemake's log)."""
-    out = {"chain_entry": chain_entry(results), "scene_stop": scene_stop(results),
-           "settle": settles(results), "all_contents": all_contents(cfg),
-           "probe_overhead": probe_overhead(results)}
+    records = list(last_steps(results).values())  # every chain's last step, read once
+    out = {"chain_entry": chain_entry(records), "scene_stop": scene_stop(results),
+           "settle": settles(results, records), "all_contents": all_contents(cfg),
+           "probe_overhead": probe_overhead(results, records)}
     if err_log is not None and err_log.is_file():
         out["cores_busy"] = cores_busy(err_log)
     return out
