@@ -152,6 +152,29 @@ def test_fixed_jobs_targets_and_totals(study):
     assert all(w.endswith((" s", " min")) for w in wall)  # under an hour: minutes
 
 
+def test_the_target_benchmark_reads_back_the_banner_as_printed(study):
+    """benchmarks/target_walls.py, which sets each target's banner beside its measured wall
+    time (docs/explanation/speed.md), reads the wall line the banner prints."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import target_walls
+
+    jobs = [PlannedJob("simulate", {"scene": name}, ("m.json",)) for name in study.runs]
+    priced = plan_price.price_plan(jobs + [PlannedJob("fit_laws", {}, ("f",))], study)
+    tot = plan_price.totals(priced, cores=2)
+    got = target_walls.banner_of("Building DAG of jobs...\n"
+                                 + banner.banner_text(priced, study, cores=2))
+    assert got["jobs"] == len(priced) and got["cores"] == 2
+    for b in plan_price.BOUNDS:  # as printed: to the unit shown
+        unit = 1.0 if tot.wall_s[b] < 60 else 60.0 if tot.wall_s[b] < 3600 else 360.0
+        assert got[f"{b}_s"] == pytest.approx(tot.wall_s[b], abs=unit / 2 + 1e-9)
+    assert target_walls.elapsed_of("\tElapsed (wall clock) time (h:mm:ss or m:ss): "
+                                   "1:20:47\n") == 4847.0
+    assert target_walls.elapsed_of("Elapsed (wall clock) time (h:mm:ss or m:ss): 0:49.62") \
+        == pytest.approx(49.62)
+    with pytest.raises(ValueError, match="no cost banner"):
+        target_walls.banner_of("Building DAG of jobs...")
+
+
 def test_durations_read_as_a_person_reads_them():
     assert banner.duration(42) == "42 s"
     assert banner.duration(59 * 60) == "59 min"

@@ -209,3 +209,17 @@ def test_progress_rates_from_arrival_times_without_the_clock(tmp_path, monkeypat
                    for k in range(6))
     rates = _progress_rates(tmp_path, monkeypatch, body)
     assert len(rates) == 5 and all(r == pytest.approx(5000, rel=0.2) for r in rates)
+
+
+def test_progress_says_no_rate_before_a_step_is_measured():
+    # a second thermo line at the first one's step (LIGGGHTS prints step 0 twice around a
+    # run command) has no rate yet: it must not divide by zero into a time left of 1e13 s
+    scene = tiny_scene(timing=TINY)
+    lines: list[str] = []
+    progress = Progress("x", lines.append, scene, every=0.0)
+    progress.start("segment 1", 0.0, 10.0)
+    progress.thermo(0, 0.0)
+    progress.thermo(0, 0.0)
+    progress.thermo(1000, 0.5)
+    assert lines[0].endswith("no step measured yet") and "time left" not in lines[0]
+    assert lines[1].endswith("2,000 steps/s, time left <= " + f"{(10.0 / scene.dt - 1000) / 2000:,.0f} s")

@@ -177,3 +177,24 @@ def test_the_default_run_table_reads_its_stored_numbers(tmp_path):
     assert "| h_stop chains: hstop_step | 3,500 | 50% | 1,100,000 |" in text
     assert "| total | 7,000 | | 1,500,000 |" in text
     assert "1.00 GB" in text and "2.00 GB, 0.50 GB" in text
+
+
+def test_page_option_checks_the_page_writable_before_it_writes(tmp_path, capsys):
+    # a copy of the project's stored data and page, the page read-only: refused, naming it
+    (tmp_path / "reference" / "speed").mkdir(parents=True)
+    (tmp_path / "docs" / "explanation").mkdir(parents=True)
+    for rel in ("reference/speed/default-run.json", "docs/explanation/speed.md"):
+        (tmp_path / rel).write_bytes((ROOT / rel).read_bytes())
+    page = tmp_path / "docs" / "explanation" / "speed.md"
+    stale = pages.replace_block(page.read_text(), "default-run", "stale\n")
+    page.write_text(stale)
+    page.chmod(0o444)
+    try:
+        assert cli.main(["tables", "default-run", "--page", "--root", str(tmp_path)]) != 0
+        assert str(page) in capsys.readouterr().err and page.read_text() == stale
+        assert not list(page.parent.glob("*.part"))
+    finally:
+        page.chmod(0o644)
+    assert cli.main(["tables", "default-run", "--page", "--root", str(tmp_path)]) == 0
+    assert pages.page_block(page.read_text(), "default-run").strip() == \
+        pages.block("default-run", tmp_path).strip()

@@ -154,11 +154,15 @@ def settle_input(scene: Scene, data_file: str, restart_out: str, scene_name: str
 
 def segment_input(scene: Scene, *, segment: int, restart_in: str, restart_out: str,
                   atom_dump: str, contact_dump: str, segment_steps: int,
-                  delete_above: float | None = None, scene_name: str = "") -> str:
+                  delete_above: float | None = None, scene_name: str = "",
+                  reset_timestep: bool = False) -> str:
     """Input of one production (or probe) segment continuing from ``restart_in``.
 
     ``segment_steps`` must be a whole number of vibration periods, so that every segment
     starts at phase 0 of the bed motion and the re-specified wiggle continues it exactly.
+    ``reset_timestep`` starts the step count at 0: for a restart written by another scene
+    (another time step), whose step count is no whole number of this scene's dump
+    intervals and periods (the dumps and the phase bins count from step 0).
     """
     if segment_steps % scene.steps_per_period:
         raise ValueError(f"segment_steps = {segment_steps} is not a multiple of the "
@@ -187,6 +191,8 @@ def segment_input(scene: Scene, *, segment: int, restart_in: str, restart_out: s
         contact_model=_contact_model(scene), g=f"{G:g}",
         gx=f"{math.sin(theta):.12g}", gz=f"{-math.cos(theta):.12g}",
         delete_block=delete_block, vibration_block=vibration_block,
+        timestep_block=("reset_timestep  0" if reset_timestep else
+                        "# the step count goes on from the restart's"),
         sample_every=scene.sample_every, contact_every=scene.contact_sample_every,
         atom_dump=atom_dump, atom_columns=" ".join(dump.ATOM_COLUMNS),
         contact_dump=contact_dump, segment_steps=segment_steps,

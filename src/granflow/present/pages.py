@@ -24,6 +24,7 @@ import xarray as xr
 from granflow.analysis import headline, laws
 from granflow.analysis.sweep_fits import flow_rule_fits
 from granflow.core import files, paper_values
+from granflow.core.atomic import atomic_write_text
 from granflow.model import config as gconfig
 from granflow.model import cost as gcost
 from granflow.run.hstop import collect_hstop
@@ -306,12 +307,43 @@ def lever_lines(levers: dict[str, Any]) -> list[str]:
             *(f"| {a} | {b} | {c} |" for a, b, c in rows)]
 
 
+#: each shipped target's banner beside its measured wall time (benchmarks/target_walls.py)
+TARGETS = Path("reference") / "speed" / "targets.json"
+
+
+def _wall(seconds: float) -> str:
+    if seconds < 60:
+        return f"{seconds:.0f} s"
+    if seconds < 3600:
+        return f"{seconds / 60:.1f} min"
+    return f"{seconds / 3600:.2f} h"
+
+
+def target_walls_table(root: Path) -> str:
+    """Each measured target (reference/speed/targets.json): the cost banner's wall-time
+    range as the run printed it, beside the wall time the run took from an empty
+    ``results/``; whether the range holds it, and the expected value over the measured."""
+    data = json.loads(files.require_readable(root / TARGETS).read_text())
+    lines = ["| target | command | banner: lower, expected, upper | measured | in the range "
+             "| expected / measured | commit, machine |", "|---|---|---|---|---|---|---|"]
+    for name, rec in sorted(data.items(), key=lambda kv: kv[1]["wall_s"]):
+        b = rec["banner"]["printed"]
+        status = "" if rec["exit_status"] == 0 else f" (exit {rec['exit_status']})"
+        lines.append(f"| {name} | `{rec['command']}` | {b['lower']}, {b['expected']}, "
+                     f"{b['upper']} | {_wall(rec['wall_s'])}{status} | "
+                     f"{'yes' if rec['inside_range'] else 'no'} | "
+                     f"{rec['expected_over_measured']:.2f} | `{rec['commit']}`, "
+                     f"{rec['machine']} |")
+    return "\n".join(lines) + "\n"
+
+
 #: block name -> (its page, relative to the project root; the function printing it)
 BLOCKS: dict[str, tuple[str, Callable[[Path], str]]] = {
     "ladder-rungs": ("docs/explanation/ladder.md", rung_table),
     "ladder-stored": ("docs/explanation/ladder.md", stored_ladder_tables),
     "cost-presets": ("docs/explanation/measurements.md", preset_prices),
     "default-run": ("docs/explanation/speed.md", default_run_table),
+    "targets": ("docs/explanation/speed.md", target_walls_table),
 }
 
 
@@ -350,7 +382,10 @@ def _cmd_tables(args) -> int:
         print(text, end="")
         return 0
     page = root / BLOCKS[args.name][0]
-    page.write_text(replace_block(page.read_text(), args.name, text))
+    # the page is read and checked writable before it is replaced, whole or not at all
+    new = replace_block(files.require_readable(page).read_text(), args.name, text)
+    files.require_writable(page, "--page")
+    atomic_write_text(page, new)
     print(f"wrote {page}")
     return 0
 

@@ -21,6 +21,7 @@ from typing import Iterable, Sequence
 
 import xarray as xr
 from matplotlib import image
+from matplotlib.figure import Figure
 
 from granflow.analysis import applicable
 from granflow.analysis import headline as headline_table
@@ -199,6 +200,24 @@ def made_by(results: str | Path, default_seeds: Sequence[int] | None = None
     return commit or "unknown", command_line(seeds, default_seeds)
 
 
+def _thumbnail(src: Path, dst: Path, width_px: int) -> None:
+    """Write ``src`` scaled to ``width_px`` wide, its aspect kept, as a PNG at ``dst``.
+
+    The image is drawn once into a figure of that size (antialiased resampling), and the
+    PNG replaces ``dst`` only when it is whole.
+    """
+    pixels = image.imread(src)
+    h, w = pixels.shape[:2]
+    height_px = max(1, round(h * width_px / w))
+    dpi = 100
+    fig = Figure(figsize=(width_px / dpi, height_px / dpi), dpi=dpi)
+    ax = fig.add_axes((0.0, 0.0, 1.0, 1.0))
+    ax.set_axis_off()
+    ax.imshow(pixels, aspect="auto", interpolation="antialiased")
+    with replacing(dst) as tmp:
+        fig.savefig(tmp, dpi=dpi, format="png")
+
+
 def headline(results: str | Path, out: str | Path = HEADLINE_DIR, *, commit: str,
              fidelity: str, width_px: int = style.MIN_WIDTH_PX,
              command: str = "snakemake --cores 2",
@@ -254,9 +273,7 @@ def headline(results: str | Path, out: str | Path = HEADLINE_DIR, *, commit: str
     lines = [f"Made by commit `{commit}` with `fidelity: {fidelity}` "
              f"(`{command}`; the full set is in `results/figures/`).", ""]
     for src in sources:
-        h, w = image.imread(src).shape[:2]
-        scale = width_px / w
-        image.thumbnail(str(src), str(out / src.name), scale=scale)
+        _thumbnail(src, out / src.name, width_px)
         lines.append(f"![{src.stem}]({out.as_posix()}/{src.name})")
     lines += ["", table.rstrip()]
     text = "\n".join(lines) + "\n"

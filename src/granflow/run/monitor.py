@@ -65,12 +65,15 @@ class Progress:
             elapsed = self.loop_base + cpu - self.loop0
         else:
             elapsed = now - self.wall0
-        rate = done / max(elapsed, 1e-9)
         t_sim = self.t_offset + done * self.scene.dt
-        left = max(self.target_time - t_sim, 0.0) / self.scene.dt / max(rate, 1e-9)
-        self.log(f"[{self.label}] {self.stage}: t = {t_sim:.3f} s of at most "
-                 f"{self.target_time:.3f} s simulated, {rate:,.0f} steps/s, "
-                 f"time left <= {left:,.0f} s")
+        head = (f"[{self.label}] {self.stage}: t = {t_sim:.3f} s of at most "
+                f"{self.target_time:.3f} s simulated, ")
+        if done <= 0 or elapsed <= 0.0:  # no step measured yet: no rate, so no time left
+            self.log(head + "no step measured yet")
+            return
+        rate = done / elapsed
+        left = max(self.target_time - t_sim, 0.0) / self.scene.dt / rate
+        self.log(head + f"{rate:,.0f} steps/s, time left <= {left:,.0f} s")
 
 
 class Watchdog:

@@ -111,7 +111,7 @@ def simulate(scene: Scene, run_dir: str | Path, *, controller: Controller,
              scene_name: str = "", log: Callable[[str], None] = print,
              restart_from: str | Path | None = None, delete_above: float | None = None,
              progress_every: float = 30.0, keep_dumps: bool = False,
-             reduced: bool = True) -> dict[str, Any]:
+             reduced: bool = True, reset_timestep: bool = False) -> dict[str, Any]:
     """Run ``scene`` in ``run_dir`` until ``controller`` says done; return the manifest.
 
     Parameters
@@ -127,6 +127,9 @@ def simulate(scene: Scene, run_dir: str | Path, *, controller: Controller,
     delete_above : float, optional
         With ``restart_from``: delete the beads whose centres lie above this height (m)
         before the first segment.
+    reset_timestep : bool, default False
+        With ``restart_from`` written by another scene (another time step): start the step
+        count at 0 in the first segment, so that its dumps fall on this scene's intervals.
 
     Raises
     ------
@@ -139,7 +142,8 @@ def simulate(scene: Scene, run_dir: str | Path, *, controller: Controller,
     run_dir = Path(run_dir)
     kwargs = dict(controller=controller, scene_name=scene_name, log=log,
                   restart_from=restart_from, delete_above=delete_above,
-                  progress_every=progress_every, keep_dumps=keep_dumps, reduced=reduced)
+                  progress_every=progress_every, keep_dumps=keep_dumps, reduced=reduced,
+                  reset_timestep=reset_timestep)
     with run_lock(run_dir):
         try:
             return _simulate(scene, run_dir, **kwargs)
@@ -250,6 +254,7 @@ class _Run:
     info: dict[str, Any]
     progress: Progress
     watchdog: Watchdog
+    reset_timestep: bool = False
     last_save: float = field(default_factory=time.monotonic)
 
     @property
@@ -388,7 +393,8 @@ def _run_segment(run: _Run, k: int, phase: str, delete_above: float | None) -> S
         scene, segment=k, restart_in=segment_file(k - 1, "restart"),
         restart_out=parts["restart_out"].name, atom_dump=parts["atom_dump"].name,
         contact_dump=parts["contact_dump"].name, segment_steps=seg_steps,
-        delete_above=delete_above, scene_name=run.scene_name)
+        delete_above=delete_above, scene_name=run.scene_name,
+        reset_timestep=run.reset_timestep and k == 1)
     (run_dir / segment_file(k, "in")).write_text(text)
     for attempt in (1, 2):
         run.progress.start(f"segment {k} ({phase})", state.t_now,
@@ -400,7 +406,9 @@ def _run_segment(run: _Run, k: int, phase: str, delete_above: float | None) -> S
                             parts["restart_out"], seg_steps)
             break
         except IncompleteOutputError as err:  # the disk judged before the parts go
-            need = sum(p.stat().st_size for p in segment_files(run_dir, k - 1) if p.is_file())
+            before = ([run_dir / segment_file(0, "restart")] if k == 1
+                      else segment_files(run_dir, k - 1))  # what the segment starts from
+            need = sum(p.stat().st_size for p in before if p.is_file())
             why = f"{_incomplete(err, run_dir, need)}: segment {k} is not counted as finished"
             for path in parts.values():
                 path.unlink(missing_ok=True)
@@ -472,12 +480,12 @@ def _manifest(run: _Run, steady: bool) -> dict[str, Any]:
 def _simulate(scene: Scene, run_dir: Path, *, controller: Controller, scene_name: str,
               log: Callable[[str], None], restart_from: str | Path | None,
               delete_above: float | None, progress_every: float,
-              keep_dumps: bool, reduced: bool) -> dict[str, Any]:
+              keep_dumps: bool, reduced: bool, reset_timestep: bool) -> dict[str, Any]:
     state, info, redecide = _resume(scene, run_dir, scene_name, log)
     progress = Progress(scene_name or run_dir.name, log, scene, every=progress_every)
     run = _Run(scene=scene, run_dir=run_dir, scene_name=scene_name, log=log,
                controller=controller, state=state, info=info, progress=progress,
-               watchdog=Watchdog(scene, progress))
+               watchdog=Watchdog(scene, progress), reset_timestep=reset_timestep)
     reuse = _segments_to_redecide(run, redecide)
     requested = scene.timing.dt
     if abs(scene.dt - requested) > 1e-12 * requested:

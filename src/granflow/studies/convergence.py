@@ -199,7 +199,8 @@ def run_scene_job(config: Mapping[str, Any], job: Job, out_dir: str | Path,
     t0 = time.monotonic()
     try:
         manifest = simulate(scene, out_dir / "run", controller=FixedController(transient),
-                            scene_name=job.name, log=log, restart_from=restart_from)
+                            scene_name=job.name, log=log, restart_from=restart_from,
+                            reset_timestep=restart_from is not None)
         ds = reduce_run(out_dir / "run" / "manifest.json", out_dir / "profiles.nc",
                         bin_width_over_d=c["bin_width_over_d"])
     except (liggghts_run.LiggghtsError, BrokenRunError) as err:

@@ -1,0 +1,140 @@
+"""The cost banner's wall-time range beside the measured wall time, target by target.
+
+Each shipped target is run from an empty ``results/`` (and ``logs/``, ``.snakemake/``) on
+the machine's cores with nothing else running; the banner Snakemake prints once it has planned
+the target's jobs (``granflow.present.banner``) is read back from the run's standard error,
+and the run's wall time is the time the ``snakemake`` process took. Each record is merged
+into the JSON file given (one record per target name), which ``granflow tables targets``
+prints into docs/explanation/speed.md.
+
+Measure one target (refuses to start unless ``results/``, ``logs/`` and ``.snakemake/`` are
+empty or absent, and empties none of them itself)::
+
+    PYTHONPATH=src .venv/bin/python benchmarks/target_walls.py measure smoke \\
+        --json reference/speed/targets.json -- --config fidelity=smoke study=smoke
+
+or record a run made otherwise, from its standard error and GNU ``time -v``'s report::
+
+    PYTHONPATH=src .venv/bin/python benchmarks/target_walls.py record scenes \\
+        --err scenes.err --time scenes.time --args scenes --commit abc1234 \\
+        --json reference/speed/targets.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+#: the banner's wall-time line: "| wall on 2 cores | | 53 s | 55 s | 1 min |"
+WALL_LINE = re.compile(r"^\| wall on (\d+) cores \| \| ([^|]+) \| ([^|]+) \| ([^|]+) \|\s*$")
+#: the banner's first line, which names the fidelity and the number of planned jobs
+HEAD_LINE = re.compile(r"^granflow estimate of the jobs Snakemake plans: (\d+) jobs, "
+                       r"fidelity (\S+), (\d+) cores")
+UNITS = {"s": 1.0, "min": 60.0, "h": 3600.0}
+
+
+def seconds_of(text: str) -> float:
+    """A duration as the banner prints it ("53 s", "9 min", "1.1 h") in seconds."""
+    value, unit = text.split()
+    return float(value) * UNITS[unit]
+
+
+def banner_of(stderr: str) -> dict[str, Any]:
+    """The first banner in a run's standard error: planned jobs, fidelity, cores and the
+    wall time under each bound, as printed and in seconds."""
+    lines = stderr.splitlines()
+    head = next((m for m in map(HEAD_LINE.match, lines) if m), None)
+    wall = next((m for m in map(WALL_LINE.match, lines) if m), None)
+    if head is None or wall is None:
+        raise ValueError("no cost banner in the run's standard error")
+    printed = [g.strip() for g in wall.groups()[1:]]
+    return {"jobs": int(head.group(1)), "fidelity": head.group(2),
+            "cores": int(wall.group(1)), "printed": dict(zip(("lower", "expected", "upper"),
+                                                             printed)),
+            **{f"{b}_s": seconds_of(p) for b, p in zip(("lower", "expected", "upper"),
+                                                      printed)}}
+
+
+def elapsed_of(time_report: str) -> float:
+    """Wall seconds from GNU ``time -v``'s "Elapsed (wall clock) time" line."""
+    m = re.search(r"Elapsed \(wall clock\) time \(h:mm:ss or m:ss\): (\S+)", time_report)
+    if m is None:
+        raise ValueError("no 'Elapsed (wall clock) time' line in the time report")
+    parts = [float(p) for p in m.group(1).split(":")]
+    return sum(p * 60 ** k for k, p in enumerate(reversed(parts)))
+
+
+def record(banner: dict[str, Any], wall_s: float, args: list[str], exit_status: int,
+           commit: str, machine: str) -> dict[str, Any]:
+    inside = banner["lower_s"] <= wall_s <= banner["upper_s"]
+    return {"command": " ".join(["snakemake", *args]), "banner": banner, "wall_s": wall_s,
+            "exit_status": exit_status, "inside_range": inside,
+            "expected_over_measured": banner["expected_s"] / wall_s,
+            "commit": commit, "machine": machine}
+
+
+def merge(path: Path, name: str, rec: dict[str, Any]) -> None:
+    data = json.loads(path.read_text()) if path.is_file() else {}
+    data[name] = rec
+    tmp = path.with_name(path.name + ".part")
+    tmp.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
+    os.replace(tmp, path)
+
+
+def commit_of(root: Path) -> str:
+    return subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"],
+                          capture_output=True, text=True, check=True).stdout.strip()
+
+
+def measure(name: str, args: list[str], json_path: Path, machine: str) -> None:
+    for d in ("results", "logs", ".snakemake"):
+        p = ROOT / d
+        if p.is_dir() and any(p.iterdir()):
+            sys.exit(f"{p} is not empty: a target is measured from an empty results/, logs/ "
+                     "and .snakemake/; move them aside first")
+    snakemake = Path(sys.executable).with_name("snakemake")
+    t0 = time.monotonic()
+    run = subprocess.run([str(snakemake), *args], cwd=ROOT, capture_output=True, text=True)
+    wall = time.monotonic() - t0
+    (ROOT / "logs").mkdir(exist_ok=True)
+    (ROOT / "logs" / f"target-walls-{name}.err").write_text(run.stderr)
+    rec = record(banner_of(run.stderr), wall, args, run.returncode, commit_of(ROOT), machine)
+    merge(json_path, name, rec)
+    print(json.dumps(rec, indent=1))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="what", required=True)
+    m = sub.add_parser("measure", help="run a target from an empty results/ and record it")
+    r = sub.add_parser("record", help="record a run made otherwise")
+    for p in (m, r):
+        p.add_argument("name", help="the target's name in the table (all, smoke, ...)")
+        p.add_argument("--json", type=Path, required=True)
+        p.add_argument("--machine", default="2 idle cores")
+    m.add_argument("args", nargs=argparse.REMAINDER, help="snakemake's arguments, after --")
+    r.add_argument("--err", type=Path, required=True, help="the run's standard error")
+    r.add_argument("--time", type=Path, required=True, help="GNU time -v's report")
+    r.add_argument("--args", default="", help="snakemake's arguments, as one string")
+    r.add_argument("--commit", required=True)
+    r.add_argument("--exit-status", type=int, default=0)
+    a = ap.parse_args()
+    if a.what == "measure":
+        measure(a.name, [x for x in a.args if x != "--"], a.json, a.machine)
+        return
+    rec = record(banner_of(a.err.read_text()), elapsed_of(a.time.read_text()),
+                 a.args.split(), a.exit_status, a.commit, a.machine)
+    merge(a.json, a.name, rec)
+    print(json.dumps(rec, indent=1))
+
+
+if __name__ == "__main__":
+    main()
