@@ -102,7 +102,8 @@ def measure(name: str, args: list[str], json_path: Path, machine: str) -> None:
                      "and .snakemake/; move them aside first")
     snakemake = Path(sys.executable).with_name("snakemake")
     t0 = time.monotonic()
-    run = subprocess.run([str(snakemake), *args], cwd=ROOT, capture_output=True, text=True)
+    run = subprocess.run([str(snakemake), *args], check=False, cwd=ROOT, capture_output=True,
+                         text=True)
     wall = time.monotonic() - t0
     (ROOT / "logs").mkdir(exist_ok=True)
     (ROOT / "logs" / f"target-walls-{name}.err").write_text(run.stderr)

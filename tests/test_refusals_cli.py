@@ -316,8 +316,7 @@ def test_reversed_readme_markers_are_named(tmp_path):
 
 @pytest.mark.parametrize("error, message", [
     ('OSError(28, "No space left on device", "/r/seg0003.bin")',
-     "OSError: /r/seg0003.bin: No space left on device (the disk is full: free space and "
-     "rerun)"),
+     "OSError: /r/seg0003.bin: No space left on device (the disk holding / is full ("),
     ("KeyboardInterrupt()", "KeyboardInterrupt: interrupted (Ctrl-C): a rerun resumes"),
 ])
 def test_a_job_ends_in_one_line_on_a_full_disk_or_ctrl_c(tmp_path, error, message):
@@ -331,6 +330,10 @@ def test_a_job_ends_in_one_line_on_a_full_disk_or_ctrl_c(tmp_path, error, messag
     assert res.returncode != 0 and "Traceback" not in log + res.stderr
     assert log.strip() == message or log.strip().startswith(message), log
     assert res.stderr.strip().startswith(message)
+    if "No space" in message:  # the disk's free space and total, in words
+        assert re.search(r"\(the disk holding / is full \([0-9.]+ [kMGT]?B(ytes)? free of "
+                         r"[0-9.]+ [kMGT]?B(ytes)?\): free space there and run again\)$",
+                         log.strip()), log
 
 
 def test_a_job_keeps_the_traceback_of_a_bug(tmp_path):

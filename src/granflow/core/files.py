@@ -14,6 +14,7 @@ may write it regardless: a command never replaces a file its owner marked read-o
 from __future__ import annotations
 
 import os
+import shutil
 import stat
 from pathlib import Path
 from typing import Iterable
@@ -144,3 +145,32 @@ def require_all_writable(paths: Iterable[str | os.PathLike], what: str = "") -> 
     outputs before it writes the first."""
     for path in paths:
         require_writable(path, what)
+
+
+#: a disk with less free space than this (or than a run's outputs need) counts as full
+MIN_FREE_BYTES = 1 << 20
+
+
+def size_words(n: float) -> str:
+    """``n`` bytes in words: 812 bytes, 24.6 kB, 3.1 MB, ..."""
+    units = ("bytes", "kB", "MB", "GB", "TB")
+    i = 0
+    while n >= 1000 and i < len(units) - 1:
+        n, i = n / 1000, i + 1
+    return f"{n:.0f} bytes" if i == 0 else f"{n:.1f} {units[i]}"
+
+
+def full_disk(path: str | Path, need: int = MIN_FREE_BYTES, *,
+              known: bool = False) -> str | None:
+    """The words for a full disk, naming it and its free space, when the file system
+    holding ``path`` has less than ``need`` bytes (at least :data:`MIN_FREE_BYTES`) free for
+    this process, or whatever it has when ``known`` (a write failed with ENOSPC); else None
+    (and None when the free space cannot be read)."""
+    try:
+        usage = shutil.disk_usage(path)
+    except OSError:
+        return None
+    if not known and usage.free >= max(need, MIN_FREE_BYTES):
+        return None
+    return (f"the disk holding {path} is full ({size_words(usage.free)} free of "
+            f"{size_words(usage.total)}): free space there and run again")

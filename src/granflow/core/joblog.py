@@ -20,6 +20,8 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+from granflow.core import files
+
 
 def start(log_path: str | Path, *, die_with_job: bool = False) -> Callable[[str], None]:
     """Send this process's stdout and stderr to ``log_path`` (line-buffered, appended).
@@ -68,11 +70,24 @@ def plain_message(err: BaseException) -> str | None:
         return "interrupted (Ctrl-C): a rerun resumes where this job stopped"
     if isinstance(err, OSError) and err.errno in _PLAIN_OS_ERRORS:
         where = f"{err.filename}: " if err.filename else ""
-        return f"{where}{err.strerror or err}" + \
-            (" (the disk is full: free space and rerun)" if err.errno == errno.ENOSPC else "")
+        text = f"{where}{err.strerror or err}"
+        if err.errno == errno.ENOSPC:
+            disk = files.full_disk(_existing_dir(err.filename), known=True)
+            text += f" ({disk or 'the disk is full: free space and rerun'})"
+        return text
     if type(err).__module__.startswith("granflow."):
         return " ".join(str(err).split()) or type(err).__name__
     return None
+
+
+def _existing_dir(filename: object) -> Path:
+    """The nearest existing directory of ``filename`` (the working directory without one):
+    the disk whose free space a full-disk message names."""
+    path = Path(os.fsdecode(filename)).absolute() if isinstance(filename, (str, bytes)) \
+        else Path.cwd()
+    while not path.is_dir() and path != path.parent:
+        path = path.parent
+    return path
 
 
 def _one_line_errors(kind, err, tb) -> None:  # type: ignore[no-untyped-def]

@@ -19,6 +19,8 @@ import time
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
+from granflow.core.files import MIN_FREE_BYTES, full_disk  # noqa: F401 - named here too
+
 #: words in LIGGGHTS output that mean the run cannot be trusted
 _FAILURE_PATTERNS = (
     re.compile(r"^ERROR", re.MULTILINE),
@@ -29,35 +31,6 @@ _FAILURE_PATTERNS = (
 
 class LiggghtsError(RuntimeError):
     """LIGGGHTS failed; the message says how and points at the log file."""
-
-
-#: a disk with less free space than this (or than a run's outputs need) counts as full
-MIN_FREE_BYTES = 1 << 20
-
-
-def _size(n: float) -> str:
-    """``n`` bytes in words: 812 bytes, 24.6 kB, 3.1 MB, ..."""
-    units = ("bytes", "kB", "MB", "GB", "TB")
-    i = 0
-    while n >= 1000 and i < len(units) - 1:
-        n, i = n / 1000, i + 1
-    return f"{n:.0f} bytes" if i == 0 else f"{n:.1f} {units[i]}"
-
-
-def full_disk(path: str | Path, need: int = MIN_FREE_BYTES, *,
-              known: bool = False) -> str | None:
-    """The words for a full disk, naming it and its free space, when the file system
-    holding ``path`` has less than ``need`` bytes (at least :data:`MIN_FREE_BYTES`) free for
-    this process, or whatever it has when ``known`` (a write failed with ENOSPC); else None
-    (and None when the free space cannot be read)."""
-    try:
-        usage = shutil.disk_usage(path)
-    except OSError:
-        return None
-    if not known and usage.free >= max(need, MIN_FREE_BYTES):
-        return None
-    return (f"the disk holding {path} is full ({_size(usage.free)} free of "
-            f"{_size(usage.total)}): free space there and run again")
 
 
 def _signal_name(num: int) -> str:

@@ -1,0 +1,130 @@
+"""The cost model's machine constants fitted to the LIGGGHTS jobs of a finished run.
+
+``granflow.model.cost.run_wall`` prices a LIGGGHTS job as particle-steps over a throughput,
+plus a fixed cost per LIGGGHTS start and one per job::
+
+    wall = particle_steps / (THROUGHPUT_1RANK x speedup(ranks))
+           + starts x LIGGGHTS_START_S + JOB_OVERHEAD_S
+
+This reads every ``simulate`` and ``hstop_step`` job of a results tree (its wall seconds from
+its Snakemake benchmark file; its particle-steps, ranks and LIGGGHTS starts from the run's
+``manifest.json`` or the chain step's probe record, counted the way the model counts them:
+the settle, when the run settled a fresh pile, and one start per segment) and fits the three
+constants by non-negative least squares on the wall seconds, with ``SPEEDUP_2RANKS`` held at
+its value. It prints the fit beside the constants in the code, and each rule's measured wall
+seconds beside what either set predicts for the same jobs::
+
+    PYTHONPATH=src .venv/bin/python benchmarks/calibrate_cost.py results [--seed 1]
+
+``--seed K`` fits on the jobs of seed K only and shows the prediction for all the jobs, so
+the other seeds are jobs the fit has not seen.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import nnls
+
+from granflow.model import cost
+
+SEED = re.compile(r"/seed~(\d+)")
+
+
+def bench_seconds(path: Path) -> float:
+    with open(path, newline="") as fh:
+        return float(next(csv.DictReader(fh, delimiter="\t"))["s"])
+
+
+def _run_cost(run: Path) -> dict:
+    """Particle-steps, ranks and LIGGGHTS starts of a run directory (``manifest.json``):
+    the settle when the run settled a fresh pile, and one start per segment."""
+    m = json.loads((run / "manifest.json").read_text())
+    return {"ps": float(m["particle_steps"]), "ranks": int(m["mpi_ranks"]),
+            "starts": int((run / "settle.log").is_file()) + len(m["segments"])}
+
+
+def simulate_jobs(results: Path) -> list[dict]:
+    """(rule, name, seed, wall, particle-steps, ranks, starts) of every scene run."""
+    out = []
+    for manifest in sorted((results / "scenes").rglob("run/manifest.json")):
+        name = manifest.parent.parent.relative_to(results / "scenes").as_posix()
+        bench = results / "benchmarks" / "simulate" / f"{name}.tsv"
+        if not bench.is_file():
+            continue
+        out.append({"rule": "simulate", "name": name, "wall": bench_seconds(bench),
+                    "seed": int(SEED.search("/" + name)[1]), **_run_cost(manifest.parent)})
+    return out
+
+
+def hstop_jobs(results: Path) -> list[dict]:
+    """The same of every h_stop chain step: the probe it added to its chain's record."""
+    out = []
+    bench_root = results / "benchmarks" / "hstop_step"
+    for step in sorted((results / "hstop").rglob("step~*.json")):
+        k = int(step.stem.split("~")[1])
+        chain = step.parent.relative_to(results / "hstop").as_posix()
+        bench = bench_root / chain / f"step~{k}.tsv"
+        record = json.loads(step.read_text())
+        if not bench.is_file() or len(record["probes"]) <= k:
+            continue
+        probe = record["probes"][k]
+        run = Path(probe["run"])
+        run = run if run.is_absolute() else results.parent / run
+        if not (run / "manifest.json").is_file():
+            continue
+        out.append({"rule": "hstop_step", "name": f"{chain}/step~{k}",
+                    "seed": int(SEED.search("/" + chain)[1]), "wall": bench_seconds(bench),
+                    **_run_cost(run)})
+    return out
+
+
+def design(jobs: list[dict]) -> np.ndarray:
+    """Columns of the fit: particle-steps over the ranks' speedup, starts, one per job."""
+    return np.array([[j["ps"] / cost.speedup(j["ranks"]), j["starts"], 1.0] for j in jobs])
+
+
+def predict(jobs: list[dict], inv_throughput: float, start_s: float, job_s: float
+            ) -> np.ndarray:
+    return design(jobs) @ np.array([inv_throughput, start_s, job_s])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("results", type=Path)
+    ap.add_argument("--seed", type=int, default=None, help="fit on this seed's jobs only")
+    args = ap.parse_args()
+    jobs = simulate_jobs(args.results) + hstop_jobs(args.results)
+    if not jobs:
+        raise SystemExit(f"{args.results}: no simulate or hstop_step job with its benchmark")
+    fit_on = [j for j in jobs if args.seed is None or j["seed"] == args.seed]
+    coef, _ = nnls(design(fit_on), np.array([j["wall"] for j in fit_on]))
+    code = (1.0 / cost.THROUGHPUT_1RANK, cost.LIGGGHTS_START_S, cost.JOB_OVERHEAD_S)
+    fitted = (f"{1.0 / coef[0]:.3g}" if coef[0] > 0 else "inf", f"{coef[1]:.3f}",
+              f"{coef[2]:.3f}")
+    print(f"fit on {len(fit_on)} of {len(jobs)} jobs"
+          + (f" (seed {args.seed})" if args.seed is not None else ""))
+    print("| constant | in the code | fitted |\n|---|---|---|")
+    for label, now, new in zip(("THROUGHPUT_1RANK", "LIGGGHTS_START_S", "JOB_OVERHEAD_S"),
+                               (f"{cost.THROUGHPUT_1RANK:.3g}", f"{cost.LIGGGHTS_START_S:.3f}",
+                                f"{cost.JOB_OVERHEAD_S:.3f}"), fitted):
+        print(f"| {label} | {now} | {new} |")
+    print("\n| rule | jobs | measured wall (s) | code's constants (s) | fitted (s) | "
+          "fitted: median abs. error of a job |\n|---|---|---|---|---|---|")
+    for rule in ("simulate", "hstop_step"):
+        sub = [j for j in jobs if j["rule"] == rule]
+        if not sub:
+            continue
+        wall = np.array([j["wall"] for j in sub])
+        now, new = predict(sub, *code), predict(sub, *coef)
+        print(f"| {rule} | {len(sub)} | {wall.sum():,.0f} | {now.sum():,.0f} | "
+              f"{new.sum():,.0f} | {np.median(np.abs(new / wall - 1)):.0%} |")
+
+
+if __name__ == "__main__":
+    main()
