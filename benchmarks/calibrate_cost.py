@@ -11,8 +11,9 @@ its Snakemake benchmark file; its particle-steps, ranks and LIGGGHTS starts from
 ``manifest.json`` or the chain step's probe record, counted the way the model counts them:
 the settle, when the run settled a fresh pile, and one start per segment) and fits the three
 constants by non-negative least squares on the wall seconds, with ``SPEEDUP_2RANKS`` held at
-its value. It prints the fit beside the constants in the code, and each rule's measured wall
-seconds beside what either set predicts for the same jobs::
+its value. It prints the fit beside the constants in the code, each rule's measured wall
+seconds beside what either set predicts for the same jobs, and the mean wall seconds of the
+jobs that run no LIGGGHTS beside ``FIXED_JOB_S``::
 
     PYTHONPATH=src .venv/bin/python benchmarks/calibrate_cost.py results [--seed 1]
 
@@ -124,6 +125,25 @@ def main() -> None:
         now, new = predict(sub, *code), predict(sub, *coef)
         print(f"| {rule} | {len(sub)} | {wall.sum():,.0f} | {now.sum():,.0f} | "
               f"{new.sum():,.0f} | {np.median(np.abs(new / wall - 1)):.0%} |")
+    print_fixed(args.results)
+
+
+def fixed_jobs(results: Path) -> dict[str, list[float]]:
+    """Wall seconds of every job of each rule that runs no LIGGGHTS (its benchmark files)."""
+    out: dict[str, list[float]] = {}
+    for rule in sorted(cost.FIXED_JOB_S):
+        walls = [bench_seconds(f) for f in (results / "benchmarks" / rule).rglob("*.tsv")]
+        if walls:
+            out[rule] = walls
+    return out
+
+
+def print_fixed(results: Path) -> None:
+    print("\n| rule without LIGGGHTS | jobs | FIXED_JOB_S in the code (s) | measured mean (s) | "
+          "range (s) |\n|---|---|---|---|---|")
+    for rule, walls in fixed_jobs(results).items():
+        print(f"| {rule} | {len(walls)} | {cost.FIXED_JOB_S[rule]:.1f} | "
+              f"{sum(walls) / len(walls):.1f} | {min(walls):.1f}-{max(walls):.1f} |")
 
 
 if __name__ == "__main__":

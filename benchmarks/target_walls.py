@@ -63,6 +63,32 @@ def banner_of(stderr: str) -> dict[str, Any]:
                                                       printed)}}
 
 
+#: the run's progress line (granflow.present.progress)
+PROGRESS = re.compile(r"granflow progress: (\d+) % of the priced work done .*?, "
+                      r"(?:(\d+)h)?(\d+)m(\d+)s elapsed, about (?:(\d+)h)?(?:(\d+)m)?(\d+)s left")
+
+
+def _hms(h: str | None, m: str | None, s: str) -> float:
+    return 3600.0 * int(h or 0) + 60.0 * int(m or 0) + int(s)
+
+
+def clock_of(stderr: str, wall_s: float) -> dict[str, Any]:
+    """The progress lines' time left against the time the run really had left (its wall
+    time less the line's elapsed time; the seconds before the clock starts, Snakemake's
+    start and plan, are left out): the worst ratio either way once 10 % of the priced work
+    was done, and how many lines that covers."""
+    worst, lines = 1.0, 0
+    for m in PROGRESS.finditer(stderr):
+        done = int(m[1])
+        elapsed = _hms(m[2], m[3], m[4])
+        left, real = _hms(m[5], m[6], m[7]), wall_s - elapsed
+        if done < 10 or real <= 0 or left <= 0:
+            continue
+        lines += 1
+        worst = max(worst, left / real, real / left)
+    return {"lines_after_10pct": lines, "worst_ratio_after_10pct": worst if lines else None}
+
+
 def elapsed_of(time_report: str) -> float:
     """Wall seconds from GNU ``time -v``'s "Elapsed (wall clock) time" line."""
     m = re.search(r"Elapsed \(wall clock\) time \(h:mm:ss or m:ss\): (\S+)", time_report)
@@ -72,10 +98,12 @@ def elapsed_of(time_report: str) -> float:
     return sum(p * 60 ** k for k, p in enumerate(reversed(parts)))
 
 
-def record(banner: dict[str, Any], wall_s: float, args: list[str], exit_status: int,
+def record(stderr: str, wall_s: float, args: list[str], exit_status: int,
            commit: str, machine: str) -> dict[str, Any]:
+    banner = banner_of(stderr)
     inside = banner["lower_s"] <= wall_s <= banner["upper_s"]
     return {"command": " ".join(["snakemake", *args]), "banner": banner, "wall_s": wall_s,
+            "clock": clock_of(stderr, wall_s),
             "exit_status": exit_status, "inside_range": inside,
             "expected_over_measured": banner["expected_s"] / wall_s,
             "commit": commit, "machine": machine}
@@ -107,7 +135,7 @@ def measure(name: str, args: list[str], json_path: Path, machine: str) -> None:
     wall = time.monotonic() - t0
     (ROOT / "logs").mkdir(exist_ok=True)
     (ROOT / "logs" / f"target-walls-{name}.err").write_text(run.stderr)
-    rec = record(banner_of(run.stderr), wall, args, run.returncode, commit_of(ROOT), machine)
+    rec = record(run.stderr, wall, args, run.returncode, commit_of(ROOT), machine)
     merge(json_path, name, rec)
     print(json.dumps(rec, indent=1))
 
@@ -131,8 +159,8 @@ def main() -> None:
     if a.what == "measure":
         measure(a.name, [x for x in a.args if x != "--"], a.json, a.machine)
         return
-    rec = record(banner_of(a.err.read_text()), elapsed_of(a.time.read_text()),
-                 a.args.split(), a.exit_status, a.commit, a.machine)
+    rec = record(a.err.read_text(), elapsed_of(a.time.read_text()), a.args.split(),
+                 a.exit_status, a.commit, a.machine)
     merge(a.json, a.name, rec)
     print(json.dumps(rec, indent=1))
 

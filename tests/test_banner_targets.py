@@ -173,6 +173,15 @@ def test_the_target_benchmark_reads_back_the_banner_as_printed(study):
         == pytest.approx(49.62)
     with pytest.raises(ValueError, match="no cost banner"):
         target_walls.banner_of("Building DAG of jobs...")
+    # the clock: a run of 1,000 s; at 300 s it said 10m00s left (700 s were): 1.17 either
+    # way; the line before 10 % of the work does not count
+    lines = "".join(f"granflow progress: {done} % of the priced work done (1 of 9 scene "
+                    f"runs), {el} elapsed, about {left} left at 1x the price\n"
+                    for done, el, left in ((5, "0m10s", "1h30m00s"), (30, "5m00s", "10m00s"),
+                                           (80, "15m00s", "1m40s")))
+    clock = target_walls.clock_of(lines, 1000.0)
+    assert clock["lines_after_10pct"] == 2
+    assert clock["worst_ratio_after_10pct"] == pytest.approx(700 / 600)
 
 
 def test_durations_read_as_a_person_reads_them():
