@@ -18,6 +18,14 @@ or record a run made otherwise, from its standard error and GNU ``time -v``'s re
     PYTHONPATH=src .venv/bin/python benchmarks/target_walls.py record scenes \\
         --err scenes.err --time scenes.time --args scenes --commit abc1234 \\
         --json reference/speed/targets.json
+
+A run measured before the cost model changed keeps the banner it printed; ``rebanner NAME``
+adds the banner this commit prints for the same plan (``snakemake -n`` with the run's
+arguments from an empty ``results/``), so the table shows the current model against the
+same measured wall time (the code that runs the jobs being unchanged between the two)::
+
+    PYTHONPATH=src .venv/bin/python benchmarks/target_walls.py rebanner scenes \\
+        --json reference/speed/targets.json
 """
 
 from __future__ import annotations
@@ -140,11 +148,37 @@ def measure(name: str, args: list[str], json_path: Path, machine: str) -> None:
     print(json.dumps(rec, indent=1))
 
 
+def dry_banner(args: list[str]) -> dict[str, Any]:
+    """The banner ``snakemake -n`` prints at this commit for the same targets, from an empty
+    ``results/`` (the same plan as the measured run's): the current cost model on the jobs
+    that run ran."""
+    for d in ("results", "logs"):
+        p = ROOT / d
+        if p.is_dir() and any(p.iterdir()):
+            sys.exit(f"{p} is not empty: the plan of a run from an empty results/ is priced "
+                     "from an empty results/ and logs/; move them aside first")
+    snakemake = Path(sys.executable).with_name("snakemake")
+    run = subprocess.run([str(snakemake), "-n", *args], check=True, cwd=ROOT,
+                         capture_output=True, text=True)
+    return banner_of(run.stderr)
+
+
+def rebanner(rec: dict[str, Any], banner: dict[str, Any], commit: str) -> dict[str, Any]:
+    """``rec`` with the current model's banner for its plan beside the one its run printed."""
+    wall = rec["wall_s"]
+    return {**rec, "banner_now": {**banner, "commit": commit,
+                                  "inside_range": banner["lower_s"] <= wall <= banner["upper_s"],
+                                  "expected_over_measured": banner["expected_s"] / wall}}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="what", required=True)
     m = sub.add_parser("measure", help="run a target from an empty results/ and record it")
     r = sub.add_parser("record", help="record a run made otherwise")
+    n = sub.add_parser("rebanner", help="add this commit's banner for a recorded run's plan")
+    n.add_argument("name")
+    n.add_argument("--json", type=Path, required=True)
     for p in (m, r):
         p.add_argument("name", help="the target's name in the table (all, smoke, ...)")
         p.add_argument("--json", type=Path, required=True)
@@ -156,6 +190,13 @@ def main() -> None:
     r.add_argument("--commit", required=True)
     r.add_argument("--exit-status", type=int, default=0)
     a = ap.parse_args()
+    if a.what == "rebanner":
+        rec = json.loads(a.json.read_text())[a.name]
+        args = [x for x in rec["command"].split()[1:]]
+        rec = rebanner(rec, dry_banner(args), commit_of(ROOT))
+        merge(a.json, a.name, rec)
+        print(json.dumps(rec["banner_now"], indent=1))
+        return
     if a.what == "measure":
         measure(a.name, [x for x in a.args if x != "--"], a.json, a.machine)
         return

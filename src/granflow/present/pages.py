@@ -320,20 +320,33 @@ def _wall(seconds: float) -> str:
 
 
 def target_walls_table(root: Path) -> str:
-    """Each measured target (reference/speed/targets.json): the cost banner's wall-time
-    range as the run printed it, beside the wall time the run took from an empty
-    ``results/``; whether the range holds it, and the expected value over the measured."""
+    """Each measured target (reference/speed/targets.json): the wall time its run took from
+    an empty ``results/``, beside the cost banner's range as the run printed it; whether the
+    range holds it and the expected value over the measured. A run measured before the cost
+    model changed has a second row: the banner a later commit prints for the same plan."""
     data = json.loads(files.require_readable(root / TARGETS).read_text())
-    lines = ["| target | command | banner: lower, expected, upper | measured | in the range "
-             "| expected / measured | commit, machine |", "|---|---|---|---|---|---|---|"]
+    lines = ["| target | command | measured wall (run's commit) | banner: lower, expected, "
+             "upper | in the range | expected / measured | banner of | time left, worst "
+             "after 10 % of the work |", "|---|---|---|---|---|---|---|---|"]
+
+    def row(name: str, rec: dict[str, Any], banner: dict[str, Any], inside: bool,
+            ratio: float, of: str) -> str:
+        b = banner["printed"]
+        status = "" if rec["exit_status"] == 0 else f", exit {rec['exit_status']}"
+        worst = rec["clock"]["worst_ratio_after_10pct"]
+        clock = ("no progress line" if worst is None else f"{worst:.2f}x off") \
+            if of == "the run" else ""
+        return (f"| {name} | `{rec['command']}` | {_wall(rec['wall_s'])} "
+                f"(`{rec['commit']}`{status}) | {b['lower']}, {b['expected']}, {b['upper']} | "
+                f"{'yes' if inside else 'no'} | {ratio:.2f} | {of} | {clock} |")
+
     for name, rec in sorted(data.items(), key=lambda kv: kv[1]["wall_s"]):
-        b = rec["banner"]["printed"]
-        status = "" if rec["exit_status"] == 0 else f" (exit {rec['exit_status']})"
-        lines.append(f"| {name} | `{rec['command']}` | {b['lower']}, {b['expected']}, "
-                     f"{b['upper']} | {_wall(rec['wall_s'])}{status} | "
-                     f"{'yes' if rec['inside_range'] else 'no'} | "
-                     f"{rec['expected_over_measured']:.2f} | `{rec['commit']}`, "
-                     f"{rec['machine']} |")
+        lines.append(row(name, rec, rec["banner"], rec["inside_range"],
+                         rec["expected_over_measured"], "the run"))
+        now = rec.get("banner_now")
+        if now is not None:
+            lines.append(row(name, rec, now, now["inside_range"], now["expected_over_measured"],
+                             f"`{now['commit']}`, the same plan (`-n`)"))
     return "\n".join(lines) + "\n"
 
 
