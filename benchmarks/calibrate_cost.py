@@ -15,10 +15,14 @@ its value. It prints the fit beside the constants in the code, each rule's measu
 seconds beside what either set predicts for the same jobs, and the mean wall seconds of the
 jobs that run no LIGGGHTS beside ``FIXED_JOB_S``::
 
-    PYTHONPATH=src .venv/bin/python benchmarks/calibrate_cost.py results [--seed 1]
+    PYTHONPATH=src .venv/bin/python benchmarks/calibrate_cost.py results [--seed 1] \\
+        [--save reference/speed/cost-jobs.json]
+    PYTHONPATH=src .venv/bin/python benchmarks/calibrate_cost.py reference/speed/cost-jobs.json \\
+        --seed 1
 
 ``--seed K`` fits on the jobs of seed K only and shows the prediction for all the jobs, so
-the other seeds are jobs the fit has not seen.
+the other seeds are jobs the fit has not seen. ``--save`` keeps the jobs read (a few tens of
+kB), so that the fit can be made again once the results are gone.
 """
 
 from __future__ import annotations
@@ -95,37 +99,62 @@ def predict(jobs: list[dict], inv_throughput: float, start_s: float, job_s: floa
     return design(jobs) @ np.array([inv_throughput, start_s, job_s])
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("results", type=Path)
-    ap.add_argument("--seed", type=int, default=None, help="fit on this seed's jobs only")
-    args = ap.parse_args()
-    jobs = simulate_jobs(args.results) + hstop_jobs(args.results)
+def fit(jobs: list[dict], seed: int | None = None) -> tuple[float, float, float]:
+    """(THROUGHPUT_1RANK, LIGGGHTS_START_S, JOB_OVERHEAD_S) fitted to ``jobs`` (those of
+    ``seed`` only, when given) by non-negative least squares on their wall seconds."""
+    on = [j for j in jobs if seed is None or j["seed"] == seed]
+    if not on:
+        raise ValueError(f"no job of seed {seed} to fit")
+    coef, _ = nnls(design(on), np.array([j["wall"] for j in on]))
+    return (1.0 / coef[0] if coef[0] > 0 else float("inf"), float(coef[1]), float(coef[2]))
+
+
+def read(results: Path) -> dict:
+    """The LIGGGHTS jobs and the jobs without LIGGGHTS of a results tree (what --save keeps)."""
+    jobs = simulate_jobs(results) + hstop_jobs(results)
     if not jobs:
-        raise SystemExit(f"{args.results}: no simulate or hstop_step job with its benchmark")
-    fit_on = [j for j in jobs if args.seed is None or j["seed"] == args.seed]
-    coef, _ = nnls(design(fit_on), np.array([j["wall"] for j in fit_on]))
-    code = (1.0 / cost.THROUGHPUT_1RANK, cost.LIGGGHTS_START_S, cost.JOB_OVERHEAD_S)
-    fitted = (f"{1.0 / coef[0]:.3g}" if coef[0] > 0 else "inf", f"{coef[1]:.3f}",
-              f"{coef[2]:.3f}")
-    print(f"fit on {len(fit_on)} of {len(jobs)} jobs"
-          + (f" (seed {args.seed})" if args.seed is not None else ""))
+        raise SystemExit(f"{results}: no simulate or hstop_step job with its benchmark")
+    return {"jobs": jobs, "fixed": fixed_jobs(results)}
+
+
+def report(data: dict, seed: int | None) -> None:
+    jobs = data["jobs"]
+    t, s, j = fit(jobs, seed)
+    n_on = sum(seed is None or job["seed"] == seed for job in jobs)
+    print(f"fit on {n_on} of {len(jobs)} jobs" + (f" (seed {seed})" if seed is not None else ""))
     print("| constant | in the code | fitted |\n|---|---|---|")
-    for label, now, new in zip(("THROUGHPUT_1RANK", "LIGGGHTS_START_S", "JOB_OVERHEAD_S"),
-                               (f"{cost.THROUGHPUT_1RANK:.3g}", f"{cost.LIGGGHTS_START_S:.3f}",
-                                f"{cost.JOB_OVERHEAD_S:.3f}"), fitted):
+    for label, now, new in (("THROUGHPUT_1RANK", f"{cost.THROUGHPUT_1RANK:.3g}", f"{t:.3g}"),
+                            ("LIGGGHTS_START_S", f"{cost.LIGGGHTS_START_S:.2f}", f"{s:.2f}"),
+                            ("JOB_OVERHEAD_S", f"{cost.JOB_OVERHEAD_S:.2f}", f"{j:.2f}")):
         print(f"| {label} | {now} | {new} |")
     print("\n| rule | jobs | measured wall (s) | code's constants (s) | fitted (s) | "
           "fitted: median abs. error of a job |\n|---|---|---|---|---|---|")
+    code = (1.0 / cost.THROUGHPUT_1RANK, cost.LIGGGHTS_START_S, cost.JOB_OVERHEAD_S)
     for rule in ("simulate", "hstop_step"):
-        sub = [j for j in jobs if j["rule"] == rule]
+        sub = [job for job in jobs if job["rule"] == rule]
         if not sub:
             continue
-        wall = np.array([j["wall"] for j in sub])
-        now, new = predict(sub, *code), predict(sub, *coef)
+        wall = np.array([job["wall"] for job in sub])
+        now, new = predict(sub, *code), predict(sub, 1.0 / t, s, j)
         print(f"| {rule} | {len(sub)} | {wall.sum():,.0f} | {now.sum():,.0f} | "
               f"{new.sum():,.0f} | {np.median(np.abs(new / wall - 1)):.0%} |")
-    print_fixed(args.results)
+    print("\n| rule without LIGGGHTS | jobs | FIXED_JOB_S in the code (s) | measured mean (s) | "
+          "range (s) |\n|---|---|---|---|---|")
+    for rule, walls in data["fixed"].items():
+        print(f"| {rule} | {len(walls)} | {cost.FIXED_JOB_S[rule]:.1f} | "
+              f"{sum(walls) / len(walls):.1f} | {min(walls):.1f}-{max(walls):.1f} |")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("source", type=Path, help="a results tree, or a JSON file --save wrote")
+    ap.add_argument("--seed", type=int, default=None, help="fit on this seed's jobs only")
+    ap.add_argument("--save", type=Path, help="keep the jobs read (JSON) to fit again later")
+    args = ap.parse_args()
+    data = json.loads(args.source.read_text()) if args.source.is_file() else read(args.source)
+    if args.save:
+        args.save.write_text(json.dumps(data, indent=0, sort_keys=True) + "\n")
+    report(data, args.seed)
 
 
 def fixed_jobs(results: Path) -> dict[str, list[float]]:
@@ -136,14 +165,6 @@ def fixed_jobs(results: Path) -> dict[str, list[float]]:
         if walls:
             out[rule] = walls
     return out
-
-
-def print_fixed(results: Path) -> None:
-    print("\n| rule without LIGGGHTS | jobs | FIXED_JOB_S in the code (s) | measured mean (s) | "
-          "range (s) |\n|---|---|---|---|---|")
-    for rule, walls in fixed_jobs(results).items():
-        print(f"| {rule} | {len(walls)} | {cost.FIXED_JOB_S[rule]:.1f} | "
-              f"{sum(walls) / len(walls):.1f} | {min(walls):.1f}-{max(walls):.1f} |")
 
 
 if __name__ == "__main__":

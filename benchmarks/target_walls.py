@@ -19,7 +19,8 @@ or record a run made otherwise, from its standard error and GNU ``time -v``'s re
         --err scenes.err --time scenes.time --args scenes --commit abc1234 \\
         --json reference/speed/targets.json
 
-A run measured before the cost model changed keeps the banner it printed; ``rebanner NAME``
+A target too long to run here gets its banner alone, and the reason (``plan NAME --why
+TEXT -- ARGS``). A run measured before the cost model changed keeps the banner it printed; ``rebanner NAME``
 adds the banner this commit prints for the same plan (``snakemake -n`` with the run's
 arguments from an empty ``results/``), so the table shows the current model against the
 same measured wall time (the code that runs the jobs being unchanged between the two)::
@@ -176,6 +177,11 @@ def main() -> None:
     sub = ap.add_subparsers(dest="what", required=True)
     m = sub.add_parser("measure", help="run a target from an empty results/ and record it")
     r = sub.add_parser("record", help="record a run made otherwise")
+    pl = sub.add_parser("plan", help="record only the banner of a target not run here")
+    pl.add_argument("name")
+    pl.add_argument("--json", type=Path, required=True)
+    pl.add_argument("--why", required=True, help="why it was not run (said in the table)")
+    pl.add_argument("args", nargs=argparse.REMAINDER, help="snakemake's arguments, after --")
     n = sub.add_parser("rebanner", help="add this commit's banner for a recorded run's plan")
     n.add_argument("name")
     n.add_argument("--json", type=Path, required=True)
@@ -190,6 +196,13 @@ def main() -> None:
     r.add_argument("--commit", required=True)
     r.add_argument("--exit-status", type=int, default=0)
     a = ap.parse_args()
+    if a.what == "plan":
+        args = [x for x in a.args if x != "--"]
+        rec = {"command": " ".join(["snakemake", *args]), "banner": dry_banner(args),
+               "wall_s": None, "not_run": a.why, "commit": commit_of(ROOT)}
+        merge(a.json, a.name, rec)
+        print(json.dumps(rec, indent=1))
+        return
     if a.what == "rebanner":
         rec = json.loads(a.json.read_text())[a.name]
         args = [x for x in rec["command"].split()[1:]]

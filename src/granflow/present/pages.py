@@ -340,13 +340,20 @@ def target_walls_table(root: Path) -> str:
                 f"(`{rec['commit']}`{status}) | {b['lower']}, {b['expected']}, {b['upper']} | "
                 f"{'yes' if inside else 'no'} | {ratio:.2f} | {of} | {clock} |")
 
-    for name, rec in sorted(data.items(), key=lambda kv: kv[1]["wall_s"]):
+    measured = {k: v for k, v in data.items() if v.get("wall_s") is not None}
+    for name, rec in sorted(measured.items(), key=lambda kv: kv[1]["wall_s"]):
         lines.append(row(name, rec, rec["banner"], rec["inside_range"],
                          rec["expected_over_measured"], "the run"))
         now = rec.get("banner_now")
         if now is not None:
             lines.append(row(name, rec, now, now["inside_range"], now["expected_over_measured"],
                              f"`{now['commit']}`, the same plan (`-n`)"))
+    for name, rec in sorted(((k, v) for k, v in data.items() if k not in measured),
+                            key=lambda kv: kv[1]["banner"]["expected_s"]):
+        b = rec["banner"]["printed"]
+        lines.append(f"| {name} | `{rec['command']}` | not run: {rec['not_run']} | "
+                     f"{b['lower']}, {b['expected']}, {b['upper']} | | | `{rec['commit']}` "
+                     "(`-n`) | |")
     return "\n".join(lines) + "\n"
 
 
