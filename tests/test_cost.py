@@ -190,3 +190,25 @@ def test_the_rest_of_a_chain_from_its_next_step():
 def test_jobs_without_liggghts_cost_their_measured_seconds():
     assert cost.fixed_seconds("fit_laws") == cost.FIXED_JOB_S["fit_laws"] > 1.0
     assert cost.fixed_seconds("ablation_table") == cost.FIXED_DEFAULT_S
+
+def test_the_machine_constants_are_the_fit_of_the_stored_jobs():
+    """THROUGHPUT_1RANK, LIGGGHTS_START_S and JOB_OVERHEAD_S are what
+    benchmarks/calibrate_cost.py fits to bed 1's LIGGGHTS jobs of the default run
+    (reference/speed/cost-jobs.json), to the digits the code keeps; FIXED_JOB_S are the
+    means of that run's jobs without LIGGGHTS."""
+    import json
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    sys.path.insert(0, str(root / "benchmarks"))
+    import calibrate_cost
+
+    data = json.loads((root / "reference" / "speed" / "cost-jobs.json").read_text())
+    throughput, start_s, job_s = calibrate_cost.fit(data["jobs"], seed=1)
+    assert cost.THROUGHPUT_1RANK == pytest.approx(throughput, rel=0.01)
+    assert cost.LIGGGHTS_START_S == pytest.approx(start_s, abs=0.01)
+    assert cost.JOB_OVERHEAD_S == pytest.approx(job_s, abs=0.01)
+    assert set(data["fixed"]) == set(cost.FIXED_JOB_S)
+    for rule, walls in data["fixed"].items():
+        assert cost.FIXED_JOB_S[rule] == pytest.approx(sum(walls) / len(walls), abs=0.05)

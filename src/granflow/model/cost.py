@@ -52,32 +52,31 @@ from granflow.model import phase, sweep
 from granflow.model.bed import bed_count
 from granflow.model.scene import Scene, n_for_height
 
-#: flowing particle-steps per second on one rank, default scene (quick preset: 10d x 10d,
-#: theta = 24 deg, N = 1875, dt ~ 1e-4 s, production dumps, skin 0.5d), measured with
-#: benchmarks/throughput.py on a 2-core machine (docs/explanation/measurements.md: 1.0 to
-#: 1.3e6 with other load on the machine); the first jobs of the default run, two at a time,
-#: achieved 0.4-1.2e6 (overheads included): such timings vary by +-30 % with the load.
-THROUGHPUT_1RANK = 1.1e6
+#: particle-steps per second on one rank, and the wall seconds per LIGGGHTS start and per
+#: Snakemake job of a LIGGGHTS job: fitted (non-negative least squares on the jobs' wall
+#: seconds, benchmarks/calibrate_cost.py) to the 147 simulate and hstop_step jobs of bed 1 of
+#: the default run of 2026-12-24 on 2 idle cores (67 min; the jobs are kept in
+#: reference/speed/cost-jobs.json, and tests/test_cost.py holds these to that fit). A job's
+#: wall is then within 11 % (the chains' steps) to 14 % (the scenes) of its prediction, as the
+#: median. The fit puts no cost on a start of its own: with Open MPI's singleton (0.2 s a
+#: start) the starts' time is inside the per-job and per-particle-step parts.
+THROUGHPUT_1RANK = 2.10e6
 #: wall-time speedup of 2 MPI ranks (processors 2 1 1) over 1 rank: 1.4-1.7 on an idle machine
 #: (benchmarks/mpi_ranks.py), ~1.8 for the N = 3125 scenes of the default run
 #: (2026-12-12); none at N = 1875 while other jobs loaded the machine
 SPEEDUP_2RANKS = 1.7
-#: seconds of wall time per LIGGGHTS start and segment (start-up, restart in and out, the
-#: steady test reading the segment's dump); 0-2.4 s in the first jobs of the default run
-LIGGGHTS_START_S = 1.0
-#: seconds of wall time per Snakemake job (Python start, imports, the script's own I/O)
-JOB_OVERHEAD_S = 1.0
+LIGGGHTS_START_S = 0.0
+JOB_OVERHEAD_S = 1.46
 #: wall seconds of one job of each rule that runs no LIGGGHTS (the interpreter's start,
 #: imports, the script's reading, fitting, drawing and writing): the mean of the column
-#: ``s`` of its benchmark files (``results/benchmarks/<rule>/*.tsv``) in the default run
-#: measured on 2026-12-24 (quick preset, 3 seeds, 2 cores shared with tests run under nice;
-#: 57 hstop_summary jobs 0.8-3.3 s, 5 + 6 figures 3.3-4.8 s, one job of each other rule)
-FIXED_JOB_S = {"hstop_summary": 1.5, "collect_hstop": 1.2, "collect_sweep": 2.5,
-               "fit_laws": 2.5, "plot_gravity_figure": 3.8, "plot_vibration_figure": 3.7,
-               "fig02": 4.5, "report_tables": 2.9, "headline": 3.0}
+#: ``s`` of its benchmark files in the same default run (57 hstop_summary jobs 0.8-2.4 s,
+#: 5 + 6 figures 2.6-4.1 s, one job of each other rule; reference/speed/cost-jobs.json)
+FIXED_JOB_S = {"hstop_summary": 1.27, "collect_hstop": 1.70, "collect_sweep": 2.95,
+               "fit_laws": 2.52, "plot_gravity_figure": 3.54, "plot_vibration_figure": 3.01,
+               "fig02": 4.83, "report_tables": 2.36, "headline": 4.35}
 #: a job of a rule without a measurement there (collect_phase, plot_fig01, the studies'
 #: tables): priced as a figure is
-FIXED_DEFAULT_S = 3.8
+FIXED_DEFAULT_S = 3.5
 #: wall seconds of a Snakemake start before its first job (imports, the Snakefile, the check
 #: of the study's files, the plan): 3 s for the default run of 2026-12-24, which a nested
 #: study (a ladder rung) pays again
@@ -101,11 +100,10 @@ RESTART_BYTES = 380.0
 BOUNDS = ("upper", "lower")
 #: where a run lies between the two bounds, per rule: expected = lower + f (upper - lower),
 #: in particle-steps and core-seconds alike. Measured on the jobs of bed 1 of the default run
-#: on 2 idle cores (benchmarks/default_run.py --calibrate-seed 1; 2026-12-24, 80.7 min): its
-#: h_stop chains lay at f = 0.22 (0.31 on a run sharing its cores with tests); its scenes ran
-#: 10 % below the lower bound (the throughput constant is pessimistic for them), so they are
-#: priced at the lower bound, f = 0. The whole run predicted from bed 1: 95 min (+18 %)
-BETWEEN_BOUNDS = {"simulate": 0.0, "reduce_profiles": 0.0, "hstop_step": 0.22}
+#: of 2026-12-24 on 2 idle cores, with the constants above (benchmarks/default_run.py
+#: --calibrate-seed 1; 67 min): its scenes lay at f = 0.34, its h_stop chains at f = 0.42.
+#: The whole run predicted from bed 1: 80 min (+19 %; beds 2 and 3 cost less than bed 1)
+BETWEEN_BOUNDS = {"simulate": 0.34, "reduce_profiles": 0.0, "hstop_step": 0.42}
 
 
 @dataclass
