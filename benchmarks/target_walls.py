@@ -10,8 +10,8 @@ prints into docs/explanation/speed.md.
 Measure one target (refuses to start unless ``results/``, ``logs/`` and ``.snakemake/`` are
 empty or absent, and empties none of them itself)::
 
-    PYTHONPATH=src .venv/bin/python benchmarks/target_walls.py measure smoke \\
-        --json reference/speed/targets.json -- --config fidelity=smoke study=smoke
+    PYTHONPATH=src .venv/bin/python benchmarks/target_walls.py measure \\
+        --json reference/speed/targets.json smoke -- --config fidelity=smoke study=smoke
 
 or record a run made otherwise, from its standard error and GNU ``time -v``'s report::
 
@@ -19,8 +19,7 @@ or record a run made otherwise, from its standard error and GNU ``time -v``'s re
         --err scenes.err --time scenes.time --args scenes --commit abc1234 \\
         --json reference/speed/targets.json
 
-A target too long to run here gets its banner alone, and the reason (``plan NAME --why
-TEXT -- ARGS``). A run measured before the cost model changed keeps the banner it printed; ``rebanner NAME``
+A target too long to run here gets its banner alone, and the reason (``plan --json FILE --why TEXT NAME -- ARGS``). A run measured before the cost model changed keeps the banner it printed; ``rebanner NAME``
 adds the banner this commit prints for the same plan (``snakemake -n`` with the run's
 arguments from an empty ``results/``), so the table shows the current model against the
 same measured wall time (the code that runs the jobs being unchanged between the two)::
