@@ -53,8 +53,8 @@ def test_wall_and_core_seconds_add_up_per_rule_and_in_total(cfg):
     est = cost.estimate(cfg, "upper", throughput=1.0e6)
     sim = est.rules["simulate"]
     # 1200 beads x (32 + 6 x 10 periods of 248 steps) = 27.3792e6 particle steps at 1e6/s,
-    # 2 jobs x 7 LIGGGHTS starts (settle and 6 segments) x 1 s, 2 job overheads x 1 s
-    expected_wall = 27.3792 + 14.0 + 2.0
+    # 2 jobs x 7 LIGGGHTS starts (settle and 6 segments), 2 job overheads
+    expected_wall = 27.3792 + 2 * 7 * cost.LIGGGHTS_START_S + 2 * cost.JOB_OVERHEAD_S
     assert sim.jobs == 2
     assert sim.wall_seconds == pytest.approx(expected_wall)
     assert sim.core_seconds == pytest.approx(expected_wall)  # one rank each

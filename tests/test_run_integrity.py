@@ -33,6 +33,7 @@ import pytest
 import xarray as xr
 from helpers import tiny_scene
 
+from granflow.core import files
 from granflow.engine import liggghts_run, verify
 from granflow.engine.dump import format_snapshot
 from granflow.model.scene import Timing
@@ -388,16 +389,16 @@ def test_a_liggghts_error_on_a_full_disk_names_the_disk(tmp_path, monkeypatch):
 
 
 def test_full_disk_words(monkeypatch):
-    _nearly_full(monkeypatch, free=liggghts_run.MIN_FREE_BYTES)
-    assert liggghts_run.full_disk("/") is None  # 1 MiB free: room enough by default
-    assert liggghts_run.full_disk("/", need=2 << 20) == (
+    _nearly_full(monkeypatch, free=files.MIN_FREE_BYTES)
+    assert files.full_disk("/") is None  # 1 MiB free: room enough by default
+    assert files.full_disk("/", need=2 << 20) == (
         "the disk holding / is full (1.0 MB free of 3.1 MB): free space there and run again")
     monkeypatch.undo()
-    words = liggghts_run.full_disk("/", known=True)
+    words = files.full_disk("/", known=True)
     assert words.startswith("the disk holding / is full (") and " free of " in words
-    assert liggghts_run.full_disk("/", need=shutil.disk_usage("/").free + 1).startswith(
+    assert files.full_disk("/", need=shutil.disk_usage("/").free + 1).startswith(
         "the disk holding / is full")  # less free than the run needs
-    assert liggghts_run.full_disk(Path("/no/such/dir")) is None
+    assert files.full_disk(Path("/no/such/dir")) is None
 
 
 def test_no_space_for_a_file_granflow_writes_names_the_disk(tmp_path, monkeypatch):

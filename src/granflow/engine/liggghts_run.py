@@ -2,8 +2,9 @@
 
 A failure says what ended the run: an ``ERROR`` line of LIGGGHTS, a signal that killed it
 (SIGINT and SIGTERM LIGGGHTS catches: it writes a forced restart and exits 0, so its words
-are looked for), its exit code, and -- first -- a full disk (:func:`full_disk`) where the
-run's directory has next to no free space left, as LIGGGHTS itself never says so.
+are looked for), its exit code, and -- first -- a full disk
+(:func:`granflow.core.files.full_disk`) where the run's directory has next to no free space
+left, as LIGGGHTS itself never says so.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import time
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
-from granflow.core.files import MIN_FREE_BYTES, full_disk  # noqa: F401 - named here too
+from granflow.core.files import full_disk
 
 #: words in LIGGGHTS output that mean the run cannot be trusted
 _FAILURE_PATTERNS = (

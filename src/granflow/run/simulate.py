@@ -39,6 +39,7 @@ from pathlib import Path
 from typing import Any, Callable, Literal, Protocol
 
 from granflow import __version__
+from granflow.core import files
 from granflow.core.atomic import atomic_write_text, replacing
 from granflow.engine import liggghts_input, liggghts_run, verify
 from granflow.engine.verify import IncompleteOutputError
@@ -154,7 +155,7 @@ def simulate(scene: Scene, run_dir: str | Path, *, controller: Controller,
         except OSError as err:  # a file granflow writes: the disk named, with its free space
             if err.errno not in (errno.ENOSPC, errno.EDQUOT):
                 raise
-            disk = liggghts_run.full_disk(run_dir, known=True) or "the disk is full"
+            disk = files.full_disk(run_dir, known=True) or "the disk is full"
             raise IncompleteOutputError(f"{disk}; {err.filename or run_dir}: {err.strerror}; "
                                         "a rerun goes on from the last finished segment"
                                         ) from None
@@ -214,7 +215,7 @@ def _incomplete(err: Exception, run_dir: Path, need: int = 0) -> str:
     text = str(err)
     if "the disk holding" in text:
         return text
-    disk = liggghts_run.full_disk(run_dir, need)
+    disk = files.full_disk(run_dir, need)
     if disk is not None:
         return f"{disk}; {text}"
     return text if "killed" in text else f"{text} (a killed writer?)"
