@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from granflow.engine import collision, liggghts_run
+from granflow.engine import collision
 from granflow.model import contact
 from granflow.model.material import Material
 
@@ -70,14 +70,6 @@ def test_analyse_refuses_unfinished_contact():
 
 
 # ---- LIGGGHTS runs ---------------------------------------------------------------------
-
-@pytest.fixture(scope="module")
-def liggghts_available():
-    try:
-        liggghts_run.executable()
-    except liggghts_run.LiggghtsError as err:
-        pytest.skip(str(err))
-
 
 @pytest.mark.liggghts
 @pytest.mark.parametrize("wall", [False, True], ids=["bead-bead", "bead-wall"])

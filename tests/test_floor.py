@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from granflow.engine import floor_bead, liggghts_run
+from granflow.engine import floor_bead
 from granflow.model import floor
 from granflow.model.material import Material
 from granflow.model.scene import Vibration
@@ -31,14 +31,6 @@ def test_floor_mode_is_checked():
     assert not floor.uses_mesh("still", True)
     with pytest.raises(ValueError, match="vibration.floor"):
         floor.uses_mesh("wobbly", True)
-
-
-@pytest.fixture(scope="module")
-def liggghts_available():
-    try:
-        liggghts_run.executable()
-    except liggghts_run.LiggghtsError as err:
-        pytest.skip(str(err))
 
 
 def _bead(gamma: float, x0: float, y0: float):

@@ -21,14 +21,6 @@ def test_more_ranks_and_the_users_own_values_are_left_alone():
     assert env["OMPI_MCA_btl"] == liggghts_run.SINGLETON_MPI["OMPI_MCA_btl"]
 
 
-@pytest.fixture
-def liggghts_available():
-    try:
-        liggghts_run.executable()
-    except liggghts_run.LiggghtsError as err:
-        pytest.skip(str(err))
-
-
 @pytest.mark.liggghts
 def test_a_collision_is_the_same_with_and_without_them(liggghts_available, tmp_path,
                                                       monkeypatch):
