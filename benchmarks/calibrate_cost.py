@@ -28,22 +28,17 @@ kB), so that the fit can be made again once the results are gone.
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import re
 from pathlib import Path
 
 import numpy as np
+from default_run import benchmark_seconds
 from scipy.optimize import nnls
 
 from granflow.model import cost
 
 SEED = re.compile(r"/seed~(\d+)")
-
-
-def bench_seconds(path: Path) -> float:
-    with open(path, newline="") as fh:
-        return float(next(csv.DictReader(fh, delimiter="\t"))["s"])
 
 
 def _run_cost(run: Path) -> dict:
@@ -62,7 +57,7 @@ def simulate_jobs(results: Path) -> list[dict]:
         bench = results / "benchmarks" / "simulate" / f"{name}.tsv"
         if not bench.is_file():
             continue
-        out.append({"rule": "simulate", "name": name, "wall": bench_seconds(bench),
+        out.append({"rule": "simulate", "name": name, "wall": benchmark_seconds(bench),
                     "seed": int(SEED.search("/" + name)[1]), **_run_cost(manifest.parent)})
     return out
 
@@ -84,7 +79,7 @@ def hstop_jobs(results: Path) -> list[dict]:
         if not (run / "manifest.json").is_file():
             continue
         out.append({"rule": "hstop_step", "name": f"{chain}/step~{k}",
-                    "seed": int(SEED.search("/" + chain)[1]), "wall": bench_seconds(bench),
+                    "seed": int(SEED.search("/" + chain)[1]), "wall": benchmark_seconds(bench),
                     **_run_cost(run)})
     return out
 
@@ -161,7 +156,7 @@ def fixed_jobs(results: Path) -> dict[str, list[float]]:
     """Wall seconds of every job of each rule that runs no LIGGGHTS (its benchmark files)."""
     out: dict[str, list[float]] = {}
     for rule in sorted(cost.FIXED_JOB_S):
-        walls = [bench_seconds(f) for f in (results / "benchmarks" / rule).rglob("*.tsv")]
+        walls = [benchmark_seconds(f) for f in (results / "benchmarks" / rule).rglob("*.tsv")]
         if walls:
             out[rule] = walls
     return out

@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import re
 import subprocess
 import sys
@@ -40,7 +39,11 @@ import time
 from pathlib import Path
 from typing import Any
 
+from granflow.core.atomic import atomic_write_text
+
 ROOT = Path(__file__).resolve().parents[1]
+#: the Snakemake of this interpreter's environment
+SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
 #: the banner's wall-time line: "| wall on 2 cores | | 53 s | 55 s | 1 min |"
 WALL_LINE = re.compile(r"^\| wall on (\d+) cores \| \| ([^|]+) \| ([^|]+) \| ([^|]+) \|\s*$")
 #: the banner's first line, which names the fidelity and the number of planned jobs
@@ -120,9 +123,7 @@ def record(stderr: str, wall_s: float, args: list[str], exit_status: int,
 def merge(path: Path, name: str, rec: dict[str, Any]) -> None:
     data = json.loads(path.read_text()) if path.is_file() else {}
     data[name] = rec
-    tmp = path.with_name(path.name + ".part")
-    tmp.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
-    os.replace(tmp, path)
+    atomic_write_text(path, json.dumps(data, indent=1, sort_keys=True) + "\n")
 
 
 def commit_of(root: Path) -> str:
@@ -130,15 +131,20 @@ def commit_of(root: Path) -> str:
                           capture_output=True, text=True, check=True).stdout.strip()
 
 
-def measure(name: str, args: list[str], json_path: Path, machine: str) -> None:
-    for d in ("results", "logs", ".snakemake"):
+def require_empty(*dirs: str) -> None:
+    """Exit unless each of ``dirs`` (under the project) is empty or absent: a target is
+    measured, and its plan priced, from an empty ``results/``."""
+    for d in dirs:
         p = ROOT / d
         if p.is_dir() and any(p.iterdir()):
-            sys.exit(f"{p} is not empty: a target is measured from an empty results/, logs/ "
-                     "and .snakemake/; move them aside first")
-    snakemake = Path(sys.executable).with_name("snakemake")
+            sys.exit(f"{p} is not empty: the target runs from an empty {', '.join(dirs)}; "
+                     "move them aside first")
+
+
+def measure(name: str, args: list[str], json_path: Path, machine: str) -> None:
+    require_empty("results", "logs", ".snakemake")
     t0 = time.monotonic()
-    run = subprocess.run([str(snakemake), *args], check=False, cwd=ROOT, capture_output=True,
+    run = subprocess.run([SNAKEMAKE, *args], check=False, cwd=ROOT, capture_output=True,
                          text=True)
     wall = time.monotonic() - t0
     (ROOT / "logs").mkdir(exist_ok=True)
@@ -152,13 +158,8 @@ def dry_banner(args: list[str]) -> dict[str, Any]:
     """The banner ``snakemake -n`` prints at this commit for the same targets, from an empty
     ``results/`` (the same plan as the measured run's): the current cost model on the jobs
     that run ran."""
-    for d in ("results", "logs"):
-        p = ROOT / d
-        if p.is_dir() and any(p.iterdir()):
-            sys.exit(f"{p} is not empty: the plan of a run from an empty results/ is priced "
-                     "from an empty results/ and logs/; move them aside first")
-    snakemake = Path(sys.executable).with_name("snakemake")
-    run = subprocess.run([str(snakemake), "-n", *args], check=True, cwd=ROOT,
+    require_empty("results", "logs")
+    run = subprocess.run([SNAKEMAKE, "-n", *args], check=True, cwd=ROOT,
                          capture_output=True, text=True)
     return banner_of(run.stderr)
 

@@ -131,12 +131,19 @@ def require_writable(path: str | os.PathLike, what: str = "", *, directory: bool
     parent = path.absolute().parent
     if not make_parents and file_kind(parent) != "a directory":
         raise error(f"{name}: no directory {parent}")
-    while file_kind(parent) == "missing" and parent != parent.parent:
-        parent = parent.parent
+    parent = nearest_existing(parent)
     if file_kind(parent) != "a directory":
         raise error(f"{name}: {parent} is {file_kind(parent)}, not a directory")
     if _read_only(parent):
         raise error(f"{name}: the directory {parent} is read-only")
+    return path
+
+
+def nearest_existing(path: str | os.PathLike) -> Path:
+    """``path`` if it exists, else its nearest existing ancestor (the root at the last)."""
+    path = Path(path).absolute()
+    while file_kind(path) == "missing" and path != path.parent:
+        path = path.parent
     return path
 
 

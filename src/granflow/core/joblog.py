@@ -72,22 +72,14 @@ def plain_message(err: BaseException) -> str | None:
         where = f"{err.filename}: " if err.filename else ""
         text = f"{where}{err.strerror or err}"
         if err.errno == errno.ENOSPC:
-            disk = files.full_disk(_existing_dir(err.filename), known=True)
+            where_dir = Path(os.fsdecode(err.filename)).absolute().parent \
+                if isinstance(err.filename, (str, bytes)) else Path.cwd()
+            disk = files.full_disk(files.nearest_existing(where_dir), known=True)
             text += f" ({disk or 'the disk is full: free space and rerun'})"
         return text
     if type(err).__module__.startswith("granflow."):
         return " ".join(str(err).split()) or type(err).__name__
     return None
-
-
-def _existing_dir(filename: object) -> Path:
-    """The nearest existing directory of ``filename`` (the working directory without one):
-    the disk whose free space a full-disk message names."""
-    path = Path(os.fsdecode(filename)).absolute() if isinstance(filename, (str, bytes)) \
-        else Path.cwd()
-    while not path.is_dir() and path != path.parent:
-        path = path.parent
-    return path
 
 
 def _one_line_errors(kind, err, tb) -> None:  # type: ignore[no-untyped-def]

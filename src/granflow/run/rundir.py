@@ -48,7 +48,10 @@ def segment_file(index: int, suffix: str) -> str:
 
 
 def segment_files(run_dir: Path, index: int) -> list[Path]:
-    """Every file segment ``index`` may have written in ``run_dir``."""
+    """Every file segment ``index`` may have written in ``run_dir``; "segment 0" is the
+    settle, whose one file a segment starts from is :data:`SETTLED_RESTART`."""
+    if index == 0:
+        return [run_dir / SETTLED_RESTART]
     return [run_dir / segment_file(index, suffix) for suffix in SEGMENT_SUFFIXES]
 
 

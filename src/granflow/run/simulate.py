@@ -407,9 +407,7 @@ def _run_segment(run: _Run, k: int, phase: str, delete_above: float | None) -> S
                             parts["restart_out"], seg_steps)
             break
         except IncompleteOutputError as err:  # the disk judged before the parts go
-            before = ([run_dir / segment_file(0, "restart")] if k == 1
-                      else segment_files(run_dir, k - 1))  # what the segment starts from
-            need = sum(p.stat().st_size for p in before if p.is_file())
+            need = sum(p.stat().st_size for p in segment_files(run_dir, k - 1) if p.is_file())
             why = f"{_incomplete(err, run_dir, need)}: segment {k} is not counted as finished"
             for path in parts.values():
                 path.unlink(missing_ok=True)
