@@ -140,12 +140,16 @@ def test_fixed_jobs_targets_and_totals(study):
     jobs = [PlannedJob("simulate", {"scene": name}, ("m.json",)) for name in study.runs]
     jobs += [PlannedJob("fit_laws", {}, ("fits.csv",)), PlannedJob("all")]
     priced = plan_price.price_plan(jobs, study)
-    assert priced[-2].core_s == dict.fromkeys(plan_price.BOUNDS, cost.FIXED_JOB_S["fit_laws"])
+    # the fastest and slowest fit_laws job measured, expected at the default run's
+    lo, up = cost.FIXED_JOB_RANGE_S["fit_laws"]
+    assert priced[-2].core_s == {"lower": lo, "expected": cost.FIXED_JOB_S["fit_laws"],
+                                 "upper": up}
+    assert lo < cost.FIXED_JOB_S["fit_laws"] <= up
     assert priced[-1].core_s == dict.fromkeys(plan_price.BOUNDS, 0.0) and not priced[-1].unit
     tot = plan_price.totals(priced, cores=2)
     for b in plan_price.BOUNDS:
         assert tot.wall_s[b] >= tot.core_s[b] / 2
-        assert tot.wall_s[b] >= max(p.wall(b) for p in priced) + cost.FIXED_JOB_S["fit_laws"]
+        assert tot.wall_s[b] >= max(p.wall(b) for p in priced) + priced[-2].core_s[b]
     text = banner.banner_text(priced, study, cores=2)
     assert "| fit_laws | 1 |" in text and "| all | 1 | 0.00 | 0.00 | 0.00 |" in text
     wall = re.search(r"\| wall on 2 cores \| \| (.+) \| (.+) \| (.+) \|", text).groups()
@@ -186,6 +190,7 @@ def test_the_target_benchmark_reads_back_the_banner_as_printed(study):
 
 def test_durations_read_as_a_person_reads_them():
     assert banner.duration(42) == "42 s"
+    assert banner.duration(151) == "2.5 min"  # not "3 min" for a run of 2.5 min
     assert banner.duration(59 * 60) == "59 min"
     assert banner.duration(2.5 * 3600) == "2.5 h"
 
@@ -227,3 +232,29 @@ def test_own_config_file_reaches_the_nested_study(root, tmp_path, study):
                   (*study.configfiles, str(own)), study.reference)
     (capped,) = plan_price.price_plan([job], small)
     assert capped.core_s["upper"] < plain.core_s["upper"]
+
+
+def test_the_convergence_runs_price_holds_their_measured_jobs(root):
+    """The convergence study's runs (the default config's, measured on 2 cores and kept in
+    reference/speed/cost-jobs.json): the sum of their jobs' measured wall lies inside the
+    sum of their priced bounds, and the expected sum within 25 % of it. The runs at a small
+    step (2e-5 s) are priced within the band one by one: a step is not priced at the cost
+    of a step at 1e-4 s."""
+    import json
+
+    from granflow.studies import convergence
+
+    cfg = gconfig.resolve(gconfig.read_yaml(root / "config" / "config.yaml"),
+                          gconfig.project_presets())
+    jobs = {j.name: j for j in convergence.jobs(cfg)}
+    stored = json.loads((root / "reference" / "speed" / "cost-jobs.json").read_text())
+    runs = [r for r in stored["dt_runs"] if r["name"] in jobs]
+    assert len(runs) >= 10
+    lo_band, up_band = cost.RUN_RATIO_BAND
+    price = {r["name"]: plan_price.convergence_run_seconds(cfg, jobs[r["name"]]) for r in runs}
+    measured = sum(r["job_wall"] for r in runs)
+    assert lo_band * sum(price.values()) <= measured <= up_band * sum(price.values())
+    assert sum(price.values()) == pytest.approx(measured, rel=0.25)
+    for r in runs:
+        if "_dt~2e-5_" in r["name"]:
+            assert lo_band * price[r["name"]] <= r["job_wall"] <= up_band * price[r["name"]]

@@ -52,9 +52,13 @@ def test_simulate_particle_steps_are_n_times_settle_tilt_and_flow_steps(cfg):
 def test_wall_and_core_seconds_add_up_per_rule_and_in_total(cfg):
     est = cost.estimate(cfg, "upper", throughput=1.0e6)
     sim = est.rules["simulate"]
-    # 1200 beads x (32 + 6 x 10 periods of 248 steps) = 27.3792e6 particle steps at 1e6/s,
-    # 2 jobs x 7 LIGGGHTS starts (settle and 6 segments), 2 job overheads
-    expected_wall = 27.3792 + 2 * 7 * cost.LIGGGHTS_START_S + 2 * cost.JOB_OVERHEAD_S
+    # 1200 beads x (32 + 6 x 10 periods of 248 steps) = 27.3792e6 particle steps at 1e6/s
+    # (at the scene's step, a whole fraction of the period just under DT_REF_S), 2 jobs x 7
+    # LIGGGHTS starts (settle and 6 segments), 2 job overheads
+    factor = cost.step_factor(sweep.scene(cfg, sweep.points(cfg)[0]).dt)
+    assert 0.98 < factor < 1.0
+    expected_wall = (27.3792 * factor + 2 * 7 * cost.LIGGGHTS_START_S
+                     + 2 * cost.JOB_OVERHEAD_S)
     assert sim.jobs == 2
     assert sim.wall_seconds == pytest.approx(expected_wall)
     assert sim.core_seconds == pytest.approx(expected_wall)  # one rank each
@@ -191,11 +195,7 @@ def test_jobs_without_liggghts_cost_their_measured_seconds():
     assert cost.fixed_seconds("fit_laws") == cost.FIXED_JOB_S["fit_laws"] > 1.0
     assert cost.fixed_seconds("ablation_table") == cost.FIXED_DEFAULT_S
 
-def test_the_machine_constants_are_the_fit_of_the_stored_jobs():
-    """THROUGHPUT_1RANK, LIGGGHTS_START_S and JOB_OVERHEAD_S are what
-    benchmarks/calibrate_cost.py fits to bed 1's LIGGGHTS jobs of the default run
-    (reference/speed/cost-jobs.json), to the digits the code keeps; FIXED_JOB_S are the
-    means of that run's jobs without LIGGGHTS."""
+def _stored_jobs():
     import json
     import sys
     from pathlib import Path
@@ -205,10 +205,51 @@ def test_the_machine_constants_are_the_fit_of_the_stored_jobs():
     import calibrate_cost
 
     data = json.loads((root / "reference" / "speed" / "cost-jobs.json").read_text())
-    throughput, start_s, job_s = calibrate_cost.fit(data["jobs"], seed=1)
-    assert cost.THROUGHPUT_1RANK == pytest.approx(throughput, rel=0.01)
-    assert cost.LIGGGHTS_START_S == pytest.approx(start_s, abs=0.01)
-    assert cost.JOB_OVERHEAD_S == pytest.approx(job_s, abs=0.01)
-    assert set(data["fixed"]) == set(cost.FIXED_JOB_S)
+    return calibrate_cost, data
+
+
+def test_the_machine_constants_are_the_fit_of_the_stored_jobs():
+    """THROUGHPUT_1RANK, DT_SHARE, LIGGGHTS_START_S, JOB_OVERHEAD_S and RUN_RATIO_BAND are
+    what benchmarks/calibrate_cost.py fits to bed 1's LIGGGHTS jobs of the default run and
+    the convergence study's runs (reference/speed/cost-jobs.json), to the digits the code
+    keeps; REDUCE_* are the fit of the default run's reduce jobs; FIXED_JOB_S are the means
+    of that run's jobs without LIGGGHTS, FIXED_JOB_RANGE_S their range over it and the
+    small studies."""
+    calibrate_cost, data = _stored_jobs()
+    jobs = data["jobs"] + data["dt_runs"]
+    f = calibrate_cost.fit(jobs, seed=1)
+    assert cost.THROUGHPUT_1RANK == pytest.approx(f.throughput, rel=0.01)
+    assert cost.DT_SHARE == pytest.approx(f.dt_share, abs=0.01)
+    assert cost.LIGGGHTS_START_S == pytest.approx(f.start_s, abs=0.01)
+    assert cost.JOB_OVERHEAD_S == pytest.approx(f.job_s, abs=0.01)
+    band = calibrate_cost.ratio_band(jobs, f, seed=1)
+    assert cost.RUN_RATIO_BAND == pytest.approx(band, abs=0.01)
+    job_s, rate = calibrate_cost.fit_reduce(data["reduce"])
+    assert cost.REDUCE_JOB_S == pytest.approx(job_s, abs=0.01)
+    assert cost.REDUCE_ROWS_PER_S == pytest.approx(rate, rel=0.01)
+    assert set(data["fixed"]) == set(cost.FIXED_JOB_S) == set(cost.FIXED_JOB_RANGE_S)
     for rule, walls in data["fixed"].items():
         assert cost.FIXED_JOB_S[rule] == pytest.approx(sum(walls) / len(walls), abs=0.05)
+    for rule, (lo, up) in calibrate_cost.fixed_range(data).items():
+        assert cost.FIXED_JOB_RANGE_S[rule] == pytest.approx((lo, up), abs=0.01)
+        assert lo <= cost.FIXED_JOB_S[rule] <= up
+
+
+def test_a_smaller_step_costs_less_per_step_as_the_study_runs_measured():
+    """The convergence study's runs at 2e-5 s cost 0.4-0.6 of a step at 1e-4 s (their walls
+    over particle-steps), and the model's step factor says so; a larger step costs as
+    DT_REF_S does."""
+    _, data = _stored_jobs()
+    def per_ps(dt_name):
+        runs = [r for r in data["dt_runs"] if r["name"].endswith(f"_dt~{dt_name}_base~8")]
+        assert len(runs) == 2  # the gravity and the vibration run
+        return sum(r["wall"] / r["ps"] for r in runs) / 2, runs[0]["dt"]
+
+    (ref, _), (small, dt) = per_ps("1e-4"), per_ps("2e-5")
+    assert 0.4 < small / ref < 0.7
+    assert cost.step_factor(dt) == pytest.approx(small / ref, abs=0.15)
+    assert cost.step_factor(cost.DT_REF_S) == 1.0 == cost.step_factor(4e-4)
+    assert cost.step_factor(0.0) == pytest.approx(1.0 - cost.DT_SHARE)
+    one = cost.run_wall(1e8, 1, 0, 1e6, dt=cost.DT_REF_S / 2)
+    assert one == pytest.approx(100.0 * cost.step_factor(cost.DT_REF_S / 2)
+                                + cost.JOB_OVERHEAD_S)

@@ -36,9 +36,18 @@ one snapshot. ``peak`` is one run's dumps and two restarts before the pruning (t
 bound of its segments).
 
 Core-seconds of a job on r MPI ranks = r x wall seconds, with the wall seconds =
-particle-steps / (throughput_1 x speedup(r)); ``speedup(2)`` is measured, more ranks are
-extrapolated at the same parallel efficiency. Each LIGGGHTS start (settle, every segment) adds
-``LIGGGHTS_START_S`` and each Snakemake job ``JOB_OVERHEAD_S`` of wall time.
+particle-steps x step_factor(dt) / (throughput_1 x speedup(r)); ``speedup(2)`` is measured,
+more ranks are extrapolated at the same parallel efficiency. ``throughput_1`` is measured at
+the presets' time step :data:`DT_REF_S`; a smaller step costs less per step
+(:func:`step_factor`: the neighbour lists are rebuilt per simulated time, not per step).
+Each LIGGGHTS start (settle, every segment) adds ``LIGGGHTS_START_S`` and each Snakemake job
+``JOB_OVERHEAD_S`` of wall time.
+
+Ranges: a job that runs no LIGGGHTS costs between the fastest and the slowest measured job
+of its rule (:data:`FIXED_JOB_RANGE_S`, small and large studies alike) and is expected at its
+mean in the default run (:data:`FIXED_JOB_S`); a LIGGGHTS run of fixed length (no steady
+test: the convergence study) is bounded by the spread of measured over predicted wall of the
+calibration's jobs (:data:`RUN_RATIO_BAND`).
 """
 
 from __future__ import annotations
@@ -52,21 +61,35 @@ from granflow.model import phase, sweep
 from granflow.model.bed import bed_count
 from granflow.model.scene import Scene, n_for_height
 
-#: particle-steps per second on one rank, and the wall seconds per LIGGGHTS start and per
-#: Snakemake job of a LIGGGHTS job: fitted (non-negative least squares on the jobs' wall
-#: seconds, benchmarks/calibrate_cost.py) to the 147 simulate and hstop_step jobs of bed 1 of
-#: the default run of 2026-12-24 on 2 idle cores (67 min; the jobs are kept in
-#: reference/speed/cost-jobs.json, and tests/test_cost.py holds these to that fit). A job's
-#: wall is then within 11 % (the chains' steps) to 14 % (the scenes) of its prediction, as the
-#: median. The fit puts no cost on a start of its own: with Open MPI's singleton (0.2 s a
-#: start) the starts' time is inside the per-job and per-particle-step parts.
+#: particle-steps per second on one rank (at DT_REF_S), and the wall seconds per LIGGGHTS
+#: start and per Snakemake job of a LIGGGHTS job: fitted (non-negative least squares on the
+#: jobs' wall seconds, benchmarks/calibrate_cost.py) to the 147 simulate and hstop_step jobs
+#: of bed 1 of the default run of 2026-12-24 on 2 idle cores (67 min) and the 15 runs of the
+#: convergence study (the jobs are kept in reference/speed/cost-jobs.json, and
+#: tests/test_cost.py holds these to that fit). A job's wall is then within 11 % (the chains'
+#: steps and the study's runs) to 14 % (the scenes) of its prediction, as the median. The
+#: fit puts no cost on a start of its own: with Open MPI's singleton (0.2 s a start) the
+#: starts' time is inside the per-job and per-particle-step parts.
 THROUGHPUT_1RANK = 2.10e6
 #: wall-time speedup of 2 MPI ranks (processors 2 1 1) over 1 rank: 1.4-1.7 on an idle machine
 #: (benchmarks/mpi_ranks.py), ~1.8 for the N = 3125 scenes of the default run
 #: (2026-12-12); none at N = 1875 while other jobs loaded the machine
 SPEEDUP_2RANKS = 1.7
 LIGGGHTS_START_S = 0.0
-JOB_OVERHEAD_S = 1.46
+JOB_OVERHEAD_S = 1.64
+#: the time step (s) of the jobs THROUGHPUT_1RANK is fitted to (the quick and smoke presets')
+DT_REF_S = 1.0e-4
+#: the share of a particle-step's cost at DT_REF_S that shrinks with the step: fitted with
+#: the constants above (benchmarks/calibrate_cost.py) to the convergence study's runs at
+#: dt = 1e-6 to 1e-4 s (reference/speed/cost-jobs.json, ``dt_runs``). Their neighbour lists
+#: were rebuilt ~170 times per 0.49 s segment at every step from 2e-4 to 2e-5 s, so that
+#: part of the cost goes with simulated time, the force loop with steps. A step above
+#: DT_REF_S is priced as DT_REF_S: the runs at 2e-4 s cost per step what those at 1e-4 s did
+#: (within 12 %)
+DT_SHARE = 0.57
+#: measured over predicted wall seconds of the calibration's LIGGGHTS jobs: the 10th and
+#: 90th percentiles (benchmarks/calibrate_cost.py), the bounds of a run of fixed length
+RUN_RATIO_BAND = (0.83, 1.25)
 #: wall seconds of one job of each rule that runs no LIGGGHTS (the interpreter's start,
 #: imports, the script's reading, fitting, drawing and writing): the mean of the column
 #: ``s`` of its benchmark files in the same default run (57 hstop_summary jobs 0.8-2.4 s,
@@ -74,17 +97,29 @@ JOB_OVERHEAD_S = 1.46
 FIXED_JOB_S = {"hstop_summary": 1.27, "collect_hstop": 1.70, "collect_sweep": 2.95,
                "fit_laws": 2.52, "plot_gravity_figure": 3.54, "plot_vibration_figure": 3.01,
                "fig02": 4.83, "report_tables": 2.36, "headline": 4.35}
+#: the fastest and the slowest job of each of those rules in the default run and in the
+#: smoke and own-sweep runs (reference/speed/cost-jobs.json, ``fixed`` and ``fixed_small``):
+#: a small study's collect, fit and figure jobs read less and take less
+FIXED_JOB_RANGE_S = {"hstop_summary": (0.75, 2.40), "collect_hstop": (1.70, 1.70),
+                     "collect_sweep": (0.87, 2.95), "fit_laws": (1.37, 2.52),
+                     "plot_gravity_figure": (2.52, 4.08), "plot_vibration_figure": (2.62, 4.26),
+                     "fig02": (2.21, 4.83), "report_tables": (2.25, 2.36),
+                     "headline": (3.30, 4.35)}
 #: a job of a rule without a measurement there (collect_phase, plot_fig01, the studies'
-#: tables): priced as a figure is
+#: tables): priced as a figure is, between the fastest and slowest figure job
 FIXED_DEFAULT_S = 3.5
+FIXED_DEFAULT_RANGE_S = (2.2, 4.8)
 #: wall seconds of a Snakemake start before its first job (imports, the Snakefile, the check
 #: of the study's files, the plan): 3 s for the default run of 2026-12-24, which a nested
 #: study (a ladder rung) pays again
 SNAKEMAKE_START_S = 3.0
-#: dump rows (atoms and contacts) of the averaging segments reduced per second by
-#: reduce_profiles, its NaN scan of every segment included (default run, 2026-12-12:
-#: 1.9 s at N = 250 to 9.5 s at N = 1875, i.e. ~4.7 ms per bead for 0.98 s averaged)
-REDUCE_ROWS_PER_S = 6.0e4
+#: a reduce_profiles job: REDUCE_JOB_S (the interpreter, imports, the NaN scan of every
+#: segment, writing) plus the dump rows (atoms and contacts) of its averaging segments at
+#: REDUCE_ROWS_PER_S; fitted (benchmarks/calibrate_cost.py) to the 66 reduce_profiles jobs
+#: of the default run (0.9 s to 4.6 s; reference/speed/cost-jobs.json, ``reduce``). A
+#: reduction inside a job that is running already (the convergence study's) pays the rows only
+REDUCE_JOB_S = 1.63
+REDUCE_ROWS_PER_S = 5.5e5
 #: contacts per flowing bead in a contact dump (dense pile, both directions not repeated)
 CONTACTS_PER_BEAD = 3.0
 
@@ -195,11 +230,22 @@ def speedup(ranks: int) -> float:
     return ranks * efficiency
 
 
+def step_factor(dt: float) -> float:
+    """Cost of a particle-step at time step ``dt`` over its cost at :data:`DT_REF_S`."""
+    return (1.0 - DT_SHARE) + DT_SHARE * min(dt / DT_REF_S, 1.0)
+
+
 def run_wall(particle_steps: float, ranks: int, liggghts_starts: int,
-             throughput: float = THROUGHPUT_1RANK) -> float:
-    """Wall seconds of a LIGGGHTS job: its particle-steps plus start-up overheads."""
-    return (particle_steps / (throughput * speedup(ranks)) + liggghts_starts * LIGGGHTS_START_S
-            + JOB_OVERHEAD_S)
+             throughput: float = THROUGHPUT_1RANK, dt: float = DT_REF_S) -> float:
+    """Wall seconds of a LIGGGHTS job: its particle-steps at time step ``dt`` plus
+    start-up overheads."""
+    return (particle_steps * step_factor(dt) / (throughput * speedup(ranks))
+            + liggghts_starts * LIGGGHTS_START_S + JOB_OVERHEAD_S)
+
+
+def reduce_wall(scene: Scene, average_segments: int) -> float:
+    """Wall seconds of a reduce_profiles job of ``scene``'s averaging segments."""
+    return REDUCE_JOB_S + reduce_rows(scene, average_segments) / REDUCE_ROWS_PER_S
 
 
 def segments_for(seconds: float, scene: Scene) -> int:
@@ -312,10 +358,10 @@ def estimate(config: Mapping[str, Any], bound: str = "upper",
         scene = sweep.scene(config, point, mpi_ranks=ranks, seed=run.seed)
         settle, flow, n_seg = simulate_steps(scene, config, bound)
         ps = float(scene.n_particles) * (settle + flow)
-        wall = run_wall(ps, ranks, 1 + n_seg, throughput)
+        wall = run_wall(ps, ranks, 1 + n_seg, throughput, scene.dt)
         est.rule("simulate").add(ps, wall, ranks, name)
         _, average = flow_segments(scene, config, bound)
-        rwall = JOB_OVERHEAD_S + reduce_rows(scene, average) / REDUCE_ROWS_PER_S
+        rwall = reduce_wall(scene, average)
         est.rule("reduce_profiles").add(0.0, rwall, 1, name)
         est.critical_path_s = max(est.critical_path_s, wall + rwall)
         transient, _ = flow_segments(scene, config, bound)
@@ -344,7 +390,8 @@ def estimate(config: Mapping[str, Any], bound: str = "upper",
                 if fresh:  # a fresh pile is settled and tilted first
                     steps += scene.preparation_steps()
                 ps = float(n) * steps
-                wall = run_wall(ps, ranks, n_seg + (1 if fresh else 0), throughput)
+                wall = run_wall(ps, ranks, n_seg + (1 if fresh else 0), throughput,
+                                scene.dt)
                 est.rule("hstop_step").add(ps, wall, ranks, f"{name}/step~{i}")
                 chain += wall
                 atoms = n + _bed_spheres(scene)
@@ -466,6 +513,12 @@ def fixed_seconds(rule: str) -> float:
     return FIXED_JOB_S.get(rule, FIXED_DEFAULT_S)
 
 
+def fixed_range(rule: str) -> tuple[float, float]:
+    """The fastest and slowest measured job of a rule that runs no LIGGGHTS
+    (:data:`FIXED_JOB_RANGE_S`)."""
+    return FIXED_JOB_RANGE_S.get(rule, FIXED_DEFAULT_RANGE_S)
+
+
 def remaining(probes: list[float], step: int) -> float:
     """The part of a chain still to run when its step ``step`` is next: its probes from
     ``step`` on, and at least one probe (a chain longer than planned runs one more)."""
@@ -512,8 +565,8 @@ def phase_chain_cost(config: Mapping[str, Any], chain: phase.PhaseChain, bound: 
         if i == 0:
             steps += scene.preparation_steps()
         ps = float(scene.n_particles) * steps
-        wall_chain += run_wall(ps, ranks, n_seg + (1 if i == 0 else 0), throughput) \
-            - JOB_OVERHEAD_S
+        wall_chain += run_wall(ps, ranks, n_seg + (1 if i == 0 else 0), throughput,
+                               scene.dt) - JOB_OVERHEAD_S
         ps_chain += ps
     return ps_chain, wall_chain + JOB_OVERHEAD_S, ranks
 

@@ -27,10 +27,12 @@ RUN_INFO = "run_info"
 
 
 def duration(seconds: float) -> str:
-    """Seconds as a person reads them: seconds under a minute, minutes under an hour,
-    hours with one decimal beyond."""
+    """Seconds as a person reads them: seconds under a minute, minutes with one decimal
+    under ten minutes and whole minutes under an hour, hours with one decimal beyond."""
     if seconds < 60:
         return f"{seconds:.0f} s"
+    if seconds < 600:
+        return f"{seconds / 60:.1f} min"
     if seconds < 3600:
         return f"{seconds / 60:.0f} min"
     return f"{seconds / 3600:.1f} h"
@@ -67,8 +69,11 @@ def banner_text(priced: list[Priced], study: Study, cores: int) -> str:
     notes = [("lower: every scene steady after two steady windows, every h_stop chain's "
               "lowest probe flowing at once; upper: every scene to timing.max_time, every "
               "chain through all its probes; expected: between them where the quick "
-              "preset's runs lay (granflow.model.cost.BETWEEN_BOUNDS); jobs that run no "
-              "LIGGGHTS at their measured seconds (granflow.model.cost.FIXED_JOB_S)")]
+              "preset's runs lay (granflow.model.cost.BETWEEN_BOUNDS); a job that runs no "
+              "LIGGGHTS between the fastest and slowest measured job of its rule, expected "
+              "at the default run's mean (granflow.model.cost.FIXED_JOB_RANGE_S); a run of "
+              "fixed length within the measured spread of a run's price "
+              "(granflow.model.cost.RUN_RATIO_BAND)")]
     if chains:
         notes.append("an h_stop chain shows Snakemake one step at a time (a checkpoint): "
                      "its planned step is priced with the rest of its chain")

@@ -17,9 +17,11 @@ and wildcards; :func:`price_plan` prices every job from the cost model
 * ``ablation_scene``, ``ablation_hstop``: a scene run (simulated and reduced in one job) or a
   whole h_stop chain of the variant's config (:func:`granflow.studies.ablation.variant_config`);
 * ``convergence_job``: its fixed-length run (settle, tilt, transient and averaging time, and
-  the default run's extra reductions), its bisection, or its collisions;
-* any other rule with outputs: its measured fixed seconds
-  (:data:`granflow.model.cost.FIXED_JOB_S`); a rule without outputs (``all``, ``ladder``) is
+  the default run's extra reductions) within the measured spread of a run's price
+  (:data:`granflow.model.cost.RUN_RATIO_BAND`), its bisection, or its collisions;
+* any other rule with outputs: between the fastest and slowest measured job of its rule,
+  expected at its mean in the default run (:data:`granflow.model.cost.FIXED_JOB_RANGE_S`,
+  :data:`granflow.model.cost.FIXED_JOB_S`); a rule without outputs (``all``, ``ladder``) is
   a target only and costs nothing.
 """
 
@@ -102,6 +104,20 @@ def _same(seconds: float) -> dict[str, float]:
     return dict.fromkeys(BOUNDS, seconds)
 
 
+def _fixed(rule: str) -> dict[str, float]:
+    """A job without LIGGGHTS: its rule's fastest and slowest measured job, expected at
+    its mean in the default run."""
+    lo, up = cost.fixed_range(rule)
+    return {"lower": lo, "expected": cost.fixed_seconds(rule), "upper": up}
+
+
+def _banded(seconds: float) -> dict[str, float]:
+    """A LIGGGHTS run of fixed length: its price within the measured spread of the
+    calibration's jobs (:data:`granflow.model.cost.RUN_RATIO_BAND`)."""
+    lo, up = cost.RUN_RATIO_BAND
+    return {"lower": lo * seconds, "expected": seconds, "upper": up * seconds}
+
+
 def _chain_probes(est: cost.Estimate, chain: str) -> list[float]:
     """Core-seconds of each probe of one chain of an estimate, in step order."""
     per_job = est.rules.get("hstop_step", cost.RuleCost("")).per_job
@@ -149,8 +165,9 @@ class _Pricer:
             return self._ablation(job)
         if rule == "convergence_job":
             return self._convergence(job)
-        seconds = cost.fixed_seconds(rule) if job.outputs else 0.0
-        return Priced(job, f"{rule}:{_label(wc)}" if job.outputs else "", 1, _same(seconds))
+        if not job.outputs:
+            return Priced(job, "", 1, _same(0.0))
+        return Priced(job, f"{rule}:{_label(wc)}", 1, _fixed(rule))
 
     def _ladder(self, job: PlannedJob) -> Priced:
         """One (rung, seed): its nested study's wall on its threads, held for that long."""
@@ -203,8 +220,8 @@ class _Pricer:
         unit = f"convergence:{cjob.name}"
         c = self.config["convergence"]
         if cjob.kind == "restitution":  # a LIGGGHTS run of two beads per dt
-            return Priced(job, unit, 1, _same(cost.fixed_seconds(job.rule) + len(
-                c["restitution_dt"]) * (cost.LIGGGHTS_START_S + cost.JOB_OVERHEAD_S)))
+            starts = len(c["restitution_dt"])
+            return Priced(job, unit, 1, _banded(cost.run_wall(0.0, 1, starts)))
         if cjob.kind == "hstop":  # one bisection at the job's dt
             cfg = convergence.study_config(self.config, cjob.dt, cjob.base_over_d)
             cfg["hstop"] = {**cfg["hstop"], "protocol": "bisection"}
@@ -215,25 +232,25 @@ class _Pricer:
             lo, up = (sum(_chain_probes(cost.estimate(cfg, b, runs=({}, {chain.name: chain})),
                                         chain.name)) for b in ("lower", "upper"))
             return Priced(job, unit, 1, _between(lo, up, "hstop_step"))
-        return Priced(job, unit, 1, _same(convergence_run_seconds(self.config, cjob)))
+        return Priced(job, unit, 1, _banded(convergence_run_seconds(self.config, cjob)))
 
 
 def convergence_run_seconds(config: Mapping[str, Any], cjob: convergence.Job) -> float:
     """Wall seconds (one rank) of a gravity, vibration or short convergence job: a fixed
-    protocol (no steady test), so both bounds are one. A short job flows one segment from
-    the default gravity run's restart; the default runs reduce their dumps again for every
-    averaging window and bin width of the study."""
+    protocol (no steady test). A short job flows one segment from the default gravity run's
+    restart; the default runs reduce their dumps again, in the same job, for every averaging
+    window and bin width of the study."""
     c = config["convergence"]
     scene = convergence.job_scene(config, cjob)
     seg_steps = scene.steps(scene.timing.segment_time)
-    if cjob.kind == "short":
-        prep, average, n_seg = 0, 1, 1
+    if cjob.kind == "short":  # the controller is asked after a segment: one, then one averaged
+        prep, average, n_seg = 0, 1, 2
     else:
         prep = scene.preparation_steps()
         average = cost.segments_for(c["timing"]["average_time"], scene)
         n_seg = cost.segments_for(c["timing"]["transient_time"], scene) + average
     ps = float(scene.n_particles) * (prep + n_seg * seg_steps)
-    wall = cost.run_wall(ps, 1, n_seg + (1 if prep else 0))
+    wall = cost.run_wall(ps, 1, n_seg + (1 if prep else 0), dt=scene.dt)
     reductions = 1
     if cjob == convergence.default_job(config, cjob.kind):
         reductions += len(c["average_times"]) + len(c["bins_over_d"])
