@@ -89,3 +89,28 @@ def test_table_and_figure_write_failed_fits_without_numbers(tmp_path):
     png = ablation_figure(rows, tmp_path / "ablation.png")
     assert png.exists() and png.stat().st_size > 1000
     assert not math.isnan(float(text[1].split(",")[7]))
+
+
+@pytest.mark.parametrize("protocol", ["step_down", "bisection"])
+def test_a_variants_chain_is_given_every_setting_its_protocol_reads(cfg, tmp_path, monkeypatch,
+                                                                    protocol):
+    """What the ablation_hstop rule passes (hstop_settings, hstop_chain_params) builds the
+    chain of the configured protocol: run_hstop_chain reaches the chain machine with it."""
+    from granflow.run import hstop_chain
+
+    c = {**cfg, "hstop": {**cfg["hstop"], "protocol": protocol}}
+    built = []
+    monkeypatch.setattr(ablation.chain_run, "run_chain",
+                        lambda ch, log=print: built.append(ch) or {"done": True})
+    monkeypatch.setattr(ablation.hstop_chain, "summary", lambda last, **kw: kw)
+    variants = [v for v in ablation.variants(c) if ablation.hstop_cases(c, v)]
+    assert variants
+    for v in variants:
+        case = ablation.hstop_cases(c, v)[0]
+        settings = ablation.hstop_settings(c, v)
+        assert settings["protocol"] == protocol
+        out = ablation.run_hstop_chain(ablation.hstop_chain_params(c, v, case), case.__dict__,
+                                       settings, tmp_path / v.id)
+        assert out["theta"] == case.theta
+    kind = hstop_chain.StepDownChain if protocol == "step_down" else hstop_chain.BisectionChain
+    assert len(built) == len(variants) and all(isinstance(ch, kind) for ch in built)

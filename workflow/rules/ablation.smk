@@ -38,10 +38,7 @@ rule ablation_hstop:
             config, ABL_VARIANTS[wc.variant], ablation_case(wc)
         ),
         case=lambda wc: ablation_case(wc).__dict__,
-        hstop={
-            k: config["hstop"][k]
-            for k in ("threshold", "window", "probe_time", "tolerance_over_d", "max_probes")
-        },
+        hstop=lambda wc: granflow_ablation.hstop_settings(config, ABL_VARIANTS[wc.variant]),
     script:
         "../scripts/ablation_hstop.py"
 

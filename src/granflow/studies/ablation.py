@@ -138,12 +138,19 @@ def hstop_chain_params(config: Mapping[str, Any], variant: Variant,
     return {"scene": sweep.hstop_scene_params(cfg, case), "n_min": n_min, "n_max": n_max}
 
 
+def hstop_settings(config: Mapping[str, Any], variant: Variant) -> dict[str, Any]:
+    """The variant's h_stop protocol and the ``hstop`` keys that protocol reads
+    (:func:`granflow.model.sweep.hstop_settings`): what :func:`run_hstop_chain` is given."""
+    cfg = variant_config(config, variant)
+    return {"protocol": cfg["hstop"]["protocol"], **sweep.hstop_settings(cfg)}
+
+
 def run_hstop_chain(chain: Mapping[str, Any], case: Mapping[str, Any],
                     hstop: Mapping[str, Any], out_dir: str | Path, *, mpi_ranks: int = 1,
                     log: Callable[[str], None] = print) -> dict[str, Any]:
     """The whole h_stop chain of ``case`` (theta, gamma, lambda_over_d) under the config's
     protocol (:func:`granflow.run.chain_run.run_chain`); ``chain`` is
-    :func:`hstop_chain_params`, ``hstop`` the config's ``hstop`` section. Returns
+    :func:`hstop_chain_params`, ``hstop`` :func:`hstop_settings`. Returns
     :func:`granflow.run.hstop_chain.summary`."""
     last = chain_run.run_chain(hstop_chain.chain_of(
         hstop.get("protocol", "step_down"), out_dir, scene_params=chain["scene"],
