@@ -22,8 +22,9 @@ here, named:
   first chance). A chain whose h_stop lies outside [h_min, h_max] ends after one or two
   probes: neither bound covers that, both overestimate it. The probes' N: n_max, n_min, and the midpoints at about (n_min + n_max) / 2,
   so the mean N is about half of n_max.
-* **reduce_profiles**: atom and contact rows read from the averaging segments, at a measured
-  row rate; **hstop_summary**, **collect_hstop**: a fixed job overhead. The price of the jobs
+* **reduce_profiles**: a fixed cost per job and the atom and contact rows read from the
+  averaging segments at a measured row rate (:func:`reduce_wall`); **hstop_summary**,
+  **collect_hstop**: a fixed job overhead. The price of the jobs
   Snakemake plans for a target (:mod:`granflow.present.plan_price`) counts every job that
   runs no LIGGGHTS (fits, figures, reports) at its measured seconds, :data:`FIXED_JOB_S`.
 
