@@ -82,6 +82,8 @@ TARGETS = {
     "phase": lambda root: ["--config", "study=bt", "seeds=[1]", "--", "phase"],
     "ladder": lambda root: ["--config", *SMOKE, LADDER, "--", "ladder"],
     "ablation": lambda root: ["--config", "study=bt", "seeds=[1]", "--", "ablation"],
+    # a grid without the ablation's rows: its default variant runs them itself
+    "ablation at smoke": lambda root: ["--config", *SMOKE, "--", "ablation"],
     "convergence": lambda root: ["--config", *SMOKE, "--", "convergence"],
     "a single file": _single_file,
     "own study": lambda root: ["--configfile", str(root / "tests" / "data" / "tiny_config.yaml"),

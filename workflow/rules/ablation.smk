@@ -2,8 +2,9 @@
 # coverage) moves which of the paper's laws. Not part of `all`:
 #     snakemake --cores 2 ablation
 # The variant "default" is the default sweep: its scenes and h_stop chains are the main
-# workflow's. Every other variant runs the ablation rows (and its Gamma = 0 h_stop chains when
-# it lists parts [flowrule]) under results/ablation/<variant>/.
+# workflow's where its grid has them (the rest run under results/ablation/default/). Every
+# other variant runs the ablation rows (and its Gamma = 0 h_stop chains when it lists parts
+# [flowrule]) under results/ablation/<variant>/.
 rule ablation_scene:
     output:
         f"{ABL_DIR}/{{variant}}/scenes/{ABL_SCENE}/profiles.nc",

@@ -40,42 +40,46 @@ _FIRST_SEED = sweep.seeds(config)[0]
 
 
 wildcard_constraints:
-    variant="|".join(re.escape(v) for v in ABL_VARIANTS if v != "default"),
+    variant="|".join(re.escape(v) for v in ABL_VARIANTS),
 
 
 def _default_run(runs, name):
-    """The first seed's run of the default sweep's point (or case) ``name``."""
+    """The first seed's run of the default sweep's point (or case) ``name``, or None when
+    the default sweep's grid has no such point (a smaller grid: smoke, an own sweep)."""
     return next(
         (r.name for r in runs.values() if r.name.startswith(f"{name}/") and r.seed == _FIRST_SEED),
-        f"{name}/seed~{_FIRST_SEED}",
+        None,
     )
 
 
+def _main_run(vid, runs, name):
+    """The default sweep's run that serves ``name`` of variant ``vid``: only the variant
+    "default" is served by it, and only where the sweep's grid has the point."""
+    return _default_run(runs, name) if vid == "default" else None
+
+
 def ablation_files(vid):
-    """Profiles and h_stop summaries of one variant (the default sweep's first seed's for
-    "default")."""
-    if vid == "default":
-        return {
-            "profiles": [
-                f"{RESULTS}/scenes/{_default_run(RUNS, n)}/profiles.nc" for n in ABL_POINTS[vid]
-            ],
-            "hstop": [
-                f"{RESULTS}/hstop/{_default_run(HSTOP_RUNS, n)}/hstop.json" for n in ABL_CASES[vid]
-            ],
-        }
+    """Profiles and h_stop summaries of one variant. The variant "default" reads the default
+    sweep's first seed's where its grid has the point or case, and runs the rest under
+    results/ablation/default/ as every other variant runs its own."""
     root = f"{ABL_DIR}/{vid}"
-    return {
-        "profiles": [f"{root}/scenes/{name}/profiles.nc" for name in ABL_POINTS[vid]],
-        "hstop": [f"{root}/hstop/{name}/hstop.json" for name in ABL_CASES[vid]],
-    }
+    profiles, hstop = [], []
+    for name in ABL_POINTS[vid]:
+        run = _main_run(vid, RUNS, name)
+        profiles.append(
+            f"{RESULTS}/scenes/{run}/profiles.nc" if run else f"{root}/scenes/{name}/profiles.nc"
+        )
+    for name in ABL_CASES[vid]:
+        run = _main_run(vid, HSTOP_RUNS, name)
+        hstop.append(
+            f"{RESULTS}/hstop/{run}/hstop.json" if run else f"{root}/hstop/{name}/hstop.json"
+        )
+    return {"profiles": profiles, "hstop": hstop}
 
 
 def ablation_points(vid):
     """The variant's scene points as plain data, by the name its profiles.nc carries."""
-    pts = ABL_POINTS[vid]
-    if vid == "default":
-        return {_default_run(RUNS, n): p.__dict__ for n, p in pts.items()}
-    return {n: p.__dict__ for n, p in pts.items()}
+    return {(_main_run(vid, RUNS, n) or n): p.__dict__ for n, p in ABL_POINTS[vid].items()}
 
 
 def ablation_point(wildcards):
