@@ -47,6 +47,7 @@ from default_run import benchmark_seconds
 from scipy.optimize import nnls
 
 from granflow.model import cost
+from granflow.model.scene import Scene
 
 SEED = re.compile(r"/seed~(\d+)")
 
@@ -76,28 +77,17 @@ def dt_runs(jobs_dir: Path) -> list[dict]:
     return out
 
 
-def reduce_rows(manifest: dict) -> float:
-    """Dump rows of a run's averaging segments (granflow.model.cost.reduce_rows, counted
-    from the run's manifest): atoms at every sample, contacts at every contact sample."""
-    scene, per = manifest["scene"], int(manifest["steps_per_period"])
-    t = scene["timing"]
-    every = per // int(t["samples_per_period"])
-    contact_every = per // min(int(t["contact_samples_per_period"]), per)
-    steps = sum(s["steps"] for s in manifest["segments"]
-                if s["index"] in manifest["average_segments"])
-    n = int(scene["n_particles"])
-    return float((steps // every) * n + (steps // contact_every) * n * cost.CONTACTS_PER_BEAD)
-
-
 def reduce_jobs(results: Path) -> list[dict]:
-    """(name, rows, wall) of every reduce_profiles job of a results tree."""
+    """(name, rows, wall) of every reduce_profiles job of a results tree, its rows counted
+    as the model counts them (granflow.model.cost.reduce_rows) for the run's scene."""
     out = []
     for manifest in sorted((results / "scenes").rglob("run/manifest.json")):
         name = manifest.parent.parent.relative_to(results / "scenes").as_posix()
         bench = results / "benchmarks" / "reduce_profiles" / f"{name}.tsv"
         if bench.is_file():
-            out.append({"name": name, "wall": benchmark_seconds(bench),
-                        "rows": reduce_rows(json.loads(manifest.read_text()))})
+            m = json.loads(manifest.read_text())
+            rows = cost.reduce_rows(Scene.from_dict(m["scene"]), len(m["average_segments"]))
+            out.append({"name": name, "wall": benchmark_seconds(bench), "rows": rows})
     return out
 
 
@@ -164,8 +154,8 @@ def design(jobs: list[dict]) -> np.ndarray:
     rows = []
     for j in jobs:
         ps = j["ps"] / cost.speedup(j["ranks"])
-        rows.append([ps, ps * min(j.get("dt", cost.DT_REF_S) / cost.DT_REF_S, 1.0),
-                     j["starts"], j.get("job", 1.0)])
+        rows.append([ps, ps * cost.step_ratio(j.get("dt", cost.DT_REF_S)), j["starts"],
+                     j.get("job", 1.0)])
     return np.array(rows)
 
 
@@ -176,11 +166,17 @@ def predict(jobs: list[dict], f: Fit) -> np.ndarray:
                                     f.start_s, f.job_s])
 
 
+def fitted_jobs(jobs: list[dict], seed: int | None = None) -> list[dict]:
+    """The jobs a fit is made on: the default run's of ``seed`` (all, without one) and every
+    study run (no seed)."""
+    return [j for j in jobs if seed is None or j["seed"] in (None, seed)]
+
+
 def fit(jobs: list[dict], seed: int | None = None) -> Fit:
     """The constants fitted to ``jobs`` (the default run's of ``seed`` only, when given, and
     every study run) by non-negative least squares on their wall seconds. With jobs at one
     time step only, the two particle-step columns are one: the step's share is then 0."""
-    on = [j for j in jobs if seed is None or j["seed"] in (None, seed)]
+    on = fitted_jobs(jobs, seed)
     if not on:
         raise ValueError(f"no job of seed {seed} to fit")
     a = design(on)
@@ -194,7 +190,7 @@ def fit(jobs: list[dict], seed: int | None = None) -> Fit:
 
 def ratio_band(jobs: list[dict], f: Fit, seed: int | None = None) -> tuple[float, float]:
     """The 10th and 90th percentile of measured over predicted wall of the fitted jobs."""
-    on = [j for j in jobs if seed is None or j["seed"] in (None, seed)]
+    on = fitted_jobs(jobs, seed)
     ratio = np.array([j["wall"] for j in on]) / predict(on, f)
     return float(np.percentile(ratio, 10)), float(np.percentile(ratio, 90))
 
@@ -225,7 +221,7 @@ def read(results: Path, dt_dir: Path | None = None,
 def report(data: dict, seed: int | None) -> None:
     jobs = data["jobs"] + data.get("dt_runs", [])
     f, code = fit(jobs, seed), Fit.of_code()
-    n_on = sum(seed is None or job["seed"] in (None, seed) for job in jobs)
+    n_on = len(fitted_jobs(jobs, seed))
     band = ratio_band(jobs, f, seed)
     print(f"fit on {n_on} of {len(jobs)} jobs" + (f" (seed {seed} and the study runs)"
                                                   if seed is not None else ""))

@@ -43,19 +43,16 @@ wildcard_constraints:
     variant="|".join(re.escape(v) for v in ABL_VARIANTS),
 
 
-def _default_run(runs, name):
-    """The first seed's run of the default sweep's point (or case) ``name``, or None when
-    the default sweep's grid has no such point (a smaller grid: smoke, an own sweep)."""
+def _main_run(vid, runs, name):
+    """The default sweep's run that serves ``name`` of variant ``vid`` (its first seed's), or
+    None: only the variant "default" is served by it, and only where the sweep's grid has the
+    point or case (a smaller grid, smoke or an own sweep, may not)."""
+    if vid != "default":
+        return None
     return next(
         (r.name for r in runs.values() if r.name.startswith(f"{name}/") and r.seed == _FIRST_SEED),
         None,
     )
-
-
-def _main_run(vid, runs, name):
-    """The default sweep's run that serves ``name`` of variant ``vid``: only the variant
-    "default" is served by it, and only where the sweep's grid has the point."""
-    return _default_run(runs, name) if vid == "default" else None
 
 
 def ablation_files(vid):

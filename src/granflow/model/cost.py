@@ -231,9 +231,14 @@ def speedup(ranks: int) -> float:
     return ranks * efficiency
 
 
+def step_ratio(dt: float) -> float:
+    """``dt`` over :data:`DT_REF_S`, at most 1 (a larger step costs as DT_REF_S does)."""
+    return min(dt / DT_REF_S, 1.0)
+
+
 def step_factor(dt: float) -> float:
     """Cost of a particle-step at time step ``dt`` over its cost at :data:`DT_REF_S`."""
-    return (1.0 - DT_SHARE) + DT_SHARE * min(dt / DT_REF_S, 1.0)
+    return (1.0 - DT_SHARE) + DT_SHARE * step_ratio(dt)
 
 
 def run_wall(particle_steps: float, ranks: int, liggghts_starts: int,

@@ -153,7 +153,7 @@ def run_hstop_chain(chain: Mapping[str, Any], case: Mapping[str, Any],
     :func:`hstop_chain_params`, ``hstop`` :func:`hstop_settings`. Returns
     :func:`granflow.run.hstop_chain.summary`."""
     last = chain_run.run_chain(hstop_chain.chain_of(
-        hstop.get("protocol", "step_down"), out_dir, scene_params=chain["scene"],
+        hstop["protocol"], out_dir, scene_params=chain["scene"],
         n_min=chain["n_min"], n_max=chain["n_max"], settings=hstop, mpi_ranks=mpi_ranks),
         log=log)
     return hstop_chain.summary(last, theta=case["theta"], gamma=case["gamma"],
