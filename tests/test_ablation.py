@@ -43,6 +43,22 @@ def test_a_variant_without_a_knob_or_with_a_bad_part_is_refused(cfg):
         ablation.variants(bad)
 
 
+def test_a_variant_whose_bed_the_base_cannot_hold_is_refused_naming_it(cfg):
+    """On the smoke preset's 8d x 8d base, bed.coverage 0.5 of 3d spheres rounds to 5 of
+    them, an area fraction 0.552 above random sequential adsorption's jamming (RSA, tried,
+    fails); 0.35 rounds to 4 (0.442) and passes, as do the shipped variants on quick's base."""
+    for v in ablation.variants(cfg):
+        ablation.check_variant(cfg, v)
+    small = gconfig.load(ROOT / "config" / "config.yaml", overrides={"fidelity": "smoke"})
+    vs = {v.id: v for v in ablation.variants(small)}
+    ablation.check_variant(small, vs["coverage_0.35"])
+    with pytest.raises(ValueError, match=r"'ablation.variants' 'coverage_0.5' \(coverage = 0.5\): "
+                       r"h_stop case theta~21/gamma~0/dl~0.333: bed.coverage = 0.5 is not "
+                       r"allowed: .* 8d x 8d base .*\(5 spheres of diameter 3d would cover "
+                       r"0.552"):
+        ablation.check_variant(small, vs["coverage_0.5"])
+
+
 def test_a_variant_keeps_the_rows_of_its_laws_at_their_coordinates(monkeypatch):
     """variant_rows on a synthetic sweep (9 gravity, 9 vibrated scenes) and h_stop set: every
     law of ablation.LAWS gets its fits.csv rows, tagged with the variant and its knobs, and

@@ -25,6 +25,8 @@ from granflow.present.plan_price import PlannedJob, Study
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
 SMOKE = ["fidelity=smoke", "study=bt"]
 LADDER = "ladder={rungs: [quick, hstop-base20x100], seeds: [1]}"
+SMOKE_VARIANTS = ("ablation={variants: [{id: floor_still, floor: still}, "
+                  "{id: coverage_0.35, coverage: 0.35, parts: [flowrule]}]}")
 
 
 def smk(root: Path, workdir: Path, *args: str) -> str:
@@ -82,8 +84,9 @@ TARGETS = {
     "phase": lambda root: ["--config", "study=bt", "seeds=[1]", "--", "phase"],
     "ladder": lambda root: ["--config", *SMOKE, LADDER, "--", "ladder"],
     "ablation": lambda root: ["--config", "study=bt", "seeds=[1]", "--", "ablation"],
-    # a grid without the ablation's rows: its default variant runs them itself
-    "ablation at smoke": lambda root: ["--config", *SMOKE, "--", "ablation"],
+    # a grid without the ablation's rows: its default variant runs them itself (the variants
+    # whose bed the 8d base can hold: coverage 0.5 is refused there, test_ablation.py)
+    "ablation at smoke": lambda root: ["--config", *SMOKE, SMOKE_VARIANTS, "--", "ablation"],
     "convergence": lambda root: ["--config", *SMOKE, "--", "convergence"],
     "a single file": _single_file,
     "own study": lambda root: ["--configfile", str(root / "tests" / "data" / "tiny_config.yaml"),

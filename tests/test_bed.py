@@ -3,7 +3,14 @@ import math
 import numpy as np
 import pytest
 
-from granflow.model.bed import BedError, RoughBed, loose_lattice, random_sequential_adsorption
+from granflow.model.bed import (
+    RSA_JAMMING,
+    BedError,
+    RoughBed,
+    loose_lattice,
+    random_sequential_adsorption,
+    rounded_area,
+)
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
@@ -37,6 +44,17 @@ def test_rsa_unreachable_coverage_is_refused():
     d = 0.006
     with pytest.raises(BedError, match="bed.coverage = 0.7"):
         random_sequential_adsorption(10 * d, 10 * d, 3 * d, 0.7, seed=1, max_attempts=2000)
+
+
+def test_the_rounded_bed_that_the_scene_refuses_is_one_rsa_cannot_place():
+    """The plan-time check (granflow.model.scene.Bed on its base) against the placement
+    itself: 5 discs of 3d on an 8d x 8d base (area 0.552) jam, 4 (0.442) are placed."""
+    d = 0.006
+    assert rounded_area(8, 8, 3, 0.5) == (5, pytest.approx(5 * math.pi * 9 / 4 / 64))
+    assert rounded_area(8, 8, 3, 0.5)[1] > RSA_JAMMING > rounded_area(8, 8, 3, 0.45)[1]
+    with pytest.raises(BedError, match="placed only 4 of 5"):
+        random_sequential_adsorption(8 * d, 8 * d, 3 * d, 0.5, seed=1)
+    assert random_sequential_adsorption(8 * d, 8 * d, 3 * d, 0.45, seed=1).n == 4
 
 
 def test_loose_lattice_no_overlap_and_above_bed():

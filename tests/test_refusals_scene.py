@@ -50,10 +50,16 @@ def _config_scenes(user, overrides):
     ({"box": {"lx_over_d": 4, "ly_over_d": 10}}, r"box.lx_over_d = 4 .*narrower than 2"),
     ({"grid": [{"id": "x", "regime": "gravity", "lambda_over_d": 3, "theta": 24,
                 "N": [100], "gamma": [0]}], "rows": "all"}, r"n_beads = 5 .*one layer"),
+    # a whole number of bed spheres above RSA's jamming on a small base (test_bed.py)
+    ({"box": {"lx_over_d": 8, "ly_over_d": 8}, "bed": {"coverage": 0.5}},
+     r"bed.coverage = 0.5 is not allowed: .* 8d x 8d base covers at most 0.547 .*\(5 spheres "
+     r"of diameter 3d would cover 0.552"),
 ])
 def test_scene_refused_from_config(user, overrides, message):
     with pytest.raises(SceneError, match=message):
         _config_scenes(user, overrides)
+    with pytest.raises(ValueError, match="^scene theta~.*: " + message):  # while planning
+        sweep.check_scenes(resolve_config(gconfig.deep_merge(user, overrides)))
 
 
 @pytest.mark.parametrize("make, message", [

@@ -46,7 +46,7 @@ rule ablation_hstop:
 
 rule ablation_table:
     input:
-        [f for vid in ABL_VARIANTS for part in ablation_files(vid).values() for f in part],
+        ablation_inputs,
     output:
         csv=ABL_OUTPUTS[0],
         png=ABL_OUTPUTS[1],

@@ -11,7 +11,6 @@ from granflow.engine import launch
 from granflow.model import config as granflow_config
 from granflow.model import phase as granflow_phase
 from granflow.model import sweep
-from granflow.model.material import SceneError
 from granflow.present import banner as granflow_banner
 from granflow.present import plan_price as granflow_plan
 from granflow.present import progress as granflow_progress
@@ -31,11 +30,7 @@ config.update(_resolved)
 REFERENCE = granflow_config.load(PRESETS.parent / "config.yaml", PRESETS)
 RESULTS, LOGS = sweep.study_root(config)
 
-for _point in sweep.points(config):  # refuse a bad scene before any simulation starts
-    try:
-        sweep.scene(config, _point)
-    except SceneError as err:
-        raise ValueError(f"scene {_point.name}: {err}") from None
+sweep.check_scenes(config)  # refuse a bad scene or chain before any simulation starts
 RUNS = {r.name: r for r in sweep.scene_runs(config, REFERENCE)}
 HSTOP_RUNS = {r.name: r for r in sweep.hstop_runs(config, REFERENCE)}
 HSTOP_TARGET = f"{RESULTS}/hstop/hstop.nc"

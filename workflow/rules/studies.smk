@@ -74,6 +74,15 @@ def ablation_files(vid):
     return {"profiles": profiles, "hstop": hstop}
 
 
+def ablation_inputs(wildcards):
+    """Every variant's files, once each variant is seen able to make its runs: an impossible
+    one is refused while planning the ablation, and only then (an input function), naming
+    it (granflow.studies.ablation.check_variant)."""
+    for variant in ABL_VARIANTS.values():
+        granflow_ablation.check_variant(config, variant)
+    return [f for vid in ABL_VARIANTS for part in ablation_files(vid).values() for f in part]
+
+
 def ablation_points(vid):
     """The variant's scene points as plain data, by the name its profiles.nc carries."""
     return {(_main_run(vid, RUNS, n) or n): p.__dict__ for n, p in ABL_POINTS[vid].items()}

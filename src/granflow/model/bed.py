@@ -26,6 +26,10 @@ class BedError(ValueError):
     """The requested bed cannot be built (coverage unreachable on this base)."""
 
 
+#: the area fraction at which random sequential adsorption of discs jams on a large base
+RSA_JAMMING = 0.547
+
+
 @dataclass(frozen=True)
 class RoughBed:
     """Bed sphere centres (m) on an ``lx`` x ``ly`` periodic base."""
@@ -71,6 +75,14 @@ def bed_count(lx: float, ly: float, diameter: float, coverage: float) -> int:
     return max(1, int(round(coverage * lx * ly / (math.pi * diameter**2 / 4))))
 
 
+def rounded_area(lx: float, ly: float, diameter: float, coverage: float) -> tuple[int, float]:
+    """The discs (:func:`bed_count`) of an area fraction ``coverage`` on an ``lx`` x ``ly``
+    base and the area fraction they cover: on a small base the whole number of discs moves
+    it off the fraction asked for."""
+    n = bed_count(lx, ly, diameter, coverage)
+    return n, coverage_of(n, diameter, lx, ly)
+
+
 def random_sequential_adsorption(lx: float, ly: float, diameter: float, coverage: float,
                                  seed: int, max_attempts: int = 200_000) -> RoughBed:
     """Place non-overlapping discs of ``diameter`` at random on a periodic base.
@@ -102,7 +114,7 @@ def random_sequential_adsorption(lx: float, ly: float, diameter: float, coverage
             raise BedError(
                 f"bed.coverage = {coverage!r}: placed only {len(xs)} of {n_target} bed spheres "
                 f"of diameter {diameter:g} m on a {lx:g} m x {ly:g} m base after "
-                f"{max_attempts} attempts; lower the coverage (RSA jams near 0.547)")
+                f"{max_attempts} attempts; lower the coverage (RSA jams near {RSA_JAMMING})")
         x, y = rng.uniform(0, lx), rng.uniform(0, ly)
         if xs:
             dx = np.asarray(xs) - x

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Any, Mapping
 
 from granflow.core.schema import default, node
+from granflow.model import bed as bed_model
 from granflow.model import contact
 from granflow.model.material import Material, require
 
@@ -73,7 +74,8 @@ class Bed:
         require(self.lambda_over_d > 0, "bed.lambda_over_d", self.lambda_over_d,
                  "lambda/d > 0")
         require(0.0 < self.coverage <= 0.5, "bed.coverage", self.coverage,
-                 "0 < coverage <= 0.5 (random sequential adsorption jams at 0.547)")
+                 "0 < coverage <= 0.5 (random sequential adsorption jams at "
+                 f"{bed_model.RSA_JAMMING})")
         require(self.coverage_reading in ("area", "volume"), "bed.coverage_reading",
                  self.coverage_reading, "'area' or 'volume'")
 
@@ -190,6 +192,15 @@ class Scene:
         require(self.box.lx_over_d >= 1 and self.box.ly_over_d >= 1, "box",
                  (self.box.lx_over_d, self.box.ly_over_d),
                  "a base at least one bead wide along x and y")
+        if self.bed.coverage_reading == "area":  # random sequential adsorption (model.bed)
+            n_bed, area = bed_model.rounded_area(self.box.lx_over_d, self.box.ly_over_d, lam,
+                                                 self.bed.coverage)
+            require(area <= bed_model.RSA_JAMMING, "bed.coverage", self.bed.coverage,
+                    f"a coverage whose whole number of bed spheres on the "
+                    f"{self.box.lx_over_d:g}d x {self.box.ly_over_d:g}d base covers at most "
+                    f"{bed_model.RSA_JAMMING} of it, where random sequential adsorption "
+                    f"jams ({n_bed} spheres of diameter {lam:g}d would cover {area:.3f}; "
+                    "lower bed.coverage or widen the base)")
         n_layer = max(1, self.one_layer())
         require(self.n_particles >= n_layer, "n_beads", self.n_particles,
                  f"n_beads >= {n_layer} (one layer of beads on the {self.box.lx_over_d:g}d x "

@@ -22,7 +22,7 @@ from typing import Any, Callable, Mapping
 
 from granflow.core import schema as core_schema
 from granflow.core.errors import ConfigError
-from granflow.model.material import Material
+from granflow.model.material import Material, SceneError
 from granflow.model.scene import (
     Bed,
     Box,
@@ -266,6 +266,24 @@ def hstop_range(config: Mapping[str, Any]) -> tuple[int, int]:
         raise ValueError(f"config key 'hstop.h_max_over_d' = {hs['h_max_over_d']!r} gives "
                          f"{n_max} beads, not above the smallest pile's {n_min}")
     return n_min, n_max
+
+
+def check_scenes(config: Mapping[str, Any]) -> None:
+    """Refuse, before any simulation starts, a scene point or an h_stop case whose Scene the
+    config cannot make (a ValueError naming it, after the SceneError's key, value and
+    allowed range): every scene and the starting probe of every chain."""
+    for point in points(config):
+        try:
+            scene(config, point)
+        except SceneError as err:
+            raise ValueError(f"scene {point.name}: {err}") from None
+    cases = hstop_cases(config)
+    n_max = hstop_range(config)[1] if cases else 0
+    for case in cases:
+        try:
+            hstop_scene(config, case, n_max)
+        except SceneError as err:
+            raise ValueError(f"h_stop case {case.name}: {err}") from None
 
 
 #: the ``hstop`` keys each protocol's probes and plan read (granflow.run.hstop_chain)

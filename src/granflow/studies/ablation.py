@@ -120,6 +120,19 @@ def variant_config(config: Mapping[str, Any], variant: Variant) -> dict[str, Any
     return cfg
 
 
+def check_variant(config: Mapping[str, Any], variant: Variant) -> None:
+    """Refuse a variant whose knobs make a scene or chain of its runs impossible
+    (:func:`granflow.model.sweep.check_scenes` on its config: a ValueError naming the
+    variant, the key, the value and the allowed range). The default variant is checked too:
+    its rows need not be the study's."""
+    try:
+        sweep.check_scenes(variant_config(config, variant))
+    except ValueError as err:
+        knobs = ", ".join(f"{k} = {v!r}" for k, v in variant.knobs.items())
+        raise ValueError(f"config key 'ablation.variants' {variant.id!r} "
+                         f"({knobs or 'the study config'}): {err}") from None
+
+
 def scene_points(config: Mapping[str, Any], variant: Variant) -> list[ScenePoint]:
     cfg = variant_config(config, variant)
     return sweep.points(cfg) if cfg["rows"] else []
