@@ -17,6 +17,10 @@ a convergence study (``DIR/<job>/run/manifest.json``: their LIGGGHTS wall, witho
 overhead), whose steps span 1e-6 to 2e-4 s, so that the fit can tell ``DT_SHARE``.
 ``RUN_RATIO_BAND`` is the 10th and 90th percentile of measured over fitted wall of those jobs.
 
+``--phase RESULTS`` adds the ``phase_chain`` jobs of a ``snakemake phase`` run and prints
+where they lay between the model's bounds (``cost.phase_chain_cost``) beside
+``BETWEEN_BOUNDS["phase_chain"]``.
+
 It also fits ``REDUCE_JOB_S`` and ``REDUCE_ROWS_PER_S`` to the run's ``reduce_profiles``
 jobs (their rows counted from each run's manifest), and prints the mean wall seconds of the
 jobs that run no LIGGGHTS beside ``FIXED_JOB_S``, and their range over this run and the
@@ -46,10 +50,13 @@ import numpy as np
 from default_run import benchmark_seconds
 from scipy.optimize import nnls
 
-from granflow.model import cost
+from granflow.model import config as gconfig
+from granflow.model import cost, phase
 from granflow.model.scene import Scene
 
 SEED = re.compile(r"/seed~(\d+)")
+#: the shipped config, whose phase chains --phase reads
+CONFIG = Path(__file__).resolve().parents[1] / "config" / "config.yaml"
 
 
 def _run_cost(run: Path) -> dict:
@@ -195,6 +202,29 @@ def ratio_band(jobs: list[dict], f: Fit, seed: int | None = None) -> tuple[float
     return float(np.percentile(ratio, 10)), float(np.percentile(ratio, 90))
 
 
+def phase_jobs(results: Path) -> list[dict]:
+    """Each phase chain of a ``snakemake phase`` run: its name and job wall seconds."""
+    bench = results / "benchmarks" / "phase_chain"
+    return [{"name": str(f.relative_to(bench).with_suffix("")), "wall": benchmark_seconds(f)}
+            for f in sorted(bench.rglob("*.tsv"))]
+
+
+def phase_fraction(jobs: list[dict], config: dict) -> tuple[float, int]:
+    """Where the phase chains' core-seconds lay between the model's bounds (the fraction f
+    of ``BETWEEN_BOUNDS``), and how many chains lay inside their own bounds."""
+    chains = {c.name: c for c in phase.chains(config)}
+    total = {"lower": 0.0, "upper": 0.0, "measured": 0.0}
+    inside = 0
+    for job in jobs:
+        (_, lo, ranks), (_, up, _) = (cost.phase_chain_cost(config, chains[job["name"]], b)
+                                      for b in ("lower", "upper"))
+        core = job["wall"] * ranks
+        inside += lo <= job["wall"] <= up
+        for key, value in (("lower", lo * ranks), ("upper", up * ranks), ("measured", core)):
+            total[key] += value
+    return (total["measured"] - total["lower"]) / (total["upper"] - total["lower"]), inside
+
+
 def fixed_range(data: dict) -> dict[str, tuple[float, float]]:
     """The fastest and slowest job of each rule without LIGGGHTS over the default run and
     the small studies kept beside it."""
@@ -249,6 +279,11 @@ def report(data: dict, seed: int | None) -> None:
         print(f"\nreduce_profiles, {len(data['reduce'])} jobs: REDUCE_JOB_S "
               f"{cost.REDUCE_JOB_S:.2f} in the code, {job_s:.2f} fitted; REDUCE_ROWS_PER_S "
               f"{cost.REDUCE_ROWS_PER_S:.3g} in the code, {rate:.3g} fitted")
+    if data.get("phase"):
+        f_phase, inside = phase_fraction(data["phase"], gconfig.load(CONFIG))
+        print(f"\nphase_chain, {len(data['phase'])} chains ({inside} inside their bounds): "
+              f"BETWEEN_BOUNDS {cost.BETWEEN_BOUNDS['phase_chain']:.2f} in the code, "
+              f"{f_phase:.2f} measured")
     ranges = fixed_range(data)
     print("\n| rule without LIGGGHTS | jobs | FIXED_JOB_S in the code (s) | measured mean (s) | "
           "FIXED_JOB_RANGE_S (s) | measured range (s) |\n|---|---|---|---|---|---|")
@@ -267,10 +302,13 @@ def main() -> None:
     ap.add_argument("--dt-runs", type=Path, help="a convergence study's jobs folder")
     ap.add_argument("--small", action="append", default=[], metavar="NAME=RESULTS",
                     help="a small study's results folder (its jobs without LIGGGHTS)")
+    ap.add_argument("--phase", type=Path, help="a `snakemake phase` run's results folder")
     args = ap.parse_args()
     small = dict(item.split("=", 1) for item in args.small)
     data = json.loads(args.source.read_text()) if args.source.is_file() else read(
         args.source, args.dt_runs, {k: Path(v) for k, v in small.items()})
+    if args.phase:
+        data["phase"] = phase_jobs(args.phase)
     if args.save:
         args.save.write_text(json.dumps(data, indent=0, sort_keys=True) + "\n")
     report(data, args.seed)

@@ -6,7 +6,7 @@ import pytest
 
 from granflow.cli import main
 from granflow.model import config as gconfig
-from granflow.model import cost, sweep
+from granflow.model import cost, phase, sweep
 
 
 @pytest.fixture
@@ -175,9 +175,14 @@ def test_expected_cost_lies_between_the_bounds_by_the_measured_fractions(root):
     cfg = gconfig.load(root / "config" / "config.yaml", overrides={"seeds": [1]})
     lo, up = cost.estimate(cfg, "lower"), cost.estimate(cfg, "upper")
     ex = cost.expected(lo, up)
+    plo, pup = cost.phase_estimate(cfg, "lower"), cost.phase_estimate(cfg, "upper")
+    pex = cost.expected(plo, pup)
     for rule, f in cost.BETWEEN_BOUNDS.items():
-        a, b = lo.rules[rule].core_seconds, up.rules[rule].core_seconds
-        assert ex.rules[rule].core_seconds == pytest.approx(a + f * (b - a))
+        (a, b), got = ((plo.rules[rule].core_seconds, pup.rules[rule].core_seconds),
+                       pex.rules[rule]) if rule == "phase_chain" else (
+            (lo.rules[rule].core_seconds, up.rules[rule].core_seconds), ex.rules[rule])
+        assert got.core_seconds == pytest.approx(a + f * (b - a))
+        assert a < b or rule == "reduce_profiles", rule  # its rows are the same at both
     chains = {cost.chain_of(j) for j in up.rules["hstop_step"].per_job}
     assert set(ex.rules["hstop_step"].per_job) == chains
     assert sum(ex.rules["hstop_step"].per_job.values()) == pytest.approx(
@@ -233,6 +238,17 @@ def test_the_machine_constants_are_the_fit_of_the_stored_jobs():
     for rule, (lo, up) in calibrate_cost.fixed_range(data).items():
         assert cost.FIXED_JOB_RANGE_S[rule] == pytest.approx((lo, up), abs=0.01)
         assert lo <= cost.FIXED_JOB_S[rule] <= up
+
+
+def test_the_phase_chains_fraction_is_the_stored_runs_and_each_lies_in_its_bounds(root):
+    """BETWEEN_BOUNDS["phase_chain"] is where the stored `snakemake phase` run's 20 chains
+    lay between their bounds, and every one of them lay inside its own (the lower bound is
+    one segment a probe: an arrest is called after half a window)."""
+    calibrate_cost, data = _stored_jobs()
+    cfg = gconfig.load(root / "config" / "config.yaml")
+    f, inside = calibrate_cost.phase_fraction(data["phase"], cfg)
+    assert len(data["phase"]) == len(phase.chains(cfg)) == inside == 20
+    assert cost.BETWEEN_BOUNDS["phase_chain"] == pytest.approx(f, abs=0.01)
 
 
 def test_a_smaller_step_costs_less_per_step_as_the_study_runs_measured():

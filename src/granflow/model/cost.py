@@ -138,8 +138,12 @@ BOUNDS = ("upper", "lower")
 #: in particle-steps and core-seconds alike. Measured on the jobs of bed 1 of the default run
 #: of 2026-12-24 on 2 idle cores, with the constants above (benchmarks/default_run.py
 #: --calibrate-seed 1; 67 min): its scenes lay at f = 0.34, its h_stop chains at f = 0.42.
-#: The whole run predicted from bed 1: 80 min (+19 %; beds 2 and 3 cost less than bed 1)
-BETWEEN_BOUNDS = {"simulate": 0.34, "reduce_profiles": 0.0, "hstop_step": 0.42}
+#: The whole run predicted from bed 1: 80 min (+19 %; beds 2 and 3 cost less than bed 1).
+#: The phase chains (``snakemake phase``, 20 chains of 5 probes on 2 idle cores, 47 min) lay
+#: at f = 0.10: most probes of a Gamma bisection arrest within a segment or two
+#: (benchmarks/calibrate_cost.py --phase, reference/speed/cost-jobs.json)
+BETWEEN_BOUNDS = {"simulate": 0.34, "reduce_profiles": 0.0, "hstop_step": 0.42,
+                  "phase_chain": 0.10}
 
 
 @dataclass
@@ -539,7 +543,8 @@ def phase_estimate(config: Mapping[str, Any], bound: str = "upper",
     """Predicted cost of the ``phase`` section's chains (:mod:`granflow.model.phase`): each
     chain runs :func:`granflow.model.phase.expected_probes` probes, the first on a fresh pile
     (settled and tilted, launched from flow), each at most ``hstop.probe_time`` (``upper``)
-    or two ``hstop.window`` (``lower``), like the h_stop probes."""
+    or its first segment (``lower``: an arrest is called once half a ``hstop.window`` is
+    still, :func:`granflow.run.hstop_search.sequential_verdict`)."""
     if bound not in BOUNDS:
         raise ValueError(f"bound = {bound!r}: allowed {BOUNDS}")
     est = Estimate(bound=bound, throughput=throughput)
@@ -560,7 +565,8 @@ def phase_chain_cost(config: Mapping[str, Any], chain: phase.PhaseChain, bound: 
     """(particle-steps, wall seconds, ranks) of one phase chain (:func:`phase_estimate`)."""
     hs = config["hstop"]
     ranks = phase.ranks(config)
-    probe_time = hs["probe_time"] if bound == "upper" else min(2 * hs["window"],
+    # an arrest may be called after its first half window (hstop_search.sequential_verdict)
+    probe_time = hs["probe_time"] if bound == "upper" else min(hs["window"] / 2,
                                                                hs["probe_time"])
     wall_chain = ps_chain = 0.0
     for i in range(phase.expected_probes(config)):

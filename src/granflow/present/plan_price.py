@@ -10,7 +10,7 @@ and wildcards; :func:`price_plan` prices every job from the cost model
 * ``hstop_step``: a checkpoint, so the plan shows each chain's next step only; that job
   carries the rest of its chain from that step on (:func:`granflow.model.cost.remaining`);
 * ``phase_chain``: the chain's probes (:func:`granflow.model.cost.phase_chain_cost`),
-  expected by the h_stop chains' fraction (they probe alike; not measured apart);
+  expected by the phase chains' own measured fraction;
 * ``ladder_study``: a nested Snakemake run of the rung's own config for one seed
   (:func:`granflow.studies.ladder.study_command`): the scenes and chains left in its own
   results folder, the fixed jobs of its targets and a Snakemake start, on its 2 threads;
@@ -158,7 +158,7 @@ class _Pricer:
             (_, lo, ranks), (_, up, _) = (cost.phase_chain_cost(self.config, ch, b)
                                           for b in ("lower", "upper"))
             return Priced(job, f"phase:{ch.name}", ranks,
-                          _between(lo * ranks, up * ranks, "hstop_step"))
+                          _between(lo * ranks, up * ranks, "phase_chain"))
         if rule == "ladder_study":
             return self._ladder(job)
         if rule in ("ablation_scene", "ablation_hstop"):
