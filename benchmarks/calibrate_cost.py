@@ -213,16 +213,16 @@ def phase_fraction(jobs: list[dict], config: dict) -> tuple[float, int]:
     """Where the phase chains' core-seconds lay between the model's bounds (the fraction f
     of ``BETWEEN_BOUNDS``), and how many chains lay inside their own bounds."""
     chains = {c.name: c for c in phase.chains(config)}
-    total = {"lower": 0.0, "upper": 0.0, "measured": 0.0}
+    lower = upper = measured = 0.0
     inside = 0
     for job in jobs:
         (_, lo, ranks), (_, up, _) = (cost.phase_chain_cost(config, chains[job["name"]], b)
                                       for b in ("lower", "upper"))
-        core = job["wall"] * ranks
         inside += lo <= job["wall"] <= up
-        for key, value in (("lower", lo * ranks), ("upper", up * ranks), ("measured", core)):
-            total[key] += value
-    return (total["measured"] - total["lower"]) / (total["upper"] - total["lower"]), inside
+        lower += lo * ranks
+        upper += up * ranks
+        measured += job["wall"] * ranks
+    return (measured - lower) / (upper - lower), inside
 
 
 def fixed_range(data: dict) -> dict[str, tuple[float, float]]:

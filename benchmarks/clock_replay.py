@@ -45,33 +45,33 @@ def _interval(bench: Path) -> Interval:
     return Interval(end - benchmark_seconds(bench), end)
 
 
-def runs(cfg: dict) -> tuple[dict, dict]:
-    """The config's scene runs and h_stop chains by name, named against the shipped config
-    (as the workflow names them)."""
+def study(results: Path, cfg: dict) -> plan_price.Study:
+    """What the price reads of the tree's study: the config, its scene runs and h_stop chains
+    by name, named against the shipped config (as the workflow names them)."""
     ref = gconfig.load(ROOT / "config" / "config.yaml")
-    return ({r.name: r for r in sweep.scene_runs(cfg, ref)},
-            {r.name: r for r in sweep.hstop_runs(cfg, ref)})
+    return plan_price.Study(cfg, {r.name: r for r in sweep.scene_runs(cfg, ref)},
+                            {r.name: r for r in sweep.hstop_runs(cfg, ref)}, str(results))
 
 
-def planned(results: Path, cfg: dict) -> tuple[list[PlannedJob], dict[str, list[Interval]]]:
+def planned(results: Path, study_: plan_price.Study
+            ) -> tuple[list[PlannedJob], dict[str, list[Interval]]]:
     """The LIGGGHTS jobs of the tree as the run planned them at its start, and each one's
     intervals by the job's benchmark file (a chain: its steps')."""
     bench = results / "benchmarks"
     jobs, spans = [], {}
-    scene_runs, hstop_runs = runs(cfg)
-    for run in scene_runs.values():
+    for name in study_.runs:
         for rule in ("simulate", "reduce_profiles"):
-            f = bench / rule / f"{run.name}.tsv"
+            f = bench / rule / f"{name}.tsv"
             if f.is_file():
-                jobs.append(PlannedJob(rule, {"scene": run.name}, (), (), str(f)))
+                jobs.append(PlannedJob(rule, {"scene": name}, (), (), str(f)))
                 spans[str(f)] = [_interval(f)]
-    for run in hstop_runs.values():
-        steps = sorted((bench / "hstop_step" / run.name).glob("step~*.tsv"))
+    for name in study_.hstop_runs:
+        steps = sorted((bench / "hstop_step" / name).glob("step~*.tsv"))
         if steps:
-            f = bench / "hstop_step" / run.name / "step~0.tsv"
-            jobs.append(PlannedJob("hstop_step", {"case": run.name, "k": "0"}, (), (), str(f)))
+            f = bench / "hstop_step" / name / "step~0.tsv"
+            jobs.append(PlannedJob("hstop_step", {"case": name, "k": "0"}, (), (), str(f)))
             spans[str(f)] = [_interval(s) for s in steps]
-    for chain in phase.chains(cfg):
+    for chain in phase.chains(study_.config):
         f = bench / "phase_chain" / f"{chain.name}.tsv"
         if f.is_file():
             jobs.append(PlannedJob("phase_chain", chain.wildcards, (), (), str(f)))
@@ -81,9 +81,9 @@ def planned(results: Path, cfg: dict) -> tuple[list[PlannedJob], dict[str, list[
 
 def replay(results: Path, cfg: dict, every: float = 60.0, cores: int = 2) -> list[dict]:
     """One reading a minute: the share done, the clock's time left and the real one (s)."""
-    jobs, spans = planned(results, cfg)
-    study = plan_price.Study(cfg, *runs(cfg), str(results))
-    units = progress.units(plan_price.price_plan(jobs, study))
+    study_ = study(results, cfg)
+    jobs, spans = planned(results, study_)
+    units = progress.units(plan_price.price_plan(jobs, study_))
     clock = progress.Clock(units, cores=cores, start=0.0)
     t0 = min(i.start for s in spans.values() for i in s)
     t_end = max(i.end for s in spans.values() for i in s)

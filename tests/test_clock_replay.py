@@ -26,10 +26,10 @@ def cfg():
 def _tree(tmp_path, cfg, stretch):
     """Benchmark files of the smoke study's first two scene runs, both started at one time
     and each taking its expected price (one rank) times its ``stretch``."""
-    scenes, _ = clock_replay.runs(cfg)
-    names = list(scenes)[:2]
+    study = clock_replay.study(tmp_path, cfg)
+    names = list(study.runs)[:2]
     jobs = [plan_price.PlannedJob("simulate", {"scene": n}) for n in names]
-    priced = plan_price.price_plan(jobs, plan_price.Study(cfg, *clock_replay.runs(cfg)))
+    priced = plan_price.price_plan(jobs, study)
     start = 1.0e9
     for name, p, k in zip(names, priced, stretch):
         seconds = p.wall("expected") * k
